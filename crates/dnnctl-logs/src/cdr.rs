@@ -1,0 +1,62 @@
+//! A little-endian CDR (XCDR1, as ROS 2 uses) encoder for the few fixed message shapes the
+//! writer emits. Written by hand rather than through serde: the shapes are four, and the
+//! encoder is then a straight sequence of aligned stores.
+//!
+//! Alignment is relative to the first byte after the 4-byte encapsulation header.
+
+pub struct CdrWriter {
+    buf: Vec<u8>,
+}
+
+impl CdrWriter {
+    /// Starts a payload with the CDR little-endian encapsulation header `00 01 00 00`.
+    pub fn new() -> Self {
+        let mut buf = Vec::with_capacity(128);
+        buf.extend_from_slice(&[0, 1, 0, 0]);
+        CdrWriter { buf }
+    }
+
+    fn align(&mut self, n: usize) {
+        let pos = self.buf.len() - 4;
+        let pad = (n - pos % n) % n;
+        self.buf.resize(self.buf.len() + pad, 0);
+    }
+
+    pub fn i32(&mut self, v: i32) {
+        self.align(4);
+        self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+
+    pub fn u32(&mut self, v: u32) {
+        self.align(4);
+        self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+
+    pub fn f64(&mut self, v: f64) {
+        self.align(8);
+        self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+
+    pub fn f64s(&mut self, v: &[f64]) {
+        for x in v {
+            self.f64(*x);
+        }
+    }
+
+    /// A CDR string: u32 length including the terminating NUL, the bytes, the NUL.
+    pub fn string(&mut self, s: &str) {
+        self.u32(s.len() as u32 + 1);
+        self.buf.extend_from_slice(s.as_bytes());
+        self.buf.push(0);
+    }
+
+    /// `builtin_interfaces/Time` from nanoseconds.
+    pub fn time_ns(&mut self, ns: u64) {
+        self.i32((ns / 1_000_000_000) as i32);
+        self.u32((ns % 1_000_000_000) as u32);
+    }
+
+    pub fn into_bytes(self) -> Vec<u8> {
+        self.buf
+    }
+}

@@ -1,0 +1,288 @@
+//! The one error type of the crate. Every variant names the file, the place in it (topic,
+//! message number, row, column, byte offset) and what was expected, so that the CLI can print
+//! it as is. No variant carries a boxed `dyn Error`: callers can match on what went wrong.
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// A topic found in a log, for the error that lists them all.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TopicListing {
+    pub topic: String,
+    pub schema: String,
+    pub encoding: String,
+    pub count: u64,
+}
+
+/// Everything that can go wrong reading or writing a flight log or a dataset.
+#[derive(Debug)]
+pub enum LogError {
+    /// An operating-system error on `path` while doing `action` ("reading", "renaming", ...).
+    Io {
+        path: PathBuf,
+        action: &'static str,
+        source: std::io::Error,
+    },
+    /// The file does not start with the MCAP magic bytes.
+    NotMcap { path: PathBuf, found: Vec<u8> },
+    /// A ROS 1 `.bag` file: dnnctl reads MCAP only, and says how to convert.
+    RosBag1 { path: PathBuf },
+    /// The MCAP ends in the middle of a record (only an error under `--strict`, or when
+    /// nothing at all could be read).
+    Truncated {
+        path: PathBuf,
+        offset: u64,
+        messages: u64,
+    },
+    /// A chunk whose decompressed bytes do not match its stored CRC-32.
+    BadChunkCrc {
+        path: PathBuf,
+        offset: u64,
+        saved: u32,
+        calculated: u32,
+    },
+    /// Any other malformed MCAP record.
+    Mcap {
+        path: PathBuf,
+        offset: u64,
+        what: String,
+    },
+    /// A message definition that cannot be parsed, or a type this crate does not read.
+    Schema {
+        path: PathBuf,
+        topic: String,
+        schema: String,
+        what: String,
+    },
+    /// A message whose bytes do not decode under its schema.
+    Decode {
+        path: PathBuf,
+        topic: String,
+        /// 0-based index of the message on its topic.
+        message: u64,
+        what: String,
+    },
+    /// A role (pose, reference, command) that no topic fills; every topic is listed.
+    Topic {
+        path: PathBuf,
+        what: String,
+        topics: Vec<TopicListing>,
+    },
+    /// A value that is NaN or infinite.
+    NonFinite {
+        path: PathBuf,
+        /// "topic /pose, message 12, field pose.position.x" or "line 5, column x_m".
+        place: String,
+    },
+    /// Time going backwards on one topic or in one CSV column.
+    TimeBackwards {
+        path: PathBuf,
+        place: String,
+        previous_s: f64,
+        found_s: f64,
+    },
+    /// A CSV file that does not have the expected shape.
+    Csv {
+        path: PathBuf,
+        /// 1-based line number in the file (the header is line 1), 0 when not about a line.
+        line: u64,
+        column: Option<String>,
+        what: String,
+    },
+    /// A mapping file (TOML) or a mapping option that cannot be used.
+    Mapping { path: PathBuf, what: String },
+    /// Fewer samples on an axis than asked for.
+    NotEnoughSamples {
+        axis: char,
+        wanted: usize,
+        available: usize,
+    },
+    /// A dataset (Parquet + manifest) that cannot be read or written.
+    Dataset {
+        path: PathBuf,
+        column: Option<String>,
+        row: Option<usize>,
+        what: String,
+    },
+    /// A value passed to a writer that cannot be written (negative time, NaN, time going back).
+    InvalidInput { path: PathBuf, what: String },
+}
+
+impl LogError {
+    pub(crate) fn io(
+        path: impl Into<PathBuf>,
+        action: &'static str,
+        source: std::io::Error,
+    ) -> Self {
+        LogError::Io {
+            path: path.into(),
+            action,
+            source,
+        }
+    }
+}
+
+impl fmt::Display for LogError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use LogError::*;
+        match self {
+            Io {
+                path,
+                action,
+                source,
+            } => write!(f, "{}: error {action}: {source}", path.display()),
+            NotMcap { path, found } => write!(
+                f,
+                "{}: not an MCAP file (expected the magic bytes 89 4D 43 41 50 30 0D 0A at byte 0, found {})",
+                path.display(),
+                hex(found)
+            ),
+            RosBag1 { path } => write!(
+                f,
+                "{}: this is a ROS 1 bag; dnnctl reads MCAP. Convert it with the MCAP CLI: \
+                 `mcap convert {} {}` (or `rosbags-convert --src {} --dst DIR` for a rosbag2 folder), \
+                 then ingest the result",
+                path.display(),
+                path.display(),
+                path.with_extension("mcap").display(),
+                path.display()
+            ),
+            Truncated {
+                path,
+                offset,
+                messages,
+            } => write!(
+                f,
+                "{}: truncated MCAP: the file ends inside a record at byte offset {offset} \
+                 ({messages} complete messages before it); without --strict the complete messages are used",
+                path.display()
+            ),
+            BadChunkCrc {
+                path,
+                offset,
+                saved,
+                calculated,
+            } => write!(
+                f,
+                "{}: corrupted chunk at byte offset {offset}: CRC-32 of the decompressed data is \
+                 {calculated:08X}, the chunk says {saved:08X}",
+                path.display()
+            ),
+            Mcap { path, offset, what } => {
+                write!(f, "{}: bad MCAP record at byte offset {offset}: {what}", path.display())
+            }
+            Schema {
+                path,
+                topic,
+                schema,
+                what,
+            } => write!(
+                f,
+                "{}: topic {topic} (schema {schema}): {what}",
+                path.display()
+            ),
+            Decode {
+                path,
+                topic,
+                message,
+                what,
+            } => write!(
+                f,
+                "{}: topic {topic}, message {message}: {what}",
+                path.display()
+            ),
+            Topic { path, what, topics } => {
+                write!(f, "{}: {what}", path.display())?;
+                if topics.is_empty() {
+                    write!(f, "; the log has no topics")
+                } else {
+                    write!(f, "; topics in the log:")?;
+                    for t in topics {
+                        write!(
+                            f,
+                            "\n    {}  {} ({}), {} messages",
+                            t.topic, t.schema, t.encoding, t.count
+                        )?;
+                    }
+                    Ok(())
+                }
+            }
+            NonFinite { path, place } => write!(
+                f,
+                "{}: {place}: expected a finite number, found NaN or infinity",
+                path.display()
+            ),
+            TimeBackwards {
+                path,
+                place,
+                previous_s,
+                found_s,
+            } => write!(
+                f,
+                "{}: {place}: time goes backwards ({found_s} s after {previous_s} s); expected \
+                 non-decreasing times",
+                path.display()
+            ),
+            Csv {
+                path,
+                line,
+                column,
+                what,
+            } => {
+                write!(f, "{}", path.display())?;
+                if *line > 0 {
+                    write!(f, ": line {line}")?;
+                }
+                if let Some(c) = column {
+                    write!(f, ", column {c}")?;
+                }
+                write!(f, ": {what}")
+            }
+            Mapping { path, what } => write!(f, "{}: {what}", path.display()),
+            NotEnoughSamples {
+                axis,
+                wanted,
+                available,
+            } => write!(
+                f,
+                "axis {axis}: only {available} samples available, {wanted} asked for \
+                 (fly longer, add logs, or pass --samples-per-axis {available})"
+            ),
+            Dataset {
+                path,
+                column,
+                row,
+                what,
+            } => {
+                write!(f, "{}", path.display())?;
+                if let Some(c) = column {
+                    write!(f, ": column {c}")?;
+                }
+                if let Some(r) = row {
+                    write!(f, ", row {r}")?;
+                }
+                write!(f, ": {what}")
+            }
+            InvalidInput { path, what } => write!(f, "{}: {what}", path.display()),
+        }
+    }
+}
+
+impl std::error::Error for LogError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            LogError::Io { source, .. } => Some(source),
+            _ => None,
+        }
+    }
+}
+
+fn hex(b: &[u8]) -> String {
+    if b.is_empty() {
+        return "an empty file".into();
+    }
+    b.iter()
+        .map(|x| format!("{x:02X}"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}

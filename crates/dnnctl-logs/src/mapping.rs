@@ -1,0 +1,282 @@
+//! Which topic or column is what: the mapping of a log format onto the three roles ingest
+//! needs (the measured pose, the reference, the command). Defaults are `dnnctl fly`'s
+//! conventions and the standard field layout of each supported message type; a TOML
+//! mapping file or CLI flags override any part. Unknown keys in a mapping file are errors,
+//! so a typo never silently falls back to a default.
+//!
+//! ```toml
+//! [pose]                       # the measured pose (also [reference])
+//! topic = "/vicon/quad"
+//! position = "pose.position"   # a message with x, y, z, or three paths
+//! orientation = "pose.orientation"   # optional: quaternion with x, y, z, w
+//! velocity = "twist.twist.linear"    # optional
+//! velocity_frame = "body"      # "body" (REP 105 odometry twist) or "world"
+//! stamp = "header.stamp"       # or "log_time"
+//!
+//! [command]
+//! topic = "/cmd"
+//! fields = ["linear.x", "linear.y", "linear.z"]  # pitch (x axis), roll (y axis), vertical velocity (z axis)
+//!
+//! [csv]                        # column mapping for CSV exports
+//! time = "timestamp"
+//! time_unit = "ms"             # s, ms, us or ns
+//! position = ["x", "y", "z"]
+//! velocity = ["vx", "vy", "vz"]       # optional (world frame)
+//! yaw = "yaw"                  # optional, rad; or quaternion = ["qx", "qy", "qz", "qw"]
+//! reference_position = ["xr", "yr", "zr"]
+//! reference_velocity = ["vxr", "vyr", "vzr"]   # optional
+//! command = ["pitch", "roll", "thrust_vz"]
+//!
+//! [options]
+//! time = "auto"                # "auto", "header" or "log_time" for MCAP message times
+//! gap_periods = 4.0            # a dropout is a gap longer than this many median periods
+//! derivative_half_window_periods = 2.5
+//! ```
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+use crate::LogError;
+
+/// A vector field given either as one message path (whose `x`, `y`, `z` [, `w`] are taken) or
+/// as explicit paths per component.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum VecPath {
+    Base(String),
+    Each(Vec<String>),
+}
+
+impl VecPath {
+    /// The component paths, `n` of them (3 for vectors, 4 for quaternions).
+    pub fn components(&self, n: usize) -> Result<Vec<String>, String> {
+        let names = ["x", "y", "z", "w"];
+        match self {
+            VecPath::Base(b) => Ok(names[..n].iter().map(|c| format!("{b}.{c}")).collect()),
+            VecPath::Each(v) if v.len() == n => Ok(v.clone()),
+            VecPath::Each(v) => Err(format!("expected {n} field paths, found {}", v.len())),
+        }
+    }
+}
+
+/// The frame a velocity is expressed in.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Frame {
+    #[default]
+    World,
+    Body,
+}
+
+/// Where a pose-like role (pose, reference) is found in a topic.
+#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PoseMapping {
+    pub topic: Option<String>,
+    pub position: Option<VecPath>,
+    pub orientation: Option<VecPath>,
+    /// A scalar yaw in rad, instead of an orientation.
+    pub yaw: Option<String>,
+    pub velocity: Option<VecPath>,
+    pub velocity_frame: Option<Frame>,
+    /// `header.stamp`-like path, or `log_time`.
+    pub stamp: Option<String>,
+}
+
+/// Where the command is found.
+#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CommandMapping {
+    pub topic: Option<String>,
+    pub fields: Option<Vec<String>>,
+    pub stamp: Option<String>,
+}
+
+/// Column mapping of a CSV export.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CsvMapping {
+    pub time: String,
+    #[serde(default = "default_unit")]
+    pub time_unit: String,
+    pub position: Vec<String>,
+    pub velocity: Option<Vec<String>>,
+    pub yaw: Option<String>,
+    pub quaternion: Option<Vec<String>>,
+    pub reference_position: Vec<String>,
+    pub reference_velocity: Option<Vec<String>>,
+    pub command: Vec<String>,
+    pub delimiter: Option<char>,
+}
+
+fn default_unit() -> String {
+    "s".into()
+}
+
+impl CsvMapping {
+    /// The columns `dnnctl fly --format csv` writes.
+    pub fn fly() -> CsvMapping {
+        let s = |v: &[&str]| v.iter().map(|c| c.to_string()).collect::<Vec<_>>();
+        CsvMapping {
+            time: "t_s".into(),
+            time_unit: "s".into(),
+            position: s(&["x_m", "y_m", "z_m"]),
+            velocity: Some(s(&["vx_m_s", "vy_m_s", "vz_m_s"])),
+            yaw: None,
+            quaternion: Some(s(&["qx", "qy", "qz", "qw"])),
+            reference_position: s(&["ref_x_m", "ref_y_m", "ref_z_m"]),
+            reference_velocity: Some(s(&["ref_vx_m_s", "ref_vy_m_s", "ref_vz_m_s"])),
+            command: s(&["cmd_pitch_rad", "cmd_roll_rad", "cmd_vz_m_s"]),
+            delimiter: None,
+        }
+    }
+
+    /// Seconds per unit of the time column.
+    pub fn time_scale(&self) -> Result<f64, String> {
+        Ok(match self.time_unit.as_str() {
+            "s" => 1.0,
+            "ms" => 1e-3,
+            "us" => 1e-6,
+            "ns" => 1e-9,
+            u => return Err(format!("time_unit `{u}`: expected s, ms, us or ns")),
+        })
+    }
+}
+
+/// How message times are taken.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TimeSource {
+    /// Header stamps when every selected topic has them (and they are not all zero), else
+    /// the records' log times, so that all roles share one clock.
+    #[default]
+    Auto,
+    Header,
+    LogTime,
+}
+
+/// Numeric options of the resampling.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Options {
+    pub time: TimeSource,
+    pub gap_periods: f64,
+    pub derivative_half_window_periods: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            time: TimeSource::Auto,
+            gap_periods: 4.0,
+            derivative_half_window_periods: 2.5,
+        }
+    }
+}
+
+/// The whole mapping of one log format.
+#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Mapping {
+    #[serde(default)]
+    pub pose: PoseMapping,
+    #[serde(default)]
+    pub reference: PoseMapping,
+    #[serde(default)]
+    pub command: CommandMapping,
+    pub csv: Option<CsvMapping>,
+    #[serde(default)]
+    pub options: Options,
+}
+
+impl Mapping {
+    /// Reads a TOML mapping file. Unknown keys, wrong types and bad values are errors naming
+    /// the line and column.
+    pub fn from_file(path: &Path) -> Result<Mapping, LogError> {
+        let text = std::fs::read_to_string(path).map_err(|e| LogError::io(path, "reading", e))?;
+        Mapping::from_toml(path, &text)
+    }
+
+    pub fn from_toml(path: &Path, text: &str) -> Result<Mapping, LogError> {
+        let m: Mapping = toml::from_str(text).map_err(|e| LogError::Mapping {
+            path: path.to_path_buf(),
+            what: format!("invalid mapping file: {}", e.to_string().trim_end()),
+        })?;
+        m.validate(path)?;
+        Ok(m)
+    }
+
+    pub fn validate(&self, path: &Path) -> Result<(), LogError> {
+        let bad = |what: String| LogError::Mapping {
+            path: path.to_path_buf(),
+            what,
+        };
+        let o = &self.options;
+        if !(o.gap_periods.is_finite() && o.gap_periods > 1.0) {
+            return Err(bad(format!(
+                "options.gap_periods = {}: expected a number greater than 1",
+                o.gap_periods
+            )));
+        }
+        if !(o.derivative_half_window_periods.is_finite()
+            && o.derivative_half_window_periods >= 0.5)
+        {
+            return Err(bad(format!(
+                "options.derivative_half_window_periods = {}: expected a number of at least 0.5",
+                o.derivative_half_window_periods
+            )));
+        }
+        for (role, p) in [("pose", &self.pose), ("reference", &self.reference)] {
+            for (k, v, n) in [
+                ("position", &p.position, 3),
+                ("orientation", &p.orientation, 4),
+                ("velocity", &p.velocity, 3),
+            ] {
+                if let Some(v) = v {
+                    v.components(n)
+                        .map_err(|e| bad(format!("{role}.{k}: {e}")))?;
+                }
+            }
+            if p.orientation.is_some() && p.yaw.is_some() {
+                return Err(bad(format!("{role}: give orientation or yaw, not both")));
+            }
+        }
+        if let Some(f) = &self.command.fields {
+            if f.len() != 3 {
+                return Err(bad(format!(
+                    "command.fields: expected 3 field paths (x, y, z axis commands), found {}",
+                    f.len()
+                )));
+            }
+        }
+        if let Some(c) = &self.csv {
+            c.time_scale().map_err(|e| bad(format!("csv.{e}")))?;
+            for (k, v) in [
+                ("position", Some(&c.position)),
+                ("velocity", c.velocity.as_ref()),
+                ("reference_position", Some(&c.reference_position)),
+                ("reference_velocity", c.reference_velocity.as_ref()),
+                ("command", Some(&c.command)),
+            ] {
+                if let Some(v) = v {
+                    if v.len() != 3 {
+                        return Err(bad(format!(
+                            "csv.{k}: expected 3 column names, found {}",
+                            v.len()
+                        )));
+                    }
+                }
+            }
+            if let Some(q) = &c.quaternion {
+                if q.len() != 4 {
+                    return Err(bad(format!(
+                        "csv.quaternion: expected 4 column names (x, y, z, w), found {}",
+                        q.len()
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+}

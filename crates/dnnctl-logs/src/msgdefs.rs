@@ -1,0 +1,67 @@
+//! The ROS message definitions that the writers embed as MCAP schemas, in the concatenated
+//! form `ros2 bag record` writes: the type's `.msg` text, then for each dependency a line of
+//! 80 `=`, `MSG: pkg/Type` and that type's text. Foxglove and `mcap-ros2-support` need the
+//! dependencies spelled out, since they have no ROS installation to look them up in.
+
+const SEP: &str =
+    "================================================================================\n";
+
+const TIME: (&str, &str) = ("builtin_interfaces/Time", "int32 sec\nuint32 nanosec\n");
+const HEADER: (&str, &str) = (
+    "std_msgs/Header",
+    "builtin_interfaces/Time stamp\nstring frame_id\n",
+);
+const POINT: (&str, &str) = ("geometry_msgs/Point", "float64 x\nfloat64 y\nfloat64 z\n");
+const QUATERNION: (&str, &str) = (
+    "geometry_msgs/Quaternion",
+    "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
+);
+const POSE: (&str, &str) = (
+    "geometry_msgs/Pose",
+    "Point position\nQuaternion orientation\n",
+);
+const VECTOR3: (&str, &str) = ("geometry_msgs/Vector3", "float64 x\nfloat64 y\nfloat64 z\n");
+const TWIST: (&str, &str) = ("geometry_msgs/Twist", "Vector3 linear\nVector3 angular\n");
+const POSE_COV: (&str, &str) = (
+    "geometry_msgs/PoseWithCovariance",
+    "Pose pose\nfloat64[36] covariance\n",
+);
+const TWIST_COV: (&str, &str) = (
+    "geometry_msgs/TwistWithCovariance",
+    "Twist twist\nfloat64[36] covariance\n",
+);
+
+fn concat(main: &str, deps: &[(&str, &str)]) -> String {
+    let mut s = main.to_string();
+    for (name, text) in deps {
+        s.push_str(SEP);
+        s.push_str("MSG: ");
+        s.push_str(name);
+        s.push('\n');
+        s.push_str(text);
+    }
+    s
+}
+
+/// `geometry_msgs/msg/PoseStamped`.
+pub fn pose_stamped() -> String {
+    concat(
+        "std_msgs/Header header\ngeometry_msgs/Pose pose\n",
+        &[HEADER, TIME, POSE, POINT, QUATERNION],
+    )
+}
+
+/// `geometry_msgs/msg/Twist`.
+pub fn twist() -> String {
+    concat(TWIST.1, &[VECTOR3])
+}
+
+/// `nav_msgs/msg/Odometry`.
+pub fn odometry() -> String {
+    concat(
+        "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/PoseWithCovariance pose\ngeometry_msgs/TwistWithCovariance twist\n",
+        &[
+            HEADER, TIME, POSE_COV, POSE, POINT, QUATERNION, TWIST_COV, TWIST, VECTOR3,
+        ],
+    )
+}

@@ -1,0 +1,675 @@
+//! ROS message definitions (`ros2msg` and `ros1msg` schema text) and a decoder driven by
+//! them, for CDR (ROS 2) and ROS 1 serialization.
+//!
+//! Why not generated structs: logs in the wild carry the definitions they were recorded
+//! with, and users point at fields by path (`pose.pose.position`). So the schema is parsed
+//! once per channel into a [`Layout`], the requested field paths are compiled into slots,
+//! and each message is walked once, storing the requested numbers and skipping the rest
+//! (fixed arrays of primitives in one step). No allocation per message.
+
+use std::collections::HashMap;
+
+/// How the message bytes are laid out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Wire {
+    /// ROS 2: CDR with a 4-byte encapsulation header, aligned primitives, NUL-terminated
+    /// strings.
+    Cdr,
+    /// ROS 1: packed little endian, strings without terminator, `time` as two u32.
+    Ros1,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Prim {
+    Bool,
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    I64,
+    U64,
+    F32,
+    F64,
+    Str,
+    /// ROS 1 `time`: u32 sec, u32 nsec.
+    Time,
+    /// ROS 1 `duration`: i32 sec, i32 nsec.
+    Duration,
+}
+
+impl Prim {
+    fn parse(s: &str) -> Option<Prim> {
+        Some(match s {
+            "bool" => Prim::Bool,
+            "int8" => Prim::I8,
+            "uint8" | "byte" | "char" => Prim::U8,
+            "int16" => Prim::I16,
+            "uint16" => Prim::U16,
+            "int32" => Prim::I32,
+            "uint32" => Prim::U32,
+            "int64" => Prim::I64,
+            "uint64" => Prim::U64,
+            "float32" => Prim::F32,
+            "float64" => Prim::F64,
+            "string" => Prim::Str,
+            "time" => Prim::Time,
+            "duration" => Prim::Duration,
+            _ => return None,
+        })
+    }
+
+    /// Size on the wire (strings: of the length prefix) and CDR alignment.
+    fn size(self) -> usize {
+        match self {
+            Prim::Bool | Prim::I8 | Prim::U8 => 1,
+            Prim::I16 | Prim::U16 => 2,
+            Prim::I32 | Prim::U32 | Prim::F32 | Prim::Str => 4,
+            Prim::I64 | Prim::U64 | Prim::F64 | Prim::Time | Prim::Duration => 8,
+        }
+    }
+
+    fn align(self) -> usize {
+        match self {
+            Prim::Time | Prim::Duration => 4,
+            p => p.size(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Count {
+    One,
+    Fixed(usize),
+    Seq,
+}
+
+#[derive(Debug, Clone)]
+enum Ty {
+    Prim(Prim),
+    Msg(usize),
+}
+
+#[derive(Debug, Clone)]
+struct Field {
+    name: String,
+    ty: Ty,
+    count: Count,
+}
+
+#[derive(Debug, Clone)]
+struct MsgType {
+    name: String,
+    fields: Vec<Field>,
+}
+
+/// A parsed message definition with all its dependencies.
+#[derive(Debug, Clone)]
+pub struct Layout {
+    types: Vec<MsgType>,
+    wire: Wire,
+}
+
+/// Normalizes `pkg/msg/Type` to `pkg/Type`.
+fn normalize(name: &str) -> String {
+    let parts: Vec<&str> = name.split('/').collect();
+    match parts.as_slice() {
+        [pkg, "msg", ty] => format!("{pkg}/{ty}"),
+        _ => name.to_string(),
+    }
+}
+
+fn package(name: &str) -> &str {
+    name.split('/').next().unwrap_or("")
+}
+
+fn short(name: &str) -> &str {
+    name.rsplit('/').next().unwrap_or(name)
+}
+
+/// One field line's type token, parsed.
+fn parse_type_token(tok: &str) -> Result<(String, Count), String> {
+    let (base, count) = match tok.find('[') {
+        Some(i) => {
+            let inner = tok[i + 1..]
+                .strip_suffix(']')
+                .ok_or_else(|| format!("unclosed array bracket in `{tok}`"))?;
+            let count = if inner.is_empty() || inner.starts_with("<=") {
+                Count::Seq
+            } else {
+                Count::Fixed(
+                    inner
+                        .parse()
+                        .map_err(|_| format!("bad array length in `{tok}`"))?,
+                )
+            };
+            (&tok[..i], count)
+        }
+        None => (tok, Count::One),
+    };
+    // Bounded strings `string<=10`.
+    let base = match base.find("<=") {
+        Some(i) => &base[..i],
+        None => base,
+    };
+    Ok((base.to_string(), count))
+}
+
+impl Layout {
+    /// Parses a concatenated definition; `root` is the schema name (e.g.
+    /// `geometry_msgs/msg/PoseStamped`).
+    pub fn parse(root: &str, text: &str, wire: Wire) -> Result<Layout, String> {
+        // Split into sections: (type name, lines).
+        let mut sections: Vec<(String, Vec<&str>)> = vec![(normalize(root), Vec::new())];
+        for line in text.lines() {
+            let t = line.trim();
+            if t.len() >= 3 && t.bytes().all(|b| b == b'=') {
+                sections.push((String::new(), Vec::new()));
+                continue;
+            }
+            let last = sections.last_mut().expect("non-empty");
+            if last.0.is_empty() {
+                if let Some(name) = t.strip_prefix("MSG:") {
+                    last.0 = normalize(name.trim());
+                    continue;
+                }
+                if t.is_empty() || t.starts_with('#') {
+                    continue;
+                }
+                return Err(format!(
+                    "expected `MSG: pkg/Type` after a separator line, found `{t}`"
+                ));
+            }
+            last.1.push(line);
+        }
+        let index: HashMap<String, usize> = sections
+            .iter()
+            .enumerate()
+            .map(|(i, (n, _))| (n.clone(), i))
+            .collect();
+        let mut types = Vec::with_capacity(sections.len());
+        for (name, lines) in &sections {
+            let mut fields = Vec::new();
+            for line in lines {
+                let line = match line.find('#') {
+                    Some(i) => &line[..i],
+                    None => line,
+                };
+                let line = line.trim();
+                if line.is_empty() {
+                    continue;
+                }
+                let mut it = line.splitn(2, char::is_whitespace);
+                let tok = it.next().unwrap_or("");
+                let rest = it.next().unwrap_or("").trim();
+                let fname_end = rest
+                    .find(|c: char| c.is_whitespace() || c == '=')
+                    .unwrap_or(rest.len());
+                let fname = &rest[..fname_end];
+                if fname.is_empty() {
+                    return Err(format!("{name}: field without a name: `{line}`"));
+                }
+                if rest[fname_end..].trim_start().starts_with('=') {
+                    continue; // a constant
+                }
+                let (base, count) = parse_type_token(tok).map_err(|e| format!("{name}: {e}"))?;
+                let ty = if let Some(p) = Prim::parse(&base) {
+                    Ty::Prim(p)
+                } else {
+                    if base == "wstring" {
+                        return Err(format!("{name}.{fname}: wstring fields are not supported"));
+                    }
+                    let full = if base.contains('/') {
+                        normalize(&base)
+                    } else if base == "Header" {
+                        "std_msgs/Header".to_string()
+                    } else {
+                        format!("{}/{}", package(name), base)
+                    };
+                    let i = index
+                        .get(&full)
+                        .copied()
+                        .or_else(|| {
+                            // Lenient: a dependency listed under another package spelling.
+                            sections.iter().position(|(n, _)| short(n) == short(&full))
+                        })
+                        .ok_or_else(|| {
+                            format!("{name}.{fname}: type `{base}` has no definition in the schema")
+                        })?;
+                    Ty::Msg(i)
+                };
+                fields.push(Field {
+                    name: fname.to_string(),
+                    ty,
+                    count,
+                });
+            }
+            types.push(MsgType {
+                name: name.clone(),
+                fields,
+            });
+        }
+        let layout = Layout { types, wire };
+        layout.check_acyclic(0, &mut Vec::new())?;
+        Ok(layout)
+    }
+
+    fn check_acyclic(&self, t: usize, stack: &mut Vec<usize>) -> Result<(), String> {
+        if stack.contains(&t) {
+            return Err(format!("type {} contains itself", self.types[t].name));
+        }
+        stack.push(t);
+        for f in &self.types[t].fields {
+            if let Ty::Msg(i) = f.ty {
+                self.check_acyclic(i, stack)?;
+            }
+        }
+        stack.pop();
+        Ok(())
+    }
+
+    /// Whether `path` (dot-separated) names a field.
+    pub fn has_path(&self, path: &str) -> bool {
+        self.resolve(path).is_ok()
+    }
+
+    /// Resolves a path to the field chain; returns the final type.
+    fn resolve(&self, path: &str) -> Result<Ty, String> {
+        let mut t = 0usize;
+        let mut ty = Ty::Msg(0);
+        for (k, part) in path.split('.').enumerate() {
+            let Ty::Msg(cur) = ty else {
+                return Err(format!("`{path}`: `{part}` is inside a number"));
+            };
+            t = cur;
+            let f = self.types[t]
+                .fields
+                .iter()
+                .find(|f| f.name == part)
+                .ok_or_else(|| {
+                    let names: Vec<&str> = self.types[t]
+                        .fields
+                        .iter()
+                        .map(|f| f.name.as_str())
+                        .collect();
+                    format!(
+                        "no field `{part}` in {} (at `{}`); its fields are: {}",
+                        self.types[t].name,
+                        path.split('.').take(k + 1).collect::<Vec<_>>().join("."),
+                        names.join(", ")
+                    )
+                })?;
+            if f.count != Count::One {
+                return Err(format!("`{path}`: `{part}` is an array"));
+            }
+            ty = f.ty.clone();
+        }
+        let _ = t;
+        Ok(ty)
+    }
+
+    /// Compiles the requested paths into a [`Plan`]. Each request is one number: a numeric
+    /// field, or a time (ROS 1 `time`, or a message with `sec` and `nanosec`/`nsec`), in
+    /// seconds. Slot `i` of the output is request `i`.
+    pub fn plan(&self, requests: &[String]) -> Result<Plan, String> {
+        // Map each leaf (type index, field index path) to a slot; build the op program.
+        let mut leaves: Vec<(Vec<String>, usize, Scale)> = Vec::new();
+        for (slot, req) in requests.iter().enumerate() {
+            let ty = self.resolve(req)?;
+            match ty {
+                Ty::Prim(Prim::Str) => return Err(format!("`{req}` is a string, not a number")),
+                Ty::Prim(_) => leaves.push((split(req), slot, Scale::One)),
+                Ty::Msg(i) => {
+                    let names: Vec<&str> = self.types[i]
+                        .fields
+                        .iter()
+                        .map(|f| f.name.as_str())
+                        .collect();
+                    let nsec = if names.contains(&"nanosec") {
+                        "nanosec"
+                    } else {
+                        "nsec"
+                    };
+                    if names.contains(&"sec") && names.contains(&nsec) {
+                        leaves.push((split(&format!("{req}.sec")), slot, Scale::One));
+                        leaves.push((split(&format!("{req}.{nsec}")), slot, Scale::Nano));
+                    } else {
+                        return Err(format!(
+                            "`{req}` is a {} message, not a number (name one of its fields: {})",
+                            self.types[i].name,
+                            names.join(", ")
+                        ));
+                    }
+                }
+            }
+        }
+        let mut ops = Vec::new();
+        self.compile(0, &mut Vec::new(), &leaves, &mut ops);
+        Ok(Plan {
+            ops,
+            wire: self.wire,
+            slots: requests.len(),
+        })
+    }
+
+    fn compile(
+        &self,
+        t: usize,
+        prefix: &mut Vec<String>,
+        leaves: &[(Vec<String>, usize, Scale)],
+        ops: &mut Vec<Op>,
+    ) {
+        for f in &self.types[t].fields {
+            prefix.push(f.name.clone());
+            let wanted: Vec<(usize, Scale)> = leaves
+                .iter()
+                .filter(|(p, _, _)| p == prefix)
+                .map(|(_, s, sc)| (*s, *sc))
+                .collect();
+            let inside = leaves
+                .iter()
+                .any(|(p, _, _)| p.len() > prefix.len() && p[..prefix.len()] == prefix[..]);
+            match (&f.ty, f.count) {
+                (Ty::Prim(p), Count::One) => {
+                    let store = wanted.first().copied();
+                    push_prim(ops, *p, store);
+                }
+                (Ty::Prim(p), Count::Fixed(n)) => ops.push(Op::SkipPrims(*p, Some(n))),
+                (Ty::Prim(p), Count::Seq) => ops.push(Op::SkipPrims(*p, None)),
+                (Ty::Msg(i), Count::One) => {
+                    if inside {
+                        self.compile(*i, prefix, leaves, ops);
+                    } else {
+                        let mut sub = Vec::new();
+                        self.compile(*i, prefix, &[], &mut sub);
+                        ops.extend(sub);
+                    }
+                }
+                (Ty::Msg(i), count) => {
+                    let mut sub = Vec::new();
+                    self.compile(*i, prefix, &[], &mut sub);
+                    let n = match count {
+                        Count::Fixed(n) => Some(n),
+                        _ => None,
+                    };
+                    ops.push(Op::Repeat(n, sub));
+                }
+            }
+            prefix.pop();
+        }
+    }
+}
+
+fn split(p: &str) -> Vec<String> {
+    p.split('.').map(str::to_string).collect()
+}
+
+fn push_prim(ops: &mut Vec<Op>, p: Prim, store: Option<(usize, Scale)>) {
+    // Merge runs of skipped fixed-size primitives of one kind.
+    if store.is_none() && p != Prim::Str {
+        if let Some(Op::SkipPrims(q, Some(n))) = ops.last_mut() {
+            if *q == p {
+                *n += 1;
+                return;
+            }
+        }
+        ops.push(Op::SkipPrims(p, Some(1)));
+        return;
+    }
+    ops.push(Op::Prim(p, store));
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Scale {
+    One,
+    Nano,
+}
+
+#[derive(Debug, Clone)]
+enum Op {
+    /// Read one primitive; store it (times `scale`, added) into the slot.
+    Prim(Prim, Option<(usize, Scale)>),
+    /// Skip `n` primitives (`None`: a u32 count on the wire first).
+    SkipPrims(Prim, Option<usize>),
+    /// Repeat a sub-program `n` times (`None`: a u32 count first).
+    Repeat(Option<usize>, Vec<Op>),
+}
+
+/// A compiled extraction: run it on each message's bytes.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    ops: Vec<Op>,
+    wire: Wire,
+    slots: usize,
+}
+
+struct Cursor<'a> {
+    buf: &'a [u8],
+    pos: usize,
+    origin: usize,
+    big_endian: bool,
+    align: bool,
+}
+
+impl Cursor<'_> {
+    fn need(&self, n: usize) -> Result<(), String> {
+        if self.pos.checked_add(n).is_some_and(|e| e <= self.buf.len()) {
+            Ok(())
+        } else {
+            Err(format!(
+                "message ends at byte {} but {} more bytes were expected at byte {}",
+                self.buf.len(),
+                n,
+                self.pos
+            ))
+        }
+    }
+
+    #[inline]
+    fn align_to(&mut self, a: usize) {
+        if self.align && a > 1 {
+            let rel = self.pos - self.origin;
+            self.pos += (a - rel % a) % a;
+        }
+    }
+
+    #[inline]
+    fn bytes<const N: usize>(&mut self) -> Result<[u8; N], String> {
+        self.need(N)?;
+        let mut b = [0u8; N];
+        b.copy_from_slice(&self.buf[self.pos..self.pos + N]);
+        if self.big_endian {
+            b.reverse();
+        }
+        self.pos += N;
+        Ok(b)
+    }
+
+    fn u32(&mut self) -> Result<u32, String> {
+        self.align_to(4);
+        Ok(u32::from_le_bytes(self.bytes::<4>()?))
+    }
+}
+
+impl Plan {
+    pub fn slots(&self) -> usize {
+        self.slots
+    }
+
+    /// Decodes one message, writing the requested values into `out` (length `slots()`).
+    pub fn run(&self, data: &[u8], out: &mut [f64]) -> Result<(), String> {
+        out.iter_mut().for_each(|v| *v = 0.0);
+        let mut c = match self.wire {
+            Wire::Cdr => {
+                if data.len() < 4 {
+                    return Err(format!(
+                        "CDR message of {} bytes has no 4-byte encapsulation header",
+                        data.len()
+                    ));
+                }
+                let big_endian = match data[1] {
+                    0x00 => true,
+                    0x01 => false,
+                    k => {
+                        return Err(format!(
+                            "unsupported CDR encapsulation kind 0x{k:02X} (expected plain CDR, 0x00 or 0x01)"
+                        ))
+                    }
+                };
+                Cursor {
+                    buf: data,
+                    pos: 4,
+                    origin: 4,
+                    big_endian,
+                    align: true,
+                }
+            }
+            Wire::Ros1 => Cursor {
+                buf: data,
+                pos: 0,
+                origin: 0,
+                big_endian: false,
+                align: false,
+            },
+        };
+        run_ops(&self.ops, &mut c, out, self.wire)
+    }
+}
+
+fn run_ops(ops: &[Op], c: &mut Cursor, out: &mut [f64], wire: Wire) -> Result<(), String> {
+    for op in ops {
+        match op {
+            Op::Prim(p, store) => {
+                let v = read_prim(*p, c, wire)?;
+                if let Some((slot, scale)) = store {
+                    out[*slot] += match scale {
+                        Scale::One => v,
+                        Scale::Nano => v * 1e-9,
+                    };
+                }
+            }
+            Op::SkipPrims(p, n) => {
+                let n = match n {
+                    Some(n) => *n,
+                    None => c.u32()? as usize,
+                };
+                if *p == Prim::Str {
+                    for _ in 0..n {
+                        read_prim(Prim::Str, c, wire)?;
+                    }
+                } else if n > 0 {
+                    c.align_to(p.align());
+                    let len = n
+                        .checked_mul(p.size())
+                        .ok_or_else(|| format!("array of {n} elements is too long"))?;
+                    c.need(len)?;
+                    c.pos += len;
+                }
+            }
+            Op::Repeat(n, sub) => {
+                let n = match n {
+                    Some(n) => *n,
+                    None => c.u32()? as usize,
+                };
+                if n > c.buf.len() {
+                    return Err(format!(
+                        "array of {n} messages cannot fit in a {}-byte message",
+                        c.buf.len()
+                    ));
+                }
+                for _ in 0..n {
+                    run_ops(sub, c, out, wire)?;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+#[inline]
+fn read_prim(p: Prim, c: &mut Cursor, wire: Wire) -> Result<f64, String> {
+    c.align_to(p.align());
+    Ok(match p {
+        Prim::Bool | Prim::U8 => c.bytes::<1>()?[0] as f64,
+        Prim::I8 => c.bytes::<1>()?[0] as i8 as f64,
+        Prim::I16 => i16::from_le_bytes(c.bytes()?) as f64,
+        Prim::U16 => u16::from_le_bytes(c.bytes()?) as f64,
+        Prim::I32 => i32::from_le_bytes(c.bytes()?) as f64,
+        Prim::U32 => u32::from_le_bytes(c.bytes()?) as f64,
+        Prim::I64 => i64::from_le_bytes(c.bytes()?) as f64,
+        Prim::U64 => u64::from_le_bytes(c.bytes()?) as f64,
+        Prim::F32 => f32::from_le_bytes(c.bytes()?) as f64,
+        Prim::F64 => f64::from_le_bytes(c.bytes()?),
+        Prim::Time => {
+            let s = u32::from_le_bytes(c.bytes()?) as f64;
+            let ns = u32::from_le_bytes(c.bytes()?) as f64;
+            s + ns * 1e-9
+        }
+        Prim::Duration => {
+            let s = i32::from_le_bytes(c.bytes()?) as f64;
+            let ns = i32::from_le_bytes(c.bytes()?) as f64;
+            s + ns * 1e-9
+        }
+        Prim::Str => {
+            let n = u32::from_le_bytes(c.bytes()?) as usize;
+            if wire == Wire::Cdr && n == 0 {
+                return Err(format!(
+                    "CDR string at byte {} has length 0 (expected at least its NUL)",
+                    c.pos - 4
+                ));
+            }
+            c.need(n)?;
+            c.pos += n;
+            0.0
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cdr::CdrWriter;
+    use crate::msgdefs;
+
+    #[test]
+    fn decodes_pose_stamped() {
+        let layout = Layout::parse(
+            "geometry_msgs/msg/PoseStamped",
+            &msgdefs::pose_stamped(),
+            Wire::Cdr,
+        )
+        .unwrap();
+        let mut w = CdrWriter::new();
+        w.time_ns(1_500_000_000);
+        w.string("base_link");
+        w.f64s(&[1.0, 2.0, 3.0, 0.0, 0.0, 0.0, 1.0]);
+        let bytes = w.into_bytes();
+        assert_eq!(bytes.len(), 84);
+        let plan = layout
+            .plan(&[
+                "header.stamp".into(),
+                "pose.position.x".into(),
+                "pose.position.z".into(),
+                "pose.orientation.w".into(),
+            ])
+            .unwrap();
+        let mut out = [0.0; 4];
+        plan.run(&bytes, &mut out).unwrap();
+        assert_eq!(out, [1.5, 1.0, 3.0, 1.0]);
+        // Truncated: an error, no panic.
+        for n in 0..bytes.len() {
+            let _ = plan.run(&bytes[..n], &mut out);
+        }
+        assert!(plan.run(&bytes[..80], &mut out).is_err());
+    }
+
+    #[test]
+    fn reports_unknown_field() {
+        let layout =
+            Layout::parse("geometry_msgs/msg/Twist", &msgdefs::twist(), Wire::Cdr).unwrap();
+        let e = layout.plan(&["linear.q".into()]).unwrap_err();
+        assert!(e.contains("no field `q`"), "{e}");
+        assert!(layout.plan(&["linear".into()]).is_err());
+    }
+}

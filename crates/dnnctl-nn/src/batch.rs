@@ -1,0 +1,442 @@
+//! The batch loss and gradient: the hot loop of pretraining.
+//!
+//! Why tight loops and not matrix products: for a 6-6-6-1 net every matrix is tiny, so a
+//! matmul-per-layer formulation (faer, or numpy in the peer) streams 100,000 x 6
+//! intermediates through memory five or six times per gradient, while the arithmetic is
+//! only about 230 multiply-adds and 12 `tanh` per sample. Here the samples are stored
+//! structure-of-arrays in blocks of [`LANES`] (the scaled inputs and target of 8 samples
+//! side by side), and one block at a time goes forward and backward entirely in L1 cache:
+//! every inner loop runs over the 8 lanes of a block, which the compiler turns into SIMD
+//! (one AVX-512 or two AVX2 registers). The gradient is accumulated per lane and reduced
+//! once at the end, so there are no horizontal sums in the loop. Memory traffic is the data
+//! itself, 56 bytes per sample (6 inputs and a target, plus an 8-byte lane mask).
+//!
+//! The kernel is compiled three times: portable (SSE2, no FMA), AVX2+FMA and AVX-512, and
+//! the best one the CPU supports is picked at run time. The FMA variants round differently
+//! from the portable one (by an ulp here and there), so a model trained on a machine without
+//! FMA differs in the last bits from one trained with it; on one machine the result is
+//! deterministic. [`Kernel::Portable`] forces the portable code.
+
+use crate::net::{Layout, INPUTS};
+use crate::tanh::{madd, tanh_generic};
+
+/// Samples per block: the kernel's loops run over this many samples at a time.
+pub const BLOCK: usize = 64;
+/// Width of the per-parameter partial sums of the gradient.
+const LANES: usize = 8;
+type V = [f64; BLOCK];
+type P = [f64; LANES];
+
+/// Which compiled variant of the kernel runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    /// Baseline x86-64 / any architecture, no fused multiply-add.
+    Portable,
+    /// AVX2 with FMA.
+    Avx2Fma,
+    /// AVX-512F (with AVX2 and FMA).
+    Avx512,
+}
+
+impl Kernel {
+    /// The best variant this CPU runs.
+    pub fn detect() -> Kernel {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                return Kernel::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                return Kernel::Avx2Fma;
+            }
+        }
+        Kernel::Portable
+    }
+
+    /// `true` when this CPU can run the variant.
+    pub fn available(self) -> bool {
+        match self {
+            Kernel::Portable => true,
+            Kernel::Avx2Fma => matches!(Kernel::detect(), Kernel::Avx2Fma | Kernel::Avx512),
+            Kernel::Avx512 => Kernel::detect() == Kernel::Avx512,
+        }
+    }
+}
+
+/// Scaled training rows in the kernel's blocked layout.
+#[derive(Debug, Clone)]
+pub struct Batch {
+    rows: usize,
+    /// `blocks * INPUTS` vectors: block `b`, input `i` at `b * INPUTS + i`.
+    x: Vec<V>,
+    t: Vec<V>,
+    mask: Vec<V>,
+    /// `sum (t - mean t)^2` over the rows: the NSE denominator.
+    denom: f64,
+}
+
+impl Batch {
+    /// Builds a batch from scaled rows `(x_s, t_s)`.
+    pub fn new(rows: impl Iterator<Item = ([f64; INPUTS], f64)>) -> Batch {
+        let mut x = Vec::new();
+        let mut t = Vec::new();
+        let mut mask = Vec::new();
+        let mut n = 0usize;
+        let mut targets = Vec::new();
+        for (xs, ts) in rows {
+            let lane = n % BLOCK;
+            if lane == 0 {
+                x.extend(std::iter::repeat_n([0.0; BLOCK], INPUTS));
+                t.push([0.0; BLOCK]);
+                mask.push([0.0; BLOCK]);
+            }
+            let b = n / BLOCK;
+            for (i, v) in xs.iter().enumerate() {
+                x[b * INPUTS + i][lane] = *v;
+            }
+            t[b][lane] = ts;
+            mask[b][lane] = 1.0;
+            targets.push(ts);
+            n += 1;
+        }
+        let mean = if n > 0 {
+            targets.iter().sum::<f64>() / n as f64
+        } else {
+            0.0
+        };
+        let denom = targets.iter().map(|v| (v - mean) * (v - mean)).sum();
+        Batch {
+            rows: n,
+            x,
+            t,
+            mask,
+            denom,
+        }
+    }
+
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+    /// The NSE denominator `sum (t - mean t)^2`.
+    pub fn denominator(&self) -> f64 {
+        self.denom
+    }
+    fn blocks(&self) -> usize {
+        self.t.len()
+    }
+}
+
+/// Per-thread scratch for the kernel (activations, deltas and per-lane gradient sums).
+#[derive(Debug, Clone)]
+pub struct Scratch {
+    kernel: Kernel,
+    acts: Vec<V>,
+    deltas: Vec<V>,
+    gacc: Vec<P>,
+}
+
+impl Scratch {
+    /// Scratch for `layout`, running the best kernel of this CPU.
+    pub fn new(layout: &Layout) -> Scratch {
+        Scratch::with_kernel(layout, Kernel::detect())
+    }
+    /// Scratch with a given kernel; falls back to [`Kernel::Portable`] when the CPU lacks it.
+    pub fn with_kernel(layout: &Layout, kernel: Kernel) -> Scratch {
+        let kernel = if kernel.available() {
+            kernel
+        } else {
+            Kernel::Portable
+        };
+        Scratch {
+            kernel,
+            acts: vec![[0.0; BLOCK]; layout.n_hidden() + 1],
+            deltas: vec![[0.0; BLOCK]; layout.n_hidden() + 1],
+            gacc: vec![[0.0; LANES]; layout.n_params()],
+        }
+    }
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+}
+
+/// Sum of squared residuals over the batch (forward pass only). Divide by
+/// [`Batch::denominator`] for NSE. `params.len()` must equal `layout.n_params()`.
+pub fn sse(layout: &Layout, params: &[f64], batch: &Batch, s: &mut Scratch) -> f64 {
+    assert_eq!(params.len(), layout.n_params());
+    run(layout, params, batch, s, None)
+}
+
+/// Sum of squared residuals and its gradient with respect to `params` (written to `grad`).
+pub fn sse_grad(
+    layout: &Layout,
+    params: &[f64],
+    batch: &Batch,
+    s: &mut Scratch,
+    grad: &mut [f64],
+) -> f64 {
+    assert_eq!(params.len(), layout.n_params());
+    assert_eq!(grad.len(), layout.n_params());
+    run(layout, params, batch, s, Some(grad))
+}
+
+fn run(
+    layout: &Layout,
+    params: &[f64],
+    batch: &Batch,
+    s: &mut Scratch,
+    grad: Option<&mut [f64]>,
+) -> f64 {
+    match s.kernel {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Scratch::with_kernel` only keeps a kernel whose features the CPU has.
+        Kernel::Avx512 => unsafe { run_avx512(layout, params, batch, s, grad) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above.
+        Kernel::Avx2Fma => unsafe { run_avx2(layout, params, batch, s, grad) },
+        _ => run_generic::<false>(layout, params, batch, s, grad),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn run_avx512(
+    layout: &Layout,
+    params: &[f64],
+    batch: &Batch,
+    s: &mut Scratch,
+    grad: Option<&mut [f64]>,
+) -> f64 {
+    run_generic::<true>(layout, params, batch, s, grad)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn run_avx2(
+    layout: &Layout,
+    params: &[f64],
+    batch: &Batch,
+    s: &mut Scratch,
+    grad: Option<&mut [f64]>,
+) -> f64 {
+    run_generic::<true>(layout, params, batch, s, grad)
+}
+
+#[inline(always)]
+fn run_generic<const FMA: bool>(
+    layout: &Layout,
+    params: &[f64],
+    batch: &Batch,
+    s: &mut Scratch,
+    grad: Option<&mut [f64]>,
+) -> f64 {
+    let want_grad = grad.is_some();
+    if want_grad {
+        s.gacc.iter_mut().for_each(|g| *g = [0.0; LANES]);
+    }
+    let layers = layout.layers();
+    let last = layers.len() - 1;
+    let mut loss: P = [0.0; LANES];
+    for b in 0..batch.blocks() {
+        let x = &batch.x[b * INPUTS..(b + 1) * INPUTS];
+        // Forward: one neuron at a time over the whole block.
+        for (l, ll) in layers.iter().enumerate() {
+            let w = &params[ll.w_off..ll.b_off];
+            let bias = &params[ll.b_off..ll.b_off + ll.n_out];
+            let (before, here) = s.acts.split_at_mut(ll.act_off);
+            let input: &[V] = if l == 0 {
+                x
+            } else {
+                &before[layers[l - 1].act_off..layers[l - 1].act_off + ll.n_in]
+            };
+            for j in 0..ll.n_out {
+                let row = &w[j * ll.n_in..(j + 1) * ll.n_in];
+                let acc = &mut here[j];
+                acc.fill(bias[j]);
+                for (wi, a) in row.iter().zip(input) {
+                    axpy::<FMA>(*wi, a, acc);
+                }
+                if l < last {
+                    for v in acc.iter_mut() {
+                        *v = tanh_generic::<FMA>(*v);
+                    }
+                }
+            }
+        }
+        // Residuals (masked: padding rows of the last block count zero).
+        let out = layers[last].act_off;
+        let r = &mut s.deltas[out];
+        let (y, t, m) = (&s.acts[out], &batch.t[b], &batch.mask[b]);
+        for k in 0..BLOCK {
+            r[k] = (y[k] - t[k]) * m[k];
+        }
+        accumulate::<FMA>(r, r, &mut loss);
+        if !want_grad {
+            continue;
+        }
+        // Backward: deltas hold d(sum r^2 / 2)/d(pre-activation) per sample.
+        for l in (0..=last).rev() {
+            let ll = layers[l];
+            let input: &[V] = if l == 0 {
+                x
+            } else {
+                &s.acts[layers[l - 1].act_off..layers[l - 1].act_off + ll.n_in]
+            };
+            for j in 0..ll.n_out {
+                let d = &s.deltas[ll.act_off + j];
+                sum_into(d, &mut s.gacc[ll.b_off + j]);
+                let gw = &mut s.gacc[ll.w_off + j * ll.n_in..ll.w_off + (j + 1) * ll.n_in];
+                for (g, a) in gw.iter_mut().zip(input) {
+                    accumulate::<FMA>(d, a, g);
+                }
+            }
+            if l > 0 {
+                let prev = layers[l - 1];
+                let w = &params[ll.w_off..ll.b_off];
+                let (lo, hi) = s.deltas.split_at_mut(ll.act_off);
+                let dnext = &hi[..ll.n_out];
+                for i in 0..ll.n_in {
+                    let out = &mut lo[prev.act_off + i];
+                    out.fill(0.0);
+                    for (j, d) in dnext.iter().enumerate() {
+                        axpy::<FMA>(w[j * ll.n_in + i], d, out);
+                    }
+                    let h = &s.acts[prev.act_off + i];
+                    for k in 0..BLOCK {
+                        out[k] *= madd::<FMA>(-h[k], h[k], 1.0);
+                    }
+                }
+            }
+        }
+    }
+    if let Some(grad) = grad {
+        for (g, acc) in grad.iter_mut().zip(&s.gacc) {
+            *g = 2.0 * sum_lanes(acc);
+        }
+    }
+    sum_lanes(&loss)
+}
+
+/// `y += a x` over a block.
+#[inline(always)]
+fn axpy<const FMA: bool>(a: f64, x: &V, y: &mut V) {
+    for k in 0..BLOCK {
+        y[k] = madd::<FMA>(a, x[k], y[k]);
+    }
+}
+
+/// `acc[k] += sum over c of a[c*LANES + k] * b[c*LANES + k]`: a dot product kept in
+/// `LANES` partial sums (fixed order, so deterministic, and no horizontal sum per block).
+#[inline(always)]
+fn accumulate<const FMA: bool>(a: &V, b: &V, acc: &mut P) {
+    for (ca, cb) in a.chunks_exact(LANES).zip(b.chunks_exact(LANES)) {
+        for k in 0..LANES {
+            acc[k] = madd::<FMA>(ca[k], cb[k], acc[k]);
+        }
+    }
+}
+
+/// `acc[k] += sum over c of a[c*LANES + k]`.
+#[inline(always)]
+fn sum_into(a: &V, acc: &mut P) {
+    for ca in a.chunks_exact(LANES) {
+        for k in 0..LANES {
+            acc[k] += ca[k];
+        }
+    }
+}
+
+/// Pairwise lane sum (fixed order: deterministic).
+#[inline(always)]
+fn sum_lanes(v: &P) -> f64 {
+    ((v[0] + v[4]) + (v[1] + v[5])) + ((v[2] + v[6]) + (v[3] + v[7]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rows(n: usize) -> Vec<([f64; INPUTS], f64)> {
+        (0..n)
+            .map(|r| {
+                let mut x = [0.0; INPUTS];
+                for (i, v) in x.iter_mut().enumerate() {
+                    *v = (((r * 31 + i * 17) % 101) as f64 / 50.0) - 1.0;
+                }
+                (x, (0.7 * x[0] - 0.4 * x[3]).tanh() + 0.1 * x[1])
+            })
+            .collect()
+    }
+
+    fn params(layout: &Layout) -> Vec<f64> {
+        (0..layout.n_params())
+            .map(|i| ((i * 7919 % 113) as f64 / 113.0 - 0.5) * 1.2)
+            .collect()
+    }
+
+    /// The batch kernel equals the single-sample path summed over rows, for every variant
+    /// and a row count that leaves a partial block.
+    #[test]
+    fn batch_matches_single_sample_sum() {
+        let layout = Layout::new(&[6, 5]).unwrap();
+        let p = params(&layout);
+        let data = rows(37);
+        let batch = Batch::new(data.iter().copied());
+        let mut ws = layout.workspace();
+        let mut want_g = vec![0.0; layout.n_params()];
+        let mut g1 = vec![0.0; layout.n_params()];
+        let mut want = 0.0;
+        for (x, t) in &data {
+            let r = layout.forward(&p, x, &mut ws) - t;
+            want += r * r;
+            layout.backward(&p, &mut ws, 2.0 * r, &mut g1);
+            want_g.iter_mut().zip(&g1).for_each(|(a, b)| *a += b);
+        }
+        for kernel in [Kernel::Portable, Kernel::Avx2Fma, Kernel::Avx512] {
+            let mut s = Scratch::with_kernel(&layout, kernel);
+            let mut g = vec![0.0; layout.n_params()];
+            let got = sse_grad(&layout, &p, &batch, &mut s, &mut g);
+            assert!((got - want).abs() < 1e-12 * want, "{kernel:?}");
+            assert!((sse(&layout, &p, &batch, &mut s) - got).abs() < 1e-12 * want);
+            for (a, b) in g.iter().zip(&want_g) {
+                assert!((a - b).abs() < 1e-11 * (1.0 + b.abs()), "{kernel:?}: {a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn batch_gradient_matches_finite_differences() {
+        let layout = Layout::new(&[6, 6]).unwrap();
+        let p = params(&layout);
+        let batch = Batch::new(rows(1000).into_iter());
+        let mut s = Scratch::new(&layout);
+        let mut g = vec![0.0; layout.n_params()];
+        sse_grad(&layout, &p, &batch, &mut s, &mut g);
+        let mut pp = p.clone();
+        for k in 0..layout.n_params() {
+            let h = 1e-5 * (1.0 + p[k].abs());
+            pp[k] = p[k] + h;
+            let fp = sse(&layout, &pp, &batch, &mut s);
+            pp[k] = p[k] - h;
+            let fm = sse(&layout, &pp, &batch, &mut s);
+            pp[k] = p[k];
+            let fd = (fp - fm) / (2.0 * h);
+            assert!(
+                (fd - g[k]).abs() < 1e-6 * (1.0 + g[k].abs()),
+                "param {k}: fd {fd} vs analytic {}",
+                g[k]
+            );
+        }
+    }
+
+    #[test]
+    fn denominator_is_total_variation() {
+        let b = Batch::new([([0.0; INPUTS], 1.0), ([0.0; INPUTS], 3.0)].into_iter());
+        assert_eq!(b.denominator(), 2.0);
+        assert_eq!(b.rows(), 2);
+    }
+}

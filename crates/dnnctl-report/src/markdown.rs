@@ -1,0 +1,353 @@
+//! `report.md`: the numbers of a `Report` as Markdown tables, with the figures embedded.
+//!
+//! Laid out like the paper's Table of MAE (rows trajectories, columns controllers) with our
+//! mean ± std over repetitions, the paper's numbers beside it, then improvements, windows,
+//! maximum error, compute time, events, figures, settings and seeds. Only formatting
+//! happens here; every number comes from `Report` (and is in `report.json` unrounded).
+
+use std::fmt::Write as _;
+
+use crate::metrics::Stats;
+use crate::plots::{trajectory_files, BOX_PLOT_FILE};
+use crate::report::{Report, SCORED};
+
+/// Table cell text: `|` escaped, newlines flattened.
+fn cell(s: &str) -> String {
+    s.replace('|', "\\|").replace(['\n', '\r'], " ")
+}
+
+fn pm(s: &Stats) -> String {
+    if s.n > 1 {
+        format!("{:.3} ± {:.3}", s.mean, s.std)
+    } else {
+        format!("{:.3}", s.mean)
+    }
+}
+
+fn pct(p: Option<f64>) -> String {
+    p.map_or_else(|| "–".to_string(), |p| format!("{p:+.1}"))
+}
+
+fn row(out: &mut String, cells: &[String]) {
+    out.push('|');
+    for c in cells {
+        out.push(' ');
+        out.push_str(c);
+        out.push_str(" |");
+    }
+    out.push('\n');
+}
+
+fn header(out: &mut String, cells: &[String]) {
+    row(out, cells);
+    row(out, &vec!["---".to_string(); cells.len()]);
+}
+
+/// Renders `report.md`.
+pub(crate) fn render(report: &Report) -> String {
+    let spec = &report.spec;
+    let mut o = String::new();
+    let max_reps = report.groups.iter().map(|g| g.mae_m.n).max().unwrap_or(0);
+    let _ = writeln!(o, "# {}\n", spec.title.trim());
+    let _ = writeln!(
+        o,
+        "Report `{}`. The error of a control step is the Euclidean distance between the \
+         reference and the true position, `||ref - actual||`, in metres; MAE is its mean \
+         over the scored flight, which starts at t = {} s on the traces' clock. Cells give \
+         mean ± standard deviation (n - 1) over up to {} repetitions per controller.\n",
+        spec.name, spec.scoring_start_s, max_reps
+    );
+
+    // --- the paper's table
+    let paper_ctrls: Vec<&String> = report
+        .controllers
+        .iter()
+        .filter(|c| report.spec.paper.iter().any(|p| &p.controller == *c))
+        .collect();
+    let _ = writeln!(o, "## MAE [m]\n");
+    let mut h = vec!["Trajectory".to_string()];
+    h.extend(report.controllers.iter().map(|c| cell(c)));
+    h.extend(paper_ctrls.iter().map(|c| format!("{} (paper)", cell(c))));
+    header(&mut o, &h);
+    for traj in &report.trajectories {
+        let best = report
+            .controllers
+            .iter()
+            .filter_map(|c| report.group(traj, c).map(|g| g.mae_m.mean))
+            .fold(f64::INFINITY, f64::min);
+        let mut r = vec![cell(traj)];
+        for c in &report.controllers {
+            r.push(report.group(traj, c).map_or("–".to_string(), |g| {
+                if g.mae_m.mean == best {
+                    format!("**{}**", pm(&g.mae_m))
+                } else {
+                    pm(&g.mae_m)
+                }
+            }));
+        }
+        for c in &paper_ctrls {
+            r.push(
+                report
+                    .paper_mae_m(traj, c)
+                    .map_or("–".to_string(), |v| format!("{v:.3}")),
+            );
+        }
+        row(&mut o, &r);
+    }
+    let _ = writeln!(
+        o,
+        "\nLowest mean per trajectory in bold. Paper: Sarabakha & Kayacan, ICRA 2019, \
+         Table \"Comparison of different controllers in terms of MAE\" (real flights).\n"
+    );
+
+    // --- improvements
+    let pairs: Vec<(String, String)> = {
+        let mut v = Vec::new();
+        for i in report.improvements.iter().filter(|i| i.window == SCORED) {
+            let p = (i.controller.clone(), i.baseline.clone());
+            if !v.contains(&p) {
+                v.push(p);
+            }
+        }
+        v
+    };
+    if !pairs.is_empty() {
+        let _ = writeln!(o, "## Improvement [%]\n");
+        let _ = writeln!(
+            o,
+            "`100 (baseline - controller) / baseline` on the mean MAE of the scored flight; \
+             positive: the controller's error is smaller.\n"
+        );
+        let paper_pairs: Vec<&(String, String)> = pairs
+            .iter()
+            .filter(|(c, b)| {
+                report
+                    .paper_improvements
+                    .iter()
+                    .any(|i| &i.controller == c && &i.baseline == b)
+            })
+            .collect();
+        let mut h = vec!["Trajectory".to_string()];
+        h.extend(pairs.iter().map(|(c, b)| format!("{} vs {}", cell(c), cell(b))));
+        h.extend(
+            paper_pairs
+                .iter()
+                .map(|(c, b)| format!("{} vs {} (paper)", cell(c), cell(b))),
+        );
+        header(&mut o, &h);
+        for traj in &report.trajectories {
+            let mut r = vec![cell(traj)];
+            for (c, b) in &pairs {
+                r.push(pct(report.improvement(traj, c, b, SCORED)));
+            }
+            for (c, b) in &paper_pairs {
+                r.push(pct(report
+                    .paper_improvements
+                    .iter()
+                    .find(|i| &i.trajectory == traj && &i.controller == c && &i.baseline == b)
+                    .and_then(|i| i.improvement_pct)));
+            }
+            row(&mut o, &r);
+        }
+        o.push('\n');
+    }
+
+    // --- windows
+    if !spec.windows.is_empty() {
+        let _ = writeln!(o, "## MAE per time window [m]\n");
+        let _ = writeln!(
+            o,
+            "Windows are in seconds after the scoring start, half-open `[start, end)`.\n"
+        );
+        let mut h = vec!["Trajectory".to_string(), "Controller".to_string()];
+        h.extend(spec.windows.iter().map(|w| cell(&w.label)));
+        header(&mut o, &h);
+        let mut any_partial = false;
+        for g in &report.groups {
+            let mut r = vec![cell(&g.trajectory), cell(&g.controller)];
+            for w in &g.windows {
+                let mark = if w.partial { "*" } else { "" };
+                any_partial |= w.partial;
+                r.push(w.mae_m.map_or("–".to_string(), |s| format!("{}{mark}", pm(&s))));
+            }
+            row(&mut o, &r);
+        }
+        if any_partial {
+            let _ = writeln!(
+                o,
+                "\n\\* The flight ends before the window does: the number covers only part of it."
+            );
+        }
+        o.push('\n');
+        let win_pairs: Vec<&(String, String)> = pairs.iter().collect();
+        if !win_pairs.is_empty() {
+            let _ = writeln!(o, "Improvement per window [%]:\n");
+            let mut h = vec!["Trajectory".to_string(), "Comparison".to_string()];
+            h.extend(spec.windows.iter().map(|w| cell(&w.label)));
+            header(&mut o, &h);
+            for traj in &report.trajectories {
+                for (c, b) in &win_pairs {
+                    if report.improvement(traj, c, b, SCORED).is_none()
+                        && report.group(traj, c).is_none()
+                    {
+                        continue;
+                    }
+                    let mut r = vec![cell(traj), format!("{} vs {}", cell(c), cell(b))];
+                    for w in &spec.windows {
+                        r.push(pct(report.improvement(traj, c, b, &w.label)));
+                    }
+                    row(&mut o, &r);
+                }
+            }
+            o.push('\n');
+        }
+    }
+
+    // --- max error etc.
+    let _ = writeln!(o, "## Maximum error, RMSE and per-axis MAE [m]\n");
+    header(
+        &mut o,
+        &[
+            "Trajectory", "Controller", "max error", "worst max error", "RMSE", "MAE x",
+            "MAE y", "MAE z",
+        ]
+        .map(String::from),
+    );
+    for g in &report.groups {
+        row(
+            &mut o,
+            &[
+                cell(&g.trajectory),
+                cell(&g.controller),
+                pm(&g.max_error_m),
+                format!("{:.3}", g.max_error_m.max),
+                pm(&g.rmse_m),
+                pm(&g.axis_mae_m[0]),
+                pm(&g.axis_mae_m[1]),
+                pm(&g.axis_mae_m[2]),
+            ],
+        );
+    }
+    o.push('\n');
+
+    // --- compute
+    let _ = writeln!(o, "## Compute time per control step [µs]\n");
+    if report.controller_summaries.iter().any(|c| c.compute.is_some()) {
+        header(
+            &mut o,
+            &["Controller", "steps", "mean", "p99", "max"].map(String::from),
+        );
+        for c in &report.controller_summaries {
+            let r = match &c.compute {
+                Some(s) => vec![
+                    cell(&c.controller),
+                    s.steps.to_string(),
+                    format!("{:.2}", s.mean_us),
+                    format!("{:.2}", s.p99_us),
+                    format!("{:.2}", s.max_us),
+                ],
+                None => vec![cell(&c.controller), "not measured".to_string()]
+                    .into_iter()
+                    .chain(std::iter::repeat_n("–".to_string(), 3))
+                    .collect(),
+            };
+            row(&mut o, &r);
+        }
+        let _ = writeln!(
+            o,
+            "\nPaper (ground station, 2.6 GHz): PID 8 µs, DNN0 16 µs, online DNN 5.4 ms per step.\n"
+        );
+    } else {
+        let _ = writeln!(o, "No compute times were recorded.\n");
+    }
+
+    // --- events
+    if report.controller_summaries.iter().any(|c| !c.events.is_empty()) {
+        let _ = writeln!(o, "## Events (summed over all flights)\n");
+        header(&mut o, &["Controller", "Event", "Count"].map(String::from));
+        for c in &report.controller_summaries {
+            for (k, v) in &c.events {
+                row(&mut o, &[cell(&c.controller), cell(k), v.to_string()]);
+            }
+        }
+        o.push('\n');
+    }
+
+    // --- figures
+    let _ = writeln!(o, "## Figures\n");
+    if report.plots.trajectories.is_empty() {
+        let _ = writeln!(o, "(This report was read back from JSON; only the box plot is drawn.)\n");
+    }
+    let _ = writeln!(o, "MAE of every repetition: [{BOX_PLOT_FILE}]({BOX_PLOT_FILE})\n");
+    let _ = writeln!(o, "![MAE across repetitions]({BOX_PLOT_FILE})\n");
+    for tp in &report.plots.trajectories {
+        let [f3d, fxyz, ferr] = trajectory_files(&tp.slug);
+        let reps: Vec<String> = tp
+            .flights
+            .iter()
+            .map(|f| format!("{} rep {}", cell(&f.controller), f.repetition))
+            .collect();
+        let _ = writeln!(o, "### {}\n", cell(&tp.trajectory));
+        let _ = writeln!(o, "Flights shown: {}.\n", reps.join(", "));
+        let _ = writeln!(o, "- 3D path: [{f3d}]({f3d})");
+        let _ = writeln!(o, "- x, y, z against time: [{fxyz}]({fxyz})");
+        let _ = writeln!(o, "- Euclidean error against time: [{ferr}]({ferr})\n");
+        let _ = writeln!(o, "![3D path]({f3d})\n");
+        let _ = writeln!(o, "![Position against time]({fxyz})\n");
+        let _ = writeln!(o, "![Error against time]({ferr})\n");
+    }
+
+    // --- settings and seeds
+    let _ = writeln!(o, "## Settings\n");
+    header(&mut o, &["Setting", "Value"].map(String::from));
+    row(
+        &mut o,
+        &["scoring start [s]".to_string(), spec.scoring_start_s.to_string()],
+    );
+    row(
+        &mut o,
+        &["baselines".to_string(), cell(&spec.baselines.join(", "))],
+    );
+    for (k, v) in &spec.settings {
+        let text = match v {
+            serde_json::Value::String(s) => s.clone(),
+            other => other.to_string(),
+        };
+        row(&mut o, &[cell(k), format!("`{}`", cell(&text).replace('`', "'"))]);
+    }
+    o.push('\n');
+    let _ = writeln!(o, "## Flights and seeds\n");
+    header(
+        &mut o,
+        &["Trajectory", "Controller", "repetitions", "seeds", "scored duration [s]"]
+            .map(String::from),
+    );
+    for g in &report.groups {
+        let durations = report
+            .traces
+            .iter()
+            .filter(|t| t.trajectory == g.trajectory && t.controller == g.controller)
+            .map(|t| t.scored_duration_s);
+        let (lo, hi) = durations.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), d| {
+            (a.min(d), b.max(d))
+        });
+        let dur = if (hi - lo).abs() < 1e-9 {
+            format!("{lo:.1}")
+        } else {
+            format!("{lo:.1}-{hi:.1}")
+        };
+        let join = |v: Vec<String>| v.join(", ");
+        row(
+            &mut o,
+            &[
+                cell(&g.trajectory),
+                cell(&g.controller),
+                join(g.repetitions.iter().map(u32::to_string).collect()),
+                join(g.seeds.iter().map(u64::to_string).collect()),
+                dur,
+            ],
+        );
+    }
+    let _ = writeln!(o, "\nEvery number above, unrounded, is in `report.json`.");
+    o
+}

@@ -1,0 +1,144 @@
+//! The inner loop the paper leaves to the vehicle: a geometric attitude controller on SO(3)
+//! (Lee, Leok & McClamroch, "Geometric tracking control of a quadrotor UAV on SE(3)", CDC 2010)
+//! that tracks `[phi*, theta*, psi*]`, and a vertical-velocity loop that tracks `w*` with
+//! thrust; then the rotors' first-order lag.
+//!
+//! The thrust loop knows only the *nominal* mass: a different true mass (a disturbance option)
+//! shows up as a vertical error that the outer controller must remove.
+
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::State;
+use crate::math::{cross, mat_t_mat, mat_t_vec, norm, rotation_from_euler, scale, sub, transpose, vee, Vec3};
+use crate::params::VehicleParams;
+
+/// Gains of the inner loop.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct InnerLoopGains {
+    /// Natural frequency of the attitude response, rad/s; `k_R = J wn^2`,
+    /// `k_Omega = 2 zeta wn J`. Assumption: 10 rad/s (about 1.6 Hz), a consumer vehicle's
+    /// sluggish attitude loop; chosen with the PID gains so that the PID's MAE matches the
+    /// paper's PID row (the README says how). The prototype's 6 rad/s laps the fast circle.
+    pub attitude_natural_frequency_rad_s: f64,
+    /// Damping ratio of the attitude response.
+    pub attitude_damping_ratio: f64,
+    /// Vertical-velocity loop gain, 1/s: commanded vertical acceleration = gain (w* - w).
+    pub vertical_velocity_gain_1_s: f64,
+}
+
+impl Default for InnerLoopGains {
+    fn default() -> Self {
+        InnerLoopGains {
+            attitude_natural_frequency_rad_s: 10.0,
+            attitude_damping_ratio: 0.8,
+            vertical_velocity_gain_1_s: 4.0,
+        }
+    }
+}
+
+/// The high-level command the vehicle accepts (what `/cmd_vel` carries).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct HighLevelCommand {
+    pub pitch_rad: f64,
+    pub roll_rad: f64,
+    pub vertical_velocity_m_s: f64,
+    pub yaw_rate_rad_s: f64,
+}
+
+impl HighLevelCommand {
+    /// The command limited to what the vehicle accepts.
+    pub fn clamped(&self, p: &VehicleParams) -> HighLevelCommand {
+        let c = |v: f64, lim: f64| if v.is_finite() { v.clamp(-lim, lim) } else { 0.0 };
+        HighLevelCommand {
+            pitch_rad: c(self.pitch_rad, p.max_tilt_rad),
+            roll_rad: c(self.roll_rad, p.max_tilt_rad),
+            vertical_velocity_m_s: c(self.vertical_velocity_m_s, p.max_vertical_speed_m_s),
+            yaw_rate_rad_s: c(self.yaw_rate_rad_s, p.max_yaw_rate_rad_s),
+        }
+    }
+}
+
+/// Thrust and torques the rotors produce.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Actuation {
+    pub thrust_n: f64,
+    pub torque_n_m: Vec3,
+}
+
+/// The inner loop's state: desired yaw (integrated from the yaw-rate command) and the rotors'
+/// lagged output.
+#[derive(Debug, Clone)]
+pub struct InnerLoop {
+    params: VehicleParams,
+    gains: InnerLoopGains,
+    nominal_mass_kg: f64,
+    desired_yaw_rad: f64,
+    rotors: Actuation,
+}
+
+impl InnerLoop {
+    pub fn new(params: VehicleParams, gains: InnerLoopGains, initial: &State) -> InnerLoop {
+        let hover = params.mass_kg * params.gravity_m_s2;
+        InnerLoop {
+            params,
+            gains,
+            nominal_mass_kg: params.mass_kg,
+            desired_yaw_rad: initial.euler_rad[2],
+            rotors: Actuation { thrust_n: hover, torque_n_m: [0.0; 3] },
+        }
+    }
+
+    /// What the rotors produce now (after the lag).
+    pub fn actuation(&self) -> Actuation {
+        self.rotors
+    }
+
+    /// Advances the inner loop by `dt_s`: computes the thrust and torques that track `cmd`
+    /// from the vehicle's state (its onboard estimate is taken as exact) and passes them
+    /// through the rotors' first-order lag.
+    pub fn update(&mut self, cmd: &HighLevelCommand, s: &State, dt_s: f64) -> Actuation {
+        let p = &self.params;
+        self.desired_yaw_rad += cmd.yaw_rate_rad_s * dt_s;
+        let r = rotation_from_euler(s.euler_rad[0], s.euler_rad[1], s.euler_rad[2]);
+        let rd = rotation_from_euler(cmd.roll_rad, cmd.pitch_rad, self.desired_yaw_rad);
+        let j = p.inertia_kg_m2;
+        let wn = self.gains.attitude_natural_frequency_rad_s;
+        let zeta = self.gains.attitude_damping_ratio;
+        // e_R = 1/2 vee(Rd^T R - R^T Rd), e_Omega = Omega - R^T Rd Omega_d.
+        let a = mat_t_mat(&rd, &r);
+        let at = transpose(&a);
+        let diff = [
+            [a[0][0] - at[0][0], a[0][1] - at[0][1], a[0][2] - at[0][2]],
+            [a[1][0] - at[1][0], a[1][1] - at[1][1], a[1][2] - at[1][2]],
+            [a[2][0] - at[2][0], a[2][1] - at[2][1], a[2][2] - at[2][2]],
+        ];
+        let mut e_r = scale(vee(&diff), 0.5);
+        // Rate limit: the attitude term asks for a body rate of about (wn / 2 zeta) e_R;
+        // scale e_R down so that it never asks for more than the vehicle's maximum rate.
+        let rate_asked = wn / (2.0 * zeta) * norm(e_r);
+        if rate_asked > p.max_rate_rad_s {
+            e_r = scale(e_r, p.max_rate_rad_s / rate_asked);
+        }
+        let omega_d = [0.0, 0.0, cmd.yaw_rate_rad_s];
+        let rd_omega_d = crate::math::mat_vec(&rd, omega_d);
+        let e_w = sub(s.body_rates_rad_s, mat_t_vec(&r, rd_omega_d));
+        let jw = [j[0] * s.body_rates_rad_s[0], j[1] * s.body_rates_rad_s[1], j[2] * s.body_rates_rad_s[2]];
+        let gyro = cross(s.body_rates_rad_s, jw);
+        let mut torque = [0.0; 3];
+        for i in 0..3 {
+            let k_r = j[i] * wn * wn;
+            let k_w = j[i] * 2.0 * zeta * wn;
+            torque[i] = (-k_r * e_r[i] - k_w * e_w[i] + gyro[i]).clamp(-p.max_torque_n_m[i], p.max_torque_n_m[i]);
+        }
+        let tilt_cos = (s.euler_rad[0].cos() * s.euler_rad[1].cos()).max(0.5);
+        let accel_z = p.gravity_m_s2 + self.gains.vertical_velocity_gain_1_s * (cmd.vertical_velocity_m_s - s.velocity_m_s[2]);
+        let thrust = (self.nominal_mass_kg * accel_z / tilt_cos).clamp(0.0, p.max_thrust_n);
+
+        let k = 1.0 - (-dt_s / p.motor_time_constant_s).exp();
+        self.rotors.thrust_n += k * (thrust - self.rotors.thrust_n);
+        for (out, want) in self.rotors.torque_n_m.iter_mut().zip(torque) {
+            *out += k * (want - *out);
+        }
+        self.rotors
+    }
+}

@@ -1,0 +1,130 @@
+//! The few 3-vector and 3x3-matrix operations the simulator needs, on plain arrays.
+
+pub type Vec3 = [f64; 3];
+/// Row-major 3x3 matrix.
+pub type Mat3 = [[f64; 3]; 3];
+
+pub fn add(a: Vec3, b: Vec3) -> Vec3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+pub fn sub(a: Vec3, b: Vec3) -> Vec3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+pub fn scale(a: Vec3, k: f64) -> Vec3 {
+    [a[0] * k, a[1] * k, a[2] * k]
+}
+pub fn dot(a: Vec3, b: Vec3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+pub fn norm(a: Vec3) -> f64 {
+    dot(a, a).sqrt()
+}
+pub fn mat_vec(m: &Mat3, v: Vec3) -> Vec3 {
+    [dot(m[0], v), dot(m[1], v), dot(m[2], v)]
+}
+/// `m^T v`.
+pub fn mat_t_vec(m: &Mat3, v: Vec3) -> Vec3 {
+    [
+        m[0][0] * v[0] + m[1][0] * v[1] + m[2][0] * v[2],
+        m[0][1] * v[0] + m[1][1] * v[1] + m[2][1] * v[2],
+        m[0][2] * v[0] + m[1][2] * v[1] + m[2][2] * v[2],
+    ]
+}
+/// `a^T b`.
+pub fn mat_t_mat(a: &Mat3, b: &Mat3) -> Mat3 {
+    let mut out = [[0.0; 3]; 3];
+    for (i, row) in out.iter_mut().enumerate() {
+        for (j, cell) in row.iter_mut().enumerate() {
+            *cell = a[0][i] * b[0][j] + a[1][i] * b[1][j] + a[2][i] * b[2][j];
+        }
+    }
+    out
+}
+/// The inverse of the hat map: the vector of a skew-symmetric matrix.
+pub fn vee(m: &Mat3) -> Vec3 {
+    [m[2][1], m[0][2], m[1][0]]
+}
+pub fn transpose(m: &Mat3) -> Mat3 {
+    [[m[0][0], m[1][0], m[2][0]], [m[0][1], m[1][1], m[2][1]], [m[0][2], m[1][2], m[2][2]]]
+}
+
+/// Body-to-world rotation for ZYX Euler angles (yaw `psi`, then pitch `theta`, then roll
+/// `phi`), the convention of the paper's model (eq:model): its third column is the thrust
+/// direction `[c_phi c_psi s_theta + s_phi s_psi, c_phi s_psi s_theta - c_psi s_phi, c_phi c_theta]`.
+pub fn rotation_from_euler(phi_rad: f64, theta_rad: f64, psi_rad: f64) -> Mat3 {
+    let (sf, cf) = phi_rad.sin_cos();
+    let (st, ct) = theta_rad.sin_cos();
+    let (sp, cp) = psi_rad.sin_cos();
+    [
+        [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+        [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+        [-st, ct * sf, ct * cf],
+    ]
+}
+
+/// Unit quaternion `[x, y, z, w]` of the same ZYX Euler angles.
+pub fn quaternion_from_euler(phi_rad: f64, theta_rad: f64, psi_rad: f64) -> [f64; 4] {
+    let (sr, cr) = (phi_rad / 2.0).sin_cos();
+    let (sp, cp) = (theta_rad / 2.0).sin_cos();
+    let (sy, cy) = (psi_rad / 2.0).sin_cos();
+    [
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    ]
+}
+
+/// Wraps an angle to (-pi, pi].
+pub fn wrap_angle_rad(a: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    let mut x = (a + std::f64::consts::PI).rem_euclid(two_pi) - std::f64::consts::PI;
+    if x <= -std::f64::consts::PI {
+        x += two_pi;
+    }
+    x
+}
+
+/// Rotates a world-frame horizontal vector into the heading frame (by `-psi` about z);
+/// z is left as it is.
+pub fn world_to_heading(v: Vec3, psi_rad: f64) -> Vec3 {
+    let (s, c) = psi_rad.sin_cos();
+    [c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotation_is_orthonormal_and_matches_quaternion() {
+        let r = rotation_from_euler(0.3, -0.2, 1.1);
+        let rtr = mat_t_mat(&r, &r);
+        for (i, row) in rtr.iter().enumerate() {
+            for (j, v) in row.iter().enumerate() {
+                let want = if i == j { 1.0 } else { 0.0 };
+                assert!((v - want).abs() < 1e-14);
+            }
+        }
+        let [x, y, z, w] = quaternion_from_euler(0.3, -0.2, 1.1);
+        // Rotation matrix of the quaternion, element (0, 2) and (2, 1).
+        assert!((r[0][2] - 2.0 * (x * z + w * y)).abs() < 1e-14);
+        assert!((r[2][1] - 2.0 * (y * z + w * x)).abs() < 1e-14);
+        assert!((r[1][0] - 2.0 * (x * y + w * z)).abs() < 1e-14);
+    }
+
+    #[test]
+    fn heading_frame_rotation() {
+        let v = world_to_heading([0.0, 1.0, 0.5], std::f64::consts::FRAC_PI_2);
+        assert!((v[0] - 1.0).abs() < 1e-15 && v[1].abs() < 1e-15 && v[2] == 0.5);
+    }
+
+    #[test]
+    fn wrap() {
+        assert!((wrap_angle_rad(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
+        assert!((wrap_angle_rad(-0.5) + 0.5).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,111 @@
+//! One PID per axis, as the paper flies it: x -> pitch, y -> roll, z -> vertical velocity,
+//! `u = kp e + ki int(e) + kd edot` with `e = y* - y`, `edot = ydot* - ydot`, in the heading
+//! frame; integral anti-windup (clamped integral, no integration while the output saturates
+//! in the direction of the error) and output limits.
+//!
+//! Control direction: with yaw 0, a positive pitch accelerates towards +x but a positive roll
+//! towards -y (eq:model: `vdot = (c_phi s_psi s_theta - c_psi s_phi) T / m`), so the roll
+//! axis's output carries a minus sign ([`CONTROL_SIGN`]).
+
+use serde::{Deserialize, Serialize};
+
+use crate::controller::{Controller, Observation};
+use crate::params::VehicleParams;
+
+/// Sign of the control direction per axis: the sign of d(acceleration)/d(command).
+pub const CONTROL_SIGN: [f64; 3] = [1.0, -1.0, 1.0];
+
+/// Gains and limits of one axis.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AxisGains {
+    /// Proportional gain, command unit per m.
+    pub kp: f64,
+    /// Integral gain, command unit per (m s).
+    pub ki: f64,
+    /// Derivative gain, command unit per (m/s).
+    pub kd: f64,
+    /// Largest magnitude of the integral term `ki int(e)`, command unit.
+    pub integral_limit: f64,
+}
+
+/// Gains of the three axes. Commands: x and y in rad, z in m/s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PidGains {
+    pub axes: [AxisGains; 3],
+}
+
+impl Default for PidGains {
+    /// The calibrated default: a conservatively tuned PID with gain to spare, as a Bebop 2
+    /// is flown over Wi-Fi; with the default vehicle its MAE on the paper's three test
+    /// trajectories is close to the paper's PID row (see the README for how it was chosen).
+    fn default() -> Self {
+        let xy = AxisGains { kp: 0.12, ki: 0.02, kd: 0.38, integral_limit: 0.05 };
+        PidGains { axes: [xy, xy, AxisGains { kp: 1.0, ki: 0.1, kd: 0.2, integral_limit: 0.3 }] }
+    }
+}
+
+/// The PID controller of the three axes.
+#[derive(Debug, Clone)]
+pub struct Pid {
+    gains: PidGains,
+    limits: [f64; 3],
+    dt_s: f64,
+    integral: [f64; 3],
+    /// Adds the reference acceleration as feed-forward (tilt `atan(a / g)`) and the reference
+    /// vertical velocity: a reference row, not the paper's PID.
+    feedforward: Option<f64>,
+}
+
+impl Pid {
+    /// A PID running every `dt_s` seconds with the vehicle's command limits.
+    pub fn new(gains: PidGains, vehicle: &VehicleParams, dt_s: f64) -> Pid {
+        Pid {
+            gains,
+            limits: [vehicle.max_tilt_rad, vehicle.max_tilt_rad, vehicle.max_vertical_speed_m_s],
+            dt_s,
+            integral: [0.0; 3],
+            feedforward: None,
+        }
+    }
+
+    /// The same PID with acceleration feed-forward from the reference.
+    pub fn with_feedforward(mut self, gravity_m_s2: f64) -> Pid {
+        self.feedforward = Some(gravity_m_s2);
+        self
+    }
+
+    pub fn gains(&self) -> &PidGains {
+        &self.gains
+    }
+}
+
+impl Controller for Pid {
+    fn command(&mut self, obs: &Observation) -> [f64; 3] {
+        let ff = match self.feedforward {
+            Some(g) => {
+                let a = crate::math::world_to_heading(obs.reference.acceleration_m_s2, obs.estimate.euler_rad[2]);
+                [(a[0] / g).atan(), -(a[1] / g).atan(), obs.reference.velocity_m_s[2]]
+            }
+            None => [0.0; 3],
+        };
+        let mut out = [0.0; 3];
+        for axis in 0..3 {
+            let g = &self.gains.axes[axis];
+            let e = obs.error_m[axis];
+            let sign = CONTROL_SIGN[axis];
+            let unsaturated = |integral: f64| sign * (g.kp * e + g.ki * integral + g.kd * obs.error_rate_m_s[axis]) + ff[axis];
+            let candidate = self.integral[axis] + e * self.dt_s;
+            let limit_integral = if g.ki > 0.0 { g.integral_limit / g.ki } else { 0.0 };
+            let candidate = candidate.clamp(-limit_integral, limit_integral);
+            // Conditional integration: keep the old integral when the output saturates and the
+            // error would drive it further into saturation.
+            let u_new = unsaturated(candidate);
+            let pushing_further = u_new.abs() > self.limits[axis] && (u_new.signum() == (sign * e).signum());
+            if !pushing_further {
+                self.integral[axis] = candidate;
+            }
+            out[axis] = unsaturated(self.integral[axis]).clamp(-self.limits[axis], self.limits[axis]);
+        }
+        out
+    }
+}

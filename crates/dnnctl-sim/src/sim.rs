@@ -1,0 +1,305 @@
+//! The one simulation loop: rigid body at the physics rate (RK4, 1 kHz), inner loop and rotor
+//! lag at the physics rate, motion capture at 240 Hz, the high-level controller at 100 Hz,
+//! its command delayed by the link latency and held (zero-order hold), and a named reason for
+//! every way a run can stop.
+
+use std::collections::VecDeque;
+use std::fmt;
+use std::time::Instant;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::controller::{Controller, Observation};
+use crate::dynamics::{rk4_step, Inputs, RigidBody, State};
+use crate::inner::{HighLevelCommand, InnerLoop, InnerLoopGains};
+use crate::math::{add, norm, sub, world_to_heading, wrap_angle_rad, Vec3};
+use crate::params::VehicleParams;
+use crate::sensors::{Estimate, Mocap, MocapSample, SensingConfig};
+use crate::trajectory::{ReferenceSample, Trajectory};
+use crate::wind::{Disturbances, Wind};
+
+/// Everything that defines a simulated flight except the trajectory and the controller.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SimConfig {
+    pub vehicle: VehicleParams,
+    pub inner: InnerLoopGains,
+    pub sensing: SensingConfig,
+    pub disturbances: Disturbances,
+    /// Rigid-body integration rate, Hz (default 1000).
+    pub physics_rate_hz: f64,
+    /// High-level control rate, Hz (paper: 100 Hz). Must divide the physics rate.
+    pub control_rate_hz: f64,
+    /// Delay between computing a command and the vehicle applying it, s (the Wi-Fi link).
+    pub latency_s: f64,
+    /// Yaw hold: yaw-rate command = gain * (reference yaw - measured yaw), 1/s.
+    pub yaw_gain_1_s: f64,
+    pub duration_s: f64,
+    pub seed: u64,
+    /// Half-size of the flight box around the origin in x and y, and its height, m.
+    pub flight_box_m: [f64; 3],
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            vehicle: VehicleParams::default(),
+            inner: InnerLoopGains::default(),
+            sensing: SensingConfig::default(),
+            disturbances: Disturbances::default(),
+            physics_rate_hz: 1000.0,
+            control_rate_hz: 100.0,
+            latency_s: 0.05,
+            yaw_gain_1_s: 1.0,
+            duration_s: 120.0,
+            seed: 1,
+            flight_box_m: [20.0, 20.0, 20.0],
+        }
+    }
+}
+
+/// A configuration that cannot be flown.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConfigError(pub String);
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "invalid simulation settings: {}", self.0)
+    }
+}
+
+impl std::error::Error for ConfigError {}
+
+impl SimConfig {
+    fn steps_per_control(&self) -> usize {
+        (self.physics_rate_hz / self.control_rate_hz).round() as usize
+    }
+
+    /// Checks every setting; the message names the setting and the accepted range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let check = |ok: bool, what: String| if ok { Ok(()) } else { Err(ConfigError(what)) };
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        let nonneg = |v: f64| v.is_finite() && v >= 0.0;
+        check(pos(self.physics_rate_hz), format!("physics rate must be > 0 Hz, got {}", self.physics_rate_hz))?;
+        check(pos(self.control_rate_hz), format!("control rate must be > 0 Hz, got {}", self.control_rate_hz))?;
+        let ratio = self.physics_rate_hz / self.control_rate_hz;
+        check(
+            ratio >= 1.0 && (ratio - ratio.round()).abs() < 1e-9,
+            format!("control rate {} Hz must divide the physics rate {} Hz", self.control_rate_hz, self.physics_rate_hz),
+        )?;
+        check(
+            pos(self.sensing.mocap_rate_hz) && self.sensing.mocap_rate_hz <= self.physics_rate_hz,
+            format!("motion-capture rate must be in (0, {}] Hz, got {}", self.physics_rate_hz, self.sensing.mocap_rate_hz),
+        )?;
+        check(nonneg(self.sensing.position_noise_std_m), format!("position noise must be >= 0 m, got {}", self.sensing.position_noise_std_m))?;
+        check(nonneg(self.sensing.attitude_noise_std_rad), format!("attitude noise must be >= 0 rad, got {}", self.sensing.attitude_noise_std_rad))?;
+        check(self.sensing.velocity_window >= 1, "velocity window must be at least 1 sample".into())?;
+        check(nonneg(self.latency_s) && self.latency_s <= 2.0, format!("latency must be in [0, 2] s, got {}", self.latency_s))?;
+        check(pos(self.duration_s), format!("duration must be > 0 s, got {}", self.duration_s))?;
+        let d = &self.disturbances;
+        check(nonneg(d.drag_n_s_per_m), format!("drag must be >= 0 N s/m, got {}", d.drag_n_s_per_m))?;
+        check(d.wind_mean_m_s.iter().all(|v| v.is_finite()), "wind must be finite".into())?;
+        check(nonneg(d.gust_std_m_s), format!("gust standard deviation must be >= 0 m/s, got {}", d.gust_std_m_s))?;
+        check(pos(d.gust_time_constant_s), format!("gust time constant must be > 0 s, got {}", d.gust_time_constant_s))?;
+        check(
+            pos(d.mass_factor) && d.mass_factor <= 1.9,
+            format!("mass factor must be in (0, 1.9] (thrust-to-weight 2), got {}", d.mass_factor),
+        )?;
+        if let Some((t, m)) = d.payload {
+            check(nonneg(t) && nonneg(m), format!("payload needs a time >= 0 s and a mass >= 0 kg, got ({t}, {m})"))?;
+        }
+        Ok(())
+    }
+}
+
+/// Why a run stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "reason", rename_all = "snake_case")]
+pub enum StopReason {
+    /// The planned duration was flown.
+    Finished,
+    /// Hit the ground too hard or too tilted, at `t_s`.
+    Crashed { t_s: f64, speed_m_s: f64 },
+    /// The state stopped being finite (NaN or infinite), at `t_s`.
+    Diverged { t_s: f64 },
+    /// Left the flight box, at `t_s`, at `position_m`.
+    LeftFlightBox { t_s: f64, position_m: Vec3 },
+}
+
+impl fmt::Display for StopReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StopReason::Finished => write!(f, "finished"),
+            StopReason::Crashed { t_s, speed_m_s } => write!(f, "crashed at t = {t_s:.2} s (ground contact at {speed_m_s:.2} m/s)"),
+            StopReason::Diverged { t_s } => write!(f, "diverged at t = {t_s:.2} s (state not finite)"),
+            StopReason::LeftFlightBox { t_s, position_m } => {
+                write!(f, "left the flight box at t = {t_s:.2} s at [{:.2}, {:.2}, {:.2}] m", position_m[0], position_m[1], position_m[2])
+            }
+        }
+    }
+}
+
+/// One control step as it happened.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepRecord {
+    pub t_s: f64,
+    pub estimate: Estimate,
+    pub reference: ReferenceSample,
+    /// Heading-frame error and error rate the controller saw.
+    pub error_m: Vec3,
+    pub error_rate_m_s: Vec3,
+    /// The command sent (after clamping), applied `latency_s` later.
+    pub command: HighLevelCommand,
+    /// The true state at the control step.
+    pub truth: State,
+}
+
+/// A finished run.
+#[derive(Debug, Clone)]
+pub struct Flight {
+    pub stop: StopReason,
+    pub mocap: Vec<MocapSample>,
+    pub steps: Vec<StepRecord>,
+    /// Wall-clock time spent in the controller, s, summed and the worst single step (not
+    /// reproducible: the only numbers here that depend on the machine).
+    pub controller_time_total_s: f64,
+    pub controller_time_max_s: f64,
+}
+
+/// Flies `trajectory` with `controller`. `progress` is called once per simulated second with
+/// the simulated time.
+pub fn simulate(
+    config: &SimConfig,
+    trajectory: &dyn Trajectory,
+    controller: &mut dyn Controller,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Flight, ConfigError> {
+    config.validate()?;
+    let dt = 1.0 / config.physics_rate_hz;
+    let per_control = config.steps_per_control();
+    let latency_steps = (config.latency_s / dt).round() as usize;
+    let total_steps = (config.duration_s / dt).round() as usize;
+    let vehicle = config.vehicle;
+    let dist = config.disturbances;
+    let nominal_mass = vehicle.mass_kg;
+    let mut body = RigidBody { mass_kg: nominal_mass * dist.mass_factor, inertia_kg_m2: vehicle.inertia_kg_m2, gravity_m_s2: vehicle.gravity_m_s2 };
+
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    let start = trajectory.sample(0.0);
+    let mut state = State { euler_rad: [0.0, 0.0, start.yaw_rad], ..State::hovering_at(start.position_m) };
+    let mut inner = InnerLoop::new(vehicle, config.inner, &state);
+    let mut mocap = Mocap::new(config.sensing, &state);
+    let mocap_period = mocap.period_s();
+    let mut wind = Wind::new(dist);
+    let mut next_mocap: u64 = 0;
+    let mut pending: VecDeque<(usize, HighLevelCommand)> = VecDeque::new();
+    let mut applied = HighLevelCommand::default();
+    let mut flight = Flight {
+        stop: StopReason::Finished,
+        mocap: Vec::with_capacity((config.duration_s * config.sensing.mocap_rate_hz) as usize + 2),
+        steps: Vec::with_capacity(total_steps / per_control + 1),
+        controller_time_total_s: 0.0,
+        controller_time_max_s: 0.0,
+    };
+    // The first motion-capture sample, at t = 0.
+    flight.mocap.push(mocap.measure(0.0, &state, &mut rng));
+    next_mocap += 1;
+    let mut payload_added = false;
+
+    for n in 0..total_steps {
+        let t = n as f64 * dt;
+        if n % per_control == 0 {
+            let reference = trajectory.sample(t);
+            let estimate = mocap.estimate();
+            let yaw = estimate.euler_rad[2];
+            let error_m = world_to_heading(sub(reference.position_m, estimate.position_m), yaw);
+            let error_rate_m_s = world_to_heading(sub(reference.velocity_m_s, estimate.velocity_m_s), yaw);
+            let obs = Observation { t_s: t, error_m, error_rate_m_s, reference, estimate };
+            let clock = Instant::now();
+            let u = controller.command(&obs);
+            let spent = clock.elapsed().as_secs_f64();
+            flight.controller_time_total_s += spent;
+            flight.controller_time_max_s = flight.controller_time_max_s.max(spent);
+            let command = HighLevelCommand {
+                pitch_rad: u[0],
+                roll_rad: u[1],
+                vertical_velocity_m_s: u[2],
+                yaw_rate_rad_s: config.yaw_gain_1_s * wrap_angle_rad(reference.yaw_rad - yaw),
+            }
+            .clamped(&vehicle);
+            pending.push_back((n + latency_steps, command));
+            flight.steps.push(StepRecord { t_s: t, estimate, reference, error_m, error_rate_m_s, command, truth: state });
+        }
+        while pending.front().is_some_and(|(due, _)| *due <= n) {
+            applied = pending.pop_front().map(|(_, c)| c).unwrap_or(applied);
+        }
+        if let Some((t_payload, extra_kg)) = dist.payload {
+            if !payload_added && t >= t_payload {
+                body.mass_kg += extra_kg;
+                payload_added = true;
+            }
+        }
+        let act = inner.update(&applied, &state, dt);
+        wind.advance(dt, &mut rng);
+        let inputs = Inputs { thrust_n: act.thrust_n, torque_n_m: act.torque_n_m, external_force_n: wind.drag_force_n(state.velocity_m_s) };
+        let previous = state;
+        state = rk4_step(&body, &state, &inputs, dt);
+        let t_next = (n + 1) as f64 * dt;
+
+        if !state.is_finite() {
+            flight.stop = StopReason::Diverged { t_s: t_next };
+            break;
+        }
+        if state.position_m[2] < 0.0 {
+            let speed = norm(state.velocity_m_s);
+            let tilt = state.euler_rad[0].abs().max(state.euler_rad[1].abs());
+            if speed > 1.0 || tilt > 1.0 {
+                flight.stop = StopReason::Crashed { t_s: t_next, speed_m_s: speed };
+                break;
+            }
+            // Resting on the ground: it cannot go below z = 0.
+            state.position_m[2] = 0.0;
+            state.velocity_m_s = [0.0; 3];
+        }
+        let b = config.flight_box_m;
+        let p = state.position_m;
+        if p[0].abs() > b[0] || p[1].abs() > b[1] || p[2] > b[2] {
+            flight.stop = StopReason::LeftFlightBox { t_s: t_next, position_m: p };
+            break;
+        }
+        // Motion-capture samples in (t, t_next], from the state interpolated in time.
+        loop {
+            let tm = next_mocap as f64 * mocap_period;
+            if tm > t_next + 1e-12 {
+                break;
+            }
+            let f = ((tm - t) / dt).clamp(0.0, 1.0);
+            let lerp = |a: Vec3, b: Vec3| add(a, crate::math::scale(sub(b, a), f));
+            let at = State {
+                position_m: lerp(previous.position_m, state.position_m),
+                euler_rad: lerp(previous.euler_rad, state.euler_rad),
+                velocity_m_s: lerp(previous.velocity_m_s, state.velocity_m_s),
+                body_rates_rad_s: lerp(previous.body_rates_rad_s, state.body_rates_rad_s),
+            };
+            flight.mocap.push(mocap.measure(tm, &at, &mut rng));
+            next_mocap += 1;
+        }
+        if (n + 1) % config.physics_rate_hz as usize == 0 {
+            progress(t_next);
+        }
+    }
+    Ok(flight)
+}
+
+/// Mean Euclidean tracking error of the true position against the reference over the control
+/// steps at or after `from_s`, m; `None` when no step is that late.
+pub fn mean_position_error_m(flight: &Flight, from_s: f64) -> Option<f64> {
+    let errors: Vec<f64> = flight
+        .steps
+        .iter()
+        .filter(|s| s.t_s >= from_s)
+        .map(|s| norm(sub(s.reference.position_m, s.truth.position_m)))
+        .collect();
+    (!errors.is_empty()).then(|| errors.iter().sum::<f64>() / errors.len() as f64)
+}

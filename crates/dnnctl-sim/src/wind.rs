@@ -1,0 +1,74 @@
+//! Disturbances: linear drag on the air-relative velocity, a constant wind with gusts (an
+//! Ornstein-Uhlenbeck process per axis), a true mass different from the nominal one, and a
+//! payload added at a given time. All off by default.
+
+use rand_chacha::ChaCha8Rng;
+use rand_distr::Distribution;
+use serde::{Deserialize, Serialize};
+
+use crate::math::{scale, sub, Vec3};
+
+/// Which disturbances act, and how strongly.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Disturbances {
+    /// Linear drag coefficient on the air-relative velocity, N s/m (0: off). The prototype
+    /// used 0.2 N s/m for a Bebop-class vehicle (assumption).
+    pub drag_n_s_per_m: f64,
+    /// Mean wind, m/s, world frame.
+    pub wind_mean_m_s: Vec3,
+    /// Standard deviation of the gusts per axis, m/s (0: no gusts).
+    pub gust_std_m_s: f64,
+    /// Correlation time of the gusts, s.
+    pub gust_time_constant_s: f64,
+    /// True mass over the nominal mass the inner loop assumes (1: no mismatch).
+    pub mass_factor: f64,
+    /// A payload added during the flight: `(time_s, added_mass_kg)`.
+    pub payload: Option<(f64, f64)>,
+}
+
+impl Default for Disturbances {
+    fn default() -> Self {
+        Disturbances {
+            drag_n_s_per_m: 0.0,
+            wind_mean_m_s: [0.0; 3],
+            gust_std_m_s: 0.0,
+            gust_time_constant_s: 5.0,
+            mass_factor: 1.0,
+            payload: None,
+        }
+    }
+}
+
+/// The wind field's state (the gusts).
+pub struct Wind {
+    config: Disturbances,
+    gust_m_s: Vec3,
+}
+
+impl Wind {
+    pub fn new(config: Disturbances) -> Wind {
+        Wind { config, gust_m_s: [0.0; 3] }
+    }
+
+    /// Advances the gusts by `dt_s` (exact discretization of the Ornstein-Uhlenbeck process).
+    pub fn advance(&mut self, dt_s: f64, rng: &mut ChaCha8Rng) {
+        if self.config.gust_std_m_s <= 0.0 {
+            return;
+        }
+        let a = (-dt_s / self.config.gust_time_constant_s).exp();
+        let std = self.config.gust_std_m_s * (1.0 - a * a).sqrt();
+        let n = crate::sensors::normal(std);
+        for g in &mut self.gust_m_s {
+            *g = a * *g + n.sample(rng);
+        }
+    }
+
+    pub fn velocity_m_s(&self) -> Vec3 {
+        crate::math::add(self.config.wind_mean_m_s, self.gust_m_s)
+    }
+
+    /// Drag force on a vehicle moving at `velocity_m_s`, N.
+    pub fn drag_force_n(&self, velocity_m_s: Vec3) -> Vec3 {
+        scale(sub(velocity_m_s, self.velocity_m_s()), -self.config.drag_n_s_per_m)
+    }
+}

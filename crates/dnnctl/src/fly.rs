@@ -1,0 +1,238 @@
+//! `dnnctl fly`: flies the built-in simulator with the PID and writes the flight as a ROS 2
+//! MCAP log (or CSV), or writes the paper's whole training set.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use clap::ValueEnum;
+use dnnctl_logs::flight::{CommandSample, ControlStep, OdomSample, PoseSample};
+use dnnctl_sim::math::quaternion_from_euler;
+use dnnctl_sim::pid::{Pid, PidGains};
+use dnnctl_sim::sim::{mean_position_error_m, simulate, Flight, SimConfig, StopReason};
+use dnnctl_sim::trajectory::{BuiltIn, Plane, Shape, Trajectory};
+use serde::Serialize;
+
+use crate::flight_args::{SimArgs, TrajectoryArgs};
+use crate::Global;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    Mcap,
+    Csv,
+}
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub trajectory: TrajectoryArgs,
+    #[command(flatten)]
+    pub sim: SimArgs,
+    /// Output file (or, with --training-set, directory).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Log format (default: csv for a .csv output, else mcap).
+    #[arg(long, value_enum)]
+    pub format: Option<Format>,
+    /// Write the paper's training flights instead: slow circle and eight on the xy, xz and yz
+    /// planes at 1 m/s, 180 s each (108,000 control steps in all).
+    #[arg(long)]
+    pub training_set: bool,
+    /// Print a JSON summary on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What one written flight was.
+#[derive(Serialize)]
+struct Summary {
+    file: String,
+    trajectory: String,
+    seed: u64,
+    stop: StopReason,
+    duration_s: f64,
+    control_steps: usize,
+    mocap_samples: usize,
+    /// Mean Euclidean error of the true position after the initial hover, m (none when the
+    /// flight ended before the hover did).
+    mae_m: Option<f64>,
+}
+
+/// Seconds of each training flight.
+const TRAINING_FLIGHT_S: f64 = 180.0;
+
+pub fn run(args: Args, global: &Global) -> Result<()> {
+    let gains = args.sim.pid_gains()?;
+    let config = args.sim.config()?;
+    let mut summaries = Vec::new();
+    if args.training_set {
+        if args.trajectory.reference.is_some() {
+            bail!("--training-set flies the paper's training trajectories; it does not take --reference");
+        }
+        std::fs::create_dir_all(&args.output).with_context(|| format!("cannot create {}", args.output.display()))?;
+        let format = args.format.unwrap_or(Format::Mcap);
+        for (i, (trajectory, file)) in training_set(args.trajectory.hover)?.into_iter().enumerate() {
+            let config = SimConfig { duration_s: TRAINING_FLIGHT_S, seed: config.seed + i as u64, ..config };
+            let ext = if format == Format::Csv { "csv" } else { "mcap" };
+            let path = args.output.join(format!("{file}.{ext}"));
+            summaries.push(fly_one(&config, gains, trajectory.as_ref(), &path, format, args.trajectory.hover, global)?);
+        }
+    } else {
+        let trajectory = args.trajectory.build()?;
+        let format = args.format.unwrap_or(match args.output.extension().and_then(|e| e.to_str()) {
+            Some("csv") => Format::Csv,
+            _ => Format::Mcap,
+        });
+        summaries.push(fly_one(&config, gains, trajectory.as_ref(), &args.output, format, args.trajectory.hover, global)?);
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summaries)?);
+    }
+    if let Some(bad) = summaries.iter().find(|s| s.stop != StopReason::Finished) {
+        bail!("the flight in {} did not finish: {} (the log up to then was written)", bad.file, bad.stop);
+    }
+    Ok(())
+}
+
+/// The paper's training flights (slow circle and eight, three planes, 1 m/s) and their file stems.
+pub fn training_set(hover_s: f64) -> Result<Vec<(Box<dyn Trajectory>, String)>> {
+    let mut out: Vec<(Box<dyn Trajectory>, String)> = Vec::new();
+    for plane in [Plane::Xy, Plane::Xz, Plane::Yz] {
+        let centre = [0.0, 0.0, 2.0];
+        let circle = BuiltIn::new(Shape::Circle { radius_m: 1.0, speed_m_s: 1.0 }, plane, centre, hover_s)?;
+        let eight = BuiltIn::new(Shape::Eight { size_m: 1.0, speed_m_s: 1.0 }, plane, centre, hover_s)?;
+        out.push((Box::new(circle), format!("train_circle_{}", plane.as_str())));
+        out.push((Box::new(eight), format!("train_eight_{}", plane.as_str())));
+    }
+    Ok(out)
+}
+
+fn fly_one(config: &SimConfig, gains: PidGains, trajectory: &dyn Trajectory, path: &Path, format: Format, hover_s: f64, global: &Global) -> Result<Summary> {
+    let mut pid = Pid::new(gains, &config.vehicle, 1.0 / config.control_rate_hz);
+    let bar = crate::progress::bar(global, config.duration_s as u64, &format!("fly {}", trajectory.name()));
+    let flight = simulate(config, trajectory, &mut pid, &mut |t| bar.set_position(t as u64))?;
+    bar.finish_and_clear();
+    let metadata = metadata(config, &gains, trajectory);
+    write_flight(&flight, path, format, &metadata)?;
+    let summary = Summary {
+        file: path.display().to_string(),
+        trajectory: trajectory.name(),
+        seed: config.seed,
+        stop: flight.stop,
+        duration_s: flight.steps.last().map_or(0.0, |s| s.t_s),
+        control_steps: flight.steps.len(),
+        mocap_samples: flight.mocap.len(),
+        mae_m: mean_position_error_m(&flight, hover_s),
+    };
+    if !global.quiet {
+        eprintln!(
+            "{}: {} ({} control steps, {} motion-capture samples), MAE after the hover {}: {}",
+            summary.file,
+            summary.trajectory,
+            summary.control_steps,
+            summary.mocap_samples,
+            summary.mae_m.map_or("n/a (the flight ended during the hover)".into(), |m| format!("{m:.3} m")),
+            summary.stop
+        );
+    }
+    Ok(summary)
+}
+
+fn metadata(config: &SimConfig, gains: &PidGains, trajectory: &dyn Trajectory) -> BTreeMap<String, String> {
+    let json = |v: &dyn erased::Json| v.json();
+    let mut m = BTreeMap::new();
+    m.insert("dnnctl_version".into(), env!("CARGO_PKG_VERSION").into());
+    m.insert("trajectory".into(), trajectory.name());
+    m.insert("seed".into(), config.seed.to_string());
+    m.insert("controller".into(), "pid".into());
+    m.insert("pid_gains".into(), json(gains));
+    m.insert("vehicle".into(), json(&config.vehicle));
+    m.insert("inner_loop".into(), json(&config.inner));
+    m.insert("sensing".into(), json(&config.sensing));
+    m.insert("disturbances".into(), json(&config.disturbances));
+    m.insert("latency_s".into(), config.latency_s.to_string());
+    m.insert("control_rate_hz".into(), config.control_rate_hz.to_string());
+    m.insert("physics_rate_hz".into(), config.physics_rate_hz.to_string());
+    m
+}
+
+mod erased {
+    pub trait Json {
+        fn json(&self) -> String;
+    }
+    impl<T: serde::Serialize> Json for T {
+        fn json(&self) -> String {
+            serde_json::to_string(self).unwrap_or_default()
+        }
+    }
+}
+
+/// The flight in the log conventions of `dnnctl-logs`.
+pub fn control_steps(flight: &Flight) -> Vec<ControlStep> {
+    flight
+        .steps
+        .iter()
+        .map(|s| {
+            let e = &s.estimate;
+            let r = &s.reference;
+            let truth = &s.truth;
+            ControlStep {
+                estimate: OdomSample {
+                    t_s: s.t_s,
+                    position_m: e.position_m,
+                    orientation_xyzw: quaternion_from_euler(e.euler_rad[0], e.euler_rad[1], e.euler_rad[2]),
+                    velocity_world_m_s: e.velocity_m_s,
+                    angular_velocity_body_rad_s: [0.0; 3],
+                },
+                reference: OdomSample {
+                    t_s: s.t_s,
+                    position_m: r.position_m,
+                    orientation_xyzw: quaternion_from_euler(0.0, 0.0, r.yaw_rad),
+                    velocity_world_m_s: r.velocity_m_s,
+                    angular_velocity_body_rad_s: [0.0; 3],
+                },
+                command: CommandSample {
+                    t_s: s.t_s,
+                    pitch_rad: s.command.pitch_rad,
+                    roll_rad: s.command.roll_rad,
+                    vertical_velocity_m_s: s.command.vertical_velocity_m_s,
+                    yaw_rate_rad_s: s.command.yaw_rate_rad_s,
+                },
+                truth: OdomSample {
+                    t_s: s.t_s,
+                    position_m: truth.position_m,
+                    orientation_xyzw: quaternion_from_euler(truth.euler_rad[0], truth.euler_rad[1], truth.euler_rad[2]),
+                    velocity_world_m_s: truth.velocity_m_s,
+                    angular_velocity_body_rad_s: truth.body_rates_rad_s,
+                },
+            }
+        })
+        .collect()
+}
+
+pub fn write_flight(flight: &Flight, path: &Path, format: Format, metadata: &BTreeMap<String, String>) -> Result<()> {
+    let steps = control_steps(flight);
+    match format {
+        Format::Csv => dnnctl_logs::write_flight_csv(path, &steps).with_context(|| format!("writing {}", path.display()))?,
+        Format::Mcap => {
+            let mut w = dnnctl_logs::Ros2McapWriter::create(path, metadata).with_context(|| format!("writing {}", path.display()))?;
+            // Messages in time order: the poses up to each control step, then the step.
+            let mut poses = flight.mocap.iter().peekable();
+            for step in &steps {
+                while let Some(p) = poses.next_if(|p| p.t_s <= step.command.t_s) {
+                    w.pose(&pose_sample(p))?;
+                }
+                w.control_step(step)?;
+            }
+            for p in poses {
+                w.pose(&pose_sample(p))?;
+            }
+            w.finish().with_context(|| format!("writing {}", path.display()))?;
+        }
+    }
+    Ok(())
+}
+
+fn pose_sample(p: &dnnctl_sim::sensors::MocapSample) -> PoseSample {
+    PoseSample { t_s: p.t_s, position_m: p.position_m, orientation_xyzw: quaternion_from_euler(p.euler_rad[0], p.euler_rad[1], p.euler_rad[2]) }
+}

@@ -1,0 +1,58 @@
+//! The `dnnctl` command line: glue between the library crates, nothing more.
+//! Each subcommand lives in its own module with its clap arguments and its `run`.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod flight_args;
+mod fly;
+mod ingest;
+mod pretrain;
+mod progress;
+mod reference;
+
+#[derive(Parser)]
+#[command(name = "dnnctl", version, about = "Quadrotor flight logs to learned controllers, with the evidence")]
+struct Cli {
+    /// No progress bars, no summary on stderr.
+    #[arg(long, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Fly the built-in quadrotor simulator with the PID and write the flight log.
+    Fly(fly::Args),
+    /// Turn flight logs (MCAP, rosbag2 folders, CSV) into a per-axis training dataset.
+    Ingest(ingest::Args),
+    /// Pretrain DNN0 per axis on a dataset (random search, then BFGS on normalized squared error).
+    Pretrain(pretrain::Args),
+}
+
+/// Options every subcommand sees.
+pub struct Global {
+    pub quiet: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let global = Global { quiet: cli.quiet };
+    let result = match cli.command {
+        Command::Fly(args) => fly::run(args, &global),
+        Command::Ingest(args) => ingest::run(args, &global),
+        Command::Pretrain(args) => pretrain::run(args, &global),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err}");
+            for cause in err.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,10 @@
+//! `dnnctl pretrain` (not built yet).
+
+use crate::Global;
+
+#[derive(clap::Args)]
+pub struct Args {}
+
+pub fn run(_args: Args, _global: &Global) -> anyhow::Result<()> {
+    anyhow::bail!("`dnnctl pretrain` is not built yet")
+}

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# The README's test command: everything a fresh machine needs, then every check.
+#   bash scripts/test.sh
+# 1. a Python environment (.venv) with the third-party readers the interop tests use;
+# 2. cargo fmt --check and cargo clippy (warnings are errors);
+# 3. every test of the workspace, in release mode (the numeric tests fly minutes of
+#    simulated flight; the README's run command shares the same compiled dependencies).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import mcap_ros2, mcap_ros1, rosbags, polars, pandas, pyarrow, scipy' 2>/dev/null; then
+  echo "== setting up .venv (tests/python/requirements.txt)"
+  python3 -m venv .venv
+  .venv/bin/pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
+fi
+export DNNCTL_PYTHON="$PWD/.venv/bin/python"
+
+echo "== cargo fmt --check"
+cargo fmt --all -- --check
+echo "== cargo clippy"
+cargo clippy --release --workspace --all-targets -- -D warnings
+echo "== cargo test"
+cargo test --release --workspace

@@ -1,0 +1,7 @@
+//! End-to-end tests of the `dnnctl` binary. One test binary; each module one subcommand.
+
+mod util;
+
+mod fly;
+mod ingest;
+mod pretrain;
