@@ -10,8 +10,12 @@ use serde_json::Value;
 use crate::util::*;
 
 fn fly_to(path: &Path, extra: &[&str]) {
+    fly_seeded(path, 7, extra)
+}
+
+fn fly_seeded(path: &Path, seed: u64, extra: &[&str]) {
     let mut cmd = dnnctl();
-    cmd.args(["--quiet", "fly", "--duration", "30", "--seed", "7", "-o"]).arg(path).args(extra);
+    cmd.args(["--quiet", "fly", "--duration", "30", "--seed", &seed.to_string(), "-o"]).arg(path).args(extra);
     ok(&mut cmd);
 }
 
@@ -101,7 +105,7 @@ fn same_seed_gives_the_same_bytes() {
         let (a, b, c) = (dir.path().join(format!("a.{ext}")), dir.path().join(format!("b.{ext}")), dir.path().join(format!("c.{ext}")));
         fly_to(&a, &[]);
         fly_to(&b, &[]);
-        fly_to(&c, &["--seed", "8"]);
+        fly_seeded(&c, 8, &[]);
         assert_eq!(fs::read(&a).unwrap(), fs::read(&b).unwrap(), "{ext}");
         assert_ne!(fs::read(&a).unwrap(), fs::read(&c).unwrap(), "{ext}");
     }
@@ -176,5 +180,5 @@ fn bad_arguments_are_refused_and_nothing_is_written() {
         assert_eq!(fs::read(&out_path).unwrap(), b"previous", "{args:?} touched the output");
     }
     let leftovers: Vec<_> = fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert_eq!(leftovers.len(), 6, "temporary files left behind: {leftovers:?}");
+    assert_eq!(leftovers.len(), 5, "temporary files left behind: {leftovers:?}");
 }

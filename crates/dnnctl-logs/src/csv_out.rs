@@ -100,7 +100,10 @@ pub fn write_flight_csv(path: &Path, steps: &[ControlStep]) -> Result<(), LogErr
             if j > 0 {
                 out.push(',');
             }
-            let _ = write!(out, "{v}");
+            // `{:?}` keeps a decimal point (`0.0`, not `0`), so readers that infer column types
+            // (polars, pandas) see floats from the first row on; it is still the shortest
+            // representation that reads back to the same f64.
+            let _ = write!(out, "{v:?}");
         }
         out.push('\n');
     }

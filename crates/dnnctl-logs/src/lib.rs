@@ -38,15 +38,26 @@
 
 mod atomic;
 mod cdr;
+mod csv_in;
 mod csv_out;
+pub mod dataset;
 mod error;
+pub mod extract;
 pub mod flight;
+pub mod ingest;
 pub mod mapping;
+pub mod mcap_in;
 mod mcap_out;
 pub mod msgdefs;
+pub mod resample;
 pub mod rosmsg;
+pub mod series;
 
+pub use csv_in::read_csv_log;
 pub use csv_out::{write_flight_csv, FLIGHT_CSV_COLUMNS};
+pub use dataset::{read_dataset, write_dataset, AxisSamples, Dataset, Manifest};
+pub use ingest::{ingest, IngestOptions, Ingested};
+pub use mapping::Mapping;
 pub use error::{LogError, TopicListing};
 pub use mcap_out::{
     body_to_world, rotation_matrix, topics, world_to_body, Ros2McapWriter, BODY_FRAME,

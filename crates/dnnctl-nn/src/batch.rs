@@ -256,9 +256,16 @@ fn run_generic<const FMA: bool>(
             for j in 0..ll.n_out {
                 let row = &w[j * ll.n_in..(j + 1) * ll.n_in];
                 let acc = &mut here[j];
-                acc.fill(bias[j]);
-                for (wi, a) in row.iter().zip(input) {
-                    axpy::<FMA>(*wi, a, acc);
+                // Sums kept in registers chunk by chunk (8 samples), stored once.
+                for c in 0..BLOCK / LANES {
+                    let mut v: P = [bias[j]; LANES];
+                    for (wi, a) in row.iter().zip(input) {
+                        let a = &a[c * LANES..(c + 1) * LANES];
+                        for k in 0..LANES {
+                            v[k] = madd::<FMA>(*wi, a[k], v[k]);
+                        }
+                    }
+                    acc[c * LANES..(c + 1) * LANES].copy_from_slice(&v);
                 }
                 if l < last {
                     for v in acc.iter_mut() {
@@ -301,13 +308,21 @@ fn run_generic<const FMA: bool>(
                 let dnext = &hi[..ll.n_out];
                 for i in 0..ll.n_in {
                     let out = &mut lo[prev.act_off + i];
-                    out.fill(0.0);
-                    for (j, d) in dnext.iter().enumerate() {
-                        axpy::<FMA>(w[j * ll.n_in + i], d, out);
-                    }
                     let h = &s.acts[prev.act_off + i];
-                    for k in 0..BLOCK {
-                        out[k] *= madd::<FMA>(-h[k], h[k], 1.0);
+                    for c in 0..BLOCK / LANES {
+                        let mut v: P = [0.0; LANES];
+                        for (j, d) in dnext.iter().enumerate() {
+                            let wji = w[j * ll.n_in + i];
+                            let d = &d[c * LANES..(c + 1) * LANES];
+                            for k in 0..LANES {
+                                v[k] = madd::<FMA>(wji, d[k], v[k]);
+                            }
+                        }
+                        let h = &h[c * LANES..(c + 1) * LANES];
+                        let o = &mut out[c * LANES..(c + 1) * LANES];
+                        for k in 0..LANES {
+                            o[k] = v[k] * madd::<FMA>(-h[k], h[k], 1.0);
+                        }
                     }
                 }
             }
@@ -319,14 +334,6 @@ fn run_generic<const FMA: bool>(
         }
     }
     sum_lanes(&loss)
-}
-
-/// `y += a x` over a block.
-#[inline(always)]
-fn axpy<const FMA: bool>(a: f64, x: &V, y: &mut V) {
-    for k in 0..BLOCK {
-        y[k] = madd::<FMA>(a, x[k], y[k]);
-    }
 }
 
 /// `acc[k] += sum over c of a[c*LANES + k] * b[c*LANES + k]`: a dot product kept in

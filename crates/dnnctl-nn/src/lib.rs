@@ -4,3 +4,4 @@ pub mod error;
 pub mod net;
 pub mod scaling;
 pub mod tanh;
+pub mod train;

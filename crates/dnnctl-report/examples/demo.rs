@@ -1,4 +1,4 @@
-//! Synthetic demo: three controllers on the paper's three test trajectories, 5 repetitions
+//! Synthetic demo: five controllers (PID, DNN0, DNN and two reference rows) on the paper's three test trajectories, 5 repetitions
 //! each, written as a full report.
 //!
 //! The "flights" are made up, not simulated: the true position is the reference passed
@@ -30,6 +30,15 @@ impl Rng {
         (self.next_u64() >> 11) as f64 / (1u64 << 52) as f64 - 1.0
     }
 }
+
+/// The paper's three controllers and two reference rows (issue 5).
+const CONTROLLERS: [&str; 5] = [
+    "PID",
+    "DNN0",
+    "DNN",
+    "PID (tuned to the limit)",
+    "PID + feed-forward",
+];
 
 const HOVER_S: f64 = 5.0;
 const FLIGHT_S: f64 = 120.0;
@@ -65,10 +74,18 @@ fn flight(trajectory: &str, controller: &str, repetition: u32, seed: u64) -> Tra
     let (lag0_s, lag1_s, noise_m, cost_us) = match controller {
         "PID" => (0.22, 0.22, 0.02, 0.9),
         "DNN0" => (0.26, 0.26, 0.025, 1.6),
+        "PID (tuned to the limit)" => (0.17, 0.17, 0.02, 0.9),
+        "PID + feed-forward" => (0.06, 0.06, 0.02, 1.0),
         _ => (0.22, 0.07, 0.02, 1.9),
     };
-    let speed: f64 = if trajectory == "fast circle" { 2.0 } else { 1.0 };
+    let speed: f64 = if trajectory == "fast circle" {
+        2.0
+    } else {
+        1.0
+    };
     let mut t_s = Vec::with_capacity(n);
+    // each repetition's vehicle is a little different (battery, wind)
+    let rep_factor = 1.0 + 0.08 * rng.uniform();
     let mut reference = Vec::with_capacity(n);
     let mut actual = Vec::with_capacity(n);
     let mut compute_us = Vec::with_capacity(n);
@@ -80,7 +97,7 @@ fn flight(trajectory: &str, controller: &str, repetition: u32, seed: u64) -> Tra
         let r = reference_m(trajectory, t);
         let learned = ((t - HOVER_S) / 60.0).clamp(0.0, 1.0);
         let lag_s = lag0_s + (lag1_s - lag0_s) * learned;
-        let a = DT_S / (lag_s * speed.sqrt());
+        let a = DT_S / (lag_s * rep_factor * speed.sqrt());
         for i in 0..3 {
             // slowly varying disturbance (first-order noise, time constant 2 s)
             drift[i] += (-drift[i] * DT_S / 2.0) + noise_m * 0.1 * rng.uniform();
@@ -88,15 +105,25 @@ fn flight(trajectory: &str, controller: &str, repetition: u32, seed: u64) -> Tra
         }
         t_s.push(t);
         reference.push(r);
-        actual.push([pos[0] + drift[0], pos[1] + drift[1], pos[2] + 0.3 * drift[2]]);
+        actual.push([
+            pos[0] + drift[0],
+            pos[1] + drift[1],
+            pos[2] + 0.3 * drift[2],
+        ]);
         let jitter = 1.0 + 0.2 * rng.uniform();
-        let spike = if rng.next_u64() % 5000 == 0 { 20.0 } else { 1.0 };
+        let spike = if rng.next_u64() % 5000 == 0 {
+            20.0
+        } else {
+            1.0
+        };
         compute_us.push(cost_us * jitter * spike);
         if controller == "DNN" && rng.next_u64() % 4000 == 0 {
             clamped += 1;
         }
     }
-    let mut trace = Trace::new(trajectory, controller, repetition, seed, t_s, reference, actual);
+    let mut trace = Trace::new(
+        trajectory, controller, repetition, seed, t_s, reference, actual,
+    );
     trace.compute_us = Some(compute_us);
     if controller == "DNN" {
         trace.events = BTreeMap::from([
@@ -115,13 +142,14 @@ fn main() {
     let mut spec = ReportSpec::new("demo", "Synthetic demo: PID, DNN0 and online DNN");
     spec.paper = paper_reference("slow circle", "fast circle", "square");
     spec.scoring_start_s = HOVER_S;
-    spec.settings.insert("source".into(), "synthetic (examples/demo.rs)".into());
+    spec.settings
+        .insert("source".into(), "synthetic (examples/demo.rs)".into());
     spec.settings.insert("control_rate_hz".into(), 100.into());
     spec.settings
         .insert("flight_s".into(), serde_json::json!(FLIGHT_S));
     let mut traces = Vec::new();
     for (ti, trajectory) in ["slow circle", "fast circle", "square"].iter().enumerate() {
-        for (ci, controller) in ["PID", "DNN0", "DNN"].iter().enumerate() {
+        for (ci, controller) in CONTROLLERS.iter().enumerate() {
             for rep in 0..5u32 {
                 let seed = 1000 + 100 * ti as u64 + 10 * ci as u64 + rep as u64;
                 traces.push(flight(trajectory, controller, rep, seed));

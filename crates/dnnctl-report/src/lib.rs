@@ -51,13 +51,13 @@ use std::path::{Path, PathBuf};
 
 pub use error::ReportError;
 pub use metrics::{
-    axis_mae_m, distance_m, error_metrics, euclidean_errors_m, improvement_pct, mae_m,
-    max_error_m, rmse_m, ComputeStats, ErrorMetrics, Stats,
+    axis_mae_m, distance_m, error_metrics, euclidean_errors_m, improvement_pct, mae_m, max_error_m,
+    rmse_m, ComputeStats, ErrorMetrics, Stats,
 };
 pub use plots::BOX_PLOT_FILE;
 pub use report::{
-    ControllerSummary, GroupMetrics, Improvement, Report, TraceMetrics, WindowResult,
-    WindowStats, REPORT_FORMAT, SCORED,
+    ControllerSummary, GroupMetrics, Improvement, Report, TraceMetrics, WindowResult, WindowStats,
+    REPORT_FORMAT, SCORED,
 };
 pub use spec::{
     default_windows, paper_reference, PaperValue, ReportSpec, Window, PAPER_CONTROLLERS,

@@ -128,7 +128,11 @@ pub(crate) fn render(report: &Report) -> String {
             })
             .collect();
         let mut h = vec!["Trajectory".to_string()];
-        h.extend(pairs.iter().map(|(c, b)| format!("{} vs {}", cell(c), cell(b))));
+        h.extend(
+            pairs
+                .iter()
+                .map(|(c, b)| format!("{} vs {}", cell(c), cell(b))),
+        );
         h.extend(
             paper_pairs
                 .iter()
@@ -168,7 +172,10 @@ pub(crate) fn render(report: &Report) -> String {
             for w in &g.windows {
                 let mark = if w.partial { "*" } else { "" };
                 any_partial |= w.partial;
-                r.push(w.mae_m.map_or("–".to_string(), |s| format!("{}{mark}", pm(&s))));
+                r.push(
+                    w.mae_m
+                        .map_or("–".to_string(), |s| format!("{}{mark}", pm(&s))),
+                );
             }
             row(&mut o, &r);
         }
@@ -208,8 +215,14 @@ pub(crate) fn render(report: &Report) -> String {
     header(
         &mut o,
         &[
-            "Trajectory", "Controller", "max error", "worst max error", "RMSE", "MAE x",
-            "MAE y", "MAE z",
+            "Trajectory",
+            "Controller",
+            "max error",
+            "worst max error",
+            "RMSE",
+            "MAE x",
+            "MAE y",
+            "MAE z",
         ]
         .map(String::from),
     );
@@ -232,7 +245,11 @@ pub(crate) fn render(report: &Report) -> String {
 
     // --- compute
     let _ = writeln!(o, "## Compute time per control step [µs]\n");
-    if report.controller_summaries.iter().any(|c| c.compute.is_some()) {
+    if report
+        .controller_summaries
+        .iter()
+        .any(|c| c.compute.is_some())
+    {
         header(
             &mut o,
             &["Controller", "steps", "mean", "p99", "max"].map(String::from),
@@ -262,7 +279,11 @@ pub(crate) fn render(report: &Report) -> String {
     }
 
     // --- events
-    if report.controller_summaries.iter().any(|c| !c.events.is_empty()) {
+    if report
+        .controller_summaries
+        .iter()
+        .any(|c| !c.events.is_empty())
+    {
         let _ = writeln!(o, "## Events (summed over all flights)\n");
         header(&mut o, &["Controller", "Event", "Count"].map(String::from));
         for c in &report.controller_summaries {
@@ -276,9 +297,16 @@ pub(crate) fn render(report: &Report) -> String {
     // --- figures
     let _ = writeln!(o, "## Figures\n");
     if report.plots.trajectories.is_empty() {
-        let _ = writeln!(o, "(This report was read back from JSON; only the box plot is drawn.)\n");
+        let _ = writeln!(
+            o,
+            "(This report was read back from JSON; only the box plot is drawn.)\n"
+        );
     }
-    let _ = writeln!(o, "MAE of every repetition: [{BOX_PLOT_FILE}]({BOX_PLOT_FILE})\n");
+    let _ = writeln!(
+        o,
+        "MAE of every repetition per trajectory and controller, with the paper's numbers \
+         as crosses: [{BOX_PLOT_FILE}]({BOX_PLOT_FILE})\n"
+    );
     let _ = writeln!(o, "![MAE across repetitions]({BOX_PLOT_FILE})\n");
     for tp in &report.plots.trajectories {
         let [f3d, fxyz, ferr] = trajectory_files(&tp.slug);
@@ -288,10 +316,12 @@ pub(crate) fn render(report: &Report) -> String {
             .map(|f| format!("{} rep {}", cell(&f.controller), f.repetition))
             .collect();
         let _ = writeln!(o, "### {}\n", cell(&tp.trajectory));
-        let _ = writeln!(o, "Flights shown: {}.\n", reps.join(", "));
-        let _ = writeln!(o, "- 3D path: [{f3d}]({f3d})");
-        let _ = writeln!(o, "- x, y, z against time: [{fxyz}]({fxyz})");
-        let _ = writeln!(o, "- Euclidean error against time: [{ferr}]({ferr})\n");
+        let _ = writeln!(
+            o,
+            "Flights shown: {}. Files: [3D path]({f3d}), [x, y, z against time]({fxyz}), \
+             [error against time]({ferr}).\n",
+            reps.join(", ")
+        );
         let _ = writeln!(o, "![3D path]({f3d})\n");
         let _ = writeln!(o, "![Position against time]({fxyz})\n");
         let _ = writeln!(o, "![Error against time]({ferr})\n");
@@ -302,7 +332,10 @@ pub(crate) fn render(report: &Report) -> String {
     header(&mut o, &["Setting", "Value"].map(String::from));
     row(
         &mut o,
-        &["scoring start [s]".to_string(), spec.scoring_start_s.to_string()],
+        &[
+            "scoring start [s]".to_string(),
+            spec.scoring_start_s.to_string(),
+        ],
     );
     row(
         &mut o,
@@ -313,14 +346,23 @@ pub(crate) fn render(report: &Report) -> String {
             serde_json::Value::String(s) => s.clone(),
             other => other.to_string(),
         };
-        row(&mut o, &[cell(k), format!("`{}`", cell(&text).replace('`', "'"))]);
+        row(
+            &mut o,
+            &[cell(k), format!("`{}`", cell(&text).replace('`', "'"))],
+        );
     }
     o.push('\n');
     let _ = writeln!(o, "## Flights and seeds\n");
     header(
         &mut o,
-        &["Trajectory", "Controller", "repetitions", "seeds", "scored duration [s]"]
-            .map(String::from),
+        &[
+            "Trajectory",
+            "Controller",
+            "repetitions",
+            "seeds",
+            "scored duration [s]",
+        ]
+        .map(String::from),
     );
     for g in &report.groups {
         let durations = report

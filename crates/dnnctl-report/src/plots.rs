@@ -222,24 +222,21 @@ pub(crate) fn render_all(report: &Report) -> Result<Vec<(String, String)>, Repor
     let mut out = Vec::new();
     let scoring_start_s = report.spec.scoring_start_s;
     for tp in &report.plots.trajectories {
-        let colors = |c: &str| {
-            color(
-                report
-                    .controllers
-                    .iter()
-                    .position(|x| x == c)
-                    .unwrap_or(0),
-            )
-        };
+        let colors = |c: &str| color(report.controllers.iter().position(|x| x == c).unwrap_or(0));
         let [f3d, fxyz, ferr] = trajectory_files(&tp.slug);
-        out.push((f3d.clone(), svg(&f3d, (900, 720), |a| path3d(a, tp, &colors))?));
+        out.push((
+            f3d.clone(),
+            svg(&f3d, (900, 720), |a| path3d(a, tp, &colors))?,
+        ));
         out.push((
             fxyz.clone(),
             svg(&fxyz, (1100, 900), |a| xyz(a, tp, &colors, scoring_start_s))?,
         ));
         out.push((
             ferr.clone(),
-            svg(&ferr, (1100, 520), |a| error(a, tp, &colors, scoring_start_s))?,
+            svg(&ferr, (1100, 520), |a| {
+                error(a, tp, &colors, scoring_start_s)
+            })?,
         ));
     }
     if !report.traces.is_empty() {
@@ -282,7 +279,11 @@ type Entry = (String, RGBColor, Mark);
 
 /// Width in pixels that leaves room for the longest legend entry.
 fn legend_width(entries: &[Entry]) -> u32 {
-    let longest = entries.iter().map(|e| e.0.chars().count()).max().unwrap_or(0) as u32;
+    let longest = entries
+        .iter()
+        .map(|e| e.0.chars().count())
+        .max()
+        .unwrap_or(0) as u32;
     (64 + 9 * longest).clamp(150, 340)
 }
 
@@ -302,7 +303,9 @@ fn legend(area: &Area<'_>, entries: &[Entry], top_px: i32) -> DrawResult {
     for (i, (name, c, mark)) in entries.iter().enumerate() {
         let y = top_px + 40 + row * i as i32;
         match mark {
-            Mark::Line => area.draw(&PathElement::new(vec![(16, y), (44, y)], c.stroke_width(3)))?,
+            Mark::Line => {
+                area.draw(&PathElement::new(vec![(16, y), (44, y)], c.stroke_width(3)))?
+            }
             Mark::Cross => area.draw(&Cross::new((30, y), 6, c.stroke_width(2)))?,
             Mark::Dot => area.draw(&Circle::new((30, y), 3, c.filled()))?,
         }
@@ -427,7 +430,11 @@ fn path3d(root: &Area<'_>, tp: &TrajectoryPlot, colors: &dyn Fn(&str) -> RGBColo
 }
 
 fn scoring_line<'a, DB: DrawingBackend + 'a>(
-    chart: &mut ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
+    chart: &mut ChartContext<
+        'a,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
     t_s: f64,
     lo: f64,
     hi: f64,
@@ -520,7 +527,11 @@ fn error(
     let (chart_area, legend_area) = body.split_horizontally(w - legend_width(&entries));
     let (t0, t1) = min_max(tp.flights.iter().flat_map(|f| f.err_t_s.iter()).copied());
     let (_, e1) = min_max(tp.flights.iter().flat_map(|f| f.err_m.iter()).copied());
-    let e1 = if e1.is_finite() && e1 > 0.0 { e1 * 1.05 } else { 1.0 };
+    let e1 = if e1.is_finite() && e1 > 0.0 {
+        e1 * 1.05
+    } else {
+        1.0
+    };
     let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
     let mut chart = ChartBuilder::on(&chart_area)
         .margin(10)
@@ -590,7 +601,11 @@ fn box_plot(root: &Area<'_>, report: &Report) -> DrawResult {
             .map(|t| t.scored.mae_m)
             .chain(report.spec.paper.iter().map(|p| p.mae_m)),
     );
-    let hi = if hi.is_finite() && hi > 0.0 { hi * 1.1 } else { 1.0 };
+    let hi = if hi.is_finite() && hi > 0.0 {
+        hi * 1.1
+    } else {
+        1.0
+    };
     let names = &report.trajectories[..];
     let mut chart = ChartBuilder::on(&chart_area)
         .margin(10)
@@ -636,8 +651,17 @@ fn box_plot(root: &Area<'_>, report: &Report) -> DrawResult {
                 percentile(&v, 0.75),
             );
             let iqr = q3 - q1;
-            let lo = v.iter().copied().find(|&y| y >= q1 - 1.5 * iqr).unwrap_or(q1);
-            let hi = v.iter().rev().copied().find(|&y| y <= q3 + 1.5 * iqr).unwrap_or(q3);
+            let lo = v
+                .iter()
+                .copied()
+                .find(|&y| y >= q1 - 1.5 * iqr)
+                .unwrap_or(q1);
+            let hi = v
+                .iter()
+                .rev()
+                .copied()
+                .find(|&y| y <= q3 + 1.5 * iqr)
+                .unwrap_or(q3);
             let line = c.stroke_width(2);
             root.draw(&PathElement::new(vec![(x, px(lo)), (x, px(q1))], line))?;
             root.draw(&PathElement::new(vec![(x, px(q3)), (x, px(hi))], line))?;

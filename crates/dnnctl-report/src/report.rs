@@ -191,7 +191,12 @@ fn trace_metrics(spec: &ReportSpec, trace: &Trace) -> Result<TraceMetrics, Repor
     let mut scored = Accumulator::default();
     let mut windows = vec![Accumulator::default(); spec.windows.len()];
     let mut spans: Vec<Option<[f64; 2]>> = vec![None; spec.windows.len()];
-    for ((&t, r), a) in trace.t_s.iter().zip(&trace.reference_m).zip(&trace.actual_m) {
+    for ((&t, r), a) in trace
+        .t_s
+        .iter()
+        .zip(&trace.reference_m)
+        .zip(&trace.actual_m)
+    {
         if t < t0 {
             continue;
         }
@@ -269,8 +274,10 @@ fn group_metrics(
         .iter()
         .enumerate()
         .map(|(k, w)| {
-            let present: Vec<ErrorMetrics> =
-                members.iter().filter_map(|(_, m)| m.windows[k].metrics).collect();
+            let present: Vec<ErrorMetrics> = members
+                .iter()
+                .filter_map(|(_, m)| m.windows[k].metrics)
+                .collect();
             let mae: Vec<f64> = present.iter().map(|m| m.mae_m).collect();
             let max: Vec<f64> = present.iter().map(|m| m.max_error_m).collect();
             WindowStats {

@@ -180,7 +180,10 @@ mod tests {
         let err = write_dir_with(&dir, &files("new"), &fail).unwrap_err();
         assert!(err.to_string().contains("disk full"), "{err}");
         assert!(!dir.exists());
-        assert!(listing(&tmp.path().join("reports")).is_empty(), "staging left behind");
+        assert!(
+            listing(&tmp.path().join("reports")).is_empty(),
+            "staging left behind"
+        );
     }
 
     #[test]

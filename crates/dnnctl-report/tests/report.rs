@@ -50,7 +50,10 @@ fn constant_offset_gives_the_offset() {
     let t = trace("hover", "PID", 0, 10.0, |_| [0.3, 0.4, 0.0]);
     assert!(close(mae_m(&t.reference_m, &t.actual_m).unwrap(), 0.5));
     assert!(close(rmse_m(&t.reference_m, &t.actual_m).unwrap(), 0.5));
-    assert!(close(max_error_m(&t.reference_m, &t.actual_m).unwrap(), 0.5));
+    assert!(close(
+        max_error_m(&t.reference_m, &t.actual_m).unwrap(),
+        0.5
+    ));
     let axis = axis_mae_m(&t.reference_m, &t.actual_m).unwrap();
     assert!(close(axis[0], 0.3) && close(axis[1], 0.4) && close(axis[2], 0.0));
 
@@ -63,10 +66,18 @@ fn constant_offset_gives_the_offset() {
 #[test]
 fn rmse_and_max_differ_from_mae_on_uneven_error() {
     // error 0 on half the samples, 1 m on the other half
-    let t = trace("hover", "PID", 0, 2.0, |t| [if t < 1.0 { 0.0 } else { 1.0 }, 0.0, 0.0]);
+    let t = trace("hover", "PID", 0, 2.0, |t| {
+        [if t < 1.0 { 0.0 } else { 1.0 }, 0.0, 0.0]
+    });
     assert!(close(mae_m(&t.reference_m, &t.actual_m).unwrap(), 0.5));
-    assert!(close(rmse_m(&t.reference_m, &t.actual_m).unwrap(), 0.5f64.sqrt()));
-    assert!(close(max_error_m(&t.reference_m, &t.actual_m).unwrap(), 1.0));
+    assert!(close(
+        rmse_m(&t.reference_m, &t.actual_m).unwrap(),
+        0.5f64.sqrt()
+    ));
+    assert!(close(
+        max_error_m(&t.reference_m, &t.actual_m).unwrap(),
+        1.0
+    ));
 }
 
 #[test]
@@ -89,7 +100,10 @@ fn windows_pick_the_right_samples() {
     assert_eq!(tm.samples, 12_500);
     assert_eq!(tm.scored.samples, 12_000);
     assert!(close(tm.scored.mae_m, 1.5));
-    assert!(close(tm.scored.max_error_m, 2.0), "the 9 m hover is not scored");
+    assert!(
+        close(tm.scored.max_error_m, 2.0),
+        "the 9 m hover is not scored"
+    );
     let w: Vec<(usize, f64)> = tm
         .windows
         .iter()
@@ -113,8 +127,11 @@ fn windows_pick_the_right_samples() {
 fn short_flights_mark_windows_partial_or_empty() {
     let mut spec = ReportSpec::new("p", "P");
     spec.windows.push(Window::between(200.0, 300.0));
-    let report = Report::compute(&spec, &[trace("hover", "PID", 0, 90.0, |_| [0.1, 0.0, 0.0])])
-        .unwrap();
+    let report = Report::compute(
+        &spec,
+        &[trace("hover", "PID", 0, 90.0, |_| [0.1, 0.0, 0.0])],
+    )
+    .unwrap();
     let w = &report.traces[0].windows;
     assert!(!w[0].partial && w[1].partial && !w[2].partial);
     assert!(w[3].metrics.is_none() && w[3].span_s.is_none());
@@ -136,8 +153,12 @@ fn render(report: &Report, name: &str) -> Vec<u8> {
 fn three_controllers() -> Vec<Trace> {
     let mut v = Vec::new();
     for (rep, e) in [0.1, 0.2, 0.3].into_iter().enumerate() {
-        v.push(trace("circle", "PID", rep as u32, 10.0, move |_| [e, 0.0, 0.0]));
-        let mut d = trace("circle", "DNN", rep as u32, 10.0, move |_| [0.0, e / 2.0, 0.0]);
+        v.push(trace("circle", "PID", rep as u32, 10.0, move |_| {
+            [e, 0.0, 0.0]
+        }));
+        let mut d = trace("circle", "DNN", rep as u32, 10.0, move |_| {
+            [0.0, e / 2.0, 0.0]
+        });
         d.compute_us = Some(vec![1.0 + rep as f64; d.t_s.len()]);
         d.events = BTreeMap::from([("clamp".to_string(), 2), ("rollback".to_string(), 1)]);
         v.push(d);
@@ -166,9 +187,13 @@ fn aggregation_and_improvement_math() {
     assert!(close(imp("DNN", "DNN0"), 60.0));
     assert!(close(imp("DNN0", "PID"), -25.0));
     // the mirror of a baseline pair is not reported
-    assert!(report.improvement("circle", "PID", "DNN0", SCORED).is_none());
+    assert!(report
+        .improvement("circle", "PID", "DNN0", SCORED)
+        .is_none());
     assert!(close(
-        report.improvement("circle", "DNN", "PID", "0-60 s").unwrap(),
+        report
+            .improvement("circle", "DNN", "PID", "0-60 s")
+            .unwrap(),
         50.0
     ));
 }
@@ -214,9 +239,14 @@ fn paper_numbers_and_their_improvements() {
         .unwrap();
     assert!((p.improvement_pct.unwrap() - 59.75).abs() < 0.01);
     let md = String::from_utf8(render(&report, "report.md")).unwrap();
-    assert!(md.contains("| Trajectory | PID | DNN0 | DNN | PID (paper) | DNN0 (paper) | DNN (paper) |"));
-    assert!(md.contains("| slow | 0.200 | 0.200 | 0.200 | 0.241 | 0.254 | 0.097 |") 
-        || md.contains("| slow | **0.200** | **0.200** | **0.200** | 0.241 | 0.254 | 0.097 |"), "{md}");
+    assert!(
+        md.contains("| Trajectory | PID | DNN0 | DNN | PID (paper) | DNN0 (paper) | DNN (paper) |")
+    );
+    assert!(
+        md.contains("| slow | 0.200 | 0.200 | 0.200 | 0.241 | 0.254 | 0.097 |")
+            || md.contains("| slow | **0.200** | **0.200** | **0.200** | 0.241 | 0.254 | 0.097 |"),
+        "{md}"
+    );
     assert!(md.contains("+59.8"));
 }
 
@@ -225,7 +255,8 @@ fn same_input_gives_identical_bytes() {
     let mut spec = ReportSpec::new("det", "Determinism");
     spec.paper = paper_reference("circle", "fast", "square");
     spec.settings.insert("seed".into(), 7.into());
-    spec.settings.insert("z".into(), serde_json::json!({"b": 1, "a": [1.5, 2]}));
+    spec.settings
+        .insert("z".into(), serde_json::json!({"b": 1, "a": [1.5, 2]}));
     let traces = three_controllers();
     let a = Report::compute(&spec, &traces).unwrap().render().unwrap();
     let b = Report::compute(&spec, &traces).unwrap().render().unwrap();
@@ -274,13 +305,32 @@ fn every_svg_is_xml_with_title_labels_and_legend() {
     );
     let md = String::from_utf8(files[0].bytes.clone()).unwrap();
     for f in files.iter().filter(|f| f.name.ends_with(".svg")) {
-        assert!(md.contains(&format!("({})", f.name)), "report.md links {}", f.name);
+        assert!(
+            md.contains(&format!("({})", f.name)),
+            "report.md links {}",
+            f.name
+        );
         let text = svg_text(&f.name, &f.bytes);
         let expect: &[&str] = match f.name.split('-').next().unwrap() {
             "path3d" => &["circle: 3D path", "x [m]", "y [m]", "z [m]", "reference"],
-            "xyz" => &["position against time", "t [s]", "x [m]", "y [m]", "z [m]", "reference", "scoring start"],
+            "xyz" => &[
+                "position against time",
+                "t [s]",
+                "x [m]",
+                "y [m]",
+                "z [m]",
+                "reference",
+                "scoring start",
+            ],
             "error" => &["Euclidean position error", "t [s]", "[m]"],
-            _ => &["MAE across repetitions", "MAE [m]", "trajectory", "circle", "one repetition", "paper"],
+            _ => &[
+                "MAE across repetitions",
+                "MAE [m]",
+                "trajectory",
+                "circle",
+                "one repetition",
+                "paper",
+            ],
         };
         for e in expect.iter().chain(&["Legend", "PID", "DNN0", "DNN"]) {
             assert!(text.contains(e), "{} lacks {e:?}:\n{text}", f.name);
@@ -292,7 +342,9 @@ fn every_svg_is_xml_with_title_labels_and_legend() {
 fn long_traces_are_decimated_for_plots_only() {
     // 50 000 samples (500 s); metrics on all of them, at most 4000 points per line
     let traces = vec![
-        trace("long", "PID", 0, 500.0, |t| [0.1 * (t * 0.1).sin(), 0.0, 0.0]),
+        trace("long", "PID", 0, 500.0, |t| {
+            [0.1 * (t * 0.1).sin(), 0.0, 0.0]
+        }),
         trace("long", "DNN", 0, 500.0, |_| [0.0, 0.05, 0.0]),
     ];
     let report = Report::compute(&ReportSpec::new("long", "Long"), &traces).unwrap();
@@ -301,11 +353,20 @@ fn long_traces_are_decimated_for_plots_only() {
         if !f.name.ends_with(".svg") {
             continue;
         }
-        assert!(f.bytes.len() < 2_000_000, "{} is {} bytes", f.name, f.bytes.len());
+        assert!(
+            f.bytes.len() < 2_000_000,
+            "{} is {} bytes",
+            f.name,
+            f.bytes.len()
+        );
         let text = String::from_utf8(f.bytes).unwrap();
         let doc = roxmltree::Document::parse(&text).unwrap();
         for n in doc.descendants().filter(|n| n.has_tag_name("polyline")) {
-            let points = n.attribute("points").unwrap_or("").split_whitespace().count();
+            let points = n
+                .attribute("points")
+                .unwrap_or("")
+                .split_whitespace()
+                .count();
             assert!(points <= 4000, "{}: a line of {points} points", f.name);
         }
     }
@@ -323,11 +384,17 @@ fn bad_traces_are_clear_errors() {
     t.t_s.clear();
     t.reference_m.clear();
     t.actual_m.clear();
-    assert!(matches!(Report::compute(&spec, &[t]), Err(ReportError::EmptyTrace { .. })));
+    assert!(matches!(
+        Report::compute(&spec, &[t]),
+        Err(ReportError::EmptyTrace { .. })
+    ));
 
     let mut t = good();
     t.actual_m.pop();
-    assert_eq!(msg(&[t]), "trace t/PID/rep 0: actual_m has 99 samples but t_s has 100");
+    assert_eq!(
+        msg(&[t]),
+        "trace t/PID/rep 0: actual_m has 99 samples but t_s has 100"
+    );
 
     let mut t = good();
     t.compute_us = Some(vec![1.0; 3]);
@@ -335,7 +402,10 @@ fn bad_traces_are_clear_errors() {
 
     let mut t = good();
     t.actual_m[17][1] = f64::NAN;
-    assert_eq!(msg(&[t]), "trace t/PID/rep 0: actual_m[17] is NaN, not a finite value");
+    assert_eq!(
+        msg(&[t]),
+        "trace t/PID/rep 0: actual_m[17] is NaN, not a finite value"
+    );
 
     let mut t = good();
     t.reference_m[3][2] = f64::INFINITY;
@@ -358,7 +428,10 @@ fn bad_traces_are_clear_errors() {
 
     assert!(matches!(
         mae_m(&[[0.0; 3]; 2], &[[0.0; 3]; 3]),
-        Err(ReportError::SeriesMismatch { reference: 2, actual: 3 })
+        Err(ReportError::SeriesMismatch {
+            reference: 2,
+            actual: 3
+        })
     ));
     assert!(mae_m(&[], &[]).is_err());
 }
@@ -368,11 +441,17 @@ fn bad_specs_are_clear_errors() {
     let t = [trace("t", "PID", 0, 1.0, |_| [0.1, 0.0, 0.0])];
     for name in ["", "../x", ".hidden", "a/b", "with space"] {
         let e = Report::compute(&ReportSpec::new(name, "T"), &t).unwrap_err();
-        assert!(matches!(e, ReportError::InvalidSpec { .. }), "{name:?}: {e}");
+        assert!(
+            matches!(e, ReportError::InvalidSpec { .. }),
+            "{name:?}: {e}"
+        );
     }
     let mut s = ReportSpec::new("ok", "T");
     s.windows = vec![Window::between(60.0, 10.0)];
-    assert!(Report::compute(&s, &t).unwrap_err().to_string().contains("window"));
+    assert!(Report::compute(&s, &t)
+        .unwrap_err()
+        .to_string()
+        .contains("window"));
     let mut s = ReportSpec::new("ok", "T");
     s.scoring_start_s = f64::NAN;
     assert!(Report::compute(&s, &t).is_err());
@@ -397,8 +476,14 @@ fn write_is_all_or_nothing() {
     let foreign = tmp.path().join("home");
     fs::create_dir(&foreign).unwrap();
     fs::write(foreign.join("notes.txt"), "keep").unwrap();
-    assert!(matches!(report.write(&foreign), Err(ReportError::NotAReportDir { .. })));
-    assert_eq!(fs::read_to_string(foreign.join("notes.txt")).unwrap(), "keep");
+    assert!(matches!(
+        report.write(&foreign),
+        Err(ReportError::NotAReportDir { .. })
+    ));
+    assert_eq!(
+        fs::read_to_string(foreign.join("notes.txt")).unwrap(),
+        "keep"
+    );
 
     // the parent is a file: an error, nothing written anywhere
     let file = tmp.path().join("plain-file");
@@ -429,4 +514,24 @@ fn report_json_has_every_number_and_reads_back() {
     let files = back.render().unwrap();
     assert!(files.iter().any(|f| f.name == "mae-box.svg"));
     assert!(!files.iter().any(|f| f.name.starts_with("path3d")));
+}
+
+#[test]
+fn markup_in_names_stays_well_formed() {
+    let traces = vec![
+        trace("a<b> & \"c\"", "P|D", 0, 2.0, |_| [0.1, 0.0, 0.0]),
+        trace("a<b> & \"c\"", "<DNN>", 0, 2.0, |_| [0.0, 0.1, 0.0]),
+    ];
+    let report = Report::compute(&ReportSpec::new("m", "M"), &traces).unwrap();
+    let files = report.render().unwrap();
+    for f in files.iter().filter(|f| f.name.ends_with(".svg")) {
+        let text = svg_text(&f.name, &f.bytes);
+        assert!(text.contains("<DNN>") && text.contains("P|D"), "{}", f.name);
+    }
+    let md = String::from_utf8(files[0].bytes.clone()).unwrap();
+    assert!(
+        md.contains("P\\|D"),
+        "a pipe in a name is escaped in tables"
+    );
+    assert!(files.iter().any(|f| f.name == "xyz-a-b-c.svg"));
 }

@@ -161,10 +161,9 @@ pub struct Flight {
     pub stop: StopReason,
     pub mocap: Vec<MocapSample>,
     pub steps: Vec<StepRecord>,
-    /// Wall-clock time spent in the controller, s, summed and the worst single step (not
+    /// Wall-clock time spent in the controller at each control step, microseconds (not
     /// reproducible: the only numbers here that depend on the machine).
-    pub controller_time_total_s: f64,
-    pub controller_time_max_s: f64,
+    pub controller_time_us: Vec<f64>,
 }
 
 /// Flies `trajectory` with `controller`. `progress` is called once per simulated second with
@@ -199,8 +198,7 @@ pub fn simulate(
         stop: StopReason::Finished,
         mocap: Vec::with_capacity((config.duration_s * config.sensing.mocap_rate_hz) as usize + 2),
         steps: Vec::with_capacity(total_steps / per_control + 1),
-        controller_time_total_s: 0.0,
-        controller_time_max_s: 0.0,
+        controller_time_us: Vec::with_capacity(total_steps / per_control + 1),
     };
     // The first motion-capture sample, at t = 0.
     flight.mocap.push(mocap.measure(0.0, &state, &mut rng));
@@ -218,9 +216,7 @@ pub fn simulate(
             let obs = Observation { t_s: t, error_m, error_rate_m_s, reference, estimate };
             let clock = Instant::now();
             let u = controller.command(&obs);
-            let spent = clock.elapsed().as_secs_f64();
-            flight.controller_time_total_s += spent;
-            flight.controller_time_max_s = flight.controller_time_max_s.max(spent);
+            flight.controller_time_us.push(clock.elapsed().as_secs_f64() * 1e6);
             let command = HighLevelCommand {
                 pitch_rad: u[0],
                 roll_rad: u[1],

@@ -38,9 +38,9 @@ impl From<PlaneArg> for Plane {
 /// Which reference to fly.
 #[derive(clap::Args, Debug, Clone)]
 pub struct TrajectoryArgs {
-    /// Built-in trajectory.
-    #[arg(long, value_enum, default_value = "circle")]
-    pub trajectory: TrajectoryKind,
+    /// Built-in trajectory [default: circle].
+    #[arg(long, value_enum)]
+    pub trajectory: Option<TrajectoryKind>,
     /// Plane of the trajectory.
     #[arg(long, value_enum, default_value = "xy")]
     pub plane: PlaneArg,
@@ -72,7 +72,7 @@ impl TrajectoryArgs {
         if let Some(path) = &self.reference {
             return Ok(Box::new(crate::reference::read_reference_csv(path)?));
         }
-        let shape = match self.trajectory {
+        let shape = match self.trajectory.unwrap_or(TrajectoryKind::Circle) {
             TrajectoryKind::Circle => Shape::Circle { radius_m: self.radius, speed_m_s: self.speed },
             TrajectoryKind::Eight => Shape::Eight { size_m: self.size, speed_m_s: self.speed },
             TrajectoryKind::Square => Shape::Square { side_m: self.side, speed_m_s: self.speed },

@@ -1,0 +1,204 @@
+//! Reading a CSV flight: `dnnctl fly`'s columns by default, or any export through a column
+//! mapping. Every row is a control step (its command and the pose and reference at that
+//! time). Written by hand rather than through polars' reader, so that a short row, a cell
+//! that is not a number or a NaN is reported with its line and column.
+
+use std::path::Path;
+
+use crate::mapping::CsvMapping;
+use crate::series::{rate_and_span, yaw_of, CommandSeries, LogSeries, PoseSeries, RoleSource};
+use crate::LogError;
+
+fn split_line(line: &str, delim: char) -> Vec<&str> {
+    line.split(delim)
+        .map(|c| {
+            let c = c.trim();
+            c.strip_prefix('"')
+                .and_then(|c| c.strip_suffix('"'))
+                .unwrap_or(c)
+        })
+        .collect()
+}
+
+/// Reads a CSV log from `bytes`.
+pub fn read_csv_log(
+    name: &str,
+    path: &Path,
+    bytes: &[u8],
+    map: &CsvMapping,
+) -> Result<LogSeries, LogError> {
+    let err = |line: u64, column: Option<&str>, what: String| LogError::Csv {
+        path: path.to_path_buf(),
+        line,
+        column: column.map(str::to_string),
+        what,
+    };
+    let text = std::str::from_utf8(bytes).map_err(|e| {
+        let line = bytes[..e.valid_up_to()].iter().filter(|b| **b == b'\n').count() as u64 + 1;
+        err(line, None, "the file is not UTF-8 text".into())
+    })?;
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let delim = map.delimiter.unwrap_or(',');
+    let mut lines = text.lines().enumerate();
+    let header = loop {
+        match lines.next() {
+            Some((_, l)) if l.trim().is_empty() => continue,
+            Some((i, l)) => break (i, split_line(l, delim)),
+            None => return Err(err(0, None, "the file is empty (expected a header line)".into())),
+        }
+    };
+    let (header_line, header) = header;
+    let col = |name: &str| -> Result<usize, LogError> {
+        header.iter().position(|h| *h == name).ok_or_else(|| {
+            err(
+                header_line as u64 + 1,
+                Some(name),
+                format!(
+                    "no such column in the header (expected by the {}; the header has: {})",
+                    if *map == CsvMapping::fly() {
+                        "default dnnctl fly columns"
+                    } else {
+                        "column mapping"
+                    },
+                    header.join(", ")
+                ),
+            )
+        })
+    };
+    let cols3 = |v: &[String]| -> Result<[usize; 3], LogError> {
+        Ok([col(&v[0])?, col(&v[1])?, col(&v[2])?])
+    };
+    let t_col = col(&map.time)?;
+    let scale = map.time_scale().map_err(|e| err(0, None, e))?;
+    let pos = cols3(&map.position)?;
+    let vel = map.velocity.as_deref().map(cols3).transpose()?;
+    let rpos = cols3(&map.reference_position)?;
+    let rvel = map.reference_velocity.as_deref().map(cols3).transpose()?;
+    let cmd = cols3(&map.command)?;
+    let quat = match &map.quaternion {
+        Some(q) => Some([col(&q[0])?, col(&q[1])?, col(&q[2])?, col(&q[3])?]),
+        None => None,
+    };
+    let yaw_col = map.yaw.as_deref().map(col).transpose()?;
+
+    let mut pose = PoseSeries {
+        yaw_rad: (quat.is_some() || yaw_col.is_some()).then(Vec::new),
+        velocity_world_m_s: vel.map(|_| Vec::new()),
+        ..Default::default()
+    };
+    let mut reference = PoseSeries {
+        velocity_world_m_s: rvel.map(|_| Vec::new()),
+        ..Default::default()
+    };
+    let mut command = CommandSeries::default();
+    for (i, line) in lines {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let lno = i as u64 + 1;
+        let cells = split_line(line, delim);
+        if cells.len() < header.len() {
+            return Err(err(
+                lno,
+                None,
+                format!(
+                    "the row has {} fields, the header has {} (expected one value per column)",
+                    cells.len(),
+                    header.len()
+                ),
+            ));
+        }
+        let num = |c: usize| -> Result<f64, LogError> {
+            let s = cells[c];
+            let v: f64 = s.parse().map_err(|_| {
+                err(lno, Some(header[c]), format!("expected a number, found `{s}`"))
+            })?;
+            if !v.is_finite() {
+                return Err(LogError::NonFinite {
+                    path: path.to_path_buf(),
+                    place: format!("line {lno}, column {}", header[c]),
+                });
+            }
+            Ok(v)
+        };
+        let n3 = |c: [usize; 3]| -> Result<[f64; 3], LogError> {
+            Ok([num(c[0])?, num(c[1])?, num(c[2])?])
+        };
+        let t = num(t_col)? * scale;
+        if let Some(&prev) = command.t_s.last() {
+            if t < prev {
+                return Err(LogError::TimeBackwards {
+                    path: path.to_path_buf(),
+                    place: format!("line {lno}, column {}", map.time),
+                    previous_s: prev,
+                    found_s: t,
+                });
+            }
+        }
+        pose.t_s.push(t);
+        reference.t_s.push(t);
+        command.t_s.push(t);
+        pose.position_m.push(n3(pos)?);
+        reference.position_m.push(n3(rpos)?);
+        command.u.push(n3(cmd)?);
+        if let (Some(c), Some(v)) = (vel, pose.velocity_world_m_s.as_mut()) {
+            v.push(n3(c)?);
+        }
+        if let (Some(c), Some(v)) = (rvel, reference.velocity_world_m_s.as_mut()) {
+            v.push(n3(c)?);
+        }
+        if let Some(y) = pose.yaw_rad.as_mut() {
+            y.push(match (quat, yaw_col) {
+                (Some(q), _) => yaw_of(&[num(q[0])?, num(q[1])?, num(q[2])?, num(q[3])?]),
+                (None, Some(c)) => num(c)?,
+                _ => 0.0,
+            });
+        }
+    }
+    if command.t_s.is_empty() {
+        return Err(err(0, None, "the file has a header but no rows".into()));
+    }
+    let (rate, span) = rate_and_span(&command.t_s);
+    let role = |cols: Vec<&String>, has_velocity: bool| RoleSource {
+        source: cols.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(","),
+        schema: "csv".into(),
+        fields: cols.iter().map(|s| s.to_string()).collect(),
+        chosen_by: if *map == CsvMapping::fly() {
+            "default (dnnctl fly's columns)".into()
+        } else {
+            "mapping".into()
+        },
+        messages: command.t_s.len() as u64,
+        rate_hz: rate,
+        span_s: span,
+        has_velocity,
+    };
+    let mut pcols: Vec<&String> = map.position.iter().collect();
+    if let Some(v) = &map.velocity {
+        pcols.extend(v.iter());
+    }
+    if let Some(q) = &map.quaternion {
+        pcols.extend(q.iter());
+    }
+    if let Some(y) = &map.yaw {
+        pcols.push(y);
+    }
+    let mut rcols: Vec<&String> = map.reference_position.iter().collect();
+    if let Some(v) = &map.reference_velocity {
+        rcols.extend(v.iter());
+    }
+    let roles = [
+        role(pcols, vel.is_some()),
+        role(rcols, rvel.is_some()),
+        role(map.command.iter().collect(), false),
+    ];
+    Ok(LogSeries {
+        name: name.to_string(),
+        pose,
+        reference,
+        command,
+        roles,
+        time_source: format!("column {} ({})", map.time, map.time_unit),
+        warnings: Vec::new(),
+    })
+}

@@ -1,0 +1,761 @@
+//! From MCAP messages to the three role series: which topic is what (flags, mapping file,
+//! `dnnctl fly`'s names, or the schemas when they leave one choice), and the fields of each
+//! supported type. One pass over the file decodes every topic whose type is known; the
+//! roles are chosen afterwards, so that the error for a missing or ambiguous role can list
+//! every topic with its schema and message count.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use mcap::records::MessageHeader;
+use serde_json::Value;
+
+use crate::mapping::{Frame, Mapping, PoseMapping, TimeSource};
+use crate::mcap_in::{self, ChannelRec, McapVisitor, ScanReport};
+use crate::rosmsg::{Layout, Plan, Wire};
+use crate::series::{rate_and_span, yaw_of, CommandSeries, LogSeries, PoseSeries, RoleSource};
+use crate::{body_to_world, LogError, TopicListing};
+
+/// The message types read without a mapping, by normalized name (`pkg/Type`).
+pub const SUPPORTED_TYPES: [&str; 7] = [
+    "geometry_msgs/PoseStamped",
+    "geometry_msgs/PoseWithCovarianceStamped",
+    "nav_msgs/Odometry",
+    "geometry_msgs/TwistStamped",
+    "geometry_msgs/Twist",
+    "geometry_msgs/Vector3Stamped",
+    "geometry_msgs/PointStamped",
+];
+
+/// Which fields of a message fill which value.
+#[derive(Debug, Clone, Default)]
+struct Spec {
+    stamp: Option<String>,
+    position: Option<Vec<String>>,
+    orientation: Option<Vec<String>>,
+    yaw: Option<String>,
+    velocity: Option<Vec<String>>,
+    velocity_frame: Frame,
+    command: Option<Vec<String>>,
+}
+
+fn v(base: &str, n: usize) -> Option<Vec<String>> {
+    Some(
+        ["x", "y", "z", "w"][..n]
+            .iter()
+            .map(|c| format!("{base}.{c}"))
+            .collect(),
+    )
+}
+
+fn normalize_type(name: &str) -> String {
+    let parts: Vec<&str> = name.split('/').collect();
+    match parts.as_slice() {
+        [pkg, "msg", ty] => format!("{pkg}/{ty}"),
+        _ => name.to_string(),
+    }
+}
+
+/// The standard fields of a supported type.
+fn default_spec(schema: &str) -> Option<Spec> {
+    let hs = Some("header.stamp".to_string());
+    Some(match normalize_type(schema).as_str() {
+        "geometry_msgs/PoseStamped" => Spec {
+            stamp: hs,
+            position: v("pose.position", 3),
+            orientation: v("pose.orientation", 4),
+            ..Spec::default()
+        },
+        "geometry_msgs/PoseWithCovarianceStamped" => Spec {
+            stamp: hs,
+            position: v("pose.pose.position", 3),
+            orientation: v("pose.pose.orientation", 4),
+            ..Spec::default()
+        },
+        "nav_msgs/Odometry" => Spec {
+            stamp: hs,
+            position: v("pose.pose.position", 3),
+            orientation: v("pose.pose.orientation", 4),
+            velocity: v("twist.twist.linear", 3),
+            velocity_frame: Frame::Body,
+            ..Spec::default()
+        },
+        "geometry_msgs/TwistStamped" => Spec {
+            stamp: hs,
+            command: v("twist.linear", 3),
+            ..Spec::default()
+        },
+        "geometry_msgs/Twist" => Spec {
+            command: v("linear", 3),
+            ..Spec::default()
+        },
+        "geometry_msgs/Vector3Stamped" => Spec {
+            stamp: hs,
+            position: v("vector", 3),
+            command: v("vector", 3),
+            ..Spec::default()
+        },
+        "geometry_msgs/PointStamped" => Spec {
+            stamp: hs,
+            position: v("point", 3),
+            ..Spec::default()
+        },
+        "foxglove.PoseInFrame" => Spec {
+            stamp: Some("timestamp".into()),
+            position: v("pose.position", 3),
+            orientation: v("pose.orientation", 4),
+            ..Spec::default()
+        },
+        _ => return None,
+    })
+}
+
+fn apply_pose_mapping(spec: &mut Spec, m: &PoseMapping) {
+    if let Some(p) = &m.position {
+        spec.position = p.components(3).ok();
+    }
+    if let Some(p) = &m.orientation {
+        spec.orientation = p.components(4).ok();
+        spec.yaw = None;
+    }
+    if let Some(y) = &m.yaw {
+        spec.yaw = Some(y.clone());
+        spec.orientation = None;
+    }
+    if let Some(p) = &m.velocity {
+        spec.velocity = p.components(3).ok();
+        spec.velocity_frame = m.velocity_frame.unwrap_or(Frame::World);
+    } else if let Some(f) = m.velocity_frame {
+        spec.velocity_frame = f;
+    }
+    if let Some(s) = &m.stamp {
+        spec.stamp = if s == "log_time" { None } else { Some(s.clone()) };
+    }
+}
+
+/// Value slots of a decoded message, as indices into its row (after the log time).
+#[derive(Debug, Clone, Default)]
+struct Slots {
+    paths: Vec<String>,
+    stamp: Option<usize>,
+    position: Option<[usize; 3]>,
+    orientation: Option<[usize; 4]>,
+    yaw: Option<usize>,
+    velocity: Option<[usize; 3]>,
+    command: Option<[usize; 3]>,
+}
+
+fn add_path(paths: &mut Vec<String>, p: &str) -> usize {
+    if let Some(i) = paths.iter().position(|q| q == p) {
+        return i;
+    }
+    paths.push(p.to_string());
+    paths.len() - 1
+}
+
+impl Slots {
+    fn from_spec(spec: &Spec) -> Slots {
+        let mut paths = Vec::new();
+        let stamp = spec.stamp.as_deref().map(|p| add_path(&mut paths, p));
+        let mut arr3 = |v: &Option<Vec<String>>| {
+            v.as_ref().map(|v| {
+                [
+                    add_path(&mut paths, &v[0]),
+                    add_path(&mut paths, &v[1]),
+                    add_path(&mut paths, &v[2]),
+                ]
+            })
+        };
+        let position = arr3(&spec.position);
+        let velocity = arr3(&spec.velocity);
+        let command = arr3(&spec.command);
+        let orientation = spec.orientation.as_ref().map(|v| {
+            [
+                add_path(&mut paths, &v[0]),
+                add_path(&mut paths, &v[1]),
+                add_path(&mut paths, &v[2]),
+                add_path(&mut paths, &v[3]),
+            ]
+        });
+        let yaw = spec.yaw.as_deref().map(|p| add_path(&mut paths, p));
+        Slots {
+            paths,
+            stamp,
+            position,
+            orientation,
+            yaw,
+            velocity,
+            command,
+        }
+    }
+}
+
+enum Decoder {
+    Ros(Plan),
+    Json(Vec<Vec<String>>),
+}
+
+impl Decoder {
+    fn run(&self, data: &[u8], out: &mut [f64]) -> Result<(), String> {
+        match self {
+            Decoder::Ros(p) => p.run(data, out),
+            Decoder::Json(paths) => {
+                let doc: Value = serde_json::from_slice(data)
+                    .map_err(|e| format!("not valid JSON: {e}"))?;
+                for (slot, path) in paths.iter().enumerate() {
+                    let mut cur = &doc;
+                    for part in path {
+                        cur = cur.get(part.as_str()).ok_or_else(|| {
+                            format!("no field `{}` (at `{part}`)", path.join("."))
+                        })?;
+                    }
+                    out[slot] = json_number(cur).ok_or_else(|| {
+                        format!("field `{}` is not a number or a time: {cur}", path.join("."))
+                    })?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+fn json_number(v: &Value) -> Option<f64> {
+    match v {
+        Value::Number(n) => n.as_f64(),
+        // JSON has no NaN: writers emit null or a string; keep it as NaN so that the
+        // finiteness check names the field.
+        Value::Null => Some(f64::NAN),
+        Value::String(s) if matches!(s.as_str(), "NaN" | "nan" | "Infinity" | "-Infinity") => {
+            Some(f64::NAN)
+        }
+        Value::Object(o) => {
+            let sec = o.get("sec")?.as_f64()?;
+            let ns = o.get("nsec").or_else(|| o.get("nanosec"))?.as_f64()?;
+            Some(sec + ns * 1e-9)
+        }
+        _ => None,
+    }
+}
+
+/// Everything decoded from one topic.
+struct TopicData {
+    topic: String,
+    schema: String,
+    schema_encoding: String,
+    encoding: String,
+    count: u64,
+    decoder: Result<(Decoder, Slots), String>,
+    /// Rows of `1 + slots` values: log time (s), then the slots.
+    rows: Vec<f64>,
+    width: usize,
+    /// First decoding failure: (message index, what).
+    error: Option<(u64, String)>,
+}
+
+struct Collector<'m> {
+    mapping: &'m Mapping,
+    topics: Vec<TopicData>,
+    by_topic: BTreeMap<String, usize>,
+    /// Channel id -> topic index, for the current file.
+    by_channel: Vec<Option<usize>>,
+    path: PathBuf,
+    scratch: Vec<f64>,
+    progress: &'m mut dyn FnMut(u64),
+    /// Bytes of the log's earlier files, for progress.
+    base: u64,
+}
+
+impl Collector<'_> {
+    fn spec_for(&self, topic: &str, schema: &str) -> Option<Spec> {
+        let m = self.mapping;
+        let named = |t: &Option<String>| t.as_deref() == Some(topic);
+        let mut spec = default_spec(schema);
+        if named(&m.pose.topic) || named(&m.reference.topic) || named(&m.command.topic) {
+            let mut s = spec.unwrap_or_default();
+            if named(&m.pose.topic) {
+                apply_pose_mapping(&mut s, &m.pose);
+            } else if named(&m.reference.topic) {
+                apply_pose_mapping(&mut s, &m.reference);
+            }
+            if named(&m.command.topic) {
+                if let Some(f) = &m.command.fields {
+                    s.command = Some(f.clone());
+                }
+                if let Some(st) = &m.command.stamp {
+                    s.stamp = if st == "log_time" { None } else { Some(st.clone()) };
+                }
+            }
+            spec = Some(s);
+        }
+        spec.filter(|s| s.position.is_some() || s.command.is_some())
+    }
+}
+
+impl McapVisitor for Collector<'_> {
+    fn channel(&mut self, ch: &ChannelRec) -> Result<(), LogError> {
+        let (schema, schema_enc, text) = match &ch.schema {
+            Some(s) => (s.name.clone(), s.encoding.clone(), s.data.clone()),
+            None => (String::new(), String::new(), Vec::new()),
+        };
+        if let Some(&i) = self.by_topic.get(&ch.topic) {
+            let t = &self.topics[i];
+            if t.schema != schema || t.encoding != ch.message_encoding {
+                return Err(LogError::Schema {
+                    path: self.path.clone(),
+                    topic: ch.topic.clone(),
+                    schema,
+                    what: format!(
+                        "the topic appears twice with different types ({} and this one)",
+                        t.schema
+                    ),
+                });
+            }
+            self.by_channel[ch.id as usize] = Some(i);
+            return Ok(());
+        }
+        let decoder = match self.spec_for(&ch.topic, &schema) {
+            None => Err(format!(
+                "type {} is not one ingest reads without a mapping (supported: {}; or name its \
+                 fields in a mapping file)",
+                if schema.is_empty() { "(no schema)" } else { &schema },
+                SUPPORTED_TYPES.join(", ")
+            )),
+            Some(spec) => {
+                let slots = Slots::from_spec(&spec);
+                let dec = match (ch.message_encoding.as_str(), schema_enc.as_str()) {
+                    ("cdr", "ros2msg") | ("ros1", "ros1msg") => {
+                        let wire = if ch.message_encoding == "cdr" {
+                            Wire::Cdr
+                        } else {
+                            Wire::Ros1
+                        };
+                        String::from_utf8(text)
+                            .map_err(|_| "the message definition is not UTF-8".to_string())
+                            .and_then(|t| Layout::parse(&schema, &t, wire))
+                            .and_then(|l| l.plan(&slots.paths))
+                            .map(Decoder::Ros)
+                    }
+                    ("json", _) => Ok(Decoder::Json(
+                        slots
+                            .paths
+                            .iter()
+                            .map(|p| p.split('.').map(str::to_string).collect())
+                            .collect(),
+                    )),
+                    (me, se) => Err(format!(
+                        "message encoding `{me}` with schema encoding `{se}` is not supported \
+                         (expected cdr/ros2msg, ros1/ros1msg or json)"
+                    )),
+                };
+                dec.map(|d| (d, slots))
+            }
+        };
+        let width = 1 + decoder.as_ref().map(|(_, s)| s.paths.len()).unwrap_or(0);
+        self.topics.push(TopicData {
+            topic: ch.topic.clone(),
+            schema,
+            schema_encoding: schema_enc,
+            encoding: ch.message_encoding.clone(),
+            count: 0,
+            decoder,
+            rows: Vec::new(),
+            width,
+            error: None,
+        });
+        let i = self.topics.len() - 1;
+        self.by_topic.insert(ch.topic.clone(), i);
+        self.by_channel[ch.id as usize] = Some(i);
+        Ok(())
+    }
+
+    fn message(&mut self, channel: u16, h: &MessageHeader, data: &[u8]) -> Result<(), LogError> {
+        let Some(i) = self.by_channel[channel as usize] else {
+            return Ok(());
+        };
+        let t = &mut self.topics[i];
+        let index = t.count;
+        t.count += 1;
+        if t.error.is_some() {
+            return Ok(());
+        }
+        if let Ok((dec, _)) = &t.decoder {
+            self.scratch.resize(t.width - 1, 0.0);
+            match dec.run(data, &mut self.scratch) {
+                Ok(()) => {
+                    t.rows.push(h.log_time as f64 * 1e-9);
+                    t.rows.extend_from_slice(&self.scratch);
+                }
+                Err(e) => t.error = Some((index, e)),
+            }
+        }
+        Ok(())
+    }
+
+    fn progress(&mut self, bytes: u64) {
+        (self.progress)(self.base + bytes);
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Role {
+    Pose,
+    Reference,
+    Command,
+}
+
+impl Role {
+    fn name(self) -> &'static str {
+        match self {
+            Role::Pose => "pose",
+            Role::Reference => "reference",
+            Role::Command => "command",
+        }
+    }
+}
+
+fn listing(topics: &[TopicData]) -> Vec<TopicListing> {
+    topics
+        .iter()
+        .map(|t| TopicListing {
+            topic: t.topic.clone(),
+            schema: if t.schema.is_empty() {
+                "(no schema)".into()
+            } else {
+                t.schema.clone()
+            },
+            encoding: t.encoding.clone(),
+            count: t.count,
+        })
+        .collect()
+}
+
+/// Reads one log made of one or more MCAP files (a rosbag2 folder's splits are one log).
+pub fn read_mcap_log(
+    name: &str,
+    files: &[PathBuf],
+    mapping: &Mapping,
+    strict: bool,
+    progress: &mut dyn FnMut(u64),
+) -> Result<(LogSeries, Vec<ScanReport>), LogError> {
+    let mut reports = Vec::new();
+    let mut c = Collector {
+        mapping,
+        topics: Vec::new(),
+        by_topic: BTreeMap::new(),
+        by_channel: vec![None; 1 << 16],
+        path: files.first().cloned().unwrap_or_default(),
+        scratch: Vec::new(),
+        progress,
+        base: 0,
+    };
+    let mut warnings = Vec::new();
+    for f in files {
+        let bytes = std::fs::read(f).map_err(|e| LogError::io(f, "reading", e))?;
+        c.path = f.clone();
+        c.by_channel.iter_mut().for_each(|x| *x = None);
+        let rep = mcap_in::scan(f, &bytes, strict, &mut c)?;
+        c.base += bytes.len() as u64;
+        (c.progress)(c.base);
+        if let Some(at) = rep.truncated_at {
+            warnings.push(format!(
+                "{}: truncated at byte offset {at}; the {} complete messages before it were used",
+                f.display(),
+                rep.messages
+            ));
+        }
+        reports.push(rep);
+    }
+    let path = files.first().cloned().unwrap_or_default();
+    let topics = c.topics;
+
+    // Choose the topic of each role.
+    let mut chosen: [Option<(usize, String)>; 3] = [None, None, None];
+    let roles = [Role::Pose, Role::Reference, Role::Command];
+    let capable = |t: &TopicData, r: Role| match &t.decoder {
+        Ok((_, s)) => match r {
+            Role::Command => s.command.is_some(),
+            _ => s.position.is_some(),
+        },
+        Err(_) => false,
+    };
+    let find = |name: &str| topics.iter().position(|t| t.topic == name);
+    for (k, r) in roles.iter().enumerate() {
+        let explicit = match r {
+            Role::Pose => &mapping.pose.topic,
+            Role::Reference => &mapping.reference.topic,
+            Role::Command => &mapping.command.topic,
+        };
+        if let Some(name) = explicit {
+            let i = find(name).ok_or_else(|| LogError::Topic {
+                path: path.clone(),
+                what: format!("the {} topic {name} is not in the log", r.name()),
+                topics: listing(&topics),
+            })?;
+            chosen[k] = Some((i, "flag or mapping".into()));
+        }
+    }
+    let defaults: [&[&str]; 3] = [&["/odom", "/pose"], &["/reference"], &["/cmd_vel"]];
+    for k in 0..3 {
+        if chosen[k].is_none() {
+            for d in defaults[k] {
+                if let Some(i) = find(d) {
+                    if capable(&topics[i], roles[k]) {
+                        chosen[k] = Some((i, "default (dnnctl fly's name)".into()));
+                        break;
+                    }
+                }
+            }
+        }
+    }
+    // Auto: a role left with exactly one candidate among the unclaimed topics. The
+    // reference may also be told apart by its name.
+    let hints = ["ref", "setpoint", "target", "goal", "desired", "trajectory"];
+    let ignore = ["/ground_truth"];
+    for _ in 0..3 {
+        for k in [2usize, 1, 0] {
+            if chosen[k].is_some() {
+                continue;
+            }
+            let taken: Vec<usize> = chosen.iter().flatten().map(|(i, _)| *i).collect();
+            let cands: Vec<usize> = (0..topics.len())
+                .filter(|i| {
+                    !taken.contains(i)
+                        && !ignore.contains(&topics[*i].topic.as_str())
+                        && capable(&topics[*i], roles[k])
+                        && topics[*i].count > 0
+                        // A Vector3Stamped can be a command or a position: never auto.
+                        && normalize_type(&topics[*i].schema) != "geometry_msgs/Vector3Stamped"
+                })
+                .collect();
+            let named: Vec<usize> = cands
+                .iter()
+                .copied()
+                .filter(|i| {
+                    let t = topics[*i].topic.to_lowercase();
+                    hints.iter().any(|h| t.contains(h))
+                })
+                .collect();
+            let pick = match roles[k] {
+                Role::Reference if named.len() == 1 => Some((named[0], "by its name")),
+                Role::Pose if cands.len() == 1 => Some((cands[0], "the only candidate")),
+                Role::Pose => {
+                    let unnamed: Vec<usize> =
+                        cands.iter().copied().filter(|i| !named.contains(i)).collect();
+                    if unnamed.len() == 1 && chosen[1].is_some() {
+                        Some((unnamed[0], "the only candidate"))
+                    } else {
+                        None
+                    }
+                }
+                _ if cands.len() == 1 && k == 2 => Some((cands[0], "the only candidate")),
+                _ => None,
+            };
+            if let Some((i, why)) = pick {
+                chosen[k] = Some((i, format!("auto ({why} of type {})", topics[i].schema)));
+            }
+        }
+    }
+    let mut role_sources: [RoleSource; 3] = Default::default();
+    let mut picks = [0usize; 3];
+    for k in 0..3 {
+        let (i, why) = chosen[k].clone().ok_or_else(|| LogError::Topic {
+            path: path.clone(),
+            what: format!(
+                "cannot tell which topic is the {}: none has dnnctl fly's name ({}) and the types \
+                 leave more than one choice or none; name it with --{}-topic or in a mapping file",
+                roles[k].name(),
+                defaults[k].join(" or "),
+                roles[k].name()
+            ),
+            topics: listing(&topics),
+        })?;
+        let t = &topics[i];
+        let (_, slots) = t.decoder.as_ref().map_err(|e| LogError::Schema {
+            path: path.clone(),
+            topic: t.topic.clone(),
+            schema: t.schema.clone(),
+            what: format!("cannot be the {}: {e}", roles[k].name()),
+        })?;
+        if !capable(t, roles[k]) {
+            return Err(LogError::Schema {
+                path: path.clone(),
+                topic: t.topic.clone(),
+                schema: t.schema.clone(),
+                what: format!(
+                    "cannot be the {}: the type has no {} fields (name them in a mapping file)",
+                    roles[k].name(),
+                    if roles[k] == Role::Command { "command" } else { "position" }
+                ),
+            });
+        }
+        if let Some((m, e)) = &t.error {
+            return Err(LogError::Decode {
+                path: path.clone(),
+                topic: t.topic.clone(),
+                message: *m,
+                what: e.clone(),
+            });
+        }
+        if t.count == 0 {
+            return Err(LogError::Topic {
+                path: path.clone(),
+                what: format!("the {} topic {} has no messages", roles[k].name(), t.topic),
+                topics: listing(&topics),
+            });
+        }
+        let _ = &t.schema_encoding;
+        role_sources[k] = RoleSource {
+            source: t.topic.clone(),
+            schema: t.schema.clone(),
+            fields: slots.paths.clone(),
+            chosen_by: why,
+            messages: t.count,
+            ..Default::default()
+        };
+        picks[k] = i;
+    }
+    // One clock for all roles.
+    let all_stamped = picks.iter().all(|&i| {
+        let t = &topics[i];
+        let s = t.decoder.as_ref().ok().and_then(|(_, s)| s.stamp);
+        match s {
+            Some(col) => t.rows.chunks(t.width).any(|r| r[1 + col] != 0.0),
+            None => false,
+        }
+    });
+    let use_header = match mapping.options.time {
+        TimeSource::Auto => all_stamped,
+        TimeSource::Header => {
+            if !all_stamped {
+                return Err(LogError::Mapping {
+                    path: path.clone(),
+                    what: "options.time = \"header\", but a selected topic has no header stamps \
+                           (use \"log_time\" or \"auto\")"
+                        .into(),
+                });
+            }
+            true
+        }
+        TimeSource::LogTime => false,
+    };
+    let time_source = if use_header { "header" } else { "log_time" };
+
+    let mut series = LogSeries {
+        name: name.to_string(),
+        time_source: time_source.into(),
+        warnings,
+        ..Default::default()
+    };
+    for k in 0..3 {
+        let t = &topics[picks[k]];
+        let (_, slots) = t.decoder.as_ref().expect("checked above");
+        let place = |m: usize, field: &str| {
+            format!("topic {}, message {m}, field {field}", t.topic)
+        };
+        let mut times = Vec::with_capacity(t.count as usize);
+        for (m, r) in t.rows.chunks(t.width).enumerate() {
+            for (j, p) in slots.paths.iter().enumerate() {
+                if !r[1 + j].is_finite() {
+                    return Err(LogError::NonFinite {
+                        path: path.clone(),
+                        place: place(m, p),
+                    });
+                }
+            }
+            let time = if use_header {
+                r[1 + slots.stamp.expect("stamped")]
+            } else {
+                r[0]
+            };
+            if let Some(&prev) = times.last() {
+                if time < prev {
+                    return Err(LogError::TimeBackwards {
+                        path: path.clone(),
+                        place: format!("topic {}, message {m} ({time_source})", t.topic),
+                        previous_s: prev,
+                        found_s: time,
+                    });
+                }
+            }
+            times.push(time);
+        }
+        let rows = || t.rows.chunks(t.width).map(|r| &r[1..]);
+        let (rate, span) = rate_and_span(&times);
+        role_sources[k].rate_hz = rate;
+        role_sources[k].span_s = span;
+        if roles[k] == Role::Command {
+            let c = slots.command.expect("capable");
+            series.command = CommandSeries {
+                t_s: times,
+                u: rows().map(|r| [r[c[0]], r[c[1]], r[c[2]]]).collect(),
+            };
+        } else {
+            let p = slots.position.expect("capable");
+            let quats: Option<Vec<[f64; 4]>> = slots
+                .orientation
+                .map(|o| rows().map(|r| [r[o[0]], r[o[1]], r[o[2]], r[o[3]]]).collect());
+            let yaw = match (&quats, slots.yaw) {
+                (Some(q), _) => Some(q.iter().map(yaw_of).collect()),
+                (None, Some(y)) => Some(rows().map(|r| r[y]).collect()),
+                _ => None,
+            };
+            let spec_frame = if slots.velocity.is_some() {
+                // The frame is recorded in the spec only through defaults and mapping.
+                frame_of(t, mapping, roles[k])
+            } else {
+                Frame::World
+            };
+            let vel = slots.velocity.map(|vs| {
+                rows()
+                    .enumerate()
+                    .map(|(m, r)| {
+                        let v = [r[vs[0]], r[vs[1]], r[vs[2]]];
+                        match (spec_frame, &quats) {
+                            (Frame::Body, Some(q)) => body_to_world(&q[m], &v),
+                            _ => v,
+                        }
+                    })
+                    .collect()
+            });
+            if spec_frame == Frame::Body && quats.is_none() && vel.is_some() {
+                series.warnings.push(format!(
+                    "topic {}: velocity given in the body frame but no orientation; taken as world frame",
+                    t.topic
+                ));
+            }
+            role_sources[k].has_velocity = vel.is_some();
+            let ps = PoseSeries {
+                t_s: times,
+                position_m: rows().map(|r| [r[p[0]], r[p[1]], r[p[2]]]).collect(),
+                yaw_rad: yaw,
+                velocity_world_m_s: vel,
+            };
+            if roles[k] == Role::Pose {
+                series.pose = ps;
+            } else {
+                series.reference = ps;
+            }
+        }
+    }
+    series.roles = role_sources;
+    Ok((series, reports))
+}
+
+fn frame_of(t: &TopicData, mapping: &Mapping, role: Role) -> Frame {
+    let m = match role {
+        Role::Pose => &mapping.pose,
+        _ => &mapping.reference,
+    };
+    if m.topic.as_deref() == Some(t.topic.as_str()) {
+        if let Some(f) = m.velocity_frame {
+            return f;
+        }
+        if m.velocity.is_some() {
+            return Frame::World;
+        }
+    }
+    default_spec(&t.schema)
+        .map(|s| s.velocity_frame)
+        .unwrap_or(Frame::World)
+}
+

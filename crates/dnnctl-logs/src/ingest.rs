@@ -1,0 +1,362 @@
+//! `dnnctl ingest` as a library call: find the logs among the inputs, read each into its role
+//! series, resample, and choose exactly N samples per axis, spread evenly over all segments
+//! of all logs (the same steps on every axis). The CLI only adds flags, the progress bar and
+//! the summary.
+
+use std::path::{Path, PathBuf};
+
+use crate::dataset::{sha256_hex, AxisReport, AxisSamples, LogReport, Manifest, Range, SourceFile};
+use crate::dataset::{AXES, AXIS_COMMANDS, COLUMNS};
+use crate::mapping::{CsvMapping, Mapping};
+use crate::series::LogSeries;
+use crate::{csv_in, extract, resample, LogError};
+
+/// What kind of log a source is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SourceKind {
+    Mcap,
+    /// A rosbag2 folder (`metadata.yaml` and MCAP splits): one log.
+    Rosbag2,
+    Csv,
+}
+
+/// One log to read.
+#[derive(Debug, Clone)]
+pub struct Source {
+    pub name: String,
+    pub kind: SourceKind,
+    /// The files read (for a rosbag2 folder, its MCAP splits in name order).
+    pub files: Vec<PathBuf>,
+    /// Files checksummed but not read as logs (a rosbag2 `metadata.yaml`).
+    pub extra: Vec<PathBuf>,
+}
+
+fn kind_of_file(p: &Path) -> Result<Option<SourceKind>, LogError> {
+    let ext = p
+        .extension()
+        .map(|e| e.to_string_lossy().to_lowercase())
+        .unwrap_or_default();
+    Ok(match ext.as_str() {
+        "bag" => return Err(LogError::RosBag1 { path: p.to_path_buf() }),
+        "csv" => Some(SourceKind::Csv),
+        "mcap" => Some(SourceKind::Mcap),
+        _ => None,
+    })
+}
+
+fn rosbag2(dir: &Path) -> Result<Source, LogError> {
+    let mut files = Vec::new();
+    let mut db3 = false;
+    for e in std::fs::read_dir(dir).map_err(|e| LogError::io(dir, "listing", e))? {
+        let p = e.map_err(|e| LogError::io(dir, "listing", e))?.path();
+        match p.extension().and_then(|e| e.to_str()) {
+            Some("mcap") => files.push(p),
+            Some("db3") => db3 = true,
+            _ => {}
+        }
+    }
+    files.sort();
+    if files.is_empty() {
+        return Err(LogError::InvalidInput {
+            path: dir.to_path_buf(),
+            what: if db3 {
+                "a rosbag2 folder with sqlite3 storage; dnnctl reads MCAP storage: convert it with \
+                 `ros2 bag convert` (storage_id: mcap) or `rosbags-convert`"
+                    .into()
+            } else {
+                "a rosbag2 folder (metadata.yaml) without .mcap files".into()
+            },
+        });
+    }
+    Ok(Source {
+        name: dir
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| dir.display().to_string()),
+        kind: SourceKind::Rosbag2,
+        files,
+        extra: vec![dir.join("metadata.yaml")],
+    })
+}
+
+/// Expands the inputs: files as they are (any name: the content decides), directories into
+/// their `.mcap` and `.csv` files and rosbag2 sub-folders (a directory with `metadata.yaml` is
+/// itself one rosbag2 log).
+pub fn find_sources(inputs: &[PathBuf]) -> Result<Vec<Source>, LogError> {
+    let mut out = Vec::new();
+    for input in inputs {
+        let meta = std::fs::metadata(input).map_err(|e| LogError::io(input, "opening", e))?;
+        if meta.is_dir() {
+            if input.join("metadata.yaml").exists() {
+                out.push(rosbag2(input)?);
+                continue;
+            }
+            let mut entries: Vec<PathBuf> = std::fs::read_dir(input)
+                .map_err(|e| LogError::io(input, "listing", e))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .collect();
+            entries.sort();
+            let before = out.len();
+            for p in entries {
+                if p.is_dir() {
+                    if p.join("metadata.yaml").exists() {
+                        out.push(rosbag2(&p)?);
+                    }
+                } else if let Some(kind) = kind_of_file(&p)? {
+                    out.push(Source {
+                        name: p.display().to_string(),
+                        kind,
+                        files: vec![p],
+                        extra: vec![],
+                    });
+                }
+            }
+            if out.len() == before {
+                return Err(LogError::InvalidInput {
+                    path: input.clone(),
+                    what: "no logs in this directory (expected .mcap or .csv files, or rosbag2 \
+                           folders with metadata.yaml)"
+                        .into(),
+                });
+            }
+        } else {
+            let kind = kind_of_file(input)?.unwrap_or(SourceKind::Mcap);
+            out.push(Source {
+                name: input.display().to_string(),
+                kind,
+                files: vec![input.clone()],
+                extra: vec![],
+            });
+        }
+    }
+    // Log names: the file or folder name, the full path where two would clash.
+    let short = |s: &Source| {
+        let p = if s.kind == SourceKind::Rosbag2 {
+            s.files[0].parent().map(Path::to_path_buf).unwrap_or_default()
+        } else {
+            s.files[0].clone()
+        };
+        p.file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| p.display().to_string())
+    };
+    let shorts: Vec<String> = out.iter().map(short).collect();
+    for (i, s) in out.iter_mut().enumerate() {
+        if shorts.iter().filter(|n| **n == shorts[i]).count() == 1 {
+            s.name = shorts[i].clone();
+        }
+    }
+    Ok(out)
+}
+
+/// What an ingest needs.
+#[derive(Debug, Clone)]
+pub struct IngestOptions {
+    pub inputs: Vec<PathBuf>,
+    pub mapping: Mapping,
+    pub samples_per_axis: usize,
+    /// A truncated MCAP is an error rather than read up to the cut.
+    pub strict: bool,
+    /// Recorded in the manifest.
+    pub command_line: Vec<String>,
+    /// Recorded in the manifest.
+    pub dnnctl_version: String,
+}
+
+/// The dataset in memory, ready for [`crate::write_dataset`].
+#[derive(Debug, Clone)]
+pub struct Ingested {
+    pub axes: [AxisSamples; 3],
+    pub log_names: Vec<String>,
+    pub manifest: Manifest,
+}
+
+/// Total bytes of the sources, for a progress bar.
+pub fn total_bytes(sources: &[Source]) -> u64 {
+    sources
+        .iter()
+        .flat_map(|s| s.files.iter())
+        .filter_map(|f| std::fs::metadata(f).ok())
+        .map(|m| m.len())
+        .sum()
+}
+
+/// Reads one source into its role series.
+pub fn read_source(
+    s: &Source,
+    mapping: &Mapping,
+    strict: bool,
+    progress: &mut dyn FnMut(u64),
+) -> Result<LogSeries, LogError> {
+    match s.kind {
+        SourceKind::Csv => {
+            let f = &s.files[0];
+            let bytes = std::fs::read(f).map_err(|e| LogError::io(f, "reading", e))?;
+            let map = mapping.csv.clone().unwrap_or_else(CsvMapping::fly);
+            let series = csv_in::read_csv_log(&s.name, f, &bytes, &map)?;
+            progress(bytes.len() as u64);
+            Ok(series)
+        }
+        SourceKind::Mcap | SourceKind::Rosbag2 => {
+            extract::read_mcap_log(&s.name, &s.files, mapping, strict, progress).map(|r| r.0)
+        }
+    }
+}
+
+fn checksum(files: &[PathBuf]) -> Result<Vec<SourceFile>, LogError> {
+    files
+        .iter()
+        .filter(|f| f.exists())
+        .map(|f| {
+            let b = std::fs::read(f).map_err(|e| LogError::io(f, "reading", e))?;
+            Ok(SourceFile {
+                path: f.display().to_string(),
+                sha256: sha256_hex(&b),
+                bytes: b.len() as u64,
+            })
+        })
+        .collect()
+}
+
+/// Runs the whole ingest in memory. `progress(bytes_done, total_bytes)`.
+pub fn ingest(
+    opts: &IngestOptions,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<Ingested, LogError> {
+    let sources = find_sources(&opts.inputs)?;
+    let total = total_bytes(&sources);
+    let mut done = 0u64;
+    let mut logs = Vec::new();
+    let mut all: Vec<(u32, u32, f64, [[f64; 6]; 3], [f64; 3])> = Vec::new();
+    let mut next_segment = 0u32;
+    for (li, s) in sources.iter().enumerate() {
+        let base = done;
+        let series = read_source(s, &opts.mapping, opts.strict, &mut |b| progress(base + b, total))?;
+        done = base + total_bytes(std::slice::from_ref(s));
+        progress(done, total);
+        let r = resample::resample(&series, &opts.mapping.options).map_err(|what| {
+            LogError::InvalidInput {
+                path: s.files[0].clone(),
+                what,
+            }
+        })?;
+        let mut available = 0u64;
+        for seg in &r.segments {
+            for k in 2..seg.t_s.len() {
+                let mut x = [[0.0; 6]; 3];
+                for (a, xa) in x.iter_mut().enumerate() {
+                    *xa = [
+                        seg.e_m[k][a],
+                        seg.e_m[k - 1][a],
+                        seg.e_m[k - 2][a],
+                        seg.edot_m_s[k][a],
+                        seg.edot_m_s[k - 1][a],
+                        seg.edot_m_s[k - 2][a],
+                    ];
+                }
+                all.push((li as u32, next_segment, seg.t_s[k], x, seg.u[k]));
+                available += 1;
+            }
+            next_segment += 1;
+        }
+        let mut files = checksum(&s.files)?;
+        files.extend(checksum(&s.extra)?);
+        let [pose, reference, command] = series.roles.clone();
+        logs.push(LogReport {
+            name: s.name.clone(),
+            kind: match s.kind {
+                SourceKind::Mcap => "mcap",
+                SourceKind::Rosbag2 => "rosbag2",
+                SourceKind::Csv => "csv",
+            }
+            .into(),
+            files,
+            pose,
+            reference,
+            command,
+            time_source: series.time_source.clone(),
+            control_steps: r.steps,
+            segments: r.segments.len() as u64,
+            samples_available: available,
+            dropped: r.dropped.clone(),
+            warnings: series.warnings.clone(),
+        });
+    }
+    let m = all.len();
+    let n = opts.samples_per_axis;
+    if n == 0 || n > m {
+        return Err(LogError::NotEnoughSamples {
+            axis: 'x',
+            wanted: n,
+            available: m,
+        });
+    }
+    // Deterministic, evenly spread: sample i is row floor((i + 1/2) M / N).
+    let pick: Vec<usize> = (0..n)
+        .map(|i| ((2 * i as u128 + 1) * m as u128 / (2 * n as u128)) as usize)
+        .collect();
+    let mut axes: [AxisSamples; 3] = Default::default();
+    for &p in &pick {
+        let (log, seg, t, x, u) = &all[p];
+        for (a, ax) in axes.iter_mut().enumerate() {
+            ax.log.push(*log);
+            ax.segment.push(*seg);
+            ax.t_s.push(*t);
+            ax.inputs.push(x[a]);
+            ax.targets.push(u[a]);
+        }
+    }
+    let mut axis_reports = std::collections::BTreeMap::new();
+    for (a, ax) in axes.iter().enumerate() {
+        let e: Vec<f64> = ax.inputs.iter().map(|x| x[0]).collect();
+        let ed: Vec<f64> = ax.inputs.iter().map(|x| x[3]).collect();
+        let slope = regression_slope(&e, &ax.targets);
+        axis_reports.insert(
+            AXES[a].to_string(),
+            AxisReport {
+                command: AXIS_COMMANDS[a].into(),
+                samples: n as u64,
+                available: m as u64,
+                control_sign: if slope < 0.0 { -1 } else { 1 },
+                regression_slope: slope,
+                e: Range::of(&e),
+                edot: Range::of(&ed),
+                u: Range::of(&ax.targets),
+            },
+        );
+    }
+    let manifest = Manifest {
+        dnnctl_version: opts.dnnctl_version.clone(),
+        command_line: opts.command_line.clone(),
+        dataset_sha256: String::new(),
+        samples_per_axis: n as u64,
+        columns: COLUMNS.iter().map(|c| c.to_string()).collect(),
+        logs,
+        axes: axis_reports,
+        gap_periods: opts.mapping.options.gap_periods,
+        derivative_half_window_periods: opts.mapping.options.derivative_half_window_periods,
+        segments: next_segment as u64,
+    };
+    Ok(Ingested {
+        axes,
+        log_names: sources.iter().map(|s| s.name.clone()).collect(),
+        manifest,
+    })
+}
+
+/// Least-squares slope of `y` on `x` (0 when `x` is constant).
+pub fn regression_slope(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len() as f64;
+    if x.is_empty() {
+        return 0.0;
+    }
+    let mx = x.iter().sum::<f64>() / n;
+    let my = y.iter().sum::<f64>() / n;
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
+    if sxx > 0.0 {
+        sxy / sxx
+    } else {
+        0.0
+    }
+}

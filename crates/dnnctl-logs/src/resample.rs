@@ -1,0 +1,228 @@
+//! From role series to per-step errors: resample the pose and the reference onto the command
+//! times, take the errors in the heading frame, and cut the log into segments at dropouts.
+//!
+//! Definitions (the tests recompute them independently):
+//! - Position and yaw at a command time: linear interpolation between the two samples around
+//!   it (yaw along the shorter arc). A command time outside a series' span is dropped.
+//! - Velocity: the series' own (odometry twist, CSV columns) interpolated the same way; else
+//!   the least-squares slope of the positions within `derivative_half_window_periods`
+//!   median periods either side of the command time.
+//! - Errors: `e = R_z(-yaw) (p_ref - p)`, `edot = R_z(-yaw) (v_ref - v)` with the measured
+//!   yaw, so x is the pitch axis, y the roll axis, z the vertical axis.
+//! - A dropout: two consecutive samples of a series (or two commands) further apart than
+//!   `gap_periods` median periods. A command step whose surrounding pose or reference samples
+//!   span a dropout is dropped; segments are the runs of consecutive kept steps with no
+//!   command dropout between them. The first two steps of a segment have no
+//!   `e_k-1, e_k-2` history and give no sample.
+
+use std::collections::BTreeMap;
+
+use crate::mapping::Options;
+use crate::series::{median_period, LogSeries, PoseSeries};
+
+/// A run of consecutive control steps without a dropout.
+#[derive(Debug, Clone, Default)]
+pub struct Segment {
+    pub t_s: Vec<f64>,
+    /// Error in the heading frame, m.
+    pub e_m: Vec<[f64; 3]>,
+    /// Error rate in the heading frame, m/s.
+    pub edot_m_s: Vec<[f64; 3]>,
+    /// The command, per axis.
+    pub u: Vec<[f64; 3]>,
+}
+
+/// A log resampled onto its control steps.
+#[derive(Debug, Clone, Default)]
+pub struct Resampled {
+    pub segments: Vec<Segment>,
+    /// Command steps dropped, by reason.
+    pub dropped: BTreeMap<String, u64>,
+    pub steps: u64,
+}
+
+struct Cursor<'a> {
+    s: &'a PoseSeries,
+    j: usize,
+    period: f64,
+    gap: f64,
+    half_window: f64,
+}
+
+enum At {
+    Ok([f64; 3], f64, [f64; 3]),
+    Drop(&'static str),
+}
+
+fn wrap(a: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    let mut x = a % two_pi;
+    if x > std::f64::consts::PI {
+        x -= two_pi;
+    } else if x < -std::f64::consts::PI {
+        x += two_pi;
+    }
+    x
+}
+
+fn lerp3(a: &[f64; 3], b: &[f64; 3], w: f64) -> [f64; 3] {
+    [
+        a[0] + w * (b[0] - a[0]),
+        a[1] + w * (b[1] - a[1]),
+        a[2] + w * (b[2] - a[2]),
+    ]
+}
+
+impl Cursor<'_> {
+    /// Value at `t` (non-decreasing across calls).
+    fn at(&mut self, t: f64, what: &'static [&'static str; 4]) -> At {
+        let ts = &self.s.t_s;
+        let n = ts.len();
+        if n == 0 || t < ts[0] || t > ts[n - 1] {
+            return At::Drop(what[0]);
+        }
+        while self.j + 1 < n && ts[self.j + 1] <= t {
+            self.j += 1;
+        }
+        let j = self.j;
+        let (a, b, w) = if ts[j] == t || j + 1 == n {
+            (j, j, 0.0)
+        } else {
+            let dt = ts[j + 1] - ts[j];
+            if dt > self.gap * self.period {
+                return At::Drop(what[1]);
+            }
+            (j, j + 1, (t - ts[j]) / dt)
+        };
+        let p = lerp3(&self.s.position_m[a], &self.s.position_m[b], w);
+        let yaw = match &self.s.yaw_rad {
+            Some(y) => y[a] + w * wrap(y[b] - y[a]),
+            None => 0.0,
+        };
+        let v = match &self.s.velocity_world_m_s {
+            Some(v) => lerp3(&v[a], &v[b], w),
+            None => match self.slope(t) {
+                Some(v) => v,
+                None => return At::Drop(what[2]),
+            },
+        };
+        At::Ok(p, yaw, v)
+    }
+
+    /// Least-squares slope of the positions with |t_i - t| <= half window.
+    fn slope(&self, t: f64) -> Option<[f64; 3]> {
+        let h = self.half_window * self.period;
+        let ts = &self.s.t_s;
+        let mut lo = self.j;
+        while lo > 0 && ts[lo - 1] >= t - h {
+            lo -= 1;
+        }
+        while lo < ts.len() && ts[lo] < t - h {
+            lo += 1;
+        }
+        let mut hi = self.j.max(lo);
+        while hi + 1 < ts.len() && ts[hi + 1] <= t + h {
+            hi += 1;
+        }
+        if hi >= ts.len() || hi <= lo {
+            return None;
+        }
+        let n = (hi - lo + 1) as f64;
+        let tm = ts[lo..=hi].iter().sum::<f64>() / n;
+        let stt: f64 = ts[lo..=hi].iter().map(|x| (x - tm) * (x - tm)).sum();
+        if stt <= 0.0 {
+            return None;
+        }
+        let mut out = [0.0; 3];
+        for (k, o) in out.iter_mut().enumerate() {
+            let pm = self.s.position_m[lo..=hi].iter().map(|p| p[k]).sum::<f64>() / n;
+            let stp: f64 = (lo..=hi)
+                .map(|i| (ts[i] - tm) * (self.s.position_m[i][k] - pm))
+                .sum();
+            *o = stp / stt;
+        }
+        Some(out)
+    }
+}
+
+/// Resamples one log. Errors only when a series has fewer than two distinct times.
+pub fn resample(log: &LogSeries, opts: &Options) -> Result<Resampled, String> {
+    let period = |s: &[f64], what: &str| {
+        median_period(s).ok_or_else(|| {
+            format!(
+                "the {what} has {} samples but no two at different times; a rate cannot be found",
+                s.len()
+            )
+        })
+    };
+    let pp = period(&log.pose.t_s, "pose")?;
+    let rp = period(&log.reference.t_s, "reference")?;
+    let cp = period(&log.command.t_s, "command")?;
+    let mk = |s, p| Cursor {
+        s,
+        j: 0,
+        period: p,
+        gap: opts.gap_periods,
+        half_window: opts.derivative_half_window_periods,
+    };
+    let mut pose = mk(&log.pose, pp);
+    let mut reference = mk(&log.reference, rp);
+    const P: [&str; 4] = [
+        "outside the pose's time span",
+        "pose dropout",
+        "too few pose samples for the velocity",
+        "",
+    ];
+    const R: [&str; 4] = [
+        "outside the reference's time span",
+        "reference dropout",
+        "too few reference samples for its velocity",
+        "",
+    ];
+    let mut out = Resampled::default();
+    let mut cur = Segment::default();
+    let mut last_t: Option<f64> = None;
+    let close = |cur: &mut Segment, out: &mut Resampled| {
+        if !cur.t_s.is_empty() {
+            let n = cur.t_s.len() as u64;
+            *out
+                .dropped
+                .entry("first two steps of a segment (no e_k-1, e_k-2 history)".into())
+                .or_insert(0) += n.min(2);
+            if n > 2 {
+                out.segments.push(std::mem::take(cur));
+            } else {
+                *cur = Segment::default();
+            }
+        }
+    };
+    for (k, &t) in log.command.t_s.iter().enumerate() {
+        out.steps += 1;
+        if let Some(lt) = last_t {
+            if t - lt > opts.gap_periods * cp {
+                close(&mut cur, &mut out);
+            }
+        }
+        last_t = Some(t);
+        let a = pose.at(t, &P);
+        let b = reference.at(t, &R);
+        let (p, yaw, v, rp, rv) = match (a, b) {
+            (At::Ok(p, yaw, v), At::Ok(rp, _, rv)) => (p, yaw, v, rp, rv),
+            (At::Drop(why), _) | (_, At::Drop(why)) => {
+                *out.dropped.entry(why.into()).or_insert(0) += 1;
+                close(&mut cur, &mut out);
+                continue;
+            }
+        };
+        let (s, c) = yaw.sin_cos();
+        let rot = |d: [f64; 3]| [c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]];
+        cur.t_s.push(t);
+        cur.e_m
+            .push(rot([rp[0] - p[0], rp[1] - p[1], rp[2] - p[2]]));
+        cur.edot_m_s
+            .push(rot([rv[0] - v[0], rv[1] - v[1], rv[2] - v[2]]));
+        cur.u.push(log.command.u[k]);
+    }
+    close(&mut cur, &mut out);
+    Ok(out)
+}

@@ -1,0 +1,322 @@
+//! The DNN0 model file (`models/dnn0.json`): everything needed to run the three nets and
+//! the online learner, in plain JSON that any program can read.
+//!
+//! Layout (format version 1):
+//! ```json
+//! { "format": "dnnctl-dnn0", "format_version": 1, "dataset_sha256": "...", "seed": 0,
+//!   "axes": [ { "axis": "x", "inputs": ["e0","e1","e2","de0","de1","de2"],
+//!               "hidden": [6, 6], "activation": "tanh",
+//!               "input_scaling": { "method": "minimum_maximum", "minimum": [..], "maximum": [..] },
+//!               "output_scaling": { "method": "minimum_maximum", "minimum": [..], "maximum": [..] },
+//!               "layers": [ { "weights": [[..6..] x6], "biases": [..6..] }, .., { "weights": [[..6..]], "biases": [b] } ],
+//!               "control": { "sign": 1.0, "command_limit": 0.35, "e_range": [lo, hi], ... },
+//!               "training": { ... } } ] }
+//! ```
+//! `weights[j][i]` connects input `i` of the layer to its neuron `j`; the net computes
+//! `scale -> tanh(W1 x + b1) -> ... -> W_out h + b_out -> unscale`, the scaling layers as
+//! in [`crate::scaling`].
+//!
+//! The file holds no wall-clock time, so the same seed and data give the same bytes
+//! (`serde_json` prints floats shortest-round-trip, deterministically). It is written to a
+//! temporary file in the target folder and renamed over the target: a reader never sees
+//! half a file. Loading checks the format version first (a clear error names it), then
+//! every shape.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::NnError;
+use crate::net::{Layout, Net, INPUTS, INPUT_NAMES};
+use crate::scaling::Scaling;
+use crate::train::TrainingRecord;
+
+/// The `format` string of a DNN0 model file.
+pub const FORMAT: &str = "dnnctl-dnn0";
+/// The format version this build writes and reads.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// What the controller needs to know about an axis beyond the net: from the dataset
+/// manifest (sign, ranges, command limit) and the fuzzy scales.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ControlMeta {
+    /// +1 when raising the command lowers the error (x/pitch, z), -1 otherwise (y/roll).
+    pub sign: f64,
+    /// Largest command magnitude the vehicle accepts (rad or m/s); the online learner's
+    /// `alpha` is a fraction of it and commands are clamped to it.
+    pub command_limit: f64,
+    /// Ranges seen in the training data: error, error rate, command.
+    pub e_range: [f64; 2],
+    pub edot_range: [f64; 2],
+    pub u_range: [f64; 2],
+    /// Fuzzy-mapping normalization: `s1 = clip(e / e_scale)`, `s2 = clip(edot / edot_scale)`.
+    pub fuzzy_e_scale: f64,
+    pub fuzzy_edot_scale: f64,
+}
+
+/// One dense layer's parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LayerParams {
+    /// `weights[j][i]`: from input `i` to neuron `j`.
+    pub weights: Vec<Vec<f64>>,
+    pub biases: Vec<f64>,
+}
+
+/// One axis in the model file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AxisModel {
+    /// `x` (pitch), `y` (roll) or `z` (vertical velocity).
+    pub axis: String,
+    pub inputs: Vec<String>,
+    pub hidden: Vec<usize>,
+    pub activation: String,
+    pub input_scaling: Scaling,
+    pub output_scaling: Scaling,
+    pub layers: Vec<LayerParams>,
+    pub control: ControlMeta,
+    pub training: TrainingRecord,
+}
+
+/// A whole model file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelFile {
+    pub format: String,
+    pub format_version: u32,
+    /// SHA-256 of the dataset the nets were trained on (hex), when known.
+    pub dataset_sha256: Option<String>,
+    pub seed: u64,
+    pub axes: Vec<AxisModel>,
+}
+
+impl AxisModel {
+    /// The model entry of a trained net.
+    pub fn new(axis: &str, net: &Net, control: ControlMeta, training: TrainingRecord) -> Self {
+        let p = net.params();
+        let layers = net
+            .layout()
+            .layers()
+            .iter()
+            .map(|ll| LayerParams {
+                weights: (0..ll.n_out)
+                    .map(|j| p[ll.w_off + j * ll.n_in..ll.w_off + (j + 1) * ll.n_in].to_vec())
+                    .collect(),
+                biases: p[ll.b_off..ll.b_off + ll.n_out].to_vec(),
+            })
+            .collect();
+        AxisModel {
+            axis: axis.to_string(),
+            inputs: INPUT_NAMES.iter().map(|s| s.to_string()).collect(),
+            hidden: net.layout().hidden().to_vec(),
+            activation: "tanh".into(),
+            input_scaling: net.input_scaling().clone(),
+            output_scaling: net.output_scaling().clone(),
+            layers,
+            control,
+            training,
+        }
+    }
+
+    /// Rebuilds the net, checking every shape. `path` is only for error messages.
+    pub fn to_net(&self, path: &Path) -> Result<Net, NnError> {
+        let shape = |message: String| NnError::Shape {
+            path: path.to_path_buf(),
+            message: format!("axis {}: {message}", self.axis),
+        };
+        if self.inputs != INPUT_NAMES {
+            return Err(shape(format!(
+                "inputs {:?}, expected {:?}",
+                self.inputs, INPUT_NAMES
+            )));
+        }
+        if self.activation != "tanh" {
+            return Err(shape(format!(
+                "activation {:?}, only \"tanh\" is supported",
+                self.activation
+            )));
+        }
+        let layout = Layout::new(&self.hidden).map_err(|e| shape(e.to_string()))?;
+        if self.layers.len() != layout.layers().len() {
+            return Err(shape(format!(
+                "{} layers for hidden sizes {:?} (expected {})",
+                self.layers.len(),
+                self.hidden,
+                layout.layers().len()
+            )));
+        }
+        let mut params = Vec::with_capacity(layout.n_params());
+        for (l, (lp, ll)) in self.layers.iter().zip(layout.layers()).enumerate() {
+            if lp.weights.len() != ll.n_out || lp.biases.len() != ll.n_out {
+                return Err(shape(format!(
+                    "layer {l}: {} weight rows and {} biases, expected {}",
+                    lp.weights.len(),
+                    lp.biases.len(),
+                    ll.n_out
+                )));
+            }
+            for (j, row) in lp.weights.iter().enumerate() {
+                if row.len() != ll.n_in {
+                    return Err(shape(format!(
+                        "layer {l}, neuron {j}: {} weights, expected {}",
+                        row.len(),
+                        ll.n_in
+                    )));
+                }
+                params.extend_from_slice(row);
+            }
+            params.extend_from_slice(&lp.biases);
+        }
+        if params.iter().any(|v| !v.is_finite()) {
+            return Err(shape("non-finite parameter".into()));
+        }
+        if self.input_scaling.columns() != Some(INPUTS) || !self.input_scaling.is_valid() {
+            return Err(shape(format!(
+                "input scaling needs {INPUTS} finite columns"
+            )));
+        }
+        if self.output_scaling.columns() != Some(1) || !self.output_scaling.is_valid() {
+            return Err(shape("output scaling needs 1 finite column".into()));
+        }
+        let c = &self.control;
+        if !(c.sign == 1.0 || c.sign == -1.0) {
+            return Err(shape(format!("control sign {} must be +1 or -1", c.sign)));
+        }
+        if !(c.command_limit > 0.0 && c.command_limit.is_finite()) {
+            return Err(shape(format!("command limit {} must be > 0", c.command_limit)));
+        }
+        if !(c.fuzzy_e_scale > 0.0 && c.fuzzy_edot_scale > 0.0) {
+            return Err(shape("fuzzy scales must be > 0".into()));
+        }
+        Net::new(
+            layout,
+            params,
+            self.input_scaling.clone(),
+            self.output_scaling.clone(),
+        )
+        .map_err(|e| shape(e.to_string()))
+    }
+}
+
+impl ModelFile {
+    pub fn new(dataset_sha256: Option<String>, seed: u64, axes: Vec<AxisModel>) -> ModelFile {
+        ModelFile {
+            format: FORMAT.into(),
+            format_version: FORMAT_VERSION,
+            dataset_sha256,
+            seed,
+            axes,
+        }
+    }
+
+    /// The JSON text (pretty, deterministic, newline-terminated).
+    pub fn to_json(&self) -> Result<String, NnError> {
+        let mut s = serde_json::to_string_pretty(self).map_err(|e| NnError::Parse {
+            path: PathBuf::new(),
+            source: e,
+        })?;
+        s.push('\n');
+        Ok(s)
+    }
+
+    /// Writes the file atomically (temporary file in the same folder, then rename),
+    /// creating the folder if needed.
+    pub fn save(&self, path: &Path) -> Result<(), NnError> {
+        let text = self.to_json()?;
+        write_atomic(path, text.as_bytes())
+    }
+
+    /// Reads and checks a model file: format name and version first, then every axis's
+    /// shapes. Use [`ModelFile::nets`] to get the nets.
+    pub fn load(path: &Path) -> Result<ModelFile, NnError> {
+        let io = |source| NnError::Io {
+            path: path.to_path_buf(),
+            source,
+        };
+        let bytes = std::fs::read(path).map_err(io)?;
+        ModelFile::from_slice(&bytes, path)
+    }
+
+    /// As [`ModelFile::load`], from bytes (`path` for messages).
+    pub fn from_slice(bytes: &[u8], path: &Path) -> Result<ModelFile, NnError> {
+        let parse = |source| NnError::Parse {
+            path: path.to_path_buf(),
+            source,
+        };
+        // The header first, so that a file of another version gets a version error and not
+        // a confusing shape error.
+        #[derive(Deserialize)]
+        struct Header {
+            format: Option<String>,
+            format_version: Option<u32>,
+        }
+        let header: Header = serde_json::from_slice(bytes).map_err(parse)?;
+        if header.format.as_deref() != Some(FORMAT) {
+            return Err(NnError::Shape {
+                path: path.to_path_buf(),
+                message: format!(
+                    "format {:?}, expected {FORMAT:?}",
+                    header.format.unwrap_or_default()
+                ),
+            });
+        }
+        let found = header.format_version.unwrap_or(0);
+        if found != FORMAT_VERSION {
+            return Err(NnError::FormatVersion {
+                path: path.to_path_buf(),
+                found,
+                expected: FORMAT_VERSION,
+            });
+        }
+        let m: ModelFile = serde_json::from_slice(bytes).map_err(parse)?;
+        if m.axes.is_empty() {
+            return Err(NnError::Shape {
+                path: path.to_path_buf(),
+                message: "no axes".into(),
+            });
+        }
+        for a in &m.axes {
+            a.to_net(path)?;
+        }
+        Ok(m)
+    }
+
+    /// The nets, in file order (checked on load; `path` for messages).
+    pub fn nets(&self, path: &Path) -> Result<Vec<Net>, NnError> {
+        self.axes.iter().map(|a| a.to_net(path)).collect()
+    }
+
+    /// The entry of axis `name`.
+    pub fn axis(&self, name: &str) -> Option<&AxisModel> {
+        self.axes.iter().find(|a| a.axis == name)
+    }
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file beside it, flushed and synced,
+/// then renamed over `path`. On error the temporary file is removed.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), NnError> {
+    let io = |source| NnError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&dir).map_err(io)?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "model".into());
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(io)
+}

@@ -1,0 +1,66 @@
+//! The paper's online learning with expert knowledge (Algorithm 2): DNN0 keeps learning in
+//! flight from a fuzzy rule base that says, from the error and its rate, whether the command
+//! should have been larger or smaller.
+//!
+//! - [`fuzzy`]: the Mamdani rule base and its closed form (eq:fm), shown equal;
+//! - [`learner`]: one axis's learner ([`learner::AxisLearner`]), with the leak, bound and
+//!   guards that make it stable by construction, and the frozen DNN0 ([`learner::FrozenAxis`]).
+//! - [`Controllers`]: the three axes together, the API a control loop calls every step.
+//!
+//! It depends on the net crate only; it knows nothing of the simulator or of files.
+
+pub mod fuzzy;
+pub mod learner;
+
+use learner::{AxisLearner, AxisSetup, Events, FrozenAxis, Inputs, LearnerConfig};
+
+/// Three axes (x -> pitch, y -> roll, z -> vertical velocity), learning or frozen.
+#[derive(Debug, Clone)]
+pub enum Controllers {
+    Frozen(Box<[FrozenAxis; 3]>),
+    Online(Box<[AxisLearner; 3]>),
+}
+
+impl Controllers {
+    pub fn frozen(nets: [dnnctl_nn::net::Net; 3], setups: &[AxisSetup; 3]) -> Controllers {
+        let [a, b, c] = nets;
+        Controllers::Frozen(Box::new([FrozenAxis::new(a, &setups[0]), FrozenAxis::new(b, &setups[1]), FrozenAxis::new(c, &setups[2])]))
+    }
+
+    pub fn online(nets: [dnnctl_nn::net::Net; 3], setups: &[AxisSetup; 3], config: LearnerConfig) -> Controllers {
+        let [a, b, c] = nets;
+        Controllers::Online(Box::new([
+            AxisLearner::new(a, setups[0], config),
+            AxisLearner::new(b, setups[1], config),
+            AxisLearner::new(c, setups[2], config),
+        ]))
+    }
+
+    /// One control step of the three axes. No allocation.
+    pub fn step(&mut self, inputs: &[Inputs; 3]) -> [f64; 3] {
+        match self {
+            Controllers::Frozen(axes) => [axes[0].command(&inputs[0]), axes[1].command(&inputs[1]), axes[2].command(&inputs[2])],
+            Controllers::Online(axes) => [axes[0].step(&inputs[0]), axes[1].step(&inputs[1]), axes[2].step(&inputs[2])],
+        }
+    }
+
+    /// The guards' counts, summed over the axes.
+    pub fn events(&self) -> Events {
+        match self {
+            Controllers::Frozen(_) => Events::default(),
+            Controllers::Online(axes) => axes.iter().fold(Events::default(), |acc, a| Events {
+                nan_fallback: acc.nan_fallback + a.events.nan_fallback,
+                rollback: acc.rollback + a.events.rollback,
+                saturated: acc.saturated + a.events.saturated,
+            }),
+        }
+    }
+
+    /// Largest weight drift from DNN0 over the axes (0 when frozen).
+    pub fn drift(&self) -> f64 {
+        match self {
+            Controllers::Frozen(_) => 0.0,
+            Controllers::Online(axes) => axes.iter().map(|a| a.drift()).fold(0.0, f64::max),
+        }
+    }
+}

@@ -1,0 +1,113 @@
+//! The online learner's behaviour: it moves the command the way the rule base says, the leak
+//! and the bound keep it from drifting away, the guards catch garbage, and the quasi-Newton
+//! variant lowers the window loss.
+
+mod common;
+
+use common::{pid_like_net, setup};
+use dnnctl_online::learner::{AxisLearner, LearnerConfig, UpdateRule};
+
+fn persistent_error() -> [f64; 6] {
+    [0.3, 0.3, 0.3, 0.1, 0.1, 0.1]
+}
+
+#[test]
+fn the_command_moves_towards_the_fuzzy_correction() {
+    for sign in [1.0, -1.0] {
+        let cfg = LearnerConfig { learning_rate: 1e-3, leak: 0.0, ..LearnerConfig::default() };
+        let mut l = AxisLearner::new(pid_like_net(1), setup(sign), cfg);
+        let x = persistent_error();
+        let du = l.correction(&x);
+        assert!(du * sign > 0.0, "positive error and rate: increase along the control sign");
+        let first = l.step(&x);
+        let mut last = first;
+        for _ in 0..200 {
+            last = l.step(&x);
+        }
+        assert!((last - first) * sign > 0.0, "sign {sign}: {first} -> {last}");
+    }
+}
+
+#[test]
+fn leak_keeps_the_weights_bounded_where_plain_updates_drift() {
+    let x = persistent_error();
+    let drift_after = |leak: f64| {
+        let cfg = LearnerConfig { learning_rate: 1e-3, leak, weight_bound: f64::INFINITY, ..LearnerConfig::default() };
+        let mut l = AxisLearner::new(pid_like_net(2), setup(1.0), cfg);
+        let mut drifts = vec![];
+        for k in 0..30_000 {
+            l.step(&x);
+            if k % 10_000 == 9_999 {
+                drifts.push(l.drift());
+            }
+        }
+        drifts
+    };
+    let free = drift_after(0.0);
+    let leaky = drift_after(3e-3);
+    assert!(free[2] > free[0] * 1.5, "without a leak the drift keeps growing: {free:?}");
+    assert!((leaky[2] - leaky[1]).abs() < 0.05 * leaky[1].max(1e-9), "with a leak it settles: {leaky:?}");
+    assert!(leaky[2] < free[2] / 2.0, "{leaky:?} vs {free:?}");
+}
+
+#[test]
+fn the_bound_rolls_updates_back() {
+    let cfg = LearnerConfig { learning_rate: 1e-1, leak: 0.0, weight_bound: 0.01, ..LearnerConfig::default() };
+    let mut l = AxisLearner::new(pid_like_net(3), setup(1.0), cfg);
+    for _ in 0..1000 {
+        l.step(&persistent_error());
+    }
+    assert!(l.drift() <= 0.01 + 1e-15);
+    assert!(l.events.rollback > 0);
+}
+
+#[test]
+fn non_finite_input_falls_back_and_is_counted() {
+    let mut l = AxisLearner::new(pid_like_net(4), setup(1.0), LearnerConfig::default());
+    let u = l.step(&[f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    assert!(u.is_finite());
+    assert_eq!(l.events.nan_fallback, 1);
+    assert!(l.params().iter().all(|w| w.is_finite()));
+}
+
+#[test]
+fn commands_are_clamped_to_the_limit() {
+    let cfg = LearnerConfig { learning_rate: 1e-2, leak: 0.0, weight_bound: f64::INFINITY, ..LearnerConfig::default() };
+    let mut l = AxisLearner::new(pid_like_net(5), setup(1.0), cfg);
+    let x = [5.0, 5.0, 5.0, 3.0, 3.0, 3.0];
+    for _ in 0..5000 {
+        assert!(l.step(&x).abs() <= 0.44);
+    }
+    assert!(l.events.saturated > 0);
+}
+
+#[test]
+fn quasi_newton_lowers_the_window_loss_faster_than_one_gradient_step() {
+    let x = persistent_error();
+    let run = |rule| {
+        let cfg = LearnerConfig { learning_rate: 1e-3, leak: 0.0, rule, ..LearnerConfig::default() };
+        let mut l = AxisLearner::new(pid_like_net(6), setup(1.0), cfg);
+        let u0 = l.step(&x);
+        let mut u = u0;
+        for _ in 0..50 {
+            u = l.step(&x);
+        }
+        u - u0
+    };
+    let gradient = run(UpdateRule::Gradient { steps: 1 });
+    let qn = run(UpdateRule::QuasiNewton { window: 10 });
+    assert!(gradient > 0.0 && qn > gradient, "command change: gradient {gradient}, quasi-Newton {qn}");
+}
+
+#[test]
+fn same_inputs_same_weights() {
+    let run = || {
+        let mut l = AxisLearner::new(pid_like_net(7), setup(-1.0), LearnerConfig::default());
+        for k in 0..1000 {
+            let e = (k as f64 * 0.01).sin();
+            l.step(&[e, e, e, 0.1 * e, 0.1 * e, 0.1 * e]);
+        }
+        l.params().to_vec()
+    };
+    assert_eq!(run(), run());
+}

@@ -1,0 +1,44 @@
+//! The control step allocates nothing: a counting global allocator in this test binary.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use common::{pid_like_net, setup};
+use dnnctl_online::learner::{LearnerConfig, UpdateRule};
+use dnnctl_online::Controllers;
+
+struct Counting;
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn a_control_step_of_three_axes_allocates_nothing() {
+    let setups = [setup(1.0), setup(-1.0), setup(1.0)];
+    for rule in [UpdateRule::Gradient { steps: 10 }, UpdateRule::QuasiNewton { window: 10 }] {
+        let nets = [pid_like_net(1), pid_like_net(2), pid_like_net(3)];
+        let mut online = Controllers::online(nets, &setups, LearnerConfig { rule, ..LearnerConfig::default() });
+        let mut frozen = Controllers::frozen([pid_like_net(1), pid_like_net(2), pid_like_net(3)], &setups);
+        let inputs = [[0.1, 0.1, 0.1, 0.2, 0.2, 0.2], [-0.3, -0.2, -0.1, 0.0, 0.1, 0.2], [f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]];
+        online.step(&inputs);
+        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        for _ in 0..1000 {
+            std::hint::black_box(online.step(std::hint::black_box(&inputs)));
+            std::hint::black_box(frozen.step(std::hint::black_box(&inputs)));
+        }
+        assert_eq!(ALLOCATIONS.load(Ordering::SeqCst) - before, 0, "{rule:?}");
+    }
+}

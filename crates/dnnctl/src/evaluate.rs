@@ -1,0 +1,314 @@
+//! `dnnctl evaluate`: flies PID, DNN0, the online DNN and two reference rows (the PID tuned to
+//! the limit, the PID with acceleration feed-forward) in the simulator on the same
+//! trajectories with the same noise seeds, and writes `reports/<name>/`.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use dnnctl_report::{paper_reference, Report, ReportSpec, Trace};
+use dnnctl_sim::controller::Controller;
+use dnnctl_sim::pid::{AxisGains, Pid, PidGains};
+use dnnctl_sim::sim::{mean_position_error_m, simulate, Flight, SimConfig, StopReason};
+use dnnctl_sim::trajectory::{BuiltIn, Plane, Shape, Trajectory};
+use serde::Serialize;
+use serde_json::json;
+
+use crate::flight_args::{SimArgs, TrajectoryArgs};
+use crate::nets::{LearnerArgs, NetControllers};
+use crate::Global;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// DNN0, as `dnnctl pretrain` wrote it.
+    #[arg(long, default_value = "models/dnn0.json")]
+    pub model: PathBuf,
+    /// Name of the report: it is written to `<reports>/<name>/`.
+    #[arg(long, default_value = "evaluate")]
+    pub name: String,
+    /// Directory of reports.
+    #[arg(long, default_value = "reports")]
+    pub reports: PathBuf,
+    /// Flights per trajectory and controller, each with its own noise seed (seed, seed+1, ...).
+    #[arg(long, default_value_t = 5)]
+    pub repetitions: u32,
+    /// Also write the MCAP of every simulated flight (for Foxglove) under `<report>/flights/`.
+    #[arg(long)]
+    pub mcap: bool,
+    /// Print the report's numbers as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// A trajectory to fly instead of the paper's test set (slow circle, fast circle, square):
+    /// give --trajectory (with its shape options) or --reference FILE.
+    #[command(flatten)]
+    pub trajectory: TrajectoryArgs,
+    /// Vehicle, disturbances, timing. Here --duration is the scored time after the hover.
+    #[command(flatten)]
+    pub sim: SimArgs,
+    #[command(flatten)]
+    pub learner: LearnerArgs,
+}
+
+/// The controllers of the report, in column order.
+pub const PID: &str = "PID";
+pub const DNN0: &str = "DNN0";
+pub const DNN: &str = "DNN";
+pub const PID_TUNED: &str = "PID tuned";
+pub const PID_FF: &str = "PID+FF";
+
+/// The paper's test set: (name, shape). The slow circle was seen in training; the others not.
+pub fn paper_test_set() -> Vec<(&'static str, Shape)> {
+    vec![
+        ("slow circle", Shape::Circle { radius_m: 1.0, speed_m_s: 1.0 }),
+        ("fast circle", Shape::Circle { radius_m: 1.0, speed_m_s: 2.0 }),
+        ("square", Shape::Square { side_m: 2.0, speed_m_s: 1.0 }),
+    ]
+}
+
+#[derive(Serialize)]
+struct FlightSummary {
+    trajectory: String,
+    controller: String,
+    seed: u64,
+    stop: StopReason,
+    mae_m: Option<f64>,
+}
+
+pub fn run(args: Args, global: &Global) -> Result<()> {
+    let report = evaluate(&args, global)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    }
+    Ok(())
+}
+
+/// Flies everything and writes the report; returns it.
+pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
+    if args.repetitions == 0 {
+        bail!("--repetitions must be at least 1");
+    }
+    let hover_s = args.trajectory.hover;
+    let base = SimConfig { duration_s: hover_s + args.sim.duration, ..args.sim.config()? };
+    let pid_gains = args.sim.pid_gains()?;
+    let trajectories: Vec<(String, Box<dyn Trajectory>)> = if args.trajectory.trajectory.is_some() || args.trajectory.reference.is_some() {
+        let t = args.trajectory.build()?;
+        vec![(t.name(), t)]
+    } else {
+        paper_test_set()
+            .into_iter()
+            .map(|(name, shape)| -> Result<(String, Box<dyn Trajectory>)> {
+                Ok((name.to_string(), Box::new(BuiltIn::new(shape, Plane::Xy, [0.0, 0.0, 2.0], hover_s)?)))
+            })
+            .collect::<Result<_>>()?
+    };
+    let nets = NetControllers::load(&args.model, &args.learner)?;
+
+    let tuned = tune_pid(&base, &pid_gains, hover_s, global)?;
+    if !global.quiet {
+        let g = tuned.axes[0];
+        eprintln!("PID tuned to the limit on the training flights: xy kp {} ki {} kd {}", g.kp, g.ki, g.kd);
+    }
+
+    let controllers = [PID, DNN0, DNN, PID_TUNED, PID_FF];
+    let mut jobs = Vec::new();
+    for (traj_index, _) in trajectories.iter().enumerate() {
+        for rep in 0..args.repetitions {
+            for c in controllers {
+                jobs.push((traj_index, rep, c));
+            }
+        }
+    }
+    let bar = crate::progress::bar(global, jobs.len() as u64, "evaluate (flights)");
+    bar.set_style(indicatif::ProgressStyle::with_template("{msg:32} [{bar:30}] {pos}/{len} flights ({eta})").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    let fly = |&(traj_index, rep, controller): &(usize, u32, &str)| -> Result<(Trace, FlightSummary, Option<Flight>)> {
+        let (name, trajectory) = &trajectories[traj_index];
+        let config = SimConfig { seed: base.seed + rep as u64, ..base };
+        let dt = 1.0 / config.control_rate_hz;
+        let mut events = BTreeMap::new();
+        let flight = match controller {
+            PID => fly_with(&config, trajectory.as_ref(), &mut Pid::new(pid_gains, &config.vehicle, dt))?,
+            PID_TUNED => fly_with(&config, trajectory.as_ref(), &mut Pid::new(tuned, &config.vehicle, dt))?,
+            PID_FF => fly_with(&config, trajectory.as_ref(), &mut Pid::new(pid_gains, &config.vehicle, dt).with_feedforward(config.vehicle.gravity_m_s2))?,
+            DNN0 => fly_with(&config, trajectory.as_ref(), &mut nets.frozen())?,
+            _ => {
+                let mut online = nets.online();
+                let flight = fly_with(&config, trajectory.as_ref(), &mut online)?;
+                events = online.events();
+                flight
+            }
+        };
+        if flight.stop != StopReason::Finished {
+            events.insert(format!("stopped: {}", stop_name(&flight.stop)), 1);
+        }
+        let summary = FlightSummary {
+            trajectory: name.clone(),
+            controller: controller.to_string(),
+            seed: config.seed,
+            stop: flight.stop,
+            mae_m: mean_position_error_m(&flight, hover_s),
+        };
+        let mut trace = Trace::new(
+            name.clone(),
+            controller,
+            rep + 1,
+            config.seed,
+            flight.steps.iter().map(|s| s.t_s).collect(),
+            flight.steps.iter().map(|s| s.reference.position_m).collect(),
+            flight.steps.iter().map(|s| s.truth.position_m).collect(),
+        );
+        trace.compute_us = Some(flight.controller_time_us.clone());
+        trace.events = events;
+        Ok((trace, summary, args.mcap.then_some(flight)))
+    };
+    let results = crate::parallel::map(&jobs, |job| {
+        let r = fly(job);
+        bar.inc(1);
+        r
+    })?;
+    bar.finish_and_clear();
+
+    let mut traces = Vec::new();
+    let mut summaries = Vec::new();
+    let mut flights = Vec::new();
+    for (trace, summary, flight) in results {
+        if let Some(f) = flight {
+            flights.push((format!("{}_{}_seed{}", slug(&summary.trajectory), slug(&summary.controller), summary.seed), f));
+        }
+        traces.push(trace);
+        summaries.push(summary);
+    }
+    for s in summaries.iter().filter(|s| s.stop != StopReason::Finished) {
+        eprintln!("warning: {} on {} (seed {}): {}", s.controller, s.trajectory, s.seed, s.stop);
+    }
+
+    let mut spec = ReportSpec::new(args.name.clone(), format!("dnnctl evaluate: {}", args.name));
+    spec.scoring_start_s = hover_s;
+    spec.paper = paper_reference("slow circle", "fast circle", "square");
+    spec.baselines = vec![PID.to_string(), DNN0.to_string()];
+    spec.controllers = controllers.iter().map(|c| c.to_string()).collect();
+    spec.trajectories = trajectories.iter().map(|(n, _)| n.clone()).collect();
+    spec.settings = settings(args, &base, &pid_gains, &tuned, &nets);
+    let report = Report::compute(&spec, &traces).context("computing the report")?;
+    let dir = args.reports.join(&args.name);
+    report.write(&dir).with_context(|| format!("writing the report to {}", dir.display()))?;
+    if !flights.is_empty() {
+        let flights_dir = dir.join("flights");
+        std::fs::create_dir_all(&flights_dir).with_context(|| format!("cannot create {}", flights_dir.display()))?;
+        for (stem, flight) in &flights {
+            let path = flights_dir.join(format!("{stem}.mcap"));
+            crate::fly::write_flight(flight, &path, crate::fly::Format::Mcap, &BTreeMap::new())?;
+        }
+    }
+    if !global.quiet {
+        eprintln!("report written to {}", dir.display());
+        print_table(&report, &spec, &controllers);
+    }
+    Ok(report)
+}
+
+fn fly_with(config: &SimConfig, trajectory: &dyn Trajectory, controller: &mut dyn Controller) -> Result<Flight> {
+    Ok(simulate(config, trajectory, controller, &mut |_| {})?)
+}
+
+fn stop_name(s: &StopReason) -> &'static str {
+    match s {
+        StopReason::Finished => "finished",
+        StopReason::Crashed { .. } => "crashed",
+        StopReason::Diverged { .. } => "diverged",
+        StopReason::LeftFlightBox { .. } => "left flight box",
+    }
+}
+
+fn slug(s: &str) -> String {
+    s.chars().map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_lowercase() } else { '_' }).collect()
+}
+
+/// The PID "tuned to the limit": a grid search over the x/y gains on the training flights
+/// (slow circle and eight on the xy plane, 60 s after the hover, the evaluation's vehicle and
+/// latency), keeping the gains with the lowest mean MAE among those that finish every flight.
+pub fn tune_pid(base: &SimConfig, start: &PidGains, hover_s: f64, global: &Global) -> Result<PidGains> {
+    let circle = BuiltIn::new(Shape::Circle { radius_m: 1.0, speed_m_s: 1.0 }, Plane::Xy, [0.0, 0.0, 2.0], hover_s)?;
+    let eight = BuiltIn::new(Shape::Eight { size_m: 1.0, speed_m_s: 1.0 }, Plane::Xy, [0.0, 0.0, 2.0], hover_s)?;
+    let config = SimConfig { duration_s: hover_s + 60.0, ..*base };
+    let kps = [0.08, 0.12, 0.16, 0.20, 0.25, 0.30, 0.36, 0.43, 0.50];
+    let kds = [0.2, 0.25, 0.3, 0.38, 0.45, 0.52, 0.6, 0.7];
+    let mut grid = Vec::new();
+    for &kp in &kps {
+        for &kd in &kds {
+            grid.push((kp, kd));
+        }
+    }
+    let bar = crate::progress::bar(global, grid.len() as u64, "tune PID (grid)");
+    bar.set_style(indicatif::ProgressStyle::with_template("{msg:32} [{bar:30}] {pos}/{len} gain pairs").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    let scores = crate::parallel::map(&grid, |&(kp, kd)| -> Result<Option<f64>> {
+        let mut gains = *start;
+        let xy = AxisGains { kp, ki: kp / 6.0, kd, ..start.axes[0] };
+        gains.axes[0] = xy;
+        gains.axes[1] = xy;
+        let mut total = 0.0;
+        for tr in [&circle, &eight] {
+            let mut pid = Pid::new(gains, &config.vehicle, 1.0 / config.control_rate_hz);
+            let f = simulate(&config, tr, &mut pid, &mut |_| {})?;
+            match (f.stop, mean_position_error_m(&f, hover_s)) {
+                (StopReason::Finished, Some(m)) => total += m,
+                _ => return Ok(None),
+            }
+        }
+        bar.inc(1);
+        Ok(Some(total / 2.0))
+    })?;
+    bar.finish_and_clear();
+    let best = grid
+        .iter()
+        .zip(&scores)
+        .filter_map(|(g, s)| s.map(|s| (g, s)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(g, _)| *g)
+        .context("no PID gains of the search grid finished the training flights")?;
+    let mut gains = *start;
+    let xy = AxisGains { kp: best.0, ki: best.0 / 6.0, kd: best.1, ..start.axes[0] };
+    gains.axes[0] = xy;
+    gains.axes[1] = xy;
+    Ok(gains)
+}
+
+fn settings(args: &Args, base: &SimConfig, pid: &PidGains, tuned: &PidGains, nets: &NetControllers) -> BTreeMap<String, serde_json::Value> {
+    let mut s = BTreeMap::new();
+    s.insert("dnnctl_version".into(), json!(env!("CARGO_PKG_VERSION")));
+    s.insert("model".into(), json!(args.model.display().to_string()));
+    s.insert("model_summary".into(), nets.describe());
+    s.insert("learner".into(), json!(args.learner));
+    s.insert("repetitions".into(), json!(args.repetitions));
+    s.insert("seeds".into(), json!((0..args.repetitions).map(|r| base.seed + r as u64).collect::<Vec<_>>()));
+    s.insert("hover_s".into(), json!(args.trajectory.hover));
+    s.insert("scored_duration_s".into(), json!(args.sim.duration));
+    s.insert("vehicle".into(), json!(base.vehicle));
+    s.insert("inner_loop".into(), json!(base.inner));
+    s.insert("sensing".into(), json!(base.sensing));
+    s.insert("disturbances".into(), json!(base.disturbances));
+    s.insert("latency_s".into(), json!(base.latency_s));
+    s.insert("control_rate_hz".into(), json!(base.control_rate_hz));
+    s.insert("physics_rate_hz".into(), json!(base.physics_rate_hz));
+    s.insert("pid_gains".into(), json!(pid));
+    s.insert("pid_tuned_gains".into(), json!(tuned));
+    s
+}
+
+fn print_table(report: &Report, spec: &ReportSpec, controllers: &[&str]) {
+    eprintln!("MAE (m), mean over repetitions, after the hover:");
+    eprint!("{:14}", "trajectory");
+    for c in controllers {
+        eprint!("{c:>12}");
+    }
+    eprintln!();
+    for t in &spec.trajectories {
+        eprint!("{t:14}");
+        for c in controllers {
+            match report.group(t, c) {
+                Some(g) => eprint!("{:>12.3}", g.mae_m.mean),
+                None => eprint!("{:>12}", "-"),
+            }
+        }
+        eprintln!();
+    }
+}
