@@ -2,6 +2,7 @@
 
 mod util;
 
+mod evaluate;
 mod fly;
 mod ingest;
 mod pretrain;

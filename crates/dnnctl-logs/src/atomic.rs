@@ -26,8 +26,16 @@ pub fn temp_beside(dest: &Path) -> Result<NamedTempFile, LogError> {
         .map_err(|e| LogError::io(dest, "creating a temporary file beside", e))
 }
 
-/// Syncs `tmp` and renames it to `dest`.
+/// Syncs `tmp` and renames it to `dest`, readable by all as a normally created file would be
+/// (a temporary file is created private).
 pub fn persist(tmp: NamedTempFile, dest: &Path) -> Result<(), LogError> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))
+            .map_err(|e| LogError::io(dest, "setting permissions of", e))?;
+    }
     tmp.as_file()
         .sync_all()
         .map_err(|e| LogError::io(dest, "syncing", e))?;

@@ -34,7 +34,11 @@ pub fn read_csv_log(
         what,
     };
     let text = std::str::from_utf8(bytes).map_err(|e| {
-        let line = bytes[..e.valid_up_to()].iter().filter(|b| **b == b'\n').count() as u64 + 1;
+        let line = bytes[..e.valid_up_to()]
+            .iter()
+            .filter(|b| **b == b'\n')
+            .count() as u64
+            + 1;
         err(line, None, "the file is not UTF-8 text".into())
     })?;
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
@@ -44,7 +48,13 @@ pub fn read_csv_log(
         match lines.next() {
             Some((_, l)) if l.trim().is_empty() => continue,
             Some((i, l)) => break (i, split_line(l, delim)),
-            None => return Err(err(0, None, "the file is empty (expected a header line)".into())),
+            None => {
+                return Err(err(
+                    0,
+                    None,
+                    "the file is empty (expected a header line)".into(),
+                ))
+            }
         }
     };
     let (header_line, header) = header;
@@ -111,7 +121,11 @@ pub fn read_csv_log(
         let num = |c: usize| -> Result<f64, LogError> {
             let s = cells[c];
             let v: f64 = s.parse().map_err(|_| {
-                err(lno, Some(header[c]), format!("expected a number, found `{s}`"))
+                err(
+                    lno,
+                    Some(header[c]),
+                    format!("expected a number, found `{s}`"),
+                )
             })?;
             if !v.is_finite() {
                 return Err(LogError::NonFinite {
@@ -160,7 +174,11 @@ pub fn read_csv_log(
     }
     let (rate, span) = rate_and_span(&command.t_s);
     let role = |cols: Vec<&String>, has_velocity: bool| RoleSource {
-        source: cols.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(","),
+        source: cols
+            .iter()
+            .map(|s| s.as_str())
+            .collect::<Vec<_>>()
+            .join(","),
         schema: "csv".into(),
         fields: cols.iter().map(|s| s.to_string()).collect(),
         chosen_by: if *map == CsvMapping::fly() {

@@ -211,7 +211,8 @@ pub fn write_dataset(
     ParquetWriter::new(tmp.as_file_mut())
         .finish(&mut df)
         .map_err(|e| pl_err(path, "writing Parquet", e))?;
-    let bytes = std::fs::read(tmp.path()).map_err(|e| LogError::io(tmp.path(), "reading back", e))?;
+    let bytes =
+        std::fs::read(tmp.path()).map_err(|e| LogError::io(tmp.path(), "reading back", e))?;
     manifest.dataset_sha256 = sha256_hex(&bytes);
     let json = serde_json::to_vec_pretty(&manifest).map_err(|e| LogError::Dataset {
         path: manifest_path(path),
@@ -232,7 +233,8 @@ pub fn read_dataset(path: &Path) -> Result<Dataset, LogError> {
     let bytes = std::fs::read(path).map_err(|e| LogError::io(path, "reading", e))?;
     let sha256 = sha256_hex(&bytes);
     let mpath = manifest_path(path);
-    let mtext = std::fs::read(&mpath).map_err(|e| LogError::io(&mpath, "reading the manifest", e))?;
+    let mtext =
+        std::fs::read(&mpath).map_err(|e| LogError::io(&mpath, "reading the manifest", e))?;
     let manifest: Manifest = serde_json::from_slice(&mtext).map_err(|e| LogError::Dataset {
         path: mpath.clone(),
         column: None,
@@ -287,7 +289,11 @@ pub fn read_dataset(path: &Path) -> Result<Dataset, LogError> {
             .enumerate()
             .map(|(i, v)| match v {
                 Some(x) if x.is_finite() => Ok(x),
-                Some(x) => Err(derr(name, Some(i), format!("expected a finite number, found {x}"))),
+                Some(x) => Err(derr(
+                    name,
+                    Some(i),
+                    format!("expected a finite number, found {x}"),
+                )),
                 None => Err(derr(name, Some(i), "missing value (null)".into())),
             })
             .collect()
@@ -296,9 +302,13 @@ pub fn read_dataset(path: &Path) -> Result<Dataset, LogError> {
     let log = strings("log")?;
     let seg: Vec<u32> = {
         let c = get("segment")?;
-        let ca = c
-            .u32()
-            .map_err(|_| derr("segment", None, format!("expected uint32, found {}", c.dtype())))?;
+        let ca = c.u32().map_err(|_| {
+            derr(
+                "segment",
+                None,
+                format!("expected uint32, found {}", c.dtype()),
+            )
+        })?;
         ca.iter()
             .enumerate()
             .map(|(i, v)| v.ok_or_else(|| derr("segment", Some(i), "missing value (null)".into())))
@@ -312,10 +322,13 @@ pub fn read_dataset(path: &Path) -> Result<Dataset, LogError> {
     let mut log_names: Vec<String> = manifest.logs.iter().map(|l| l.name.clone()).collect();
     let mut out: [AxisSamples; 3] = Default::default();
     for i in 0..axis.len() {
-        let k = AXES
-            .iter()
-            .position(|a| *a == axis[i])
-            .ok_or_else(|| derr("axis", Some(i), format!("expected x, y or z, found `{}`", axis[i])))?;
+        let k = AXES.iter().position(|a| *a == axis[i]).ok_or_else(|| {
+            derr(
+                "axis",
+                Some(i),
+                format!("expected x, y or z, found `{}`", axis[i]),
+            )
+        })?;
         let li = match log_names.iter().position(|n| *n == log[i]) {
             Some(p) => p,
             None => {

@@ -91,7 +91,7 @@ pub enum LogError {
     },
     /// A mapping file (TOML) or a mapping option that cannot be used.
     Mapping { path: PathBuf, what: String },
-    /// Fewer samples on an axis than asked for.
+    /// Fewer samples than asked for (`axis` is the first axis short; all share the steps).
     NotEnoughSamples {
         axis: char,
         wanted: usize,
@@ -240,13 +240,14 @@ impl fmt::Display for LogError {
             }
             Mapping { path, what } => write!(f, "{}: {what}", path.display()),
             NotEnoughSamples {
-                axis,
+                axis: _,
                 wanted,
                 available,
             } => write!(
                 f,
-                "axis {axis}: only {available} samples available, {wanted} asked for \
-                 (fly longer, add logs, or pass --samples-per-axis {available})"
+                "not enough samples: {available} per axis available (the axes share the control \
+                 steps), {wanted} asked for (fly longer, add logs, or pass \
+                 --samples-per-axis {available} or fewer)"
             ),
             Dataset {
                 path,

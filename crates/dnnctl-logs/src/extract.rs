@@ -129,7 +129,11 @@ fn apply_pose_mapping(spec: &mut Spec, m: &PoseMapping) {
         spec.velocity_frame = f;
     }
     if let Some(s) = &m.stamp {
-        spec.stamp = if s == "log_time" { None } else { Some(s.clone()) };
+        spec.stamp = if s == "log_time" {
+            None
+        } else {
+            Some(s.clone())
+        };
     }
 }
 
@@ -200,8 +204,8 @@ impl Decoder {
         match self {
             Decoder::Ros(p) => p.run(data, out),
             Decoder::Json(paths) => {
-                let doc: Value = serde_json::from_slice(data)
-                    .map_err(|e| format!("not valid JSON: {e}"))?;
+                let doc: Value =
+                    serde_json::from_slice(data).map_err(|e| format!("not valid JSON: {e}"))?;
                 for (slot, path) in paths.iter().enumerate() {
                     let mut cur = &doc;
                     for part in path {
@@ -210,7 +214,10 @@ impl Decoder {
                         })?;
                     }
                     out[slot] = json_number(cur).ok_or_else(|| {
-                        format!("field `{}` is not a number or a time: {cur}", path.join("."))
+                        format!(
+                            "field `{}` is not a number or a time: {cur}",
+                            path.join(".")
+                        )
                     })?;
                 }
                 Ok(())
@@ -282,7 +289,11 @@ impl Collector<'_> {
                     s.command = Some(f.clone());
                 }
                 if let Some(st) = &m.command.stamp {
-                    s.stamp = if st == "log_time" { None } else { Some(st.clone()) };
+                    s.stamp = if st == "log_time" {
+                        None
+                    } else {
+                        Some(st.clone())
+                    };
                 }
             }
             spec = Some(s);
@@ -313,43 +324,44 @@ impl McapVisitor for Collector<'_> {
             self.by_channel[ch.id as usize] = Some(i);
             return Ok(());
         }
-        let decoder = match self.spec_for(&ch.topic, &schema) {
-            None => Err(format!(
+        let decoder =
+            match self.spec_for(&ch.topic, &schema) {
+                None => Err(format!(
                 "type {} is not one ingest reads without a mapping (supported: {}; or name its \
                  fields in a mapping file)",
                 if schema.is_empty() { "(no schema)" } else { &schema },
                 SUPPORTED_TYPES.join(", ")
             )),
-            Some(spec) => {
-                let slots = Slots::from_spec(&spec);
-                let dec = match (ch.message_encoding.as_str(), schema_enc.as_str()) {
-                    ("cdr", "ros2msg") | ("ros1", "ros1msg") => {
-                        let wire = if ch.message_encoding == "cdr" {
-                            Wire::Cdr
-                        } else {
-                            Wire::Ros1
-                        };
-                        String::from_utf8(text)
-                            .map_err(|_| "the message definition is not UTF-8".to_string())
-                            .and_then(|t| Layout::parse(&schema, &t, wire))
-                            .and_then(|l| l.plan(&slots.paths))
-                            .map(Decoder::Ros)
-                    }
-                    ("json", _) => Ok(Decoder::Json(
-                        slots
-                            .paths
-                            .iter()
-                            .map(|p| p.split('.').map(str::to_string).collect())
-                            .collect(),
-                    )),
-                    (me, se) => Err(format!(
-                        "message encoding `{me}` with schema encoding `{se}` is not supported \
+                Some(spec) => {
+                    let slots = Slots::from_spec(&spec);
+                    let dec = match (ch.message_encoding.as_str(), schema_enc.as_str()) {
+                        ("cdr", "ros2msg") | ("ros1", "ros1msg") => {
+                            let wire = if ch.message_encoding == "cdr" {
+                                Wire::Cdr
+                            } else {
+                                Wire::Ros1
+                            };
+                            String::from_utf8(text)
+                                .map_err(|_| "the message definition is not UTF-8".to_string())
+                                .and_then(|t| Layout::parse(&schema, &t, wire))
+                                .and_then(|l| l.plan(&slots.paths))
+                                .map(Decoder::Ros)
+                        }
+                        ("json", _) => Ok(Decoder::Json(
+                            slots
+                                .paths
+                                .iter()
+                                .map(|p| p.split('.').map(str::to_string).collect())
+                                .collect(),
+                        )),
+                        (me, se) => Err(format!(
+                            "message encoding `{me}` with schema encoding `{se}` is not supported \
                          (expected cdr/ros2msg, ros1/ros1msg or json)"
-                    )),
-                };
-                dec.map(|d| (d, slots))
-            }
-        };
+                        )),
+                    };
+                    dec.map(|d| (d, slots))
+                }
+            };
         let width = 1 + decoder.as_ref().map(|(_, s)| s.paths.len()).unwrap_or(0);
         self.topics.push(TopicData {
             topic: ch.topic.clone(),
@@ -437,23 +449,38 @@ pub fn read_mcap_log(
     strict: bool,
     progress: &mut dyn FnMut(u64),
 ) -> Result<(LogSeries, Vec<ScanReport>), LogError> {
+    let mut loaded = Vec::with_capacity(files.len());
+    for f in files {
+        let bytes = std::fs::read(f).map_err(|e| LogError::io(f, "reading", e))?;
+        loaded.push((f.clone(), bytes));
+    }
+    read_mcap_bytes(name, &loaded, mapping, strict, progress)
+}
+
+/// [`read_mcap_log`] on files already in memory: `(path for messages, bytes)`.
+pub fn read_mcap_bytes(
+    name: &str,
+    files: &[(PathBuf, Vec<u8>)],
+    mapping: &Mapping,
+    strict: bool,
+    progress: &mut dyn FnMut(u64),
+) -> Result<(LogSeries, Vec<ScanReport>), LogError> {
     let mut reports = Vec::new();
     let mut c = Collector {
         mapping,
         topics: Vec::new(),
         by_topic: BTreeMap::new(),
         by_channel: vec![None; 1 << 16],
-        path: files.first().cloned().unwrap_or_default(),
+        path: files.first().map(|f| f.0.clone()).unwrap_or_default(),
         scratch: Vec::new(),
         progress,
         base: 0,
     };
     let mut warnings = Vec::new();
-    for f in files {
-        let bytes = std::fs::read(f).map_err(|e| LogError::io(f, "reading", e))?;
+    for (f, bytes) in files {
         c.path = f.clone();
         c.by_channel.iter_mut().for_each(|x| *x = None);
-        let rep = mcap_in::scan(f, &bytes, strict, &mut c)?;
+        let rep = mcap_in::scan(f, bytes, strict, &mut c)?;
         c.base += bytes.len() as u64;
         (c.progress)(c.base);
         if let Some(at) = rep.truncated_at {
@@ -465,7 +492,7 @@ pub fn read_mcap_log(
         }
         reports.push(rep);
     }
-    let path = files.first().cloned().unwrap_or_default();
+    let path = files.first().map(|f| f.0.clone()).unwrap_or_default();
     let topics = c.topics;
 
     // Choose the topic of each role.
@@ -539,8 +566,11 @@ pub fn read_mcap_log(
                 Role::Reference if named.len() == 1 => Some((named[0], "by its name")),
                 Role::Pose if cands.len() == 1 => Some((cands[0], "the only candidate")),
                 Role::Pose => {
-                    let unnamed: Vec<usize> =
-                        cands.iter().copied().filter(|i| !named.contains(i)).collect();
+                    let unnamed: Vec<usize> = cands
+                        .iter()
+                        .copied()
+                        .filter(|i| !named.contains(i))
+                        .collect();
                     if unnamed.len() == 1 && chosen[1].is_some() {
                         Some((unnamed[0], "the only candidate"))
                     } else {
@@ -584,7 +614,11 @@ pub fn read_mcap_log(
                 what: format!(
                     "cannot be the {}: the type has no {} fields (name them in a mapping file)",
                     roles[k].name(),
-                    if roles[k] == Role::Command { "command" } else { "position" }
+                    if roles[k] == Role::Command {
+                        "command"
+                    } else {
+                        "position"
+                    }
                 ),
             });
         }
@@ -649,9 +683,8 @@ pub fn read_mcap_log(
     for k in 0..3 {
         let t = &topics[picks[k]];
         let (_, slots) = t.decoder.as_ref().expect("checked above");
-        let place = |m: usize, field: &str| {
-            format!("topic {}, message {m}, field {field}", t.topic)
-        };
+        let place =
+            |m: usize, field: &str| format!("topic {}, message {m}, field {field}", t.topic);
         let mut times = Vec::with_capacity(t.count as usize);
         for (m, r) in t.rows.chunks(t.width).enumerate() {
             for (j, p) in slots.paths.iter().enumerate() {
@@ -691,9 +724,11 @@ pub fn read_mcap_log(
             };
         } else {
             let p = slots.position.expect("capable");
-            let quats: Option<Vec<[f64; 4]>> = slots
-                .orientation
-                .map(|o| rows().map(|r| [r[o[0]], r[o[1]], r[o[2]], r[o[3]]]).collect());
+            let quats: Option<Vec<[f64; 4]>> = slots.orientation.map(|o| {
+                rows()
+                    .map(|r| [r[o[0]], r[o[1]], r[o[2]], r[o[3]]])
+                    .collect()
+            });
             let yaw = match (&quats, slots.yaw) {
                 (Some(q), _) => Some(q.iter().map(yaw_of).collect()),
                 (None, Some(y)) => Some(rows().map(|r| r[y]).collect()),
@@ -758,4 +793,3 @@ fn frame_of(t: &TopicData, mapping: &Mapping, role: Role) -> Frame {
         .map(|s| s.velocity_frame)
         .unwrap_or(Frame::World)
 }
-

@@ -37,7 +37,11 @@ fn kind_of_file(p: &Path) -> Result<Option<SourceKind>, LogError> {
         .map(|e| e.to_string_lossy().to_lowercase())
         .unwrap_or_default();
     Ok(match ext.as_str() {
-        "bag" => return Err(LogError::RosBag1 { path: p.to_path_buf() }),
+        "bag" => {
+            return Err(LogError::RosBag1 {
+                path: p.to_path_buf(),
+            })
+        }
         "csv" => Some(SourceKind::Csv),
         "mcap" => Some(SourceKind::Mcap),
         _ => None,
@@ -132,7 +136,10 @@ pub fn find_sources(inputs: &[PathBuf]) -> Result<Vec<Source>, LogError> {
     // Log names: the file or folder name, the full path where two would clash.
     let short = |s: &Source| {
         let p = if s.kind == SourceKind::Rosbag2 {
-            s.files[0].parent().map(Path::to_path_buf).unwrap_or_default()
+            s.files[0]
+                .parent()
+                .map(Path::to_path_buf)
+                .unwrap_or_default()
         } else {
             s.files[0].clone()
         };
@@ -218,28 +225,129 @@ fn checksum(files: &[PathBuf]) -> Result<Vec<SourceFile>, LogError> {
         .collect()
 }
 
-/// Runs the whole ingest in memory. `progress(bytes_done, total_bytes)`.
+/// One available sample, all three axes.
+struct Row {
+    log: u32,
+    segment: u32,
+    t_s: f64,
+    /// Per axis `[e0, e1, e2, de0, de1, de2]`.
+    x: [[f64; 6]; 3],
+    u: [f64; 3],
+}
+
+/// One source read, resampled and checksummed.
+struct Done {
+    series: LogSeries,
+    resampled: resample::Resampled,
+    files: Vec<SourceFile>,
+}
+
+fn process(
+    s: &Source,
+    opts: &IngestOptions,
+    progress: &mut dyn FnMut(u64),
+) -> Result<Done, LogError> {
+    // Each file is read once: the checksum and the decoding share the bytes.
+    let mut loaded = Vec::with_capacity(s.files.len());
+    let mut files = Vec::new();
+    for f in &s.files {
+        let bytes = std::fs::read(f).map_err(|e| LogError::io(f, "reading", e))?;
+        files.push(SourceFile {
+            path: f.display().to_string(),
+            sha256: sha256_hex(&bytes),
+            bytes: bytes.len() as u64,
+        });
+        loaded.push((f.clone(), bytes));
+    }
+    files.extend(checksum(&s.extra)?);
+    let series = match s.kind {
+        SourceKind::Csv => {
+            let (f, bytes) = &loaded[0];
+            let map = opts.mapping.csv.clone().unwrap_or_else(CsvMapping::fly);
+            let series = csv_in::read_csv_log(&s.name, f, bytes, &map)?;
+            progress(bytes.len() as u64);
+            series
+        }
+        SourceKind::Mcap | SourceKind::Rosbag2 => {
+            extract::read_mcap_bytes(&s.name, &loaded, &opts.mapping, opts.strict, progress)?.0
+        }
+    };
+    drop(loaded);
+    let resampled = resample::resample(&series, &opts.mapping.options).map_err(|what| {
+        LogError::InvalidInput {
+            path: s.files[0].clone(),
+            what,
+        }
+    })?;
+    Ok(Done {
+        series,
+        resampled,
+        files,
+    })
+}
+
+/// Runs the whole ingest in memory, the logs read in parallel (one thread per core).
+/// `progress(bytes_done, total_bytes)` may be called from any of the threads.
 pub fn ingest(
     opts: &IngestOptions,
-    progress: &mut dyn FnMut(u64, u64),
+    progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<Ingested, LogError> {
+    use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
     let sources = find_sources(&opts.inputs)?;
     let total = total_bytes(&sources);
-    let mut done = 0u64;
-    let mut logs = Vec::new();
-    let mut all: Vec<(u32, u32, f64, [[f64; 6]; 3], [f64; 3])> = Vec::new();
-    let mut next_segment = 0u32;
-    for (li, s) in sources.iter().enumerate() {
-        let base = done;
-        let series = read_source(s, &opts.mapping, opts.strict, &mut |b| progress(base + b, total))?;
-        done = base + total_bytes(std::slice::from_ref(s));
-        progress(done, total);
-        let r = resample::resample(&series, &opts.mapping.options).map_err(|what| {
-            LogError::InvalidInput {
-                path: s.files[0].clone(),
-                what,
+    let done_bytes = AtomicU64::new(0);
+    let next = AtomicUsize::new(0);
+    let workers = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+        .min(sources.len())
+        .max(1);
+    let mut results: Vec<Option<Result<Done, LogError>>> =
+        (0..sources.len()).map(|_| None).collect();
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..workers)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        if i >= sources.len() {
+                            break;
+                        }
+                        let mut last = 0u64;
+                        let r = process(&sources[i], opts, &mut |b| {
+                            let d = done_bytes.fetch_add(b.saturating_sub(last), Ordering::Relaxed)
+                                + b.saturating_sub(last);
+                            last = last.max(b);
+                            progress(d, total);
+                        });
+                        let failed = r.is_err();
+                        mine.push((i, r));
+                        if failed {
+                            // Stop early: the first error (in source order) is reported.
+                            next.store(sources.len(), Ordering::Relaxed);
+                        }
+                    }
+                    mine
+                })
+            })
+            .collect();
+        for h in handles {
+            for (i, r) in h.join().expect("an ingest worker panicked") {
+                results[i] = Some(r);
             }
-        })?;
+        }
+    });
+    let mut logs = Vec::new();
+    let mut all: Vec<Row> = Vec::new();
+    let mut next_segment = 0u32;
+    for (li, (s, r)) in sources.iter().zip(results).enumerate() {
+        let Some(r) = r else { continue };
+        let Done {
+            series,
+            resampled: r,
+            files,
+        } = r?;
         let mut available = 0u64;
         for seg in &r.segments {
             for k in 2..seg.t_s.len() {
@@ -254,13 +362,17 @@ pub fn ingest(
                         seg.edot_m_s[k - 2][a],
                     ];
                 }
-                all.push((li as u32, next_segment, seg.t_s[k], x, seg.u[k]));
+                all.push(Row {
+                    log: li as u32,
+                    segment: next_segment,
+                    t_s: seg.t_s[k],
+                    x,
+                    u: seg.u[k],
+                });
                 available += 1;
             }
             next_segment += 1;
         }
-        let mut files = checksum(&s.files)?;
-        files.extend(checksum(&s.extra)?);
         let [pose, reference, command] = series.roles.clone();
         logs.push(LogReport {
             name: s.name.clone(),
@@ -297,7 +409,13 @@ pub fn ingest(
         .collect();
     let mut axes: [AxisSamples; 3] = Default::default();
     for &p in &pick {
-        let (log, seg, t, x, u) = &all[p];
+        let Row {
+            log,
+            segment: seg,
+            t_s: t,
+            x,
+            u,
+        } = &all[p];
         for (a, ax) in axes.iter_mut().enumerate() {
             ax.log.push(*log);
             ax.segment.push(*seg);

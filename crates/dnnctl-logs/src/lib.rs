@@ -26,6 +26,31 @@
 //! [`FLIGHT_CSV_COLUMNS`] (`t_s`, `x_m`, ..., units in the names); its velocities are in the
 //! world frame.
 //!
+//! # Reading (`dnnctl ingest`)
+//!
+//! Inputs: MCAP files (ROS 2 `cdr`/`ros2msg`, ROS 1 `ros1`/`ros1msg`, `json` channels),
+//! directories of them, rosbag2 folders (`metadata.yaml` + MCAP splits, one log), and CSV
+//! files. zstd, lz4 and uncompressed chunks; every chunk's CRC-32 is checked. A truncated
+//! file gives its complete messages and a warning (an error under `strict`). A ROS 1 `.bag`
+//! gets an error saying how to convert it.
+//!
+//! Types read without a mapping ([`extract::SUPPORTED_TYPES`]): `geometry_msgs/PoseStamped`,
+//! `PoseWithCovarianceStamped`, `TwistStamped`, `Twist`, `Vector3Stamped`, `PointStamped`,
+//! `nav_msgs/Odometry` (twist in the child frame, rotated to the world), and Foxglove's
+//! `foxglove.PoseInFrame` in JSON. Any other type (or JSON schema) through field paths in a
+//! [`Mapping`] (TOML, see [`mapping`]).
+//!
+//! Roles: the measured pose (default `/odom`, else `/pose`), the reference (`/reference`),
+//! the command (`/cmd_vel`; fields x, y, z = pitch, roll, vertical velocity). Without those
+//! names: a role with exactly one candidate type among the topics is taken (the reference
+//! also by a name containing ref/setpoint/target/goal/desired/trajectory) and the summary
+//! says so; otherwise the error lists every topic with its schema and message count. Times:
+//! header stamps when every selected topic has them, else log times (one clock for all).
+//!
+//! The resampling, the heading frame, dropouts and segments are defined in [`resample`]; the
+//! selection of exactly N samples per axis and the control sign in [`ingest()`]; the files
+//! in [`dataset`] ([`read_dataset`] for the learners).
+//!
 //! # Writing
 //! ```no_run
 //! use std::collections::BTreeMap;
@@ -56,9 +81,9 @@ pub mod series;
 pub use csv_in::read_csv_log;
 pub use csv_out::{write_flight_csv, FLIGHT_CSV_COLUMNS};
 pub use dataset::{read_dataset, write_dataset, AxisSamples, Dataset, Manifest};
+pub use error::{LogError, TopicListing};
 pub use ingest::{ingest, IngestOptions, Ingested};
 pub use mapping::Mapping;
-pub use error::{LogError, TopicListing};
 pub use mcap_out::{
     body_to_world, rotation_matrix, topics, world_to_body, Ros2McapWriter, BODY_FRAME,
     METADATA_NAME, WORLD_FRAME,

@@ -45,8 +45,12 @@ pub trait McapVisitor {
     /// A new channel (called once per channel id, before its messages).
     fn channel(&mut self, ch: &ChannelRec) -> Result<(), LogError>;
     /// One message of a channel passed to [`McapVisitor::channel`].
-    fn message(&mut self, channel: u16, header: &records::MessageHeader, data: &[u8])
-        -> Result<(), LogError>;
+    fn message(
+        &mut self,
+        channel: u16,
+        header: &records::MessageHeader,
+        data: &[u8],
+    ) -> Result<(), LogError>;
     /// Progress: bytes of the file consumed so far.
     fn progress(&mut self, _bytes: u64) {}
 }
@@ -92,6 +96,7 @@ pub fn scan(
         what,
     };
     let mut last_progress = 0usize;
+    let mut chunk_buf: Vec<u8> = Vec::new();
     loop {
         if pos + 9 > bytes.len() {
             // The end: cleanly only after the footer, which returns below.
@@ -116,23 +121,8 @@ pub fn scan(
                 if !report.compression.contains(&header.compression) {
                     report.compression.push(header.compression.clone());
                 }
-                let saved = header.uncompressed_crc;
-                let reader = mcap::read::ChunkReader::new(header, &data)
-                    .map_err(|e| bad(pos, format!("chunk: {e}")))?;
-                for rec in reader {
-                    let rec = rec.map_err(|e| match e {
-                        mcap::McapError::BadChunkCrc { saved, calculated } => {
-                            LogError::BadChunkCrc {
-                                path: path.to_path_buf(),
-                                offset: pos as u64,
-                                saved,
-                                calculated,
-                            }
-                        }
-                        e => bad(pos, format!("inside the chunk (CRC {saved:08X}): {e}")),
-                    })?;
-                    handle(path, pos, rec, &mut st, &mut report, v)?;
-                }
+                let records = decompress_chunk(path, pos, &header, &data, &mut chunk_buf)?;
+                walk_chunk(path, pos, records, &mut st, &mut report, v)?;
             }
             Record::DataEnd(_) | Record::Footer(_) => {
                 // Everything after is the summary: schemas and channels repeated, indexes.
@@ -156,6 +146,148 @@ pub fn scan(
         }
     }
     Ok(report)
+}
+
+/// Largest decompressed chunk accepted (a corrupted size field must not exhaust memory).
+const MAX_CHUNK_BYTES: u64 = 1 << 30;
+
+/// Decompresses a chunk into `buf` and checks its CRC-32; returns the records' bytes.
+fn decompress_chunk<'b>(
+    path: &Path,
+    pos: usize,
+    header: &records::ChunkHeader,
+    data: &'b [u8],
+    buf: &'b mut Vec<u8>,
+) -> Result<&'b [u8], LogError> {
+    let bad = |what: String| LogError::Mcap {
+        path: path.to_path_buf(),
+        offset: pos as u64,
+        what,
+    };
+    let size = header.uncompressed_size;
+    if size > MAX_CHUNK_BYTES {
+        return Err(bad(format!(
+            "chunk claims {size} bytes uncompressed (more than the {MAX_CHUNK_BYTES} accepted)"
+        )));
+    }
+    let out: &[u8] = match header.compression.as_str() {
+        "" => data,
+        "zstd" => {
+            buf.clear();
+            buf.reserve(size as usize);
+            let n = zstd::bulk::Decompressor::new()
+                .and_then(|mut d| d.decompress_to_buffer(data, buf))
+                .map_err(|e| bad(format!("zstd chunk does not decompress: {e}")))?;
+            &buf[..n]
+        }
+        "lz4" => {
+            use std::io::Read;
+            buf.clear();
+            buf.reserve(size as usize);
+            let mut dec = lz4::Decoder::new(data)
+                .map_err(|e| bad(format!("lz4 chunk does not decompress: {e}")))?;
+            (&mut dec)
+                .take(size + 1)
+                .read_to_end(buf)
+                .map_err(|e| bad(format!("lz4 chunk does not decompress: {e}")))?;
+            &buf[..]
+        }
+        c => {
+            return Err(bad(format!(
+                "chunk compression `{c}` is not supported (expected zstd, lz4 or none)"
+            )))
+        }
+    };
+    if out.len() as u64 != size {
+        return Err(bad(format!(
+            "chunk decompresses to {} bytes, its header says {size}",
+            out.len()
+        )));
+    }
+    if header.uncompressed_crc != 0 {
+        let calculated = crc32fast::hash(out);
+        if calculated != header.uncompressed_crc {
+            return Err(LogError::BadChunkCrc {
+                path: path.to_path_buf(),
+                offset: pos as u64,
+                saved: header.uncompressed_crc,
+                calculated,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The records inside a decompressed chunk; messages are passed on without a copy.
+fn walk_chunk(
+    path: &Path,
+    pos: usize,
+    recs: &[u8],
+    st: &mut State,
+    report: &mut ScanReport,
+    v: &mut dyn McapVisitor,
+) -> Result<(), LogError> {
+    let bad = |at: usize, what: String| LogError::Mcap {
+        path: path.to_path_buf(),
+        offset: pos as u64,
+        what: format!("inside the chunk, at byte {at} of its data: {what}"),
+    };
+    let mut i = 0usize;
+    while i < recs.len() {
+        if recs.len() - i < 9 {
+            return Err(bad(i, "a record header is cut short".into()));
+        }
+        let op = recs[i];
+        let len = u64::from_le_bytes(recs[i + 1..i + 9].try_into().expect("8 bytes"));
+        if len > (recs.len() - i - 9) as u64 {
+            return Err(bad(
+                i,
+                format!("a record of {len} bytes overruns the chunk"),
+            ));
+        }
+        let body = &recs[i + 9..i + 9 + len as usize];
+        if op == 0x05 {
+            if body.len() < 22 {
+                return Err(bad(i, "a message record shorter than its header".into()));
+            }
+            let header = records::MessageHeader {
+                channel_id: u16::from_le_bytes([body[0], body[1]]),
+                sequence: u32::from_le_bytes(body[2..6].try_into().expect("4")),
+                log_time: u64::from_le_bytes(body[6..14].try_into().expect("8")),
+                publish_time: u64::from_le_bytes(body[14..22].try_into().expect("8")),
+            };
+            message(path, pos, &header, &body[22..], st, report, v)?;
+        } else {
+            let rec = mcap::read::parse_record(op, body)
+                .map_err(|e| bad(i, format!("record with opcode 0x{op:02X}: {e}")))?;
+            handle(path, pos, rec, st, report, v)?;
+        }
+        i += 9 + len as usize;
+    }
+    Ok(())
+}
+
+fn message(
+    path: &Path,
+    pos: usize,
+    header: &records::MessageHeader,
+    data: &[u8],
+    st: &mut State,
+    report: &mut ScanReport,
+    v: &mut dyn McapVisitor,
+) -> Result<(), LogError> {
+    if !st.channels[header.channel_id as usize] {
+        return Err(LogError::Mcap {
+            path: path.to_path_buf(),
+            offset: pos as u64,
+            what: format!(
+                "message on channel {} which was not defined before it",
+                header.channel_id
+            ),
+        });
+    }
+    report.messages += 1;
+    v.message(header.channel_id, header, data)
 }
 
 fn handle(
@@ -203,18 +335,7 @@ fn handle(
             })?;
         }
         Record::Message { header, data } => {
-            if !st.channels[header.channel_id as usize] {
-                return Err(LogError::Mcap {
-                    path: path.to_path_buf(),
-                    offset: pos as u64,
-                    what: format!(
-                        "message on channel {} which was not defined before it",
-                        header.channel_id
-                    ),
-                });
-            }
-            report.messages += 1;
-            v.message(header.channel_id, &header, &data)?;
+            message(path, pos, &header, &data, st, report, v)?;
         }
         _ => {}
     }

@@ -185,8 +185,7 @@ pub fn resample(log: &LogSeries, opts: &Options) -> Result<Resampled, String> {
     let close = |cur: &mut Segment, out: &mut Resampled| {
         if !cur.t_s.is_empty() {
             let n = cur.t_s.len() as u64;
-            *out
-                .dropped
+            *out.dropped
                 .entry("first two steps of a segment (no e_k-1, e_k-2 history)".into())
                 .or_insert(0) += n.min(2);
             if n > 2 {

@@ -452,21 +452,45 @@ struct Cursor<'a> {
     align: bool,
 }
 
+/// Why a message did not decode; formatted only when reported.
+#[derive(Debug, Clone, Copy)]
+enum Fail {
+    Short { at: usize, need: usize, len: usize },
+    EmptyString { at: usize },
+    TooMany { n: usize, len: usize },
+}
+
+impl Fail {
+    fn describe(self) -> String {
+        match self {
+            Fail::Short { at, need, len } => format!(
+                "message ends at byte {len} but {need} more bytes were expected at byte {at}"
+            ),
+            Fail::EmptyString { at } => {
+                format!("CDR string at byte {at} has length 0 (expected at least its NUL)")
+            }
+            Fail::TooMany { n, len } => {
+                format!("array of {n} elements cannot fit in a {len}-byte message")
+            }
+        }
+    }
+}
+
 impl Cursor<'_> {
-    fn need(&self, n: usize) -> Result<(), String> {
+    #[inline(always)]
+    fn need(&self, n: usize) -> Result<(), Fail> {
         if self.pos.checked_add(n).is_some_and(|e| e <= self.buf.len()) {
             Ok(())
         } else {
-            Err(format!(
-                "message ends at byte {} but {} more bytes were expected at byte {}",
-                self.buf.len(),
-                n,
-                self.pos
-            ))
+            Err(Fail::Short {
+                at: self.pos,
+                need: n,
+                len: self.buf.len(),
+            })
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn align_to(&mut self, a: usize) {
         if self.align && a > 1 {
             let rel = self.pos - self.origin;
@@ -474,8 +498,8 @@ impl Cursor<'_> {
         }
     }
 
-    #[inline]
-    fn bytes<const N: usize>(&mut self) -> Result<[u8; N], String> {
+    #[inline(always)]
+    fn bytes<const N: usize>(&mut self) -> Result<[u8; N], Fail> {
         self.need(N)?;
         let mut b = [0u8; N];
         b.copy_from_slice(&self.buf[self.pos..self.pos + N]);
@@ -486,7 +510,8 @@ impl Cursor<'_> {
         Ok(b)
     }
 
-    fn u32(&mut self) -> Result<u32, String> {
+    #[inline(always)]
+    fn u32(&mut self) -> Result<u32, Fail> {
         self.align_to(4);
         Ok(u32::from_le_bytes(self.bytes::<4>()?))
     }
@@ -533,11 +558,11 @@ impl Plan {
                 align: false,
             },
         };
-        run_ops(&self.ops, &mut c, out, self.wire)
+        run_ops(&self.ops, &mut c, out, self.wire).map_err(Fail::describe)
     }
 }
 
-fn run_ops(ops: &[Op], c: &mut Cursor, out: &mut [f64], wire: Wire) -> Result<(), String> {
+fn run_ops(ops: &[Op], c: &mut Cursor, out: &mut [f64], wire: Wire) -> Result<(), Fail> {
     for op in ops {
         match op {
             Op::Prim(p, store) => {
@@ -560,9 +585,10 @@ fn run_ops(ops: &[Op], c: &mut Cursor, out: &mut [f64], wire: Wire) -> Result<()
                     }
                 } else if n > 0 {
                     c.align_to(p.align());
-                    let len = n
-                        .checked_mul(p.size())
-                        .ok_or_else(|| format!("array of {n} elements is too long"))?;
+                    let len = n.checked_mul(p.size()).ok_or(Fail::TooMany {
+                        n,
+                        len: c.buf.len(),
+                    })?;
                     c.need(len)?;
                     c.pos += len;
                 }
@@ -573,10 +599,10 @@ fn run_ops(ops: &[Op], c: &mut Cursor, out: &mut [f64], wire: Wire) -> Result<()
                     None => c.u32()? as usize,
                 };
                 if n > c.buf.len() {
-                    return Err(format!(
-                        "array of {n} messages cannot fit in a {}-byte message",
-                        c.buf.len()
-                    ));
+                    return Err(Fail::TooMany {
+                        n,
+                        len: c.buf.len(),
+                    });
                 }
                 for _ in 0..n {
                     run_ops(sub, c, out, wire)?;
@@ -587,8 +613,8 @@ fn run_ops(ops: &[Op], c: &mut Cursor, out: &mut [f64], wire: Wire) -> Result<()
     Ok(())
 }
 
-#[inline]
-fn read_prim(p: Prim, c: &mut Cursor, wire: Wire) -> Result<f64, String> {
+#[inline(always)]
+fn read_prim(p: Prim, c: &mut Cursor, wire: Wire) -> Result<f64, Fail> {
     c.align_to(p.align());
     Ok(match p {
         Prim::Bool | Prim::U8 => c.bytes::<1>()?[0] as f64,
@@ -614,10 +640,7 @@ fn read_prim(p: Prim, c: &mut Cursor, wire: Wire) -> Result<f64, String> {
         Prim::Str => {
             let n = u32::from_le_bytes(c.bytes()?) as usize;
             if wire == Wire::Cdr && n == 0 {
-                return Err(format!(
-                    "CDR string at byte {} has length 0 (expected at least its NUL)",
-                    c.pos - 4
-                ));
+                return Err(Fail::EmptyString { at: c.pos - 4 });
             }
             c.need(n)?;
             c.pos += n;

@@ -50,7 +50,7 @@ pub struct LogSeries {
     pub reference: PoseSeries,
     pub command: CommandSeries,
     pub roles: [RoleSource; 3],
-    /// "header" or "log_time" for MCAP, "column <name>" for CSV.
+    /// "header" or "log_time" for MCAP, "column NAME (unit)" for CSV.
     pub time_source: String,
     pub warnings: Vec<String>,
 }
@@ -63,7 +63,11 @@ pub fn yaw_of(q: &[f64; 4]) -> f64 {
 
 /// Median of the positive differences of non-decreasing times; `None` if there are none.
 pub fn median_period(t: &[f64]) -> Option<f64> {
-    let mut d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
+    let mut d: Vec<f64> = t
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| *d > 0.0)
+        .collect();
     if d.is_empty() {
         return None;
     }

@@ -26,6 +26,9 @@ pub const BLOCK: usize = 64;
 const LANES: usize = 8;
 type V = [f64; BLOCK];
 type P = [f64; LANES];
+/// Register tile: neurons (forward) or inputs (backward) handled together.
+const TILE: usize = 4;
+const CHUNKS: usize = BLOCK / LANES;
 
 /// Which compiled variant of the kernel runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -253,25 +256,16 @@ fn run_generic<const FMA: bool>(
             } else {
                 &before[layers[l - 1].act_off..layers[l - 1].act_off + ll.n_in]
             };
-            for j in 0..ll.n_out {
-                let row = &w[j * ll.n_in..(j + 1) * ll.n_in];
-                let acc = &mut here[j];
-                // Sums kept in registers chunk by chunk (8 samples), stored once.
-                for c in 0..BLOCK / LANES {
-                    let mut v: P = [bias[j]; LANES];
-                    for (wi, a) in row.iter().zip(input) {
-                        let a = &a[c * LANES..(c + 1) * LANES];
-                        for k in 0..LANES {
-                            v[k] = madd::<FMA>(*wi, a[k], v[k]);
-                        }
-                    }
-                    acc[c * LANES..(c + 1) * LANES].copy_from_slice(&v);
-                }
-                if l < last {
-                    for v in acc.iter_mut() {
-                        *v = tanh_generic::<FMA>(*v);
-                    }
-                }
+            // Four neurons at a time: each input chunk is loaded once for four sums kept
+            // in registers; the remainder one at a time.
+            let mut j = 0;
+            while j + TILE <= ll.n_out {
+                dense_tile::<TILE, FMA>(w, ll.n_in, j, bias, input, here, l < last);
+                j += TILE;
+            }
+            while j < ll.n_out {
+                dense_tile::<1, FMA>(w, ll.n_in, j, bias, input, here, l < last);
+                j += 1;
             }
         }
         // Residuals (masked: padding rows of the last block count zero).
@@ -297,8 +291,15 @@ fn run_generic<const FMA: bool>(
                 let d = &s.deltas[ll.act_off + j];
                 sum_into(d, &mut s.gacc[ll.b_off + j]);
                 let gw = &mut s.gacc[ll.w_off + j * ll.n_in..ll.w_off + (j + 1) * ll.n_in];
-                for (g, a) in gw.iter_mut().zip(input) {
-                    accumulate::<FMA>(d, a, g);
+                // Four weights at a time: each delta chunk is loaded once for four sums.
+                let mut i = 0;
+                while i + TILE <= ll.n_in {
+                    grad_tile::<TILE, FMA>(d, input, i, gw);
+                    i += TILE;
+                }
+                while i < ll.n_in {
+                    grad_tile::<1, FMA>(d, input, i, gw);
+                    i += 1;
                 }
             }
             if l > 0 {
@@ -306,24 +307,29 @@ fn run_generic<const FMA: bool>(
                 let w = &params[ll.w_off..ll.b_off];
                 let (lo, hi) = s.deltas.split_at_mut(ll.act_off);
                 let dnext = &hi[..ll.n_out];
-                for i in 0..ll.n_in {
-                    let out = &mut lo[prev.act_off + i];
-                    let h = &s.acts[prev.act_off + i];
-                    for c in 0..BLOCK / LANES {
-                        let mut v: P = [0.0; LANES];
-                        for (j, d) in dnext.iter().enumerate() {
-                            let wji = w[j * ll.n_in + i];
-                            let d = &d[c * LANES..(c + 1) * LANES];
-                            for k in 0..LANES {
-                                v[k] = madd::<FMA>(wji, d[k], v[k]);
-                            }
-                        }
-                        let h = &h[c * LANES..(c + 1) * LANES];
-                        let o = &mut out[c * LANES..(c + 1) * LANES];
-                        for k in 0..LANES {
-                            o[k] = v[k] * madd::<FMA>(-h[k], h[k], 1.0);
-                        }
-                    }
+                // Four inputs at a time: each delta chunk is loaded once for four sums.
+                let mut i = 0;
+                while i + TILE <= ll.n_in {
+                    delta_tile::<TILE, FMA>(
+                        w,
+                        ll.n_in,
+                        i,
+                        dnext,
+                        &s.acts[prev.act_off..],
+                        &mut lo[prev.act_off..],
+                    );
+                    i += TILE;
+                }
+                while i < ll.n_in {
+                    delta_tile::<1, FMA>(
+                        w,
+                        ll.n_in,
+                        i,
+                        dnext,
+                        &s.acts[prev.act_off..],
+                        &mut lo[prev.act_off..],
+                    );
+                    i += 1;
                 }
             }
         }
@@ -334,6 +340,96 @@ fn run_generic<const FMA: bool>(
         }
     }
     sum_lanes(&loss)
+}
+
+/// Forward of neurons `j..j+T` over a block: `out = act(bias + W x)`, the `T` sums of each
+/// 8-sample chunk kept in registers.
+#[inline(always)]
+fn dense_tile<const T: usize, const FMA: bool>(
+    w: &[f64],
+    n_in: usize,
+    j: usize,
+    bias: &[f64],
+    input: &[V],
+    out: &mut [V],
+    tanh: bool,
+) {
+    for c in 0..CHUNKS {
+        let mut v: [P; T] = [[0.0; LANES]; T];
+        for t in 0..T {
+            v[t] = [bias[j + t]; LANES];
+        }
+        for (i, a) in input.iter().enumerate() {
+            let a = &a[c * LANES..(c + 1) * LANES];
+            for t in 0..T {
+                let wi = w[(j + t) * n_in + i];
+                for k in 0..LANES {
+                    v[t][k] = madd::<FMA>(wi, a[k], v[t][k]);
+                }
+            }
+        }
+        for t in 0..T {
+            out[j + t][c * LANES..(c + 1) * LANES].copy_from_slice(&v[t]);
+        }
+    }
+    if tanh {
+        for t in 0..T {
+            for x in out[j + t].iter_mut() {
+                *x = tanh_generic::<FMA>(*x);
+            }
+        }
+    }
+}
+
+/// Weight gradients `g[i..i+T] += sum over the block of d * input[i..i+T]` (per lane).
+#[inline(always)]
+fn grad_tile<const T: usize, const FMA: bool>(d: &V, input: &[V], i: usize, g: &mut [P]) {
+    let mut v: [P; T] = [[0.0; LANES]; T];
+    for c in 0..CHUNKS {
+        let dc = &d[c * LANES..(c + 1) * LANES];
+        for t in 0..T {
+            let a = &input[i + t][c * LANES..(c + 1) * LANES];
+            for k in 0..LANES {
+                v[t][k] = madd::<FMA>(dc[k], a[k], v[t][k]);
+            }
+        }
+    }
+    for t in 0..T {
+        for k in 0..LANES {
+            g[i + t][k] += v[t][k];
+        }
+    }
+}
+
+/// Deltas of inputs `i..i+T` of a layer: `(W^T d)_i * (1 - h_i^2)` over a block.
+#[inline(always)]
+fn delta_tile<const T: usize, const FMA: bool>(
+    w: &[f64],
+    n_in: usize,
+    i: usize,
+    dnext: &[V],
+    h: &[V],
+    out: &mut [V],
+) {
+    for c in 0..CHUNKS {
+        let mut v: [P; T] = [[0.0; LANES]; T];
+        for (j, d) in dnext.iter().enumerate() {
+            let d = &d[c * LANES..(c + 1) * LANES];
+            for t in 0..T {
+                let wji = w[j * n_in + i + t];
+                for k in 0..LANES {
+                    v[t][k] = madd::<FMA>(wji, d[k], v[t][k]);
+                }
+            }
+        }
+        for t in 0..T {
+            let hc = &h[i + t][c * LANES..(c + 1) * LANES];
+            let o = &mut out[i + t][c * LANES..(c + 1) * LANES];
+            for k in 0..LANES {
+                o[k] = v[t][k] * madd::<FMA>(-hc[k], hc[k], 1.0);
+            }
+        }
+    }
 }
 
 /// `acc[k] += sum over c of a[c*LANES + k] * b[c*LANES + k]`: a dot product kept in
@@ -410,7 +506,10 @@ mod tests {
             assert!((got - want).abs() < 1e-12 * want, "{kernel:?}");
             assert!((sse(&layout, &p, &batch, &mut s) - got).abs() < 1e-12 * want);
             for (a, b) in g.iter().zip(&want_g) {
-                assert!((a - b).abs() < 1e-11 * (1.0 + b.abs()), "{kernel:?}: {a} vs {b}");
+                assert!(
+                    (a - b).abs() < 1e-11 * (1.0 + b.abs()),
+                    "{kernel:?}: {a} vs {b}"
+                );
             }
         }
     }

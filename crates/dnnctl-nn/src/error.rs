@@ -16,9 +16,17 @@ pub enum NnError {
         segments: usize,
     },
     /// Too few rows to train on (after holding out validation segments).
-    TooFewRows { axis: String, rows: usize, needed: usize },
+    TooFewRows {
+        axis: String,
+        rows: usize,
+        needed: usize,
+    },
     /// A NaN or infinite value in the data.
-    NonFinite { axis: String, column: String, row: usize },
+    NonFinite {
+        axis: String,
+        column: String,
+        row: usize,
+    },
     /// The targets are constant: normalized squared error is undefined.
     ConstantTarget { axis: String },
     /// A configuration value outside its valid range.
@@ -28,11 +36,21 @@ pub enum NnError {
     /// Training produced a non-finite loss.
     Diverged { axis: String, iteration: u64 },
     /// Reading or writing a file failed.
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     /// A model file is not valid JSON of the expected shape.
-    Parse { path: PathBuf, source: serde_json::Error },
+    Parse {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
     /// A model file of a format version this build does not read.
-    FormatVersion { path: PathBuf, found: u32, expected: u32 },
+    FormatVersion {
+        path: PathBuf,
+        found: u32,
+        expected: u32,
+    },
     /// A model file whose contents are inconsistent (shapes, scaling, axis names).
     Shape { path: PathBuf, message: String },
     /// A parameter or state vector of the wrong length was handed in.

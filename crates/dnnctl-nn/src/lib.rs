@@ -1,7 +1,61 @@
-//! placeholder (being written)
+//! Per-axis feed-forward nets for dnnctl: the DNN0 of Sarabakha & Kayacan (ICRA 2019) and
+//! what trains and runs it.
+//!
+//! - [`net`]: the net (6 inputs, scaling, hidden tanh layers, linear output, unscaling) and
+//!   its allocation-free single-sample forward and backward passes.
+//! - [`batch`]: the batch loss and gradient, the hot loop of pretraining (blocked
+//!   structure-of-arrays, SIMD with run-time CPU dispatch, a fast accurate [`tanh`]).
+//! - [`train`]: pretraining, as the paper (via OpenNN) does it: normalized squared error,
+//!   random-search initialization, BFGS with a More-Thuente line search (argmin),
+//!   validation on held-out segments; three axes in parallel.
+//! - [`model`]: the JSON model file, written atomically, checked on load.
+//! - [`scaling`]: OpenNN's scaling layers.
+//! - [`online`]: the online learner (the paper's Algorithm 2) with its guards, and the
+//!   frozen DNN0 controller, both stepping three axes without allocating.
+//! - [`fuzzy`]: the expert knowledge of the online learner: the 9-rule Mamdani system and
+//!   its closed form, the fuzzy mapping.
+//!
+//! The crate takes plain data (slices of rows), not files: the dataset reader lives in
+//! `dnnctl-logs`, and the CLI joins the two. Everything random is seeded (ChaCha8), so the
+//! same seed and data give the same model file, byte for byte.
+//!
+//! ```
+//! use dnnctl_nn::train::{train_axis, AxisData, TrainConfig};
+//! // A PID-like target: u = 2 e0 + 0.6 de0.
+//! let inputs: Vec<[f64; 6]> = (0..400)
+//!     .map(|i| {
+//!         let t = i as f64 * 0.05;
+//!         [t.sin(), (t - 0.05).sin(), (t - 0.1).sin(), t.cos(), (t - 0.05).cos(), (t - 0.1).cos()]
+//!     })
+//!     .collect();
+//! let targets: Vec<f64> = inputs.iter().map(|x| 2.0 * x[0] + 0.6 * x[3]).collect();
+//! let segments: Vec<u32> = (0..400).map(|i| i / 100).collect();
+//! let data = AxisData { name: "x", inputs: &inputs, targets: &targets, segments: &segments };
+//! let config = TrainConfig { max_iterations: 200, ..TrainConfig::default() };
+//! let trained = train_axis(&data, &config, 0, None).unwrap();
+//! assert!(trained.record.train_nse < 1e-3);
+//! let mut ws = trained.net.workspace();
+//! let u = trained.net.predict(&inputs[10], &mut ws);
+//! assert!((u - targets[10]).abs() < 0.1);
+//! ```
+
 pub mod batch;
 pub mod error;
+pub mod fuzzy;
+pub mod model;
 pub mod net;
+pub mod online;
 pub mod scaling;
 pub mod tanh;
 pub mod train;
+
+pub use error::NnError;
+pub use model::{AxisModel, ControlMeta, ModelFile};
+pub use net::{Layout, Net, Workspace, INPUTS, INPUT_NAMES};
+pub use online::{Events, FrozenController, OnlineConfig, OnlineController, UpdateRule};
+pub use scaling::{Scaling, ScalingMethod};
+pub use tanh::tanh;
+pub use train::{
+    train_axes, train_axis, AxisData, AxisTraining, Optimizer, Progress, ProgressFn, Termination,
+    TrainConfig, TrainingRecord,
+};

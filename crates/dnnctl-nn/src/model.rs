@@ -55,6 +55,52 @@ pub struct ControlMeta {
     pub fuzzy_edot_scale: f64,
 }
 
+impl ControlMeta {
+    /// Default fuzzy scales: `E = 1 m`, `Ed = 0.2 m/s`, the best pair the prototype found
+    /// (the derivative part of the mapping dominating).
+    pub const DEFAULT_E_SCALE: f64 = 1.0;
+    pub const DEFAULT_EDOT_SCALE: f64 = 0.2;
+
+    /// Control metadata read off the data itself, for when no dataset manifest gives it:
+    /// the sign of the regression of `u` on `e0`, the ranges of `e0`, `de0` and `u`, and
+    /// `command_limit` (or the largest `|u|` seen).
+    pub fn from_data(
+        inputs: &[[f64; INPUTS]],
+        targets: &[f64],
+        command_limit: Option<f64>,
+    ) -> ControlMeta {
+        let n = targets.len().max(1) as f64;
+        let me = inputs.iter().map(|x| x[0]).sum::<f64>() / n;
+        let mu = targets.iter().sum::<f64>() / n;
+        let cov: f64 = inputs
+            .iter()
+            .zip(targets)
+            .map(|(x, u)| (x[0] - me) * (u - mu))
+            .sum();
+        let range = |it: &mut dyn Iterator<Item = f64>| {
+            let (lo, hi) = it.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
+            if lo <= hi {
+                [lo, hi]
+            } else {
+                [0.0, 0.0]
+            }
+        };
+        let u_range = range(&mut targets.iter().copied());
+        let umax = u_range[0].abs().max(u_range[1].abs());
+        ControlMeta {
+            sign: if cov < 0.0 { -1.0 } else { 1.0 },
+            command_limit: command_limit.unwrap_or(if umax > 0.0 { umax } else { 1.0 }),
+            e_range: range(&mut inputs.iter().map(|x| x[0])),
+            edot_range: range(&mut inputs.iter().map(|x| x[3])),
+            u_range,
+            fuzzy_e_scale: Self::DEFAULT_E_SCALE,
+            fuzzy_edot_scale: Self::DEFAULT_EDOT_SCALE,
+        }
+    }
+}
+
 /// One dense layer's parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LayerParams {
@@ -182,7 +228,10 @@ impl AxisModel {
             return Err(shape(format!("control sign {} must be +1 or -1", c.sign)));
         }
         if !(c.command_limit > 0.0 && c.command_limit.is_finite()) {
-            return Err(shape(format!("command limit {} must be > 0", c.command_limit)));
+            return Err(shape(format!(
+                "command limit {} must be > 0",
+                c.command_limit
+            )));
         }
         if !(c.fuzzy_e_scale > 0.0 && c.fuzzy_edot_scale > 0.0) {
             return Err(shape("fuzzy scales must be > 0".into()));

@@ -37,7 +37,7 @@ pub enum Scaling {
 }
 
 fn degenerate(spread: f64, magnitude: f64) -> bool {
-    !(spread > 1e-12 * magnitude.max(1.0))
+    spread.is_nan() || spread <= 1e-12 * magnitude.max(1.0)
 }
 
 impl Scaling {
@@ -191,14 +191,16 @@ mod tests {
         assert_eq!(a * 1.0 + c, -1.0);
         assert_eq!(a * 3.0 + c, 1.0);
         let (p, q) = s.inverse_affine(1);
-        assert!((p * -1.0 + q + 3.0).abs() < 1e-15);
+        assert!((q - p + 3.0).abs() < 1e-15);
         assert!((p * 1.0 + q - 5.0).abs() < 1e-15);
     }
 
     #[test]
     fn mean_std_standardizes() {
         let data = [[1.0], [3.0]];
-        let s = Scaling::fit(ScalingMethod::MeanStandardDeviation, 2, 1, |r, c| data[r][c]);
+        let s = Scaling::fit(ScalingMethod::MeanStandardDeviation, 2, 1, |r, c| {
+            data[r][c]
+        });
         let (a, c) = s.affine(0);
         assert!((a * 1.0 + c + 1.0).abs() < 1e-15);
         assert!((a * 3.0 + c - 1.0).abs() < 1e-15);

@@ -18,8 +18,9 @@
 //! Measured against `f64::tanh` (a test below): at most 3 ulp over `[-25, 25]`, with and
 //! without FMA.
 
-const LN2_HI: f64 = 6.931_471_803_691_238_2e-1; // 0x3fe62e42fee00000
-const LN2_LO: f64 = 1.908_214_929_270_587_7e-10; // 0x3dea39ef35793c76
+/// `ln 2` split in two: the high part has trailing zero bits, so `n * LN2_HI` is exact.
+const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
 const INV_LN2: f64 = std::f64::consts::LOG2_E;
 /// `1.5 * 2^52`: adding it rounds to an integer held in the low mantissa bits.
 const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
@@ -128,7 +129,9 @@ mod tests {
 
     #[test]
     fn tiny_and_special_values() {
-        for x in [0.0, -0.0, 1e-300, -1e-300, 5e-324, 1e-8, -1e-8, 1e-3, 0.3466, 0.3467] {
+        for x in [
+            0.0, -0.0, 1e-300, -1e-300, 5e-324, 1e-8, -1e-8, 1e-3, 0.3466, 0.3467,
+        ] {
             assert!(ulps(tanh(x), x.tanh()) <= 2, "x = {x}");
         }
         assert_eq!(tanh(0.0).to_bits(), 0.0f64.to_bits());

@@ -107,6 +107,11 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
+    /// Checks every option (the same check [`train_axis`] makes first).
+    pub fn check(&self) -> Result<(), NnError> {
+        self.validate().map(|_| ())
+    }
+
     fn validate(&self) -> Result<Layout, NnError> {
         let layout = Layout::new(&self.hidden)?;
         let bad = |m: String| Err(NnError::InvalidConfig(m));
@@ -282,14 +287,7 @@ pub fn train_axis(
     // Random search.
     let mut scratch = Scratch::new(&layout);
     let mut init_rng = rng(config.seed, axis, 0);
-    let params = random_search(
-        &layout,
-        &train,
-        config,
-        &mut scratch,
-        &mut init_rng,
-        &name,
-    )?;
+    let params = random_search(&layout, &train, config, &mut scratch, &mut init_rng, &name)?;
     let initial_nse = sse(&layout, &params, &train, &mut scratch) / train.denominator();
 
     // Quasi-Newton with validation tracking.
@@ -338,9 +336,12 @@ pub fn train_axis(
                 }
             }
             Ok(TerminationStatus::NotTerminated) => break Termination::Converged,
-            Err(e) if is_no_descent(&e) => {
+            Err(e) if is_no_descent(&e) || problem.take_non_finite() => {
                 // Restart along the gradient from the last iterate, unless the previous
                 // restart made no progress at all (then the loss is flat to rounding).
+                // A non-finite loss at a line-search trial point (a BFGS step blown up by
+                // a near-singular curvature update at convergence) is handled the same way:
+                // the iterates themselves are all finite.
                 if done == 0 && restarts > 0 {
                     break Termination::ConvergedNoDescent;
                 }
@@ -351,12 +352,6 @@ pub fn train_axis(
                 start = tracker.lock().map_err(poisoned)?.last.clone();
             }
             Err(e) => {
-                if problem.non_finite() {
-                    return Err(NnError::Diverged {
-                        axis: name,
-                        iteration: iterations,
-                    });
-                }
                 return Err(NnError::Optimizer {
                     axis: name,
                     message: e.to_string(),
@@ -417,35 +412,47 @@ pub fn train_axis(
     })
 }
 
-/// Trains several axes at once, one thread each (results in the order given). The first
-/// error, in axis order, is returned.
+/// Trains several axes, `jobs` at a time on their own threads (`jobs` 0 or more than the
+/// axes: all at once; 1: one after another, on the calling thread). Results come in the
+/// order given; the first error, in axis order, is returned. The result does not depend on
+/// `jobs`.
 pub fn train_axes(
     axes: &[AxisData<'_>],
     config: &TrainConfig,
     progress: Option<ProgressFn>,
+    jobs: usize,
 ) -> Result<Vec<AxisTraining>, NnError> {
-    let results: Vec<Result<AxisTraining, NnError>> = std::thread::scope(|s| {
-        let handles: Vec<_> = axes
-            .iter()
-            .enumerate()
-            .map(|(i, d)| {
-                let progress = progress.clone();
-                s.spawn(move || train_axis(d, config, i, progress))
-            })
-            .collect();
-        handles
-            .into_iter()
-            .zip(axes)
-            .map(|(h, d)| {
-                h.join().unwrap_or_else(|_| {
+    let jobs = if jobs == 0 {
+        axes.len()
+    } else {
+        jobs.min(axes.len().max(1))
+    };
+    let mut results: Vec<Result<AxisTraining, NnError>> = Vec::with_capacity(axes.len());
+    let indexed: Vec<(usize, &AxisData<'_>)> = axes.iter().enumerate().collect();
+    for group in indexed.chunks(jobs.max(1)) {
+        if group.len() == 1 {
+            let (i, d) = group[0];
+            results.push(train_axis(d, config, i, progress.clone()));
+            continue;
+        }
+        std::thread::scope(|s| {
+            let handles: Vec<_> = group
+                .iter()
+                .map(|&(i, d)| {
+                    let progress = progress.clone();
+                    s.spawn(move || train_axis(d, config, i, progress))
+                })
+                .collect();
+            for (h, (_, d)) in handles.into_iter().zip(group) {
+                results.push(h.join().unwrap_or_else(|_| {
                     Err(NnError::Optimizer {
                         axis: d.name.to_string(),
                         message: "training thread panicked".into(),
                     })
-                })
-            })
-            .collect()
-    });
+                }));
+            }
+        });
+    }
     results.into_iter().collect()
 }
 
@@ -508,7 +515,8 @@ fn random_search(
 ) -> Result<Vec<f64>, NnError> {
     let n = layout.n_params();
     let penalty = |p: &[f64]| config.l2 * p.iter().map(|w| w * w).sum::<f64>();
-    let loss = |p: &[f64], s: &mut Scratch| sse(layout, p, batch, s) / batch.denominator() + penalty(p);
+    let loss =
+        |p: &[f64], s: &mut Scratch| sse(layout, p, batch, s) / batch.denominator() + penalty(p);
     let mut best: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..=1.0)).collect();
     let mut best_loss = loss(&best, scratch);
     let mut trial = vec![0.0; n];
@@ -584,8 +592,9 @@ impl Objective {
     fn evaluations(&self) -> u64 {
         self.cache.borrow().evaluations
     }
-    fn non_finite(&self) -> bool {
-        self.cache.borrow().non_finite
+    /// Whether an evaluation gave a non-finite loss since the last call (and clears it).
+    fn take_non_finite(&self) -> bool {
+        std::mem::take(&mut self.cache.borrow_mut().non_finite)
     }
 
     fn eval(&self, p: &Array1<f64>) -> Result<std::cell::Ref<'_, Cache>, ArgminError> {

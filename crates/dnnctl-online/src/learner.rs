@@ -48,7 +48,7 @@ pub struct LearnerConfig {
 
 impl Default for LearnerConfig {
     fn default() -> Self {
-        LearnerConfig { alpha: 0.1, learning_rate: 1e-5, rule: UpdateRule::Gradient { steps: 1 }, leak: 3e-4, weight_bound: 10.0 }
+        LearnerConfig { alpha: 0.1, learning_rate: 3e-4, rule: UpdateRule::Gradient { steps: 1 }, leak: 3e-4, weight_bound: 10.0 }
     }
 }
 
@@ -59,7 +59,7 @@ pub struct Events {
     pub nan_fallback: u64,
     /// Updates undone because a weight became non-finite or left the bound.
     pub rollback: u64,
-    /// Commands clamped to the axis's limit.
+    /// Commands at or beyond the axis's limit (clamped).
     pub saturated: u64,
 }
 
@@ -191,8 +191,14 @@ impl AxisLearner {
             return u.clamp(-limit, limit);
         }
         let du = self.correction(x);
-        let target_s = self.net.scale_output(u + du);
+        let saturated = u.abs() >= limit;
+        if saturated {
+            self.events.saturated += 1;
+        }
+        // No anti-windup on the update: blocking updates that push a saturated command
+        // further was measured to lap the fast circle (MAE 0.95 m instead of 0.46 m).
         self.backup.copy_from_slice(&self.params);
+        let target_s = self.net.scale_output(u + du);
         match self.config.rule {
             UpdateRule::Gradient { steps } => self.gradient_steps(x, ys, target_s, steps.max(1)),
             UpdateRule::QuasiNewton { .. } => self.quasi_newton_step(x, target_s),
@@ -207,9 +213,7 @@ impl AxisLearner {
         if !ok {
             self.events.rollback += 1;
             self.params.copy_from_slice(&self.backup);
-        }
-        if u.abs() > limit {
-            self.events.saturated += 1;
+            self.reset_curvature();
         }
         u.clamp(-limit, limit)
     }
@@ -244,6 +248,18 @@ impl AxisLearner {
         }
     }
 
+    /// Forgets the quasi-Newton curvature (back to `learning_rate * I`).
+    fn reset_curvature(&mut self) {
+        let n = self.params.len();
+        if self.h_inv.is_empty() {
+            return;
+        }
+        self.h_inv.fill(0.0);
+        for i in 0..n {
+            self.h_inv[i * n + i] = self.config.learning_rate;
+        }
+    }
+
     fn quasi_newton_step(&mut self, x: &Inputs, target_s: f64) {
         let cap = self.window_x.len();
         self.window_x[self.window_next] = *x;
@@ -256,6 +272,16 @@ impl AxisLearner {
         for i in 0..n {
             let row = &self.h_inv[i * n..(i + 1) * n];
             self.step[i] = -row.iter().zip(&self.grad).map(|(h, g)| h * g).sum::<f64>();
+        }
+        // Trust radius: the window's curvature is poorly conditioned (its samples are nearly
+        // the same), so a BFGS step can be huge along flat directions; cap its length at what
+        // a plain gradient step of the whole window would take, times ten.
+        let grad_norm = self.grad.iter().map(|g| g * g).sum::<f64>().sqrt();
+        let step_norm = self.step.iter().map(|s| s * s).sum::<f64>().sqrt();
+        let radius = 10.0 * self.config.learning_rate * grad_norm;
+        if step_norm > radius && step_norm > 0.0 {
+            let k = radius / step_norm;
+            self.step.iter_mut().for_each(|s| *s *= k);
         }
         self.grad_prev.copy_from_slice(&self.grad);
         for (w, s) in self.params.iter_mut().zip(&self.step) {

@@ -230,8 +230,9 @@ pub fn tune_pid(base: &SimConfig, start: &PidGains, hover_s: f64, global: &Globa
     let circle = BuiltIn::new(Shape::Circle { radius_m: 1.0, speed_m_s: 1.0 }, Plane::Xy, [0.0, 0.0, 2.0], hover_s)?;
     let eight = BuiltIn::new(Shape::Eight { size_m: 1.0, speed_m_s: 1.0 }, Plane::Xy, [0.0, 0.0, 2.0], hover_s)?;
     let config = SimConfig { duration_s: hover_s + 60.0, ..*base };
-    let kps = [0.08, 0.12, 0.16, 0.20, 0.25, 0.30, 0.36, 0.43, 0.50];
-    let kds = [0.2, 0.25, 0.3, 0.38, 0.45, 0.52, 0.6, 0.7];
+    // Log-spaced, wide enough that the optimum is inside (checked: it is not on the edge).
+    let kps = [0.03, 0.045, 0.065, 0.09, 0.12, 0.17, 0.24, 0.34, 0.48];
+    let kds = [0.25, 0.35, 0.5, 0.7, 0.85, 1.0, 1.2, 1.45, 1.75];
     let mut grid = Vec::new();
     for &kp in &kps {
         for &kd in &kds {

@@ -57,7 +57,7 @@ pub struct TrajectoryArgs {
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub speed: f64,
     /// Centre of the trajectory `x,y,z`, m (high enough to keep the xz and yz shapes clear of the ground).
-    #[arg(long, value_delimiter = ',', num_args = 3, default_values_t = [0.0, 0.0, 2.0], allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', default_values_t = [0.0, 0.0, 2.0], allow_negative_numbers = true)]
     pub centre: Vec<f64>,
     /// Hover at the first point before the trajectory starts, s.
     #[arg(long, default_value_t = 5.0)]
@@ -78,7 +78,7 @@ impl TrajectoryArgs {
             TrajectoryKind::Square => Shape::Square { side_m: self.side, speed_m_s: self.speed },
             TrajectoryKind::Hover => Shape::Hover,
         };
-        let c = [self.centre[0], self.centre[1], self.centre[2]];
+        let c = triple(&self.centre, "centre")?;
         Ok(Box::new(BuiltIn::new(shape, self.plane.into(), c, self.hover)?))
     }
 }
@@ -111,7 +111,7 @@ pub struct SimArgs {
     #[arg(long, allow_negative_numbers = true)]
     pub drag: Option<f64>,
     /// Mean wind `vx,vy,vz`, m/s.
-    #[arg(long, value_delimiter = ',', num_args = 3, allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub wind: Option<Vec<f64>>,
     /// Gust standard deviation per axis, m/s.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
@@ -120,13 +120,13 @@ pub struct SimArgs {
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub mass_factor: f64,
     /// A payload picked up during the flight: `time_s,mass_kg`.
-    #[arg(long, value_delimiter = ',', num_args = 2)]
+    #[arg(long, value_delimiter = ',')]
     pub payload: Option<Vec<f64>>,
     /// PID gains for x and y: `kp,ki,kd` (rad/m, rad/(m s), rad/(m/s)).
-    #[arg(long, value_delimiter = ',', num_args = 3, allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub pid_xy: Option<Vec<f64>>,
     /// PID gains for z: `kp,ki,kd` (1/s, 1/s^2, 1).
-    #[arg(long, value_delimiter = ',', num_args = 3, allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub pid_z: Option<Vec<f64>>,
 }
 
@@ -142,13 +142,18 @@ impl SimArgs {
         };
         c.sensing.mocap_rate_hz = self.mocap_rate;
         c.sensing.position_noise_std_m = self.position_noise;
-        let wind = self.wind.as_ref().map(|w| [w[0], w[1], w[2]]);
+        let wind = self.wind.as_deref().map(|w| triple(w, "wind")).transpose()?;
+        let payload = match self.payload.as_deref() {
+            None => None,
+            Some([t, kg]) => Some((*t, *kg)),
+            Some(other) => bail!("--payload takes time_s,mass_kg, got {} values", other.len()),
+        };
         c.disturbances = Disturbances {
             drag_n_s_per_m: self.drag.unwrap_or(if wind.is_some() || self.gusts > 0.0 { 0.2 } else { 0.0 }),
             wind_mean_m_s: wind.unwrap_or([0.0; 3]),
             gust_std_m_s: self.gusts,
             mass_factor: self.mass_factor,
-            payload: self.payload.as_ref().map(|p| (p[0], p[1])),
+            payload,
             ..Disturbances::default()
         };
         c.validate()?;
@@ -158,7 +163,7 @@ impl SimArgs {
     pub fn pid_gains(&self) -> Result<PidGains> {
         let mut g = PidGains::default();
         let set = |a: &mut AxisGains, v: &[f64], name: &str| -> Result<()> {
-            if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
+            if v.len() != 3 || v.iter().any(|x| !x.is_finite() || *x < 0.0) {
                 bail!("--{name} takes three finite non-negative gains kp,ki,kd, got {v:?}");
             }
             (a.kp, a.ki, a.kd) = (v[0], v[1], v[2]);
@@ -174,5 +179,13 @@ impl SimArgs {
             set(&mut g.axes[2], v, "pid-z")?;
         }
         Ok(g)
+    }
+}
+
+/// Three comma-separated numbers, or an error naming the option.
+fn triple(v: &[f64], option: &str) -> Result<[f64; 3]> {
+    match v {
+        [a, b, c] => Ok([*a, *b, *c]),
+        _ => bail!("--{option} takes three comma-separated numbers x,y,z, got {} values", v.len()),
     }
 }

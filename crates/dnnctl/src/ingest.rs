@@ -119,7 +119,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         b.set_message("ingesting");
         b
     };
-    let result = dnnctl_logs::ingest(&opts, &mut |done, total| {
+    let result = dnnctl_logs::ingest(&opts, &|done, total| {
         bar.set_length(total);
         bar.set_position(done);
     });
@@ -186,9 +186,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
             args.output.display(),
             manifest_path(&args.output).display()
         );
-        eprintln!(
-            "  axis  sign  |e| p95 / max (m)     |edot| p95 / max (m/s)  |u| p95 / max"
-        );
+        eprintln!("  axis  sign  |e| p95 / max (m)     |edot| p95 / max (m/s)  |u| p95 / max");
         for a in AXES {
             if let Some(r) = m.axes.get(a) {
                 eprintln!(

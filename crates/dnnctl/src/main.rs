@@ -5,16 +5,21 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod evaluate;
 mod flight_args;
 mod fly;
 mod ingest;
+mod model;
+mod nets;
+mod parallel;
 mod pretrain;
 mod progress;
 mod reference;
+mod reproduce;
 
 #[derive(Parser)]
 #[command(name = "dnnctl", version, about = "Quadrotor flight logs to learned controllers, with the evidence")]
-struct Cli {
+pub struct Cli {
     /// No progress bars, no summary on stderr.
     #[arg(long, global = true)]
     quiet: bool,
@@ -30,6 +35,10 @@ enum Command {
     Ingest(ingest::Args),
     /// Pretrain DNN0 per axis on a dataset (random search, then BFGS on normalized squared error).
     Pretrain(pretrain::Args),
+    /// Fly PID, DNN0, the online DNN and two reference PIDs in the simulator; write a report.
+    Evaluate(evaluate::Args),
+    /// The paper end to end on the defaults: fly the training set, ingest, pretrain, evaluate.
+    Reproduce(reproduce::Args),
 }
 
 /// Options every subcommand sees.
@@ -37,15 +46,20 @@ pub struct Global {
     pub quiet: bool,
 }
 
-fn main() -> ExitCode {
-    let cli = Cli::parse();
+/// Runs one parsed command line.
+pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     let global = Global { quiet: cli.quiet };
-    let result = match cli.command {
+    match cli.command {
         Command::Fly(args) => fly::run(args, &global),
         Command::Ingest(args) => ingest::run(args, &global),
         Command::Pretrain(args) => pretrain::run(args, &global),
-    };
-    match result {
+        Command::Evaluate(args) => evaluate::run(args, &global),
+        Command::Reproduce(args) => reproduce::run(args, &global),
+    }
+}
+
+fn main() -> ExitCode {
+    match dispatch(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
             eprintln!("error: {err}");

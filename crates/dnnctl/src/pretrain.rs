@@ -1,10 +1,292 @@
-//! `dnnctl pretrain` (not built yet).
+//! `dnnctl pretrain`: DNN0 per axis from the ingested dataset. Glue only: flags into a
+//! [`dnnctl_nn::TrainConfig`], [`dnnctl_logs::read_dataset`] in, [`dnnctl_nn::train_axes`]
+//! (three axes in parallel), a progress bar per axis, the model file written atomically,
+//! a summary on stderr and, with `--json`, on stdout.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context, Result};
+use clap::ValueEnum;
+use dnnctl_logs::dataset::AXES;
+use dnnctl_nn::model::{AxisModel, ControlMeta, ModelFile};
+use dnnctl_nn::train::{train_axes, AxisData, Optimizer, Progress, ProgressFn, TrainConfig};
+use dnnctl_nn::ScalingMethod;
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde::Serialize;
 
 use crate::Global;
 
-#[derive(clap::Args)]
-pub struct Args {}
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum OptimizerArg {
+    /// Full-matrix BFGS (the paper's quasi-Newton method).
+    Bfgs,
+    /// Limited-memory BFGS (`--lbfgs-memory` pairs).
+    Lbfgs,
+}
 
-pub fn run(_args: Args, _global: &Global) -> anyhow::Result<()> {
-    anyhow::bail!("`dnnctl pretrain` is not built yet")
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ScalingArg {
+    /// Minimum-maximum to [-1, 1] (OpenNN's default).
+    MinMax,
+    /// Mean and standard deviation.
+    MeanStd,
+}
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The dataset written by `dnnctl ingest` (its manifest beside it, as .json).
+    #[arg(long, default_value = "data/dataset.parquet")]
+    pub dataset: PathBuf,
+    /// The model file to write.
+    #[arg(short, long, default_value = "models/dnn0.json")]
+    pub output: PathBuf,
+    /// Hidden layer sizes, comma-separated (the paper: 6,6; the authors' code: 64,64).
+    #[arg(long, value_delimiter = ',', default_value = "6,6")]
+    pub hidden: Vec<usize>,
+    /// Seed of every random choice (initialization, validation split).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Optimizer iterations at most, per axis.
+    #[arg(long, default_value_t = 1000)]
+    pub max_iters: u64,
+    /// Stop each axis's optimizer after this many seconds (the result then depends on speed).
+    #[arg(long)]
+    pub time_limit_s: Option<f64>,
+    #[arg(long, value_enum, default_value = "bfgs")]
+    pub optimizer: OptimizerArg,
+    /// Curvature pairs kept by L-BFGS.
+    #[arg(long, default_value_t = 10)]
+    pub lbfgs_memory: usize,
+    #[arg(long, value_enum, default_value = "min-max")]
+    pub scaling: ScalingArg,
+    /// Weight of the L2 penalty on the parameters (the authors used 1e-3).
+    #[arg(long, default_value_t = 0.0)]
+    pub l2: f64,
+    /// Fraction of the segments held out for validation.
+    #[arg(long, default_value_t = 0.2)]
+    pub validation_fraction: f64,
+    /// Random-search iterations before the optimizer (OpenNN: 100).
+    #[arg(long, default_value_t = 100)]
+    pub random_search_iters: usize,
+    /// Gradient-norm tolerance.
+    #[arg(long, default_value_t = 1e-9)]
+    pub tol_grad: f64,
+    /// Pitch and roll command limit stored in the model, degrees (the simulator's tilt limit).
+    #[arg(long, default_value_t = 25.0)]
+    pub tilt_limit_deg: f64,
+    /// Vertical-velocity command limit stored in the model, m/s.
+    #[arg(long, default_value_t = 1.0)]
+    pub vz_limit: f64,
+    /// Fuzzy-mapping error scale E (m) stored in the model.
+    #[arg(long, default_value_t = ControlMeta::DEFAULT_E_SCALE)]
+    pub fuzzy_e_scale: f64,
+    /// Fuzzy-mapping error-rate scale Ed (m/s) stored in the model.
+    #[arg(long, default_value_t = ControlMeta::DEFAULT_EDOT_SCALE)]
+    pub fuzzy_edot_scale: f64,
+    /// Axes trained at the same time, each on its own thread (1: one after another).
+    /// The model does not depend on it.
+    #[arg(long, default_value_t = 3)]
+    pub jobs: usize,
+    /// Print a JSON summary on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Serialize)]
+struct AxisSummary {
+    axis: String,
+    samples: usize,
+    train_rows: usize,
+    validation_rows: usize,
+    iterations: u64,
+    best_iteration: u64,
+    termination: String,
+    initial_nse: f64,
+    train_nse: f64,
+    validation_nse: Option<f64>,
+    seconds: f64,
+}
+
+#[derive(Serialize)]
+struct Summary {
+    model: String,
+    dataset: String,
+    dataset_sha256: String,
+    seed: u64,
+    hidden: Vec<usize>,
+    max_iterations: u64,
+    axes: Vec<AxisSummary>,
+    seconds: f64,
+}
+
+pub fn run(args: Args, global: &Global) -> Result<()> {
+    let started = Instant::now();
+    let config = TrainConfig {
+        hidden: args.hidden.clone(),
+        scaling: match args.scaling {
+            ScalingArg::MinMax => ScalingMethod::MinimumMaximum,
+            ScalingArg::MeanStd => ScalingMethod::MeanStandardDeviation,
+        },
+        l2: args.l2,
+        seed: args.seed,
+        random_search_iterations: args.random_search_iters,
+        optimizer: match args.optimizer {
+            OptimizerArg::Bfgs => Optimizer::Bfgs,
+            OptimizerArg::Lbfgs => Optimizer::Lbfgs {
+                memory: args.lbfgs_memory,
+            },
+        },
+        max_iterations: args.max_iters,
+        tolerance_grad: args.tol_grad,
+        time_limit: match args.time_limit_s {
+            Some(s) if s.is_finite() && s > 0.0 => Some(Duration::from_secs_f64(s)),
+            Some(s) => bail!("--time-limit-s {s}: must be a positive number of seconds"),
+            None => None,
+        },
+        validation_fraction: args.validation_fraction,
+        ..TrainConfig::default()
+    };
+    for (flag, v) in [
+        ("--tilt-limit-deg", args.tilt_limit_deg),
+        ("--vz-limit", args.vz_limit),
+        ("--fuzzy-e-scale", args.fuzzy_e_scale),
+        ("--fuzzy-edot-scale", args.fuzzy_edot_scale),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            bail!("{flag} {v}: must be a positive number");
+        }
+    }
+
+    config.check()?;
+
+    let ds = dnnctl_logs::read_dataset(&args.dataset)
+        .with_context(|| format!("reading the dataset {}", args.dataset.display()))?;
+    let data: Vec<AxisData<'_>> = ds
+        .axes
+        .iter()
+        .zip(AXES)
+        .map(|(a, name)| AxisData {
+            name,
+            inputs: &a.inputs,
+            targets: &a.targets,
+            segments: &a.segment,
+        })
+        .collect();
+
+    let multi = MultiProgress::with_draw_target(if global.quiet {
+        ProgressDrawTarget::hidden()
+    } else {
+        ProgressDrawTarget::stderr()
+    });
+    let style = ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {msg} ({elapsed})")
+        .context("progress template")?
+        .progress_chars("=> ");
+    let bars: Vec<ProgressBar> = AXES
+        .iter()
+        .map(|a| {
+            let b = multi.add(ProgressBar::new(args.max_iters));
+            b.set_style(style.clone());
+            b.set_prefix(format!("axis {a}"));
+            b
+        })
+        .collect();
+    let progress_bars = bars.clone();
+    let progress: ProgressFn = Arc::new(move |p: &Progress| {
+        let b = &progress_bars[p.axis];
+        if p.finished {
+            b.set_length(p.iteration.max(1));
+            b.set_position(p.iteration);
+        } else {
+            // indicatif limits its own redraw rate, so every iteration may update.
+            b.set_position(p.iteration);
+            let val = p
+                .validation_nse
+                .map(|v| format!(", validation NSE {v:.3e}"))
+                .unwrap_or_default();
+            b.set_message(format!("loss {:.3e}{val}", p.loss));
+        }
+    });
+
+    let trained = train_axes(&data, &config, Some(progress), args.jobs)?;
+    for b in &bars {
+        b.finish();
+    }
+
+    let mut axes = Vec::new();
+    let mut summaries = Vec::new();
+    for ((t, name), a) in trained.iter().zip(AXES).zip(&ds.axes) {
+        let report = ds.manifest.axes.get(name);
+        let limit = if name == "z" {
+            args.vz_limit
+        } else {
+            args.tilt_limit_deg.to_radians()
+        };
+        let mut control = ControlMeta::from_data(&a.inputs, &a.targets, Some(limit));
+        if let Some(r) = report {
+            control.sign = if r.control_sign < 0 { -1.0 } else { 1.0 };
+            control.e_range = [r.e.min, r.e.max];
+            control.edot_range = [r.edot.min, r.edot.max];
+            control.u_range = [r.u.min, r.u.max];
+        }
+        control.fuzzy_e_scale = args.fuzzy_e_scale;
+        control.fuzzy_edot_scale = args.fuzzy_edot_scale;
+        axes.push(AxisModel::new(name, &t.net, control, t.record.clone()));
+        summaries.push(AxisSummary {
+            axis: name.to_string(),
+            samples: a.targets.len(),
+            train_rows: t.record.train_rows,
+            validation_rows: t.record.validation_rows,
+            iterations: t.record.iterations,
+            best_iteration: t.record.best_iteration,
+            termination: t.record.termination.as_str().to_string(),
+            initial_nse: t.record.initial_nse,
+            train_nse: t.record.train_nse,
+            validation_nse: t.record.validation_nse,
+            seconds: t.seconds,
+        });
+    }
+    let model = ModelFile::new(Some(ds.sha256.clone()), args.seed, axes);
+    model
+        .save(&args.output)
+        .with_context(|| format!("writing the model {}", args.output.display()))?;
+
+    let summary = Summary {
+        model: args.output.display().to_string(),
+        dataset: args.dataset.display().to_string(),
+        dataset_sha256: ds.sha256.clone(),
+        seed: args.seed,
+        hidden: args.hidden.clone(),
+        max_iterations: args.max_iters,
+        axes: summaries,
+        seconds: started.elapsed().as_secs_f64(),
+    };
+    if !global.quiet {
+        for a in &summary.axes {
+            let val = a
+                .validation_nse
+                .map(|v| format!("{v:.4e}"))
+                .unwrap_or_else(|| "-".into());
+            eprintln!(
+                "axis {}: {} rows ({} validation), {} iterations ({}), NSE train {:.4e} validation {val}, {:.1} s",
+                a.axis,
+                a.samples,
+                a.validation_rows,
+                a.iterations,
+                a.termination,
+                a.train_nse,
+                a.seconds
+            );
+        }
+        eprintln!(
+            "wrote {} in {:.1} s",
+            args.output.display(),
+            summary.seconds
+        );
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    }
+    Ok(())
 }

@@ -1,0 +1,51 @@
+//! Errors of the MCAP reader that name the topic, the message and the field.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use dnnctl_logs::extract::read_mcap_bytes;
+use dnnctl_logs::{LogError, Mapping, Ros2McapWriter};
+
+fn read(path: &std::path::Path, m: &Mapping) -> Result<(), LogError> {
+    let bytes = std::fs::read(path).unwrap();
+    read_mcap_bytes("x", &[(PathBuf::from(path), bytes)], m, false, &mut |_| {}).map(|_| ())
+}
+
+#[test]
+fn nan_in_a_message_names_topic_message_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("nan.mcap");
+    let (poses, mut steps) = common::synthetic_flight(1.0);
+    steps[5].estimate.position_m[1] = f64::NAN;
+    steps[7].truth.position_m[0] = f64::INFINITY; // not a role: no error for it
+    let mut w = Ros2McapWriter::create(&path, &BTreeMap::new()).unwrap();
+    common::write_flight(&mut w, &poses, &steps);
+    w.finish().unwrap();
+    let e = read(&path, &Mapping::default()).unwrap_err().to_string();
+    assert!(
+        e.contains("topic /odom, message 5, field pose.pose.position.y: expected a finite number"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_field_path_that_does_not_exist_lists_the_fields() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("f.mcap");
+    let (poses, steps) = common::synthetic_flight(0.5);
+    let mut w = Ros2McapWriter::create(&path, &BTreeMap::new()).unwrap();
+    common::write_flight(&mut w, &poses, &steps);
+    w.finish().unwrap();
+    let mut m = Mapping::default();
+    m.command.topic = Some("/cmd_vel".into());
+    m.command.fields = Some(vec![
+        "linear.x".into(),
+        "linear.y".into(),
+        "lienar.z".into(),
+    ]);
+    let e = read(&path, &m).unwrap_err().to_string();
+    assert!(e.contains("no field `lienar`"), "{e}");
+    assert!(e.contains("its fields are: linear, angular"), "{e}");
+}

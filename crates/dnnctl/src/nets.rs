@@ -1,0 +1,141 @@
+//! Glue between DNN0's model file, the online learner and the simulator's controller trait:
+//! keeps the error history that makes a net's 6 inputs.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use dnnctl_online::learner::{AxisSetup, Inputs, LearnerConfig, UpdateRule};
+use dnnctl_online::Controllers;
+use dnnctl_sim::controller::{Controller, Observation};
+use serde::Serialize;
+
+/// Options of the online learner (`dnnctl evaluate`).
+#[derive(clap::Args, Debug, Clone, Serialize)]
+pub struct LearnerArgs {
+    /// Fuzzy correction size, as a fraction of the axis's command limit.
+    #[arg(long, default_value_t = LearnerConfig::default().alpha)]
+    pub alpha: f64,
+    /// Learning rate of the online update (scaled output units).
+    #[arg(long, default_value_t = LearnerConfig::default().learning_rate)]
+    pub learning_rate: f64,
+    /// Leak towards DNN0's weights per step (0: none).
+    #[arg(long, default_value_t = LearnerConfig::default().leak)]
+    pub leak: f64,
+    /// Largest distance of a weight from DNN0's before an update is rolled back.
+    #[arg(long, default_value_t = LearnerConfig::default().weight_bound)]
+    pub weight_bound: f64,
+    /// Update rule: gradient (steps per control step from --gradient-steps) or quasi-newton.
+    #[arg(long, default_value = "gradient", value_parser = ["gradient", "quasi-newton"])]
+    pub update: String,
+    /// Gradient steps per control step (the authors' code: up to 10).
+    #[arg(long, default_value_t = 1)]
+    pub gradient_steps: u32,
+    /// Samples in the quasi-Newton window.
+    #[arg(long, default_value_t = 10)]
+    pub window: usize,
+    /// Fuzzy scales `E,Ed` (m, m/s): the error and error rate that count as "big" in the rule
+    /// base, for every axis. Chosen by measurement (see the README); `model` takes the
+    /// model file's.
+    #[arg(long, default_value = "0.5,1.0")]
+    pub scales: String,
+}
+
+impl LearnerArgs {
+    pub fn config(&self) -> LearnerConfig {
+        LearnerConfig {
+            alpha: self.alpha,
+            learning_rate: self.learning_rate,
+            leak: self.leak,
+            weight_bound: self.weight_bound,
+            rule: if self.update == "quasi-newton" {
+                UpdateRule::QuasiNewton { window: self.window }
+            } else {
+                UpdateRule::Gradient { steps: self.gradient_steps }
+            },
+        }
+    }
+}
+
+/// DNN0 as loaded, ready to make frozen and online controllers.
+pub struct NetControllers {
+    nets: [dnnctl_nn::net::Net; 3],
+    setups: [AxisSetup; 3],
+    config: LearnerConfig,
+    description: serde_json::Value,
+}
+
+impl NetControllers {
+    pub fn load(path: &Path, args: &LearnerArgs) -> Result<NetControllers> {
+        let scales: Option<[f64; 2]> = if args.scales == "model" {
+            None
+        } else {
+            let v: Vec<f64> = args.scales.split(',').map(|x| x.trim().parse::<f64>()).collect::<Result<_, _>>().unwrap_or_default();
+            match v[..] {
+                [e, ed] if e.is_finite() && e > 0.0 && ed.is_finite() && ed > 0.0 => Some([e, ed]),
+                _ => anyhow::bail!("--scales takes two positive numbers E,Ed (m, m/s) or `model`, got {:?}", args.scales),
+            }
+        };
+        let model = crate::model::load_model(path).with_context(|| format!("loading DNN0 from {}", path.display()))?;
+        let mut setups = model.setups;
+        if let Some([e, ed]) = scales {
+            for setup in setups.iter_mut() {
+                setup.error_scale_m = e;
+                setup.error_rate_scale_m_s = ed;
+            }
+        }
+        Ok(NetControllers { nets: model.nets, setups, config: args.config(), description: model.description })
+    }
+
+    pub fn frozen(&self) -> NetController {
+        NetController::new(Controllers::frozen(self.nets.clone(), &self.setups))
+    }
+
+    pub fn online(&self) -> NetController {
+        NetController::new(Controllers::online(self.nets.clone(), &self.setups, self.config))
+    }
+
+    pub fn describe(&self) -> serde_json::Value {
+        serde_json::json!({ "model": self.description, "axes": self.setups })
+    }
+}
+
+/// A net controller for the simulator: error history in, commands out.
+pub struct NetController {
+    inner: Controllers,
+    /// Per axis `[e_k-1, e_k-2]` and `[edot_k-1, edot_k-2]`.
+    history: [[f64; 4]; 3],
+    started: bool,
+}
+
+impl NetController {
+    fn new(inner: Controllers) -> NetController {
+        NetController { inner, history: [[0.0; 4]; 3], started: false }
+    }
+
+    /// The learner's event counts (nan fallback, rollback, saturated) and its final drift.
+    pub fn events(&self) -> std::collections::BTreeMap<String, u64> {
+        let e = self.inner.events();
+        let mut m = std::collections::BTreeMap::new();
+        m.insert("nan_fallback".into(), e.nan_fallback);
+        m.insert("rollback".into(), e.rollback);
+        m.insert("saturated".into(), e.saturated);
+        m
+    }
+}
+
+impl Controller for NetController {
+    fn command(&mut self, obs: &Observation) -> [f64; 3] {
+        let mut inputs: [Inputs; 3] = [[0.0; 6]; 3];
+        for (axis, x) in inputs.iter_mut().enumerate() {
+            let (e, de) = (obs.error_m[axis], obs.error_rate_m_s[axis]);
+            let h = &mut self.history[axis];
+            if !self.started {
+                *h = [e, e, de, de];
+            }
+            *x = [e, h[0], h[1], de, h[2], h[3]];
+            *h = [e, h[0], de, h[2]];
+        }
+        self.started = true;
+        self.inner.step(&inputs)
+    }
+}

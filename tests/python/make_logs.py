@@ -1,0 +1,251 @@
+#!/usr/bin/env python3
+"""Writes the same synthetic PID-like flight with third-party libraries, not dnnctl, for the
+ingest interop tests:
+
+  make_logs.py ros2 OUT.mcap      Foxglove's mcap-ros2-support writer (CDR, zstd)
+  make_logs.py ros1 OUT.mcap      mcap-ros1-support writer (ros1msg, what `mcap convert` makes)
+  make_logs.py rosbags OUT_DIR    rosbags' rosbag2 writer, MCAP storage (a folder with metadata.yaml)
+  make_logs.py json OUT.mcap      plain mcap writer, JSON channels with jsonschema schemas
+  make_logs.py lz4 OUT.mcap       like ros2, lz4 chunks; `none` the same uncompressed
+
+The flight: motion capture at 240 Hz with a changing yaw and a 0.5 s dropout at 10 s, a
+reference at 100 Hz, commands at 100 Hz offset by 2 ms, u = K e in the heading frame plus a
+small known term, so the control signs are +, -, + for x, y, z. Topics have no dnnctl names
+(except where a test asks for them), so the roles are picked by flags or mapping.
+"""
+import json
+import math
+import sys
+
+import numpy as np
+
+SEP = "=" * 80 + "\n"
+R2 = {
+    "builtin_interfaces/Time": "int32 sec\nuint32 nanosec\n",
+    "std_msgs/Header": "builtin_interfaces/Time stamp\nstring frame_id\n",
+    "geometry_msgs/Point": "float64 x\nfloat64 y\nfloat64 z\n",
+    "geometry_msgs/Quaternion": "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
+    "geometry_msgs/Pose": "Point position\nQuaternion orientation\n",
+    "geometry_msgs/Vector3": "float64 x\nfloat64 y\nfloat64 z\n",
+    "geometry_msgs/Twist": "Vector3  linear\nVector3  angular\n",
+}
+R1 = dict(R2)
+R1["std_msgs/Header"] = "uint32 seq\ntime stamp\nstring frame_id\n"
+R1["geometry_msgs/Quaternion"] = "float64 x\nfloat64 y\nfloat64 z\nfloat64 w\n"
+del R1["builtin_interfaces/Time"]
+
+
+def msgdef(defs, main, deps):
+    return main + "".join(SEP + "MSG: " + d + "\n" + defs[d] for d in deps)
+
+
+def r2_pose_stamped():
+    return msgdef(R2, "std_msgs/Header header\nPose pose\n",
+                  ["std_msgs/Header", "builtin_interfaces/Time", "geometry_msgs/Pose",
+                   "geometry_msgs/Point", "geometry_msgs/Quaternion"])
+
+
+def r2_twist_stamped():
+    return msgdef(R2, "std_msgs/Header header\nTwist twist\n",
+                  ["std_msgs/Header", "builtin_interfaces/Time", "geometry_msgs/Twist",
+                   "geometry_msgs/Vector3"])
+
+
+def r1_pose_stamped():
+    return msgdef(R1, "Header header\nPose pose\n",
+                  ["std_msgs/Header", "geometry_msgs/Pose", "geometry_msgs/Point",
+                   "geometry_msgs/Quaternion"])
+
+
+def r1_twist():
+    return msgdef(R1, R1["geometry_msgs/Twist"], ["geometry_msgs/Vector3"])
+
+
+T0 = 1_700_000_000  # a wall-clock epoch, as real logs have
+
+
+def flight(duration=30.0):
+    """Returns (poses, refs, cmds): lists of (t, ...) in seconds since T0."""
+    poses, refs, cmds = [], [], []
+    for i in range(int(duration * 240)):
+        t = i / 240.0
+        if 10.0 < t < 10.5:
+            continue  # dropout
+        yaw = 0.5 * math.sin(0.2 * t)
+        p = (math.cos(0.5 * t - 0.2), math.sin(0.5 * t - 0.2), 1.0 + 0.2 * math.sin(0.3 * t - 0.1))
+        poses.append((t, p, (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))))
+    for k in range(int(duration * 100)):
+        t = k / 100.0
+        refs.append((t, (math.cos(0.5 * t), math.sin(0.5 * t), 1.0 + 0.2 * math.sin(0.3 * t))))
+    for k in range(int(duration * 100)):
+        t = k / 100.0 + 0.002
+        yaw = 0.5 * math.sin(0.2 * t)
+        ex = math.cos(0.5 * t) - math.cos(0.5 * t - 0.2)
+        ey = math.sin(0.5 * t) - math.sin(0.5 * t - 0.2)
+        ez = 0.2 * (math.sin(0.3 * t) - math.sin(0.3 * t - 0.1))
+        c, s = math.cos(yaw), math.sin(yaw)
+        hx, hy = c * ex + s * ey, -s * ex + c * ey
+        cmds.append((t, (0.4 * hx + 0.01 * math.sin(3 * t), -0.4 * hy, 0.8 * ez)))
+    return poses, refs, cmds
+
+
+def ns(t):
+    return int(round((T0 + t) * 1e9))
+
+
+def stamp2(t):
+    n = ns(t)
+    return {"sec": n // 10**9, "nanosec": n % 10**9}
+
+
+def write_ros2(out, compression="zstd"):
+    from mcap.writer import CompressionType
+    from mcap_ros2.writer import Writer
+    poses, refs, cmds = flight()
+    comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}[compression]
+    with open(out, "wb") as f:
+        w = Writer(f, compression=comp)
+        ps = w.register_msgdef("geometry_msgs/msg/PoseStamped", r2_pose_stamped())
+        ts = w.register_msgdef("geometry_msgs/msg/TwistStamped", r2_twist_stamped())
+        events = [(t, 0, x) for x in poses for t in [x[0]]] + [(x[0], 1, x) for x in refs] + [(x[0], 2, x) for x in cmds]
+        events.sort(key=lambda e: (e[0], e[1]))
+        for t, kind, x in events:
+            hdr = {"stamp": stamp2(t), "frame_id": "map"}
+            if kind == 0:
+                msg = {"header": hdr, "pose": {"position": dict(zip("xyz", x[1])),
+                                               "orientation": dict(zip("xyzw", x[2]))}}
+                w.write_message("/vicon/quad", ps, msg, log_time=ns(t) + 1000, publish_time=ns(t))
+            elif kind == 1:
+                msg = {"header": hdr, "pose": {"position": dict(zip("xyz", x[1])),
+                                               "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}}
+                w.write_message("/setpoint", ps, msg, log_time=ns(t) + 1000, publish_time=ns(t))
+            else:
+                msg = {"header": hdr, "twist": {"linear": dict(zip("xyz", x[1])),
+                                                "angular": {"x": 0.0, "y": 0.0, "z": 0.0}}}
+                w.write_message("/control/cmd", ts, msg, log_time=ns(t) + 1000, publish_time=ns(t))
+        w.finish()
+
+
+def write_ros1(out):
+    from mcap_ros1._vendor.genpy.dynamic import generate_dynamic
+    from mcap_ros1.writer import Writer
+    PS = generate_dynamic("geometry_msgs/PoseStamped", r1_pose_stamped())["geometry_msgs/PoseStamped"]
+    TW = generate_dynamic("geometry_msgs/Twist", r1_twist())["geometry_msgs/Twist"]
+    from mcap_ros1._vendor.genpy.rostime import Time
+    poses, refs, cmds = flight()
+    with open(out, "wb") as f:
+        w = Writer(f)
+        events = [(x[0], 0, x) for x in poses] + [(x[0], 1, x) for x in refs] + [(x[0], 2, x) for x in cmds]
+        events.sort(key=lambda e: (e[0], e[1]))
+        for seq, (t, kind, x) in enumerate(events):
+            if kind < 2:
+                m = PS()
+                n = ns(t)
+                m.header.seq = seq
+                m.header.stamp = Time(n // 10**9, n % 10**9)
+                m.header.frame_id = "world"
+                m.pose.position.x, m.pose.position.y, m.pose.position.z = x[1]
+                q = x[2] if kind == 0 else (0.0, 0.0, 0.0, 1.0)
+                (m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z,
+                 m.pose.orientation.w) = q
+                w.write_message("/mocap" if kind == 0 else "/reference_pose", m, log_time=ns(t), publish_time=ns(t))
+            else:
+                m = TW()
+                m.linear.x, m.linear.y, m.linear.z = x[1]
+                w.write_message("/cmd", m, log_time=ns(t), publish_time=ns(t))
+        w.finish()
+
+
+def write_rosbags(out):
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    Odometry = ts.types["nav_msgs/msg/Odometry"]
+    PoseStamped = ts.types["geometry_msgs/msg/PoseStamped"]
+    TwistStamped = ts.types["geometry_msgs/msg/TwistStamped"]
+    Header = ts.types["std_msgs/msg/Header"]
+    Time = ts.types["builtin_interfaces/msg/Time"]
+    G = {k: ts.types["geometry_msgs/msg/" + k] for k in
+         ["Pose", "Point", "Quaternion", "PoseWithCovariance", "Twist", "TwistWithCovariance", "Vector3"]}
+    poses, refs, cmds = flight()
+    # Odometry carries a body-frame twist (REP 105): the true velocity of the pose path.
+    with Writer(out, version=8, storage_plugin=StoragePlugin.MCAP) as w:
+        co = w.add_connection("/drone/odom", "nav_msgs/msg/Odometry", typestore=ts)
+        cr = w.add_connection("/drone/reference", "geometry_msgs/msg/PoseStamped", typestore=ts)
+        cc = w.add_connection("/drone/cmd", "geometry_msgs/msg/TwistStamped", typestore=ts)
+        events = [(x[0], 0, x) for x in poses] + [(x[0], 1, x) for x in refs] + [(x[0], 2, x) for x in cmds]
+        events.sort(key=lambda e: (e[0], e[1]))
+        for t, kind, x in events:
+            n = ns(t)
+            hdr = Header(stamp=Time(sec=n // 10**9, nanosec=n % 10**9), frame_id="world")
+            if kind == 0:
+                vw = np.array([-0.5 * math.sin(0.5 * t - 0.2), 0.5 * math.cos(0.5 * t - 0.2),
+                               0.06 * math.cos(0.3 * t - 0.1)])
+                qx, qy, qz, qw = x[2]
+                yaw = 2 * math.atan2(qz, qw)
+                c, s = math.cos(yaw), math.sin(yaw)
+                vb = [c * vw[0] + s * vw[1], -s * vw[0] + c * vw[1], vw[2]]
+                pose = G["Pose"](position=G["Point"](x=x[1][0], y=x[1][1], z=x[1][2]),
+                                 orientation=G["Quaternion"](x=qx, y=qy, z=qz, w=qw))
+                tw = G["Twist"](linear=G["Vector3"](x=vb[0], y=vb[1], z=vb[2]),
+                                angular=G["Vector3"](x=0.0, y=0.0, z=0.0))
+                m = Odometry(header=hdr, child_frame_id="base_link",
+                             pose=G["PoseWithCovariance"](pose=pose, covariance=np.zeros(36)),
+                             twist=G["TwistWithCovariance"](twist=tw, covariance=np.zeros(36)))
+                w.write(co, n, ts.serialize_cdr(m, "nav_msgs/msg/Odometry"))
+            elif kind == 1:
+                pose = G["Pose"](position=G["Point"](x=x[1][0], y=x[1][1], z=x[1][2]),
+                                 orientation=G["Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0))
+                w.write(cr, n, ts.serialize_cdr(PoseStamped(header=hdr, pose=pose), "geometry_msgs/msg/PoseStamped"))
+            else:
+                tw = G["Twist"](linear=G["Vector3"](x=x[1][0], y=x[1][1], z=x[1][2]),
+                                angular=G["Vector3"](x=0.0, y=0.0, z=0.0))
+                w.write(cc, n, ts.serialize_cdr(TwistStamped(header=hdr, twist=tw), "geometry_msgs/msg/TwistStamped"))
+
+
+def write_json(out):
+    from mcap.writer import Writer
+    poses, refs, cmds = flight()
+    schema = json.dumps({"type": "object", "properties": {
+        "timestamp": {"type": "object"}, "pose": {"type": "object"}}}).encode()
+    cmd_schema = json.dumps({"type": "object", "properties": {
+        "t": {"type": "number"}, "pitch": {"type": "number"}, "roll": {"type": "number"},
+        "climb": {"type": "number"}}}).encode()
+    with open(out, "wb") as f:
+        w = Writer(f)
+        w.start(profile="", library="make_logs.py")
+        s1 = w.register_schema("foxglove.PoseInFrame", "jsonschema", schema)
+        s2 = w.register_schema("my.Command", "jsonschema", cmd_schema)
+        c_pose = w.register_channel("/mocap/pose", "json", s1)
+        c_ref = w.register_channel("/plan/pose", "json", s1)
+        c_cmd = w.register_channel("/ctrl", "json", s2)
+        events = [(x[0], 0, x) for x in poses] + [(x[0], 1, x) for x in refs] + [(x[0], 2, x) for x in cmds]
+        events.sort(key=lambda e: (e[0], e[1]))
+        for t, kind, x in events:
+            n = ns(t)
+            if kind < 2:
+                q = x[2] if kind == 0 else (0.0, 0.0, 0.0, 1.0)
+                d = {"timestamp": {"sec": n // 10**9, "nsec": n % 10**9}, "frame_id": "world",
+                     "pose": {"position": dict(zip("xyz", x[1])), "orientation": dict(zip("xyzw", q))}}
+                ch = c_pose if kind == 0 else c_ref
+            else:
+                d = {"t": T0 + t, "pitch": x[1][0], "roll": x[1][1], "climb": x[1][2]}
+                ch = c_cmd
+            w.add_message(ch, log_time=n, data=json.dumps(d).encode(), publish_time=n)
+        w.finish()
+
+
+if __name__ == "__main__":
+    kind, out = sys.argv[1], sys.argv[2]
+    if kind == "ros2":
+        write_ros2(out)
+    elif kind in ("lz4", "none"):
+        write_ros2(out, kind)
+    elif kind == "ros1":
+        write_ros1(out)
+    elif kind == "rosbags":
+        write_rosbags(out)
+    elif kind == "json":
+        write_json(out)
+    else:
+        sys.exit(f"unknown kind {kind}")
