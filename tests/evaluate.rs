@@ -20,9 +20,21 @@ fn model() -> PathBuf {
             let logs = dir.path().join("logs");
             let dataset = dir.path().join("dataset.parquet");
             let model = dir.path().join("dnn0.json");
-            ok(dnnctl().args(["--quiet", "fly", "--training-set", "-o"]).arg(&logs));
-            ok(dnnctl().args(["--quiet", "ingest"]).arg(&logs).arg("-o").arg(&dataset).args(["--samples-per-axis", "30000"]));
-            ok(dnnctl().args(["--quiet", "pretrain", "--dataset"]).arg(&dataset).arg("-o").arg(&model).args(["--max-iters", "150", "--seed", "3"]));
+            ok(dnnctl()
+                .args(["--quiet", "fly", "--training-set", "-o"])
+                .arg(&logs));
+            ok(dnnctl()
+                .args(["--quiet", "ingest"])
+                .arg(&logs)
+                .arg("-o")
+                .arg(&dataset)
+                .args(["--samples-per-axis", "30000"]));
+            ok(dnnctl()
+                .args(["--quiet", "pretrain", "--dataset"])
+                .arg(&dataset)
+                .arg("-o")
+                .arg(&model)
+                .args(["--max-iters", "150", "--seed", "3"]));
             (dir, model)
         })
         .1
@@ -30,8 +42,23 @@ fn model() -> PathBuf {
 }
 
 fn evaluate(reports: &std::path::Path, name: &str, extra: &[&str]) -> Value {
+    evaluate_n(reports, name, 2, extra)
+}
+
+fn evaluate_n(reports: &std::path::Path, name: &str, repetitions: u32, extra: &[&str]) -> Value {
     let out = ok(dnnctl()
-        .args(["--quiet", "evaluate", "--json", "--repetitions", "2", "--duration", "30", "--name", name, "--model"])
+        .args([
+            "--quiet",
+            "evaluate",
+            "--json",
+            "--duration",
+            "30",
+            "--name",
+            name,
+            "--repetitions",
+            &repetitions.to_string(),
+            "--model",
+        ])
         .arg(model())
         .arg("--reports")
         .arg(reports)
@@ -44,7 +71,13 @@ fn mae_table(report: &Value) -> Vec<(String, String, f64)> {
         .as_array()
         .unwrap()
         .iter()
-        .map(|g| (g["trajectory"].as_str().unwrap().to_string(), g["controller"].as_str().unwrap().to_string(), g["mae_m"]["mean"].as_f64().unwrap()))
+        .map(|g| {
+            (
+                g["trajectory"].as_str().unwrap().to_string(),
+                g["controller"].as_str().unwrap().to_string(),
+                g["mae_m"]["mean"].as_f64().unwrap(),
+            )
+        })
         .collect()
 }
 
@@ -55,28 +88,62 @@ fn the_paper_test_set_gives_every_controller_on_every_trajectory_reproducibly() 
     let table = mae_table(&a);
     for t in ["slow circle", "fast circle", "square"] {
         for c in ["PID", "DNN0", "DNN", "PID tuned", "PID+FF"] {
-            let m = table.iter().find(|(tt, cc, _)| tt == t && cc == c).map(|x| x.2);
+            let m = table
+                .iter()
+                .find(|(tt, cc, _)| tt == t && cc == c)
+                .map(|x| x.2);
             let m = m.unwrap_or_else(|| panic!("no {c} on {t}: {table:?}"));
             assert!(m.is_finite() && m > 0.0 && m < 1.5, "{c} on {t}: {m}");
         }
     }
     let report_dir = dir.path().join("a");
     let md = fs::read_to_string(report_dir.join("report.md")).unwrap();
-    assert!(md.contains("slow circle") && md.contains("0.241"), "the paper's numbers are beside ours");
-    let svgs = fs::read_dir(&report_dir).unwrap().filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "svg")).count();
+    assert!(
+        md.contains("slow circle") && md.contains("0.241"),
+        "the paper's numbers are beside ours"
+    );
+    let svgs = fs::read_dir(&report_dir)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "svg")
+        })
+        .count();
     assert!(svgs >= 10, "{svgs} figures");
     // Same seeds, same numbers.
     let b = evaluate(dir.path(), "b", &[]);
     assert_eq!(table, mae_table(&b));
     // The feed-forward reference is much better than the plain PID on the circles.
-    let get = |t: &str, c: &str| table.iter().find(|(tt, cc, _)| tt == t && cc == c).unwrap().2;
+    let get = |t: &str, c: &str| {
+        table
+            .iter()
+            .find(|(tt, cc, _)| tt == t && cc == c)
+            .unwrap()
+            .2
+    };
     assert!(get("slow circle", "PID+FF") < 0.5 * get("slow circle", "PID"));
 }
 
 #[test]
 fn a_heavier_vehicle_in_wind_does_not_diverge() {
     let dir = tempdir();
-    let r = evaluate(dir.path(), "mismatch", &["--mass-factor", "1.3", "--wind", "1,0,0", "--trajectory", "circle", "--speed", "1"]);
+    let r = evaluate(
+        dir.path(),
+        "mismatch",
+        &[
+            "--mass-factor",
+            "1.3",
+            "--wind",
+            "1,0,0",
+            "--trajectory",
+            "circle",
+            "--speed",
+            "1",
+        ],
+    );
     for (t, c, m) in mae_table(&r) {
         assert!(m < 1.0, "{c} on {t}: {m}");
     }
@@ -87,8 +154,15 @@ fn a_heavier_vehicle_in_wind_does_not_diverge() {
 #[test]
 fn mcap_of_each_flight_on_request() {
     let dir = tempdir();
-    evaluate(dir.path(), "withmcap", &["--trajectory", "hover", "--repetitions", "1", "--mcap"]);
-    let flights = fs::read_dir(dir.path().join("withmcap/flights")).unwrap().count();
+    evaluate_n(
+        dir.path(),
+        "withmcap",
+        1,
+        &["--trajectory", "hover", "--mcap"],
+    );
+    let flights = fs::read_dir(dir.path().join("withmcap/flights"))
+        .unwrap()
+        .count();
     assert_eq!(flights, 5);
 }
 
@@ -97,29 +171,61 @@ fn bad_input_is_refused_and_nothing_is_written() {
     let dir = tempdir();
     let reports = dir.path().join("reports");
     let bad_version = dir.path().join("v99.json");
-    let text = fs::read_to_string(model()).unwrap().replacen("\"format_version\": 1", "\"format_version\": 99", 1);
-    assert!(text.contains("99"), "the fixture model has a format_version field");
+    let text = fs::read_to_string(model()).unwrap().replacen(
+        "\"format_version\": 1",
+        "\"format_version\": 99",
+        1,
+    );
+    assert!(
+        text.contains("99"),
+        "the fixture model has a format_version field"
+    );
     fs::write(&bad_version, text).unwrap();
     let not_json = dir.path().join("garbage.json");
     fs::write(&not_json, "{ this is not a model").unwrap();
     let cases: Vec<(Vec<String>, &str)> = vec![
-        (vec!["--model".into(), dir.path().join("missing.json").display().to_string()], "missing.json"),
-        (vec!["--model".into(), bad_version.display().to_string()], "version"),
-        (vec!["--model".into(), not_json.display().to_string()], "garbage.json"),
-        (vec!["--trajectory".into(), "spiral".into()], "invalid value 'spiral'"),
-        (vec!["--repetitions".into(), "0".into()], "--repetitions must be at least 1"),
+        (
+            vec![
+                "--model".into(),
+                dir.path().join("missing.json").display().to_string(),
+            ],
+            "missing.json",
+        ),
+        (
+            vec!["--model".into(), bad_version.display().to_string()],
+            "version",
+        ),
+        (
+            vec!["--model".into(), not_json.display().to_string()],
+            "garbage.json",
+        ),
+        (
+            vec!["--trajectory".into(), "spiral".into()],
+            "invalid value 'spiral'",
+        ),
+        (
+            vec!["--repetitions".into(), "0".into()],
+            "--repetitions must be at least 1",
+        ),
         (vec!["--name".into(), "../escape".into()], "report name"),
     ];
     for (args, expected) in cases {
         let mut cmd = dnnctl();
-        cmd.args(["evaluate", "--duration", "5", "--reports"]).arg(&reports);
+        cmd.args(["evaluate", "--duration", "5", "--reports"])
+            .arg(&reports);
         if args[0] != "--model" {
             cmd.arg("--model").arg(model());
         }
         let out = fails(cmd.args(&args));
         let err = stderr(&out);
-        assert!(err.contains(expected), "{args:?}: expected {expected:?} in:\n{err}");
+        assert!(
+            err.contains(expected),
+            "{args:?}: expected {expected:?} in:\n{err}"
+        );
         assert!(!err.contains("panicked"), "{err}");
     }
-    assert!(!reports.exists() || fs::read_dir(&reports).unwrap().count() == 0, "nothing written");
+    assert!(
+        !reports.exists() || fs::read_dir(&reports).unwrap().count() == 0,
+        "nothing written"
+    );
 }

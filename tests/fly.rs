@@ -15,7 +15,17 @@ fn fly_to(path: &Path, extra: &[&str]) {
 
 fn fly_seeded(path: &Path, seed: u64, extra: &[&str]) {
     let mut cmd = dnnctl();
-    cmd.args(["--quiet", "fly", "--duration", "30", "--seed", &seed.to_string(), "-o"]).arg(path).args(extra);
+    cmd.args([
+        "--quiet",
+        "fly",
+        "--duration",
+        "30",
+        "--seed",
+        &seed.to_string(),
+        "-o",
+    ])
+    .arg(path)
+    .args(extra);
     ok(&mut cmd);
 }
 
@@ -32,9 +42,21 @@ fn f(v: &Value) -> f64 {
 fn rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
     let [x, y, z, w] = q;
     let r = [
-        [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)],
-        [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)],
-        [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)],
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - z * w),
+            2.0 * (x * z + y * w),
+        ],
+        [
+            2.0 * (x * y + z * w),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - x * w),
+        ],
+        [
+            2.0 * (x * z - y * w),
+            2.0 * (y * z + x * w),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
     ];
     [0, 1, 2].map(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2])
 }
@@ -54,9 +76,18 @@ fn mcap_is_decoded_by_foxglove_python_and_matches_the_simulation() {
         assert_eq!(counts[t], counts["/cmd_vel"], "{t}");
     }
     assert_eq!(f(&counts["/pose"]), 30.0 * 240.0 + 1.0);
-    assert_eq!(d["schemas"]["/pose"], serde_json::json!(["geometry_msgs/msg/PoseStamped", "ros2msg", "cdr"]));
-    assert_eq!(d["schemas"]["/odom"], serde_json::json!(["nav_msgs/msg/Odometry", "ros2msg", "cdr"]));
-    assert_eq!(d["schemas"]["/cmd_vel"], serde_json::json!(["geometry_msgs/msg/Twist", "ros2msg", "cdr"]));
+    assert_eq!(
+        d["schemas"]["/pose"],
+        serde_json::json!(["geometry_msgs/msg/PoseStamped", "ros2msg", "cdr"])
+    );
+    assert_eq!(
+        d["schemas"]["/odom"],
+        serde_json::json!(["nav_msgs/msg/Odometry", "ros2msg", "cdr"])
+    );
+    assert_eq!(
+        d["schemas"]["/cmd_vel"],
+        serde_json::json!(["geometry_msgs/msg/Twist", "ros2msg", "cdr"])
+    );
     let meta = &d["metadata"]["dnnctl"];
     assert_eq!(meta["seed"], "7");
     assert_eq!(meta["trajectory"], "circle-xy-r1-v1");
@@ -66,17 +97,40 @@ fn mcap_is_decoded_by_foxglove_python_and_matches_the_simulation() {
     let out = ok(python().arg(python_script("read_csv_polars.py")).arg(&csv));
     let table: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(f(&table["rows"]), 3000.0);
-    assert!(table["dtypes"].as_array().unwrap().iter().all(|t| t == "Float64"), "{}", table["dtypes"]);
+    assert!(
+        table["dtypes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|t| t == "Float64"),
+        "{}",
+        table["dtypes"]
+    );
     let cmd = d["values"]["/cmd_vel"].as_array().unwrap();
     let odom = d["values"]["/odom"].as_array().unwrap();
     let truth = d["values"]["/ground_truth"].as_array().unwrap();
     let reference = d["values"]["/reference"].as_array().unwrap();
     for k in 0..3000 {
         let t = f(&table["t_s"][k]);
-        assert!((f(&cmd[k][0]) - t).abs() < 1e-9, "cmd_vel log time at step {k}");
-        assert_eq!(f(&cmd[k][1]), f(&table["cmd_pitch_rad"][k]), "pitch command at step {k}");
-        assert_eq!(f(&odom[k][1]), f(&table["x_m"][k]), "estimated x at step {k}");
-        assert_eq!(f(&truth[k][1]), f(&table["true_x_m"][k]), "true x at step {k}");
+        assert!(
+            (f(&cmd[k][0]) - t).abs() < 1e-9,
+            "cmd_vel log time at step {k}"
+        );
+        assert_eq!(
+            f(&cmd[k][1]),
+            f(&table["cmd_pitch_rad"][k]),
+            "pitch command at step {k}"
+        );
+        assert_eq!(
+            f(&odom[k][1]),
+            f(&table["x_m"][k]),
+            "estimated x at step {k}"
+        );
+        assert_eq!(
+            f(&truth[k][1]),
+            f(&table["true_x_m"][k]),
+            "true x at step {k}"
+        );
         assert!((f(&odom[k][0]) - t).abs() < 1e-9, "odom stamp at step {k}");
         assert_eq!(odom[k][14], "world");
         assert_eq!(odom[k][15], "base_link");
@@ -89,7 +143,10 @@ fn mcap_is_decoded_by_foxglove_python_and_matches_the_simulation() {
         if t > 5.0 {
             let q = [4, 5, 6, 7].map(|i| f(&reference[k][i]));
             let v = rotate(q, [8, 9, 10].map(|i| f(&reference[k][i])));
-            assert!((v[0] + phase.sin()).abs() < 1e-9 && (v[1] - phase.cos()).abs() < 1e-9, "reference velocity at step {k}: {v:?}");
+            assert!(
+                (v[0] + phase.sin()).abs() < 1e-9 && (v[1] - phase.cos()).abs() < 1e-9,
+                "reference velocity at step {k}: {v:?}"
+            );
         }
     }
     // The motion capture is noisy but close to the truth, and at 240 Hz.
@@ -102,7 +159,11 @@ fn mcap_is_decoded_by_foxglove_python_and_matches_the_simulation() {
 fn same_seed_gives_the_same_bytes() {
     let dir = tempdir();
     for ext in ["mcap", "csv"] {
-        let (a, b, c) = (dir.path().join(format!("a.{ext}")), dir.path().join(format!("b.{ext}")), dir.path().join(format!("c.{ext}")));
+        let (a, b, c) = (
+            dir.path().join(format!("a.{ext}")),
+            dir.path().join(format!("b.{ext}")),
+            dir.path().join(format!("c.{ext}")),
+        );
         fly_to(&a, &[]);
         fly_to(&b, &[]);
         fly_seeded(&c, 8, &[]);
@@ -114,13 +175,24 @@ fn same_seed_gives_the_same_bytes() {
 #[test]
 fn training_set_has_the_paper_flights_and_enough_steps() {
     let dir = tempdir();
-    let out = ok(dnnctl().args(["--quiet", "fly", "--training-set", "--json", "-o"]).arg(dir.path()));
+    let out = ok(dnnctl()
+        .args(["--quiet", "fly", "--training-set", "--json", "-o"])
+        .arg(dir.path()));
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
     let flights = summary.as_array().unwrap();
-    let names: Vec<&str> = flights.iter().map(|s| s["trajectory"].as_str().unwrap()).collect();
+    let names: Vec<&str> = flights
+        .iter()
+        .map(|s| s["trajectory"].as_str().unwrap())
+        .collect();
     for plane in ["xy", "xz", "yz"] {
-        assert!(names.contains(&format!("circle-{plane}-r1-v1").as_str()), "{names:?}");
-        assert!(names.contains(&format!("eight-{plane}-a1-v1").as_str()), "{names:?}");
+        assert!(
+            names.contains(&format!("circle-{plane}-r1-v1").as_str()),
+            "{names:?}"
+        );
+        assert!(
+            names.contains(&format!("eight-{plane}-a1-v1").as_str()),
+            "{names:?}"
+        );
     }
     let steps: f64 = flights.iter().map(|s| f(&s["control_steps"])).sum();
     assert!(steps >= 100_000.0, "{steps} control steps");
@@ -132,9 +204,22 @@ fn training_set_has_the_paper_flights_and_enough_steps() {
 fn a_reference_csv_is_flown() {
     let dir = tempdir();
     let reference = dir.path().join("line.csv");
-    let rows: String = (0..=200).map(|k| format!("{},{},0,2\n", k as f64 * 0.1, 0.02 * k as f64)).collect();
+    let rows: String = (0..=200)
+        .map(|k| format!("{},{},0,2\n", k as f64 * 0.1, 0.02 * k as f64))
+        .collect();
     fs::write(&reference, format!("t_s,x_m,y_m,z_m\n{rows}")).unwrap();
-    let out = ok(dnnctl().args(["--quiet", "fly", "--duration", "25", "--json", "--reference"]).arg(&reference).arg("-o").arg(dir.path().join("f.csv")));
+    let out = ok(dnnctl()
+        .args([
+            "--quiet",
+            "fly",
+            "--duration",
+            "25",
+            "--json",
+            "--reference",
+        ])
+        .arg(&reference)
+        .arg("-o")
+        .arg(dir.path().join("f.csv")));
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(summary[0]["trajectory"], "line");
     assert!(f(&summary[0]["mae_m"]) < 0.3, "{summary}");
@@ -153,32 +238,85 @@ fn bad_arguments_are_refused_and_nothing_is_written() {
         p
     };
     let missing = write_ref("missing.csv", "t_s,x_m,y_m\n0,0,0\n1,1,1\n");
-    let backwards = write_ref("backwards.csv", "t_s,x_m,y_m,z_m\n0,0,0,2\n1,1,0,2\n0.5,2,0,2\n");
+    let backwards = write_ref(
+        "backwards.csv",
+        "t_s,x_m,y_m,z_m\n0,0,0,2\n1,1,0,2\n0.5,2,0,2\n",
+    );
     let nan = write_ref("nan.csv", "t_s,x_m,y_m,z_m\n0,0,0,2\n1,NaN,0,2\n");
     let short = write_ref("short.csv", "t_s,x_m,y_m,z_m\n0,0,0,2\n1,1\n");
     let cases: Vec<(Vec<String>, &str)> = vec![
-        (vec!["--trajectory".into(), "triangle".into()], "invalid value 'triangle'"),
-        (vec!["--speed".into(), "-1".into()], "speed must be a positive finite number, got -1"),
-        (vec!["--radius".into(), "0".into()], "radius must be a positive"),
-        (vec!["--duration".into(), "-5".into()], "duration must be > 0 s"),
-        (vec!["--latency".into(), "5".into()], "latency must be in [0, 2] s"),
-        (vec!["--control-rate".into(), "300".into()], "must divide the physics rate"),
-        (vec!["--reference".into(), missing.display().to_string()], "missing column z_m"),
-        (vec!["--reference".into(), backwards.display().to_string()], "row 4: time 0.5 s does not increase"),
-        (vec!["--reference".into(), nan.display().to_string()], "row 3, column x_m: NaN is not a finite number"),
-        (vec!["--reference".into(), short.display().to_string()], "row 3"),
-        (vec!["--reference".into(), dir.path().join("none.csv").display().to_string()], "cannot open reference file"),
+        (
+            vec!["--trajectory".into(), "triangle".into()],
+            "invalid value 'triangle'",
+        ),
+        (
+            vec!["--speed".into(), "-1".into()],
+            "speed must be a positive finite number, got -1",
+        ),
+        (
+            vec!["--radius".into(), "0".into()],
+            "radius must be a positive",
+        ),
+        (
+            vec!["--duration".into(), "-5".into()],
+            "duration must be > 0 s",
+        ),
+        (
+            vec!["--latency".into(), "5".into()],
+            "latency must be in [0, 2] s",
+        ),
+        (
+            vec!["--control-rate".into(), "300".into()],
+            "must divide the physics rate",
+        ),
+        (
+            vec!["--reference".into(), missing.display().to_string()],
+            "missing column z_m",
+        ),
+        (
+            vec!["--reference".into(), backwards.display().to_string()],
+            "row 4: time 0.5 s does not increase",
+        ),
+        (
+            vec!["--reference".into(), nan.display().to_string()],
+            "row 3, column x_m: NaN is not a finite number",
+        ),
+        (
+            vec!["--reference".into(), short.display().to_string()],
+            "row 3",
+        ),
+        (
+            vec![
+                "--reference".into(),
+                dir.path().join("none.csv").display().to_string(),
+            ],
+            "cannot open reference file",
+        ),
     ];
     for (args, expected) in cases {
         let out = fails(dnnctl().args(["fly", "-o"]).arg(&out_path).args(&args));
         let err = stderr(&out);
-        assert!(err.contains(expected), "{args:?}: expected {expected:?} in:\n{err}");
+        assert!(
+            err.contains(expected),
+            "{args:?}: expected {expected:?} in:\n{err}"
+        );
         assert!(!err.contains("panicked"), "{err}");
         if args[0] == "--reference" && !expected.starts_with("cannot") {
             assert!(err.contains(&args[1]), "the error names the file: {err}");
         }
-        assert_eq!(fs::read(&out_path).unwrap(), b"previous", "{args:?} touched the output");
+        assert_eq!(
+            fs::read(&out_path).unwrap(),
+            b"previous",
+            "{args:?} touched the output"
+        );
     }
-    let leftovers: Vec<_> = fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert_eq!(leftovers.len(), 5, "temporary files left behind: {leftovers:?}");
+    let leftovers: Vec<_> = fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        leftovers.len(),
+        5,
+        "temporary files left behind: {leftovers:?}"
+    );
 }

@@ -10,10 +10,9 @@
 //!   validation on held-out segments; three axes in parallel.
 //! - [`model`]: the JSON model file, written atomically, checked on load.
 //! - [`scaling`]: OpenNN's scaling layers.
-//! - [`online`]: the online learner (the paper's Algorithm 2) with its guards, and the
-//!   frozen DNN0 controller, both stepping three axes without allocating.
-//! - [`fuzzy`]: the expert knowledge of the online learner: the 9-rule Mamdani system and
-//!   its closed form, the fuzzy mapping.
+//!
+//! The online learner (Algorithm 2) and the fuzzy rule base live in `dnnctl-online`, which
+//! builds on this crate's single-sample passes.
 //!
 //! The crate takes plain data (slices of rows), not files: the dataset reader lives in
 //! `dnnctl-logs`, and the CLI joins the two. Everything random is seeded (ChaCha8), so the
@@ -41,10 +40,8 @@
 
 pub mod batch;
 pub mod error;
-pub mod fuzzy;
 pub mod model;
 pub mod net;
-pub mod online;
 pub mod scaling;
 pub mod tanh;
 pub mod train;
@@ -52,7 +49,6 @@ pub mod train;
 pub use error::NnError;
 pub use model::{AxisModel, ControlMeta, ModelFile};
 pub use net::{Layout, Net, Workspace, INPUTS, INPUT_NAMES};
-pub use online::{Events, FrozenController, OnlineConfig, OnlineController, UpdateRule};
 pub use scaling::{Scaling, ScalingMethod};
 pub use tanh::tanh;
 pub use train::{

@@ -56,10 +56,12 @@ pub struct ControlMeta {
 }
 
 impl ControlMeta {
-    /// Default fuzzy scales: `E = 1 m`, `Ed = 0.2 m/s`, the best pair the prototype found
-    /// (the derivative part of the mapping dominating).
-    pub const DEFAULT_E_SCALE: f64 = 1.0;
-    pub const DEFAULT_EDOT_SCALE: f64 = 0.2;
+    /// Default fuzzy scales: `E = 0.5 m`, `Ed = 1 m/s`, measured in closed loop with
+    /// `dnnctl evaluate` (README, "How the learner's defaults were chosen"): the prototype's
+    /// `Ed = 0.2 m/s` saturates the error-rate input at the square's corners and makes the
+    /// online DNN worse than the PID there.
+    pub const DEFAULT_E_SCALE: f64 = 0.5;
+    pub const DEFAULT_EDOT_SCALE: f64 = 1.0;
 
     /// Control metadata read off the data itself, for when no dataset manifest gives it:
     /// the sign of the regression of `u` on `e0`, the ranges of `e0`, `de0` and `u`, and

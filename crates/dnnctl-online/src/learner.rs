@@ -48,7 +48,13 @@ pub struct LearnerConfig {
 
 impl Default for LearnerConfig {
     fn default() -> Self {
-        LearnerConfig { alpha: 0.1, learning_rate: 3e-4, rule: UpdateRule::Gradient { steps: 1 }, leak: 3e-4, weight_bound: 10.0 }
+        LearnerConfig {
+            alpha: 0.1,
+            learning_rate: 3e-4,
+            rule: UpdateRule::Gradient { steps: 1 },
+            leak: 3e-4,
+            weight_bound: 10.0,
+        }
     }
 }
 
@@ -87,7 +93,11 @@ pub struct FrozenAxis {
 impl FrozenAxis {
     pub fn new(net: Net, setup: &AxisSetup) -> FrozenAxis {
         let ws = net.workspace();
-        FrozenAxis { net, ws, limit: setup.command_limit }
+        FrozenAxis {
+            net,
+            ws,
+            limit: setup.command_limit,
+        }
     }
 
     pub fn command(&mut self, x: &Inputs) -> f64 {
@@ -164,7 +174,11 @@ impl AxisLearner {
 
     /// Largest distance of any weight from DNN0's.
     pub fn drift(&self) -> f64 {
-        self.params.iter().zip(&self.params0).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+        self.params
+            .iter()
+            .zip(&self.params0)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
     }
 
     /// The fuzzy correction for this step's error and error rate (command units).
@@ -178,7 +192,10 @@ impl AxisLearner {
     /// `u + du` on this input.
     pub fn step(&mut self, x: &Inputs) -> f64 {
         let limit = self.setup.command_limit;
-        let ys = self.net.layout().forward(&self.params, &self.net.scale_input(x), &mut self.ws);
+        let ys = self
+            .net
+            .layout()
+            .forward(&self.params, &self.net.scale_input(x), &mut self.ws);
         let mut u = self.net.unscale_output(ys);
         if !u.is_finite() {
             self.events.nan_fallback += 1;
@@ -209,7 +226,11 @@ impl AxisLearner {
                 *w -= leak * (*w - *w0);
             }
         }
-        let ok = self.params.iter().zip(&self.params0).all(|(w, w0)| w.is_finite() && (w - w0).abs() <= self.config.weight_bound);
+        let ok = self
+            .params
+            .iter()
+            .zip(&self.params0)
+            .all(|(w, w0)| w.is_finite() && (w - w0).abs() <= self.config.weight_bound);
         if !ok {
             self.events.rollback += 1;
             self.params.copy_from_slice(&self.backup);
@@ -241,7 +262,12 @@ impl AxisLearner {
         for k in 0..self.window_len {
             let xs = self.net.scale_input(&self.window_x[k]);
             let ys = layout.forward(&self.params, &xs, &mut self.ws);
-            layout.backward(&self.params, &mut self.ws, ys - self.window_t[k], &mut self.grad_sample);
+            layout.backward(
+                &self.params,
+                &mut self.ws,
+                ys - self.window_t[k],
+                &mut self.grad_sample,
+            );
             for (g, gs) in self.grad.iter_mut().zip(&self.grad_sample) {
                 *g += gs;
             }
@@ -292,12 +318,23 @@ impl AxisLearner {
         for (y, g) in self.grad_prev.iter_mut().zip(&self.grad) {
             *y = g - *y;
         }
-        let sy: f64 = self.step.iter().zip(&self.grad_prev).map(|(s, y)| s * y).sum();
+        let sy: f64 = self
+            .step
+            .iter()
+            .zip(&self.grad_prev)
+            .map(|(s, y)| s * y)
+            .sum();
         let s_norm = self.step.iter().map(|s| s * s).sum::<f64>().sqrt();
         let y_norm = self.grad_prev.iter().map(|y| y * y).sum::<f64>().sqrt();
         // Keep the estimate positive definite: update only on positive curvature.
         if sy > 1e-10 * s_norm * y_norm && sy > 0.0 {
-            bfgs_inverse_update(&mut self.h_inv, &self.step, &self.grad_prev, sy, &mut self.grad_sample);
+            bfgs_inverse_update(
+                &mut self.h_inv,
+                &self.step,
+                &self.grad_prev,
+                sy,
+                &mut self.grad_sample,
+            );
         }
     }
 }
@@ -308,7 +345,11 @@ fn bfgs_inverse_update(h: &mut [f64], s: &[f64], y: &[f64], sy: f64, hy: &mut [f
     let n = s.len();
     let rho = 1.0 / sy;
     for i in 0..n {
-        hy[i] = h[i * n..(i + 1) * n].iter().zip(y).map(|(a, b)| a * b).sum();
+        hy[i] = h[i * n..(i + 1) * n]
+            .iter()
+            .zip(y)
+            .map(|(a, b)| a * b)
+            .sum();
     }
     let yhy: f64 = y.iter().zip(hy.iter()).map(|(a, b)| a * b).sum();
     let c = (1.0 + rho * yhy) * rho;

@@ -24,10 +24,18 @@ pub enum Controllers {
 impl Controllers {
     pub fn frozen(nets: [dnnctl_nn::net::Net; 3], setups: &[AxisSetup; 3]) -> Controllers {
         let [a, b, c] = nets;
-        Controllers::Frozen(Box::new([FrozenAxis::new(a, &setups[0]), FrozenAxis::new(b, &setups[1]), FrozenAxis::new(c, &setups[2])]))
+        Controllers::Frozen(Box::new([
+            FrozenAxis::new(a, &setups[0]),
+            FrozenAxis::new(b, &setups[1]),
+            FrozenAxis::new(c, &setups[2]),
+        ]))
     }
 
-    pub fn online(nets: [dnnctl_nn::net::Net; 3], setups: &[AxisSetup; 3], config: LearnerConfig) -> Controllers {
+    pub fn online(
+        nets: [dnnctl_nn::net::Net; 3],
+        setups: &[AxisSetup; 3],
+        config: LearnerConfig,
+    ) -> Controllers {
         let [a, b, c] = nets;
         Controllers::Online(Box::new([
             AxisLearner::new(a, setups[0], config),
@@ -39,8 +47,16 @@ impl Controllers {
     /// One control step of the three axes. No allocation.
     pub fn step(&mut self, inputs: &[Inputs; 3]) -> [f64; 3] {
         match self {
-            Controllers::Frozen(axes) => [axes[0].command(&inputs[0]), axes[1].command(&inputs[1]), axes[2].command(&inputs[2])],
-            Controllers::Online(axes) => [axes[0].step(&inputs[0]), axes[1].step(&inputs[1]), axes[2].step(&inputs[2])],
+            Controllers::Frozen(axes) => [
+                axes[0].command(&inputs[0]),
+                axes[1].command(&inputs[1]),
+                axes[2].command(&inputs[2]),
+            ],
+            Controllers::Online(axes) => [
+                axes[0].step(&inputs[0]),
+                axes[1].step(&inputs[1]),
+                axes[2].step(&inputs[2]),
+            ],
         }
     }
 

@@ -14,17 +14,27 @@ fn persistent_error() -> [f64; 6] {
 #[test]
 fn the_command_moves_towards_the_fuzzy_correction() {
     for sign in [1.0, -1.0] {
-        let cfg = LearnerConfig { learning_rate: 1e-3, leak: 0.0, ..LearnerConfig::default() };
+        let cfg = LearnerConfig {
+            learning_rate: 1e-3,
+            leak: 0.0,
+            ..LearnerConfig::default()
+        };
         let mut l = AxisLearner::new(pid_like_net(1), setup(sign), cfg);
         let x = persistent_error();
         let du = l.correction(&x);
-        assert!(du * sign > 0.0, "positive error and rate: increase along the control sign");
+        assert!(
+            du * sign > 0.0,
+            "positive error and rate: increase along the control sign"
+        );
         let first = l.step(&x);
         let mut last = first;
         for _ in 0..200 {
             last = l.step(&x);
         }
-        assert!((last - first) * sign > 0.0, "sign {sign}: {first} -> {last}");
+        assert!(
+            (last - first) * sign > 0.0,
+            "sign {sign}: {first} -> {last}"
+        );
     }
 }
 
@@ -32,7 +42,12 @@ fn the_command_moves_towards_the_fuzzy_correction() {
 fn leak_keeps_the_weights_bounded_where_plain_updates_drift() {
     let x = persistent_error();
     let drift_after = |leak: f64| {
-        let cfg = LearnerConfig { learning_rate: 1e-3, leak, weight_bound: f64::INFINITY, ..LearnerConfig::default() };
+        let cfg = LearnerConfig {
+            learning_rate: 1e-3,
+            leak,
+            weight_bound: f64::INFINITY,
+            ..LearnerConfig::default()
+        };
         let mut l = AxisLearner::new(pid_like_net(2), setup(1.0), cfg);
         let mut drifts = vec![];
         for k in 0..30_000 {
@@ -45,14 +60,25 @@ fn leak_keeps_the_weights_bounded_where_plain_updates_drift() {
     };
     let free = drift_after(0.0);
     let leaky = drift_after(3e-3);
-    assert!(free[2] > free[0] * 1.5, "without a leak the drift keeps growing: {free:?}");
-    assert!((leaky[2] - leaky[1]).abs() < 0.05 * leaky[1].max(1e-9), "with a leak it settles: {leaky:?}");
+    assert!(
+        free[2] > free[0] * 1.5,
+        "without a leak the drift keeps growing: {free:?}"
+    );
+    assert!(
+        (leaky[2] - leaky[1]).abs() < 0.05 * leaky[1].max(1e-9),
+        "with a leak it settles: {leaky:?}"
+    );
     assert!(leaky[2] < free[2] / 2.0, "{leaky:?} vs {free:?}");
 }
 
 #[test]
 fn the_bound_rolls_updates_back() {
-    let cfg = LearnerConfig { learning_rate: 1e-1, leak: 0.0, weight_bound: 0.01, ..LearnerConfig::default() };
+    let cfg = LearnerConfig {
+        learning_rate: 1e-1,
+        leak: 0.0,
+        weight_bound: 0.01,
+        ..LearnerConfig::default()
+    };
     let mut l = AxisLearner::new(pid_like_net(3), setup(1.0), cfg);
     for _ in 0..1000 {
         l.step(&persistent_error());
@@ -72,7 +98,12 @@ fn non_finite_input_falls_back_and_is_counted() {
 
 #[test]
 fn commands_are_clamped_to_the_limit() {
-    let cfg = LearnerConfig { learning_rate: 1e-2, leak: 0.0, weight_bound: f64::INFINITY, ..LearnerConfig::default() };
+    let cfg = LearnerConfig {
+        learning_rate: 1e-2,
+        leak: 0.0,
+        weight_bound: f64::INFINITY,
+        ..LearnerConfig::default()
+    };
     let mut l = AxisLearner::new(pid_like_net(5), setup(1.0), cfg);
     let x = [5.0, 5.0, 5.0, 3.0, 3.0, 3.0];
     for _ in 0..5000 {
@@ -85,7 +116,12 @@ fn commands_are_clamped_to_the_limit() {
 fn quasi_newton_lowers_the_window_loss_faster_than_one_gradient_step() {
     let x = persistent_error();
     let run = |rule| {
-        let cfg = LearnerConfig { learning_rate: 1e-3, leak: 0.0, rule, ..LearnerConfig::default() };
+        let cfg = LearnerConfig {
+            learning_rate: 1e-3,
+            leak: 0.0,
+            rule,
+            ..LearnerConfig::default()
+        };
         let mut l = AxisLearner::new(pid_like_net(6), setup(1.0), cfg);
         let u0 = l.step(&x);
         let mut u = u0;
@@ -96,7 +132,10 @@ fn quasi_newton_lowers_the_window_loss_faster_than_one_gradient_step() {
     };
     let gradient = run(UpdateRule::Gradient { steps: 1 });
     let qn = run(UpdateRule::QuasiNewton { window: 10 });
-    assert!(gradient > 0.0 && qn > gradient, "command change: gradient {gradient}, quasi-Newton {qn}");
+    assert!(
+        gradient > 0.0 && qn > gradient,
+        "command change: gradient {gradient}, quasi-Newton {qn}"
+    );
 }
 
 #[test]

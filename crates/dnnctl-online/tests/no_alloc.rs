@@ -28,11 +28,26 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn a_control_step_of_three_axes_allocates_nothing() {
     let setups = [setup(1.0), setup(-1.0), setup(1.0)];
-    for rule in [UpdateRule::Gradient { steps: 10 }, UpdateRule::QuasiNewton { window: 10 }] {
+    for rule in [
+        UpdateRule::Gradient { steps: 10 },
+        UpdateRule::QuasiNewton { window: 10 },
+    ] {
         let nets = [pid_like_net(1), pid_like_net(2), pid_like_net(3)];
-        let mut online = Controllers::online(nets, &setups, LearnerConfig { rule, ..LearnerConfig::default() });
-        let mut frozen = Controllers::frozen([pid_like_net(1), pid_like_net(2), pid_like_net(3)], &setups);
-        let inputs = [[0.1, 0.1, 0.1, 0.2, 0.2, 0.2], [-0.3, -0.2, -0.1, 0.0, 0.1, 0.2], [f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]];
+        let mut online = Controllers::online(
+            nets,
+            &setups,
+            LearnerConfig {
+                rule,
+                ..LearnerConfig::default()
+            },
+        );
+        let mut frozen =
+            Controllers::frozen([pid_like_net(1), pid_like_net(2), pid_like_net(3)], &setups);
+        let inputs = [
+            [0.1, 0.1, 0.1, 0.2, 0.2, 0.2],
+            [-0.3, -0.2, -0.1, 0.0, 0.1, 0.2],
+            [f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0],
+        ];
         online.step(&inputs);
         let before = ALLOCATIONS.load(Ordering::SeqCst);
         for _ in 0..1000 {

@@ -54,7 +54,7 @@ pub use metrics::{
     axis_mae_m, distance_m, error_metrics, euclidean_errors_m, improvement_pct, mae_m, max_error_m,
     rmse_m, ComputeStats, ErrorMetrics, Stats,
 };
-pub use plots::BOX_PLOT_FILE;
+pub use plots::{time_series_svg, Series, BOX_PLOT_FILE};
 pub use report::{
     ControllerSummary, GroupMetrics, Improvement, Report, TraceMetrics, WindowResult, WindowStats,
     REPORT_FORMAT, SCORED,

@@ -699,6 +699,61 @@ fn box_plot(root: &Area<'_>, report: &Report) -> DrawResult {
     Ok(())
 }
 
+/// One line of [`time_series_svg`]: its legend name, times (s) and values.
+pub struct Series {
+    pub name: String,
+    pub t_s: Vec<f64>,
+    pub values: Vec<f64>,
+}
+
+/// A titled line plot of several series against time, with a legend; the figures of a report
+/// that are not per trajectory (e.g. a net's command against the PID's).
+pub fn time_series_svg(
+    figure: &str,
+    title: &str,
+    y_desc: &str,
+    series: &[Series],
+) -> Result<String, ReportError> {
+    let entries: Vec<Entry> = series
+        .iter()
+        .enumerate()
+        .map(|(i, s)| (s.name.clone(), color(i), Mark::Line))
+        .collect();
+    svg(figure, (1100, 450), |root| {
+        let (w, _) = root.dim_in_pixel();
+        let body = root.titled(title, (FONT, TITLE_PX))?;
+        let (chart_area, legend_area) = body.split_horizontally(w - legend_width(&entries));
+        let (t0, t1) = min_max(series.iter().flat_map(|s| s.t_s.iter()).copied());
+        let (v0, v1) = min_max(series.iter().flat_map(|s| s.values.iter()).copied());
+        let (v0, v1) = padded(v0, v1, 0.05, 1e-6);
+        let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
+        let mut chart = ChartBuilder::on(&chart_area)
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(t0..t1, v0..v1)?;
+        let (pt, pv) = (decimals(t1 - t0), decimals(v1 - v0));
+        chart
+            .configure_mesh()
+            .light_line_style(BLACK.mix(0.05))
+            .x_label_formatter(&|v| tick(*v, pt))
+            .y_label_formatter(&|v| tick(*v, pv))
+            .x_desc("t [s]")
+            .y_desc(y_desc)
+            .label_style((FONT, LABEL_PX))
+            .axis_desc_style((FONT, DESC_PX))
+            .draw()?;
+        for (i, s) in series.iter().enumerate() {
+            chart.draw_series(LineSeries::new(
+                s.t_s.iter().copied().zip(s.values.iter().copied()),
+                color(i).stroke_width(2),
+            ))?;
+        }
+        legend(&legend_area, &entries, 20)?;
+        Ok(())
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -22,7 +22,16 @@ fn bench(c: &mut Criterion) {
         },
         ..SimConfig::default()
     };
-    let circle = BuiltIn::new(Shape::Circle { radius_m: 1.0, speed_m_s: 1.0 }, Plane::Xy, [0.0, 0.0, 2.0], 5.0).unwrap();
+    let circle = BuiltIn::new(
+        Shape::Circle {
+            radius_m: 1.0,
+            speed_m_s: 1.0,
+        },
+        Plane::Xy,
+        [0.0, 0.0, 2.0],
+        5.0,
+    )
+    .unwrap();
     let mut group = c.benchmark_group("simulate");
     group.throughput(Throughput::Elements(duration_s as u64));
     group.sample_size(20);

@@ -6,14 +6,25 @@ use dnnctl_sim::sim::{mean_position_error_m, simulate, SimConfig};
 use dnnctl_sim::trajectory::{BuiltIn, Plane, Shape};
 
 fn main() {
-    let args: Vec<f64> = std::env::args().skip(1).map(|a| a.parse().expect("a number")).collect();
+    let args: Vec<f64> = std::env::args()
+        .skip(1)
+        .map(|a| a.parse().expect("a number"))
+        .collect();
     let mut gains = PidGains::default();
     if args.len() >= 3 {
-        let xy = AxisGains { kp: args[0], ki: args[1], kd: args[2], ..gains.axes[0] };
+        let xy = AxisGains {
+            kp: args[0],
+            ki: args[1],
+            kd: args[2],
+            ..gains.axes[0]
+        };
         gains.axes[0] = xy;
         gains.axes[1] = xy;
     }
-    let mut config = SimConfig { duration_s: 125.0, ..SimConfig::default() };
+    let mut config = SimConfig {
+        duration_s: 125.0,
+        ..SimConfig::default()
+    };
     if args.len() >= 4 {
         config.latency_s = args[3];
     }
@@ -24,9 +35,27 @@ fn main() {
         config.vehicle.max_tilt_rad = args[5].to_radians();
     }
     let shapes = [
-        ("slow circle", Shape::Circle { radius_m: 1.0, speed_m_s: 1.0 }),
-        ("fast circle", Shape::Circle { radius_m: 1.0, speed_m_s: 2.0 }),
-        ("square", Shape::Square { side_m: 2.0, speed_m_s: 1.0 }),
+        (
+            "slow circle",
+            Shape::Circle {
+                radius_m: 1.0,
+                speed_m_s: 1.0,
+            },
+        ),
+        (
+            "fast circle",
+            Shape::Circle {
+                radius_m: 1.0,
+                speed_m_s: 2.0,
+            },
+        ),
+        (
+            "square",
+            Shape::Square {
+                side_m: 2.0,
+                speed_m_s: 1.0,
+            },
+        ),
     ];
     for (name, shape) in shapes {
         let tr = BuiltIn::new(shape, Plane::Xy, [0.0, 0.0, 2.0], 5.0).unwrap();
@@ -36,7 +65,11 @@ fn main() {
             let mut pid = Pid::new(gains, &cfg.vehicle, 0.01);
             let t0 = std::time::Instant::now();
             let f = simulate(&cfg, &tr, &mut pid, &mut |_| {}).unwrap();
-            maes.push((mean_position_error_m(&f, 5.0).unwrap(), f.stop, t0.elapsed().as_secs_f64()));
+            maes.push((
+                mean_position_error_m(&f, 5.0).unwrap(),
+                f.stop,
+                t0.elapsed().as_secs_f64(),
+            ));
         }
         println!("{name:12} {:?}", maes);
     }

@@ -21,7 +21,10 @@ pub struct State {
 
 impl State {
     pub fn hovering_at(position_m: Vec3) -> State {
-        State { position_m, ..State::default() }
+        State {
+            position_m,
+            ..State::default()
+        }
     }
 
     pub fn is_finite(&self) -> bool {
@@ -115,14 +118,21 @@ mod tests {
 
     fn body() -> RigidBody {
         let p = VehicleParams::default();
-        RigidBody { mass_kg: p.mass_kg, inertia_kg_m2: p.inertia_kg_m2, gravity_m_s2: p.gravity_m_s2 }
+        RigidBody {
+            mass_kg: p.mass_kg,
+            inertia_kg_m2: p.inertia_kg_m2,
+            gravity_m_s2: p.gravity_m_s2,
+        }
     }
 
     #[test]
     fn hover_equilibrium_holds() {
         let b = body();
         let mut s = State::hovering_at([0.0, 0.0, 2.0]);
-        let input = Inputs { thrust_n: b.mass_kg * b.gravity_m_s2, ..Inputs::default() };
+        let input = Inputs {
+            thrust_n: b.mass_kg * b.gravity_m_s2,
+            ..Inputs::default()
+        };
         for _ in 0..10_000 {
             s = rk4_step(&b, &s, &input, 1e-3);
         }
@@ -142,7 +152,11 @@ mod tests {
             s = rk4_step(&b, &s, &input, dt);
             let t = k as f64 * dt;
             let want = z0 - b.gravity_m_s2 * t * t / 2.0;
-            assert!((s.position_m[2] - want).abs() < 1e-9, "t = {t}: {} vs {want}", s.position_m[2]);
+            assert!(
+                (s.position_m[2] - want).abs() < 1e-9,
+                "t = {t}: {} vs {want}",
+                s.position_m[2]
+            );
         }
         assert!((s.velocity_m_s[2] + b.gravity_m_s2 * 3.0).abs() < 1e-9);
     }
@@ -151,8 +165,15 @@ mod tests {
     /// energy are invariants of the exact solution.
     #[test]
     fn torque_free_rotation_conserves_momentum_and_energy() {
-        let b = RigidBody { mass_kg: 0.5, inertia_kg_m2: [2.3e-3, 3.1e-3, 4.6e-3], gravity_m_s2: 0.0 };
-        let mut s = State { body_rates_rad_s: [0.4, 0.9, 0.3], ..State::default() };
+        let b = RigidBody {
+            mass_kg: 0.5,
+            inertia_kg_m2: [2.3e-3, 3.1e-3, 4.6e-3],
+            gravity_m_s2: 0.0,
+        };
+        let mut s = State {
+            body_rates_rad_s: [0.4, 0.9, 0.3],
+            ..State::default()
+        };
         let invariants = |s: &State| {
             let j = b.inertia_kg_m2;
             let w = s.body_rates_rad_s;
@@ -171,7 +192,11 @@ mod tests {
             worst_h = worst_h.max(dot(dh, dh).sqrt() / h0_norm);
             worst_e = worst_e.max((e - e0).abs() / e0);
         }
-        assert!(s.euler_rad[1].abs() < 1.2, "stay clear of gimbal lock: {:?}", s.euler_rad);
+        assert!(
+            s.euler_rad[1].abs() < 1.2,
+            "stay clear of gimbal lock: {:?}",
+            s.euler_rad
+        );
         assert!(worst_h < 1e-9, "angular momentum drift {worst_h:e}");
         assert!(worst_e < 1e-9, "kinetic energy drift {worst_e:e}");
     }
@@ -181,14 +206,34 @@ mod tests {
     fn small_pitch_gives_the_model_acceleration() {
         let b = body();
         let theta = 0.05;
-        let s = State { euler_rad: [0.0, theta, 0.0], ..State::hovering_at([0.0, 0.0, 2.0]) };
+        let s = State {
+            euler_rad: [0.0, theta, 0.0],
+            ..State::hovering_at([0.0, 0.0, 2.0])
+        };
         let thrust = b.mass_kg * b.gravity_m_s2 / theta.cos();
-        let d = derivative(&b, &s, &Inputs { thrust_n: thrust, ..Inputs::default() });
+        let d = derivative(
+            &b,
+            &s,
+            &Inputs {
+                thrust_n: thrust,
+                ..Inputs::default()
+            },
+        );
         assert!((d.velocity_m_s[0] - b.gravity_m_s2 * theta.tan()).abs() < 1e-12);
         assert!(d.velocity_m_s[1].abs() < 1e-15 && d.velocity_m_s[2].abs() < 1e-12);
         // And positive roll accelerates towards -y.
-        let s = State { euler_rad: [theta, 0.0, 0.0], ..s };
-        let d = derivative(&b, &s, &Inputs { thrust_n: thrust, ..Inputs::default() });
+        let s = State {
+            euler_rad: [theta, 0.0, 0.0],
+            ..s
+        };
+        let d = derivative(
+            &b,
+            &s,
+            &Inputs {
+                thrust_n: thrust,
+                ..Inputs::default()
+            },
+        );
         assert!((d.velocity_m_s[1] + b.gravity_m_s2 * theta.tan()).abs() < 1e-12);
     }
 }

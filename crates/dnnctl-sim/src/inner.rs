@@ -9,7 +9,9 @@
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::State;
-use crate::math::{cross, mat_t_mat, mat_t_vec, norm, rotation_from_euler, scale, sub, transpose, vee, Vec3};
+use crate::math::{
+    cross, mat_t_mat, mat_t_vec, norm, rotation_from_euler, scale, sub, transpose, vee, Vec3,
+};
 use crate::params::VehicleParams;
 
 /// Gains of the inner loop.
@@ -48,7 +50,13 @@ pub struct HighLevelCommand {
 impl HighLevelCommand {
     /// The command limited to what the vehicle accepts.
     pub fn clamped(&self, p: &VehicleParams) -> HighLevelCommand {
-        let c = |v: f64, lim: f64| if v.is_finite() { v.clamp(-lim, lim) } else { 0.0 };
+        let c = |v: f64, lim: f64| {
+            if v.is_finite() {
+                v.clamp(-lim, lim)
+            } else {
+                0.0
+            }
+        };
         HighLevelCommand {
             pitch_rad: c(self.pitch_rad, p.max_tilt_rad),
             roll_rad: c(self.roll_rad, p.max_tilt_rad),
@@ -84,7 +92,10 @@ impl InnerLoop {
             gains,
             nominal_mass_kg: params.mass_kg,
             desired_yaw_rad: initial.euler_rad[2],
-            rotors: Actuation { thrust_n: hover, torque_n_m: [0.0; 3] },
+            rotors: Actuation {
+                thrust_n: hover,
+                torque_n_m: [0.0; 3],
+            },
         }
     }
 
@@ -122,16 +133,23 @@ impl InnerLoop {
         let omega_d = [0.0, 0.0, cmd.yaw_rate_rad_s];
         let rd_omega_d = crate::math::mat_vec(&rd, omega_d);
         let e_w = sub(s.body_rates_rad_s, mat_t_vec(&r, rd_omega_d));
-        let jw = [j[0] * s.body_rates_rad_s[0], j[1] * s.body_rates_rad_s[1], j[2] * s.body_rates_rad_s[2]];
+        let jw = [
+            j[0] * s.body_rates_rad_s[0],
+            j[1] * s.body_rates_rad_s[1],
+            j[2] * s.body_rates_rad_s[2],
+        ];
         let gyro = cross(s.body_rates_rad_s, jw);
         let mut torque = [0.0; 3];
         for i in 0..3 {
             let k_r = j[i] * wn * wn;
             let k_w = j[i] * 2.0 * zeta * wn;
-            torque[i] = (-k_r * e_r[i] - k_w * e_w[i] + gyro[i]).clamp(-p.max_torque_n_m[i], p.max_torque_n_m[i]);
+            torque[i] = (-k_r * e_r[i] - k_w * e_w[i] + gyro[i])
+                .clamp(-p.max_torque_n_m[i], p.max_torque_n_m[i]);
         }
         let tilt_cos = (s.euler_rad[0].cos() * s.euler_rad[1].cos()).max(0.5);
-        let accel_z = p.gravity_m_s2 + self.gains.vertical_velocity_gain_1_s * (cmd.vertical_velocity_m_s - s.velocity_m_s[2]);
+        let accel_z = p.gravity_m_s2
+            + self.gains.vertical_velocity_gain_1_s
+                * (cmd.vertical_velocity_m_s - s.velocity_m_s[2]);
         let thrust = (self.nominal_mass_kg * accel_z / tilt_cos).clamp(0.0, p.max_thrust_n);
 
         let k = 1.0 - (-dt_s / p.motor_time_constant_s).exp();

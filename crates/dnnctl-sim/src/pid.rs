@@ -39,8 +39,24 @@ impl Default for PidGains {
     /// is flown over Wi-Fi; with the default vehicle its MAE on the paper's three test
     /// trajectories is close to the paper's PID row (see the README for how it was chosen).
     fn default() -> Self {
-        let xy = AxisGains { kp: 0.12, ki: 0.02, kd: 0.38, integral_limit: 0.05 };
-        PidGains { axes: [xy, xy, AxisGains { kp: 1.0, ki: 0.1, kd: 0.2, integral_limit: 0.3 }] }
+        let xy = AxisGains {
+            kp: 0.12,
+            ki: 0.02,
+            kd: 0.38,
+            integral_limit: 0.05,
+        };
+        PidGains {
+            axes: [
+                xy,
+                xy,
+                AxisGains {
+                    kp: 1.0,
+                    ki: 0.1,
+                    kd: 0.2,
+                    integral_limit: 0.3,
+                },
+            ],
+        }
     }
 }
 
@@ -61,7 +77,11 @@ impl Pid {
     pub fn new(gains: PidGains, vehicle: &VehicleParams, dt_s: f64) -> Pid {
         Pid {
             gains,
-            limits: [vehicle.max_tilt_rad, vehicle.max_tilt_rad, vehicle.max_vertical_speed_m_s],
+            limits: [
+                vehicle.max_tilt_rad,
+                vehicle.max_tilt_rad,
+                vehicle.max_vertical_speed_m_s,
+            ],
             dt_s,
             integral: [0.0; 3],
             feedforward: None,
@@ -83,8 +103,15 @@ impl Controller for Pid {
     fn command(&mut self, obs: &Observation) -> [f64; 3] {
         let ff = match self.feedforward {
             Some(g) => {
-                let a = crate::math::world_to_heading(obs.reference.acceleration_m_s2, obs.estimate.euler_rad[2]);
-                [(a[0] / g).atan(), -(a[1] / g).atan(), obs.reference.velocity_m_s[2]]
+                let a = crate::math::world_to_heading(
+                    obs.reference.acceleration_m_s2,
+                    obs.estimate.euler_rad[2],
+                );
+                [
+                    (a[0] / g).atan(),
+                    -(a[1] / g).atan(),
+                    obs.reference.velocity_m_s[2],
+                ]
             }
             None => [0.0; 3],
         };
@@ -93,18 +120,26 @@ impl Controller for Pid {
             let g = &self.gains.axes[axis];
             let e = obs.error_m[axis];
             let sign = CONTROL_SIGN[axis];
-            let unsaturated = |integral: f64| sign * (g.kp * e + g.ki * integral + g.kd * obs.error_rate_m_s[axis]) + ff[axis];
+            let unsaturated = |integral: f64| {
+                sign * (g.kp * e + g.ki * integral + g.kd * obs.error_rate_m_s[axis]) + ff[axis]
+            };
             let candidate = self.integral[axis] + e * self.dt_s;
-            let limit_integral = if g.ki > 0.0 { g.integral_limit / g.ki } else { 0.0 };
+            let limit_integral = if g.ki > 0.0 {
+                g.integral_limit / g.ki
+            } else {
+                0.0
+            };
             let candidate = candidate.clamp(-limit_integral, limit_integral);
             // Conditional integration: keep the old integral when the output saturates and the
             // error would drive it further into saturation.
             let u_new = unsaturated(candidate);
-            let pushing_further = u_new.abs() > self.limits[axis] && (u_new.signum() == (sign * e).signum());
+            let pushing_further =
+                u_new.abs() > self.limits[axis] && (u_new.signum() == (sign * e).signum());
             if !pushing_further {
                 self.integral[axis] = candidate;
             }
-            out[axis] = unsaturated(self.integral[axis]).clamp(-self.limits[axis], self.limits[axis]);
+            out[axis] =
+                unsaturated(self.integral[axis]).clamp(-self.limits[axis], self.limits[axis]);
         }
         out
     }

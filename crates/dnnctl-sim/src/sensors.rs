@@ -76,7 +76,12 @@ impl Mocap {
             attitude_noise: normal(config.attitude_noise_std_rad),
             previous: None,
             differences: VecDeque::with_capacity(config.velocity_window + 1),
-            estimate: Estimate { t_s: 0.0, position_m: initial.position_m, euler_rad: initial.euler_rad, velocity_m_s: [0.0; 3] },
+            estimate: Estimate {
+                t_s: 0.0,
+                position_m: initial.position_m,
+                euler_rad: initial.euler_rad,
+                velocity_m_s: [0.0; 3],
+            },
         }
     }
 
@@ -97,9 +102,16 @@ impl Mocap {
             truth.euler_rad[1] + noise(&self.attitude_noise, rng),
             truth.euler_rad[2] + noise(&self.attitude_noise, rng),
         ];
-        let sample = MocapSample { t_s, position_m, euler_rad };
+        let sample = MocapSample {
+            t_s,
+            position_m,
+            euler_rad,
+        };
         if let Some(prev) = self.previous {
-            let diff = scale(sub(sample.position_m, prev.position_m), 1.0 / (t_s - prev.t_s));
+            let diff = scale(
+                sub(sample.position_m, prev.position_m),
+                1.0 / (t_s - prev.t_s),
+            );
             self.differences.push_back(diff);
             if self.differences.len() > self.config.velocity_window.max(1) {
                 self.differences.pop_front();
@@ -107,8 +119,16 @@ impl Mocap {
         }
         self.previous = Some(sample);
         let n = self.differences.len().max(1) as f64;
-        let sum = self.differences.iter().fold([0.0; 3], |acc, d| crate::math::add(acc, *d));
-        self.estimate = Estimate { t_s, position_m, euler_rad, velocity_m_s: scale(sum, 1.0 / n) };
+        let sum = self
+            .differences
+            .iter()
+            .fold([0.0; 3], |acc, d| crate::math::add(acc, *d));
+        self.estimate = Estimate {
+            t_s,
+            position_m,
+            euler_rad,
+            velocity_m_s: scale(sum, 1.0 / n),
+        };
         sample
     }
 
@@ -120,6 +140,10 @@ impl Mocap {
 /// A zero-mean normal distribution; a negative or non-finite deviation (rejected earlier by
 /// `SimConfig::validate`) is taken as no noise.
 pub(crate) fn normal(std: f64) -> Normal<f64> {
-    let std = if std.is_finite() && std > 0.0 { std } else { 0.0 };
+    let std = if std.is_finite() && std > 0.0 {
+        std
+    } else {
+        0.0
+    };
     Normal::new(0.0, std).expect("a finite non-negative standard deviation is valid")
 }

@@ -81,33 +81,90 @@ impl SimConfig {
         let check = |ok: bool, what: String| if ok { Ok(()) } else { Err(ConfigError(what)) };
         let pos = |v: f64| v.is_finite() && v > 0.0;
         let nonneg = |v: f64| v.is_finite() && v >= 0.0;
-        check(pos(self.physics_rate_hz), format!("physics rate must be > 0 Hz, got {}", self.physics_rate_hz))?;
-        check(pos(self.control_rate_hz), format!("control rate must be > 0 Hz, got {}", self.control_rate_hz))?;
+        check(
+            pos(self.physics_rate_hz),
+            format!("physics rate must be > 0 Hz, got {}", self.physics_rate_hz),
+        )?;
+        check(
+            pos(self.control_rate_hz),
+            format!("control rate must be > 0 Hz, got {}", self.control_rate_hz),
+        )?;
         let ratio = self.physics_rate_hz / self.control_rate_hz;
         check(
             ratio >= 1.0 && (ratio - ratio.round()).abs() < 1e-9,
-            format!("control rate {} Hz must divide the physics rate {} Hz", self.control_rate_hz, self.physics_rate_hz),
+            format!(
+                "control rate {} Hz must divide the physics rate {} Hz",
+                self.control_rate_hz, self.physics_rate_hz
+            ),
         )?;
         check(
             pos(self.sensing.mocap_rate_hz) && self.sensing.mocap_rate_hz <= self.physics_rate_hz,
-            format!("motion-capture rate must be in (0, {}] Hz, got {}", self.physics_rate_hz, self.sensing.mocap_rate_hz),
+            format!(
+                "motion-capture rate must be in (0, {}] Hz, got {}",
+                self.physics_rate_hz, self.sensing.mocap_rate_hz
+            ),
         )?;
-        check(nonneg(self.sensing.position_noise_std_m), format!("position noise must be >= 0 m, got {}", self.sensing.position_noise_std_m))?;
-        check(nonneg(self.sensing.attitude_noise_std_rad), format!("attitude noise must be >= 0 rad, got {}", self.sensing.attitude_noise_std_rad))?;
-        check(self.sensing.velocity_window >= 1, "velocity window must be at least 1 sample".into())?;
-        check(nonneg(self.latency_s) && self.latency_s <= 2.0, format!("latency must be in [0, 2] s, got {}", self.latency_s))?;
-        check(pos(self.duration_s), format!("duration must be > 0 s, got {}", self.duration_s))?;
+        check(
+            nonneg(self.sensing.position_noise_std_m),
+            format!(
+                "position noise must be >= 0 m, got {}",
+                self.sensing.position_noise_std_m
+            ),
+        )?;
+        check(
+            nonneg(self.sensing.attitude_noise_std_rad),
+            format!(
+                "attitude noise must be >= 0 rad, got {}",
+                self.sensing.attitude_noise_std_rad
+            ),
+        )?;
+        check(
+            self.sensing.velocity_window >= 1,
+            "velocity window must be at least 1 sample".into(),
+        )?;
+        check(
+            nonneg(self.latency_s) && self.latency_s <= 2.0,
+            format!("latency must be in [0, 2] s, got {}", self.latency_s),
+        )?;
+        check(
+            pos(self.duration_s),
+            format!("duration must be > 0 s, got {}", self.duration_s),
+        )?;
         let d = &self.disturbances;
-        check(nonneg(d.drag_n_s_per_m), format!("drag must be >= 0 N s/m, got {}", d.drag_n_s_per_m))?;
-        check(d.wind_mean_m_s.iter().all(|v| v.is_finite()), "wind must be finite".into())?;
-        check(nonneg(d.gust_std_m_s), format!("gust standard deviation must be >= 0 m/s, got {}", d.gust_std_m_s))?;
-        check(pos(d.gust_time_constant_s), format!("gust time constant must be > 0 s, got {}", d.gust_time_constant_s))?;
+        check(
+            nonneg(d.drag_n_s_per_m),
+            format!("drag must be >= 0 N s/m, got {}", d.drag_n_s_per_m),
+        )?;
+        check(
+            d.wind_mean_m_s.iter().all(|v| v.is_finite()),
+            "wind must be finite".into(),
+        )?;
+        check(
+            nonneg(d.gust_std_m_s),
+            format!(
+                "gust standard deviation must be >= 0 m/s, got {}",
+                d.gust_std_m_s
+            ),
+        )?;
+        check(
+            pos(d.gust_time_constant_s),
+            format!(
+                "gust time constant must be > 0 s, got {}",
+                d.gust_time_constant_s
+            ),
+        )?;
         check(
             pos(d.mass_factor) && d.mass_factor <= 1.9,
-            format!("mass factor must be in (0, 1.9] (thrust-to-weight 2), got {}", d.mass_factor),
+            format!(
+                "mass factor must be in (0, 1.9] (thrust-to-weight 2), got {}",
+                d.mass_factor
+            ),
         )?;
         if let Some((t, m)) = d.payload {
-            check(nonneg(t) && nonneg(m), format!("payload needs a time >= 0 s and a mass >= 0 kg, got ({t}, {m})"))?;
+            check(
+                nonneg(t) && nonneg(m),
+                format!("payload needs a time >= 0 s and a mass >= 0 kg, got ({t}, {m})"),
+            )?;
         }
         Ok(())
     }
@@ -131,10 +188,19 @@ impl fmt::Display for StopReason {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             StopReason::Finished => write!(f, "finished"),
-            StopReason::Crashed { t_s, speed_m_s } => write!(f, "crashed at t = {t_s:.2} s (ground contact at {speed_m_s:.2} m/s)"),
-            StopReason::Diverged { t_s } => write!(f, "diverged at t = {t_s:.2} s (state not finite)"),
+            StopReason::Crashed { t_s, speed_m_s } => write!(
+                f,
+                "crashed at t = {t_s:.2} s (ground contact at {speed_m_s:.2} m/s)"
+            ),
+            StopReason::Diverged { t_s } => {
+                write!(f, "diverged at t = {t_s:.2} s (state not finite)")
+            }
             StopReason::LeftFlightBox { t_s, position_m } => {
-                write!(f, "left the flight box at t = {t_s:.2} s at [{:.2}, {:.2}, {:.2}] m", position_m[0], position_m[1], position_m[2])
+                write!(
+                    f,
+                    "left the flight box at t = {t_s:.2} s at [{:.2}, {:.2}, {:.2}] m",
+                    position_m[0], position_m[1], position_m[2]
+                )
             }
         }
     }
@@ -182,11 +248,18 @@ pub fn simulate(
     let vehicle = config.vehicle;
     let dist = config.disturbances;
     let nominal_mass = vehicle.mass_kg;
-    let mut body = RigidBody { mass_kg: nominal_mass * dist.mass_factor, inertia_kg_m2: vehicle.inertia_kg_m2, gravity_m_s2: vehicle.gravity_m_s2 };
+    let mut body = RigidBody {
+        mass_kg: nominal_mass * dist.mass_factor,
+        inertia_kg_m2: vehicle.inertia_kg_m2,
+        gravity_m_s2: vehicle.gravity_m_s2,
+    };
 
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     let start = trajectory.sample(0.0);
-    let mut state = State { euler_rad: [0.0, 0.0, start.yaw_rad], ..State::hovering_at(start.position_m) };
+    let mut state = State {
+        euler_rad: [0.0, 0.0, start.yaw_rad],
+        ..State::hovering_at(start.position_m)
+    };
     let mut inner = InnerLoop::new(vehicle, config.inner, &state);
     let mut mocap = Mocap::new(config.sensing, &state);
     let mocap_period = mocap.period_s();
@@ -212,11 +285,20 @@ pub fn simulate(
             let estimate = mocap.estimate();
             let yaw = estimate.euler_rad[2];
             let error_m = world_to_heading(sub(reference.position_m, estimate.position_m), yaw);
-            let error_rate_m_s = world_to_heading(sub(reference.velocity_m_s, estimate.velocity_m_s), yaw);
-            let obs = Observation { t_s: t, error_m, error_rate_m_s, reference, estimate };
+            let error_rate_m_s =
+                world_to_heading(sub(reference.velocity_m_s, estimate.velocity_m_s), yaw);
+            let obs = Observation {
+                t_s: t,
+                error_m,
+                error_rate_m_s,
+                reference,
+                estimate,
+            };
             let clock = Instant::now();
             let u = controller.command(&obs);
-            flight.controller_time_us.push(clock.elapsed().as_secs_f64() * 1e6);
+            flight
+                .controller_time_us
+                .push(clock.elapsed().as_secs_f64() * 1e6);
             let command = HighLevelCommand {
                 pitch_rad: u[0],
                 roll_rad: u[1],
@@ -225,7 +307,15 @@ pub fn simulate(
             }
             .clamped(&vehicle);
             pending.push_back((n + latency_steps, command));
-            flight.steps.push(StepRecord { t_s: t, estimate, reference, error_m, error_rate_m_s, command, truth: state });
+            flight.steps.push(StepRecord {
+                t_s: t,
+                estimate,
+                reference,
+                error_m,
+                error_rate_m_s,
+                command,
+                truth: state,
+            });
         }
         while pending.front().is_some_and(|(due, _)| *due <= n) {
             applied = pending.pop_front().map(|(_, c)| c).unwrap_or(applied);
@@ -238,7 +328,11 @@ pub fn simulate(
         }
         let act = inner.update(&applied, &state, dt);
         wind.advance(dt, &mut rng);
-        let inputs = Inputs { thrust_n: act.thrust_n, torque_n_m: act.torque_n_m, external_force_n: wind.drag_force_n(state.velocity_m_s) };
+        let inputs = Inputs {
+            thrust_n: act.thrust_n,
+            torque_n_m: act.torque_n_m,
+            external_force_n: wind.drag_force_n(state.velocity_m_s),
+        };
         let previous = state;
         state = rk4_step(&body, &state, &inputs, dt);
         let t_next = (n + 1) as f64 * dt;
@@ -251,7 +345,10 @@ pub fn simulate(
             let speed = norm(state.velocity_m_s);
             let tilt = state.euler_rad[0].abs().max(state.euler_rad[1].abs());
             if speed > 1.0 || tilt > 1.0 {
-                flight.stop = StopReason::Crashed { t_s: t_next, speed_m_s: speed };
+                flight.stop = StopReason::Crashed {
+                    t_s: t_next,
+                    speed_m_s: speed,
+                };
                 break;
             }
             // Resting on the ground: it cannot go below z = 0.
@@ -261,7 +358,10 @@ pub fn simulate(
         let b = config.flight_box_m;
         let p = state.position_m;
         if p[0].abs() > b[0] || p[1].abs() > b[1] || p[2] > b[2] {
-            flight.stop = StopReason::LeftFlightBox { t_s: t_next, position_m: p };
+            flight.stop = StopReason::LeftFlightBox {
+                t_s: t_next,
+                position_m: p,
+            };
             break;
         }
         // Motion-capture samples in (t, t_next], from the state interpolated in time.

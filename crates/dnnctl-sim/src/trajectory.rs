@@ -63,7 +63,9 @@ impl std::str::FromStr for Plane {
             "xy" => Ok(Plane::Xy),
             "xz" => Ok(Plane::Xz),
             "yz" => Ok(Plane::Yz),
-            other => Err(TrajectoryError::Invalid(format!("unknown plane {other:?} (expected xy, xz or yz)"))),
+            other => Err(TrajectoryError::Invalid(format!(
+                "unknown plane {other:?} (expected xy, xz or yz)"
+            ))),
         }
     }
 }
@@ -118,21 +120,35 @@ fn positive(name: &str, v: f64) -> Result<(), TrajectoryError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(TrajectoryError::Invalid(format!("{name} must be a positive finite number, got {v}")))
+        Err(TrajectoryError::Invalid(format!(
+            "{name} must be a positive finite number, got {v}"
+        )))
     }
 }
 
 impl BuiltIn {
-    pub fn new(shape: Shape, plane: Plane, centre_m: Vec3, hover_s: f64) -> Result<BuiltIn, TrajectoryError> {
+    pub fn new(
+        shape: Shape,
+        plane: Plane,
+        centre_m: Vec3,
+        hover_s: f64,
+    ) -> Result<BuiltIn, TrajectoryError> {
         if !(hover_s.is_finite() && hover_s >= 0.0) {
-            return Err(TrajectoryError::Invalid(format!("hover time must be >= 0 s, got {hover_s}")));
+            return Err(TrajectoryError::Invalid(format!(
+                "hover time must be >= 0 s, got {hover_s}"
+            )));
         }
         if centre_m.iter().any(|v| !v.is_finite()) {
-            return Err(TrajectoryError::Invalid(format!("centre must be finite, got {centre_m:?}")));
+            return Err(TrajectoryError::Invalid(format!(
+                "centre must be finite, got {centre_m:?}"
+            )));
         }
         let mut eight_rate_rad_s = 0.0;
         match shape {
-            Shape::Circle { radius_m, speed_m_s } => {
+            Shape::Circle {
+                radius_m,
+                speed_m_s,
+            } => {
                 positive("radius", radius_m)?;
                 positive("speed", speed_m_s)?;
             }
@@ -147,16 +163,29 @@ impl BuiltIn {
             }
             Shape::Hover => {}
         }
-        Ok(BuiltIn { shape, plane, centre_m, hover_s, eight_rate_rad_s })
+        Ok(BuiltIn {
+            shape,
+            plane,
+            centre_m,
+            hover_s,
+            eight_rate_rad_s,
+        })
     }
 
     /// In-plane position, velocity and acceleration at trajectory time `tau_s`.
     fn planar(&self, tau_s: f64) -> [[f64; 2]; 3] {
         match self.shape {
-            Shape::Circle { radius_m: r, speed_m_s: v } => {
+            Shape::Circle {
+                radius_m: r,
+                speed_m_s: v,
+            } => {
                 let w = v / r;
                 let (s, c) = (w * tau_s).sin_cos();
-                [[r * c, r * s], [-r * w * s, r * w * c], [-r * w * w * c, -r * w * w * s]]
+                [
+                    [r * c, r * s],
+                    [-r * w * s, r * w * c],
+                    [-r * w * w * c, -r * w * w * s],
+                ]
             }
             Shape::Eight { size_m: a, .. } => {
                 let w = self.eight_rate_rad_s;
@@ -168,7 +197,10 @@ impl BuiltIn {
                     [-a * w * w * s, -2.0 * a * w * w * s2],
                 ]
             }
-            Shape::Square { side_m: l, speed_m_s: v } => {
+            Shape::Square {
+                side_m: l,
+                speed_m_s: v,
+            } => {
                 let d = (v * tau_s).rem_euclid(4.0 * l);
                 let edge = ((d / l).floor() as usize).min(3);
                 let f = d - edge as f64 * l;
@@ -204,7 +236,10 @@ impl Trajectory for BuiltIn {
     fn name(&self) -> String {
         let plane = self.plane.as_str();
         match self.shape {
-            Shape::Circle { radius_m, speed_m_s } => format!("circle-{plane}-r{radius_m}-v{speed_m_s}"),
+            Shape::Circle {
+                radius_m,
+                speed_m_s,
+            } => format!("circle-{plane}-r{radius_m}-v{speed_m_s}"),
             Shape::Eight { size_m, speed_m_s } => format!("eight-{plane}-a{size_m}-v{speed_m_s}"),
             Shape::Square { side_m, speed_m_s } => format!("square-{plane}-s{side_m}-v{speed_m_s}"),
             Shape::Hover => "hover".to_string(),
@@ -239,24 +274,44 @@ pub struct Table {
 
 impl Table {
     /// Checks the table: at least two rows, finite values, strictly increasing time.
-    pub fn new(name: String, t_s: Vec<f64>, position_m: Vec<Vec3>, velocity_m_s: Option<Vec<Vec3>>) -> Result<Table, TrajectoryError> {
+    pub fn new(
+        name: String,
+        t_s: Vec<f64>,
+        position_m: Vec<Vec3>,
+        velocity_m_s: Option<Vec<Vec3>>,
+    ) -> Result<Table, TrajectoryError> {
         if t_s.len() < 2 {
-            return Err(TrajectoryError::Invalid(format!("a reference table needs at least 2 rows, got {}", t_s.len())));
+            return Err(TrajectoryError::Invalid(format!(
+                "a reference table needs at least 2 rows, got {}",
+                t_s.len()
+            )));
         }
-        if position_m.len() != t_s.len() || velocity_m_s.as_ref().is_some_and(|v| v.len() != t_s.len()) {
-            return Err(TrajectoryError::Invalid("reference columns have different lengths".into()));
+        if position_m.len() != t_s.len()
+            || velocity_m_s.as_ref().is_some_and(|v| v.len() != t_s.len())
+        {
+            return Err(TrajectoryError::Invalid(
+                "reference columns have different lengths".into(),
+            ));
         }
         for (row, &t) in t_s.iter().enumerate() {
             let finite = t.is_finite()
                 && position_m[row].iter().all(|v| v.is_finite())
-                && velocity_m_s.as_ref().is_none_or(|v| v[row].iter().all(|x| x.is_finite()));
+                && velocity_m_s
+                    .as_ref()
+                    .is_none_or(|v| v[row].iter().all(|x| x.is_finite()));
             if !finite {
-                return Err(TrajectoryError::BadRow { row, reason: "not a finite number (NaN or infinite)".into() });
+                return Err(TrajectoryError::BadRow {
+                    row,
+                    reason: "not a finite number (NaN or infinite)".into(),
+                });
             }
             if row > 0 && t <= t_s[row - 1] {
                 return Err(TrajectoryError::BadRow {
                     row,
-                    reason: format!("time {t} s does not increase (previous row: {} s)", t_s[row - 1]),
+                    reason: format!(
+                        "time {t} s does not increase (previous row: {} s)",
+                        t_s[row - 1]
+                    ),
                 });
             }
         }
@@ -272,7 +327,13 @@ impl Table {
         };
         let velocity_m_s = velocity_m_s.unwrap_or_else(|| differentiate(&position_m));
         let acceleration_m_s2 = differentiate(&velocity_m_s);
-        Ok(Table { name, t_s, position_m, velocity_m_s, acceleration_m_s2 })
+        Ok(Table {
+            name,
+            t_s,
+            position_m,
+            velocity_m_s,
+            acceleration_m_s2,
+        })
     }
 
     pub fn duration_s(&self) -> f64 {
@@ -285,11 +346,24 @@ impl Trajectory for Table {
         let t = t_s + self.t_s[0];
         let last = self.t_s.len() - 1;
         if t >= self.t_s[last] {
-            return ReferenceSample { position_m: self.position_m[last], ..ReferenceSample::default() };
+            return ReferenceSample {
+                position_m: self.position_m[last],
+                ..ReferenceSample::default()
+            };
         }
-        let i = self.t_s.partition_point(|&x| x <= t).saturating_sub(1).min(last - 1);
+        let i = self
+            .t_s
+            .partition_point(|&x| x <= t)
+            .saturating_sub(1)
+            .min(last - 1);
         let f = ((t - self.t_s[i]) / (self.t_s[i + 1] - self.t_s[i])).clamp(0.0, 1.0);
-        let lerp = |a: Vec3, b: Vec3| [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]), a[2] + f * (b[2] - a[2])];
+        let lerp = |a: Vec3, b: Vec3| {
+            [
+                a[0] + f * (b[0] - a[0]),
+                a[1] + f * (b[1] - a[1]),
+                a[2] + f * (b[2] - a[2]),
+            ]
+        };
         ReferenceSample {
             position_m: lerp(self.position_m[i], self.position_m[i + 1]),
             velocity_m_s: lerp(self.velocity_m_s[i], self.velocity_m_s[i + 1]),
@@ -316,8 +390,17 @@ mod tests {
             for i in 0..3 {
                 let v = (b.position_m[i] - a.position_m[i]) / (2.0 * h);
                 let acc = (b.velocity_m_s[i] - a.velocity_m_s[i]) / (2.0 * h);
-                assert!((v - s.velocity_m_s[i]).abs() < 1e-6, "{} t={t} v[{i}] {v} vs {}", tr.name(), s.velocity_m_s[i]);
-                assert!((acc - s.acceleration_m_s2[i]).abs() < 1e-4, "{} t={t} a[{i}]", tr.name());
+                assert!(
+                    (v - s.velocity_m_s[i]).abs() < 1e-6,
+                    "{} t={t} v[{i}] {v} vs {}",
+                    tr.name(),
+                    s.velocity_m_s[i]
+                );
+                assert!(
+                    (acc - s.acceleration_m_s2[i]).abs() < 1e-4,
+                    "{} t={t} a[{i}]",
+                    tr.name()
+                );
             }
             t += 0.37;
         }
@@ -326,36 +409,93 @@ mod tests {
     #[test]
     fn analytic_derivatives_are_right() {
         for plane in [Plane::Xy, Plane::Xz, Plane::Yz] {
-            let c = BuiltIn::new(Shape::Circle { radius_m: 1.0, speed_m_s: 2.0 }, plane, [0.0, 0.0, 2.0], 1.0).unwrap();
+            let c = BuiltIn::new(
+                Shape::Circle {
+                    radius_m: 1.0,
+                    speed_m_s: 2.0,
+                },
+                plane,
+                [0.0, 0.0, 2.0],
+                1.0,
+            )
+            .unwrap();
             check_derivatives(&c, 1.01, 20.0);
-            let e = BuiltIn::new(Shape::Eight { size_m: 1.5, speed_m_s: 1.0 }, plane, [0.0, 0.0, 2.0], 1.0).unwrap();
+            let e = BuiltIn::new(
+                Shape::Eight {
+                    size_m: 1.5,
+                    speed_m_s: 1.0,
+                },
+                plane,
+                [0.0, 0.0, 2.0],
+                1.0,
+            )
+            .unwrap();
             check_derivatives(&e, 1.01, 20.0);
         }
     }
 
     #[test]
     fn circle_speed_and_radius() {
-        let c = BuiltIn::new(Shape::Circle { radius_m: 1.0, speed_m_s: 2.0 }, Plane::Xy, [0.0, 0.0, 2.0], 0.0).unwrap();
+        let c = BuiltIn::new(
+            Shape::Circle {
+                radius_m: 1.0,
+                speed_m_s: 2.0,
+            },
+            Plane::Xy,
+            [0.0, 0.0, 2.0],
+            0.0,
+        )
+        .unwrap();
         for k in 0..100 {
             let s = c.sample(k as f64 * 0.1);
             let r = (s.position_m[0].powi(2) + s.position_m[1].powi(2)).sqrt();
-            assert!((r - 1.0).abs() < 1e-12 && (crate::math::norm(s.velocity_m_s) - 2.0).abs() < 1e-12);
+            assert!(
+                (r - 1.0).abs() < 1e-12 && (crate::math::norm(s.velocity_m_s) - 2.0).abs() < 1e-12
+            );
             assert_eq!(s.position_m[2], 2.0);
         }
     }
 
     #[test]
     fn eight_mean_speed_is_the_asked_speed() {
-        let e = BuiltIn::new(Shape::Eight { size_m: 1.0, speed_m_s: 1.0 }, Plane::Xz, [0.0, 0.0, 2.0], 0.0).unwrap();
+        let e = BuiltIn::new(
+            Shape::Eight {
+                size_m: 1.0,
+                speed_m_s: 1.0,
+            },
+            Plane::Xz,
+            [0.0, 0.0, 2.0],
+            0.0,
+        )
+        .unwrap();
         let lap_s = TAU / e.eight_rate_rad_s;
         let n = 100_000;
-        let dist: f64 = (0..n).map(|k| crate::math::norm(e.sample((k as f64 + 0.5) * lap_s / n as f64).velocity_m_s) * lap_s / n as f64).sum();
-        assert!((dist / lap_s - 1.0).abs() < 1e-6, "mean speed {}", dist / lap_s);
+        let dist: f64 = (0..n)
+            .map(|k| {
+                crate::math::norm(e.sample((k as f64 + 0.5) * lap_s / n as f64).velocity_m_s)
+                    * lap_s
+                    / n as f64
+            })
+            .sum();
+        assert!(
+            (dist / lap_s - 1.0).abs() < 1e-6,
+            "mean speed {}",
+            dist / lap_s
+        );
     }
 
     #[test]
     fn square_goes_round_at_constant_speed() {
-        let s = BuiltIn::new(Shape::Square { side_m: 2.0, speed_m_s: 1.0 }, Plane::Xy, [0.0, 0.0, 2.0], 0.0).unwrap();
+        let s = BuiltIn::new(
+            Shape::Square {
+                side_m: 2.0,
+                speed_m_s: 1.0,
+            },
+            Plane::Xy,
+            [0.0, 0.0, 2.0],
+            0.0,
+        )
+        .unwrap();
         assert_eq!(s.sample(0.0).position_m, [-1.0, -1.0, 2.0]);
         assert_eq!(s.sample(2.5).position_m, [1.0, -0.5, 2.0]);
         assert_eq!(s.sample(8.0).position_m, [-1.0, -1.0, 2.0]);
@@ -364,7 +504,16 @@ mod tests {
 
     #[test]
     fn hover_prefix_holds_the_first_point() {
-        let c = BuiltIn::new(Shape::Circle { radius_m: 1.0, speed_m_s: 1.0 }, Plane::Xy, [0.0, 0.0, 2.0], 5.0).unwrap();
+        let c = BuiltIn::new(
+            Shape::Circle {
+                radius_m: 1.0,
+                speed_m_s: 1.0,
+            },
+            Plane::Xy,
+            [0.0, 0.0, 2.0],
+            5.0,
+        )
+        .unwrap();
         let s = c.sample(3.0);
         assert_eq!(s.position_m, [1.0, 0.0, 2.0]);
         assert_eq!(s.velocity_m_s, [0.0; 3]);
@@ -372,9 +521,27 @@ mod tests {
 
     #[test]
     fn bad_parameters_are_refused() {
-        let e = BuiltIn::new(Shape::Circle { radius_m: 1.0, speed_m_s: -1.0 }, Plane::Xy, [0.0; 3], 0.0).unwrap_err();
+        let e = BuiltIn::new(
+            Shape::Circle {
+                radius_m: 1.0,
+                speed_m_s: -1.0,
+            },
+            Plane::Xy,
+            [0.0; 3],
+            0.0,
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("speed must be a positive"), "{e}");
-        assert!(BuiltIn::new(Shape::Square { side_m: f64::NAN, speed_m_s: 1.0 }, Plane::Xy, [0.0; 3], 0.0).is_err());
+        assert!(BuiltIn::new(
+            Shape::Square {
+                side_m: f64::NAN,
+                speed_m_s: 1.0
+            },
+            Plane::Xy,
+            [0.0; 3],
+            0.0
+        )
+        .is_err());
     }
 
     #[test]
@@ -390,8 +557,20 @@ mod tests {
     #[test]
     fn table_refuses_time_going_backwards_and_nan() {
         let e = Table::new("x".into(), vec![0.0, 1.0, 0.5], vec![[0.0; 3]; 3], None).unwrap_err();
-        assert_eq!(e, TrajectoryError::BadRow { row: 2, reason: "time 0.5 s does not increase (previous row: 1 s)".into() });
-        let e = Table::new("x".into(), vec![0.0, 1.0], vec![[0.0; 3], [f64::NAN, 0.0, 0.0]], None).unwrap_err();
+        assert_eq!(
+            e,
+            TrajectoryError::BadRow {
+                row: 2,
+                reason: "time 0.5 s does not increase (previous row: 1 s)".into()
+            }
+        );
+        let e = Table::new(
+            "x".into(),
+            vec![0.0, 1.0],
+            vec![[0.0; 3], [f64::NAN, 0.0, 0.0]],
+            None,
+        )
+        .unwrap_err();
         assert!(matches!(e, TrajectoryError::BadRow { row: 1, .. }));
     }
 }

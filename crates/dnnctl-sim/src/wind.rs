@@ -47,7 +47,10 @@ pub struct Wind {
 
 impl Wind {
     pub fn new(config: Disturbances) -> Wind {
-        Wind { config, gust_m_s: [0.0; 3] }
+        Wind {
+            config,
+            gust_m_s: [0.0; 3],
+        }
     }
 
     /// Advances the gusts by `dt_s` (exact discretization of the Ornstein-Uhlenbeck process).
@@ -69,6 +72,9 @@ impl Wind {
 
     /// Drag force on a vehicle moving at `velocity_m_s`, N.
     pub fn drag_force_n(&self, velocity_m_s: Vec3) -> Vec3 {
-        scale(sub(velocity_m_s, self.velocity_m_s()), -self.config.drag_n_s_per_m)
+        scale(
+            sub(velocity_m_s, self.velocity_m_s()),
+            -self.config.drag_n_s_per_m,
+        )
     }
 }

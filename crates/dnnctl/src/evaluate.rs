@@ -45,6 +45,14 @@ pub struct Args {
     /// Vehicle, disturbances, timing. Here --duration is the scored time after the hover.
     #[command(flatten)]
     pub sim: SimArgs,
+    /// Fly again the reference recorded in this flight log (MCAP, rosbag2 folder or CSV), with
+    /// every controller ("replaying the log").
+    #[arg(long, value_name = "FILE")]
+    pub log: Option<PathBuf>,
+    /// With --log: shadow mode. Feed the log's recorded errors through DNN0 and the online
+    /// learner (no simulation) and report how their commands differ from the recorded ones.
+    #[arg(long, requires = "log")]
+    pub open_loop: bool,
     #[command(flatten)]
     pub learner: LearnerArgs,
 }
@@ -59,9 +67,27 @@ pub const PID_FF: &str = "PID+FF";
 /// The paper's test set: (name, shape). The slow circle was seen in training; the others not.
 pub fn paper_test_set() -> Vec<(&'static str, Shape)> {
     vec![
-        ("slow circle", Shape::Circle { radius_m: 1.0, speed_m_s: 1.0 }),
-        ("fast circle", Shape::Circle { radius_m: 1.0, speed_m_s: 2.0 }),
-        ("square", Shape::Square { side_m: 2.0, speed_m_s: 1.0 }),
+        (
+            "slow circle",
+            Shape::Circle {
+                radius_m: 1.0,
+                speed_m_s: 1.0,
+            },
+        ),
+        (
+            "fast circle",
+            Shape::Circle {
+                radius_m: 1.0,
+                speed_m_s: 2.0,
+            },
+        ),
+        (
+            "square",
+            Shape::Square {
+                side_m: 2.0,
+                speed_m_s: 1.0,
+            },
+        ),
     ]
 }
 
@@ -75,6 +101,18 @@ struct FlightSummary {
 }
 
 pub fn run(args: Args, global: &Global) -> Result<()> {
+    if args.open_loop {
+        let nets = NetControllers::load(&args.model, &args.learner)?;
+        let log = args.log.as_deref().context("--open-loop needs --log")?;
+        return crate::shadow::open_loop(
+            log,
+            &args.model,
+            &nets,
+            &args.reports,
+            &args.name,
+            global.quiet,
+        );
+    }
     let report = evaluate(&args, global)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -88,16 +126,25 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
         bail!("--repetitions must be at least 1");
     }
     let hover_s = args.trajectory.hover;
-    let base = SimConfig { duration_s: hover_s + args.sim.duration, ..args.sim.config()? };
+    let base = SimConfig {
+        duration_s: hover_s + args.sim.duration,
+        ..args.sim.config()?
+    };
     let pid_gains = args.sim.pid_gains()?;
-    let trajectories: Vec<(String, Box<dyn Trajectory>)> = if args.trajectory.trajectory.is_some() || args.trajectory.reference.is_some() {
+    let trajectories: Vec<(String, Box<dyn Trajectory>)> = if let Some(log) = &args.log {
+        let t = crate::shadow::recorded_reference(log)?;
+        vec![(t.name(), Box::new(t))]
+    } else if args.trajectory.trajectory.is_some() || args.trajectory.reference.is_some() {
         let t = args.trajectory.build()?;
         vec![(t.name(), t)]
     } else {
         paper_test_set()
             .into_iter()
             .map(|(name, shape)| -> Result<(String, Box<dyn Trajectory>)> {
-                Ok((name.to_string(), Box::new(BuiltIn::new(shape, Plane::Xy, [0.0, 0.0, 2.0], hover_s)?)))
+                Ok((
+                    name.to_string(),
+                    Box::new(BuiltIn::new(shape, Plane::Xy, [0.0, 0.0, 2.0], hover_s)?),
+                ))
             })
             .collect::<Result<_>>()?
     };
@@ -106,7 +153,10 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     let tuned = tune_pid(&base, &pid_gains, hover_s, global)?;
     if !global.quiet {
         let g = tuned.axes[0];
-        eprintln!("PID tuned to the limit on the training flights: xy kp {} ki {} kd {}", g.kp, g.ki, g.kd);
+        eprintln!(
+            "PID tuned to the limit on the training flights: xy kp {} ki {} kd {}",
+            g.kp, g.ki, g.kd
+        );
     }
 
     let controllers = [PID, DNN0, DNN, PID_TUNED, PID_FF];
@@ -119,7 +169,10 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
         }
     }
     let bar = crate::progress::bar(global, jobs.len() as u64, "evaluate (flights)");
-    bar.set_style(indicatif::ProgressStyle::with_template("{msg:32} [{bar:30}] {pos}/{len} flights ({eta})").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg:32} [{bar:30}] {pos}/{len} flights ({eta})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
     let fly = |&(traj_index, rep, controller): &(usize, u32, &str)| -> Result<(Trace, FlightSummary, Option<Flight>)> {
         let (name, trajectory) = &trajectories[traj_index];
         let config = SimConfig { seed: base.seed + rep as u64, ..base };
@@ -158,7 +211,11 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
         );
         trace.compute_us = Some(flight.controller_time_us.clone());
         trace.events = events;
-        Ok((trace, summary, args.mcap.then_some(flight)))
+        // The PID flight of the DNN0 figure: the first repetition on the fast circle (the
+        // second trajectory of the paper's set, never seen in training), or on the only one.
+        let figure_trajectory = 1.min(trajectories.len() - 1);
+        let keep = args.mcap || (controller == PID && rep == 0 && traj_index == figure_trajectory);
+        Ok((trace, summary, keep.then_some(flight)))
     };
     let results = crate::parallel::map(&jobs, |job| {
         let r = fly(job);
@@ -170,15 +227,30 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     let mut traces = Vec::new();
     let mut summaries = Vec::new();
     let mut flights = Vec::new();
+    let mut dnn0_figure_flight = None;
     for (trace, summary, flight) in results {
         if let Some(f) = flight {
-            flights.push((format!("{}_{}_seed{}", slug(&summary.trajectory), slug(&summary.controller), summary.seed), f));
+            if summary.controller == PID && dnn0_figure_flight.is_none() {
+                dnn0_figure_flight = Some((summary.trajectory.clone(), f.clone()));
+            }
+            if args.mcap {
+                let stem = format!(
+                    "{}_{}_seed{}",
+                    slug(&summary.trajectory),
+                    slug(&summary.controller),
+                    summary.seed
+                );
+                flights.push((stem, f));
+            }
         }
         traces.push(trace);
         summaries.push(summary);
     }
     for s in summaries.iter().filter(|s| s.stop != StopReason::Finished) {
-        eprintln!("warning: {} on {} (seed {}): {}", s.controller, s.trajectory, s.seed, s.stop);
+        eprintln!(
+            "warning: {} on {} (seed {}): {}",
+            s.controller, s.trajectory, s.seed, s.stop
+        );
     }
 
     let mut spec = ReportSpec::new(args.name.clone(), format!("dnnctl evaluate: {}", args.name));
@@ -190,10 +262,16 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     spec.settings = settings(args, &base, &pid_gains, &tuned, &nets);
     let report = Report::compute(&spec, &traces).context("computing the report")?;
     let dir = args.reports.join(&args.name);
-    report.write(&dir).with_context(|| format!("writing the report to {}", dir.display()))?;
+    report
+        .write(&dir)
+        .with_context(|| format!("writing the report to {}", dir.display()))?;
+    if let Some((name, flight)) = dnn0_figure_flight.as_ref() {
+        dnn0_vs_pid_figure(&nets, name, flight, &dir)?;
+    }
     if !flights.is_empty() {
         let flights_dir = dir.join("flights");
-        std::fs::create_dir_all(&flights_dir).with_context(|| format!("cannot create {}", flights_dir.display()))?;
+        std::fs::create_dir_all(&flights_dir)
+            .with_context(|| format!("cannot create {}", flights_dir.display()))?;
         for (stem, flight) in &flights {
             let path = flights_dir.join(format!("{stem}.mcap"));
             crate::fly::write_flight(flight, &path, crate::fly::Format::Mcap, &BTreeMap::new())?;
@@ -206,7 +284,11 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     Ok(report)
 }
 
-fn fly_with(config: &SimConfig, trajectory: &dyn Trajectory, controller: &mut dyn Controller) -> Result<Flight> {
+fn fly_with(
+    config: &SimConfig,
+    trajectory: &dyn Trajectory,
+    controller: &mut dyn Controller,
+) -> Result<Flight> {
     Ok(simulate(config, trajectory, controller, &mut |_| {})?)
 }
 
@@ -220,16 +302,48 @@ fn stop_name(s: &StopReason) -> &'static str {
 }
 
 fn slug(s: &str) -> String {
-    s.chars().map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_lowercase() } else { '_' }).collect()
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
+        .collect()
 }
 
 /// The PID "tuned to the limit": a grid search over the x/y gains on the training flights
 /// (slow circle and eight on the xy plane, 60 s after the hover, the evaluation's vehicle and
 /// latency), keeping the gains with the lowest mean MAE among those that finish every flight.
-pub fn tune_pid(base: &SimConfig, start: &PidGains, hover_s: f64, global: &Global) -> Result<PidGains> {
-    let circle = BuiltIn::new(Shape::Circle { radius_m: 1.0, speed_m_s: 1.0 }, Plane::Xy, [0.0, 0.0, 2.0], hover_s)?;
-    let eight = BuiltIn::new(Shape::Eight { size_m: 1.0, speed_m_s: 1.0 }, Plane::Xy, [0.0, 0.0, 2.0], hover_s)?;
-    let config = SimConfig { duration_s: hover_s + 60.0, ..*base };
+pub fn tune_pid(
+    base: &SimConfig,
+    start: &PidGains,
+    hover_s: f64,
+    global: &Global,
+) -> Result<PidGains> {
+    let circle = BuiltIn::new(
+        Shape::Circle {
+            radius_m: 1.0,
+            speed_m_s: 1.0,
+        },
+        Plane::Xy,
+        [0.0, 0.0, 2.0],
+        hover_s,
+    )?;
+    let eight = BuiltIn::new(
+        Shape::Eight {
+            size_m: 1.0,
+            speed_m_s: 1.0,
+        },
+        Plane::Xy,
+        [0.0, 0.0, 2.0],
+        hover_s,
+    )?;
+    let config = SimConfig {
+        duration_s: hover_s + 60.0,
+        ..*base
+    };
     // Log-spaced, wide enough that the optimum is inside (checked: it is not on the edge).
     let kps = [0.03, 0.045, 0.065, 0.09, 0.12, 0.17, 0.24, 0.34, 0.48];
     let kds = [0.25, 0.35, 0.5, 0.7, 0.85, 1.0, 1.2, 1.45, 1.75];
@@ -240,10 +354,18 @@ pub fn tune_pid(base: &SimConfig, start: &PidGains, hover_s: f64, global: &Globa
         }
     }
     let bar = crate::progress::bar(global, grid.len() as u64, "tune PID (grid)");
-    bar.set_style(indicatif::ProgressStyle::with_template("{msg:32} [{bar:30}] {pos}/{len} gain pairs").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg:32} [{bar:30}] {pos}/{len} gain pairs")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
     let scores = crate::parallel::map(&grid, |&(kp, kd)| -> Result<Option<f64>> {
         let mut gains = *start;
-        let xy = AxisGains { kp, ki: kp / 6.0, kd, ..start.axes[0] };
+        let xy = AxisGains {
+            kp,
+            ki: kp / 6.0,
+            kd,
+            ..start.axes[0]
+        };
         gains.axes[0] = xy;
         gains.axes[1] = xy;
         let mut total = 0.0;
@@ -267,20 +389,36 @@ pub fn tune_pid(base: &SimConfig, start: &PidGains, hover_s: f64, global: &Globa
         .map(|(g, _)| *g)
         .context("no PID gains of the search grid finished the training flights")?;
     let mut gains = *start;
-    let xy = AxisGains { kp: best.0, ki: best.0 / 6.0, kd: best.1, ..start.axes[0] };
+    let xy = AxisGains {
+        kp: best.0,
+        ki: best.0 / 6.0,
+        kd: best.1,
+        ..start.axes[0]
+    };
     gains.axes[0] = xy;
     gains.axes[1] = xy;
     Ok(gains)
 }
 
-fn settings(args: &Args, base: &SimConfig, pid: &PidGains, tuned: &PidGains, nets: &NetControllers) -> BTreeMap<String, serde_json::Value> {
+fn settings(
+    args: &Args,
+    base: &SimConfig,
+    pid: &PidGains,
+    tuned: &PidGains,
+    nets: &NetControllers,
+) -> BTreeMap<String, serde_json::Value> {
     let mut s = BTreeMap::new();
     s.insert("dnnctl_version".into(), json!(env!("CARGO_PKG_VERSION")));
     s.insert("model".into(), json!(args.model.display().to_string()));
     s.insert("model_summary".into(), nets.describe());
     s.insert("learner".into(), json!(args.learner));
     s.insert("repetitions".into(), json!(args.repetitions));
-    s.insert("seeds".into(), json!((0..args.repetitions).map(|r| base.seed + r as u64).collect::<Vec<_>>()));
+    s.insert(
+        "seeds".into(),
+        json!((0..args.repetitions)
+            .map(|r| base.seed + r as u64)
+            .collect::<Vec<_>>()),
+    );
     s.insert("hover_s".into(), json!(args.trajectory.hover));
     s.insert("scored_duration_s".into(), json!(args.sim.duration));
     s.insert("vehicle".into(), json!(base.vehicle));
@@ -312,4 +450,97 @@ fn print_table(report: &Report, spec: &ReportSpec, controllers: &[&str]) {
         }
         eprintln!();
     }
+}
+
+/// The figure `dnn0-vs-pid.svg`: on a PID flight that DNN0 never saw (an evaluation seed; the
+/// fast circle when flown), DNN0's command computed open loop from the same errors against the
+/// PID's, for the x axis (pitch), over 10 s after the hover; and its NSE against the PID's
+/// command over the whole flight, per axis, in `dnn0-vs-pid.json`.
+fn dnn0_vs_pid_figure(
+    nets: &NetControllers,
+    trajectory: &str,
+    flight: &Flight,
+    dir: &std::path::Path,
+) -> Result<()> {
+    let mut dnn0 = nets.controllers(false);
+    let mut history: Option<[[f64; 4]; 3]> = None;
+    let (mut t, mut pid_u, mut net_u) = (Vec::new(), Vec::new(), Vec::new());
+    for s in &flight.steps {
+        let h = history.get_or_insert([0, 1, 2].map(|a| {
+            [
+                s.error_m[a],
+                s.error_m[a],
+                s.error_rate_m_s[a],
+                s.error_rate_m_s[a],
+            ]
+        }));
+        let mut inputs = [[0.0; 6]; 3];
+        for a in 0..3 {
+            inputs[a] = [
+                s.error_m[a],
+                h[a][0],
+                h[a][1],
+                s.error_rate_m_s[a],
+                h[a][2],
+                h[a][3],
+            ];
+            h[a] = [s.error_m[a], h[a][0], s.error_rate_m_s[a], h[a][2]];
+        }
+        t.push(s.t_s);
+        pid_u.push([
+            s.command.pitch_rad,
+            s.command.roll_rad,
+            s.command.vertical_velocity_m_s,
+        ]);
+        net_u.push(dnn0.step(&inputs));
+    }
+    let nse: Vec<f64> = (0..3)
+        .map(|a| {
+            let mean = pid_u.iter().map(|u| u[a]).sum::<f64>() / pid_u.len().max(1) as f64;
+            let num: f64 = pid_u
+                .iter()
+                .zip(&net_u)
+                .map(|(p, n)| (n[a] - p[a]).powi(2))
+                .sum();
+            let den: f64 = pid_u.iter().map(|p| (p[a] - mean).powi(2)).sum();
+            num / den
+        })
+        .collect();
+    let window: Vec<usize> = (0..t.len())
+        .filter(|&k| t[k] >= 20.0 && t[k] < 30.0)
+        .collect();
+    let pick = |v: &[[f64; 3]]| window.iter().map(|&k| v[k][0]).collect::<Vec<f64>>();
+    let times: Vec<f64> = window.iter().map(|&k| t[k]).collect();
+    let series = [
+        dnnctl_report::Series {
+            name: "PID (flown)".into(),
+            t_s: times.clone(),
+            values: pick(&pid_u),
+        },
+        dnnctl_report::Series {
+            name: "DNN0 (same errors)".into(),
+            t_s: times,
+            values: pick(&net_u),
+        },
+    ];
+    let title = format!("{trajectory}: pitch command, DNN0 against the PID on a held-out flight");
+    let svg = dnnctl_report::time_series_svg(
+        "dnn0-vs-pid.svg",
+        &title,
+        "pitch command theta* [rad]",
+        &series,
+    )?;
+    let json = serde_json::to_string_pretty(
+        &json!({ "trajectory": trajectory, "seed": "first repetition", "nse_dnn0_vs_pid": { "x": nse[0], "y": nse[1], "z": nse[2] } }),
+    )? + "\n";
+    for (name, bytes) in [
+        ("dnn0-vs-pid.svg", svg.into_bytes()),
+        ("dnn0-vs-pid.json", json.into_bytes()),
+    ] {
+        let path = dir.join(name);
+        let tmp = dir.join(format!(".{name}.tmp"));
+        std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+        std::fs::rename(&tmp, &path).with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
 }

@@ -73,13 +73,27 @@ impl TrajectoryArgs {
             return Ok(Box::new(crate::reference::read_reference_csv(path)?));
         }
         let shape = match self.trajectory.unwrap_or(TrajectoryKind::Circle) {
-            TrajectoryKind::Circle => Shape::Circle { radius_m: self.radius, speed_m_s: self.speed },
-            TrajectoryKind::Eight => Shape::Eight { size_m: self.size, speed_m_s: self.speed },
-            TrajectoryKind::Square => Shape::Square { side_m: self.side, speed_m_s: self.speed },
+            TrajectoryKind::Circle => Shape::Circle {
+                radius_m: self.radius,
+                speed_m_s: self.speed,
+            },
+            TrajectoryKind::Eight => Shape::Eight {
+                size_m: self.size,
+                speed_m_s: self.speed,
+            },
+            TrajectoryKind::Square => Shape::Square {
+                side_m: self.side,
+                speed_m_s: self.speed,
+            },
             TrajectoryKind::Hover => Shape::Hover,
         };
         let c = triple(&self.centre, "centre")?;
-        Ok(Box::new(BuiltIn::new(shape, self.plane.into(), c, self.hover)?))
+        Ok(Box::new(BuiltIn::new(
+            shape,
+            self.plane.into(),
+            c,
+            self.hover,
+        )?))
     }
 }
 
@@ -142,14 +156,22 @@ impl SimArgs {
         };
         c.sensing.mocap_rate_hz = self.mocap_rate;
         c.sensing.position_noise_std_m = self.position_noise;
-        let wind = self.wind.as_deref().map(|w| triple(w, "wind")).transpose()?;
+        let wind = self
+            .wind
+            .as_deref()
+            .map(|w| triple(w, "wind"))
+            .transpose()?;
         let payload = match self.payload.as_deref() {
             None => None,
             Some([t, kg]) => Some((*t, *kg)),
             Some(other) => bail!("--payload takes time_s,mass_kg, got {} values", other.len()),
         };
         c.disturbances = Disturbances {
-            drag_n_s_per_m: self.drag.unwrap_or(if wind.is_some() || self.gusts > 0.0 { 0.2 } else { 0.0 }),
+            drag_n_s_per_m: self.drag.unwrap_or(if wind.is_some() || self.gusts > 0.0 {
+                0.2
+            } else {
+                0.0
+            }),
             wind_mean_m_s: wind.unwrap_or([0.0; 3]),
             gust_std_m_s: self.gusts,
             mass_factor: self.mass_factor,
@@ -186,6 +208,9 @@ impl SimArgs {
 fn triple(v: &[f64], option: &str) -> Result<[f64; 3]> {
     match v {
         [a, b, c] => Ok([*a, *b, *c]),
-        _ => bail!("--{option} takes three comma-separated numbers x,y,z, got {} values", v.len()),
+        _ => bail!(
+            "--{option} takes three comma-separated numbers x,y,z, got {} values",
+            v.len()
+        ),
     }
 }

@@ -69,27 +69,55 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         if args.trajectory.reference.is_some() {
             bail!("--training-set flies the paper's training trajectories; it does not take --reference");
         }
-        std::fs::create_dir_all(&args.output).with_context(|| format!("cannot create {}", args.output.display()))?;
+        std::fs::create_dir_all(&args.output)
+            .with_context(|| format!("cannot create {}", args.output.display()))?;
         let format = args.format.unwrap_or(Format::Mcap);
-        for (i, (trajectory, file)) in training_set(args.trajectory.hover)?.into_iter().enumerate() {
-            let config = SimConfig { duration_s: TRAINING_FLIGHT_S, seed: config.seed + i as u64, ..config };
+        for (i, (trajectory, file)) in training_set(args.trajectory.hover)?.into_iter().enumerate()
+        {
+            let config = SimConfig {
+                duration_s: TRAINING_FLIGHT_S,
+                seed: config.seed + i as u64,
+                ..config
+            };
             let ext = if format == Format::Csv { "csv" } else { "mcap" };
             let path = args.output.join(format!("{file}.{ext}"));
-            summaries.push(fly_one(&config, gains, trajectory.as_ref(), &path, format, args.trajectory.hover, global)?);
+            summaries.push(fly_one(
+                &config,
+                gains,
+                trajectory.as_ref(),
+                &path,
+                format,
+                args.trajectory.hover,
+                global,
+            )?);
         }
     } else {
         let trajectory = args.trajectory.build()?;
-        let format = args.format.unwrap_or(match args.output.extension().and_then(|e| e.to_str()) {
-            Some("csv") => Format::Csv,
-            _ => Format::Mcap,
-        });
-        summaries.push(fly_one(&config, gains, trajectory.as_ref(), &args.output, format, args.trajectory.hover, global)?);
+        let format =
+            args.format
+                .unwrap_or(match args.output.extension().and_then(|e| e.to_str()) {
+                    Some("csv") => Format::Csv,
+                    _ => Format::Mcap,
+                });
+        summaries.push(fly_one(
+            &config,
+            gains,
+            trajectory.as_ref(),
+            &args.output,
+            format,
+            args.trajectory.hover,
+            global,
+        )?);
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summaries)?);
     }
     if let Some(bad) = summaries.iter().find(|s| s.stop != StopReason::Finished) {
-        bail!("the flight in {} did not finish: {} (the log up to then was written)", bad.file, bad.stop);
+        bail!(
+            "the flight in {} did not finish: {} (the log up to then was written)",
+            bad.file,
+            bad.stop
+        );
     }
     Ok(())
 }
@@ -99,18 +127,48 @@ pub fn training_set(hover_s: f64) -> Result<Vec<(Box<dyn Trajectory>, String)>> 
     let mut out: Vec<(Box<dyn Trajectory>, String)> = Vec::new();
     for plane in [Plane::Xy, Plane::Xz, Plane::Yz] {
         let centre = [0.0, 0.0, 2.0];
-        let circle = BuiltIn::new(Shape::Circle { radius_m: 1.0, speed_m_s: 1.0 }, plane, centre, hover_s)?;
-        let eight = BuiltIn::new(Shape::Eight { size_m: 1.0, speed_m_s: 1.0 }, plane, centre, hover_s)?;
+        let circle = BuiltIn::new(
+            Shape::Circle {
+                radius_m: 1.0,
+                speed_m_s: 1.0,
+            },
+            plane,
+            centre,
+            hover_s,
+        )?;
+        let eight = BuiltIn::new(
+            Shape::Eight {
+                size_m: 1.0,
+                speed_m_s: 1.0,
+            },
+            plane,
+            centre,
+            hover_s,
+        )?;
         out.push((Box::new(circle), format!("train_circle_{}", plane.as_str())));
         out.push((Box::new(eight), format!("train_eight_{}", plane.as_str())));
     }
     Ok(out)
 }
 
-fn fly_one(config: &SimConfig, gains: PidGains, trajectory: &dyn Trajectory, path: &Path, format: Format, hover_s: f64, global: &Global) -> Result<Summary> {
+fn fly_one(
+    config: &SimConfig,
+    gains: PidGains,
+    trajectory: &dyn Trajectory,
+    path: &Path,
+    format: Format,
+    hover_s: f64,
+    global: &Global,
+) -> Result<Summary> {
     let mut pid = Pid::new(gains, &config.vehicle, 1.0 / config.control_rate_hz);
-    let bar = crate::progress::bar(global, config.duration_s as u64, &format!("fly {}", trajectory.name()));
-    let flight = simulate(config, trajectory, &mut pid, &mut |t| bar.set_position(t as u64))?;
+    let bar = crate::progress::bar(
+        global,
+        config.duration_s as u64,
+        &format!("fly {}", trajectory.name()),
+    );
+    let flight = simulate(config, trajectory, &mut pid, &mut |t| {
+        bar.set_position(t as u64)
+    })?;
     bar.finish_and_clear();
     let metadata = metadata(config, &gains, trajectory);
     write_flight(&flight, path, format, &metadata)?;
@@ -131,14 +189,21 @@ fn fly_one(config: &SimConfig, gains: PidGains, trajectory: &dyn Trajectory, pat
             summary.trajectory,
             summary.control_steps,
             summary.mocap_samples,
-            summary.mae_m.map_or("n/a (the flight ended during the hover)".into(), |m| format!("{m:.3} m")),
+            summary.mae_m.map_or(
+                "n/a (the flight ended during the hover)".into(),
+                |m| format!("{m:.3} m")
+            ),
             summary.stop
         );
     }
     Ok(summary)
 }
 
-fn metadata(config: &SimConfig, gains: &PidGains, trajectory: &dyn Trajectory) -> BTreeMap<String, String> {
+fn metadata(
+    config: &SimConfig,
+    gains: &PidGains,
+    trajectory: &dyn Trajectory,
+) -> BTreeMap<String, String> {
     let json = |v: &dyn erased::Json| v.json();
     let mut m = BTreeMap::new();
     m.insert("dnnctl_version".into(), env!("CARGO_PKG_VERSION").into());
@@ -180,7 +245,11 @@ pub fn control_steps(flight: &Flight) -> Vec<ControlStep> {
                 estimate: OdomSample {
                     t_s: s.t_s,
                     position_m: e.position_m,
-                    orientation_xyzw: quaternion_from_euler(e.euler_rad[0], e.euler_rad[1], e.euler_rad[2]),
+                    orientation_xyzw: quaternion_from_euler(
+                        e.euler_rad[0],
+                        e.euler_rad[1],
+                        e.euler_rad[2],
+                    ),
                     velocity_world_m_s: e.velocity_m_s,
                     angular_velocity_body_rad_s: [0.0; 3],
                 },
@@ -201,7 +270,11 @@ pub fn control_steps(flight: &Flight) -> Vec<ControlStep> {
                 truth: OdomSample {
                     t_s: s.t_s,
                     position_m: truth.position_m,
-                    orientation_xyzw: quaternion_from_euler(truth.euler_rad[0], truth.euler_rad[1], truth.euler_rad[2]),
+                    orientation_xyzw: quaternion_from_euler(
+                        truth.euler_rad[0],
+                        truth.euler_rad[1],
+                        truth.euler_rad[2],
+                    ),
                     velocity_world_m_s: truth.velocity_m_s,
                     angular_velocity_body_rad_s: truth.body_rates_rad_s,
                 },
@@ -210,12 +283,19 @@ pub fn control_steps(flight: &Flight) -> Vec<ControlStep> {
         .collect()
 }
 
-pub fn write_flight(flight: &Flight, path: &Path, format: Format, metadata: &BTreeMap<String, String>) -> Result<()> {
+pub fn write_flight(
+    flight: &Flight,
+    path: &Path,
+    format: Format,
+    metadata: &BTreeMap<String, String>,
+) -> Result<()> {
     let steps = control_steps(flight);
     match format {
-        Format::Csv => dnnctl_logs::write_flight_csv(path, &steps).with_context(|| format!("writing {}", path.display()))?,
+        Format::Csv => dnnctl_logs::write_flight_csv(path, &steps)
+            .with_context(|| format!("writing {}", path.display()))?,
         Format::Mcap => {
-            let mut w = dnnctl_logs::Ros2McapWriter::create(path, metadata).with_context(|| format!("writing {}", path.display()))?;
+            let mut w = dnnctl_logs::Ros2McapWriter::create(path, metadata)
+                .with_context(|| format!("writing {}", path.display()))?;
             // Messages in time order: the poses up to each control step, then the step.
             let mut poses = flight.mocap.iter().peekable();
             for step in &steps {
@@ -227,12 +307,17 @@ pub fn write_flight(flight: &Flight, path: &Path, format: Format, metadata: &BTr
             for p in poses {
                 w.pose(&pose_sample(p))?;
             }
-            w.finish().with_context(|| format!("writing {}", path.display()))?;
+            w.finish()
+                .with_context(|| format!("writing {}", path.display()))?;
         }
     }
     Ok(())
 }
 
 fn pose_sample(p: &dnnctl_sim::sensors::MocapSample) -> PoseSample {
-    PoseSample { t_s: p.t_s, position_m: p.position_m, orientation_xyzw: quaternion_from_euler(p.euler_rad[0], p.euler_rad[1], p.euler_rad[2]) }
+    PoseSample {
+        t_s: p.t_s,
+        position_m: p.position_m,
+        orientation_xyzw: quaternion_from_euler(p.euler_rad[0], p.euler_rad[1], p.euler_rad[2]),
+    }
 }

@@ -16,9 +16,14 @@ mod pretrain;
 mod progress;
 mod reference;
 mod reproduce;
+mod shadow;
 
 #[derive(Parser)]
-#[command(name = "dnnctl", version, about = "Quadrotor flight logs to learned controllers, with the evidence")]
+#[command(
+    name = "dnnctl",
+    version,
+    about = "Quadrotor flight logs to learned controllers, with the evidence"
+)]
 pub struct Cli {
     /// No progress bars, no summary on stderr.
     #[arg(long, global = true)]

@@ -34,9 +34,9 @@ pub struct LearnerArgs {
     #[arg(long, default_value_t = 10)]
     pub window: usize,
     /// Fuzzy scales `E,Ed` (m, m/s): the error and error rate that count as "big" in the rule
-    /// base, for every axis. Chosen by measurement (see the README); `model` takes the
-    /// model file's.
-    #[arg(long, default_value = "0.5,1.0")]
+    /// base, for every axis; `model` (the default) takes the model file's (`dnnctl pretrain
+    /// --fuzzy-e-scale --fuzzy-edot-scale`, default 0.5 m and 1 m/s, chosen by measurement).
+    #[arg(long, default_value = "model")]
     pub scales: String,
 }
 
@@ -48,9 +48,13 @@ impl LearnerArgs {
             leak: self.leak,
             weight_bound: self.weight_bound,
             rule: if self.update == "quasi-newton" {
-                UpdateRule::QuasiNewton { window: self.window }
+                UpdateRule::QuasiNewton {
+                    window: self.window,
+                }
             } else {
-                UpdateRule::Gradient { steps: self.gradient_steps }
+                UpdateRule::Gradient {
+                    steps: self.gradient_steps,
+                }
             },
         }
     }
@@ -69,13 +73,22 @@ impl NetControllers {
         let scales: Option<[f64; 2]> = if args.scales == "model" {
             None
         } else {
-            let v: Vec<f64> = args.scales.split(',').map(|x| x.trim().parse::<f64>()).collect::<Result<_, _>>().unwrap_or_default();
+            let v: Vec<f64> = args
+                .scales
+                .split(',')
+                .map(|x| x.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .unwrap_or_default();
             match v[..] {
                 [e, ed] if e.is_finite() && e > 0.0 && ed.is_finite() && ed > 0.0 => Some([e, ed]),
-                _ => anyhow::bail!("--scales takes two positive numbers E,Ed (m, m/s) or `model`, got {:?}", args.scales),
+                _ => anyhow::bail!(
+                    "--scales takes two positive numbers E,Ed (m, m/s) or `model`, got {:?}",
+                    args.scales
+                ),
             }
         };
-        let model = crate::model::load_model(path).with_context(|| format!("loading DNN0 from {}", path.display()))?;
+        let model = crate::model::load_model(path)
+            .with_context(|| format!("loading DNN0 from {}", path.display()))?;
         let mut setups = model.setups;
         if let Some([e, ed]) = scales {
             for setup in setups.iter_mut() {
@@ -83,15 +96,33 @@ impl NetControllers {
                 setup.error_rate_scale_m_s = ed;
             }
         }
-        Ok(NetControllers { nets: model.nets, setups, config: args.config(), description: model.description })
+        Ok(NetControllers {
+            nets: model.nets,
+            setups,
+            config: args.config(),
+            description: model.description,
+        })
+    }
+
+    /// The three axes, frozen (DNN0) or learning.
+    pub fn controllers(&self, online: bool) -> Controllers {
+        if online {
+            Controllers::online(self.nets.clone(), &self.setups, self.config)
+        } else {
+            Controllers::frozen(self.nets.clone(), &self.setups)
+        }
     }
 
     pub fn frozen(&self) -> NetController {
-        NetController::new(Controllers::frozen(self.nets.clone(), &self.setups))
+        NetController::new(self.controllers(false))
     }
 
     pub fn online(&self) -> NetController {
-        NetController::new(Controllers::online(self.nets.clone(), &self.setups, self.config))
+        NetController::new(self.controllers(true))
+    }
+
+    pub fn command_limits(&self) -> [f64; 3] {
+        self.setups.map(|s| s.command_limit)
     }
 
     pub fn describe(&self) -> serde_json::Value {
@@ -109,7 +140,11 @@ pub struct NetController {
 
 impl NetController {
     fn new(inner: Controllers) -> NetController {
-        NetController { inner, history: [[0.0; 4]; 3], started: false }
+        NetController {
+            inner,
+            history: [[0.0; 4]; 3],
+            started: false,
+        }
     }
 
     /// The learner's event counts (nan fallback, rollback, saturated) and its final drift.

@@ -36,21 +36,73 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
     let p = |p: &PathBuf| p.display().to_string();
     let seed = args.seed.to_string();
     let mut steps: Vec<Vec<String>> = vec![
-        vec!["fly".into(), "--training-set".into(), "--seed".into(), seed.clone(), "-o".into(), p(&args.logs)],
-        vec!["ingest".into(), p(&args.logs), "-o".into(), p(&args.dataset)],
-        vec!["pretrain".into(), "--dataset".into(), p(&args.dataset), "--seed".into(), seed, "-o".into(), p(&args.model)],
-        vec!["evaluate".into(), "--model".into(), p(&args.model), "--name".into(), "paper".into(), "--reports".into(), p(&args.reports)],
+        vec![
+            "fly".into(),
+            "--training-set".into(),
+            "--seed".into(),
+            seed.clone(),
+            "-o".into(),
+            p(&args.logs),
+        ],
+        vec![
+            "ingest".into(),
+            p(&args.logs),
+            "-o".into(),
+            p(&args.dataset),
+        ],
+        vec![
+            "pretrain".into(),
+            "--dataset".into(),
+            p(&args.dataset),
+            "--seed".into(),
+            seed,
+            "-o".into(),
+            p(&args.model),
+        ],
+        vec![
+            "evaluate".into(),
+            "--model".into(),
+            p(&args.model),
+            "--name".into(),
+            "paper".into(),
+            "--reports".into(),
+            p(&args.reports),
+        ],
     ];
     if !args.quick {
         steps.push(
-            ["evaluate", "--model", &p(&args.model), "--name", "paper-mismatch", "--reports", &p(&args.reports), "--mass-factor", "1.3", "--wind", "1,0,0"]
-                .map(String::from)
-                .to_vec(),
+            [
+                "evaluate",
+                "--model",
+                &p(&args.model),
+                "--name",
+                "paper-mismatch",
+                "--reports",
+                &p(&args.reports),
+                "--mass-factor",
+                "1.3",
+                "--wind",
+                "1,0,0",
+            ]
+            .map(String::from)
+            .to_vec(),
         );
         steps.push(
-            ["evaluate", "--model", &p(&args.model), "--name", "paper-300s", "--reports", &p(&args.reports), "--duration", "300", "--repetitions", "2"]
-                .map(String::from)
-                .to_vec(),
+            [
+                "evaluate",
+                "--model",
+                &p(&args.model),
+                "--name",
+                "paper-300s",
+                "--reports",
+                &p(&args.reports),
+                "--duration",
+                "300",
+                "--repetitions",
+                "2",
+            ]
+            .map(String::from)
+            .to_vec(),
         );
     }
     let total = steps.len();
@@ -63,11 +115,16 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         if !global.quiet {
             eprintln!("[{}/{total}] {}", i + 1, argv.join(" "));
         }
-        let cli = Cli::try_parse_from(&argv).with_context(|| format!("internal: {argv:?} does not parse"))?;
-        crate::dispatch(cli).with_context(|| format!("step {} of {total} failed: {}", i + 1, argv.join(" ")))?;
+        let cli = Cli::try_parse_from(&argv)
+            .with_context(|| format!("internal: {argv:?} does not parse"))?;
+        crate::dispatch(cli)
+            .with_context(|| format!("step {} of {total} failed: {}", i + 1, argv.join(" ")))?;
     }
     if !global.quiet {
-        eprintln!("done: the paper's report is {}", args.reports.join("paper").join("report.md").display());
+        eprintln!(
+            "done: the paper's report is {}",
+            args.reports.join("paper").join("report.md").display()
+        );
     }
     Ok(())
 }

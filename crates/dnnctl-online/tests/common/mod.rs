@@ -9,19 +9,32 @@ use dnnctl_online::learner::AxisSetup;
 
 pub fn pid_like_net(seed: u64) -> Net {
     let layout = Layout::new(&[6, 6]).unwrap();
-    let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    let mut state = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     let mut rand = || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.6
     };
     let params: Vec<f64> = (0..layout.n_params()).map(|_| rand()).collect();
     let rows = 2000;
-    let input = |r: usize, c: usize| (((r * 31 + c * 17) % 200) as f64 / 100.0 - 1.0) * if c < 3 { 1.0 } else { 2.0 };
+    let input = |r: usize, c: usize| {
+        (((r * 31 + c * 17) % 200) as f64 / 100.0 - 1.0) * if c < 3 { 1.0 } else { 2.0 }
+    };
     let input_scaling = Scaling::fit(ScalingMethod::MinimumMaximum, rows, 6, input);
-    let output_scaling = Scaling::fit(ScalingMethod::MinimumMaximum, rows, 1, |r, _| ((r % 200) as f64 / 100.0 - 1.0) * 0.4);
+    let output_scaling = Scaling::fit(ScalingMethod::MinimumMaximum, rows, 1, |r, _| {
+        ((r % 200) as f64 / 100.0 - 1.0) * 0.4
+    });
     Net::new(layout, params, input_scaling, output_scaling).unwrap()
 }
 
 pub fn setup(sign: f64) -> AxisSetup {
-    AxisSetup { control_sign: sign, command_limit: 0.44, error_scale_m: 1.0, error_rate_scale_m_s: 0.2 }
+    AxisSetup {
+        control_sign: sign,
+        command_limit: 0.44,
+        error_scale_m: 1.0,
+        error_rate_scale_m_s: 0.2,
+    }
 }

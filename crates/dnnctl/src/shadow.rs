@@ -1,0 +1,208 @@
+//! Replaying real logs: the reference recorded in a log as a trajectory to fly again
+//! (`evaluate --log`), and shadow mode (`evaluate --open-loop`): the recorded errors fed through
+//! DNN0 and the online learner, their commands compared with the recorded PID's, as a safety
+//! check before a learned controller flies.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use dnnctl_logs::mapping::Mapping;
+use dnnctl_logs::series::LogSeries;
+use dnnctl_sim::trajectory::Table;
+use serde::Serialize;
+
+use crate::nets::NetControllers;
+
+/// Reads one flight log (MCAP, rosbag2 folder or CSV) in the default conventions.
+pub fn read_log(path: &Path) -> Result<LogSeries> {
+    let sources = dnnctl_logs::ingest::find_sources(&[path.to_path_buf()])?;
+    let source = match sources.as_slice() {
+        [one] => one,
+        [] => bail!("{}: no flight log found there", path.display()),
+        many => bail!("{}: holds {} logs; give one", path.display(), many.len()),
+    };
+    Ok(dnnctl_logs::ingest::read_source(
+        source,
+        &Mapping::default(),
+        false,
+        &mut |_| {},
+    )?)
+}
+
+/// The reference recorded in a log, as a trajectory (times from the log's first reference).
+pub fn recorded_reference(path: &Path) -> Result<Table> {
+    let log = read_log(path)?;
+    let r = &log.reference;
+    if r.t_s.len() < 2 {
+        bail!(
+            "{}: the log's reference has {} messages; at least 2 are needed to fly it",
+            path.display(),
+            r.t_s.len()
+        );
+    }
+    let name = path
+        .file_stem()
+        .map_or("log".into(), |s| s.to_string_lossy().into_owned());
+    Table::new(
+        format!("replay of {name}"),
+        r.t_s.clone(),
+        r.position_m.clone(),
+        r.velocity_world_m_s.clone(),
+    )
+    .with_context(|| format!("{}: the recorded reference cannot be flown", path.display()))
+}
+
+#[derive(Serialize)]
+struct AxisShadow {
+    axis: &'static str,
+    steps: usize,
+    /// Mean |u_net - u_recorded| (the command's unit: rad for x and y, m/s for z).
+    dnn0_mean_abs_diff: f64,
+    dnn0_max_abs_diff: f64,
+    online_mean_abs_diff: f64,
+    online_max_abs_diff: f64,
+    /// Steps where the online command differs from the recorded one by more than 10 % of the
+    /// axis's command limit.
+    online_steps_over_10pct_of_limit: usize,
+    command_limit: f64,
+}
+
+#[derive(Serialize)]
+struct ShadowReport {
+    log: String,
+    model: String,
+    segments: usize,
+    axes: Vec<AxisShadow>,
+    events: dnnctl_online::learner::Events,
+}
+
+/// Shadow mode: writes `<reports>/<name>/shadow.json` and `shadow.md`.
+pub fn open_loop(
+    log_path: &Path,
+    model_path: &Path,
+    nets: &NetControllers,
+    reports: &Path,
+    name: &str,
+    quiet: bool,
+) -> Result<()> {
+    let log = read_log(log_path)?;
+    let resampled =
+        dnnctl_logs::resample::resample(&log, &dnnctl_logs::mapping::Options::default())
+            .map_err(|e| anyhow::anyhow!("{}: {e}", log_path.display()))?;
+    if resampled.segments.iter().all(|s| s.t_s.len() < 3) {
+        bail!(
+            "{}: no run of at least 3 control steps to replay",
+            log_path.display()
+        );
+    }
+    let limits = nets.command_limits();
+    let mut frozen = nets.controllers(false);
+    let mut online = nets.controllers(true);
+    let mut diffs: [Vec<(f64, f64)>; 3] = Default::default();
+    for seg in &resampled.segments {
+        for k in 2..seg.t_s.len() {
+            let mut inputs = [[0.0; 6]; 3];
+            for (a, x) in inputs.iter_mut().enumerate() {
+                *x = [
+                    seg.e_m[k][a],
+                    seg.e_m[k - 1][a],
+                    seg.e_m[k - 2][a],
+                    seg.edot_m_s[k][a],
+                    seg.edot_m_s[k - 1][a],
+                    seg.edot_m_s[k - 2][a],
+                ];
+            }
+            let u0 = frozen.step(&inputs);
+            let u1 = online.step(&inputs);
+            for a in 0..3 {
+                diffs[a].push(((u0[a] - seg.u[k][a]).abs(), (u1[a] - seg.u[k][a]).abs()));
+            }
+        }
+    }
+    let axes: Vec<AxisShadow> = (0..3)
+        .map(|a| {
+            let d = &diffs[a];
+            let n = d.len().max(1) as f64;
+            AxisShadow {
+                axis: ["x", "y", "z"][a],
+                steps: d.len(),
+                dnn0_mean_abs_diff: d.iter().map(|x| x.0).sum::<f64>() / n,
+                dnn0_max_abs_diff: d.iter().map(|x| x.0).fold(0.0, f64::max),
+                online_mean_abs_diff: d.iter().map(|x| x.1).sum::<f64>() / n,
+                online_max_abs_diff: d.iter().map(|x| x.1).fold(0.0, f64::max),
+                online_steps_over_10pct_of_limit: d
+                    .iter()
+                    .filter(|x| x.1 > 0.1 * limits[a])
+                    .count(),
+                command_limit: limits[a],
+            }
+        })
+        .collect();
+    let report = ShadowReport {
+        log: log_path.display().to_string(),
+        model: model_path.display().to_string(),
+        segments: resampled.segments.len(),
+        axes,
+        events: online.events(),
+    };
+    let mut md = String::new();
+    let _ = writeln!(md, "# Shadow mode: {}\n", report.log);
+    let _ = writeln!(md, "The recorded errors of the log fed through DNN0 (`{}`) and the online learner, open loop; their commands compared with the recorded ones. {} segments.\n", report.model, report.segments);
+    let _ = writeln!(md, "| axis | steps | DNN0 mean abs diff | DNN0 max | online mean abs diff | online max | online steps > 10 % of limit | limit |");
+    let _ = writeln!(md, "| --- | --- | --- | --- | --- | --- | --- | --- |");
+    for a in &report.axes {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {} | {:.3} |",
+            a.axis,
+            a.steps,
+            a.dnn0_mean_abs_diff,
+            a.dnn0_max_abs_diff,
+            a.online_mean_abs_diff,
+            a.online_max_abs_diff,
+            a.online_steps_over_10pct_of_limit,
+            a.command_limit
+        );
+    }
+    let _ = writeln!(md, "\nCommands in rad (x: pitch, y: roll) and m/s (z: vertical velocity). Learner events: {:?}.", report.events);
+    let json = serde_json::to_string_pretty(&report)? + "\n";
+    write_dir_atomically(
+        &reports.join(name),
+        &[
+            ("shadow.json", json.as_bytes()),
+            ("shadow.md", md.as_bytes()),
+        ],
+    )?;
+    if !quiet {
+        eprint!("{md}");
+        eprintln!("written to {}", reports.join(name).display());
+    }
+    Ok(())
+}
+
+/// Writes the files into a fresh directory beside `dir`, then swaps it into place.
+fn write_dir_atomically(dir: &Path, files: &[(&str, &[u8])]) -> Result<()> {
+    let parent = dir
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."));
+    std::fs::create_dir_all(&parent)
+        .with_context(|| format!("cannot create {}", parent.display()))?;
+    let staging = tempfile::Builder::new()
+        .prefix(".shadow-")
+        .tempdir_in(&parent)
+        .with_context(|| format!("cannot write in {}", parent.display()))?;
+    for (name, bytes) in files {
+        std::fs::write(staging.path().join(name), bytes)
+            .with_context(|| format!("writing {name}"))?;
+    }
+    if dir.exists() {
+        std::fs::remove_dir_all(dir)
+            .with_context(|| format!("cannot replace {}", dir.display()))?;
+    }
+    let staged = staging.keep();
+    std::fs::rename(&staged, dir)
+        .with_context(|| format!("cannot move the report into {}", dir.display()))?;
+    Ok(())
+}
