@@ -351,17 +351,7 @@ pub fn ingest(
         let mut available = 0u64;
         for seg in &r.segments {
             for k in 2..seg.t_s.len() {
-                let mut x = [[0.0; 6]; 3];
-                for (a, xa) in x.iter_mut().enumerate() {
-                    *xa = [
-                        seg.e_m[k][a],
-                        seg.e_m[k - 1][a],
-                        seg.e_m[k - 2][a],
-                        seg.edot_m_s[k][a],
-                        seg.edot_m_s[k - 1][a],
-                        seg.edot_m_s[k - 2][a],
-                    ];
-                }
+                let x = seg.net_inputs(k);
                 all.push(Row {
                     log: li as u32,
                     segment: next_segment,

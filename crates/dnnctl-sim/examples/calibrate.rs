@@ -3,7 +3,7 @@
 
 use dnnctl_sim::pid::{AxisGains, Pid, PidGains};
 use dnnctl_sim::sim::{mean_position_error_m, simulate, SimConfig};
-use dnnctl_sim::trajectory::{BuiltIn, Plane, Shape};
+use dnnctl_sim::trajectory::{paper_test_set, BuiltIn, Plane};
 
 fn main() {
     let args: Vec<f64> = std::env::args()
@@ -34,29 +34,7 @@ fn main() {
     if args.len() >= 6 {
         config.vehicle.max_tilt_rad = args[5].to_radians();
     }
-    let shapes = [
-        (
-            "slow circle",
-            Shape::Circle {
-                radius_m: 1.0,
-                speed_m_s: 1.0,
-            },
-        ),
-        (
-            "fast circle",
-            Shape::Circle {
-                radius_m: 1.0,
-                speed_m_s: 2.0,
-            },
-        ),
-        (
-            "square",
-            Shape::Square {
-                side_m: 2.0,
-                speed_m_s: 1.0,
-            },
-        ),
-    ];
+    let shapes = paper_test_set();
     for (name, shape) in shapes {
         let tr = BuiltIn::new(shape, Plane::Xy, [0.0, 0.0, 2.0], 5.0).unwrap();
         let mut maes = vec![];

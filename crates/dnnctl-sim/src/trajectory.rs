@@ -247,6 +247,34 @@ impl Trajectory for BuiltIn {
     }
 }
 
+/// The paper's test set: slow circle (r = 1 m, 1 m/s, seen in training), fast circle
+/// (r = 1 m, 2 m/s) and square (side 2 m, 1 m/s), by the names its table uses.
+pub fn paper_test_set() -> [(&'static str, Shape); 3] {
+    [
+        (
+            "slow circle",
+            Shape::Circle {
+                radius_m: 1.0,
+                speed_m_s: 1.0,
+            },
+        ),
+        (
+            "fast circle",
+            Shape::Circle {
+                radius_m: 1.0,
+                speed_m_s: 2.0,
+            },
+        ),
+        (
+            "square",
+            Shape::Square {
+                side_m: 2.0,
+                speed_m_s: 1.0,
+            },
+        ),
+    ]
+}
+
 /// Arc length of one lap of the lemniscate of Gerono with half-width `a` (Simpson's rule on
 /// 20,000 intervals: relative error far below 1e-9).
 fn gerono_perimeter(a: f64) -> f64 {

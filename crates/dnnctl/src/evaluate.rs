@@ -10,7 +10,7 @@ use dnnctl_report::{paper_reference, Report, ReportSpec, Trace};
 use dnnctl_sim::controller::Controller;
 use dnnctl_sim::pid::{AxisGains, Pid, PidGains};
 use dnnctl_sim::sim::{mean_position_error_m, simulate, Flight, SimConfig, StopReason};
-use dnnctl_sim::trajectory::{BuiltIn, Plane, Shape, Trajectory};
+use dnnctl_sim::trajectory::{paper_test_set, BuiltIn, Plane, Shape, Trajectory};
 use serde::Serialize;
 use serde_json::json;
 
@@ -63,33 +63,6 @@ pub const DNN0: &str = "DNN0";
 pub const DNN: &str = "DNN";
 pub const PID_TUNED: &str = "PID tuned";
 pub const PID_FF: &str = "PID+FF";
-
-/// The paper's test set: (name, shape). The slow circle was seen in training; the others not.
-pub fn paper_test_set() -> Vec<(&'static str, Shape)> {
-    vec![
-        (
-            "slow circle",
-            Shape::Circle {
-                radius_m: 1.0,
-                speed_m_s: 1.0,
-            },
-        ),
-        (
-            "fast circle",
-            Shape::Circle {
-                radius_m: 1.0,
-                speed_m_s: 2.0,
-            },
-        ),
-        (
-            "square",
-            Shape::Square {
-                side_m: 2.0,
-                speed_m_s: 1.0,
-            },
-        ),
-    ]
-}
 
 #[derive(Serialize)]
 struct FlightSummary {

@@ -102,17 +102,7 @@ pub fn open_loop(
     let mut diffs: [Vec<(f64, f64)>; 3] = Default::default();
     for seg in &resampled.segments {
         for k in 2..seg.t_s.len() {
-            let mut inputs = [[0.0; 6]; 3];
-            for (a, x) in inputs.iter_mut().enumerate() {
-                *x = [
-                    seg.e_m[k][a],
-                    seg.e_m[k - 1][a],
-                    seg.e_m[k - 2][a],
-                    seg.edot_m_s[k][a],
-                    seg.edot_m_s[k - 1][a],
-                    seg.edot_m_s[k - 2][a],
-                ];
-            }
+            let inputs = seg.net_inputs(k);
             let u0 = frozen.step(&inputs);
             let u1 = online.step(&inputs);
             for a in 0..3 {
