@@ -229,3 +229,87 @@ fn bad_input_is_refused_and_nothing_is_written() {
         "nothing written"
     );
 }
+
+#[test]
+fn a_recorded_log_is_replayed_and_shadowed() {
+    let dir = tempdir();
+    let log = dir.path().join("flown.mcap");
+    ok(dnnctl()
+        .args([
+            "--quiet",
+            "fly",
+            "--trajectory",
+            "square",
+            "--duration",
+            "25",
+            "-o",
+        ])
+        .arg(&log));
+    // Replay: the log's reference flown again by every controller.
+    let r = evaluate_n(dir.path(), "replay", 1, &["--log", log.to_str().unwrap()]);
+    let table = mae_table(&r);
+    assert_eq!(table.len(), 5, "{table:?}");
+    assert!(
+        table
+            .iter()
+            .all(|(t, _, m)| t.starts_with("replay of flown") && *m < 1.0),
+        "{table:?}"
+    );
+    // Shadow mode: DNN0 fed the recorded errors commands almost what the PID did.
+    ok(dnnctl()
+        .args([
+            "--quiet",
+            "evaluate",
+            "--open-loop",
+            "--name",
+            "shadow",
+            "--model",
+        ])
+        .arg(model())
+        .arg("--log")
+        .arg(&log)
+        .arg("--reports")
+        .arg(dir.path()));
+    let shadow: Value =
+        serde_json::from_slice(&fs::read(dir.path().join("shadow/shadow.json")).unwrap()).unwrap();
+    let axes = shadow["axes"].as_array().unwrap();
+    assert_eq!(axes.len(), 3);
+    for a in axes {
+        assert!(a["steps"].as_u64().unwrap() > 2000, "{a}");
+        let diff = a["dnn0_mean_abs_diff"].as_f64().unwrap();
+        assert!(
+            diff < 0.05 * a["command_limit"].as_f64().unwrap(),
+            "DNN0 far from the PID it mimics: {a}"
+        );
+    }
+    assert!(fs::read_to_string(dir.path().join("shadow/shadow.md"))
+        .unwrap()
+        .contains("| x |"));
+}
+
+#[test]
+fn a_log_without_a_reference_is_a_clear_error() {
+    let dir = tempdir();
+    let csv = dir.path().join("flight_log.csv");
+    let header = "t_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,cmd_pitch_rad,cmd_roll_rad,cmd_vz_m_s";
+    fs::write(&csv, format!("{header}\n0.0,0.0,0.0,1.0,0.0,0.0,0.0,0.0,0.0,0.0\n0.01,0.0,0.0,1.0,0.0,0.0,0.0,0.0,0.0,0.0\n")).unwrap();
+    for extra in [&[][..], &["--open-loop"][..]] {
+        let out = fails(
+            dnnctl()
+                .args(["evaluate", "--model"])
+                .arg(model())
+                .arg("--log")
+                .arg(&csv)
+                .arg("--reports")
+                .arg(dir.path().join("r"))
+                .args(extra),
+        );
+        let err = stderr(&out);
+        assert!(
+            err.contains("flight_log.csv") && err.contains("ref_x_m"),
+            "the error names the file and the missing reference: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    assert!(!dir.path().join("r").exists());
+}
