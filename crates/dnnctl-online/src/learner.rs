@@ -295,9 +295,8 @@ impl AxisLearner {
         let n = self.params.len();
         self.window_gradient();
         // Direction d = -H g, step s = d; then BFGS update of H with (s, y = g_new - g).
-        for i in 0..n {
-            let row = &self.h_inv[i * n..(i + 1) * n];
-            self.step[i] = -row.iter().zip(&self.grad).map(|(h, g)| h * g).sum::<f64>();
+        for (step_i, row) in self.step.iter_mut().zip(self.h_inv.chunks_exact(n)) {
+            *step_i = -dot(row, &self.grad);
         }
         // Trust radius: the window's curvature is poorly conditioned (its samples are nearly
         // the same), so a BFGS step can be huge along flat directions; cap its length at what
@@ -344,18 +343,30 @@ impl AxisLearner {
 fn bfgs_inverse_update(h: &mut [f64], s: &[f64], y: &[f64], sy: f64, hy: &mut [f64]) {
     let n = s.len();
     let rho = 1.0 / sy;
-    for i in 0..n {
-        hy[i] = h[i * n..(i + 1) * n]
-            .iter()
-            .zip(y)
-            .map(|(a, b)| a * b)
-            .sum();
+    for (hy_i, row) in hy.iter_mut().zip(h.chunks_exact(n)) {
+        *hy_i = dot(row, y);
     }
-    let yhy: f64 = y.iter().zip(hy.iter()).map(|(a, b)| a * b).sum();
-    let c = (1.0 + rho * yhy) * rho;
-    for i in 0..n {
-        for j in 0..n {
-            h[i * n + j] += c * s[i] * s[j] - rho * (hy[i] * s[j] + s[i] * hy[j]);
+    let c = (1.0 + rho * dot(y, hy)) * rho;
+    // h_ij += (c s_i - rho hy_i) s_j - rho s_i hy_j, row by row (no reduction: vectorizes).
+    for ((row, &s_i), &hy_i) in h.chunks_exact_mut(n).zip(s).zip(hy.iter()) {
+        let (a, b) = (c * s_i - rho * hy_i, -rho * s_i);
+        for ((h_ij, &s_j), &hy_j) in row.iter_mut().zip(s).zip(hy.iter()) {
+            *h_ij += a * s_j + b * hy_j;
         }
     }
+}
+
+/// Dot product with four independent accumulators, so that the compiler can vectorize it
+/// (a plain `sum` of products must keep the sequential rounding order).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
