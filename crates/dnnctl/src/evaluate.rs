@@ -10,7 +10,7 @@ use dnnctl_report::{paper_reference, Report, ReportSpec, Trace};
 use dnnctl_sim::controller::Controller;
 use dnnctl_sim::pid::{AxisGains, Pid, PidGains};
 use dnnctl_sim::sim::{mean_position_error_m, simulate, Flight, SimConfig, StopReason};
-use dnnctl_sim::trajectory::{paper_test_set, BuiltIn, Plane, Shape, Trajectory};
+use dnnctl_sim::trajectory::{paper_test_set, BuiltIn, Plane, Trajectory};
 use serde::Serialize;
 use serde_json::json;
 
@@ -286,38 +286,25 @@ fn slug(s: &str) -> String {
         .collect()
 }
 
-/// The PID "tuned to the limit": a grid search over the x/y gains on the training flights
-/// (slow circle and eight on the xy plane, 60 s after the hover, the evaluation's vehicle and
-/// latency), keeping the gains with the lowest mean MAE among those that finish every flight.
+/// The PID "tuned to the limit": a grid search over the x/y gains on the xy-plane training
+/// flights (slow circle and eight, 60 s after the hover, the evaluation's vehicle and latency), keeping the gains with the lowest mean MAE among those that finish every flight.
 pub fn tune_pid(
     base: &SimConfig,
     start: &PidGains,
     hover_s: f64,
     global: &Global,
 ) -> Result<PidGains> {
-    let circle = BuiltIn::new(
-        Shape::Circle {
-            radius_m: 1.0,
-            speed_m_s: 1.0,
-        },
-        Plane::Xy,
-        [0.0, 0.0, 2.0],
-        hover_s,
-    )?;
-    let eight = BuiltIn::new(
-        Shape::Eight {
-            size_m: 1.0,
-            speed_m_s: 1.0,
-        },
-        Plane::Xy,
-        [0.0, 0.0, 2.0],
-        hover_s,
-    )?;
+    let flights: Vec<Box<dyn Trajectory>> = crate::fly::training_set(hover_s)?
+        .into_iter()
+        .filter(|(_, stem)| stem.ends_with("_xy"))
+        .map(|(trajectory, _)| trajectory)
+        .collect();
     let config = SimConfig {
         duration_s: hover_s + 60.0,
         ..*base
     };
-    // Log-spaced, wide enough that the optimum is inside (checked: it is not on the edge).
+    // Log-spaced. With the default vehicle the optimum is inside the grid (kp 0.09, kd 0.7);
+    // with mass +30 % and a 1 m/s wind it is at the largest kp (see the README).
     let kps = [0.03, 0.045, 0.065, 0.09, 0.12, 0.17, 0.24, 0.34, 0.48];
     let kds = [0.25, 0.35, 0.5, 0.7, 0.85, 1.0, 1.2, 1.45, 1.75];
     let mut grid = Vec::new();
@@ -342,9 +329,9 @@ pub fn tune_pid(
         gains.axes[0] = xy;
         gains.axes[1] = xy;
         let mut total = 0.0;
-        for tr in [&circle, &eight] {
+        for tr in &flights {
             let mut pid = Pid::new(gains, &config.vehicle, 1.0 / config.control_rate_hz);
-            let f = simulate(&config, tr, &mut pid, &mut |_| {})?;
+            let f = simulate(&config, tr.as_ref(), &mut pid, &mut |_| {})?;
             match (f.stop, mean_position_error_m(&f, hover_s)) {
                 (StopReason::Finished, Some(m)) => total += m,
                 _ => return Ok(None),
