@@ -156,6 +156,14 @@ fn mcap_is_decoded_by_foxglove_python_and_matches_the_simulation() {
 }
 
 #[test]
+fn the_output_folder_is_created() {
+    let dir = tempdir();
+    let out = dir.path().join("data/logs/circle_xy.mcap");
+    fly_to(&out, &[]);
+    assert!(out.is_file());
+}
+
+#[test]
 fn same_seed_gives_the_same_bytes() {
     let dir = tempdir();
     for ext in ["mcap", "csv"] {

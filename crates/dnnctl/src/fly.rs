@@ -289,6 +289,10 @@ pub fn write_flight(
     format: Format,
     metadata: &BTreeMap<String, String>,
 ) -> Result<()> {
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("cannot create the folder {}", parent.display()))?;
+    }
     let steps = control_steps(flight);
     match format {
         Format::Csv => dnnctl_logs::write_flight_csv(path, &steps)
