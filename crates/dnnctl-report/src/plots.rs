@@ -451,6 +451,36 @@ where
     Ok(())
 }
 
+/// The mesh of a chart against time, shared by the x/y/z, error and time-series figures: a
+/// light grid, tick labels with as many decimals as the spans need, `t [s]` and `y_desc`.
+fn time_mesh<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<
+        'a,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    t_span: f64,
+    v_span: f64,
+    y_desc: &str,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let (pt, pv) = (decimals(t_span), decimals(v_span));
+    chart
+        .configure_mesh()
+        .light_line_style(BLACK.mix(0.05))
+        .x_label_formatter(&|v| tick(*v, pt))
+        .y_label_formatter(&|v| tick(*v, pv))
+        .x_desc("t [s]")
+        .y_desc(y_desc)
+        .label_style((FONT, LABEL_PX))
+        .axis_desc_style((FONT, DESC_PX))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
 fn xyz(
     root: &Area<'_>,
     tp: &TrajectoryPlot,
@@ -484,17 +514,7 @@ fn xyz(
             .x_label_area_size(38)
             .y_label_area_size(62)
             .build_cartesian_2d(t0..t1.max(t0 + 1e-9), v0..v1)?;
-        let (pt, pv) = (decimals(t1 - t0), decimals(v1 - v0));
-        chart
-            .configure_mesh()
-            .light_line_style(BLACK.mix(0.05))
-            .x_label_formatter(&|v| tick(*v, pt))
-            .y_label_formatter(&|v| tick(*v, pv))
-            .x_desc("t [s]")
-            .y_desc(format!("{axis} [m]"))
-            .label_style((FONT, LABEL_PX))
-            .axis_desc_style((FONT, DESC_PX))
-            .draw()?;
+        time_mesh(&mut chart, t1 - t0, v1 - v0, &format!("{axis} [m]"))?;
         if scoring_start_s > t0 {
             scoring_line(&mut chart, scoring_start_s, v0, v1)?;
         }
@@ -538,17 +558,7 @@ fn error(
         .x_label_area_size(40)
         .y_label_area_size(62)
         .build_cartesian_2d(t0..t1, 0.0..e1)?;
-    let (pt, pe) = (decimals(t1 - t0), decimals(e1));
-    chart
-        .configure_mesh()
-        .light_line_style(BLACK.mix(0.05))
-        .x_label_formatter(&|v| tick(*v, pt))
-        .y_label_formatter(&|v| tick(*v, pe))
-        .x_desc("t [s]")
-        .y_desc("error ||ref - actual|| [m]")
-        .label_style((FONT, LABEL_PX))
-        .axis_desc_style((FONT, DESC_PX))
-        .draw()?;
+    time_mesh(&mut chart, t1 - t0, e1, "error ||ref - actual|| [m]")?;
     if scoring_start_s > t0 {
         scoring_line(&mut chart, scoring_start_s, 0.0, e1)?;
     }
@@ -732,17 +742,7 @@ pub fn time_series_svg(
             .x_label_area_size(40)
             .y_label_area_size(70)
             .build_cartesian_2d(t0..t1, v0..v1)?;
-        let (pt, pv) = (decimals(t1 - t0), decimals(v1 - v0));
-        chart
-            .configure_mesh()
-            .light_line_style(BLACK.mix(0.05))
-            .x_label_formatter(&|v| tick(*v, pt))
-            .y_label_formatter(&|v| tick(*v, pv))
-            .x_desc("t [s]")
-            .y_desc(y_desc)
-            .label_style((FONT, LABEL_PX))
-            .axis_desc_style((FONT, DESC_PX))
-            .draw()?;
+        time_mesh(&mut chart, t1 - t0, v1 - v0, y_desc)?;
         for (i, s) in series.iter().enumerate() {
             chart.draw_series(LineSeries::new(
                 s.t_s.iter().copied().zip(s.values.iter().copied()),
