@@ -1,5 +1,6 @@
 //! Batch loss + gradient on 100,000 samples of the paper's 6-6-6-1 net, per kernel variant,
-//! and the forward-only loss (what random search and the line search's cost-only calls use).
+//! the forward-only loss (what random search and the line search's cost-only calls use), and
+//! the best kernel with its shards on two threads.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use dnnctl_nn::batch::{sse, sse_grad, Batch, Kernel, Scratch};
@@ -43,6 +44,12 @@ fn bench(c: &mut Criterion) {
             if hidden[0] == 6 {
                 group.bench_function(format!("loss_only/{tag}/{kernel:?}"), |b| {
                     b.iter(|| sse(&layout, &p, &batch, &mut s))
+                });
+            }
+            if kernel == Kernel::detect() {
+                let mut s = Scratch::with_kernel(&layout, kernel).with_threads(2);
+                group.bench_function(format!("loss_grad/{tag}/{kernel:?}/2_threads"), |b| {
+                    b.iter(|| sse_grad(&layout, &p, &batch, &mut s, &mut g))
                 });
             }
         }

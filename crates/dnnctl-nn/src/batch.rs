@@ -16,9 +16,15 @@
 //! from the portable one (by an ulp here and there), so a model trained on a machine without
 //! FMA differs in the last bits from one trained with it; on one machine the result is
 //! deterministic. [`Kernel::Portable`] forces the portable code.
+//!
+//! The blocks are cut into [`SHARDS`] contiguous shards, each summed on its own and the
+//! shard sums added in shard order, so the result depends on the shard count, which is
+//! fixed, and not on how many threads run the shards ([`Scratch::with_threads`]): a model
+//! trained on one core and on eight is the same, byte for byte.
 
 use crate::net::{Layout, INPUTS};
 use crate::tanh::{madd, tanh_generic};
+use std::ops::Range;
 
 /// Samples per block: the kernel's loops run over this many samples at a time.
 pub const BLOCK: usize = 64;
@@ -26,9 +32,12 @@ pub const BLOCK: usize = 64;
 const LANES: usize = 8;
 type V = [f64; BLOCK];
 type P = [f64; LANES];
-/// Register tile: neurons (forward) or inputs (backward) handled together.
-const TILE: usize = 4;
+/// Register tile: neurons (forward) or inputs (backward) handled together; 6, the paper's
+/// layer width, measured about 12 % faster than 4 (then 2 and 1 for the rest).
+const TILE: usize = 6;
 const CHUNKS: usize = BLOCK / LANES;
+/// Fixed number of shards a batch is summed in (see the module docs).
+pub const SHARDS: usize = 8;
 
 /// Which compiled variant of the kernel runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -134,17 +143,47 @@ impl Batch {
     }
 }
 
-/// Per-thread scratch for the kernel (activations, deltas and per-lane gradient sums).
+/// One thread's working memory: activations, deltas and per-lane gradient sums of a block.
 #[derive(Debug, Clone)]
-pub struct Scratch {
-    kernel: Kernel,
+struct Worker {
     acts: Vec<V>,
     deltas: Vec<V>,
     gacc: Vec<P>,
 }
 
+impl Worker {
+    fn new(layout: &Layout) -> Worker {
+        Worker {
+            acts: padded(layout.n_hidden() + 1, [0.0; BLOCK]),
+            deltas: padded(layout.n_hidden() + 1, [0.0; BLOCK]),
+            gacc: padded(layout.n_params(), [0.0; LANES]),
+        }
+    }
+}
+
+/// A vector with unused capacity past its end, so that no cache line of it is shared with
+/// the next allocation: two threads' workers written block after block would otherwise
+/// fight over the lines where their buffers meet (measured: 1.5x instead of 2x on 2 cores).
+fn padded<T: Copy>(len: usize, value: T) -> Vec<T> {
+    let slack = 256usize.div_ceil(std::mem::size_of::<T>().max(1));
+    let mut v = Vec::with_capacity(len + slack);
+    v.resize(len, value);
+    v
+}
+
+/// Scratch for the kernel: one [`Worker`] per thread and each shard's loss and gradient.
+#[derive(Debug, Clone)]
+pub struct Scratch {
+    kernel: Kernel,
+    layout: Layout,
+    workers: Vec<Worker>,
+    shard_loss: Vec<f64>,
+    /// `SHARDS * n_params`: shard `k`'s gradient at `k * n_params`.
+    shard_grad: Vec<f64>,
+}
+
 impl Scratch {
-    /// Scratch for `layout`, running the best kernel of this CPU.
+    /// Scratch for `layout`, running the best kernel of this CPU on the calling thread.
     pub fn new(layout: &Layout) -> Scratch {
         Scratch::with_kernel(layout, Kernel::detect())
     }
@@ -155,15 +194,31 @@ impl Scratch {
         } else {
             Kernel::Portable
         };
+        let worker = Worker::new(layout);
         Scratch {
             kernel,
-            acts: vec![[0.0; BLOCK]; layout.n_hidden() + 1],
-            deltas: vec![[0.0; BLOCK]; layout.n_hidden() + 1],
-            gacc: vec![[0.0; LANES]; layout.n_params()],
+            layout: layout.clone(),
+            workers: vec![worker],
+            shard_loss: vec![0.0; SHARDS],
+            shard_grad: vec![0.0; SHARDS * layout.n_params()],
         }
+    }
+    /// Runs the shards on `threads` threads (the calling one and `threads - 1` scoped
+    /// ones, 1 to [`SHARDS`]). The result is the same for every thread count.
+    pub fn with_threads(mut self, threads: usize) -> Scratch {
+        let threads = threads.clamp(1, SHARDS);
+        let layout = self.layout.clone();
+        self.workers.truncate(threads);
+        while self.workers.len() < threads {
+            self.workers.push(Worker::new(&layout));
+        }
+        self
     }
     pub fn kernel(&self) -> Kernel {
         self.kernel
+    }
+    pub fn threads(&self) -> usize {
+        self.workers.len()
     }
 }
 
@@ -194,14 +249,79 @@ fn run(
     s: &mut Scratch,
     grad: Option<&mut [f64]>,
 ) -> f64 {
-    match s.kernel {
+    let n = layout.n_params();
+    let want_grad = grad.is_some();
+    let blocks = batch.blocks();
+    let shard_range = |k: usize| k * blocks / SHARDS..(k + 1) * blocks / SHARDS;
+    let kernel = s.kernel;
+    let threads = s.workers.len();
+    let per_thread = SHARDS.div_ceil(threads);
+    let work = s
+        .workers
+        .iter_mut()
+        .zip(s.shard_loss.chunks_mut(per_thread))
+        .zip(s.shard_grad.chunks_mut(per_thread * n))
+        .enumerate();
+    let run_group = |t: usize, w: &mut Worker, losses: &mut [f64], grads: &mut [f64]| {
+        for (k, (loss, g)) in losses.iter_mut().zip(grads.chunks_mut(n)).enumerate() {
+            let g = want_grad.then_some(g);
+            *loss = run_shard(
+                kernel,
+                layout,
+                params,
+                batch,
+                shard_range(t * per_thread + k),
+                w,
+                g,
+            );
+        }
+    };
+    if threads == 1 {
+        for (t, ((w, losses), grads)) in work {
+            run_group(t, w, losses, grads);
+        }
+    } else {
+        std::thread::scope(|scope| {
+            let mut own = None;
+            for (t, ((w, losses), grads)) in work {
+                if t == 0 {
+                    own = Some((w, losses, grads));
+                } else {
+                    scope.spawn(move || run_group(t, w, losses, grads));
+                }
+            }
+            if let Some((w, losses, grads)) = own {
+                run_group(0, w, losses, grads);
+            }
+        });
+    }
+    if let Some(grad) = grad {
+        grad.iter_mut().for_each(|g| *g = 0.0);
+        for g in s.shard_grad.chunks(n) {
+            grad.iter_mut().zip(g).for_each(|(a, b)| *a += b);
+        }
+    }
+    s.shard_loss.iter().sum()
+}
+
+/// One shard's sum of squared residuals (and gradient), on the chosen kernel.
+fn run_shard(
+    kernel: Kernel,
+    layout: &Layout,
+    params: &[f64],
+    batch: &Batch,
+    blocks: Range<usize>,
+    w: &mut Worker,
+    grad: Option<&mut [f64]>,
+) -> f64 {
+    match kernel {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `Scratch::with_kernel` only keeps a kernel whose features the CPU has.
-        Kernel::Avx512 => unsafe { run_avx512(layout, params, batch, s, grad) },
+        Kernel::Avx512 => unsafe { run_avx512(layout, params, batch, blocks, w, grad) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above.
-        Kernel::Avx2Fma => unsafe { run_avx2(layout, params, batch, s, grad) },
-        _ => run_generic::<false>(layout, params, batch, s, grad),
+        Kernel::Avx2Fma => unsafe { run_avx2(layout, params, batch, blocks, w, grad) },
+        _ => run_generic::<false>(layout, params, batch, blocks, w, grad),
     }
 }
 
@@ -211,10 +331,11 @@ fn run_avx512(
     layout: &Layout,
     params: &[f64],
     batch: &Batch,
-    s: &mut Scratch,
+    blocks: Range<usize>,
+    w: &mut Worker,
     grad: Option<&mut [f64]>,
 ) -> f64 {
-    run_generic::<true>(layout, params, batch, s, grad)
+    run_generic::<true>(layout, params, batch, blocks, w, grad)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -223,10 +344,11 @@ fn run_avx2(
     layout: &Layout,
     params: &[f64],
     batch: &Batch,
-    s: &mut Scratch,
+    blocks: Range<usize>,
+    w: &mut Worker,
     grad: Option<&mut [f64]>,
 ) -> f64 {
-    run_generic::<true>(layout, params, batch, s, grad)
+    run_generic::<true>(layout, params, batch, blocks, w, grad)
 }
 
 #[inline(always)]
@@ -234,7 +356,8 @@ fn run_generic<const FMA: bool>(
     layout: &Layout,
     params: &[f64],
     batch: &Batch,
-    s: &mut Scratch,
+    blocks: Range<usize>,
+    s: &mut Worker,
     grad: Option<&mut [f64]>,
 ) -> f64 {
     let want_grad = grad.is_some();
@@ -244,7 +367,7 @@ fn run_generic<const FMA: bool>(
     let layers = layout.layers();
     let last = layers.len() - 1;
     let mut loss: P = [0.0; LANES];
-    for b in 0..batch.blocks() {
+    for b in blocks {
         let x = &batch.x[b * INPUTS..(b + 1) * INPUTS];
         // Forward: one neuron at a time over the whole block.
         for (l, ll) in layers.iter().enumerate() {
@@ -256,16 +379,19 @@ fn run_generic<const FMA: bool>(
             } else {
                 &before[layers[l - 1].act_off..layers[l - 1].act_off + ll.n_in]
             };
-            // Four neurons at a time: each input chunk is loaded once for four sums kept
-            // in registers; the remainder one at a time.
+            // TILE neurons at a time: each input chunk is loaded once for TILE sums kept
+            // in registers; the remainder two and one at a time.
             let mut j = 0;
             while j + TILE <= ll.n_out {
                 dense_tile::<TILE, FMA>(w, ll.n_in, j, bias, input, here, l < last);
                 j += TILE;
             }
-            while j < ll.n_out {
+            while j + 2 <= ll.n_out {
+                dense_tile::<2, FMA>(w, ll.n_in, j, bias, input, here, l < last);
+                j += 2;
+            }
+            if j < ll.n_out {
                 dense_tile::<1, FMA>(w, ll.n_in, j, bias, input, here, l < last);
-                j += 1;
             }
         }
         // Residuals (masked: padding rows of the last block count zero).
@@ -291,15 +417,18 @@ fn run_generic<const FMA: bool>(
                 let d = &s.deltas[ll.act_off + j];
                 sum_into(d, &mut s.gacc[ll.b_off + j]);
                 let gw = &mut s.gacc[ll.w_off + j * ll.n_in..ll.w_off + (j + 1) * ll.n_in];
-                // Four weights at a time: each delta chunk is loaded once for four sums.
+                // TILE weights at a time: each delta chunk is loaded once for TILE sums.
                 let mut i = 0;
                 while i + TILE <= ll.n_in {
                     grad_tile::<TILE, FMA>(d, input, i, gw);
                     i += TILE;
                 }
-                while i < ll.n_in {
+                while i + 2 <= ll.n_in {
+                    grad_tile::<2, FMA>(d, input, i, gw);
+                    i += 2;
+                }
+                if i < ll.n_in {
                     grad_tile::<1, FMA>(d, input, i, gw);
-                    i += 1;
                 }
             }
             if l > 0 {
@@ -307,7 +436,7 @@ fn run_generic<const FMA: bool>(
                 let w = &params[ll.w_off..ll.b_off];
                 let (lo, hi) = s.deltas.split_at_mut(ll.act_off);
                 let dnext = &hi[..ll.n_out];
-                // Four inputs at a time: each delta chunk is loaded once for four sums.
+                // TILE inputs at a time.
                 let mut i = 0;
                 while i + TILE <= ll.n_in {
                     delta_tile::<TILE, FMA>(
@@ -320,7 +449,18 @@ fn run_generic<const FMA: bool>(
                     );
                     i += TILE;
                 }
-                while i < ll.n_in {
+                while i + 2 <= ll.n_in {
+                    delta_tile::<2, FMA>(
+                        w,
+                        ll.n_in,
+                        i,
+                        dnext,
+                        &s.acts[prev.act_off..],
+                        &mut lo[prev.act_off..],
+                    );
+                    i += 2;
+                }
+                if i < ll.n_in {
                     delta_tile::<1, FMA>(
                         w,
                         ll.n_in,
@@ -329,7 +469,6 @@ fn run_generic<const FMA: bool>(
                         &s.acts[prev.act_off..],
                         &mut lo[prev.act_off..],
                     );
-                    i += 1;
                 }
             }
         }
@@ -401,7 +540,9 @@ fn grad_tile<const T: usize, const FMA: bool>(d: &V, input: &[V], i: usize, g: &
     }
 }
 
-/// Deltas of inputs `i..i+T` of a layer: `(W^T d)_i * (1 - h_i^2)` over a block.
+/// Deltas of inputs `i..i+T` of a layer: `(W^T d)_i * (1 - h_i^2)` over a block, as `T`
+/// block-wide multiply-adds per delta of the next layer (loops LLVM vectorizes reliably;
+/// a register-tiled form of this loop came out scalar).
 #[inline(always)]
 fn delta_tile<const T: usize, const FMA: bool>(
     w: &[f64],
@@ -411,23 +552,23 @@ fn delta_tile<const T: usize, const FMA: bool>(
     h: &[V],
     out: &mut [V],
 ) {
-    for c in 0..CHUNKS {
-        let mut v: [P; T] = [[0.0; LANES]; T];
-        for (j, d) in dnext.iter().enumerate() {
-            let d = &d[c * LANES..(c + 1) * LANES];
-            for t in 0..T {
-                let wji = w[j * n_in + i + t];
-                for k in 0..LANES {
-                    v[t][k] = madd::<FMA>(wji, d[k], v[t][k]);
-                }
+    let out: &mut [V; T] = (&mut out[i..i + T]).try_into().expect("tile");
+    let h: &[V; T] = h[i..i + T].try_into().expect("tile");
+    for o in out.iter_mut() {
+        *o = [0.0; BLOCK];
+    }
+    for (j, d) in dnext.iter().enumerate() {
+        let wj: &[f64; T] = w[j * n_in + i..][..T].try_into().expect("tile");
+        for t in 0..T {
+            let o = &mut out[t];
+            for k in 0..BLOCK {
+                o[k] = madd::<FMA>(wj[t], d[k], o[k]);
             }
         }
-        for t in 0..T {
-            let hc = &h[i + t][c * LANES..(c + 1) * LANES];
-            let o = &mut out[i + t][c * LANES..(c + 1) * LANES];
-            for k in 0..LANES {
-                o[k] = v[t][k] * madd::<FMA>(-hc[k], hc[k], 1.0);
-            }
+    }
+    for t in 0..T {
+        for k in 0..BLOCK {
+            out[t][k] *= madd::<FMA>(-h[t][k], h[t][k], 1.0);
         }
     }
 }
@@ -510,6 +651,29 @@ mod tests {
                     (a - b).abs() < 1e-11 * (1.0 + b.abs()),
                     "{kernel:?}: {a} vs {b}"
                 );
+            }
+        }
+    }
+
+    /// Threads change who sums which shard, never the bits of the result; batches smaller
+    /// than the shard count (empty shards) included.
+    #[test]
+    fn threads_do_not_change_the_bits() {
+        let layout = Layout::new(&[6, 6]).unwrap();
+        let p = params(&layout);
+        for n in [3, 100, 5000] {
+            let batch = Batch::new(rows(n).into_iter());
+            let mut g1 = vec![0.0; layout.n_params()];
+            let one = sse_grad(&layout, &p, &batch, &mut Scratch::new(&layout), &mut g1);
+            for threads in [2, 3, 5, 8, 64] {
+                let mut s = Scratch::new(&layout).with_threads(threads);
+                let mut g = vec![0.0; layout.n_params()];
+                let got = sse_grad(&layout, &p, &batch, &mut s, &mut g);
+                assert_eq!(got.to_bits(), one.to_bits(), "{n} rows, {threads} threads");
+                assert_eq!(sse(&layout, &p, &batch, &mut s).to_bits(), one.to_bits());
+                for (a, b) in g.iter().zip(&g1) {
+                    assert_eq!(a.to_bits(), b.to_bits(), "{n} rows, {threads} threads");
+                }
             }
         }
     }

@@ -13,7 +13,9 @@
 //! `expm1(y) = 2^n expm1(r) + (2^n - 1)`, exact for `n = 0` and cancellation-free otherwise.
 //! `2^n` is built from its bits with integer adds and shifts (vectorizable), via the
 //! `1.5 * 2^52` rounding trick (no float-to-int conversion instruction needed).
-//! Inputs with `|x| > 20` give `+-1` exactly (as libm does); NaN gives NaN.
+//! Inputs with `|x| > 20` give `+-1` exactly (as libm does); NaN gives NaN. (A
+//! single-precision reciprocal refined by Newton steps in place of the division was
+//! measured slower here: the conversions cost more than the division's throughput.)
 //!
 //! Measured against `f64::tanh` (a test below): at most 3 ulp over `[-25, 25]`, with and
 //! without FMA.

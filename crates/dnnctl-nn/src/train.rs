@@ -86,6 +86,9 @@ pub struct TrainConfig {
     pub time_limit: Option<Duration>,
     /// Fraction of the segments held out for validation (0 = none; needs 2+ segments).
     pub validation_fraction: f64,
+    /// Threads evaluating one axis's loss (its batch shards, see [`crate::batch`]); the
+    /// result does not depend on it.
+    pub threads: usize,
 }
 
 impl Default for TrainConfig {
@@ -102,6 +105,7 @@ impl Default for TrainConfig {
             tolerance_cost: f64::EPSILON,
             time_limit: None,
             validation_fraction: 0.2,
+            threads: 1,
         }
     }
 }
@@ -126,6 +130,9 @@ impl TrainConfig {
         }
         if !(self.tolerance_grad >= 0.0 && self.tolerance_cost >= 0.0) {
             return bad("tolerances must be >= 0".into());
+        }
+        if self.threads == 0 {
+            return bad("threads must be at least 1".into());
         }
         if let Optimizer::Lbfgs { memory } = self.optimizer {
             if memory == 0 {
@@ -285,7 +292,7 @@ pub fn train_axis(
     }
 
     // Random search.
-    let mut scratch = Scratch::new(&layout);
+    let mut scratch = Scratch::new(&layout).with_threads(config.threads);
     let mut init_rng = rng(config.seed, axis, 0);
     let params = random_search(&layout, &train, config, &mut scratch, &mut init_rng, &name)?;
     let initial_nse = sse(&layout, &params, &train, &mut scratch) / train.denominator();
@@ -298,8 +305,9 @@ pub fn train_axis(
         axis,
         config.max_iterations,
         progress.clone(),
+        config.threads,
     )));
-    let problem = Objective::new(layout.clone(), train.clone(), config.l2);
+    let problem = Objective::new(layout.clone(), train.clone(), config.l2, config.threads);
     let mut evaluations = 0u64;
     let mut iterations = 0u64;
     let mut restarts = 0u32;
@@ -571,11 +579,11 @@ struct Cache {
 }
 
 impl Objective {
-    fn new(layout: Layout, batch: Arc<Batch>, l2: f64) -> Objective {
+    fn new(layout: Layout, batch: Arc<Batch>, l2: f64, threads: usize) -> Objective {
         let n = layout.n_params();
         Objective {
             cache: RefCell::new(Cache {
-                scratch: Scratch::new(&layout),
+                scratch: Scratch::new(&layout).with_threads(threads),
                 param: vec![0.0; n],
                 loss: 0.0,
                 grad: vec![0.0; n],
@@ -729,9 +737,10 @@ impl Tracker {
         axis: usize,
         max_iterations: u64,
         progress: Option<ProgressFn>,
+        threads: usize,
     ) -> Tracker {
         let mut t = Tracker {
-            scratch: Scratch::new(&layout),
+            scratch: Scratch::new(&layout).with_threads(threads),
             layout,
             val,
             axis,

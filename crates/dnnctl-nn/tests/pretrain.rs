@@ -113,6 +113,17 @@ fn same_seed_same_bytes_other_seed_other_bytes() {
     for (a, b) in seq.iter().zip(&par) {
         assert_eq!(a.net.params(), b.net.params());
     }
+    // Sharding one axis's loss over threads gives the same nets too.
+    for threads in [2, 3, 8] {
+        let cfg = TrainConfig {
+            threads,
+            ..cfg.clone()
+        };
+        let sharded = train_axes(&axes, &cfg, None, 1).unwrap();
+        for (a, b) in seq.iter().zip(&sharded) {
+            assert_eq!(a.net.params(), b.net.params(), "{threads} threads");
+        }
+    }
     let dir = tempfile::tempdir().unwrap();
     let (p1, p2) = (dir.path().join("a.json"), dir.path().join("b.json"));
     file(7).save(&p1).unwrap();

@@ -89,6 +89,10 @@ pub struct Args {
     /// The model does not depend on it.
     #[arg(long, default_value_t = 3)]
     pub jobs: usize,
+    /// Threads per axis for the loss and gradient (0: the machine's cores shared among the
+    /// axes trained at once). The model does not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
     /// Print a JSON summary on stdout.
     #[arg(long)]
     pub json: bool,
@@ -121,6 +125,16 @@ struct Summary {
     seconds: f64,
 }
 
+/// `--threads`, or with 0 the machine's cores shared among the axes trained at once.
+fn threads_per_axis(threads: usize, jobs: usize) -> usize {
+    if threads > 0 {
+        return threads;
+    }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let at_once = if jobs == 0 { 3 } else { jobs.min(3) };
+    (cores / at_once).max(1)
+}
+
 pub fn run(args: Args, global: &Global) -> Result<()> {
     let started = Instant::now();
     let config = TrainConfig {
@@ -146,6 +160,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
             None => None,
         },
         validation_fraction: args.validation_fraction,
+        threads: threads_per_axis(args.threads, args.jobs),
         ..TrainConfig::default()
     };
     for (flag, v) in [
