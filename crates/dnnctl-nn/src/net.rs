@@ -133,7 +133,14 @@ impl Layout {
                         acc += wi * ai;
                     }
                 }
-                ws.acts[ll.act_off + j] = if l == last { acc } else { tanh(acc) };
+                ws.acts[ll.act_off + j] = acc;
+            }
+            if l < last {
+                // A separate pass, so the layer's tanh calls are independent straight-line
+                // code the compiler interleaves (the frozen step measured 1.16 -> 0.84 us).
+                for a in &mut ws.acts[ll.act_off..ll.act_off + ll.n_out] {
+                    *a = tanh(*a);
+                }
             }
         }
         ws.acts[self.layers[last].act_off]

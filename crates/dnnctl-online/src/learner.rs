@@ -44,6 +44,11 @@ pub struct LearnerConfig {
     /// Largest distance (max norm) of any weight from DNN0's; an update beyond it is rolled
     /// back (infinite: no bound).
     pub weight_bound: f64,
+    /// Divide the gradient step's rate by `max(1, max_i |x_s,i|)^2`, the largest scaled
+    /// input squared: inside the training range (`|x_s| <= 1` with min-max scaling) nothing
+    /// changes; beyond it the step's effect on the output, which grows with the input
+    /// squared, stays what it is at the edge of the range (normalized LMS).
+    pub normalize: bool,
 }
 
 impl Default for LearnerConfig {
@@ -54,6 +59,7 @@ impl Default for LearnerConfig {
             rule: UpdateRule::Gradient { steps: 1 },
             leak: 3e-4,
             weight_bound: 10.0,
+            normalize: false,
         }
     }
 }
@@ -80,6 +86,25 @@ pub struct AxisSetup {
     pub error_scale_m: f64,
     /// Error rate that normalizes to 1 in the fuzzy mapping, m/s.
     pub error_rate_scale_m_s: f64,
+    /// When set, the net's error inputs are clamped to this range (the training data's) and
+    /// its error-rate inputs to `error_rate_range_m_s`, so the net never extrapolates; the
+    /// fuzzy correction still sees the true error.
+    pub error_range_m: Option<[f64; 2]>,
+    pub error_rate_range_m_s: Option<[f64; 2]>,
+}
+
+impl AxisSetup {
+    /// The net's inputs for `x`: `x` itself, or clamped to the ranges when they are set.
+    pub fn net_inputs(&self, x: &Inputs) -> Inputs {
+        let mut out = *x;
+        if let Some([lo, hi]) = self.error_range_m {
+            out[..3].iter_mut().for_each(|v| *v = v.clamp(lo, hi));
+        }
+        if let Some([lo, hi]) = self.error_rate_range_m_s {
+            out[3..].iter_mut().for_each(|v| *v = v.clamp(lo, hi));
+        }
+        out
+    }
 }
 
 /// DNN0 frozen: the command only.
@@ -87,7 +112,7 @@ pub struct AxisSetup {
 pub struct FrozenAxis {
     net: Net,
     ws: Workspace,
-    limit: f64,
+    setup: AxisSetup,
 }
 
 impl FrozenAxis {
@@ -96,14 +121,15 @@ impl FrozenAxis {
         FrozenAxis {
             net,
             ws,
-            limit: setup.command_limit,
+            setup: *setup,
         }
     }
 
     pub fn command(&mut self, x: &Inputs) -> f64 {
-        let u = self.net.predict(x, &mut self.ws);
+        let limit = self.setup.command_limit;
+        let u = self.net.predict(&self.setup.net_inputs(x), &mut self.ws);
         if u.is_finite() {
-            u.clamp(-self.limit, self.limit)
+            u.clamp(-limit, limit)
         } else {
             0.0
         }
@@ -122,12 +148,16 @@ pub struct AxisLearner {
     grad: Vec<f64>,
     grad_sample: Vec<f64>,
     ws: Workspace,
-    // Quasi-Newton state: inverse Hessian (row-major), previous gradient, step, window.
+    // Quasi-Newton state: inverse Hessian (row-major), previous gradient, step, window, and
+    // each window sample's gradient at the current weights (`window * n`), valid when
+    // `window_grads_valid`.
     h_inv: Vec<f64>,
     grad_prev: Vec<f64>,
     step: Vec<f64>,
     window_x: Vec<Inputs>,
     window_t: Vec<f64>,
+    window_grads: Vec<f64>,
+    window_grads_valid: bool,
     window_len: usize,
     window_next: usize,
     pub events: Events,
@@ -159,6 +189,8 @@ impl AxisLearner {
             step: vec![0.0; if qn { n } else { 0 }],
             window_x: vec![[0.0; 6]; window],
             window_t: vec![0.0; window],
+            window_grads: vec![0.0; window * n],
+            window_grads_valid: false,
             window_len: 0,
             window_next: 0,
             params,
@@ -190,8 +222,9 @@ impl AxisLearner {
 
     /// One control step: returns the command to send and updates the net towards
     /// `u + du` on this input.
-    pub fn step(&mut self, x: &Inputs) -> f64 {
+    pub fn step(&mut self, x_true: &Inputs) -> f64 {
         let limit = self.setup.command_limit;
+        let x = &self.setup.net_inputs(x_true);
         let ys = self
             .net
             .layout()
@@ -205,9 +238,10 @@ impl AxisLearner {
             }
             // The current weights produced garbage: start again from DNN0's.
             self.params.copy_from_slice(&self.params0);
+            self.reset_curvature();
             return u.clamp(-limit, limit);
         }
-        let du = self.correction(x);
+        let du = self.correction(x_true);
         let saturated = u.abs() >= limit;
         if saturated {
             self.events.saturated += 1;
@@ -216,21 +250,17 @@ impl AxisLearner {
         // further was measured to lap the fast circle (MAE 0.95 m instead of 0.46 m).
         self.backup.copy_from_slice(&self.params);
         let target_s = self.net.scale_output(u + du);
-        match self.config.rule {
-            UpdateRule::Gradient { steps } => self.gradient_steps(x, ys, target_s, steps.max(1)),
-            UpdateRule::QuasiNewton { .. } => self.quasi_newton_step(x, target_s),
-        }
-        let leak = self.config.leak;
-        if leak > 0.0 {
-            for (w, w0) in self.params.iter_mut().zip(&self.params0) {
-                *w -= leak * (*w - *w0);
+        let ok = match self.config.rule {
+            UpdateRule::Gradient { steps } => {
+                self.gradient_steps(x, ys, target_s, steps.max(1));
+                self.leak_and_check()
             }
-        }
-        let ok = self
-            .params
-            .iter()
-            .zip(&self.params0)
-            .all(|(w, w0)| w.is_finite() && (w - w0).abs() <= self.config.weight_bound);
+            // The leak is part of the quasi-Newton step (its curvature pair spans it).
+            UpdateRule::QuasiNewton { .. } => {
+                self.quasi_newton_step(x, target_s);
+                self.check()
+            }
+        };
         if !ok {
             self.events.rollback += 1;
             self.params.copy_from_slice(&self.backup);
@@ -239,10 +269,37 @@ impl AxisLearner {
         u.clamp(-limit, limit)
     }
 
+    /// `w <- w - leak (w - w0)`, and whether every weight is finite and within the bound of
+    /// DNN0's, in one pass (no early exit, so it vectorizes).
+    fn leak_and_check(&mut self) -> bool {
+        let (leak, bound) = (self.config.leak, self.config.weight_bound);
+        let mut ok = true;
+        for (w, w0) in self.params.iter_mut().zip(&self.params0) {
+            *w -= leak * (*w - *w0);
+            ok &= w.is_finite() & ((*w - *w0).abs() <= bound);
+        }
+        ok
+    }
+
+    /// Whether every weight is finite and within the bound of DNN0's.
+    fn check(&self) -> bool {
+        let bound = self.config.weight_bound;
+        self.params
+            .iter()
+            .zip(&self.params0)
+            .fold(true, |ok, (w, w0)| {
+                ok & w.is_finite() & ((w - w0).abs() <= bound)
+            })
+    }
+
     fn gradient_steps(&mut self, x: &Inputs, mut ys: f64, target_s: f64, steps: u32) {
         let layout = self.net.layout();
         let xs = self.net.scale_input(x);
-        let lr = self.config.learning_rate;
+        let mut lr = self.config.learning_rate;
+        if self.config.normalize {
+            let reach = xs.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            lr /= reach * reach;
+        }
         for k in 0..steps {
             if k > 0 {
                 ys = layout.forward(&self.params, &xs, &mut self.ws);
@@ -254,22 +311,26 @@ impl AxisLearner {
         }
     }
 
-    /// Gradient of `sum (y_s - t_s)^2 / 2` over the window at the current weights, into
-    /// `self.grad`.
-    fn window_gradient(&mut self) {
-        self.grad.fill(0.0);
+    /// Gradient of `(y_s - t_s)^2 / 2` of window sample `k` at the current weights, into
+    /// its slot of `window_grads`.
+    fn sample_gradient(&mut self, k: usize) {
         let layout = self.net.layout();
-        for k in 0..self.window_len {
-            let xs = self.net.scale_input(&self.window_x[k]);
-            let ys = layout.forward(&self.params, &xs, &mut self.ws);
-            layout.backward(
-                &self.params,
-                &mut self.ws,
-                ys - self.window_t[k],
-                &mut self.grad_sample,
-            );
-            for (g, gs) in self.grad.iter_mut().zip(&self.grad_sample) {
-                *g += gs;
+        let n = self.params.len();
+        let xs = self.net.scale_input(&self.window_x[k]);
+        let ys = layout.forward(&self.params, &xs, &mut self.ws);
+        let slot = &mut self.window_grads[k * n..(k + 1) * n];
+        layout.backward(&self.params, &mut self.ws, ys - self.window_t[k], slot);
+    }
+
+    /// The window's gradient `sum_k (y_s - t_s)^2 / 2` from the per-sample ones, into
+    /// `self.grad` (always summed in slot order, so the result does not depend on which
+    /// slots were recomputed).
+    fn sum_window_gradients(&mut self) {
+        let n = self.params.len();
+        self.grad.fill(0.0);
+        for g_k in self.window_grads[..self.window_len * n].chunks_exact(n) {
+            for (g, gk) in self.grad.iter_mut().zip(g_k) {
+                *g += gk;
             }
         }
     }
@@ -284,16 +345,29 @@ impl AxisLearner {
         for i in 0..n {
             self.h_inv[i * n + i] = self.config.learning_rate;
         }
+        self.window_grads_valid = false;
     }
 
+    /// One BFGS step on the window's loss, then the leak; the curvature pair is the whole
+    /// move `s = w_new - w` and `y = g(w_new) - g(w)` on the same window. The gradient at
+    /// `w_new` is kept per sample, so the next step needs only its new sample's gradient:
+    /// one window pass per step, not two.
     fn quasi_newton_step(&mut self, x: &Inputs, target_s: f64) {
         let cap = self.window_x.len();
-        self.window_x[self.window_next] = *x;
-        self.window_t[self.window_next] = target_s;
-        self.window_next = (self.window_next + 1) % cap;
+        let slot = self.window_next;
+        self.window_x[slot] = *x;
+        self.window_t[slot] = target_s;
+        self.window_next = (slot + 1) % cap;
         self.window_len = (self.window_len + 1).min(cap);
         let n = self.params.len();
-        self.window_gradient();
+        if self.window_grads_valid {
+            self.sample_gradient(slot);
+        } else {
+            for k in 0..self.window_len {
+                self.sample_gradient(k);
+            }
+        }
+        self.sum_window_gradients();
         // Direction d = -H g, step s = d; then BFGS update of H with (s, y = g_new - g).
         for (step_i, row) in self.step.iter_mut().zip(self.h_inv.chunks_exact(n)) {
             *step_i = -dot(row, &self.grad);
@@ -312,7 +386,24 @@ impl AxisLearner {
         for (w, s) in self.params.iter_mut().zip(&self.step) {
             *w += s;
         }
-        self.window_gradient();
+        let leak = self.config.leak;
+        if leak > 0.0 {
+            for ((w, w0), s) in self
+                .params
+                .iter_mut()
+                .zip(&self.params0)
+                .zip(&mut self.step)
+            {
+                let pull = leak * (*w - *w0);
+                *w -= pull;
+                *s -= pull;
+            }
+        }
+        for k in 0..self.window_len {
+            self.sample_gradient(k);
+        }
+        self.window_grads_valid = true;
+        self.sum_window_gradients();
         // y = g_new - g_old, kept in grad_prev.
         for (y, g) in self.grad_prev.iter_mut().zip(&self.grad) {
             *y = g - *y;
@@ -369,4 +460,60 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     }
     let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dnnctl_nn::net::Layout;
+    use dnnctl_nn::scaling::{Scaling, ScalingMethod};
+
+    fn net() -> Net {
+        let layout = Layout::new(&[6, 6]).unwrap();
+        let params = (0..layout.n_params())
+            .map(|i| ((i * 7919 % 113) as f64 / 113.0 - 0.5) * 0.8)
+            .collect();
+        let grid = |r: usize, c: usize| ((r * 31 + c * 17) % 200) as f64 / 100.0 - 1.0;
+        let input = Scaling::fit(ScalingMethod::MinimumMaximum, 500, 6, grid);
+        let output = Scaling::fit(ScalingMethod::MinimumMaximum, 500, 1, |r, _| grid(r, 0));
+        Net::new(layout, params, input, output).unwrap()
+    }
+
+    /// The quasi-Newton step keeps each window sample's gradient and recomputes only the
+    /// new one; after many steps (the window full and wrapped) their sum equals the window
+    /// gradient computed afresh at the current weights.
+    #[test]
+    fn kept_window_gradients_equal_a_fresh_window_pass() {
+        let setup = AxisSetup {
+            control_sign: 1.0,
+            command_limit: 0.44,
+            error_scale_m: 0.5,
+            error_rate_scale_m_s: 1.0,
+            error_range_m: None,
+            error_rate_range_m_s: None,
+        };
+        let config = LearnerConfig {
+            learning_rate: 1e-3,
+            rule: UpdateRule::QuasiNewton { window: 10 },
+            ..LearnerConfig::default()
+        };
+        let mut l = AxisLearner::new(net(), setup, config);
+        for k in 0..37 {
+            let e = 0.3 * (k as f64 * 0.2).sin();
+            let de = 0.5 * (k as f64 * 0.2).cos();
+            l.step(&[e, e, e, de, de, de]);
+        }
+        assert_eq!(l.events.rollback, 0);
+        assert!(l.window_grads_valid);
+        l.sum_window_gradients();
+        let kept = l.grad.clone();
+        for k in 0..l.window_len {
+            l.sample_gradient(k);
+        }
+        l.sum_window_gradients();
+        for (a, b) in kept.iter().zip(&l.grad) {
+            assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "{a} vs {b}");
+        }
+        assert!(l.drift() > 0.0);
+    }
 }

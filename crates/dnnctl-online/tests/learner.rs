@@ -5,7 +5,7 @@
 mod common;
 
 use common::{pid_like_net, setup};
-use dnnctl_online::learner::{AxisLearner, LearnerConfig, UpdateRule};
+use dnnctl_online::learner::{AxisLearner, FrozenAxis, LearnerConfig, UpdateRule};
 
 fn persistent_error() -> [f64; 6] {
     [0.3, 0.3, 0.3, 0.1, 0.1, 0.1]
@@ -149,4 +149,28 @@ fn same_inputs_same_weights() {
         l.params().to_vec()
     };
     assert_eq!(run(), run());
+}
+
+/// With the training ranges set, the nets see clamped errors (DNN0 never extrapolates) while
+/// the fuzzy correction still sees the true error.
+#[test]
+fn clamped_inputs_stop_extrapolation_not_the_correction() {
+    let mut clamped = setup(1.0);
+    clamped.error_range_m = Some([-0.1, 0.1]);
+    clamped.error_rate_range_m_s = Some([-0.2, 0.2]);
+    let big = [0.25, 0.25, 0.25, 0.4, 0.4, 0.4];
+    let edge = [0.1, 0.1, 0.1, 0.2, 0.2, 0.2];
+    // The fuzzy rate input (scale 0.2 m/s) is not saturated at 0.1 m/s.
+    let (big_slow, edge_slow) = (
+        [0.25, 0.25, 0.25, 0.1, 0.1, 0.1],
+        [0.1, 0.1, 0.1, 0.1, 0.1, 0.1],
+    );
+    assert_eq!(clamped.net_inputs(&big), edge);
+    let mut frozen = FrozenAxis::new(pid_like_net(3), &clamped);
+    let mut frozen_free = FrozenAxis::new(pid_like_net(3), &setup(1.0));
+    assert_eq!(frozen.command(&big), frozen_free.command(&edge));
+    let (fb, fe) = (frozen_free.command(&big), frozen_free.command(&edge));
+    assert_ne!(fb, fe, "{fb} {fe}");
+    let l = AxisLearner::new(pid_like_net(3), clamped, LearnerConfig::default());
+    assert!(l.correction(&big_slow) > l.correction(&edge_slow));
 }

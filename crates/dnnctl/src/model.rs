@@ -56,6 +56,8 @@ pub fn load_model(path: &Path) -> Result<LoadedModel> {
             command_limit: c.command_limit,
             error_scale_m: c.fuzzy_e_scale,
             error_rate_scale_m_s: c.fuzzy_edot_scale,
+            error_range_m: Some(c.e_range),
+            error_rate_range_m_s: Some(c.edot_range),
         });
     }
     let description = serde_json::json!({

@@ -38,6 +38,14 @@ pub struct LearnerArgs {
     /// --fuzzy-e-scale --fuzzy-edot-scale`, default 0.5 m and 1 m/s, chosen by measurement).
     #[arg(long, default_value = "model")]
     pub scales: String,
+    /// Clamp the nets' inputs (DNN0's and the online DNN's) to the ranges of error and error
+    /// rate in the training data (stored in the model), so that a net never extrapolates.
+    #[arg(long)]
+    pub clamp_inputs: bool,
+    /// Normalize the gradient step by the largest scaled input squared (no change inside the
+    /// training range; smaller steps beyond it).
+    #[arg(long)]
+    pub normalize: bool,
 }
 
 impl LearnerArgs {
@@ -47,6 +55,7 @@ impl LearnerArgs {
             learning_rate: self.learning_rate,
             leak: self.leak,
             weight_bound: self.weight_bound,
+            normalize: self.normalize,
             rule: if self.update == "quasi-newton" {
                 UpdateRule::QuasiNewton {
                     window: self.window,
@@ -90,10 +99,14 @@ impl NetControllers {
         let model = crate::model::load_model(path)
             .with_context(|| format!("loading DNN0 from {}", path.display()))?;
         let mut setups = model.setups;
-        if let Some([e, ed]) = scales {
-            for setup in setups.iter_mut() {
+        for setup in setups.iter_mut() {
+            if let Some([e, ed]) = scales {
                 setup.error_scale_m = e;
                 setup.error_rate_scale_m_s = ed;
+            }
+            if !args.clamp_inputs {
+                setup.error_range_m = None;
+                setup.error_rate_range_m_s = None;
             }
         }
         Ok(NetControllers {

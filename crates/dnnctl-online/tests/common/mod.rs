@@ -36,5 +36,7 @@ pub fn setup(sign: f64) -> AxisSetup {
         command_limit: 0.44,
         error_scale_m: 1.0,
         error_rate_scale_m_s: 0.2,
+        error_range_m: None,
+        error_rate_range_m_s: None,
     }
 }
