@@ -43,6 +43,103 @@ fn header(out: &mut String, cells: &[String]) {
     row(out, &vec!["---".to_string(); cells.len()]);
 }
 
+/// "Findings": the table read out in words, every statement computed from the numbers:
+/// for each controller and baseline on how many trajectories its mean MAE is lower, the
+/// paper's improvement beside ours, the best controller per trajectory, the largest spread
+/// across repetitions, then the caller's notes.
+fn findings(o: &mut String, report: &Report) {
+    let _ = writeln!(o, "## Findings\n");
+    let n_traj = report.trajectories.len();
+    let baselines = &report.spec.baselines;
+    for (k, baseline) in baselines.iter().enumerate() {
+        // A baseline already compared with this one (PID against DNN0) is not repeated.
+        let earlier = &baselines[..k];
+        for c in report
+            .controllers
+            .iter()
+            .filter(|c| *c != baseline && !earlier.contains(c))
+        {
+            let mut better = Vec::new();
+            let mut worse = Vec::new();
+            for t in &report.trajectories {
+                let (Some(g), Some(b)) = (report.group(t, c), report.group(t, baseline)) else {
+                    continue;
+                };
+                let pct = report.improvement(t, c, baseline, SCORED);
+                let paper = report
+                    .paper_improvements
+                    .iter()
+                    .find(|i| &i.trajectory == t && &i.controller == c && &i.baseline == baseline)
+                    .and_then(|i| i.improvement_pct);
+                let text = match paper {
+                    Some(p) => format!("{} {} (paper {p:+.1} %)", cell(t), pct_text(pct)),
+                    None => format!("{} {}", cell(t), pct_text(pct)),
+                };
+                if g.mae_m.mean < b.mae_m.mean {
+                    better.push(text);
+                } else {
+                    worse.push(text);
+                }
+            }
+            if better.is_empty() && worse.is_empty() {
+                continue;
+            }
+            let mut line = format!(
+                "- **{}** has a lower MAE than **{}** on {} of {} trajectories",
+                cell(c),
+                cell(baseline),
+                better.len(),
+                n_traj
+            );
+            if !better.is_empty() {
+                let _ = write!(line, ": {}", better.join(", "));
+            }
+            if !worse.is_empty() {
+                let _ = write!(line, "; not on {}", worse.join(", "));
+            }
+            let _ = writeln!(o, "{line}.");
+        }
+    }
+    let best: Vec<String> = report
+        .trajectories
+        .iter()
+        .filter_map(|t| {
+            report
+                .controllers
+                .iter()
+                .filter_map(|c| report.group(t, c).map(|g| (c, g.mae_m.mean)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(c, m)| format!("{} on the {} ({m:.3} m)", cell(c), cell(t)))
+        })
+        .collect();
+    if !best.is_empty() {
+        let _ = writeln!(o, "- Lowest MAE: {}.", best.join(", "));
+    }
+    if let Some(g) = report
+        .groups
+        .iter()
+        .filter(|g| g.mae_m.n > 1)
+        .max_by(|a, b| a.mae_m.std.total_cmp(&b.mae_m.std))
+    {
+        let _ = writeln!(
+            o,
+            "- Largest spread across repetitions: ± {:.4} m ({} on the {}, {:.1} % of its mean).",
+            g.mae_m.std,
+            cell(&g.controller),
+            cell(&g.trajectory),
+            100.0 * g.mae_m.std / g.mae_m.mean
+        );
+    }
+    for note in &report.spec.notes {
+        let _ = writeln!(o, "- {}", cell(note));
+    }
+    o.push('\n');
+}
+
+fn pct_text(p: Option<f64>) -> String {
+    p.map_or_else(|| "(–)".to_string(), |p| format!("{p:+.1} %"))
+}
+
 /// Renders `report.md`.
 pub(crate) fn render(report: &Report) -> String {
     let spec = &report.spec;
@@ -99,6 +196,8 @@ pub(crate) fn render(report: &Report) -> String {
         "\nLowest mean per trajectory in bold. Paper: Sarabakha & Kayacan, ICRA 2019, \
          Table \"Comparison of different controllers in terms of MAE\" (real flights).\n"
     );
+
+    findings(&mut o, report);
 
     // --- improvements
     let pairs: Vec<(String, String)> = {

@@ -125,6 +125,10 @@ pub struct ReportSpec {
     /// rest in order of first appearance.
     #[serde(default)]
     pub controllers: Vec<String>,
+    /// Caller's remarks on how to read the numbers (what differs between repetitions, what a
+    /// reference row is), listed under "Findings" in `report.md`.
+    #[serde(default)]
+    pub notes: Vec<String>,
 }
 
 impl ReportSpec {
@@ -142,6 +146,7 @@ impl ReportSpec {
             max_plot_points: 4000,
             trajectories: Vec::new(),
             controllers: Vec::new(),
+            notes: Vec::new(),
         }
     }
 

@@ -535,3 +535,36 @@ fn markup_in_names_stays_well_formed() {
     );
     assert!(files.iter().any(|f| f.name == "xyz-a-b-c.svg"));
 }
+
+/// "Findings" reads the table out in words, from the numbers: who beats whom where, the
+/// mirror pair once, the best per trajectory, the spread, then the caller's notes.
+#[test]
+fn findings_say_what_the_table_says() {
+    let mut spec = ReportSpec::new("f", "F");
+    spec.notes = vec!["a caller's note".to_string()];
+    let mut traces = three_controllers();
+    traces.push(trace("line", "PID", 0, 10.0, |_| [0.1, 0.0, 0.0]));
+    traces.push(trace("line", "DNN", 0, 10.0, |_| [0.3, 0.0, 0.0]));
+    traces.push(trace("line", "DNN0", 0, 10.0, |_| [0.2, 0.0, 0.0]));
+    let report = Report::compute(&spec, &traces).unwrap();
+    let md = String::from_utf8(render(&report, "report.md")).unwrap();
+    let findings = md
+        .split("## Findings")
+        .nth(1)
+        .and_then(|s| s.split("\n## ").next())
+        .unwrap_or_else(|| panic!("no findings in {md}"));
+    assert!(
+        findings.contains(
+            "**DNN** has a lower MAE than **PID** on 1 of 2 trajectories: circle +50.0 %; not on line -200.0 %."
+        ),
+        "{findings}"
+    );
+    assert!(findings.contains("**DNN** has a lower MAE than **DNN0** on 1 of 2"));
+    assert!(findings.contains("**DNN0** has a lower MAE than **PID** on 0 of 2"));
+    assert!(!findings.contains("**PID** has a lower MAE than **DNN0**"));
+    assert!(
+        findings.contains("Lowest MAE: DNN on the circle (0.100 m), PID on the line (0.100 m).")
+    );
+    assert!(findings.contains("Largest spread across repetitions: ± 0.1000 m (PID on the circle"));
+    assert!(findings.contains("- a caller's note"));
+}

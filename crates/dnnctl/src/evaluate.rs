@@ -233,6 +233,7 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     spec.controllers = controllers.iter().map(|c| c.to_string()).collect();
     spec.trajectories = trajectories.iter().map(|(n, _)| n.clone()).collect();
     spec.settings = settings(args, &base, &pid_gains, &tuned, &nets);
+    spec.notes = notes(args, &tuned);
     let report = Report::compute(&spec, &traces).context("computing the report")?;
     let dir = args.reports.join(&args.name);
     report
@@ -286,6 +287,33 @@ fn slug(s: &str) -> String {
         .collect()
 }
 
+/// How to read the report, from the settings: the reference rows, and what varies between
+/// repetitions.
+fn notes(args: &Args, tuned: &PidGains) -> Vec<String> {
+    let g = tuned.axes[0];
+    let mut notes = vec![format!(
+        "PID tuned and PID+FF are reference rows, not the paper's controllers: the same PID \
+         with its x/y gains tuned by a grid search on the training flights (kp {} ki {:.4} kd \
+         {}), and the PID with the reference's acceleration as feed-forward. They show where \
+         the online DNN stands against a PID tuned to the limit and one that knows the \
+         trajectory ahead.",
+        g.kp, g.ki, g.kd
+    )];
+    if args.repetitions > 1 && args.sim.gusts == 0.0 {
+        notes.push(
+            "Repetitions differ only in their sensor-noise seed (no gusts), so the spread is \
+             small; `--gusts` makes flights that vary more."
+                .to_string(),
+        );
+    }
+    notes.push(
+        "The online DNN's result depends on the DNN0 it starts from: see the README for the \
+         same evaluation with DNN0 trained from other seeds."
+            .to_string(),
+    );
+    notes
+}
+
 /// The PID "tuned to the limit": a grid search over the x/y gains on the xy-plane training
 /// flights (slow circle and eight, 60 s after the hover, the evaluation's vehicle and latency), keeping the gains with the lowest mean MAE among those that finish every flight.
 pub fn tune_pid(
@@ -303,9 +331,11 @@ pub fn tune_pid(
         duration_s: hover_s + 60.0,
         ..*base
     };
-    // Log-spaced. With the default vehicle the optimum is inside the grid (kp 0.09, kd 0.7);
-    // with mass +30 % and a 1 m/s wind it is at the largest kp (see the README).
-    let kps = [0.03, 0.045, 0.065, 0.09, 0.12, 0.17, 0.24, 0.34, 0.48];
+    // Log-spaced, wide enough that the optimum is inside the grid both with the default
+    // vehicle and with mass +30 % in a 1 m/s wind (which was at kp 0.48, the old edge).
+    let kps = [
+        0.03, 0.045, 0.065, 0.09, 0.12, 0.17, 0.24, 0.34, 0.48, 0.68, 0.96,
+    ];
     let kds = [0.25, 0.35, 0.5, 0.7, 0.85, 1.0, 1.2, 1.45, 1.75];
     let mut grid = Vec::new();
     for &kp in &kps {
