@@ -143,20 +143,42 @@ impl Batch {
     }
 }
 
-/// One thread's working memory: activations, deltas and per-lane gradient sums of a block.
+/// The kernel's working memory: activations, deltas and per-lane gradient sums of a block.
 #[derive(Debug, Clone)]
-struct Worker {
+struct BlockScratch {
     acts: Vec<V>,
     deltas: Vec<V>,
     gacc: Vec<P>,
+    /// Each layer's weights transposed (input-major), for the backward deltas.
+    wt: Vec<f64>,
+    /// Zeros, the "bias" of the backward deltas.
+    zeros: Vec<f64>,
+}
+
+/// One thread's memory: its kernel scratch, the shards it summed in the last call, and
+/// their losses and gradients (shard `k`'s at index `k` and `k * n_params`).
+#[derive(Debug, Clone)]
+struct Worker {
+    block: BlockScratch,
+    done: Vec<usize>,
+    shard_loss: Vec<f64>,
+    shard_grad: Vec<f64>,
 }
 
 impl Worker {
     fn new(layout: &Layout) -> Worker {
-        Worker {
+        let block = BlockScratch {
             acts: padded(layout.n_hidden() + 1, [0.0; BLOCK]),
             deltas: padded(layout.n_hidden() + 1, [0.0; BLOCK]),
             gacc: padded(layout.n_params(), [0.0; LANES]),
+            wt: padded(layout.n_params(), 0.0),
+            zeros: padded(layout.max_width(), 0.0),
+        };
+        Worker {
+            block,
+            done: Vec::with_capacity(SHARDS),
+            shard_loss: padded(SHARDS, 0.0),
+            shard_grad: padded(SHARDS * layout.n_params(), 0.0),
         }
     }
 }
@@ -171,15 +193,12 @@ fn padded<T: Copy>(len: usize, value: T) -> Vec<T> {
     v
 }
 
-/// Scratch for the kernel: one [`Worker`] per thread and each shard's loss and gradient.
+/// Scratch for the kernel: one [`Worker`] per thread.
 #[derive(Debug, Clone)]
 pub struct Scratch {
     kernel: Kernel,
     layout: Layout,
     workers: Vec<Worker>,
-    shard_loss: Vec<f64>,
-    /// `SHARDS * n_params`: shard `k`'s gradient at `k * n_params`.
-    shard_grad: Vec<f64>,
 }
 
 impl Scratch {
@@ -199,8 +218,6 @@ impl Scratch {
             kernel,
             layout: layout.clone(),
             workers: vec![worker],
-            shard_loss: vec![0.0; SHARDS],
-            shard_grad: vec![0.0; SHARDS * layout.n_params()],
         }
     }
     /// Runs the shards on `threads` threads (the calling one and `threads - 1` scoped
@@ -254,54 +271,53 @@ fn run(
     let blocks = batch.blocks();
     let shard_range = |k: usize| k * blocks / SHARDS..(k + 1) * blocks / SHARDS;
     let kernel = s.kernel;
-    let threads = s.workers.len();
-    let per_thread = SHARDS.div_ceil(threads);
-    let work = s
-        .workers
-        .iter_mut()
-        .zip(s.shard_loss.chunks_mut(per_thread))
-        .zip(s.shard_grad.chunks_mut(per_thread * n))
-        .enumerate();
-    let run_group = |t: usize, w: &mut Worker, losses: &mut [f64], grads: &mut [f64]| {
-        for (k, (loss, g)) in losses.iter_mut().zip(grads.chunks_mut(n)).enumerate() {
-            let g = want_grad.then_some(g);
-            *loss = run_shard(
+    // Shards are handed out one at a time from a counter, so a thread whose core is busy
+    // (a shared VM) takes fewer; who summed which shard does not change the result.
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let work = |w: &mut Worker| {
+        w.done.clear();
+        loop {
+            let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            if k >= SHARDS {
+                break;
+            }
+            let g = want_grad.then(|| &mut w.shard_grad[k * n..(k + 1) * n]);
+            w.shard_loss[k] = run_shard(
                 kernel,
                 layout,
                 params,
                 batch,
-                shard_range(t * per_thread + k),
-                w,
+                shard_range(k),
+                &mut w.block,
                 g,
             );
+            w.done.push(k);
         }
     };
-    if threads == 1 {
-        for (t, ((w, losses), grads)) in work {
-            run_group(t, w, losses, grads);
-        }
-    } else {
-        std::thread::scope(|scope| {
-            let mut own = None;
-            for (t, ((w, losses), grads)) in work {
-                if t == 0 {
-                    own = Some((w, losses, grads));
-                } else {
-                    scope.spawn(move || run_group(t, w, losses, grads));
-                }
+    match s.workers.split_first_mut() {
+        Some((own, [])) => work(own),
+        Some((own, others)) => std::thread::scope(|scope| {
+            for w in others {
+                scope.spawn(|| work(w));
             }
-            if let Some((w, losses, grads)) = own {
-                run_group(0, w, losses, grads);
-            }
-        });
+            work(own);
+        }),
+        None => {}
     }
+    let owner = |k: usize| {
+        s.workers
+            .iter()
+            .find(|w| w.done.contains(&k))
+            .expect("every shard is summed")
+    };
     if let Some(grad) = grad {
         grad.iter_mut().for_each(|g| *g = 0.0);
-        for g in s.shard_grad.chunks(n) {
+        for k in 0..SHARDS {
+            let g = &owner(k).shard_grad[k * n..(k + 1) * n];
             grad.iter_mut().zip(g).for_each(|(a, b)| *a += b);
         }
     }
-    s.shard_loss.iter().sum()
+    (0..SHARDS).map(|k| owner(k).shard_loss[k]).sum()
 }
 
 /// One shard's sum of squared residuals (and gradient), on the chosen kernel.
@@ -311,7 +327,7 @@ fn run_shard(
     params: &[f64],
     batch: &Batch,
     blocks: Range<usize>,
-    w: &mut Worker,
+    w: &mut BlockScratch,
     grad: Option<&mut [f64]>,
 ) -> f64 {
     match kernel {
@@ -332,7 +348,7 @@ fn run_avx512(
     params: &[f64],
     batch: &Batch,
     blocks: Range<usize>,
-    w: &mut Worker,
+    w: &mut BlockScratch,
     grad: Option<&mut [f64]>,
 ) -> f64 {
     run_generic::<true>(layout, params, batch, blocks, w, grad)
@@ -345,7 +361,7 @@ fn run_avx2(
     params: &[f64],
     batch: &Batch,
     blocks: Range<usize>,
-    w: &mut Worker,
+    w: &mut BlockScratch,
     grad: Option<&mut [f64]>,
 ) -> f64 {
     run_generic::<true>(layout, params, batch, blocks, w, grad)
@@ -357,7 +373,7 @@ fn run_generic<const FMA: bool>(
     params: &[f64],
     batch: &Batch,
     blocks: Range<usize>,
-    s: &mut Worker,
+    s: &mut BlockScratch,
     grad: Option<&mut [f64]>,
 ) -> f64 {
     let want_grad = grad.is_some();
@@ -366,6 +382,15 @@ fn run_generic<const FMA: bool>(
     }
     let layers = layout.layers();
     let last = layers.len() - 1;
+    if want_grad {
+        for ll in layers {
+            for j in 0..ll.n_out {
+                for i in 0..ll.n_in {
+                    s.wt[ll.w_off + i * ll.n_out + j] = params[ll.w_off + j * ll.n_in + i];
+                }
+            }
+        }
+    }
     let mut loss: P = [0.0; LANES];
     for b in blocks {
         let x = &batch.x[b * INPUTS..(b + 1) * INPUTS];
@@ -432,43 +457,31 @@ fn run_generic<const FMA: bool>(
                 }
             }
             if l > 0 {
+                // Deltas of the layer's inputs: `(W^T d)_i`, the forward kernel run on the
+                // transposed weights with zero bias and no activation, then `* (1 - h_i^2)`.
                 let prev = layers[l - 1];
-                let w = &params[ll.w_off..ll.b_off];
+                let wt = &s.wt[ll.w_off..ll.b_off];
                 let (lo, hi) = s.deltas.split_at_mut(ll.act_off);
                 let dnext = &hi[..ll.n_out];
-                // TILE inputs at a time.
+                let out = &mut lo[prev.act_off..prev.act_off + ll.n_in];
+                let zeros = &s.zeros;
                 let mut i = 0;
                 while i + TILE <= ll.n_in {
-                    delta_tile::<TILE, FMA>(
-                        w,
-                        ll.n_in,
-                        i,
-                        dnext,
-                        &s.acts[prev.act_off..],
-                        &mut lo[prev.act_off..],
-                    );
+                    dense_tile::<TILE, FMA>(wt, ll.n_out, i, zeros, dnext, out, false);
                     i += TILE;
                 }
                 while i + 2 <= ll.n_in {
-                    delta_tile::<2, FMA>(
-                        w,
-                        ll.n_in,
-                        i,
-                        dnext,
-                        &s.acts[prev.act_off..],
-                        &mut lo[prev.act_off..],
-                    );
+                    dense_tile::<2, FMA>(wt, ll.n_out, i, zeros, dnext, out, false);
                     i += 2;
                 }
                 if i < ll.n_in {
-                    delta_tile::<1, FMA>(
-                        w,
-                        ll.n_in,
-                        i,
-                        dnext,
-                        &s.acts[prev.act_off..],
-                        &mut lo[prev.act_off..],
-                    );
+                    dense_tile::<1, FMA>(wt, ll.n_out, i, zeros, dnext, out, false);
+                }
+                let h = &s.acts[prev.act_off..prev.act_off + ll.n_in];
+                for (o, h) in out.iter_mut().zip(h) {
+                    for k in 0..BLOCK {
+                        o[k] *= madd::<FMA>(-h[k], h[k], 1.0);
+                    }
                 }
             }
         }
@@ -536,39 +549,6 @@ fn grad_tile<const T: usize, const FMA: bool>(d: &V, input: &[V], i: usize, g: &
     for t in 0..T {
         for k in 0..LANES {
             g[i + t][k] += v[t][k];
-        }
-    }
-}
-
-/// Deltas of inputs `i..i+T` of a layer: `(W^T d)_i * (1 - h_i^2)` over a block, as `T`
-/// block-wide multiply-adds per delta of the next layer (loops LLVM vectorizes reliably;
-/// a register-tiled form of this loop came out scalar).
-#[inline(always)]
-fn delta_tile<const T: usize, const FMA: bool>(
-    w: &[f64],
-    n_in: usize,
-    i: usize,
-    dnext: &[V],
-    h: &[V],
-    out: &mut [V],
-) {
-    let out: &mut [V; T] = (&mut out[i..i + T]).try_into().expect("tile");
-    let h: &[V; T] = h[i..i + T].try_into().expect("tile");
-    for o in out.iter_mut() {
-        *o = [0.0; BLOCK];
-    }
-    for (j, d) in dnext.iter().enumerate() {
-        let wj: &[f64; T] = w[j * n_in + i..][..T].try_into().expect("tile");
-        for t in 0..T {
-            let o = &mut out[t];
-            for k in 0..BLOCK {
-                o[k] = madd::<FMA>(wj[t], d[k], o[k]);
-            }
-        }
-    }
-    for t in 0..T {
-        for k in 0..BLOCK {
-            out[t][k] *= madd::<FMA>(-h[t][k], h[t][k], 1.0);
         }
     }
 }
