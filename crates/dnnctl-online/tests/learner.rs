@@ -174,3 +174,32 @@ fn clamped_inputs_stop_extrapolation_not_the_correction() {
     let l = AxisLearner::new(pid_like_net(3), clamped, LearnerConfig::default());
     assert!(l.correction(&big_slow) > l.correction(&edge_slow));
 }
+
+/// `normalize` leaves the update alone inside the training range (scaled inputs within
+/// [-1, 1]) and shrinks it beyond, by the largest scaled input squared.
+#[test]
+fn normalize_changes_nothing_in_range_and_shrinks_steps_beyond() {
+    let drift_after = |x: [f64; 6], normalize: bool| {
+        let cfg = LearnerConfig {
+            normalize,
+            leak: 0.0,
+            ..LearnerConfig::default()
+        };
+        let mut l = AxisLearner::new(pid_like_net(5), setup(1.0), cfg);
+        l.step(&x);
+        l.params().to_vec()
+    };
+    let inside = [0.3, 0.3, 0.3, 0.5, 0.5, 0.5];
+    assert_eq!(drift_after(inside, true), drift_after(inside, false));
+    let beyond = [3.0, 3.0, 3.0, 0.5, 0.5, 0.5];
+    let w0 = pid_like_net(5).params().to_vec();
+    let moved = |w: Vec<f64>| w.iter().zip(&w0).map(|(a, b)| (a - b).abs()).sum::<f64>();
+    let (plain, normalized) = (
+        moved(drift_after(beyond, false)),
+        moved(drift_after(beyond, true)),
+    );
+    assert!(
+        normalized > 0.0 && normalized < 0.5 * plain,
+        "{normalized} vs {plain}"
+    );
+}
