@@ -374,10 +374,11 @@ impl AxisLearner {
         }
         // Trust radius: the window's curvature is poorly conditioned (its samples are nearly
         // the same), so a BFGS step can be huge along flat directions; cap its length at what
-        // a plain gradient step of the whole window would take, times ten.
+        // a plain gradient step on the whole window would take (measured: ten times that
+        // flies worse and can leave the flight box).
         let grad_norm = self.grad.iter().map(|g| g * g).sum::<f64>().sqrt();
         let step_norm = self.step.iter().map(|s| s * s).sum::<f64>().sqrt();
-        let radius = 10.0 * self.config.learning_rate * grad_norm;
+        let radius = self.config.learning_rate * grad_norm;
         if step_norm > radius && step_norm > 0.0 {
             let k = radius / step_norm;
             self.step.iter_mut().for_each(|s| *s *= k);
