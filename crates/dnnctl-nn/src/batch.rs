@@ -234,9 +234,6 @@ impl Scratch {
     pub fn kernel(&self) -> Kernel {
         self.kernel
     }
-    pub fn threads(&self) -> usize {
-        self.workers.len()
-    }
 }
 
 /// Sum of squared residuals over the batch (forward pass only). Divide by
@@ -404,20 +401,7 @@ fn run_generic<const FMA: bool>(
             } else {
                 &before[layers[l - 1].act_off..layers[l - 1].act_off + ll.n_in]
             };
-            // TILE neurons at a time: each input chunk is loaded once for TILE sums kept
-            // in registers; the remainder two and one at a time.
-            let mut j = 0;
-            while j + TILE <= ll.n_out {
-                dense_tile::<TILE, FMA>(w, ll.n_in, j, bias, input, here, l < last);
-                j += TILE;
-            }
-            while j + 2 <= ll.n_out {
-                dense_tile::<2, FMA>(w, ll.n_in, j, bias, input, here, l < last);
-                j += 2;
-            }
-            if j < ll.n_out {
-                dense_tile::<1, FMA>(w, ll.n_in, j, bias, input, here, l < last);
-            }
+            dense_layer::<FMA>(w, ll.n_in, ll.n_out, bias, input, here, l < last);
         }
         // Residuals (masked: padding rows of the last block count zero).
         let out = layers[last].act_off;
@@ -464,19 +448,7 @@ fn run_generic<const FMA: bool>(
                 let (lo, hi) = s.deltas.split_at_mut(ll.act_off);
                 let dnext = &hi[..ll.n_out];
                 let out = &mut lo[prev.act_off..prev.act_off + ll.n_in];
-                let zeros = &s.zeros;
-                let mut i = 0;
-                while i + TILE <= ll.n_in {
-                    dense_tile::<TILE, FMA>(wt, ll.n_out, i, zeros, dnext, out, false);
-                    i += TILE;
-                }
-                while i + 2 <= ll.n_in {
-                    dense_tile::<2, FMA>(wt, ll.n_out, i, zeros, dnext, out, false);
-                    i += 2;
-                }
-                if i < ll.n_in {
-                    dense_tile::<1, FMA>(wt, ll.n_out, i, zeros, dnext, out, false);
-                }
+                dense_layer::<FMA>(wt, ll.n_out, ll.n_in, &s.zeros, dnext, out, false);
                 let h = &s.acts[prev.act_off..prev.act_off + ll.n_in];
                 for (o, h) in out.iter_mut().zip(h) {
                     for k in 0..BLOCK {
@@ -492,6 +464,33 @@ fn run_generic<const FMA: bool>(
         }
     }
     sum_lanes(&loss)
+}
+
+/// A dense layer over a block: `out[j] = act(bias[j] + sum_i w[j * n_in + i] input[i])` for
+/// the `n_out` neurons, TILE at a time (each input chunk loaded once for TILE sums kept in
+/// registers), the remainder two and one at a time.
+#[inline(always)]
+fn dense_layer<const FMA: bool>(
+    w: &[f64],
+    n_in: usize,
+    n_out: usize,
+    bias: &[f64],
+    input: &[V],
+    out: &mut [V],
+    tanh: bool,
+) {
+    let mut j = 0;
+    while j + TILE <= n_out {
+        dense_tile::<TILE, FMA>(w, n_in, j, bias, input, out, tanh);
+        j += TILE;
+    }
+    while j + 2 <= n_out {
+        dense_tile::<2, FMA>(w, n_in, j, bias, input, out, tanh);
+        j += 2;
+    }
+    if j < n_out {
+        dense_tile::<1, FMA>(w, n_in, j, bias, input, out, tanh);
+    }
 }
 
 /// Forward of neurons `j..j+T` over a block: `out = act(bias + W x)`, the `T` sums of each
