@@ -207,7 +207,10 @@ fn bad_input_is_refused_and_nothing_is_written() {
             vec!["--repetitions".into(), "0".into()],
             "--repetitions must be at least 1",
         ),
-        (vec!["--name".into(), "../escape".into()], "report name"),
+        (
+            vec!["--name".into(), "../escape".into()],
+            "--name \"../escape\": contains a path separator",
+        ),
     ];
     for (args, expected) in cases {
         let mut cmd = dnnctl();

@@ -5,7 +5,6 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::atomic;
 use crate::flight::{ControlStep, OdomSample};
 use crate::LogError;
 
@@ -107,5 +106,5 @@ pub fn write_flight_csv(path: &Path, steps: &[ControlStep]) -> Result<(), LogErr
         }
         out.push('\n');
     }
-    atomic::write_atomic(path, out.as_bytes())
+    Ok(dnnctl_io::write_file(path, out.as_bytes())?)
 }

@@ -1,17 +1,16 @@
 //! The training dataset: one Parquet file (`axis`, `log`, `segment`, `t`, `e0..e2`,
-//! `de0..de2`, `u`, one row per sample) and a JSON manifest beside it (same name, `.json`)
-//! that says where every number came from. [`read_dataset`] is what `pretrain` and the
+//! `de0..de2`, `u`, one row per sample) and a manifest that says where every number came
+//! from, embedded in the file's key-value metadata and copied beside it as JSON (same name,
+//! `.json`, with the file's SHA-256). [`read_dataset`] is what `pretrain` and the
 //! online learner use.
 
 use std::collections::BTreeMap;
-use std::fs::File;
 use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::atomic;
 use crate::series::RoleSource;
 use crate::LogError;
 
@@ -130,15 +129,35 @@ pub const COLUMNS: [&str; 11] = [
     "axis", "log", "segment", "t", "e0", "e1", "e2", "de0", "de1", "de2", "u",
 ];
 
+/// The key of the Parquet file's key-value metadata that holds the manifest (without its
+/// `dataset_sha256`, which a file cannot hold of itself).
+pub const MANIFEST_KEY: &str = "dnnctl_manifest";
+
+/// How the JSON copy of the manifest beside a dataset relates to the dataset.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ManifestCopy {
+    /// It records this dataset's SHA-256.
+    Matches,
+    /// There is none (the manifest embedded in the dataset is used).
+    Missing,
+    /// It describes another dataset file (a run killed between the two renames, or another
+    /// run writing the same path); the manifest embedded in the dataset is used.
+    Stale { recorded_sha256: String },
+}
+
 /// A dataset as read back.
 #[derive(Debug, Clone)]
 pub struct Dataset {
     /// x, y, z.
     pub axes: [AxisSamples; 3],
     pub log_names: Vec<String>,
+    /// The manifest embedded in the Parquet file (with `dataset_sha256` filled in), or for a
+    /// dataset written before manifests were embedded, the JSON copy that matches it.
     pub manifest: Manifest,
     /// SHA-256 of the Parquet file, hex.
     pub sha256: String,
+    /// Whether the JSON copy beside the dataset is this dataset's.
+    pub manifest_copy: ManifestCopy,
 }
 
 impl Dataset {
@@ -168,8 +187,11 @@ fn pl_err(path: &Path, what: &str, e: PolarsError) -> LogError {
     }
 }
 
-/// Writes the dataset and its manifest atomically (each file is renamed into place only once
-/// complete; the Parquet file first, then the manifest that names its SHA-256).
+/// Writes the dataset and its manifest atomically. The Parquet file is one unit: it embeds
+/// the manifest in its key-value metadata ([`MANIFEST_KEY`]), so a run killed at any moment
+/// leaves the previous dataset with its manifest or the new one with its own. The JSON copy
+/// beside it (which adds the Parquet file's SHA-256) is renamed into place second; readers
+/// check it against the file ([`ManifestCopy`]).
 pub fn write_dataset(
     path: &Path,
     axes: &[AxisSamples; 3],
@@ -207,12 +229,26 @@ pub fn write_dataset(
         columns.push(Column::new(COLUMNS[4 + j].into(), c));
     }
     let mut df = DataFrame::new(n, columns).map_err(|e| pl_err(path, "building the table", e))?;
-    let mut tmp = atomic::temp_beside(path)?;
+    let embedded = serde_json::to_string(&Manifest {
+        dataset_sha256: String::new(),
+        ..manifest.clone()
+    })
+    .map_err(|e| LogError::Dataset {
+        path: path.to_path_buf(),
+        column: None,
+        row: None,
+        what: format!("serializing the manifest: {e}"),
+    })?;
+    let mut tmp = dnnctl_io::AtomicFile::create(path)?;
     ParquetWriter::new(tmp.as_file_mut())
+        .with_key_value_metadata(Some(KeyValueMetadata::from_static(vec![(
+            MANIFEST_KEY.to_string(),
+            embedded,
+        )])))
         .finish(&mut df)
         .map_err(|e| pl_err(path, "writing Parquet", e))?;
-    let bytes =
-        std::fs::read(tmp.path()).map_err(|e| LogError::io(tmp.path(), "reading back", e))?;
+    let bytes = std::fs::read(tmp.temp_path())
+        .map_err(|e| LogError::io(tmp.temp_path(), "reading back", e))?;
     manifest.dataset_sha256 = sha256_hex(&bytes);
     let json = serde_json::to_vec_pretty(&manifest).map_err(|e| LogError::Dataset {
         path: manifest_path(path),
@@ -221,28 +257,89 @@ pub fn write_dataset(
         what: format!("serializing the manifest: {e}"),
     })?;
     let mpath = manifest_path(path);
-    let mut mtmp = atomic::temp_beside(&mpath)?;
+    let mut mtmp = dnnctl_io::AtomicFile::create(&mpath)?;
     std::io::Write::write_all(&mut mtmp, &json).map_err(|e| LogError::io(&mpath, "writing", e))?;
-    atomic::persist(tmp, path)?;
-    atomic::persist(mtmp, &mpath)
+    Ok(dnnctl_io::commit_together(vec![tmp, mtmp])?)
+}
+
+/// Checks, before any work, that a dataset can be written at `path` (and its manifest beside
+/// it, [`manifest_path`]) without destroying anything: neither is one of `inputs` (files or
+/// folders of logs), a directory, a device, a link or read-only, and the two differ.
+pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<(), LogError> {
+    let mpath = manifest_path(path);
+    if mpath == path {
+        return Err(LogError::InvalidInput {
+            path: path.to_path_buf(),
+            what: "a dataset path must not end in .json: its manifest is written beside it \
+                   with that extension (give e.g. dataset.parquet)"
+                .into(),
+        });
+    }
+    dnnctl_io::check_output_file(path, inputs)?;
+    dnnctl_io::check_output_file(&mpath, inputs)?;
+    Ok(())
 }
 
 /// Reads a dataset written by `dnnctl ingest` and its manifest. A missing column, a wrong
-/// type, a null or a non-finite number is an error naming the column and the row.
+/// type, a null or a non-finite number is an error naming the column and the row; a manifest
+/// whose `dataset_sha256` is not the file's is [`LogError::ManifestMismatch`].
 pub fn read_dataset(path: &Path) -> Result<Dataset, LogError> {
     let bytes = std::fs::read(path).map_err(|e| LogError::io(path, "reading", e))?;
     let sha256 = sha256_hex(&bytes);
+    // the bytes hashed are the bytes parsed, even if the file is replaced meanwhile
+    let mut reader = ParquetReader::new(std::io::Cursor::new(bytes));
+    let embedded = embedded_manifest(path, &mut reader)?;
     let mpath = manifest_path(path);
-    let mtext =
-        std::fs::read(&mpath).map_err(|e| LogError::io(&mpath, "reading the manifest", e))?;
-    let manifest: Manifest = serde_json::from_slice(&mtext).map_err(|e| LogError::Dataset {
-        path: mpath.clone(),
-        column: None,
-        row: None,
-        what: format!("invalid manifest: {e}"),
-    })?;
-    let file = File::open(path).map_err(|e| LogError::io(path, "opening", e))?;
-    let df = ParquetReader::new(file)
+    let copy = match std::fs::read(&mpath) {
+        Ok(text) => {
+            Some(
+                serde_json::from_slice::<Manifest>(&text).map_err(|e| LogError::Dataset {
+                    path: mpath.clone(),
+                    column: None,
+                    row: None,
+                    what: format!("invalid manifest: {e}"),
+                }),
+            )
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return Err(LogError::io(&mpath, "reading the manifest", e)),
+    };
+    let (manifest, manifest_copy) = match (embedded, copy) {
+        (Some(mut m), copy) => {
+            m.dataset_sha256 = sha256.clone();
+            let status = match copy {
+                None => ManifestCopy::Missing,
+                Some(Ok(c)) if c.dataset_sha256 == sha256 => ManifestCopy::Matches,
+                Some(Ok(c)) => ManifestCopy::Stale {
+                    recorded_sha256: c.dataset_sha256,
+                },
+                Some(Err(_)) => ManifestCopy::Stale {
+                    recorded_sha256: String::new(),
+                },
+            };
+            (m, status)
+        }
+        (None, None) => {
+            return Err(LogError::io(
+                &mpath,
+                "reading the manifest (the dataset embeds none)",
+                std::io::ErrorKind::NotFound.into(),
+            ))
+        }
+        (None, Some(copy)) => {
+            let m = copy?;
+            if m.dataset_sha256 != sha256 {
+                return Err(LogError::ManifestMismatch {
+                    dataset: path.to_path_buf(),
+                    manifest: mpath,
+                    recorded_sha256: m.dataset_sha256,
+                    actual_sha256: sha256,
+                });
+            }
+            (m, ManifestCopy::Matches)
+        }
+    };
+    let df = reader
         .finish()
         .map_err(|e| pl_err(path, "reading Parquet", e))?;
     let derr = |column: &str, row: Option<usize>, what: String| LogError::Dataset {
@@ -350,5 +447,33 @@ pub fn read_dataset(path: &Path) -> Result<Dataset, LogError> {
         log_names,
         manifest,
         sha256,
+        manifest_copy,
     })
+}
+
+/// The manifest in the Parquet file's key-value metadata, if it has one.
+fn embedded_manifest(
+    path: &Path,
+    reader: &mut ParquetReader<std::io::Cursor<Vec<u8>>>,
+) -> Result<Option<Manifest>, LogError> {
+    let meta = reader
+        .get_metadata()
+        .map_err(|e| pl_err(path, "reading the Parquet footer", e))?;
+    let Some(value) = meta
+        .key_value_metadata
+        .iter()
+        .flatten()
+        .find(|kv| kv.key == MANIFEST_KEY)
+        .and_then(|kv| kv.value.clone())
+    else {
+        return Ok(None);
+    };
+    serde_json::from_str(&value)
+        .map(Some)
+        .map_err(|e| LogError::Dataset {
+            path: path.to_path_buf(),
+            column: None,
+            row: None,
+            what: format!("invalid manifest in the key-value metadata {MANIFEST_KEY:?}: {e}"),
+        })
 }

@@ -23,6 +23,15 @@ pub enum LogError {
         action: &'static str,
         source: std::io::Error,
     },
+    /// An output path refused before any work, or a write that failed (see `dnnctl-io`).
+    Output(dnnctl_io::OutputError),
+    /// The manifest beside a dataset belongs to another dataset file.
+    ManifestMismatch {
+        dataset: PathBuf,
+        manifest: PathBuf,
+        recorded_sha256: String,
+        actual_sha256: String,
+    },
     /// The file does not start with the MCAP magic bytes.
     NotMcap { path: PathBuf, found: Vec<u8> },
     /// A ROS 1 `.bag` file: dnnctl reads MCAP only, and says how to convert.
@@ -131,6 +140,19 @@ impl fmt::Display for LogError {
                 action,
                 source,
             } => write!(f, "{}: error {action}: {source}", path.display()),
+            Output(e) => write!(f, "{e}"),
+            ManifestMismatch {
+                dataset,
+                manifest,
+                recorded_sha256,
+                actual_sha256,
+            } => write!(
+                f,
+                "{}: the manifest {} belongs to another dataset (it records dataset_sha256 {recorded_sha256}, \
+                 the file's is {actual_sha256}); they were written by different runs: run dnnctl ingest again",
+                dataset.display(),
+                manifest.display()
+            ),
             NotMcap { path, found } => write!(
                 f,
                 "{}: not an MCAP file (expected the magic bytes 89 4D 43 41 50 30 0D 0A at byte 0, found {})",
@@ -273,8 +295,15 @@ impl std::error::Error for LogError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             LogError::Io { source, .. } => Some(source),
+            LogError::Output(e) => e.source(),
             _ => None,
         }
+    }
+}
+
+impl From<dnnctl_io::OutputError> for LogError {
+    fn from(e: dnnctl_io::OutputError) -> Self {
+        LogError::Output(e)
     }
 }
 

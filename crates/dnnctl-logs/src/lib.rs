@@ -61,7 +61,6 @@
 //! # Ok::<(), dnnctl_logs::LogError>(())
 //! ```
 
-mod atomic;
 mod cdr;
 mod csv_in;
 mod csv_out;
@@ -80,7 +79,7 @@ pub mod series;
 
 pub use csv_in::read_csv_log;
 pub use csv_out::{write_flight_csv, FLIGHT_CSV_COLUMNS};
-pub use dataset::{read_dataset, write_dataset, AxisSamples, Dataset, Manifest};
+pub use dataset::{read_dataset, write_dataset, AxisSamples, Dataset, Manifest, ManifestCopy};
 pub use error::{LogError, TopicListing};
 pub use ingest::{ingest, IngestOptions, Ingested};
 pub use mapping::Mapping;

@@ -6,12 +6,12 @@ use std::collections::BTreeMap;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
+use dnnctl_io::AtomicFile;
 use mcap::records::{MessageHeader, Metadata};
-use tempfile::NamedTempFile;
 
 use crate::cdr::CdrWriter;
 use crate::flight::{CommandSample, ControlStep, OdomSample, PoseSample};
-use crate::{atomic, msgdefs, LogError};
+use crate::{msgdefs, LogError};
 
 /// The topics `dnnctl fly` writes and `dnnctl ingest` reads by default.
 pub mod topics {
@@ -40,7 +40,7 @@ struct Channel {
 /// Nothing appears at `path` until [`Ros2McapWriter::finish`] succeeds.
 pub struct Ros2McapWriter {
     path: PathBuf,
-    writer: mcap::Writer<BufWriter<NamedTempFile>>,
+    writer: mcap::Writer<BufWriter<AtomicFile>>,
     pose: Channel,
     odom: Channel,
     reference: Channel,
@@ -53,7 +53,7 @@ impl Ros2McapWriter {
     /// Writes to a temp file next to `path`; `finish` renames it into place. `metadata` goes
     /// into an MCAP metadata record named `dnnctl`.
     pub fn create(path: &Path, metadata: &BTreeMap<String, String>) -> Result<Self, LogError> {
-        let tmp = atomic::temp_beside(path)?;
+        let tmp = AtomicFile::create(path)?;
         let mk = |e: mcap::McapError| LogError::Mcap {
             path: path.to_path_buf(),
             offset: 0,
@@ -204,7 +204,7 @@ impl Ros2McapWriter {
         let tmp = buf
             .into_inner()
             .map_err(|e| LogError::io(&path, "flushing", e.into_error()))?;
-        atomic::persist(tmp, &path)
+        Ok(tmp.commit()?)
     }
 }
 

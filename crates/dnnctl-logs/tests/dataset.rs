@@ -64,6 +64,14 @@ fn round_trip_and_bad_values() {
         p3.as_os_str(),
     ]);
     std::fs::copy(manifest_path(&path), manifest_path(&p3)).unwrap();
+    // the rewritten file embeds no manifest, and the copied one is not its own
+    let e = read_dataset(&p3).unwrap_err().to_string();
+    assert!(e.contains("belongs to another dataset"), "{e}");
+    // with a manifest that records the file's hash, the missing column is named
+    let mut m3: dnnctl_logs::Manifest =
+        serde_json::from_slice(&std::fs::read(manifest_path(&p3)).unwrap()).unwrap();
+    m3.dataset_sha256 = dnnctl_logs::dataset::sha256_hex(&std::fs::read(&p3).unwrap());
+    std::fs::write(manifest_path(&p3), serde_json::to_vec(&m3).unwrap()).unwrap();
     let e = read_dataset(&p3).unwrap_err().to_string();
     assert!(e.contains("column e2: missing column"), "{e}");
 }

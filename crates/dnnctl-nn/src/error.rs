@@ -40,6 +40,8 @@ pub enum NnError {
         path: PathBuf,
         source: std::io::Error,
     },
+    /// An output path refused before any work, or a write that failed (see `dnnctl-io`).
+    Output(dnnctl_io::OutputError),
     /// A model file is not valid JSON of the expected shape.
     Parse {
         path: PathBuf,
@@ -87,6 +89,7 @@ impl fmt::Display for NnError {
                 write!(f, "axis {axis}: loss became non-finite at iteration {iteration}")
             }
             NnError::Io { path, source } => write!(f, "{}: {source}", path.display()),
+            NnError::Output(e) => write!(f, "{e}"),
             NnError::Parse { path, source } => {
                 write!(f, "{}: not a dnnctl model file: {source}", path.display())
             }
@@ -114,7 +117,14 @@ impl std::error::Error for NnError {
         match self {
             NnError::Io { source, .. } => Some(source),
             NnError::Parse { source, .. } => Some(source),
+            NnError::Output(e) => e.source(),
             _ => None,
         }
+    }
+}
+
+impl From<dnnctl_io::OutputError> for NnError {
+    fn from(e: dnnctl_io::OutputError) -> Self {
+        NnError::Output(e)
     }
 }

@@ -22,7 +22,6 @@
 //! half a file. Loading checks the format version first (a clear error names it), then
 //! every shape.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -273,7 +272,7 @@ impl ModelFile {
     /// creating the folder if needed.
     pub fn save(&self, path: &Path) -> Result<(), NnError> {
         let text = self.to_json()?;
-        write_atomic(path, text.as_bytes())
+        Ok(dnnctl_io::write_file(path, text.as_bytes())?)
     }
 
     /// Reads and checks a model file: format name and version first, then every axis's
@@ -340,34 +339,4 @@ impl ModelFile {
     pub fn axis(&self, name: &str) -> Option<&AxisModel> {
         self.axes.iter().find(|a| a.axis == name)
     }
-}
-
-/// Writes `bytes` to `path` atomically: a temporary file beside it, flushed and synced,
-/// then renamed over `path`. On error the temporary file is removed.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), NnError> {
-    let io = |source| NnError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&dir).map_err(io)?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "model".into());
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(io)
 }

@@ -111,13 +111,13 @@ fn flight(trajectory: &str, controller: &str, repetition: u32, seed: u64) -> Tra
             pos[2] + 0.3 * drift[2],
         ]);
         let jitter = 1.0 + 0.2 * rng.uniform();
-        let spike = if rng.next_u64() % 5000 == 0 {
+        let spike = if rng.next_u64().is_multiple_of(5000) {
             20.0
         } else {
             1.0
         };
         compute_us.push(cost_us * jitter * spike);
-        if controller == "DNN" && rng.next_u64() % 4000 == 0 {
+        if controller == "DNN" && rng.next_u64().is_multiple_of(4000) {
             clamped += 1;
         }
     }

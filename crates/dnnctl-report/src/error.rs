@@ -5,7 +5,6 @@
 //! hand (no derive crate) and names the trace or file concerned.
 
 use std::fmt;
-use std::path::PathBuf;
 
 /// Why a report could not be computed, rendered or written.
 #[derive(Debug)]
@@ -84,21 +83,9 @@ pub enum ReportError {
         /// serde_json's message.
         message: String,
     },
-    /// The target directory exists and does not hold a report of this crate, so it is not
-    /// replaced (a mistyped path must never wipe a folder).
-    NotAReportDir {
-        /// The directory that was left alone.
-        path: PathBuf,
-    },
-    /// A file system operation failed.
-    Io {
-        /// What was being done.
-        action: &'static str,
-        /// The path it was done to.
-        path: PathBuf,
-        /// The operating system's error.
-        source: std::io::Error,
-    },
+    /// The report directory was refused before any work, or writing it failed (see
+    /// `dnnctl-io`: an existing directory that is not a report is never replaced).
+    Output(dnnctl_io::OutputError),
 }
 
 impl fmt::Display for ReportError {
@@ -146,16 +133,7 @@ impl fmt::Display for ReportError {
                 write!(f, "could not draw {figure}: {message}")
             }
             ReportError::Json { message } => write!(f, "could not serialize the report: {message}"),
-            ReportError::NotAReportDir { path } => write!(
-                f,
-                "{} exists and is not a report directory (no report.json); not replacing it",
-                path.display()
-            ),
-            ReportError::Io {
-                action,
-                path,
-                source,
-            } => write!(f, "could not {action} {}: {source}", path.display()),
+            ReportError::Output(e) => write!(f, "{e}"),
         }
     }
 }
@@ -163,8 +141,14 @@ impl fmt::Display for ReportError {
 impl std::error::Error for ReportError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
-            ReportError::Io { source, .. } => Some(source),
+            ReportError::Output(e) => e.source(),
             _ => None,
         }
+    }
+}
+
+impl From<dnnctl_io::OutputError> for ReportError {
+    fn from(e: dnnctl_io::OutputError) -> Self {
+        ReportError::Output(e)
     }
 }

@@ -64,7 +64,7 @@ pub use spec::{
     PAPER_MAE_M,
 };
 pub use trace::Trace;
-pub use write::ReportFile;
+pub use write::{ReportFile, REPORT_DIR};
 
 impl Report {
     /// Renders every file of the report in memory, in a fixed order: `report.md`,
@@ -104,9 +104,16 @@ impl Report {
     /// beside `dir`, and renamed into place; on failure the previous contents of `dir`
     /// (or its absence) are left as they were. An existing `dir` is replaced whole, and
     /// only if it is empty or holds a report of this crate
-    /// ([`ReportError::NotAReportDir`] otherwise).
+    /// ([`ReportError::Output`] otherwise).
     pub fn write(&self, dir: &Path) -> Result<(), ReportError> {
-        let files = self.render()?;
-        write::write_dir_with(dir, &files, &|_| Ok(()))
+        let staged = dnnctl_io::StagedDir::create(dir, REPORT_DIR)?;
+        self.write_into(&staged)?;
+        Ok(staged.commit()?)
+    }
+
+    /// Renders the report into a staging directory of [`REPORT_DIR`] kind, for a caller that
+    /// adds files of its own (figures, flight logs) before committing the whole directory.
+    pub fn write_into(&self, staged: &dnnctl_io::StagedDir) -> Result<(), ReportError> {
+        write::write_files(staged, &self.render()?)
     }
 }

@@ -478,7 +478,7 @@ fn write_is_all_or_nothing() {
     fs::write(foreign.join("notes.txt"), "keep").unwrap();
     assert!(matches!(
         report.write(&foreign),
-        Err(ReportError::NotAReportDir { .. })
+        Err(ReportError::Output(dnnctl_io::OutputError::NotOurs { .. }))
     ));
     assert_eq!(
         fs::read_to_string(foreign.join("notes.txt")).unwrap(),
@@ -489,7 +489,10 @@ fn write_is_all_or_nothing() {
     let file = tmp.path().join("plain-file");
     fs::write(&file, "x").unwrap();
     let e = report.write(&file.join("r")).unwrap_err();
-    assert!(matches!(e, ReportError::Io { .. }), "{e}");
+    assert!(
+        matches!(e, ReportError::Output(dnnctl_io::OutputError::Io { .. })),
+        "{e}"
+    );
 
     // only the report directories are left, no staging or backup directories
     let mut left: Vec<String> = fs::read_dir(tmp.path().join("reports"))

@@ -74,6 +74,7 @@ struct FlightSummary {
 }
 
 pub fn run(args: Args, global: &Global) -> Result<()> {
+    check_outputs(&args)?;
     if args.open_loop {
         let nets = NetControllers::load(&args.model, &args.learner)?;
         let log = args.log.as_deref().context("--open-loop needs --log")?;
@@ -90,6 +91,28 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     }
+    Ok(())
+}
+
+/// Checks, before any work, that the report can be written: `--name` one plain name, and
+/// `<reports>/<name>` nothing yet, an empty directory or a report of the same kind (closed
+/// loop or shadow mode), holding none of the inputs.
+pub fn check_outputs(args: &Args) -> Result<()> {
+    dnnctl_io::check_name(&args.name, "--name")?;
+    let inputs: Vec<&std::path::Path> = [
+        Some(args.model.as_path()),
+        args.log.as_deref(),
+        args.trajectory.reference.as_deref(),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    let kind = if args.open_loop {
+        crate::shadow::SHADOW_DIR
+    } else {
+        dnnctl_report::REPORT_DIR
+    };
+    dnnctl_io::check_output_dir(&args.reports.join(&args.name), &kind, &inputs)?;
     Ok(())
 }
 
@@ -236,21 +259,20 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     spec.notes = notes(args, &tuned);
     let report = Report::compute(&spec, &traces).context("computing the report")?;
     let dir = args.reports.join(&args.name);
+    let staged = dnnctl_io::StagedDir::create(&dir, dnnctl_report::REPORT_DIR)?;
     report
-        .write(&dir)
+        .write_into(&staged)
         .with_context(|| format!("writing the report to {}", dir.display()))?;
     if let Some((name, flight)) = dnn0_figure_flight.as_ref() {
-        dnn0_vs_pid_figure(&nets, name, flight, &dir)?;
+        dnn0_vs_pid_figure(&nets, name, flight, &staged)?;
     }
-    if !flights.is_empty() {
-        let flights_dir = dir.join("flights");
-        std::fs::create_dir_all(&flights_dir)
-            .with_context(|| format!("cannot create {}", flights_dir.display()))?;
-        for (stem, flight) in &flights {
-            let path = flights_dir.join(format!("{stem}.mcap"));
-            crate::fly::write_flight(flight, &path, crate::fly::Format::Mcap, &BTreeMap::new())?;
-        }
+    for (stem, flight) in &flights {
+        let path = staged.path().join("flights").join(format!("{stem}.mcap"));
+        crate::fly::write_flight(flight, &path, crate::fly::Format::Mcap, &BTreeMap::new())?;
     }
+    staged
+        .commit()
+        .with_context(|| format!("writing the report to {}", dir.display()))?;
     if !global.quiet {
         eprintln!("report written to {}", dir.display());
         print_table(&report, &spec, &controllers);
@@ -450,7 +472,7 @@ fn dnn0_vs_pid_figure(
     nets: &NetControllers,
     trajectory: &str,
     flight: &Flight,
-    dir: &std::path::Path,
+    staged: &dnnctl_io::StagedDir,
 ) -> Result<()> {
     let mut dnn0 = nets.controllers(false);
     let mut history: Option<[[f64; 4]; 3]> = None;
@@ -527,10 +549,7 @@ fn dnn0_vs_pid_figure(
         ("dnn0-vs-pid.svg", svg.into_bytes()),
         ("dnn0-vs-pid.json", json.into_bytes()),
     ] {
-        let path = dir.join(name);
-        let tmp = dir.join(format!(".{name}.tmp"));
-        std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-        std::fs::rename(&tmp, &path).with_context(|| format!("writing {}", path.display()))?;
+        staged.write(name, &bytes)?;
     }
     Ok(())
 }

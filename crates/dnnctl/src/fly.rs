@@ -61,7 +61,37 @@ struct Summary {
 /// Seconds of each training flight.
 const TRAINING_FLIGHT_S: f64 = 180.0;
 
+/// Checks, before flying, every file the run may write: the output (or, with
+/// `--training-set`, each flight in the output directory) and where the log of a flight that
+/// does not finish would go.
+pub fn check_outputs(args: &Args) -> Result<()> {
+    if !args.training_set {
+        let inputs: Vec<&Path> = args
+            .trajectory
+            .reference
+            .iter()
+            .map(PathBuf::as_path)
+            .collect();
+        return check_destinations(&args.output, &inputs);
+    }
+    if args.output.exists() && !args.output.is_dir() {
+        bail!(
+            "{}: exists and is not a directory; --training-set writes its six flights into a directory",
+            args.output.display()
+        );
+    }
+    let ext = match args.format.unwrap_or(Format::Mcap) {
+        Format::Csv => "csv",
+        Format::Mcap => "mcap",
+    };
+    for (_, file) in training_set(args.trajectory.hover)? {
+        check_destinations(&args.output.join(format!("{file}.{ext}")), &[])?;
+    }
+    Ok(())
+}
+
 pub fn run(args: Args, global: &Global) -> Result<()> {
+    check_outputs(&args)?;
     let gains = args.sim.pid_gains()?;
     let config = args.sim.config()?;
     let mut summaries = Vec::new();
@@ -69,9 +99,8 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         if args.trajectory.reference.is_some() {
             bail!("--training-set flies the paper's training trajectories; it does not take --reference");
         }
-        std::fs::create_dir_all(&args.output)
-            .with_context(|| format!("cannot create {}", args.output.display()))?;
         let format = args.format.unwrap_or(Format::Mcap);
+        let ext = if format == Format::Csv { "csv" } else { "mcap" };
         for (i, (trajectory, file)) in training_set(args.trajectory.hover)?.into_iter().enumerate()
         {
             let config = SimConfig {
@@ -79,7 +108,6 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
                 seed: config.seed + i as u64,
                 ..config
             };
-            let ext = if format == Format::Csv { "csv" } else { "mcap" };
             let path = args.output.join(format!("{file}.{ext}"));
             summaries.push(fly_one(
                 &config,
@@ -114,9 +142,9 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
     }
     if let Some(bad) = summaries.iter().find(|s| s.stop != StopReason::Finished) {
         bail!(
-            "the flight in {} did not finish: {} (the log up to then was written)",
-            bad.file,
-            bad.stop
+            "the flight did not finish: {}; the log up to then was written to {} (an existing file at the output path is left as it was)",
+            bad.stop,
+            bad.file
         );
     }
     Ok(())
@@ -171,7 +199,12 @@ fn fly_one(
     })?;
     bar.finish_and_clear();
     let metadata = metadata(config, &gains, trajectory);
-    write_flight(&flight, path, format, &metadata)?;
+    let path = if flight.stop == StopReason::Finished {
+        path.to_path_buf()
+    } else {
+        failed_path(path)
+    };
+    write_flight(&flight, &path, format, &metadata)?;
     let summary = Summary {
         file: path.display().to_string(),
         trajectory: trajectory.name(),
@@ -197,6 +230,26 @@ fn fly_one(
         );
     }
     Ok(summary)
+}
+
+/// Where the log of a flight that did not finish goes: beside the output, `NAME.failed.EXT`,
+/// so that a failed run never replaces the file at the output path.
+pub fn failed_path(path: &Path) -> PathBuf {
+    let stem = path
+        .file_stem()
+        .map_or_else(|| "flight".into(), |s| s.to_string_lossy().into_owned());
+    let name = match path.extension() {
+        Some(ext) => format!("{stem}.failed.{}", ext.to_string_lossy()),
+        None => format!("{stem}.failed"),
+    };
+    path.with_file_name(name)
+}
+
+/// Checks, before flying, the output and the file a failed flight would be written to.
+fn check_destinations(path: &Path, inputs: &[&Path]) -> Result<()> {
+    dnnctl_io::check_output_file(path, inputs)?;
+    dnnctl_io::check_output_file(&failed_path(path), inputs)?;
+    Ok(())
 }
 
 fn metadata(
@@ -289,10 +342,6 @@ pub fn write_flight(
     format: Format,
     metadata: &BTreeMap<String, String>,
 ) -> Result<()> {
-    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent)
-            .with_context(|| format!("cannot create the folder {}", parent.display()))?;
-    }
     let steps = control_steps(flight);
     match format {
         Format::Csv => dnnctl_logs::write_flight_csv(path, &steps)

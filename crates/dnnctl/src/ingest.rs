@@ -2,7 +2,7 @@
 //! dataset. Glue only: flags into a [`dnnctl_logs::Mapping`], the library's
 //! [`dnnctl_logs::ingest`], a progress bar, the summary, and the atomic write.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::ValueEnum;
@@ -98,7 +98,20 @@ fn mapping(args: &Args) -> Result<Mapping> {
     Ok(m)
 }
 
+/// Checks, before reading anything, that the dataset and its manifest can be written
+/// without destroying an input (a log, a file in a folder of logs, the mapping).
+pub fn check_outputs(args: &Args) -> Result<()> {
+    let inputs: Vec<&Path> = args
+        .inputs
+        .iter()
+        .map(PathBuf::as_path)
+        .chain(args.mapping.as_deref())
+        .collect();
+    Ok(dnnctl_logs::dataset::check_output(&args.output, &inputs)?)
+}
+
 pub fn run(args: Args, global: &Global) -> Result<()> {
+    check_outputs(&args)?;
     let opts = IngestOptions {
         inputs: args.inputs.clone(),
         mapping: mapping(&args)?,

@@ -63,6 +63,18 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
+/// Checks, before any work, every output path a parsed command line would write (so that
+/// `reproduce` can refuse a bad one before its first step).
+pub fn check_outputs(cli: &Cli) -> anyhow::Result<()> {
+    match &cli.command {
+        Command::Fly(args) => fly::check_outputs(args),
+        Command::Ingest(args) => ingest::check_outputs(args),
+        Command::Pretrain(args) => pretrain::check_outputs(args),
+        Command::Evaluate(args) => evaluate::check_outputs(args),
+        Command::Reproduce(_) => Ok(()),
+    }
+}
+
 fn main() -> ExitCode {
     match dispatch(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,

@@ -135,6 +135,16 @@ fn threads_per_axis(threads: usize, jobs: usize) -> usize {
     (cores / at_once).max(1)
 }
 
+/// Checks, before training, that the model file can be written without destroying the
+/// dataset or its manifest.
+pub fn check_outputs(args: &Args) -> Result<()> {
+    let manifest = dnnctl_logs::dataset::manifest_path(&args.dataset);
+    Ok(dnnctl_io::check_output_file(
+        &args.output,
+        &[&args.dataset, &manifest],
+    )?)
+}
+
 pub fn run(args: Args, global: &Global) -> Result<()> {
     let started = Instant::now();
     let config = TrainConfig {
@@ -176,8 +186,19 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
 
     config.check()?;
 
+    check_outputs(&args)?;
     let ds = dnnctl_logs::read_dataset(&args.dataset)
         .with_context(|| format!("reading the dataset {}", args.dataset.display()))?;
+    if let dnnctl_logs::ManifestCopy::Stale { recorded_sha256 } = &ds.manifest_copy {
+        eprintln!(
+            "warning: {}: this manifest copy is not the dataset's (it records dataset_sha256 {:?}, the file's is {}): \
+             written by another run, or by a run killed before it; the manifest embedded in {} is used",
+            dnnctl_logs::dataset::manifest_path(&args.dataset).display(),
+            recorded_sha256,
+            ds.sha256,
+            args.dataset.display()
+        );
+    }
     let data: Vec<AxisData<'_>> = ds
         .axes
         .iter()

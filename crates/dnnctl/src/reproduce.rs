@@ -106,17 +106,28 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         );
     }
     let total = steps.len();
-    for (i, step) in steps.into_iter().enumerate() {
+    let mut parsed = Vec::with_capacity(total);
+    for step in steps {
         let mut argv = vec!["dnnctl".to_string()];
         if global.quiet {
             argv.push("--quiet".into());
         }
         argv.extend(step);
+        let cli = Cli::try_parse_from(&argv)
+            .with_context(|| format!("internal: {argv:?} does not parse"))?;
+        crate::check_outputs(&cli).with_context(|| {
+            format!(
+                "before any work: step {}: {}",
+                parsed.len() + 1,
+                argv.join(" ")
+            )
+        })?;
+        parsed.push((argv, cli));
+    }
+    for (i, (argv, cli)) in parsed.into_iter().enumerate() {
         if !global.quiet {
             eprintln!("[{}/{total}] {}", i + 1, argv.join(" "));
         }
-        let cli = Cli::try_parse_from(&argv)
-            .with_context(|| format!("internal: {argv:?} does not parse"))?;
         crate::dispatch(cli)
             .with_context(|| format!("step {} of {total} failed: {}", i + 1, argv.join(" ")))?;
     }

@@ -4,7 +4,7 @@
 //! check before a learned controller flies.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 use dnnctl_logs::mapping::Mapping;
@@ -68,8 +68,19 @@ struct AxisShadow {
     command_limit: f64,
 }
 
+/// What a shadow-mode report directory is: a `shadow.json` of this format. It never
+/// replaces a closed-loop report, nor one a closed-loop report.
+pub const SHADOW_DIR: dnnctl_io::DirKind = dnnctl_io::DirKind {
+    description: "a dnnctl shadow-mode report (a shadow.json of format dnnctl-shadow/N)",
+    marker: "shadow.json",
+    format_prefix: "dnnctl-shadow/",
+};
+
+const SHADOW_FORMAT: &str = "dnnctl-shadow/1";
+
 #[derive(Serialize)]
 struct ShadowReport {
+    format: &'static str,
     log: String,
     model: String,
     segments: usize,
@@ -130,6 +141,7 @@ pub fn open_loop(
         })
         .collect();
     let report = ShadowReport {
+        format: SHADOW_FORMAT,
         log: log_path.display().to_string(),
         model: model_path.display().to_string(),
         segments: resampled.segments.len(),
@@ -157,42 +169,14 @@ pub fn open_loop(
     }
     let _ = writeln!(md, "\nCommands in rad (x: pitch, y: roll) and m/s (z: vertical velocity). Learner events: {:?}.", report.events);
     let json = serde_json::to_string_pretty(&report)? + "\n";
-    write_dir_atomically(
-        &reports.join(name),
-        &[
-            ("shadow.json", json.as_bytes()),
-            ("shadow.md", md.as_bytes()),
-        ],
-    )?;
+    let dir = reports.join(name);
+    let staged = dnnctl_io::StagedDir::create(&dir, SHADOW_DIR)?;
+    staged.write("shadow.json", json.as_bytes())?;
+    staged.write("shadow.md", md.as_bytes())?;
+    staged.commit()?;
     if !quiet {
         eprint!("{md}");
         eprintln!("written to {}", reports.join(name).display());
     }
-    Ok(())
-}
-
-/// Writes the files into a fresh directory beside `dir`, then swaps it into place.
-fn write_dir_atomically(dir: &Path, files: &[(&str, &[u8])]) -> Result<()> {
-    let parent = dir
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("."));
-    std::fs::create_dir_all(&parent)
-        .with_context(|| format!("cannot create {}", parent.display()))?;
-    let staging = tempfile::Builder::new()
-        .prefix(".shadow-")
-        .tempdir_in(&parent)
-        .with_context(|| format!("cannot write in {}", parent.display()))?;
-    for (name, bytes) in files {
-        std::fs::write(staging.path().join(name), bytes)
-            .with_context(|| format!("writing {name}"))?;
-    }
-    if dir.exists() {
-        std::fs::remove_dir_all(dir)
-            .with_context(|| format!("cannot replace {}", dir.display()))?;
-    }
-    let staged = staging.keep();
-    std::fs::rename(&staged, dir)
-        .with_context(|| format!("cannot move the report into {}", dir.display()))?;
     Ok(())
 }

@@ -1,0 +1,314 @@
+//! Output paths checked before any work: what exists there, and whether it is an input.
+
+use std::fs;
+use std::io;
+use std::path::{Component, Path, PathBuf};
+
+use crate::OutputError;
+
+/// What an existing path is, for messages; `None` for a regular file.
+fn special_kind(ft: &fs::FileType) -> Option<&'static str> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if ft.is_char_device() {
+            return Some("character device");
+        }
+        if ft.is_block_device() {
+            return Some("block device");
+        }
+        if ft.is_fifo() {
+            return Some("FIFO (named pipe)");
+        }
+        if ft.is_socket() {
+            return Some("socket");
+        }
+    }
+    if ft.is_file() {
+        None
+    } else {
+        Some("special file")
+    }
+}
+
+/// The parent folder of `path` (`.` for a bare name).
+pub(crate) fn parent_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Checks what is at `dest` now: nothing, or a regular writable file.
+pub(crate) fn check_existing_file(dest: &Path) -> Result<(), OutputError> {
+    let meta = match fs::symlink_metadata(dest) {
+        Ok(m) => m,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(OutputError::io(dest, "inspecting", e)),
+    };
+    let ft = meta.file_type();
+    if ft.is_symlink() {
+        return Err(OutputError::Symlink {
+            path: dest.to_path_buf(),
+            target: fs::read_link(dest).unwrap_or_default(),
+        });
+    }
+    if ft.is_dir() {
+        return Err(OutputError::IsDirectory {
+            path: dest.to_path_buf(),
+        });
+    }
+    if let Some(kind) = special_kind(&ft) {
+        return Err(OutputError::NotRegular {
+            path: dest.to_path_buf(),
+            kind,
+        });
+    }
+    if meta.permissions().readonly() {
+        return Err(OutputError::ReadOnly {
+            path: dest.to_path_buf(),
+        });
+    }
+    Ok(())
+}
+
+/// Whether `a` and `b` are the same existing file (same device and inode on Unix, the same
+/// canonical path elsewhere). A path that does not exist is the same as nothing.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (fs::metadata(a), fs::metadata(b)) {
+            (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        match (fs::canonicalize(a), fs::canonicalize(b)) {
+            (Ok(x), Ok(y)) => x == y,
+            _ => false,
+        }
+    }
+}
+
+/// Every file under `dir` (recursively, not following links), bounded so that a huge tree
+/// costs no more than a moment.
+fn files_under(dir: &Path, out: &mut Vec<PathBuf>) {
+    const MAX_FILES: usize = 100_000;
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(entries) = fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            if out.len() >= MAX_FILES {
+                return;
+            }
+            match e.file_type() {
+                Ok(t) if t.is_dir() => stack.push(e.path()),
+                Ok(_) => out.push(e.path()),
+                Err(_) => {}
+            }
+        }
+    }
+}
+
+/// The input (a file, or a file inside an input folder) that is the same file as `dest`.
+fn input_equal_to(dest: &Path, inputs: &[&Path]) -> Option<PathBuf> {
+    if fs::symlink_metadata(dest).is_err() {
+        return None;
+    }
+    for input in inputs {
+        if input.is_dir() {
+            let mut files = Vec::new();
+            files_under(input, &mut files);
+            if let Some(f) = files.into_iter().find(|f| same_file(f, dest)) {
+                return Some(f);
+            }
+        } else if same_file(input, dest) {
+            return Some(input.to_path_buf());
+        }
+    }
+    None
+}
+
+/// Proves that `dest` can be created: its folder, or the nearest folder above it that
+/// exists (the rest is created when writing), is a folder and takes a file created and
+/// removed there. Nothing is left behind.
+fn probe_folder(dest: &Path) -> Result<(), OutputError> {
+    let mut folder = parent_of(dest);
+    loop {
+        match fs::metadata(&folder) {
+            Ok(m) if m.is_dir() => break,
+            Ok(_) => return Err(OutputError::NotADirectory { path: folder }),
+            Err(e) if e.kind() == io::ErrorKind::NotFound => match folder.parent() {
+                Some(p) if !p.as_os_str().is_empty() => folder = p.to_path_buf(),
+                _ => folder = PathBuf::from("."),
+            },
+            Err(e) => return Err(OutputError::io(&folder, "inspecting the folder", e)),
+        }
+    }
+    tempfile::Builder::new()
+        .prefix(".dnnctl-probe.")
+        .tempfile_in(&folder)
+        .map(drop)
+        .map_err(|e| OutputError::io(&folder, "writing in the folder", e))
+}
+
+/// Checks, before any work, that a file can be written at `dest` without losing anything:
+/// nothing there or a regular, writable file that is none of `inputs` (files, or folders
+/// whose files are compared), and a folder where it can be created.
+pub fn check_output_file(dest: &Path, inputs: &[&Path]) -> Result<(), OutputError> {
+    check_existing_file(dest)?;
+    if let Some(input) = input_equal_to(dest, inputs) {
+        return Err(OutputError::SameAsInput {
+            output: dest.to_path_buf(),
+            input,
+        });
+    }
+    probe_folder(dest)
+}
+
+/// Checks, before any work, that the directory `dest` can be written as a report of `kind`:
+/// nothing there, an empty directory or one holding a report of that kind; none of `inputs`
+/// inside it (the whole directory is replaced); its folder writable.
+pub fn check_output_dir(
+    dest: &Path,
+    kind: &crate::DirKind,
+    inputs: &[&Path],
+) -> Result<(), OutputError> {
+    if dest.file_name().is_none() {
+        return Err(OutputError::BadName {
+            what: "report directory",
+            name: dest.display().to_string(),
+            reason: "does not end in a directory name",
+        });
+    }
+    crate::dir::check_replaceable(dest, kind)?;
+    if fs::symlink_metadata(dest).is_ok() {
+        let mut files = Vec::new();
+        files_under(dest, &mut files);
+        for input in inputs {
+            let inside = files.iter().any(|f| same_file(f, input))
+                || match (fs::canonicalize(input), fs::canonicalize(dest)) {
+                    (Ok(i), Ok(d)) => i.starts_with(&d),
+                    _ => false,
+                };
+            if inside {
+                return Err(OutputError::InputInside {
+                    input: input.to_path_buf(),
+                    output: dest.to_path_buf(),
+                });
+            }
+        }
+    }
+    probe_folder(dest)
+}
+
+/// Checks that `name` is one plain path component (not empty, `.`, `..`, absolute, with a
+/// separator or a leading dot; letters, digits, `-`, `_` and `.` only), as a report name
+/// under a reports folder must be. `what` names it in the
+/// message (e.g. "--name").
+pub fn check_name(name: &str, what: &'static str) -> Result<(), OutputError> {
+    let bad = |reason| {
+        Err(OutputError::BadName {
+            what,
+            name: name.to_string(),
+            reason,
+        })
+    };
+    if name.is_empty() {
+        return bad("is empty; expected a plain name such as `paper`");
+    }
+    if name.contains('/') || name.contains('\\') {
+        return bad("contains a path separator; expected one plain name such as `paper`");
+    }
+    if name.contains('\0') {
+        return bad("contains a NUL byte");
+    }
+    let mut components = Path::new(name).components();
+    match (components.next(), components.next()) {
+        (Some(Component::Normal(_)), None) => {}
+        _ => {
+            return bad("is not a plain name (`.` and `..` are not); expected one such as `paper`")
+        }
+    }
+    if name.starts_with('.') {
+        return bad("starts with a dot; such names are dnnctl's hidden temporary files");
+    }
+    if !name
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+    {
+        return bad("may use only letters, digits, '-', '_' and '.'");
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_one_plain_component() {
+        for good in ["paper", "paper-300s", "x.y", "run_2"] {
+            assert!(check_name(good, "--name").is_ok(), "{good}");
+        }
+        for bad in [
+            "", ".", "..", "../x", "/abs", "a/b", "a\\b", ".hidden", "x\0y", "a b", "ü",
+        ] {
+            let e = check_name(bad, "--name").unwrap_err().to_string();
+            assert!(e.starts_with("--name"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn an_input_is_never_an_output() {
+        let t = tempfile::tempdir().unwrap();
+        let input = t.path().join("in.csv");
+        fs::write(&input, "x").unwrap();
+        let alias = t.path().join("sub/../in.csv");
+        fs::create_dir(t.path().join("sub")).unwrap();
+        let e = check_output_file(&alias, &[&input]).unwrap_err();
+        assert!(matches!(e, OutputError::SameAsInput { .. }), "{e}");
+        // a file inside an input folder
+        let e = check_output_file(&input, &[t.path()]).unwrap_err();
+        assert!(matches!(e, OutputError::SameAsInput { .. }), "{e}");
+        // a hard link
+        let link = t.path().join("hard.csv");
+        fs::hard_link(&input, &link).unwrap();
+        assert!(check_output_file(&link, &[&input]).is_err());
+        assert!(check_output_file(&t.path().join("new.parquet"), &[&input]).is_ok());
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn special_files_links_and_read_only_files_are_refused() {
+        use std::os::unix::fs::PermissionsExt;
+        let t = tempfile::tempdir().unwrap();
+        let e = check_output_file(Path::new("/dev/null"), &[]).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                OutputError::NotRegular {
+                    kind: "character device",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let target = t.path().join("target");
+        fs::write(&target, "keep").unwrap();
+        let link = t.path().join("link");
+        std::os::unix::fs::symlink(&target, &link).unwrap();
+        let e = check_output_file(&link, &[]).unwrap_err();
+        assert!(matches!(e, OutputError::Symlink { .. }), "{e}");
+        let e = check_output_file(t.path(), &[]).unwrap_err();
+        assert!(matches!(e, OutputError::IsDirectory { .. }), "{e}");
+        fs::set_permissions(&target, fs::Permissions::from_mode(0o444)).unwrap();
+        let e = check_output_file(&target, &[]).unwrap_err();
+        assert!(matches!(e, OutputError::ReadOnly { .. }), "{e}");
+        assert_eq!(fs::read(&target).unwrap(), b"keep");
+    }
+}
