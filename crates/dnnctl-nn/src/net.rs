@@ -287,10 +287,6 @@ impl Net {
     pub fn unscale_output(&self, ys: f64) -> f64 {
         self.out_inverse.0 * ys + self.out_inverse.1
     }
-    /// d(raw command) / d(scaled output).
-    pub fn output_gain(&self) -> f64 {
-        self.out_inverse.0
-    }
 
     /// The command for one raw input row, with this net's parameters. No allocation.
     #[inline]

@@ -99,11 +99,6 @@ impl InnerLoop {
         }
     }
 
-    /// What the rotors produce now (after the lag).
-    pub fn actuation(&self) -> Actuation {
-        self.rotors
-    }
-
     /// Advances the inner loop by `dt_s`: computes the thrust and torques that track `cmd`
     /// from the vehicle's state (its onboard estimate is taken as exact) and passes them
     /// through the rotors' first-order lag.
