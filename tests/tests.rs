@@ -6,3 +6,4 @@ mod evaluate;
 mod fly;
 mod ingest;
 mod pretrain;
+mod readme;

@@ -73,3 +73,53 @@ pub fn python_script(name: &str) -> PathBuf {
 pub fn exists(p: &Path) -> bool {
     p.exists()
 }
+
+/// The fenced ```` ```sh ```` blocks of a Markdown text, in order, each with the title of the
+/// `## ` section it is in.
+pub fn sh_blocks(markdown: &str) -> Vec<(String, String)> {
+    let mut blocks = Vec::new();
+    let mut section = String::new();
+    let mut current: Option<String> = None;
+    for line in markdown.lines() {
+        match current.as_mut() {
+            Some(block) => {
+                if line.trim_start().starts_with("```") {
+                    blocks.push((section.clone(), current.take().unwrap_or_default()));
+                } else {
+                    block.push_str(line);
+                    block.push('\n');
+                }
+            }
+            None => {
+                if let Some(title) = line.strip_prefix("## ") {
+                    section = title.trim().to_string();
+                } else if line.trim_start() == "```sh" {
+                    current = Some(String::new());
+                }
+            }
+        }
+    }
+    assert!(current.is_none(), "an unclosed ```sh block");
+    blocks
+}
+
+/// The words of one command line of a README block: a trailing `# comment` removed, split at
+/// whitespace. Panics on shell syntax beyond words and `VAR=value` (quotes, pipes,
+/// redirections, `;`, `&&`, `$(...)`, globs), which the README test does not emulate: a
+/// README command that needs a shell feature must not pass this test by accident.
+pub fn shell_words(line: &str) -> Vec<String> {
+    let code = match line.find(" #") {
+        Some(i) => &line[..i],
+        None if line.trim_start().starts_with('#') => "",
+        None => line,
+    };
+    for bad in [
+        '\'', '"', '|', '>', '<', ';', '&', '`', '*', '?', '(', ')', '\\',
+    ] {
+        assert!(
+            !code.contains(bad),
+            "README command uses `{bad}`, which the README test does not run: {line}"
+        );
+    }
+    code.split_whitespace().map(str::to_string).collect()
+}

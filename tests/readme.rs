@@ -1,0 +1,132 @@
+//! The README runs as written: every command of its `sh` blocks (but the first block, the two
+//! commands, which build and test the repository itself) is run in a fresh temporary
+//! directory, in order, with the built binary in place of `target/release/dnnctl` (`$B`);
+//! `cargo build` is skipped. Each must exit 0, and every relative path it names (inputs and
+//! outputs) must exist after it. The quick start must be there, must write its report under
+//! its own name, and must not write `reports/paper/` (the committed report).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use crate::util::{dnnctl, ok, repo_root, sh_blocks, shell_words, tempdir};
+
+/// Expands `$VAR` words from the block's assignments.
+fn expand(word: &str, vars: &BTreeMap<String, String>) -> String {
+    match word.strip_prefix('$') {
+        Some(name) => vars
+            .get(name)
+            .unwrap_or_else(|| panic!("README uses ${name} before assigning it"))
+            .clone(),
+        None => {
+            assert!(
+                !word.contains('$'),
+                "README word `{word}`: only whole-word $VAR is run"
+            );
+            word.to_string()
+        }
+    }
+}
+
+/// Runs one block's commands in `dir`; returns how many dnnctl commands ran.
+fn run_block(section: &str, block: &str, dir: &Path, vars: &mut BTreeMap<String, String>) -> usize {
+    let mut ran = 0;
+    for line in block.lines() {
+        let words = shell_words(line);
+        if words.is_empty() {
+            continue;
+        }
+        if words[0] == "cargo" && words.get(1).map(String::as_str) == Some("build") {
+            continue;
+        }
+        if words.len() == 1 && words[0].contains('=') && !words[0].starts_with('-') {
+            let (k, v) = words[0].split_once('=').unwrap_or_default();
+            vars.insert(k.to_string(), v.to_string());
+            continue;
+        }
+        let words: Vec<String> = words.iter().map(|w| expand(w, vars)).collect();
+        assert!(
+            words[0] == "target/release/dnnctl" || words[0] == "dnnctl",
+            "README section {section:?}: `{line}` is not a dnnctl command; the README test runs only those"
+        );
+        let args = &words[1..];
+        eprintln!("README [{section}] dnnctl {}", args.join(" "));
+        ok(dnnctl().current_dir(dir).args(args));
+        for path in args
+            .iter()
+            .filter(|a| a.contains('/') && !a.starts_with(['-', '/']))
+        {
+            assert!(
+                dir.join(path).exists(),
+                "README section {section:?}: after `{line}`, {path} does not exist"
+            );
+        }
+        if args.first().map(String::as_str) == Some("evaluate") {
+            let value = |flag: &str| {
+                args.iter()
+                    .position(|a| a == flag)
+                    .and_then(|i| args.get(i + 1))
+                    .cloned()
+            };
+            let report = Path::new(&value("--reports").unwrap_or_else(|| "reports".into()))
+                .join(value("--name").unwrap_or_else(|| "evaluate".into()))
+                .join(if args.iter().any(|a| a == "--open-loop") {
+                    "shadow.md"
+                } else {
+                    "report.md"
+                });
+            assert!(
+                dir.join(&report).exists(),
+                "README section {section:?}: `{line}` wrote no {}",
+                report.display()
+            );
+        }
+        ran += 1;
+    }
+    ran
+}
+
+#[test]
+fn every_readme_command_runs_as_written() {
+    let readme = std::fs::read_to_string(repo_root().join("README.md")).expect("README.md");
+    let blocks = sh_blocks(&readme);
+    assert!(
+        blocks.iter().any(|(s, _)| s == "Quick start"),
+        "README has no ```sh block under `## Quick start`"
+    );
+    let dir = tempdir();
+    let mut vars = BTreeMap::new();
+    let mut quick_start = 0;
+    for (i, (section, block)) in blocks.iter().enumerate() {
+        if i == 0 {
+            // The two commands: `cargo run --release -- reproduce` and `bash scripts/test.sh`
+            // (which runs this test).
+            assert!(
+                block.contains("cargo run --release -- reproduce")
+                    && block.contains("bash scripts/test.sh"),
+                "the README's first block is no longer the two commands"
+            );
+            continue;
+        }
+        let ran = run_block(section, block, dir.path(), &mut vars);
+        if section == "Quick start" {
+            quick_start += ran;
+            assert!(
+                !dir.path().join("reports/paper").exists(),
+                "the quick start writes reports/paper/, over the committed report"
+            );
+        }
+    }
+    assert!(
+        quick_start >= 5,
+        "the quick start ran {quick_start} dnnctl commands (fly, fly, ingest, pretrain, evaluate expected)"
+    );
+    for f in [
+        "data/logs/circle_xy.mcap",
+        "data/dataset.parquet",
+        "data/dataset.json",
+        "models/dnn0.json",
+        "reports/quickstart/report.md",
+    ] {
+        assert!(dir.path().join(f).exists(), "the quick start left no {f}");
+    }
+}
