@@ -30,6 +30,7 @@ PAIRS=("$@")
 B=${DNNCTL:-target/release/dnnctl}
 PY=${PYTHON:-.venv/bin/python}
 WORK=${WORK:-$(mktemp -d)}
+mkdir -p "$WORK"
 DATASET=${DATASET:-data/dataset.parquet}
 MCAP=$WORK/peer.mcap
 RESULTS=$WORK/results.tsv
@@ -96,8 +97,8 @@ pretrain_pair() { # PAIR RUN "dnnctl extra args" "peer env"
 for pair in "${PAIRS[@]}"; do
   for run in $(seq 1 "$N"); do
     case $pair in
-      pretrain) need_dataset; pretrain_pair "$pair" "$run" "" "OPENBLAS_NUM_THREADS=2" ;;
-      pretrain-matched) need_dataset; pretrain_pair "$pair" "$run" "--random-search-iters 10" "OPENBLAS_NUM_THREADS=2" ;;
+      pretrain) need_dataset; pretrain_pair "$pair" "$run" "" "" ;;
+      pretrain-matched) need_dataset; pretrain_pair "$pair" "$run" "--random-search-iters 10" "" ;;
       pretrain-1core) need_dataset; pretrain_pair "$pair" "$run" "--threads 1" "OPENBLAS_NUM_THREADS=1" ;;
       online)
         echo "[$pair $run/$N] dnnctl: cargo bench -p dnnctl-online --bench online_step -- gradient_1"
