@@ -7,3 +7,4 @@ mod faults_outputs;
 mod fly;
 mod ingest;
 mod pretrain;
+mod readme;
