@@ -2,7 +2,8 @@
 //!
 //! `cargo bench -p dnnctl-logs --bench ingest`. With `DNNCTL_BENCH_MCAP=FILE` the decoding
 //! bench also runs on that file (e.g. one written by the Python peer
-//! `shared/peers/mcap/write_ros2.py`, to compare with `decode_ros2.py` on the same bytes);
+//! `bench/peers/write_ros2.py`, to compare with `bench/peers/decode_mcap.py` on the same
+//! bytes; `bench/run-peers.sh` runs the pair);
 //! with `DNNCTL_BENCH_LOGS=DIR` the whole-ingest bench also runs on that directory (e.g. the
 //! output of `dnnctl fly --training-set`).
 

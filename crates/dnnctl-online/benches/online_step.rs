@@ -1,5 +1,5 @@
 //! One whole control step of the three axes (paper: 5.4 ms; the numpy peer
-//! `shared/peers/online_step_numpy.py`: about 74 us here). Targets: gradient-step learner
+//! `bench/peers/online_step_numpy.py`: see `docs/benchmarks.md`). Targets: gradient-step learner
 //! under 2 us, quasi-Newton under 50 us.
 
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -15,7 +15,7 @@ pub struct VehicleParams {
     /// Principal moments of inertia `[Ix, Iy, Iz]`, kg m^2. Assumption: no published
     /// identification of the Bebop 2; a 0.5 kg quadrotor of 0.33 m span gives about
     /// 2.3e-3 about the rotor-plane axes and twice that about the vertical (the same values
-    /// as the Python prototype in `shared/notes/prototype.md`).
+    /// as the Python prototype of the closed loop that preceded dnnctl).
     pub inertia_kg_m2: [f64; 3],
     /// Gravity, m/s^2 ([`STANDARD_GRAVITY_M_S2`]).
     pub gravity_m_s2: f64,
@@ -29,7 +29,7 @@ pub struct VehicleParams {
     pub motor_time_constant_s: f64,
     /// Maximum commanded tilt (roll and pitch each), rad. 25 degrees: the fast circle
     /// (r = 1 m, 2 m/s) needs about 4 m/s^2, i.e. 22 degrees; the authors' own limit of
-    /// 20 degrees makes it infeasible (`shared/notes/prototype.md`).
+    /// 20 degrees makes it infeasible (`docs/simulator.md`).
     pub max_tilt_rad: f64,
     /// Maximum body rate the attitude loop will ask for, rad/s. Assumption (Bebop 2 firmware
     /// default for the maximum rotation speed is about 200 deg/s).
