@@ -340,13 +340,31 @@ fn padded(lo: f64, hi: f64, frac: f64, min_half_span: f64) -> (f64, f64) {
     };
     let mid = 0.5 * (lo + hi);
     let half = (0.5 * (hi - lo) * (1.0 + 2.0 * frac)).max(min_half_span);
-    (mid - half, mid + half)
+    if (mid - half).is_finite() && (mid + half).is_finite() {
+        (mid - half, mid + half)
+    } else {
+        // values near f64::MAX: an infinite range would hang plotters (see `time_range`)
+        let cap = f64::MAX / 4.0;
+        (lo.max(-cap), hi.min(cap).max(lo.max(-cap) + 1.0))
+    }
 }
 
 fn min_max(values: impl Iterator<Item = f64>) -> (f64, f64) {
     values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
         (lo.min(v), hi.max(v))
     })
+}
+
+/// A time axis `[t0, t1)` that plotters can lay out: finite, and `span_if_empty` long when
+/// `t1 <= t0`. `min_max` of no values is `(inf, -inf)`, and plotters looks for tick marks on
+/// an infinite range forever (`evaluate` hung at 100 % CPU when a figure's window held no
+/// sample: a flight shorter than the window, or one that stopped early); so no data gives
+/// `[0, 1)`.
+fn time_range(t0: f64, t1: f64, span_if_empty: f64) -> (f64, f64) {
+    if !(t0.is_finite() && t1.is_finite()) {
+        return (0.0, 1.0);
+    }
+    (t0, if t1 > t0 { t1 } else { t0 + span_if_empty })
 }
 
 fn entries(tp: &TrajectoryPlot, colors: &dyn Fn(&str) -> RGBColor) -> Vec<Entry> {
@@ -500,6 +518,7 @@ fn xyz(
             .chain(tp.flights.iter().flat_map(|f| f.t_s.iter()))
             .copied(),
     );
+    let (t0, t1) = time_range(t0, t1, 1e-9);
     for (k, panel) in panels.iter().enumerate() {
         let axis = ["x", "y", "z"][k];
         let (v0, v1) = min_max(
@@ -513,7 +532,7 @@ fn xyz(
             .margin(8)
             .x_label_area_size(38)
             .y_label_area_size(62)
-            .build_cartesian_2d(t0..t1.max(t0 + 1e-9), v0..v1)?;
+            .build_cartesian_2d(t0..t1, v0..v1)?;
         time_mesh(&mut chart, t1 - t0, v1 - v0, &format!("{axis} [m]"))?;
         if scoring_start_s > t0 {
             scoring_line(&mut chart, scoring_start_s, v0, v1)?;
@@ -552,7 +571,7 @@ fn error(
     } else {
         1.0
     };
-    let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
+    let (t0, t1) = time_range(t0, t1, 1.0);
     let mut chart = ChartBuilder::on(&chart_area)
         .margin(10)
         .x_label_area_size(40)
@@ -736,7 +755,7 @@ pub fn time_series_svg(
         let (t0, t1) = min_max(series.iter().flat_map(|s| s.t_s.iter()).copied());
         let (v0, v1) = min_max(series.iter().flat_map(|s| s.values.iter()).copied());
         let (v0, v1) = padded(v0, v1, 0.05, 1e-6);
-        let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
+        let (t0, t1) = time_range(t0, t1, 1.0);
         let mut chart = ChartBuilder::on(&chart_area)
             .margin(10)
             .x_label_area_size(40)
@@ -779,6 +798,52 @@ mod tests {
         assert!(idx.len() <= 4000);
         assert!(idx.contains(&7777) && idx.contains(&1234));
         assert!(idx.windows(2).all(|w| w[0] < w[1]));
+    }
+
+    /// Runs `f` on a thread and fails if it has not returned within a minute (so that a
+    /// regression hangs no test run).
+    fn within_a_minute<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = tx.send(f());
+        });
+        rx.recv_timeout(std::time::Duration::from_secs(60))
+            .expect("the figure was not drawn within 60 s (plotters looping on a bad range?)")
+    }
+
+    #[test]
+    fn empty_and_huge_series_are_drawn_not_hung() {
+        let svg = within_a_minute(|| {
+            let empty = Series {
+                name: "nothing in the window".into(),
+                t_s: vec![],
+                values: vec![],
+            };
+            time_series_svg("empty.svg", "empty", "v", &[empty])
+        });
+        assert!(svg.unwrap().contains("<svg"));
+        let svg = within_a_minute(|| {
+            let huge = Series {
+                name: "huge".into(),
+                t_s: vec![0.0, 1.0],
+                values: vec![-1e308, 1e308],
+            };
+            time_series_svg("huge.svg", "huge", "v", &[huge])
+        });
+        assert!(svg.unwrap().contains("<svg"));
+    }
+
+    #[test]
+    fn ranges_are_finite() {
+        assert_eq!(
+            time_range(f64::INFINITY, f64::NEG_INFINITY, 1.0),
+            (0.0, 1.0)
+        );
+        assert_eq!(time_range(3.0, 3.0, 1.0), (3.0, 4.0));
+        assert_eq!(time_range(3.0, 5.0, 1.0), (3.0, 5.0));
+        let (lo, hi) = padded(-1e308, 1e308, 0.05, 1e-6);
+        assert!(lo.is_finite() && hi.is_finite() && hi > lo);
+        assert_eq!(padded(0.0, 1.0, 0.0, 0.1), (0.0, 1.0));
     }
 
     #[test]
