@@ -60,6 +60,39 @@ impl Default for PidGains {
     }
 }
 
+/// Largest PID gain accepted (any unit): the default gains are below 1.2, and a gain a
+/// thousand times that saturates the command at a millimetre of error.
+pub const MAX_GAIN: f64 = 1000.0;
+
+impl PidGains {
+    /// Checks that every gain is finite and in `[0, MAX_GAIN]` and every integral limit
+    /// finite and `>= 0`; the error names the axis (`pid_gains.x`, `.y`, `.z`).
+    pub fn validate(&self) -> Result<(), crate::sim::ConfigError> {
+        for (axis, g) in ["pid_gains.x", "pid_gains.y", "pid_gains.z"]
+            .into_iter()
+            .zip(&self.axes)
+        {
+            let gains = [g.kp, g.ki, g.kd];
+            let ok = gains
+                .iter()
+                .all(|v| v.is_finite() && (0.0..=MAX_GAIN).contains(v))
+                && g.integral_limit.is_finite()
+                && g.integral_limit >= 0.0;
+            if !ok {
+                return Err(crate::sim::ConfigError {
+                    setting: axis,
+                    value: format!("{gains:?} (integral limit {})", g.integral_limit),
+                    requirement: format!(
+                        "be three gains kp,ki,kd each in [0, {MAX_GAIN}] with a finite \
+                         integral limit >= 0"
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The PID controller of the three axes.
 #[derive(Debug, Clone)]
 pub struct Pid {

@@ -59,111 +59,193 @@ impl Default for SimConfig {
     }
 }
 
-/// A configuration that cannot be flown.
+/// Longest flight the simulator flies, s. A flight is held in memory (every control step
+/// and motion-capture sample: about 85 kB per simulated second at the default rates, so
+/// 150 MB at this limit; before it, `fly --duration 1e9` asked for 13 TB and aborted), and
+/// 30 minutes is longer than a Bebop 2's battery lasts (about 25 min).
+pub const MAX_DURATION_S: f64 = 1800.0;
+/// Highest physics rate, Hz (the default 1 kHz is already well above the vehicle's modes).
+pub const MAX_PHYSICS_RATE_HZ: f64 = 10_000.0;
+/// Highest control and motion-capture rates, Hz: with [`MAX_DURATION_S`] they bound the
+/// samples a flight holds.
+pub const MAX_SAMPLE_RATE_HZ: f64 = 1000.0;
+
+/// A setting of [`SimConfig`] that cannot be flown: which (its path in the struct, e.g.
+/// `duration_s` or `disturbances.wind_mean_m_s`), the value given, and what it must be.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ConfigError(pub String);
+pub struct ConfigError {
+    pub setting: &'static str,
+    pub value: String,
+    /// The valid range (and why), completing "must ...".
+    pub requirement: String,
+}
 
 impl fmt::Display for ConfigError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "invalid simulation settings: {}", self.0)
+        write!(
+            f,
+            "invalid simulation settings: {} {}: must {}",
+            self.setting, self.value, self.requirement
+        )
     }
 }
 
 impl std::error::Error for ConfigError {}
+
+/// `Ok` when `ok`, else the error for `setting` = `value`.
+fn require(
+    ok: bool,
+    setting: &'static str,
+    value: impl fmt::Debug,
+    requirement: impl Into<String>,
+) -> Result<(), ConfigError> {
+    if ok {
+        return Ok(());
+    }
+    Err(ConfigError {
+        setting,
+        value: format!("{value:?}"),
+        requirement: requirement.into(),
+    })
+}
+
+/// Whether `v` is finite and in `[lo, hi]`.
+fn within(v: f64, lo: f64, hi: f64) -> bool {
+    v.is_finite() && (lo..=hi).contains(&v)
+}
 
 impl SimConfig {
     fn steps_per_control(&self) -> usize {
         (self.physics_rate_hz / self.control_rate_hz).round() as usize
     }
 
-    /// Checks every setting; the message names the setting and the accepted range.
+    /// Checks every setting; the error names the setting, the value and the valid range.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let check = |ok: bool, what: String| if ok { Ok(()) } else { Err(ConfigError(what)) };
-        let pos = |v: f64| v.is_finite() && v > 0.0;
-        let nonneg = |v: f64| v.is_finite() && v >= 0.0;
-        check(
-            pos(self.physics_rate_hz),
-            format!("physics rate must be > 0 Hz, got {}", self.physics_rate_hz),
+        let pos = |v: f64, hi: f64| within(v, 0.0, hi) && v > 0.0;
+        require(
+            pos(self.physics_rate_hz, MAX_PHYSICS_RATE_HZ),
+            "physics_rate_hz",
+            self.physics_rate_hz,
+            format!("be in (0, {MAX_PHYSICS_RATE_HZ}] Hz"),
         )?;
-        check(
-            pos(self.control_rate_hz),
-            format!("control rate must be > 0 Hz, got {}", self.control_rate_hz),
+        require(
+            pos(self.control_rate_hz, MAX_SAMPLE_RATE_HZ),
+            "control_rate_hz",
+            self.control_rate_hz,
+            format!("be in (0, {MAX_SAMPLE_RATE_HZ}] Hz"),
         )?;
         let ratio = self.physics_rate_hz / self.control_rate_hz;
-        check(
+        require(
             ratio >= 1.0 && (ratio - ratio.round()).abs() < 1e-9,
+            "control_rate_hz",
+            self.control_rate_hz,
+            format!("divide the physics rate {} Hz", self.physics_rate_hz),
+        )?;
+        let mocap_max = self.physics_rate_hz.min(MAX_SAMPLE_RATE_HZ);
+        let sensing = &self.sensing;
+        require(
+            pos(sensing.mocap_rate_hz, mocap_max),
+            "sensing.mocap_rate_hz",
+            sensing.mocap_rate_hz,
             format!(
-                "control rate {} Hz must divide the physics rate {} Hz",
-                self.control_rate_hz, self.physics_rate_hz
+                "be in (0, {mocap_max}] Hz (at most the physics rate and {MAX_SAMPLE_RATE_HZ} Hz)"
             ),
         )?;
-        check(
-            pos(self.sensing.mocap_rate_hz) && self.sensing.mocap_rate_hz <= self.physics_rate_hz,
+        require(
+            within(sensing.position_noise_std_m, 0.0, 1.0),
+            "sensing.position_noise_std_m",
+            sensing.position_noise_std_m,
+            "be in [0, 1] m",
+        )?;
+        require(
+            within(sensing.attitude_noise_std_rad, 0.0, 1.0),
+            "sensing.attitude_noise_std_rad",
+            sensing.attitude_noise_std_rad,
+            "be in [0, 1] rad",
+        )?;
+        require(
+            (1..=1000).contains(&sensing.velocity_window),
+            "sensing.velocity_window",
+            sensing.velocity_window,
+            "be 1 to 1000 samples",
+        )?;
+        require(
+            within(self.latency_s, 0.0, 2.0),
+            "latency_s",
+            self.latency_s,
+            "be in [0, 2] s",
+        )?;
+        require(
+            pos(self.duration_s, MAX_DURATION_S),
+            "duration_s",
+            self.duration_s,
             format!(
-                "motion-capture rate must be in (0, {}] Hz, got {}",
-                self.physics_rate_hz, self.sensing.mocap_rate_hz
+                "be in (0, {MAX_DURATION_S}] s (a flight is held in memory; 30 min is longer \
+                 than the vehicle's battery lasts)"
             ),
         )?;
-        check(
-            nonneg(self.sensing.position_noise_std_m),
-            format!(
-                "position noise must be >= 0 m, got {}",
-                self.sensing.position_noise_std_m
-            ),
+        require(
+            within(self.yaw_gain_1_s, 0.0, 100.0),
+            "yaw_gain_1_s",
+            self.yaw_gain_1_s,
+            "be in [0, 100] 1/s",
         )?;
-        check(
-            nonneg(self.sensing.attitude_noise_std_rad),
-            format!(
-                "attitude noise must be >= 0 rad, got {}",
-                self.sensing.attitude_noise_std_rad
-            ),
+        require(
+            self.flight_box_m.iter().all(|&b| pos(b, 1e4)),
+            "flight_box_m",
+            self.flight_box_m,
+            "be three sizes in (0, 10000] m",
         )?;
-        check(
-            self.sensing.velocity_window >= 1,
-            "velocity window must be at least 1 sample".into(),
+        let v = &self.vehicle;
+        require(
+            pos(v.max_tilt_rad, 60f64.to_radians()),
+            "vehicle.max_tilt_rad",
+            v.max_tilt_rad,
+            "be in (0, 60 degrees] (the inner loop holds altitude with the thrust's vertical part)",
         )?;
-        check(
-            nonneg(self.latency_s) && self.latency_s <= 2.0,
-            format!("latency must be in [0, 2] s, got {}", self.latency_s),
-        )?;
-        check(
-            pos(self.duration_s),
-            format!("duration must be > 0 s, got {}", self.duration_s),
+        require(
+            pos(v.mass_kg, 1e3) && pos(v.max_thrust_n, 1e5) && pos(v.gravity_m_s2, 100.0),
+            "vehicle",
+            (v.mass_kg, v.max_thrust_n, v.gravity_m_s2),
+            "have a positive mass (kg), maximum thrust (N) and gravity (m/s^2)",
         )?;
         let d = &self.disturbances;
-        check(
-            nonneg(d.drag_n_s_per_m),
-            format!("drag must be >= 0 N s/m, got {}", d.drag_n_s_per_m),
+        require(
+            within(d.drag_n_s_per_m, 0.0, 10.0),
+            "disturbances.drag_n_s_per_m",
+            d.drag_n_s_per_m,
+            "be in [0, 10] N s/m",
         )?;
-        check(
-            d.wind_mean_m_s.iter().all(|v| v.is_finite()),
-            "wind must be finite".into(),
+        require(
+            d.wind_mean_m_s.iter().all(|&w| within(w, -30.0, 30.0)),
+            "disturbances.wind_mean_m_s",
+            d.wind_mean_m_s,
+            "have each component in [-30, 30] m/s",
         )?;
-        check(
-            nonneg(d.gust_std_m_s),
-            format!(
-                "gust standard deviation must be >= 0 m/s, got {}",
-                d.gust_std_m_s
-            ),
+        require(
+            within(d.gust_std_m_s, 0.0, 10.0),
+            "disturbances.gust_std_m_s",
+            d.gust_std_m_s,
+            "be in [0, 10] m/s",
         )?;
-        check(
-            pos(d.gust_time_constant_s),
-            format!(
-                "gust time constant must be > 0 s, got {}",
-                d.gust_time_constant_s
-            ),
+        require(
+            pos(d.gust_time_constant_s, 1e3),
+            "disturbances.gust_time_constant_s",
+            d.gust_time_constant_s,
+            "be in (0, 1000] s",
         )?;
-        check(
-            pos(d.mass_factor) && d.mass_factor <= 1.9,
-            format!(
-                "mass factor must be in (0, 1.9] (thrust-to-weight 2), got {}",
-                d.mass_factor
-            ),
+        require(
+            pos(d.mass_factor, 1.9),
+            "disturbances.mass_factor",
+            d.mass_factor,
+            "be in (0, 1.9] (thrust-to-weight 2)",
         )?;
         if let Some((t, m)) = d.payload {
-            check(
-                nonneg(t) && nonneg(m),
-                format!("payload needs a time >= 0 s and a mass >= 0 kg, got ({t}, {m})"),
+            require(
+                within(t, 0.0, MAX_DURATION_S) && within(m, 0.0, 10.0),
+                "disturbances.payload",
+                (t, m),
+                format!("be a time in [0, {MAX_DURATION_S}] s and a mass in [0, 10] kg"),
             )?;
         }
         Ok(())
@@ -398,4 +480,127 @@ pub fn mean_position_error_m(flight: &Flight, from_s: f64) -> Option<f64> {
         .map(|s| norm(sub(s.reference.position_m, s.truth.position_m)))
         .collect();
     (!errors.is_empty()).then(|| errors.iter().sum::<f64>() / errors.len() as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pid::PidGains;
+
+    #[test]
+    fn the_defaults_and_the_edges_are_valid() {
+        assert_eq!(SimConfig::default().validate(), Ok(()));
+        let edge = SimConfig {
+            duration_s: MAX_DURATION_S,
+            physics_rate_hz: MAX_PHYSICS_RATE_HZ,
+            control_rate_hz: MAX_SAMPLE_RATE_HZ,
+            latency_s: 2.0,
+            ..SimConfig::default()
+        };
+        assert_eq!(edge.validate(), Ok(()));
+        assert_eq!(PidGains::default().validate(), Ok(()));
+    }
+
+    #[test]
+    fn each_bad_setting_is_named_with_its_range() {
+        let d = SimConfig::default;
+        let mut wind = d();
+        wind.disturbances.wind_mean_m_s = [1e300, 0.0, 0.0];
+        let mut mocap = d();
+        mocap.sensing.mocap_rate_hz = 1e6;
+        let mut noise = d();
+        noise.sensing.position_noise_std_m = f64::NAN;
+        let mut mass = d();
+        mass.disturbances.mass_factor = 5.0;
+        let mut payload = d();
+        payload.disturbances.payload = Some((1.0, 1e9));
+        let mut tilt = d();
+        tilt.vehicle.max_tilt_rad = 1000f64.to_radians();
+        let cases = [
+            (
+                SimConfig {
+                    duration_s: 1e9,
+                    ..d()
+                },
+                "duration_s",
+                "(0, 1800] s",
+            ),
+            (
+                SimConfig {
+                    duration_s: f64::NAN,
+                    ..d()
+                },
+                "duration_s",
+                "(0, 1800] s",
+            ),
+            (
+                SimConfig {
+                    duration_s: 0.0,
+                    ..d()
+                },
+                "duration_s",
+                "(0, 1800] s",
+            ),
+            (
+                SimConfig {
+                    latency_s: -1.0,
+                    ..d()
+                },
+                "latency_s",
+                "[0, 2] s",
+            ),
+            (
+                SimConfig {
+                    physics_rate_hz: 1e12,
+                    ..d()
+                },
+                "physics_rate_hz",
+                "(0, 10000] Hz",
+            ),
+            (
+                SimConfig {
+                    control_rate_hz: 300.0,
+                    ..d()
+                },
+                "control_rate_hz",
+                "divide the physics",
+            ),
+            (wind, "disturbances.wind_mean_m_s", "[-30, 30] m/s"),
+            (mocap, "sensing.mocap_rate_hz", "(0, 1000] Hz"),
+            (noise, "sensing.position_noise_std_m", "[0, 1] m"),
+            (mass, "disturbances.mass_factor", "(0, 1.9]"),
+            (payload, "disturbances.payload", "[0, 10] kg"),
+            (tilt, "vehicle.max_tilt_rad", "(0, 60 degrees]"),
+        ];
+        for (c, setting, range) in cases {
+            let e = c.validate().unwrap_err();
+            assert_eq!(e.setting, setting, "{e}");
+            assert!(e.requirement.contains(range), "{e}");
+            assert!(e.to_string().contains(setting), "{e}");
+        }
+        let mut gains = PidGains::default();
+        gains.axes[2].kd = f64::INFINITY;
+        let e = gains.validate().unwrap_err();
+        assert_eq!(e.setting, "pid_gains.z");
+        assert!(e.requirement.contains("[0, 1000]"), "{e}");
+    }
+
+    /// A flight too long to hold is refused by `simulate` itself, before it allocates.
+    #[test]
+    fn simulate_refuses_a_flight_too_long_to_hold() {
+        let config = SimConfig {
+            duration_s: 1e9,
+            ..SimConfig::default()
+        };
+        let hover = crate::trajectory::BuiltIn::new(
+            crate::trajectory::Shape::Hover,
+            crate::trajectory::Plane::Xy,
+            [0.0, 0.0, 2.0],
+            0.0,
+        )
+        .unwrap();
+        let mut pid = crate::pid::Pid::new(PidGains::default(), &config.vehicle, 0.01);
+        let e = simulate(&config, &hover, &mut pid, &mut |_| {}).unwrap_err();
+        assert_eq!(e.setting, "duration_s");
+    }
 }

@@ -103,6 +103,13 @@ pub enum TrajectoryError {
     Invalid(String),
     /// A reference table row that is not usable: row index (0-based, data rows) and reason.
     BadRow { row: usize, reason: String },
+    /// A setting of a built-in shape out of range: its name (`radius_m`, `speed_m_s`,
+    /// `hover_s`, `centre_m`, ...), the value given and what it must be.
+    OutOfRange {
+        setting: &'static str,
+        value: String,
+        requirement: String,
+    },
 }
 
 impl fmt::Display for TrajectoryError {
@@ -110,19 +117,36 @@ impl fmt::Display for TrajectoryError {
         match self {
             TrajectoryError::Invalid(why) => write!(f, "invalid trajectory: {why}"),
             TrajectoryError::BadRow { row, reason } => write!(f, "reference row {row}: {reason}"),
+            TrajectoryError::OutOfRange {
+                setting,
+                value,
+                requirement,
+            } => write!(
+                f,
+                "invalid trajectory: {setting} {value}: must {requirement}"
+            ),
         }
     }
 }
 
 impl std::error::Error for TrajectoryError {}
 
-fn positive(name: &str, v: f64) -> Result<(), TrajectoryError> {
-    if v.is_finite() && v > 0.0 {
+/// Largest radius, size or side of a built-in shape, m (the flight box is 20 m).
+pub const MAX_SHAPE_M: f64 = 100.0;
+/// Highest speed along a built-in shape, m/s.
+pub const MAX_SPEED_M_S: f64 = 50.0;
+/// Farthest centre of a built-in shape from the origin per axis, m.
+pub const MAX_CENTRE_M: f64 = 1000.0;
+
+fn positive(name: &'static str, v: f64, max: f64, unit: &str) -> Result<(), TrajectoryError> {
+    if v.is_finite() && v > 0.0 && v <= max {
         Ok(())
     } else {
-        Err(TrajectoryError::Invalid(format!(
-            "{name} must be a positive finite number, got {v}"
-        )))
+        Err(TrajectoryError::OutOfRange {
+            setting: name,
+            value: v.to_string(),
+            requirement: format!("be in (0, {max}] {unit}"),
+        })
     }
 }
 
@@ -133,15 +157,23 @@ impl BuiltIn {
         centre_m: Vec3,
         hover_s: f64,
     ) -> Result<BuiltIn, TrajectoryError> {
-        if !(hover_s.is_finite() && hover_s >= 0.0) {
-            return Err(TrajectoryError::Invalid(format!(
-                "hover time must be >= 0 s, got {hover_s}"
-            )));
+        let max_hover = crate::sim::MAX_DURATION_S;
+        if !(hover_s.is_finite() && (0.0..=max_hover).contains(&hover_s)) {
+            return Err(TrajectoryError::OutOfRange {
+                setting: "hover_s",
+                value: hover_s.to_string(),
+                requirement: format!("be in [0, {max_hover}] s (the longest flight)"),
+            });
         }
-        if centre_m.iter().any(|v| !v.is_finite()) {
-            return Err(TrajectoryError::Invalid(format!(
-                "centre must be finite, got {centre_m:?}"
-            )));
+        if centre_m
+            .iter()
+            .any(|v| !(v.is_finite() && v.abs() <= MAX_CENTRE_M))
+        {
+            return Err(TrajectoryError::OutOfRange {
+                setting: "centre_m",
+                value: format!("{centre_m:?}"),
+                requirement: format!("have each coordinate in [-{MAX_CENTRE_M}, {MAX_CENTRE_M}] m"),
+            });
         }
         let mut eight_rate_rad_s = 0.0;
         match shape {
@@ -149,17 +181,17 @@ impl BuiltIn {
                 radius_m,
                 speed_m_s,
             } => {
-                positive("radius", radius_m)?;
-                positive("speed", speed_m_s)?;
+                positive("radius_m", radius_m, MAX_SHAPE_M, "m")?;
+                positive("speed_m_s", speed_m_s, MAX_SPEED_M_S, "m/s")?;
             }
             Shape::Eight { size_m, speed_m_s } => {
-                positive("size", size_m)?;
-                positive("speed", speed_m_s)?;
+                positive("size_m", size_m, MAX_SHAPE_M, "m")?;
+                positive("speed_m_s", speed_m_s, MAX_SPEED_M_S, "m/s")?;
                 eight_rate_rad_s = TAU * speed_m_s / gerono_perimeter(size_m);
             }
             Shape::Square { side_m, speed_m_s } => {
-                positive("side", side_m)?;
-                positive("speed", speed_m_s)?;
+                positive("side_m", side_m, MAX_SHAPE_M, "m")?;
+                positive("speed_m_s", speed_m_s, MAX_SPEED_M_S, "m/s")?;
             }
             Shape::Hover => {}
         }
@@ -409,6 +441,71 @@ impl Trajectory for Table {
 mod tests {
     use super::*;
 
+    #[test]
+    fn built_in_settings_out_of_range_are_named() {
+        let circle = |radius_m, speed_m_s| Shape::Circle {
+            radius_m,
+            speed_m_s,
+        };
+        let cases = [
+            (
+                circle(0.0, 1.0),
+                [0.0, 0.0, 2.0],
+                5.0,
+                "radius_m",
+                "(0, 100] m",
+            ),
+            (
+                circle(1e300, 1.0),
+                [0.0, 0.0, 2.0],
+                5.0,
+                "radius_m",
+                "(0, 100] m",
+            ),
+            (
+                circle(1.0, f64::NAN),
+                [0.0, 0.0, 2.0],
+                5.0,
+                "speed_m_s",
+                "(0, 50] m/s",
+            ),
+            (
+                circle(1.0, 1.0),
+                [0.0, 0.0, 1e9],
+                5.0,
+                "centre_m",
+                "[-1000, 1000] m",
+            ),
+            (
+                circle(1.0, 1.0),
+                [0.0, 0.0, 2.0],
+                1e9,
+                "hover_s",
+                "[0, 1800] s",
+            ),
+            (
+                circle(1.0, 1.0),
+                [0.0, 0.0, 2.0],
+                -1.0,
+                "hover_s",
+                "[0, 1800] s",
+            ),
+        ];
+        for (shape, centre, hover, setting, range) in cases {
+            match BuiltIn::new(shape, Plane::Xy, centre, hover) {
+                Err(TrajectoryError::OutOfRange {
+                    setting: s,
+                    requirement,
+                    ..
+                }) => {
+                    assert_eq!(s, setting);
+                    assert!(requirement.contains(range), "{requirement}");
+                }
+                other => panic!("{setting}: {:?}", other.map(|b| b.name())),
+            }
+        }
+    }
+
     fn check_derivatives(tr: &dyn Trajectory, from: f64, to: f64) {
         let h = 1e-5;
         let mut t = from;
@@ -559,7 +656,11 @@ mod tests {
             0.0,
         )
         .unwrap_err();
-        assert!(e.to_string().contains("speed must be a positive"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("speed_m_s -1: must be in (0, 50] m/s"),
+            "{e}"
+        );
         assert!(BuiltIn::new(
             Shape::Square {
                 side_m: f64::NAN,
