@@ -31,6 +31,24 @@ pub enum NnError {
     ConstantTarget { axis: String },
     /// A configuration value outside its valid range.
     InvalidConfig(String),
+    /// A training or model option outside its valid range: the option (the field of
+    /// [`crate::train::TrainConfig`] or [`crate::train::ModelOptions`]), the value given and
+    /// what it must be.
+    OutOfRange {
+        setting: &'static str,
+        value: String,
+        requirement: String,
+    },
+    /// A parameter of a model file that makes the net meaningless: not finite, or of a
+    /// magnitude no training produces ([`crate::param_check::MAX_PARAM_MAGNITUDE`]).
+    BadParameter {
+        path: PathBuf,
+        axis: String,
+        layer: usize,
+        /// `weights[neuron][input]` or `biases[neuron]`.
+        index: String,
+        value: f64,
+    },
     /// The optimizer failed (other than the benign "not a descent direction" at convergence).
     Optimizer { axis: String, message: String },
     /// Training produced a non-finite loss.
@@ -80,6 +98,25 @@ impl fmt::Display for NnError {
                 "axis {axis}: the target is constant over the training rows, so normalized squared error is undefined"
             ),
             NnError::InvalidConfig(msg) => write!(f, "invalid configuration: {msg}"),
+            NnError::OutOfRange {
+                setting,
+                value,
+                requirement,
+            } => write!(f, "{setting} {value}: must {requirement}"),
+            NnError::BadParameter {
+                path,
+                axis,
+                layer,
+                index,
+                value,
+            } => write!(
+                f,
+                "{}: axis {axis}, layer {layer}, {index} = {value}: a parameter must be finite \
+                 and at most {} in magnitude (beyond it tanh neurons are steps and the net \
+                 means nothing); the file is corrupt or not a trained model",
+                path.display(),
+                crate::param_check::MAX_PARAM_MAGNITUDE
+            ),
             NnError::Optimizer { axis, message } => {
                 write!(f, "axis {axis}: optimizer failed: {message}")
             }

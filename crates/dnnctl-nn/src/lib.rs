@@ -8,7 +8,8 @@
 //! - [`train`]: pretraining, as the paper (via OpenNN) does it: normalized squared error,
 //!   random-search initialization, BFGS with a More-Thuente line search (argmin),
 //!   validation on held-out segments; three axes in parallel.
-//! - [`model`]: the JSON model file, written atomically, checked on load.
+//! - [`model`]: the JSON model file, written atomically, checked on load ([`param_check`]:
+//!   no parameter non-finite or absurdly large).
 //! - [`scaling`]: OpenNN's scaling layers.
 //!
 //! The online learner (Algorithm 2) and the fuzzy rule base live in `dnnctl-online`, which
@@ -42,6 +43,7 @@ pub mod batch;
 pub mod error;
 pub mod model;
 pub mod net;
+pub mod param_check;
 pub mod scaling;
 pub mod tanh;
 pub mod train;

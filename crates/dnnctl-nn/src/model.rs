@@ -214,9 +214,7 @@ impl AxisModel {
             }
             params.extend_from_slice(&lp.biases);
         }
-        if params.iter().any(|v| !v.is_finite()) {
-            return Err(shape("non-finite parameter".into()));
-        }
+        self.check_parameters(path)?;
         if self.input_scaling.columns() != Some(INPUTS) || !self.input_scaling.is_valid() {
             return Err(shape(format!(
                 "input scaling needs {INPUTS} finite columns"

@@ -22,6 +22,7 @@
 
 use std::cell::RefCell;
 use std::collections::BTreeSet;
+use std::fmt;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -110,6 +111,72 @@ impl Default for TrainConfig {
     }
 }
 
+/// Most optimizer iterations per axis (and random-search iterations): far more than
+/// training ever needs (BFGS converges in a few hundred), and a bound on its time.
+pub const MAX_ITERATIONS: u64 = 1_000_000;
+/// Most parameters a full-matrix BFGS run holds: its inverse Hessian is `n * n` doubles
+/// (6,000 parameters: 288 MB); beyond it use L-BFGS. The authors' 64, 64 net has 4,673.
+pub const MAX_BFGS_PARAMS: usize = 6_000;
+/// Most parameters of any net trained (L-BFGS keeps `2 * memory` vectors of them): far
+/// beyond what a 6-input controller needs.
+pub const MAX_PARAMS: usize = 100_000;
+/// Most curvature pairs L-BFGS keeps.
+pub const MAX_LBFGS_MEMORY: usize = 100;
+/// Longest time limit, s (a week): longer is no limit and overflows a `Duration`.
+pub const MAX_TIME_LIMIT_S: f64 = 604_800.0;
+
+fn out_of_range(setting: &'static str, value: impl fmt::Display, requirement: String) -> NnError {
+    NnError::OutOfRange {
+        setting,
+        value: value.to_string(),
+        requirement,
+    }
+}
+
+/// A time limit of `seconds`, checked: in `(0, MAX_TIME_LIMIT_S]`.
+pub fn time_limit(seconds: f64) -> Result<Duration, NnError> {
+    if seconds.is_finite() && seconds > 0.0 && seconds <= MAX_TIME_LIMIT_S {
+        Ok(Duration::from_secs_f64(seconds))
+    } else {
+        Err(out_of_range(
+            "time_limit",
+            seconds,
+            format!("be in (0, {MAX_TIME_LIMIT_S}] s"),
+        ))
+    }
+}
+
+/// What a model file stores beside the nets that comes from options, not data: the command
+/// limits and the fuzzy scales.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelOptions {
+    /// Pitch and roll command limit, degrees (the simulator's tilt limit).
+    pub tilt_limit_deg: f64,
+    /// Vertical-velocity command limit, m/s.
+    pub vz_limit_m_s: f64,
+    pub fuzzy_e_scale_m: f64,
+    pub fuzzy_edot_scale_m_s: f64,
+}
+
+impl ModelOptions {
+    /// Checks each option is finite and in its range: a tilt limit in (0, 60] degrees (the
+    /// simulator flies no more), a vertical limit in (0, 10] m/s, fuzzy scales in (0, 100].
+    pub fn validate(&self) -> Result<(), NnError> {
+        let checks = [
+            ("tilt_limit_deg", self.tilt_limit_deg, 60.0, "degrees"),
+            ("vz_limit", self.vz_limit_m_s, 10.0, "m/s"),
+            ("fuzzy_e_scale", self.fuzzy_e_scale_m, 100.0, "m"),
+            ("fuzzy_edot_scale", self.fuzzy_edot_scale_m_s, 100.0, "m/s"),
+        ];
+        for (setting, v, max, unit) in checks {
+            if !(v.is_finite() && v > 0.0 && v <= max) {
+                return Err(out_of_range(setting, v, format!("be in (0, {max}] {unit}")));
+            }
+        }
+        Ok(())
+    }
+}
+
 impl TrainConfig {
     /// Checks every option (the same check [`train_axis`] makes first).
     pub fn check(&self) -> Result<(), NnError> {
@@ -118,26 +185,88 @@ impl TrainConfig {
 
     fn validate(&self) -> Result<Layout, NnError> {
         let layout = Layout::new(&self.hidden)?;
-        let bad = |m: String| Err(NnError::InvalidConfig(m));
-        if !(self.l2 >= 0.0 && self.l2.is_finite()) {
-            return bad(format!("l2 = {} must be finite and >= 0", self.l2));
+        if !(0.0..=1e3).contains(&self.l2) {
+            return Err(out_of_range("l2", self.l2, "be in [0, 1000]".into()));
         }
         if !(0.0..1.0).contains(&self.validation_fraction) {
-            return bad(format!(
-                "validation fraction {} must be in [0, 1)",
-                self.validation_fraction
+            return Err(out_of_range(
+                "validation_fraction",
+                self.validation_fraction,
+                "be in [0, 1)".into(),
             ));
         }
-        if !(self.tolerance_grad >= 0.0 && self.tolerance_cost >= 0.0) {
-            return bad("tolerances must be >= 0".into());
+        if !(self.tolerance_grad >= 0.0 && self.tolerance_grad.is_finite()) {
+            return Err(out_of_range(
+                "tolerance_grad",
+                self.tolerance_grad,
+                "be finite and >= 0".into(),
+            ));
+        }
+        if !(self.tolerance_cost >= 0.0 && self.tolerance_cost.is_finite()) {
+            return Err(out_of_range(
+                "tolerance_cost",
+                self.tolerance_cost,
+                "be finite and >= 0".into(),
+            ));
+        }
+        if !(1..=MAX_ITERATIONS).contains(&self.max_iterations) {
+            return Err(out_of_range(
+                "max_iterations",
+                self.max_iterations,
+                format!(
+                    "be 1 to {MAX_ITERATIONS} (0 would write a model the optimizer never \
+                     trained)"
+                ),
+            ));
+        }
+        if self.random_search_iterations as u64 > MAX_ITERATIONS {
+            return Err(out_of_range(
+                "random_search_iterations",
+                self.random_search_iterations,
+                format!("be 0 to {MAX_ITERATIONS}"),
+            ));
+        }
+        if let Some(t) = self.time_limit {
+            time_limit(t.as_secs_f64())?;
         }
         if self.threads == 0 {
-            return bad("threads must be at least 1".into());
+            return Err(out_of_range(
+                "threads",
+                self.threads,
+                "be at least 1".into(),
+            ));
         }
-        if let Optimizer::Lbfgs { memory } = self.optimizer {
-            if memory == 0 {
-                return bad("L-BFGS memory must be at least 1".into());
+        if layout.n_params() > MAX_PARAMS {
+            return Err(out_of_range(
+                "hidden",
+                format!("{:?}", self.hidden),
+                format!(
+                    "give at most {MAX_PARAMS} parameters (these layers have {})",
+                    layout.n_params()
+                ),
+            ));
+        }
+        match self.optimizer {
+            Optimizer::Lbfgs { memory } if !(1..=MAX_LBFGS_MEMORY).contains(&memory) => {
+                return Err(out_of_range(
+                    "lbfgs_memory",
+                    memory,
+                    format!("be 1 to {MAX_LBFGS_MEMORY}"),
+                ));
             }
+            Optimizer::Bfgs if layout.n_params() > MAX_BFGS_PARAMS => {
+                return Err(out_of_range(
+                    "hidden",
+                    format!("{:?}", self.hidden),
+                    format!(
+                        "give at most {MAX_BFGS_PARAMS} parameters for BFGS (these layers \
+                         have {}; its inverse Hessian holds their square): use fewer \
+                         neurons or L-BFGS",
+                        layout.n_params()
+                    ),
+                ));
+            }
+            _ => {}
         }
         Ok(layout)
     }

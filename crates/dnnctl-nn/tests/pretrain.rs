@@ -292,3 +292,174 @@ fn runs_to_convergence_without_error() {
         t.record.termination
     );
 }
+
+/// Issue 9: a weight of 1e308 (or one no training produces) was flown without a word; the
+/// loader refuses it, naming the file, axis, layer and index.
+#[test]
+fn absurd_parameters_are_refused_with_their_place() {
+    let s = synth(300, 2, 1.0, 0.2, 4);
+    let t = train_axis(&s.data("z"), &quick(), 2, None).unwrap();
+    let meta = ControlMeta::from_data(&s.inputs, &s.targets, None);
+    let m = ModelFile::new(None, 0, vec![AxisModel::new("z", &t.net, meta, t.record)]);
+    let path = std::path::Path::new("models/odd.json");
+    let largest = m.axes[0]
+        .layers
+        .iter()
+        .flat_map(|l| l.weights.iter().flatten().chain(&l.biases))
+        .fold(0.0f64, |a, w| a.max(w.abs()));
+    assert!(
+        largest < dnnctl_nn::param_check::MAX_PARAM_MAGNITUDE * 1e-3,
+        "a trained net is far below the limit: {largest}"
+    );
+    for (layer, place, value, index) in [
+        (0, "weights", 1e308, "weights[3][5]"),
+        (1, "weights", -2e6, "weights[3][5]"),
+        (2, "biases", 1e7, "biases[0]"),
+    ] {
+        let mut v: serde_json::Value = serde_json::from_str(&m.to_json().unwrap()).unwrap();
+        let l = &mut v["axes"][0]["layers"][layer];
+        if place == "weights" {
+            l["weights"][3][5] = serde_json::json!(value);
+        } else {
+            l["biases"][0] = serde_json::json!(value);
+        }
+        let err = ModelFile::from_slice(v.to_string().as_bytes(), path).unwrap_err();
+        assert!(
+            matches!(err, NnError::BadParameter { layer: l, .. } if l == layer),
+            "{err}"
+        );
+        let msg = err.to_string();
+        for part in [
+            "models/odd.json",
+            "axis z",
+            &format!("layer {layer}"),
+            index,
+        ] {
+            assert!(msg.contains(part), "{part:?} in {msg}");
+        }
+    }
+}
+
+#[test]
+fn training_options_out_of_range_are_named() {
+    use dnnctl_nn::train::{time_limit, ModelOptions};
+    let d = quick;
+    let cases = [
+        (
+            TrainConfig {
+                max_iterations: 0,
+                random_search_iterations: 0,
+                ..d()
+            },
+            "max_iterations",
+            "1 to 1000000",
+        ),
+        (
+            TrainConfig {
+                max_iterations: u64::MAX,
+                ..d()
+            },
+            "max_iterations",
+            "1 to 1000000",
+        ),
+        (
+            TrainConfig {
+                random_search_iterations: usize::MAX,
+                ..d()
+            },
+            "random_search_iterations",
+            "0 to 1000000",
+        ),
+        (
+            TrainConfig {
+                l2: f64::NAN,
+                ..d()
+            },
+            "l2",
+            "[0, 1000]",
+        ),
+        (
+            TrainConfig {
+                validation_fraction: f64::NAN,
+                ..d()
+            },
+            "validation_fraction",
+            "[0, 1)",
+        ),
+        (
+            TrainConfig {
+                tolerance_grad: f64::INFINITY,
+                ..d()
+            },
+            "tolerance_grad",
+            ">= 0",
+        ),
+        (TrainConfig { threads: 0, ..d() }, "threads", "at least 1"),
+        (
+            TrainConfig {
+                optimizer: Optimizer::Lbfgs { memory: 0 },
+                ..d()
+            },
+            "lbfgs_memory",
+            "1 to 100",
+        ),
+        (
+            TrainConfig {
+                hidden: vec![100, 100],
+                ..d()
+            },
+            "hidden",
+            "6000 parameters for BFGS",
+        ),
+        (
+            TrainConfig {
+                hidden: vec![4096, 4096],
+                optimizer: Optimizer::Lbfgs { memory: 5 },
+                ..d()
+            },
+            "hidden",
+            "100000 parameters",
+        ),
+    ];
+    for (c, setting, range) in cases {
+        match c.check() {
+            Err(NnError::OutOfRange {
+                setting: s,
+                requirement,
+                ..
+            }) => {
+                assert_eq!(s, setting);
+                assert!(requirement.contains(range), "{setting}: {requirement}");
+            }
+            other => panic!("{setting}: {other:?}"),
+        }
+    }
+    assert!(quick().check().is_ok());
+    assert!(time_limit(1e30).is_err() && time_limit(0.0).is_err() && time_limit(f64::NAN).is_err());
+    assert!(time_limit(3600.0).is_ok());
+    let ok = ModelOptions {
+        tilt_limit_deg: 25.0,
+        vz_limit_m_s: 1.0,
+        fuzzy_e_scale_m: 0.5,
+        fuzzy_edot_scale_m_s: 1.0,
+    };
+    assert!(ok.validate().is_ok());
+    let e = ModelOptions {
+        tilt_limit_deg: 1000.0,
+        ..ok
+    }
+    .validate()
+    .unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("tilt_limit_deg 1000: must be in (0, 60] degrees"),
+        "{e}"
+    );
+    let e = ModelOptions {
+        vz_limit_m_s: f64::NAN,
+        ..ok
+    }
+    .validate()
+    .unwrap_err();
+    assert!(e.to_string().contains("vz_limit"), "{e}");
+}
