@@ -205,7 +205,7 @@ fn bad_input_is_refused_and_nothing_is_written() {
         ),
         (
             vec!["--repetitions".into(), "0".into()],
-            "--repetitions must be at least 1",
+            "it must be 1 to 1000",
         ),
         (vec!["--name".into(), "../escape".into()], "report name"),
     ];

@@ -259,19 +259,19 @@ fn bad_arguments_are_refused_and_nothing_is_written() {
         ),
         (
             vec!["--speed".into(), "-1".into()],
-            "speed must be a positive finite number, got -1",
+            "--speed -1: must be in (0, 50] m/s",
         ),
         (
             vec!["--radius".into(), "0".into()],
-            "radius must be a positive",
+            "--radius 0: must be in (0, 100] m",
         ),
         (
             vec!["--duration".into(), "-5".into()],
-            "duration must be > 0 s",
+            "--duration -5.0: must be in (0, 1800] s",
         ),
         (
             vec!["--latency".into(), "5".into()],
-            "latency must be in [0, 2] s",
+            "--latency 5.0: must be in [0, 2] s",
         ),
         (
             vec!["--control-rate".into(), "300".into()],

@@ -1,36 +1,7 @@
 //! Tests of `dnnctl pretrain`: a short simulated flight, ingested, pretrained twice with the
 //! same seed (byte-identical model files), the JSON summary, and the errors bad input gives.
 
-use std::path::Path;
-
-use crate::util::{dnnctl, fails, ok, stderr, tempdir};
-
-/// Flies two short PID flights and ingests them into `dir/data/dataset.parquet`.
-fn small_dataset(dir: &Path) -> std::path::PathBuf {
-    let flights = dir.join("flights");
-    std::fs::create_dir_all(&flights).unwrap();
-    for (traj, plane) in [("circle", "xy"), ("eight", "xz")] {
-        ok(dnnctl()
-            .args([
-                "fly",
-                "--quiet",
-                "--trajectory",
-                traj,
-                "--plane",
-                plane,
-                "--duration",
-                "25",
-                "-o",
-            ])
-            .arg(flights.join(format!("{traj}_{plane}.mcap"))));
-    }
-    let dataset = dir.join("data/dataset.parquet");
-    ok(dnnctl()
-        .args(["ingest", "--quiet", "--samples-per-axis", "3000", "-o"])
-        .arg(&dataset)
-        .arg(&flights));
-    dataset
-}
+use crate::util::{dnnctl, fails, ok, small_dataset, stderr, tempdir};
 
 #[test]
 fn pretrain_is_deterministic_and_summarizes() {

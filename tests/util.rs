@@ -73,3 +73,75 @@ pub fn python_script(name: &str) -> PathBuf {
 pub fn exists(p: &Path) -> bool {
     p.exists()
 }
+
+/// Runs a command with a watchdog: kills it and panics (with what it printed) when it has
+/// not exited within `limit`, so that a hang fails the test instead of stalling the run.
+/// Returns its output and how long it took.
+pub fn run_within(cmd: &mut Command, limit: std::time::Duration) -> (Output, std::time::Duration) {
+    use std::io::Read;
+    use std::process::Stdio;
+    let started = std::time::Instant::now();
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("failed to start command");
+    let reader = |mut pipe: Box<dyn Read + Send>| {
+        std::thread::spawn(move || {
+            let mut buf = Vec::new();
+            let _ = pipe.read_to_end(&mut buf);
+            buf
+        })
+    };
+    let out = reader(Box::new(child.stdout.take().expect("stdout")));
+    let err = reader(Box::new(child.stderr.take().expect("stderr")));
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("waiting for the command") {
+            break status;
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            let stderr = err.join().unwrap_or_default();
+            panic!(
+                "{cmd:?} did not finish within {limit:?} (killed); stderr:\n{}",
+                String::from_utf8_lossy(&stderr)
+            );
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let output = Output {
+        status,
+        stdout: out.join().unwrap_or_default(),
+        stderr: err.join().unwrap_or_default(),
+    };
+    (output, started.elapsed())
+}
+
+/// Flies two short PID flights and ingests them into `dir/data/dataset.parquet` (3000
+/// samples per axis): a dataset in a few seconds.
+pub fn small_dataset(dir: &Path) -> PathBuf {
+    let flights = dir.join("flights");
+    std::fs::create_dir_all(&flights).unwrap();
+    for (traj, plane) in [("circle", "xy"), ("eight", "xz")] {
+        ok(dnnctl()
+            .args([
+                "fly",
+                "--quiet",
+                "--trajectory",
+                traj,
+                "--plane",
+                plane,
+                "--duration",
+                "25",
+                "-o",
+            ])
+            .arg(flights.join(format!("{traj}_{plane}.mcap"))));
+    }
+    let dataset = dir.join("data/dataset.parquet");
+    ok(dnnctl()
+        .args(["ingest", "--quiet", "--samples-per-axis", "3000", "-o"])
+        .arg(&dataset)
+        .arg(&flights));
+    dataset
+}

@@ -19,6 +19,10 @@ use crate::nets::{LearnerArgs, NetControllers};
 use crate::Global;
 
 #[derive(clap::Args)]
+#[command(mut_arg("duration", |a| a.help(
+    "Scored flight time after the hover, s (the hover, --hover, is flown before it; the two \
+     together at most 1800 s)"
+)))]
 pub struct Args {
     /// DNN0, as `dnnctl pretrain` wrote it.
     #[arg(long, default_value = "models/dnn0.json")]
@@ -29,8 +33,9 @@ pub struct Args {
     /// Directory of reports.
     #[arg(long, default_value = "reports")]
     pub reports: PathBuf,
-    /// Flights per trajectory and controller, each with its own noise seed (seed, seed+1, ...).
-    #[arg(long, default_value_t = 5)]
+    /// Flights per trajectory and controller, each with its own noise seed (seed, seed+1, ...);
+    /// 1 to 1000.
+    #[arg(long, default_value_t = 5, value_parser = crate::ranges::count::<u32, 1, 1000>)]
     pub repetitions: u32,
     /// Also write the MCAP of every simulated flight (for Foxglove) under `<report>/flights/`.
     #[arg(long)]
@@ -42,12 +47,12 @@ pub struct Args {
     /// give --trajectory (with its shape options) or --reference FILE.
     #[command(flatten)]
     pub trajectory: TrajectoryArgs,
-    /// Vehicle, disturbances, timing. Here --duration is the scored time after the hover.
+    /// Vehicle, disturbances, timing (--duration: the scored time after the hover).
     #[command(flatten)]
     pub sim: SimArgs,
     /// Fly again the reference recorded in this flight log (MCAP, rosbag2 folder or CSV), with
-    /// every controller ("replaying the log").
-    #[arg(long, value_name = "FILE")]
+    /// every controller ("replaying the log"); not with --trajectory or --reference.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["trajectory", "reference"])]
     pub log: Option<PathBuf>,
     /// With --log: shadow mode. Feed the log's recorded errors through DNN0 and the online
     /// learner (no simulation) and report how their commands differ from the recorded ones.
@@ -73,7 +78,17 @@ struct FlightSummary {
     mae_m: Option<f64>,
 }
 
+/// Every option checked before any file is read or anything flies.
+fn validate(args: &Args) -> Result<()> {
+    args.learner.config()?;
+    args.trajectory.validate()?;
+    args.sim.config_after_hover(args.trajectory.hover)?;
+    args.sim.pid_gains()?;
+    Ok(())
+}
+
 pub fn run(args: Args, global: &Global) -> Result<()> {
+    validate(&args)?;
     if args.open_loop {
         let nets = NetControllers::load(&args.model, &args.learner)?;
         let log = args.log.as_deref().context("--open-loop needs --log")?;

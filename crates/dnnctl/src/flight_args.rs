@@ -1,13 +1,18 @@
 //! Command-line options shared by every subcommand that flies the simulator (`fly`, later
 //! `evaluate`): the trajectory, the vehicle and its disturbances, sensing and timing.
+//!
+//! The ranges are checked by the simulator crate (`SimConfig::validate`,
+//! `PidGains::validate`, `BuiltIn::new`), before anything flies; this module only turns the
+//! setting an error names back into the option that set it, so that the message says
+//! `--duration 1e9: must be in (0, 1800] s`.
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Result};
+use anyhow::{anyhow, bail, Result};
 use clap::ValueEnum;
 use dnnctl_sim::pid::{AxisGains, PidGains};
-use dnnctl_sim::sim::SimConfig;
-use dnnctl_sim::trajectory::{BuiltIn, Plane, Shape, Trajectory};
+use dnnctl_sim::sim::{ConfigError, SimConfig, MAX_DURATION_S};
+use dnnctl_sim::trajectory::{BuiltIn, Plane, Shape, Trajectory, TrajectoryError};
 use dnnctl_sim::wind::Disturbances;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -44,22 +49,22 @@ pub struct TrajectoryArgs {
     /// Plane of the trajectory.
     #[arg(long, value_enum, default_value = "xy")]
     pub plane: PlaneArg,
-    /// Circle radius, m.
+    /// Circle radius, m (up to 100).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub radius: f64,
-    /// Eight-shaped curve: half-width, m.
+    /// Eight-shaped curve: half-width, m (up to 100).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub size: f64,
-    /// Square: side, m.
+    /// Square: side, m (up to 100).
     #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
     pub side: f64,
-    /// Speed along the path (for the eight: mean speed), m/s.
+    /// Speed along the path (for the eight: mean speed), m/s (up to 50).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub speed: f64,
     /// Centre of the trajectory `x,y,z`, m (high enough to keep the xz and yz shapes clear of the ground).
     #[arg(long, value_delimiter = ',', default_values_t = [0.0, 0.0, 2.0], allow_negative_numbers = true)]
     pub centre: Vec<f64>,
-    /// Hover at the first point before the trajectory starts, s.
+    /// Hover at the first point before the trajectory starts, s (0 to 1800).
     #[arg(long, default_value_t = 5.0)]
     pub hover: f64,
     /// Fly a reference read from a CSV file (t_s, x_m, y_m, z_m, optional vx_m_s, vy_m_s, vz_m_s) instead.
@@ -88,58 +93,112 @@ impl TrajectoryArgs {
             TrajectoryKind::Hover => Shape::Hover,
         };
         let c = triple(&self.centre, "centre")?;
-        Ok(Box::new(BuiltIn::new(
-            shape,
-            self.plane.into(),
-            c,
-            self.hover,
-        )?))
+        let built = BuiltIn::new(shape, self.plane.into(), c, self.hover).map_err(|e| match e {
+            TrajectoryError::OutOfRange {
+                setting,
+                value,
+                requirement,
+            } => {
+                let flag = match setting {
+                    "radius_m" => "radius",
+                    "size_m" => "size",
+                    "side_m" => "side",
+                    "speed_m_s" => "speed",
+                    "hover_s" => "hover",
+                    "centre_m" => "centre",
+                    other => other,
+                };
+                anyhow!("--{flag} {value}: must {requirement}")
+            }
+            other => other.into(),
+        })?;
+        Ok(Box::new(built))
+    }
+
+    /// Checks the options without reading files: the shape's (also when a --reference is
+    /// given, so that a bad --hover is refused either way).
+    pub fn validate(&self) -> Result<()> {
+        let shape_only = TrajectoryArgs {
+            reference: None,
+            ..self.clone()
+        };
+        shape_only.build().map(drop)
+    }
+}
+
+/// The option of a simulator setting, for messages (`None`: not a command-line option).
+fn sim_flag(setting: &str) -> Option<&'static str> {
+    Some(match setting {
+        "duration_s" => "--duration",
+        "latency_s" => "--latency",
+        "control_rate_hz" => "--control-rate",
+        "physics_rate_hz" => "--physics-rate",
+        "sensing.mocap_rate_hz" => "--mocap-rate",
+        "sensing.position_noise_std_m" => "--position-noise",
+        "disturbances.drag_n_s_per_m" => "--drag",
+        "disturbances.wind_mean_m_s" => "--wind",
+        "disturbances.gust_std_m_s" => "--gusts",
+        "disturbances.mass_factor" => "--mass-factor",
+        "disturbances.payload" => "--payload",
+        "pid_gains.x" | "pid_gains.y" => "--pid-xy",
+        "pid_gains.z" => "--pid-z",
+        _ => return None,
+    })
+}
+
+/// A simulator settings error in terms of the command line.
+pub fn sim_error(e: ConfigError) -> anyhow::Error {
+    match sim_flag(e.setting) {
+        Some(flag) => anyhow!("{flag} {}: must {}", e.value, e.requirement),
+        None => e.into(),
     }
 }
 
 /// The simulated vehicle, its sensing and timing, and the disturbances acting on it.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SimArgs {
-    /// Flight duration, s (including the initial hover).
+    /// Flight duration, s (including the initial hover); at most 1800 (a flight is held in
+    /// memory, and 30 min outlasts the vehicle's battery).
     #[arg(long, default_value_t = 120.0, allow_negative_numbers = true)]
     pub duration: f64,
     /// Seed of every random draw (sensor noise, gusts).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Command latency (the Wi-Fi link), s.
+    /// Command latency (the Wi-Fi link), s (0 to 2).
     #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
     pub latency: f64,
-    /// High-level control rate, Hz.
+    /// High-level control rate, Hz (up to 1000; must divide the physics rate).
     #[arg(long, default_value_t = 100.0)]
     pub control_rate: f64,
-    /// Rigid-body integration rate, Hz.
+    /// Rigid-body integration rate, Hz (up to 10000).
     #[arg(long, default_value_t = 1000.0)]
     pub physics_rate: f64,
-    /// Motion-capture rate, Hz.
+    /// Motion-capture rate, Hz (up to 1000 and the physics rate).
     #[arg(long, default_value_t = 240.0)]
     pub mocap_rate: f64,
-    /// Motion-capture position noise (standard deviation), m.
+    /// Motion-capture position noise (standard deviation), m (0 to 1).
     #[arg(long, default_value_t = 1e-3, allow_negative_numbers = true)]
     pub position_noise: f64,
-    /// Linear drag on the air-relative velocity, N s/m (0: off; 0.2 when --wind is given without it).
+    /// Linear drag on the air-relative velocity, N s/m, 0 to 10 (0: off; 0.2 when --wind is
+    /// given without it).
     #[arg(long, allow_negative_numbers = true)]
     pub drag: Option<f64>,
-    /// Mean wind `vx,vy,vz`, m/s.
+    /// Mean wind `vx,vy,vz`, m/s (each -30 to 30).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub wind: Option<Vec<f64>>,
-    /// Gust standard deviation per axis, m/s.
+    /// Gust standard deviation per axis, m/s (0 to 10).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub gusts: f64,
-    /// True mass over the mass the inner loop assumes (1.3 = 30 % heavier).
+    /// True mass over the mass the inner loop assumes (1.3 = 30 % heavier), in (0, 1.9].
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub mass_factor: f64,
-    /// A payload picked up during the flight: `time_s,mass_kg`.
+    /// A payload picked up during the flight: `time_s,mass_kg` (0 to 1800 s, 0 to 10 kg).
     #[arg(long, value_delimiter = ',')]
     pub payload: Option<Vec<f64>>,
-    /// PID gains for x and y: `kp,ki,kd` (rad/m, rad/(m s), rad/(m/s)).
+    /// PID gains for x and y: `kp,ki,kd` (rad/m, rad/(m s), rad/(m/s)), each 0 to 1000.
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub pid_xy: Option<Vec<f64>>,
-    /// PID gains for z: `kp,ki,kd` (1/s, 1/s^2, 1).
+    /// PID gains for z: `kp,ki,kd` (1/s, 1/s^2, 1), each 0 to 1000.
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub pid_z: Option<Vec<f64>>,
 }
@@ -178,17 +237,42 @@ impl SimArgs {
             payload,
             ..Disturbances::default()
         };
-        c.validate()?;
+        c.validate().map_err(sim_error)?;
+        Ok(c)
+    }
+
+    /// As [`SimArgs::config`] for `evaluate`, where --duration is the scored time after a
+    /// hover of `hover_s`: the whole flight is checked, and the message says so when only
+    /// the sum is too long.
+    pub fn config_after_hover(&self, hover_s: f64) -> Result<SimConfig> {
+        let scored = self.config()?;
+        let c = SimConfig {
+            duration_s: hover_s + self.duration,
+            ..scored
+        };
+        if c.duration_s.is_nan() || c.duration_s > MAX_DURATION_S {
+            bail!(
+                "--duration {} with --hover {hover_s}: the flight of {} s must be at most \
+                 {MAX_DURATION_S} s (a flight is held in memory); give --duration {} or less",
+                self.duration,
+                c.duration_s,
+                MAX_DURATION_S - hover_s
+            );
+        }
+        c.validate().map_err(sim_error)?;
         Ok(c)
     }
 
     pub fn pid_gains(&self) -> Result<PidGains> {
         let mut g = PidGains::default();
         let set = |a: &mut AxisGains, v: &[f64], name: &str| -> Result<()> {
-            if v.len() != 3 || v.iter().any(|x| !x.is_finite() || *x < 0.0) {
-                bail!("--{name} takes three finite non-negative gains kp,ki,kd, got {v:?}");
-            }
-            (a.kp, a.ki, a.kd) = (v[0], v[1], v[2]);
+            let [kp, ki, kd] = v[..] else {
+                bail!(
+                    "--{name} takes three gains kp,ki,kd, got {} values",
+                    v.len()
+                );
+            };
+            (a.kp, a.ki, a.kd) = (kp, ki, kd);
             Ok(())
         };
         if let Some(v) = &self.pid_xy {
@@ -200,6 +284,7 @@ impl SimArgs {
         if let Some(v) = &self.pid_z {
             set(&mut g.axes[2], v, "pid-z")?;
         }
+        g.validate().map_err(sim_error)?;
         Ok(g)
     }
 }

@@ -62,6 +62,7 @@ struct Summary {
 const TRAINING_FLIGHT_S: f64 = 180.0;
 
 pub fn run(args: Args, global: &Global) -> Result<()> {
+    args.trajectory.validate()?;
     let gains = args.sim.pid_gains()?;
     let config = args.sim.config()?;
     let mut summaries = Vec::new();

@@ -29,8 +29,9 @@ pub struct Args {
     /// The dataset to write (the manifest goes beside it, as .json).
     #[arg(short, long, default_value = "data/dataset.parquet")]
     pub output: PathBuf,
-    /// Samples per axis, chosen evenly over all segments of all logs.
-    #[arg(long, default_value_t = 100_000)]
+    /// Samples per axis, chosen evenly over all segments of all logs (1 to 100,000,000; at
+    /// most the control steps the logs hold).
+    #[arg(long, default_value_t = 100_000, value_parser = crate::ranges::count::<usize, 1, 100_000_000>)]
     pub samples_per_axis: usize,
     /// A TOML file mapping the log format onto pose, reference and command (see the README).
     #[arg(long)]

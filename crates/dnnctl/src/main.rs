@@ -14,6 +14,7 @@ mod nets;
 mod parallel;
 mod pretrain;
 mod progress;
+mod ranges;
 mod reference;
 mod reproduce;
 mod shadow;

@@ -12,25 +12,26 @@ use serde::Serialize;
 /// Options of the online learner (`dnnctl evaluate`).
 #[derive(clap::Args, Debug, Clone, Serialize)]
 pub struct LearnerArgs {
-    /// Fuzzy correction size, as a fraction of the axis's command limit.
+    /// Fuzzy correction size, as a fraction of the axis's command limit (0 to 1).
     #[arg(long, default_value_t = LearnerConfig::default().alpha)]
     pub alpha: f64,
-    /// Learning rate of the online update (scaled output units).
+    /// Learning rate of the online update (scaled output units), 0 to 1.
     #[arg(long, default_value_t = LearnerConfig::default().learning_rate)]
     pub learning_rate: f64,
-    /// Leak towards DNN0's weights per step (0: none).
+    /// Leak towards DNN0's weights per step, 0 to 1 (0: none).
     #[arg(long, default_value_t = LearnerConfig::default().leak)]
     pub leak: f64,
-    /// Largest distance of a weight from DNN0's before an update is rolled back.
+    /// Largest distance of a weight from DNN0's before an update is rolled back (> 0; inf: no
+    /// bound).
     #[arg(long, default_value_t = LearnerConfig::default().weight_bound)]
     pub weight_bound: f64,
     /// Update rule: gradient (steps per control step from --gradient-steps) or quasi-newton.
     #[arg(long, default_value = "gradient", value_parser = ["gradient", "quasi-newton"])]
     pub update: String,
-    /// Gradient steps per control step (the authors' code: up to 10).
+    /// Gradient steps per control step, 1 to 100 (the authors' code: up to 10).
     #[arg(long, default_value_t = 1)]
     pub gradient_steps: u32,
-    /// Samples in the quasi-Newton window.
+    /// Samples in the quasi-Newton window, 1 to 1000.
     #[arg(long, default_value_t = 10)]
     pub window: usize,
     /// Fuzzy scales `E,Ed` (m, m/s): the error and error rate that count as "big" in the rule
@@ -49,8 +50,10 @@ pub struct LearnerArgs {
 }
 
 impl LearnerArgs {
-    pub fn config(&self) -> LearnerConfig {
-        LearnerConfig {
+    /// The learner's settings, checked by [`LearnerConfig::validate`] (the error names the
+    /// option: every setting is the option of the same name).
+    pub fn config(&self) -> Result<LearnerConfig> {
+        let config = LearnerConfig {
             alpha: self.alpha,
             learning_rate: self.learning_rate,
             leak: self.leak,
@@ -65,6 +68,48 @@ impl LearnerArgs {
                     steps: self.gradient_steps,
                 }
             },
+        };
+        // The option not in use is checked too: a bad --window is a mistake with the
+        // gradient rule as well.
+        let other = LearnerConfig {
+            rule: match config.rule {
+                UpdateRule::Gradient { .. } => UpdateRule::QuasiNewton {
+                    window: self.window,
+                },
+                UpdateRule::QuasiNewton { .. } => UpdateRule::Gradient {
+                    steps: self.gradient_steps,
+                },
+            },
+            ..config
+        };
+        for c in [&config, &other] {
+            c.validate().map_err(|e| {
+                let flag = e.setting().replace('_', "-");
+                anyhow::anyhow!("--{flag} {}: must be {}", e.value(), e.valid_range())
+            })?;
+        }
+        self.fuzzy_scales()?;
+        Ok(config)
+    }
+
+    /// `--scales`: `None` for `model`, else the two scales E, Ed.
+    fn fuzzy_scales(&self) -> Result<Option<[f64; 2]>> {
+        if self.scales == "model" {
+            return Ok(None);
+        }
+        let v: Vec<f64> = self
+            .scales
+            .split(',')
+            .map(|x| x.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .unwrap_or_default();
+        let ok = |x: f64| x.is_finite() && x > 0.0 && x <= 100.0;
+        match v[..] {
+            [e, ed] if ok(e) && ok(ed) => Ok(Some([e, ed])),
+            _ => anyhow::bail!(
+                "--scales takes two numbers E,Ed each in (0, 100] (m, m/s) or `model`, got {:?}",
+                self.scales
+            ),
         }
     }
 }
@@ -79,23 +124,8 @@ pub struct NetControllers {
 
 impl NetControllers {
     pub fn load(path: &Path, args: &LearnerArgs) -> Result<NetControllers> {
-        let scales: Option<[f64; 2]> = if args.scales == "model" {
-            None
-        } else {
-            let v: Vec<f64> = args
-                .scales
-                .split(',')
-                .map(|x| x.trim().parse::<f64>())
-                .collect::<Result<_, _>>()
-                .unwrap_or_default();
-            match v[..] {
-                [e, ed] if e.is_finite() && e > 0.0 && ed.is_finite() && ed > 0.0 => Some([e, ed]),
-                _ => anyhow::bail!(
-                    "--scales takes two positive numbers E,Ed (m, m/s) or `model`, got {:?}",
-                    args.scales
-                ),
-            }
-        };
+        let config = args.config()?;
+        let scales = args.fuzzy_scales()?;
         let model = crate::model::load_model(path)
             .with_context(|| format!("loading DNN0 from {}", path.display()))?;
         let mut setups = model.setups;
@@ -112,7 +142,7 @@ impl NetControllers {
         Ok(NetControllers {
             nets: model.nets,
             setups,
-            config: args.config(),
+            config,
             description: model.description,
         })
     }

@@ -5,14 +5,16 @@
 
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{anyhow, Context, Result};
 use clap::ValueEnum;
 use dnnctl_logs::dataset::AXES;
 use dnnctl_nn::model::{AxisModel, ControlMeta, ModelFile};
-use dnnctl_nn::train::{train_axes, AxisData, Optimizer, Progress, ProgressFn, TrainConfig};
-use dnnctl_nn::ScalingMethod;
+use dnnctl_nn::train::{
+    train_axes, AxisData, ModelOptions, Optimizer, Progress, ProgressFn, TrainConfig,
+};
+use dnnctl_nn::{NnError, ScalingMethod};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 
@@ -48,50 +50,52 @@ pub struct Args {
     /// Seed of every random choice (initialization, validation split).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Optimizer iterations at most, per axis.
+    /// Optimizer iterations at most, per axis (1 to 1,000,000).
     #[arg(long, default_value_t = 1000)]
     pub max_iters: u64,
-    /// Stop each axis's optimizer after this many seconds (the result then depends on speed).
+    /// Stop each axis's optimizer after this many seconds (the result then depends on speed;
+    /// at most a week, 604800).
     #[arg(long)]
     pub time_limit_s: Option<f64>,
     #[arg(long, value_enum, default_value = "bfgs")]
     pub optimizer: OptimizerArg,
-    /// Curvature pairs kept by L-BFGS.
+    /// Curvature pairs kept by L-BFGS (1 to 100).
     #[arg(long, default_value_t = 10)]
     pub lbfgs_memory: usize,
     #[arg(long, value_enum, default_value = "min-max")]
     pub scaling: ScalingArg,
-    /// Weight of the L2 penalty on the parameters (the authors used 1e-3).
+    /// Weight of the L2 penalty on the parameters, 0 to 1000 (the authors used 1e-3).
     #[arg(long, default_value_t = 0.0)]
     pub l2: f64,
-    /// Fraction of the segments held out for validation.
+    /// Fraction of the segments held out for validation, in [0, 1).
     #[arg(long, default_value_t = 0.2)]
     pub validation_fraction: f64,
-    /// Random-search iterations before the optimizer (OpenNN: 100).
+    /// Random-search iterations before the optimizer, 0 to 1,000,000 (OpenNN: 100).
     #[arg(long, default_value_t = 100)]
     pub random_search_iters: usize,
-    /// Gradient-norm tolerance.
+    /// Gradient-norm tolerance (finite, >= 0).
     #[arg(long, default_value_t = 1e-9)]
     pub tol_grad: f64,
-    /// Pitch and roll command limit stored in the model, degrees (the simulator's tilt limit).
+    /// Pitch and roll command limit stored in the model, degrees, in (0, 60] (the simulator's
+    /// tilt limit).
     #[arg(long, default_value_t = 25.0)]
     pub tilt_limit_deg: f64,
-    /// Vertical-velocity command limit stored in the model, m/s.
+    /// Vertical-velocity command limit stored in the model, m/s, in (0, 10].
     #[arg(long, default_value_t = 1.0)]
     pub vz_limit: f64,
-    /// Fuzzy-mapping error scale E (m) stored in the model.
+    /// Fuzzy-mapping error scale E (m) stored in the model, in (0, 100].
     #[arg(long, default_value_t = ControlMeta::DEFAULT_E_SCALE)]
     pub fuzzy_e_scale: f64,
-    /// Fuzzy-mapping error-rate scale Ed (m/s) stored in the model.
+    /// Fuzzy-mapping error-rate scale Ed (m/s) stored in the model, in (0, 100].
     #[arg(long, default_value_t = ControlMeta::DEFAULT_EDOT_SCALE)]
     pub fuzzy_edot_scale: f64,
     /// Axes trained at the same time, each on its own thread (1: one after another).
-    /// The model does not depend on it.
-    #[arg(long, default_value_t = 3)]
+    /// The model does not depend on it. 0 to 3 (0: all three at once).
+    #[arg(long, default_value_t = 3, value_parser = crate::ranges::count::<usize, 0, 3>)]
     pub jobs: usize,
     /// Threads per axis for the loss and gradient (0: the machine's cores shared among the
-    /// axes trained at once). The model does not depend on it.
-    #[arg(long, default_value_t = 0)]
+    /// axes trained at once). The model does not depend on it. 0 to 1024.
+    #[arg(long, default_value_t = 0, value_parser = crate::ranges::count::<usize, 0, 1024>)]
     pub threads: usize,
     /// Print a JSON summary on stdout.
     #[arg(long)]
@@ -135,8 +139,30 @@ fn threads_per_axis(threads: usize, jobs: usize) -> usize {
     (cores / at_once).max(1)
 }
 
-pub fn run(args: Args, global: &Global) -> Result<()> {
-    let started = Instant::now();
+/// A training option's error in terms of the command line.
+fn option_error(e: NnError) -> anyhow::Error {
+    match e {
+        NnError::OutOfRange {
+            setting,
+            value,
+            requirement,
+        } => {
+            let flag = match setting {
+                "max_iterations" => "max-iters",
+                "random_search_iterations" => "random-search-iters",
+                "tolerance_grad" => "tol-grad",
+                "time_limit" => "time-limit-s",
+                other => other,
+            };
+            anyhow!("--{} {value}: must {requirement}", flag.replace('_', "-"))
+        }
+        NnError::InvalidConfig(why) => anyhow!("--hidden: {why}"),
+        other => other.into(),
+    }
+}
+
+/// Every option checked, before the dataset is read.
+fn train_config(args: &Args) -> Result<TrainConfig> {
     let config = TrainConfig {
         hidden: args.hidden.clone(),
         scaling: match args.scaling {
@@ -154,27 +180,41 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         },
         max_iterations: args.max_iters,
         tolerance_grad: args.tol_grad,
-        time_limit: match args.time_limit_s {
-            Some(s) if s.is_finite() && s > 0.0 => Some(Duration::from_secs_f64(s)),
-            Some(s) => bail!("--time-limit-s {s}: must be a positive number of seconds"),
-            None => None,
-        },
+        time_limit: args
+            .time_limit_s
+            .map(dnnctl_nn::train::time_limit)
+            .transpose()
+            .map_err(option_error)?,
         validation_fraction: args.validation_fraction,
         threads: threads_per_axis(args.threads, args.jobs),
         ..TrainConfig::default()
     };
-    for (flag, v) in [
-        ("--tilt-limit-deg", args.tilt_limit_deg),
-        ("--vz-limit", args.vz_limit),
-        ("--fuzzy-e-scale", args.fuzzy_e_scale),
-        ("--fuzzy-edot-scale", args.fuzzy_edot_scale),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            bail!("{flag} {v}: must be a positive number");
+    config.check().map_err(option_error)?;
+    if args.optimizer == OptimizerArg::Bfgs {
+        // --lbfgs-memory is not used with BFGS; a bad value is still a mistake.
+        TrainConfig {
+            optimizer: Optimizer::Lbfgs {
+                memory: args.lbfgs_memory,
+            },
+            ..config.clone()
         }
+        .check()
+        .map_err(option_error)?;
     }
+    ModelOptions {
+        tilt_limit_deg: args.tilt_limit_deg,
+        vz_limit_m_s: args.vz_limit,
+        fuzzy_e_scale_m: args.fuzzy_e_scale,
+        fuzzy_edot_scale_m_s: args.fuzzy_edot_scale,
+    }
+    .validate()
+    .map_err(option_error)?;
+    Ok(config)
+}
 
-    config.check()?;
+pub fn run(args: Args, global: &Global) -> Result<()> {
+    let started = Instant::now();
+    let config = train_config(&args)?;
 
     let ds = dnnctl_logs::read_dataset(&args.dataset)
         .with_context(|| format!("reading the dataset {}", args.dataset.display()))?;
