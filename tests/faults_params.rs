@@ -384,6 +384,11 @@ fn an_early_stopping_flight_is_reported_not_hung() {
         &["--reference", &s(&reference), "--duration", "30"],
     );
     assert!(md.contains("stopped: left flight box"), "{md}");
+    for c in ["PID", "DNN0", "DNN"] {
+        let finding =
+            format!("**{c}** on the step (repetition 1, seed 1) stopped early: left flight box");
+        assert!(md.contains(&finding), "{finding:?} in:\n{md}");
+    }
     let err = stderr(&out);
     assert!(err.contains("left the flight box at t ="), "{err}");
 }

@@ -130,6 +130,24 @@ fn findings(o: &mut String, report: &Report) {
             100.0 * g.mae_m.std / g.mae_m.mean
         );
     }
+    // A flight that ended before its planned end is recorded by the caller as an event
+    // `stopped: <why>`: its numbers cover only the part flown, which the tables above do not
+    // show, so say it here, with how far it got.
+    for t in &report.traces {
+        for why in t.events.keys().filter_map(|k| k.strip_prefix("stopped: ")) {
+            let _ = writeln!(
+                o,
+                "- **{}** on the {} (repetition {}, seed {}) stopped early: {}, {:.2} s into \
+                 the scored flight; its numbers cover only the part flown.",
+                cell(&t.controller),
+                cell(&t.trajectory),
+                t.repetition,
+                t.seed,
+                cell(why),
+                t.scored_duration_s
+            );
+        }
+    }
     for note in &report.spec.notes {
         let _ = writeln!(o, "- {}", cell(note));
     }

@@ -31,7 +31,8 @@ pub struct Trace {
     /// Compute time of the controller per step in microseconds, if measured.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub compute_us: Option<Vec<f64>>,
-    /// Event counters (e.g. `nan_guard`, `rollback`, `saturated`), summed in the report.
+    /// Event counters (e.g. `nan_guard`, `rollback`, `saturated`), summed in the report. An
+    /// event `stopped: <why>` marks a flight that ended early; the findings name it.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub events: BTreeMap<String, u64>,
 }
