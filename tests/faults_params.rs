@@ -188,6 +188,11 @@ fn bad_evaluate_options_are_refused_before_flying() {
             &["--duration", "--hover", "1800 s"],
         ),
         (&["--duration", "NaN"], &["--duration", "(0, 1800] s"]),
+        // Every flight's trace is held for the report: 15,000 flights of 125 s are too many.
+        (
+            &["--repetitions", "1000"],
+            &["--repetitions", "--duration", "at most 20 million"],
+        ),
         (&["--mass-factor", "-1"], &["--mass-factor", "(0, 1.9]"]),
         (&["--hover", "NaN"], &["--hover", "[0, 1800] s"]),
         (

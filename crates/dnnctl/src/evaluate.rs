@@ -78,12 +78,39 @@ struct FlightSummary {
     mae_m: Option<f64>,
 }
 
+/// Most control steps the report's traces hold, over all flights (each step keeps its time,
+/// reference, position and compute time, 64 bytes: 1.3 GB at this limit). The default
+/// evaluation holds under a million.
+const MAX_REPORT_STEPS: f64 = 20e6;
+
 /// Every option checked before any file is read or anything flies.
 fn validate(args: &Args) -> Result<()> {
     args.learner.config()?;
     args.trajectory.validate()?;
-    args.sim.config_after_hover(args.trajectory.hover)?;
+    let config = args.sim.config_after_hover(args.trajectory.hover)?;
     args.sim.pid_gains()?;
+    let t = &args.trajectory;
+    let trajectories = if args.log.is_some() || t.trajectory.is_some() || t.reference.is_some() {
+        1
+    } else {
+        paper_test_set().len()
+    };
+    let flights =
+        trajectories * [PID, DNN0, DNN, PID_TUNED, PID_FF].len() * args.repetitions as usize;
+    let steps = flights as f64 * (config.duration_s * config.control_rate_hz).ceil();
+    if !args.open_loop && steps > MAX_REPORT_STEPS {
+        bail!(
+            "--repetitions {} with --duration {} at --control-rate {} Hz: {flights} flights of \
+             {} s hold {:.1} million control steps, at most {} million fit a report (about \
+             1.3 GB); give fewer repetitions or a shorter --duration",
+            args.repetitions,
+            args.sim.duration,
+            config.control_rate_hz,
+            config.duration_s,
+            steps / 1e6,
+            MAX_REPORT_STEPS / 1e6
+        );
+    }
     Ok(())
 }
 
