@@ -4,6 +4,7 @@ mod util;
 
 mod evaluate;
 mod faults_outputs;
+mod faults_params;
 mod fly;
 mod ingest;
 mod pretrain;

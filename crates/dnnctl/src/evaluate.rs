@@ -19,6 +19,10 @@ use crate::nets::{LearnerArgs, NetControllers};
 use crate::Global;
 
 #[derive(clap::Args)]
+#[command(mut_arg("duration", |a| a.help(
+    "Scored flight time after the hover, s (the hover, --hover, is flown before it; the two \
+     together at most 1800 s)"
+)))]
 pub struct Args {
     /// DNN0, as `dnnctl pretrain` wrote it.
     #[arg(long, default_value = "models/dnn0.json")]
@@ -29,8 +33,9 @@ pub struct Args {
     /// Directory of reports.
     #[arg(long, default_value = "reports")]
     pub reports: PathBuf,
-    /// Flights per trajectory and controller, each with its own noise seed (seed, seed+1, ...).
-    #[arg(long, default_value_t = 5)]
+    /// Flights per trajectory and controller, each with its own noise seed (seed, seed+1, ...);
+    /// 1 to 1000.
+    #[arg(long, default_value_t = 5, value_parser = crate::ranges::count::<u32, 1, 1000>)]
     pub repetitions: u32,
     /// Also write the MCAP of every simulated flight (for Foxglove) under `<report>/flights/`.
     #[arg(long)]
@@ -42,12 +47,12 @@ pub struct Args {
     /// give --trajectory (with its shape options) or --reference FILE.
     #[command(flatten)]
     pub trajectory: TrajectoryArgs,
-    /// Vehicle, disturbances, timing. Here --duration is the scored time after the hover.
+    /// Vehicle, disturbances, timing (--duration: the scored time after the hover).
     #[command(flatten)]
     pub sim: SimArgs,
     /// Fly again the reference recorded in this flight log (MCAP, rosbag2 folder or CSV), with
-    /// every controller ("replaying the log").
-    #[arg(long, value_name = "FILE")]
+    /// every controller ("replaying the log"); not with --trajectory or --reference.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["trajectory", "reference"])]
     pub log: Option<PathBuf>,
     /// With --log: shadow mode. Feed the log's recorded errors through DNN0 and the online
     /// learner (no simulation) and report how their commands differ from the recorded ones.
@@ -73,7 +78,44 @@ struct FlightSummary {
     mae_m: Option<f64>,
 }
 
+/// Most control steps the report's traces hold, over all flights (each step keeps its time,
+/// reference, position and compute time, 64 bytes: 1.3 GB at this limit). The default
+/// evaluation holds under a million.
+const MAX_REPORT_STEPS: f64 = 20e6;
+
+/// Every option checked before any file is read or anything flies.
+pub fn validate(args: &Args) -> Result<()> {
+    args.learner.config()?;
+    args.trajectory.validate()?;
+    let config = args.sim.config_after_hover(args.trajectory.hover)?;
+    args.sim.pid_gains()?;
+    let t = &args.trajectory;
+    let trajectories = if args.log.is_some() || t.trajectory.is_some() || t.reference.is_some() {
+        1
+    } else {
+        paper_test_set().len()
+    };
+    let flights =
+        trajectories * [PID, DNN0, DNN, PID_TUNED, PID_FF].len() * args.repetitions as usize;
+    let steps = flights as f64 * (config.duration_s * config.control_rate_hz).ceil();
+    if !args.open_loop && steps > MAX_REPORT_STEPS {
+        bail!(
+            "--repetitions {} with --duration {} at --control-rate {} Hz: {flights} flights of \
+             {} s hold {:.1} million control steps, at most {} million fit a report (about \
+             1.3 GB); give fewer repetitions or a shorter --duration",
+            args.repetitions,
+            args.sim.duration,
+            config.control_rate_hz,
+            config.duration_s,
+            steps / 1e6,
+            MAX_REPORT_STEPS / 1e6
+        );
+    }
+    Ok(())
+}
+
 pub fn run(args: Args, global: &Global) -> Result<()> {
+    validate(&args)?;
     check_outputs(&args)?;
     if args.open_loop {
         let nets = NetControllers::load(&args.model, &args.learner)?;

@@ -91,9 +91,10 @@ pub fn check_outputs(args: &Args) -> Result<()> {
 }
 
 pub fn run(args: Args, global: &Global) -> Result<()> {
-    check_outputs(&args)?;
+    args.trajectory.validate()?;
     let gains = args.sim.pid_gains()?;
     let config = args.sim.config()?;
+    check_outputs(&args)?;
     let mut summaries = Vec::new();
     if args.training_set {
         if args.trajectory.reference.is_some() {

@@ -14,6 +14,7 @@ mod nets;
 mod parallel;
 mod pretrain;
 mod progress;
+mod ranges;
 mod reference;
 mod reproduce;
 mod shadow;
@@ -63,14 +64,25 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-/// Checks, before any work, every output path a parsed command line would write (so that
-/// `reproduce` can refuse a bad one before its first step).
-pub fn check_outputs(cli: &Cli) -> anyhow::Result<()> {
+/// Checks, before any work, a parsed command line's options and every output path it would
+/// write (so that `reproduce` can refuse a bad one before its first step).
+pub fn check_before_work(cli: &Cli) -> anyhow::Result<()> {
     match &cli.command {
-        Command::Fly(args) => fly::check_outputs(args),
+        Command::Fly(args) => {
+            args.trajectory.validate()?;
+            args.sim.pid_gains()?;
+            args.sim.config()?;
+            fly::check_outputs(args)
+        }
         Command::Ingest(args) => ingest::check_outputs(args),
-        Command::Pretrain(args) => pretrain::check_outputs(args),
-        Command::Evaluate(args) => evaluate::check_outputs(args),
+        Command::Pretrain(args) => {
+            pretrain::train_config(args)?;
+            pretrain::check_outputs(args)
+        }
+        Command::Evaluate(args) => {
+            evaluate::validate(args)?;
+            evaluate::check_outputs(args)
+        }
         Command::Reproduce(_) => Ok(()),
     }
 }

@@ -115,7 +115,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         argv.extend(step);
         let cli = Cli::try_parse_from(&argv)
             .with_context(|| format!("internal: {argv:?} does not parse"))?;
-        crate::check_outputs(&cli).with_context(|| {
+        crate::check_before_work(&cli).with_context(|| {
             format!(
                 "before any work: step {}: {}",
                 parsed.len() + 1,
