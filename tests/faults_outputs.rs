@@ -350,7 +350,7 @@ fn a_failed_flight_leaves_the_previous_log_and_writes_its_own_beside_it() {
                 "--duration",
                 "10",
                 "--wind",
-                "100,0,0",
+                "30,0,0",
                 "-o",
             ])
             .arg(&out),

@@ -9,3 +9,4 @@ mod fly;
 mod ingest;
 mod pretrain;
 mod readme;
+mod reproduce;

@@ -1,0 +1,46 @@
+//! The headline, guarded: `dnnctl reproduce --quick` from nothing (its own training flights,
+//! dataset and DNN0 at the default seed), and on that DNN0 the online DNN beats the PID and
+//! DNN0 on each of the paper's three test trajectories, as `reports/paper/` says. A change
+//! that breaks the result the README reports fails here.
+
+use std::collections::BTreeMap;
+
+use serde_json::Value;
+
+use crate::util::*;
+
+#[test]
+fn reproduce_gives_the_headline_online_dnn_beats_pid_and_dnn0_on_all_three() {
+    let dir = tempdir();
+    let d = dir.path();
+    ok(dnnctl()
+        .args(["--quiet", "reproduce", "--quick", "--logs"])
+        .arg(d.join("logs"))
+        .arg("--dataset")
+        .arg(d.join("dataset.parquet"))
+        .arg("--model")
+        .arg(d.join("dnn0.json"))
+        .arg("--reports")
+        .arg(d.join("reports")));
+    let report: Value =
+        serde_json::from_slice(&std::fs::read(d.join("reports/paper/report.json")).unwrap())
+            .unwrap();
+    let mut mae: BTreeMap<(String, String), f64> = BTreeMap::new();
+    for g in report["groups"].as_array().unwrap() {
+        mae.insert(
+            (
+                g["trajectory"].as_str().unwrap().to_string(),
+                g["controller"].as_str().unwrap().to_string(),
+            ),
+            g["mae_m"]["mean"].as_f64().unwrap(),
+        );
+    }
+    for trajectory in ["slow circle", "fast circle", "square"] {
+        let of = |c: &str| mae[&(trajectory.to_string(), c.to_string())];
+        let (pid, dnn0, dnn) = (of("PID"), of("DNN0"), of("DNN"));
+        assert!(
+            dnn < pid && dnn < dnn0,
+            "{trajectory}: online DNN {dnn:.3} m, PID {pid:.3} m, DNN0 {dnn0:.3} m"
+        );
+    }
+}
