@@ -218,5 +218,6 @@ pub fn read_csv_log(
         roles,
         time_source: format!("column {} ({})", map.time, map.time_unit),
         warnings: Vec::new(),
+        lost: Default::default(),
     })
 }

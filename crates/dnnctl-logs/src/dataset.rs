@@ -50,6 +50,10 @@ pub struct LogReport {
     /// Control steps dropped, by reason.
     pub dropped: BTreeMap<String, u64>,
     pub warnings: Vec<String>,
+    /// Messages (MCAP) or rows (CSV) of the log that could not be read, by reason (absent
+    /// when none).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub lost_messages: BTreeMap<String, u64>,
 }
 
 /// Robust ranges of one quantity: for fuzzy scales and command limits.

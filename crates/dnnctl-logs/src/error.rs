@@ -41,6 +41,15 @@ pub enum LogError {
         saved: u32,
         calculated: u32,
     },
+    /// Bytes of an MCAP that are damaged: skipped, unparseable or inconsistent with the rest of
+    /// the file (an error under `--strict`, or when the damage cannot be accounted for).
+    Corrupt {
+        path: PathBuf,
+        offset: u64,
+        /// The record kind ("Chunk", "MessageIndex", "unknown (opcode 0x85)", ...).
+        record: String,
+        what: String,
+    },
     /// Any other malformed MCAP record.
     Mcap {
         path: PathBuf,
@@ -166,6 +175,16 @@ impl fmt::Display for LogError {
                 f,
                 "{}: corrupted chunk at byte offset {offset}: CRC-32 of the decompressed data is \
                  {calculated:08X}, the chunk says {saved:08X}",
+                path.display()
+            ),
+            Corrupt {
+                path,
+                offset,
+                record,
+                what,
+            } => write!(
+                f,
+                "{}: damaged MCAP at byte offset {offset} ({record} record): {what}",
                 path.display()
             ),
             Mcap { path, offset, what } => {

@@ -477,15 +477,31 @@ pub fn read_mcap_bytes(
         base: 0,
     };
     let mut warnings = Vec::new();
+    let mut lost = BTreeMap::new();
     for (f, bytes) in files {
         c.path = f.clone();
         c.by_channel.iter_mut().for_each(|x| *x = None);
         let rep = mcap_in::scan(f, bytes, strict, &mut c)?;
         c.base += bytes.len() as u64;
         (c.progress)(c.base);
+        for x in &rep.findings {
+            warnings.push(format!(
+                "{}: byte offset {}, {} record: {}",
+                f.display(),
+                x.offset,
+                x.record,
+                x.what
+            ));
+        }
+        for (why, n) in &rep.lost {
+            warnings.push(format!("{}: {n} messages lost: {why}", f.display()));
+            *lost.entry(why.clone()).or_default() += n;
+        }
         if let Some(at) = rep.truncated_at {
             warnings.push(format!(
-                "{}: truncated at byte offset {at}; the {} complete messages before it were used",
+                "{}: truncated at byte offset {at}; the {} complete messages before it were \
+                 used, the messages after it are lost (their number is not known: the summary \
+                 is cut off)",
                 f.display(),
                 rep.messages
             ));
@@ -678,6 +694,7 @@ pub fn read_mcap_bytes(
         name: name.to_string(),
         time_source: time_source.into(),
         warnings,
+        lost,
         ..Default::default()
     };
     for k in 0..3 {

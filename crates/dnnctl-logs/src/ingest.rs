@@ -382,6 +382,7 @@ pub fn ingest(
             samples_available: available,
             dropped: r.dropped.clone(),
             warnings: series.warnings.clone(),
+            lost_messages: series.lost.clone(),
         });
     }
     let m = all.len();

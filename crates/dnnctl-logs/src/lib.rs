@@ -30,9 +30,12 @@
 //!
 //! Inputs: MCAP files (ROS 2 `cdr`/`ros2msg`, ROS 1 `ros1`/`ros1msg`, `json` channels),
 //! directories of them, rosbag2 folders (`metadata.yaml` + MCAP splits, one log), and CSV
-//! files. zstd, lz4 and uncompressed chunks; every chunk's CRC-32 is checked. A truncated
-//! file gives its complete messages and a warning (an error under `strict`). A ROS 1 `.bag`
-//! gets an error saying how to convert it.
+//! files. zstd, lz4 and uncompressed chunks; every chunk's CRC-32 is checked, and so are the
+//! data section's and the summary's CRC, the message indexes against their chunks and the
+//! statistics against the messages read (see [`mcap_in`]). A truncated file gives its
+//! complete messages and a warning; damage the reader recovers from gives a warning that
+//! counts the messages lost, by reason (in the manifest's `lost_messages`); `strict` makes
+//! either an error. A ROS 1 `.bag` gets an error saying how to convert it.
 //!
 //! Types read without a mapping ([`extract::SUPPORTED_TYPES`]): `geometry_msgs/PoseStamped`,
 //! `PoseWithCovarianceStamped`, `TwistStamped`, `Twist`, `Vector3Stamped`, `PointStamped`,

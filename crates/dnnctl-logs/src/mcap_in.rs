@@ -1,9 +1,27 @@
 //! Reading MCAP files record by record, with the byte offset of every record known, so that
-//! errors say where. Chunks are decompressed (zstd, lz4, none) and their CRC-32 always
-//! checked: a flipped byte in a compressed chunk is an error with the chunk's offset, never
-//! silently wrong numbers. A file cut short yields every message before the cut, and says
-//! where it ended; `strict` makes that an error.
+//! errors say where. Nothing corrupt passes silently: every byte the scan skips or finds
+//! inconsistent is a [`Finding`] in the [`ScanReport`], every message it knows of but cannot
+//! read is counted in [`ScanReport::lost`] by reason, and `strict` makes either an error.
+//!
+//! What is checked, and against what:
+//! - every chunk's CRC-32 (an error: a flipped byte in a compressed chunk is never silently
+//!   wrong numbers);
+//! - the records inside a chunk against the chunk's MessageIndex records: a record that is
+//!   not a message where the index has one is a lost message of that channel, an index entry
+//!   that points at no such message is a finding;
+//! - DataEnd's `data_section_crc` over the bytes before it (magic and header included);
+//! - the summary: its CRC (Footer's `summary_crc`), its records, the Footer's offsets, the
+//!   ChunkIndex and SummaryOffset records against what the scan saw, the channels against the
+//!   data section's, and the Statistics' message counts per channel against the messages read
+//!   plus those counted lost (a shortfall is lost messages, a surplus an error);
+//! - whether the file is complete (it ends with a Footer and the magic): then a record length
+//!   that runs past the footer is a corrupted length (an error), not a truncation.
+//!
+//! A file cut short yields every message before the cut and says where it ended (the number
+//! of messages after the cut is not known); `strict` makes that an error. Bytes skipped whose
+//! lost messages cannot be counted (no message index and no statistics) are an error.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use mcap::records::{self, Record};
@@ -11,6 +29,18 @@ use mcap::records::{self, Record};
 use crate::LogError;
 
 const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+
+/// Footer record: opcode, length, `summary_start`, `summary_offset_start`, `summary_crc`.
+const FOOTER_LEN: usize = 9 + 8 + 8 + 4;
+
+/// Loss reasons, the keys of [`ScanReport::lost`].
+pub mod lost {
+    pub const IN_CHUNK: &str = "a record inside a chunk that is not the message its index lists";
+    pub const SKIPPED_CHUNK: &str =
+        "a chunk whose opcode is unknown (skipped; counted by its message indexes)";
+    pub const NOT_FOUND: &str =
+        "missing from the data section (counted by the summary's statistics)";
+}
 
 /// A schema as stored in the file.
 #[derive(Debug, Clone)]
@@ -29,15 +59,50 @@ pub struct ChannelRec {
     pub schema: Option<SchemaRec>,
 }
 
+/// One place where the scan skipped bytes or found the file inconsistent.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Finding {
+    /// Byte offset in the file of the record concerned.
+    pub offset: u64,
+    /// The record kind: "Chunk", "MessageIndex", "unknown (opcode 0x85)", ...
+    pub record: String,
+    /// What was found and what was expected.
+    pub what: String,
+}
+
+impl Finding {
+    /// The finding as an error of `path` (what `strict` returns).
+    pub fn to_error(&self, path: &Path) -> LogError {
+        LogError::Corrupt {
+            path: path.to_path_buf(),
+            offset: self.offset,
+            record: self.record.clone(),
+            what: self.what.clone(),
+        }
+    }
+}
+
 /// What a scan found besides the messages.
 #[derive(Debug, Clone, Default)]
 pub struct ScanReport {
     pub profile: String,
+    /// Messages read (passed to the visitor).
     pub messages: u64,
     /// The byte offset where a truncated file ended inside a record.
     pub truncated_at: Option<u64>,
     pub chunks: u64,
     pub compression: Vec<String>,
+    /// Messages the file holds that were not read, by reason (see [`lost`]).
+    pub lost: BTreeMap<String, u64>,
+    /// Every record skipped or found inconsistent, in the order found.
+    pub findings: Vec<Finding>,
+}
+
+impl ScanReport {
+    /// All messages counted lost.
+    pub fn lost_total(&self) -> u64 {
+        self.lost.values().sum()
+    }
 }
 
 /// Receives the records of a scan.
@@ -71,9 +136,74 @@ pub fn check_magic(path: &Path, bytes: &[u8]) -> Result<(), LogError> {
     })
 }
 
+/// The name of a record kind, for messages.
+pub fn record_kind(op: u8) -> String {
+    match op {
+        0x01 => "Header",
+        0x02 => "Footer",
+        0x03 => "Schema",
+        0x04 => "Channel",
+        0x05 => "Message",
+        0x06 => "Chunk",
+        0x07 => "MessageIndex",
+        0x08 => "ChunkIndex",
+        0x09 => "Attachment",
+        0x0A => "AttachmentIndex",
+        0x0B => "Statistics",
+        0x0C => "Metadata",
+        0x0D => "MetadataIndex",
+        0x0E => "SummaryOffset",
+        0x0F => "DataEnd",
+        _ => return format!("unknown (opcode 0x{op:02X})"),
+    }
+    .to_string()
+}
+
+fn le_u64(b: &[u8], at: usize) -> u64 {
+    let mut x = [0u8; 8];
+    x.copy_from_slice(&b[at..at + 8]);
+    u64::from_le_bytes(x)
+}
+
+/// The top-level records of an MCAP as `(byte offset, opcode, content length)`, up to the
+/// footer or the first record that overruns the end: for tools and tests that damage a file
+/// at chosen places.
+pub fn top_level_records(b: &[u8]) -> Vec<(usize, u8, usize)> {
+    let mut out = Vec::new();
+    let mut pos = 8;
+    while pos + 9 <= b.len() {
+        let op = b[pos];
+        let len = le_u64(b, pos + 1);
+        out.push((pos, op, len as usize));
+        if op == 0x02 || len > (b.len() - pos - 9) as u64 {
+            break;
+        }
+        pos += 9 + len as usize;
+    }
+    out
+}
+
 struct State {
     schemas: Vec<Option<SchemaRec>>,
-    channels: Vec<bool>,
+    /// Data-section channels by id: (topic, message encoding, schema name).
+    channels: Vec<Option<(String, String, String)>>,
+    /// Messages read per channel.
+    read: BTreeMap<u16, u64>,
+    /// Messages counted lost per channel.
+    lost: BTreeMap<u16, u64>,
+}
+
+/// The last chunk read, until the records after it (its message indexes) are done.
+struct ChunkSeen {
+    offset: usize,
+    /// Messages found: (offset in the decompressed data, channel, log time), in order.
+    messages: Vec<(u64, u16, u64)>,
+    matched: Vec<bool>,
+    /// Records skipped inside the chunk: (offset in the decompressed data, opcode, counted).
+    skipped: Vec<(u64, u8, bool)>,
+    indexed: bool,
+    /// Index of the chunk's first finding about a skipped record.
+    finding: Option<usize>,
 }
 
 /// Scans an MCAP held in memory, in file order, calling `v` for each channel and message.
@@ -87,54 +217,230 @@ pub fn scan(
     let mut report = ScanReport::default();
     let mut st = State {
         schemas: vec![None; 1 << 16],
-        channels: vec![false; 1 << 16],
+        channels: vec![None; 1 << 16],
+        read: BTreeMap::new(),
+        lost: BTreeMap::new(),
     };
-    let mut pos = 8usize;
-    let bad = |offset: usize, what: String| LogError::Mcap {
+    let corrupt = |offset: usize, record: String, what: String| LogError::Corrupt {
         path: path.to_path_buf(),
         offset: offset as u64,
+        record,
         what,
     };
+    // A complete file ends with a Footer record and the magic.
+    let footer_pos = (bytes.len() >= 8 + 8 + FOOTER_LEN
+        && &bytes[bytes.len() - 8..] == MAGIC
+        && bytes[bytes.len() - 8 - FOOTER_LEN] == 0x02
+        && le_u64(bytes, bytes.len() - 8 - FOOTER_LEN + 1) == 20)
+        .then(|| bytes.len() - 8 - FOOTER_LEN);
+    let limit = footer_pos.unwrap_or(bytes.len());
+    // Findings about skipped bytes whose lost messages are not counted yet.
+    let mut uncounted: Vec<usize> = Vec::new();
+    let mut chunk: Option<ChunkSeen> = None;
+    // The previous top-level record was skipped (its index in `findings`).
+    let mut after_skip: Option<usize> = None;
+    let mut chunk_offsets: Vec<(usize, usize)> = Vec::new();
+    let mut data_end: Option<usize> = None;
+    let mut pos = 8usize;
     let mut last_progress = 0usize;
     let mut chunk_buf: Vec<u8> = Vec::new();
     loop {
-        if pos + 9 > bytes.len() {
-            // The end: cleanly only after the footer, which returns below.
-            report.truncated_at = Some(pos as u64);
+        if pos + 9 > limit {
+            if let Some(f) = footer_pos {
+                if pos != f {
+                    return Err(corrupt(
+                        pos,
+                        "DataEnd".into(),
+                        format!(
+                            "{} bytes before the footer at byte offset {f} are not a record \
+                             (expected a DataEnd record)",
+                            f - pos
+                        ),
+                    ));
+                }
+                close_chunk(&mut chunk, &mut report, &mut uncounted);
+                report.findings.push(Finding {
+                    offset: pos as u64,
+                    record: "Footer".into(),
+                    what: "the data section has no DataEnd record (expected one before the \
+                           footer), so its CRC cannot be checked"
+                        .into(),
+                });
+            } else {
+                report.truncated_at = Some(pos as u64);
+            }
             break;
         }
         let op = bytes[pos];
-        let len = u64::from_le_bytes(bytes[pos + 1..pos + 9].try_into().expect("8 bytes"));
+        let len = le_u64(bytes, pos + 1);
         let body_start = pos + 9;
-        let remaining = (bytes.len() - body_start) as u64;
-        if len > remaining {
+        if len > (limit - body_start) as u64 {
+            if let Some(f) = footer_pos {
+                return Err(corrupt(
+                    pos,
+                    record_kind(op),
+                    format!(
+                        "the record claims {len} bytes, which runs past the footer at byte \
+                         offset {f}; the file is complete (it ends with a footer and the MCAP \
+                         magic), so this length is corrupted, not a truncation"
+                    ),
+                ));
+            }
             report.truncated_at = Some(pos as u64);
             break;
         }
         let body = &bytes[body_start..body_start + len as usize];
-        let record = mcap::read::parse_record(op, body)
-            .map_err(|e| bad(pos, format!("record with opcode 0x{op:02X}: {e}")))?;
-        match record {
-            Record::Header(h) => report.profile = h.profile,
-            Record::Chunk { header, data } => {
+        // A chunk's context lasts through its message indexes (and records skipped among them).
+        if op != 0x07 && is_known(op) {
+            close_chunk(&mut chunk, &mut report, &mut uncounted);
+        }
+        let skipped_before = after_skip.take();
+        match op {
+            0x06 => {
+                let record = mcap::read::parse_record(op, body)
+                    .map_err(|e| corrupt(pos, "Chunk".into(), format!("cannot be parsed: {e}")))?;
+                let Record::Chunk { header, data } = record else {
+                    return Err(corrupt(pos, "Chunk".into(), "is not a chunk".into()));
+                };
                 report.chunks += 1;
+                chunk_offsets.push((pos, 9 + len as usize));
                 if !report.compression.contains(&header.compression) {
                     report.compression.push(header.compression.clone());
                 }
                 let records = decompress_chunk(path, pos, &header, &data, &mut chunk_buf)?;
-                walk_chunk(path, pos, records, &mut st, &mut report, v)?;
+                let mut seen = ChunkSeen {
+                    offset: pos,
+                    messages: Vec::new(),
+                    matched: Vec::new(),
+                    skipped: Vec::new(),
+                    indexed: false,
+                    finding: None,
+                };
+                walk_chunk(path, pos, records, &mut st, &mut report, &mut seen, v)?;
+                seen.matched = vec![false; seen.messages.len()];
+                chunk = Some(seen);
             }
-            Record::DataEnd(_) | Record::Footer(_) => {
-                // Everything after is the summary: schemas and channels repeated, indexes.
-                return Ok(report);
+            0x07 => match mcap::read::parse_record(op, body) {
+                Ok(Record::MessageIndex(idx)) => {
+                    // After a skipped record, an index that fits nothing of the open chunk is
+                    // that of the skipped record: a chunk whose opcode was damaged.
+                    if skipped_before.is_some()
+                        && chunk.as_ref().is_some_and(|c| matching(&idx, c) == 0)
+                    {
+                        close_chunk(&mut chunk, &mut report, &mut uncounted);
+                    }
+                    if let Some(c) = chunk.as_mut() {
+                        check_index(pos, &idx, c, &mut report, &mut st);
+                    } else if let Some(k) = skipped_before {
+                        // The skipped record was a chunk: its index counts what it held.
+                        let n = idx.records.len() as u64;
+                        *report.lost.entry(lost::SKIPPED_CHUNK.into()).or_default() += n;
+                        *st.lost.entry(idx.channel_id).or_default() += n;
+                        uncounted.retain(|u| *u != k);
+                        after_skip = Some(k);
+                    } else {
+                        report.findings.push(Finding {
+                            offset: pos as u64,
+                            record: "MessageIndex".into(),
+                            what: format!(
+                                "an index of channel {} with no chunk before it (expected \
+                                 message indexes only right after their chunk)",
+                                idx.channel_id
+                            ),
+                        });
+                    }
+                }
+                other => {
+                    let e = match other {
+                        Err(e) => e.to_string(),
+                        Ok(_) => "not a message index".to_string(),
+                    };
+                    report.findings.push(Finding {
+                        offset: pos as u64,
+                        record: "MessageIndex".into(),
+                        what: format!("cannot be parsed ({e}); skipped"),
+                    });
+                    if let Some(c) = chunk.as_mut() {
+                        // The chunk's messages cannot all be checked against its index.
+                        c.indexed = true;
+                    }
+                }
+            },
+            0x0F => {
+                let record = mcap::read::parse_record(op, body).map_err(|e| {
+                    corrupt(pos, "DataEnd".into(), format!("cannot be parsed: {e}"))
+                })?;
+                if let Record::DataEnd(d) = record {
+                    let calculated = crc32fast::hash(&bytes[..pos]);
+                    if d.data_section_crc != 0 && d.data_section_crc != calculated {
+                        report.findings.push(Finding {
+                            offset: pos as u64,
+                            record: "DataEnd".into(),
+                            what: format!(
+                                "the CRC-32 of the {pos} bytes before it is {calculated:08X}, \
+                                 DataEnd says {:08X}: some byte of the data section changed",
+                                d.data_section_crc
+                            ),
+                        });
+                    }
+                }
+                data_end = Some(body_start + len as usize);
+                break;
             }
-            rec => handle(path, pos, rec, &mut st, &mut report, v)?,
+            0x02 => {
+                // A footer before the end of the file: what follows it is not the MCAP.
+                return Err(corrupt(
+                    pos,
+                    "Footer".into(),
+                    format!(
+                        "a footer in the data section, {} bytes before the end of the file \
+                         (expected the data section to end with a DataEnd record, and the \
+                         footer to be the last record)",
+                        bytes.len() - pos
+                    ),
+                ));
+            }
+            // Attachments are not read (nothing here uses them), so not parsed either.
+            0x09 => {}
+            0x01 | 0x03 | 0x04 | 0x05 | 0x08 | 0x0A..=0x0E => {
+                let rec = mcap::read::parse_record(op, body)
+                    .map_err(|e| corrupt(pos, record_kind(op), format!("cannot be parsed: {e}")))?;
+                match rec {
+                    Record::Header(h) => report.profile = h.profile,
+                    rec => handle(path, pos, rec, &mut st, &mut report, v)?,
+                }
+            }
+            _ => {
+                report.findings.push(Finding {
+                    offset: pos as u64,
+                    record: record_kind(op),
+                    what: format!(
+                        "a record of {} bytes with an opcode MCAP does not define; skipped",
+                        9 + len
+                    ),
+                });
+                let k = report.findings.len() - 1;
+                uncounted.push(k);
+                after_skip = Some(k);
+            }
         }
         pos = body_start + len as usize;
         if pos - last_progress > (1 << 20) {
             v.progress(pos as u64);
             last_progress = pos;
         }
+    }
+    if let Some(start) = data_end {
+        summary(
+            path,
+            bytes,
+            start,
+            footer_pos,
+            &chunk_offsets,
+            &mut st,
+            &mut report,
+            &mut uncounted,
+        )?;
     }
     if let Some(at) = report.truncated_at {
         if strict || report.messages == 0 {
@@ -144,8 +450,426 @@ pub fn scan(
                 messages: report.messages,
             });
         }
+    } else if let Some(&k) = uncounted.first() {
+        let f = &report.findings[k];
+        return Err(corrupt(
+            f.offset as usize,
+            f.record.clone(),
+            format!(
+                "{}, and the messages lost with it cannot be counted (no message index for it \
+                 and no usable statistics in the summary)",
+                f.what
+            ),
+        ));
+    }
+    if report.messages == 0 && report.lost_total() > 0 {
+        let f = report.findings.first().cloned().unwrap_or(Finding {
+            offset: 0,
+            record: "Header".into(),
+            what: String::new(),
+        });
+        return Err(corrupt(
+            f.offset as usize,
+            f.record,
+            format!(
+                "{}; no message could be read: all {} messages are lost",
+                f.what,
+                report.lost_total()
+            ),
+        ));
+    }
+    if strict {
+        if let Some(f) = report.findings.first() {
+            let mut e = f.to_error(path);
+            if let LogError::Corrupt { what, .. } = &mut e {
+                let more = report.findings.len() - 1;
+                if more > 0 {
+                    what.push_str(&format!(" ({more} more findings after it)"));
+                }
+                what.push_str("; --strict accepts no damaged input");
+            }
+            return Err(e);
+        }
     }
     Ok(report)
+}
+
+fn is_known(op: u8) -> bool {
+    (0x01..=0x0F).contains(&op)
+}
+
+/// How many entries of an index point at a message of the chunk.
+fn matching(idx: &records::MessageIndex, c: &ChunkSeen) -> usize {
+    idx.records
+        .iter()
+        .filter(|e| {
+            c.messages
+                .binary_search_by_key(&e.offset, |m| m.0)
+                .is_ok_and(|k| c.messages[k].1 == idx.channel_id && c.messages[k].2 == e.log_time)
+        })
+        .count()
+}
+
+/// Checks one MessageIndex record against the chunk before it.
+fn check_index(
+    pos: usize,
+    idx: &records::MessageIndex,
+    c: &mut ChunkSeen,
+    report: &mut ScanReport,
+    st: &mut State,
+) {
+    c.indexed = true;
+    let mut bad = 0usize;
+    let mut first_bad = None;
+    for (i, e) in idx.records.iter().enumerate() {
+        match c.messages.binary_search_by_key(&e.offset, |m| m.0) {
+            Ok(k)
+                if c.messages[k].1 == idx.channel_id
+                    && c.messages[k].2 == e.log_time
+                    && !c.matched[k] =>
+            {
+                c.matched[k] = true;
+            }
+            Err(_) => {
+                let skipped = c.skipped.iter_mut().find(|s| s.0 == e.offset && !s.2);
+                if let Some(s) = skipped {
+                    s.2 = true;
+                    *report.lost.entry(lost::IN_CHUNK.into()).or_default() += 1;
+                    *st.lost.entry(idx.channel_id).or_default() += 1;
+                } else {
+                    bad += 1;
+                    first_bad.get_or_insert(i);
+                }
+            }
+            Ok(_) => {
+                bad += 1;
+                first_bad.get_or_insert(i);
+            }
+        }
+    }
+    if let Some(i) = first_bad {
+        let e = &idx.records[i];
+        report.findings.push(Finding {
+            offset: pos as u64,
+            record: "MessageIndex".into(),
+            what: format!(
+                "{bad} of its {} entries (channel {}) do not match the chunk at byte offset {}: \
+                 entry {i} says a message with log time {} at byte {} of the chunk's data \
+                 (expected each entry to point at a message of that channel and log time)",
+                idx.records.len(),
+                idx.channel_id,
+                c.offset,
+                e.log_time,
+                e.offset
+            ),
+        });
+    }
+}
+
+/// The end of a chunk and its indexes: what the indexes did not account for.
+fn close_chunk(chunk: &mut Option<ChunkSeen>, report: &mut ScanReport, uncounted: &mut Vec<usize>) {
+    let Some(c) = chunk.take() else { return };
+    if !c.indexed {
+        if let Some(k) = c.finding {
+            uncounted.push(k);
+        }
+        return;
+    }
+    let unindexed = c.matched.iter().filter(|m| !**m).count();
+    if unindexed > 0 {
+        report.findings.push(Finding {
+            offset: c.offset as u64,
+            record: "Chunk".into(),
+            what: format!(
+                "{unindexed} of its {} messages are in none of its message indexes (expected \
+                 every message to be indexed); they were read",
+                c.messages.len()
+            ),
+        });
+    }
+}
+
+/// Checks the summary section and the footer, and counts against the statistics.
+#[allow(clippy::too_many_arguments)]
+fn summary(
+    path: &Path,
+    bytes: &[u8],
+    start: usize,
+    footer_pos: Option<usize>,
+    chunk_offsets: &[(usize, usize)],
+    st: &mut State,
+    report: &mut ScanReport,
+    uncounted: &mut Vec<usize>,
+) -> Result<(), LogError> {
+    let corrupt = |offset: usize, record: String, what: String| LogError::Corrupt {
+        path: path.to_path_buf(),
+        offset: offset as u64,
+        record,
+        what,
+    };
+    let Some(footer_pos) = footer_pos else {
+        report.findings.push(Finding {
+            offset: bytes.len() as u64,
+            record: "Footer".into(),
+            what: format!(
+                "the file ends {} bytes after DataEnd without a footer and the closing MCAP \
+                 magic (the summary is cut off); the data section ends with DataEnd, so its \
+                 messages were all read",
+                bytes.len() - start
+            ),
+        });
+        return Ok(());
+    };
+    let mut trusted = true;
+    let footer =
+        match mcap::read::parse_record(0x02, &bytes[footer_pos + 9..footer_pos + FOOTER_LEN]) {
+            Ok(Record::Footer(f)) => f,
+            _ => {
+                return Err(corrupt(
+                    footer_pos,
+                    "Footer".into(),
+                    "cannot be parsed".into(),
+                ))
+            }
+        };
+    if footer.summary_crc != 0 {
+        let calculated = crc32fast::hash(&bytes[start..footer_pos + 9 + 16]);
+        if calculated != footer.summary_crc {
+            report.findings.push(Finding {
+                offset: footer_pos as u64,
+                record: "Footer".into(),
+                what: format!(
+                    "the CRC-32 of the summary (bytes {start} to {}) is {calculated:08X}, the \
+                     footer says {:08X}: the summary is not used",
+                    footer_pos + 25,
+                    footer.summary_crc
+                ),
+            });
+            trusted = false;
+        }
+    }
+    let find = |report: &mut ScanReport, offset: usize, record: String, what: String| {
+        report.findings.push(Finding {
+            offset: offset as u64,
+            record,
+            what,
+        });
+    };
+    if footer.summary_start != 0 && footer.summary_start != start as u64 && start < footer_pos {
+        find(
+            report,
+            footer_pos,
+            "Footer".into(),
+            format!(
+                "summary_start is {}, the summary starts at byte offset {start} (right after \
+                 DataEnd)",
+                footer.summary_start
+            ),
+        );
+        trusted = false;
+    }
+    // The summary's records.
+    let mut recs: Vec<(usize, u8)> = Vec::new();
+    let mut channels: BTreeMap<u16, (String, String, u16)> = BTreeMap::new();
+    let mut schema_names: BTreeMap<u16, String> = BTreeMap::new();
+    let mut chunk_indexes = Vec::new();
+    let mut offsets = Vec::new();
+    let mut stats = None;
+    let mut pos = start;
+    while pos < footer_pos {
+        if pos + 9 > footer_pos || le_u64(bytes, pos + 1) > (footer_pos - pos - 9) as u64 {
+            find(
+                report,
+                pos,
+                record_kind(bytes[pos]),
+                format!(
+                    "the record runs past the footer at byte offset {footer_pos} (a corrupted \
+                     length); the rest of the summary is skipped"
+                ),
+            );
+            trusted = false;
+            break;
+        }
+        let op = bytes[pos];
+        let len = le_u64(bytes, pos + 1) as usize;
+        let body = &bytes[pos + 9..pos + 9 + len];
+        recs.push((pos, op));
+        match (op, mcap::read::parse_record(op, body)) {
+            (0x03 | 0x04 | 0x08 | 0x0A | 0x0B | 0x0D | 0x0E, Err(e)) => {
+                find(
+                    report,
+                    pos,
+                    record_kind(op),
+                    format!("cannot be parsed ({e}); skipped"),
+                );
+                trusted = false;
+            }
+            (_, Ok(Record::Schema { header, .. })) => {
+                schema_names.insert(header.id, header.name);
+            }
+            (_, Ok(Record::Channel(c))) => {
+                channels.insert(c.id, (c.topic, c.message_encoding, c.schema_id));
+            }
+            (_, Ok(Record::ChunkIndex(c))) => chunk_indexes.push((pos, c)),
+            (_, Ok(Record::Statistics(s))) => stats = Some((pos, s)),
+            (_, Ok(Record::SummaryOffset(s))) => offsets.push((pos, s)),
+            (_, Ok(Record::AttachmentIndex(_) | Record::MetadataIndex(_))) => {}
+            (0x01 | 0x05 | 0x06 | 0x07 | 0x0F, _) => {
+                return Err(corrupt(
+                    pos,
+                    record_kind(op),
+                    "a data-section record after DataEnd (expected the summary): the data \
+                     section goes on past a DataEnd record, so messages after it would be \
+                     missed"
+                        .into(),
+                ));
+            }
+            _ => {
+                find(
+                    report,
+                    pos,
+                    record_kind(op),
+                    "not a record of the summary section (expected Schema, Channel, ChunkIndex, \
+                     AttachmentIndex, MetadataIndex, Statistics or SummaryOffset); skipped"
+                        .into(),
+                );
+                trusted = false;
+            }
+        }
+        pos += 9 + len;
+    }
+    if !trusted {
+        return Ok(());
+    }
+    // The footer's offsets and the summary offsets point at the summary's records.
+    let first_offset = recs.iter().find(|r| r.1 == 0x0E).map(|r| r.0 as u64);
+    if footer.summary_offset_start != 0 && Some(footer.summary_offset_start) != first_offset {
+        find(
+            report,
+            footer_pos,
+            "Footer".into(),
+            format!(
+                "summary_offset_start is {}, expected the offset of the first SummaryOffset \
+                 record ({})",
+                footer.summary_offset_start,
+                first_offset.map_or("there is none".to_string(), |o| o.to_string())
+            ),
+        );
+    }
+    for (at, s) in offsets.iter().filter(|(_, s)| s.group_length > 0) {
+        let begins = recs
+            .iter()
+            .any(|r| r.0 as u64 == s.group_start && r.1 == s.group_opcode);
+        let ends = recs
+            .iter()
+            .map(|r| r.0 as u64)
+            .chain([first_offset.unwrap_or(footer_pos as u64)])
+            .any(|o| o == s.group_start.saturating_add(s.group_length));
+        if !begins || !ends {
+            find(
+                report,
+                *at,
+                "SummaryOffset".into(),
+                format!(
+                    "the group of {} records at byte offset {} ({} bytes) is not where the \
+                     summary has them",
+                    record_kind(s.group_opcode),
+                    s.group_start,
+                    s.group_length
+                ),
+            );
+        }
+    }
+    for (at, c) in &chunk_indexes {
+        let found = chunk_offsets
+            .iter()
+            .any(|&(o, l)| o as u64 == c.chunk_start_offset && l as u64 == c.chunk_length);
+        let skipped = report
+            .findings
+            .iter()
+            .any(|f| f.offset == c.chunk_start_offset && f.record.starts_with("unknown"));
+        if !found && !skipped {
+            find(
+                report,
+                *at,
+                "ChunkIndex".into(),
+                format!(
+                    "points at a chunk of {} bytes at byte offset {}, where the data section \
+                     has none",
+                    c.chunk_length, c.chunk_start_offset
+                ),
+            );
+        }
+    }
+    for (id, (topic, enc, schema_id)) in &channels {
+        if let Some((t, e, s)) = &st.channels[*id as usize] {
+            let schema = schema_names.get(schema_id).cloned().unwrap_or_default();
+            if t != topic || e != enc || *s != schema {
+                return Err(corrupt(
+                    footer_pos,
+                    "Channel".into(),
+                    format!(
+                        "channel {id} is {topic} ({schema}, {enc}) in the summary but {t} ({s}, \
+                         {e}) in the data section; one of them is corrupted"
+                    ),
+                ));
+            }
+        }
+    }
+    let Some((at, stats)) = stats else {
+        return Ok(());
+    };
+    let mut ids: Vec<u16> = stats.channel_message_counts.keys().copied().collect();
+    ids.extend(st.read.keys().copied());
+    ids.sort_unstable();
+    ids.dedup();
+    let mut missing = 0u64;
+    for id in ids {
+        let want = stats.channel_message_counts.get(&id).copied().unwrap_or(0);
+        let got = st.read.get(&id).copied().unwrap_or(0) + st.lost.get(&id).copied().unwrap_or(0);
+        if got > want {
+            return Err(corrupt(
+                at,
+                "Statistics".into(),
+                format!(
+                    "the statistics count {want} messages on channel {id}, the data section \
+                     has {got}; one of them is corrupted"
+                ),
+            ));
+        }
+        if got < want {
+            find(
+                report,
+                at,
+                "Statistics".into(),
+                format!(
+                    "the statistics count {want} messages on channel {id}, the data section \
+                     has {got}: {} messages lost",
+                    want - got
+                ),
+            );
+            *st.lost.entry(id).or_default() += want - got;
+            missing += want - got;
+        }
+    }
+    if missing > 0 {
+        *report.lost.entry(lost::NOT_FOUND.into()).or_default() += missing;
+    }
+    let total: u64 = stats.channel_message_counts.values().sum();
+    if stats.message_count != total {
+        find(
+            report,
+            at,
+            "Statistics".into(),
+            format!(
+                "message_count is {}, its channel counts add up to {total}",
+                stats.message_count
+            ),
+        );
+    }
+    // With every channel counted, skipped bytes are accounted for.
+    uncounted.clear();
+    Ok(())
 }
 
 /// Largest decompressed chunk accepted (a corrupted size field must not exhaust memory).
@@ -218,13 +942,15 @@ fn decompress_chunk<'b>(
     Ok(out)
 }
 
-/// The records inside a decompressed chunk; messages are passed on without a copy.
+/// The records inside a decompressed chunk; messages are passed on without a copy. Records
+/// that cannot be in a chunk are skipped and noted in `seen`, for its message indexes.
 fn walk_chunk(
     path: &Path,
     pos: usize,
     recs: &[u8],
     st: &mut State,
     report: &mut ScanReport,
+    seen: &mut ChunkSeen,
     v: &mut dyn McapVisitor,
 ) -> Result<(), LogError> {
     let bad = |at: usize, what: String| LogError::Mcap {
@@ -238,7 +964,7 @@ fn walk_chunk(
             return Err(bad(i, "a record header is cut short".into()));
         }
         let op = recs[i];
-        let len = u64::from_le_bytes(recs[i + 1..i + 9].try_into().expect("8 bytes"));
+        let len = le_u64(recs, i + 1);
         if len > (recs.len() - i - 9) as u64 {
             return Err(bad(
                 i,
@@ -246,21 +972,40 @@ fn walk_chunk(
             ));
         }
         let body = &recs[i + 9..i + 9 + len as usize];
-        if op == 0x05 {
-            if body.len() < 22 {
-                return Err(bad(i, "a message record shorter than its header".into()));
+        match op {
+            0x05 => {
+                if body.len() < 22 {
+                    return Err(bad(i, "a message record shorter than its header".into()));
+                }
+                let header = records::MessageHeader {
+                    channel_id: u16::from_le_bytes([body[0], body[1]]),
+                    sequence: u32::from_le_bytes([body[2], body[3], body[4], body[5]]),
+                    log_time: le_u64(body, 6),
+                    publish_time: le_u64(body, 14),
+                };
+                seen.messages
+                    .push((i as u64, header.channel_id, header.log_time));
+                message(path, pos, &header, &body[22..], st, report, v)?;
             }
-            let header = records::MessageHeader {
-                channel_id: u16::from_le_bytes([body[0], body[1]]),
-                sequence: u32::from_le_bytes(body[2..6].try_into().expect("4")),
-                log_time: u64::from_le_bytes(body[6..14].try_into().expect("8")),
-                publish_time: u64::from_le_bytes(body[14..22].try_into().expect("8")),
-            };
-            message(path, pos, &header, &body[22..], st, report, v)?;
-        } else {
-            let rec = mcap::read::parse_record(op, body)
-                .map_err(|e| bad(i, format!("record with opcode 0x{op:02X}: {e}")))?;
-            handle(path, pos, rec, st, report, v)?;
+            0x03 | 0x04 => {
+                let rec = mcap::read::parse_record(op, body)
+                    .map_err(|e| bad(i, format!("record with opcode 0x{op:02X}: {e}")))?;
+                handle(path, pos, rec, st, report, v)?;
+            }
+            _ => {
+                seen.skipped.push((i as u64, op, false));
+                report.findings.push(Finding {
+                    offset: pos as u64,
+                    record: "Chunk".into(),
+                    what: format!(
+                        "at byte {i} of the chunk's data, a {} record of {} bytes, which cannot \
+                         be in a chunk (expected Schema, Channel or Message); skipped",
+                        record_kind(op),
+                        9 + len
+                    ),
+                });
+                seen.finding.get_or_insert(report.findings.len() - 1);
+            }
         }
         i += 9 + len as usize;
     }
@@ -276,7 +1021,7 @@ fn message(
     report: &mut ScanReport,
     v: &mut dyn McapVisitor,
 ) -> Result<(), LogError> {
-    if !st.channels[header.channel_id as usize] {
+    if st.channels[header.channel_id as usize].is_none() {
         return Err(LogError::Mcap {
             path: path.to_path_buf(),
             offset: pos as u64,
@@ -287,6 +1032,7 @@ fn message(
         });
     }
     report.messages += 1;
+    *st.read.entry(header.channel_id).or_default() += 1;
     v.message(header.channel_id, header, data)
 }
 
@@ -307,7 +1053,7 @@ fn handle(
             });
         }
         Record::Channel(c) => {
-            if st.channels[c.id as usize] {
+            if st.channels[c.id as usize].is_some() {
                 return Ok(());
             }
             let schema = if c.schema_id == 0 {
@@ -326,7 +1072,11 @@ fn handle(
                         })?,
                 )
             };
-            st.channels[c.id as usize] = true;
+            st.channels[c.id as usize] = Some((
+                c.topic.clone(),
+                c.message_encoding.clone(),
+                schema.as_ref().map(|s| s.name.clone()).unwrap_or_default(),
+            ));
             v.channel(&ChannelRec {
                 id: c.id,
                 topic: c.topic,

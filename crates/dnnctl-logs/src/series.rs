@@ -1,6 +1,8 @@
 //! Time series of the three roles ingest needs, as read from one log (MCAP or CSV), before
 //! resampling. Positions and velocities in the world frame, yaw in rad.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 /// A pose-like role: the measured pose or the reference.
@@ -53,6 +55,8 @@ pub struct LogSeries {
     /// "header" or "log_time" for MCAP, "column NAME (unit)" for CSV.
     pub time_source: String,
     pub warnings: Vec<String>,
+    /// Messages (MCAP) or rows (CSV) the log holds that could not be read, by reason.
+    pub lost: BTreeMap<String, u64>,
 }
 
 /// Yaw (rad) of a unit quaternion `[x, y, z, w]` (ZYX convention).

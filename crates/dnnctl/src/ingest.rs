@@ -56,7 +56,8 @@ pub struct Args {
     /// Which message times to use.
     #[arg(long, value_enum)]
     pub time: Option<TimeArg>,
-    /// Fail on a truncated MCAP instead of using its complete messages.
+    /// Fail on any damage (a truncated or corrupted MCAP, a cut CSV) instead of using what can
+    /// be read and warning of what was lost.
     #[arg(long)]
     pub strict: bool,
     /// Print the summary as JSON on stdout.
@@ -151,6 +152,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
                 "segments": l.segments,
                 "samples_available": l.samples_available,
                 "dropped": l.dropped,
+                "lost_messages": l.lost_messages,
                 "warnings": l.warnings,
             })).collect::<Vec<_>>(),
         });
@@ -175,10 +177,18 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
             for (why, n) in &l.dropped {
                 eprintln!("  dropped {n} steps: {why}");
             }
-            for w in &l.warnings {
-                eprintln!("  warning: {w}");
-            }
         }
+    }
+    // Damage and loss are printed even with --quiet: nothing lost goes unsaid.
+    for l in &m.logs {
+        for (why, n) in &l.lost_messages {
+            eprintln!("{}: warning: lost {n} messages: {why}", l.name);
+        }
+        for w in &l.warnings {
+            eprintln!("{}: warning: {w}", l.name);
+        }
+    }
+    if !global.quiet {
         eprintln!(
             "{} samples per axis from {} segments -> {} (manifest {})",
             m.samples_per_axis,
