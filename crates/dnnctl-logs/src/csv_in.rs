@@ -1,7 +1,9 @@
 //! Reading a CSV flight: `dnnctl fly`'s columns by default, or any export through a column
 //! mapping. Every row is a control step (its command and the pose and reference at that
-//! time). Written by hand rather than through polars' reader, so that a short row, a cell
-//! that is not a number or a NaN is reported with its line and column.
+//! time). Written by hand rather than through polars' reader, so that a short or long row, a
+//! cell that is not a number or a NaN, and a time that repeats or goes back are errors with
+//! their line and column. A last line without a line end is a cut file: that row is not used
+//! and counted lost (an error under `strict`), since its last number may be cut short.
 
 use std::path::Path;
 
@@ -20,12 +22,16 @@ fn split_line(line: &str, delim: char) -> Vec<&str> {
         .collect()
 }
 
-/// Reads a CSV log from `bytes`.
+/// The loss reason of a last line without a line end.
+pub const CUT_LAST_LINE: &str = "a last line without a line end (the file is cut)";
+
+/// Reads a CSV log from `bytes`. `strict`: a cut last line is an error.
 pub fn read_csv_log(
     name: &str,
     path: &Path,
     bytes: &[u8],
     map: &CsvMapping,
+    strict: bool,
 ) -> Result<LogSeries, LogError> {
     let err = |line: u64, column: Option<&str>, what: String| LogError::Csv {
         path: path.to_path_buf(),
@@ -34,12 +40,21 @@ pub fn read_csv_log(
         what,
     };
     let text = std::str::from_utf8(bytes).map_err(|e| {
-        let line = bytes[..e.valid_up_to()]
+        let at = e.valid_up_to();
+        let line = bytes[..at].iter().filter(|b| **b == b'\n').count() as u64 + 1;
+        let line_start = bytes[..at]
             .iter()
-            .filter(|b| **b == b'\n')
-            .count() as u64
-            + 1;
-        err(line, None, "the file is not UTF-8 text".into())
+            .rposition(|b| *b == b'\n')
+            .map_or(0, |i| i + 1);
+        err(
+            line,
+            None,
+            format!(
+                "byte {} of the line (byte offset {at} of the file) is not UTF-8 text \
+                 (expected a UTF-8 CSV file)",
+                at - line_start + 1
+            ),
+        )
     })?;
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let delim = map.delimiter.unwrap_or(',');
@@ -50,7 +65,7 @@ pub fn read_csv_log(
             Some((i, l)) => break (i, split_line(l, delim)),
             None => {
                 return Err(err(
-                    0,
+                    1,
                     None,
                     "the file is empty (expected a header line)".into(),
                 ))
@@ -101,13 +116,31 @@ pub fn read_csv_log(
         ..Default::default()
     };
     let mut command = CommandSeries::default();
+    let mut warnings = Vec::new();
+    let mut lost = std::collections::BTreeMap::new();
+    // The last line, when the file does not end with a line end.
+    let cut = (!text.ends_with('\n')).then(|| text.lines().count().saturating_sub(1));
+    let mut last_line = header_line as u64 + 1;
     for (i, line) in lines {
         if line.trim().is_empty() {
             continue;
         }
         let lno = i as u64 + 1;
+        if cut == Some(i) {
+            let what = format!(
+                "the last line has no line end: the file is cut, so the row may be too \
+                 (expected every line to end with a line end){}",
+                if strict { "" } else { "; the row is not used" }
+            );
+            if strict {
+                return Err(err(lno, None, what));
+            }
+            warnings.push(format!("{}: line {lno}: {what}", path.display()));
+            lost.insert(CUT_LAST_LINE.to_string(), 1);
+            break;
+        }
         let cells = split_line(line, delim);
-        if cells.len() < header.len() {
+        if cells.len() != header.len() {
             return Err(err(
                 lno,
                 None,
@@ -140,6 +173,16 @@ pub fn read_csv_log(
         };
         let t = num(t_col)? * scale;
         if let Some(&prev) = command.t_s.last() {
+            if t == prev {
+                return Err(err(
+                    lno,
+                    Some(map.time.as_str()),
+                    format!(
+                        "the time {t} s repeats that of line {last_line} (expected increasing \
+                         times: one row per control step)"
+                    ),
+                ));
+            }
             if t < prev {
                 return Err(LogError::TimeBackwards {
                     path: path.to_path_buf(),
@@ -149,6 +192,7 @@ pub fn read_csv_log(
                 });
             }
         }
+        last_line = lno;
         pose.t_s.push(t);
         reference.t_s.push(t);
         command.t_s.push(t);
@@ -170,7 +214,11 @@ pub fn read_csv_log(
         }
     }
     if command.t_s.is_empty() {
-        return Err(err(0, None, "the file has a header but no rows".into()));
+        return Err(err(
+            header_line as u64 + 2,
+            None,
+            "the file has a header but no rows (expected a row after the header)".into(),
+        ));
     }
     let (rate, span) = rate_and_span(&command.t_s);
     let role = |cols: Vec<&String>, has_velocity: bool| RoleSource {
@@ -217,7 +265,7 @@ pub fn read_csv_log(
         command,
         roles,
         time_source: format!("column {} ({})", map.time, map.time_unit),
-        warnings: Vec::new(),
-        lost: Default::default(),
+        warnings,
+        lost,
     })
 }

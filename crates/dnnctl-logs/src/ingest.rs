@@ -200,7 +200,7 @@ pub fn read_source(
             let f = &s.files[0];
             let bytes = std::fs::read(f).map_err(|e| LogError::io(f, "reading", e))?;
             let map = mapping.csv.clone().unwrap_or_else(CsvMapping::fly);
-            let series = csv_in::read_csv_log(&s.name, f, &bytes, &map)?;
+            let series = csv_in::read_csv_log(&s.name, f, &bytes, &map, strict)?;
             progress(bytes.len() as u64);
             Ok(series)
         }
@@ -264,7 +264,7 @@ fn process(
         SourceKind::Csv => {
             let (f, bytes) = &loaded[0];
             let map = opts.mapping.csv.clone().unwrap_or_else(CsvMapping::fly);
-            let series = csv_in::read_csv_log(&s.name, f, bytes, &map)?;
+            let series = csv_in::read_csv_log(&s.name, f, bytes, &map, opts.strict)?;
             progress(bytes.len() as u64);
             series
         }

@@ -81,11 +81,11 @@ fn mutated_csv_never_panics() {
     write_flight_csv(&path, &steps).unwrap();
     let good = std::fs::read(&path).unwrap();
     let map = CsvMapping::fly();
-    read_csv_log("x", &path, &good, &map).unwrap();
+    read_csv_log("x", &path, &good, &map, false).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     for _ in 0..2000 {
         let bad = mutate(&mut rng, &good);
-        let _ = read_csv_log("x", &path, &bad, &map);
+        let _ = read_csv_log("x", &path, &bad, &map, false);
     }
 }
 
@@ -108,6 +108,6 @@ fn garbage_never_panics() {
             false,
             &mut |_| {},
         );
-        let _ = read_csv_log("x", "g.csv".as_ref(), &b, &CsvMapping::fly());
+        let _ = read_csv_log("x", "g.csv".as_ref(), &b, &CsvMapping::fly(), false);
     }
 }
