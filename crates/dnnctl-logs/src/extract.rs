@@ -465,6 +465,50 @@ pub fn read_mcap_bytes(
     strict: bool,
     progress: &mut dyn FnMut(u64),
 ) -> Result<(LogSeries, Vec<ScanReport>), LogError> {
+    // Fields of a role whose topic is not named apply to the topic chosen for the role: the
+    // roles are chosen in a first pass, then the log is read with those topics named, so that
+    // the fields are used (or the error lists the fields the type has), never ignored.
+    let unnamed = [
+        mapping.pose.topic.is_none() && mapping.pose.fields_given(),
+        mapping.reference.topic.is_none() && mapping.reference.fields_given(),
+        mapping.command.topic.is_none()
+            && (mapping.command.fields.is_some() || mapping.command.stamp.is_some()),
+    ];
+    if unnamed.iter().any(|u| *u) {
+        let mut plain = mapping.clone();
+        if unnamed[0] {
+            plain.pose = Default::default();
+        }
+        if unnamed[1] {
+            plain.reference = Default::default();
+        }
+        if unnamed[2] {
+            plain.command = Default::default();
+        }
+        let (first, _) = read_mcap_files(name, files, &plain, strict, &mut |_| {})?;
+        let mut named = mapping.clone();
+        let [pose, reference, command] = &first.roles;
+        if unnamed[0] {
+            named.pose.topic = Some(pose.source.clone());
+        }
+        if unnamed[1] {
+            named.reference.topic = Some(reference.source.clone());
+        }
+        if unnamed[2] {
+            named.command.topic = Some(command.source.clone());
+        }
+        return read_mcap_files(name, files, &named, strict, progress);
+    }
+    read_mcap_files(name, files, mapping, strict, progress)
+}
+
+fn read_mcap_files(
+    name: &str,
+    files: &[(PathBuf, Vec<u8>)],
+    mapping: &Mapping,
+    strict: bool,
+    progress: &mut dyn FnMut(u64),
+) -> Result<(LogSeries, Vec<ScanReport>), LogError> {
     let mut reports = Vec::new();
     let mut c = Collector {
         mapping,

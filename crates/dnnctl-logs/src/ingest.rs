@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use crate::dataset::{sha256_hex, AxisReport, AxisSamples, LogReport, Manifest, Range, SourceFile};
 use crate::dataset::{AXES, AXIS_COMMANDS, COLUMNS};
-use crate::mapping::{CsvMapping, Mapping};
+use crate::mapping::{CsvMapping, Mapping, VecPath};
 use crate::series::LogSeries;
 use crate::{csv_in, extract, resample, LogError};
 
@@ -286,6 +286,54 @@ fn process(
     })
 }
 
+/// Message fields given for the pose or reference (flags or `[pose]`/`[reference]`) that no
+/// log would use, since every log is a CSV (whose columns come from `[csv]`): an error naming
+/// the field and the columns there are, never a silently ignored option.
+fn unused_fields(sources: &[Source], mapping: &Mapping) -> Result<(), LogError> {
+    let Some(first) = sources.first() else {
+        return Ok(());
+    };
+    if sources.iter().any(|s| s.kind != SourceKind::Csv) {
+        return Ok(());
+    }
+    for (role, m) in [("pose", &mapping.pose), ("reference", &mapping.reference)] {
+        if !m.fields_given() && m.topic.is_none() {
+            continue;
+        }
+        let field = match (&m.topic, &m.position) {
+            (_, Some(VecPath::Base(p))) => format!("field `{p}`"),
+            (_, Some(VecPath::Each(p))) => format!("fields `{}`", p.join(", ")),
+            (Some(t), None) => format!("topic `{t}`"),
+            (None, None) => "fields".to_string(),
+        };
+        let f = &first.files[0];
+        let bytes = std::fs::read(f).map_err(|e| LogError::io(f, "reading", e))?;
+        let delim = mapping
+            .csv
+            .as_ref()
+            .and_then(|c| c.delimiter)
+            .unwrap_or(',');
+        let header = String::from_utf8_lossy(&bytes)
+            .lines()
+            .find(|l| !l.trim().is_empty())
+            .map(|l| l.split(delim).map(str::trim).collect::<Vec<_>>().join(", "))
+            .unwrap_or_default();
+        return Err(LogError::Mapping {
+            path: f.clone(),
+            what: format!(
+                "the {role} {field} names a message field, but this log is a CSV file (expected \
+                 its columns in a mapping file's [csv] table; the header has: {})",
+                if header.is_empty() {
+                    "nothing"
+                } else {
+                    &header
+                }
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// Runs the whole ingest in memory, the logs read in parallel (one thread per core).
 /// `progress(bytes_done, total_bytes)` may be called from any of the threads.
 pub fn ingest(
@@ -294,6 +342,7 @@ pub fn ingest(
 ) -> Result<Ingested, LogError> {
     use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
     let sources = find_sources(&opts.inputs)?;
+    unused_fields(&sources, &opts.mapping)?;
     let total = total_bytes(&sources);
     let done_bytes = AtomicU64::new(0);
     let next = AtomicUsize::new(0);

@@ -84,6 +84,18 @@ pub struct PoseMapping {
     pub stamp: Option<String>,
 }
 
+impl PoseMapping {
+    /// Whether any field (not only the topic) is given.
+    pub fn fields_given(&self) -> bool {
+        self.position.is_some()
+            || self.orientation.is_some()
+            || self.yaw.is_some()
+            || self.velocity.is_some()
+            || self.velocity_frame.is_some()
+            || self.stamp.is_some()
+    }
+}
+
 /// Where the command is found.
 #[derive(Debug, Clone, Default, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
