@@ -3,6 +3,7 @@
 mod util;
 
 mod evaluate;
+mod faults_logs;
 mod fly;
 mod ingest;
 mod pretrain;

@@ -73,3 +73,20 @@ pub fn python_script(name: &str) -> PathBuf {
 pub fn exists(p: &Path) -> bool {
     p.exists()
 }
+
+/// The top-level records of an MCAP: (byte offset, opcode, content length).
+pub fn mcap_records(b: &[u8]) -> Vec<(usize, u8, usize)> {
+    dnnctl_logs::mcap_in::top_level_records(b)
+}
+
+/// The output of `dnnctl ingest FILE -o OUT ARGS`.
+pub fn ingest(file: &Path, out: &Path, args: &[&str]) -> Output {
+    dnnctl()
+        .args(["--quiet", "ingest"])
+        .arg(file)
+        .arg("-o")
+        .arg(out)
+        .args(args)
+        .output()
+        .expect("failed to start dnnctl")
+}
