@@ -3,6 +3,7 @@
 mod util;
 
 mod evaluate;
+mod faults_logs;
 mod faults_outputs;
 mod faults_params;
 mod fly;

@@ -195,3 +195,20 @@ pub fn small_dataset(dir: &Path) -> PathBuf {
         .arg(&flights));
     dataset
 }
+
+/// The top-level records of an MCAP: (byte offset, opcode, content length).
+pub fn mcap_records(b: &[u8]) -> Vec<(usize, u8, usize)> {
+    dnnctl_logs::mcap_in::top_level_records(b)
+}
+
+/// The output of `dnnctl ingest FILE -o OUT ARGS`.
+pub fn ingest(file: &Path, out: &Path, args: &[&str]) -> Output {
+    dnnctl()
+        .args(["--quiet", "ingest"])
+        .arg(file)
+        .arg("-o")
+        .arg(out)
+        .args(args)
+        .output()
+        .expect("failed to start dnnctl")
+}

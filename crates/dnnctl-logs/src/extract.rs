@@ -465,6 +465,50 @@ pub fn read_mcap_bytes(
     strict: bool,
     progress: &mut dyn FnMut(u64),
 ) -> Result<(LogSeries, Vec<ScanReport>), LogError> {
+    // Fields of a role whose topic is not named apply to the topic chosen for the role: the
+    // roles are chosen in a first pass, then the log is read with those topics named, so that
+    // the fields are used (or the error lists the fields the type has), never ignored.
+    let unnamed = [
+        mapping.pose.topic.is_none() && mapping.pose.fields_given(),
+        mapping.reference.topic.is_none() && mapping.reference.fields_given(),
+        mapping.command.topic.is_none()
+            && (mapping.command.fields.is_some() || mapping.command.stamp.is_some()),
+    ];
+    if unnamed.iter().any(|u| *u) {
+        let mut plain = mapping.clone();
+        if unnamed[0] {
+            plain.pose = Default::default();
+        }
+        if unnamed[1] {
+            plain.reference = Default::default();
+        }
+        if unnamed[2] {
+            plain.command = Default::default();
+        }
+        let (first, _) = read_mcap_files(name, files, &plain, strict, &mut |_| {})?;
+        let mut named = mapping.clone();
+        let [pose, reference, command] = &first.roles;
+        if unnamed[0] {
+            named.pose.topic = Some(pose.source.clone());
+        }
+        if unnamed[1] {
+            named.reference.topic = Some(reference.source.clone());
+        }
+        if unnamed[2] {
+            named.command.topic = Some(command.source.clone());
+        }
+        return read_mcap_files(name, files, &named, strict, progress);
+    }
+    read_mcap_files(name, files, mapping, strict, progress)
+}
+
+fn read_mcap_files(
+    name: &str,
+    files: &[(PathBuf, Vec<u8>)],
+    mapping: &Mapping,
+    strict: bool,
+    progress: &mut dyn FnMut(u64),
+) -> Result<(LogSeries, Vec<ScanReport>), LogError> {
     let mut reports = Vec::new();
     let mut c = Collector {
         mapping,
@@ -477,15 +521,31 @@ pub fn read_mcap_bytes(
         base: 0,
     };
     let mut warnings = Vec::new();
+    let mut lost = BTreeMap::new();
     for (f, bytes) in files {
         c.path = f.clone();
         c.by_channel.iter_mut().for_each(|x| *x = None);
         let rep = mcap_in::scan(f, bytes, strict, &mut c)?;
         c.base += bytes.len() as u64;
         (c.progress)(c.base);
+        for x in &rep.findings {
+            warnings.push(format!(
+                "{}: byte offset {}, {} record: {}",
+                f.display(),
+                x.offset,
+                x.record,
+                x.what
+            ));
+        }
+        for (why, n) in &rep.lost {
+            warnings.push(format!("{}: {n} messages lost: {why}", f.display()));
+            *lost.entry(why.clone()).or_default() += n;
+        }
         if let Some(at) = rep.truncated_at {
             warnings.push(format!(
-                "{}: truncated at byte offset {at}; the {} complete messages before it were used",
+                "{}: truncated at byte offset {at}; the {} complete messages before it were \
+                 used, the messages after it are lost (their number is not known: the summary \
+                 is cut off)",
                 f.display(),
                 rep.messages
             ));
@@ -678,6 +738,7 @@ pub fn read_mcap_bytes(
         name: name.to_string(),
         time_source: time_source.into(),
         warnings,
+        lost,
         ..Default::default()
     };
     for k in 0..3 {

@@ -1,8 +1,11 @@
-//! The control step allocates nothing: a counting global allocator in this test binary.
+//! The control step allocates nothing: a counting global allocator in this test binary,
+//! counting only on the thread that asks (the test harness's own threads allocate at any
+//! time, which made a process-wide count flaky).
 
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use common::{pid_like_net, setup};
@@ -12,9 +15,17 @@ use dnnctl_online::Controllers;
 struct Counting;
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Whether this thread's allocations are counted (const-initialized: reading it never
+    /// allocates).
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        if COUNTED.try_with(Cell::get).unwrap_or(false) {
+            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        }
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -50,10 +61,17 @@ fn a_control_step_of_three_axes_allocates_nothing() {
         ];
         online.step(&inputs);
         let before = ALLOCATIONS.load(Ordering::SeqCst);
+        COUNTED.set(true);
         for _ in 0..1000 {
             std::hint::black_box(online.step(std::hint::black_box(&inputs)));
             std::hint::black_box(frozen.step(std::hint::black_box(&inputs)));
         }
+        COUNTED.set(false);
         assert_eq!(ALLOCATIONS.load(Ordering::SeqCst) - before, 0, "{rule:?}");
+        // the counter sees this thread's allocations
+        COUNTED.set(true);
+        std::hint::black_box(vec![0u8; 16]);
+        COUNTED.set(false);
+        assert_eq!(ALLOCATIONS.load(Ordering::SeqCst) - before, 1);
     }
 }
