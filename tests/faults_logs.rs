@@ -137,7 +137,7 @@ fn mcap_fault_matrix() {
     // Truncation inside each record kind, and a flipped byte at a sample of its offsets:
     // opcode, length (low and high byte), first content byte, middle, last.
     for (op, kind) in kinds().into_iter().chain([(0x02, "footer")]) {
-        let Some(&(pos, _, len)) = recs.iter().filter(|r| r.1 == op).last() else {
+        let Some(&(pos, _, len)) = recs.iter().rfind(|r| r.1 == op) else {
             panic!("the small log has a {kind} record");
         };
         check(
