@@ -1,4 +1,4 @@
-//! The paper's rigid-body model (eq:model, after Mahony et al. 2012): 12 states
+//! The paper's rigid-body model (its eq. 2, after Mahony et al. 2012): 12 states
 //! `[x y z phi theta psi u v w p q r]`, inputs total thrust `T` and body torques, integrated
 //! with the classical fourth-order Runge-Kutta method.
 //!
@@ -7,7 +7,7 @@
 
 use crate::math::Vec3;
 
-/// The 12 states of eq:model.
+/// The 12 states of the paper's eq. 2.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct State {
     pub position_m: Vec3,
@@ -56,7 +56,7 @@ pub struct RigidBody {
     pub gravity_m_s2: f64,
 }
 
-/// Time derivative of the state, eq:model verbatim.
+/// Time derivative of the state, the paper's eq. 2 verbatim.
 pub fn derivative(body: &RigidBody, s: &State, input: &Inputs) -> State {
     let [phi, theta, psi] = s.euler_rad;
     let [p, q, r] = s.body_rates_rad_s;

@@ -60,7 +60,7 @@ pub fn transpose(m: &Mat3) -> Mat3 {
 }
 
 /// Body-to-world rotation for ZYX Euler angles (yaw `psi`, then pitch `theta`, then roll
-/// `phi`), the convention of the paper's model (eq:model): its third column is the thrust
+/// `phi`), the convention of the paper's model (eq. 2): its third column is the thrust
 /// direction `[c_phi c_psi s_theta + s_phi s_psi, c_phi s_psi s_theta - c_psi s_phi, c_phi c_theta]`.
 pub fn rotation_from_euler(phi_rad: f64, theta_rad: f64, psi_rad: f64) -> Mat3 {
     let (sf, cf) = phi_rad.sin_cos();
