@@ -34,19 +34,9 @@ pub struct Segment {
 
 impl Segment {
     /// The nets' inputs at step `k` (at least 2) for the three axes:
-    /// `[e_k, e_k-1, e_k-2, edot_k, edot_k-1, edot_k-2]`.
-    pub fn net_inputs(&self, k: usize) -> [[f64; 6]; 3] {
-        let (e, d) = (&self.e_m, &self.edot_m_s);
-        [0, 1, 2].map(|a| {
-            [
-                e[k][a],
-                e[k - 1][a],
-                e[k - 2][a],
-                d[k][a],
-                d[k - 1][a],
-                d[k - 2][a],
-            ]
-        })
+    /// `[e_k, e_k-1, e_k-2, edot_k, edot_k-1, edot_k-2]` ([`dnnctl_nn::inputs`]).
+    pub fn net_inputs(&self, k: usize) -> [dnnctl_nn::inputs::Inputs; 3] {
+        dnnctl_nn::inputs::at_step(&self.e_m, &self.edot_m_s, k)
     }
 }
 

@@ -1,6 +1,8 @@
 //! Per-axis feed-forward nets for dnnctl: the DNN0 of Sarabakha & Kayacan (ICRA 2019) and
 //! what trains and runs it.
 //!
+//! - [`inputs`]: the nets' six inputs `[e_k, e_k-1, e_k-2, edot_k, edot_k-1, edot_k-2]`,
+//!   built in one place for ingest, the controllers and the figures.
 //! - [`net`]: the net (6 inputs, scaling, hidden tanh layers, linear output, unscaling) and
 //!   its allocation-free single-sample forward and backward passes.
 //! - [`batch`]: the batch loss and gradient, the hot loop of pretraining (blocked
@@ -41,6 +43,7 @@
 
 pub mod batch;
 pub mod error;
+pub mod inputs;
 pub mod model;
 pub mod net;
 pub mod param_check;

@@ -14,12 +14,7 @@ use crate::error::NnError;
 use crate::scaling::Scaling;
 use crate::tanh::tanh;
 
-/// Number of net inputs: `[e0, e1, e2, de0, de1, de2]` (error now and at the two previous
-/// control steps, then its rate likewise).
-pub const INPUTS: usize = 6;
-
-/// Names of the six inputs, in order.
-pub const INPUT_NAMES: [&str; INPUTS] = ["e0", "e1", "e2", "de0", "de1", "de2"];
+pub use crate::inputs::{INPUTS, INPUT_NAMES};
 
 /// One dense layer's place in the flat parameter vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -52,7 +52,7 @@ use std::path::{Path, PathBuf};
 pub use error::ReportError;
 pub use metrics::{
     axis_mae_m, distance_m, error_metrics, euclidean_errors_m, improvement_pct, mae_m, max_error_m,
-    rmse_m, ComputeStats, ErrorMetrics, Stats,
+    nse, rmse_m, ComputeStats, ErrorMetrics, Stats,
 };
 pub use plots::{time_series_svg, Series, BOX_PLOT_FILE};
 pub use report::{

@@ -19,6 +19,20 @@ fn check(reference_m: &[[f64; 3]], actual_m: &[[f64; 3]]) -> Result<(), ReportEr
     Ok(())
 }
 
+/// Nash-Sutcliffe efficiency error of `prediction` against `target`:
+/// `sum (prediction - target)^2 / sum (target - mean target)^2` (0: perfect; 1: no better
+/// than the target's mean), over the pairs of the two (the mean over all of `target`).
+pub fn nse(target: &[f64], prediction: &[f64]) -> f64 {
+    let mean = target.iter().sum::<f64>() / target.len().max(1) as f64;
+    let num: f64 = target
+        .iter()
+        .zip(prediction)
+        .map(|(t, p)| (p - t).powi(2))
+        .sum();
+    let den: f64 = target.iter().map(|t| (t - mean).powi(2)).sum();
+    num / den
+}
+
 /// Euclidean distance between two points, metres.
 pub fn distance_m(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];

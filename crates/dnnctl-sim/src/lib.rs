@@ -8,6 +8,8 @@
 //! - [`sensors`]: motion capture at 240 Hz with noise, and the velocity estimator;
 //! - [`wind`]: drag, wind and gusts, mass mismatch and payload change;
 //! - [`trajectory`]: circle, eight, square, hover, and tables read from files;
+//! - [`paper`]: the paper's protocol, its training flights and test set;
+//! - [`tune`]: the grid search of the PID "tuned to the limit", the evaluation's reference row;
 //! - [`pid`]: the paper's PID per axis;
 //! - [`sim`]: the one loop, which calls a [`controller::Controller`] and knows nothing of nets.
 //!
@@ -24,9 +26,11 @@ pub mod controller;
 pub mod dynamics;
 pub mod inner;
 pub mod math;
+pub mod paper;
 pub mod params;
 pub mod pid;
 pub mod sensors;
 pub mod sim;
 pub mod trajectory;
+pub mod tune;
 pub mod wind;

@@ -1,0 +1,69 @@
+//! The paper's protocol in one place (Sarabakha & Kayacan, ICRA 2019): the training flights
+//! DNN0 learns from and the test set the controllers are scored on, with their trajectories.
+//! The paper's table of MAE numbers for that test set is `dnnctl_report::paper_reference`
+//! (the report crate owns what is compared against it).
+
+use crate::trajectory::{BuiltIn, Plane, Shape, TrajectoryError};
+
+/// Centre of every flight of the protocol, m (2 m above the origin).
+pub const CENTRE_M: [f64; 3] = [0.0, 0.0, 2.0];
+
+/// The paper's test set: slow circle (r = 1 m, 1 m/s, seen in training), fast circle
+/// (r = 1 m, 2 m/s) and square (side 2 m, 1 m/s), by the names its table uses.
+pub fn test_set() -> [(&'static str, Shape); 3] {
+    [
+        (
+            "slow circle",
+            Shape::Circle {
+                radius_m: 1.0,
+                speed_m_s: 1.0,
+            },
+        ),
+        (
+            "fast circle",
+            Shape::Circle {
+                radius_m: 1.0,
+                speed_m_s: 2.0,
+            },
+        ),
+        (
+            "square",
+            Shape::Square {
+                side_m: 2.0,
+                speed_m_s: 1.0,
+            },
+        ),
+    ]
+}
+
+/// One of the paper's training flights.
+pub struct TrainingFlight {
+    pub trajectory: BuiltIn,
+    /// The plane it is flown in.
+    pub plane: Plane,
+    /// Its file stem, `train_<shape>_<plane>`.
+    pub stem: String,
+}
+
+/// The paper's training flights: slow circle and eight, in the three planes, 1 m/s.
+pub fn training_set(hover_s: f64) -> Result<Vec<TrainingFlight>, TrajectoryError> {
+    let mut out = Vec::new();
+    for plane in [Plane::Xy, Plane::Xz, Plane::Yz] {
+        let circle = Shape::Circle {
+            radius_m: 1.0,
+            speed_m_s: 1.0,
+        };
+        let eight = Shape::Eight {
+            size_m: 1.0,
+            speed_m_s: 1.0,
+        };
+        for (shape, name) in [(circle, "circle"), (eight, "eight")] {
+            out.push(TrainingFlight {
+                trajectory: BuiltIn::new(shape, plane, CENTRE_M, hover_s)?,
+                plane,
+                stem: format!("train_{name}_{}", plane.as_str()),
+            });
+        }
+    }
+    Ok(out)
+}
