@@ -159,25 +159,25 @@ pub fn sim_error(e: ConfigError) -> anyhow::Error {
 pub struct SimArgs {
     /// Flight duration, s (including the initial hover); at most 1800 (a flight is held in
     /// memory, and 30 min outlasts the vehicle's battery).
-    #[arg(long, default_value_t = 120.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = SimConfig::default().duration_s, allow_negative_numbers = true)]
     pub duration: f64,
     /// Seed of every random draw (sensor noise, gusts).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = SimConfig::default().seed)]
     pub seed: u64,
     /// Command latency (the Wi-Fi link), s (0 to 2).
-    #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = SimConfig::default().latency_s, allow_negative_numbers = true)]
     pub latency: f64,
     /// High-level control rate, Hz (up to 1000; must divide the physics rate).
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, default_value_t = SimConfig::default().control_rate_hz)]
     pub control_rate: f64,
     /// Rigid-body integration rate, Hz (up to 10000).
-    #[arg(long, default_value_t = 1000.0)]
+    #[arg(long, default_value_t = SimConfig::default().physics_rate_hz)]
     pub physics_rate: f64,
     /// Motion-capture rate, Hz (up to 1000 and the physics rate).
-    #[arg(long, default_value_t = 240.0)]
+    #[arg(long, default_value_t = SimConfig::default().sensing.mocap_rate_hz)]
     pub mocap_rate: f64,
     /// Motion-capture position noise (standard deviation), m (0 to 1).
-    #[arg(long, default_value_t = 1e-3, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = SimConfig::default().sensing.position_noise_std_m, allow_negative_numbers = true)]
     pub position_noise: f64,
     /// Linear drag on the air-relative velocity, N s/m, 0 to 10 (0: off; 0.2 when --wind is
     /// given without it).
@@ -187,10 +187,10 @@ pub struct SimArgs {
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub wind: Option<Vec<f64>>,
     /// Gust standard deviation per axis, m/s (0 to 10).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = SimConfig::default().disturbances.gust_std_m_s, allow_negative_numbers = true)]
     pub gusts: f64,
     /// True mass over the mass the inner loop assumes (1.3 = 30 % heavier), in (0, 1.9].
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = SimConfig::default().disturbances.mass_factor, allow_negative_numbers = true)]
     pub mass_factor: f64,
     /// A payload picked up during the flight: `time_s,mass_kg` (0 to 1800 s, 0 to 10 kg).
     #[arg(long, value_delimiter = ',')]

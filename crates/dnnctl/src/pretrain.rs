@@ -15,6 +15,7 @@ use dnnctl_nn::train::{
     train_axes, AxisData, ModelOptions, Optimizer, Progress, ProgressFn, TrainConfig,
 };
 use dnnctl_nn::{NnError, ScalingMethod};
+use dnnctl_sim::params::VehicleParams;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 
@@ -78,10 +79,10 @@ pub struct Args {
     pub tol_grad: f64,
     /// Pitch and roll command limit stored in the model, degrees, in (0, 60] (the simulator's
     /// tilt limit).
-    #[arg(long, default_value_t = 25.0)]
+    #[arg(long, default_value_t = VehicleParams::default().max_tilt_rad.to_degrees())]
     pub tilt_limit_deg: f64,
     /// Vertical-velocity command limit stored in the model, m/s, in (0, 10].
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = VehicleParams::default().max_vertical_speed_m_s)]
     pub vz_limit: f64,
     /// Fuzzy-mapping error scale E (m) stored in the model, in (0, 100].
     #[arg(long, default_value_t = ControlMeta::DEFAULT_E_SCALE)]
@@ -299,15 +300,24 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         } else {
             args.tilt_limit_deg.to_radians()
         };
-        let mut control = ControlMeta::from_data(&a.inputs, &a.targets, Some(limit));
-        if let Some(r) = report {
-            control.sign = if r.control_sign < 0 { -1.0 } else { 1.0 };
-            control.e_range = [r.e.min, r.e.max];
-            control.edot_range = [r.edot.min, r.edot.max];
-            control.u_range = [r.u.min, r.u.max];
-        }
-        control.fuzzy_e_scale = args.fuzzy_e_scale;
-        control.fuzzy_edot_scale = args.fuzzy_edot_scale;
+        // The sign and ranges ingest computed (the dataset's manifest), or, for a dataset
+        // without them, read off the data.
+        let control = match report {
+            Some(r) => ControlMeta {
+                sign: if r.control_sign < 0 { -1.0 } else { 1.0 },
+                command_limit: limit,
+                e_range: [r.e.min, r.e.max],
+                edot_range: [r.edot.min, r.edot.max],
+                u_range: [r.u.min, r.u.max],
+                fuzzy_e_scale: args.fuzzy_e_scale,
+                fuzzy_edot_scale: args.fuzzy_edot_scale,
+            },
+            None => ControlMeta {
+                fuzzy_e_scale: args.fuzzy_e_scale,
+                fuzzy_edot_scale: args.fuzzy_edot_scale,
+                ..ControlMeta::from_data(&a.inputs, &a.targets, Some(limit))
+            },
+        };
         axes.push(AxisModel::new(name, &t.net, control, t.record.clone()));
         summaries.push(AxisSummary {
             axis: name.to_string(),
