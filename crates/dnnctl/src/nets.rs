@@ -1,13 +1,67 @@
 //! Glue between DNN0's model file, the online learner and the simulator's controller trait:
-//! keeps the error history that makes a net's 6 inputs.
+//! the net controllers keep the error history that makes a net's 6 inputs
+//! ([`dnnctl_nn::inputs::InputHistory`]).
 
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use dnnctl_online::learner::{AxisSetup, Inputs, LearnerConfig, UpdateRule};
+use dnnctl_nn::inputs::InputHistory;
+use dnnctl_online::learner::{AxisSetup, LearnerConfig, UpdateRule};
 use dnnctl_online::Controllers;
 use dnnctl_sim::controller::{Controller, Observation};
-use serde::Serialize;
+use serde::{Serialize, Serializer};
+
+/// `--update`: the online update rule.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Update {
+    /// Gradient steps (how many per control step: --gradient-steps).
+    Gradient,
+    /// Quasi-Newton over a window of samples (--window).
+    QuasiNewton,
+}
+
+/// `--scales`: the fuzzy scales `E,Ed`, or `model` for the model file's. Kept with the text
+/// given, which the report's settings show.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FuzzyScales {
+    given: String,
+    /// `None` for `model`.
+    pub scales: Option<[f64; 2]>,
+}
+
+impl FuzzyScales {
+    /// The value parser of `--scales`.
+    pub fn parse(s: &str) -> Result<FuzzyScales, String> {
+        if s == "model" {
+            return Ok(FuzzyScales {
+                given: s.to_string(),
+                scales: None,
+            });
+        }
+        let v: Vec<f64> = s
+            .split(',')
+            .map(|x| x.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .unwrap_or_default();
+        let ok = |x: f64| x.is_finite() && x > 0.0 && x <= 100.0;
+        match v[..] {
+            [e, ed] if ok(e) && ok(ed) => Ok(FuzzyScales {
+                given: s.to_string(),
+                scales: Some([e, ed]),
+            }),
+            _ => Err(format!(
+                "--scales takes two numbers E,Ed each in (0, 100] (m, m/s) or `model`, got {s:?}"
+            )),
+        }
+    }
+}
+
+impl Serialize for FuzzyScales {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(&self.given)
+    }
+}
 
 /// Options of the online learner (`dnnctl evaluate`).
 #[derive(clap::Args, Debug, Clone, Serialize)]
@@ -26,8 +80,8 @@ pub struct LearnerArgs {
     #[arg(long, default_value_t = LearnerConfig::default().weight_bound)]
     pub weight_bound: f64,
     /// Update rule: gradient (steps per control step from --gradient-steps) or quasi-newton.
-    #[arg(long, default_value = "gradient", value_parser = ["gradient", "quasi-newton"])]
-    pub update: String,
+    #[arg(long, value_enum, default_value = "gradient")]
+    pub update: Update,
     /// Gradient steps per control step, 1 to 100 (the authors' code: up to 10).
     #[arg(long, default_value_t = 1)]
     pub gradient_steps: u32,
@@ -37,8 +91,8 @@ pub struct LearnerArgs {
     /// Fuzzy scales `E,Ed` (m, m/s): the error and error rate that count as "big" in the rule
     /// base, for every axis; `model` (the default) takes the model file's (`dnnctl pretrain
     /// --fuzzy-e-scale --fuzzy-edot-scale`, default 0.5 m and 1 m/s, chosen by measurement).
-    #[arg(long, default_value = "model")]
-    pub scales: String,
+    #[arg(long, default_value = "model", value_parser = FuzzyScales::parse)]
+    pub scales: FuzzyScales,
     /// Clamp the nets' inputs (DNN0's and the online DNN's) to the ranges of error and error
     /// rate in the training data (stored in the model), so that a net never extrapolates.
     #[arg(long)]
@@ -59,14 +113,13 @@ impl LearnerArgs {
             leak: self.leak,
             weight_bound: self.weight_bound,
             normalize: self.normalize,
-            rule: if self.update == "quasi-newton" {
-                UpdateRule::QuasiNewton {
+            rule: match self.update {
+                Update::QuasiNewton => UpdateRule::QuasiNewton {
                     window: self.window,
-                }
-            } else {
-                UpdateRule::Gradient {
+                },
+                Update::Gradient => UpdateRule::Gradient {
                     steps: self.gradient_steps,
-                }
+                },
             },
         };
         // The option not in use is checked too: a bad --window is a mistake with the
@@ -88,29 +141,7 @@ impl LearnerArgs {
                 anyhow::anyhow!("--{flag} {}: must be {}", e.value(), e.valid_range())
             })?;
         }
-        self.fuzzy_scales()?;
         Ok(config)
-    }
-
-    /// `--scales`: `None` for `model`, else the two scales E, Ed.
-    fn fuzzy_scales(&self) -> Result<Option<[f64; 2]>> {
-        if self.scales == "model" {
-            return Ok(None);
-        }
-        let v: Vec<f64> = self
-            .scales
-            .split(',')
-            .map(|x| x.trim().parse::<f64>())
-            .collect::<Result<_, _>>()
-            .unwrap_or_default();
-        let ok = |x: f64| x.is_finite() && x > 0.0 && x <= 100.0;
-        match v[..] {
-            [e, ed] if ok(e) && ok(ed) => Ok(Some([e, ed])),
-            _ => anyhow::bail!(
-                "--scales takes two numbers E,Ed each in (0, 100] (m, m/s) or `model`, got {:?}",
-                self.scales
-            ),
-        }
     }
 }
 
@@ -125,7 +156,7 @@ pub struct NetControllers {
 impl NetControllers {
     pub fn load(path: &Path, args: &LearnerArgs) -> Result<NetControllers> {
         let config = args.config()?;
-        let scales = args.fuzzy_scales()?;
+        let scales = args.scales.scales;
         let model = crate::model::load_model(path)
             .with_context(|| format!("loading DNN0 from {}", path.display()))?;
         let mut setups = model.setups;
@@ -176,17 +207,14 @@ impl NetControllers {
 /// A net controller for the simulator: error history in, commands out.
 pub struct NetController {
     inner: Controllers,
-    /// Per axis `[e_k-1, e_k-2]` and `[edot_k-1, edot_k-2]`.
-    history: [[f64; 4]; 3],
-    started: bool,
+    history: InputHistory,
 }
 
 impl NetController {
     fn new(inner: Controllers) -> NetController {
         NetController {
             inner,
-            history: [[0.0; 4]; 3],
-            started: false,
+            history: InputHistory::new(),
         }
     }
 
@@ -203,17 +231,7 @@ impl NetController {
 
 impl Controller for NetController {
     fn command(&mut self, obs: &Observation) -> [f64; 3] {
-        let mut inputs: [Inputs; 3] = [[0.0; 6]; 3];
-        for (axis, x) in inputs.iter_mut().enumerate() {
-            let (e, de) = (obs.error_m[axis], obs.error_rate_m_s[axis]);
-            let h = &mut self.history[axis];
-            if !self.started {
-                *h = [e, e, de, de];
-            }
-            *x = [e, h[0], h[1], de, h[2], h[3]];
-            *h = [e, h[0], de, h[2]];
-        }
-        self.started = true;
+        let inputs = self.history.push(&obs.error_m, &obs.error_rate_m_s);
         self.inner.step(&inputs)
     }
 }
