@@ -1,9 +1,10 @@
 //! Prints the PID's MAE on the paper's three test trajectories for given xy gains:
 //! `cargo run --release -p dnnctl-sim --example calibrate -- KP KI KD [LATENCY_S [ATTITUDE_WN_RAD_S [MAX_TILT_DEG]]]`.
 
+use dnnctl_sim::paper;
 use dnnctl_sim::pid::{AxisGains, Pid, PidGains};
 use dnnctl_sim::sim::{mean_position_error_m, simulate, SimConfig};
-use dnnctl_sim::trajectory::{paper_test_set, BuiltIn, Plane};
+use dnnctl_sim::trajectory::{BuiltIn, Plane};
 
 fn main() {
     let args: Vec<f64> = std::env::args()
@@ -34,7 +35,7 @@ fn main() {
     if args.len() >= 6 {
         config.vehicle.max_tilt_rad = args[5].to_radians();
     }
-    let shapes = paper_test_set();
+    let shapes = paper::test_set();
     for (name, shape) in shapes {
         let tr = BuiltIn::new(shape, Plane::Xy, [0.0, 0.0, 2.0], 5.0).unwrap();
         let mut maes = vec![];

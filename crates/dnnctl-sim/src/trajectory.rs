@@ -56,20 +56,6 @@ impl Plane {
     }
 }
 
-impl std::str::FromStr for Plane {
-    type Err = TrajectoryError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "xy" => Ok(Plane::Xy),
-            "xz" => Ok(Plane::Xz),
-            "yz" => Ok(Plane::Yz),
-            other => Err(TrajectoryError::Invalid(format!(
-                "unknown plane {other:?} (expected xy, xz or yz)"
-            ))),
-        }
-    }
-}
-
 /// The shape of a built-in trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Shape {
@@ -277,34 +263,6 @@ impl Trajectory for BuiltIn {
             Shape::Hover => "hover".to_string(),
         }
     }
-}
-
-/// The paper's test set: slow circle (r = 1 m, 1 m/s, seen in training), fast circle
-/// (r = 1 m, 2 m/s) and square (side 2 m, 1 m/s), by the names its table uses.
-pub fn paper_test_set() -> [(&'static str, Shape); 3] {
-    [
-        (
-            "slow circle",
-            Shape::Circle {
-                radius_m: 1.0,
-                speed_m_s: 1.0,
-            },
-        ),
-        (
-            "fast circle",
-            Shape::Circle {
-                radius_m: 1.0,
-                speed_m_s: 2.0,
-            },
-        ),
-        (
-            "square",
-            Shape::Square {
-                side_m: 2.0,
-                speed_m_s: 1.0,
-            },
-        ),
-    ]
 }
 
 /// Arc length of one lap of the lemniscate of Gerono with half-width `a` (Simpson's rule on

@@ -6,11 +6,14 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
+use dnnctl_nn::inputs::InputHistory;
 use dnnctl_report::{paper_reference, Report, ReportSpec, Trace};
 use dnnctl_sim::controller::Controller;
-use dnnctl_sim::pid::{AxisGains, Pid, PidGains};
+use dnnctl_sim::paper;
+use dnnctl_sim::pid::{Pid, PidGains};
 use dnnctl_sim::sim::{mean_position_error_m, simulate, Flight, SimConfig, StopReason};
-use dnnctl_sim::trajectory::{paper_test_set, BuiltIn, Plane, Trajectory};
+use dnnctl_sim::trajectory::{BuiltIn, Plane, Trajectory};
+use dnnctl_sim::tune;
 use serde::Serialize;
 use serde_json::json;
 
@@ -62,12 +65,42 @@ pub struct Args {
     pub learner: LearnerArgs,
 }
 
-/// The controllers of the report, in column order.
-pub const PID: &str = "PID";
-pub const DNN0: &str = "DNN0";
-pub const DNN: &str = "DNN";
-pub const PID_TUNED: &str = "PID tuned";
-pub const PID_FF: &str = "PID+FF";
+/// The controllers of the report.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Column {
+    /// The paper's PID, with the given gains.
+    Pid,
+    /// DNN0, frozen.
+    Dnn0,
+    /// The online DNN, starting from DNN0.
+    Dnn,
+    /// The PID with its x/y gains tuned to the limit ([`tune_pid`]); a reference row.
+    PidTuned,
+    /// The PID with the reference's acceleration as feed-forward; a reference row.
+    PidFf,
+}
+
+impl Column {
+    /// Every controller, in column order.
+    pub const ALL: [Column; 5] = [
+        Column::Pid,
+        Column::Dnn0,
+        Column::Dnn,
+        Column::PidTuned,
+        Column::PidFf,
+    ];
+
+    /// Its column name in the report (and in the paper's table, for the first three).
+    pub fn name(self) -> &'static str {
+        match self {
+            Column::Pid => "PID",
+            Column::Dnn0 => "DNN0",
+            Column::Dnn => "DNN",
+            Column::PidTuned => "PID tuned",
+            Column::PidFf => "PID+FF",
+        }
+    }
+}
 
 #[derive(Serialize)]
 struct FlightSummary {
@@ -93,10 +126,9 @@ pub fn validate(args: &Args) -> Result<()> {
     let trajectories = if args.log.is_some() || t.trajectory.is_some() || t.reference.is_some() {
         1
     } else {
-        paper_test_set().len()
+        paper::test_set().len()
     };
-    let flights =
-        trajectories * [PID, DNN0, DNN, PID_TUNED, PID_FF].len() * args.repetitions as usize;
+    let flights = trajectories * Column::ALL.len() * args.repetitions as usize;
     let steps = flights as f64 * (config.duration_s * config.control_rate_hz).ceil();
     if !args.open_loop && steps > MAX_REPORT_STEPS {
         bail!(
@@ -176,12 +208,12 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
         let t = args.trajectory.build()?;
         vec![(t.name(), t)]
     } else {
-        paper_test_set()
+        paper::test_set()
             .into_iter()
             .map(|(name, shape)| -> Result<(String, Box<dyn Trajectory>)> {
                 Ok((
                     name.to_string(),
-                    Box::new(BuiltIn::new(shape, Plane::Xy, [0.0, 0.0, 2.0], hover_s)?),
+                    Box::new(BuiltIn::new(shape, Plane::Xy, paper::CENTRE_M, hover_s)?),
                 ))
             })
             .collect::<Result<_>>()?
@@ -197,7 +229,7 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
         );
     }
 
-    let controllers = [PID, DNN0, DNN, PID_TUNED, PID_FF];
+    let controllers = Column::ALL;
     let mut jobs = Vec::new();
     for (traj_index, _) in trajectories.iter().enumerate() {
         for rep in 0..args.repetitions {
@@ -211,17 +243,17 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
         indicatif::ProgressStyle::with_template("{msg:32} [{bar:30}] {pos}/{len} flights ({eta})")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let fly = |&(traj_index, rep, controller): &(usize, u32, &str)| -> Result<(Trace, FlightSummary, Option<Flight>)> {
+    let fly = |&(traj_index, rep, controller): &(usize, u32, Column)| -> Result<(Trace, FlightSummary, Option<Flight>)> {
         let (name, trajectory) = &trajectories[traj_index];
         let config = SimConfig { seed: base.seed + rep as u64, ..base };
         let dt = 1.0 / config.control_rate_hz;
         let mut events = BTreeMap::new();
         let flight = match controller {
-            PID => fly_with(&config, trajectory.as_ref(), &mut Pid::new(pid_gains, &config.vehicle, dt))?,
-            PID_TUNED => fly_with(&config, trajectory.as_ref(), &mut Pid::new(tuned, &config.vehicle, dt))?,
-            PID_FF => fly_with(&config, trajectory.as_ref(), &mut Pid::new(pid_gains, &config.vehicle, dt).with_feedforward(config.vehicle.gravity_m_s2))?,
-            DNN0 => fly_with(&config, trajectory.as_ref(), &mut nets.frozen())?,
-            _ => {
+            Column::Pid => fly_with(&config, trajectory.as_ref(), &mut Pid::new(pid_gains, &config.vehicle, dt))?,
+            Column::PidTuned => fly_with(&config, trajectory.as_ref(), &mut Pid::new(tuned, &config.vehicle, dt))?,
+            Column::PidFf => fly_with(&config, trajectory.as_ref(), &mut Pid::new(pid_gains, &config.vehicle, dt).with_feedforward(config.vehicle.gravity_m_s2))?,
+            Column::Dnn0 => fly_with(&config, trajectory.as_ref(), &mut nets.frozen())?,
+            Column::Dnn => {
                 let mut online = nets.online();
                 let flight = fly_with(&config, trajectory.as_ref(), &mut online)?;
                 events = online.events();
@@ -233,14 +265,14 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
         }
         let summary = FlightSummary {
             trajectory: name.clone(),
-            controller: controller.to_string(),
+            controller: controller.name().to_string(),
             seed: config.seed,
             stop: flight.stop,
             mae_m: mean_position_error_m(&flight, hover_s),
         };
         let mut trace = Trace::new(
             name.clone(),
-            controller,
+            controller.name(),
             rep + 1,
             config.seed,
             flight.steps.iter().map(|s| s.t_s).collect(),
@@ -252,7 +284,8 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
         // The PID flight of the DNN0 figure: the first repetition on the fast circle (the
         // second trajectory of the paper's set, never seen in training), or on the only one.
         let figure_trajectory = 1.min(trajectories.len() - 1);
-        let keep = args.mcap || (controller == PID && rep == 0 && traj_index == figure_trajectory);
+        let keep = args.mcap
+            || (controller == Column::Pid && rep == 0 && traj_index == figure_trajectory);
         Ok((trace, summary, keep.then_some(flight)))
     };
     let results = crate::parallel::map(&jobs, |job| {
@@ -268,7 +301,7 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     let mut dnn0_figure_flight = None;
     for (trace, summary, flight) in results {
         if let Some(f) = flight {
-            if summary.controller == PID && dnn0_figure_flight.is_none() {
+            if summary.controller == Column::Pid.name() && dnn0_figure_flight.is_none() {
                 dnn0_figure_flight = Some((summary.trajectory.clone(), f.clone()));
             }
             if args.mcap {
@@ -293,9 +326,13 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
 
     let mut spec = ReportSpec::new(args.name.clone(), format!("dnnctl evaluate: {}", args.name));
     spec.scoring_start_s = hover_s;
-    spec.paper = paper_reference("slow circle", "fast circle", "square");
-    spec.baselines = vec![PID.to_string(), DNN0.to_string()];
-    spec.controllers = controllers.iter().map(|c| c.to_string()).collect();
+    let [slow_circle, fast_circle, square] = paper::test_set().map(|(name, _)| name);
+    spec.paper = paper_reference(slow_circle, fast_circle, square);
+    spec.baselines = vec![
+        Column::Pid.name().to_string(),
+        Column::Dnn0.name().to_string(),
+    ];
+    spec.controllers = controllers.iter().map(|c| c.name().to_string()).collect();
     spec.trajectories = trajectories.iter().map(|(n, _)| n.clone()).collect();
     spec.settings = settings(args, &base, &pid_gains, &tuned, &nets);
     spec.notes = notes(args, &tuned);
@@ -339,6 +376,9 @@ fn stop_name(s: &StopReason) -> &'static str {
     }
 }
 
+/// A flight's file-name part: every character not an ASCII letter or digit becomes `_`
+/// (not the report's `slug`, which collapses runs into one `-`: these names are kept as
+/// they were).
 fn slug(s: &str) -> String {
     s.chars()
         .map(|c| {
@@ -378,80 +418,40 @@ fn notes(args: &Args, tuned: &PidGains) -> Vec<String> {
     notes
 }
 
-/// The PID "tuned to the limit": a grid search over the x/y gains on the xy-plane training
-/// flights (slow circle and eight, 60 s after the hover, the evaluation's vehicle and latency), keeping the gains with the lowest mean MAE among those that finish every flight.
+/// The PID "tuned to the limit" ([`dnnctl_sim::tune`]): its grid searched on the xy-plane
+/// training flights (slow circle and eight, 60 s after the hover, the evaluation's vehicle
+/// and latency), in parallel.
 pub fn tune_pid(
     base: &SimConfig,
     start: &PidGains,
     hover_s: f64,
     global: &Global,
 ) -> Result<PidGains> {
-    let flights: Vec<Box<dyn Trajectory>> = crate::fly::training_set(hover_s)?
-        .into_iter()
-        .filter(|(_, stem)| stem.ends_with("_xy"))
-        .map(|(trajectory, _)| trajectory)
+    let training = paper::training_set(hover_s)?;
+    let flights: Vec<&dyn Trajectory> = training
+        .iter()
+        .filter(|f| f.plane == Plane::Xy)
+        .map(|f| &f.trajectory as &dyn Trajectory)
         .collect();
     let config = SimConfig {
         duration_s: hover_s + 60.0,
         ..*base
     };
-    // Log-spaced, wide enough that the optimum is inside the grid both with the default
-    // vehicle and with mass +30 % in a 1 m/s wind (which was at kp 0.48, the old edge).
-    let kps = [
-        0.03, 0.045, 0.065, 0.09, 0.12, 0.17, 0.24, 0.34, 0.48, 0.68, 0.96,
-    ];
-    let kds = [0.25, 0.35, 0.5, 0.7, 0.85, 1.0, 1.2, 1.45, 1.75];
-    let mut grid = Vec::new();
-    for &kp in &kps {
-        for &kd in &kds {
-            grid.push((kp, kd));
-        }
-    }
+    let grid = tune::grid();
     let bar = crate::progress::bar(global, grid.len() as u64, "tune PID (grid)");
     bar.set_style(
         indicatif::ProgressStyle::with_template("{msg:32} [{bar:30}] {pos}/{len} gain pairs")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let scores = crate::parallel::map(&grid, |&(kp, kd)| -> Result<Option<f64>> {
-        let mut gains = *start;
-        let xy = AxisGains {
-            kp,
-            ki: kp / 6.0,
-            kd,
-            ..start.axes[0]
-        };
-        gains.axes[0] = xy;
-        gains.axes[1] = xy;
-        let mut total = 0.0;
-        for tr in &flights {
-            let mut pid = Pid::new(gains, &config.vehicle, 1.0 / config.control_rate_hz);
-            let f = simulate(&config, tr.as_ref(), &mut pid, &mut |_| {})?;
-            match (f.stop, mean_position_error_m(&f, hover_s)) {
-                (StopReason::Finished, Some(m)) => total += m,
-                _ => return Ok(None),
-            }
-        }
+    let scores = crate::parallel::map(&grid, |&pair| -> Result<Option<f64>> {
+        let score = tune::score(&config, start, pair, &flights, hover_s)?;
         bar.inc(1);
-        Ok(Some(total / 2.0))
+        Ok(score)
     })?;
     bar.finish_and_clear();
-    let best = grid
-        .iter()
-        .zip(&scores)
-        .filter_map(|(g, s)| s.map(|s| (g, s)))
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(g, _)| *g)
+    let best = tune::best(&grid, &scores)
         .context("no PID gains of the search grid finished the training flights")?;
-    let mut gains = *start;
-    let xy = AxisGains {
-        kp: best.0,
-        ki: best.0 / 6.0,
-        kd: best.1,
-        ..start.axes[0]
-    };
-    gains.axes[0] = xy;
-    gains.axes[1] = xy;
-    Ok(gains)
+    Ok(tune::with_xy(start, best))
 }
 
 fn settings(
@@ -487,17 +487,17 @@ fn settings(
     s
 }
 
-fn print_table(report: &Report, spec: &ReportSpec, controllers: &[&str]) {
+fn print_table(report: &Report, spec: &ReportSpec, controllers: &[Column]) {
     eprintln!("MAE (m), mean over repetitions, after the hover:");
     eprint!("{:14}", "trajectory");
     for c in controllers {
-        eprint!("{c:>12}");
+        eprint!("{:>12}", c.name());
     }
     eprintln!();
     for t in &spec.trajectories {
         eprint!("{t:14}");
         for c in controllers {
-            match report.group(t, c) {
+            match report.group(t, c.name()) {
                 Some(g) => eprint!("{:>12.3}", g.mae_m.mean),
                 None => eprint!("{:>12}", "-"),
             }
@@ -517,29 +517,10 @@ fn dnn0_vs_pid_figure(
     staged: &dnnctl_io::StagedDir,
 ) -> Result<()> {
     let mut dnn0 = nets.controllers(false);
-    let mut history: Option<[[f64; 4]; 3]> = None;
+    let mut history = InputHistory::new();
     let (mut t, mut pid_u, mut net_u) = (Vec::new(), Vec::new(), Vec::new());
     for s in &flight.steps {
-        let h = history.get_or_insert([0, 1, 2].map(|a| {
-            [
-                s.error_m[a],
-                s.error_m[a],
-                s.error_rate_m_s[a],
-                s.error_rate_m_s[a],
-            ]
-        }));
-        let mut inputs = [[0.0; 6]; 3];
-        for a in 0..3 {
-            inputs[a] = [
-                s.error_m[a],
-                h[a][0],
-                h[a][1],
-                s.error_rate_m_s[a],
-                h[a][2],
-                h[a][3],
-            ];
-            h[a] = [s.error_m[a], h[a][0], s.error_rate_m_s[a], h[a][2]];
-        }
+        let inputs = history.push(&s.error_m, &s.error_rate_m_s);
         t.push(s.t_s);
         pid_u.push([
             s.command.pitch_rad,
@@ -550,14 +531,9 @@ fn dnn0_vs_pid_figure(
     }
     let nse: Vec<f64> = (0..3)
         .map(|a| {
-            let mean = pid_u.iter().map(|u| u[a]).sum::<f64>() / pid_u.len().max(1) as f64;
-            let num: f64 = pid_u
-                .iter()
-                .zip(&net_u)
-                .map(|(p, n)| (n[a] - p[a]).powi(2))
-                .sum();
-            let den: f64 = pid_u.iter().map(|p| (p[a] - mean).powi(2)).sum();
-            num / den
+            let pid: Vec<f64> = pid_u.iter().map(|u: &[f64; 3]| u[a]).collect();
+            let net: Vec<f64> = net_u.iter().map(|u: &[f64; 3]| u[a]).collect();
+            dnnctl_report::nse(&pid, &net)
         })
         .collect();
     let window: Vec<usize> = (0..t.len())

@@ -8,9 +8,10 @@ use anyhow::{bail, Context, Result};
 use clap::ValueEnum;
 use dnnctl_logs::flight::{CommandSample, ControlStep, OdomSample, PoseSample};
 use dnnctl_sim::math::quaternion_from_euler;
+use dnnctl_sim::paper;
 use dnnctl_sim::pid::{Pid, PidGains};
 use dnnctl_sim::sim::{mean_position_error_m, simulate, Flight, SimConfig, StopReason};
-use dnnctl_sim::trajectory::{BuiltIn, Plane, Shape, Trajectory};
+use dnnctl_sim::trajectory::Trajectory;
 use serde::Serialize;
 
 use crate::flight_args::{SimArgs, TrajectoryArgs};
@@ -84,8 +85,8 @@ pub fn check_outputs(args: &Args) -> Result<()> {
         Format::Csv => "csv",
         Format::Mcap => "mcap",
     };
-    for (_, file) in training_set(args.trajectory.hover)? {
-        check_destinations(&args.output.join(format!("{file}.{ext}")), &[])?;
+    for flight in paper::training_set(args.trajectory.hover)? {
+        check_destinations(&args.output.join(format!("{}.{ext}", flight.stem)), &[])?;
     }
     Ok(())
 }
@@ -102,18 +103,20 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         }
         let format = args.format.unwrap_or(Format::Mcap);
         let ext = if format == Format::Csv { "csv" } else { "mcap" };
-        for (i, (trajectory, file)) in training_set(args.trajectory.hover)?.into_iter().enumerate()
+        for (i, flight) in paper::training_set(args.trajectory.hover)?
+            .into_iter()
+            .enumerate()
         {
             let config = SimConfig {
                 duration_s: TRAINING_FLIGHT_S,
                 seed: config.seed + i as u64,
                 ..config
             };
-            let path = args.output.join(format!("{file}.{ext}"));
+            let path = args.output.join(format!("{}.{ext}", flight.stem));
             summaries.push(fly_one(
                 &config,
                 gains,
-                trajectory.as_ref(),
+                &flight.trajectory,
                 &path,
                 format,
                 args.trajectory.hover,
@@ -149,35 +152,6 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// The paper's training flights (slow circle and eight, three planes, 1 m/s) and their file stems.
-pub fn training_set(hover_s: f64) -> Result<Vec<(Box<dyn Trajectory>, String)>> {
-    let mut out: Vec<(Box<dyn Trajectory>, String)> = Vec::new();
-    for plane in [Plane::Xy, Plane::Xz, Plane::Yz] {
-        let centre = [0.0, 0.0, 2.0];
-        let circle = BuiltIn::new(
-            Shape::Circle {
-                radius_m: 1.0,
-                speed_m_s: 1.0,
-            },
-            plane,
-            centre,
-            hover_s,
-        )?;
-        let eight = BuiltIn::new(
-            Shape::Eight {
-                size_m: 1.0,
-                speed_m_s: 1.0,
-            },
-            plane,
-            centre,
-            hover_s,
-        )?;
-        out.push((Box::new(circle), format!("train_circle_{}", plane.as_str())));
-        out.push((Box::new(eight), format!("train_eight_{}", plane.as_str())));
-    }
-    Ok(out)
 }
 
 fn fly_one(
