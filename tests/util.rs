@@ -1,8 +1,6 @@
 //! Shared helpers: a temporary directory per test, a runner for the binary that prints what it
 //! ran when it fails, and the Python interpreter with the interop packages.
 
-#![allow(dead_code)]
-
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -50,28 +48,17 @@ pub fn repo_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The Python interpreter of the test environment that `scripts/test.sh` sets up
-/// (`.venv/`, packages from `tests/python/requirements.txt`). `DNNCTL_PYTHON` overrides it.
-/// Interop tests fail, not skip, when it is missing: run the tests through `scripts/test.sh`.
+#[path = "interop_python.rs"]
+mod interop_python;
+
+/// The Python interpreter of the test environment ([`interop_python`]).
 pub fn python() -> Command {
-    let exe = std::env::var_os("DNNCTL_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| repo_root().join(".venv/bin/python"));
-    assert!(
-        exe.exists(),
-        "Python for interop tests not found at {} (run the tests with scripts/test.sh, which sets it up)",
-        exe.display()
-    );
-    Command::new(exe)
+    interop_python::python_in(&repo_root())
 }
 
 /// A script in `tests/python/`.
 pub fn python_script(name: &str) -> PathBuf {
     repo_root().join("tests/python").join(name)
-}
-
-pub fn exists(p: &Path) -> bool {
-    p.exists()
 }
 
 /// The fenced ```` ```sh ```` blocks of a Markdown text, in order, each with the title of the

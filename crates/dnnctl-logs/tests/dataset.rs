@@ -1,7 +1,7 @@
 //! The dataset files: written atomically, read back exactly by [`read_dataset`], and a bad
 //! file (NaN, missing column) is an error naming the column and the row.
 
-mod common;
+mod interop;
 
 use dnnctl_logs::dataset::{manifest_path, AxisSamples, Manifest};
 use dnnctl_logs::{read_dataset, write_dataset};
@@ -57,7 +57,7 @@ fn round_trip_and_bad_values() {
     // A column dropped by another tool.
     let p3 = dir.path().join("drop.parquet");
     let code = "import polars as pl, sys; pl.read_parquet(sys.argv[1]).drop('e2').write_parquet(sys.argv[2])";
-    common::run_python(&[
+    interop::run_python(&[
         "-c".as_ref(),
         code.as_ref(),
         path.as_os_str(),

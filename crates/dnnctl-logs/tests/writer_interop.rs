@@ -2,6 +2,7 @@
 //! `mcap-ros2-support` must decode every message to the numbers that were written.
 
 mod common;
+mod interop;
 
 use std::collections::BTreeMap;
 
@@ -39,7 +40,12 @@ fn python_mcap_ros2_decodes_what_the_writer_wrote() {
         .collect();
     assert_eq!(names.len(), 1, "{names:?}");
 
-    let out = common::run_python(&[common::script("mcap_dump.py").as_os_str(), path.as_os_str()]);
+    let out = interop::run_python(&[
+        interop::repo_root()
+            .join("tests/python/mcap_dump.py")
+            .as_os_str(),
+        path.as_os_str(),
+    ]);
     let doc: Value = serde_json::from_str(&out).unwrap();
     assert_eq!(doc["profile"], "ros2");
     assert_eq!(doc["metadata"]["dnnctl"]["seed"], "7");
@@ -177,7 +183,7 @@ fn python_polars_reads_the_flight_csv() {
                 df = pl.read_csv(sys.argv[1])\n\
                 print(json.dumps({'columns': df.columns, 'rows': df.height, \
                 'x': df['x_m'].to_list(), 'cmd': df['cmd_roll_rad'].to_list(), 't': df['t_s'].to_list()}))";
-    let out = common::run_python(&["-c".as_ref(), code.as_ref(), path.as_os_str()]);
+    let out = interop::run_python(&["-c".as_ref(), code.as_ref(), path.as_os_str()]);
     let doc: Value = serde_json::from_str(&out).unwrap();
     let cols: Vec<&str> = doc["columns"]
         .as_array()

@@ -1,43 +1,6 @@
-//! Helpers for the crate's own tests: the Python of the test environment, synthetic flights.
-#![allow(dead_code)]
-
-use std::path::{Path, PathBuf};
-use std::process::Command;
+//! Synthetic flights for the crate's own tests (the interop Python is in `../interop/`).
 
 use dnnctl_logs::flight::{CommandSample, ControlStep, OdomSample, PoseSample};
-
-pub fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// The interop Python (`DNNCTL_PYTHON` or `.venv/bin/python`); a missing one fails the test.
-pub fn python() -> Command {
-    let exe = std::env::var_os("DNNCTL_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| repo_root().join(".venv/bin/python"));
-    assert!(
-        exe.exists(),
-        "Python for interop tests not found at {} (run scripts/test.sh, which sets it up)",
-        exe.display()
-    );
-    Command::new(exe)
-}
-
-pub fn script(name: &str) -> PathBuf {
-    repo_root().join("tests/python").join(name)
-}
-
-/// Runs a Python script, returns stdout; panics with stderr on failure.
-pub fn run_python(args: &[&std::ffi::OsStr]) -> String {
-    let out = python().args(args).output().expect("start python");
-    assert!(
-        out.status.success(),
-        "python {:?} failed:\n{}",
-        args,
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).expect("utf8")
-}
 
 fn yaw_quat(yaw: f64) -> [f64; 4] {
     [0.0, 0.0, (yaw / 2.0).sin(), (yaw / 2.0).cos()]

@@ -1,8 +1,6 @@
 //! A small PID-like DNN0 for the tests: a 6-6 net whose weights are set so that it is close
 //! to linear (`u ~ kp e0 + kd de0` in a small range), with min-max scaling fitted on a grid.
 
-#![allow(dead_code)]
-
 use dnnctl_nn::net::{Layout, Net};
 use dnnctl_nn::scaling::{Scaling, ScalingMethod};
 use dnnctl_online::learner::AxisSetup;
