@@ -342,6 +342,7 @@ fn a_failed_flight_leaves_the_previous_log_and_writes_its_own_beside_it() {
     let dir = tempdir();
     let out = dir.path().join("c.mcap");
     fs::write(&out, "S").unwrap();
+    // 30 m/s, the most --wind takes, blows the vehicle out of the flight box.
     let o = fails(
         dnnctl()
             .args([
@@ -350,7 +351,7 @@ fn a_failed_flight_leaves_the_previous_log_and_writes_its_own_beside_it() {
                 "--duration",
                 "10",
                 "--wind",
-                "100,0,0",
+                "30,0,0",
                 "-o",
             ])
             .arg(&out),
