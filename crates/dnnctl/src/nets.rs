@@ -15,9 +15,10 @@ use serde::{Serialize, Serializer};
 #[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Update {
-    /// Gradient steps (how many per control step: --gradient-steps).
+    // Gradient steps (how many per control step: --gradient-steps). Plain comments, not doc
+    // comments: those would turn `evaluate --help` into clap's long format.
     Gradient,
-    /// Quasi-Newton over a window of samples (--window).
+    // Quasi-Newton over a window of samples (--window).
     QuasiNewton,
 }
 
