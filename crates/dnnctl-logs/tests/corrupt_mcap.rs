@@ -3,6 +3,7 @@
 //! (default) or fails (`strict`), naming the byte offset and the record kind.
 
 mod common;
+mod scan;
 
 use std::io::Cursor;
 use std::path::Path;
@@ -11,11 +12,11 @@ use dnnctl_logs::mcap_in::{self, lost, ScanReport};
 use dnnctl_logs::LogError;
 
 fn scan(b: &[u8], strict: bool) -> Result<ScanReport, LogError> {
-    mcap_in::scan(Path::new("bad.mcap"), b, strict, &mut common::Count)
+    mcap_in::scan(Path::new("bad.mcap"), b, strict, &mut scan::Count)
 }
 
 fn flight(seconds: f64) -> Vec<u8> {
-    common::flight_mcap(seconds)
+    scan::flight_mcap(seconds)
 }
 
 /// The same messages written again with other writer options (small chunks by default).

@@ -8,6 +8,7 @@
 //! time and take seconds.
 
 mod common;
+mod scan;
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -86,7 +87,7 @@ fn config() -> Config {
 fn mcaps() -> &'static [(Vec<u8>, u64); 2] {
     static LOGS: OnceLock<[(Vec<u8>, u64); 2]> = OnceLock::new();
     LOGS.get_or_init(|| {
-        let zstd = common::flight_mcap(0.5);
+        let zstd = scan::flight_mcap(0.5);
         let mut w = mcap::WriteOptions::new()
             .profile("ros2")
             .compression(None)
@@ -101,7 +102,7 @@ fn mcaps() -> &'static [(Vec<u8>, u64); 2] {
         w.finish().unwrap();
         let plain = w.into_inner().into_inner();
         let count = |b: &[u8]| {
-            mcap_in::scan(Path::new("f.mcap"), b, true, &mut common::Count)
+            mcap_in::scan(Path::new("f.mcap"), b, true, &mut scan::Count)
                 .unwrap()
                 .messages
         };
@@ -132,7 +133,7 @@ proptest! {
         let (src, total) = &mcaps()[which];
         let (bad, _) = apply(src, &ms);
         let name = Path::new("bad.mcap");
-        if let Ok(rep) = mcap_in::scan(name, &bad, false, &mut common::Count) {
+        if let Ok(rep) = mcap_in::scan(name, &bad, false, &mut scan::Count) {
             let accounted = rep.messages + rep.lost_total();
             if rep.truncated_at.is_some() {
                 prop_assert!(accounted <= *total, "{rep:?}");
@@ -140,7 +141,7 @@ proptest! {
                 prop_assert_eq!(accounted, *total, "{:?}", rep);
             }
         }
-        if let Ok(rep) = mcap_in::scan(name, &bad, true, &mut common::Count) {
+        if let Ok(rep) = mcap_in::scan(name, &bad, true, &mut scan::Count) {
             prop_assert_eq!(rep.messages, *total, "{:?}", rep);
             prop_assert!(rep.findings.is_empty() && rep.lost.is_empty() && rep.truncated_at.is_none());
         }

@@ -71,34 +71,3 @@ pub fn write_flight(
         w.pose(p).unwrap();
     }
 }
-
-/// A scan visitor that only lets the scan count the messages.
-pub struct Count;
-
-impl dnnctl_logs::mcap_in::McapVisitor for Count {
-    fn channel(
-        &mut self,
-        _: &dnnctl_logs::mcap_in::ChannelRec,
-    ) -> Result<(), dnnctl_logs::LogError> {
-        Ok(())
-    }
-    fn message(
-        &mut self,
-        _: u16,
-        _: &mcap::records::MessageHeader,
-        _: &[u8],
-    ) -> Result<(), dnnctl_logs::LogError> {
-        Ok(())
-    }
-}
-
-/// A synthetic flight as the crate's writer writes it (zstd chunks, CRCs, indexes, statistics).
-pub fn flight_mcap(seconds: f64) -> Vec<u8> {
-    let dir = tempfile::tempdir().expect("tempdir");
-    let path = dir.path().join("f.mcap");
-    let (poses, steps) = synthetic_flight(seconds);
-    let mut w = dnnctl_logs::Ros2McapWriter::create(&path, &Default::default()).unwrap();
-    write_flight(&mut w, &poses, &steps);
-    w.finish().unwrap();
-    std::fs::read(&path).unwrap()
-}
