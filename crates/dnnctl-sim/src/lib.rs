@@ -2,7 +2,7 @@
 //! hand, and where learned controllers are flown side by side.
 //!
 //! - [`params`]: vehicle parameters as data, each with its unit and source;
-//! - [`dynamics`]: the paper's 12-state rigid-body model (eq:model) and RK4;
+//! - [`dynamics`]: the paper's 12-state rigid-body model (its eq. 2) and RK4;
 //! - [`inner`]: the vehicle's own loop, a geometric attitude controller on SO(3) and a
 //!   vertical-velocity loop, with tilt, rate and thrust limits and rotor lag;
 //! - [`sensors`]: motion capture at 240 Hz with noise, and the velocity estimator;

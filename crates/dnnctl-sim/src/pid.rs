@@ -4,7 +4,7 @@
 //! in the direction of the error) and output limits.
 //!
 //! Control direction: with yaw 0, a positive pitch accelerates towards +x but a positive roll
-//! towards -y (eq:model: `vdot = (c_phi s_psi s_theta - c_psi s_phi) T / m`), so the roll
+//! towards -y (the paper's eq. 2: `vdot = (c_phi s_psi s_theta - c_psi s_phi) T / m`), so the roll
 //! axis's output carries a minus sign ([`CONTROL_SIGN`]).
 
 use serde::{Deserialize, Serialize};

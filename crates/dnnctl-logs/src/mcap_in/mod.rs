@@ -1,0 +1,501 @@
+//! Reading MCAP files record by record, with the byte offset of every record known, so that
+//! errors say where. Nothing corrupt passes silently: every byte the scan skips or finds
+//! inconsistent is a [`Finding`] in the [`ScanReport`], every message it knows of but cannot
+//! read is counted in [`ScanReport::lost`] by reason, and `strict` makes either an error.
+//!
+//! What is checked, and against what:
+//! - every chunk's CRC-32 (an error: a flipped byte in a compressed chunk is never silently
+//!   wrong numbers);
+//! - the records inside a chunk against the chunk's MessageIndex records: a record that is
+//!   not a message where the index has one is a lost message of that channel, an index entry
+//!   that points at no such message is a finding;
+//! - DataEnd's `data_section_crc` over the bytes before it (magic and header included);
+//! - the summary: its CRC (Footer's `summary_crc`), its records, the Footer's offsets, the
+//!   ChunkIndex and SummaryOffset records against what the scan saw, the channels against the
+//!   data section's, and the Statistics' message counts per channel against the messages read
+//!   plus those counted lost (a shortfall is lost messages, a surplus an error);
+//! - whether the file is complete (it ends with a Footer and the magic): then a record length
+//!   that runs past the footer is a corrupted length (an error), not a truncation.
+//!
+//! A file cut short yields every message before the cut and says where it ended (the number
+//! of messages after the cut is not known); `strict` makes that an error. Bytes skipped whose
+//! lost messages cannot be counted (no message index and no statistics) are an error.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use mcap::records::{self, Record};
+
+use crate::LogError;
+
+mod chunk;
+mod summary;
+
+use chunk::*;
+use summary::*;
+
+const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+
+/// Footer record: opcode, length, `summary_start`, `summary_offset_start`, `summary_crc`.
+const FOOTER_LEN: usize = 9 + 8 + 8 + 4;
+
+/// Loss reasons, the keys of [`ScanReport::lost`].
+pub mod lost {
+    pub const IN_CHUNK: &str = "a record inside a chunk that is not the message its index lists";
+    pub const SKIPPED_CHUNK: &str =
+        "a chunk whose opcode is unknown (skipped; counted by its message indexes)";
+    pub const NOT_FOUND: &str =
+        "missing from the data section (counted by the summary's statistics)";
+}
+
+/// A schema as stored in the file.
+#[derive(Debug, Clone)]
+pub struct SchemaRec {
+    pub name: String,
+    pub encoding: String,
+    pub data: Vec<u8>,
+}
+
+/// A channel as stored in the file, with its schema (if any).
+#[derive(Debug, Clone)]
+pub struct ChannelRec {
+    pub id: u16,
+    pub topic: String,
+    pub message_encoding: String,
+    pub schema: Option<SchemaRec>,
+}
+
+/// One place where the scan skipped bytes or found the file inconsistent.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Finding {
+    /// Byte offset in the file of the record concerned.
+    pub offset: u64,
+    /// The record kind: "Chunk", "MessageIndex", "unknown (opcode 0x85)", ...
+    pub record: String,
+    /// What was found and what was expected.
+    pub what: String,
+}
+
+impl Finding {
+    /// The finding as an error of `path` (what `strict` returns).
+    pub fn to_error(&self, path: &Path) -> LogError {
+        LogError::Corrupt {
+            path: path.to_path_buf(),
+            offset: self.offset,
+            record: self.record.clone(),
+            what: self.what.clone(),
+        }
+    }
+}
+
+/// What a scan found besides the messages.
+#[derive(Debug, Clone, Default)]
+pub struct ScanReport {
+    pub profile: String,
+    /// Messages read (passed to the visitor).
+    pub messages: u64,
+    /// The byte offset where a truncated file ended inside a record.
+    pub truncated_at: Option<u64>,
+    pub chunks: u64,
+    pub compression: Vec<String>,
+    /// Messages the file holds that were not read, by reason (see [`lost`]).
+    pub lost: BTreeMap<String, u64>,
+    /// Every record skipped or found inconsistent, in the order found.
+    pub findings: Vec<Finding>,
+}
+
+impl ScanReport {
+    /// All messages counted lost.
+    pub fn lost_total(&self) -> u64 {
+        self.lost.values().sum()
+    }
+}
+
+/// Receives the records of a scan.
+pub trait McapVisitor {
+    /// A new channel (called once per channel id, before its messages).
+    fn channel(&mut self, ch: &ChannelRec) -> Result<(), LogError>;
+    /// One message of a channel passed to [`McapVisitor::channel`].
+    fn message(
+        &mut self,
+        channel: u16,
+        header: &records::MessageHeader,
+        data: &[u8],
+    ) -> Result<(), LogError>;
+    /// Progress: bytes of the file consumed so far.
+    fn progress(&mut self, _bytes: u64) {}
+}
+
+/// Checks the start of a file: MCAP magic, or a recognizable ROS 1 bag.
+pub fn check_magic(path: &Path, bytes: &[u8]) -> Result<(), LogError> {
+    if bytes.len() >= 8 && &bytes[..8] == MAGIC {
+        return Ok(());
+    }
+    if bytes.starts_with(b"#ROSBAG") {
+        return Err(LogError::RosBag1 {
+            path: path.to_path_buf(),
+        });
+    }
+    Err(LogError::NotMcap {
+        path: path.to_path_buf(),
+        found: bytes[..bytes.len().min(8)].to_vec(),
+    })
+}
+
+/// The name of a record kind, for messages.
+pub fn record_kind(op: u8) -> String {
+    match op {
+        0x01 => "Header",
+        0x02 => "Footer",
+        0x03 => "Schema",
+        0x04 => "Channel",
+        0x05 => "Message",
+        0x06 => "Chunk",
+        0x07 => "MessageIndex",
+        0x08 => "ChunkIndex",
+        0x09 => "Attachment",
+        0x0A => "AttachmentIndex",
+        0x0B => "Statistics",
+        0x0C => "Metadata",
+        0x0D => "MetadataIndex",
+        0x0E => "SummaryOffset",
+        0x0F => "DataEnd",
+        _ => return format!("unknown (opcode 0x{op:02X})"),
+    }
+    .to_string()
+}
+
+fn le_u64(b: &[u8], at: usize) -> u64 {
+    let mut x = [0u8; 8];
+    x.copy_from_slice(&b[at..at + 8]);
+    u64::from_le_bytes(x)
+}
+
+/// The top-level records of an MCAP as `(byte offset, opcode, content length)`, up to the
+/// footer or the first record that overruns the end: for tools and tests that damage a file
+/// at chosen places.
+pub fn top_level_records(b: &[u8]) -> Vec<(usize, u8, usize)> {
+    let mut out = Vec::new();
+    let mut pos = 8;
+    while pos + 9 <= b.len() {
+        let op = b[pos];
+        let len = le_u64(b, pos + 1);
+        out.push((pos, op, len as usize));
+        if op == 0x02 || len > (b.len() - pos - 9) as u64 {
+            break;
+        }
+        pos += 9 + len as usize;
+    }
+    out
+}
+
+struct State {
+    schemas: Vec<Option<SchemaRec>>,
+    /// Data-section channels by id: (topic, message encoding, schema name).
+    channels: Vec<Option<(String, String, String)>>,
+    /// Messages read per channel.
+    read: BTreeMap<u16, u64>,
+    /// Messages counted lost per channel.
+    lost: BTreeMap<u16, u64>,
+}
+
+/// The last chunk read, until the records after it (its message indexes) are done.
+struct ChunkSeen {
+    offset: usize,
+    /// Messages found: (offset in the decompressed data, channel, log time), in order.
+    messages: Vec<(u64, u16, u64)>,
+    matched: Vec<bool>,
+    /// Records skipped inside the chunk: (offset in the decompressed data, opcode, counted).
+    skipped: Vec<(u64, u8, bool)>,
+    indexed: bool,
+    /// Index of the chunk's first finding about a skipped record.
+    finding: Option<usize>,
+}
+
+/// Scans an MCAP held in memory, in file order, calling `v` for each channel and message.
+pub fn scan(
+    path: &Path,
+    bytes: &[u8],
+    strict: bool,
+    v: &mut dyn McapVisitor,
+) -> Result<ScanReport, LogError> {
+    check_magic(path, bytes)?;
+    let mut report = ScanReport::default();
+    let mut st = State {
+        schemas: vec![None; 1 << 16],
+        channels: vec![None; 1 << 16],
+        read: BTreeMap::new(),
+        lost: BTreeMap::new(),
+    };
+    let corrupt = |offset: usize, record: String, what: String| LogError::Corrupt {
+        path: path.to_path_buf(),
+        offset: offset as u64,
+        record,
+        what,
+    };
+    // A complete file ends with a Footer record and the magic.
+    let footer_pos = (bytes.len() >= 8 + 8 + FOOTER_LEN
+        && &bytes[bytes.len() - 8..] == MAGIC
+        && bytes[bytes.len() - 8 - FOOTER_LEN] == 0x02
+        && le_u64(bytes, bytes.len() - 8 - FOOTER_LEN + 1) == 20)
+        .then(|| bytes.len() - 8 - FOOTER_LEN);
+    let limit = footer_pos.unwrap_or(bytes.len());
+    // Findings about skipped bytes whose lost messages are not counted yet.
+    let mut uncounted: Vec<usize> = Vec::new();
+    let mut chunk: Option<ChunkSeen> = None;
+    // The previous top-level record was skipped (its index in `findings`).
+    let mut after_skip: Option<usize> = None;
+    let mut chunk_offsets: Vec<(usize, usize)> = Vec::new();
+    let mut data_end: Option<usize> = None;
+    let mut pos = 8usize;
+    let mut last_progress = 0usize;
+    let mut chunk_buf: Vec<u8> = Vec::new();
+    loop {
+        if pos + 9 > limit {
+            if let Some(f) = footer_pos {
+                if pos != f {
+                    return Err(corrupt(
+                        pos,
+                        "DataEnd".into(),
+                        format!(
+                            "{} bytes before the footer at byte offset {f} are not a record \
+                             (expected a DataEnd record)",
+                            f - pos
+                        ),
+                    ));
+                }
+                close_chunk(&mut chunk, &mut report, &mut uncounted);
+                report.findings.push(Finding {
+                    offset: pos as u64,
+                    record: "Footer".into(),
+                    what: "the data section has no DataEnd record (expected one before the \
+                           footer), so its CRC cannot be checked"
+                        .into(),
+                });
+            } else {
+                report.truncated_at = Some(pos as u64);
+            }
+            break;
+        }
+        let op = bytes[pos];
+        let len = le_u64(bytes, pos + 1);
+        let body_start = pos + 9;
+        if len > (limit - body_start) as u64 {
+            if let Some(f) = footer_pos {
+                return Err(corrupt(
+                    pos,
+                    record_kind(op),
+                    format!(
+                        "the record claims {len} bytes, which runs past the footer at byte \
+                         offset {f}; the file is complete (it ends with a footer and the MCAP \
+                         magic), so this length is corrupted, not a truncation"
+                    ),
+                ));
+            }
+            report.truncated_at = Some(pos as u64);
+            break;
+        }
+        let body = &bytes[body_start..body_start + len as usize];
+        // A chunk's context lasts through its message indexes (and records skipped among them).
+        if op != 0x07 && is_known(op) {
+            close_chunk(&mut chunk, &mut report, &mut uncounted);
+        }
+        let skipped_before = after_skip.take();
+        match op {
+            0x06 => {
+                let record = mcap::read::parse_record(op, body)
+                    .map_err(|e| corrupt(pos, "Chunk".into(), format!("cannot be parsed: {e}")))?;
+                let Record::Chunk { header, data } = record else {
+                    return Err(corrupt(pos, "Chunk".into(), "is not a chunk".into()));
+                };
+                report.chunks += 1;
+                chunk_offsets.push((pos, 9 + len as usize));
+                if !report.compression.contains(&header.compression) {
+                    report.compression.push(header.compression.clone());
+                }
+                let records = decompress_chunk(path, pos, &header, &data, &mut chunk_buf)?;
+                let mut seen = ChunkSeen {
+                    offset: pos,
+                    messages: Vec::new(),
+                    matched: Vec::new(),
+                    skipped: Vec::new(),
+                    indexed: false,
+                    finding: None,
+                };
+                walk_chunk(path, pos, records, &mut st, &mut report, &mut seen, v)?;
+                seen.matched = vec![false; seen.messages.len()];
+                chunk = Some(seen);
+            }
+            0x07 => match mcap::read::parse_record(op, body) {
+                Ok(Record::MessageIndex(idx)) => {
+                    // After a skipped record, an index that fits nothing of the open chunk is
+                    // that of the skipped record: a chunk whose opcode was damaged.
+                    if skipped_before.is_some()
+                        && chunk.as_ref().is_some_and(|c| matching(&idx, c) == 0)
+                    {
+                        close_chunk(&mut chunk, &mut report, &mut uncounted);
+                    }
+                    if let Some(c) = chunk.as_mut() {
+                        check_index(pos, &idx, c, &mut report, &mut st);
+                    } else if let Some(k) = skipped_before {
+                        // The skipped record was a chunk: its index counts what it held.
+                        let n = idx.records.len() as u64;
+                        *report.lost.entry(lost::SKIPPED_CHUNK.into()).or_default() += n;
+                        *st.lost.entry(idx.channel_id).or_default() += n;
+                        uncounted.retain(|u| *u != k);
+                        after_skip = Some(k);
+                    } else {
+                        report.findings.push(Finding {
+                            offset: pos as u64,
+                            record: "MessageIndex".into(),
+                            what: format!(
+                                "an index of channel {} with no chunk before it (expected \
+                                 message indexes only right after their chunk)",
+                                idx.channel_id
+                            ),
+                        });
+                    }
+                }
+                other => {
+                    let e = match other {
+                        Err(e) => e.to_string(),
+                        Ok(_) => "not a message index".to_string(),
+                    };
+                    report.findings.push(Finding {
+                        offset: pos as u64,
+                        record: "MessageIndex".into(),
+                        what: format!("cannot be parsed ({e}); skipped"),
+                    });
+                    if let Some(c) = chunk.as_mut() {
+                        // The chunk's messages cannot all be checked against its index.
+                        c.indexed = true;
+                    }
+                }
+            },
+            0x0F => {
+                let record = mcap::read::parse_record(op, body).map_err(|e| {
+                    corrupt(pos, "DataEnd".into(), format!("cannot be parsed: {e}"))
+                })?;
+                if let Record::DataEnd(d) = record {
+                    let calculated = crc32fast::hash(&bytes[..pos]);
+                    if d.data_section_crc != 0 && d.data_section_crc != calculated {
+                        report.findings.push(Finding {
+                            offset: pos as u64,
+                            record: "DataEnd".into(),
+                            what: format!(
+                                "the CRC-32 of the {pos} bytes before it is {calculated:08X}, \
+                                 DataEnd says {:08X}: some byte of the data section changed",
+                                d.data_section_crc
+                            ),
+                        });
+                    }
+                }
+                data_end = Some(body_start + len as usize);
+                break;
+            }
+            0x02 => {
+                // A footer before the end of the file: what follows it is not the MCAP.
+                return Err(corrupt(
+                    pos,
+                    "Footer".into(),
+                    format!(
+                        "a footer in the data section, {} bytes before the end of the file \
+                         (expected the data section to end with a DataEnd record, and the \
+                         footer to be the last record)",
+                        bytes.len() - pos
+                    ),
+                ));
+            }
+            // Attachments are not read (nothing here uses them), so not parsed either.
+            0x09 => {}
+            0x01 | 0x03 | 0x04 | 0x05 | 0x08 | 0x0A..=0x0E => {
+                let rec = mcap::read::parse_record(op, body)
+                    .map_err(|e| corrupt(pos, record_kind(op), format!("cannot be parsed: {e}")))?;
+                match rec {
+                    Record::Header(h) => report.profile = h.profile,
+                    rec => handle(path, pos, rec, &mut st, &mut report, v)?,
+                }
+            }
+            _ => {
+                report.findings.push(Finding {
+                    offset: pos as u64,
+                    record: record_kind(op),
+                    what: format!(
+                        "a record of {} bytes with an opcode MCAP does not define; skipped",
+                        9 + len
+                    ),
+                });
+                let k = report.findings.len() - 1;
+                uncounted.push(k);
+                after_skip = Some(k);
+            }
+        }
+        pos = body_start + len as usize;
+        if pos - last_progress > (1 << 20) {
+            v.progress(pos as u64);
+            last_progress = pos;
+        }
+    }
+    if let Some(start) = data_end {
+        summary(
+            path,
+            bytes,
+            start,
+            footer_pos,
+            &chunk_offsets,
+            &mut st,
+            &mut report,
+            &mut uncounted,
+        )?;
+    }
+    if let Some(at) = report.truncated_at {
+        if strict || report.messages == 0 {
+            return Err(LogError::Truncated {
+                path: path.to_path_buf(),
+                offset: at,
+                messages: report.messages,
+            });
+        }
+    } else if let Some(&k) = uncounted.first() {
+        let f = &report.findings[k];
+        return Err(corrupt(
+            f.offset as usize,
+            f.record.clone(),
+            format!(
+                "{}, and the messages lost with it cannot be counted (no message index for it \
+                 and no usable statistics in the summary)",
+                f.what
+            ),
+        ));
+    }
+    if report.messages == 0 && report.lost_total() > 0 {
+        let f = report.findings.first().cloned().unwrap_or(Finding {
+            offset: 0,
+            record: "Header".into(),
+            what: String::new(),
+        });
+        return Err(corrupt(
+            f.offset as usize,
+            f.record,
+            format!(
+                "{}; no message could be read: all {} messages are lost",
+                f.what,
+                report.lost_total()
+            ),
+        ));
+    }
+    if strict {
+        if let Some(f) = report.findings.first() {
+            let mut e = f.to_error(path);
+            if let LogError::Corrupt { what, .. } = &mut e {
+                let more = report.findings.len() - 1;
+                if more > 0 {
+                    what.push_str(&format!(" ({more} more findings after it)"));
+                }
+                what.push_str("; --strict accepts no damaged input");
+            }
+            return Err(e);
+        }
+    }
+    Ok(report)
+}
