@@ -2,8 +2,9 @@
 """The numpy peer of dnnctl's online control step (`cargo bench -p dnnctl-online --bench
 online_step`, case `gradient_1`).
 
-One control step of the three axes, as `crates/dnnctl-online/src/learner.rs` does it with
-the default gradient rule (`LearnerConfig::default()`: alpha 0.1, learning rate 3e-4, one
+One control step of the three axes, as `crates/dnnctl-online/src/learner.rs` (its rule in
+`crates/dnnctl-online/src/rules/gradient.rs`) does it with the default gradient rule
+(`LearnerConfig::default()`: alpha 0.1, learning rate 3e-4, one
 gradient step, leak 3e-4, weight bound 10, no normalization), per axis:
 
 1. forward pass of the 6 scaled inputs through the 6-6-6-1 tanh net -> command `u`;

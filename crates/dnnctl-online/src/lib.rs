@@ -3,16 +3,22 @@
 //! should have been larger or smaller.
 //!
 //! - [`fuzzy`]: the Mamdani rule base and its closed form (eq:fm), shown equal;
+//! - [`config`]: the learner's settings and their check before a flight;
+//! - [`rules`]: the update rules, one type per family behind one trait (gradient, the
+//!   paper's; quasi-Newton, a BFGS variant);
 //! - [`learner`]: one axis's learner ([`learner::AxisLearner`]), with the leak, bound and
 //!   guards that make it stable by construction, and the frozen DNN0 ([`learner::FrozenAxis`]).
 //! - [`Controllers`]: the three axes together, the API a control loop calls every step.
 //!
 //! It depends on the net crate only; it knows nothing of the simulator or of files.
 
+pub mod config;
 pub mod fuzzy;
 pub mod learner;
+pub mod rules;
 
-use learner::{AxisLearner, AxisSetup, Events, FrozenAxis, Inputs, LearnerConfig};
+pub use config::LearnerConfig;
+use learner::{AxisLearner, AxisSetup, Events, FrozenAxis, Inputs};
 
 /// Three axes (x -> pitch, y -> roll, z -> vertical velocity), learning or frozen.
 #[derive(Debug, Clone)]

@@ -167,7 +167,11 @@ pub fn open_loop(
             a.command_limit
         );
     }
-    let _ = writeln!(md, "\nCommands in rad (x: pitch, y: roll) and m/s (z: vertical velocity). Learner events: {:?}.", report.events);
+    let _ = writeln!(
+        md,
+        "\nCommands in rad (x: pitch, y: roll) and m/s (z: vertical velocity). Learner events: {}.",
+        report.events
+    );
     let json = serde_json::to_string_pretty(&report)? + "\n";
     let dir = reports.join(name);
     let staged = dnnctl_io::StagedDir::create(&dir, SHADOW_DIR)?;

@@ -1,0 +1,288 @@
+//! The learner's settings ([`LearnerConfig`], with its choice of [`UpdateRule`]) and their
+//! check before a flight ([`LearnerConfig::validate`]): the guards in
+//! [`crate::learner::AxisLearner`] catch what a flight does to the weights, not a learning
+//! rate of NaN or a window of zero samples.
+
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+
+/// How the net is updated at each step; each variant is a rule of [`crate::rules`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "rule", rename_all = "snake_case")]
+pub enum UpdateRule {
+    /// Plain gradient steps on the new sample (the authors' code: up to 10); see
+    /// [`crate::rules::gradient`].
+    Gradient { steps: u32 },
+    /// A quasi-Newton (BFGS) step on the loss over a short window of the most recent
+    /// samples, its inverse-Hessian estimate kept across control steps; see
+    /// [`crate::rules::quasi_newton`].
+    QuasiNewton { window: usize },
+}
+
+/// Settings of the online learner, shared by the three axes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LearnerConfig {
+    /// Size of the fuzzy correction, as a fraction of the axis's command limit.
+    pub alpha: f64,
+    /// Learning rate of the update, on the loss `(y_s - t_s)^2 / 2` in scaled output units.
+    pub learning_rate: f64,
+    pub rule: UpdateRule,
+    /// Leak towards DNN0's weights per step (0: none).
+    pub leak: f64,
+    /// Largest distance (max norm) of any weight from DNN0's; an update beyond it is rolled
+    /// back (infinite: no bound).
+    pub weight_bound: f64,
+    /// Divide the gradient step's rate by `max(1, max_i |x_s,i|)^2`, the largest scaled
+    /// input squared: inside the training range (`|x_s| <= 1` with min-max scaling) nothing
+    /// changes; beyond it the step's effect on the output, which grows with the input
+    /// squared, stays what it is at the edge of the range (normalized LMS).
+    pub normalize: bool,
+}
+
+impl Default for LearnerConfig {
+    fn default() -> Self {
+        LearnerConfig {
+            alpha: 0.1,
+            learning_rate: 3e-4,
+            rule: UpdateRule::Gradient { steps: 1 },
+            leak: 3e-4,
+            weight_bound: 10.0,
+            normalize: false,
+        }
+    }
+}
+
+/// Largest `alpha`: a correction of the whole command limit per step.
+pub const MAX_ALPHA: f64 = 1.0;
+/// Largest learning rate: in scaled output units a rate of 1 already moves the output by
+/// the whole error in one step; beyond it every update overshoots.
+pub const MAX_LEARNING_RATE: f64 = 1.0;
+/// Most gradient steps per control step (the authors' code: up to 10).
+pub const MAX_GRADIENT_STEPS: u32 = 100;
+/// Most samples in the quasi-Newton window (each costs a gradient pass per control step).
+pub const MAX_WINDOW: usize = 1000;
+
+/// A [`LearnerConfig`] setting outside its valid range: which, the value given, and the
+/// range (see [`LearnerConfigError::valid_range`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LearnerConfigError {
+    Alpha(f64),
+    LearningRate(f64),
+    Leak(f64),
+    WeightBound(f64),
+    GradientSteps(u32),
+    Window(usize),
+}
+
+impl LearnerConfigError {
+    /// The name of the setting, as the field of [`LearnerConfig`] (or of its rule) is named.
+    pub fn setting(&self) -> &'static str {
+        match self {
+            LearnerConfigError::Alpha(_) => "alpha",
+            LearnerConfigError::LearningRate(_) => "learning_rate",
+            LearnerConfigError::Leak(_) => "leak",
+            LearnerConfigError::WeightBound(_) => "weight_bound",
+            LearnerConfigError::GradientSteps(_) => "gradient_steps",
+            LearnerConfigError::Window(_) => "window",
+        }
+    }
+
+    /// The valid range, in words.
+    pub fn valid_range(&self) -> &'static str {
+        match self {
+            LearnerConfigError::Alpha(_) => "0 to 1 (a fraction of the command limit)",
+            LearnerConfigError::LearningRate(_) => "0 to 1 (0: no learning)",
+            LearnerConfigError::Leak(_) => "0 to 1 (0: no leak; 1: back to DNN0 every step)",
+            LearnerConfigError::WeightBound(_) => {
+                "greater than 0 (infinite: no bound), a distance of a weight from DNN0's"
+            }
+            LearnerConfigError::GradientSteps(_) => "1 to 100",
+            LearnerConfigError::Window(_) => "1 to 1000 samples",
+        }
+    }
+
+    /// The value given, as text.
+    pub fn value(&self) -> String {
+        match *self {
+            LearnerConfigError::Alpha(v)
+            | LearnerConfigError::LearningRate(v)
+            | LearnerConfigError::Leak(v)
+            | LearnerConfigError::WeightBound(v) => v.to_string(),
+            LearnerConfigError::GradientSteps(n) => n.to_string(),
+            LearnerConfigError::Window(n) => n.to_string(),
+        }
+    }
+}
+
+impl fmt::Display for LearnerConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} {} is out of range: it must be {}",
+            self.setting(),
+            self.value(),
+            self.valid_range()
+        )
+    }
+}
+
+impl std::error::Error for LearnerConfigError {}
+
+impl LearnerConfig {
+    /// Checks every setting before anything flies: a NaN rate rolls back every update, a
+    /// negative one climbs the loss, a zero window divides by nothing. Infinite
+    /// `weight_bound` is allowed (no bound); nothing else may be non-finite.
+    pub fn validate(&self) -> Result<(), LearnerConfigError> {
+        let within = |v: f64, hi: f64| (0.0..=hi).contains(&v);
+        if !within(self.alpha, MAX_ALPHA) {
+            return Err(LearnerConfigError::Alpha(self.alpha));
+        }
+        if !within(self.learning_rate, MAX_LEARNING_RATE) {
+            return Err(LearnerConfigError::LearningRate(self.learning_rate));
+        }
+        if !within(self.leak, 1.0) {
+            return Err(LearnerConfigError::Leak(self.leak));
+        }
+        if self.weight_bound.is_nan() || self.weight_bound <= 0.0 {
+            return Err(LearnerConfigError::WeightBound(self.weight_bound));
+        }
+        match self.rule {
+            UpdateRule::Gradient { steps } if !(1..=MAX_GRADIENT_STEPS).contains(&steps) => {
+                Err(LearnerConfigError::GradientSteps(steps))
+            }
+            UpdateRule::QuasiNewton { window } if !(1..=MAX_WINDOW).contains(&window) => {
+                Err(LearnerConfigError::Window(window))
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn validate_accepts_the_defaults_and_the_edges() {
+        assert_eq!(LearnerConfig::default().validate(), Ok(()));
+        let ok = [
+            LearnerConfig {
+                alpha: 0.0,
+                learning_rate: 0.0,
+                leak: 0.0,
+                weight_bound: f64::INFINITY,
+                ..LearnerConfig::default()
+            },
+            LearnerConfig {
+                alpha: 1.0,
+                learning_rate: 1.0,
+                leak: 1.0,
+                rule: UpdateRule::QuasiNewton { window: 1000 },
+                ..LearnerConfig::default()
+            },
+            LearnerConfig {
+                rule: UpdateRule::Gradient { steps: 100 },
+                ..LearnerConfig::default()
+            },
+        ];
+        for c in ok {
+            assert_eq!(c.validate(), Ok(()), "{c:?}");
+        }
+    }
+
+    #[test]
+    fn validate_refuses_each_bad_setting_by_name() {
+        let d = LearnerConfig::default;
+        let cases = [
+            (
+                LearnerConfig {
+                    alpha: f64::NAN,
+                    ..d()
+                },
+                "alpha",
+            ),
+            (LearnerConfig { alpha: -1.0, ..d() }, "alpha"),
+            (LearnerConfig { alpha: 1e9, ..d() }, "alpha"),
+            (
+                LearnerConfig {
+                    learning_rate: f64::NAN,
+                    ..d()
+                },
+                "learning_rate",
+            ),
+            (
+                LearnerConfig {
+                    learning_rate: -1.0,
+                    ..d()
+                },
+                "learning_rate",
+            ),
+            (
+                LearnerConfig {
+                    learning_rate: f64::INFINITY,
+                    ..d()
+                },
+                "learning_rate",
+            ),
+            (LearnerConfig { leak: 2.0, ..d() }, "leak"),
+            (LearnerConfig { leak: -1e-9, ..d() }, "leak"),
+            (
+                LearnerConfig {
+                    weight_bound: 0.0,
+                    ..d()
+                },
+                "weight_bound",
+            ),
+            (
+                LearnerConfig {
+                    weight_bound: -1.0,
+                    ..d()
+                },
+                "weight_bound",
+            ),
+            (
+                LearnerConfig {
+                    weight_bound: f64::NAN,
+                    ..d()
+                },
+                "weight_bound",
+            ),
+            (
+                LearnerConfig {
+                    rule: UpdateRule::Gradient { steps: 0 },
+                    ..d()
+                },
+                "gradient_steps",
+            ),
+            (
+                LearnerConfig {
+                    rule: UpdateRule::Gradient { steps: 101 },
+                    ..d()
+                },
+                "gradient_steps",
+            ),
+            (
+                LearnerConfig {
+                    rule: UpdateRule::QuasiNewton { window: 0 },
+                    ..d()
+                },
+                "window",
+            ),
+            (
+                LearnerConfig {
+                    rule: UpdateRule::QuasiNewton { window: 1001 },
+                    ..d()
+                },
+                "window",
+            ),
+        ];
+        for (c, setting) in cases {
+            let e = c.validate().unwrap_err();
+            assert_eq!(e.setting(), setting, "{c:?}");
+            let msg = e.to_string();
+            assert!(msg.starts_with(setting) && msg.contains("must be"), "{msg}");
+            assert!(msg.contains(e.valid_range()), "{msg}");
+        }
+    }
+}
