@@ -41,6 +41,7 @@
 mod error;
 mod markdown;
 mod metrics;
+mod plot_data;
 mod plots;
 mod report;
 mod spec;

@@ -158,10 +158,27 @@ fn pct_text(p: Option<f64>) -> String {
     p.map_or_else(|| "(–)".to_string(), |p| format!("{p:+.1} %"))
 }
 
-/// Renders `report.md`.
+/// Renders `report.md`, section by section.
 pub(crate) fn render(report: &Report) -> String {
-    let spec = &report.spec;
     let mut o = String::new();
+    title_and_introduction(&mut o, report);
+    mae_table(&mut o, report);
+    findings(&mut o, report);
+    let pairs = scored_pairs(report);
+    improvements(&mut o, report, &pairs);
+    windows(&mut o, report, &pairs);
+    maximum_error(&mut o, report);
+    compute_time(&mut o, report);
+    events(&mut o, report);
+    figures(&mut o, report);
+    settings(&mut o, report);
+    flights_and_seeds(&mut o, report);
+    o
+}
+
+/// The title and what the numbers mean.
+fn title_and_introduction(o: &mut String, report: &Report) {
+    let spec = &report.spec;
     let max_reps = report.groups.iter().map(|g| g.mae_m.n).max().unwrap_or(0);
     let _ = writeln!(o, "# {}\n", spec.title.trim());
     let _ = writeln!(
@@ -172,8 +189,11 @@ pub(crate) fn render(report: &Report) -> String {
          mean ± standard deviation (n - 1) over up to {} repetitions per controller.\n",
         spec.name, spec.scoring_start_s, max_reps
     );
+}
 
-    // --- the paper's table
+/// The paper's table: MAE per trajectory and controller, the lowest in bold, the paper's
+/// numbers beside ours.
+fn mae_table(o: &mut String, report: &Report) {
     let paper_ctrls: Vec<&String> = report
         .controllers
         .iter()
@@ -183,7 +203,7 @@ pub(crate) fn render(report: &Report) -> String {
     let mut h = vec!["Trajectory".to_string()];
     h.extend(report.controllers.iter().map(|c| cell(c)));
     h.extend(paper_ctrls.iter().map(|c| format!("{} (paper)", cell(c))));
-    header(&mut o, &h);
+    header(o, &h);
     for traj in &report.trajectories {
         let best = report
             .controllers
@@ -207,27 +227,17 @@ pub(crate) fn render(report: &Report) -> String {
                     .map_or("–".to_string(), |v| format!("{v:.3}")),
             );
         }
-        row(&mut o, &r);
+        row(o, &r);
     }
     let _ = writeln!(
         o,
         "\nLowest mean per trajectory in bold. Paper: Sarabakha & Kayacan, ICRA 2019, \
          Table \"Comparison of different controllers in terms of MAE\" (real flights).\n"
     );
+}
 
-    findings(&mut o, report);
-
-    // --- improvements
-    let pairs: Vec<(String, String)> = {
-        let mut v = Vec::new();
-        for i in report.improvements.iter().filter(|i| i.window == SCORED) {
-            let p = (i.controller.clone(), i.baseline.clone());
-            if !v.contains(&p) {
-                v.push(p);
-            }
-        }
-        v
-    };
+/// Improvement of each controller over each baseline per trajectory, ours and the paper's.
+fn improvements(o: &mut String, report: &Report, pairs: &[(String, String)]) {
     if !pairs.is_empty() {
         let _ = writeln!(o, "## Improvement [%]\n");
         let _ = writeln!(
@@ -255,10 +265,10 @@ pub(crate) fn render(report: &Report) -> String {
                 .iter()
                 .map(|(c, b)| format!("{} vs {} (paper)", cell(c), cell(b))),
         );
-        header(&mut o, &h);
+        header(o, &h);
         for traj in &report.trajectories {
             let mut r = vec![cell(traj)];
-            for (c, b) in &pairs {
+            for (c, b) in pairs {
                 r.push(pct(report.improvement(traj, c, b, SCORED)));
             }
             for (c, b) in &paper_pairs {
@@ -268,12 +278,15 @@ pub(crate) fn render(report: &Report) -> String {
                     .find(|i| &i.trajectory == traj && &i.controller == c && &i.baseline == b)
                     .and_then(|i| i.improvement_pct)));
             }
-            row(&mut o, &r);
+            row(o, &r);
         }
         o.push('\n');
     }
+}
 
-    // --- windows
+/// MAE per time window, then the improvement per window.
+fn windows(o: &mut String, report: &Report, pairs: &[(String, String)]) {
+    let spec = &report.spec;
     if !spec.windows.is_empty() {
         let _ = writeln!(o, "## MAE per time window [m]\n");
         let _ = writeln!(
@@ -282,7 +295,7 @@ pub(crate) fn render(report: &Report) -> String {
         );
         let mut h = vec!["Trajectory".to_string(), "Controller".to_string()];
         h.extend(spec.windows.iter().map(|w| cell(&w.label)));
-        header(&mut o, &h);
+        header(o, &h);
         let mut any_partial = false;
         for g in &report.groups {
             let mut r = vec![cell(&g.trajectory), cell(&g.controller)];
@@ -294,7 +307,7 @@ pub(crate) fn render(report: &Report) -> String {
                         .map_or("–".to_string(), |s| format!("{}{mark}", pm(&s))),
                 );
             }
-            row(&mut o, &r);
+            row(o, &r);
         }
         if any_partial {
             let _ = writeln!(
@@ -308,7 +321,7 @@ pub(crate) fn render(report: &Report) -> String {
             let _ = writeln!(o, "Improvement per window [%]:\n");
             let mut h = vec!["Trajectory".to_string(), "Comparison".to_string()];
             h.extend(spec.windows.iter().map(|w| cell(&w.label)));
-            header(&mut o, &h);
+            header(o, &h);
             for traj in &report.trajectories {
                 for (c, b) in &win_pairs {
                     if report.improvement(traj, c, b, SCORED).is_none()
@@ -320,17 +333,19 @@ pub(crate) fn render(report: &Report) -> String {
                     for w in &spec.windows {
                         r.push(pct(report.improvement(traj, c, b, &w.label)));
                     }
-                    row(&mut o, &r);
+                    row(o, &r);
                 }
             }
             o.push('\n');
         }
     }
+}
 
-    // --- max error etc.
+/// Maximum error, RMSE and per-axis MAE per trajectory and controller.
+fn maximum_error(o: &mut String, report: &Report) {
     let _ = writeln!(o, "## Maximum error, RMSE and per-axis MAE [m]\n");
     header(
-        &mut o,
+        o,
         &[
             "Trajectory",
             "Controller",
@@ -345,7 +360,7 @@ pub(crate) fn render(report: &Report) -> String {
     );
     for g in &report.groups {
         row(
-            &mut o,
+            o,
             &[
                 cell(&g.trajectory),
                 cell(&g.controller),
@@ -359,8 +374,10 @@ pub(crate) fn render(report: &Report) -> String {
         );
     }
     o.push('\n');
+}
 
-    // --- compute
+/// Compute time per control step per controller (wall-clock: it differs between runs).
+fn compute_time(o: &mut String, report: &Report) {
     let _ = writeln!(o, "## Compute time per control step [µs]\n");
     if report
         .controller_summaries
@@ -368,7 +385,7 @@ pub(crate) fn render(report: &Report) -> String {
         .any(|c| c.compute.is_some())
     {
         header(
-            &mut o,
+            o,
             &["Controller", "steps", "mean", "p99", "max"].map(String::from),
         );
         for c in &report.controller_summaries {
@@ -385,7 +402,7 @@ pub(crate) fn render(report: &Report) -> String {
                     .chain(std::iter::repeat_n("–".to_string(), 3))
                     .collect(),
             };
-            row(&mut o, &r);
+            row(o, &r);
         }
         let _ = writeln!(
             o,
@@ -394,24 +411,28 @@ pub(crate) fn render(report: &Report) -> String {
     } else {
         let _ = writeln!(o, "No compute times were recorded.\n");
     }
+}
 
-    // --- events
+/// The controllers' event counts, when any were recorded.
+fn events(o: &mut String, report: &Report) {
     if report
         .controller_summaries
         .iter()
         .any(|c| !c.events.is_empty())
     {
         let _ = writeln!(o, "## Events (summed over all flights)\n");
-        header(&mut o, &["Controller", "Event", "Count"].map(String::from));
+        header(o, &["Controller", "Event", "Count"].map(String::from));
         for c in &report.controller_summaries {
             for (k, v) in &c.events {
-                row(&mut o, &[cell(&c.controller), cell(k), v.to_string()]);
+                row(o, &[cell(&c.controller), cell(k), v.to_string()]);
             }
         }
         o.push('\n');
     }
+}
 
-    // --- figures
+/// The box plot and each trajectory's figures, embedded.
+fn figures(o: &mut String, report: &Report) {
     let _ = writeln!(o, "## Figures\n");
     if report.plots.trajectories.is_empty() {
         let _ = writeln!(
@@ -443,19 +464,22 @@ pub(crate) fn render(report: &Report) -> String {
         let _ = writeln!(o, "![Position against time]({fxyz})\n");
         let _ = writeln!(o, "![Error against time]({ferr})\n");
     }
+}
 
-    // --- settings and seeds
+/// The report's settings.
+fn settings(o: &mut String, report: &Report) {
+    let spec = &report.spec;
     let _ = writeln!(o, "## Settings\n");
-    header(&mut o, &["Setting", "Value"].map(String::from));
+    header(o, &["Setting", "Value"].map(String::from));
     row(
-        &mut o,
+        o,
         &[
             "scoring start [s]".to_string(),
             spec.scoring_start_s.to_string(),
         ],
     );
     row(
-        &mut o,
+        o,
         &["baselines".to_string(), cell(&spec.baselines.join(", "))],
     );
     for (k, v) in &spec.settings {
@@ -464,14 +488,18 @@ pub(crate) fn render(report: &Report) -> String {
             other => other.to_string(),
         };
         row(
-            &mut o,
+            o,
             &[cell(k), format!("`{}`", cell(&text).replace('`', "'"))],
         );
     }
     o.push('\n');
+}
+
+/// Each trajectory and controller's repetitions, seeds and scored durations.
+fn flights_and_seeds(o: &mut String, report: &Report) {
     let _ = writeln!(o, "## Flights and seeds\n");
     header(
-        &mut o,
+        o,
         &[
             "Trajectory",
             "Controller",
@@ -497,7 +525,7 @@ pub(crate) fn render(report: &Report) -> String {
         };
         let join = |v: Vec<String>| v.join(", ");
         row(
-            &mut o,
+            o,
             &[
                 cell(&g.trajectory),
                 cell(&g.controller),
@@ -508,5 +536,17 @@ pub(crate) fn render(report: &Report) -> String {
         );
     }
     let _ = writeln!(o, "\nEvery number above, unrounded, is in `report.json`.");
-    o
+}
+
+/// The (controller, baseline) pairs with an improvement on the scored flight, in the order
+/// of the report's improvements.
+fn scored_pairs(report: &Report) -> Vec<(String, String)> {
+    let mut v = Vec::new();
+    for i in report.improvements.iter().filter(|i| i.window == SCORED) {
+        let p = (i.controller.clone(), i.baseline.clone());
+        if !v.contains(&p) {
+            v.push(p);
+        }
+    }
+    v
 }

@@ -12,6 +12,8 @@
 //! - The boxes are drawn by hand (Tukey: whiskers to the furthest repetition within
 //!   1.5 IQR) because plotters' `Boxplot` puts its whiskers at the 1.5 IQR fences even
 //!   where there is no data (below zero for an MAE); every repetition is shown as a dot.
+//! - What is drawn (the decimated series, the axis ranges, the box-plot statistics) is
+//!   computed in [`crate::plot_data`]; this module only draws it.
 //! - No fonts are needed to draw: SVG text is laid out by the viewer, so sizes here are
 //!   estimates and the strips leave room to spare.
 
@@ -22,9 +24,8 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::error::ReportError;
+use crate::plot_data::{self, BoxStats, TrajectoryPlot};
 use crate::report::Report;
-use crate::spec::ReportSpec;
-use crate::trace::Trace;
 
 type DrawResult = Result<(), Box<dyn Error>>;
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
@@ -56,153 +57,6 @@ const DESC_PX: u32 = 15;
 
 fn color(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
-}
-
-/// One controller's plotted flight on one trajectory, decimated.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub(crate) struct Flight {
-    pub controller: String,
-    pub repetition: u32,
-    pub t_s: Vec<f64>,
-    pub pos_m: Vec<[f64; 3]>,
-    pub err_t_s: Vec<f64>,
-    pub err_m: Vec<f64>,
-}
-
-/// Everything plotted for one trajectory.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub(crate) struct TrajectoryPlot {
-    pub trajectory: String,
-    pub slug: String,
-    pub ref_t_s: Vec<f64>,
-    pub ref_m: Vec<[f64; 3]>,
-    pub flights: Vec<Flight>,
-}
-
-/// The decimated series of all figures.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub(crate) struct PlotSet {
-    pub trajectories: Vec<TrajectoryPlot>,
-}
-
-/// Indices `0, k, 2k, ..., n-1`: at most `max` of them, first and last included.
-pub(crate) fn stride_indices(n: usize, max: usize) -> Vec<usize> {
-    if n <= max || max < 2 {
-        return (0..n).collect();
-    }
-    let step = (n - 1).div_ceil(max - 1);
-    let mut idx: Vec<usize> = (0..n).step_by(step).collect();
-    if idx.last() != Some(&(n - 1)) {
-        idx.push(n - 1);
-    }
-    idx
-}
-
-/// Indices of the minimum and maximum of each of `max / 2` buckets, in time order, so a
-/// decimated line keeps its peaks.
-pub(crate) fn min_max_indices(values: &[f64], max: usize) -> Vec<usize> {
-    let n = values.len();
-    if n <= max || max < 4 {
-        return (0..n).collect();
-    }
-    let buckets = max / 2;
-    let mut idx = Vec::with_capacity(max);
-    for b in 0..buckets {
-        let lo = b * n / buckets;
-        let hi = ((b + 1) * n / buckets).max(lo + 1);
-        let (mut imin, mut imax) = (lo, lo);
-        for i in lo..hi {
-            if values[i] < values[imin] {
-                imin = i;
-            }
-            if values[i] > values[imax] {
-                imax = i;
-            }
-        }
-        idx.push(imin.min(imax));
-        if imin != imax {
-            idx.push(imin.max(imax));
-        }
-    }
-    idx
-}
-
-/// File-name-safe form of a name: lowercase ASCII letters and digits, `-` elsewhere.
-fn slug(name: &str) -> String {
-    let mut s = String::new();
-    for c in name.chars() {
-        if c.is_ascii_alphanumeric() {
-            s.push(c.to_ascii_lowercase());
-        } else if !s.ends_with('-') {
-            s.push('-');
-        }
-    }
-    let s = s.trim_matches('-').to_string();
-    if s.is_empty() {
-        "trajectory".to_string()
-    } else {
-        s
-    }
-}
-
-/// Picks and decimates the series to plot; `sorted` is ordered by trajectory, controller,
-/// repetition, so the first trace of a pair is its lowest repetition.
-pub(crate) fn collect(
-    spec: &ReportSpec,
-    trajectories: &[String],
-    controllers: &[String],
-    sorted: &[&Trace],
-) -> PlotSet {
-    let max = spec.max_plot_points;
-    let mut used_slugs: Vec<String> = Vec::new();
-    let mut out = Vec::new();
-    for traj in trajectories {
-        let Some(first) = sorted.iter().find(|t| &t.trajectory == traj) else {
-            continue;
-        };
-        let mut s = slug(traj);
-        let base = s.clone();
-        let mut k = 2;
-        while used_slugs.contains(&s) {
-            s = format!("{base}-{k}");
-            k += 1;
-        }
-        used_slugs.push(s.clone());
-        let idx = stride_indices(first.t_s.len(), max);
-        let mut plot = TrajectoryPlot {
-            trajectory: traj.clone(),
-            slug: s,
-            ref_t_s: idx.iter().map(|&i| first.t_s[i]).collect(),
-            ref_m: idx.iter().map(|&i| first.reference_m[i]).collect(),
-            flights: Vec::new(),
-        };
-        for ctrl in controllers {
-            let Some(t) = sorted
-                .iter()
-                .find(|t| &t.trajectory == traj && &t.controller == ctrl)
-            else {
-                continue;
-            };
-            let idx = stride_indices(t.t_s.len(), max);
-            let err: Vec<f64> = t
-                .reference_m
-                .iter()
-                .zip(&t.actual_m)
-                .map(|(r, a)| crate::metrics::distance_m(r, a))
-                .collect();
-            let eidx = min_max_indices(&err, max);
-            plot.flights.push(Flight {
-                controller: ctrl.clone(),
-                repetition: t.repetition,
-                t_s: idx.iter().map(|&i| t.t_s[i]).collect(),
-                pos_m: idx.iter().map(|&i| t.actual_m[i]).collect(),
-                err_t_s: eidx.iter().map(|&i| t.t_s[i]).collect(),
-                err_m: eidx.iter().map(|&i| err[i]).collect(),
-            });
-        }
-        out.push(plot);
-    }
-    PlotSet { trajectories: out }
 }
 
 /// File name of the box plot.
@@ -332,41 +186,6 @@ fn tick(v: f64, prec: usize) -> String {
     }
 }
 
-fn padded(lo: f64, hi: f64, frac: f64, min_half_span: f64) -> (f64, f64) {
-    let (lo, hi) = if lo.is_finite() && hi.is_finite() {
-        (lo, hi)
-    } else {
-        (0.0, 1.0)
-    };
-    let mid = 0.5 * (lo + hi);
-    let half = (0.5 * (hi - lo) * (1.0 + 2.0 * frac)).max(min_half_span);
-    if (mid - half).is_finite() && (mid + half).is_finite() {
-        (mid - half, mid + half)
-    } else {
-        // values near f64::MAX: an infinite range would hang plotters (see `time_range`)
-        let cap = f64::MAX / 4.0;
-        (lo.max(-cap), hi.min(cap).max(lo.max(-cap) + 1.0))
-    }
-}
-
-fn min_max(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-        (lo.min(v), hi.max(v))
-    })
-}
-
-/// A time axis `[t0, t1)` that plotters can lay out: finite, and `span_if_empty` long when
-/// `t1 <= t0`. `min_max` of no values is `(inf, -inf)`, and plotters looks for tick marks on
-/// an infinite range forever (`evaluate` hung at 100 % CPU when a figure's window held no
-/// sample: a flight shorter than the window, or one that stopped early); so no data gives
-/// `[0, 1)`.
-fn time_range(t0: f64, t1: f64, span_if_empty: f64) -> (f64, f64) {
-    if !(t0.is_finite() && t1.is_finite()) {
-        return (0.0, 1.0);
-    }
-    (t0, if t1 > t0 { t1 } else { t0 + span_if_empty })
-}
-
 fn entries(tp: &TrajectoryPlot, colors: &dyn Fn(&str) -> RGBColor) -> Vec<Entry> {
     let mut e = vec![("reference".to_string(), BLACK, Mark::Line)];
     for f in &tp.flights {
@@ -385,19 +204,7 @@ fn path3d(root: &Area<'_>, tp: &TrajectoryPlot, colors: &dyn Fn(&str) -> RGBColo
     let title = format!("{}: 3D path, reference and controllers", tp.trajectory);
     let body = root.titled(&title, (FONT, TITLE_PX))?;
     let (chart_area, legend_area) = body.split_horizontally(w - legend_width(&entries));
-    let all = || {
-        tp.ref_m
-            .iter()
-            .chain(tp.flights.iter().flat_map(|f| f.pos_m.iter()))
-    };
-    let (x0, x1) = min_max(all().map(|p| p[0]));
-    let (y0, y1) = min_max(all().map(|p| p[1]));
-    let (z0, z1) = min_max(all().map(|p| p[2]));
-    // equal half-spans in x and y so a circle looks round; height at least +-0.5 m
-    let half_xy = (0.5 * (x1 - x0)).max(0.5 * (y1 - y0)).max(0.25) * 1.1;
-    let (x0, x1) = padded(x0, x1, 0.0, half_xy);
-    let (y0, y1) = padded(y0, y1, 0.0, half_xy);
-    let (z0, z1) = padded(z0, z1, 0.1, 0.5);
+    let [(x0, x1), (y0, y1), (z0, z1)] = plot_data::path3d_ranges(tp);
     // plotters' 3D frame draws its second axis upwards: pass (x, z, y) so height is up
     let mut chart = ChartBuilder::on(&chart_area)
         .margin(30)
@@ -512,22 +319,10 @@ fn xyz(
     let body = root.titled(&title, (FONT, TITLE_PX))?;
     let (charts, legend_area) = body.split_horizontally(w - legend_width(&entries));
     let panels = charts.split_evenly((3, 1));
-    let (t0, t1) = min_max(
-        tp.ref_t_s
-            .iter()
-            .chain(tp.flights.iter().flat_map(|f| f.t_s.iter()))
-            .copied(),
-    );
-    let (t0, t1) = time_range(t0, t1, 1e-9);
+    let (t0, t1) = plot_data::xyz_time_range(tp);
     for (k, panel) in panels.iter().enumerate() {
         let axis = ["x", "y", "z"][k];
-        let (v0, v1) = min_max(
-            tp.ref_m
-                .iter()
-                .chain(tp.flights.iter().flat_map(|f| f.pos_m.iter()))
-                .map(|p| p[k]),
-        );
-        let (v0, v1) = padded(v0, v1, 0.05, 0.1);
+        let (v0, v1) = plot_data::xyz_value_range(tp, k);
         let mut chart = ChartBuilder::on(panel)
             .margin(8)
             .x_label_area_size(38)
@@ -564,14 +359,7 @@ fn error(
     let title = format!("{}: Euclidean position error against time", tp.trajectory);
     let body = root.titled(&title, (FONT, TITLE_PX))?;
     let (chart_area, legend_area) = body.split_horizontally(w - legend_width(&entries));
-    let (t0, t1) = min_max(tp.flights.iter().flat_map(|f| f.err_t_s.iter()).copied());
-    let (_, e1) = min_max(tp.flights.iter().flat_map(|f| f.err_m.iter()).copied());
-    let e1 = if e1.is_finite() && e1 > 0.0 {
-        e1 * 1.05
-    } else {
-        1.0
-    };
-    let (t0, t1) = time_range(t0, t1, 1.0);
+    let ((t0, t1), e1) = plot_data::error_ranges(tp);
     let mut chart = ChartBuilder::on(&chart_area)
         .margin(10)
         .x_label_area_size(40)
@@ -591,14 +379,6 @@ fn error(
     Ok(())
 }
 
-/// Linear-interpolation percentile of sorted values (`q` in 0..=1).
-fn percentile(sorted: &[f64], q: f64) -> f64 {
-    let pos = q * (sorted.len() - 1) as f64;
-    let lo = pos.floor() as usize;
-    let hi = pos.ceil() as usize;
-    sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
-}
-
 fn box_plot(root: &Area<'_>, report: &Report) -> DrawResult {
     let mut entries: Vec<Entry> = report
         .controllers
@@ -615,26 +395,7 @@ fn box_plot(root: &Area<'_>, report: &Report) -> DrawResult {
     let title = format!("MAE across repetitions (up to {reps} per box)");
     let body = root.titled(&title, (FONT, TITLE_PX))?;
     let (chart_area, legend_area) = body.split_horizontally(w - legend_width(&entries));
-    let values = |traj: &str, ctrl: &str| -> Vec<f64> {
-        report
-            .traces
-            .iter()
-            .filter(|t| t.trajectory == traj && t.controller == ctrl)
-            .map(|t| t.scored.mae_m)
-            .collect()
-    };
-    let (_, hi) = min_max(
-        report
-            .traces
-            .iter()
-            .map(|t| t.scored.mae_m)
-            .chain(report.spec.paper.iter().map(|p| p.mae_m)),
-    );
-    let hi = if hi.is_finite() && hi > 0.0 {
-        hi * 1.1
-    } else {
-        1.0
-    };
+    let hi = plot_data::box_plot_top(report);
     let names = &report.trajectories[..];
     let mut chart = ChartBuilder::on(&chart_area)
         .margin(10)
@@ -663,7 +424,7 @@ fn box_plot(root: &Area<'_>, report: &Report) -> DrawResult {
     for traj in names {
         let (cx, _) = chart.backend_coord(&(SegmentValue::CenterOf(traj), 0.0));
         for (ci, ctrl) in report.controllers.iter().enumerate() {
-            let mut v = values(traj, ctrl);
+            let v = plot_data::sorted_maes(report, traj, ctrl);
             let px = |y: f64| chart.backend_coord(&(SegmentValue::CenterOf(traj), y)).1;
             let x = cx + ((ci as f64 - 0.5 * (nc - 1.0)) * slot_px).round() as i32;
             if let Some(p) = report.paper_mae_m(traj, ctrl) {
@@ -672,25 +433,14 @@ fn box_plot(root: &Area<'_>, report: &Report) -> DrawResult {
             if v.is_empty() {
                 continue;
             }
-            v.sort_by(f64::total_cmp);
             let c = color(ci);
-            let (q1, med, q3) = (
-                percentile(&v, 0.25),
-                percentile(&v, 0.5),
-                percentile(&v, 0.75),
-            );
-            let iqr = q3 - q1;
-            let lo = v
-                .iter()
-                .copied()
-                .find(|&y| y >= q1 - 1.5 * iqr)
-                .unwrap_or(q1);
-            let hi = v
-                .iter()
-                .rev()
-                .copied()
-                .find(|&y| y <= q3 + 1.5 * iqr)
-                .unwrap_or(q3);
+            let BoxStats {
+                low_whisker: lo,
+                q1,
+                median: med,
+                q3,
+                high_whisker: hi,
+            } = BoxStats::of_sorted(&v);
             let line = c.stroke_width(2);
             root.draw(&PathElement::new(vec![(x, px(lo)), (x, px(q1))], line))?;
             root.draw(&PathElement::new(vec![(x, px(q3)), (x, px(hi))], line))?;
@@ -752,10 +502,7 @@ pub fn time_series_svg(
         let (w, _) = root.dim_in_pixel();
         let body = root.titled(title, (FONT, TITLE_PX))?;
         let (chart_area, legend_area) = body.split_horizontally(w - legend_width(&entries));
-        let (t0, t1) = min_max(series.iter().flat_map(|s| s.t_s.iter()).copied());
-        let (v0, v1) = min_max(series.iter().flat_map(|s| s.values.iter()).copied());
-        let (v0, v1) = padded(v0, v1, 0.05, 1e-6);
-        let (t0, t1) = time_range(t0, t1, 1.0);
+        let ((t0, t1), (v0, v1)) = plot_data::series_ranges(series);
         let mut chart = ChartBuilder::on(&chart_area)
             .margin(10)
             .x_label_area_size(40)
@@ -776,29 +523,6 @@ pub fn time_series_svg(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn stride_keeps_ends_and_bound() {
-        for n in [0, 1, 5, 4000, 4001, 12_345, 100_000] {
-            let idx = stride_indices(n, 4000);
-            assert!(idx.len() <= 4000, "{n}: {}", idx.len());
-            if n > 0 {
-                assert_eq!((idx[0], *idx.last().unwrap()), (0, n - 1));
-            }
-            assert!(idx.windows(2).all(|w| w[0] < w[1]));
-        }
-    }
-
-    #[test]
-    fn min_max_keeps_peaks() {
-        let mut v = vec![0.0; 10_000];
-        v[7777] = 5.0;
-        v[1234] = -1.0;
-        let idx = min_max_indices(&v, 4000);
-        assert!(idx.len() <= 4000);
-        assert!(idx.contains(&7777) && idx.contains(&1234));
-        assert!(idx.windows(2).all(|w| w[0] < w[1]));
-    }
 
     /// Runs `f` on a thread and fails if it has not returned within a minute (so that a
     /// regression hangs no test run).
@@ -831,25 +555,5 @@ mod tests {
             time_series_svg("huge.svg", "huge", "v", &[huge])
         });
         assert!(svg.unwrap().contains("<svg"));
-    }
-
-    #[test]
-    fn ranges_are_finite() {
-        assert_eq!(
-            time_range(f64::INFINITY, f64::NEG_INFINITY, 1.0),
-            (0.0, 1.0)
-        );
-        assert_eq!(time_range(3.0, 3.0, 1.0), (3.0, 4.0));
-        assert_eq!(time_range(3.0, 5.0, 1.0), (3.0, 5.0));
-        let (lo, hi) = padded(-1e308, 1e308, 0.05, 1e-6);
-        assert!(lo.is_finite() && hi.is_finite() && hi > lo);
-        assert_eq!(padded(0.0, 1.0, 0.0, 0.1), (0.0, 1.0));
-    }
-
-    #[test]
-    fn slugs() {
-        assert_eq!(slug("Slow circle"), "slow-circle");
-        assert_eq!(slug("  fast/circle (2 m/s) "), "fast-circle-2-m-s");
-        assert_eq!(slug("***"), "trajectory");
     }
 }

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::ReportError;
 use crate::metrics::{improvement_pct, Accumulator, ComputeStats, ErrorMetrics, Stats};
-use crate::plots::{self, PlotSet};
+use crate::plot_data::{self, PlotSet};
 use crate::spec::ReportSpec;
 use crate::trace::Trace;
 
@@ -392,7 +392,7 @@ impl Report {
                 }
             })
             .collect();
-        let plots = plots::collect(spec, &trajectories, &controllers, &sorted);
+        let plots = plot_data::collect(spec, &trajectories, &controllers, &sorted);
         Ok(Report {
             format: REPORT_FORMAT.to_string(),
             spec: spec.clone(),
