@@ -1,5 +1,5 @@
 //! Expert knowledge as a fuzzy rule base (the paper's Table of rules) and its closed form, the
-//! fuzzy mapping (eq:fm).
+//! fuzzy mapping (the paper's eq. 9).
 //!
 //! Inputs are the normalized error `s1 = clip(e / E, -1, 1)` and error rate
 //! `s2 = clip(edot / Ed, -1, 1)`. Each has three triangular sets N, Z, P peaking at -1, 0, +1
@@ -43,7 +43,7 @@ pub fn mamdani(s1: f64, s2: f64) -> f64 {
     num / den
 }
 
-/// The closed form (eq:fm for one axis): `s1/2 + s2 - |s1| s2 / 2`, inputs clipped to [-1, 1].
+/// The closed form (the paper's eq. 9, for one axis): `s1/2 + s2 - |s1| s2 / 2`, inputs clipped to [-1, 1].
 #[inline]
 pub fn mapping(s1: f64, s2: f64) -> f64 {
     let (s1, s2) = (s1.clamp(-1.0, 1.0), s2.clamp(-1.0, 1.0));

@@ -2,7 +2,7 @@
 //! flight from a fuzzy rule base that says, from the error and its rate, whether the command
 //! should have been larger or smaller.
 //!
-//! - [`fuzzy`]: the Mamdani rule base and its closed form (eq:fm), shown equal;
+//! - [`fuzzy`]: the Mamdani rule base and its closed form (the paper's eq. 9), shown equal;
 //! - [`config`]: the learner's settings and their check before a flight;
 //! - [`rules`]: the update rules, one type per family behind one trait (gradient, the
 //!   paper's; quasi-Newton, a BFGS variant);
