@@ -140,7 +140,7 @@ fn main() {
         .map(PathBuf::from)
         .unwrap_or_else(|| std::env::temp_dir().join("dnnctl-report-demo"));
     let mut spec = ReportSpec::new("demo", "Synthetic demo: PID, DNN0 and online DNN");
-    spec.paper = paper_reference("slow circle", "fast circle", "square");
+    spec.paper = paper_reference(&dnnctl_sim::paper::MAE_M, &dnnctl_sim::paper::CONTROLLERS);
     spec.scoring_start_s = HOVER_S;
     spec.settings
         .insert("source".into(), "synthetic (examples/demo.rs)".into());

@@ -55,15 +55,13 @@ pub use metrics::{
     axis_mae_m, distance_m, error_metrics, euclidean_errors_m, improvement_pct, mae_m, max_error_m,
     nse, rmse_m, ComputeStats, ErrorMetrics, Stats,
 };
+pub use plot_data::slug;
 pub use plots::{time_series_svg, Series, BOX_PLOT_FILE};
 pub use report::{
     ControllerSummary, GroupMetrics, Improvement, Report, TraceMetrics, WindowResult, WindowStats,
     REPORT_FORMAT, SCORED,
 };
-pub use spec::{
-    default_windows, paper_reference, PaperValue, ReportSpec, Window, PAPER_CONTROLLERS,
-    PAPER_MAE_M,
-};
+pub use spec::{default_windows, paper_reference, PaperValue, ReportSpec, Window};
 pub use trace::Trace;
 pub use write::{ReportFile, REPORT_DIR};
 

@@ -77,8 +77,9 @@ pub(crate) fn min_max_indices(values: &[f64], max: usize) -> Vec<usize> {
     idx
 }
 
-/// File-name-safe form of a name: lowercase ASCII letters and digits, `-` elsewhere.
-fn slug(name: &str) -> String {
+/// File-name-safe form of a name: lowercase ASCII letters and digits, one `-` for each run
+/// of anything else (`trajectory` for a name with neither).
+pub fn slug(name: &str) -> String {
     let mut s = String::new();
     for c in name.chars() {
         if c.is_ascii_alphanumeric() {

@@ -10,17 +10,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::ReportError;
 
-/// The paper's MAE in metres (Sarabakha & Kayacan, ICRA 2019, Table "Comparison of
-/// different controllers in terms of MAE"): (trajectory, PID, DNN0, DNN).
-pub const PAPER_MAE_M: [(&str, f64, f64, f64); 3] = [
-    ("slow circle", 0.241, 0.254, 0.097),
-    ("fast circle", 0.632, 0.833, 0.250),
-    ("square", 0.284, 0.431, 0.154),
-];
-
-/// The paper's controller names, in the order of its table columns.
-pub const PAPER_CONTROLLERS: [&str; 3] = ["PID", "DNN0", "DNN"];
-
 /// One reference number from the literature, shown beside ours.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PaperValue {
@@ -32,17 +21,17 @@ pub struct PaperValue {
     pub mae_m: f64,
 }
 
-/// The paper's nine numbers, keyed by the caller's names for the three test trajectories
-/// and the controllers `PID`, `DNN0`, `DNN`.
-pub fn paper_reference(slow_circle: &str, fast_circle: &str, square: &str) -> Vec<PaperValue> {
-    let names = [slow_circle, fast_circle, square];
-    let mut out = Vec::with_capacity(9);
-    for (name, (_, pid, dnn0, dnn)) in names.iter().zip(PAPER_MAE_M) {
-        for (controller, mae_m) in PAPER_CONTROLLERS.iter().zip([pid, dnn0, dnn]) {
+/// Reference numbers from a table of the literature: `rows` of (trajectory name as in the
+/// traces, MAE in metres per controller), the controllers named by `controllers` (e.g. the
+/// paper's, `dnnctl_sim::paper::{MAE_M, CONTROLLERS}`).
+pub fn paper_reference(rows: &[(&str, [f64; 3])], controllers: &[&str; 3]) -> Vec<PaperValue> {
+    let mut out = Vec::with_capacity(rows.len() * 3);
+    for (name, mae) in rows {
+        for (controller, mae_m) in controllers.iter().zip(mae) {
             out.push(PaperValue {
                 trajectory: (*name).to_string(),
                 controller: (*controller).to_string(),
-                mae_m,
+                mae_m: *mae_m,
             });
         }
     }

@@ -225,7 +225,7 @@ fn compute_time_and_events_per_controller() {
 #[test]
 fn paper_numbers_and_their_improvements() {
     let mut spec = ReportSpec::new("paper", "Paper");
-    spec.paper = paper_reference("slow", "fast", "square");
+    spec.paper = paper_table(["slow", "fast", "square"]);
     let traces: Vec<Trace> = ["PID", "DNN0", "DNN"]
         .iter()
         .map(|c| trace("slow", c, 0, 5.0, |_| [0.2, 0.0, 0.0]))
@@ -253,7 +253,7 @@ fn paper_numbers_and_their_improvements() {
 #[test]
 fn same_input_gives_identical_bytes() {
     let mut spec = ReportSpec::new("det", "Determinism");
-    spec.paper = paper_reference("circle", "fast", "square");
+    spec.paper = paper_table(["circle", "fast", "square"]);
     spec.settings.insert("seed".into(), 7.into());
     spec.settings
         .insert("z".into(), serde_json::json!({"b": 1, "a": [1.5, 2]}));
@@ -288,7 +288,7 @@ fn svg_text(name: &str, bytes: &[u8]) -> String {
 #[test]
 fn every_svg_is_xml_with_title_labels_and_legend() {
     let mut spec = ReportSpec::new("svg", "SVG");
-    spec.paper = paper_reference("circle", "fast", "square");
+    spec.paper = paper_table(["circle", "fast", "square"]);
     let report = Report::compute(&spec, &three_controllers()).unwrap();
     let files = report.render().unwrap();
     let names: Vec<&str> = files.iter().map(|f| f.name.as_str()).collect();
@@ -570,4 +570,11 @@ fn findings_say_what_the_table_says() {
     );
     assert!(findings.contains("Largest spread across repetitions: ± 0.1000 m (PID on the circle"));
     assert!(findings.contains("- a caller's note"));
+}
+
+/// The paper's numbers under the test's own trajectory names.
+fn paper_table(names: [&str; 3]) -> Vec<dnnctl_report::PaperValue> {
+    let [a, b, c] = dnnctl_sim::paper::MAE_M.map(|(_, mae)| mae);
+    let rows = [(names[0], a), (names[1], b), (names[2], c)];
+    paper_reference(&rows, &dnnctl_sim::paper::CONTROLLERS)
 }

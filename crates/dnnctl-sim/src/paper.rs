@@ -1,7 +1,6 @@
 //! The paper's protocol in one place (Sarabakha & Kayacan, ICRA 2019): the training flights
-//! DNN0 learns from and the test set the controllers are scored on, with their trajectories.
-//! The paper's table of MAE numbers for that test set is `dnnctl_report::paper_reference`
-//! (the report crate owns what is compared against it).
+//! DNN0 learns from, the test set the controllers are scored on, with their trajectories, and
+//! the paper's MAE on that test set (which the reports show beside ours).
 
 use crate::trajectory::{BuiltIn, Plane, Shape, TrajectoryError};
 
@@ -35,6 +34,17 @@ pub fn test_set() -> [(&'static str, Shape); 3] {
         ),
     ]
 }
+
+/// The paper's controllers, in the order of its MAE table's columns.
+pub const CONTROLLERS: [&str; 3] = ["PID", "DNN0", "DNN"];
+
+/// The paper's MAE in metres (its table "Comparison of different controllers in terms of
+/// MAE"), per test trajectory by the names of [`test_set`], for the [`CONTROLLERS`].
+pub const MAE_M: [(&str, [f64; 3]); 3] = [
+    ("slow circle", [0.241, 0.254, 0.097]),
+    ("fast circle", [0.632, 0.833, 0.250]),
+    ("square", [0.284, 0.431, 0.154]),
+];
 
 /// One of the paper's training flights.
 pub struct TrainingFlight {

@@ -307,8 +307,8 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
             if args.mcap {
                 let stem = format!(
                     "{}_{}_seed{}",
-                    slug(&summary.trajectory),
-                    slug(&summary.controller),
+                    dnnctl_report::slug(&summary.trajectory),
+                    dnnctl_report::slug(&summary.controller),
                     summary.seed
                 );
                 flights.push((stem, f));
@@ -326,8 +326,7 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
 
     let mut spec = ReportSpec::new(args.name.clone(), format!("dnnctl evaluate: {}", args.name));
     spec.scoring_start_s = hover_s;
-    let [slow_circle, fast_circle, square] = paper::test_set().map(|(name, _)| name);
-    spec.paper = paper_reference(slow_circle, fast_circle, square);
+    spec.paper = paper_reference(&paper::MAE_M, &paper::CONTROLLERS);
     spec.baselines = vec![
         Column::Pid.name().to_string(),
         Column::Dnn0.name().to_string(),
@@ -374,21 +373,6 @@ fn stop_name(s: &StopReason) -> &'static str {
         StopReason::Diverged { .. } => "diverged",
         StopReason::LeftFlightBox { .. } => "left flight box",
     }
-}
-
-/// A flight's file-name part: every character not an ASCII letter or digit becomes `_`
-/// (not the report's `slug`, which collapses runs into one `-`: these names are kept as
-/// they were).
-fn slug(s: &str) -> String {
-    s.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() {
-                c.to_ascii_lowercase()
-            } else {
-                '_'
-            }
-        })
-        .collect()
 }
 
 /// How to read the report, from the settings: the reference rows, and what varies between

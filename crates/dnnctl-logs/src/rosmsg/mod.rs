@@ -269,11 +269,6 @@ impl Layout {
         Ok(())
     }
 
-    /// Whether `path` (dot-separated) names a field.
-    pub fn has_path(&self, path: &str) -> bool {
-        self.resolve(path).is_ok()
-    }
-
     /// Resolves a path to the field chain; returns the final type.
     fn resolve(&self, path: &str) -> Result<Ty, String> {
         let mut t = 0usize;
