@@ -110,6 +110,26 @@ fn shadow_cmd(reports: &Path, name: &str, model: &Path) -> Command {
     c
 }
 
+/// `ingest INPUT -o OUTPUT` of 500 samples per axis.
+fn ingest_cmd(input: &Path, output: &Path) -> Command {
+    let mut c = dnnctl();
+    c.args(["--quiet", "ingest", "--samples-per-axis", "500"])
+        .arg(input)
+        .arg("-o")
+        .arg(output);
+    c
+}
+
+/// A 5-iteration `pretrain --dataset DATASET -o OUTPUT`.
+fn pretrain_cmd(dataset: &Path, output: &Path) -> Command {
+    let mut c = dnnctl();
+    c.args(["--quiet", "pretrain", "--max-iters", "5", "--dataset"])
+        .arg(dataset)
+        .arg("-o")
+        .arg(output);
+    c
+}
+
 /// A short closed-loop `evaluate` of the fixture's model into `<reports>/<name>`.
 fn closed_loop_cmd(reports: &Path, name: &str) -> Command {
     let mut c = dnnctl();
@@ -210,15 +230,7 @@ fn an_output_equal_to_an_input_is_refused_and_the_input_kept() {
     fs::copy(&f.dataset, &ds).unwrap();
     fs::copy(f.dataset.with_extension("json"), ds.with_extension("json")).unwrap();
     let before = snapshot(dir.path());
-    let ingest = |input: &Path, output: &Path| {
-        fails(
-            dnnctl()
-                .args(["--quiet", "ingest", "--samples-per-axis", "500"])
-                .arg(input)
-                .arg("-o")
-                .arg(output),
-        )
-    };
+    let ingest = |input: &Path, output: &Path| fails(&mut ingest_cmd(input, output));
     refused(&ingest(&csv, &csv), &["same.csv", "same file as the input"]);
     refused(
         &ingest(&log, &log),
@@ -235,13 +247,7 @@ fn an_output_equal_to_an_input_is_refused_and_the_input_kept() {
         &["must not end in .json"],
     );
     for out in [ds.clone(), ds.with_extension("json")] {
-        let o = fails(
-            dnnctl()
-                .args(["--quiet", "pretrain", "--max-iters", "5", "--dataset"])
-                .arg(&ds)
-                .arg("-o")
-                .arg(&out),
-        );
+        let o = fails(&mut pretrain_cmd(&ds, &out));
         refused(&o, &["same file as the input"]);
     }
     assert_eq!(snapshot(dir.path()), before);
@@ -283,13 +289,7 @@ fn devices_links_folders_and_read_only_files_are_never_replaced() {
     }
     let before = snapshot(dir.path());
     for (out, needle) in &cases {
-        let o = fails(
-            dnnctl()
-                .args(["--quiet", "ingest", "--samples-per-axis", "500"])
-                .arg(&f.log)
-                .arg("-o")
-                .arg(out),
-        );
+        let o = fails(&mut ingest_cmd(&f.log, out));
         refused(&o, &[needle]);
         let o = fails(
             dnnctl()
@@ -305,13 +305,7 @@ fn devices_links_folders_and_read_only_files_are_never_replaced() {
                 .arg(out),
         );
         refused(&o, &[needle]);
-        let o = fails(
-            dnnctl()
-                .args(["--quiet", "pretrain", "--max-iters", "5", "--dataset"])
-                .arg(&f.dataset)
-                .arg("-o")
-                .arg(out),
-        );
+        let o = fails(&mut pretrain_cmd(&f.dataset, out));
         refused(&o, &[needle]);
     }
     assert_eq!(snapshot(dir.path()), before);
@@ -325,13 +319,7 @@ fn devices_links_folders_and_read_only_files_are_never_replaced() {
     fs::create_dir(&locked).unwrap();
     fs::set_permissions(&locked, fs::Permissions::from_mode(0o555)).unwrap();
     if fs::write(locked.join("probe"), "x").is_err() {
-        let o = fails(
-            dnnctl()
-                .args(["--quiet", "ingest", "--samples-per-axis", "500"])
-                .arg(&f.log)
-                .arg("-o")
-                .arg(locked.join("ds.parquet")),
-        );
+        let o = fails(&mut ingest_cmd(&f.log, &locked.join("ds.parquet")));
         refused(&o, &["locked", "writing in the folder"]);
     }
     fs::set_permissions(&locked, fs::Permissions::from_mode(0o755)).unwrap();
@@ -407,13 +395,7 @@ fn a_dataset_without_an_embedded_manifest_needs_the_matching_copy() {
         .arg(&old));
     fs::copy(f.dataset.with_extension("json"), old.with_extension("json")).unwrap();
     let model = dir.path().join("m.json");
-    let o = fails(
-        dnnctl()
-            .args(["--quiet", "pretrain", "--max-iters", "5", "--dataset"])
-            .arg(&old)
-            .arg("-o")
-            .arg(&model),
-    );
+    let o = fails(&mut pretrain_cmd(&old, &model));
     refused(
         &o,
         &["old.json", "belongs to another dataset", "ingest again"],
