@@ -178,13 +178,6 @@ pub fn check_output_dir(
     kind: &crate::DirKind,
     inputs: &[&Path],
 ) -> Result<(), OutputError> {
-    if dest.file_name().is_none() {
-        return Err(OutputError::BadName {
-            what: "report directory",
-            name: dest.display().to_string(),
-            reason: "does not end in a directory name",
-        });
-    }
     crate::dir::check_replaceable(dest, kind)?;
     if fs::symlink_metadata(dest).is_ok() {
         let mut files = Vec::new();

@@ -40,8 +40,16 @@ impl DirKind {
     }
 }
 
-/// Refuses an existing `dest` that is not an empty directory or a report of `kind`.
+/// Refuses a `dest` that does not end in a directory name, and an existing one that is not
+/// an empty directory or a report of `kind`.
 pub(crate) fn check_replaceable(dest: &Path, kind: &DirKind) -> Result<(), OutputError> {
+    if dest.file_name().is_none() {
+        return Err(OutputError::BadName {
+            what: "report directory",
+            name: dest.display().to_string(),
+            reason: "does not end in a directory name",
+        });
+    }
     let meta = match fs::symlink_metadata(dest) {
         Ok(m) => m,
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(()),
@@ -85,13 +93,6 @@ impl StagedDir {
     /// an empty directory or a report of that kind (see [`crate::check_output_dir`], which
     /// also checks the inputs and should run before any work).
     pub fn create(dest: &Path, kind: DirKind) -> Result<Self, OutputError> {
-        if dest.file_name().is_none() {
-            return Err(OutputError::BadName {
-                what: "report directory",
-                name: dest.display().to_string(),
-                reason: "does not end in a directory name",
-            });
-        }
         check_replaceable(dest, &kind)?;
         let parent = parent_of(dest);
         fs::create_dir_all(&parent)
