@@ -12,16 +12,22 @@ use crate::util::{dnnctl, fails, ok, python, python_script, stderr, tempdir};
 
 /// Writes a third-party log with `tests/python/make_logs.py`.
 fn make_log(dir: &Path, kind: &str, name: &str) -> PathBuf {
+    make_log_args(dir, kind, name, &[])
+}
+
+/// [`make_log`] with the writer's extra arguments (compression, ...).
+pub fn make_log_args(dir: &Path, kind: &str, name: &str, args: &[&str]) -> PathBuf {
     let out = dir.join(name);
     ok(python()
         .arg(python_script("make_logs.py"))
         .arg(kind)
-        .arg(&out));
+        .arg(&out)
+        .args(args));
     out
 }
 
 /// Runs the independent computation and returns its comparison report.
-fn expected(log: &Path, ds: &Path, roles: [&str; 3], time: &str, n: usize) -> Value {
+pub fn expected(log: &Path, ds: &Path, roles: [&str; 3], time: &str, n: usize) -> Value {
     let out = ok(python()
         .arg(python_script("expected_dataset.py"))
         .arg(log)
@@ -38,12 +44,12 @@ fn expected(log: &Path, ds: &Path, roles: [&str; 3], time: &str, n: usize) -> Va
     serde_json::from_slice(&out.stdout).expect("json from expected_dataset.py")
 }
 
-fn manifest(ds: &Path) -> Value {
+pub fn manifest(ds: &Path) -> Value {
     serde_json::from_slice(&std::fs::read(ds.with_extension("json")).unwrap()).unwrap()
 }
 
 /// The dataset equals the independent computation to rounding, on every column and row.
-fn assert_matches(report: &Value, n: usize) {
+pub fn assert_matches(report: &Value, n: usize) {
     assert_eq!(report["rows"].as_u64().unwrap() as usize, 3 * n, "{report}");
     assert_eq!(report["same_axis"], true, "{report}");
     assert_eq!(report["same_segment"], true, "{report}");
@@ -464,8 +470,11 @@ fn bad_inputs_are_clear_errors_and_leave_the_previous_dataset_untouched() {
     );
 
     let cases: Vec<(Vec<std::ffi::OsString>, &str)> = vec![
-        (vec![not_mcap.into()], "not an MCAP file"),
-        (vec![bag.into()], "mcap convert"),
+        (vec![not_mcap.into()], "not a log dnnctl reads"),
+        (
+            vec![bag.into()],
+            "ROS 1 bag, byte offset 13: the file ends inside the bag header record",
+        ),
         (
             vec![good.clone().into(), "--pose-topic".into(), "/nope".into()],
             "/vicon/quad  geometry_msgs/msg/PoseStamped (cdr), 7081 messages",

@@ -3,11 +3,13 @@
 mod util;
 
 mod evaluate;
+mod faults_bags;
 mod faults_logs;
 mod faults_outputs;
 mod faults_params;
 mod fly;
 mod ingest;
+mod ingest_bags;
 mod pretrain;
 mod readme;
 mod reproduce;

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """An independent computation of the dataset `dnnctl ingest` should produce from one log,
 from the messages as Python's own readers decode them (mcap + mcap-ros2-support /
-mcap-ros1-support, rosbags for a rosbag2 folder, json for JSON channels), with numpy; then a
+mcap-ros1-support, rosbags for a ROS 1 bag or a rosbag2 folder of any storage and compression,
+json for JSON channels), with numpy; then a
 comparison with the Parquet file dnnctl wrote (read with polars).
 
 Usage: expected_dataset.py LOG DATASET.parquet --pose T --reference T --command T
@@ -72,6 +73,10 @@ def extract(m, schema):
         lin = g(g(g(m, "twist"), "twist"), "linear")
         return (stamp(g(g(m, "header"), "stamp")), [g(p, c) for c in "xyz"], [g(q, c) for c in "xyzw"],
                 [g(lin, c) for c in "xyz"], None)
+    if s == "TransformStamped":
+        tr = g(m, "transform")
+        p, q = g(tr, "translation"), g(tr, "rotation")
+        return stamp(g(g(m, "header"), "stamp")), [g(p, c) for c in "xyz"], [g(q, c) for c in "xyzw"], None, None
     if s == "TwistStamped":
         lin = g(g(g(m, "twist")), "linear") if False else g(g(m, "twist"), "linear")
         return stamp(g(g(m, "header"), "stamp")), None, None, None, [g(lin, c) for c in "xyz"]
@@ -85,6 +90,16 @@ def extract(m, schema):
 
 def read_messages(log, topics):
     out = {t: [] for t in topics}
+    if log.endswith(".bag"):
+        from rosbags.rosbag1 import Reader
+        from rosbags.typesys import Stores, get_typestore
+        ts = get_typestore(Stores.ROS1_NOETIC)
+        with Reader(log) as r:
+            for conn, t, raw in r.messages():
+                if conn.topic in out:
+                    m = ts.deserialize_ros1(raw, conn.msgtype)
+                    out[conn.topic].append((t * 1e-9, extract(m, conn.msgtype)))
+        return out
     if os.path.isdir(log):
         from rosbags.rosbag2 import Reader
         from rosbags.typesys import Stores, get_typestore

@@ -7,6 +7,15 @@ ingest interop tests:
   make_logs.py rosbags OUT_DIR    rosbags' rosbag2 writer, MCAP storage (a folder with metadata.yaml)
   make_logs.py json OUT.mcap      plain mcap writer, JSON channels with jsonschema schemas
   make_logs.py lz4 OUT.mcap       like ros2, lz4 chunks; `none` the same uncompressed
+  make_logs.py bag1 OUT.bag [none|bz2|lz4 [SECONDS [CAMERA_BYTES]]]
+                                  rosbags' ROS 1 bag writer, the paper's Bebop 2 + Vicon topics
+                                  (/vicon/bebop/bebop TransformStamped, /bebop/odom Odometry,
+                                  /bebop/cmd_vel Twist) and a 30 Hz CompressedImage camera
+  make_logs.py db3 OUT_DIR [none|file|message]
+                                  rosbags' rosbag2 writer, sqlite3 storage (zstd compression);
+                                  `db3-humble` also empties message_definitions (as Humble's)
+  make_logs.py mcap2 OUT_DIR [none|file|message]
+                                  the same with MCAP storage
 
 The flight: motion capture at 240 Hz with a changing yaw and a 0.5 s dropout at 10 s, a
 reference at 100 Hz, commands at 100 Hz offset by 2 ms, u = K e in the heading frame plus a
@@ -156,7 +165,8 @@ def write_ros1(out):
         w.finish()
 
 
-def write_rosbags(out):
+def write_rosbags(out, plugin=None, mode=None, seconds=30.0, camera_bytes=0, camera_hz=30.0):
+    import os
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
     ts = get_typestore(Stores.ROS2_HUMBLE)
@@ -167,18 +177,28 @@ def write_rosbags(out):
     Time = ts.types["builtin_interfaces/msg/Time"]
     G = {k: ts.types["geometry_msgs/msg/" + k] for k in
          ["Pose", "Point", "Quaternion", "PoseWithCovariance", "Twist", "TwistWithCovariance", "Vector3"]}
-    poses, refs, cmds = flight()
+    poses, refs, cmds = flight(seconds)
+    cams = [k / camera_hz for k in range(int(seconds * camera_hz))] if camera_bytes else []
     # Odometry carries a body-frame twist (REP 105): the true velocity of the pose path.
-    with Writer(out, version=8, storage_plugin=StoragePlugin.MCAP) as w:
+    w = Writer(out, version=8, storage_plugin=plugin or StoragePlugin.MCAP)
+    if mode:
+        w.set_compression(*mode)
+    with w:
         co = w.add_connection("/drone/odom", "nav_msgs/msg/Odometry", typestore=ts)
         cr = w.add_connection("/drone/reference", "geometry_msgs/msg/PoseStamped", typestore=ts)
         cc = w.add_connection("/drone/cmd", "geometry_msgs/msg/TwistStamped", typestore=ts)
+        ci = cams and w.add_connection("/camera/image/compressed", "sensor_msgs/msg/CompressedImage", typestore=ts)
         events = [(x[0], 0, x) for x in poses] + [(x[0], 1, x) for x in refs] + [(x[0], 2, x) for x in cmds]
+        events += [(t, 3, None) for t in cams]
         events.sort(key=lambda e: (e[0], e[1]))
         for t, kind, x in events:
             n = ns(t)
             hdr = Header(stamp=Time(sec=n // 10**9, nanosec=n % 10**9), frame_id="world")
-            if kind == 0:
+            if kind == 3:
+                m = ts.types["sensor_msgs/msg/CompressedImage"](
+                    header=hdr, format="jpeg", data=np.frombuffer(os.urandom(camera_bytes), dtype=np.uint8))
+                w.write(ci, n, ts.serialize_cdr(m, "sensor_msgs/msg/CompressedImage"))
+            elif kind == 0:
                 vw = np.array([-0.5 * math.sin(0.5 * t - 0.2), 0.5 * math.cos(0.5 * t - 0.2),
                                0.06 * math.cos(0.3 * t - 0.1)])
                 qx, qy, qz, qw = x[2]
@@ -201,6 +221,75 @@ def write_rosbags(out):
                 tw = G["Twist"](linear=G["Vector3"](x=x[1][0], y=x[1][1], z=x[1][2]),
                                 angular=G["Vector3"](x=0.0, y=0.0, z=0.0))
                 w.write(cc, n, ts.serialize_cdr(TwistStamped(header=hdr, twist=tw), "geometry_msgs/msg/TwistStamped"))
+
+
+def write_rosbag2(out, storage, compression="none", poses_only=False):
+    """rosbags' rosbag2 writer: the rosbags flight in sqlite3 or MCAP storage, compressed."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
+    plugin = {"sqlite3": StoragePlugin.SQLITE3, "mcap": StoragePlugin.MCAP}[storage]
+    mode = {"none": None, "file": CompressionMode.FILE, "message": CompressionMode.MESSAGE}[compression]
+    write_rosbags(out, plugin=plugin, mode=mode and (mode, CompressionFormat.ZSTD))
+
+
+def write_bag1(out, compression="none", seconds=30.0, camera_bytes=2000, camera_hz=30.0):
+    """rosbags' ROS 1 bag writer with the paper's topic names and a camera."""
+    import os
+    from rosbags.rosbag1 import Writer
+    from rosbags.typesys import Stores, get_typestore
+    ts = get_typestore(Stores.ROS1_NOETIC)
+    T = {k: ts.types[k] for k in ["geometry_msgs/msg/TransformStamped", "geometry_msgs/msg/Transform",
+                                  "geometry_msgs/msg/Vector3", "geometry_msgs/msg/Quaternion",
+                                  "geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/Pose",
+                                  "geometry_msgs/msg/Point", "geometry_msgs/msg/Twist",
+                                  "nav_msgs/msg/Odometry", "geometry_msgs/msg/PoseWithCovariance",
+                                  "geometry_msgs/msg/TwistWithCovariance", "std_msgs/msg/Header",
+                                  "builtin_interfaces/msg/Time", "sensor_msgs/msg/CompressedImage"]}
+    g = lambda n: T[n if "/" in n else "geometry_msgs/msg/" + n]
+    poses, refs, cmds = flight(seconds)
+    cams = [k / camera_hz for k in range(int(seconds * camera_hz))] if camera_bytes else []
+    w = Writer(out)
+    if compression != "none":
+        w.set_compression({"bz2": Writer.CompressionFormat.BZ2, "lz4": Writer.CompressionFormat.LZ4}[compression])
+    with w:
+        cv = w.add_connection("/vicon/bebop/bebop", "geometry_msgs/msg/TransformStamped", typestore=ts)
+        co = w.add_connection("/bebop/odom", "nav_msgs/msg/Odometry", typestore=ts)
+        cr = w.add_connection("/bebop/reference", "geometry_msgs/msg/PoseStamped", typestore=ts)
+        cc = w.add_connection("/bebop/cmd_vel", "geometry_msgs/msg/Twist", typestore=ts)
+        ci = w.add_connection("/bebop/image_raw/compressed", "sensor_msgs/msg/CompressedImage", typestore=ts)
+        events = ([(x[0], 0, x) for x in poses] + [(x[0], 1, x) for x in refs] + [(x[0], 2, x) for x in cmds]
+                  + [(t, 3, None) for t in cams] + [(x[0], 4, x) for x in refs[::3]])
+        events.sort(key=lambda e: (e[0], e[1]))
+        for seq, (t, kind, x) in enumerate(events):
+            n = ns(t)
+            hdr = T["std_msgs/msg/Header"](seq=seq, stamp=T["builtin_interfaces/msg/Time"](sec=n // 10**9, nanosec=n % 10**9), frame_id="world")
+            if kind == 0:
+                qx, qy, qz, qw = x[2]
+                m = g("TransformStamped")(header=hdr, child_frame_id="bebop", transform=g("Transform")(
+                    translation=g("Vector3")(x=x[1][0], y=x[1][1], z=x[1][2]),
+                    rotation=g("Quaternion")(x=qx, y=qy, z=qz, w=qw)))
+                w.write(cv, n, ts.serialize_ros1(m, "geometry_msgs/msg/TransformStamped"))
+            elif kind == 1:
+                m = g("PoseStamped")(header=hdr, pose=g("Pose")(position=g("Point")(x=x[1][0], y=x[1][1], z=x[1][2]),
+                                                             orientation=g("Quaternion")(x=0.0, y=0.0, z=0.0, w=1.0)))
+                w.write(cr, n, ts.serialize_ros1(m, "geometry_msgs/msg/PoseStamped"))
+            elif kind == 2:
+                m = g("Twist")(linear=g("Vector3")(x=x[1][0], y=x[1][1], z=x[1][2]),
+                               angular=g("Vector3")(x=0.0, y=0.0, z=0.0))
+                w.write(cc, n, ts.serialize_ros1(m, "geometry_msgs/msg/Twist"))
+            elif kind == 3:
+                m = T["sensor_msgs/msg/CompressedImage"](header=hdr, format="jpeg",
+                                                         data=np.frombuffer(os.urandom(camera_bytes), dtype=np.uint8))
+                w.write(ci, n, ts.serialize_ros1(m, "sensor_msgs/msg/CompressedImage"))
+            else:
+                # The Bebop's own odometry (drifting, 33 Hz): not the measurement.
+                pose = g("Pose")(position=g("Point")(x=x[1][0] + 0.3, y=x[1][1], z=x[1][2]),
+                                 orientation=g("Quaternion")(x=0.0, y=0.0, z=0.0, w=1.0))
+                tw = g("Twist")(linear=g("Vector3")(x=0.0, y=0.0, z=0.0), angular=g("Vector3")(x=0.0, y=0.0, z=0.0))
+                m = T["nav_msgs/msg/Odometry"](header=hdr, child_frame_id="base_link",
+                                               pose=g("PoseWithCovariance")(pose=pose, covariance=np.zeros(36)),
+                                               twist=g("TwistWithCovariance")(twist=tw, covariance=np.zeros(36)))
+                w.write(co, n, ts.serialize_ros1(m, "nav_msgs/msg/Odometry"))
 
 
 def write_json(out):
@@ -247,5 +336,17 @@ if __name__ == "__main__":
         write_rosbags(out)
     elif kind == "json":
         write_json(out)
+    elif kind == "bag1":
+        a = sys.argv[3:]
+        write_bag1(out, a[0] if a else "none", *(float(x) if i == 0 else int(x) for i, x in enumerate(a[1:3])))
+    elif kind in ("db3", "db3-humble", "mcap2"):
+        write_rosbag2(out, "mcap" if kind == "mcap2" else "sqlite3", *sys.argv[3:4])
+        if kind == "db3-humble":
+            import glob
+            import sqlite3
+            db = sqlite3.connect(glob.glob(out + "/*.db3")[0])
+            db.execute("DELETE FROM message_definitions")
+            db.commit()
+            db.close()
     else:
         sys.exit(f"unknown kind {kind}")

@@ -182,6 +182,26 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
     d.iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// The SHA-256 (hex) and size of a file, read as a stream.
+pub fn sha256_file(path: &Path) -> Result<(String, u64), LogError> {
+    use std::io::Read;
+    let mut f = std::fs::File::open(path).map_err(|e| LogError::io(path, "opening", e))?;
+    let mut h = Sha256::new();
+    let mut buf = vec![0u8; 1 << 20];
+    let mut n = 0u64;
+    loop {
+        let k = f
+            .read(&mut buf)
+            .map_err(|e| LogError::io(path, "reading", e))?;
+        if k == 0 {
+            break;
+        }
+        h.update(&buf[..k]);
+        n += k as u64;
+    }
+    Ok((h.finalize().iter().map(|b| format!("{b:02x}")).collect(), n))
+}
+
 fn pl_err(path: &Path, what: &str, e: PolarsError) -> LogError {
     LogError::Dataset {
         path: path.to_path_buf(),

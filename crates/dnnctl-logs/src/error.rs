@@ -34,8 +34,6 @@ pub enum LogError {
     },
     /// The file does not start with the MCAP magic bytes.
     NotMcap { path: PathBuf, found: Vec<u8> },
-    /// A ROS 1 `.bag` file: dnnctl reads MCAP only, and says how to convert.
-    RosBag1 { path: PathBuf },
     /// The MCAP ends in the middle of a record (only an error under `--strict`, or when
     /// nothing at all could be read).
     Truncated {
@@ -57,6 +55,14 @@ pub enum LogError {
         offset: u64,
         /// The record kind ("Chunk", "MessageIndex", "unknown (opcode 0x85)", ...).
         record: String,
+        what: String,
+    },
+    /// A ROS 1 bag, a rosbag2 sqlite3 storage or a compressed rosbag2 split (`format`) that
+    /// is damaged or cannot be read; `place` says where ("byte offset 4117", "table messages").
+    Container {
+        path: PathBuf,
+        format: &'static str,
+        place: String,
         what: String,
     },
     /// Any other malformed MCAP record.
@@ -164,19 +170,10 @@ impl fmt::Display for LogError {
             ),
             NotMcap { path, found } => write!(
                 f,
-                "{}: not an MCAP file (expected the magic bytes 89 4D 43 41 50 30 0D 0A at byte 0, found {})",
+                "{}: not a log dnnctl reads (expected the magic bytes of MCAP, 89 4D 43 41 50 30 0D 0A, or of a \
+                 ROS 1 bag, a rosbag2 sqlite3 file or a zstd-compressed split at byte 0; found {})",
                 path.display(),
                 hex(found)
-            ),
-            RosBag1 { path } => write!(
-                f,
-                "{}: this is a ROS 1 bag; dnnctl reads MCAP. Convert it with the MCAP CLI: \
-                 `mcap convert {} {}` (or `rosbags-convert --src {} --dst DIR` for a rosbag2 folder), \
-                 then ingest the result",
-                path.display(),
-                path.display(),
-                path.with_extension("mcap").display(),
-                path.display()
             ),
             Truncated {
                 path,
@@ -209,6 +206,12 @@ impl fmt::Display for LogError {
                 "{}: damaged MCAP at byte offset {offset} ({record} record): {what}",
                 path.display()
             ),
+            Container {
+                path,
+                format,
+                place,
+                what,
+            } => write!(f, "{}: {format}, {place}: {what}", path.display()),
             Mcap { path, offset, what } => {
                 write!(f, "{}: bad MCAP record at byte offset {offset}: {what}", path.display())
             }

@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::dataset::{sha256_hex, AxisReport, AxisSamples, LogReport, Manifest, Range, SourceFile};
+use crate::dataset::{AxisReport, AxisSamples, LogReport, Manifest, Range, SourceFile};
 use crate::dataset::{AXES, AXIS_COMMANDS, COLUMNS};
 use crate::mapping::{CsvMapping, Mapping, VecPath};
 use crate::series::LogSeries;
@@ -15,9 +15,26 @@ use crate::{csv_in, extract, resample, LogError};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SourceKind {
     Mcap,
-    /// A rosbag2 folder (`metadata.yaml` and MCAP splits): one log.
+    /// A rosbag2 folder (`metadata.yaml` and MCAP or sqlite3 splits): one log.
     Rosbag2,
     Csv,
+    /// A ROS 1 `.bag`.
+    Bag1,
+    /// A lone rosbag2 sqlite3 file (`.db3`).
+    Db3,
+}
+
+impl SourceKind {
+    /// The name in the manifest.
+    pub fn name(self) -> &'static str {
+        match self {
+            SourceKind::Mcap => "mcap",
+            SourceKind::Rosbag2 => "rosbag2",
+            SourceKind::Csv => "csv",
+            SourceKind::Bag1 => "ros1 bag",
+            SourceKind::Db3 => "sqlite3",
+        }
+    }
 }
 
 /// One log to read.
@@ -25,10 +42,12 @@ pub enum SourceKind {
 pub struct Source {
     pub name: String,
     pub kind: SourceKind,
-    /// The files read (for a rosbag2 folder, its MCAP splits in name order).
+    /// The files read (for a rosbag2 folder, its splits in `metadata.yaml`'s order).
     pub files: Vec<PathBuf>,
     /// Files checksummed but not read as logs (a rosbag2 `metadata.yaml`).
     pub extra: Vec<PathBuf>,
+    /// Every message's bytes are zstd-compressed (rosbag2 `compression_mode: message`).
+    pub messages_compressed: bool,
 }
 
 fn kind_of_file(p: &Path) -> Result<Option<SourceKind>, LogError> {
@@ -37,11 +56,8 @@ fn kind_of_file(p: &Path) -> Result<Option<SourceKind>, LogError> {
         .map(|e| e.to_string_lossy().to_lowercase())
         .unwrap_or_default();
     Ok(match ext.as_str() {
-        "bag" => {
-            return Err(LogError::RosBag1 {
-                path: p.to_path_buf(),
-            })
-        }
+        "bag" => Some(SourceKind::Bag1),
+        "db3" => Some(SourceKind::Db3),
         "csv" => Some(SourceKind::Csv),
         "mcap" => Some(SourceKind::Mcap),
         _ => None,
@@ -49,29 +65,7 @@ fn kind_of_file(p: &Path) -> Result<Option<SourceKind>, LogError> {
 }
 
 fn rosbag2(dir: &Path) -> Result<Source, LogError> {
-    let mut files = Vec::new();
-    let mut db3 = false;
-    for e in std::fs::read_dir(dir).map_err(|e| LogError::io(dir, "listing", e))? {
-        let p = e.map_err(|e| LogError::io(dir, "listing", e))?.path();
-        match p.extension().and_then(|e| e.to_str()) {
-            Some("mcap") => files.push(p),
-            Some("db3") => db3 = true,
-            _ => {}
-        }
-    }
-    files.sort();
-    if files.is_empty() {
-        return Err(LogError::InvalidInput {
-            path: dir.to_path_buf(),
-            what: if db3 {
-                "a rosbag2 folder with sqlite3 storage; dnnctl reads MCAP storage: convert it with \
-                 `ros2 bag convert` (storage_id: mcap) or `rosbags-convert`"
-                    .into()
-            } else {
-                "a rosbag2 folder (metadata.yaml) without .mcap files".into()
-            },
-        });
-    }
+    let (files, messages_compressed) = crate::rosbag2::splits(dir)?;
     Ok(Source {
         name: dir
             .file_name()
@@ -80,6 +74,7 @@ fn rosbag2(dir: &Path) -> Result<Source, LogError> {
         kind: SourceKind::Rosbag2,
         files,
         extra: vec![dir.join("metadata.yaml")],
+        messages_compressed,
     })
 }
 
@@ -112,14 +107,15 @@ pub fn find_sources(inputs: &[PathBuf]) -> Result<Vec<Source>, LogError> {
                         kind,
                         files: vec![p],
                         extra: vec![],
+                        messages_compressed: false,
                     });
                 }
             }
             if out.len() == before {
                 return Err(LogError::InvalidInput {
                     path: input.clone(),
-                    what: "no logs in this directory (expected .mcap or .csv files, or rosbag2 \
-                           folders with metadata.yaml)"
+                    what: "no logs in this directory (expected .mcap, .bag, .db3 or .csv files, \
+                           or rosbag2 folders with metadata.yaml)"
                         .into(),
                 });
             }
@@ -130,6 +126,7 @@ pub fn find_sources(inputs: &[PathBuf]) -> Result<Vec<Source>, LogError> {
                 kind,
                 files: vec![input.clone()],
                 extra: vec![],
+                messages_compressed: false,
             });
         }
     }
@@ -204,9 +201,15 @@ pub fn read_source(
             progress(bytes.len() as u64);
             Ok(series)
         }
-        SourceKind::Mcap | SourceKind::Rosbag2 => {
-            extract::read_mcap_log(&s.name, &s.files, mapping, strict, progress).map(|r| r.0)
-        }
+        _ => extract::read_log(
+            &s.name,
+            &s.files,
+            s.messages_compressed,
+            mapping,
+            strict,
+            progress,
+        )
+        .map(|r| r.0),
     }
 }
 
@@ -215,11 +218,11 @@ fn checksum(files: &[PathBuf]) -> Result<Vec<SourceFile>, LogError> {
         .iter()
         .filter(|f| f.exists())
         .map(|f| {
-            let b = std::fs::read(f).map_err(|e| LogError::io(f, "reading", e))?;
+            let (sha256, bytes) = crate::dataset::sha256_file(f)?;
             Ok(SourceFile {
                 path: f.display().to_string(),
-                sha256: sha256_hex(&b),
-                bytes: b.len() as u64,
+                sha256,
+                bytes,
             })
         })
         .collect()
@@ -247,32 +250,10 @@ fn process(
     opts: &IngestOptions,
     progress: &mut dyn FnMut(u64),
 ) -> Result<Done, LogError> {
-    // Each file is read once: the checksum and the decoding share the bytes.
-    let mut loaded = Vec::with_capacity(s.files.len());
-    let mut files = Vec::new();
-    for f in &s.files {
-        let bytes = std::fs::read(f).map_err(|e| LogError::io(f, "reading", e))?;
-        files.push(SourceFile {
-            path: f.display().to_string(),
-            sha256: sha256_hex(&bytes),
-            bytes: bytes.len() as u64,
-        });
-        loaded.push((f.clone(), bytes));
-    }
+    // Checksums first, as a stream: no log is ever held whole in memory.
+    let mut files = checksum(&s.files)?;
     files.extend(checksum(&s.extra)?);
-    let series = match s.kind {
-        SourceKind::Csv => {
-            let (f, bytes) = &loaded[0];
-            let map = opts.mapping.csv.clone().unwrap_or_else(CsvMapping::fly);
-            let series = csv_in::read_csv_log(&s.name, f, bytes, &map, opts.strict)?;
-            progress(bytes.len() as u64);
-            series
-        }
-        SourceKind::Mcap | SourceKind::Rosbag2 => {
-            extract::read_mcap_bytes(&s.name, &loaded, &opts.mapping, opts.strict, progress)?.0
-        }
-    };
-    drop(loaded);
+    let series = read_source(s, &opts.mapping, opts.strict, progress)?;
     let resampled = resample::resample(&series, &opts.mapping.options).map_err(|what| {
         LogError::InvalidInput {
             path: s.files[0].clone(),
@@ -415,12 +396,7 @@ pub fn ingest(
         let [pose, reference, command] = series.roles.clone();
         logs.push(LogReport {
             name: s.name.clone(),
-            kind: match s.kind {
-                SourceKind::Mcap => "mcap",
-                SourceKind::Rosbag2 => "rosbag2",
-                SourceKind::Csv => "csv",
-            }
-            .into(),
+            kind: s.kind.name().into(),
             files,
             pose,
             reference,

@@ -29,13 +29,15 @@
 //! # Reading (`dnnctl ingest`)
 //!
 //! Inputs: MCAP files (ROS 2 `cdr`/`ros2msg`, ROS 1 `ros1`/`ros1msg`, `json` channels),
-//! directories of them, rosbag2 folders (`metadata.yaml` + MCAP splits, one log), and CSV
-//! files. zstd, lz4 and uncompressed chunks; every chunk's CRC-32 is checked, and so are the
+//! ROS 1 bags ([`bag1`]), rosbag2 folders (`metadata.yaml` + MCAP or sqlite3 splits, zstd
+//! file or message compression, one log: [`rosbag2`], [`db3`]), directories of them, and CSV
+//! files. Every container is streamed from disk ([`container`]): memory does not grow with
+//! the log's size or its other topics. zstd, lz4 and uncompressed chunks; every chunk's CRC-32 is checked, and so are the
 //! data section's and the summary's CRC, the message indexes against their chunks and the
 //! statistics against the messages read (see [`mcap_in`]). A truncated file gives its
 //! complete messages and a warning; damage the reader recovers from gives a warning that
 //! counts the messages lost, by reason (in the manifest's `lost_messages`); `strict` makes
-//! either an error. A ROS 1 `.bag` gets an error saying how to convert it.
+//! either an error.
 //!
 //! Types read without a mapping ([`extract::SUPPORTED_TYPES`]): `geometry_msgs/PoseStamped`,
 //! `PoseWithCovarianceStamped`, `TwistStamped`, `Twist`, `Vector3Stamped`, `PointStamped`,
@@ -64,10 +66,13 @@
 //! # Ok::<(), dnnctl_logs::LogError>(())
 //! ```
 
+pub mod bag1;
 mod cdr;
+pub mod container;
 mod csv_in;
 mod csv_out;
 pub mod dataset;
+pub mod db3;
 mod error;
 pub mod extract;
 pub mod flight;
@@ -77,6 +82,7 @@ pub mod mcap_in;
 mod mcap_out;
 pub mod msgdefs;
 pub mod resample;
+pub mod rosbag2;
 pub mod rosmsg;
 pub mod series;
 

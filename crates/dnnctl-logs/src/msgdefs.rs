@@ -65,3 +65,38 @@ pub fn odometry() -> String {
         ],
     )
 }
+
+/// The ROS 2 definition of a type ingest reads without a mapping
+/// ([`crate::extract::SUPPORTED_TYPES`]), for storage that does not carry its definitions
+/// (rosbag2 sqlite3 before schema version 4, i.e. up to ROS 2 Humble). `pkg/Type` or
+/// `pkg/msg/Type`.
+pub fn ros2_builtin(name: &str) -> Option<String> {
+    let ty = name.replace("/msg/", "/");
+    let stamped = |main: &str, deps: &[(&str, &str)]| {
+        let mut all = vec![HEADER, TIME];
+        all.extend_from_slice(deps);
+        concat(main, &all)
+    };
+    Some(match ty.as_str() {
+        "geometry_msgs/PoseStamped" => pose_stamped(),
+        "geometry_msgs/Twist" => twist(),
+        "nav_msgs/Odometry" => odometry(),
+        "geometry_msgs/PoseWithCovarianceStamped" => stamped(
+            "std_msgs/Header header\ngeometry_msgs/PoseWithCovariance pose\n",
+            &[POSE_COV, POSE, POINT, QUATERNION],
+        ),
+        "geometry_msgs/TwistStamped" => stamped(
+            "std_msgs/Header header\ngeometry_msgs/Twist twist\n",
+            &[TWIST, VECTOR3],
+        ),
+        "geometry_msgs/Vector3Stamped" => stamped(
+            "std_msgs/Header header\ngeometry_msgs/Vector3 vector\n",
+            &[VECTOR3],
+        ),
+        "geometry_msgs/PointStamped" => stamped(
+            "std_msgs/Header header\ngeometry_msgs/Point point\n",
+            &[POINT],
+        ),
+        _ => return None,
+    })
+}

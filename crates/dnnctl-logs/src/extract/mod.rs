@@ -14,7 +14,7 @@ use crate::mapping::{Frame, Mapping, PoseMapping, TimeSource};
 use crate::mcap_in::{self, ChannelRec, McapVisitor, ScanReport};
 use crate::rosmsg::{Layout, Plan, Wire};
 use crate::series::{rate_and_span, yaw_of, CommandSeries, LogSeries, PoseSeries};
-use crate::{body_to_world, LogError, TopicListing};
+use crate::{body_to_world, container, LogError, TopicListing};
 
 mod role_choice;
 mod types;
@@ -48,6 +48,9 @@ struct Collector<'m> {
     progress: &'m mut dyn FnMut(u64),
     /// Bytes of the log's earlier files, for progress.
     base: u64,
+    /// Every message's bytes are zstd-compressed (rosbag2 `compression_mode: message`).
+    message_zstd: bool,
+    unzipped: Vec<u8>,
 }
 
 impl Collector<'_> {
@@ -169,6 +172,22 @@ impl McapVisitor for Collector<'_> {
             return Ok(());
         }
         if let Ok((dec, _)) = &t.decoder {
+            let data = if self.message_zstd {
+                self.unzipped.clear();
+                if let Err(e) = zstd::stream::copy_decode(data, &mut self.unzipped) {
+                    t.error = Some((
+                        index,
+                        format!(
+                            "the message does not decompress (metadata.yaml says compression_mode \
+                             message, zstd): {e}"
+                        ),
+                    ));
+                    return Ok(());
+                }
+                &self.unzipped[..]
+            } else {
+                data
+            };
             self.scratch.resize(t.width - 1, 0.0);
             match dec.run(data, &mut self.scratch) {
                 Ok(()) => {
@@ -183,6 +202,16 @@ impl McapVisitor for Collector<'_> {
 
     fn progress(&mut self, bytes: u64) {
         (self.progress)(self.base + bytes);
+    }
+
+    fn wants(&self, channel: u16) -> bool {
+        self.by_channel[channel as usize].is_some_and(|i| self.topics[i].decoder.is_ok())
+    }
+
+    fn skipped(&mut self, channel: u16, n: u64) {
+        if let Some(i) = self.by_channel[channel as usize] {
+            self.topics[i].count += n;
+        }
     }
 }
 
@@ -219,26 +248,77 @@ fn listing(topics: &[TopicData]) -> Vec<TopicListing> {
         .collect()
 }
 
-/// Reads one log made of one or more MCAP files (a rosbag2 folder's splits are one log).
-pub fn read_mcap_log(
+/// The files of one log: MCAP bytes in memory, or files read by [`container::scan_file`].
+#[derive(Clone, Copy)]
+enum Files<'a> {
+    Bytes(&'a [(PathBuf, Vec<u8>)]),
+    Paths(&'a [PathBuf]),
+}
+
+impl Files<'_> {
+    fn paths(&self) -> Vec<PathBuf> {
+        match self {
+            Files::Bytes(f) => f.iter().map(|f| f.0.clone()).collect(),
+            Files::Paths(p) => p.to_vec(),
+        }
+    }
+
+    /// Scans file `i`; returns its report and its size in bytes.
+    fn scan(
+        &self,
+        i: usize,
+        strict: bool,
+        v: &mut dyn McapVisitor,
+    ) -> Result<(ScanReport, u64), LogError> {
+        match self {
+            Files::Bytes(f) => Ok((
+                mcap_in::scan(&f[i].0, &f[i].1, strict, v)?,
+                f[i].1.len() as u64,
+            )),
+            Files::Paths(p) => {
+                let size = std::fs::metadata(&p[i]).map(|m| m.len()).unwrap_or(0);
+                Ok((container::scan_file(&p[i], strict, v)?, size))
+            }
+        }
+    }
+}
+
+/// Reads one log made of one or more files (a rosbag2 folder's splits are one log), each
+/// streamed from disk whatever its container (MCAP, ROS 1 bag, sqlite3, zstd-compressed);
+/// `message_zstd`: every message's bytes are zstd-compressed (rosbag2 message mode).
+pub fn read_log(
     name: &str,
     files: &[PathBuf],
+    message_zstd: bool,
     mapping: &Mapping,
     strict: bool,
     progress: &mut dyn FnMut(u64),
 ) -> Result<(LogSeries, Vec<ScanReport>), LogError> {
-    let mut loaded = Vec::with_capacity(files.len());
-    for f in files {
-        let bytes = std::fs::read(f).map_err(|e| LogError::io(f, "reading", e))?;
-        loaded.push((f.clone(), bytes));
-    }
-    read_mcap_bytes(name, &loaded, mapping, strict, progress)
+    read_files(
+        name,
+        Files::Paths(files),
+        message_zstd,
+        mapping,
+        strict,
+        progress,
+    )
 }
 
-/// [`read_mcap_log`] on files already in memory: `(path for messages, bytes)`.
+/// [`read_log`] on MCAP files already in memory: `(path for messages, bytes)`.
 pub fn read_mcap_bytes(
     name: &str,
     files: &[(PathBuf, Vec<u8>)],
+    mapping: &Mapping,
+    strict: bool,
+    progress: &mut dyn FnMut(u64),
+) -> Result<(LogSeries, Vec<ScanReport>), LogError> {
+    read_files(name, Files::Bytes(files), false, mapping, strict, progress)
+}
+
+fn read_files(
+    name: &str,
+    files: Files,
+    message_zstd: bool,
     mapping: &Mapping,
     strict: bool,
     progress: &mut dyn FnMut(u64),
@@ -263,7 +343,7 @@ pub fn read_mcap_bytes(
         if unnamed[2] {
             plain.command = Default::default();
         }
-        let (first, _) = read_mcap_files(name, files, &plain, strict, &mut |_| {})?;
+        let (first, _) = read_pass(name, files, message_zstd, &plain, strict, &mut |_| {})?;
         let mut named = mapping.clone();
         let [pose, reference, command] = &first.roles;
         if unnamed[0] {
@@ -275,45 +355,53 @@ pub fn read_mcap_bytes(
         if unnamed[2] {
             named.command.topic = Some(command.source.clone());
         }
-        return read_mcap_files(name, files, &named, strict, progress);
+        return read_pass(name, files, message_zstd, &named, strict, progress);
     }
-    read_mcap_files(name, files, mapping, strict, progress)
+    read_pass(name, files, message_zstd, mapping, strict, progress)
 }
 
-fn read_mcap_files(
+fn read_pass(
     name: &str,
-    files: &[(PathBuf, Vec<u8>)],
+    files: Files,
+    message_zstd: bool,
     mapping: &Mapping,
     strict: bool,
     progress: &mut dyn FnMut(u64),
 ) -> Result<(LogSeries, Vec<ScanReport>), LogError> {
+    let paths = files.paths();
     let mut reports = Vec::new();
     let mut c = Collector {
         mapping,
         topics: Vec::new(),
         by_topic: BTreeMap::new(),
         by_channel: vec![None; 1 << 16],
-        path: files.first().map(|f| f.0.clone()).unwrap_or_default(),
+        path: paths.first().cloned().unwrap_or_default(),
         scratch: Vec::new(),
         progress,
         base: 0,
+        message_zstd,
+        unzipped: Vec::new(),
     };
     let mut warnings = Vec::new();
     let mut lost = BTreeMap::new();
-    for (f, bytes) in files {
+    for (i, f) in paths.iter().enumerate() {
         c.path = f.clone();
         c.by_channel.iter_mut().for_each(|x| *x = None);
-        let rep = mcap_in::scan(f, bytes, strict, &mut c)?;
-        c.base += bytes.len() as u64;
+        let (rep, size) = files.scan(i, strict, &mut c)?;
+        c.base += size;
         (c.progress)(c.base);
         for x in &rep.findings {
-            warnings.push(format!(
-                "{}: byte offset {}, {} record: {}",
-                f.display(),
-                x.offset,
-                x.record,
-                x.what
-            ));
+            warnings.push(if rep.profile == "rosbag2 sqlite3" {
+                format!("{}: {}: {}", f.display(), x.record, x.what)
+            } else {
+                format!(
+                    "{}: byte offset {}, {} record: {}",
+                    f.display(),
+                    x.offset,
+                    x.record,
+                    x.what
+                )
+            });
         }
         for (why, n) in &rep.lost {
             warnings.push(format!("{}: {n} messages lost: {why}", f.display()));
@@ -323,14 +411,14 @@ fn read_mcap_files(
             warnings.push(format!(
                 "{}: truncated at byte offset {at}; the {} complete messages before it were \
                  used, the messages after it are lost (their number is not known: the summary \
-                 is cut off)",
+                 or index is cut off)",
                 f.display(),
                 rep.messages
             ));
         }
         reports.push(rep);
     }
-    let path = files.first().map(|f| f.0.clone()).unwrap_or_default();
+    let path = paths.first().cloned().unwrap_or_default();
     let topics = c.topics;
 
     let (mut role_sources, picks) = role_choice::choose(&path, &topics, mapping)?;

@@ -43,12 +43,34 @@ pub(super) fn choose(
         }
     }
     let defaults: [&[&str]; 3] = [&["/odom", "/pose"], &["/reference"], &["/cmd_vel"]];
+    // The paper's setup (a Bebop 2 under Vicon, ROS 1): vicon_bridge's `/vicon/<name>/<name>`
+    // is the measured pose, bebop_autonomy's `/bebop/cmd_vel` the command.
+    let paper: [&[&str]; 3] = [&["/vicon/*/*"], &[], &["/bebop/cmd_vel"]];
+    let vicon = |t: &str| {
+        let parts: Vec<&str> = t.split('/').collect();
+        matches!(parts.as_slice(), ["", "vicon", a, b] if a == b && !a.is_empty())
+    };
     for k in 0..3 {
         if chosen[k].is_none() {
-            for d in defaults[k] {
-                if let Some(i) = find(d) {
+            let tagged = defaults[k]
+                .iter()
+                .map(|d| (*d, "default (dnnctl fly's name)"))
+                .chain(
+                    paper[k]
+                        .iter()
+                        .map(|d| (*d, "default (the paper's Bebop/Vicon name)")),
+                );
+            for (d, why) in tagged {
+                let found = if d.contains('*') {
+                    topics
+                        .iter()
+                        .position(|t| vicon(&t.topic) && capable(t, roles[k]))
+                } else {
+                    find(d)
+                };
+                if let Some(i) = found {
                     if capable(&topics[i], roles[k]) {
-                        chosen[k] = Some((i, "default (dnnctl fly's name)".into()));
+                        chosen[k] = Some((i, why.into()));
                         break;
                     }
                 }
@@ -108,6 +130,20 @@ pub(super) fn choose(
     }
     let mut role_sources: [RoleSource; 3] = Default::default();
     let mut picks = [0usize; 3];
+    let no_command = chosen[2].is_none()
+        && !topics
+            .iter()
+            .any(|t| t.count > 0 && capable(t, Role::Command));
+    if no_command {
+        return Err(LogError::Topic {
+            path: path.to_path_buf(),
+            what: "the log has no command: no topic has a command type (geometry_msgs/Twist, \
+                   TwistStamped or Vector3Stamped) with messages; name one with --command-topic \
+                   and --command-fields, or in a mapping file"
+                .into(),
+            topics: listing(topics),
+        });
+    }
     for k in 0..3 {
         let (i, why) = chosen[k].clone().ok_or_else(|| LogError::Topic {
             path: path.to_path_buf(),

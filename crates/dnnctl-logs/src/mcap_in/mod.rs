@@ -34,7 +34,7 @@ mod summary;
 use chunk::*;
 use summary::*;
 
-const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+pub(crate) const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 
 /// Footer record: opcode, length, `summary_start`, `summary_offset_start`, `summary_crc`.
 const FOOTER_LEN: usize = 9 + 8 + 8 + 4;
@@ -124,16 +124,30 @@ pub trait McapVisitor {
     ) -> Result<(), LogError>;
     /// Progress: bytes of the file consumed so far.
     fn progress(&mut self, _bytes: u64) {}
+    /// Whether the messages of a channel are wanted: a reader that can skip a chunk or a
+    /// query unread (ROS 1 bags, sqlite3) skips those holding no wanted channel.
+    fn wants(&self, _channel: u16) -> bool {
+        true
+    }
+    /// `n` messages of a channel that the reader counted but did not read (not wanted).
+    fn skipped(&mut self, _channel: u16, _n: u64) {}
 }
 
-/// Checks the start of a file: MCAP magic, or a recognizable ROS 1 bag.
+/// Checks the start of a file: MCAP magic, else an error naming the format it is when it is
+/// one dnnctl recognises ([`crate::container::Format`]).
 pub fn check_magic(path: &Path, bytes: &[u8]) -> Result<(), LogError> {
     if bytes.len() >= 8 && &bytes[..8] == MAGIC {
         return Ok(());
     }
-    if bytes.starts_with(b"#ROSBAG") {
-        return Err(LogError::RosBag1 {
+    let format = crate::container::Format::of(bytes);
+    if format != crate::container::Format::Unknown {
+        return Err(LogError::Container {
             path: path.to_path_buf(),
+            format: format.name(),
+            place: "byte offset 0".into(),
+            what: "not an MCAP file (this reader takes MCAP bytes; `dnnctl ingest` reads the \
+                   file itself)"
+                .into(),
         });
     }
     Err(LogError::NotMcap {
@@ -250,6 +264,9 @@ pub fn scan(
     let mut pos = 8usize;
     let mut last_progress = 0usize;
     let mut chunk_buf: Vec<u8> = Vec::new();
+    // The data section's CRC, kept as the walk goes: a memory-mapped file is then read once.
+    let mut data_crc = crc32fast::Hasher::new();
+    data_crc.update(&bytes[..8]);
     loop {
         if pos + 9 > limit {
             if let Some(f) = footer_pos {
@@ -377,7 +394,7 @@ pub fn scan(
                     corrupt(pos, "DataEnd".into(), format!("cannot be parsed: {e}"))
                 })?;
                 if let Record::DataEnd(d) = record {
-                    let calculated = crc32fast::hash(&bytes[..pos]);
+                    let calculated = data_crc.clone().finalize();
                     if d.data_section_crc != 0 && d.data_section_crc != calculated {
                         report.findings.push(Finding {
                             offset: pos as u64,
@@ -430,6 +447,7 @@ pub fn scan(
                 after_skip = Some(k);
             }
         }
+        data_crc.update(&bytes[pos..body_start + len as usize]);
         pos = body_start + len as usize;
         if pos - last_progress > (1 << 20) {
             v.progress(pos as u64);

@@ -1,0 +1,597 @@
+//! ROS 1 bags (format 2.0, what `rosbag record` writes) read straight from the file, chunk by
+//! chunk, through the same [`McapVisitor`] as MCAP: a connection is a channel (message
+//! encoding `ros1`, its message definition a `ros1msg` schema), a message data record a
+//! message stamped with the record's time.
+//!
+//! Why our own reader: the `rosbag` crate reads the whole index into memory and has no
+//! answer for a damaged chunk but an error; here a damaged chunk is a counted loss.
+//!
+//! An indexed bag (the bag header's `index_pos` points at its connection and chunk info
+//! records) is read through its index: the connections first, then only the chunks whose
+//! chunk info lists a connection the visitor wants ([`McapVisitor::wants`]); the others are
+//! counted from their chunk info and never read. A chunk that cannot be read or decompressed
+//! loses the messages its chunk info lists (counted, by reason); a chunk holding fewer
+//! messages than listed loses the difference. A bag without a usable index (not closed by
+//! its recorder, index damaged, file cut short) is read in file order, and a file cut short
+//! gives the complete messages before the cut. Every such case is a [`Finding`]; `strict`
+//! makes it an error.
+//!
+//! What cannot be checked: ROS 1 bags carry no checksums, so a flipped byte in an
+//! uncompressed or lz4 chunk's message bytes decodes to a different number (bz2 chunks have
+//! bzip2's own CRC).
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufReader, Read};
+use std::path::Path;
+
+use mcap::records::MessageHeader;
+
+use crate::mcap_in::{ChannelRec, Finding, McapVisitor, ScanReport, SchemaRec};
+use crate::LogError;
+
+mod record;
+
+use record::{parse_in, read_at, time_ns, Fields, RecError, Record};
+
+/// The first line of a version 2.0 bag.
+pub const MAGIC: &[u8; 13] = b"#ROSBAG V2.0\n";
+
+/// The format's name in messages.
+pub const FORMAT: &str = "ROS 1 bag";
+
+/// Loss reasons, the keys of [`ScanReport::lost`].
+pub mod lost {
+    pub const BAD_CHUNK: &str =
+        "in a ROS 1 bag chunk that cannot be read (counted by its chunk info)";
+    pub const SHORT_CHUNK: &str = "listed by a ROS 1 bag chunk info but missing from its chunk";
+}
+
+const OP_MSG: u8 = 0x02;
+const OP_BAG_HEADER: u8 = 0x03;
+const OP_INDEX: u8 = 0x04;
+const OP_CHUNK: u8 = 0x05;
+const OP_CHUNK_INFO: u8 = 0x06;
+const OP_CONNECTION: u8 = 0x07;
+
+fn kind(op: u8) -> String {
+    match op {
+        OP_MSG => "MessageData",
+        OP_BAG_HEADER => "BagHeader",
+        OP_INDEX => "IndexData",
+        OP_CHUNK => "Chunk",
+        OP_CHUNK_INFO => "ChunkInfo",
+        OP_CONNECTION => "Connection",
+        _ => return format!("unknown (op 0x{op:02X})"),
+    }
+    .to_string()
+}
+
+struct ChunkInfo {
+    /// Byte offset of the chunk info record (for findings).
+    at: u64,
+    chunk_pos: u64,
+    /// Messages per connection.
+    counts: Vec<(u32, u32)>,
+}
+
+struct Scan<'v> {
+    path: &'v Path,
+    v: &'v mut dyn McapVisitor,
+    report: ScanReport,
+    /// Connections passed to the visitor.
+    known: BTreeMap<u32, ()>,
+    buf: Vec<u8>,
+}
+
+impl Scan<'_> {
+    fn error(&self, offset: u64, what: String) -> LogError {
+        LogError::Container {
+            path: self.path.to_path_buf(),
+            format: FORMAT,
+            place: format!("byte offset {offset}"),
+            what,
+        }
+    }
+
+    fn finding(&mut self, offset: u64, record: String, what: String) {
+        self.report.findings.push(Finding {
+            offset,
+            record,
+            what,
+        });
+    }
+
+    fn lose(&mut self, why: &str, n: u64) {
+        if n > 0 {
+            *self.report.lost.entry(why.into()).or_default() += n;
+        }
+    }
+
+    /// A connection record (header `conn`, `topic`; data: the connection header).
+    fn connection(&mut self, at: u64, fields: &Fields, data: &[u8]) -> Result<(), LogError> {
+        let bad = |w: String| self.error(at, format!("connection record: {w}"));
+        let id = fields.u32("conn").map_err(bad)?;
+        if self.known.contains_key(&id) {
+            return Ok(());
+        }
+        let topic = fields.string("topic").map_err(bad)?;
+        let ch = Fields::parse(data).map_err(bad)?;
+        let ty = ch.string("type").map_err(bad)?;
+        let def = ch.get("message_definition").map_err(bad)?.to_vec();
+        let id16 = u16::try_from(id)
+            .map_err(|_| bad(format!("connection id {id} (at most 65535 are read)")))?;
+        self.known.insert(id, ());
+        self.v.channel(&ChannelRec {
+            id: id16,
+            topic,
+            message_encoding: "ros1".into(),
+            schema: Some(SchemaRec {
+                name: ty,
+                encoding: "ros1msg".into(),
+                data: def,
+            }),
+        })
+    }
+
+    /// Decompresses a chunk record's data into `self.buf`.
+    fn decompress(&mut self, rec: &Record) -> Result<(), String> {
+        let comp = rec.fields.string("compression")?;
+        let size = rec.fields.u32("size")? as u64;
+        if size > record::MAX_DATA as u64 {
+            return Err(format!("the chunk claims {size} bytes uncompressed"));
+        }
+        if !self.report.compression.contains(&comp) {
+            self.report.compression.push(comp.clone());
+        }
+        self.buf.clear();
+        let r = match comp.as_str() {
+            "none" => {
+                self.buf.extend_from_slice(&rec.data);
+                Ok(())
+            }
+            "bz2" => bzip2::read::BzDecoder::new(&rec.data[..])
+                .take(size + 1)
+                .read_to_end(&mut self.buf)
+                .map(|_| ()),
+            "lz4" => lz4::Decoder::new(&rec.data[..])
+                .and_then(|d| d.take(size + 1).read_to_end(&mut self.buf))
+                .map(|_| ()),
+            c => {
+                return Err(format!(
+                    "chunk compression `{c}` (expected none, bz2 or lz4)"
+                ))
+            }
+        };
+        r.map_err(|e| format!("the {comp} chunk does not decompress: {e}"))?;
+        if self.buf.len() as u64 != size {
+            return Err(format!(
+                "the chunk decompresses to {} bytes, its header says {size}",
+                self.buf.len()
+            ));
+        }
+        Ok(())
+    }
+
+    /// Walks a decompressed chunk; returns the messages found per connection.
+    fn walk_chunk(&mut self, at: u64) -> Result<BTreeMap<u32, u64>, LogError> {
+        let buf = std::mem::take(&mut self.buf);
+        let mut found: BTreeMap<u32, u64> = BTreeMap::new();
+        let mut i = 0usize;
+        let mut result = Ok(());
+        while i < buf.len() {
+            let (fields, data, next) = match parse_in(&buf, i) {
+                Ok(x) => x,
+                Err(e) => {
+                    self.finding(
+                        at,
+                        "Chunk".into(),
+                        format!("inside the chunk: {e}; the rest of the chunk is skipped"),
+                    );
+                    break;
+                }
+            };
+            match fields.op() {
+                Ok(OP_CONNECTION) => {
+                    if let Err(e) = self.connection(at, &fields, data) {
+                        result = Err(e);
+                        break;
+                    }
+                }
+                Ok(OP_MSG) => {
+                    let (conn, time) = match (fields.u32("conn"), fields.get("time")) {
+                        (Ok(c), Ok(t)) if t.len() == 8 => {
+                            (c, time_ns(t.try_into().expect("8 bytes")))
+                        }
+                        _ => {
+                            self.finding(
+                                at,
+                                "Chunk".into(),
+                                format!(
+                                    "inside the chunk, at byte {i}: a message record without \
+                                     `conn` and an 8-byte `time`; skipped"
+                                ),
+                            );
+                            i = next;
+                            continue;
+                        }
+                    };
+                    *found.entry(conn).or_default() += 1;
+                    match u16::try_from(conn) {
+                        Ok(c) if self.known.contains_key(&conn) => {
+                            if self.v.wants(c) {
+                                let h = MessageHeader {
+                                    channel_id: c,
+                                    sequence: 0,
+                                    log_time: time,
+                                    publish_time: time,
+                                };
+                                self.report.messages += 1;
+                                if let Err(e) = self.v.message(c, &h, data) {
+                                    result = Err(e);
+                                    break;
+                                }
+                            } else {
+                                self.v.skipped(c, 1);
+                            }
+                        }
+                        _ => self.finding(
+                            at,
+                            "Chunk".into(),
+                            format!(
+                                "inside the chunk, at byte {i}: a message of connection {conn}, \
+                                 which no connection record defines; skipped"
+                            ),
+                        ),
+                    }
+                }
+                Ok(op) => self.finding(
+                    at,
+                    "Chunk".into(),
+                    format!(
+                        "inside the chunk, at byte {i}: a {} record, which cannot be in a chunk \
+                         (expected Connection or MessageData); skipped",
+                        kind(op)
+                    ),
+                ),
+                Err(e) => self.finding(
+                    at,
+                    "Chunk".into(),
+                    format!("inside the chunk, at byte {i}: {e}; skipped"),
+                ),
+            }
+            i = next;
+        }
+        self.buf = buf;
+        result.map(|_| found)
+    }
+}
+
+/// Scans a ROS 1 bag, calling `v` for each connection and each wanted message.
+pub fn scan(path: &Path, strict: bool, v: &mut dyn McapVisitor) -> Result<ScanReport, LogError> {
+    let file = File::open(path).map_err(|e| LogError::io(path, "opening", e))?;
+    let len = file
+        .metadata()
+        .map_err(|e| LogError::io(path, "reading", e))?
+        .len();
+    let mut r = BufReader::with_capacity(1 << 16, file);
+    let mut s = Scan {
+        path,
+        v,
+        report: ScanReport {
+            profile: "ros1".into(),
+            ..Default::default()
+        },
+        known: BTreeMap::new(),
+        buf: Vec::new(),
+    };
+    let mut magic = [0u8; 13];
+    if r.read_exact(&mut magic).is_err() || &magic != MAGIC {
+        return Err(s.error(
+            0,
+            format!(
+                "expected the line `#ROSBAG V2.0` at byte 0, found {:?} (dnnctl reads format 2.0)",
+                String::from_utf8_lossy(&magic).trim_end_matches('\0')
+            ),
+        ));
+    }
+    let io = |e: RecError, at: u64, s: &Scan| match e {
+        RecError::Io(e) => LogError::io(path, "reading", e),
+        RecError::Truncated => s.error(at, "the file ends inside the bag header record".into()),
+        RecError::Bad(w) => s.error(at, format!("bag header record: {w}")),
+    };
+    let hdr = read_at(&mut r, 13, len, false).map_err(|e| io(e, 13, &s))?;
+    let field = |f: Result<u64, String>, s: &Scan| {
+        f.map_err(|w| s.error(13, format!("bag header record: {w}")))
+    };
+    if hdr.fields.op().ok() != Some(OP_BAG_HEADER) {
+        return Err(s.error(13, "the first record is not a bag header (op 0x03)".into()));
+    }
+    let index_pos = field(hdr.fields.u64("index_pos"), &s)?;
+    let chunk_count = field(hdr.fields.u32("chunk_count").map(u64::from), &s)?;
+    let conn_count = field(hdr.fields.u32("conn_count").map(u64::from), &s)?;
+    let index = if index_pos == 0 {
+        s.finding(
+            13,
+            "BagHeader".into(),
+            "the bag is not indexed (index_pos 0: its recorder did not close it; `rosbag \
+             reindex` repairs it); read in file order"
+                .into(),
+        );
+        None
+    } else if index_pos < hdr.next || index_pos >= len {
+        s.finding(
+            13,
+            "BagHeader".into(),
+            format!(
+                "index_pos {index_pos} is outside the file's {len} bytes (a file cut short, or a \
+                 damaged header); read in file order"
+            ),
+        );
+        None
+    } else {
+        match read_index(&mut r, index_pos, len, conn_count, chunk_count) {
+            Ok(ix) => Some(ix),
+            Err((at, what)) => {
+                s.finding(at, "index".into(), format!("{what}; read in file order"));
+                None
+            }
+        }
+    };
+    match index {
+        Some((conns, infos)) => indexed(&mut s, &mut r, len, conns, infos)?,
+        None => sequential(&mut s, &mut r, hdr.next, len)?,
+    }
+    s.v.progress(len);
+    let report = s.report;
+    let err = |place: u64, what: String| LogError::Container {
+        path: path.to_path_buf(),
+        format: FORMAT,
+        place: format!("byte offset {place}"),
+        what,
+    };
+    if let Some(at) = report.truncated_at {
+        if strict || report.messages == 0 {
+            return Err(err(
+                at,
+                format!(
+                    "the file ends inside a record ({} complete messages before it); without \
+                     --strict the complete messages are used",
+                    report.messages
+                ),
+            ));
+        }
+    }
+    if strict {
+        if let Some(f) = report.findings.first() {
+            return Err(err(
+                f.offset,
+                format!(
+                    "{} record: {}; --strict accepts no damaged input",
+                    f.record, f.what
+                ),
+            ));
+        }
+    }
+    if report.messages == 0 && report.lost.values().sum::<u64>() > 0 {
+        let f = report.findings.first();
+        return Err(err(
+            f.map(|f| f.offset).unwrap_or(0),
+            format!(
+                "no message could be read: all {} are lost ({})",
+                report.lost.values().sum::<u64>(),
+                f.map(|f| f.what.as_str()).unwrap_or("")
+            ),
+        ));
+    }
+    Ok(report)
+}
+
+type Index = (Vec<(u64, Fields, Vec<u8>)>, Vec<ChunkInfo>);
+
+/// The connection and chunk info records at `index_pos`: `Err((offset, what))` when they are
+/// not what the bag header says.
+fn read_index(
+    r: &mut BufReader<File>,
+    index_pos: u64,
+    len: u64,
+    conn_count: u64,
+    chunk_count: u64,
+) -> Result<Index, (u64, String)> {
+    let mut conns = Vec::new();
+    let mut infos = Vec::new();
+    let mut pos = index_pos;
+    while pos < len {
+        let rec = read_at(r, pos, len, true).map_err(|e| {
+            (
+                pos,
+                match e {
+                    RecError::Truncated => "the file ends inside an index record".to_string(),
+                    RecError::Bad(w) => w,
+                    RecError::Io(e) => e.to_string(),
+                },
+            )
+        })?;
+        match rec.fields.op() {
+            Ok(OP_CONNECTION) => conns.push((pos, rec.fields, rec.data)),
+            Ok(OP_CHUNK_INFO) => {
+                let info = (|| -> Result<ChunkInfo, String> {
+                    let chunk_pos = rec.fields.u64("chunk_pos")?;
+                    let n = rec.fields.u32("count")? as usize;
+                    if rec.data.len() != 8 * n {
+                        return Err(format!(
+                            "chunk info lists {n} connections in {} bytes (expected {})",
+                            rec.data.len(),
+                            8 * n
+                        ));
+                    }
+                    let counts = rec
+                        .data
+                        .chunks_exact(8)
+                        .map(|c| {
+                            (
+                                u32::from_le_bytes([c[0], c[1], c[2], c[3]]),
+                                u32::from_le_bytes([c[4], c[5], c[6], c[7]]),
+                            )
+                        })
+                        .collect();
+                    Ok(ChunkInfo {
+                        at: pos,
+                        chunk_pos,
+                        counts,
+                    })
+                })()
+                .map_err(|w| (pos, w))?;
+                if info.chunk_pos >= index_pos {
+                    return Err((
+                        pos,
+                        format!("chunk info points at byte {} past the data", info.chunk_pos),
+                    ));
+                }
+                infos.push(info);
+            }
+            Ok(op) => return Err((pos, format!("a {} record in the index", kind(op)))),
+            Err(w) => return Err((pos, w)),
+        }
+        pos = rec.next;
+    }
+    if conns.len() as u64 != conn_count || infos.len() as u64 != chunk_count {
+        return Err((
+            index_pos,
+            format!(
+                "the index has {} connections and {} chunk infos, the bag header says {conn_count} \
+                 and {chunk_count}",
+                conns.len(),
+                infos.len()
+            ),
+        ));
+    }
+    infos.sort_by_key(|i| i.chunk_pos);
+    Ok((conns, infos))
+}
+
+fn indexed(
+    s: &mut Scan,
+    r: &mut BufReader<File>,
+    len: u64,
+    conns: Vec<(u64, Fields, Vec<u8>)>,
+    infos: Vec<ChunkInfo>,
+) -> Result<(), LogError> {
+    for (at, f, d) in &conns {
+        s.connection(*at, f, d)?;
+    }
+    for info in infos {
+        let wanted = info
+            .counts
+            .iter()
+            .any(|(c, _)| u16::try_from(*c).is_ok_and(|c| s.v.wants(c)));
+        let listed: u64 = info.counts.iter().map(|(_, n)| *n as u64).sum();
+        if !wanted {
+            for (c, n) in &info.counts {
+                if let Ok(c) = u16::try_from(*c) {
+                    s.v.skipped(c, *n as u64);
+                }
+            }
+            continue;
+        }
+        s.report.chunks += 1;
+        let at = info.chunk_pos;
+        let rec = match read_at(r, at, len, true) {
+            Ok(rec) if rec.fields.op().ok() == Some(OP_CHUNK) => Ok(rec),
+            Ok(_) => Err("the chunk info points at a record that is not a chunk".to_string()),
+            Err(RecError::Io(e)) => return Err(LogError::io(s.path, "reading", e)),
+            Err(RecError::Truncated) => Err("the chunk runs past the end of the file".to_string()),
+            Err(RecError::Bad(w)) => Err(w),
+        };
+        let rec = rec.and_then(|rec| s.decompress(&rec));
+        if let Err(w) = rec {
+            s.finding(
+                at,
+                "Chunk".into(),
+                format!(
+                    "{w} (chunk info at byte offset {}); its {listed} messages are lost",
+                    info.at
+                ),
+            );
+            s.lose(lost::BAD_CHUNK, listed);
+            continue;
+        }
+        let found = s.walk_chunk(at)?;
+        for (c, n) in &info.counts {
+            let got = found.get(c).copied().unwrap_or(0);
+            let n = *n as u64;
+            if got < n {
+                s.finding(
+                    at,
+                    "Chunk".into(),
+                    format!(
+                        "{} of connection {c}'s {n} messages that its chunk info lists are not in \
+                         the chunk",
+                        n - got
+                    ),
+                );
+                s.lose(lost::SHORT_CHUNK, n - got);
+            } else if got > n {
+                s.finding(
+                    at,
+                    "Chunk".into(),
+                    format!(
+                        "the chunk holds {got} messages of connection {c}, its chunk info lists {n}; \
+                         they were read"
+                    ),
+                );
+            }
+        }
+        s.v.progress(at);
+    }
+    Ok(())
+}
+
+fn sequential(s: &mut Scan, r: &mut BufReader<File>, start: u64, len: u64) -> Result<(), LogError> {
+    let mut pos = start;
+    while pos < len {
+        let rec = match read_at(r, pos, len, true) {
+            Ok(rec) => rec,
+            Err(RecError::Truncated) => {
+                s.report.truncated_at = Some(pos);
+                break;
+            }
+            Err(RecError::Bad(w)) => {
+                return Err(s.error(
+                    pos,
+                    format!(
+                        "{w}; the bag has no usable index, so the records after it cannot be \
+                         found"
+                    ),
+                ))
+            }
+            Err(RecError::Io(e)) => return Err(LogError::io(s.path, "reading", e)),
+        };
+        match rec.fields.op() {
+            Ok(OP_CHUNK) => {
+                s.report.chunks += 1;
+                if let Err(w) = s.decompress(&rec) {
+                    return Err(s.error(
+                        pos,
+                        format!(
+                            "chunk record: {w}; the bag has no usable index, so the messages \
+                             lost with it cannot be counted"
+                        ),
+                    ));
+                }
+                s.walk_chunk(pos)?;
+            }
+            Ok(OP_CONNECTION) => s.connection(pos, &rec.fields, &rec.data)?,
+            Ok(OP_INDEX | OP_CHUNK_INFO) => {}
+            Ok(op) => s.finding(
+                pos,
+                kind(op),
+                "a record that cannot be at the top level of the data; skipped".into(),
+            ),
+            Err(w) => s.finding(pos, "record".into(), format!("{w}; skipped")),
+        }
+        pos = rec.next;
+        s.v.progress(pos);
+    }
+    Ok(())
+}

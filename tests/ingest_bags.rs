@@ -1,0 +1,195 @@
+//! `dnnctl ingest` on ROS 1 bags and rosbag2 folders with sqlite3 storage or zstd
+//! compression, each written by `rosbags` (a third-party writer), the numbers checked against
+//! the independent numpy computation of `tests/python/expected_dataset.py` (which reads the
+//! same files with `rosbags`' own readers). The flights are yawed (yaw 0.5 sin(0.2 t) rad).
+
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+
+use crate::ingest::{assert_matches, expected, make_log_args, manifest};
+use crate::util::{dnnctl, fails, ok, python, stderr, tempdir};
+
+const N: usize = 2000;
+
+fn ingest_ok(input: &Path, ds: &Path) -> String {
+    let out = ok(dnnctl()
+        .arg("ingest")
+        .arg(input)
+        .arg("-o")
+        .arg(ds)
+        .args(["--samples-per-axis", &N.to_string()]));
+    stderr(&out)
+}
+
+#[test]
+fn ros1_bags_with_the_papers_topics_match_an_independent_computation() {
+    let dir = tempdir();
+    for comp in ["none", "bz2", "lz4"] {
+        let bag = make_log_args(dir.path(), "bag1", &format!("{comp}.bag"), &[comp]);
+        let ds = dir.path().join(format!("{comp}.parquet"));
+        // No flags: vicon_bridge's pose, bebop_autonomy's command, the reference by its name;
+        // the Bebop's own odometry and the camera are left alone.
+        let err = ingest_ok(&bag, &ds);
+        assert!(err.contains("the paper's Bebop/Vicon name"), "{err}");
+        assert!(err.contains("times: log_time"), "{err}");
+        let rep = expected(
+            &bag,
+            &ds,
+            ["/vicon/bebop/bebop", "/bebop/reference", "/bebop/cmd_vel"],
+            "log_time",
+            N,
+        );
+        assert_matches(&rep, N);
+        let m = manifest(&ds);
+        let log = &m["logs"][0];
+        assert_eq!(log["kind"], "ros1 bag", "{comp}");
+        assert_eq!(log["pose"]["source"], "/vicon/bebop/bebop");
+        assert_eq!(log["segments"], 2, "the mocap dropout splits the log");
+        for (axis, sign) in [("x", 1), ("y", -1), ("z", 1)] {
+            assert_eq!(m["axes"][axis]["control_sign"], sign, "{comp} axis {axis}");
+        }
+    }
+}
+
+#[test]
+fn rosbag2_sqlite3_and_compressed_folders_match_an_independent_computation() {
+    let dir = tempdir();
+    for (kind, comp) in [
+        ("db3", "none"),
+        ("db3", "file"),
+        ("db3", "message"),
+        ("db3-humble", "none"),
+        ("mcap2", "file"),
+        ("mcap2", "message"),
+    ] {
+        let bag = make_log_args(dir.path(), kind, &format!("{kind}_{comp}"), &[comp]);
+        let ds = dir.path().join(format!("{kind}_{comp}.parquet"));
+        ingest_ok(&bag, &ds);
+        let rep = expected(
+            &bag,
+            &ds,
+            ["/drone/odom", "/drone/reference", "/drone/cmd"],
+            "header",
+            N,
+        );
+        assert_matches(&rep, N);
+        let m = manifest(&ds);
+        assert_eq!(m["logs"][0]["kind"], "rosbag2", "{kind} {comp}");
+        assert_eq!(m["logs"][0]["pose"]["has_velocity"], true);
+    }
+}
+
+#[test]
+fn a_log_with_no_command_says_so_and_lists_its_topics() {
+    let dir = tempdir();
+    let bag = make_log_args(dir.path(), "db3", "nocmd", &["none"]);
+    let db = find_db3(&bag);
+    let code = "import sqlite3, sys; d = sqlite3.connect(sys.argv[1]); \
+                d.execute(\"DELETE FROM messages WHERE topic_id = (SELECT id FROM topics WHERE name = '/drone/cmd')\"); \
+                d.execute(\"DELETE FROM topics WHERE name = '/drone/cmd'\"); d.commit()";
+    ok(python().args(["-c", code]).arg(&db));
+    let ds = dir.path().join("d.parquet");
+    let out = fails(dnnctl().arg("ingest").arg(&bag).arg("-o").arg(&ds));
+    let err = stderr(&out);
+    assert!(err.contains("the log has no command"), "{err}");
+    assert!(
+        err.contains("/drone/odom  nav_msgs/msg/Odometry (cdr), 7081 messages"),
+        "{err}"
+    );
+    assert!(!ds.exists());
+}
+
+#[test]
+fn formats_dnnctl_recognises_but_cannot_read_are_named() {
+    let dir = tempdir();
+    let ds = dir.path().join("d.parquet");
+    let cases: [(&str, &[u8], &str); 3] = [
+        (
+            "flight.ulg",
+            b"ULog\x01\x12\x35\x01rest",
+            "PX4 ULog, byte offset 0",
+        ),
+        (
+            "old.bag",
+            b"#ROSBAG V1.2\nxxxxxxxxxxxxxxxx",
+            "expected the line `#ROSBAG V2.0`",
+        ),
+        ("x.db3", b"SQLite format 3\0 not really", "rosbag2 sqlite3"),
+    ];
+    for (name, bytes, want) in cases {
+        let f = dir.path().join(name);
+        std::fs::write(&f, bytes).unwrap();
+        let out = fails(dnnctl().arg("ingest").arg(&f).arg("-o").arg(&ds));
+        let err = stderr(&out);
+        assert!(err.contains(want) && err.contains(name), "{name}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert_eq!(out.status.code(), Some(2));
+    }
+}
+
+fn find_db3(bag: &Path) -> PathBuf {
+    std::fs::read_dir(bag)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "db3"))
+        .expect("a .db3 in the bag")
+}
+
+/// The JSON summary of a clean bag has no losses; a counted loss is in the summary and the
+/// manifest, by reason.
+#[test]
+fn a_damaged_bag_chunk_is_counted_in_the_summary_and_the_manifest() {
+    let dir = tempdir();
+    let bag = make_log_args(dir.path(), "bag1", "cam.bag", &["bz2", "6", "30000"]);
+    let mut b = std::fs::read(&bag).unwrap();
+    // The second chunk record's compressed data: one byte flipped (bzip2's CRC catches it).
+    let at = chunk_offsets(&b)[1] + 2000;
+    b[at] ^= 0x55;
+    std::fs::write(&bag, &b).unwrap();
+    let ds = dir.path().join("d.parquet");
+    let out = ok(dnnctl()
+        .args(["ingest", "--json", "--samples-per-axis", "500"])
+        .arg(&bag)
+        .arg("-o")
+        .arg(&ds));
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let lost = &summary["logs"][0]["lost_messages"];
+    let n = lost[dnnctl_logs::bag1::lost::BAD_CHUNK]
+        .as_u64()
+        .unwrap_or(0);
+    assert!(n > 0, "{summary}");
+    assert_eq!(manifest(&ds)["logs"][0]["lost_messages"], *lost);
+    let strict = fails(
+        dnnctl()
+            .args(["ingest", "--strict", "--samples-per-axis", "500"])
+            .arg(&bag)
+            .arg("-o")
+            .arg(dir.path().join("s.parquet")),
+    );
+    assert!(
+        stderr(&strict).contains("ROS 1 bag, byte offset"),
+        "{}",
+        stderr(&strict)
+    );
+}
+
+/// Byte offsets of the top-level chunk records of a bag (header field `op=\x05`).
+pub fn chunk_offsets(b: &[u8]) -> Vec<usize> {
+    let mut out = Vec::new();
+    let mut pos = 13usize;
+    while pos + 8 <= b.len() {
+        let hlen = u32::from_le_bytes(b[pos..pos + 4].try_into().unwrap()) as usize;
+        let h = &b[pos + 4..(pos + 4 + hlen).min(b.len())];
+        if pos + 8 + hlen > b.len() {
+            break;
+        }
+        let dlen =
+            u32::from_le_bytes(b[pos + 4 + hlen..pos + 8 + hlen].try_into().unwrap()) as usize;
+        if h.windows(4).any(|w| w == b"op=\x05") {
+            out.push(pos);
+        }
+        pos += 8 + hlen + dlen;
+    }
+    out
+}
