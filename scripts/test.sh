@@ -1,19 +1,27 @@
 #!/usr/bin/env bash
 # The README's test command: everything a fresh machine needs, then every check.
 #   bash scripts/test.sh
-# 1. a Python environment (.venv) with the third-party readers the interop tests use;
+# 1. a Python environment (.venv) with the third-party readers the interop tests use, and
+#    .venv-pyarrow14 with an old pyarrow and pandas;
 # 2. cargo fmt --check and cargo clippy (warnings are errors);
 # 3. every test of the workspace, in release mode (the numeric tests fly minutes of
 #    simulated flight; the README's run command shares the same compiled dependencies).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import mcap_ros2, mcap_ros1, rosbags, polars, pandas, pyarrow, scipy' 2>/dev/null; then
+if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import mcap_ros2, mcap_ros1, rosbags, pyulog, polars, pandas, pyarrow, scipy' 2>/dev/null; then
   echo "== setting up .venv (tests/python/requirements.txt)"
   python3 -m venv .venv
   .venv/bin/pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
 fi
 export DNNCTL_PYTHON="$PWD/.venv/bin/python"
+# An old reader of the dataset (pyarrow 14, pandas 2.1) in its own venv: tests/old_readers.rs.
+if [ ! -x .venv-pyarrow14/bin/python ] || ! .venv-pyarrow14/bin/python -c 'import pyarrow, pandas; assert pyarrow.__version__ == "14.0.2"' 2>/dev/null; then
+  echo "== setting up .venv-pyarrow14 (tests/python/requirements-pyarrow14.txt)"
+  python3 -m venv .venv-pyarrow14
+  .venv-pyarrow14/bin/pip install --quiet --disable-pip-version-check -r tests/python/requirements-pyarrow14.txt
+fi
+export DNNCTL_PYTHON_PYARROW14="$PWD/.venv-pyarrow14/bin/python"
 
 echo "== cargo fmt --check"
 cargo fmt --all -- --check

@@ -53,6 +53,21 @@ pub struct LogReport {
     /// when none).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub lost_messages: BTreeMap<String, u64>,
+    /// Samples left out as gaps that split segments (NaN setpoints outside position
+    /// control, samples flagged not valid), by reason (absent when none).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub gaps: BTreeMap<String, u64>,
+    /// Command steps per flight mode (ULog's `vehicle_status.nav_state`; absent when the log
+    /// records none).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub flight_modes: BTreeMap<String, ModeSteps>,
+}
+
+/// The command steps logged in one flight mode and those kept in segments.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+pub struct ModeSteps {
+    pub steps: u64,
+    pub kept: u64,
 }
 
 /// Robust ranges of one quantity: for fuzzy scales and command limits.
@@ -243,12 +258,17 @@ pub fn write_dataset(
         row: None,
         what: format!("serializing the manifest: {e}"),
     })?;
+    // The Arrow schema stored in the file, at polars' oldest compatibility level: strings as
+    // large_string, not string_view, which pyarrow before 15 (pandas 2.1's) cannot read.
+    // Polars keeps a given ARROW:schema instead of writing its own.
+    let arrow_schema =
+        polars_parquet::write::schema_to_metadata_key(&df.schema().to_arrow(CompatLevel::oldest()));
     let mut tmp = dnnctl_io::AtomicFile::create(path)?;
     ParquetWriter::new(tmp.as_file_mut())
-        .with_key_value_metadata(Some(KeyValueMetadata::from_static(vec![(
-            MANIFEST_KEY.to_string(),
-            embedded,
-        )])))
+        .with_key_value_metadata(Some(KeyValueMetadata::from_static(vec![
+            (arrow_schema.key, arrow_schema.value.unwrap_or_default()),
+            (MANIFEST_KEY.to_string(), embedded),
+        ])))
         .finish(&mut df)
         .map_err(|e| pl_err(path, "writing Parquet", e))?;
     let bytes = std::fs::read(tmp.temp_path())
