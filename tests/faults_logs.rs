@@ -305,7 +305,10 @@ fn csv_fault_matrix() {
         "csv fault matrix: {} cases, {} recovered with a counted-loss warning, {} refused",
         t.cases, t.recovered, t.refused
     );
-    assert_eq!(t.recovered, 1, "only the cut last line is recovered");
+    assert_eq!(
+        t.recovered, 4,
+        "the cut last line, the NaN and the repeated and decreasing times are dropouts"
+    );
 }
 
 #[test]

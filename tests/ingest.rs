@@ -38,12 +38,12 @@ fn expected(log: &Path, ds: &Path, roles: [&str; 3], time: &str, n: usize) -> Va
     serde_json::from_slice(&out.stdout).expect("json from expected_dataset.py")
 }
 
-fn manifest(ds: &Path) -> Value {
+pub(crate) fn manifest(ds: &Path) -> Value {
     serde_json::from_slice(&std::fs::read(ds.with_extension("json")).unwrap()).unwrap()
 }
 
 /// The dataset equals the independent computation to rounding, on every column and row.
-fn assert_matches(report: &Value, n: usize) {
+pub(crate) fn assert_matches(report: &Value, n: usize) {
     assert_eq!(report["rows"].as_u64().unwrap() as usize, 3 * n, "{report}");
     assert_eq!(report["same_axis"], true, "{report}");
     assert_eq!(report["same_segment"], true, "{report}");
@@ -482,15 +482,19 @@ fn bad_inputs_are_clear_errors_and_leave_the_previous_dataset_untouched() {
             ],
             "type my.Command is not one ingest reads",
         ),
+        // Dropouts without --strict (tests/faults_logs.rs); errors with it.
         (
-            vec![nan.into()],
+            vec![nan.into(), "--strict".into()],
             "line 3, column x_m: expected a finite number",
         ),
         (
-            vec![inf.into()],
+            vec![inf.into(), "--strict".into()],
             "line 3, column x_m: expected a finite number",
         ),
-        (vec![back.into()], "line 4, column t_s: time goes backwards"),
+        (
+            vec![back.into(), "--strict".into()],
+            "line 4, column t_s: time goes backwards",
+        ),
         (
             vec![short.into()],
             "line 3: the row has 3 fields, the header has 44",

@@ -191,15 +191,22 @@ def main():
         roles[name] = (t, pos, yaw, vel, median_period(t))
     tc, xs = series(msgs[a.command], use_header)
     u = np.array([x[4] for x in xs])
+    print(json.dumps(compare(roles, tc, u, a.n, a.gap, a.half_window, a.dataset)))
+
+
+def compare(roles, tc, u, n, gap, half_window, dataset):
+    """Resamples the roles onto the command times tc (commands u), picks n samples per axis
+    and compares them with the Parquet file: the report as a dict. roles: {"pose", "ref"} ->
+    (t, pos, yaw or None, world velocity or None, median period)."""
     cp = median_period(tc)
     segments, cur, last = [], [], None
     for k, t in enumerate(tc):
-        if last is not None and t - last > a.gap * cp:
+        if last is not None and t - last > gap * cp:
             segments.append(cur)
             cur = []
         last = t
-        P = at(*roles["pose"][:4], t, roles["pose"][4], a.gap, a.half_window)
-        R = at(*roles["ref"][:4], t, roles["ref"][4], a.gap, a.half_window)
+        P = at(*roles["pose"][:4], t, roles["pose"][4], gap, half_window)
+        R = at(*roles["ref"][:4], t, roles["ref"][4], gap, half_window)
         if P is None or R is None:
             segments.append(cur)
             cur = []
@@ -216,9 +223,9 @@ def main():
         for k in range(2, len(seg)):
             rows.append((sid, seg[k][0], [seg[k - i][1] for i in range(3)], [seg[k - i][2] for i in range(3)], seg[k][3]))
         sid += 1
-    M, N = len(rows), a.n
+    M, N = len(rows), n
     pick = [((2 * i + 1) * M) // (2 * N) for i in range(N)]
-    df = pl.read_parquet(a.dataset)
+    df = pl.read_parquet(dataset)
     result = {"rows": df.height, "expected_rows": 3 * N, "available": M, "max_abs_diff": {},
               "same_axis": True, "same_segment": True, "control_sign": {}}
     for ax, axis in enumerate("xyz"):
@@ -244,7 +251,7 @@ def main():
         e0, uu = np.array(exp["e0"]), np.array(exp["u"])
         slope = np.sum((e0 - e0.mean()) * (uu - uu.mean())) / np.sum((e0 - e0.mean()) ** 2)
         result["control_sign"][axis] = 1 if slope >= 0 else -1
-    print(json.dumps(result))
+    return result
 
 
 if __name__ == "__main__":

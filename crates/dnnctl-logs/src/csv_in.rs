@@ -1,15 +1,28 @@
 //! Reading a CSV flight: `dnnctl fly`'s columns by default, or any export through a column
-//! mapping. Every row is a control step (its command and the pose and reference at that
-//! time). Written by hand rather than through polars' reader, so that a short or long row, a
-//! cell that is not a number or a NaN, and a time that repeats or goes back are errors with
-//! their line and column. A last line without a line end is a cut file: that row is not used
-//! and counted lost (an error under `strict`), since its last number may be cut short.
+//! mapping (units, scale, offset, sign, NED, a body-frame velocity, a row filter), from one
+//! file or from several files of one flight (one per topic, as pyulog's `ulog2csv` writes
+//! them), each role from the file that holds its columns, joined on their time columns by the
+//! resampling. Written by hand rather than through polars' reader, so that every defect has
+//! its line and column.
+//!
+//! Cells: numbers (`nan` and `inf` too), `True`/`False` (1/0, as `ulog2csv` writes bools),
+//! or empty (missing). Errors (the file cannot be read as a table): a row with too few or too many fields, a cell
+//! that is not a number, text that is not UTF-8, no header or no rows. Dropouts (the row is
+//! left out, counted per reason, an error under `strict`): a last line without a line end (a
+//! cut file: its last number may be cut short), an empty or NaN cell, a time that repeats or
+//! goes back. Gaps (counted, never errors): rows the `where` filter leaves out, and time jumps
+//! of more than `gap_periods` median periods; both split segments.
 
-use std::path::Path;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 
-use crate::mapping::CsvMapping;
-use crate::series::{rate_and_span, yaw_of, CommandSeries, LogSeries, PoseSeries, RoleSource};
+use crate::csv_roles;
+use crate::mapping::{CsvMapping, Options};
+use crate::series::LogSeries;
 use crate::LogError;
+
+#[allow(unused_imports)]
+pub use csv_roles::CUT_LAST_LINE;
 
 fn split_line(line: &str, delim: char) -> Vec<&str> {
     line.split(delim)
@@ -22,23 +35,37 @@ fn split_line(line: &str, delim: char) -> Vec<&str> {
         .collect()
 }
 
-/// The loss reason of a last line without a line end.
-pub const CUT_LAST_LINE: &str = "a last line without a line end (the file is cut)";
+/// One CSV file as numbers: every cell parsed, NaN where it is empty or NaN.
+#[derive(Debug, Clone)]
+pub struct Table {
+    pub path: PathBuf,
+    pub header: Vec<String>,
+    /// 1-based line of the header.
+    pub header_line: u64,
+    /// (1-based line, cells).
+    pub rows: Vec<(u64, Vec<f64>)>,
+    /// The line of a last row without a line end (not in `rows`).
+    pub cut_line: Option<u64>,
+}
 
-/// Reads a CSV log from `bytes`. `strict`: a cut last line is an error.
-pub fn read_csv_log(
-    name: &str,
-    path: &Path,
-    bytes: &[u8],
-    map: &CsvMapping,
-    strict: bool,
-) -> Result<LogSeries, LogError> {
-    let err = |line: u64, column: Option<&str>, what: String| LogError::Csv {
+impl Table {
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+}
+
+fn csv_err(path: &Path, line: u64, column: Option<&str>, what: String) -> LogError {
+    LogError::Csv {
         path: path.to_path_buf(),
         line,
         column: column.map(str::to_string),
         what,
-    };
+    }
+}
+
+/// Parses one CSV file into a [`Table`].
+pub fn parse_table(path: &Path, bytes: &[u8], delim: char) -> Result<Table, LogError> {
+    let err = |line, column: Option<&str>, what| csv_err(path, line, column, what);
     let text = std::str::from_utf8(bytes).map_err(|e| {
         let at = e.valid_up_to();
         let line = bytes[..at].iter().filter(|b| **b == b'\n').count() as u64 + 1;
@@ -57,12 +84,11 @@ pub fn read_csv_log(
         )
     })?;
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let delim = map.delimiter.unwrap_or(',');
     let mut lines = text.lines().enumerate();
-    let header = loop {
+    let (header_line, header) = loop {
         match lines.next() {
             Some((_, l)) if l.trim().is_empty() => continue,
-            Some((i, l)) => break (i, split_line(l, delim)),
+            Some((i, l)) => break (i as u64 + 1, split_line(l, delim)),
             None => {
                 return Err(err(
                     1,
@@ -72,71 +98,17 @@ pub fn read_csv_log(
             }
         }
     };
-    let (header_line, header) = header;
-    let col = |name: &str| -> Result<usize, LogError> {
-        header.iter().position(|h| *h == name).ok_or_else(|| {
-            err(
-                header_line as u64 + 1,
-                Some(name),
-                format!(
-                    "no such column in the header (expected by the {}; the header has: {})",
-                    if *map == CsvMapping::fly() {
-                        "default dnnctl fly columns"
-                    } else {
-                        "column mapping"
-                    },
-                    header.join(", ")
-                ),
-            )
-        })
-    };
-    let cols3 = |v: &[String]| -> Result<[usize; 3], LogError> {
-        Ok([col(&v[0])?, col(&v[1])?, col(&v[2])?])
-    };
-    let t_col = col(&map.time)?;
-    let scale = map.time_scale().map_err(|e| err(0, None, e))?;
-    let pos = cols3(&map.position)?;
-    let vel = map.velocity.as_deref().map(cols3).transpose()?;
-    let rpos = cols3(&map.reference_position)?;
-    let rvel = map.reference_velocity.as_deref().map(cols3).transpose()?;
-    let cmd = cols3(&map.command)?;
-    let quat = match &map.quaternion {
-        Some(q) => Some([col(&q[0])?, col(&q[1])?, col(&q[2])?, col(&q[3])?]),
-        None => None,
-    };
-    let yaw_col = map.yaw.as_deref().map(col).transpose()?;
-
-    let mut pose = PoseSeries {
-        yaw_rad: (quat.is_some() || yaw_col.is_some()).then(Vec::new),
-        velocity_world_m_s: vel.map(|_| Vec::new()),
-        ..Default::default()
-    };
-    let mut reference = PoseSeries {
-        velocity_world_m_s: rvel.map(|_| Vec::new()),
-        ..Default::default()
-    };
-    let mut command = CommandSeries::default();
-    let mut warnings = Vec::new();
-    let mut lost = std::collections::BTreeMap::new();
-    // The last line, when the file does not end with a line end.
+    let header: Vec<String> = header.into_iter().map(str::to_string).collect();
     let cut = (!text.ends_with('\n')).then(|| text.lines().count().saturating_sub(1));
-    let mut last_line = header_line as u64 + 1;
+    let mut rows = Vec::new();
+    let mut cut_line = None;
     for (i, line) in lines {
         if line.trim().is_empty() {
             continue;
         }
         let lno = i as u64 + 1;
         if cut == Some(i) {
-            let what = format!(
-                "the last line has no line end: the file is cut, so the row may be too \
-                 (expected every line to end with a line end){}",
-                if strict { "" } else { "; the row is not used" }
-            );
-            if strict {
-                return Err(err(lno, None, what));
-            }
-            warnings.push(format!("{}: line {lno}: {what}", path.display()));
-            lost.insert(CUT_LAST_LINE.to_string(), 1);
+            cut_line = Some(lno);
             break;
         }
         let cells = split_line(line, delim);
@@ -151,121 +123,157 @@ pub fn read_csv_log(
                 ),
             ));
         }
-        let num = |c: usize| -> Result<f64, LogError> {
-            let s = cells[c];
-            let v: f64 = s.parse().map_err(|_| {
-                err(
-                    lno,
-                    Some(header[c]),
-                    format!("expected a number, found `{s}`"),
-                )
-            })?;
-            if !v.is_finite() {
-                return Err(LogError::NonFinite {
-                    path: path.to_path_buf(),
-                    place: format!("line {lno}, column {}", header[c]),
-                });
-            }
-            Ok(v)
-        };
-        let n3 = |c: [usize; 3]| -> Result<[f64; 3], LogError> {
-            Ok([num(c[0])?, num(c[1])?, num(c[2])?])
-        };
-        let t = num(t_col)? * scale;
-        if let Some(&prev) = command.t_s.last() {
-            if t == prev {
-                return Err(err(
-                    lno,
-                    Some(map.time.as_str()),
-                    format!(
-                        "the time {t} s repeats that of line {last_line} (expected increasing \
-                         times: one row per control step)"
-                    ),
-                ));
-            }
-            if t < prev {
-                return Err(LogError::TimeBackwards {
-                    path: path.to_path_buf(),
-                    place: format!("line {lno}, column {}", map.time),
-                    previous_s: prev,
-                    found_s: t,
-                });
-            }
+        let mut vals = Vec::with_capacity(cells.len());
+        for (c, s) in cells.iter().enumerate() {
+            // Empty is a missing value; True/False are bools as pyulog's ulog2csv writes them.
+            let v = if s.is_empty() {
+                f64::NAN
+            } else if s.eq_ignore_ascii_case("true") {
+                1.0
+            } else if s.eq_ignore_ascii_case("false") {
+                0.0
+            } else {
+                s.parse::<f64>().map_err(|_| {
+                    err(
+                        lno,
+                        Some(&header[c]),
+                        format!("expected a number, found `{s}`"),
+                    )
+                })?
+            };
+            vals.push(v);
         }
-        last_line = lno;
-        pose.t_s.push(t);
-        reference.t_s.push(t);
-        command.t_s.push(t);
-        pose.position_m.push(n3(pos)?);
-        reference.position_m.push(n3(rpos)?);
-        command.u.push(n3(cmd)?);
-        if let (Some(c), Some(v)) = (vel, pose.velocity_world_m_s.as_mut()) {
-            v.push(n3(c)?);
-        }
-        if let (Some(c), Some(v)) = (rvel, reference.velocity_world_m_s.as_mut()) {
-            v.push(n3(c)?);
-        }
-        if let Some(y) = pose.yaw_rad.as_mut() {
-            y.push(match (quat, yaw_col) {
-                (Some(q), _) => yaw_of(&[num(q[0])?, num(q[1])?, num(q[2])?, num(q[3])?]),
-                (None, Some(c)) => num(c)?,
-                _ => 0.0,
-            });
-        }
+        rows.push((lno, vals));
     }
-    if command.t_s.is_empty() {
+    if rows.is_empty() && cut_line.is_none() {
         return Err(err(
-            header_line as u64 + 2,
+            header_line + 1,
             None,
             "the file has a header but no rows (expected a row after the header)".into(),
         ));
     }
-    let (rate, span) = rate_and_span(&command.t_s);
-    let role = |cols: Vec<&String>, has_velocity: bool| RoleSource {
-        source: cols
-            .iter()
-            .map(|s| s.as_str())
-            .collect::<Vec<_>>()
-            .join(","),
-        schema: "csv".into(),
-        fields: cols.iter().map(|s| s.to_string()).collect(),
-        chosen_by: if *map == CsvMapping::fly() {
-            "default (dnnctl fly's columns)".into()
-        } else {
-            "mapping".into()
-        },
-        messages: command.t_s.len() as u64,
-        rate_hz: rate,
-        span_s: span,
-        has_velocity,
-    };
-    let mut pcols: Vec<&String> = map.position.iter().collect();
-    if let Some(v) = &map.velocity {
-        pcols.extend(v.iter());
-    }
-    if let Some(q) = &map.quaternion {
-        pcols.extend(q.iter());
-    }
-    if let Some(y) = &map.yaw {
-        pcols.push(y);
-    }
-    let mut rcols: Vec<&String> = map.reference_position.iter().collect();
-    if let Some(v) = &map.reference_velocity {
-        rcols.extend(v.iter());
-    }
-    let roles = [
-        role(pcols, vel.is_some()),
-        role(rcols, rvel.is_some()),
-        role(map.command.iter().collect(), false),
-    ];
-    Ok(LogSeries {
-        name: name.to_string(),
-        pose,
-        reference,
-        command,
-        roles,
-        time_source: format!("column {} ({})", map.time, map.time_unit),
-        warnings,
-        lost,
+    Ok(Table {
+        path: path.to_path_buf(),
+        header,
+        header_line,
+        rows,
+        cut_line,
     })
+}
+
+/// Reads a CSV log from `bytes` (one file).
+pub fn read_csv_log(
+    name: &str,
+    path: &Path,
+    bytes: &[u8],
+    map: &CsvMapping,
+    strict: bool,
+) -> Result<LogSeries, LogError> {
+    read_csv_files(
+        name,
+        &[(path.to_path_buf(), bytes.to_vec())],
+        map,
+        &Options::default(),
+        strict,
+    )
+}
+
+/// Reads one flight from one or more CSV files (`(path, bytes)`): columns may be qualified
+/// as `FILE:column`, FILE matching the file name without `.csv` or its end after a `_`.
+pub fn read_csv_files(
+    name: &str,
+    files: &[(PathBuf, Vec<u8>)],
+    map: &CsvMapping,
+    options: &Options,
+    strict: bool,
+) -> Result<LogSeries, LogError> {
+    let delim = map.delimiter.unwrap_or(',');
+    let mut tables: BTreeMap<usize, Table> = BTreeMap::new();
+    let stems: Vec<String> = files
+        .iter()
+        .map(|(p, _)| {
+            p.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        })
+        .collect();
+    // Which file a (possibly qualified) column is in.
+    let mut locate = |col: &str| -> Result<(usize, String), LogError> {
+        let (file, column) = match col.split_once(':') {
+            Some((f, c)) => (Some(f), c),
+            None => (None, col),
+        };
+        let candidates: Vec<usize> = match file {
+            Some(f) => (0..files.len())
+                .filter(|&i| stems[i] == f || stems[i].ends_with(&format!("_{f}")))
+                .collect(),
+            None => (0..files.len()).collect(),
+        };
+        if candidates.is_empty() {
+            return Err(LogError::Mapping {
+                path: files[0]
+                    .0
+                    .parent()
+                    .map(Path::to_path_buf)
+                    .unwrap_or_default(),
+                what: format!(
+                    "column `{col}`: no file `{}.csv` (or `*_{}.csv`) among the CSV files ({})",
+                    file.unwrap_or_default(),
+                    file.unwrap_or_default(),
+                    stems.join(", ")
+                ),
+            });
+        }
+        let mut found = Vec::new();
+        for &i in &candidates {
+            if let std::collections::btree_map::Entry::Vacant(e) = tables.entry(i) {
+                e.insert(parse_table(&files[i].0, &files[i].1, delim)?);
+            }
+            if tables[&i].column(column).is_some() {
+                found.push(i);
+            }
+        }
+        match found.as_slice() {
+            [i] => Ok((*i, column.to_string())),
+            [] => {
+                let t = &tables[&candidates[0]];
+                Err(csv_err(
+                    &t.path,
+                    t.header_line,
+                    Some(column),
+                    format!(
+                        "no such column in the header (expected by the {}; the header has: {})",
+                        if *map == CsvMapping::fly() {
+                            "default dnnctl fly columns"
+                        } else {
+                            "column mapping"
+                        },
+                        t.header.join(", ")
+                    ),
+                ))
+            }
+            many => Err(LogError::Mapping {
+                path: files[many[0]].0.clone(),
+                what: format!(
+                    "column `{col}` is in {} files ({}); qualify it as FILE:{column}",
+                    many.len(),
+                    many.iter()
+                        .map(|i| stems[*i].as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            }),
+        }
+    };
+    let where_ = if files.len() == 1 {
+        files[0].0.clone()
+    } else {
+        files[0]
+            .0
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default()
+    };
+    let plan = csv_roles::plan(map, &where_, &mut locate)?;
+    csv_roles::build(name, &tables, &plan, map, options, strict)
 }

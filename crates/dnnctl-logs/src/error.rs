@@ -34,6 +34,12 @@ pub enum LogError {
     },
     /// The file does not start with the MCAP magic bytes.
     NotMcap { path: PathBuf, found: Vec<u8> },
+    /// A PX4 ULog file that cannot be read: the byte offset and what was expected.
+    Ulog {
+        path: PathBuf,
+        offset: u64,
+        what: String,
+    },
     /// A ROS 1 `.bag` file: dnnctl reads MCAP only, and says how to convert.
     RosBag1 { path: PathBuf },
     /// The MCAP ends in the middle of a record (only an error under `--strict`, or when
@@ -167,6 +173,11 @@ impl fmt::Display for LogError {
                 "{}: not an MCAP file (expected the magic bytes 89 4D 43 41 50 30 0D 0A at byte 0, found {})",
                 path.display(),
                 hex(found)
+            ),
+            Ulog { path, offset, what } => write!(
+                f,
+                "{}: PX4 ULog at byte offset {offset}: {what}",
+                path.display()
             ),
             RosBag1 { path } => write!(
                 f,

@@ -9,7 +9,7 @@ use crate::dataset::{sha256_hex, AxisReport, AxisSamples, LogReport, Manifest, R
 use crate::dataset::{AXES, AXIS_COMMANDS, COLUMNS};
 use crate::mapping::{CsvMapping, Mapping, VecPath};
 use crate::series::LogSeries;
-use crate::{csv_in, extract, resample, LogError};
+use crate::{csv_in, extract, plausible, resample, ulog, LogError};
 
 /// What kind of log a source is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -18,6 +18,8 @@ pub enum SourceKind {
     /// A rosbag2 folder (`metadata.yaml` and MCAP splits): one log.
     Rosbag2,
     Csv,
+    /// A PX4 ULog file (`.ulg`, or any name starting with the ULog magic bytes).
+    Ulog,
 }
 
 /// One log to read.
@@ -44,6 +46,7 @@ fn kind_of_file(p: &Path) -> Result<Option<SourceKind>, LogError> {
         }
         "csv" => Some(SourceKind::Csv),
         "mcap" => Some(SourceKind::Mcap),
+        "ulg" => Some(SourceKind::Ulog),
         _ => None,
     })
 }
@@ -83,6 +86,21 @@ fn rosbag2(dir: &Path) -> Result<Source, LogError> {
     })
 }
 
+/// The kind of a file with no known extension, from its first bytes (MCAP unless ULog).
+fn sniff(p: &Path) -> SourceKind {
+    use std::io::Read;
+    let mut head = [0u8; 7];
+    let ulog = std::fs::File::open(p)
+        .and_then(|mut f| f.read_exact(&mut head))
+        .is_ok()
+        && head == crate::ulog::MAGIC;
+    if ulog {
+        SourceKind::Ulog
+    } else {
+        SourceKind::Mcap
+    }
+}
+
 /// Expands the inputs: files as they are (any name: the content decides), directories into
 /// their `.mcap` and `.csv` files and rosbag2 sub-folders (a directory with `metadata.yaml` is
 /// itself one rosbag2 log).
@@ -118,13 +136,13 @@ pub fn find_sources(inputs: &[PathBuf]) -> Result<Vec<Source>, LogError> {
             if out.len() == before {
                 return Err(LogError::InvalidInput {
                     path: input.clone(),
-                    what: "no logs in this directory (expected .mcap or .csv files, or rosbag2 \
-                           folders with metadata.yaml)"
+                    what: "no logs in this directory (expected .mcap, .ulg or .csv files, or \
+                           rosbag2 folders with metadata.yaml)"
                         .into(),
                 });
             }
         } else {
-            let kind = kind_of_file(input)?.unwrap_or(SourceKind::Mcap);
+            let kind = kind_of_file(input)?.unwrap_or_else(|| sniff(input));
             out.push(Source {
                 name: input.display().to_string(),
                 kind,
@@ -154,6 +172,43 @@ pub fn find_sources(inputs: &[PathBuf]) -> Result<Vec<Source>, LogError> {
         }
     }
     Ok(out)
+}
+
+/// With a mapping whose CSV columns name their file (`FILE:column`), the CSV files of one
+/// directory are one flight (one file per topic, as `ulog2csv` writes them), not one log each.
+pub fn csv_sets(sources: Vec<Source>, mapping: &Mapping) -> Vec<Source> {
+    let qualified = mapping.csv.as_ref().is_some_and(|c| {
+        c.position
+            .iter()
+            .chain(&c.reference_position)
+            .chain(&c.command)
+            .any(|col| col.contains(':'))
+    });
+    if !qualified {
+        return sources;
+    }
+    let mut out: Vec<Source> = Vec::new();
+    for s in sources {
+        let dir = s.files[0].parent().map(Path::to_path_buf);
+        let same = out.last_mut().filter(|o| {
+            o.kind == SourceKind::Csv
+                && s.kind == SourceKind::Csv
+                && o.files[0].parent() == dir.as_deref()
+        });
+        match same {
+            Some(o) => o.files.extend(s.files),
+            None => {
+                let mut s = s;
+                if s.kind == SourceKind::Csv {
+                    if let Some(d) = dir.as_deref().and_then(Path::file_name) {
+                        s.name = d.to_string_lossy().into_owned();
+                    }
+                }
+                out.push(s);
+            }
+        }
+    }
+    out
 }
 
 /// What an ingest needs.
@@ -197,10 +252,20 @@ pub fn read_source(
 ) -> Result<LogSeries, LogError> {
     match s.kind {
         SourceKind::Csv => {
+            let mut loaded = Vec::new();
+            for f in &s.files {
+                let bytes = std::fs::read(f).map_err(|e| LogError::io(f, "reading", e))?;
+                loaded.push((f.clone(), bytes));
+            }
+            let map = mapping.csv.clone().unwrap_or_else(CsvMapping::fly);
+            let series = csv_in::read_csv_files(&s.name, &loaded, &map, &mapping.options, strict)?;
+            progress(loaded.iter().map(|l| l.1.len() as u64).sum());
+            Ok(series)
+        }
+        SourceKind::Ulog => {
             let f = &s.files[0];
             let bytes = std::fs::read(f).map_err(|e| LogError::io(f, "reading", e))?;
-            let map = mapping.csv.clone().unwrap_or_else(CsvMapping::fly);
-            let series = csv_in::read_csv_log(&s.name, f, &bytes, &map, strict)?;
+            let series = ulog::read_ulog_log(&s.name, f, &bytes, mapping, strict)?;
             progress(bytes.len() as u64);
             Ok(series)
         }
@@ -262,9 +327,15 @@ fn process(
     files.extend(checksum(&s.extra)?);
     let series = match s.kind {
         SourceKind::Csv => {
-            let (f, bytes) = &loaded[0];
             let map = opts.mapping.csv.clone().unwrap_or_else(CsvMapping::fly);
-            let series = csv_in::read_csv_log(&s.name, f, bytes, &map, opts.strict)?;
+            let series =
+                csv_in::read_csv_files(&s.name, &loaded, &map, &opts.mapping.options, opts.strict)?;
+            progress(loaded.iter().map(|l| l.1.len() as u64).sum());
+            series
+        }
+        SourceKind::Ulog => {
+            let (f, bytes) = &loaded[0];
+            let series = ulog::read_ulog_log(&s.name, f, bytes, &opts.mapping, opts.strict)?;
             progress(bytes.len() as u64);
             series
         }
@@ -341,7 +412,7 @@ pub fn ingest(
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<Ingested, LogError> {
     use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
-    let sources = find_sources(&opts.inputs)?;
+    let sources = csv_sets(find_sources(&opts.inputs)?, &opts.mapping);
     unused_fields(&sources, &opts.mapping)?;
     let total = total_bytes(&sources);
     let done_bytes = AtomicU64::new(0);
@@ -419,6 +490,7 @@ pub fn ingest(
                 SourceKind::Mcap => "mcap",
                 SourceKind::Rosbag2 => "rosbag2",
                 SourceKind::Csv => "csv",
+                SourceKind::Ulog => "ulog",
             }
             .into(),
             files,
@@ -430,9 +502,24 @@ pub fn ingest(
             segments: r.segments.len() as u64,
             samples_available: available,
             dropped: r.dropped.clone(),
-            warnings: series.warnings.clone(),
+            warnings: series
+                .warnings
+                .iter()
+                .cloned()
+                .chain(plausible::warnings(&series, &r))
+                .collect(),
             lost_messages: series.lost.clone(),
+            gaps: series.gaps.clone(),
+            flight_modes: flight_modes(&series, &r),
         });
+    }
+    let mut rates: Vec<f64> = logs.iter().map(|l| l.command.rate_hz).collect();
+    rates.sort_by(f64::total_cmp);
+    if let Some(&median) = rates.get(rates.len() / 2) {
+        for l in &mut logs {
+            l.warnings
+                .extend(plausible::rate_warning(l.command.rate_hz, median));
+        }
     }
     let m = all.len();
     let n = opts.samples_per_axis;
@@ -500,6 +587,31 @@ pub fn ingest(
         log_names: sources.iter().map(|s| s.name.clone()).collect(),
         manifest,
     })
+}
+
+/// Per flight mode of the command steps (when the log records modes): the steps logged in
+/// it and the steps kept in segments.
+fn flight_modes(
+    series: &LogSeries,
+    r: &resample::Resampled,
+) -> std::collections::BTreeMap<String, crate::dataset::ModeSteps> {
+    let mut out: std::collections::BTreeMap<String, crate::dataset::ModeSteps> = Default::default();
+    if series.step_modes.len() != series.command.t_s.len() {
+        return out;
+    }
+    let mut kept = r.segments.iter().flat_map(|s| s.t_s.iter()).peekable();
+    for (t, m) in series.command.t_s.iter().zip(&series.step_modes) {
+        let e = out.entry(m.clone()).or_default();
+        e.steps += 1;
+        while kept.peek().is_some_and(|k| **k < *t) {
+            kept.next();
+        }
+        if kept.peek() == Some(&t) {
+            e.kept += 1;
+            kept.next();
+        }
+    }
+    out
 }
 
 /// Least-squares slope of `y` on `x` (0 when `x` is constant).

@@ -67,6 +67,7 @@
 mod cdr;
 mod csv_in;
 mod csv_out;
+mod csv_roles;
 pub mod dataset;
 mod error;
 pub mod extract;
@@ -76,9 +77,11 @@ pub mod mapping;
 pub mod mcap_in;
 mod mcap_out;
 pub mod msgdefs;
+pub mod plausible;
 pub mod resample;
 pub mod rosmsg;
 pub mod series;
+pub mod ulog;
 
 pub use csv_in::read_csv_log;
 pub use csv_out::{write_flight_csv, FLIGHT_CSV_COLUMNS};

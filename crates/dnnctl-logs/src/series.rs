@@ -57,6 +57,12 @@ pub struct LogSeries {
     pub warnings: Vec<String>,
     /// Messages (MCAP) or rows (CSV) the log holds that could not be read, by reason.
     pub lost: BTreeMap<String, u64>,
+    /// Samples left out as gaps (not damage: a NaN setpoint outside position control), by
+    /// reason.
+    pub gaps: BTreeMap<String, u64>,
+    /// The flight mode of each command step, when the log records one (ULog's
+    /// `vehicle_status.nav_state`); empty otherwise.
+    pub step_modes: Vec<String>,
 }
 
 /// Yaw (rad) of a unit quaternion `[x, y, z, w]` (ZYX convention).

@@ -5,25 +5,16 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use clap::ValueEnum;
 use dnnctl_logs::dataset::{manifest_path, AXES};
-use dnnctl_logs::mapping::{TimeSource, VecPath};
-use dnnctl_logs::{IngestOptions, Mapping};
+use dnnctl_logs::IngestOptions;
 use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::source_args::SourceArgs;
 use crate::Global;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum TimeArg {
-    /// Header stamps when every selected topic has them, else log times.
-    Auto,
-    Header,
-    LogTime,
-}
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// MCAP files, rosbag2 folders, CSV files, or directories of them.
+    /// MCAP files, rosbag2 folders, PX4 ULog (.ulg) files, CSV files, or directories of them.
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// The dataset to write (the manifest goes beside it, as .json).
@@ -33,71 +24,16 @@ pub struct Args {
     /// most the control steps the logs hold).
     #[arg(long, default_value_t = 100_000, value_parser = crate::ranges::count::<usize, 1, 100_000_000>)]
     pub samples_per_axis: usize,
-    /// A TOML file mapping the log format onto pose, reference and command (see the README).
-    #[arg(long)]
-    pub mapping: Option<PathBuf>,
-    /// Topic of the measured pose (default /odom, else /pose).
-    #[arg(long)]
-    pub pose_topic: Option<String>,
-    /// Topic of the reference (default /reference).
-    #[arg(long)]
-    pub reference_topic: Option<String>,
-    /// Topic of the command (default /cmd_vel).
-    #[arg(long)]
-    pub command_topic: Option<String>,
-    /// Field path of the measured position in its message (e.g. pose.position).
-    #[arg(long)]
-    pub pose_field: Option<String>,
-    /// Field path of the reference position in its message.
-    #[arg(long)]
-    pub reference_field: Option<String>,
-    /// Field paths of the x, y and z axis commands, comma-separated (e.g. linear.x,linear.y,linear.z).
-    #[arg(long, value_delimiter = ',')]
-    pub command_fields: Option<Vec<String>>,
-    /// Which message times to use.
-    #[arg(long, value_enum)]
-    pub time: Option<TimeArg>,
-    /// Fail on any damage (a truncated or corrupted MCAP, a cut CSV) instead of using what can
-    /// be read and warning of what was lost.
+    #[command(flatten)]
+    pub source: SourceArgs,
+    /// Fail on any damage (a truncated or corrupted MCAP or ULog; a CSV row cut, with an empty
+    /// or NaN cell, or a time that repeats or goes back) instead of using what can be read and
+    /// warning of what was lost.
     #[arg(long)]
     pub strict: bool,
     /// Print the summary as JSON on stdout.
     #[arg(long)]
     pub json: bool,
-}
-
-fn mapping(args: &Args) -> Result<Mapping> {
-    let mut m = match &args.mapping {
-        Some(p) => Mapping::from_file(p)?,
-        None => Mapping::default(),
-    };
-    if let Some(t) = &args.pose_topic {
-        m.pose.topic = Some(t.clone());
-    }
-    if let Some(t) = &args.reference_topic {
-        m.reference.topic = Some(t.clone());
-    }
-    if let Some(t) = &args.command_topic {
-        m.command.topic = Some(t.clone());
-    }
-    if let Some(f) = &args.pose_field {
-        m.pose.position = Some(VecPath::Base(f.clone()));
-    }
-    if let Some(f) = &args.reference_field {
-        m.reference.position = Some(VecPath::Base(f.clone()));
-    }
-    if let Some(f) = &args.command_fields {
-        m.command.fields = Some(f.clone());
-    }
-    if let Some(t) = args.time {
-        m.options.time = match t {
-            TimeArg::Auto => TimeSource::Auto,
-            TimeArg::Header => TimeSource::Header,
-            TimeArg::LogTime => TimeSource::LogTime,
-        };
-    }
-    m.validate(args.mapping.as_deref().unwrap_or("(command line)".as_ref()))?;
-    Ok(m)
 }
 
 /// Checks, before reading anything, that the dataset and its manifest can be written
@@ -107,7 +43,7 @@ pub fn check_outputs(args: &Args) -> Result<()> {
         .inputs
         .iter()
         .map(PathBuf::as_path)
-        .chain(args.mapping.as_deref())
+        .chain(args.source.mapping.as_deref())
         .collect();
     Ok(dnnctl_logs::dataset::check_output(&args.output, &inputs)?)
 }
@@ -116,7 +52,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
     check_outputs(&args)?;
     let opts = IngestOptions {
         inputs: args.inputs.clone(),
-        mapping: mapping(&args)?,
+        mapping: args.source.mapping()?,
         samples_per_axis: args.samples_per_axis,
         strict: args.strict,
         command_line: std::env::args().collect(),
@@ -168,6 +104,8 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
                 "dropped": l.dropped,
                 "lost_messages": l.lost_messages,
                 "warnings": l.warnings,
+                "gaps": l.gaps,
+                "flight_modes": l.flight_modes,
             })).collect::<Vec<_>>(),
         });
         println!("{}", serde_json::to_string_pretty(&summary)?);
@@ -190,6 +128,15 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
             );
             for (why, n) in &l.dropped {
                 eprintln!("  dropped {n} steps: {why}");
+            }
+            for (why, n) in &l.gaps {
+                eprintln!("  gap: {n} samples left out: {why}");
+            }
+            for (mode, s) in &l.flight_modes {
+                eprintln!(
+                    "  flight mode {mode}: {} of {} command steps kept",
+                    s.kept, s.steps
+                );
             }
         }
     }

@@ -18,6 +18,7 @@ mod ranges;
 mod reference;
 mod reproduce;
 mod shadow;
+mod source_args;
 
 #[derive(Parser)]
 #[command(
@@ -37,7 +38,7 @@ pub struct Cli {
 enum Command {
     /// Fly the built-in quadrotor simulator with the PID and write the flight log.
     Fly(fly::Args),
-    /// Turn flight logs (MCAP, rosbag2 folders, CSV) into a per-axis training dataset.
+    /// Turn flight logs (MCAP, rosbag2 folders, PX4 ULog, CSV) into a per-axis training dataset.
     Ingest(ingest::Args),
     /// Pretrain DNN0 per axis on a dataset (random search, then BFGS on normalized squared error).
     Pretrain(pretrain::Args),

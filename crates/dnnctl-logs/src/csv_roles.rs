@@ -1,0 +1,586 @@
+//! From CSV tables to the three role series, through a [`CsvMapping`]: which file holds each
+//! role's columns, the per-column transforms, the frame conversions, the row filter, and the
+//! dropouts and gaps counted per reason (the definitions are in [`crate::csv_in`]).
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+use crate::csv_in::Table;
+use crate::mapping::{parse_filter, Condition, CsvMapping, Frame, Options, WorldFrame};
+use crate::series::RoleSource;
+use crate::series::{median_period, rate_and_span, yaw_of, CommandSeries, LogSeries, PoseSeries};
+use crate::{body_to_world, LogError};
+
+/// The loss reason of a last line without a line end.
+pub const CUT_LAST_LINE: &str = "a last line without a line end (the file is cut)";
+
+/// The columns of one role, all in one file (the command's may be joined from others).
+pub struct RolePlan {
+    file: usize,
+    /// Column names (unqualified) in the role's order.
+    cols: Vec<String>,
+    /// The same as the mapping spells them (perhaps `FILE:column`): the keys of `csv.fields`.
+    keys: Vec<String>,
+    /// The command's columns in other files: (position in the role, file, column).
+    joined: Vec<(usize, usize, String)>,
+}
+
+pub struct Plan {
+    pose: RolePlan,
+    reference: RolePlan,
+    command: RolePlan,
+    /// (file, condition on an unqualified column, the column as the mapping spells it).
+    filter: Vec<(usize, Condition, String)>,
+}
+
+type Locate<'a> = dyn FnMut(&str) -> Result<(usize, String), LogError> + 'a;
+
+fn role_plan(
+    path: &Path,
+    role: &str,
+    cols: &[&String],
+    locate: &mut Locate,
+) -> Result<RolePlan, LogError> {
+    let mut file = None;
+    let mut names = Vec::new();
+    let mut joined = Vec::new();
+    let mut keys = Vec::new();
+    for (k, c) in cols.iter().enumerate() {
+        let (f, name) = locate(c)?;
+        keys.push(c.to_string());
+        if role == "command" && file.is_some_and(|x| x != f) {
+            joined.push((k, f, name));
+            names.push(String::new());
+            continue;
+        }
+        if file.is_some_and(|x| x != f) {
+            return Err(LogError::Mapping {
+                path: path.to_path_buf(),
+                what: format!(
+                    "the {role} columns are in more than one file (`{c}` is not in the file of \
+                     `{}`); expected each role's columns in one file",
+                    cols[0]
+                ),
+            });
+        }
+        file = Some(f);
+        names.push(name);
+    }
+    Ok(RolePlan {
+        file: file.unwrap_or(0),
+        cols: names,
+        keys,
+        joined,
+    })
+}
+
+/// Finds every mapped column (parsing the files it needs).
+pub fn plan(map: &CsvMapping, path: &Path, locate: &mut Locate) -> Result<Plan, LogError> {
+    let mut pcols: Vec<&String> = map.position.iter().collect();
+    pcols.extend(map.velocity.iter().flatten());
+    pcols.extend(map.quaternion.iter().flatten());
+    pcols.extend(map.yaw.iter());
+    let mut rcols: Vec<&String> = map.reference_position.iter().collect();
+    rcols.extend(map.reference_velocity.iter().flatten());
+    let ccols: Vec<&String> = map.command.iter().collect();
+    // A missing column is reported in this order: positions and velocities, the reference,
+    // the command, then the orientation.
+    let first = map
+        .position
+        .iter()
+        .chain(map.velocity.iter().flatten())
+        .chain(rcols.iter().copied())
+        .chain(map.command.iter());
+    for c in first {
+        locate(c)?;
+    }
+    let mut filter = Vec::new();
+    if let Some(f) = &map.filter {
+        for c in parse_filter(f).map_err(|what| LogError::Mapping {
+            path: path.to_path_buf(),
+            what: format!("csv.where: {what}"),
+        })? {
+            let (file, column) = locate(&c.column)?;
+            let key = c.column.clone();
+            filter.push((file, Condition { column, ..c }, key));
+        }
+    }
+    Ok(Plan {
+        pose: role_plan(path, "pose", &pcols, locate)?,
+        reference: role_plan(path, "reference", &rcols, locate)?,
+        command: role_plan(path, "command", &ccols, locate)?,
+        filter,
+    })
+}
+
+/// Counts of left-out rows, each row counted once per reason.
+#[derive(Default)]
+struct Tally {
+    seen: BTreeSet<(String, usize, u64)>,
+    counts: BTreeMap<String, u64>,
+    first: BTreeMap<String, String>,
+}
+
+impl Tally {
+    fn add(&mut self, why: String, file: usize, line: u64, place: impl FnOnce() -> String) {
+        if self.seen.insert((why.clone(), file, line)) {
+            *self.counts.entry(why.clone()).or_insert(0) += 1;
+            self.first.entry(why).or_insert_with(place);
+        }
+    }
+}
+
+struct Rows {
+    t_s: Vec<f64>,
+    vals: Vec<Vec<f64>>,
+}
+
+/// The columns every role reads from `file`: a row with an empty or NaN cell in any of them
+/// is left out of every role, so that one file's roles share their rows (one row, one step).
+fn used_in(plan: &Plan, file: usize) -> Vec<String> {
+    let mut out = Vec::new();
+    for r in [&plan.pose, &plan.reference, &plan.command] {
+        if r.file == file {
+            out.extend(r.cols.iter().filter(|c| !c.is_empty()).cloned());
+        }
+        out.extend(r.joined.iter().filter(|j| j.1 == file).map(|j| j.2.clone()));
+    }
+    out
+}
+
+#[allow(clippy::too_many_arguments)]
+fn rows(
+    tables: &BTreeMap<usize, Table>,
+    checked: &[String],
+    role: &RolePlan,
+    map: &CsvMapping,
+    filter: &[(usize, Condition, String)],
+    strict: bool,
+    lost: &mut Tally,
+    gaps: &mut Tally,
+) -> Result<Rows, LogError> {
+    let t = &tables[&role.file];
+    let path = &t.path;
+    let csv_err = |line, column: &str, what| LogError::Csv {
+        path: path.clone(),
+        line,
+        column: Some(column.to_string()),
+        what,
+    };
+    let tcol = t.column(&map.time).ok_or_else(|| {
+        csv_err(
+            t.header_line,
+            &map.time,
+            format!(
+                "no such column in the header (the time column; the header has: {})",
+                t.header.join(", ")
+            ),
+        )
+    })?;
+    let scale = map.time_scale().map_err(|e| csv_err(0, &map.time, e))?;
+    let used: Vec<usize> = (0..role.cols.len())
+        .filter(|k| !role.cols[*k].is_empty())
+        .collect();
+    let idx: Vec<usize> = used
+        .iter()
+        .map(|&k| t.column(&role.cols[k]).expect("located"))
+        .collect();
+    // A transform is found under the mapping's spelling, else the bare column name.
+    let tf = |key: &str, col: &str| {
+        map.fields
+            .get(key)
+            .or_else(|| map.fields.get(col))
+            .copied()
+            .unwrap_or_default()
+    };
+    let tfs: Vec<_> = used
+        .iter()
+        .map(|&k| tf(&role.keys[k], &role.cols[k]))
+        .collect();
+    let check: Vec<usize> = std::iter::once(tcol)
+        .chain(checked.iter().filter_map(|c| t.column(c)))
+        .collect();
+    let conds: Vec<(usize, &Condition, _)> = filter
+        .iter()
+        .filter(|(f, _, _)| *f == role.file)
+        .map(|(_, c, key)| (t.column(&c.column).expect("located"), c, tf(key, &c.column)))
+        .collect();
+    let mut out = Rows {
+        t_s: Vec::new(),
+        vals: Vec::new(),
+    };
+    let mut last_line = t.header_line;
+    'row: for (lno, cells) in &t.rows {
+        let lno = *lno;
+        for (ci, c, ctf) in &conds {
+            if !c.holds(ctf.apply(cells[*ci])) {
+                let why = format!(
+                    "rows left out by where = \"{}\"",
+                    map.filter.as_deref().unwrap_or_default()
+                );
+                gaps.add(why, role.file, lno, String::new);
+                continue 'row;
+            }
+        }
+        for &c in &check {
+            if !cells[c].is_finite() {
+                let col = &t.header[c];
+                if strict {
+                    return Err(LogError::NonFinite {
+                        path: path.clone(),
+                        place: format!("line {lno}, column {col}"),
+                    });
+                }
+                let why = format!("rows with an empty or NaN cell in column {col}");
+                lost.add(why, role.file, lno, || {
+                    format!("{}: line {lno}, column {col}", path.display())
+                });
+                continue 'row;
+            }
+        }
+        let time = cells[tcol] * scale;
+        if let Some(&prev) = out.t_s.last() {
+            if time <= prev {
+                if strict {
+                    return Err(if time == prev {
+                        csv_err(
+                            lno,
+                            &map.time,
+                            format!(
+                                "the time {time} s repeats that of line {last_line} (expected \
+                                 increasing times: one row per control step)"
+                            ),
+                        )
+                    } else {
+                        LogError::TimeBackwards {
+                            path: path.clone(),
+                            place: format!("line {lno}, column {}", map.time),
+                            previous_s: prev,
+                            found_s: time,
+                        }
+                    });
+                }
+                let why = "rows whose time repeats or goes back".to_string();
+                lost.add(why, role.file, lno, || {
+                    format!("{}: line {lno}, column {}", path.display(), map.time)
+                });
+                continue;
+            }
+        }
+        last_line = lno;
+        out.t_s.push(time);
+        out.vals.push(
+            idx.iter()
+                .zip(&tfs)
+                .map(|(&c, f)| f.apply(cells[c]))
+                .collect(),
+        );
+    }
+    Ok(out)
+}
+
+/// The command columns from other files: at each command time, the latest row at or before
+/// it when that is at most `gap_periods` of its median periods old; else the step is a gap.
+#[allow(clippy::too_many_arguments)]
+fn join_command(
+    tables: &BTreeMap<usize, Table>,
+    whole: &Plan,
+    map: &CsvMapping,
+    options: &Options,
+    strict: bool,
+    lost: &mut Tally,
+    gaps: &mut Tally,
+    c: &mut Rows,
+) -> Result<(), LogError> {
+    let plan = &whole.command;
+    let filter = &whole.filter;
+    // Positions in c.vals: the primary file's columns first, in role order.
+    let mut order: Vec<usize> = (0..plan.cols.len())
+        .filter(|k| !plan.cols[*k].is_empty())
+        .collect();
+    for (k, file, col) in &plan.joined {
+        let one = RolePlan {
+            file: *file,
+            cols: vec![col.clone()],
+            keys: vec![plan.keys[*k].clone()],
+            joined: Vec::new(),
+        };
+        let o = rows(
+            tables,
+            &used_in(whole, *file),
+            &one,
+            map,
+            filter,
+            strict,
+            lost,
+            gaps,
+        )?;
+        let per = median_period(&o.t_s).unwrap_or(f64::INFINITY);
+        let name = tables[file]
+            .path
+            .file_name()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned();
+        let mut j = 0;
+        let mut keep = Vec::with_capacity(c.t_s.len());
+        for (i, &t) in c.t_s.iter().enumerate() {
+            while j < o.t_s.len() && o.t_s[j] <= t {
+                j += 1;
+            }
+            let fresh =
+                (j > 0 && t - o.t_s[j - 1] <= options.gap_periods * per).then(|| o.vals[j - 1][0]);
+            match fresh {
+                Some(v) => {
+                    c.vals[i].push(v);
+                    keep.push(true);
+                }
+                None => {
+                    let why =
+                        format!("command steps without a recent row of {name} (column {col})");
+                    *gaps.counts.entry(why).or_insert(0) += 1;
+                    keep.push(false);
+                }
+            }
+        }
+        let mut it = keep.iter();
+        c.t_s.retain(|_| *it.next().unwrap_or(&false));
+        let mut it = keep.iter();
+        c.vals.retain(|_| *it.next().unwrap_or(&false));
+        order.push(*k);
+    }
+    // Back into role order.
+    for v in &mut c.vals {
+        let mut out = vec![0.0; order.len()];
+        for (pos, &k) in order.iter().enumerate() {
+            out[k] = v[pos];
+        }
+        *v = out;
+    }
+    Ok(())
+}
+
+fn to_enu(frame: WorldFrame, v: [f64; 3]) -> [f64; 3] {
+    match frame {
+        WorldFrame::Enu => v,
+        WorldFrame::Ned => [v[1], v[0], -v[2]],
+    }
+}
+
+fn v3(v: &[f64]) -> [f64; 3] {
+    [v[0], v[1], v[2]]
+}
+
+/// Builds the role series.
+pub fn build(
+    name: &str,
+    tables: &BTreeMap<usize, Table>,
+    plan: &Plan,
+    map: &CsvMapping,
+    options: &Options,
+    strict: bool,
+) -> Result<LogSeries, LogError> {
+    let mut warnings = Vec::new();
+    let mut lost = Tally::default();
+    let mut gaps = Tally::default();
+    for (i, t) in tables {
+        let used = [&plan.pose, &plan.reference, &plan.command]
+            .iter()
+            .any(|r| r.file == *i);
+        let Some(lno) = t.cut_line.filter(|_| used) else {
+            continue;
+        };
+        let what = format!(
+            "the last line has no line end: the file is cut, so the row may be too (expected \
+             every line to end with a line end){}",
+            if strict { "" } else { "; the row is not used" }
+        );
+        if strict {
+            return Err(LogError::Csv {
+                path: t.path.clone(),
+                line: lno,
+                column: None,
+                what,
+            });
+        }
+        warnings.push(format!("{}: line {lno}: {what}", t.path.display()));
+        lost.add(CUT_LAST_LINE.into(), *i, lno, String::new);
+    }
+    let f = &plan.filter;
+    let used = |r: &RolePlan| used_in(plan, r.file);
+    let (lo, ga) = (&mut lost, &mut gaps);
+    let p = rows(
+        tables,
+        &used(&plan.pose),
+        &plan.pose,
+        map,
+        f,
+        strict,
+        lo,
+        ga,
+    )?;
+    let r = rows(
+        tables,
+        &used(&plan.reference),
+        &plan.reference,
+        map,
+        f,
+        strict,
+        lo,
+        ga,
+    )?;
+    let mut c = rows(
+        tables,
+        &used(&plan.command),
+        &plan.command,
+        map,
+        f,
+        strict,
+        lo,
+        ga,
+    )?;
+    join_command(tables, plan, map, options, strict, lo, ga, &mut c)?;
+    let frame = map.frame;
+    let nv = map.velocity.is_some();
+    let nq = map.quaternion.is_some();
+    let mut pose = PoseSeries {
+        t_s: p.t_s.clone(),
+        yaw_rad: (nq || map.yaw.is_some()).then(Vec::new),
+        velocity_world_m_s: nv.then(Vec::new),
+        ..Default::default()
+    };
+    for v in &p.vals {
+        pose.position_m.push(to_enu(frame, v3(v)));
+        let o = if nv { 6 } else { 3 };
+        let q = nq.then(|| [v[o], v[o + 1], v[o + 2], v[o + 3]]);
+        let yaw_src = match q {
+            Some(q) => yaw_of(&q),
+            None => map.yaw.as_ref().map_or(0.0, |_| v[o]),
+        };
+        if let Some(y) = pose.yaw_rad.as_mut() {
+            y.push(match frame {
+                WorldFrame::Enu => yaw_src,
+                WorldFrame::Ned => std::f64::consts::FRAC_PI_2 - yaw_src,
+            });
+        }
+        if let Some(vs) = pose.velocity_world_m_s.as_mut() {
+            let b = v3(&v[3..6]);
+            let w = match (map.velocity_frame, q) {
+                (Frame::World, _) => b,
+                (Frame::Body, Some(q)) => body_to_world(&q, &b),
+                (Frame::Body, None) => {
+                    let (s, c) = yaw_src.sin_cos();
+                    [c * b[0] - s * b[1], s * b[0] + c * b[1], b[2]]
+                }
+            };
+            vs.push(to_enu(frame, w));
+        }
+    }
+    let mut reference = PoseSeries {
+        t_s: r.t_s.clone(),
+        velocity_world_m_s: map.reference_velocity.is_some().then(Vec::new),
+        ..Default::default()
+    };
+    for v in &r.vals {
+        reference.position_m.push(to_enu(frame, v3(v)));
+        if let Some(vs) = reference.velocity_world_m_s.as_mut() {
+            vs.push(to_enu(frame, v3(&v[3..6])));
+        }
+    }
+    let command = CommandSeries {
+        t_s: c.t_s.clone(),
+        u: c.vals.iter().map(|v| v3(v)).collect(),
+    };
+    for (role, s, file) in [
+        ("pose", &pose.t_s, plan.pose.file),
+        ("reference", &reference.t_s, plan.reference.file),
+        ("command", &command.t_s, plan.command.file),
+    ] {
+        let t = &tables[&file];
+        if s.is_empty() {
+            return Err(LogError::Csv {
+                path: t.path.clone(),
+                line: 0,
+                column: None,
+                what: format!(
+                    "no usable row for the {role} (every row is left out: by the where filter, \
+                     an empty or NaN cell, or a time that does not increase)"
+                ),
+            });
+        }
+        if let Some(per) = median_period(s) {
+            let jumps = s
+                .windows(2)
+                .filter(|w| w[1] - w[0] > options.gap_periods * per)
+                .count() as u64;
+            if jumps > 0 {
+                let why = format!(
+                    "time jumps in {} (more than {} median periods)",
+                    t.path.file_name().unwrap_or_default().to_string_lossy(),
+                    options.gap_periods
+                );
+                *gaps.counts.entry(why).or_insert(0) += jumps;
+            }
+        }
+    }
+    if !nq && map.yaw.is_none() {
+        warnings.push(
+            "the pose has no orientation columns (csv.quaternion or csv.yaw): yaw is unavailable \
+             and taken as 0, so the errors are in the world frame, not the heading frame"
+                .into(),
+        );
+    }
+    for (why, n) in &lost.counts {
+        let at = lost.first.get(why).filter(|p| !p.is_empty());
+        if let Some(at) = at {
+            warnings.push(format!("{at}: {why}: {n} row(s) left out (the first here)"));
+        }
+    }
+    let role = |rp: &RolePlan, s: &[f64], has_velocity: bool| {
+        let (rate_hz, span_s) = rate_and_span(s);
+        let t = &tables[&rp.file];
+        RoleSource {
+            source: if tables.len() > 1 {
+                format!(
+                    "{}:{}",
+                    t.path.file_name().unwrap_or_default().to_string_lossy(),
+                    rp.cols.join(",")
+                )
+            } else {
+                rp.cols.join(",")
+            },
+            schema: "csv".into(),
+            fields: rp.keys.clone(),
+            chosen_by: if *map == CsvMapping::fly() {
+                "default (dnnctl fly's columns)".into()
+            } else {
+                "mapping".into()
+            },
+            messages: s.len() as u64,
+            rate_hz,
+            span_s,
+            has_velocity,
+        }
+    };
+    let roles = [
+        role(&plan.pose, &pose.t_s, nv),
+        role(
+            &plan.reference,
+            &reference.t_s,
+            map.reference_velocity.is_some(),
+        ),
+        role(&plan.command, &command.t_s, false),
+    ];
+    Ok(LogSeries {
+        name: name.to_string(),
+        pose,
+        reference,
+        command,
+        roles,
+        time_source: format!("column {} ({})", map.time, map.time_unit),
+        warnings,
+        lost: lost.counts,
+        gaps: gaps.counts,
+        step_modes: Vec::new(),
+    })
+}

@@ -1,0 +1,521 @@
+//! PX4 ULog flights (`.ulg`) read directly: the uORB topics PX4's position and attitude
+//! controllers publish, mapped onto ingest's three roles.
+//!
+//! | role | topic (instance 0 unless `name:N` is given) | fields |
+//! |---|---|---|
+//! | pose | `vehicle_local_position` | `x, y, z` (m), `vx, vy, vz` (m/s), `heading` (rad); samples whose `xy_valid`/`z_valid` is false are left out |
+//! | reference | `trajectory_setpoint`, else `vehicle_local_position_setpoint` | `position[3]` or `x, y, z`; `velocity[3]` or `vx, vy, vz` |
+//! | command | `vehicle_attitude_setpoint` | pitch and roll from `q_d` (else `pitch_body`, `roll_body`); z from `vehicle_local_position_setpoint.vz` (the position loop's velocity setpoint), else the collective thrust `-thrust_body[2]` |
+//!
+//! Frames: PX4 logs in NED (x north, y east, z down) with FRD body axes; dnnctl's world is ENU
+//! with FLU body axes (REP 103). So `x_enu = y_ned`, `y_enu = x_ned`, `z_enu = -z_ned` (the
+//! same for velocities), yaw `= pi/2 - heading`, and from the ZYX Euler angles of `q_d`
+//! (`w, x, y, z`): pitch command `= -pitch_frd` (nose down is positive, as dnnctl's pitch
+//! command, which accelerates along +x), roll command `= roll_frd`; the z command is the
+//! vertical velocity up, `-vz_ned`.
+//!
+//! Times: each message's `timestamp` field (us since boot, one clock for every topic). The z
+//! command and the flight mode are the latest sample at or before each attitude setpoint.
+//! Setpoints that are NaN (PX4 writes NaN where a mode does not control position: manual,
+//! altitude, stabilized) are left out, so those stretches are gaps that split segments; a
+//! stretch where a topic is not published at all is a gap the same way. The flight mode of
+//! every command step (`vehicle_status.nav_state`) is reported with the steps kept in it.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use crate::mapping::{Mapping, UlogZCommand};
+use crate::series::{rate_and_span, CommandSeries, LogSeries, PoseSeries, RoleSource};
+use crate::{LogError, TopicListing};
+
+pub mod parse;
+
+pub use parse::MAGIC;
+use parse::{Topic, Ulog};
+
+/// PX4's `vehicle_status.nav_state` values (msg/VehicleStatus.msg, PX4 v1.14).
+pub fn nav_state_name(v: u8) -> String {
+    let n = match v {
+        0 => "MANUAL",
+        1 => "ALTCTL",
+        2 => "POSCTL",
+        3 => "AUTO_MISSION",
+        4 => "AUTO_LOITER",
+        5 => "AUTO_RTL",
+        10 => "ACRO",
+        12 => "DESCEND",
+        13 => "TERMINATION",
+        14 => "OFFBOARD",
+        15 => "STAB",
+        17 => "AUTO_TAKEOFF",
+        18 => "AUTO_LAND",
+        19 => "AUTO_FOLLOW_TARGET",
+        20 => "AUTO_PRECLAND",
+        21 => "ORBIT",
+        22 => "AUTO_VTOL_TAKEOFF",
+        _ => return format!("nav_state {v}"),
+    };
+    n.to_string()
+}
+
+/// The values of `fields` (first found of each alternative list) for every sample.
+struct Columns<'a> {
+    topic: &'a Topic,
+    bytes: &'a [u8],
+}
+
+impl Columns<'_> {
+    fn find(&self, names: &[&str]) -> Option<&parse::Field> {
+        names.iter().find_map(|n| self.topic.field(n))
+    }
+
+    fn get(&self, i: usize, f: &parse::Field) -> f64 {
+        let (a, _) = self.topic.samples[i];
+        f.scalar.read(&self.bytes[a + f.offset..])
+    }
+}
+
+struct Reader<'a> {
+    path: &'a Path,
+    log: &'a Ulog,
+    bytes: &'a [u8],
+}
+
+impl<'a> Reader<'a> {
+    fn listing(&self) -> Vec<TopicListing> {
+        self.log
+            .topics
+            .iter()
+            .map(|t| TopicListing {
+                topic: t.label(),
+                schema: "ulog".into(),
+                encoding: "ulog".into(),
+                count: t.samples.len() as u64,
+            })
+            .collect()
+    }
+
+    /// The topic named `want` (`name` or `name:N`), or the first default present.
+    fn topic(
+        &self,
+        want: Option<&str>,
+        defaults: &[&str],
+        role: &str,
+    ) -> Result<(Columns<'a>, String), LogError> {
+        let by = |label: &str| self.log.topics.iter().find(|t| t.label() == label);
+        let found = match want {
+            Some(w) => by(w).map(|t| (t, "flag or mapping".to_string())),
+            None => defaults
+                .iter()
+                .find_map(|d| by(d).map(|t| (t, format!("default (PX4's {d})")))),
+        };
+        let Some((t, why)) = found else {
+            let what = match want {
+                Some(w) => format!("the {role} topic {w} is not in the log"),
+                None => format!(
+                    "no {role} in this ULog (expected the topic {})",
+                    defaults.join(" or ")
+                ),
+            };
+            return Err(LogError::Topic {
+                path: self.path.to_path_buf(),
+                what,
+                topics: self.listing(),
+            });
+        };
+        let c = Columns {
+            topic: t,
+            bytes: self.bytes,
+        };
+        if c.find(&["timestamp"]).is_none() {
+            return Err(self.field_error(t, "timestamp"));
+        }
+        Ok((c, why))
+    }
+
+    fn field_error(&self, t: &Topic, want: &str) -> LogError {
+        LogError::Schema {
+            path: self.path.to_path_buf(),
+            topic: t.label(),
+            schema: "ulog".into(),
+            what: format!(
+                "no field {want} (expected by dnnctl's PX4 mapping; the topic has: {})",
+                t.fields
+                    .iter()
+                    .map(|f| f.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }
+    }
+
+    fn need<'c>(&self, c: &'c Columns, names: &[&str]) -> Result<&'c parse::Field, LogError> {
+        c.find(names)
+            .ok_or_else(|| self.field_error(c.topic, &names.join(" or ")))
+    }
+
+    /// Times in s, checked non-decreasing.
+    fn times(&self, c: &Columns) -> Result<Vec<f64>, LogError> {
+        let f = self.need(c, &["timestamp"])?;
+        let mut out = Vec::with_capacity(c.topic.samples.len());
+        for i in 0..c.topic.samples.len() {
+            let t = c.get(i, f) * 1e-6;
+            if let Some(&p) = out.last() {
+                if t < p {
+                    return Err(LogError::TimeBackwards {
+                        path: self.path.to_path_buf(),
+                        place: format!("topic {}, message {i}, field timestamp", c.topic.label()),
+                        previous_s: p,
+                        found_s: t,
+                    });
+                }
+            }
+            out.push(t);
+        }
+        Ok(out)
+    }
+}
+
+fn ned_to_enu(v: [f64; 3]) -> [f64; 3] {
+    [v[1], v[0], -v[2]]
+}
+
+fn role(c: &Columns, why: String, t: &[f64], fields: Vec<String>, vel: bool) -> RoleSource {
+    let (rate_hz, span_s) = rate_and_span(t);
+    RoleSource {
+        source: c.topic.label(),
+        schema: "ulog".into(),
+        fields,
+        chosen_by: why,
+        messages: c.topic.samples.len() as u64,
+        rate_hz,
+        span_s,
+        has_velocity: vel,
+    }
+}
+
+/// Index of the latest time at or before `t` (times non-decreasing), moving `j` forward.
+fn latest(ts: &[f64], j: &mut usize, t: f64) -> Option<usize> {
+    while *j < ts.len() && ts[*j] <= t {
+        *j += 1;
+    }
+    (*j > 0).then(|| *j - 1)
+}
+
+/// Reads a ULog flight into the three role series.
+pub fn read_ulog_log(
+    name: &str,
+    path: &Path,
+    bytes: &[u8],
+    mapping: &Mapping,
+    strict: bool,
+) -> Result<LogSeries, LogError> {
+    let log = parse::parse(bytes).map_err(|e| LogError::Ulog {
+        path: path.to_path_buf(),
+        offset: e.offset as u64,
+        what: e.what,
+    })?;
+    let mut series = LogSeries {
+        name: name.to_string(),
+        time_source: "ULog timestamp fields (us since boot)".into(),
+        ..Default::default()
+    };
+    for (why, d) in &log.damage {
+        let what = format!(
+            "{why}: {} time(s), {} bytes, first at byte offset {}",
+            d.times, d.bytes, d.first_offset
+        );
+        if strict {
+            return Err(LogError::Ulog {
+                path: path.to_path_buf(),
+                offset: d.first_offset as u64,
+                what: format!(
+                    "{why} ({} bytes; without --strict the rest is used)",
+                    d.bytes
+                ),
+            });
+        }
+        series.warnings.push(what);
+        series.lost.insert(why.clone(), d.times);
+    }
+    if log.dropouts.0 > 0 {
+        series.warnings.push(format!(
+            "the logger dropped data {} time(s), {} ms in all (ULog dropout messages); the \
+             stretches are gaps",
+            log.dropouts.0, log.dropouts.1
+        ));
+        series.lost.insert(
+            "logger dropouts (ULog dropout messages)".into(),
+            log.dropouts.0,
+        );
+    }
+    let r = Reader {
+        path,
+        log: &log,
+        bytes,
+    };
+    let mut gaps: BTreeMap<String, u64> = BTreeMap::new();
+
+    // Pose.
+    let (pc, pwhy) = r.topic(
+        mapping.pose.topic.as_deref(),
+        &["vehicle_local_position"],
+        "pose",
+    )?;
+    let pt = r.times(&pc)?;
+    let pf = [
+        r.need(&pc, &["x"])?,
+        r.need(&pc, &["y"])?,
+        r.need(&pc, &["z"])?,
+    ];
+    let vf = [pc.find(&["vx"]), pc.find(&["vy"]), pc.find(&["vz"])];
+    let heading = pc.find(&["heading"]);
+    let valid: Vec<&parse::Field> = ["xy_valid", "z_valid", "v_xy_valid", "v_z_valid"]
+        .iter()
+        .filter_map(|n| pc.find(&[n]))
+        .collect();
+    let has_v = vf.iter().all(Option::is_some);
+    let mut pose = PoseSeries {
+        velocity_world_m_s: has_v.then(Vec::new),
+        yaw_rad: heading.is_some().then(Vec::new),
+        ..Default::default()
+    };
+    for (i, &t) in pt.iter().enumerate() {
+        let p = [pc.get(i, pf[0]), pc.get(i, pf[1]), pc.get(i, pf[2])];
+        let v = vf.map(|f| f.map_or(0.0, |f| pc.get(i, f)));
+        let h = heading.map_or(0.0, |f| pc.get(i, f));
+        let ok = valid.iter().all(|f| pc.get(i, f) != 0.0)
+            && p.iter().chain(v.iter()).all(|x| x.is_finite())
+            && h.is_finite();
+        if !ok {
+            *gaps
+                .entry(format!(
+                    "{} samples not valid (NaN, or a *_valid flag false)",
+                    pc.topic.label()
+                ))
+                .or_insert(0) += 1;
+            continue;
+        }
+        pose.t_s.push(t);
+        pose.position_m.push(ned_to_enu(p));
+        if let Some(vs) = pose.velocity_world_m_s.as_mut() {
+            vs.push(ned_to_enu(v));
+        }
+        if let Some(y) = pose.yaw_rad.as_mut() {
+            y.push(std::f64::consts::FRAC_PI_2 - h);
+        }
+    }
+    if heading.is_none() {
+        series.warnings.push(format!(
+            "{} has no heading field: yaw is unavailable and taken as 0, so the errors are in \
+             the world frame, not the heading frame",
+            pc.topic.label()
+        ));
+    }
+    let mut pfields: Vec<String> = ["x", "y", "z"].map(String::from).to_vec();
+    if has_v {
+        pfields.extend(["vx", "vy", "vz"].map(String::from));
+    }
+    if heading.is_some() {
+        pfields.push("heading".into());
+    }
+    let pose_role = role(&pc, pwhy, &pose.t_s, pfields, has_v);
+
+    // Reference.
+    let (rc, rwhy) = r.topic(
+        mapping.reference.topic.as_deref(),
+        &["trajectory_setpoint", "vehicle_local_position_setpoint"],
+        "reference",
+    )?;
+    let rt = r.times(&rc)?;
+    let rpf = [
+        r.need(&rc, &["position[0]", "x"])?,
+        r.need(&rc, &["position[1]", "y"])?,
+        r.need(&rc, &["position[2]", "z"])?,
+    ];
+    let rvf = [
+        rc.find(&["velocity[0]", "vx"]),
+        rc.find(&["velocity[1]", "vy"]),
+        rc.find(&["velocity[2]", "vz"]),
+    ];
+    let mut reference = PoseSeries::default();
+    let mut rvel: Vec<[f64; 3]> = Vec::new();
+    let mut rvel_ok = rvf.iter().all(Option::is_some);
+    for (i, &t) in rt.iter().enumerate() {
+        let p = rpf.map(|f| rc.get(i, f));
+        if !p.iter().all(|x| x.is_finite()) {
+            *gaps
+                .entry(format!(
+                    "{} samples without a position setpoint (NaN: a mode without position \
+                     control)",
+                    rc.topic.label()
+                ))
+                .or_insert(0) += 1;
+            continue;
+        }
+        let v = rvf.map(|f| f.map_or(f64::NAN, |f| rc.get(i, f)));
+        rvel_ok &= v.iter().all(|x| x.is_finite());
+        reference.t_s.push(t);
+        reference.position_m.push(ned_to_enu(p));
+        rvel.push(ned_to_enu(v));
+    }
+    if rvel_ok {
+        reference.velocity_world_m_s = Some(rvel);
+    } else if rvf.iter().all(Option::is_some) {
+        series.warnings.push(format!(
+            "{}: some velocity setpoints are NaN where the position is set; the reference \
+             velocity is differentiated from its positions instead",
+            rc.topic.label()
+        ));
+    }
+    let rfields: Vec<String> = rpf
+        .iter()
+        .chain(rvf.iter().flatten().filter(|_| rvel_ok))
+        .map(|f| f.name.clone())
+        .collect();
+    let ref_role = role(&rc, rwhy, &reference.t_s, rfields, rvel_ok);
+
+    // Command.
+    let (cc, cwhy) = r.topic(
+        mapping.command.topic.as_deref(),
+        &["vehicle_attitude_setpoint"],
+        "command",
+    )?;
+    let ct = r.times(&cc)?;
+    let q = ["q_d[0]", "q_d[1]", "q_d[2]", "q_d[3]"].map(|n| cc.find(&[n]));
+    let euler = [cc.find(&["pitch_body"]), cc.find(&["roll_body"])];
+    let use_q = q.iter().all(Option::is_some);
+    if !use_q && !euler.iter().all(Option::is_some) {
+        return Err(r.field_error(cc.topic, "q_d[4] (or pitch_body and roll_body)"));
+    }
+    let z_kind = mapping.ulog.z_command;
+    let lps = log
+        .topics
+        .iter()
+        .find(|t| t.label() == "vehicle_local_position_setpoint" && t.field("vz").is_some());
+    let (zc, zf, zname): (Columns, &parse::Field, String) = match (z_kind, lps) {
+        (UlogZCommand::Velocity | UlogZCommand::Auto, Some(t)) => {
+            let c = Columns { topic: t, bytes };
+            let f = t.field("vz").expect("checked above");
+            (c, f, format!("-{}.vz (m/s up)", t.label()))
+        }
+        (UlogZCommand::Velocity, None) => {
+            return Err(LogError::Topic {
+                path: path.to_path_buf(),
+                what: "no vertical-velocity command in this ULog (expected the topic \
+                       vehicle_local_position_setpoint with a vz field, as ulog.z_command = \
+                       \"velocity\" asks)"
+                    .into(),
+                topics: r.listing(),
+            })
+        }
+        _ => {
+            let f = r.need(&cc, &["thrust_body[2]", "thrust"])?;
+            series.warnings.push(format!(
+                "the z command is the collective thrust {} (normalized, not a vertical velocity \
+                 in m/s)",
+                f.name
+            ));
+            (
+                Columns {
+                    topic: cc.topic,
+                    bytes,
+                },
+                f,
+                format!("-{}.{}", cc.topic.label(), f.name),
+            )
+        }
+    };
+    let zt = r.times(&zc)?;
+    let zsign = if zf.name == "thrust" { 1.0 } else { -1.0 };
+    let status = log.topics.iter().find(|t| t.label() == "vehicle_status");
+    let (st, sf) = match status.and_then(|t| t.field("nav_state").map(|f| (t, f))) {
+        Some((t, f)) => (
+            r.times(&Columns { topic: t, bytes })?,
+            Some((Columns { topic: t, bytes }, f)),
+        ),
+        None => (Vec::new(), None),
+    };
+    let (mut jz, mut js) = (0, 0);
+    let zperiod = crate::series::median_period(&zt).unwrap_or(f64::INFINITY);
+    let mut command = CommandSeries::default();
+    let mut modes = Vec::new();
+    for (i, &t) in ct.iter().enumerate() {
+        let (pitch, roll) = if use_q {
+            let [w, x, y, z] = q.map(|f| cc.get(i, f.expect("checked")));
+            // Normalized first: q_d is stored as float, its norm is 1 only to ~1e-7.
+            let n = (w * w + x * x + y * y + z * z).sqrt();
+            let [w, x, y, z] = [w / n, x / n, y / n, z / n];
+            let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
+            let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
+            (pitch, roll)
+        } else {
+            (
+                cc.get(i, euler[0].expect("checked")),
+                cc.get(i, euler[1].expect("checked")),
+            )
+        };
+        let zv = latest(&zt, &mut jz, t)
+            .filter(|&k| t - zt[k] <= mapping.options.gap_periods * zperiod)
+            .map(|k| zsign * zc.get(k, zf));
+        let mode = match &sf {
+            Some((c, f)) => latest(&st, &mut js, t).map(|k| c.get(k, f) as u8),
+            None => None,
+        };
+        let u = [-pitch, roll, zv.unwrap_or(f64::NAN)];
+        if !u.iter().all(|x| x.is_finite()) {
+            *gaps
+                .entry(format!(
+                    "{} steps without a finite command (NaN attitude setpoint, or no fresh z \
+                     command)",
+                    cc.topic.label()
+                ))
+                .or_insert(0) += 1;
+            continue;
+        }
+        command.t_s.push(t);
+        command.u.push(u);
+        modes.push(match (mode, &sf) {
+            (Some(m), _) => nav_state_name(m),
+            (None, Some(_)) => "before the first vehicle_status".into(),
+            (None, None) => "unknown (no vehicle_status)".into(),
+        });
+    }
+    let cfields = vec![
+        if use_q {
+            "-pitch(q_d)".to_string()
+        } else {
+            "-pitch_body".into()
+        },
+        if use_q {
+            "roll(q_d)".to_string()
+        } else {
+            "roll_body".into()
+        },
+        zname,
+    ];
+    let cmd_role = role(&cc, cwhy, &command.t_s, cfields, false);
+    for (what, s) in [
+        ("pose", &pose.t_s),
+        ("reference", &reference.t_s),
+        ("command", &command.t_s),
+    ] {
+        if s.is_empty() {
+            return Err(LogError::Topic {
+                path: path.to_path_buf(),
+                what: format!(
+                    "no usable {what} sample in this ULog (every one is NaN, not valid, or the \
+                     topic has no messages)"
+                ),
+                topics: r.listing(),
+            });
+        }
+    }
+    series.pose = pose;
+    series.reference = reference;
+    series.command = command;
+    series.roles = [pose_role, ref_role, cmd_role];
+    series.gaps = gaps;
+    series.step_modes = modes;
+    Ok(series)
+}

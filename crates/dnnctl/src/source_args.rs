@@ -1,0 +1,96 @@
+//! The options that say where a log's pose, reference and command are (a mapping file,
+//! topics, fields, the time source): one clap definition, flattened into `ingest` and into
+//! `evaluate` (for `--log` and `--open-loop`), so that a log is read the same way by both.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::ValueEnum;
+use dnnctl_logs::mapping::{TimeSource, VecPath};
+use dnnctl_logs::Mapping;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TimeArg {
+    /// Header stamps when every selected topic has them, else log times.
+    Auto,
+    Header,
+    LogTime,
+}
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct SourceArgs {
+    /// A TOML file mapping the log format onto pose, reference and command (the README's
+    /// "Mapping file"; every key in docs/formats.md).
+    #[arg(long)]
+    pub mapping: Option<PathBuf>,
+    /// Topic of the measured pose (default /odom, else /pose; PX4 ULog: vehicle_local_position).
+    #[arg(long)]
+    pub pose_topic: Option<String>,
+    /// Topic of the reference (default /reference; PX4 ULog: trajectory_setpoint).
+    #[arg(long)]
+    pub reference_topic: Option<String>,
+    /// Topic of the command (default /cmd_vel; PX4 ULog: vehicle_attitude_setpoint).
+    #[arg(long)]
+    pub command_topic: Option<String>,
+    /// Field path of the measured position in its message (e.g. pose.position).
+    #[arg(long)]
+    pub pose_field: Option<String>,
+    /// Field path of the reference position in its message.
+    #[arg(long)]
+    pub reference_field: Option<String>,
+    /// Field paths of the x, y and z axis commands, comma-separated (e.g. linear.x,linear.y,linear.z).
+    #[arg(long, value_delimiter = ',')]
+    pub command_fields: Option<Vec<String>>,
+    /// Which message times to use.
+    #[arg(long, value_enum)]
+    pub time: Option<TimeArg>,
+}
+
+impl SourceArgs {
+    /// Whether no option is given.
+    pub fn is_empty(&self) -> bool {
+        self.mapping.is_none()
+            && self.pose_topic.is_none()
+            && self.reference_topic.is_none()
+            && self.command_topic.is_none()
+            && self.pose_field.is_none()
+            && self.reference_field.is_none()
+            && self.command_fields.is_none()
+            && self.time.is_none()
+    }
+
+    /// The mapping file (if any) with the flags applied over it, validated.
+    pub fn mapping(&self) -> Result<Mapping> {
+        let mut m = match &self.mapping {
+            Some(p) => Mapping::from_file(p)?,
+            None => Mapping::default(),
+        };
+        if let Some(t) = &self.pose_topic {
+            m.pose.topic = Some(t.clone());
+        }
+        if let Some(t) = &self.reference_topic {
+            m.reference.topic = Some(t.clone());
+        }
+        if let Some(t) = &self.command_topic {
+            m.command.topic = Some(t.clone());
+        }
+        if let Some(f) = &self.pose_field {
+            m.pose.position = Some(VecPath::Base(f.clone()));
+        }
+        if let Some(f) = &self.reference_field {
+            m.reference.position = Some(VecPath::Base(f.clone()));
+        }
+        if let Some(f) = &self.command_fields {
+            m.command.fields = Some(f.clone());
+        }
+        if let Some(t) = self.time {
+            m.options.time = match t {
+                TimeArg::Auto => TimeSource::Auto,
+                TimeArg::Header => TimeSource::Header,
+                TimeArg::LogTime => TimeSource::LogTime,
+            };
+        }
+        m.validate(self.mapping.as_deref().unwrap_or("(command line)".as_ref()))?;
+        Ok(m)
+    }
+}

@@ -1,0 +1,270 @@
+//! `dnnctl ingest` on PX4 ULog files written by pyulog's writer (`tests/python/make_ulog.py`),
+//! the numbers checked against an independent computation from the topics as pyulog reads them
+//! (`tests/python/expected_ulog.py`): a yawed flight with a manual stretch (NaN setpoints), a
+//! logger dropout, a second instance of the pose topic, flight modes; without a heading; with
+//! appended data; and damaged files (cut, flipped bytes, garbage).
+
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+
+use crate::ingest::{assert_matches, manifest};
+use crate::util::{dnnctl, fails, ingest, ok, python, python_script, stderr, tempdir};
+
+fn make_ulog(dir: &Path, name: &str, flags: &[&str]) -> PathBuf {
+    let out = dir.join(name);
+    ok(python()
+        .arg(python_script("make_ulog.py"))
+        .arg(&out)
+        .args(flags));
+    out
+}
+
+fn expected(log: &Path, ds: &Path, n: usize) -> Value {
+    let out = ok(python()
+        .arg(python_script("expected_ulog.py"))
+        .arg(log)
+        .arg(ds)
+        .args(["--n", &n.to_string()]));
+    serde_json::from_slice(&out.stdout).expect("json from expected_ulog.py")
+}
+
+const N: usize = 1500;
+
+#[test]
+fn ulog_from_pyulog_matches_an_independent_computation() {
+    let dir = tempdir();
+    let log = make_ulog(dir.path(), "flight.ulg", &[]);
+    let ds = dir.path().join("dataset.parquet");
+    let out = ok(dnnctl().arg("ingest").arg(&log).arg("-o").arg(&ds).args([
+        "--samples-per-axis",
+        &N.to_string(),
+        "--json",
+    ]));
+    let err = stderr(&out);
+    assert!(
+        err.contains("default (PX4's vehicle_local_position)"),
+        "{err}"
+    );
+    assert!(err.contains("flight mode MANUAL: 0 of"), "{err}");
+    assert!(
+        err.contains("400 ms in all"),
+        "the logger dropout is said: {err}"
+    );
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rep = expected(&log, &ds, N);
+    assert_eq!(
+        summary["logs"][0]["flight_modes"]["POSCTL"]["steps"],
+        rep["modes"]["POSCTL"]
+    );
+    assert_matches(&rep, N);
+    let m = manifest(&ds);
+    let l = &m["logs"][0];
+    assert_eq!(l["kind"], "ulog");
+    assert_eq!(l["pose"]["source"], "vehicle_local_position");
+    assert_eq!(l["reference"]["source"], "trajectory_setpoint");
+    assert_eq!(l["reference"]["has_velocity"], true);
+    assert_eq!(l["command"]["source"], "vehicle_attitude_setpoint");
+    // The manual stretch (12 to 15 s) is a gap: NaN setpoints left out, no z command there.
+    assert_eq!(
+        l["gaps"]["trajectory_setpoint samples without a position setpoint (NaN: a mode without position control)"],
+        150
+    );
+    assert_eq!(
+        l["gaps"]["vehicle_local_position samples not valid (NaN, or a *_valid flag false)"],
+        30
+    );
+    assert_eq!(
+        l["lost_messages"]["logger dropouts (ULog dropout messages)"],
+        1
+    );
+    // Segments: split at the manual stretch, the dropout at 20 s and the invalid pose at 25 s.
+    assert_eq!(l["segments"], 4, "{l}");
+    // Modes: every command step counted in its mode, as pyulog's vehicle_status says.
+    for (mode, steps) in rep["modes"].as_object().unwrap() {
+        assert_eq!(&l["flight_modes"][mode]["steps"], steps, "{mode}: {l}");
+    }
+    assert_eq!(l["flight_modes"]["MANUAL"]["kept"], 0);
+    assert!(l["flight_modes"]["OFFBOARD"]["kept"].as_u64().unwrap() > 900);
+    for (axis, sign) in [("x", 1), ("y", -1), ("z", 1)] {
+        assert_eq!(m["axes"][axis]["control_sign"], sign, "axis {axis}");
+        assert_eq!(rep["control_sign"][axis], sign);
+    }
+    // A ULog under another name is recognised by its magic bytes.
+    let other = dir.path().join("flight.log");
+    std::fs::copy(&log, &other).unwrap();
+    let ds2 = dir.path().join("again.parquet");
+    ok(dnnctl()
+        .args(["--quiet", "ingest"])
+        .arg(&other)
+        .arg("-o")
+        .arg(&ds2)
+        .args(["--samples-per-axis", &N.to_string()]));
+    assert_matches(&expected(&other, &ds2, N), N);
+}
+
+#[test]
+fn ulog_without_heading_warns_that_yaw_is_taken_as_zero() {
+    let dir = tempdir();
+    let log = make_ulog(dir.path(), "nohead.ulg", &["--no-heading"]);
+    let ds = dir.path().join("dataset.parquet");
+    let out = ok(dnnctl()
+        .arg("ingest")
+        .arg(&log)
+        .arg("-o")
+        .arg(&ds)
+        .args(["--samples-per-axis", &N.to_string()]));
+    let err = stderr(&out);
+    assert!(
+        err.contains("warning") && err.contains("yaw is unavailable and taken as 0"),
+        "{err}"
+    );
+    assert_matches(&expected(&log, &ds, N), N);
+}
+
+#[test]
+fn ulog_with_appended_data_reads_both_parts() {
+    let dir = tempdir();
+    let whole = make_ulog(dir.path(), "whole.ulg", &[]);
+    let log = make_ulog(dir.path(), "appended.ulg", &["--appended"]);
+    let ds = dir.path().join("dataset.parquet");
+    let out = ok(dnnctl()
+        .arg("ingest")
+        .arg(&log)
+        .arg("-o")
+        .arg(&ds)
+        .args(["--samples-per-axis", &N.to_string()]));
+    // The message cut where the appended data starts is counted; the data after it is the
+    // same flight as the file without appended data (which pyulog reads whole).
+    let err = stderr(&out);
+    assert!(
+        err.contains("a message cut short") && err.contains("byte offset"),
+        "{err}"
+    );
+    assert_matches(&expected(&whole, &ds, N), N);
+    let strict = dir.path().join("strict.parquet");
+    let o = fails(
+        dnnctl()
+            .arg("ingest")
+            .arg(&log)
+            .arg("-o")
+            .arg(&strict)
+            .args(["--samples-per-axis", &N.to_string(), "--strict"]),
+    );
+    assert!(
+        stderr(&o).contains("PX4 ULog at byte offset"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!strict.exists());
+}
+
+/// Message starts of a ULog (after the 16-byte header), for the fault cases.
+fn messages(b: &[u8]) -> Vec<(usize, u8)> {
+    let mut out = Vec::new();
+    let mut pos = 16;
+    while pos + 3 <= b.len() {
+        out.push((pos, b[pos + 2]));
+        pos += 3 + u16::from_le_bytes([b[pos], b[pos + 1]]) as usize;
+    }
+    out
+}
+
+#[test]
+fn damaged_ulogs_give_a_clear_error_or_a_counted_loss() {
+    let dir = tempdir();
+    let d = dir.path();
+    let good = std::fs::read(make_ulog(d, "good.ulg", &[])).unwrap();
+    let msgs = messages(&good);
+    let mut cases: Vec<(String, Vec<u8>)> = Vec::new();
+    // Cut inside the header, inside the definitions, inside a subscription, inside data.
+    for kind in [b'B', b'F', b'I', b'A', b'D', b'O'] {
+        let &(pos, _) = msgs.iter().find(|m| m.1 == kind).unwrap();
+        cases.push((
+            format!("cut inside the first {}", kind as char),
+            good[..pos + 5].to_vec(),
+        ));
+    }
+    cases.push(("cut in the magic".into(), good[..5].to_vec()));
+    let &(late, _) = msgs.iter().rev().find(|m| m.1 == b'D').unwrap();
+    cases.push((
+        "cut inside the last message".into(),
+        good[..late + 7].to_vec(),
+    ));
+    // A flipped byte in the size, type and message id of messages of every kind.
+    for kind in [b'B', b'F', b'A', b'D', b'O'] {
+        let &(pos, _) = msgs
+            .iter()
+            .filter(|m| m.1 == kind)
+            .nth(1)
+            .unwrap_or(msgs.iter().find(|m| m.1 == kind).unwrap());
+        for at in [pos, pos + 1, pos + 2, pos + 3, pos + 4] {
+            let mut b = good.clone();
+            b[at] ^= 0x5A;
+            cases.push((
+                format!("{} message at {pos}: byte {at} flipped", kind as char),
+                b,
+            ));
+        }
+    }
+    let mut magic = good.clone();
+    magic[3] ^= 0xFF;
+    cases.push(("magic flipped".into(), magic));
+    let mut state = 0x2545F491u64;
+    let garbage: Vec<u8> = (0..5000)
+        .map(|_| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state as u8
+        })
+        .collect();
+    cases.push(("garbage".into(), garbage.clone()));
+    let mut g = good[..16].to_vec();
+    g.extend(&garbage);
+    cases.push(("header, then garbage".into(), g));
+    let (mut recovered, mut refused) = (0, 0);
+    for (i, (case, bytes)) in cases.iter().enumerate() {
+        let file = d.join(format!("case{i}.ulg"));
+        std::fs::write(&file, bytes).unwrap();
+        for strict in [false, true] {
+            let out = d.join(format!("out{i}_{strict}.parquet"));
+            let mut args = vec!["--samples-per-axis", "100"];
+            if strict {
+                args.push("--strict");
+            }
+            let o = ingest(&file, &out, &args);
+            let err = stderr(&o);
+            let ctx = format!(
+                "{case} (strict {strict}): exit {:?}\n{err}",
+                o.status.code()
+            );
+            assert!(!err.contains("panicked"), "{ctx}");
+            if o.status.success() {
+                // Damage in a header is seen (or the cut was at a message end); a flipped
+                // byte inside a value is not detectable in ULog, which has no checksums.
+                assert!(out.exists(), "{ctx}");
+                recovered += 1;
+            } else {
+                assert_eq!(o.status.code(), Some(2), "{ctx}");
+                assert!(err.contains(&format!("case{i}.ulg")), "file named: {ctx}");
+                assert!(
+                    err.contains("byte offset") || err.contains("topic") || err.contains("message"),
+                    "place named: {ctx}"
+                );
+                assert!(
+                    !out.exists() && !out.with_extension("json").exists(),
+                    "{ctx}"
+                );
+                refused += 1;
+            }
+            if err.contains("cut short") || err.contains("next sync message") {
+                assert!(err.contains("byte offset"), "a loss names its place: {ctx}");
+            }
+        }
+    }
+    assert!(
+        refused > 10 && recovered > 2,
+        "{refused} refused, {recovered} recovered"
+    );
+}
