@@ -19,6 +19,7 @@ use serde_json::json;
 
 use crate::flight_args::{SimArgs, TrajectoryArgs};
 use crate::nets::{LearnerArgs, NetControllers};
+use crate::source_args::SourceArgs;
 use crate::Global;
 
 #[derive(clap::Args)]
@@ -53,7 +54,7 @@ pub struct Args {
     /// Vehicle, disturbances, timing (--duration: the scored time after the hover).
     #[command(flatten)]
     pub sim: SimArgs,
-    /// Fly again the reference recorded in this flight log (MCAP, rosbag2 folder or CSV), with
+    /// Fly again the reference recorded in this flight log (MCAP, rosbag2 folder, ULog or CSV), with
     /// every controller ("replaying the log"); not with --trajectory or --reference.
     #[arg(long, value_name = "FILE", conflicts_with_all = ["trajectory", "reference"])]
     pub log: Option<PathBuf>,
@@ -61,6 +62,9 @@ pub struct Args {
     /// learner (no simulation) and report how their commands differ from the recorded ones.
     #[arg(long, requires = "log")]
     pub open_loop: bool,
+    /// With --log: where the log's pose, reference and command are (as for ingest).
+    #[command(flatten)]
+    pub source: Box<SourceArgs>,
     #[command(flatten)]
     pub learner: LearnerArgs,
 }
@@ -119,6 +123,10 @@ const MAX_REPORT_STEPS: f64 = 20e6;
 /// Every option checked before any file is read or anything flies.
 pub fn validate(args: &Args) -> Result<()> {
     args.learner.config()?;
+    if args.log.is_none() && !args.source.is_empty() {
+        bail!("--mapping and the topic, field and --time options read a log: give --log FILE");
+    }
+    args.source.mapping()?;
     args.trajectory.validate()?;
     let config = args.sim.config_after_hover(args.trajectory.hover)?;
     args.sim.pid_gains()?;
@@ -154,6 +162,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         let log = args.log.as_deref().context("--open-loop needs --log")?;
         return crate::shadow::open_loop(
             log,
+            &args.source.mapping()?,
             &args.model,
             &nets,
             &args.reports,
@@ -176,6 +185,7 @@ pub fn check_outputs(args: &Args) -> Result<()> {
     let inputs: Vec<&std::path::Path> = [
         Some(args.model.as_path()),
         args.log.as_deref(),
+        args.source.mapping.as_deref(),
         args.trajectory.reference.as_deref(),
     ]
     .into_iter()
@@ -202,7 +212,7 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     };
     let pid_gains = args.sim.pid_gains()?;
     let trajectories: Vec<(String, Box<dyn Trajectory>)> = if let Some(log) = &args.log {
-        let t = crate::shadow::recorded_reference(log)?;
+        let t = crate::shadow::recorded_reference(log, &args.source.mapping()?)?;
         vec![(t.name(), Box::new(t))]
     } else if args.trajectory.trajectory.is_some() || args.trajectory.reference.is_some() {
         let t = args.trajectory.build()?;

@@ -14,9 +14,13 @@ use serde::Serialize;
 
 use crate::nets::NetControllers;
 
-/// Reads one flight log (MCAP, rosbag2 folder or CSV) in the default conventions.
-pub fn read_log(path: &Path) -> Result<LogSeries> {
-    let sources = dnnctl_logs::ingest::find_sources(&[path.to_path_buf()])?;
+/// Reads one flight log (MCAP, rosbag2 folder, ULog, CSV or a folder of one flight's CSVs)
+/// through `mapping` (`evaluate`'s source options, the same as `ingest`'s).
+pub fn read_log(path: &Path, mapping: &Mapping) -> Result<LogSeries> {
+    let sources = dnnctl_logs::ingest::csv_sets(
+        dnnctl_logs::ingest::find_sources(&[path.to_path_buf()])?,
+        mapping,
+    );
     let source = match sources.as_slice() {
         [one] => one,
         [] => bail!("{}: no flight log found there", path.display()),
@@ -24,15 +28,15 @@ pub fn read_log(path: &Path) -> Result<LogSeries> {
     };
     Ok(dnnctl_logs::ingest::read_source(
         source,
-        &Mapping::default(),
+        mapping,
         false,
         &mut |_| {},
     )?)
 }
 
 /// The reference recorded in a log, as a trajectory (times from the log's first reference).
-pub fn recorded_reference(path: &Path) -> Result<Table> {
-    let log = read_log(path)?;
+pub fn recorded_reference(path: &Path, mapping: &Mapping) -> Result<Table> {
+    let log = read_log(path, mapping)?;
     let r = &log.reference;
     if r.t_s.len() < 2 {
         bail!(
@@ -91,16 +95,16 @@ struct ShadowReport {
 /// Shadow mode: writes `<reports>/<name>/shadow.json` and `shadow.md`.
 pub fn open_loop(
     log_path: &Path,
+    mapping: &Mapping,
     model_path: &Path,
     nets: &NetControllers,
     reports: &Path,
     name: &str,
     quiet: bool,
 ) -> Result<()> {
-    let log = read_log(log_path)?;
-    let resampled =
-        dnnctl_logs::resample::resample(&log, &dnnctl_logs::mapping::Options::default())
-            .map_err(|e| anyhow::anyhow!("{}: {e}", log_path.display()))?;
+    let log = read_log(log_path, mapping)?;
+    let resampled = dnnctl_logs::resample::resample(&log, &mapping.options)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", log_path.display()))?;
     if resampled.segments.iter().all(|s| s.t_s.len() < 3) {
         bail!(
             "{}: no run of at least 3 control steps to replay",
