@@ -491,15 +491,19 @@ fn bad_inputs_are_clear_errors_and_leave_the_previous_dataset_untouched() {
             ],
             "type my.Command is not one ingest reads",
         ),
+        // Dropouts without --strict (tests/faults_logs.rs); errors with it.
         (
-            vec![nan.into()],
+            vec![nan.into(), "--strict".into()],
             "line 3, column x_m: expected a finite number",
         ),
         (
-            vec![inf.into()],
+            vec![inf.into(), "--strict".into()],
             "line 3, column x_m: expected a finite number",
         ),
-        (vec![back.into()], "line 4, column t_s: time goes backwards"),
+        (
+            vec![back.into(), "--strict".into()],
+            "line 4, column t_s: time goes backwards",
+        ),
         (
             vec![short.into()],
             "line 3: the row has 3 fields, the header has 44",

@@ -34,6 +34,12 @@ pub enum LogError {
     },
     /// The file does not start with the MCAP magic bytes.
     NotMcap { path: PathBuf, found: Vec<u8> },
+    /// A PX4 ULog file that cannot be read: the byte offset and what was expected.
+    Ulog {
+        path: PathBuf,
+        offset: u64,
+        what: String,
+    },
     /// The MCAP ends in the middle of a record (only an error under `--strict`, or when
     /// nothing at all could be read).
     Truncated {
@@ -174,6 +180,11 @@ impl fmt::Display for LogError {
                  ROS 1 bag, a rosbag2 sqlite3 file or a zstd-compressed split at byte 0; found {})",
                 path.display(),
                 hex(found)
+            ),
+            Ulog { path, offset, what } => write!(
+                f,
+                "{}: PX4 ULog at byte offset {offset}: {what}",
+                path.display()
             ),
             Truncated {
                 path,
