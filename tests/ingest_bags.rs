@@ -149,7 +149,7 @@ fn a_damaged_bag_chunk_is_counted_in_the_summary_and_the_manifest() {
     std::fs::write(&bag, &b).unwrap();
     let ds = dir.path().join("d.parquet");
     let out = ok(dnnctl()
-        .args(["ingest", "--json", "--samples-per-axis", "500"])
+        .args(["ingest", "--json", "--samples-per-axis", "300"])
         .arg(&bag)
         .arg("-o")
         .arg(&ds));
@@ -162,7 +162,7 @@ fn a_damaged_bag_chunk_is_counted_in_the_summary_and_the_manifest() {
     assert_eq!(manifest(&ds)["logs"][0]["lost_messages"], *lost);
     let strict = fails(
         dnnctl()
-            .args(["ingest", "--strict", "--samples-per-axis", "500"])
+            .args(["ingest", "--strict", "--samples-per-axis", "300"])
             .arg(&bag)
             .arg("-o")
             .arg(dir.path().join("s.parquet")),

@@ -338,9 +338,14 @@ pub fn scan(path: &Path, strict: bool, v: &mut dyn McapVisitor) -> Result<ScanRe
             }
         }
     };
+    let cut = index_pos >= len;
     match index {
         Some((conns, infos)) => indexed(&mut s, &mut r, len, conns, infos)?,
         None => sequential(&mut s, &mut r, hdr.next, len)?,
+    }
+    if cut && s.report.truncated_at.is_none() {
+        // The index the header points at was cut off with the end of the file.
+        s.report.truncated_at = Some(len);
     }
     s.v.progress(len);
     let report = s.report;
