@@ -49,8 +49,7 @@ pub fn scan(
     let tables: Vec<String> = (|| {
         let mut q = db.prepare("SELECT name FROM sqlite_master WHERE type = 'table'")?;
         let rows = q.query_map([], |r| r.get::<_, String>(0))?;
-        let v = rows.collect::<Result<Vec<_>, _>>();
-        v
+        rows.collect::<Result<Vec<_>, _>>()
     })()
     .map_err(|e| err("the schema (sqlite_master)", e.to_string()))?;
     for t in ["topics", "messages"] {
@@ -86,8 +85,7 @@ pub fn scan(
         let mut q =
             db.prepare("SELECT id, name, type, serialization_format FROM topics ORDER BY id")?;
         let rows = q.query_map([], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?)))?;
-        let v = rows.collect::<Result<Vec<_>, _>>();
-        v
+        rows.collect::<Result<Vec<_>, _>>()
     })()
     .map_err(|e| err("table topics", e.to_string()))?;
     let mut ids = Vec::new();
@@ -122,8 +120,7 @@ pub fn scan(
         let rows = q.query_map([], |r| {
             Ok((r.get::<_, i64>(0)?, r.get::<_, i64>(1)? as u64))
         })?;
-        let v = rows.collect::<Result<BTreeMap<_, _>, _>>();
-        v
+        rows.collect::<Result<BTreeMap<_, _>, _>>()
     })()
     .map_err(|e| err("table messages (counting them)", e.to_string()))?;
     let wanted: Vec<u16> = ids.iter().copied().filter(|c| v.wants(*c)).collect();
@@ -182,7 +179,7 @@ pub fn scan(
                 visit_error = Some(e);
                 break;
             }
-            if report.messages % 4096 == 0 && expected > 0 {
+            if report.messages.is_multiple_of(4096) && expected > 0 {
                 v.progress(size * report.messages / expected);
             }
         }
