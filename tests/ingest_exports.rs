@@ -3,7 +3,8 @@
 //! cell, a cut last row) and a folder of pyulog's `ulog2csv` (one CSV per topic, NED, joined
 //! on their time columns). The numbers are checked against an independent pandas computation
 //! (`tests/python/expected_csv.py`); dropouts and gaps are counted; `--strict` refuses them;
-//! degrees mapped as radians give a warning.
+//! degrees mapped as radians give a warning. And vicon_bridge's pose type,
+//! `geometry_msgs/TransformStamped`, read with its rotation.
 
 use std::path::{Path, PathBuf};
 
@@ -286,4 +287,44 @@ fn evaluate_reads_a_log_with_the_same_source_options_as_ingest() {
             .arg(d.join("r2")),
     );
     assert!(stderr(&out).contains("give --log FILE"), "{}", stderr(&out));
+}
+
+#[test]
+fn vicon_bridge_transform_stamped_is_read_with_its_rotation() {
+    let dir = tempdir();
+    let d = dir.path();
+    let log = d.join("vicon.mcap");
+    ok(python()
+        .arg(python_script("make_logs.py"))
+        .arg("transform")
+        .arg(&log));
+    let ds = d.join("vicon.parquet");
+    let out = ok(dnnctl()
+        .arg("ingest")
+        .arg(&log)
+        .arg("-o")
+        .arg(&ds)
+        .args(["--samples-per-axis", &N.to_string()]));
+    let err = stderr(&out);
+    assert!(!err.contains("taken as 0"), "the rotation is read: {err}");
+    let out = ok(python()
+        .arg(python_script("expected_dataset.py"))
+        .arg(&log)
+        .arg(&ds)
+        .args(["--pose", "/vicon/quad/quad", "--reference", "/setpoint"])
+        .args([
+            "--command",
+            "/control/cmd",
+            "--time",
+            "header",
+            "--n",
+            &N.to_string(),
+        ]));
+    let rep: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_matches(&rep, N);
+    let m = manifest(&ds);
+    assert_eq!(
+        m["logs"][0]["pose"]["schema"],
+        "geometry_msgs/msg/TransformStamped"
+    );
 }

@@ -66,6 +66,10 @@ def extract(m, schema):
     if s in ("PoseStamped",):
         p, q = g(g(m, "pose"), "position"), g(g(m, "pose"), "orientation")
         return stamp(g(g(m, "header"), "stamp")), [g(p, c) for c in "xyz"], [g(q, c) for c in "xyzw"], None, None
+    if s == "TransformStamped":
+        tr = g(m, "transform")
+        p, q = g(tr, "translation"), g(tr, "rotation")
+        return stamp(g(g(m, "header"), "stamp")), [g(p, c) for c in "xyz"], [g(q, c) for c in "xyzw"], None, None
     if s == "Odometry":
         pp = g(g(m, "pose"), "pose")
         p, q = g(pp, "position"), g(pp, "orientation")

@@ -7,6 +7,8 @@ ingest interop tests:
   make_logs.py rosbags OUT_DIR    rosbags' rosbag2 writer, MCAP storage (a folder with metadata.yaml)
   make_logs.py json OUT.mcap      plain mcap writer, JSON channels with jsonschema schemas
   make_logs.py lz4 OUT.mcap       like ros2, lz4 chunks; `none` the same uncompressed
+  make_logs.py transform OUT.mcap like ros2, the pose as vicon_bridge publishes it:
+                                  geometry_msgs/TransformStamped on /vicon/quad/quad
 
 The flight: motion capture at 240 Hz with a changing yaw and a 0.5 s dropout at 10 s, a
 reference at 100 Hz, commands at 100 Hz offset by 2 ms, u = K e in the heading frame plus a
@@ -98,7 +100,15 @@ def stamp2(t):
     return {"sec": n // 10**9, "nanosec": n % 10**9}
 
 
-def write_ros2(out, compression="zstd"):
+def r2_transform_stamped():
+    defs = dict(R2)
+    defs["geometry_msgs/Transform"] = "Vector3 translation\nQuaternion rotation\n"
+    return msgdef(defs, "std_msgs/Header header\nstring child_frame_id\nTransform transform\n",
+                  ["std_msgs/Header", "builtin_interfaces/Time", "geometry_msgs/Transform",
+                   "geometry_msgs/Vector3", "geometry_msgs/Quaternion"])
+
+
+def write_ros2(out, compression="zstd", transform=False):
     from mcap.writer import CompressionType
     from mcap_ros2.writer import Writer
     poses, refs, cmds = flight()
@@ -106,12 +116,18 @@ def write_ros2(out, compression="zstd"):
     with open(out, "wb") as f:
         w = Writer(f, compression=comp)
         ps = w.register_msgdef("geometry_msgs/msg/PoseStamped", r2_pose_stamped())
+        tf = w.register_msgdef("geometry_msgs/msg/TransformStamped", r2_transform_stamped())
         ts = w.register_msgdef("geometry_msgs/msg/TwistStamped", r2_twist_stamped())
         events = [(t, 0, x) for x in poses for t in [x[0]]] + [(x[0], 1, x) for x in refs] + [(x[0], 2, x) for x in cmds]
         events.sort(key=lambda e: (e[0], e[1]))
         for t, kind, x in events:
             hdr = {"stamp": stamp2(t), "frame_id": "map"}
-            if kind == 0:
+            if kind == 0 and transform:
+                msg = {"header": hdr, "child_frame_id": "quad",
+                       "transform": {"translation": dict(zip("xyz", x[1])),
+                                     "rotation": dict(zip("xyzw", x[2]))}}
+                w.write_message("/vicon/quad/quad", tf, msg, log_time=ns(t) + 1000, publish_time=ns(t))
+            elif kind == 0:
                 msg = {"header": hdr, "pose": {"position": dict(zip("xyz", x[1])),
                                                "orientation": dict(zip("xyzw", x[2]))}}
                 w.write_message("/vicon/quad", ps, msg, log_time=ns(t) + 1000, publish_time=ns(t))
@@ -241,6 +257,8 @@ if __name__ == "__main__":
         write_ros2(out)
     elif kind in ("lz4", "none"):
         write_ros2(out, kind)
+    elif kind == "transform":
+        write_ros2(out, transform=True)
     elif kind == "ros1":
         write_ros1(out)
     elif kind == "rosbags":

@@ -37,7 +37,7 @@
 //! counts the messages lost, by reason (in the manifest's `lost_messages`); `strict` makes
 //! either an error. A ROS 1 `.bag` gets an error saying how to convert it.
 //!
-//! Types read without a mapping ([`extract::SUPPORTED_TYPES`]): `geometry_msgs/PoseStamped`,
+//! Types read without a mapping ([`extract::SUPPORTED_TYPES`]): `geometry_msgs/PoseStamped`, `TransformStamped`,
 //! `PoseWithCovarianceStamped`, `TwistStamped`, `Twist`, `Vector3Stamped`, `PointStamped`,
 //! `nav_msgs/Odometry` (twist in the child frame, rotated to the world), and Foxglove's
 //! `foxglove.PoseInFrame` in JSON. Any other type (or JSON schema) through field paths in a

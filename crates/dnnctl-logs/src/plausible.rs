@@ -57,6 +57,13 @@ pub fn warnings(series: &LogSeries, r: &Resampled) -> Vec<String> {
              frame mismatch (mm as m, NED as ENU) or a reference from another frame?"
         ));
     }
+    if series.pose.yaw_rad.is_none() && !series.warnings.iter().any(|w| w.contains("taken as 0")) {
+        out.push(format!(
+            "the pose ({}, {}) has no orientation: yaw is unavailable and taken as 0, so the \
+             errors are in the world frame, not the heading frame",
+            series.roles[0].source, series.roles[0].schema
+        ));
+    }
     if let Some(y) = &series.pose.yaw_rad {
         let m = max_abs(y.iter().copied());
         if m > std::f64::consts::TAU + 0.5 {

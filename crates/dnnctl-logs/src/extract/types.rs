@@ -5,8 +5,9 @@
 use super::*;
 
 /// The message types read without a mapping, by normalized name (`pkg/Type`).
-pub const SUPPORTED_TYPES: [&str; 7] = [
+pub const SUPPORTED_TYPES: [&str; 8] = [
     "geometry_msgs/PoseStamped",
+    "geometry_msgs/TransformStamped",
     "geometry_msgs/PoseWithCovarianceStamped",
     "nav_msgs/Odometry",
     "geometry_msgs/TwistStamped",
@@ -52,6 +53,13 @@ pub(super) fn default_spec(schema: &str) -> Option<Spec> {
             stamp: hs,
             position: v("pose.position", 3),
             orientation: v("pose.orientation", 4),
+            ..Spec::default()
+        },
+        // vicon_bridge's type: the body's pose in header.frame_id, with its rotation.
+        "geometry_msgs/TransformStamped" => Spec {
+            stamp: hs,
+            position: v("transform.translation", 3),
+            orientation: v("transform.rotation", 4),
             ..Spec::default()
         },
         "geometry_msgs/PoseWithCovarianceStamped" => Spec {
