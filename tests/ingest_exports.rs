@@ -7,6 +7,7 @@
 //! `geometry_msgs/TransformStamped`, read with its rotation.
 
 use std::path::{Path, PathBuf};
+use std::process::Command;
 
 use serde_json::Value;
 
@@ -14,6 +15,16 @@ use crate::ingest::{assert_matches, manifest};
 use crate::util::{dnnctl, fails, ok, python, python_script, stderr, tempdir};
 
 const N: usize = 1000;
+
+/// `dnnctl ingest LOG [--mapping MAP] -o OUT ARGS`, the summary on stderr.
+pub(crate) fn ingest_cmd(log: &Path, map: Option<&Path>, out: &Path, args: &[&str]) -> Command {
+    let mut c = dnnctl();
+    c.arg("ingest").arg(log).arg("-o").arg(out).args(args);
+    if let Some(m) = map {
+        c.arg("--mapping").arg(m);
+    }
+    c
+}
 
 fn expected(kind: &str, log: &Path, ds: &Path) -> Value {
     let out = ok(python()
@@ -65,14 +76,12 @@ fn crazyflie_csv_through_a_mapping_matches_an_independent_computation() {
         .arg(&log));
     let map = write(d, "cf.toml", &crazyflie_mapping(true));
     let ds = d.join("cf.parquet");
-    let out = ok(dnnctl()
-        .arg("ingest")
-        .arg(&log)
-        .arg("--mapping")
-        .arg(&map)
-        .arg("-o")
-        .arg(&ds)
-        .args(["--samples-per-axis", &N.to_string()]));
+    let out = ok(&mut ingest_cmd(
+        &log,
+        Some(&map),
+        &ds,
+        &["--samples-per-axis", &N.to_string()],
+    ));
     let err = stderr(&out);
     assert!(err.contains("line 1002, column stateX"), "{err}");
     assert_matches(&expected("crazyflie", &log, &ds), N);
@@ -92,14 +101,12 @@ fn crazyflie_csv_through_a_mapping_matches_an_independent_computation() {
     assert!(!l["warnings"].to_string().contains("unit = "), "{l}");
     // The same degrees mapped as radians: it reads, with a warning.
     let wrong = write(d, "wrong.toml", &crazyflie_mapping(false));
-    let out = ok(dnnctl()
-        .arg("ingest")
-        .arg(&log)
-        .arg("--mapping")
-        .arg(&wrong)
-        .arg("-o")
-        .arg(d.join("wrong.parquet"))
-        .args(["--samples-per-axis", &N.to_string()]));
+    let out = ok(&mut ingest_cmd(
+        &log,
+        Some(&wrong),
+        &d.join("wrong.parquet"),
+        &["--samples-per-axis", &N.to_string()],
+    ));
     assert!(
         stderr(&out).contains("the pitch (x axis) command reaches")
             && stderr(&out).contains("give the column unit = \"deg\""),
@@ -117,16 +124,12 @@ fn crazyflie_csv_through_a_mapping_matches_an_independent_computation() {
         (&log, "line 3001: the last line has no line end"),
         (&ended, "line 1002, column stateX: expected a finite number"),
     ] {
-        let out = fails(
-            dnnctl()
-                .arg("ingest")
-                .arg(file)
-                .arg("--mapping")
-                .arg(&map)
-                .arg("-o")
-                .arg(&strict)
-                .args(["--samples-per-axis", &N.to_string(), "--strict"]),
-        );
+        let out = fails(&mut ingest_cmd(
+            file,
+            Some(&map),
+            &strict,
+            &["--samples-per-axis", &N.to_string(), "--strict"],
+        ));
         assert!(stderr(&out).contains(want), "{want}: {}", stderr(&out));
         assert!(!strict.exists());
     }
@@ -163,14 +166,12 @@ fn ulog2csv_folder_is_one_flight_joined_on_time() {
         .arg(&folder));
     let map = write(d, "px4.toml", ULOG2CSV_MAPPING);
     let ds = d.join("px4.parquet");
-    let out = ok(dnnctl()
-        .arg("ingest")
-        .arg(&folder)
-        .arg("--mapping")
-        .arg(&map)
-        .arg("-o")
-        .arg(&ds)
-        .args(["--samples-per-axis", &N.to_string()]));
+    let out = ok(&mut ingest_cmd(
+        &folder,
+        Some(&map),
+        &ds,
+        &["--samples-per-axis", &N.to_string()],
+    ));
     let err = stderr(&out);
     assert!(
         err.contains("csv: "),
@@ -222,13 +223,7 @@ fn mapping_errors_name_the_key() {
         ),
     ] {
         let map = write(d, "m.toml", &text);
-        let out = fails(dnnctl()
-            .arg("ingest")
-            .arg(&log)
-            .arg("--mapping")
-            .arg(&map)
-            .arg("-o")
-            .arg(d.join("o.parquet")));
+        let out = fails(&mut ingest_cmd(&log, Some(&map), &d.join("o.parquet"), &[]));
         assert!(stderr(&out).contains(want), "{want}: {}", stderr(&out));
     }
 }
@@ -299,12 +294,12 @@ fn vicon_bridge_transform_stamped_is_read_with_its_rotation() {
         .arg("transform")
         .arg(&log));
     let ds = d.join("vicon.parquet");
-    let out = ok(dnnctl()
-        .arg("ingest")
-        .arg(&log)
-        .arg("-o")
-        .arg(&ds)
-        .args(["--samples-per-axis", &N.to_string()]));
+    let out = ok(&mut ingest_cmd(
+        &log,
+        None,
+        &ds,
+        &["--samples-per-axis", &N.to_string()],
+    ));
     let err = stderr(&out);
     assert!(!err.contains("taken as 0"), "the rotation is read: {err}");
     let out = ok(python()

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use serde_json::Value;
 
 use crate::ingest::{assert_matches, manifest};
+use crate::ingest_exports::ingest_cmd;
 use crate::util::{dnnctl, fails, ingest, ok, python, python_script, stderr, tempdir};
 
 fn make_ulog(dir: &Path, name: &str, flags: &[&str]) -> PathBuf {
@@ -36,11 +37,12 @@ fn ulog_from_pyulog_matches_an_independent_computation() {
     let dir = tempdir();
     let log = make_ulog(dir.path(), "flight.ulg", &[]);
     let ds = dir.path().join("dataset.parquet");
-    let out = ok(dnnctl().arg("ingest").arg(&log).arg("-o").arg(&ds).args([
-        "--samples-per-axis",
-        &N.to_string(),
-        "--json",
-    ]));
+    let out = ok(&mut ingest_cmd(
+        &log,
+        None,
+        &ds,
+        &["--samples-per-axis", &N.to_string(), "--json"],
+    ));
     let err = stderr(&out);
     assert!(
         err.contains("default (PX4's vehicle_local_position)"),
@@ -108,12 +110,12 @@ fn ulog_without_heading_warns_that_yaw_is_taken_as_zero() {
     let dir = tempdir();
     let log = make_ulog(dir.path(), "nohead.ulg", &["--no-heading"]);
     let ds = dir.path().join("dataset.parquet");
-    let out = ok(dnnctl()
-        .arg("ingest")
-        .arg(&log)
-        .arg("-o")
-        .arg(&ds)
-        .args(["--samples-per-axis", &N.to_string()]));
+    let out = ok(&mut ingest_cmd(
+        &log,
+        None,
+        &ds,
+        &["--samples-per-axis", &N.to_string()],
+    ));
     let err = stderr(&out);
     assert!(
         err.contains("warning") && err.contains("yaw is unavailable and taken as 0"),
@@ -128,12 +130,12 @@ fn ulog_with_appended_data_reads_both_parts() {
     let whole = make_ulog(dir.path(), "whole.ulg", &[]);
     let log = make_ulog(dir.path(), "appended.ulg", &["--appended"]);
     let ds = dir.path().join("dataset.parquet");
-    let out = ok(dnnctl()
-        .arg("ingest")
-        .arg(&log)
-        .arg("-o")
-        .arg(&ds)
-        .args(["--samples-per-axis", &N.to_string()]));
+    let out = ok(&mut ingest_cmd(
+        &log,
+        None,
+        &ds,
+        &["--samples-per-axis", &N.to_string()],
+    ));
     // The message cut where the appended data starts is counted; the data after it is the
     // same flight as the file without appended data (which pyulog reads whole).
     let err = stderr(&out);
@@ -143,14 +145,12 @@ fn ulog_with_appended_data_reads_both_parts() {
     );
     assert_matches(&expected(&whole, &ds, N), N);
     let strict = dir.path().join("strict.parquet");
-    let o = fails(
-        dnnctl()
-            .arg("ingest")
-            .arg(&log)
-            .arg("-o")
-            .arg(&strict)
-            .args(["--samples-per-axis", &N.to_string(), "--strict"]),
-    );
+    let o = fails(&mut ingest_cmd(
+        &log,
+        None,
+        &strict,
+        &["--samples-per-axis", &N.to_string(), "--strict"],
+    ));
     assert!(
         stderr(&o).contains("PX4 ULog at byte offset"),
         "{}",

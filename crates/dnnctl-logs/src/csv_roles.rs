@@ -407,39 +407,16 @@ pub fn build(
         lost.add(CUT_LAST_LINE.into(), *i, lno, String::new);
     }
     let f = &plan.filter;
-    let used = |r: &RolePlan| used_in(plan, r.file);
-    let (lo, ga) = (&mut lost, &mut gaps);
-    let p = rows(
-        tables,
-        &used(&plan.pose),
-        &plan.pose,
-        map,
-        f,
-        strict,
-        lo,
-        ga,
+    let mut read = |r: &RolePlan| {
+        let used = used_in(plan, r.file);
+        rows(tables, &used, r, map, f, strict, &mut lost, &mut gaps)
+    };
+    let p = read(&plan.pose)?;
+    let r = read(&plan.reference)?;
+    let mut c = read(&plan.command)?;
+    join_command(
+        tables, plan, map, options, strict, &mut lost, &mut gaps, &mut c,
     )?;
-    let r = rows(
-        tables,
-        &used(&plan.reference),
-        &plan.reference,
-        map,
-        f,
-        strict,
-        lo,
-        ga,
-    )?;
-    let mut c = rows(
-        tables,
-        &used(&plan.command),
-        &plan.command,
-        map,
-        f,
-        strict,
-        lo,
-        ga,
-    )?;
-    join_command(tables, plan, map, options, strict, lo, ga, &mut c)?;
     let frame = map.frame;
     let nv = map.velocity.is_some();
     let nq = map.quaternion.is_some();

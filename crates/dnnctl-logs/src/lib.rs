@@ -29,8 +29,9 @@
 //! # Reading (`dnnctl ingest`)
 //!
 //! Inputs: MCAP files (ROS 2 `cdr`/`ros2msg`, ROS 1 `ros1`/`ros1msg`, `json` channels),
-//! directories of them, rosbag2 folders (`metadata.yaml` + MCAP splits, one log), and CSV
-//! files. zstd, lz4 and uncompressed chunks; every chunk's CRC-32 is checked, and so are the
+//! directories of them, rosbag2 folders (`metadata.yaml` + MCAP splits, one log), PX4 ULog
+//! files ([`ulog`]), and CSV files (one per flight, or a folder of one flight's files through
+//! a mapping, [`csv_in`]). zstd, lz4 and uncompressed chunks; every chunk's CRC-32 is checked, and so are the
 //! data section's and the summary's CRC, the message indexes against their chunks and the
 //! statistics against the messages read (see [`mcap_in`]). A truncated file gives its
 //! complete messages and a warning; damage the reader recovers from gives a warning that
@@ -50,6 +51,8 @@
 //! says so; otherwise the error lists every topic with its schema and message count. Times:
 //! header stamps when every selected topic has them, else log times (one clock for all).
 //!
+//! Plausibility warnings (units, frames, rates) are in [`plausible`].
+//!
 //! The resampling, the heading frame, dropouts and segments are defined in [`resample`]; the
 //! selection of exactly N samples per axis and the control sign in [`ingest()`]; the files
 //! in [`dataset`] ([`read_dataset`] for the learners).
@@ -65,7 +68,7 @@
 //! ```
 
 mod cdr;
-mod csv_in;
+pub mod csv_in;
 mod csv_out;
 mod csv_roles;
 pub mod dataset;

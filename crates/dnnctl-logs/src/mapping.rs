@@ -26,6 +26,12 @@
 //! reference_position = ["xr", "yr", "zr"]
 //! reference_velocity = ["vxr", "vyr", "vzr"]   # optional
 //! command = ["pitch", "roll", "thrust_vz"]
+//! frame = "enu"                # or "ned"; velocity_frame = "world" or "body"
+//! where = "zr > 0.2"           # row filter: COLUMN OP NUMBER [and ...]
+//! # columns may be FILE:column for a folder of one flight's CSVs (ulog2csv)
+//!
+//! [csv.fields]                 # per column: value = sign * scale * raw * unit + offset
+//! pitch = { unit = "deg", sign = -1 }
 //!
 //! [ulog]                       # PX4 ULog (.ulg); topics as [pose] topic = "vehicle_local_position:1"
 //! z_command = "auto"           # "velocity" (vehicle_local_position_setpoint.vz), "thrust" or "auto"
