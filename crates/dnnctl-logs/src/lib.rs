@@ -30,16 +30,17 @@
 //!
 //! Inputs: MCAP files (ROS 2 `cdr`/`ros2msg`, ROS 1 `ros1`/`ros1msg`, `json` channels),
 //! ROS 1 bags ([`bag1`]), rosbag2 folders (`metadata.yaml` + MCAP or sqlite3 splits, zstd
-//! file or message compression, one log: [`rosbag2`], [`db3`]), directories of them, and CSV
-//! files. Every container is streamed from disk ([`container`]): memory does not grow with
-//! the log's size or its other topics. zstd, lz4 and uncompressed chunks; every chunk's CRC-32 is checked, and so are the
+//! file or message compression, one log: [`rosbag2`], [`db3`]), PX4 ULog files ([`ulog`]),
+//! directories of them, and CSV files (one per flight, or a folder of one flight's files
+//! through a mapping, [`csv_in`]). Every container is streamed from disk ([`container`]):
+//! memory does not grow with the log's size or its other topics. zstd, lz4 and uncompressed chunks; every chunk's CRC-32 is checked, and so are the
 //! data section's and the summary's CRC, the message indexes against their chunks and the
 //! statistics against the messages read (see [`mcap_in`]). A truncated file gives its
 //! complete messages and a warning; damage the reader recovers from gives a warning that
 //! counts the messages lost, by reason (in the manifest's `lost_messages`); `strict` makes
 //! either an error.
 //!
-//! Types read without a mapping ([`extract::SUPPORTED_TYPES`]): `geometry_msgs/PoseStamped`,
+//! Types read without a mapping ([`extract::SUPPORTED_TYPES`]): `geometry_msgs/PoseStamped`, `TransformStamped`,
 //! `PoseWithCovarianceStamped`, `TwistStamped`, `Twist`, `Vector3Stamped`, `PointStamped`,
 //! `nav_msgs/Odometry` (twist in the child frame, rotated to the world), and Foxglove's
 //! `foxglove.PoseInFrame` in JSON. Any other type (or JSON schema) through field paths in a
@@ -51,6 +52,8 @@
 //! also by a name containing ref/setpoint/target/goal/desired/trajectory) and the summary
 //! says so; otherwise the error lists every topic with its schema and message count. Times:
 //! header stamps when every selected topic has them, else log times (one clock for all).
+//!
+//! Plausibility warnings (units, frames, rates) are in [`plausible`].
 //!
 //! The resampling, the heading frame, dropouts and segments are defined in [`resample`]; the
 //! selection of exactly N samples per axis and the control sign in [`ingest()`]; the files
@@ -69,7 +72,7 @@
 pub mod bag1;
 mod cdr;
 pub mod container;
-mod csv_in;
+pub mod csv_in;
 mod csv_out;
 mod csv_roles;
 pub mod dataset;
