@@ -463,11 +463,16 @@ pub fn read_ulog_log(
             None => None,
         };
         let u = [-pitch, roll, zv.unwrap_or(f64::NAN)];
+        let mode = match (mode, &sf) {
+            (Some(m), _) => nav_state_name(m),
+            (None, Some(_)) => "before the first vehicle_status".into(),
+            (None, None) => "unknown (no vehicle_status)".into(),
+        };
         if !u.iter().all(|x| x.is_finite()) {
             *gaps
                 .entry(format!(
                     "{} steps without a finite command (NaN attitude setpoint, or no fresh z \
-                     command)",
+                     command), flight mode {mode}",
                     cc.topic.label()
                 ))
                 .or_insert(0) += 1;
@@ -475,11 +480,7 @@ pub fn read_ulog_log(
         }
         command.t_s.push(t);
         command.u.push(u);
-        modes.push(match (mode, &sf) {
-            (Some(m), _) => nav_state_name(m),
-            (None, Some(_)) => "before the first vehicle_status".into(),
-            (None, None) => "unknown (no vehicle_status)".into(),
-        });
+        modes.push(mode);
     }
     let cfields = vec![
         if use_q {
