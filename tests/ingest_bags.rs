@@ -101,12 +101,12 @@ fn a_log_with_no_command_says_so_and_lists_its_topics() {
 }
 
 #[test]
-fn formats_dnnctl_recognises_but_cannot_read_are_named() {
+fn formats_dnnctl_recognises_under_another_name_or_cannot_read_are_named() {
     let dir = tempdir();
     let ds = dir.path().join("d.parquet");
     let cases: [(&str, &[u8], &str); 3] = [
         (
-            "flight.ulg",
+            "flight.mcap",
             b"ULog\x01\x12\x35\x01rest",
             "PX4 ULog, byte offset 0",
         ),

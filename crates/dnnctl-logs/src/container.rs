@@ -97,8 +97,8 @@ fn scan_as(
             path: shown.to_path_buf(),
             format: Format::Ulog.name(),
             place: "byte offset 0".into(),
-            what: "a PX4 ULog file (magic `ULog` 01 12 35), which this version of dnnctl does \
-                   not read"
+            what: "a PX4 ULog file (magic `ULog` 01 12 35) where an MCAP, bag or sqlite3 file was \
+                   expected; give it the extension .ulg (or none) to read it as a ULog"
                 .into(),
         }),
         f if shown != file => Err(LogError::Container {
