@@ -1,7 +1,9 @@
 //! The headline, guarded: `dnnctl reproduce --quick` from nothing (its own training flights,
 //! dataset and DNN0 at the default seed), and on that DNN0 the online DNN beats the PID and
-//! DNN0 on each of the paper's three test trajectories, as `reports/paper/` says. A change
-//! that breaks the result the README reports fails here.
+//! DNN0 on each of the paper's three test trajectories with both learners, as
+//! `reports/paper/` and `reports/beyond/` say; the learner beyond the paper is also below the
+//! PID tuned to the limit on all three. A change that breaks the result the README reports
+//! fails here.
 
 use std::collections::BTreeMap;
 
@@ -22,9 +24,16 @@ fn reproduce_gives_the_headline_online_dnn_beats_pid_and_dnn0_on_all_three() {
         .arg(d.join("dnn0.json"))
         .arg("--reports")
         .arg(d.join("reports")));
-    let report: Value =
-        serde_json::from_slice(&std::fs::read(d.join("reports/paper/report.json")).unwrap())
-            .unwrap();
+    for (name, below_tuned) in [("paper", false), ("beyond", true)] {
+        headline(
+            &d.join("reports").join(name).join("report.json"),
+            below_tuned,
+        );
+    }
+}
+
+fn headline(report: &std::path::Path, below_tuned: bool) {
+    let report: Value = serde_json::from_slice(&std::fs::read(report).unwrap()).unwrap();
     let mut mae: BTreeMap<(String, String), f64> = BTreeMap::new();
     for g in report["groups"].as_array().unwrap() {
         mae.insert(
@@ -37,10 +46,11 @@ fn reproduce_gives_the_headline_online_dnn_beats_pid_and_dnn0_on_all_three() {
     }
     for trajectory in ["slow circle", "fast circle", "square"] {
         let of = |c: &str| mae[&(trajectory.to_string(), c.to_string())];
-        let (pid, dnn0, dnn) = (of("PID"), of("DNN0"), of("DNN"));
+        let (pid, dnn0, dnn, tuned) = (of("PID"), of("DNN0"), of("DNN"), of("PID tuned"));
         assert!(
-            dnn < pid && dnn < dnn0,
-            "{trajectory}: online DNN {dnn:.3} m, PID {pid:.3} m, DNN0 {dnn0:.3} m"
+            dnn < pid && dnn < dnn0 && (!below_tuned || dnn < tuned),
+            "{trajectory}: online DNN {dnn:.3} m, PID {pid:.3} m, DNN0 {dnn0:.3} m, PID tuned \
+             {tuned:.3} m"
         );
     }
 }

@@ -7,6 +7,8 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::feedforward::{FeedForwardConfig, MAX_FEEDFORWARD_RATE, MAX_PREVIEW_S};
+
 /// How the net is updated at each step; each variant is a rule of [`crate::rules`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "rule", rename_all = "snake_case")]
@@ -36,8 +38,13 @@ pub struct LearnerConfig {
     /// Divide the gradient step's rate by `max(1, max_i |x_s,i|)^2`, the largest scaled
     /// input squared: inside the training range (`|x_s| <= 1` with min-max scaling) nothing
     /// changes; beyond it the step's effect on the output, which grows with the input
-    /// squared, stays what it is at the edge of the range (normalized LMS).
+    /// squared, stays what it is at the edge of the range (normalized LMS). On by default:
+    /// across ten DNN0 pretraining seeds it turned 7 wins into 9 (`docs/experiments.md`).
     pub normalize: bool,
+    /// The learner beyond the paper: a feed-forward term learnt alongside the net from the
+    /// same correction ([`crate::feedforward`]); `None`: the paper's learner alone.
+    #[serde(default)]
+    pub feedforward: Option<FeedForwardConfig>,
 }
 
 impl Default for LearnerConfig {
@@ -48,7 +55,8 @@ impl Default for LearnerConfig {
             rule: UpdateRule::Gradient { steps: 1 },
             leak: 3e-4,
             weight_bound: 10.0,
-            normalize: false,
+            normalize: true,
+            feedforward: None,
         }
     }
 }
@@ -73,6 +81,11 @@ pub enum LearnerConfigError {
     WeightBound(f64),
     GradientSteps(u32),
     Window(usize),
+    FfAccelerationRate(f64),
+    FfVelocityRate(f64),
+    FfPreview(f64),
+    FfLeak(f64),
+    FfWeightBound(f64),
 }
 
 impl LearnerConfigError {
@@ -85,6 +98,11 @@ impl LearnerConfigError {
             LearnerConfigError::WeightBound(_) => "weight_bound",
             LearnerConfigError::GradientSteps(_) => "gradient_steps",
             LearnerConfigError::Window(_) => "window",
+            LearnerConfigError::FfAccelerationRate(_) => "ff_acceleration_rate",
+            LearnerConfigError::FfVelocityRate(_) => "ff_velocity_rate",
+            LearnerConfigError::FfPreview(_) => "ff_preview",
+            LearnerConfigError::FfLeak(_) => "ff_leak",
+            LearnerConfigError::FfWeightBound(_) => "ff_weight_bound",
         }
     }
 
@@ -99,6 +117,12 @@ impl LearnerConfigError {
             }
             LearnerConfigError::GradientSteps(_) => "1 to 100",
             LearnerConfigError::Window(_) => "1 to 1000 samples",
+            LearnerConfigError::FfAccelerationRate(_) | LearnerConfigError::FfVelocityRate(_) => {
+                "0 to 10 (0: the feature is not learnt)"
+            }
+            LearnerConfigError::FfPreview(_) => "0 to 2 s",
+            LearnerConfigError::FfLeak(_) => "0 to 1 (0: no leak)",
+            LearnerConfigError::FfWeightBound(_) => "greater than 0 and finite",
         }
     }
 
@@ -108,7 +132,12 @@ impl LearnerConfigError {
             LearnerConfigError::Alpha(v)
             | LearnerConfigError::LearningRate(v)
             | LearnerConfigError::Leak(v)
-            | LearnerConfigError::WeightBound(v) => v.to_string(),
+            | LearnerConfigError::WeightBound(v)
+            | LearnerConfigError::FfAccelerationRate(v)
+            | LearnerConfigError::FfVelocityRate(v)
+            | LearnerConfigError::FfPreview(v)
+            | LearnerConfigError::FfLeak(v)
+            | LearnerConfigError::FfWeightBound(v) => v.to_string(),
             LearnerConfigError::GradientSteps(n) => n.to_string(),
             LearnerConfigError::Window(n) => n.to_string(),
         }
@@ -146,6 +175,23 @@ impl LearnerConfig {
         }
         if self.weight_bound.is_nan() || self.weight_bound <= 0.0 {
             return Err(LearnerConfigError::WeightBound(self.weight_bound));
+        }
+        if let Some(ff) = &self.feedforward {
+            if !within(ff.acceleration_rate, MAX_FEEDFORWARD_RATE) {
+                return Err(LearnerConfigError::FfAccelerationRate(ff.acceleration_rate));
+            }
+            if !within(ff.velocity_rate, MAX_FEEDFORWARD_RATE) {
+                return Err(LearnerConfigError::FfVelocityRate(ff.velocity_rate));
+            }
+            if !within(ff.preview_s, MAX_PREVIEW_S) {
+                return Err(LearnerConfigError::FfPreview(ff.preview_s));
+            }
+            if !within(ff.leak, 1.0) {
+                return Err(LearnerConfigError::FfLeak(ff.leak));
+            }
+            if !(ff.weight_bound.is_finite() && ff.weight_bound > 0.0) {
+                return Err(LearnerConfigError::FfWeightBound(ff.weight_bound));
+            }
         }
         match self.rule {
             UpdateRule::Gradient { steps } if !(1..=MAX_GRADIENT_STEPS).contains(&steps) => {
@@ -277,7 +323,44 @@ mod tests {
                 "window",
             ),
         ];
-        for (c, setting) in cases {
+        let ff = |f: FeedForwardConfig| LearnerConfig {
+            feedforward: Some(f),
+            ..d()
+        };
+        let f = FeedForwardConfig::default;
+        let ff_cases = [
+            (
+                ff(FeedForwardConfig {
+                    acceleration_rate: f64::NAN,
+                    ..f()
+                }),
+                "ff_acceleration_rate",
+            ),
+            (
+                ff(FeedForwardConfig {
+                    velocity_rate: -1.0,
+                    ..f()
+                }),
+                "ff_velocity_rate",
+            ),
+            (
+                ff(FeedForwardConfig {
+                    preview_s: 3.0,
+                    ..f()
+                }),
+                "ff_preview",
+            ),
+            (ff(FeedForwardConfig { leak: 2.0, ..f() }), "ff_leak"),
+            (
+                ff(FeedForwardConfig {
+                    weight_bound: f64::INFINITY,
+                    ..f()
+                }),
+                "ff_weight_bound",
+            ),
+        ];
+        assert_eq!(ff(f()).validate(), Ok(()));
+        for (c, setting) in cases.into_iter().chain(ff_cases) {
             let e = c.validate().unwrap_err();
             assert_eq!(e.setting(), setting, "{c:?}");
             let msg = e.to_string();

@@ -23,11 +23,38 @@ pub use crate::config::{
     LearnerConfig, LearnerConfigError, UpdateRule, MAX_ALPHA, MAX_GRADIENT_STEPS,
     MAX_LEARNING_RATE, MAX_WINDOW,
 };
+use crate::feedforward::FeedForward;
 use crate::fuzzy;
 use crate::rules::{AnyRule, Rule, Weights};
 
 /// The 6 inputs of a net: `[e_k, e_k-1, e_k-2, edot_k, edot_k-1, edot_k-2]`.
 pub type Inputs = [f64; 6];
+
+/// What one axis's learner is given at a control step. The frame is the heading frame (the
+/// world frame rotated by the measured yaw), the axis one of x (pitch), y (roll), z (vertical
+/// velocity).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct StepInput {
+    /// The net's inputs `[e_k, e_k-1, e_k-2, edot_k, edot_k-1, edot_k-2]`: the tracking error
+    /// `y* - y` along the axis (m) now and at the two previous steps, then its rate (m/s).
+    pub errors: Inputs,
+    /// The reference's acceleration along the axis, m/s^2, sampled
+    /// [`crate::FeedForwardConfig::preview_s`] ahead of this step. Read only by the learner
+    /// with feed-forward; 0 when not known.
+    pub reference_acceleration_m_s2: f64,
+    /// The reference's velocity along the axis, m/s, sampled likewise.
+    pub reference_velocity_m_s: f64,
+}
+
+impl StepInput {
+    /// Errors only (the reference's derivatives unknown: 0).
+    pub fn errors(errors: Inputs) -> StepInput {
+        StepInput {
+            errors,
+            ..StepInput::default()
+        }
+    }
+}
 
 /// What the guards did, counted over a flight.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -134,6 +161,7 @@ pub struct AxisLearner {
     backup: Vec<f64>,
     ws: Workspace,
     rule: AnyRule,
+    feedforward: Option<FeedForward>,
     pub events: Events,
 }
 
@@ -145,6 +173,7 @@ impl AxisLearner {
             setup,
             alpha: config.alpha,
             rule: AnyRule::new(&config, params.len()),
+            feedforward: config.feedforward.map(FeedForward::new),
             params0: params.clone(),
             backup: params.clone(),
             params,
@@ -167,6 +196,11 @@ impl AxisLearner {
             .fold(0.0, f64::max)
     }
 
+    /// The feed-forward weights `[acceleration, velocity]`, when the learner has them.
+    pub fn feedforward_weights(&self) -> Option<[f64; 2]> {
+        self.feedforward.map(|f| f.weights())
+    }
+
     /// The fuzzy correction for this step's error and error rate (command units).
     pub fn correction(&self, x: &Inputs) -> f64 {
         let s = &self.setup;
@@ -174,9 +208,17 @@ impl AxisLearner {
         self.alpha * s.command_limit * s.control_sign * phi
     }
 
-    /// One control step: returns the command to send and updates the net towards
-    /// `u + du` on this input.
+    /// One control step on the errors alone: [`AxisLearner::step_with`] with the reference's
+    /// derivatives unknown (0).
     pub fn step(&mut self, x_true: &Inputs) -> f64 {
+        self.step_with(&StepInput::errors(*x_true))
+    }
+
+    /// One control step: returns the command to send (the net's, plus the feed-forward term
+    /// when configured) and updates the net towards `u + du` on this input, `u` the net's
+    /// command, and the feed-forward weights towards `du`.
+    pub fn step_with(&mut self, input: &StepInput) -> f64 {
+        let x_true = &input.errors;
         let limit = self.setup.command_limit;
         let x = &self.setup.net_inputs(x_true);
         let ys = self
@@ -193,9 +235,26 @@ impl AxisLearner {
             // The current weights produced garbage: start again from DNN0's.
             self.params.copy_from_slice(&self.params0);
             self.rule.reset();
+            if let Some(ff) = &mut self.feedforward {
+                ff.reset();
+            }
             return u.clamp(-limit, limit);
         }
         let du = self.correction(x_true);
+        let features = FeedForward::features(
+            input.reference_acceleration_m_s2,
+            input.reference_velocity_m_s,
+        );
+        let u_ff = self.feedforward.map_or(0.0, |ff| ff.command(&features));
+        let u_net = u;
+        let u = u_net + if u_ff.is_finite() { u_ff } else { 0.0 };
+        if let Some(ff) = &mut self.feedforward {
+            // Anti-windup: a command at the limit cannot follow a correction pushing it
+            // further, so the feed-forward does not learn from it.
+            if u.abs() < limit || du * u < 0.0 {
+                ff.update(&features, du / limit);
+            }
+        }
         let saturated = u.abs() >= limit;
         if saturated {
             self.events.saturated += 1;
@@ -203,7 +262,7 @@ impl AxisLearner {
         // No anti-windup on the update: blocking updates that push a saturated command
         // further was measured to lap the fast circle (MAE 0.95 m instead of 0.46 m).
         self.backup.copy_from_slice(&self.params);
-        let target_s = self.net.scale_output(u + du);
+        let target_s = self.net.scale_output(u_net + du);
         let mut weights = Weights {
             net: &self.net,
             params: &mut self.params,

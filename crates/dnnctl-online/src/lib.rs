@@ -4,6 +4,8 @@
 //!
 //! - [`fuzzy`]: the Mamdani rule base and its closed form (the paper's eq. 9), shown equal;
 //! - [`config`]: the learner's settings and their check before a flight;
+//! - [`feedforward`]: the learner beyond the paper, a feed-forward term from the reference's
+//!   derivatives learnt with the same fuzzy correction as teacher;
 //! - [`rules`]: the update rules, one type per family behind one trait (gradient, the
 //!   paper's; quasi-Newton, a BFGS variant);
 //! - [`learner`]: one axis's learner ([`learner::AxisLearner`]), with the leak, bound and
@@ -13,12 +15,13 @@
 //! It depends on the net crate only; it knows nothing of the simulator or of files.
 
 pub mod config;
+pub mod feedforward;
 pub mod fuzzy;
 pub mod learner;
 pub mod rules;
 
-pub use config::LearnerConfig;
-use learner::{AxisLearner, AxisSetup, Events, FrozenAxis, Inputs};
+pub use config::{FeedForwardConfig, LearnerConfig};
+use learner::{AxisLearner, AxisSetup, Events, FrozenAxis, Inputs, StepInput};
 
 /// Three axes (x -> pitch, y -> roll, z -> vertical velocity), learning or frozen.
 #[derive(Debug, Clone)]
@@ -62,6 +65,23 @@ impl Controllers {
                 axes[0].step(&inputs[0]),
                 axes[1].step(&inputs[1]),
                 axes[2].step(&inputs[2]),
+            ],
+        }
+    }
+
+    /// One control step of the three axes with the reference's derivatives (what the
+    /// feed-forward learner reads; a frozen net reads only the errors). No allocation.
+    pub fn step_with(&mut self, inputs: &[StepInput; 3]) -> [f64; 3] {
+        match self {
+            Controllers::Frozen(axes) => [
+                axes[0].command(&inputs[0].errors),
+                axes[1].command(&inputs[1].errors),
+                axes[2].command(&inputs[2].errors),
+            ],
+            Controllers::Online(axes) => [
+                axes[0].step_with(&inputs[0]),
+                axes[1].step_with(&inputs[1]),
+                axes[2].step_with(&inputs[2]),
             ],
         }
     }

@@ -102,6 +102,7 @@ fn commands_are_clamped_to_the_limit() {
         learning_rate: 1e-2,
         leak: 0.0,
         weight_bound: f64::INFINITY,
+        normalize: false,
         ..LearnerConfig::default()
     };
     let mut l = AxisLearner::new(pid_like_net(5), setup(1.0), cfg);
@@ -202,4 +203,43 @@ fn normalize_changes_nothing_in_range_and_shrinks_steps_beyond() {
         normalized > 0.0 && normalized < 0.5 * plain,
         "{normalized} vs {plain}"
     );
+}
+
+/// The learner beyond the paper: its first command is DNN0's exactly (the feed-forward
+/// weights start at zero), and where the error follows the reference's acceleration (a lag
+/// the feedback leaves) the acceleration weight grows along the control sign, so the
+/// command leads; a zero rate and the paper's learner learn nothing there.
+#[test]
+fn feedforward_starts_as_dnn0_and_learns_along_the_control_sign() {
+    use dnnctl_online::learner::StepInput;
+    use dnnctl_online::FeedForwardConfig;
+    for sign in [1.0, -1.0] {
+        let ff = LearnerConfig {
+            feedforward: Some(FeedForwardConfig::default()),
+            ..LearnerConfig::default()
+        };
+        let mut frozen = FrozenAxis::new(pid_like_net(9), &setup(sign));
+        let mut l = AxisLearner::new(pid_like_net(9), setup(sign), ff);
+        let mut paper = AxisLearner::new(pid_like_net(9), setup(sign), LearnerConfig::default());
+        let input = |k: usize| {
+            let a = 4.0 * (k as f64 * 0.03).sin();
+            let e = 0.05 * a;
+            StepInput {
+                errors: [e, e, e, 0.0, 0.0, 0.0],
+                reference_acceleration_m_s2: a,
+                reference_velocity_m_s: 0.0,
+            }
+        };
+        assert_eq!(l.feedforward_weights(), Some([0.0, 0.0]));
+        assert_eq!(l.step_with(&input(10)), frozen.command(&input(10).errors));
+        for k in 0..3000 {
+            l.step_with(&input(k));
+            paper.step_with(&input(k));
+        }
+        let [w_a, w_v] = l.feedforward_weights().unwrap();
+        assert!(w_a * sign > 0.05, "sign {sign}: acceleration weight {w_a}");
+        assert!(w_a.abs() <= FeedForwardConfig::default().weight_bound);
+        assert_eq!(w_v, 0.0, "the velocity rate is 0 by default");
+        assert_eq!(paper.feedforward_weights(), None);
+    }
 }

@@ -57,6 +57,33 @@ pub struct TrainingFlight {
 
 /// The paper's training flights: slow circle and eight, in the three planes, 1 m/s.
 pub fn training_set(hover_s: f64) -> Result<Vec<TrainingFlight>, TrajectoryError> {
+    training_set_with(hover_s, &[])
+}
+
+/// The paper's training flights, then an eight (size 1 m) in each plane at each of
+/// `extra_eight_speeds_m_s`, named `train_eight_<plane>_v<speed>`.
+pub fn training_set_with(
+    hover_s: f64,
+    extra_eight_speeds_m_s: &[f64],
+) -> Result<Vec<TrainingFlight>, TrajectoryError> {
+    let mut out = paper_training_set(hover_s)?;
+    for &speed_m_s in extra_eight_speeds_m_s {
+        for plane in [Plane::Xy, Plane::Xz, Plane::Yz] {
+            let eight = Shape::Eight {
+                size_m: 1.0,
+                speed_m_s,
+            };
+            out.push(TrainingFlight {
+                trajectory: BuiltIn::new(eight, plane, CENTRE_M, hover_s)?,
+                plane,
+                stem: format!("train_eight_{}_v{speed_m_s}", plane.as_str()),
+            });
+        }
+    }
+    Ok(out)
+}
+
+fn paper_training_set(hover_s: f64) -> Result<Vec<TrainingFlight>, TrajectoryError> {
     let mut out = Vec::new();
     for plane in [Plane::Xy, Plane::Xz, Plane::Yz] {
         let circle = Shape::Circle {

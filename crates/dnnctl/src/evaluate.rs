@@ -254,7 +254,7 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
             Column::PidFf => fly_with(&config, trajectory.as_ref(), &mut Pid::new(pid_gains, &config.vehicle, dt).with_feedforward(config.vehicle.gravity_m_s2))?,
             Column::Dnn0 => fly_with(&config, trajectory.as_ref(), &mut nets.frozen())?,
             Column::Dnn => {
-                let mut online = nets.online();
+                let mut online = nets.online(trajectory.as_ref());
                 let flight = fly_with(&config, trajectory.as_ref(), &mut online)?;
                 events = online.events();
                 flight
@@ -358,7 +358,7 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     Ok(report)
 }
 
-fn fly_with(
+pub(crate) fn fly_with(
     config: &SimConfig,
     trajectory: &dyn Trajectory,
     controller: &mut dyn Controller,

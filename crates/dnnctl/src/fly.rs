@@ -35,10 +35,16 @@ pub struct Args {
     /// Log format (default: csv for a .csv output, else mcap).
     #[arg(long, value_enum)]
     pub format: Option<Format>,
-    /// Write the paper's training flights instead: slow circle and eight on the xy, xz and yz
-    /// planes at 1 m/s, 180 s each (108,000 control steps in all).
+    /// Write the training flights instead: the paper's slow circle and eight on the xy, xz and
+    /// yz planes at 1 m/s, then the eights of --extra-eights, 180 s each (18,000 control steps
+    /// each).
     #[arg(long)]
     pub training_set: bool,
+    /// With --training-set: speeds of extra eights flown in each plane after the paper's six
+    /// flights, m/s, comma-separated (each 0.1 to 5), e.g. 2 (the test set's fastest speed);
+    /// `none` (the default): the paper's six only. Measured in docs/experiments.md.
+    #[arg(long, default_value = "none", value_parser = parse_speeds)]
+    pub extra_eights: ExtraEights,
     /// Print a JSON summary on stdout.
     #[arg(long)]
     pub json: bool,
@@ -57,6 +63,33 @@ struct Summary {
     /// Mean Euclidean error of the true position after the initial hover, m (none when the
     /// flight ended before the hover did).
     mae_m: Option<f64>,
+}
+
+/// `--extra-eights`: speeds in m/s, or none.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExtraEights(pub Vec<f64>);
+
+fn parse_speeds(s: &str) -> Result<ExtraEights, String> {
+    if s == "none" {
+        return Ok(ExtraEights(Vec::new()));
+    }
+    s.split(',')
+        .map(|v| match v.trim().parse::<f64>() {
+            Ok(x) if (0.1..=5.0).contains(&x) => Ok(x),
+            _ => Err(format!(
+                "--extra-eights takes speeds in m/s, each 0.1 to 5, comma-separated, or `none`; got {v:?}"
+            )),
+        })
+        .collect::<Result<_, _>>()
+        .map(ExtraEights)
+}
+
+/// The training flights `--training-set` writes.
+fn training_flights(args: &Args) -> Result<Vec<paper::TrainingFlight>> {
+    Ok(paper::training_set_with(
+        args.trajectory.hover,
+        &args.extra_eights.0,
+    )?)
 }
 
 /// Seconds of each training flight.
@@ -85,7 +118,7 @@ pub fn check_outputs(args: &Args) -> Result<()> {
         Format::Csv => "csv",
         Format::Mcap => "mcap",
     };
-    for flight in paper::training_set(args.trajectory.hover)? {
+    for flight in training_flights(args)? {
         check_destinations(&args.output.join(format!("{}.{ext}", flight.stem)), &[])?;
     }
     Ok(())
@@ -103,10 +136,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         }
         let format = args.format.unwrap_or(Format::Mcap);
         let ext = if format == Format::Csv { "csv" } else { "mcap" };
-        for (i, flight) in paper::training_set(args.trajectory.hover)?
-            .into_iter()
-            .enumerate()
-        {
+        for (i, flight) in training_flights(&args)?.into_iter().enumerate() {
             let config = SimConfig {
                 duration_s: TRAINING_FLIGHT_S,
                 seed: config.seed + i as u64,

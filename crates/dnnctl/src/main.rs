@@ -17,6 +17,7 @@ mod progress;
 mod ranges;
 mod reference;
 mod reproduce;
+mod seeds;
 mod shadow;
 
 #[derive(Parser)]
@@ -45,6 +46,8 @@ enum Command {
     Evaluate(evaluate::Args),
     /// The paper end to end on the defaults: fly the training set, ingest, pretrain, evaluate.
     Reproduce(reproduce::Args),
+    /// Pretrain-seed study: several DNN0s, each frozen and with both learners, on the test set.
+    Seeds(seeds::Args),
 }
 
 /// Options every subcommand sees.
@@ -61,6 +64,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Pretrain(args) => pretrain::run(args, &global),
         Command::Evaluate(args) => evaluate::run(args, &global),
         Command::Reproduce(args) => reproduce::run(args, &global),
+        Command::Seeds(args) => seeds::run(args, &global),
     }
 }
 
@@ -84,6 +88,7 @@ pub fn check_before_work(cli: &Cli) -> anyhow::Result<()> {
             evaluate::check_outputs(args)
         }
         Command::Reproduce(_) => Ok(()),
+        Command::Seeds(args) => seeds::check(args),
     }
 }
 

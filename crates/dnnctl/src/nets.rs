@@ -6,9 +6,11 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use dnnctl_nn::inputs::InputHistory;
-use dnnctl_online::learner::{AxisSetup, LearnerConfig, UpdateRule};
-use dnnctl_online::Controllers;
+use dnnctl_online::learner::{AxisSetup, LearnerConfig, StepInput, UpdateRule};
+use dnnctl_online::{Controllers, FeedForwardConfig};
 use dnnctl_sim::controller::{Controller, Observation};
+use dnnctl_sim::math::world_to_heading;
+use dnnctl_sim::trajectory::Trajectory;
 use serde::{Serialize, Serializer};
 
 /// `--update`: the online update rule.
@@ -20,6 +22,17 @@ pub enum Update {
     Gradient,
     // Quasi-Newton over a window of samples (--window).
     QuasiNewton,
+}
+
+/// `--learner`: which online learner.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Learner {
+    // The paper's Algorithm 2 (with this project's guards).
+    Paper,
+    // The paper's rule plus a feed-forward term from the reference ahead, learnt from the
+    // same fuzzy correction (feedback-error learning; the --ff-* options).
+    Ff,
 }
 
 /// `--scales`: the fuzzy scales `E,Ed`, or `model` for the model file's. Kept with the text
@@ -67,6 +80,25 @@ impl Serialize for FuzzyScales {
 /// Options of the online learner (`dnnctl evaluate`).
 #[derive(clap::Args, Debug, Clone, Serialize)]
 pub struct LearnerArgs {
+    /// Online learner: paper (Algorithm 2) or ff (beyond the paper: also learns a
+    /// feed-forward from the reference's acceleration ahead, the fuzzy correction its teacher).
+    #[arg(long, value_enum, default_value = "paper")]
+    pub learner: Learner,
+    /// With --learner ff: LMS rate of the reference-acceleration feature's weight, 0 to 10.
+    #[arg(long, default_value_t = FeedForwardConfig::default().acceleration_rate)]
+    pub ff_acceleration_rate: f64,
+    /// With --learner ff: LMS rate of the reference-velocity feature's weight, 0 to 10.
+    #[arg(long, default_value_t = FeedForwardConfig::default().velocity_rate)]
+    pub ff_velocity_rate: f64,
+    /// With --learner ff: how far ahead the reference is read for the features, s (0 to 2).
+    #[arg(long, default_value_t = FeedForwardConfig::default().preview_s)]
+    pub ff_preview: f64,
+    /// With --learner ff: leak of the feed-forward weights towards 0 per step, 0 to 1.
+    #[arg(long, default_value_t = FeedForwardConfig::default().leak)]
+    pub ff_leak: f64,
+    /// With --learner ff: largest feed-forward weight magnitude (rad per g), > 0.
+    #[arg(long, default_value_t = FeedForwardConfig::default().weight_bound)]
+    pub ff_weight_bound: f64,
     /// Fuzzy correction size, as a fraction of the axis's command limit (0 to 1).
     #[arg(long, default_value_t = LearnerConfig::default().alpha)]
     pub alpha: f64,
@@ -99,8 +131,9 @@ pub struct LearnerArgs {
     #[arg(long)]
     pub clamp_inputs: bool,
     /// Normalize the gradient step by the largest scaled input squared (no change inside the
-    /// training range; smaller steps beyond it).
-    #[arg(long)]
+    /// training range; smaller steps beyond it): true (the default, a departure from the paper
+    /// measured in docs/experiments.md) or false (the paper's plain step).
+    #[arg(long, default_value_t = LearnerConfig::default().normalize, action = clap::ArgAction::Set)]
     pub normalize: bool,
 }
 
@@ -108,12 +141,20 @@ impl LearnerArgs {
     /// The learner's settings, checked by [`LearnerConfig::validate`] (the error names the
     /// option: every setting is the option of the same name).
     pub fn config(&self) -> Result<LearnerConfig> {
+        let ff = FeedForwardConfig {
+            acceleration_rate: self.ff_acceleration_rate,
+            velocity_rate: self.ff_velocity_rate,
+            preview_s: self.ff_preview,
+            leak: self.ff_leak,
+            weight_bound: self.ff_weight_bound,
+        };
         let config = LearnerConfig {
             alpha: self.alpha,
             learning_rate: self.learning_rate,
             leak: self.leak,
             weight_bound: self.weight_bound,
             normalize: self.normalize,
+            feedforward: (self.learner == Learner::Ff).then_some(ff),
             rule: match self.update {
                 Update::QuasiNewton => UpdateRule::QuasiNewton {
                     window: self.window,
@@ -123,9 +164,10 @@ impl LearnerArgs {
                 },
             },
         };
-        // The option not in use is checked too: a bad --window is a mistake with the
-        // gradient rule as well.
+        // The options not in use are checked too: a bad --window is a mistake with the
+        // gradient rule as well, a bad --ff-* one with the paper's learner.
         let other = LearnerConfig {
+            feedforward: Some(ff),
             rule: match config.rule {
                 UpdateRule::Gradient { .. } => UpdateRule::QuasiNewton {
                     window: self.window,
@@ -188,12 +230,15 @@ impl NetControllers {
         }
     }
 
-    pub fn frozen(&self) -> NetController {
-        NetController::new(self.controllers(false))
+    pub fn frozen(&self) -> NetController<'static> {
+        NetController::new(self.controllers(false), None)
     }
 
-    pub fn online(&self) -> NetController {
-        NetController::new(self.controllers(true))
+    /// The online DNN flying `trajectory`: the feed-forward learner reads its reference
+    /// ahead of each step (a planned trajectory is known in advance).
+    pub fn online<'t>(&self, trajectory: &'t dyn Trajectory) -> NetController<'t> {
+        let preview = self.config.feedforward.map(|ff| (trajectory, ff.preview_s));
+        NetController::new(self.controllers(true), preview)
     }
 
     pub fn command_limits(&self) -> [f64; 3] {
@@ -205,17 +250,20 @@ impl NetControllers {
     }
 }
 
-/// A net controller for the simulator: error history in, commands out.
-pub struct NetController {
+/// A net controller for the simulator: error history in, commands out; with the
+/// feed-forward learner also the trajectory it flies and how far ahead to read it, s.
+pub struct NetController<'t> {
     inner: Controllers,
     history: InputHistory,
+    preview: Option<(&'t dyn Trajectory, f64)>,
 }
 
-impl NetController {
-    fn new(inner: Controllers) -> NetController {
+impl<'t> NetController<'t> {
+    fn new(inner: Controllers, preview: Option<(&'t dyn Trajectory, f64)>) -> NetController<'t> {
         NetController {
             inner,
             history: InputHistory::new(),
+            preview,
         }
     }
 
@@ -230,9 +278,21 @@ impl NetController {
     }
 }
 
-impl Controller for NetController {
+impl Controller for NetController<'_> {
     fn command(&mut self, obs: &Observation) -> [f64; 3] {
         let inputs = self.history.push(&obs.error_m, &obs.error_rate_m_s);
-        self.inner.step(&inputs)
+        let Some((trajectory, preview_s)) = self.preview else {
+            return self.inner.step(&inputs);
+        };
+        let ahead = trajectory.sample(obs.t_s + preview_s);
+        let yaw_rad = obs.estimate.euler_rad[2];
+        let a = world_to_heading(ahead.acceleration_m_s2, yaw_rad);
+        let v = world_to_heading(ahead.velocity_m_s, yaw_rad);
+        let step = [0, 1, 2].map(|axis| StepInput {
+            errors: inputs[axis],
+            reference_acceleration_m_s2: a[axis],
+            reference_velocity_m_s: v[axis],
+        });
+        self.inner.step_with(&step)
     }
 }

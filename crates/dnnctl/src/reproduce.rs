@@ -1,7 +1,10 @@
 //! `dnnctl reproduce`: the paper end to end on the defaults, as the sequence of subcommands a
 //! user would type (each printed before it runs): fly the training set, ingest it, pretrain
 //! DNN0, evaluate on the paper's test set, then the same evaluation with a heavier vehicle in
-//! wind (robustness) and a long flight (stability of the online learner).
+//! wind (robustness) and a long flight (stability of the online learner); the learner beyond
+//! the paper (`--learner ff`) on the test set and the long flight; and the pretrain-seed
+//! study (`dnnctl seeds`: DNN0 pretrained with seeds 0-9, both learners, on the test set, and
+//! five of them with the heavier vehicle in wind).
 
 use std::path::PathBuf;
 
@@ -24,12 +27,37 @@ pub struct Args {
     /// Directory of reports (the main report is `<reports>/paper/`).
     #[arg(long, default_value = "reports")]
     pub reports: PathBuf,
+    /// Where the seed study's DNN0s go (`dnn0-seed<S>.json`).
+    #[arg(long, default_value = "models/seeds")]
+    pub seed_models: PathBuf,
     /// Seed of the training flights and of training.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Skip the robustness and long-flight evaluations.
+    /// Skip the robustness, long-flight and seed-study evaluations.
     #[arg(long)]
     pub quick: bool,
+}
+
+/// Pretraining seeds of the seed study.
+const STUDY_SEEDS: [u64; 10] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9];
+/// How many of them the mismatch study flies.
+const MISMATCH_SEEDS: usize = 5;
+
+/// `evaluate --model <model> --name <name> --reports <reports>` and `extra`.
+fn evaluate_step(args: &Args, name: &str, extra: &[&str]) -> Vec<String> {
+    let mut step: Vec<String> = [
+        "evaluate",
+        "--model",
+        &args.model.display().to_string(),
+        "--name",
+        name,
+        "--reports",
+        &args.reports.display().to_string(),
+    ]
+    .map(String::from)
+    .to_vec();
+    step.extend(extra.iter().map(|s| s.to_string()));
+    step
 }
 
 pub fn run(args: Args, global: &Global) -> Result<()> {
@@ -68,6 +96,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
             "--reports".into(),
             p(&args.reports),
         ],
+        evaluate_step(&args, "beyond", &["--learner", "ff"]),
     ];
     if !args.quick {
         steps.push(
@@ -104,6 +133,44 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
             .map(String::from)
             .to_vec(),
         );
+        steps.push(evaluate_step(
+            &args,
+            "beyond-300s",
+            &["--learner", "ff", "--duration", "300", "--repetitions", "2"],
+        ));
+        let models: Vec<String> = STUDY_SEEDS
+            .map(|s| p(&args.seed_models.join(format!("dnn0-seed{s}.json"))))
+            .to_vec();
+        for (s, model) in STUDY_SEEDS.iter().zip(&models) {
+            steps.push(
+                [
+                    "pretrain",
+                    "--dataset",
+                    &p(&args.dataset),
+                    "--seed",
+                    &s.to_string(),
+                    "-o",
+                    model,
+                ]
+                .map(String::from)
+                .to_vec(),
+            );
+        }
+        let study = |name: &str, models: &[String], extra: &[&str]| {
+            let mut step: Vec<String> = ["seeds", "--name", name, "--reports", &p(&args.reports)]
+                .map(String::from)
+                .to_vec();
+            step.extend(extra.iter().map(|s| s.to_string()));
+            step.push("--models".into());
+            step.extend(models.iter().cloned());
+            step
+        };
+        steps.push(study("seeds", &models, &[]));
+        steps.push(study(
+            "seeds-mismatch",
+            &models[..MISMATCH_SEEDS],
+            &["--mass-factor", "1.3", "--wind", "1,0,0"],
+        ));
     }
     let total = steps.len();
     let mut parsed = Vec::with_capacity(total);
