@@ -11,3 +11,4 @@ mod ingest;
 mod pretrain;
 mod readme;
 mod reproduce;
+mod seeds;

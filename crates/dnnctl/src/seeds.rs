@@ -310,6 +310,8 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
 }
 
 type Flown = (Trace, Option<f64>, StopReason);
+/// A group of flights: (model, none for the PID rows; controller; trajectory index).
+type Group<'a> = (Option<usize>, &'a str, usize);
 
 fn tabulate(
     jobs: &[(usize, u32, Option<usize>, &str)],
@@ -320,7 +322,7 @@ fn tabulate(
     let n_traj = trajectories.len();
     // Mean over repetitions of (model, controller, trajectory); None if any flight is missing
     // its MAE or did not finish.
-    let mut sums: BTreeMap<(Option<usize>, &str, usize), Vec<Option<f64>>> = BTreeMap::new();
+    let mut sums: BTreeMap<Group<'_>, Vec<Option<f64>>> = BTreeMap::new();
     let mut unfinished = Vec::new();
     for (&(t, rep, model, c), (_, mae, stop)) in jobs.iter().zip(results) {
         let ok = *stop == StopReason::Finished;
@@ -336,7 +338,7 @@ fn tabulate(
             .or_default()
             .push(mae.filter(|_| ok));
     }
-    let mean = |key: (Option<usize>, &str, usize)| -> Option<f64> {
+    let mean = |key: Group<'_>| -> Option<f64> {
         let v = sums.get(&key)?;
         let all: Option<Vec<f64>> = v.iter().copied().collect();
         all.map(|a| a.iter().sum::<f64>() / a.len() as f64)
