@@ -335,12 +335,8 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     spec.trajectories = trajectories.iter().map(|(n, _)| n.clone()).collect();
     spec.settings = settings(args, &base, &pid_gains, &tuned, &nets);
     spec.notes = notes(args, &tuned);
-    let report = Report::compute(&spec, &traces).context("computing the report")?;
     let dir = args.reports.join(&args.name);
-    let staged = dnnctl_io::StagedDir::create(&dir, dnnctl_report::REPORT_DIR)?;
-    report
-        .write_into(&staged)
-        .with_context(|| format!("writing the report to {}", dir.display()))?;
+    let (report, staged) = stage_report(&spec, &traces, &dir)?;
     if let Some((name, flight)) = dnn0_figure_flight.as_ref() {
         dnn0_vs_pid_figure(&nets, name, flight, &staged)?;
     }
@@ -356,6 +352,21 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
         print_table(&report, &spec, &controllers);
     }
     Ok(report)
+}
+
+/// The report of `traces`, computed and written into a staged `dir` (committed by the
+/// caller once it has added its own files).
+pub(crate) fn stage_report(
+    spec: &ReportSpec,
+    traces: &[Trace],
+    dir: &std::path::Path,
+) -> Result<(Report, dnnctl_io::StagedDir)> {
+    let report = Report::compute(spec, traces).context("computing the report")?;
+    let staged = dnnctl_io::StagedDir::create(dir, dnnctl_report::REPORT_DIR)?;
+    report
+        .write_into(&staged)
+        .with_context(|| format!("writing the report to {}", dir.display()))?;
+    Ok((report, staged))
 }
 
 pub(crate) fn fly_with(

@@ -12,14 +12,14 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
-use dnnctl_report::{Report, ReportSpec, Trace};
+use dnnctl_report::{ReportSpec, Trace};
 use dnnctl_sim::paper;
 use dnnctl_sim::pid::Pid;
 use dnnctl_sim::sim::{mean_position_error_m, SimConfig, StopReason};
 use dnnctl_sim::trajectory::{BuiltIn, Plane};
 use serde::Serialize;
 
-use crate::evaluate::{fly_with, tune_pid};
+use crate::evaluate::{fly_with, stage_report, tune_pid};
 use crate::flight_args::SimArgs;
 use crate::nets::{Learner, LearnerArgs, NetControllers};
 use crate::Global;
@@ -278,12 +278,8 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
     spec.settings
         .insert("pid_tuned_gains".into(), serde_json::json!(tuned));
     let traces: Vec<Trace> = results.into_iter().map(|(t, _, _)| t).collect();
-    let report = Report::compute(&spec, &traces).context("computing the report")?;
     let dir = args.reports.join(&args.name);
-    let staged = dnnctl_io::StagedDir::create(&dir, dnnctl_report::REPORT_DIR)?;
-    report
-        .write_into(&staged)
-        .with_context(|| format!("writing the report to {}", dir.display()))?;
+    let (_, staged) = stage_report(&spec, &traces, &dir)?;
     let json = serde_json::to_string_pretty(&study)? + "\n";
     staged.write("seeds.json", json.as_bytes())?;
     staged.write("seeds.md", markdown(&study, &args).as_bytes())?;
