@@ -39,9 +39,13 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn a_control_step_of_three_axes_allocates_nothing() {
     let setups = [setup(1.0), setup(-1.0), setup(1.0)];
-    for rule in [
-        UpdateRule::Gradient { steps: 10 },
-        UpdateRule::QuasiNewton { window: 10 },
+    for (rule, feedforward) in [
+        (UpdateRule::Gradient { steps: 10 }, None),
+        (UpdateRule::QuasiNewton { window: 10 }, None),
+        (
+            UpdateRule::Gradient { steps: 1 },
+            Some(dnnctl_online::FeedForwardConfig::default()),
+        ),
     ] {
         let nets = [pid_like_net(1), pid_like_net(2), pid_like_net(3)];
         let mut online = Controllers::online(
@@ -49,6 +53,7 @@ fn a_control_step_of_three_axes_allocates_nothing() {
             &setups,
             LearnerConfig {
                 rule,
+                feedforward,
                 ..LearnerConfig::default()
             },
         );
@@ -62,8 +67,14 @@ fn a_control_step_of_three_axes_allocates_nothing() {
         online.step(&inputs);
         let before = ALLOCATIONS.load(Ordering::SeqCst);
         COUNTED.set(true);
+        let with_reference = inputs.map(|errors| dnnctl_online::learner::StepInput {
+            errors,
+            reference_acceleration_m_s2: 3.0,
+            reference_velocity_m_s: 1.0,
+        });
         for _ in 0..1000 {
             std::hint::black_box(online.step(std::hint::black_box(&inputs)));
+            std::hint::black_box(online.step_with(std::hint::black_box(&with_reference)));
             std::hint::black_box(frozen.step(std::hint::black_box(&inputs)));
         }
         COUNTED.set(false);
