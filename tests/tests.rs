@@ -16,3 +16,4 @@ mod old_readers;
 mod pretrain;
 mod readme;
 mod reproduce;
+mod seeds;

@@ -264,7 +264,7 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
             Column::PidFf => fly_with(&config, trajectory.as_ref(), &mut Pid::new(pid_gains, &config.vehicle, dt).with_feedforward(config.vehicle.gravity_m_s2))?,
             Column::Dnn0 => fly_with(&config, trajectory.as_ref(), &mut nets.frozen())?,
             Column::Dnn => {
-                let mut online = nets.online();
+                let mut online = nets.online(trajectory.as_ref());
                 let flight = fly_with(&config, trajectory.as_ref(), &mut online)?;
                 events = online.events();
                 flight
@@ -345,12 +345,8 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     spec.trajectories = trajectories.iter().map(|(n, _)| n.clone()).collect();
     spec.settings = settings(args, &base, &pid_gains, &tuned, &nets);
     spec.notes = notes(args, &tuned);
-    let report = Report::compute(&spec, &traces).context("computing the report")?;
     let dir = args.reports.join(&args.name);
-    let staged = dnnctl_io::StagedDir::create(&dir, dnnctl_report::REPORT_DIR)?;
-    report
-        .write_into(&staged)
-        .with_context(|| format!("writing the report to {}", dir.display()))?;
+    let (report, staged) = stage_report(&spec, &traces, &dir)?;
     if let Some((name, flight)) = dnn0_figure_flight.as_ref() {
         dnn0_vs_pid_figure(&nets, name, flight, &staged)?;
     }
@@ -368,7 +364,22 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     Ok(report)
 }
 
-fn fly_with(
+/// The report of `traces`, computed and written into a staged `dir` (committed by the
+/// caller once it has added its own files).
+pub(crate) fn stage_report(
+    spec: &ReportSpec,
+    traces: &[Trace],
+    dir: &std::path::Path,
+) -> Result<(Report, dnnctl_io::StagedDir)> {
+    let report = Report::compute(spec, traces).context("computing the report")?;
+    let staged = dnnctl_io::StagedDir::create(dir, dnnctl_report::REPORT_DIR)?;
+    report
+        .write_into(&staged)
+        .with_context(|| format!("writing the report to {}", dir.display()))?;
+    Ok((report, staged))
+}
+
+pub(crate) fn fly_with(
     config: &SimConfig,
     trajectory: &dyn Trajectory,
     controller: &mut dyn Controller,
