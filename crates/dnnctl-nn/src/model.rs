@@ -164,6 +164,39 @@ impl AxisModel {
         }
     }
 
+    /// The same axis with other parameters, in the net's order (each layer's weight rows,
+    /// then its biases), e.g. the online learner's at the end of a flight.
+    pub fn with_params(&self, params: &[f64]) -> Result<AxisModel, NnError> {
+        let expected: usize = self
+            .layers
+            .iter()
+            .map(|l| l.weights.iter().map(Vec::len).sum::<usize>() + l.biases.len())
+            .sum();
+        if params.len() != expected {
+            return Err(NnError::ParamLength {
+                expected,
+                found: params.len(),
+            });
+        }
+        let mut rest = params.iter().copied();
+        let layers = self
+            .layers
+            .iter()
+            .map(|l| LayerParams {
+                weights: l
+                    .weights
+                    .iter()
+                    .map(|row| rest.by_ref().take(row.len()).collect())
+                    .collect(),
+                biases: rest.by_ref().take(l.biases.len()).collect(),
+            })
+            .collect();
+        Ok(AxisModel {
+            layers,
+            ..self.clone()
+        })
+    }
+
     /// Rebuilds the net, checking every shape. `path` is only for error messages.
     pub fn to_net(&self, path: &Path) -> Result<Net, NnError> {
         let shape = |message: String| NnError::Shape {

@@ -20,8 +20,10 @@ pub enum UpdateRule {
     QuasiNewton { window: usize },
 }
 
-/// Settings of the online learner, shared by the three axes.
+/// Settings of the online learner, shared by the three axes (a missing field, when read,
+/// takes its default).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct LearnerConfig {
     /// Size of the fuzzy correction, as a fraction of the axis's command limit.
     pub alpha: f64,

@@ -112,6 +112,11 @@ impl FrozenAxis {
         }
     }
 
+    /// DNN0's weights.
+    pub fn params(&self) -> &[f64] {
+        self.net.params()
+    }
+
     pub fn command(&mut self, x: &Inputs) -> f64 {
         let limit = self.setup.command_limit;
         let u = self.net.predict(&self.setup.net_inputs(x), &mut self.ws);

@@ -8,16 +8,24 @@
 //!   paper's; quasi-Newton, a BFGS variant);
 //! - [`learner`]: one axis's learner ([`learner::AxisLearner`]), with the leak, bound and
 //!   guards that make it stable by construction, and the frozen DNN0 ([`learner::FrozenAxis`]).
-//! - [`Controllers`]: the three axes together, the API a control loop calls every step.
+//! - [`Controllers`]: the three axes together;
+//! - [`settings`]: everything that makes a controller of a model file, one serde type for the
+//!   CLI's flags, the C ABI's JSON and the Python module's keywords;
+//! - [`controller`]: the controller a control loop calls every step ([`NetController`]), the
+//!   one that `evaluate`, the C library and the Python module fly.
 //!
-//! It depends on the net crate only; it knows nothing of the simulator or of files.
+//! It depends on the net crate only; it knows nothing of the simulator.
 
 pub mod config;
+pub mod controller;
 pub mod fuzzy;
 pub mod learner;
 pub mod rules;
+pub mod settings;
 
 pub use config::LearnerConfig;
+pub use controller::NetController;
+pub use settings::{Mode, Settings};
 use learner::{AxisLearner, AxisSetup, Events, FrozenAxis, Inputs};
 
 /// Three axes (x -> pitch, y -> roll, z -> vertical velocity), learning or frozen.
@@ -75,6 +83,14 @@ impl Controllers {
                 rollback: acc.rollback + a.events.rollback,
                 saturated: acc.saturated + a.events.saturated,
             }),
+        }
+    }
+
+    /// Each axis's current weights (DNN0's when frozen).
+    pub fn params(&self) -> [&[f64]; 3] {
+        match self {
+            Controllers::Frozen(axes) => [axes[0].params(), axes[1].params(), axes[2].params()],
+            Controllers::Online(axes) => [axes[0].params(), axes[1].params(), axes[2].params()],
         }
     }
 

@@ -1,0 +1,261 @@
+//! The controller a vehicle flies: a model file and [`Settings`] in, one [`NetController::step`]
+//! per control period out. It keeps the error history that makes the nets' six inputs, turns a
+//! measured and a reference state into heading-frame errors, refuses non-finite inputs, counts
+//! the guards' events per step, and writes its learned weights as a model file.
+//!
+//! It is the one implementation that `dnnctl evaluate` (simulated flights and shadow mode), the
+//! C library (`dnnctl-ffi`) and the Python module (`dnnctl-py`) call, so all of them command
+//! the same numbers bit for bit.
+//!
+//! A step allocates nothing; making, resetting and saving do.
+
+use std::fmt;
+use std::path::Path;
+
+use dnnctl_nn::inputs::InputHistory;
+use dnnctl_nn::model::ModelFile;
+use dnnctl_nn::net::Net;
+
+use crate::learner::{AxisSetup, Events, Inputs};
+use crate::settings::{axis_setups, Mode, Settings, SettingsError, AXES};
+use crate::Controllers;
+
+/// The measured state, world frame (z up), as the vehicle's estimator gives it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measured {
+    pub position_m: [f64; 3],
+    pub velocity_m_s: [f64; 3],
+    /// Heading, rad, counter-clockwise from the world x axis seen from above.
+    pub yaw_rad: f64,
+}
+
+/// The reference state, world frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reference {
+    pub position_m: [f64; 3],
+    pub velocity_m_s: [f64; 3],
+    /// The reference's acceleration, m/s^2, when the trajectory has one; today's learner
+    /// ignores it (an input for learners with feed-forward).
+    pub acceleration_m_s2: Option<[f64; 3]>,
+}
+
+/// One step's result.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Step {
+    /// `[pitch rad, roll rad, vertical velocity m/s]`, each clamped to the axis's limit.
+    pub commands: [f64; 3],
+    /// The guards' events of this step, summed over the axes (0 to 3 each).
+    pub events: Events,
+}
+
+/// An input a step refused: which, and on which axis (`None` for the yaw).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NonFiniteInput {
+    pub input: &'static str,
+    pub axis: Option<&'static str>,
+    pub value: f64,
+}
+
+impl fmt::Display for NonFiniteInput {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.axis {
+            Some(axis) => write!(f, "{}[{axis}] is {}", self.input, self.value),
+            None => write!(f, "{} is {}", self.input, self.value),
+        }?;
+        write!(
+            f,
+            ": every input must be finite (the step was not taken; nothing changed)"
+        )
+    }
+}
+
+impl std::error::Error for NonFiniteInput {}
+
+fn check(input: &'static str, v: &[f64; 3]) -> Result<(), NonFiniteInput> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(NonFiniteInput {
+            input,
+            axis: Some(AXES[i]),
+            value: v[i],
+        }),
+        None => Ok(()),
+    }
+}
+
+/// `v` (world frame) in the heading frame of yaw `psi_rad` (x forward, y left, z up), as the
+/// simulator and the log reader compute the errors.
+pub fn world_to_heading(v: [f64; 3], psi_rad: f64) -> [f64; 3] {
+    let (s, c) = psi_rad.sin_cos();
+    [c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]]
+}
+
+/// DNN0 (frozen or learning) with its error history.
+#[derive(Debug, Clone)]
+pub struct NetController {
+    model: ModelFile,
+    nets: [Net; 3],
+    setups: [AxisSetup; 3],
+    settings: Settings,
+    inner: Controllers,
+    history: InputHistory,
+}
+
+impl NetController {
+    /// The controller of a parsed model file (`path` only for messages).
+    pub fn new(
+        model: ModelFile,
+        path: &Path,
+        settings: Settings,
+    ) -> Result<NetController, SettingsError> {
+        settings.validate()?;
+        let (nets, mut setups) = axis_setups(&model, path)?;
+        settings.apply(&mut setups);
+        let inner = make(&nets, &setups, &settings);
+        Ok(NetController {
+            model,
+            nets,
+            setups,
+            settings,
+            inner,
+            history: InputHistory::new(),
+        })
+    }
+
+    /// The controller of a model file on disk.
+    pub fn load(path: &Path, settings: Settings) -> Result<NetController, SettingsError> {
+        let model = ModelFile::load(path).map_err(SettingsError::Model)?;
+        NetController::new(model, path, settings)
+    }
+
+    /// The controller of a model file's bytes (`name` for messages, e.g. `<buffer>`).
+    pub fn from_slice(
+        bytes: &[u8],
+        name: &Path,
+        settings: Settings,
+    ) -> Result<NetController, SettingsError> {
+        let model = ModelFile::from_slice(bytes, name).map_err(SettingsError::Model)?;
+        NetController::new(model, name, settings)
+    }
+
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// The axes' setups in use (after the settings' scales and clamp).
+    pub fn setups(&self) -> &[AxisSetup; 3] {
+        &self.setups
+    }
+
+    /// The three axes without the history, for callers that build the inputs themselves.
+    pub fn axes(&mut self) -> &mut Controllers {
+        &mut self.inner
+    }
+
+    /// One step from the heading-frame errors `e = y* - y` (m) and their rates (m/s), not
+    /// checked: a non-finite input reaches the nets, whose guard falls back to DNN0's command
+    /// (the simulator's path, which never feeds one).
+    pub fn step_errors(&mut self, error_m: &[f64; 3], error_rate_m_s: &[f64; 3]) -> Step {
+        let inputs = self.history.push(error_m, error_rate_m_s);
+        self.step_inputs(&inputs)
+    }
+
+    /// One step from the nets' inputs (the history is not touched).
+    pub fn step_inputs(&mut self, inputs: &[Inputs; 3]) -> Step {
+        let before = self.inner.events();
+        let commands = self.inner.step(inputs);
+        let after = self.inner.events();
+        Step {
+            commands,
+            events: Events {
+                nan_fallback: after.nan_fallback - before.nan_fallback,
+                rollback: after.rollback - before.rollback,
+                saturated: after.saturated - before.saturated,
+            },
+        }
+    }
+
+    /// [`NetController::step_errors`], refusing a non-finite input (then nothing changes).
+    pub fn checked_step_errors(
+        &mut self,
+        error_m: &[f64; 3],
+        error_rate_m_s: &[f64; 3],
+        reference_acceleration_m_s2: Option<&[f64; 3]>,
+    ) -> Result<Step, NonFiniteInput> {
+        check("error_m", error_m)?;
+        check("error_rate_m_s", error_rate_m_s)?;
+        if let Some(a) = reference_acceleration_m_s2 {
+            check("reference_acceleration_m_s2", a)?;
+        }
+        Ok(self.step_errors(error_m, error_rate_m_s))
+    }
+
+    /// One step from the measured and reference states: the errors rotated into the
+    /// measured heading, then [`NetController::checked_step_errors`].
+    pub fn step(
+        &mut self,
+        measured: &Measured,
+        reference: &Reference,
+    ) -> Result<Step, NonFiniteInput> {
+        check("position_m", &measured.position_m)?;
+        check("velocity_m_s", &measured.velocity_m_s)?;
+        check("reference_position_m", &reference.position_m)?;
+        check("reference_velocity_m_s", &reference.velocity_m_s)?;
+        if !measured.yaw_rad.is_finite() {
+            return Err(NonFiniteInput {
+                input: "yaw_rad",
+                axis: None,
+                value: measured.yaw_rad,
+            });
+        }
+        let yaw = measured.yaw_rad;
+        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        let e = world_to_heading(sub(reference.position_m, measured.position_m), yaw);
+        let edot = world_to_heading(sub(reference.velocity_m_s, measured.velocity_m_s), yaw);
+        self.checked_step_errors(&e, &edot, reference.acceleration_m_s2.as_ref())
+    }
+
+    /// Forgets the error history, keeping what was learnt: the next step starts as if it
+    /// had been at its error for two steps (after a dropout of the measurements).
+    pub fn restart(&mut self) {
+        self.history = InputHistory::new();
+    }
+
+    /// Back to DNN0's weights, no history and no events: as made.
+    pub fn reset(&mut self) {
+        self.inner = make(&self.nets, &self.setups, &self.settings);
+        self.history = InputHistory::new();
+    }
+
+    /// The guards' counts since made or reset, summed over the axes.
+    pub fn events(&self) -> Events {
+        self.inner.events()
+    }
+
+    /// Largest weight drift from DNN0 over the axes.
+    pub fn drift(&self) -> f64 {
+        self.inner.drift()
+    }
+
+    /// The model file with the current weights in place of DNN0's (everything else as
+    /// loaded): loadable as DNN0 by `evaluate --model`, the C library and the Python module.
+    pub fn learned_model(&self) -> ModelFile {
+        let mut model = self.model.clone();
+        let params = self.inner.params();
+        for (axis, p) in AXES.iter().zip(params) {
+            if let Some(m) = model.axes.iter_mut().find(|m| m.axis == *axis) {
+                // Same layout as loaded, so the lengths agree.
+                if let Ok(updated) = m.with_params(p) {
+                    *m = updated;
+                }
+            }
+        }
+        model
+    }
+}
+
+fn make(nets: &[Net; 3], setups: &[AxisSetup; 3], settings: &Settings) -> Controllers {
+    match settings.mode {
+        Mode::Frozen => Controllers::frozen(nets.clone(), setups),
+        Mode::Online => Controllers::online(nets.clone(), setups, settings.learner),
+    }
+}

@@ -1,0 +1,311 @@
+//! Everything that makes a controller of a model file, in one serde type: the mode (DNN0
+//! frozen or learning online), the learner's settings ([`LearnerConfig`], flattened), the
+//! fuzzy scales and the input clamp. `dnnctl evaluate`'s learner flags, the C ABI's JSON
+//! buffer and the Python module's keyword arguments all become a [`Settings`], so each
+//! option is defined once, here and in [`crate::config`].
+//!
+//! JSON form (every key optional; a key this build does not know is refused, by name):
+//! ```json
+//! { "mode": "online", "alpha": 0.1, "learning_rate": 0.0003, "leak": 0.0003,
+//!   "weight_bound": 10.0, "rule": { "rule": "gradient", "steps": 1 }, "normalize": false,
+//!   "scales": null, "clamp_inputs": false }
+//! ```
+//! `weight_bound` may be `"inf"` or `null` (no bound; JSON has no infinity).
+//!
+//! [`axis_setups`] reads a model file's per-axis control facts (sign, command limit, fuzzy
+//! scales, training ranges) and [`Settings::apply`] puts the settings' scales and clamp on
+//! them.
+
+use std::fmt;
+use std::path::Path;
+
+use dnnctl_nn::model::ModelFile;
+use dnnctl_nn::net::Net;
+use serde::{Deserialize, Serialize};
+
+use crate::config::{LearnerConfig, LearnerConfigError};
+use crate::learner::AxisSetup;
+
+/// The axes of a model file, in the controller's order (x -> pitch, y -> roll, z -> vertical
+/// velocity).
+pub const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// Largest fuzzy scale accepted, m or m/s.
+pub const MAX_SCALE: f64 = 100.0;
+
+/// DNN0 frozen, or learning online from it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    Frozen,
+    Online,
+}
+
+/// How a controller is made from a model file.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Settings {
+    pub mode: Mode,
+    #[serde(flatten)]
+    pub learner: LearnerConfig,
+    /// Fuzzy scales `[E m, Ed m/s]` for every axis, each in (0, 100]; `None`: the model
+    /// file's.
+    pub scales: Option<[f64; 2]>,
+    /// Clamp the nets' inputs to the training data's error and error-rate ranges (stored in
+    /// the model), so that a net never extrapolates.
+    pub clamp_inputs: bool,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            mode: Mode::Online,
+            learner: LearnerConfig::default(),
+            scales: None,
+            clamp_inputs: false,
+        }
+    }
+}
+
+/// Why settings or a model could not make a controller.
+#[derive(Debug)]
+pub enum SettingsError {
+    /// The settings text is not JSON of the settings' shape.
+    Json(String),
+    /// A key no setting has.
+    UnknownKey { key: String, known: Vec<String> },
+    /// A learner setting out of its range.
+    Learner(LearnerConfigError),
+    /// A fuzzy scale not in (0, 100].
+    Scale(f64),
+    /// The model file could not be read or is not a DNN0 model of this format version.
+    Model(dnnctl_nn::error::NnError),
+    /// The model has no net for an axis.
+    MissingAxis {
+        path: String,
+        axis: &'static str,
+        found: Vec<String>,
+    },
+    /// An axis's control facts are unusable.
+    Control {
+        path: String,
+        axis: &'static str,
+        message: String,
+    },
+}
+
+impl fmt::Display for SettingsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SettingsError::Json(m) => write!(f, "settings: {m}"),
+            SettingsError::UnknownKey { key, known } => write!(
+                f,
+                "settings: unknown key {key:?} (the keys are: {})",
+                known.join(", ")
+            ),
+            SettingsError::Learner(e) => write!(f, "settings: {e}"),
+            SettingsError::Scale(v) => write!(
+                f,
+                "settings: scales {v} is out of range: each must be in (0, {MAX_SCALE}] (m, m/s)"
+            ),
+            SettingsError::Model(e) => write!(f, "{e}"),
+            SettingsError::MissingAxis { path, axis, found } => write!(
+                f,
+                "{path}: the model has no net for axis {axis} (it has: {})",
+                found.join(", ")
+            ),
+            SettingsError::Control {
+                path,
+                axis,
+                message,
+            } => write!(f, "{path}: axis {axis}: {message}"),
+        }
+    }
+}
+
+impl std::error::Error for SettingsError {}
+
+impl From<LearnerConfigError> for SettingsError {
+    fn from(e: LearnerConfigError) -> Self {
+        SettingsError::Learner(e)
+    }
+}
+
+impl Settings {
+    /// Settings from JSON text: missing keys take their defaults, unknown keys are refused,
+    /// and the result is [`Settings::validate`]d.
+    pub fn from_json(text: &str) -> Result<Settings, SettingsError> {
+        let mut value: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| SettingsError::Json(e.to_string()))?;
+        let Some(map) = value.as_object_mut() else {
+            return Err(SettingsError::Json(
+                "expected a JSON object of settings".into(),
+            ));
+        };
+        let known = Settings::keys();
+        if let Some(key) = map.keys().find(|k| !known.contains(k)) {
+            return Err(SettingsError::UnknownKey {
+                key: key.clone(),
+                known,
+            });
+        }
+        // JSON has no infinity: serde_json writes it as null, and "inf" is accepted too.
+        let unbounded = match map.get("weight_bound") {
+            Some(serde_json::Value::Null) => true,
+            Some(serde_json::Value::String(s)) => s == "inf",
+            _ => false,
+        };
+        if unbounded {
+            map.remove("weight_bound");
+        }
+        let mut settings: Settings =
+            serde_json::from_value(value).map_err(|e| SettingsError::Json(e.to_string()))?;
+        if unbounded {
+            settings.learner.weight_bound = f64::INFINITY;
+        }
+        settings.validate()?;
+        Ok(settings)
+    }
+
+    /// The JSON keys of the settings, in order.
+    pub fn keys() -> Vec<String> {
+        match serde_json::to_value(Settings::default()) {
+            Ok(serde_json::Value::Object(map)) => map.keys().cloned().collect(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// Checks every setting ([`LearnerConfig::validate`] and the scales).
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        self.learner.validate()?;
+        if let Some(scales) = self.scales {
+            if let Some(&bad) = scales
+                .iter()
+                .find(|&&v| !(v.is_finite() && v > 0.0 && v <= MAX_SCALE))
+            {
+                return Err(SettingsError::Scale(bad));
+            }
+        }
+        Ok(())
+    }
+
+    /// Puts the scales and the clamp on a model's axis setups.
+    pub fn apply(&self, setups: &mut [AxisSetup; 3]) {
+        for setup in setups.iter_mut() {
+            if let Some([e, ed]) = self.scales {
+                setup.error_scale_m = e;
+                setup.error_rate_scale_m_s = ed;
+            }
+            if !self.clamp_inputs {
+                setup.error_range_m = None;
+                setup.error_rate_range_m_s = None;
+            }
+        }
+    }
+}
+
+/// The nets of a model file in axis order with each axis's control facts (the clamp ranges
+/// set; [`Settings::apply`] removes them unless asked). `path` is only for messages.
+pub fn axis_setups(
+    file: &ModelFile,
+    path: &Path,
+) -> Result<([Net; 3], [AxisSetup; 3]), SettingsError> {
+    let shown = path.display().to_string();
+    let mut nets = Vec::with_capacity(3);
+    let mut setups = Vec::with_capacity(3);
+    for axis in AXES {
+        let Some(m) = file.axis(axis) else {
+            return Err(SettingsError::MissingAxis {
+                path: shown,
+                axis,
+                found: file.axes.iter().map(|a| a.axis.clone()).collect(),
+            });
+        };
+        let c = &m.control;
+        let control = |message: String| SettingsError::Control {
+            path: shown.clone(),
+            axis,
+            message,
+        };
+        for (name, v) in [
+            ("command_limit", c.command_limit),
+            ("fuzzy_e_scale", c.fuzzy_e_scale),
+            ("fuzzy_edot_scale", c.fuzzy_edot_scale),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(control(format!("{name} must be a positive number, got {v}")));
+            }
+        }
+        if c.sign != 1.0 && c.sign != -1.0 {
+            return Err(control(format!(
+                "control sign must be 1 or -1, got {}",
+                c.sign
+            )));
+        }
+        nets.push(m.to_net(path).map_err(SettingsError::Model)?);
+        setups.push(AxisSetup {
+            control_sign: c.sign,
+            command_limit: c.command_limit,
+            error_scale_m: c.fuzzy_e_scale,
+            error_rate_scale_m_s: c.fuzzy_edot_scale,
+            error_range_m: Some(c.e_range),
+            error_rate_range_m_s: Some(c.edot_range),
+        });
+    }
+    match (nets.try_into(), setups.try_into()) {
+        (Ok(nets), Ok(setups)) => Ok((nets, setups)),
+        _ => Err(SettingsError::Control {
+            path: shown,
+            axis: "x",
+            message: "expected one net per axis".into(),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::UpdateRule;
+
+    #[test]
+    fn empty_json_is_the_defaults_and_every_key_round_trips() {
+        assert_eq!(Settings::from_json("{}").unwrap(), Settings::default());
+        let s = Settings {
+            mode: Mode::Frozen,
+            learner: LearnerConfig {
+                alpha: 0.2,
+                rule: UpdateRule::QuasiNewton { window: 5 },
+                normalize: true,
+                ..LearnerConfig::default()
+            },
+            scales: Some([0.3, 0.7]),
+            clamp_inputs: true,
+        };
+        let text = serde_json::to_string(&s).unwrap();
+        assert_eq!(Settings::from_json(&text).unwrap(), s);
+    }
+
+    #[test]
+    fn infinite_bound_is_the_string_inf() {
+        for text in [r#"{"weight_bound": "inf"}"#, r#"{"weight_bound": null}"#] {
+            let s = Settings::from_json(text).unwrap();
+            assert_eq!(s.learner.weight_bound, f64::INFINITY);
+        }
+    }
+
+    #[test]
+    fn bad_settings_are_refused_by_name() {
+        let cases = [
+            (r#"{"learning_rat": 1}"#, "unknown key \"learning_rat\""),
+            (r#"{"leak": 2}"#, "leak 2 is out of range"),
+            (r#"{"scales": [0, 1]}"#, "scales 0 is out of range"),
+            (r#"{"mode": "fast"}"#, "unknown variant `fast`"),
+            ("[1]", "expected a JSON object"),
+            ("{", "EOF"),
+        ];
+        for (text, needle) in cases {
+            let e = Settings::from_json(text).unwrap_err().to_string();
+            assert!(e.contains(needle), "{text}: {e}");
+        }
+    }
+}
