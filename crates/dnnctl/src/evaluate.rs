@@ -63,6 +63,10 @@ pub struct Args {
     pub open_loop: bool,
     #[command(flatten)]
     pub learner: LearnerArgs,
+    /// Write the online DNN's weights at the end of each flight to this directory, one model
+    /// file per flight (loadable by --model, the C library and the Python module).
+    #[arg(long, value_name = "DIR")]
+    pub save_online: Option<PathBuf>,
 }
 
 /// The controllers of the report.
@@ -158,6 +162,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
             &nets,
             &args.reports,
             &args.name,
+            args.save_online.as_deref(),
             global.quiet,
         );
     }
@@ -187,6 +192,9 @@ pub fn check_outputs(args: &Args) -> Result<()> {
         dnnctl_report::REPORT_DIR
     };
     dnnctl_io::check_output_dir(&args.reports.join(&args.name), &kind, &inputs)?;
+    if let Some(dir) = &args.save_online {
+        crate::save_online::check(dir, &inputs)?;
+    }
     Ok(())
 }
 
@@ -243,11 +251,13 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
         indicatif::ProgressStyle::with_template("{msg:32} [{bar:30}] {pos}/{len} flights ({eta})")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let fly = |&(traj_index, rep, controller): &(usize, u32, Column)| -> Result<(Trace, FlightSummary, Option<Flight>)> {
+    type Flown = (Trace, FlightSummary, Option<Flight>, Option<dnnctl_nn::model::ModelFile>);
+    let fly = |&(traj_index, rep, controller): &(usize, u32, Column)| -> Result<Flown> {
         let (name, trajectory) = &trajectories[traj_index];
         let config = SimConfig { seed: base.seed + rep as u64, ..base };
         let dt = 1.0 / config.control_rate_hz;
         let mut events = BTreeMap::new();
+        let mut learned = None;
         let flight = match controller {
             Column::Pid => fly_with(&config, trajectory.as_ref(), &mut Pid::new(pid_gains, &config.vehicle, dt))?,
             Column::PidTuned => fly_with(&config, trajectory.as_ref(), &mut Pid::new(tuned, &config.vehicle, dt))?,
@@ -257,6 +267,7 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
                 let mut online = nets.online();
                 let flight = fly_with(&config, trajectory.as_ref(), &mut online)?;
                 events = online.events();
+                learned = args.save_online.is_some().then(|| online.learned_model());
                 flight
             }
         };
@@ -286,7 +297,7 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
         let figure_trajectory = 1.min(trajectories.len() - 1);
         let keep = args.mcap
             || (controller == Column::Pid && rep == 0 && traj_index == figure_trajectory);
-        Ok((trace, summary, keep.then_some(flight)))
+        Ok((trace, summary, keep.then_some(flight), learned))
     };
     let results = crate::parallel::map(&jobs, |job| {
         let r = fly(job);
@@ -299,7 +310,16 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     let mut summaries = Vec::new();
     let mut flights = Vec::new();
     let mut dnn0_figure_flight = None;
-    for (trace, summary, flight) in results {
+    let mut learned_models = Vec::new();
+    for (trace, summary, flight, learned) in results {
+        if let Some(model) = learned {
+            let stem = format!(
+                "{}_seed{}",
+                dnnctl_report::slug(&summary.trajectory),
+                summary.seed
+            );
+            learned_models.push((stem, model));
+        }
         if let Some(f) = flight {
             if summary.controller == Column::Pid.name() && dnn0_figure_flight.is_none() {
                 dnn0_figure_flight = Some((summary.trajectory.clone(), f.clone()));
@@ -351,6 +371,9 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     staged
         .commit()
         .with_context(|| format!("writing the report to {}", dir.display()))?;
+    if let Some(dir) = &args.save_online {
+        crate::save_online::write(dir, &learned_models)?;
+    }
     if !global.quiet {
         eprintln!("report written to {}", dir.display());
         print_table(&report, &spec, &controllers);

@@ -17,6 +17,7 @@ mod progress;
 mod ranges;
 mod reference;
 mod reproduce;
+mod save_online;
 mod shadow;
 
 #[derive(Parser)]

@@ -1,13 +1,12 @@
-//! Glue between DNN0's model file, the online learner and the simulator's controller trait:
-//! the net controllers keep the error history that makes a net's 6 inputs
-//! ([`dnnctl_nn::inputs::InputHistory`]).
+//! Glue between `evaluate`'s learner flags, DNN0's model file and the simulator's controller
+//! trait: the flags become the online crate's [`Settings`], and the controller flown is its
+//! [`dnnctl_online::NetController`] (the one the C library and the Python module fly).
 
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use dnnctl_nn::inputs::InputHistory;
-use dnnctl_online::learner::{AxisSetup, LearnerConfig, UpdateRule};
-use dnnctl_online::Controllers;
+use dnnctl_online::learner::{LearnerConfig, UpdateRule};
+use dnnctl_online::{Controllers, Mode, Settings};
 use dnnctl_sim::controller::{Controller, Observation};
 use serde::{Serialize, Serializer};
 
@@ -105,6 +104,16 @@ pub struct LearnerArgs {
 }
 
 impl LearnerArgs {
+    /// Every setting of a controller ([`Settings`], mode online), checked.
+    pub fn settings(&self) -> Result<Settings> {
+        Ok(Settings {
+            mode: Mode::Online,
+            learner: self.config()?,
+            scales: self.scales.scales,
+            clamp_inputs: self.clamp_inputs,
+        })
+    }
+
     /// The learner's settings, checked by [`LearnerConfig::validate`] (the error names the
     /// option: every setting is the option of the same name).
     pub fn config(&self) -> Result<LearnerConfig> {
@@ -148,75 +157,70 @@ impl LearnerArgs {
 
 /// DNN0 as loaded, ready to make frozen and online controllers.
 pub struct NetControllers {
-    nets: [dnnctl_nn::net::Net; 3],
-    setups: [AxisSetup; 3],
-    config: LearnerConfig,
+    frozen: dnnctl_online::NetController,
+    online: dnnctl_online::NetController,
     description: serde_json::Value,
 }
 
 impl NetControllers {
     pub fn load(path: &Path, args: &LearnerArgs) -> Result<NetControllers> {
-        let config = args.config()?;
-        let scales = args.scales.scales;
+        let settings = args.settings()?;
         let model = crate::model::load_model(path)
             .with_context(|| format!("loading DNN0 from {}", path.display()))?;
-        let mut setups = model.setups;
-        for setup in setups.iter_mut() {
-            if let Some([e, ed]) = scales {
-                setup.error_scale_m = e;
-                setup.error_rate_scale_m_s = ed;
-            }
-            if !args.clamp_inputs {
-                setup.error_range_m = None;
-                setup.error_rate_range_m_s = None;
-            }
-        }
+        let make = |mode| {
+            dnnctl_online::NetController::new(
+                model.file.clone(),
+                path,
+                Settings { mode, ..settings },
+            )
+            .with_context(|| format!("loading DNN0 from {}", path.display()))
+        };
         Ok(NetControllers {
-            nets: model.nets,
-            setups,
-            config,
+            frozen: make(Mode::Frozen)?,
+            online: make(Mode::Online)?,
             description: model.description,
         })
     }
 
+    /// The controller (with its error history), frozen (DNN0) or learning, as made.
+    pub fn controller(&self, online: bool) -> dnnctl_online::NetController {
+        if online {
+            self.online.clone()
+        } else {
+            self.frozen.clone()
+        }
+    }
+
     /// The three axes, frozen (DNN0) or learning.
     pub fn controllers(&self, online: bool) -> Controllers {
-        if online {
-            Controllers::online(self.nets.clone(), &self.setups, self.config)
-        } else {
-            Controllers::frozen(self.nets.clone(), &self.setups)
-        }
+        self.controller(online).axes().clone()
     }
 
     pub fn frozen(&self) -> NetController {
-        NetController::new(self.controllers(false))
+        NetController::new(self.controller(false))
     }
 
     pub fn online(&self) -> NetController {
-        NetController::new(self.controllers(true))
+        NetController::new(self.controller(true))
     }
 
     pub fn command_limits(&self) -> [f64; 3] {
-        self.setups.map(|s| s.command_limit)
+        self.online.setups().map(|s| s.command_limit)
     }
 
     pub fn describe(&self) -> serde_json::Value {
-        serde_json::json!({ "model": self.description, "axes": self.setups })
+        serde_json::json!({ "model": self.description, "axes": self.online.setups() })
     }
 }
 
-/// A net controller for the simulator: error history in, commands out.
+/// A net controller for the simulator: the observation's errors in, commands out.
 pub struct NetController {
-    inner: Controllers,
-    history: InputHistory,
+    inner: dnnctl_online::NetController,
 }
 
 impl NetController {
-    fn new(inner: Controllers) -> NetController {
-        NetController {
-            inner,
-            history: InputHistory::new(),
-        }
+    fn new(inner: dnnctl_online::NetController) -> NetController {
+        NetController { inner }
     }
 
     /// The learner's event counts (nan fallback, rollback, saturated) and its final drift.
@@ -228,11 +232,17 @@ impl NetController {
         m.insert("saturated".into(), e.saturated);
         m
     }
+
+    /// The model file of the weights now (DNN0's when frozen).
+    pub fn learned_model(&self) -> dnnctl_nn::model::ModelFile {
+        self.inner.learned_model()
+    }
 }
 
 impl Controller for NetController {
     fn command(&mut self, obs: &Observation) -> [f64; 3] {
-        let inputs = self.history.push(&obs.error_m, &obs.error_rate_m_s);
-        self.inner.step(&inputs)
+        self.inner
+            .step_errors(&obs.error_m, &obs.error_rate_m_s)
+            .commands
     }
 }

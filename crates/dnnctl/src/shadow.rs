@@ -1,7 +1,9 @@
 //! Replaying real logs: the reference recorded in a log as a trajectory to fly again
 //! (`evaluate --log`), and shadow mode (`evaluate --open-loop`): the recorded errors fed through
 //! DNN0 and the online learner, their commands compared with the recorded PID's, as a safety
-//! check before a learned controller flies.
+//! check before a learned controller flies. Every control step of the log is fed, through the
+//! same controller as the C library and the Python module, its history restarted at each
+//! dropout; `steps.csv` holds what went in and came out, so they can be checked against it.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -53,6 +55,14 @@ pub fn recorded_reference(path: &Path) -> Result<Table> {
     .with_context(|| format!("{}: the recorded reference cannot be flown", path.display()))
 }
 
+/// A log's file stem, the name of its saved online weights.
+fn slug_of(path: &Path) -> String {
+    let stem = path
+        .file_stem()
+        .map_or("log".into(), |s| s.to_string_lossy().into_owned());
+    dnnctl_report::slug(&stem)
+}
+
 #[derive(Serialize)]
 struct AxisShadow {
     axis: &'static str,
@@ -88,13 +98,22 @@ struct ShadowReport {
     events: dnnctl_online::learner::Events,
 }
 
-/// Shadow mode: writes `<reports>/<name>/shadow.json` and `shadow.md`.
+/// The columns of `steps.csv`: per control step the segment, the time, the errors and rates
+/// fed (heading frame), the recorded commands and DNN0's and the online DNN's, each number
+/// printed shortest-round-trip (read back, the same bits).
+const STEPS_HEADER: &str = "segment,t_s,e_x_m,e_y_m,e_z_m,edot_x_m_s,edot_y_m_s,edot_z_m_s,\
+     u_log_x,u_log_y,u_log_z,u_dnn0_x,u_dnn0_y,u_dnn0_z,u_online_x,u_online_y,u_online_z\n";
+
+/// Shadow mode: writes `<reports>/<name>/shadow.json`, `shadow.md` and `steps.csv`; with
+/// `save_online`, the online DNN's weights at the end of the log there.
+#[allow(clippy::too_many_arguments)]
 pub fn open_loop(
     log_path: &Path,
     model_path: &Path,
     nets: &NetControllers,
     reports: &Path,
     name: &str,
+    save_online: Option<&Path>,
     quiet: bool,
 ) -> Result<()> {
     let log = read_log(log_path)?;
@@ -108,17 +127,31 @@ pub fn open_loop(
         );
     }
     let limits = nets.command_limits();
-    let mut frozen = nets.controllers(false);
-    let mut online = nets.controllers(true);
+    let mut frozen = nets.controller(false);
+    let mut online = nets.controller(true);
     let mut diffs: [Vec<(f64, f64)>; 3] = Default::default();
-    for seg in &resampled.segments {
-        for k in 2..seg.t_s.len() {
-            let inputs = seg.net_inputs(k);
-            let u0 = frozen.step(&inputs);
-            let u1 = online.step(&inputs);
+    let mut steps_csv = String::from(STEPS_HEADER);
+    for (index, seg) in resampled.segments.iter().enumerate() {
+        // A dropout: the history starts again, the learning goes on.
+        frozen.restart();
+        online.restart();
+        for k in 0..seg.t_s.len() {
+            let (e, edot) = (&seg.e_m[k], &seg.edot_m_s[k]);
+            let u0 = frozen.step_errors(e, edot).commands;
+            let u1 = online.step_errors(e, edot).commands;
             for a in 0..3 {
                 diffs[a].push(((u0[a] - seg.u[k][a]).abs(), (u1[a] - seg.u[k][a]).abs()));
             }
+            let row: Vec<String> = [seg.t_s[k]]
+                .iter()
+                .chain(e)
+                .chain(edot)
+                .chain(&seg.u[k])
+                .chain(&u0)
+                .chain(&u1)
+                .map(|v| v.to_string())
+                .collect();
+            let _ = writeln!(steps_csv, "{index},{}", row.join(","));
         }
     }
     let axes: Vec<AxisShadow> = (0..3)
@@ -148,6 +181,9 @@ pub fn open_loop(
         axes,
         events: online.events(),
     };
+    if let Some(dir) = save_online {
+        crate::save_online::write(dir, &[(slug_of(log_path), online.learned_model())])?;
+    }
     let mut md = String::new();
     let _ = writeln!(md, "# Shadow mode: {}\n", report.log);
     let _ = writeln!(md, "The recorded errors of the log fed through DNN0 (`{}`) and the online learner, open loop; their commands compared with the recorded ones. {} segments.\n", report.model, report.segments);
@@ -177,6 +213,7 @@ pub fn open_loop(
     let staged = dnnctl_io::StagedDir::create(&dir, SHADOW_DIR)?;
     staged.write("shadow.json", json.as_bytes())?;
     staged.write("shadow.md", md.as_bytes())?;
+    staged.write("steps.csv", steps_csv.as_bytes())?;
     staged.commit()?;
     if !quiet {
         eprint!("{md}");
