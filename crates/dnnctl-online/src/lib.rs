@@ -25,8 +25,8 @@ pub mod settings;
 
 pub use config::LearnerConfig;
 pub use controller::NetController;
-pub use settings::{Mode, Settings};
 use learner::{AxisLearner, AxisSetup, Events, FrozenAxis, Inputs};
+pub use settings::{Mode, Settings};
 
 /// Three axes (x -> pitch, y -> roll, z -> vertical velocity), learning or frozen.
 #[derive(Debug, Clone)]

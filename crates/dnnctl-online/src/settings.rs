@@ -233,7 +233,9 @@ pub fn axis_setups(
             ("fuzzy_edot_scale", c.fuzzy_edot_scale),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(control(format!("{name} must be a positive number, got {v}")));
+                return Err(control(format!(
+                    "{name} must be a positive number, got {v}"
+                )));
             }
         }
         if c.sign != 1.0 && c.sign != -1.0 {

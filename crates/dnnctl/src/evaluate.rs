@@ -251,17 +251,38 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
         indicatif::ProgressStyle::with_template("{msg:32} [{bar:30}] {pos}/{len} flights ({eta})")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    type Flown = (Trace, FlightSummary, Option<Flight>, Option<dnnctl_nn::model::ModelFile>);
+    type Flown = (
+        Trace,
+        FlightSummary,
+        Option<Flight>,
+        Option<dnnctl_nn::model::ModelFile>,
+    );
     let fly = |&(traj_index, rep, controller): &(usize, u32, Column)| -> Result<Flown> {
         let (name, trajectory) = &trajectories[traj_index];
-        let config = SimConfig { seed: base.seed + rep as u64, ..base };
+        let config = SimConfig {
+            seed: base.seed + rep as u64,
+            ..base
+        };
         let dt = 1.0 / config.control_rate_hz;
         let mut events = BTreeMap::new();
         let mut learned = None;
         let flight = match controller {
-            Column::Pid => fly_with(&config, trajectory.as_ref(), &mut Pid::new(pid_gains, &config.vehicle, dt))?,
-            Column::PidTuned => fly_with(&config, trajectory.as_ref(), &mut Pid::new(tuned, &config.vehicle, dt))?,
-            Column::PidFf => fly_with(&config, trajectory.as_ref(), &mut Pid::new(pid_gains, &config.vehicle, dt).with_feedforward(config.vehicle.gravity_m_s2))?,
+            Column::Pid => fly_with(
+                &config,
+                trajectory.as_ref(),
+                &mut Pid::new(pid_gains, &config.vehicle, dt),
+            )?,
+            Column::PidTuned => fly_with(
+                &config,
+                trajectory.as_ref(),
+                &mut Pid::new(tuned, &config.vehicle, dt),
+            )?,
+            Column::PidFf => fly_with(
+                &config,
+                trajectory.as_ref(),
+                &mut Pid::new(pid_gains, &config.vehicle, dt)
+                    .with_feedforward(config.vehicle.gravity_m_s2),
+            )?,
             Column::Dnn0 => fly_with(&config, trajectory.as_ref(), &mut nets.frozen())?,
             Column::Dnn => {
                 let mut online = nets.online();
@@ -287,7 +308,11 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
             rep + 1,
             config.seed,
             flight.steps.iter().map(|s| s.t_s).collect(),
-            flight.steps.iter().map(|s| s.reference.position_m).collect(),
+            flight
+                .steps
+                .iter()
+                .map(|s| s.reference.position_m)
+                .collect(),
             flight.steps.iter().map(|s| s.truth.position_m).collect(),
         );
         trace.compute_us = Some(flight.controller_time_us.clone());
@@ -295,8 +320,8 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
         // The PID flight of the DNN0 figure: the first repetition on the fast circle (the
         // second trajectory of the paper's set, never seen in training), or on the only one.
         let figure_trajectory = 1.min(trajectories.len() - 1);
-        let keep = args.mcap
-            || (controller == Column::Pid && rep == 0 && traj_index == figure_trajectory);
+        let keep =
+            args.mcap || (controller == Column::Pid && rep == 0 && traj_index == figure_trajectory);
         Ok((trace, summary, keep.then_some(flight), learned))
     };
     let results = crate::parallel::map(&jobs, |job| {

@@ -12,7 +12,8 @@ use serde_json::json;
 
 /// What a `--save-online` directory is: an `index.json` of this format.
 pub const ONLINE_DIR: dnnctl_io::DirKind = dnnctl_io::DirKind {
-    description: "a dnnctl --save-online directory (an index.json of format dnnctl-online-weights/N)",
+    description:
+        "a dnnctl --save-online directory (an index.json of format dnnctl-online-weights/N)",
     marker: "index.json",
     format_prefix: "dnnctl-online-weights/",
 };
