@@ -1,0 +1,436 @@
+//! The online controller as a C library: a C ABI over [`dnnctl_online::NetController`], the
+//! controller `dnnctl evaluate` flies, so a vehicle's C or C++ control loop commands the same
+//! numbers bit for bit. Glue only: every rule of the controller lives in `dnnctl-online`.
+//!
+//! The header `include/dnnctl.h` is generated from this file by cbindgen (see
+//! `cbindgen.toml`); `tests/header.rs` fails when the committed one is stale.
+//!
+//! Contract of every function: it returns a [`DnnctlStatus`] (never panics across the
+//! boundary: a panic is caught and returned as `DNNCTL_STATUS_PANIC`), leaves its outputs
+//! untouched on failure and keeps the failure's message for [`dnnctl_last_error`] on the
+//! calling thread. Nothing the library allocates is handed to the caller except the handle,
+//! which [`dnnctl_free`] releases. A handle may be used from any thread; calls on one handle
+//! are serialized by a lock inside it. A step allocates nothing.
+
+use std::cell::RefCell;
+use std::ffi::{c_char, CStr};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::Path;
+use std::sync::Mutex;
+
+use dnnctl_nn::error::NnError;
+use dnnctl_online::controller::{Measured, Reference, Step};
+use dnnctl_online::settings::SettingsError;
+use dnnctl_online::{NetController, Settings};
+
+/// What a call did. Every failure also leaves a message for `dnnctl_last_error`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DnnctlStatus {
+    /// Success.
+    Ok = 0,
+    /// A required pointer (handle, input or output) was NULL.
+    NullPointer = 1,
+    /// A string argument is not UTF-8.
+    InvalidUtf8 = 2,
+    /// The model file could not be read (missing, unreadable), or a file could not be
+    /// written.
+    Io = 3,
+    /// The model is not a DNN0 model: not JSON, wrong shape, unusable numbers.
+    Model = 4,
+    /// The model file is of a format version this library does not read.
+    FormatVersion = 5,
+    /// The settings JSON is malformed, has an unknown key or a value out of range.
+    Settings = 6,
+    /// An input of a step is NaN or infinite: the step was not taken, nothing changed.
+    NonFiniteInput = 7,
+    /// A bug inside the library (a caught panic); the handle should be freed.
+    Panic = 8,
+}
+
+/// One step's result.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DnnctlStep {
+    /// `{pitch rad, roll rad, vertical velocity m/s}`, each clamped to its axis's command
+    /// limit (the model's `command_limit`).
+    pub command: [f64; 3],
+    /// Axes whose command was not finite this step: DNN0's was sent instead (0 to 3).
+    pub nan_fallback: u32,
+    /// Axes whose update was undone this step (non-finite or beyond the weight bound).
+    pub rollback: u32,
+    /// Axes whose command was at or beyond its limit this step.
+    pub saturated: u32,
+}
+
+/// The guards' counts since the handle was made or reset, summed over the axes.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct DnnctlEvents {
+    pub nan_fallback: u64,
+    pub rollback: u64,
+    pub saturated: u64,
+}
+
+/// An opaque controller: DNN0 (frozen or learning online) with its error history.
+pub struct DnnctlController {
+    inner: Mutex<NetController>,
+}
+
+thread_local! {
+    static LAST_ERROR: RefCell<String> = const { RefCell::new(String::new()) };
+}
+
+struct Failure(DnnctlStatus, String);
+
+fn fail<T>(status: DnnctlStatus, message: impl Into<String>) -> Result<T, Failure> {
+    Err(Failure(status, message.into()))
+}
+
+fn settings_failure(e: SettingsError) -> Failure {
+    let status = match &e {
+        SettingsError::Json(_)
+        | SettingsError::UnknownKey { .. }
+        | SettingsError::Learner(_)
+        | SettingsError::Scale(_) => DnnctlStatus::Settings,
+        SettingsError::Model(NnError::Io { .. }) => DnnctlStatus::Io,
+        SettingsError::Model(NnError::FormatVersion { .. }) => DnnctlStatus::FormatVersion,
+        SettingsError::Model(_)
+        | SettingsError::MissingAxis { .. }
+        | SettingsError::Control { .. } => DnnctlStatus::Model,
+    };
+    Failure(status, e.to_string())
+}
+
+/// Runs `body`, catching a panic; records a failure's message.
+fn guard(body: impl FnOnce() -> Result<(), Failure>) -> DnnctlStatus {
+    let result = catch_unwind(AssertUnwindSafe(body)).unwrap_or_else(|panic| {
+        let what = panic
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        fail(
+            DnnctlStatus::Panic,
+            format!("internal error (panic): {what}"),
+        )
+    });
+    match result {
+        Ok(()) => DnnctlStatus::Ok,
+        Err(Failure(status, message)) => {
+            LAST_ERROR.with(|e| *e.borrow_mut() = message);
+            status
+        }
+    }
+}
+
+unsafe fn text<'a>(p: *const c_char, what: &str) -> Result<&'a str, Failure> {
+    if p.is_null() {
+        return fail(DnnctlStatus::NullPointer, format!("{what} is NULL"));
+    }
+    CStr::from_ptr(p).to_str().or_else(|e| {
+        fail(
+            DnnctlStatus::InvalidUtf8,
+            format!("{what} is not UTF-8: {e}"),
+        )
+    })
+}
+
+unsafe fn settings(p: *const c_char) -> Result<Settings, Failure> {
+    if p.is_null() {
+        return Ok(Settings::default());
+    }
+    Settings::from_json(text(p, "settings_json")?).map_err(settings_failure)
+}
+
+unsafe fn vec3(p: *const f64, what: &str) -> Result<[f64; 3], Failure> {
+    if p.is_null() {
+        return fail(DnnctlStatus::NullPointer, format!("{what} is NULL"));
+    }
+    Ok([*p, *p.add(1), *p.add(2)])
+}
+
+unsafe fn optional_vec3(p: *const f64, what: &str) -> Result<Option<[f64; 3]>, Failure> {
+    if p.is_null() {
+        Ok(None)
+    } else {
+        vec3(p, what).map(Some)
+    }
+}
+
+unsafe fn with<T>(
+    h: *mut DnnctlController,
+    body: impl FnOnce(&mut NetController) -> Result<T, Failure>,
+) -> Result<T, Failure> {
+    let Some(h) = h.as_ref() else {
+        return fail(DnnctlStatus::NullPointer, "the controller handle is NULL");
+    };
+    let mut ctl = h.inner.lock().or_else(|_| {
+        fail(
+            DnnctlStatus::Panic,
+            "the controller was left inconsistent by an earlier internal error; free it",
+        )
+    })?;
+    body(&mut ctl)
+}
+
+unsafe fn put(out: *mut *mut DnnctlController, ctl: NetController) -> Result<(), Failure> {
+    if out.is_null() {
+        return fail(DnnctlStatus::NullPointer, "out is NULL");
+    }
+    *out = Box::into_raw(Box::new(DnnctlController {
+        inner: Mutex::new(ctl),
+    }));
+    Ok(())
+}
+
+unsafe fn write_step(out: *mut DnnctlStep, step: Step) {
+    let e = step.events;
+    *out = DnnctlStep {
+        command: step.commands,
+        nan_fallback: e.nan_fallback as u32,
+        rollback: e.rollback as u32,
+        saturated: e.saturated as u32,
+    };
+}
+
+/// Makes a controller from a model file (as `dnnctl pretrain` wrote it, or
+/// `dnnctl_save_weights`) and settings.
+///
+/// `settings_json`: NULL for the defaults, or a JSON object of settings, every key optional:
+/// `{"mode": "online" | "frozen", "alpha": 0.1, "learning_rate": 3e-4, "leak": 3e-4,
+/// "weight_bound": 10 (or "inf"), "rule": {"rule": "gradient", "steps": 1} or
+/// {"rule": "quasi_newton", "window": 10}, "normalize": false, "scales": [E_m, Ed_m_s] or
+/// null (the model's), "clamp_inputs": false}` (the options of `dnnctl evaluate`).
+/// On success `*out` is the new handle, to be released with `dnnctl_free`.
+///
+/// # Safety
+/// `model_path` and a non-NULL `settings_json` must be NUL-terminated strings; `out` must
+/// point to writable storage for a pointer.
+#[no_mangle]
+pub unsafe extern "C" fn dnnctl_new(
+    model_path: *const c_char,
+    settings_json: *const c_char,
+    out: *mut *mut DnnctlController,
+) -> DnnctlStatus {
+    guard(|| {
+        let path = text(model_path, "model_path")?;
+        let settings = settings(settings_json)?;
+        let ctl = NetController::load(Path::new(path), settings).map_err(settings_failure)?;
+        put(out, ctl)
+    })
+}
+
+/// As `dnnctl_new`, from the model file's bytes (`model_len` bytes at `model_json`, no NUL
+/// needed), e.g. a model embedded in the vehicle's firmware.
+///
+/// # Safety
+/// `model_json` must point to `model_len` readable bytes; otherwise as `dnnctl_new`.
+#[no_mangle]
+pub unsafe extern "C" fn dnnctl_new_from_buffer(
+    model_json: *const u8,
+    model_len: usize,
+    settings_json: *const c_char,
+    out: *mut *mut DnnctlController,
+) -> DnnctlStatus {
+    guard(|| {
+        if model_json.is_null() {
+            return fail(DnnctlStatus::NullPointer, "model_json is NULL");
+        }
+        let bytes = std::slice::from_raw_parts(model_json, model_len);
+        let settings = settings(settings_json)?;
+        let ctl = NetController::from_slice(bytes, Path::new("<model buffer>"), settings)
+            .map_err(settings_failure)?;
+        put(out, ctl)
+    })
+}
+
+/// One control step from the measured and reference states, world frame (x, y horizontal,
+/// z up), at the model's control rate (100 Hz for the paper's). The errors `reference -
+/// measured` are rotated into the measured heading (`yaw_rad`), as the simulator does.
+///
+/// `position_m`, `velocity_m_s`, `ref_position_m`, `ref_velocity_m_s`: 3 doubles each.
+/// `ref_acceleration_m_s2`: 3 doubles or NULL; today's learner ignores it. A NaN or
+/// infinite input returns `DNNCTL_STATUS_NON_FINITE_INPUT` and changes nothing.
+///
+/// # Safety
+/// `h` must be a live handle; each non-NULL pointer must point to 3 readable doubles and
+/// `out` to a writable `DnnctlStep`.
+#[no_mangle]
+pub unsafe extern "C" fn dnnctl_step(
+    h: *mut DnnctlController,
+    position_m: *const f64,
+    velocity_m_s: *const f64,
+    yaw_rad: f64,
+    ref_position_m: *const f64,
+    ref_velocity_m_s: *const f64,
+    ref_acceleration_m_s2: *const f64,
+    out: *mut DnnctlStep,
+) -> DnnctlStatus {
+    guard(|| {
+        let measured = Measured {
+            position_m: vec3(position_m, "position_m")?,
+            velocity_m_s: vec3(velocity_m_s, "velocity_m_s")?,
+            yaw_rad,
+        };
+        let reference = Reference {
+            position_m: vec3(ref_position_m, "ref_position_m")?,
+            velocity_m_s: vec3(ref_velocity_m_s, "ref_velocity_m_s")?,
+            acceleration_m_s2: optional_vec3(ref_acceleration_m_s2, "ref_acceleration_m_s2")?,
+        };
+        if out.is_null() {
+            return fail(DnnctlStatus::NullPointer, "out is NULL");
+        }
+        let step = with(h, |ctl| {
+            ctl.step(&measured, &reference)
+                .or_else(|e| fail(DnnctlStatus::NonFiniteInput, e.to_string()))
+        })?;
+        write_step(out, step);
+        Ok(())
+    })
+}
+
+/// One control step from the errors directly: `error_m = y* - y` and `error_rate_m_s =
+/// ydot* - ydot` in the heading frame (x forward, y left, z up), 3 doubles each;
+/// `ref_acceleration_m_s2` 3 doubles or NULL (ignored today). Otherwise as `dnnctl_step`.
+///
+/// # Safety
+/// As `dnnctl_step`.
+#[no_mangle]
+pub unsafe extern "C" fn dnnctl_step_errors(
+    h: *mut DnnctlController,
+    error_m: *const f64,
+    error_rate_m_s: *const f64,
+    ref_acceleration_m_s2: *const f64,
+    out: *mut DnnctlStep,
+) -> DnnctlStatus {
+    guard(|| {
+        let e = vec3(error_m, "error_m")?;
+        let edot = vec3(error_rate_m_s, "error_rate_m_s")?;
+        let acc = optional_vec3(ref_acceleration_m_s2, "ref_acceleration_m_s2")?;
+        if out.is_null() {
+            return fail(DnnctlStatus::NullPointer, "out is NULL");
+        }
+        let step = with(h, |ctl| {
+            ctl.checked_step_errors(&e, &edot, acc.as_ref())
+                .or_else(|e| fail(DnnctlStatus::NonFiniteInput, e.to_string()))
+        })?;
+        write_step(out, step);
+        Ok(())
+    })
+}
+
+/// The guards' counts since the handle was made or reset.
+///
+/// # Safety
+/// `h` must be a live handle and `out` point to a writable `DnnctlEvents`.
+#[no_mangle]
+pub unsafe extern "C" fn dnnctl_events(
+    h: *mut DnnctlController,
+    out: *mut DnnctlEvents,
+) -> DnnctlStatus {
+    guard(|| {
+        if out.is_null() {
+            return fail(DnnctlStatus::NullPointer, "out is NULL");
+        }
+        let e = with(h, |ctl| Ok(ctl.events()))?;
+        *out = DnnctlEvents {
+            nan_fallback: e.nan_fallback,
+            rollback: e.rollback,
+            saturated: e.saturated,
+        };
+        Ok(())
+    })
+}
+
+/// Forgets the error history, keeping the learnt weights: call it after a dropout of the
+/// measurements (the next step starts as if it had been at its error for two steps).
+///
+/// # Safety
+/// `h` must be a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn dnnctl_restart(h: *mut DnnctlController) -> DnnctlStatus {
+    guard(|| {
+        with(h, |ctl| {
+            ctl.restart();
+            Ok(())
+        })
+    })
+}
+
+/// Back to DNN0's weights, no history, no events: as made.
+///
+/// # Safety
+/// `h` must be a live handle.
+#[no_mangle]
+pub unsafe extern "C" fn dnnctl_reset(h: *mut DnnctlController) -> DnnctlStatus {
+    guard(|| {
+        with(h, |ctl| {
+            ctl.reset();
+            Ok(())
+        })
+    })
+}
+
+/// Writes the current weights as a model file at `path` (atomically: a temporary file
+/// beside it, then renamed), loadable by `dnnctl_new`, `dnnctl evaluate --model` and the
+/// Python module.
+///
+/// # Safety
+/// `h` must be a live handle and `path` a NUL-terminated string.
+#[no_mangle]
+pub unsafe extern "C" fn dnnctl_save_weights(
+    h: *mut DnnctlController,
+    path: *const c_char,
+) -> DnnctlStatus {
+    guard(|| {
+        let path = Path::new(text(path, "path")?);
+        let model = with(h, |ctl| Ok(ctl.learned_model()))?;
+        dnnctl_io::check_output_file(path, &[])
+            .map_err(|e| Failure(DnnctlStatus::Io, e.to_string()))?;
+        model
+            .save(path)
+            .map_err(|e| Failure(DnnctlStatus::Io, e.to_string()))
+    })
+}
+
+/// Releases a handle; NULL is ignored.
+///
+/// # Safety
+/// `h` must be NULL or a handle not yet freed, used by no other thread.
+#[no_mangle]
+pub unsafe extern "C" fn dnnctl_free(h: *mut DnnctlController) {
+    if !h.is_null() {
+        let _ = catch_unwind(AssertUnwindSafe(|| drop(Box::from_raw(h))));
+    }
+}
+
+/// Copies the message of this thread's last failure into `buf` (at most `len` bytes with
+/// the NUL; truncated if longer) and returns the message's full length without the NUL, as
+/// `snprintf` does; `buf` may be NULL when `len` is 0. The message names the file, the
+/// setting or the input, and what was expected.
+///
+/// # Safety
+/// `buf` must be NULL or point to `len` writable bytes.
+#[no_mangle]
+pub unsafe extern "C" fn dnnctl_last_error(buf: *mut c_char, len: usize) -> usize {
+    catch_unwind(|| {
+        LAST_ERROR.with(|e| {
+            let e = e.borrow();
+            let bytes = e.as_bytes();
+            if !buf.is_null() && len > 0 {
+                let n = bytes.len().min(len - 1);
+                std::ptr::copy_nonoverlapping(bytes.as_ptr(), buf.cast::<u8>(), n);
+                *buf.add(n) = 0;
+            }
+            bytes.len()
+        })
+    })
+    .unwrap_or(0)
+}
+
+/// The library's version, e.g. `"0.1.0"` (a static string).
+#[no_mangle]
+pub extern "C" fn dnnctl_version() -> *const c_char {
+    concat!(env!("CARGO_PKG_VERSION"), "\0").as_ptr().cast()
+}
