@@ -2,6 +2,7 @@
 
 mod util;
 
+mod controller_out;
 mod evaluate;
 mod faults_logs;
 mod faults_outputs;

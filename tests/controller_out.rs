@@ -1,0 +1,269 @@
+//! Issue 14: the learned controller out of dnnctl, as a C library and a Python module, checked
+//! against the CLI's shadow mode on the same 120 s log (its `steps.csv` holds the errors fed
+//! and the Rust controller's commands, frozen and online): the C example built with the
+//! system compiler against the header and the static library, and the Python module built
+//! with maturin, command the same bits. Also `evaluate --save-online`.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+use crate::util::dnnctl;
+use crate::util::{ok, python, repo_root, small_dataset, tempdir};
+
+struct Fixture {
+    _dir: tempfile::TempDir,
+    dir: PathBuf,
+    model: PathBuf,
+    log: PathBuf,
+    steps: PathBuf,
+}
+
+/// A small DNN0, a 120 s PID flight and its shadow-mode replay.
+fn fixture() -> &'static Fixture {
+    static FIXTURE: OnceLock<Fixture> = OnceLock::new();
+    FIXTURE.get_or_init(|| {
+        let tmp = tempdir();
+        let dir = tmp.path().to_path_buf();
+        let dataset = small_dataset(&dir);
+        let model = dir.join("dnn0.json");
+        ok(dnnctl()
+            .args(["--quiet", "pretrain", "--max-iters", "40", "--dataset"])
+            .arg(&dataset)
+            .arg("-o")
+            .arg(&model));
+        let log = dir.join("circle.mcap");
+        ok(dnnctl()
+            .args(["--quiet", "fly", "--trajectory", "circle", "--speed", "1.5"])
+            .args(["--duration", "120", "-o"])
+            .arg(&log));
+        ok(dnnctl()
+            .args([
+                "--quiet",
+                "evaluate",
+                "--open-loop",
+                "--name",
+                "shadow",
+                "--model",
+            ])
+            .arg(&model)
+            .arg("--log")
+            .arg(&log)
+            .arg("--reports")
+            .arg(dir.join("reports")));
+        let steps = dir.join("reports/shadow/steps.csv");
+        Fixture {
+            _dir: tmp,
+            dir,
+            model,
+            log,
+            steps,
+        }
+    })
+}
+
+/// Shadow mode's commands per step: `(dnn0, online)`, each three f64 as bits.
+fn shadow_commands(steps: &Path) -> (Vec<[u64; 3]>, Vec<[u64; 3]>) {
+    let text = fs::read_to_string(steps).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (d, o) = (col("u_dnn0_x"), col("u_online_x"));
+    let mut dnn0 = Vec::new();
+    let mut online = Vec::new();
+    for line in lines {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        dnn0.push([v[d], v[d + 1], v[d + 2]].map(f64::to_bits));
+        online.push([v[o], v[o + 1], v[o + 2]].map(f64::to_bits));
+    }
+    (dnn0, online)
+}
+
+/// The static library cargo built beside this test binary.
+fn static_library() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let deps = exe.parent().unwrap();
+    [
+        deps.join("libdnnctl_ffi.a"),
+        deps.parent().unwrap().join("libdnnctl_ffi.a"),
+    ]
+    .into_iter()
+    .find(|p| p.exists())
+    .unwrap_or_else(|| panic!("libdnnctl_ffi.a not found beside {}", deps.display()))
+}
+
+#[test]
+fn the_c_example_commands_what_shadow_mode_did_bit_for_bit() {
+    let f = fixture();
+    let exe = f.dir.join("replay");
+    let root = repo_root();
+    ok(Command::new("cc")
+        .args(["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(root.join("crates/dnnctl-ffi/include"))
+        .arg(root.join("examples/c/replay.c"))
+        .arg(static_library())
+        .args(["-lm", "-lpthread", "-ldl", "-o"])
+        .arg(&exe));
+    let (dnn0, online) = shadow_commands(&f.steps);
+    assert!(dnn0.len() >= 12_000, "{} steps", dnn0.len());
+    let saved = f.dir.join("c-learned.json");
+    for (mode, want) in [("frozen", &dnn0), ("online", &online)] {
+        let mut cmd = Command::new(&exe);
+        cmd.arg(&f.model).arg(&f.steps).arg(mode);
+        if mode == "online" {
+            cmd.arg(&saved);
+        }
+        let out = ok(&mut cmd);
+        let got: Vec<[u64; 3]> = String::from_utf8(out.stdout)
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let v: Vec<u64> = l
+                    .split(' ')
+                    .map(|h| u64::from_str_radix(h, 16).unwrap())
+                    .collect();
+                [v[0], v[1], v[2]]
+            })
+            .collect();
+        assert_eq!(got.len(), want.len(), "{mode}");
+        let first = got.iter().zip(want.iter()).position(|(a, b)| a != b);
+        assert_eq!(first, None, "{mode}: first differing step");
+    }
+    // The weights the C library saved are a model `evaluate --model` flies.
+    ok(dnnctl()
+        .args([
+            "--quiet",
+            "evaluate",
+            "--open-loop",
+            "--name",
+            "again",
+            "--model",
+        ])
+        .arg(&saved)
+        .arg("--log")
+        .arg(&f.log)
+        .arg("--reports")
+        .arg(f.dir.join("reports")));
+}
+
+#[test]
+fn evaluate_saves_the_online_weights_of_each_flight_as_loadable_models() {
+    let f = fixture();
+    let saved = f.dir.join("online-weights");
+    ok(dnnctl()
+        .args([
+            "--quiet",
+            "evaluate",
+            "--open-loop",
+            "--name",
+            "saving",
+            "--model",
+        ])
+        .arg(&f.model)
+        .arg("--log")
+        .arg(&f.log)
+        .arg("--reports")
+        .arg(f.dir.join("reports"))
+        .arg("--save-online")
+        .arg(&saved));
+    let index: serde_json::Value =
+        serde_json::from_slice(&fs::read(saved.join("index.json")).unwrap()).unwrap();
+    assert_eq!(index["format"], "dnnctl-online-weights/1");
+    let file = saved.join(index["files"][0]["file"].as_str().unwrap());
+    // The online DNN learnt: its weights differ from DNN0's; and they fly.
+    assert_ne!(fs::read(&file).unwrap(), fs::read(&f.model).unwrap());
+    let out = ok(dnnctl()
+        .args([
+            "--quiet",
+            "evaluate",
+            "--name",
+            "flown",
+            "--trajectory",
+            "circle",
+        ])
+        .args(["--duration", "5", "--repetitions", "1", "--json", "--model"])
+        .arg(&file)
+        .arg("--reports")
+        .arg(f.dir.join("reports"))
+        .arg("--save-online")
+        .arg(f.dir.join("closed-loop-weights")));
+    assert!(!out.stdout.is_empty());
+    let index: serde_json::Value =
+        serde_json::from_slice(&fs::read(f.dir.join("closed-loop-weights/index.json")).unwrap())
+            .unwrap();
+    assert_eq!(index["files"].as_array().unwrap().len(), 1, "{index}");
+    // A --save-online that is not a directory of saved weights is refused before any work.
+    let out = crate::util::fails(
+        dnnctl()
+            .args([
+                "--quiet",
+                "evaluate",
+                "--open-loop",
+                "--name",
+                "refused",
+                "--model",
+            ])
+            .arg(&f.model)
+            .arg("--log")
+            .arg(&f.log)
+            .arg("--reports")
+            .arg(f.dir.join("reports"))
+            .arg("--save-online")
+            .arg(f.dir.join("reports")),
+    );
+    let err = crate::util::stderr(&out);
+    assert!(err.contains("--save-online directory"), "{err}");
+    assert!(!f.dir.join("reports/refused").exists());
+}
+
+#[test]
+fn the_python_module_commands_what_shadow_mode_did_bit_for_bit() {
+    let f = fixture();
+    let root = repo_root();
+    let wheels = f.dir.join("wheels");
+    let site = f.dir.join("site");
+    // Its own target directory: this test runs inside `cargo test`, which holds the
+    // workspace's.
+    ok(python()
+        .args(["-m", "maturin", "build", "--release", "--quiet", "-m"])
+        .arg(root.join("crates/dnnctl-py/Cargo.toml"))
+        .arg("--target-dir")
+        .arg(root.join("target/maturin"))
+        .arg("-o")
+        .arg(&wheels)
+        .arg("--interpreter")
+        .arg(python_exe()));
+    let wheel = fs::read_dir(&wheels)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|x| x == "whl"))
+        .expect("a wheel");
+    ok(python()
+        .args([
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--no-deps",
+            "--disable-pip-version-check",
+            "--target",
+        ])
+        .arg(&site)
+        .arg(&wheel));
+    let out = ok(python()
+        .env("PYTHONPATH", &site)
+        .arg(root.join("tests/python/controller_check.py"))
+        .arg(&f.model)
+        .arg(&f.steps)
+        .arg(&f.dir));
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(summary["steps"].as_u64().unwrap() >= 12_000, "{summary}");
+    eprintln!("python module: {summary}");
+}
+
+fn python_exe() -> PathBuf {
+    std::env::var_os("DNNCTL_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| repo_root().join(".venv/bin/python"))
+}
