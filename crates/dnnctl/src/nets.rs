@@ -1,13 +1,12 @@
-//! Glue between DNN0's model file, the online learner and the simulator's controller trait:
-//! the net controllers keep the error history that makes a net's 6 inputs
-//! ([`dnnctl_nn::inputs::InputHistory`]).
+//! Glue between `evaluate`'s learner flags, DNN0's model file and the simulator's controller
+//! trait: the flags become the online crate's [`Settings`], and the controller flown is its
+//! [`dnnctl_online::NetController`] (the one the C library and the Python module fly).
 
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use dnnctl_nn::inputs::InputHistory;
-use dnnctl_online::learner::{AxisSetup, LearnerConfig, StepInput, UpdateRule};
-use dnnctl_online::{Controllers, FeedForwardConfig};
+use dnnctl_online::learner::{LearnerConfig, StepInput, UpdateRule};
+use dnnctl_online::{Controllers, FeedForwardConfig, Mode, Settings};
 use dnnctl_sim::controller::{Controller, Observation};
 use dnnctl_sim::math::world_to_heading;
 use dnnctl_sim::trajectory::Trajectory;
@@ -138,6 +137,16 @@ pub struct LearnerArgs {
 }
 
 impl LearnerArgs {
+    /// Every setting of a controller ([`Settings`], mode online), checked.
+    pub fn settings(&self) -> Result<Settings> {
+        Ok(Settings {
+            mode: Mode::Online,
+            learner: self.config()?,
+            scales: self.scales.scales,
+            clamp_inputs: self.clamp_inputs,
+        })
+    }
+
     /// The learner's settings, checked by [`LearnerConfig::validate`] (the error names the
     /// option: every setting is the option of the same name).
     pub fn config(&self) -> Result<LearnerConfig> {
@@ -190,81 +199,83 @@ impl LearnerArgs {
 
 /// DNN0 as loaded, ready to make frozen and online controllers.
 pub struct NetControllers {
-    nets: [dnnctl_nn::net::Net; 3],
-    setups: [AxisSetup; 3],
-    config: LearnerConfig,
+    frozen: dnnctl_online::NetController,
+    online: dnnctl_online::NetController,
     description: serde_json::Value,
 }
 
 impl NetControllers {
     pub fn load(path: &Path, args: &LearnerArgs) -> Result<NetControllers> {
-        let config = args.config()?;
-        let scales = args.scales.scales;
+        let settings = args.settings()?;
         let model = crate::model::load_model(path)
             .with_context(|| format!("loading DNN0 from {}", path.display()))?;
-        let mut setups = model.setups;
-        for setup in setups.iter_mut() {
-            if let Some([e, ed]) = scales {
-                setup.error_scale_m = e;
-                setup.error_rate_scale_m_s = ed;
-            }
-            if !args.clamp_inputs {
-                setup.error_range_m = None;
-                setup.error_rate_range_m_s = None;
-            }
-        }
+        let make = |mode| {
+            dnnctl_online::NetController::new(
+                model.file.clone(),
+                path,
+                Settings { mode, ..settings },
+            )
+            .with_context(|| format!("loading DNN0 from {}", path.display()))
+        };
         Ok(NetControllers {
-            nets: model.nets,
-            setups,
-            config,
+            frozen: make(Mode::Frozen)?,
+            online: make(Mode::Online)?,
             description: model.description,
         })
     }
 
-    /// The three axes, frozen (DNN0) or learning.
-    pub fn controllers(&self, online: bool) -> Controllers {
+    /// The controller (with its error history), frozen (DNN0) or learning, as made.
+    pub fn controller(&self, online: bool) -> dnnctl_online::NetController {
         if online {
-            Controllers::online(self.nets.clone(), &self.setups, self.config)
+            self.online.clone()
         } else {
-            Controllers::frozen(self.nets.clone(), &self.setups)
+            self.frozen.clone()
         }
     }
 
+    /// The three axes, frozen (DNN0) or learning.
+    pub fn controllers(&self, online: bool) -> Controllers {
+        self.controller(online).axes().clone()
+    }
+
     pub fn frozen(&self) -> NetController<'static> {
-        NetController::new(self.controllers(false), None)
+        NetController::new(self.controller(false), None)
     }
 
     /// The online DNN flying `trajectory`: the feed-forward learner reads its reference
     /// ahead of each step (a planned trajectory is known in advance).
     pub fn online<'t>(&self, trajectory: &'t dyn Trajectory) -> NetController<'t> {
-        let preview = self.config.feedforward.map(|ff| (trajectory, ff.preview_s));
-        NetController::new(self.controllers(true), preview)
+        let inner = self.controller(true);
+        let preview = inner
+            .settings()
+            .learner
+            .feedforward
+            .map(|ff| (trajectory, ff.preview_s));
+        NetController::new(inner, preview)
     }
 
     pub fn command_limits(&self) -> [f64; 3] {
-        self.setups.map(|s| s.command_limit)
+        self.online.setups().map(|s| s.command_limit)
     }
 
     pub fn describe(&self) -> serde_json::Value {
-        serde_json::json!({ "model": self.description, "axes": self.setups })
+        serde_json::json!({ "model": self.description, "axes": self.online.setups() })
     }
 }
 
-/// A net controller for the simulator: error history in, commands out; with the
+/// A net controller for the simulator: the observation's errors in, commands out; with the
 /// feed-forward learner also the trajectory it flies and how far ahead to read it, s.
 pub struct NetController<'t> {
-    inner: Controllers,
-    history: InputHistory,
+    inner: dnnctl_online::NetController,
     preview: Option<(&'t dyn Trajectory, f64)>,
 }
 
 impl<'t> NetController<'t> {
-    fn new(inner: Controllers, preview: Option<(&'t dyn Trajectory, f64)>) -> NetController<'t> {
-        NetController {
-            inner,
-            history: InputHistory::new(),
-            preview,
-        }
+    fn new(
+        inner: dnnctl_online::NetController,
+        preview: Option<(&'t dyn Trajectory, f64)>,
+    ) -> NetController<'t> {
+        NetController { inner, preview }
     }
 
     /// The learner's event counts (nan fallback, rollback, saturated) and its final drift.
@@ -276,23 +287,31 @@ impl<'t> NetController<'t> {
         m.insert("saturated".into(), e.saturated);
         m
     }
+
+    /// The model file of the weights now (DNN0's when frozen).
+    pub fn learned_model(&self) -> dnnctl_nn::model::ModelFile {
+        self.inner.learned_model()
+    }
 }
 
 impl Controller for NetController<'_> {
     fn command(&mut self, obs: &Observation) -> [f64; 3] {
-        let inputs = self.history.push(&obs.error_m, &obs.error_rate_m_s);
         let Some((trajectory, preview_s)) = self.preview else {
-            return self.inner.step(&inputs);
+            return self
+                .inner
+                .step_errors(&obs.error_m, &obs.error_rate_m_s)
+                .commands;
         };
         let ahead = trajectory.sample(obs.t_s + preview_s);
         let yaw_rad = obs.estimate.euler_rad[2];
         let a = world_to_heading(ahead.acceleration_m_s2, yaw_rad);
         let v = world_to_heading(ahead.velocity_m_s, yaw_rad);
-        let step = [0, 1, 2].map(|axis| StepInput {
-            errors: inputs[axis],
-            reference_acceleration_m_s2: a[axis],
-            reference_velocity_m_s: v[axis],
-        });
-        self.inner.step_with(&step)
+        self.inner
+            .step_errors_with(&obs.error_m, &obs.error_rate_m_s, |axis, errors| StepInput {
+                errors,
+                reference_acceleration_m_s2: a[axis],
+                reference_velocity_m_s: v[axis],
+            })
+            .commands
     }
 }
