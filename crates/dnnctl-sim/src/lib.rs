@@ -11,6 +11,7 @@
 //! - [`paper`]: the paper's protocol, its training flights and test set;
 //! - [`tune`]: the grid search of the PID "tuned to the limit", the evaluation's reference row;
 //! - [`pid`]: the paper's PID per axis;
+//! - [`vehicle`]: vehicle files (TOML, units in the keys, a source per value), the built-in one;
 //! - [`sim`]: the one loop, which calls a [`controller::Controller`] and knows nothing of nets.
 //!
 //! ```
@@ -33,4 +34,5 @@ pub mod sensors;
 pub mod sim;
 pub mod trajectory;
 pub mod tune;
+pub mod vehicle;
 pub mod wind;
