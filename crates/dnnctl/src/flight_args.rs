@@ -8,11 +8,12 @@
 
 use std::path::PathBuf;
 
-use anyhow::{anyhow, bail, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use clap::ValueEnum;
 use dnnctl_sim::pid::{AxisGains, PidGains};
 use dnnctl_sim::sim::{ConfigError, SimConfig, MAX_DURATION_S};
 use dnnctl_sim::trajectory::{BuiltIn, Plane, Shape, Trajectory, TrajectoryError};
+use dnnctl_sim::vehicle::Vehicle;
 use dnnctl_sim::wind::Disturbances;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -164,23 +165,34 @@ pub struct SimArgs {
     /// Seed of every random draw (sensor noise, gusts).
     #[arg(long, default_value_t = SimConfig::default().seed)]
     pub seed: u64,
-    /// Command latency (the Wi-Fi link), s (0 to 2).
-    #[arg(long, default_value_t = SimConfig::default().latency_s, allow_negative_numbers = true)]
-    pub latency: f64,
-    /// High-level control rate, Hz (up to 1000; must divide the physics rate).
-    #[arg(long, default_value_t = SimConfig::default().control_rate_hz)]
-    pub control_rate: f64,
+    /// The vehicle file (TOML, see docs/vehicles.md) [default: the built-in
+    /// data/vehicles/bebop2.toml]; the options below override its values.
+    #[arg(long, value_name = "FILE")]
+    pub vehicle: Option<PathBuf>,
+    /// Fly the PID stored in this vehicle file's [pid] table (`dnnctl identify` writes the
+    /// PID that flew the logs there); --pid-xy and --pid-z override it.
+    #[arg(long, value_name = "FILE")]
+    pub pid_from: Option<PathBuf>,
+    /// Command latency (the Wi-Fi link), s (0 to 2) [default: the vehicle's, 0.05 built in].
+    #[arg(long, allow_negative_numbers = true)]
+    pub latency: Option<f64>,
+    /// High-level control rate, Hz (up to 1000; must divide the physics rate) [default: the
+    /// vehicle's, 100 built in].
+    #[arg(long)]
+    pub control_rate: Option<f64>,
     /// Rigid-body integration rate, Hz (up to 10000).
     #[arg(long, default_value_t = SimConfig::default().physics_rate_hz)]
     pub physics_rate: f64,
-    /// Motion-capture rate, Hz (up to 1000 and the physics rate).
-    #[arg(long, default_value_t = SimConfig::default().sensing.mocap_rate_hz)]
-    pub mocap_rate: f64,
-    /// Motion-capture position noise (standard deviation), m (0 to 1).
-    #[arg(long, default_value_t = SimConfig::default().sensing.position_noise_std_m, allow_negative_numbers = true)]
-    pub position_noise: f64,
-    /// Linear drag on the air-relative velocity, N s/m, 0 to 10 (0: off; 0.2 when --wind is
-    /// given without it).
+    /// Motion-capture rate, Hz (up to 1000 and the physics rate) [default: the vehicle's,
+    /// 240 built in].
+    #[arg(long)]
+    pub mocap_rate: Option<f64>,
+    /// Motion-capture position noise (standard deviation), m (0 to 1) [default: the
+    /// vehicle's, 0.001 built in].
+    #[arg(long, allow_negative_numbers = true)]
+    pub position_noise: Option<f64>,
+    /// Linear drag on the air-relative velocity, N s/m, 0 to 10 (default: a --vehicle
+    /// file's; else 0, off, or 0.2 when --wind or --gusts is given without it).
     #[arg(long, allow_negative_numbers = true)]
     pub drag: Option<f64>,
     /// Mean wind `vx,vy,vz`, m/s (each -30 to 30).
@@ -189,9 +201,10 @@ pub struct SimArgs {
     /// Gust standard deviation per axis, m/s (0 to 10).
     #[arg(long, default_value_t = SimConfig::default().disturbances.gust_std_m_s, allow_negative_numbers = true)]
     pub gusts: f64,
-    /// True mass over the mass the inner loop assumes (1.3 = 30 % heavier), in (0, 1.9].
-    #[arg(long, default_value_t = SimConfig::default().disturbances.mass_factor, allow_negative_numbers = true)]
-    pub mass_factor: f64,
+    /// True mass over the mass the inner loop assumes (1.3 = 30 % heavier), in (0, 1.9]
+    /// [default: the vehicle's, 1 built in].
+    #[arg(long, allow_negative_numbers = true)]
+    pub mass_factor: Option<f64>,
     /// A payload picked up during the flight: `time_s,mass_kg` (0 to 1800 s, 0 to 10 kg).
     #[arg(long, value_delimiter = ',')]
     pub payload: Option<Vec<f64>>,
@@ -208,13 +221,19 @@ impl SimArgs {
         let mut c = SimConfig {
             duration_s: self.duration,
             seed: self.seed,
-            latency_s: self.latency,
-            control_rate_hz: self.control_rate,
             physics_rate_hz: self.physics_rate,
             ..SimConfig::default()
         };
-        c.sensing.mocap_rate_hz = self.mocap_rate;
-        c.sensing.position_noise_std_m = self.position_noise;
+        let vehicle = self.vehicle.as_deref().map(Vehicle::read).transpose()?;
+        if let Some(v) = &vehicle {
+            v.apply(&mut c);
+        }
+        c.latency_s = self.latency.unwrap_or(c.latency_s);
+        c.control_rate_hz = self.control_rate.unwrap_or(c.control_rate_hz);
+        c.sensing.mocap_rate_hz = self.mocap_rate.unwrap_or(c.sensing.mocap_rate_hz);
+        c.sensing.position_noise_std_m = self
+            .position_noise
+            .unwrap_or(c.sensing.position_noise_std_m);
         let wind = self
             .wind
             .as_deref()
@@ -225,15 +244,18 @@ impl SimArgs {
             Some([t, kg]) => Some((*t, *kg)),
             Some(other) => bail!("--payload takes time_s,mass_kg, got {} values", other.len()),
         };
+        let unset_drag = if vehicle.is_some() {
+            c.disturbances.drag_n_s_per_m
+        } else if wind.is_some() || self.gusts > 0.0 {
+            0.2
+        } else {
+            0.0
+        };
         c.disturbances = Disturbances {
-            drag_n_s_per_m: self.drag.unwrap_or(if wind.is_some() || self.gusts > 0.0 {
-                0.2
-            } else {
-                0.0
-            }),
+            drag_n_s_per_m: self.drag.unwrap_or(unset_drag),
             wind_mean_m_s: wind.unwrap_or([0.0; 3]),
             gust_std_m_s: self.gusts,
-            mass_factor: self.mass_factor,
+            mass_factor: self.mass_factor.unwrap_or(c.disturbances.mass_factor),
             payload,
             ..Disturbances::default()
         };
@@ -264,7 +286,21 @@ impl SimArgs {
     }
 
     pub fn pid_gains(&self) -> Result<PidGains> {
-        let mut g = PidGains::default();
+        let mut g = match &self.pid_from {
+            None => PidGains::default(),
+            Some(path) => {
+                Vehicle::read(path)?
+                    .pid
+                    .with_context(|| {
+                        format!(
+                            "--pid-from {}: the vehicle file has no [pid] table (`dnnctl identify` \
+                             writes the PID that flew the logs there)",
+                            path.display()
+                        )
+                    })?
+                    .gains
+            }
+        };
         let set = |a: &mut AxisGains, v: &[f64], name: &str| -> Result<()> {
             let [kp, ki, kd] = v[..] else {
                 bail!(

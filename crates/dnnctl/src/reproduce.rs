@@ -30,6 +30,9 @@ pub struct Args {
     /// Skip the robustness and long-flight evaluations.
     #[arg(long)]
     pub quick: bool,
+    /// Fly and evaluate this vehicle file instead of the built-in Bebop 2-class vehicle.
+    #[arg(long, value_name = "FILE")]
+    pub vehicle: Option<PathBuf>,
 }
 
 pub fn run(args: Args, global: &Global) -> Result<()> {
@@ -104,6 +107,14 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
             .map(String::from)
             .to_vec(),
         );
+    }
+    if let Some(v) = &args.vehicle {
+        for step in steps
+            .iter_mut()
+            .filter(|s| s[0] == "fly" || s[0] == "evaluate")
+        {
+            step.extend(["--vehicle".to_string(), p(v)]);
+        }
     }
     let total = steps.len();
     let mut parsed = Vec::with_capacity(total);
