@@ -108,6 +108,7 @@ pub fn read_csv_log(
 
     let mut pose = PoseSeries {
         yaw_rad: (quat.is_some() || yaw_col.is_some()).then(Vec::new),
+        orientation_xyzw: quat.map(|_| Vec::new()),
         velocity_world_m_s: vel.map(|_| Vec::new()),
         ..Default::default()
     };
@@ -204,6 +205,9 @@ pub fn read_csv_log(
         }
         if let (Some(c), Some(v)) = (rvel, reference.velocity_world_m_s.as_mut()) {
             v.push(n3(c)?);
+        }
+        if let (Some(q), Some(o)) = (quat, pose.orientation_xyzw.as_mut()) {
+            o.push([num(q[0])?, num(q[1])?, num(q[2])?, num(q[3])?]);
         }
         if let Some(y) = pose.yaw_rad.as_mut() {
             y.push(match (quat, yaw_col) {

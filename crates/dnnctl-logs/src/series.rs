@@ -12,6 +12,9 @@ pub struct PoseSeries {
     pub position_m: Vec<[f64; 3]>,
     /// Yaw of the body, rad; absent when the source has no orientation.
     pub yaw_rad: Option<Vec<f64>>,
+    /// Orientation `[x, y, z, w]` of the body in the world, when the source carries a
+    /// quaternion (`dnnctl identify` needs roll and pitch).
+    pub orientation_xyzw: Option<Vec<[f64; 4]>>,
     /// Velocity in the world frame, when the source carries one.
     pub velocity_world_m_s: Option<Vec<[f64; 3]>>,
 }

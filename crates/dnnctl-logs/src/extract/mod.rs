@@ -452,6 +452,7 @@ fn read_mcap_files(
                 position_m: rows().map(|r| [r[p[0]], r[p[1]], r[p[2]]]).collect(),
                 yaw_rad: yaw,
                 velocity_world_m_s: vel,
+                orientation_xyzw: quats,
             };
             if roles[k] == Role::Pose {
                 series.pose = ps;
