@@ -1,0 +1,94 @@
+//! The measured pose brought onto the command times: one row per control step, cut into
+//! segments where the commands or the pose have a gap.
+//!
+//! Position and attitude at a command time: linear interpolation between the two pose
+//! samples around it (yaw along the shorter arc). A step outside the pose's span, or whose
+//! two pose samples are more than [`GAP_PERIODS`] pose periods apart, ends a segment; so
+//! does a command period more than [`GAP_PERIODS`] times the median.
+
+use crate::FlightLog;
+
+/// A gap: consecutive samples further apart than this many median periods.
+pub const GAP_PERIODS: f64 = 2.5;
+
+/// A run of consecutive control steps with the pose interpolated onto them.
+#[derive(Debug, Clone, Default)]
+pub struct Segment {
+    pub t_s: Vec<f64>,
+    pub position_m: Vec<[f64; 3]>,
+    /// `[roll, pitch, yaw]`, rad (empty when the log has no attitude).
+    pub attitude_rad: Vec<[f64; 3]>,
+    /// `[pitch, roll, vertical velocity]` commands.
+    pub command: Vec<[f64; 3]>,
+}
+
+/// Median of the positive differences of `t`.
+pub fn median_period(t: &[f64]) -> Option<f64> {
+    let mut d: Vec<f64> = t
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| *d > 0.0)
+        .collect();
+    if d.is_empty() {
+        return None;
+    }
+    let mid = d.len() / 2;
+    let (_, m, _) = d.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    Some(*m)
+}
+
+fn wrap(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
+/// The log's control steps with the pose at each, in segments (each at least `min_len`).
+pub fn segments(log: &FlightLog, command_period_s: f64, min_len: usize) -> Vec<Segment> {
+    let pose_period = median_period(&log.pose_t_s).unwrap_or(f64::INFINITY);
+    let mut out = Vec::new();
+    let mut cur = Segment::default();
+    let mut j = 0usize;
+    let mut last_t: Option<f64> = None;
+    let finish = |cur: &mut Segment, out: &mut Vec<Segment>| {
+        let s = std::mem::take(cur);
+        if s.t_s.len() >= min_len {
+            out.push(s);
+        }
+    };
+    for (k, &t) in log.command_t_s.iter().enumerate() {
+        if last_t.is_some_and(|l| t - l > GAP_PERIODS * command_period_s || t <= l) {
+            finish(&mut cur, &mut out);
+        }
+        last_t = Some(t);
+        while j + 1 < log.pose_t_s.len() && log.pose_t_s[j + 1] < t {
+            j += 1;
+        }
+        let ok = j + 1 < log.pose_t_s.len()
+            && log.pose_t_s[j] <= t
+            && log.pose_t_s[j + 1] - log.pose_t_s[j] <= GAP_PERIODS * pose_period;
+        if !ok {
+            finish(&mut cur, &mut out);
+            continue;
+        }
+        let (t0, t1) = (log.pose_t_s[j], log.pose_t_s[j + 1]);
+        let w = if t1 > t0 { (t - t0) / (t1 - t0) } else { 0.0 };
+        let lerp = |a: [f64; 3], b: [f64; 3]| {
+            [
+                a[0] + w * (b[0] - a[0]),
+                a[1] + w * (b[1] - a[1]),
+                a[2] + w * (b[2] - a[2]),
+            ]
+        };
+        cur.t_s.push(t);
+        cur.position_m
+            .push(lerp(log.position_m[j], log.position_m[j + 1]));
+        if let Some(att) = &log.attitude_rad {
+            let (a, b) = (att[j], att[j + 1]);
+            let mut at = lerp(a, b);
+            at[2] = wrap(a[2] + w * wrap(b[2] - a[2]));
+            cur.attitude_rad.push(at);
+        }
+        cur.command.push(log.command[k]);
+    }
+    finish(&mut cur, &mut out);
+    out
+}

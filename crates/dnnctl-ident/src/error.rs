@@ -1,0 +1,41 @@
+use std::fmt;
+
+/// Why nothing could be identified.
+#[derive(Debug, Clone, PartialEq)]
+pub enum IdentError {
+    /// No log was given.
+    NoLogs,
+    /// A log without commands (or with fewer than the fits need).
+    NoCommands { log: String, steps: usize },
+    /// A log whose command times have no regular period.
+    NoRate { log: String },
+    /// Every fit failed: each value and why.
+    NothingIdentified { reasons: Vec<(String, String)> },
+}
+
+impl fmt::Display for IdentError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            IdentError::NoLogs => write!(f, "no logs to identify the vehicle from"),
+            IdentError::NoCommands { log, steps } => write!(
+                f,
+                "{log}: {steps} commands (expected a command topic or columns with at least \
+                 {} control steps: the vehicle is identified from its response to its commands)",
+                crate::MIN_STEPS
+            ),
+            IdentError::NoRate { log } => write!(
+                f,
+                "{log}: the command times have no regular period (expected commands at a control rate)"
+            ),
+            IdentError::NothingIdentified { reasons } => {
+                write!(f, "nothing could be identified from the logs:")?;
+                for (what, why) in reasons {
+                    write!(f, "\n  {what}: {why}")?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+impl std::error::Error for IdentError {}
