@@ -186,16 +186,13 @@ fn ssr(
         }
         let wn = b.sqrt();
         for seg in segments {
-            let sim = simulate(
-                seg,
-                axis.1,
+            let m = Loop {
                 latency_s,
                 tau_s,
                 wn,
-                a / (2.0 * wn),
-                period_s,
-                seg.attitude_rad[0][axis.0],
-            );
+                zeta: a / (2.0 * wn),
+            };
+            let sim = simulate(seg, axis.1, &m, period_s, seg.attitude_rad[0][axis.0]);
             total += sim
                 .iter()
                 .zip(&seg.attitude_rad)
@@ -206,17 +203,17 @@ fn ssr(
     Ok(total)
 }
 
-/// The identified loop's response to the delayed command, at the measurement times.
-fn simulate(
-    s: &Segment,
-    ci: usize,
+/// A fitted loop: latency, rotor lag and the second-order loop.
+struct Loop {
     latency_s: f64,
     tau_s: f64,
     wn: f64,
     zeta: f64,
-    period_s: f64,
-    y0: f64,
-) -> Vec<f64> {
+}
+
+/// The identified loop's response to the delayed command, at the measurement times.
+fn simulate(s: &Segment, ci: usize, m: &Loop, period_s: f64, y0: f64) -> Vec<f64> {
+    let (latency_s, tau_s, wn, zeta) = (m.latency_s, m.tau_s, m.wn, m.zeta);
     let dt = period_s / SUBSTEPS as f64;
     let (mut y, mut yd, mut ydd) = (y0, 0.0, 0.0);
     let mut out = Vec::with_capacity(s.t_s.len());
@@ -273,7 +270,7 @@ pub fn fit(
     let centre = best.1;
     for tenth in -9..=9 {
         let l = centre + tenth as f64 / 10.0 * period_s;
-        if tenth == 0 || l < 0.0 || l > MAX_LATENCY_S {
+        if tenth == 0 || !(0.0..=MAX_LATENCY_S).contains(&l) {
             continue;
         }
         let r = ssr(&segments, l, tau_s, period_s)?;
@@ -303,7 +300,13 @@ pub fn fit(
         if axis.2 == "pitch" {
             let seg = &segments[0];
             let y0 = seg.attitude_rad[0][axis.0];
-            let sim = simulate(seg, axis.1, latency, tau_s, wn, zeta, period_s, y0);
+            let m = Loop {
+                latency_s: latency,
+                tau_s,
+                wn,
+                zeta,
+            };
+            let sim = simulate(seg, axis.1, &m, period_s, y0);
             let n = seg.t_s.len().min(3000);
             trace = (0..n)
                 .map(|k| [seg.t_s[k], seg.attitude_rad[k][axis.0], sim[k]])

@@ -124,7 +124,7 @@ fn position_noise(logs: &[FlightLog]) -> Option<f64> {
         let t = &log.pose_t_s;
         for k in 1..p.len().saturating_sub(1) {
             let dt = t[k + 1] - t[k - 1];
-            if !(dt > 0.0) {
+            if dt.is_nan() || dt <= 0.0 {
                 continue;
             }
             let speed = (0..3)
@@ -132,9 +132,7 @@ fn position_noise(logs: &[FlightLog]) -> Option<f64> {
                 .sum::<f64>()
                 .sqrt();
             if speed < 0.25 {
-                for i in 0..3 {
-                    d2.push((p[k + 1][i] - 2.0 * p[k][i] + p[k - 1][i]).abs());
-                }
+                d2.extend((0..3).map(|i| (p[k + 1][i] - 2.0 * p[k][i] + p[k - 1][i]).abs()));
             }
         }
     }

@@ -55,7 +55,7 @@ pub fn solve(rows: &[Vec<f64>], y: &[f64]) -> Result<Solution, Degenerate> {
     let norms: Vec<f64> = (0..p)
         .map(|j| rows.iter().map(|r| r[j] * r[j]).sum::<f64>().sqrt())
         .collect();
-    if let Some(j) = norms.iter().position(|v| !(*v > 0.0) || !v.is_finite()) {
+    if let Some(j) = norms.iter().position(|v| !v.is_finite() || *v <= 0.0) {
         return Err(Degenerate::IllConditioned {
             condition: f64::INFINITY,
             column: Some(j),
@@ -69,7 +69,7 @@ pub fn solve(rows: &[Vec<f64>], y: &[f64]) -> Result<Solution, Degenerate> {
             column: None,
         })?;
     let condition = sv[0] / sv[p - 1];
-    if !(condition <= MAX_CONDITION) {
+    if condition.is_nan() || condition > MAX_CONDITION {
         return Err(Degenerate::IllConditioned {
             condition,
             column: None,

@@ -58,8 +58,8 @@ pub struct Known {
 fn velocities(s: &Segment, period_s: f64) -> Vec<[f64; 3]> {
     let n = s.t_s.len();
     let mut v = vec![[0.0; 3]; n];
-    for k in 1..n.saturating_sub(1) {
-        for (i, vi) in v[k].iter_mut().enumerate() {
+    for (k, vk) in v.iter_mut().enumerate().take(n.saturating_sub(1)).skip(1) {
+        for (i, vi) in vk.iter_mut().enumerate() {
             *vi = (s.position_m[k + 1][i] - s.position_m[k - 1][i]) / (2.0 * period_s);
         }
     }

@@ -52,66 +52,62 @@ fn log_of(config: &SimConfig, shape: Shape, plane: Plane, seed: u64) -> FlightLo
     }
 }
 
+/// One vehicle away from the built-in one (the CLI test, `tests/identify.rs`, flies five
+/// through `dnnctl fly` logs): latency within one control step, the rest within 10 %.
 #[test]
-fn recovers_simulated_vehicles() {
-    let cases: [(f64, f64, f64, f64, f64); 5] = [
-        // latency_s, wn, zeta, drag, mass factor
-        (0.02, 4.0, 0.5, 0.1, 0.8),
-        (0.05, 8.0, 0.7, 0.2, 1.0),
-        (0.08, 12.0, 0.9, 0.4, 1.2),
-        (0.12, 15.0, 1.0, 0.3, 1.3),
-        (0.035, 6.0, 0.6, 0.0, 0.9),
+fn recovers_a_simulated_vehicle() {
+    let (lat, wn, zeta, drag, mf) = (0.08, 12.0, 0.9, 0.4, 1.2);
+    let mut c = SimConfig {
+        duration_s: 60.0,
+        ..SimConfig::default()
+    };
+    c.latency_s = lat;
+    c.inner.attitude_natural_frequency_rad_s = wn;
+    c.inner.attitude_damping_ratio = zeta;
+    c.disturbances.drag_n_s_per_m = drag;
+    c.disturbances.mass_factor = mf;
+    let logs = vec![
+        log_of(
+            &c,
+            Shape::Eight {
+                size_m: 1.0,
+                speed_m_s: 1.0,
+            },
+            Plane::Xy,
+            1,
+        ),
+        log_of(
+            &c,
+            Shape::Circle {
+                radius_m: 1.0,
+                speed_m_s: 1.0,
+            },
+            Plane::Xz,
+            2,
+        ),
     ];
-    let secs: f64 = std::env::var("SECS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(40.0);
-    for (lat, wn, zeta, drag, mf) in cases {
-        let mut c = SimConfig {
-            duration_s: secs,
-            ..SimConfig::default()
-        };
-        c.latency_s = lat;
-        c.inner.attitude_natural_frequency_rad_s = wn;
-        c.inner.attitude_damping_ratio = zeta;
-        c.disturbances.drag_n_s_per_m = drag;
-        c.disturbances.mass_factor = mf;
-        let logs = vec![
-            log_of(
-                &c,
-                Shape::Eight {
-                    size_m: 1.0,
-                    speed_m_s: 1.0,
-                },
-                Plane::Xy,
-                1,
-            ),
-            log_of(
-                &c,
-                Shape::Circle {
-                    radius_m: 1.0,
-                    speed_m_s: 1.0,
-                },
-                Plane::Xz,
-                2,
-            ),
-        ];
-        let t0 = std::time::Instant::now();
-        let r = identify(&logs, &Vehicle::builtin()).unwrap();
-        let v = r.vehicle();
-        println!(
-            "true lat {lat} wn {wn} zeta {zeta} drag {drag} mf {mf} | got lat {:.4} wn {:.3} zeta {:.3} tau {:.4} drag {:.3} mf {:.3} kv {:.3} noise {:?} ({:?})",
-            v.get("latency_s"),
-            v.get("attitude_natural_frequency_rad_s"),
-            v.get("attitude_damping_ratio"),
-            v.get("motor_time_constant_s"),
-            v.get("drag_n_s_per_m"),
-            v.get("mass_factor"),
-            v.get("vertical_velocity_gain_1_s"),
-            r.position_noise_std_m,
-            t0.elapsed()
+    let r = identify(&logs, &Vehicle::builtin()).unwrap();
+    let v = r.vehicle();
+    assert!(
+        (v.get("latency_s") - lat).abs() <= 0.01,
+        "{:?}",
+        v.values["latency_s"]
+    );
+    for (k, want) in [
+        ("attitude_natural_frequency_rad_s", wn),
+        ("attitude_damping_ratio", zeta),
+        ("drag_n_s_per_m", drag),
+        ("mass_factor", mf),
+    ] {
+        assert!(
+            (v.get(k) - want).abs() <= 0.1 * want,
+            "{k}: {:?}",
+            v.values[k]
         );
-        println!("  pid {:?}", v.pid.as_ref().map(|p| p.gains));
-        println!("  not {:?}", r.not_identified);
     }
+    let pid = v.pid.as_ref().expect("the PID is identified").gains;
+    assert!(
+        (pid.axes[0].kp - 0.12).abs() < 1e-3 && (pid.axes[0].kd - 0.38).abs() < 1e-3,
+        "{pid:?}"
+    );
 }

@@ -406,7 +406,7 @@ fn pid_table(p: &toml::Value) -> Result<VehiclePid, (String, String)> {
                 .get(name)
                 .and_then(number)
                 .ok_or_else(|| bad(&format!("{axis}.{name}"), "missing or not a number".into()))?;
-            if !v.is_finite() || v < 0.0 || v > crate::pid::MAX_GAIN {
+            if !v.is_finite() || !(0.0..=crate::pid::MAX_GAIN).contains(&v) {
                 return Err(bad(
                     &format!("{axis}.{name}"),
                     format!("value {v} must be in [0, {}]", crate::pid::MAX_GAIN),
