@@ -12,7 +12,7 @@ use crate::util::*;
 
 /// A DNN0 trained on the real training set (fewer samples and iterations than the defaults,
 /// to keep the suite fast). Made once per test run.
-fn model() -> PathBuf {
+pub(crate) fn model() -> PathBuf {
     static MODEL: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
     MODEL
         .get_or_init(|| {

@@ -7,6 +7,7 @@ mod faults_logs;
 mod faults_outputs;
 mod faults_params;
 mod fly;
+mod identify;
 mod ingest;
 mod pretrain;
 mod readme;

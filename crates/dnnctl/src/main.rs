@@ -8,7 +8,10 @@ use clap::{Parser, Subcommand};
 mod evaluate;
 mod flight_args;
 mod fly;
+mod identify;
+mod identify_md;
 mod ingest;
+mod limits;
 mod model;
 mod nets;
 mod parallel;
@@ -43,6 +46,9 @@ enum Command {
     Pretrain(pretrain::Args),
     /// Fly PID, DNN0, the online DNN and two reference PIDs in the simulator; write a report.
     Evaluate(evaluate::Args),
+    /// Fit a vehicle file (latency, attitude and vertical loops, drag, mass factor, noise, the
+    /// PID that flew) from its own flight logs.
+    Identify(identify::Args),
     /// The paper end to end on the defaults: fly the training set, ingest, pretrain, evaluate.
     Reproduce(reproduce::Args),
 }
@@ -60,6 +66,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Ingest(args) => ingest::run(args, &global),
         Command::Pretrain(args) => pretrain::run(args, &global),
         Command::Evaluate(args) => evaluate::run(args, &global),
+        Command::Identify(args) => identify::run(args, &global),
         Command::Reproduce(args) => reproduce::run(args, &global),
     }
 }
@@ -83,6 +90,7 @@ pub fn check_before_work(cli: &Cli) -> anyhow::Result<()> {
             evaluate::validate(args)?;
             evaluate::check_outputs(args)
         }
+        Command::Identify(args) => identify::check_outputs(args),
         Command::Reproduce(_) => Ok(()),
     }
 }
