@@ -77,13 +77,18 @@ pub struct Args {
     /// Gradient-norm tolerance (finite, >= 0).
     #[arg(long, default_value_t = 1e-9)]
     pub tol_grad: f64,
-    /// Pitch and roll command limit stored in the model, degrees, in (0, 60] (the simulator's
-    /// tilt limit).
-    #[arg(long, default_value_t = VehicleParams::default().max_tilt_rad.to_degrees())]
-    pub tilt_limit_deg: f64,
-    /// Vertical-velocity command limit stored in the model, m/s, in (0, 10].
-    #[arg(long, default_value_t = VehicleParams::default().max_vertical_speed_m_s)]
-    pub vz_limit: f64,
+    /// Pitch and roll command limit stored in the model, degrees, in (0, 60] [default: the
+    /// --vehicle file's, else the built-in vehicle's 25 or the data's largest command if
+    /// larger].
+    #[arg(long)]
+    pub tilt_limit_deg: Option<f64>,
+    /// Vertical-velocity command limit stored in the model, m/s, in (0, 10] [default: as
+    /// --tilt-limit-deg, 1 m/s built in].
+    #[arg(long)]
+    pub vz_limit: Option<f64>,
+    /// The vehicle whose command limits the model stores (TOML vehicle file).
+    #[arg(long, value_name = "FILE")]
+    pub vehicle: Option<PathBuf>,
     /// Fuzzy-mapping error scale E (m) stored in the model, in (0, 100].
     #[arg(long, default_value_t = ControlMeta::DEFAULT_E_SCALE)]
     pub fuzzy_e_scale: f64,
@@ -127,6 +132,8 @@ struct Summary {
     hidden: Vec<usize>,
     max_iterations: u64,
     axes: Vec<AxisSummary>,
+    /// The command limits stored in the model and where they came from.
+    command_limits: Vec<crate::limits::Limit>,
     seconds: f64,
 }
 
@@ -201,6 +208,9 @@ pub fn train_config(args: &Args) -> Result<TrainConfig> {
         ..TrainConfig::default()
     };
     config.check().map_err(option_error)?;
+    if let Some(p) = &args.vehicle {
+        dnnctl_sim::vehicle::Vehicle::read(p)?;
+    }
     if args.optimizer == OptimizerArg::Bfgs {
         // --lbfgs-memory is not used with BFGS; a bad value is still a mistake.
         TrainConfig {
@@ -213,8 +223,12 @@ pub fn train_config(args: &Args) -> Result<TrainConfig> {
         .map_err(option_error)?;
     }
     ModelOptions {
-        tilt_limit_deg: args.tilt_limit_deg,
-        vz_limit_m_s: args.vz_limit,
+        tilt_limit_deg: args
+            .tilt_limit_deg
+            .unwrap_or(VehicleParams::default().max_tilt_rad.to_degrees()),
+        vz_limit_m_s: args
+            .vz_limit
+            .unwrap_or(VehicleParams::default().max_vertical_speed_m_s),
         fuzzy_e_scale_m: args.fuzzy_e_scale,
         fuzzy_edot_scale_m_s: args.fuzzy_edot_scale,
     }
@@ -291,15 +305,21 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         b.finish();
     }
 
+    let mut seen = [0.0f64; 3];
+    for (s, a) in seen.iter_mut().zip(&ds.axes) {
+        *s = a.targets.iter().fold(0.0, |m, u| m.max(u.abs()));
+    }
+    let limits = crate::limits::command_limits(
+        args.tilt_limit_deg,
+        args.vz_limit,
+        args.vehicle.as_deref(),
+        seen,
+    )?;
     let mut axes = Vec::new();
     let mut summaries = Vec::new();
-    for ((t, name), a) in trained.iter().zip(AXES).zip(&ds.axes) {
+    for (((t, name), a), lim) in trained.iter().zip(AXES).zip(&ds.axes).zip(&limits) {
         let report = ds.manifest.axes.get(name);
-        let limit = if name == "z" {
-            args.vz_limit
-        } else {
-            args.tilt_limit_deg.to_radians()
-        };
+        let limit = lim.limit;
         // The sign and ranges ingest computed (the dataset's manifest), or, for a dataset
         // without them, read off the data.
         let control = match report {
@@ -346,6 +366,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         hidden: args.hidden.clone(),
         max_iterations: args.max_iters,
         axes: summaries,
+        command_limits: limits.to_vec(),
         seconds: started.elapsed().as_secs_f64(),
     };
     if !global.quiet {
@@ -364,6 +385,9 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
                 a.train_nse,
                 a.seconds
             );
+        }
+        for l in &summary.command_limits {
+            eprintln!("axis {} command limit {:.4}: {}", l.axis, l.limit, l.source);
         }
         eprintln!(
             "wrote {} in {:.1} s",

@@ -66,6 +66,10 @@ struct AxisShadow {
     /// axis's command limit.
     online_steps_over_10pct_of_limit: usize,
     command_limit: f64,
+    /// Largest |recorded command| and the steps where it exceeds the model's limit (the nets
+    /// are clamped to the limit: a vehicle flown beyond it is not one the model knows).
+    recorded_max_abs: f64,
+    recorded_steps_over_limit: usize,
 }
 
 /// What a shadow-mode report directory is: a `shadow.json` of this format. It never
@@ -111,6 +115,7 @@ pub fn open_loop(
     let mut frozen = nets.controllers(false);
     let mut online = nets.controllers(true);
     let mut diffs: [Vec<(f64, f64)>; 3] = Default::default();
+    let mut recorded: [Vec<f64>; 3] = Default::default();
     for seg in &resampled.segments {
         for k in 2..seg.t_s.len() {
             let inputs = seg.net_inputs(k);
@@ -118,6 +123,7 @@ pub fn open_loop(
             let u1 = online.step(&inputs);
             for a in 0..3 {
                 diffs[a].push(((u0[a] - seg.u[k][a]).abs(), (u1[a] - seg.u[k][a]).abs()));
+                recorded[a].push(seg.u[k][a].abs());
             }
         }
     }
@@ -137,9 +143,21 @@ pub fn open_loop(
                     .filter(|x| x.1 > 0.1 * limits[a])
                     .count(),
                 command_limit: limits[a],
+                recorded_max_abs: recorded[a].iter().copied().fold(0.0, f64::max),
+                recorded_steps_over_limit: recorded[a].iter().filter(|u| **u > limits[a]).count(),
             }
         })
         .collect();
+    for a in axes.iter().filter(|a| a.recorded_steps_over_limit > 0) {
+        eprintln!(
+            "warning: {}: axis {}: {} recorded commands exceed the model's command limit {:.4} (up to {:.4});              the nets are clamped to it (pretrain --vehicle FILE stores your vehicle's limits)",
+            log_path.display(),
+            a.axis,
+            a.recorded_steps_over_limit,
+            a.command_limit,
+            a.recorded_max_abs
+        );
+    }
     let report = ShadowReport {
         format: SHADOW_FORMAT,
         log: log_path.display().to_string(),

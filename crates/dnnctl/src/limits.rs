@@ -1,0 +1,79 @@
+//! The command limits `pretrain` stores in a model: an option's, else the `--vehicle` file's,
+//! else the data's (the larger of the built-in vehicle's limit and the largest command the
+//! dataset holds, so that a vehicle commanded beyond the simulator's limits is never clamped
+//! to them silently). Each with where it came from, for the summary.
+
+use std::path::Path;
+
+use anyhow::Result;
+use dnnctl_sim::vehicle::Vehicle;
+use serde::Serialize;
+
+/// One axis's limit and its source.
+#[derive(Debug, Clone, Serialize)]
+pub struct Limit {
+    pub axis: &'static str,
+    /// rad for x and y, m/s for z.
+    pub limit: f64,
+    pub source: String,
+}
+
+/// The limits of the axes x, y, z, given the options and the largest |command| per axis in
+/// the data.
+pub fn command_limits(
+    tilt_limit_deg: Option<f64>,
+    vz_limit_m_s: Option<f64>,
+    vehicle: Option<&Path>,
+    seen: [f64; 3],
+) -> Result<[Limit; 3]> {
+    let file = vehicle.map(Vehicle::read).transpose()?;
+    let builtin = Vehicle::builtin();
+    let one = |a: usize| -> Limit {
+        let axis = ["x", "y", "z"][a];
+        let (key, flag, option) = if a == 2 {
+            ("max_vertical_speed_m_s", "--vz-limit", vz_limit_m_s)
+        } else {
+            (
+                "max_tilt_rad",
+                "--tilt-limit-deg",
+                tilt_limit_deg.map(f64::to_radians),
+            )
+        };
+        let unit = if a == 2 { "m/s" } else { "rad" };
+        if let Some(v) = option {
+            return Limit {
+                axis,
+                limit: v,
+                source: format!("{flag}"),
+            };
+        }
+        if let (Some(f), Some(p)) = (&file, vehicle) {
+            return Limit {
+                axis,
+                limit: f.get(key),
+                source: format!("the vehicle file {}: {key}", p.display()),
+            };
+        }
+        let b = builtin.get(key);
+        if seen[a] > b {
+            Limit {
+                axis,
+                limit: seen[a],
+                source: format!(
+                    "the data: its largest command, {:.4} {unit}, is above the built-in vehicle's {b:.4} {unit}",
+                    seen[a]
+                ),
+            }
+        } else {
+            Limit {
+                axis,
+                limit: b,
+                source: format!(
+                    "the built-in vehicle's {key} ({b:.4} {unit}; the data command up to {:.4} {unit}); give --vehicle FILE for another vehicle's",
+                    seen[a]
+                ),
+            }
+        }
+    };
+    Ok([one(0), one(1), one(2)])
+}
