@@ -155,7 +155,11 @@ fn solve_axis(
     period_s: f64,
 ) -> Result<(lsq::Solution, Vec<f64>), AttitudeProblem> {
     let (rows, lhs, u) = rows_for(segments, (axis.0, axis.1), latency_s, tau_s, period_s);
-    if lsq::std(&u) == 0.0 {
+    let raw: Vec<f64> = segments
+        .iter()
+        .flat_map(|s| s.command.iter().map(|c| c[axis.1]))
+        .collect();
+    if lsq::std(&raw) < 1e-9 {
         return Err(AttitudeProblem::Degenerate {
             axis: axis.2,
             why: Degenerate::IllConditioned {

@@ -30,13 +30,13 @@ pub struct PidAxisFit {
 /// Sign of d(acceleration)/d(command) per axis (x pitch, y roll, z vertical velocity).
 pub const CONTROL_SIGN: [f64; 3] = [1.0, -1.0, 1.0];
 
-/// Refits after the first with the integral clamped as the controller clamps it.
-const ITERATIONS: usize = 4;
+/// Integral gains scanned (log-spaced, per decade).
+const KI_PER_DECADE: usize = 40;
 
 /// Fits one axis. `integral_limit` is the largest magnitude of `ki sum(e) dt` the controller
-/// allows (the base PID's): the integral is recomputed with that clamp at the gain of the
-/// previous fit, so that a saturated integral (a heavy vehicle's hover) does not bias the
-/// gains.
+/// allows (the base PID's): a heavy vehicle's hover keeps the integral at that clamp, so
+/// `ki` is scanned (1e-4 to 10, log-spaced), the clamped integral term computed at each, and
+/// `kp`, `kd` fitted by least squares on the rest; the `ki` of least residual wins.
 pub fn fit_axis(
     segments: &[PidSegment],
     axis: usize,
@@ -47,12 +47,13 @@ pub fn fit_axis(
         .iter()
         .flat_map(|s| s.u.iter().map(|u| u[axis].abs()))
         .fold(0.0, f64::max);
-    let build = |ki: Option<f64>| {
+    let build = |ki: f64| {
         let mut rows = Vec::new();
         let mut y = Vec::new();
-        let bound = match ki {
-            Some(ki) if ki > 0.0 => integral_limit / ki,
-            _ => f64::INFINITY,
+        let bound = if ki > 0.0 {
+            integral_limit / ki
+        } else {
+            f64::INFINITY
         };
         for s in segments {
             let mut integral = 0.0f64;
@@ -61,26 +62,39 @@ pub fn fit_axis(
                 if s.u[k][axis].abs() >= 0.999 * largest {
                     continue;
                 }
-                rows.push(vec![s.e_m[k][axis], integral, s.edot_m_s[k][axis]]);
-                y.push(CONTROL_SIGN[axis] * s.u[k][axis]);
+                rows.push(vec![s.e_m[k][axis], s.edot_m_s[k][axis]]);
+                y.push(CONTROL_SIGN[axis] * s.u[k][axis] - ki * integral);
             }
         }
         (rows, y)
     };
-    let (rows, y) = build(None);
-    let mut s = lsq::solve(&rows, &y)?;
-    for _ in 0..ITERATIONS {
-        let (rows, y) = build(Some(s.x[1]));
-        match lsq::solve(&rows, &y) {
-            Ok(next) if next.quality.r2 >= s.quality.r2 => s = next,
-            _ => break,
+    let mut best: Option<(f64, f64, lsq::Solution)> = None;
+    for i in 0..=5 * KI_PER_DECADE {
+        let ki = 1e-4 * 10f64.powf(i as f64 / KI_PER_DECADE as f64);
+        let (rows, y) = build(ki);
+        let s = lsq::solve(&rows, &y)?;
+        let ssr: f64 = s.residual.iter().map(|r| r * r).sum();
+        if best.as_ref().is_none_or(|b| ssr < b.0) {
+            best = Some((ssr, ki, s));
         }
     }
+    let (_, ki, s) = best.expect("at least one ki scanned");
+    // R^2 of the command itself (the scan's target has the integral term taken out).
+    let (_, y0) = build(0.0);
+    let mean = y0.iter().sum::<f64>() / y0.len().max(1) as f64;
+    let ss_tot: f64 = y0.iter().map(|v| (v - mean) * (v - mean)).sum();
+    let ss_res: f64 = s.residual.iter().map(|r| r * r).sum();
+    let mut quality = s.quality;
+    quality.r2 = if ss_tot > 0.0 {
+        1.0 - ss_res / ss_tot
+    } else {
+        0.0
+    };
     Ok(PidAxisFit {
         axis: ["x", "y", "z"][axis],
         kp: s.x[0],
-        ki: s.x[1],
-        kd: s.x[2],
-        quality: s.quality,
+        ki,
+        kd: s.x[1],
+        quality,
     })
 }
