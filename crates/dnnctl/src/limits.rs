@@ -44,7 +44,7 @@ pub fn command_limits(
             return Limit {
                 axis,
                 limit: v,
-                source: format!("{flag}"),
+                source: flag.to_string(),
             };
         }
         if let (Some(f), Some(p)) = (&file, vehicle) {
