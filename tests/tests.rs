@@ -9,6 +9,7 @@ mod faults_logs;
 mod faults_outputs;
 mod faults_params;
 mod fly;
+mod identify;
 mod ingest;
 mod ingest_bags;
 mod ingest_exports;

@@ -423,6 +423,8 @@ pub fn build(
     let mut pose = PoseSeries {
         t_s: p.t_s.clone(),
         yaw_rad: (nq || map.yaw.is_some()).then(Vec::new),
+        // The attitude (identify's roll and pitch) in dnnctl's ENU frame only.
+        orientation_xyzw: (nq && matches!(frame, WorldFrame::Enu)).then(Vec::new),
         velocity_world_m_s: nv.then(Vec::new),
         ..Default::default()
     };
@@ -434,6 +436,9 @@ pub fn build(
             Some(q) => yaw_of(&q),
             None => map.yaw.as_ref().map_or(0.0, |_| v[o]),
         };
+        if let (Some(q), Some(o)) = (q, pose.orientation_xyzw.as_mut()) {
+            o.push(q);
+        }
         if let Some(y) = pose.yaw_rad.as_mut() {
             y.push(match frame {
                 WorldFrame::Enu => yaw_src,

@@ -8,7 +8,10 @@ use clap::{Parser, Subcommand};
 mod evaluate;
 mod flight_args;
 mod fly;
+mod identify;
+mod identify_md;
 mod ingest;
+mod limits;
 mod model;
 mod nets;
 mod parallel;
@@ -46,6 +49,9 @@ enum Command {
     Pretrain(pretrain::Args),
     /// Fly PID, DNN0, the online DNN and two reference PIDs in the simulator; write a report.
     Evaluate(evaluate::Args),
+    /// Fit a vehicle file (latency, attitude and vertical loops, drag, mass factor, noise, the
+    /// PID that flew) from its own flight logs.
+    Identify(identify::Args),
     /// The paper end to end on the defaults: fly the training set, ingest, pretrain, evaluate.
     Reproduce(reproduce::Args),
     /// Pretrain-seed study: several DNN0s, each frozen and with both learners, on the test set.
@@ -65,6 +71,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Ingest(args) => ingest::run(args, &global),
         Command::Pretrain(args) => pretrain::run(args, &global),
         Command::Evaluate(args) => evaluate::run(args, &global),
+        Command::Identify(args) => identify::run(args, &global),
         Command::Reproduce(args) => reproduce::run(args, &global),
         Command::Seeds(args) => seeds::run(args, &global),
     }
@@ -89,6 +96,7 @@ pub fn check_before_work(cli: &Cli) -> anyhow::Result<()> {
             evaluate::validate(args)?;
             evaluate::check_outputs(args)
         }
+        Command::Identify(args) => identify::check_outputs(args),
         Command::Reproduce(_) => Ok(()),
         Command::Seeds(args) => seeds::check(args),
     }

@@ -36,6 +36,9 @@ pub struct Args {
     /// Skip the robustness, long-flight and seed-study evaluations.
     #[arg(long)]
     pub quick: bool,
+    /// Fly and evaluate this vehicle file instead of the built-in Bebop 2-class vehicle.
+    #[arg(long, value_name = "FILE")]
+    pub vehicle: Option<PathBuf>,
 }
 
 /// Pretraining seeds of the seed study.
@@ -171,6 +174,14 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
             &models[..MISMATCH_SEEDS],
             &["--mass-factor", "1.3", "--wind", "1,0,0"],
         ));
+    }
+    if let Some(v) = &args.vehicle {
+        for step in steps
+            .iter_mut()
+            .filter(|s| s[0] == "fly" || s[0] == "evaluate")
+        {
+            step.extend(["--vehicle".to_string(), p(v)]);
+        }
     }
     let total = steps.len();
     let mut parsed = Vec::with_capacity(total);

@@ -415,7 +415,10 @@ fn markdown(study: &Study, args: &Args) -> String {
          (`--learner ff`). Written by `dnnctl seeds`; the box plot of every flight is \
          `mae-box.svg`, the full report `report.md`.\n",
         args.repetitions,
-        if args.sim.mass_factor != 1.0 || args.sim.wind.is_some() {
+        if args.sim.mass_factor.is_some_and(|m| m != 1.0)
+            || args.sim.vehicle.is_some()
+            || args.sim.wind.is_some()
+        {
             "with the vehicle and wind of the report's settings"
         } else {
             "the paper's test set"
