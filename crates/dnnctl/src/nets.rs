@@ -307,10 +307,12 @@ impl Controller for NetController<'_> {
         let a = world_to_heading(ahead.acceleration_m_s2, yaw_rad);
         let v = world_to_heading(ahead.velocity_m_s, yaw_rad);
         self.inner
-            .step_errors_with(&obs.error_m, &obs.error_rate_m_s, |axis, errors| StepInput {
-                errors,
-                reference_acceleration_m_s2: a[axis],
-                reference_velocity_m_s: v[axis],
+            .step_errors_with(&obs.error_m, &obs.error_rate_m_s, |axis, errors| {
+                StepInput {
+                    errors,
+                    reference_acceleration_m_s2: a[axis],
+                    reference_velocity_m_s: v[axis],
+                }
             })
             .commands
     }
