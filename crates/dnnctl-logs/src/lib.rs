@@ -90,6 +90,7 @@ pub mod resample;
 pub mod rosbag2;
 pub mod rosmsg;
 pub mod series;
+mod sources;
 pub mod ulog;
 
 pub use csv_in::read_csv_log;
