@@ -1,0 +1,86 @@
+//! The bag's index: the connection and chunk info records that the bag header's `index_pos`
+//! points at, read before any chunk so that only the chunks holding a wanted connection are
+//! read.
+
+use super::*;
+
+/// The connection and chunk info records at `index_pos`: `Err((offset, what))` when they are
+/// not what the bag header says.
+pub(super) fn read_index(
+    r: &mut BufReader<File>,
+    index_pos: u64,
+    len: u64,
+    conn_count: u64,
+    chunk_count: u64,
+) -> Result<Index, (u64, String)> {
+    let mut conns = Vec::new();
+    let mut infos = Vec::new();
+    let mut pos = index_pos;
+    while pos < len {
+        let rec = read_at(r, pos, len, true).map_err(|e| {
+            (
+                pos,
+                match e {
+                    RecError::Truncated => "the file ends inside an index record".to_string(),
+                    RecError::Bad(w) => w,
+                    RecError::Io(e) => e.to_string(),
+                },
+            )
+        })?;
+        match rec.fields.op() {
+            Ok(OP_CONNECTION) => conns.push((pos, rec.fields, rec.data)),
+            Ok(OP_CHUNK_INFO) => {
+                let info = (|| -> Result<ChunkInfo, String> {
+                    let chunk_pos = rec.fields.u64("chunk_pos")?;
+                    let n = rec.fields.u32("count")? as usize;
+                    if rec.data.len() != 8 * n {
+                        return Err(format!(
+                            "chunk info lists {n} connections in {} bytes (expected {})",
+                            rec.data.len(),
+                            8 * n
+                        ));
+                    }
+                    let counts = rec
+                        .data
+                        .chunks_exact(8)
+                        .map(|c| {
+                            (
+                                u32::from_le_bytes([c[0], c[1], c[2], c[3]]),
+                                u32::from_le_bytes([c[4], c[5], c[6], c[7]]),
+                            )
+                        })
+                        .collect();
+                    Ok(ChunkInfo {
+                        at: pos,
+                        chunk_pos,
+                        counts,
+                    })
+                })()
+                .map_err(|w| (pos, w))?;
+                if info.chunk_pos >= index_pos {
+                    return Err((
+                        pos,
+                        format!("chunk info points at byte {} past the data", info.chunk_pos),
+                    ));
+                }
+                infos.push(info);
+            }
+            Ok(op) => return Err((pos, format!("a {} record in the index", kind(op)))),
+            Err(w) => return Err((pos, w)),
+        }
+        pos = rec.next;
+    }
+    if conns.len() as u64 != conn_count || infos.len() as u64 != chunk_count {
+        return Err((
+            index_pos,
+            format!(
+                "the index has {} connections and {} chunk infos, the bag header says {conn_count} \
+                 and {chunk_count}",
+                conns.len(),
+                infos.len()
+            ),
+        ));
+    }
+    infos.sort_by_key(|i| i.chunk_pos);
+    Ok((conns, infos))
+}
