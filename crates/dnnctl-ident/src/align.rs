@@ -6,6 +6,8 @@
 //! two pose samples are more than [`GAP_PERIODS`] pose periods apart, ends a segment; so
 //! does a command period more than [`GAP_PERIODS`] times the median.
 
+use dnnctl_sim::math::wrap_angle_rad;
+
 use crate::FlightLog;
 
 /// A gap: consecutive samples further apart than this many median periods.
@@ -35,10 +37,6 @@ pub fn median_period(t: &[f64]) -> Option<f64> {
     let mid = d.len() / 2;
     let (_, m, _) = d.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
     Some(*m)
-}
-
-fn wrap(a: f64) -> f64 {
-    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
 }
 
 /// The log's control steps with the pose at each, in segments (each at least `min_len`).
@@ -84,7 +82,7 @@ pub fn segments(log: &FlightLog, command_period_s: f64, min_len: usize) -> Vec<S
         if let Some(att) = &log.attitude_rad {
             let (a, b) = (att[j], att[j + 1]);
             let mut at = lerp(a, b);
-            at[2] = wrap(a[2] + w * wrap(b[2] - a[2]));
+            at[2] = wrap_angle_rad(a[2] + w * wrap_angle_rad(b[2] - a[2]));
             cur.attitude_rad.push(at);
         }
         cur.command.push(log.command[k]);
