@@ -110,6 +110,17 @@ fn ros2_log_from_mcap_ros2_support_matches_an_independent_computation() {
         assert!(r["u"]["max_abs"].as_f64().unwrap() >= r["u"]["p95_abs"].as_f64().unwrap());
     }
     assert_eq!(m["command_line"][1], "ingest");
+    // The Parquet's bytes depend on the inputs and settings, not on the flags or the output
+    // path: a quiet run elsewhere gives the same file.
+    let again = dir.path().join("elsewhere.parquet");
+    ok(dnnctl()
+        .arg("--quiet")
+        .arg("ingest")
+        .arg(&log)
+        .arg("-o")
+        .arg(&again)
+        .args(["--samples-per-axis", &N.to_string()]));
+    assert_eq!(sha256_of(&again), sha256_of(&ds), "same inputs, same bytes");
     // It loads as-is in pandas too.
     let code = "import pandas as pd, sys; d = pd.read_parquet(sys.argv[1]); print(len(d), sorted(d['axis'].unique()), str(d['segment'].dtype))";
     let out = ok(python().args(["-c", code]).arg(&ds));

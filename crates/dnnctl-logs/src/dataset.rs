@@ -149,7 +149,8 @@ pub const COLUMNS: [&str; 11] = [
 ];
 
 /// The key of the Parquet file's key-value metadata that holds the manifest (without its
-/// `dataset_sha256`, which a file cannot hold of itself).
+/// `dataset_sha256`, which a file cannot hold of itself, and without the `command_line`,
+/// so that the file's bytes depend only on its inputs and settings).
 pub const MANIFEST_KEY: &str = "dnnctl_manifest";
 
 /// How the JSON copy of the manifest beside a dataset relates to the dataset.
@@ -268,8 +269,12 @@ pub fn write_dataset(
         columns.push(Column::new(COLUMNS[4 + j].into(), c));
     }
     let mut df = DataFrame::new(n, columns).map_err(|e| pl_err(path, "building the table", e))?;
+    // The command line stays out of the file (it is in the JSON copy): the same inputs and
+    // settings give the same bytes, and so the same SHA-256, whatever flags or output path
+    // the run had.
     let embedded = serde_json::to_string(&Manifest {
         dataset_sha256: String::new(),
+        command_line: Vec::new(),
         ..manifest.clone()
     })
     .map_err(|e| LogError::Dataset {
