@@ -268,3 +268,106 @@ fn damaged_ulogs_give_a_clear_error_or_a_counted_loss() {
         "{refused} refused, {recovered} recovered"
     );
 }
+
+/// `vehicle_attitude` (yawed and tilted, 200 Hz, offset from the pose's times, with a 0.5 s
+/// stretch unpublished) read as the pose's orientation: FLU in ENU at the pose's times, as
+/// scipy computes it from pyulog's reading with rotation matrices and Slerp.
+#[test]
+fn ulog_attitude_is_flu_in_enu_at_the_pose_times() {
+    let dir = tempdir();
+    let log = make_ulog(dir.path(), "att.ulg", &["--attitude"]);
+    let bytes = std::fs::read(&log).unwrap();
+    let series = dnnctl_logs::ulog::read_ulog_log(
+        "att",
+        &log,
+        &bytes,
+        &dnnctl_logs::Mapping::default(),
+        false,
+    )
+    .unwrap();
+    let out = ok(python()
+        .arg(python_script("expected_ulog.py"))
+        .arg(&log)
+        .arg("--attitude"));
+    let want: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let wt = want["t_s"].as_array().unwrap();
+    let wq = want["xyzw"].as_array().unwrap();
+    let got = series
+        .pose
+        .orientation_xyzw
+        .as_ref()
+        .expect("an orientation");
+    assert_eq!(series.pose.t_s.len(), wt.len());
+    assert_eq!(got.len(), wq.len());
+    let (mut missing, mut worst, mut max_tilt) = (0, 0.0f64, 0.0f64);
+    for (i, (g, w)) in got.iter().zip(wq).enumerate() {
+        assert!((series.pose.t_s[i] - wt[i].as_f64().unwrap()).abs() < 1e-9);
+        if w.is_null() {
+            assert!(g.iter().all(|v| v.is_nan()), "sample {i}: {g:?}");
+            missing += 1;
+            continue;
+        }
+        let w: Vec<f64> = w
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        // q and -q are the same rotation.
+        let dot: f64 = g.iter().zip(&w).map(|(a, b)| a * b).sum();
+        worst = worst.max(1.0 - dot.abs());
+        let [x, y, z, w] = *g;
+        let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
+        let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
+        max_tilt = max_tilt.max(pitch.abs()).max(roll.abs());
+    }
+    assert!(worst < 1e-10, "1 - |q . q_scipy| up to {worst:e}");
+    // Without attitude (as scipy says too): the 51 pose samples of 31.00-31.50 s, the first
+    // (before the first attitude) and the first after the logger dropout; said in a warning.
+    assert_eq!(missing, 53);
+    assert!(
+        series
+            .warnings
+            .iter()
+            .any(|w| w.contains(&format!("{missing} of")) && w.contains("vehicle_attitude")),
+        "{:?}",
+        series.warnings
+    );
+    assert!(max_tilt > 0.2, "tilted: {max_tilt}");
+    // The yaw is still the heading's (the ingest results of the file without attitude).
+    let plain = make_ulog(dir.path(), "plain.ulg", &[]);
+    let pb = std::fs::read(&plain).unwrap();
+    let p = dnnctl_logs::ulog::read_ulog_log(
+        "plain",
+        &plain,
+        &pb,
+        &dnnctl_logs::Mapping::default(),
+        false,
+    )
+    .unwrap();
+    assert_eq!(p.pose.yaw_rad, series.pose.yaw_rad);
+    assert!(p.pose.orientation_xyzw.is_none());
+}
+
+/// Without a heading field but with vehicle_attitude, the yaw is the attitude's; the
+/// dataset matches the independent computation, which takes it from scipy's reading.
+#[test]
+fn ulog_without_heading_takes_the_yaw_from_vehicle_attitude() {
+    let dir = tempdir();
+    let log = make_ulog(
+        dir.path(),
+        "nohead_att.ulg",
+        &["--no-heading", "--attitude"],
+    );
+    let ds = dir.path().join("dataset.parquet");
+    let out = ok(&mut ingest_cmd(
+        &log,
+        None,
+        &ds,
+        &["--samples-per-axis", &N.to_string()],
+    ));
+    let err = stderr(&out);
+    assert!(err.contains("the yaw is vehicle_attitude's"), "{err}");
+    assert!(!err.contains("taken as 0"), "{err}");
+    assert_matches(&expected(&log, &ds, N), N);
+}

@@ -6,10 +6,17 @@ expected_dataset.py with the Parquet file dnnctl wrote.
 Usage: expected_ulog.py LOG.ulg DATASET.parquet --n N
 Prints the report of expected_dataset.compare as JSON, plus "modes": command steps per
 flight mode.
+       expected_ulog.py LOG.ulg --attitude
+Prints the orientation of every kept pose sample as JSON ({"t_s": [...], "xyzw": [...]},
+null where there is none): FLU body in ENU from vehicle_attitude's q (FRD in NED), slerped
+onto the pose's timestamps with scipy, converted with rotation matrices
+(R_enu_flu = P R_ned_frd D, P the NED/ENU axis swap, D = diag(1, -1, -1)), not with
+dnnctl's closed form.
 
 The definitions (what dnnctl documents for ULog): instance 0 of each topic; NED -> ENU is
 (x, y, z) -> (y, x, -z); yaw = pi/2 - heading; vehicle_local_position samples with a false
-*_valid flag are left out, and so are trajectory_setpoint samples with a NaN position; the
+*_valid flag are left out (and, without a heading but with vehicle_attitude, yaw is the
+attitude's, samples without one left out), and so are trajectory_setpoint samples with a NaN position; the
 command at each vehicle_attitude_setpoint: pitch = -(ZYX pitch of q_d), roll = ZYX roll of
 q_d, z = -vz of the latest vehicle_local_position_setpoint at or before it when that is at
 most 4 of its median periods old (else the step is left out).
@@ -37,20 +44,63 @@ def enu(d, names):
     return np.stack([y, x, -z], axis=1)
 
 
+P_ENU_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+D_FRD_FLU = np.diag([1.0, -1.0, -1.0])
+
+
+def attitude_at(u, t, gap):
+    """FLU-in-ENU rotations at times t (None where vehicle_attitude does not cover t)."""
+    if not any(d.name == "vehicle_attitude" for d in u.data_list):
+        return None
+    from scipy.spatial.transform import Slerp
+    va = topic(u, "vehicle_attitude")
+    ta = va["timestamp"] * 1e-6
+    qa = np.stack([va[f"q[{i}]"].astype(np.float64) for i in (1, 2, 3, 0)], axis=1)
+    rot = Rotation.from_quat(qa)  # normalizes
+    period = median_period(ta)
+    out = [None] * len(t)
+    inside = (t >= ta[0]) & (t <= ta[-1])
+    j = np.clip(np.searchsorted(ta, t, side="right") - 1, 0, len(ta) - 1)
+    exact = inside & (ta[j] == t)
+    ok = inside & (exact | ((j + 1 < len(ta)) & (ta[np.minimum(j + 1, len(ta) - 1)] - ta[j] <= gap * period)))
+    if ok.any():
+        r = Slerp(ta, rot)(t[ok])
+        m = np.einsum("ij,njk,kl->nil", P_ENU_NED, r.as_matrix(), D_FRD_FLU)
+        for i, mi in zip(np.flatnonzero(ok), m):
+            out[i] = Rotation.from_matrix(mi)
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("log")
-    ap.add_argument("dataset")
-    ap.add_argument("--n", type=int, required=True)
+    ap.add_argument("dataset", nargs="?")
+    ap.add_argument("--n", type=int)
     ap.add_argument("--gap", type=float, default=4.0)
+    ap.add_argument("--attitude", action="store_true")
     a = ap.parse_args()
     u = ULog(a.log)
     lp = topic(u, "vehicle_local_position")
     keep = (lp["xy_valid"] != 0) & (lp["z_valid"] != 0)
+    att = attitude_at(u, lp["timestamp"] * 1e-6, a.gap)
+    if att is not None and "heading" not in lp:
+        keep &= np.array([r is not None for r in att])
+    if a.attitude:
+        rows = [r for r, k in zip(att, keep) if k]
+        print(json.dumps({
+            "t_s": (lp["timestamp"][keep] * 1e-6).tolist(),
+            "xyzw": [None if r is None else r.as_quat().tolist() for r in rows],
+        }))
+        return
     t = lp["timestamp"][keep] * 1e-6
     pos = enu(lp, ["x", "y", "z"])[keep]
     vel = enu(lp, ["vx", "vy", "vz"])[keep]
-    yaw = (math.pi / 2 - lp["heading"].astype(np.float64))[keep] if "heading" in lp else None
+    if "heading" in lp:
+        yaw = (math.pi / 2 - lp["heading"].astype(np.float64))[keep]
+    elif att is not None:
+        yaw = np.array([r.as_euler("ZYX")[0] for r, k in zip(att, keep) if k])
+    else:
+        yaw = None
     roles = {"pose": (t, pos, yaw, vel, median_period(t))}
     ts = topic(u, "trajectory_setpoint")
     rp = enu(ts, ["position[0]", "position[1]", "position[2]"])

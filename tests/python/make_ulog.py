@@ -2,7 +2,7 @@
 """Writes a synthetic PX4 flight as a ULog file with pyulog's writer (ULog.write_ulog), not
 dnnctl, for the ULog interop tests:
 
-  make_ulog.py OUT.ulg [--no-heading] [--appended]
+  make_ulog.py OUT.ulg [--no-heading] [--appended] [--attitude]
 
 The flight (PX4's frames: NED world, FRD body), 40 s, yawed (heading 1.2 + 0.5 sin(0.2 t) rad):
 vehicle_local_position at 100 Hz (instance 0; an instance 1 with other values that must not
@@ -14,6 +14,9 @@ trailing padding as PX4 has), vehicle_status at 2 Hz
 (POSCTL, MANUAL, POSCTL, OFFBOARD), and a 400 ms logger dropout at 20 s (no data, one
 dropout message). --no-heading leaves the heading field out; --appended moves the last 10 s
 into an appended-data part (DATA_APPENDED flag and offset), as PX4 writes it after a crash.
+--attitude adds vehicle_attitude at 200 Hz (3 and 8 ms after each pose sample), yawed by the
+heading and tilted (pitch 0.35 sin(0.9 t), roll 0.3 sin(0.6 t + 0.5), FRD in NED), not
+published from 31 to 31.5 s.
 """
 import math
 import struct
@@ -39,6 +42,14 @@ FORMATS = {
     "vehicle_status": "uint64_t timestamp;uint64_t armed_time;uint8_t nav_state;"
     "uint8_t arming_state;uint8_t[6] _padding0;",
 }
+# PX4 v1.14's msg/VehicleAttitude.msg.
+ATTITUDE_FORMAT = ("uint64_t timestamp;uint64_t timestamp_sample;float[4] q;"
+                   "float[4] delta_q_reset;uint8_t quat_reset_counter;uint8_t[7] _padding0;")
+
+
+def attitude_frd(t):
+    """(roll, pitch, yaw) of the body, FRD in NED, rad."""
+    return 0.3 * math.sin(0.6 * t + 0.5), 0.35 * math.sin(0.9 * t), heading(t)
 
 
 def heading(t):
@@ -81,7 +92,10 @@ def main():
     out = sys.argv[1]
     no_heading = "--no-heading" in sys.argv
     appended = "--appended" in sys.argv
+    with_attitude = "--attitude" in sys.argv
     formats = dict(FORMATS)
+    if with_attitude:
+        formats["vehicle_attitude"] = ATTITUDE_FORMAT
     if no_heading:
         formats["vehicle_local_position"] = formats["vehicle_local_position"].replace(
             "float heading;", "float _unused;")
@@ -106,6 +120,12 @@ def main():
         valid = not (25.0 <= t < 25.3)
         h = heading(t)
         add("vehicle_local_position", 0, (ts, ts - 800, valid, True, True, True, *ned(p), *ned(v), h))
+        for dt_us in (3000, 8000):
+            ta = t + dt_us * 1e-6
+            if with_attitude and not (31.0 <= ta < 31.5):
+                r_, p_, y_ = attitude_frd(ta)
+                add("vehicle_attitude", 0, (ts + dt_us, ts + dt_us - 500, *quat_zyx(y_, p_, r_),
+                                            0.0, 0.0, 0.0, 0.0, 0))
         add("vehicle_local_position", 1, (ts + 300, ts, True, True, True, True, 100.0, -50.0, 3.0,
                                           1.0, 1.0, 1.0, 0.0))
         # The attitude setpoint from a PD-like law on the heading-frame error; the z loop's

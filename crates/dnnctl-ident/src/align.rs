@@ -4,7 +4,9 @@
 //! Position and attitude at a command time: linear interpolation between the two pose
 //! samples around it (yaw along the shorter arc). A step outside the pose's span, or whose
 //! two pose samples are more than [`GAP_PERIODS`] pose periods apart, ends a segment; so
-//! does a command period more than [`GAP_PERIODS`] times the median.
+//! does a command period more than [`GAP_PERIODS`] times the median, and, in a log with
+//! attitude, a step whose pose samples have no orientation (NaN: a ULog's pose sample with
+//! no `vehicle_attitude` around it).
 
 use dnnctl_sim::math::wrap_angle_rad;
 
@@ -62,7 +64,11 @@ pub fn segments(log: &FlightLog, command_period_s: f64, min_len: usize) -> Vec<S
         }
         let ok = j + 1 < log.pose_t_s.len()
             && log.pose_t_s[j] <= t
-            && log.pose_t_s[j + 1] - log.pose_t_s[j] <= GAP_PERIODS * pose_period;
+            && log.pose_t_s[j + 1] - log.pose_t_s[j] <= GAP_PERIODS * pose_period
+            && log
+                .attitude_rad
+                .as_ref()
+                .is_none_or(|a| a[j].iter().chain(&a[j + 1]).all(|v| v.is_finite()));
         if !ok {
             finish(&mut cur, &mut out);
             continue;

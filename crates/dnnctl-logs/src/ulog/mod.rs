@@ -4,12 +4,13 @@
 //! | role | topic (instance 0 unless `name:N` is given) | fields |
 //! |---|---|---|
 //! | pose | `vehicle_local_position` | `x, y, z` (m), `vx, vy, vz` (m/s), `heading` (rad); samples whose `xy_valid`/`z_valid` is false are left out |
+//! | pose orientation | `vehicle_attitude` (instance 0), when present | `q[4]` at the pose's times ([`attitude`]: identify's roll and pitch; the yaw only when `heading` is missing) |
 //! | reference | `trajectory_setpoint`, else `vehicle_local_position_setpoint` | `position[3]` or `x, y, z`; `velocity[3]` or `vx, vy, vz` |
 //! | command | `vehicle_attitude_setpoint` | pitch and roll from `q_d` (else `pitch_body`, `roll_body`); z from `vehicle_local_position_setpoint.vz` (the position loop's velocity setpoint), else the collective thrust `-thrust_body[2]` |
 //!
 //! Frames: PX4 logs in NED (x north, y east, z down) with FRD body axes; dnnctl's world is ENU
 //! with FLU body axes (REP 103). So `x_enu = y_ned`, `y_enu = x_ned`, `z_enu = -z_ned` (the
-//! same for velocities), yaw `= pi/2 - heading`, and from the ZYX Euler angles of `q_d`
+//! same for velocities), yaw `= pi/2 - heading`, the orientation as [`attitude`] says, and from the ZYX Euler angles of `q_d`
 //! (`w, x, y, z`): pitch command `= -pitch_frd` (nose down is positive, as dnnctl's pitch
 //! command, which accelerates along +x), roll command `= roll_frd`; the z command is the
 //! vertical velocity up, `-vz_ned`.
@@ -28,6 +29,7 @@ use crate::mapping::{Mapping, UlogZCommand};
 use crate::series::{rate_and_span, CommandSeries, LogSeries, PoseSeries, RoleSource};
 use crate::{LogError, TopicListing};
 
+pub mod attitude;
 pub mod parse;
 
 pub use parse::MAGIC;
@@ -270,6 +272,21 @@ pub fn read_ulog_log(
     ];
     let vf = [pc.find(&["vx"]), pc.find(&["vy"]), pc.find(&["vz"])];
     let heading = pc.find(&["heading"]);
+    // The yaw stays `heading` where the log has it: EKF2 publishes it as the yaw of the same
+    // attitude estimate, sampled with the position; vehicle_attitude's yaw stands in only
+    // when the field is missing.
+    let att = match attitude::Attitudes::read(&r, mapping.options.gap_periods) {
+        Ok(a) => a,
+        Err(e) => {
+            series.warnings.push(format!(
+                "vehicle_attitude is not used (the orientation is unavailable): {e}"
+            ));
+            None
+        }
+    };
+    let yaw_from_att = heading.is_none() && att.is_some();
+    let mut ja = 0usize;
+    let mut no_att = 0u64;
     let valid: Vec<&parse::Field> = ["xy_valid", "z_valid", "v_xy_valid", "v_z_valid"]
         .iter()
         .filter_map(|n| pc.find(&[n]))
@@ -277,7 +294,8 @@ pub fn read_ulog_log(
     let has_v = vf.iter().all(Option::is_some);
     let mut pose = PoseSeries {
         velocity_world_m_s: has_v.then(Vec::new),
-        yaw_rad: heading.is_some().then(Vec::new),
+        yaw_rad: (heading.is_some() || yaw_from_att).then(Vec::new),
+        orientation_xyzw: att.is_some().then(Vec::new),
         ..Default::default()
     };
     for (i, &t) in pt.iter().enumerate() {
@@ -296,16 +314,49 @@ pub fn read_ulog_log(
                 .or_insert(0) += 1;
             continue;
         }
+        let q = att.as_ref().map(|a| a.at(t, &mut ja));
+        if yaw_from_att && q.flatten().is_none() {
+            *gaps
+                .entry(format!(
+                    "{} samples without a vehicle_attitude around them (no heading field, so \
+                     the yaw is the attitude's)",
+                    pc.topic.label()
+                ))
+                .or_insert(0) += 1;
+            continue;
+        }
+        if let Some(o) = pose.orientation_xyzw.as_mut() {
+            let q = q.flatten();
+            no_att += u64::from(q.is_none());
+            o.push(q.unwrap_or([f64::NAN; 4]));
+        }
         pose.t_s.push(t);
         pose.position_m.push(ned_to_enu(p));
         if let Some(vs) = pose.velocity_world_m_s.as_mut() {
             vs.push(ned_to_enu(v));
         }
         if let Some(y) = pose.yaw_rad.as_mut() {
-            y.push(std::f64::consts::FRAC_PI_2 - h);
+            y.push(match q.flatten() {
+                Some(q) if yaw_from_att => crate::series::yaw_of(&q),
+                _ => std::f64::consts::FRAC_PI_2 - h,
+            });
         }
     }
-    if heading.is_none() {
+    if no_att > 0 {
+        series.warnings.push(format!(
+            "{no_att} of {} {} samples have no vehicle_attitude around them (none within {} \
+             attitude periods): no orientation there (identify's attitude fit skips them)",
+            pose.t_s.len(),
+            pc.topic.label(),
+            mapping.options.gap_periods
+        ));
+    }
+    if yaw_from_att {
+        series.warnings.push(format!(
+            "{} has no heading field: the yaw is vehicle_attitude's",
+            pc.topic.label()
+        ));
+    } else if heading.is_none() {
         series.warnings.push(format!(
             "{} has no heading field: yaw is unavailable and taken as 0, so the errors are in \
              the world frame, not the heading frame",
@@ -318,6 +369,9 @@ pub fn read_ulog_log(
     }
     if heading.is_some() {
         pfields.push("heading".into());
+    }
+    if att.is_some() {
+        pfields.push("vehicle_attitude.q".into());
     }
     let pose_role = role(&pc, pwhy, &pose.t_s, pfields, has_v);
 
