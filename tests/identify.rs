@@ -84,19 +84,22 @@ fn value(report: &Value, key: &str) -> (f64, String) {
     )
 }
 
-/// Five vehicles across the ranges (latency 0.02-0.12 s, natural frequency 4-15
+/// Seven vehicles across the ranges (latency 0.02-0.12 s, natural frequency 4-15
 /// rad/s, damping 0.5-1.0, drag 0-0.4 N s/m, mass factor 0.8-1.3), each identified from its
 /// own logs: latency within one control step, the others within 10 % (drag within 0.02 N s/m
 /// when it is zero).
 #[test]
-fn identify_recovers_five_simulated_vehicles() {
-    let cases: [[f64; 5]; 5] = [
+fn identify_recovers_seven_simulated_vehicles() {
+    let cases: [[f64; 5]; 7] = [
         // latency_s, wn, zeta, drag, mass factor
         [0.02, 8.0, 0.7, 0.1, 0.8],
         [0.1, 4.0, 1.0, 0.2, 1.1],
         [0.08, 12.0, 0.9, 0.4, 1.2],
         [0.12, 15.0, 1.0, 0.3, 1.3],
         [0.035, 6.0, 0.5, 0.0, 0.9],
+        // The slow, lightly damped corner, where the latency once came out 2.4-2.7 steps late.
+        [0.02, 4.0, 0.5, 0.1, 1.0],
+        [0.05, 4.0, 0.6, 0.2, 1.1],
     ];
     for (i, [lat, wn, zeta, drag, mf]) in cases.into_iter().enumerate() {
         let dir = tempdir();

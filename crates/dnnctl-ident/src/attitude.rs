@@ -1,21 +1,33 @@
-//! The command latency and the attitude loop, from measured pitch and roll against their
+//! The command latency and the attitude loop, from measured roll and pitch against their
 //! delayed commands.
 //!
-//! The vehicle's attitude loop is a second-order loop (natural frequency `wn`, damping
-//! `zeta`) behind the rotors' first-order lag `tau`:
-//! `tau y''' + y'' + 2 zeta wn y' + wn^2 y = wn^2 u(t - L)`. With `tau` known (the base
-//! vehicle's), this is linear in `a = 2 zeta wn` and `b = wn^2`, and it holds as well for
-//! `y` and `u` passed through any linear filter: both are filtered by the state-variable
-//! filter `F(s) = lambda^3 / (s + lambda)^3`, whose states give the filtered signal's first
-//! three derivatives without differentiating noisy samples, and
-//! `tau y_f''' + y_f'' = -a y_f' - b (y_f - u_f)` is solved by least squares. The
-//! measurement noise is only in the left side (no bias); a plain discrete fit of the samples
-//! puts it in the regressors and overstates `wn` severalfold at 0.1 degree of noise.
+//! The vehicle's attitude loop is a second-order loop per body axis (natural frequency
+//! `wn`, damping `zeta`) behind the rotors' first-order lag `tau`, on SO(3) as a geometric
+//! attitude controller (Lee, Leok & McClamroch, CDC 2010) or PX4's quaternion controller
+//! runs it: `tau eta''' + eta'' + 2 zeta wn eta' + wn^2 e = 0`, with `eta'` the body rate
+//! about the axis ([`body_angles`]: the body rates integrated along the measured attitude)
+//! and `e` that axis's component of the attitude error `e_R = 1/2 vee(Rd^T R - R^T Rd)`
+//! between the measured attitude `R` and the command `Rd` (roll and pitch `L` earlier, the
+//! measured yaw). For small angles `eta` is the Euler angle and `e` the angle minus its
+//! command; per Euler angle, though, the axes are coupled at the 20-25 degrees a slow,
+//! lightly damped vehicle reaches. With `tau` known (the base vehicle's) the equation is
+//! linear in `a = 2 zeta wn` and `b = wn^2`, and it holds as well for `eta` and `e` passed
+//! through any linear filter: both are filtered by the state-variable filter `F(s) =
+//! lambda^3 / (s + lambda)^3`, whose states give the filtered signal's first three
+//! derivatives without differentiating noisy samples, and `tau eta_f''' + eta_f'' = -a
+//! eta_f' - b e_f` is solved by least squares (faer). A plain discrete fit of the samples
+//! puts the noise in the regressors and overstates `wn` severalfold at 0.1 degree of noise.
 //!
-//! The latency is the `L` whose fitted model, simulated from the delayed command alone,
-//! follows the measured attitude best (least squared output error over both axes): scanned over whole control steps, then refined in tenths of a step around the best.
+//! The latency: scanned over whole control steps and refined in tenths of a step around the
+//! best, each `L` scored by the output error of the loops fitted at it (the measured roll
+//! and pitch against the loops' response to the delayed commands alone, simulated on SO(3):
+//! [`simulate`]); then the latency and both axes' `wn`, `zeta` are refined together by
+//! least output error ([`refine`], Gauss-Newton), which gives the reported values. The
+//! least-squares values and their R^2 are reported beside them.
 
 use serde::Serialize;
+
+use dnnctl_sim::math::{mat_t_mat, norm, rotation_from_euler, vee, wrap_angle_rad, Mat3, Vec3};
 
 use crate::align::Segment;
 use crate::lsq::{self, Degenerate, Quality};
@@ -33,8 +45,11 @@ const SETTLE_S: f64 = 0.5;
 #[derive(Debug, Clone, Serialize)]
 pub struct AxisFit {
     pub axis: &'static str,
+    /// After the joint refinement.
     pub natural_frequency_rad_s: f64,
     pub damping_ratio: f64,
+    /// `[wn rad/s, zeta]` of the least-squares fit at the refined latency.
+    pub least_squares: [f64; 2],
     /// Of the filtered equation `tau y''' + y''`, rad/s^2.
     pub quality: Quality,
     /// Standard deviation of the command, rad (the excitation).
@@ -44,7 +59,14 @@ pub struct AxisFit {
 /// The latency and both axes.
 #[derive(Debug, Clone, Serialize)]
 pub struct AttitudeFit {
+    /// After the joint refinement.
     pub latency_s: f64,
+    /// The scan's latency (the refinement's start).
+    pub scan_latency_s: f64,
+    /// Output error on SO(3) at the refined values (sum of squares, roll and pitch), rad^2.
+    pub output_error_rad2: f64,
+    /// Nelder-Mead iterations of the refinement.
+    pub refine_iterations: u64,
     /// The rotor lag assumed, s.
     pub rotor_time_constant_s: f64,
     /// Output error (sum of squares, both axes) per scanned latency `[latency_s, ssr_rad2]`.
@@ -96,7 +118,30 @@ impl Svf {
     }
 }
 
-/// Rows `[y_f', y_f - u_f]` and the left side `tau y_f''' + y_f''` of one axis.
+/// The body axes' angles: the body rates (from the Euler angles and their changes) integrated
+/// along the measured attitude, `[x, y]` per sample. For small angles they are roll and
+/// pitch; unlike them, their derivatives are the body rates at any attitude.
+fn body_angles(s: &Segment) -> Vec<[f64; 2]> {
+    let mut out = Vec::with_capacity(s.t_s.len());
+    let mut eta = [0.0, 0.0];
+    out.push(eta);
+    for w in s.attitude_rad.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let mid = |i: usize| 0.5 * (a[i] + b[i]);
+        let d = [b[0] - a[0], b[1] - a[1], wrap_angle_rad(b[2] - a[2])];
+        let (sf, cf) = mid(0).sin_cos();
+        let (st, ct) = mid(1).sin_cos();
+        // p = phi' - psi' sin(theta), q = theta' cos(phi) + psi' sin(phi) cos(theta) (ZYX).
+        eta[0] += d[0] - st * d[2];
+        eta[1] += cf * d[1] + sf * ct * d[2];
+        out.push(eta);
+    }
+    out
+}
+
+/// Rows `[eta_f', e_f]` and the left side `tau eta_f''' + eta_f''` of one axis: `eta` the
+/// body axis's angle ([`body_angles`]), `e` the body axis's component of the attitude error
+/// `e_R` (as [`simulate`] defines it) between the measured attitude and the delayed command.
 fn rows_for(
     segments: &[Segment],
     axis: (usize, usize),
@@ -113,38 +158,60 @@ fn rows_for(
     let mut u_all = Vec::new();
     for s in segments {
         let n = s.t_s.len();
-        let (mut fy, mut fu) = (Svf::default(), Svf::default());
+        let eta = body_angles(s);
+        let (mut fy, mut fe) = (Svf::default(), Svf::default());
+        let lerp = |i: usize, w: f64| {
+            let a = s.attitude_rad[i];
+            let b = s.attitude_rad[(i + 1).min(n - 1)];
+            [
+                a[0] + w * (b[0] - a[0]),
+                a[1] + w * (b[1] - a[1]),
+                a[2] + w * wrap_angle_rad(b[2] - a[2]),
+            ]
+        };
         let y = |i: usize, w: f64| {
-            let a = s.attitude_rad[i][ai];
-            let b = s.attitude_rad[(i + 1).min(n - 1)][ai];
+            let a = eta[i][ai];
+            let b = eta[(i + 1).min(n - 1)][ai];
             a + w * (b - a)
         };
         // The command in effect at `t` (held from its step, applied `latency_s` later).
-        let u = |t: f64| {
+        let cmd = |t: f64| {
             let j = ((t - latency_s - s.t_s[0]) / period_s + 1e-9).floor();
-            if j < 0.0 {
-                0.0
-            } else {
-                s.command[(j as usize).min(n - 1)][ci]
-            }
+            s.command[(j.max(0.0) as usize).min(n - 1)]
+        };
+        let err = |i: usize, w: f64, t: f64| {
+            let a = lerp(i, w);
+            let c = cmd(t);
+            let r = rotation_from_euler(a[0], a[1], a[2]);
+            let rd = rotation_from_euler(c[1], c[0], a[2]);
+            attitude_error(&rd, &r)[ai]
         };
         for i in 0..n - 1 {
             for sub in 0..SUBSTEPS {
                 let w = sub as f64 / SUBSTEPS as f64;
                 let t = s.t_s[0] + (i as f64 + w) * period_s;
+                let e = err(i, w, t);
                 if sub == 0 && i >= skip {
-                    let [yf, yd, ydd, yddd] = fy.derivatives(y(i, 0.0), FILTER_RAD_S);
-                    let uf = fu.x[2];
-                    rows.push(vec![yd, yf - uf]);
+                    let [_, yd, ydd, yddd] = fy.derivatives(y(i, 0.0), FILTER_RAD_S);
+                    rows.push(vec![yd, fe.x[2]]);
                     lhs.push(tau_s * yddd + ydd);
-                    u_all.push(u(t));
+                    u_all.push(cmd(t)[ci]);
                 }
                 fy.step(y(i, w), k);
-                fu.step(u(t), k);
+                fe.step(e, k);
             }
         }
     }
     (rows, lhs, u_all)
+}
+
+/// `e_R = 1/2 vee(Rd^T R - R^T Rd)`: the rotation from the commanded attitude `rd` to the
+/// current `r`, in the body frame (about the angle difference for small angles).
+fn attitude_error(rd: &Mat3, r: &Mat3) -> Vec3 {
+    let a = mat_t_mat(rd, r);
+    let diff: Mat3 = std::array::from_fn(|p| std::array::from_fn(|q| a[p][q] - a[q][p]));
+    let v = vee(&diff);
+    [0.5 * v[0], 0.5 * v[1], 0.5 * v[2]]
 }
 
 fn solve_axis(
@@ -173,76 +240,268 @@ fn solve_axis(
     Ok((s, u))
 }
 
-/// Output error of both axes at a latency: the squared difference between the measured
-/// attitude and the fitted model's response to the delayed command alone.
+/// The per-axis fits at a latency as a [`Loops`]; `None` when an axis is not a damped loop.
+fn loops_at(
+    segments: &[Segment],
+    latency_s: f64,
+    tau_s: f64,
+    period_s: f64,
+) -> Result<Option<Loops>, AttitudeProblem> {
+    let mut m = Loops {
+        latency_s,
+        tau_s,
+        wn: [0.0; 2],
+        zeta: [0.0; 2],
+    };
+    for axis in AXES {
+        let (s, _) = solve_axis(segments, axis, latency_s, tau_s, period_s)?;
+        let (a, b) = (-s.x[0], -s.x[1]);
+        if !(a > 0.0 && b > 0.0) {
+            return Ok(None);
+        }
+        // Body x is the roll axis (attitude index 0), body y the pitch axis.
+        let wn = b.sqrt();
+        m.wn[axis.0] = wn;
+        m.zeta[axis.0] = a / (2.0 * wn);
+    }
+    Ok(Some(m))
+}
+
+/// Output error of both axes: the squared difference between the measured roll and pitch
+/// and the loop's response to the delayed commands alone.
+fn output_error(segments: &[Segment], m: &Loops, period_s: f64) -> f64 {
+    let mut total = 0.0;
+    for seg in segments {
+        let sim = simulate(seg, m, period_s);
+        total += sim
+            .iter()
+            .zip(&seg.attitude_rad)
+            .map(|(m, y)| (m[0] - y[0]).powi(2) + (m[1] - y[1]).powi(2))
+            .sum::<f64>();
+    }
+    total
+}
+
+/// The scan's criterion at a latency: the output error ([`output_error`]) of the loops
+/// fitted at that latency.
 fn ssr(
     segments: &[Segment],
     latency_s: f64,
     tau_s: f64,
     period_s: f64,
 ) -> Result<f64, AttitudeProblem> {
-    let mut total = 0.0;
-    for axis in AXES {
-        let (s, _) = solve_axis(segments, axis, latency_s, tau_s, period_s)?;
-        let (a, b) = (-s.x[0], -s.x[1]);
-        if !(a > 0.0 && b > 0.0) {
-            return Ok(f64::INFINITY);
-        }
-        let wn = b.sqrt();
-        for seg in segments {
-            let m = Loop {
-                latency_s,
-                tau_s,
-                wn,
-                zeta: a / (2.0 * wn),
-            };
-            let sim = simulate(seg, axis.1, &m, period_s, seg.attitude_rad[0][axis.0]);
-            total += sim
-                .iter()
-                .zip(&seg.attitude_rad)
-                .map(|(m, y)| (m - y[axis.0]).powi(2))
-                .sum::<f64>();
+    Ok(match loops_at(segments, latency_s, tau_s, period_s)? {
+        Some(m) => output_error(segments, &m, period_s),
+        None => f64::INFINITY,
+    })
+}
+
+/// Gauss-Newton iterations of the refinement, at most.
+const REFINE_ITERATIONS: u64 = 12;
+
+/// The residuals `model - measured` of roll and pitch, every sample of every segment.
+fn residuals(segments: &[Segment], m: &Loops, period_s: f64) -> Vec<f64> {
+    let mut out = Vec::new();
+    for seg in segments {
+        let sim = simulate(seg, m, period_s);
+        for (a, y) in sim.iter().zip(&seg.attitude_rad) {
+            out.push(a[0] - y[0]);
+            out.push(a[1] - y[1]);
         }
     }
-    Ok(total)
+    out
 }
 
-/// A fitted loop: latency, rotor lag and the second-order loop.
-struct Loop {
+/// `[latency_s, wn_roll, zeta_roll, wn_pitch, zeta_pitch]`.
+fn params(m: &Loops) -> [f64; 5] {
+    [m.latency_s, m.wn[0], m.zeta[0], m.wn[1], m.zeta[1]]
+}
+
+fn with_params(m: &Loops, p: [f64; 5]) -> Option<Loops> {
+    let ok = (0.0..=MAX_LATENCY_S).contains(&p[0]) && p[1..].iter().all(|v| *v > 0.0);
+    ok.then(|| Loops {
+        latency_s: p[0],
+        tau_s: m.tau_s,
+        wn: [p[1], p[3]],
+        zeta: [p[2], p[4]],
+    })
+}
+
+/// The joint refinement: the latency and both axes' loops by least output error on SO(3)
+/// ([`simulate`]), Gauss-Newton (faer least squares on a finite-difference Jacobian, the
+/// step halved until the error falls) from the scan's latency and the least-squares loops.
+///
+/// Why: on a slow, lightly damped loop (wn 4 rad/s, zeta 0.5) the response to the delayed
+/// command is so sensitive to the loop's parameters that the least-squares fit's small error
+/// (2-4 % in `wn` and `zeta` at the true latency) raises the output error ninefold (0.36 to
+/// 3.2 rad^2 on the tested logs), more than a latency 1.6-2.4 steps off does with the fit
+/// made there; the scan alone then lands late. Fitting the five together removes the trade.
+/// Returns the loops, their output error and the iterations taken.
+fn refine(segments: &[Segment], start: &Loops, period_s: f64) -> (Loops, f64, u64) {
+    let sq = |r: &[f64]| r.iter().map(|v| v * v).sum::<f64>();
+    let mut m = start.clone();
+    let mut r = residuals(segments, &m, period_s);
+    let mut e = sq(&r);
+    let mut iterations = 0;
+    for _ in 0..REFINE_ITERATIONS {
+        iterations += 1;
+        let p = params(&m);
+        // Finite differences: a tenth of a control step, 0.5 % of the loop's values.
+        let h = [
+            0.1 * period_s,
+            5e-3 * p[1],
+            5e-3 * p[2],
+            5e-3 * p[3],
+            5e-3 * p[4],
+        ];
+        let mut cols: Vec<Vec<f64>> = Vec::with_capacity(5);
+        for i in 0..5 {
+            let mut q = p;
+            // Backward for the latency at the scan's upper end.
+            let hi = if p[0] + h[0] > MAX_LATENCY_S && i == 0 {
+                -h[i]
+            } else {
+                h[i]
+            };
+            q[i] += hi;
+            let Some(mq) = with_params(&m, q) else {
+                return (m, e, iterations);
+            };
+            let rq = residuals(segments, &mq, period_s);
+            cols.push(rq.iter().zip(&r).map(|(a, b)| (a - b) / hi).collect());
+        }
+        let rows: Vec<Vec<f64>> = (0..r.len())
+            .map(|k| cols.iter().map(|c| c[k]).collect())
+            .collect();
+        let minus_r: Vec<f64> = r.iter().map(|v| -v).collect();
+        let Ok(step) = lsq::solve(&rows, &minus_r) else {
+            break;
+        };
+        let mut scale = 1.0;
+        let mut improved = false;
+        for _ in 0..6 {
+            let q: [f64; 5] = std::array::from_fn(|i| p[i] + scale * step.x[i]);
+            if let Some(mq) = with_params(&m, q) {
+                let rq = residuals(segments, &mq, period_s);
+                let eq = sq(&rq);
+                if eq < e {
+                    (m, r, improved) = (mq, rq, true);
+                    let gain = (e - eq) / e;
+                    e = eq;
+                    if gain < 1e-6 {
+                        return (m, e, iterations);
+                    }
+                    break;
+                }
+            }
+            scale *= 0.5;
+        }
+        if !improved {
+            break;
+        }
+    }
+    (m, e, iterations)
+}
+
+/// A fitted loop of both tilt axes: latency, rotor lag and the second-order loops, `[roll
+/// (body x), pitch (body y)]`.
+#[derive(Debug, Clone)]
+struct Loops {
     latency_s: f64,
     tau_s: f64,
-    wn: f64,
-    zeta: f64,
+    wn: [f64; 2],
+    zeta: [f64; 2],
 }
 
-/// The identified loop's response to the delayed command, at the measurement times.
-fn simulate(s: &Segment, ci: usize, m: &Loop, period_s: f64, y0: f64) -> Vec<f64> {
-    let (latency_s, tau_s, wn, zeta) = (m.latency_s, m.tau_s, m.wn, m.zeta);
+fn mat_mat(a: &Mat3, b: &Mat3) -> Mat3 {
+    std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
+}
+
+/// `exp(hat(w))` (Rodrigues).
+fn exp_so3(w: Vec3) -> Mat3 {
+    let th = norm(w);
+    let k = hat(w);
+    let k2 = mat_mat(&k, &k);
+    let (a, b) = if th < 1e-6 {
+        (1.0 - th * th / 6.0, 0.5 - th * th / 24.0)
+    } else {
+        (th.sin() / th, (1.0 - th.cos()) / (th * th))
+    };
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| f64::from(u8::from(i == j)) + a * k[i][j] + b * k2[i][j])
+    })
+}
+
+fn hat(w: Vec3) -> Mat3 {
+    [[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]]
+}
+
+/// The loops' response to the delayed commands, `[roll, pitch]` at the measurement times.
+///
+/// The attitude is simulated on SO(3), not per Euler angle: the loop drives the attitude
+/// error `e_R = 1/2 vee(Rd^T R - R^T Rd)` (the rotation between the commanded and the
+/// current attitude, in the body frame) and the body rates, as a geometric attitude
+/// controller (Lee, Leok & McClamroch, CDC 2010) and PX4's quaternion controller do:
+/// commanded angular acceleration `-wn^2 e_R - 2 zeta wn Omega` per body axis, behind the
+/// rotor lag. Per Euler angle the two tilt axes are independent only for small angles; at
+/// the 20-25 degrees a slow, lightly damped vehicle reaches (wn 4 rad/s, zeta 0.5) the
+/// per-axis model's output error at the true parameters is larger than at a latency 2.4
+/// steps off. The commanded yaw is the measured one (the logs carry no yaw command); the
+/// yaw axis takes the mean of the two tilt axes' gains.
+fn simulate(s: &Segment, m: &Loops, period_s: f64) -> Vec<[f64; 2]> {
+    let n = s.t_s.len();
     let dt = period_s / SUBSTEPS as f64;
-    let (mut y, mut yd, mut ydd) = (y0, 0.0, 0.0);
-    let mut out = Vec::with_capacity(s.t_s.len());
-    for i in 0..s.t_s.len() {
-        out.push(y);
+    let k = if m.tau_s > 0.0 {
+        1.0 - (-dt / m.tau_s).exp()
+    } else {
+        1.0
+    };
+    let a0 = s.attitude_rad[0];
+    let mut r = rotation_from_euler(a0[0], a0[1], a0[2]);
+    let (mut w, mut acc): (Vec3, Vec3) = ([0.0; 3], [0.0; 3]);
+    let wn = [m.wn[0], m.wn[1], 0.5 * (m.wn[0] + m.wn[1])];
+    let zeta = [m.zeta[0], m.zeta[1], 0.5 * (m.zeta[0] + m.zeta[1])];
+    let mut out = Vec::with_capacity(n);
+    let mut rd_for: Option<(usize, i64, Option<usize>)> = None;
+    let mut rd = r;
+    for i in 0..n {
+        out.push([r[2][1].atan2(r[2][2]), (-r[2][0]).clamp(-1.0, 1.0).asin()]);
         for sub in 0..SUBSTEPS {
             let t = s.t_s[0] + (i as f64 + sub as f64 / SUBSTEPS as f64) * period_s;
-            let j = ((t - latency_s - s.t_s[0]) / period_s + 1e-9).floor();
-            let u = if j < 0.0 {
-                y0
-            } else {
-                s.command[(j as usize).min(s.t_s.len() - 1)][ci]
+            // The command held over the substep, blended over the substep in which it
+            // changes (so that the error is continuous in the latency).
+            let x = (t + dt - m.latency_s - s.t_s[0]) / period_s;
+            let j = x.floor() as i64;
+            let f = ((x - x.floor()) * SUBSTEPS as f64).min(1.0);
+            let cmd = |j: i64| {
+                if j < 0 {
+                    [a0[1], a0[0]]
+                } else {
+                    let c = s.command[(j as usize).min(n - 1)];
+                    [c[0], c[1]]
+                }
             };
-            let yddd = if tau_s > 0.0 {
-                (wn * wn * (u - y) - 2.0 * zeta * wn * yd - ydd) / tau_s
-            } else {
-                0.0
-            };
-            if tau_s > 0.0 {
-                ydd += yddd * dt;
-            } else {
-                ydd = wn * wn * (u - y) - 2.0 * zeta * wn * yd;
+            let key = (i, j, (f < 1.0).then_some(sub));
+            if rd_for != Some(key) {
+                let (now, before) = (cmd(j), cmd(j - 1));
+                let [pitch, roll] = if f < 1.0 {
+                    [
+                        before[0] + f * (now[0] - before[0]),
+                        before[1] + f * (now[1] - before[1]),
+                    ]
+                } else {
+                    now
+                };
+                rd = rotation_from_euler(roll, pitch, s.attitude_rad[i][2]);
+                rd_for = Some(key);
             }
-            yd += ydd * dt;
-            y += yd * dt;
+            let e_r = attitude_error(&rd, &r);
+            for x in 0..3 {
+                let want = -wn[x] * wn[x] * e_r[x] - 2.0 * zeta[x] * wn[x] * w[x];
+                acc[x] += k * (want - acc[x]);
+                w[x] += acc[x] * dt;
+            }
+            r = mat_mat(&r, &exp_so3([w[0] * dt, w[1] * dt, w[2] * dt]));
         }
     }
     out
@@ -284,49 +543,60 @@ pub fn fit(
         }
     }
     scan.sort_by(|a, b| a[0].total_cmp(&b[0]));
-    let latency = best.1;
+    let scan_latency = best.1;
+    let ls_axes =
+        |latency: f64| -> Result<Vec<(lsq::Solution, Vec<f64>, f64, f64)>, AttitudeProblem> {
+            let mut out = Vec::new();
+            for axis in AXES {
+                let (s, u) = solve_axis(&segments, axis, latency, tau_s, period_s)?;
+                let (a, b) = (-s.x[0], -s.x[1]);
+                if !(a > 0.0 && b > 0.0) {
+                    return Err(AttitudeProblem::NotPhysical {
+                    axis: axis.2,
+                    what: format!(
+                        "the fit gives 2 zeta wn = {a:.3} 1/s and wn^2 = {b:.3} 1/s^2 (both must be positive)"
+                    ),
+                });
+                }
+                let wn = b.sqrt();
+                out.push((s, u, wn, a / (2.0 * wn)));
+            }
+            Ok(out)
+        };
+    let start_fits = ls_axes(scan_latency)?;
+    // [roll, pitch] from AXES' [pitch, roll].
+    let start = Loops {
+        latency_s: scan_latency,
+        tau_s,
+        wn: [start_fits[1].2, start_fits[0].2],
+        zeta: [start_fits[1].3, start_fits[0].3],
+    };
+    let (m, output_error_rad2, iterations) = refine(&segments, &start, period_s);
+    let latency = m.latency_s;
     let mut axes = Vec::new();
-    let mut trace = Vec::new();
-    let mut trace_mae = 0.0;
-    for axis in AXES {
-        let (s, u) = solve_axis(&segments, axis, latency, tau_s, period_s)?;
-        let (a, b) = (-s.x[0], -s.x[1]);
-        if !(a > 0.0 && b > 0.0) {
-            return Err(AttitudeProblem::NotPhysical {
-                axis: axis.2,
-                what: format!(
-                    "the fit gives 2 zeta wn = {a:.3} 1/s and wn^2 = {b:.3} 1/s^2 (both must be positive)"
-                ),
-            });
-        }
-        let wn = b.sqrt();
-        let zeta = a / (2.0 * wn);
-        if axis.2 == "pitch" {
-            let seg = &segments[0];
-            let y0 = seg.attitude_rad[0][axis.0];
-            let m = Loop {
-                latency_s: latency,
-                tau_s,
-                wn,
-                zeta,
-            };
-            let sim = simulate(seg, axis.1, &m, period_s, y0);
-            let n = seg.t_s.len().min(3000);
-            trace = (0..n)
-                .map(|k| [seg.t_s[k], seg.attitude_rad[k][axis.0], sim[k]])
-                .collect();
-            trace_mae = trace.iter().map(|r| (r[1] - r[2]).abs()).sum::<f64>() / n.max(1) as f64;
-        }
+    for (axis, (s, u, wn, zeta)) in AXES.iter().zip(ls_axes(latency)?) {
         axes.push(AxisFit {
             axis: axis.2,
-            natural_frequency_rad_s: wn,
-            damping_ratio: zeta,
+            natural_frequency_rad_s: m.wn[axis.0],
+            damping_ratio: m.zeta[axis.0],
+            least_squares: [wn, zeta],
             quality: s.quality,
             command_std_rad: lsq::std(&u),
         });
     }
+    // The measured pitch against the model's, on the first segment.
+    let seg = &segments[0];
+    let sim = simulate(seg, &m, period_s);
+    let n = seg.t_s.len().min(3000);
+    let trace: Vec<[f64; 3]> = (0..n)
+        .map(|k| [seg.t_s[k], seg.attitude_rad[k][1], sim[k][1]])
+        .collect();
+    let trace_mae = trace.iter().map(|r| (r[1] - r[2]).abs()).sum::<f64>() / n.max(1) as f64;
     Ok(AttitudeFit {
         latency_s: latency,
+        scan_latency_s: scan_latency,
+        output_error_rad2,
+        refine_iterations: iterations,
         rotor_time_constant_s: tau_s,
         scan,
         axes,

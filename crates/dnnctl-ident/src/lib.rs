@@ -323,9 +323,9 @@ pub fn identify(logs: &[FlightLog], base: &Vehicle) -> Result<Report, IdentError
         let q = |i: usize| fit_text(&a.axes[i].quality);
         let axes = format!("pitch {}; roll {}", q(0), q(1));
         let tries: [(&'static str, f64, String); 3] = [
-            ("latency_s", a.latency_s, format!("identified: the delay that best explains the attitude response (scanned 0 to {} s in control steps, refined to a tenth); {axes}", attitude::MAX_LATENCY_S)),
-            ("attitude_natural_frequency_rad_s", mean(|x| x.natural_frequency_rad_s), format!("identified: pitch {:.3}, roll {:.3} rad/s (second-order loop behind the base's rotor lag {} s); {axes}", a.axes[0].natural_frequency_rad_s, a.axes[1].natural_frequency_rad_s, a.rotor_time_constant_s)),
-            ("attitude_damping_ratio", mean(|x| x.damping_ratio), format!("identified: pitch {:.3}, roll {:.3}; {axes}", a.axes[0].damping_ratio, a.axes[1].damping_ratio)),
+            ("latency_s", a.latency_s, format!("identified: the delay that best explains the attitude response (scanned 0 to {} s in control steps and tenths: {:.4} s; then refined with both axes' loops by least output error on SO(3), {} Gauss-Newton iterations, output error {:.4} rad^2); {axes}", attitude::MAX_LATENCY_S, a.scan_latency_s, a.refine_iterations, a.output_error_rad2)),
+            ("attitude_natural_frequency_rad_s", mean(|x| x.natural_frequency_rad_s), format!("identified: pitch {:.3}, roll {:.3} rad/s (second-order loop on SO(3) behind the base's rotor lag {} s, refined by output error; least squares alone pitch {:.3}, roll {:.3}); {axes}", a.axes[0].natural_frequency_rad_s, a.axes[1].natural_frequency_rad_s, a.rotor_time_constant_s, a.axes[0].least_squares[0], a.axes[1].least_squares[0])),
+            ("attitude_damping_ratio", mean(|x| x.damping_ratio), format!("identified: pitch {:.3}, roll {:.3} (refined by output error; least squares alone pitch {:.3}, roll {:.3}); {axes}", a.axes[0].damping_ratio, a.axes[1].damping_ratio, a.axes[0].least_squares[1], a.axes[1].least_squares[1])),
         ];
         for (key, v, src) in tries {
             if let Err(why) = decide(&mut vehicle, key, vec![v], "identified", src) {

@@ -52,7 +52,7 @@ fn log_of(config: &SimConfig, shape: Shape, plane: Plane, seed: u64) -> FlightLo
     }
 }
 
-/// One vehicle away from the built-in one (the CLI test, `tests/identify.rs`, flies five
+/// One vehicle away from the built-in one (the CLI test, `tests/identify.rs`, flies seven
 /// through `dnnctl fly` logs): latency within one control step, the rest within 10 %.
 #[test]
 fn recovers_a_simulated_vehicle() {
