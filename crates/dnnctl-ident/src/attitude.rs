@@ -507,6 +507,9 @@ fn simulate(s: &Segment, m: &Loops, period_s: f64) -> Vec<[f64; 2]> {
     out
 }
 
+/// One axis's least-squares fit: the solution, the commands, `wn` and `zeta`.
+type AxisLs = (lsq::Solution, Vec<f64>, f64, f64);
+
 /// Fits the latency and the attitude loop on segments with attitude, the rotor lag `tau_s`
 /// given.
 pub fn fit(
@@ -544,25 +547,24 @@ pub fn fit(
     }
     scan.sort_by(|a, b| a[0].total_cmp(&b[0]));
     let scan_latency = best.1;
-    let ls_axes =
-        |latency: f64| -> Result<Vec<(lsq::Solution, Vec<f64>, f64, f64)>, AttitudeProblem> {
-            let mut out = Vec::new();
-            for axis in AXES {
-                let (s, u) = solve_axis(&segments, axis, latency, tau_s, period_s)?;
-                let (a, b) = (-s.x[0], -s.x[1]);
-                if !(a > 0.0 && b > 0.0) {
-                    return Err(AttitudeProblem::NotPhysical {
+    let ls_axes = |latency: f64| -> Result<Vec<AxisLs>, AttitudeProblem> {
+        let mut out = Vec::new();
+        for axis in AXES {
+            let (s, u) = solve_axis(&segments, axis, latency, tau_s, period_s)?;
+            let (a, b) = (-s.x[0], -s.x[1]);
+            if !(a > 0.0 && b > 0.0) {
+                return Err(AttitudeProblem::NotPhysical {
                     axis: axis.2,
                     what: format!(
                         "the fit gives 2 zeta wn = {a:.3} 1/s and wn^2 = {b:.3} 1/s^2 (both must be positive)"
                     ),
                 });
-                }
-                let wn = b.sqrt();
-                out.push((s, u, wn, a / (2.0 * wn)));
             }
-            Ok(out)
-        };
+            let wn = b.sqrt();
+            out.push((s, u, wn, a / (2.0 * wn)));
+        }
+        Ok(out)
+    };
     let start_fits = ls_axes(scan_latency)?;
     // [roll, pitch] from AXES' [pitch, roll].
     let start = Loops {

@@ -55,10 +55,15 @@ pub fn markdown(r: &Report, validation: &[Validation], files: &[PathBuf]) -> Str
     if let Some(a) = &r.attitude {
         let _ = writeln!(
             s,
-            "\n## Attitude loop and latency\n\nLatency {:.3} s (the output error against the scanned latency is in the JSON). \
+            "\n## Attitude loop and latency\n\nLatency {:.4} s: scanned {:.4} s (the output error per scanned latency is in the JSON), \
+             then refined together with both axes' loops by least output error on SO(3), {:.4} rad^2 after {} Gauss-Newton iterations. \
              The identified model, fed the delayed command alone, follows the measured pitch within {:.4} rad on average \
-             (figure: {}).\n\n| axis | wn (rad/s) | zeta | R^2 | residual | samples | condition | command std (rad) |\n|---|---|---|---|---|---|---|---|",
+             (figure: {}). wn and zeta are the refined values; least squares alone gave the values in brackets, and the fit \
+             qualities.\n\n| axis | wn (rad/s) | zeta | R^2 | residual | samples | condition | command std (rad) |\n|---|---|---|---|---|---|---|---|",
             a.latency_s,
+            a.scan_latency_s,
+            a.output_error_rad2,
+            a.refine_iterations,
             a.trace_mae_rad,
             name(&files[3])
         );
@@ -66,10 +71,12 @@ pub fn markdown(r: &Report, validation: &[Validation], files: &[PathBuf]) -> Str
             let q = &x.quality;
             let _ = writeln!(
                 s,
-                "| {} | {:.3} | {:.3} | {:.4} | {:.3e} | {} | {:.0} | {:.4} |",
+                "| {} | {:.3} ({:.3}) | {:.3} ({:.3}) | {:.4} | {:.3e} | {} | {:.0} | {:.4} |",
                 x.axis,
                 x.natural_frequency_rad_s,
+                x.least_squares[0],
                 x.damping_ratio,
+                x.least_squares[1],
                 q.r2,
                 q.residual_std,
                 q.samples,
