@@ -371,3 +371,76 @@ fn ulog_without_heading_takes_the_yaw_from_vehicle_attitude() {
     assert!(!err.contains("taken as 0"), "{err}");
     assert_matches(&expected(&log, &ds, N), N);
 }
+
+/// `--flight-modes`: only the command steps flown in the modes named are kept; the others
+/// are gaps, counted per mode; an unknown mode is an error naming the known ones.
+#[test]
+fn ulog_flight_modes_keep_only_the_modes_named() {
+    let dir = tempdir();
+    let log = make_ulog(dir.path(), "modes.ulg", &[]);
+    let ds = dir.path().join("offboard.parquet");
+    ok(&mut ingest_cmd(
+        &log,
+        None,
+        &ds,
+        &["--samples-per-axis", "500", "--flight-modes", "offboard"],
+    ));
+    let all = dir.path().join("all.parquet");
+    ok(&mut ingest_cmd(
+        &log,
+        None,
+        &all,
+        &["--samples-per-axis", "500"],
+    ));
+    let (m, a) = (manifest(&ds), manifest(&all));
+    let (l, la) = (&m["logs"][0], &a["logs"][0]);
+    let modes = l["flight_modes"].as_object().unwrap();
+    assert_eq!(modes.len(), 1, "{l}");
+    // The OFFBOARD steps as without the option; the rest counted as gaps, per mode.
+    assert_eq!(
+        l["flight_modes"]["OFFBOARD"],
+        la["flight_modes"]["OFFBOARD"]
+    );
+    for mode in ["POSCTL", "MANUAL"] {
+        let key = format!(
+            "vehicle_attitude_setpoint steps in flight mode {mode}, not among the modes kept \
+             (--flight-modes)"
+        );
+        assert_eq!(
+            l["gaps"][&key], la["flight_modes"][mode]["steps"],
+            "{mode}: {l}"
+        );
+    }
+    // POSCTL and OFFBOARD by their names and an alias keep both.
+    let two = dir.path().join("two.parquet");
+    ok(&mut ingest_cmd(
+        &log,
+        None,
+        &two,
+        &[
+            "--samples-per-axis",
+            "500",
+            "--flight-modes",
+            "position,OFFBOARD",
+        ],
+    ));
+    let t = manifest(&two);
+    assert_eq!(
+        t["logs"][0]["flight_modes"].as_object().unwrap().len(),
+        2,
+        "{t}"
+    );
+    let bad = dir.path().join("bad.parquet");
+    let o = fails(&mut ingest_cmd(
+        &log,
+        None,
+        &bad,
+        &["--flight-modes", "offbaord"],
+    ));
+    let e = stderr(&o);
+    assert!(
+        e.contains("unknown flight mode \"offbaord\"") && e.contains("OFFBOARD"),
+        "{e}"
+    );
+    assert!(!bad.exists());
+}

@@ -425,6 +425,10 @@ pub enum UlogZCommand {
 #[serde(deny_unknown_fields, default)]
 pub struct UlogMapping {
     pub z_command: UlogZCommand,
+    /// Keep only the command steps flown in these flight modes (`vehicle_status.nav_state`
+    /// names as the summary reports them, or aliases such as `position`, `offboard`; see
+    /// [`crate::ulog::flight_mode`]); the others are gaps. All modes when absent.
+    pub flight_modes: Option<Vec<String>>,
 }
 
 impl Mapping {
@@ -449,6 +453,9 @@ impl Mapping {
             path: path.to_path_buf(),
             what,
         };
+        if let Some(modes) = &self.ulog.flight_modes {
+            crate::ulog::flight_modes(modes).map_err(bad)?;
+        }
         let o = &self.options;
         if !(o.gap_periods.is_finite() && o.gap_periods > 1.0) {
             return Err(bad(format!(

@@ -33,6 +33,10 @@ pub struct Args {
     /// pose's orientation is needed for the attitude loop, the latency and the drag.
     #[arg(long, value_name = "FILE")]
     pub mapping: Option<PathBuf>,
+    /// PX4 ULog: keep only the command steps flown in these flight modes, comma-separated
+    /// (as for `ingest`).
+    #[arg(long, value_delimiter = ',')]
+    pub flight_modes: Option<Vec<String>>,
     /// The vehicle whose values stand where the logs say nothing [default: the built-in
     /// data/vehicles/bebop2.toml].
     #[arg(long, value_name = "FILE")]
@@ -205,10 +209,14 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         Some(p) => Vehicle::read(p)?,
         None => Vehicle::builtin(),
     };
-    let mapping = match &args.mapping {
+    let mut mapping = match &args.mapping {
         Some(p) => Mapping::from_file(p)?,
         None => Mapping::default(),
     };
+    if let Some(f) = &args.flight_modes {
+        mapping.ulog.flight_modes = Some(f.clone());
+        mapping.validate(args.mapping.as_deref().unwrap_or("(command line)".as_ref()))?;
+    }
     let sources = dnnctl_logs::ingest::find_sources(&args.logs)?;
     let total = dnnctl_logs::ingest::total_bytes(&sources);
     let bar = crate::progress::bar(global, total, "identify (reading logs)");

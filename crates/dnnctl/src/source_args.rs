@@ -44,6 +44,11 @@ pub struct SourceArgs {
     /// Which message times to use.
     #[arg(long, value_enum)]
     pub time: Option<TimeArg>,
+    /// PX4 ULog: keep only the command steps flown in these flight modes, comma-separated
+    /// (POSCTL, OFFBOARD, ... as the summary names them, or position, offboard, mission, ...);
+    /// the others are gaps.
+    #[arg(long, value_delimiter = ',')]
+    pub flight_modes: Option<Vec<String>>,
 }
 
 impl SourceArgs {
@@ -57,6 +62,7 @@ impl SourceArgs {
             && self.reference_field.is_none()
             && self.command_fields.is_none()
             && self.time.is_none()
+            && self.flight_modes.is_none()
     }
 
     /// The mapping file (if any) with the flags applied over it, validated.
@@ -89,6 +95,9 @@ impl SourceArgs {
                 TimeArg::Header => TimeSource::Header,
                 TimeArg::LogTime => TimeSource::LogTime,
             };
+        }
+        if let Some(f) = &self.flight_modes {
+            m.ulog.flight_modes = Some(f.clone());
         }
         m.validate(self.mapping.as_deref().unwrap_or("(command line)".as_ref()))?;
         Ok(m)

@@ -60,6 +60,48 @@ pub fn nav_state_name(v: u8) -> String {
     n.to_string()
 }
 
+/// The flight mode a name given by the user means (`[ulog] flight_modes`, `--flight-modes`):
+/// a [`nav_state_name`] in any case, or an alias (`position` POSCTL, `altitude` ALTCTL,
+/// `stabilized` STAB, `mission` AUTO_MISSION, `hold` or `loiter` AUTO_LOITER, `rtl`
+/// AUTO_RTL, `takeoff` AUTO_TAKEOFF, `land` AUTO_LAND).
+pub fn flight_mode(name: &str) -> Option<String> {
+    let up = name.trim().to_ascii_uppercase();
+    let alias = match up.as_str() {
+        "POSITION" => "POSCTL",
+        "ALTITUDE" => "ALTCTL",
+        "STABILIZED" => "STAB",
+        "MISSION" => "AUTO_MISSION",
+        "HOLD" | "LOITER" => "AUTO_LOITER",
+        "RTL" => "AUTO_RTL",
+        "TAKEOFF" => "AUTO_TAKEOFF",
+        "LAND" => "AUTO_LAND",
+        other => other,
+    };
+    (0..=u8::MAX)
+        .map(nav_state_name)
+        .find(|n| !n.starts_with("nav_state") && n == alias)
+}
+
+/// The modes `names` mean, or what is wrong with one.
+pub fn flight_modes(names: &[String]) -> Result<Vec<String>, String> {
+    names
+        .iter()
+        .map(|n| {
+            flight_mode(n).ok_or_else(|| {
+                let known: Vec<String> = (0..=u8::MAX)
+                    .map(nav_state_name)
+                    .filter(|n| !n.starts_with("nav_state"))
+                    .collect();
+                format!(
+                    "unknown flight mode {n:?} in ulog.flight_modes (expected one of {}, or \
+                     position, altitude, stabilized, mission, hold, loiter, rtl, takeoff, land)",
+                    known.join(", ")
+                )
+            })
+        })
+        .collect()
+}
+
 /// The values of `fields` (first found of each alternative list) for every sample.
 struct Columns<'a> {
     topic: &'a Topic,
@@ -494,6 +536,22 @@ pub fn read_ulog_log(
     let zperiod = crate::series::median_period(&zt).unwrap_or(f64::INFINITY);
     let mut command = CommandSeries::default();
     let mut modes = Vec::new();
+    let keep_modes = match &mapping.ulog.flight_modes {
+        Some(names) => Some(flight_modes(names).map_err(|what| LogError::Mapping {
+            path: path.to_path_buf(),
+            what,
+        })?),
+        None => None,
+    };
+    if keep_modes.is_some() && sf.is_none() {
+        return Err(LogError::Topic {
+            path: path.to_path_buf(),
+            what: "flight modes are to be kept (ulog.flight_modes, --flight-modes) but the log \
+                   has no vehicle_status with nav_state"
+                .into(),
+            topics: r.listing(),
+        });
+    }
     for (i, &t) in ct.iter().enumerate() {
         let (pitch, roll) = if use_q {
             let [w, x, y, z] = q.map(|f| cc.get(i, f.expect("checked")));
@@ -527,6 +585,15 @@ pub fn read_ulog_log(
                 .entry(format!(
                     "{} steps without a finite command (NaN attitude setpoint, or no fresh z \
                      command), flight mode {mode}",
+                    cc.topic.label()
+                ))
+                .or_insert(0) += 1;
+            continue;
+        }
+        if keep_modes.as_ref().is_some_and(|k| !k.contains(&mode)) {
+            *gaps
+                .entry(format!(
+                    "{} steps in flight mode {mode}, not among the modes kept (--flight-modes)",
                     cc.topic.label()
                 ))
                 .or_insert(0) += 1;
