@@ -31,26 +31,12 @@ import sys
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-T0_US = 5_000_000
+# The uORB formats (PX4 v1.14's msg/ files) are the ones make_ulog.py writes, plus the attitude.
+from make_ulog import ATTITUDE_FORMAT, FORMATS as SETPOINT_FORMATS, T0_US  # noqa: E402
+
 P_NED_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 D_FRD_FLU = np.diag([1.0, -1.0, -1.0])
-
-FORMATS = {
-    "vehicle_local_position": "uint64_t timestamp;uint64_t timestamp_sample;bool xy_valid;"
-    "bool z_valid;bool v_xy_valid;bool v_z_valid;float x;float y;float z;float vx;float vy;"
-    "float vz;float heading;uint8_t[4] _padding0;",
-    "vehicle_attitude": "uint64_t timestamp;uint64_t timestamp_sample;float[4] q;"
-    "float[4] delta_q_reset;uint8_t quat_reset_counter;uint8_t[7] _padding0;",
-    "trajectory_setpoint": "uint64_t timestamp;float[3] position;float[3] velocity;"
-    "float[3] acceleration;float[3] jerk;float yaw;float yawspeed;",
-    "vehicle_local_position_setpoint": "uint64_t timestamp;float x;float y;float z;float vx;"
-    "float vy;float vz;float[3] acceleration;float[3] thrust;float yaw;float yawspeed;",
-    "vehicle_attitude_setpoint": "uint64_t timestamp;float roll_body;float pitch_body;"
-    "float yaw_body;float yaw_sp_move_rate;float[4] q_d;"
-    "float[3] thrust_body;bool reset_integral;bool fw_control_yaw_wheel;uint8_t[2] _padding0;",
-    "vehicle_status": "uint64_t timestamp;uint64_t armed_time;uint8_t nav_state;"
-    "uint8_t arming_state;uint8_t[6] _padding0;",
-}
+FORMATS = {**SETPOINT_FORMATS, "vehicle_attitude": ATTITUDE_FORMAT}
 
 
 def read_fly(path):
