@@ -141,6 +141,48 @@ impl Layout {
         ws.acts[self.layers[last].act_off]
     }
 
+    /// Forward pass with a tangent: the scaled output at `xs` and its directional derivative
+    /// along `dxs` (`d y_s / d x_s . dxs`, forward mode), one pass. Leaves the hidden
+    /// activations in `ws` as [`Layout::forward`] does, so [`Layout::backward`] may follow;
+    /// the tangents use the backward buffer, which `backward` overwrites. No allocation.
+    ///
+    /// Why: a net's first-order extension beyond its training range,
+    /// `f(c) + f'(c) . (x - c)` with `c` the input clamped to the range, continues the slope
+    /// it learnt at the edge instead of whatever its tanh units do out there.
+    pub fn forward_tangent(
+        &self,
+        params: &[f64],
+        xs: &[f64; INPUTS],
+        dxs: &[f64; INPUTS],
+        ws: &mut Workspace,
+    ) -> (f64, f64) {
+        let y = self.forward(params, xs, ws);
+        let last = self.layers.len() - 1;
+        for (l, ll) in self.layers.iter().enumerate() {
+            let w = &params[ll.w_off..ll.b_off];
+            for j in 0..ll.n_out {
+                let row = &w[j * ll.n_in..(j + 1) * ll.n_in];
+                let mut acc = 0.0;
+                if l == 0 {
+                    for (wi, ti) in row.iter().zip(dxs) {
+                        acc += wi * ti;
+                    }
+                } else {
+                    let prev = self.layers[l - 1].act_off;
+                    for (wi, ti) in row.iter().zip(&ws.deltas[prev..prev + ll.n_in]) {
+                        acc += wi * ti;
+                    }
+                }
+                if l < last {
+                    let a = ws.acts[ll.act_off + j];
+                    acc *= 1.0 - a * a;
+                }
+                ws.deltas[ll.act_off + j] = acc;
+            }
+        }
+        (y, ws.deltas[self.layers[last].act_off])
+    }
+
     /// Backward pass after [`Layout::forward`]: writes `grad = dy * d(y_s)/d(params)`
     /// (overwriting `grad`). No allocation.
     pub fn backward(&self, params: &[f64], ws: &mut Workspace, dy: f64, grad: &mut [f64]) {
@@ -309,6 +351,35 @@ mod tests {
         assert_eq!(l.layers()[2].w_off, 84);
         assert!(Layout::new(&[]).is_err());
         assert!(Layout::new(&[6, 0]).is_err());
+    }
+
+    #[test]
+    fn tangent_matches_finite_differences_and_leaves_the_forward_state() {
+        let layout = Layout::new(&[6, 6]).unwrap();
+        let params: Vec<f64> = (0..layout.n_params())
+            .map(|i| ((i * 7919 % 113) as f64 / 113.0 - 0.5) * 1.6)
+            .collect();
+        let xs = [0.3, -0.7, 0.9, -0.2, 0.5, -1.0];
+        let dxs = [0.4, 0.0, -1.3, 0.2, 0.0, 0.7];
+        let mut ws = layout.workspace();
+        let (y, t) = layout.forward_tangent(&params, &xs, &dxs, &mut ws);
+        assert_eq!(y, layout.forward(&params, &xs, &mut layout.workspace()));
+        let h = 1e-6;
+        let at = |s: f64| {
+            let x: [f64; INPUTS] = std::array::from_fn(|i| xs[i] + s * dxs[i]);
+            layout.forward(&params, &x, &mut layout.workspace())
+        };
+        let fd = (at(h) - at(-h)) / (2.0 * h);
+        assert!((t - fd).abs() < 1e-7 * (1.0 + fd.abs()), "{t} vs {fd}");
+        assert!(t.abs() > 1e-3, "a tangent of {t} tests nothing");
+        // The backward pass after the tangent one is the backward pass after a forward one.
+        let mut g1 = vec![0.0; layout.n_params()];
+        let mut g2 = vec![0.0; layout.n_params()];
+        layout.backward(&params, &mut ws, 1.0, &mut g1);
+        let mut ws2 = layout.workspace();
+        layout.forward(&params, &xs, &mut ws2);
+        layout.backward(&params, &mut ws2, 1.0, &mut g2);
+        assert_eq!(g1, g2);
     }
 
     #[test]
