@@ -24,8 +24,9 @@ class OnlineController:
     "frozen"), ``alpha``, ``learning_rate``, ``leak``, ``weight_bound`` (a number, "inf" or
     None for no bound), ``rule`` ({"rule": "gradient", "steps": 1} or {"rule":
     "quasi_newton", "window": 10}), ``normalize``, ``scales`` ([E m, Ed m/s] or None for the
-    model's), ``clamp_inputs``. An unknown or out-of-range setting raises ValueError; a
-    missing model file OSError; a malformed one or one of another format version ValueError.
+    model's), ``beyond_range`` ("linear", "clamp" or "extrapolate"). An unknown or
+    out-of-range setting raises ValueError; a missing model file OSError; a malformed one or
+    one of another format version ValueError.
     """
 
     def __init__(self, model: _Path, **settings: Any) -> None: ...

@@ -64,8 +64,9 @@ extern "C" {
 // `settings_json`: NULL for the defaults, or a JSON object of settings, every key optional:
 // `{"mode": "online" | "frozen", "alpha": 0.1, "learning_rate": 3e-4, "leak": 3e-4,
 // "weight_bound": 10 (or "inf"), "rule": {"rule": "gradient", "steps": 1} or
-// {"rule": "quasi_newton", "window": 10}, "normalize": false, "scales": [E_m, Ed_m_s] or
-// null (the model's), "clamp_inputs": false}` (the options of `dnnctl evaluate`).
+// {"rule": "quasi_newton", "window": 10}, "normalize": true, "scales": [E_m, Ed_m_s] or
+// null (the model's), "beyond_range": "linear" | "clamp" | "extrapolate"}` (the options of
+// `dnnctl evaluate`).
 // On success `*out` is the new handle, to be released with `dnnctl_free`.
 //
 // # Safety

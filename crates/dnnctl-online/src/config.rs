@@ -38,10 +38,13 @@ pub struct LearnerConfig {
     /// back (infinite: no bound).
     pub weight_bound: f64,
     /// Divide the gradient step's rate by `max(1, max_i |x_s,i|)^2`, the largest scaled
-    /// input squared: inside the training range (`|x_s| <= 1` with min-max scaling) nothing
-    /// changes; beyond it the step's effect on the output, which grows with the input
-    /// squared, stays what it is at the edge of the range (normalized LMS). On by default:
-    /// across ten DNN0 pretraining seeds it turned 7 wins into 9 (`docs/experiments.md`).
+    /// true input squared (measured before any clamp of [`crate::BeyondRange`]): inside the
+    /// training range (`|x_s| <= 1` with min-max scaling) nothing changes; beyond it the
+    /// step shrinks as the error leaves the range (normalized LMS: on an unclamped input
+    /// the step's effect on the output grows with the input squared). On by default: across
+    /// ten DNN0 pretraining seeds it turned 7 wins into 9 with the inputs as they are, and
+    /// with the linear extension it keeps the quick start's DNN0 from lapping the fast
+    /// circle (0.816 m without it, 0.557 m with it; `docs/experiments.md`).
     pub normalize: bool,
     /// The learner beyond the paper: a feed-forward term learnt alongside the net from the
     /// same correction ([`crate::feedforward`]); `None`: the paper's learner alone.

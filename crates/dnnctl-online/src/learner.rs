@@ -10,6 +10,12 @@
 //! non-finite or out-of-bound update is rolled back; a command beyond the axis limit is
 //! clamped. Every such event is counted ([`Events`]).
 //!
+//! Beyond the training data's range of errors the net is by default not extrapolated but
+//! extended linearly from the edge ([`crate::BeyondRange::Linear`]): its output at the
+//! clamped input plus its slope there times the excess, so a DNN0 mimicking a PID keeps the
+//! PID's gain out there instead of whatever its tanh units do; the update then moves the net
+//! at the clamped input.
+//!
 //! Nothing in [`AxisLearner::step`] allocates: all buffers are made in [`AxisLearner::new`].
 //!
 //! The settings and their check are in [`crate::config`], re-exported here.
@@ -105,6 +111,9 @@ pub struct AxisSetup {
     /// fuzzy correction still sees the true error.
     pub error_range_m: Option<[f64; 2]>,
     pub error_rate_range_m_s: Option<[f64; 2]>,
+    /// With the ranges set: add the part of the input beyond them linearly, with the net's
+    /// slope at the clamped input (`f(c) + f'(c) (x - c)`), instead of dropping it.
+    pub linear_beyond_range: bool,
 }
 
 impl AxisSetup {
@@ -118,6 +127,29 @@ impl AxisSetup {
             out[3..].iter_mut().for_each(|v| *v = v.clamp(lo, hi));
         }
         out
+    }
+}
+
+/// The scaled output of `net` with `params` on the true input `x_true`: the net at the
+/// input clamped to `setup`'s ranges (`x`, returned), plus, when
+/// [`AxisSetup::linear_beyond_range`], its slope there times the excess. Returns `(x, the
+/// net's scaled output at x, the linear term)`; without ranges `x` is `x_true` and the term 0.
+fn output_s(
+    net: &Net,
+    params: &[f64],
+    setup: &AxisSetup,
+    x_true: &Inputs,
+    ws: &mut Workspace,
+) -> (Inputs, f64, f64) {
+    let x = setup.net_inputs(x_true);
+    let xs = net.scale_input(&x);
+    if setup.linear_beyond_range && x != *x_true {
+        let xt = net.scale_input(x_true);
+        let dxs = std::array::from_fn(|i| xt[i] - xs[i]);
+        let (y, t) = net.layout().forward_tangent(params, &xs, &dxs, ws);
+        (x, y, t)
+    } else {
+        (x, net.layout().forward(params, &xs, ws), 0.0)
     }
 }
 
@@ -146,7 +178,8 @@ impl FrozenAxis {
 
     pub fn command(&mut self, x: &Inputs) -> f64 {
         let limit = self.setup.command_limit;
-        let u = self.net.predict(&self.setup.net_inputs(x), &mut self.ws);
+        let (_, ys, linear) = output_s(&self.net, self.net.params(), &self.setup, x, &mut self.ws);
+        let u = self.net.unscale_output(ys + linear);
         if u.is_finite() {
             u.clamp(-limit, limit)
         } else {
@@ -225,15 +258,14 @@ impl AxisLearner {
     pub fn step_with(&mut self, input: &StepInput) -> f64 {
         let x_true = &input.errors;
         let limit = self.setup.command_limit;
-        let x = &self.setup.net_inputs(x_true);
-        let ys = self
-            .net
-            .layout()
-            .forward(&self.params, &self.net.scale_input(x), &mut self.ws);
-        let mut u = self.net.unscale_output(ys);
+        let (x, ys, linear) = output_s(&self.net, &self.params, &self.setup, x_true, &mut self.ws);
+        let x = &x;
+        let mut u = self.net.unscale_output(ys + linear);
         if !u.is_finite() {
             self.events.nan_fallback += 1;
-            u = self.net.predict_with(&self.params0, x, &mut self.ws);
+            let (_, ys0, linear0) =
+                output_s(&self.net, &self.params0, &self.setup, x_true, &mut self.ws);
+            u = self.net.unscale_output(ys0 + linear0);
             if !u.is_finite() {
                 u = 0.0;
             }
@@ -267,12 +299,20 @@ impl AxisLearner {
         // No anti-windup on the update: blocking updates that push a saturated command
         // further was measured to lap the fast circle (MAE 0.95 m instead of 0.46 m).
         self.backup.copy_from_slice(&self.params);
-        let target_s = self.net.scale_output(u_net + du);
+        // The update moves the net at the clamped input; the linear term is held fixed, so
+        // the target of the net's own output is the target less that term.
+        let target_s = self.net.scale_output(u_net + du) - linear;
+        let input_reach = self
+            .net
+            .scale_input(x_true)
+            .iter()
+            .fold(1.0f64, |m, v| m.max(v.abs()));
         let mut weights = Weights {
             net: &self.net,
             params: &mut self.params,
             params0: &self.params0,
             ws: &mut self.ws,
+            input_reach,
         };
         if !self.rule.update(&mut weights, x, ys, target_s) {
             self.events.rollback += 1;
@@ -322,6 +362,7 @@ mod tests {
             error_rate_scale_m_s: 1.0,
             error_range_m: None,
             error_rate_range_m_s: None,
+            linear_beyond_range: false,
         };
         let config = LearnerConfig {
             learning_rate: 1e-3,
@@ -343,6 +384,7 @@ mod tests {
             params: &mut l.params,
             params0: &l.params0,
             ws: &mut l.ws,
+            input_reach: 1.0,
         };
         assert!(rule.window_grads_valid);
         rule.sum_window_gradients();

@@ -29,7 +29,7 @@ pub mod settings;
 pub use config::{FeedForwardConfig, LearnerConfig};
 pub use controller::NetController;
 use learner::{AxisLearner, AxisSetup, Events, FrozenAxis, Inputs, StepInput};
-pub use settings::{Mode, Settings};
+pub use settings::{BeyondRange, Mode, Settings};
 
 /// Three axes (x -> pitch, y -> roll, z -> vertical velocity), learning or frozen.
 #[derive(Debug, Clone)]

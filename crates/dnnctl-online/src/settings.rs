@@ -1,6 +1,6 @@
 //! Everything that makes a controller of a model file, in one serde type: the mode (DNN0
 //! frozen or learning online), the learner's settings ([`LearnerConfig`], flattened), the
-//! fuzzy scales and the input clamp. `dnnctl evaluate`'s learner flags, the C ABI's JSON
+//! fuzzy scales and what the nets see beyond the training range ([`BeyondRange`]). `dnnctl evaluate`'s learner flags, the C ABI's JSON
 //! buffer and the Python module's keyword arguments all become a [`Settings`], so each
 //! option is defined once, here and in [`crate::config`].
 //!
@@ -8,13 +8,13 @@
 //! ```json
 //! { "mode": "online", "alpha": 0.1, "learning_rate": 0.0003, "leak": 0.0003,
 //!   "weight_bound": 10.0, "rule": { "rule": "gradient", "steps": 1 }, "normalize": false,
-//!   "scales": null, "clamp_inputs": false }
+//!   "scales": null, "beyond_range": "linear" }
 //! ```
 //! `weight_bound` may be `"inf"` or `null` (no bound; JSON has no infinity).
 //!
 //! [`axis_setups`] reads a model file's per-axis control facts (sign, command limit, fuzzy
-//! scales, training ranges) and [`Settings::apply`] puts the settings' scales and clamp on
-//! them.
+//! scales, training ranges) and [`Settings::apply`] puts the settings' scales and
+//! [`BeyondRange`] on them.
 
 use std::fmt;
 use std::path::Path;
@@ -51,9 +51,32 @@ pub struct Settings {
     /// Fuzzy scales `[E m, Ed m/s]` for every axis, each in (0, 100]; `None`: the model
     /// file's.
     pub scales: Option<[f64; 2]>,
-    /// Clamp the nets' inputs to the training data's error and error-rate ranges (stored in
-    /// the model), so that a net never extrapolates.
-    pub clamp_inputs: bool,
+    /// What the nets (DNN0's and the online one's) are given when an error or error rate
+    /// leaves the training data's range (stored in the model).
+    pub beyond_range: BeyondRange,
+}
+
+/// What a net is given when its input leaves the training data's range. The fuzzy
+/// correction sees the true error whichever is chosen.
+///
+/// Why not the paper's (`Extrapolate`): beyond the range a tanh net's output is whatever
+/// its saturating units happen to do there, which differs from one pretraining seed to the
+/// next (on the fast circle one DNN0 of ten flew 44 % worse than the PID it mimics), and the
+/// online rule cannot always repair it in time. `Clamp` removes the arbitrary part but also
+/// the command's growth with the error (DNN0 too weak: 1.1-2.4 m on the fast circle).
+/// `Linear` keeps the slope the net learnt at the edge of the range, which for a net
+/// mimicking a PID is the PID's gain: ten DNN0s of ten, and the online DNN on each, beat
+/// the PID on all three test trajectories (`docs/experiments.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BeyondRange {
+    /// The input as it is: the net extrapolates (the paper).
+    Extrapolate,
+    /// Clamped to the range: the net's output at the edge (`f(c)`).
+    Clamp,
+    /// Clamped, and the excess added with the net's slope at the edge
+    /// (`f(c) + f'(c) (x - c)`); the online update moves `f(c)`. The default.
+    Linear,
 }
 
 impl Default for Settings {
@@ -62,7 +85,7 @@ impl Default for Settings {
             mode: Mode::Online,
             learner: LearnerConfig::default(),
             scales: None,
-            clamp_inputs: false,
+            beyond_range: BeyondRange::Linear,
         }
     }
 }
@@ -197,14 +220,15 @@ impl Settings {
         Ok(())
     }
 
-    /// Puts the scales and the clamp on a model's axis setups.
+    /// Puts the scales and the handling beyond the training range on a model's axis setups.
     pub fn apply(&self, setups: &mut [AxisSetup; 3]) {
         for setup in setups.iter_mut() {
             if let Some([e, ed]) = self.scales {
                 setup.error_scale_m = e;
                 setup.error_rate_scale_m_s = ed;
             }
-            if !self.clamp_inputs {
+            setup.linear_beyond_range = self.beyond_range == BeyondRange::Linear;
+            if self.beyond_range == BeyondRange::Extrapolate {
                 setup.error_range_m = None;
                 setup.error_rate_range_m_s = None;
             }
@@ -212,8 +236,9 @@ impl Settings {
     }
 }
 
-/// The nets of a model file in axis order with each axis's control facts (the clamp ranges
-/// set; [`Settings::apply`] removes them unless asked). `path` is only for messages.
+/// The nets of a model file in axis order with each axis's control facts (the training
+/// ranges set, not linear; [`Settings::apply`] sets both from [`Settings::beyond_range`]).
+/// `path` is only for messages.
 pub fn axis_setups(
     file: &ModelFile,
     path: &Path,
@@ -260,6 +285,7 @@ pub fn axis_setups(
             error_rate_scale_m_s: c.fuzzy_edot_scale,
             error_range_m: Some(c.e_range),
             error_rate_range_m_s: Some(c.edot_range),
+            linear_beyond_range: false,
         });
     }
     match (nets.try_into(), setups.try_into()) {
@@ -289,7 +315,7 @@ mod tests {
                 ..LearnerConfig::default()
             },
             scales: Some([0.3, 0.7]),
-            clamp_inputs: true,
+            beyond_range: BeyondRange::Clamp,
         };
         let text = serde_json::to_string(&s).unwrap();
         assert_eq!(Settings::from_json(&text).unwrap(), s);

@@ -176,6 +176,45 @@ fn clamped_inputs_stop_extrapolation_not_the_correction() {
     assert!(l.correction(&big_slow) > l.correction(&edge_slow));
 }
 
+/// With `linear_beyond_range`, inside the ranges the net is as it is; beyond them it is its
+/// output at the edge plus its slope there times the excess: affine in the excess (no tanh
+/// saturation out there), and the online learner's first command is DNN0's.
+#[test]
+fn linear_beyond_range_extends_the_net_from_the_edge() {
+    let mut lin = setup(1.0);
+    lin.error_range_m = Some([-0.1, 0.1]);
+    lin.error_rate_range_m_s = Some([-0.2, 0.2]);
+    lin.linear_beyond_range = true;
+    let mut f_lin = FrozenAxis::new(pid_like_net(3), &lin);
+    let mut f_raw = FrozenAxis::new(pid_like_net(3), &setup(1.0));
+    let inside = [0.05, 0.04, 0.03, 0.1, -0.1, 0.0];
+    assert_eq!(f_lin.command(&inside), f_raw.command(&inside));
+    // From the edge of the error range outwards, the rates at the edge of theirs.
+    let at = |s: f64| [0.1 + s, 0.1 + s, 0.1 + s, 0.2, 0.2, 0.2];
+    let (u0, u1, u2) = (
+        f_lin.command(&at(0.0)),
+        f_lin.command(&at(0.2)),
+        f_lin.command(&at(0.4)),
+    );
+    assert_eq!(u0, f_raw.command(&at(0.0)));
+    assert!(((u2 - u1) - (u1 - u0)).abs() < 1e-12, "{u0} {u1} {u2}");
+    let h = 1e-6;
+    let slope_inside = (f_raw.command(&at(0.0)) - f_raw.command(&at(-h))) / h;
+    let slope = (u1 - u0) / 0.2;
+    assert!(slope.abs() > 1e-3, "a slope of {slope} tests nothing");
+    assert!(
+        (slope - slope_inside).abs() < 1e-5,
+        "{slope} vs {slope_inside}"
+    );
+    assert!(
+        (u2 - f_raw.command(&at(0.4))).abs() > 1e-6,
+        "the net extrapolates the same"
+    );
+    let mut l = AxisLearner::new(pid_like_net(3), lin, LearnerConfig::default());
+    assert_eq!(l.step(&at(0.4)), u2);
+    assert!(l.drift() > 0.0);
+}
+
 /// `normalize` leaves the update alone inside the training range (scaled inputs within
 /// [-1, 1]) and shrinks it beyond, by the largest scaled input squared.
 #[test]

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use dnnctl_online::learner::{LearnerConfig, StepInput, UpdateRule};
-use dnnctl_online::{Controllers, FeedForwardConfig, Mode, Settings};
+use dnnctl_online::{BeyondRange, Controllers, FeedForwardConfig, Mode, Settings};
 use dnnctl_sim::controller::{Controller, Observation};
 use dnnctl_sim::math::world_to_heading;
 use dnnctl_sim::trajectory::Trajectory;
@@ -21,6 +21,26 @@ pub enum Update {
     Gradient,
     // Quasi-Newton over a window of samples (--window).
     QuasiNewton,
+}
+
+/// `--beyond-range`: [`BeyondRange`] on the command line.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BeyondRangeArg {
+    // Plain comments, not doc comments (see Update).
+    Linear,
+    Clamp,
+    Extrapolate,
+}
+
+impl From<BeyondRangeArg> for BeyondRange {
+    fn from(a: BeyondRangeArg) -> BeyondRange {
+        match a {
+            BeyondRangeArg::Linear => BeyondRange::Linear,
+            BeyondRangeArg::Clamp => BeyondRange::Clamp,
+            BeyondRangeArg::Extrapolate => BeyondRange::Extrapolate,
+        }
+    }
 }
 
 /// `--learner`: which online learner.
@@ -125,10 +145,12 @@ pub struct LearnerArgs {
     /// --fuzzy-e-scale --fuzzy-edot-scale`, default 0.5 m and 1 m/s, chosen by measurement).
     #[arg(long, default_value = "model", value_parser = FuzzyScales::parse)]
     pub scales: FuzzyScales,
-    /// Clamp the nets' inputs (DNN0's and the online DNN's) to the ranges of error and error
-    /// rate in the training data (stored in the model), so that a net never extrapolates.
-    #[arg(long)]
-    pub clamp_inputs: bool,
+    /// What the nets (DNN0's and the online DNN's) see when an error or error rate leaves the
+    /// training data's range (stored in the model): linear (the default, a departure from
+    /// the paper measured in docs/experiments.md: clamped, the excess added with the net's
+    /// slope at the edge), clamp (the net's output at the edge) or extrapolate (the paper).
+    #[arg(long, value_enum, default_value = "linear")]
+    pub beyond_range: BeyondRangeArg,
     /// Normalize the gradient step by the largest scaled input squared (no change inside the
     /// training range; smaller steps beyond it): true (the default, a departure from the paper
     /// measured in docs/experiments.md) or false (the paper's plain step).
@@ -143,7 +165,7 @@ impl LearnerArgs {
             mode: Mode::Online,
             learner: self.config()?,
             scales: self.scales.scales,
-            clamp_inputs: self.clamp_inputs,
+            beyond_range: self.beyond_range.into(),
         })
     }
 

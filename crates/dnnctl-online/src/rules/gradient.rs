@@ -51,7 +51,7 @@ impl GradientRule {
         let xs = weights.net.scale_input(x);
         let mut lr = self.learning_rate;
         if self.normalize {
-            let reach = xs.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            let reach = weights.input_reach.max(1.0);
             lr /= reach * reach;
         }
         for k in 0..self.steps {

@@ -26,6 +26,10 @@ pub struct Weights<'a> {
     pub params: &'a mut [f64],
     pub params0: &'a [f64],
     pub ws: &'a mut Workspace,
+    /// The largest magnitude of the step's true inputs in scaled units, at least 1: what the
+    /// normalized rate divides by, squared. The input a rule is given may be clamped to the
+    /// training range ([`crate::BeyondRange`]); this is measured before the clamp.
+    pub input_reach: f64,
 }
 
 /// One family of update of the learner's weights.

@@ -36,5 +36,6 @@ pub fn setup(sign: f64) -> AxisSetup {
         error_rate_scale_m_s: 0.2,
         error_range_m: None,
         error_rate_range_m_s: None,
+        linear_beyond_range: false,
     }
 }
