@@ -290,6 +290,29 @@ fn a_recorded_log_is_replayed_and_shadowed() {
         .contains("| x |"));
 }
 
+/// Shadow mode feeds no reference ahead, so the learner beyond the paper is refused there
+/// (it would silently run as the paper's), before anything is read or written.
+#[test]
+fn shadow_mode_refuses_the_feed_forward_learner() {
+    let dir = tempdir();
+    let log = dir.path().join("absent.mcap");
+    let out = fails(
+        dnnctl()
+            .args(["evaluate", "--open-loop", "--learner", "ff", "--model"])
+            .arg(model())
+            .arg("--log")
+            .arg(&log)
+            .arg("--reports")
+            .arg(dir.path().join("r")),
+    );
+    let err = stderr(&out);
+    assert!(
+        err.contains("--open-loop with --learner ff") && err.contains("--learner paper"),
+        "{err}"
+    );
+    assert!(!dir.path().join("r").exists());
+}
+
 #[test]
 fn a_log_without_a_reference_is_a_clear_error() {
     let dir = tempdir();

@@ -130,6 +130,13 @@ const MAX_REPORT_STEPS: f64 = 20e6;
 /// Every option checked before any file is read or anything flies.
 pub fn validate(args: &Args) -> Result<()> {
     args.learner.config()?;
+    if args.open_loop && args.learner.learner == crate::nets::Learner::Ff {
+        // Shadow mode feeds the recorded errors only; the ff learner would run without the
+        // reference ahead it learns from, i.e. as the paper's learner, under its name.
+        bail!(
+            "--open-loop with --learner ff: shadow mode feeds the log's recorded errors only,              not the reference ahead that the learner beyond the paper reads, so it would run              as the paper's learner; use --learner paper, or fly the log's reference with              --log FILE without --open-loop"
+        );
+    }
     if args.log.is_none() && !args.source.is_empty() {
         bail!("--mapping and the topic, field and --time options read a log: give --log FILE");
     }
