@@ -193,3 +193,128 @@ pub fn chunk_offsets(b: &[u8]) -> Vec<usize> {
     }
     out
 }
+
+/// The extension `make_logs.py odom-FMT` / `tf-FMT` expects for each container.
+fn frames_log(dir: &Path, kind: &str, fmt: &str, name: &str, args: &[&str]) -> PathBuf {
+    let ext = match fmt {
+        "bag1" => ".bag",
+        "ros1mcap" => ".mcap",
+        _ => "",
+    };
+    make_log_args(dir, &format!("{kind}-{fmt}"), &format!("{name}{ext}"), args)
+}
+
+fn summary_of(input: &Path, ds: &Path, extra: &[&str]) -> Value {
+    let out = ok(dnnctl()
+        .args(["ingest", "--json", "--samples-per-axis", &N.to_string()])
+        .args(extra)
+        .arg(input)
+        .arg("-o")
+        .arg(ds));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// nav_msgs/Odometry's `child_frame_id` says the twist's frame (REP 105): empty or equal to
+/// `header.frame_id`, the header's (world) frame; otherwise the body frame. A yawed flight
+/// (up to 0.5 rad) in ROS 2 CDR (sqlite3), a ROS 1 bag and a ROS 1 MCAP, each written with
+/// the twist in the frame its child_frame_id names; the velocities (de0..de2) match the
+/// independent computation only when the frame is honoured.
+#[test]
+fn odometry_child_frame_id_decides_the_twist_frame_in_cdr_and_ros1() {
+    let dir = tempdir();
+    for fmt in ["db3", "bag1", "ros1mcap"] {
+        for (child, how) in [
+            ("-", "in the header's frame"),
+            ("world", "in the header's frame"),
+            ("base_link", "in the body frame"),
+        ] {
+            let log = frames_log(dir.path(), "odom", fmt, &format!("{fmt}_{child}"), &[child]);
+            let ds = dir.path().join(format!("{fmt}_{child}.parquet"));
+            let s = summary_of(&log, &ds, &[]);
+            let frames = s["logs"][0]["frames"].to_string();
+            assert!(
+                frames.contains(&format!("pose /odom: twist {how}")),
+                "{fmt} {child}: {s}"
+            );
+            assert_eq!(manifest(&ds)["logs"][0]["frames"], s["logs"][0]["frames"]);
+            let rep = expected(
+                &log,
+                &ds,
+                ["/odom", "/reference", "/cmd_vel"],
+                "log_time",
+                N,
+            );
+            assert_matches(&rep, N);
+            assert_eq!(manifest(&ds)["logs"][0]["pose"]["has_velocity"], true);
+        }
+    }
+}
+
+/// /tf (tf2_msgs/TFMessage) with several child frames per message and messages of other
+/// frames only: `--child-frame quad` reads the flight's transforms with their rotation
+/// (yawed), checked against the independent computation; without the option, or with a
+/// frame that never appears, the error names the frames present; a child frame whose
+/// rotation is unset (all zeros) gives a warning that its yaw is taken as 0.
+#[test]
+fn tf_messages_give_the_chosen_child_frame_with_its_rotation() {
+    let dir = tempdir();
+    for fmt in ["db3", "bag1", "ros1mcap"] {
+        let log = frames_log(dir.path(), "tf", fmt, &format!("tf_{fmt}"), &[]);
+        let ds = dir.path().join(format!("tf_{fmt}.parquet"));
+        let s = summary_of(&log, &ds, &["--child-frame", "quad"]);
+        assert!(
+            s["logs"][0]["frames"]
+                .to_string()
+                .contains("pose /tf: child frame `quad` (7081 of"),
+            "{s}"
+        );
+        let out = ok(python()
+            .arg(crate::util::python_script("expected_dataset.py"))
+            .arg(&log)
+            .arg(&ds)
+            .args(["--pose", "/tf", "--reference", "/reference"])
+            .args(["--command", "/cmd_vel", "--time", "log_time"])
+            .args(["--n", &N.to_string(), "--child-frame", "quad"]));
+        assert_matches(&serde_json::from_slice(&out.stdout).unwrap(), N);
+        let w = s["logs"][0]["warnings"].to_string();
+        assert!(!w.contains("taken as 0"), "{w}");
+
+        let bad = dir.path().join(format!("bad_{fmt}.parquet"));
+        for extra in [&[][..], &["--child-frame", "base"][..]] {
+            let out = fails(
+                dnnctl()
+                    .arg("ingest")
+                    .args(extra)
+                    .arg(&log)
+                    .arg("-o")
+                    .arg(&bad),
+            );
+            let err = stderr(&out);
+            for want in [
+                "child frames present: ",
+                "`quad` (in `world`, 7081 times)",
+                "`camera`",
+                "`odom` (in `world`, 899 times)",
+            ] {
+                assert!(err.contains(want), "{fmt} {extra:?}: {err}");
+            }
+            let why = if extra.is_empty() {
+                "choose one with --child-frame NAME"
+            } else {
+                "the child frame `base` chosen for the pose never appears in topic /tf"
+            };
+            assert!(err.contains(why), "{err}");
+            assert!(!err.contains("panicked"), "{err}");
+            assert_eq!(out.status.code(), Some(2), "{err}");
+            assert!(!bad.exists());
+        }
+
+        let s = summary_of(&log, &ds, &["--child-frame", "marker"]);
+        let w = s["logs"][0]["warnings"].to_string();
+        assert!(
+            w.contains("topic /tf: 7081 of 7081 orientations are not unit quaternions")
+                && w.contains("taken as 0"),
+            "{w}"
+        );
+    }
+}

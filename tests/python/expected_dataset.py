@@ -6,12 +6,13 @@ json for JSON channels), with numpy; then a
 comparison with the Parquet file dnnctl wrote (read with polars).
 
 Usage: expected_dataset.py LOG DATASET.parquet --pose T --reference T --command T
-         [--time header|log_time] [--n N] [--gap 4] [--half-window 2.5]
+         [--time header|log_time] [--n N] [--gap 4] [--half-window 2.5] [--child-frame F]
 Prints JSON: {"rows": ..., "expected_rows": ..., "max_abs_diff": {col: ...}, "same_axis",
 "same_segment", "control_sign": {...}}.
 
 The definitions (what ingest documents): positions interpolated linearly onto command
-times; velocities from the odometry twist (body frame, rotated to world) or else the
+times; velocities from the odometry twist (in child_frame_id: the body frame, rotated to world,
+unless it is empty or the header's frame_id) or else the
 least-squares slope of the positions within +-2.5 median periods; e = Rz(-yaw)(p_ref - p);
 a step is dropped outside a series' span or when its two neighbouring samples are further
 apart than 4 median periods (the median is the element n//2 of the sorted positive
@@ -74,9 +75,13 @@ def extract(m, schema):
     if s == "Odometry":
         pp = g(g(m, "pose"), "pose")
         p, q = g(pp, "position"), g(pp, "orientation")
-        lin = g(g(g(m, "twist"), "twist"), "linear")
-        return (stamp(g(g(m, "header"), "stamp")), [g(p, c) for c in "xyz"], [g(q, c) for c in "xyzw"],
-                [g(lin, c) for c in "xyz"], None)
+        lin = [g(g(g(g(m, "twist"), "twist"), "linear"), c) for c in "xyz"]
+        q = [g(q, c) for c in "xyzw"]
+        # REP 105: the twist is in child_frame_id; empty or the header's frame means the
+        # header's (world) frame, else the body frame, rotated to the world.
+        child, parent = g(m, "child_frame_id"), g(g(m, "header"), "frame_id")
+        vel = rot(q, lin) if child not in ("", parent) else np.asarray(lin)
+        return stamp(g(g(m, "header"), "stamp")), [g(p, c) for c in "xyz"], q, vel, None
     if s == "TransformStamped":
         tr = g(m, "transform")
         p, q = g(tr, "translation"), g(tr, "rotation")
@@ -92,17 +97,34 @@ def extract(m, schema):
     raise ValueError(schema)
 
 
+CHILD = None  # --child-frame: the transform kept from a tf2_msgs/TFMessage topic
+
+
+def add(out, topic, t, m, msgtype):
+    """Appends the message's (log time, extracted) rows: one, or a TFMessage's CHILD transforms."""
+    if msgtype.split("/")[-1] == "TFMessage":
+        for tr in g(m, "transforms"):
+            if g(tr, "child_frame_id") == CHILD:
+                out[topic].append((t * 1e-9, extract(tr, "geometry_msgs/TransformStamped")))
+    else:
+        out[topic].append((t * 1e-9, extract(m, msgtype)))
+
+
 def read_messages(log, topics):
     out = {t: [] for t in topics}
     if log.endswith(".bag"):
         from rosbags.rosbag1 import Reader
         from rosbags.typesys import Stores, get_typestore
         ts = get_typestore(Stores.ROS1_NOETIC)
+        if "tf2_msgs/msg/TFMessage" not in ts.types:  # Noetic's store lacks tf2_msgs
+            from rosbags.typesys import get_types_from_msg
+            ts.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms",
+                                           "tf2_msgs/msg/TFMessage"))
         with Reader(log) as r:
             for conn, t, raw in r.messages():
                 if conn.topic in out:
                     m = ts.deserialize_ros1(raw, conn.msgtype)
-                    out[conn.topic].append((t * 1e-9, extract(m, conn.msgtype)))
+                    add(out, conn.topic, t, m, conn.msgtype)
         return out
     if os.path.isdir(log):
         from rosbags.rosbag2 import Reader
@@ -112,7 +134,7 @@ def read_messages(log, topics):
             for conn, t, raw in r.messages():
                 if conn.topic in out:
                     m = ts.deserialize_cdr(raw, conn.msgtype)
-                    out[conn.topic].append((t * 1e-9, extract(m, conn.msgtype)))
+                    add(out, conn.topic, t, m, conn.msgtype)
         return out
     from mcap.reader import make_reader
     from mcap_ros1.decoder import DecoderFactory as D1
@@ -136,7 +158,7 @@ def read_messages(log, topics):
                             DEC[ch.id] = d
                             m = d(msg.data)
                             break
-            out[ch.topic].append((msg.log_time * 1e-9, extract(m, schema.name)))
+            add(out, ch.topic, msg.log_time, m, schema.name)
     return out
 
 
@@ -196,7 +218,10 @@ def main():
     ap.add_argument("--n", type=int, required=True)
     ap.add_argument("--gap", type=float, default=4.0)
     ap.add_argument("--half-window", type=float, default=2.5)
+    ap.add_argument("--child-frame")
     a = ap.parse_args()
+    global CHILD
+    CHILD = a.child_frame
     msgs = read_messages(a.log, [a.pose, a.reference, a.command])
     use_header = a.time == "header"
     roles = {}
@@ -206,7 +231,7 @@ def main():
         yaw = np.array([yaw_of(x[2]) for x in xs]) if xs[0][2] is not None else None
         vel = None
         if xs[0][3] is not None:
-            vel = np.array([rot(x[2], x[3]) for x in xs])
+            vel = np.array([x[3] for x in xs])  # world frame (extract rotates body twists)
         roles[name] = (t, pos, yaw, vel, median_period(t))
     tc, xs = series(msgs[a.command], use_header)
     u = np.array([x[4] for x in xs])

@@ -18,6 +18,16 @@ ingest interop tests:
                                   the same with MCAP storage
   make_logs.py transform OUT.mcap like ros2, the pose as vicon_bridge publishes it:
                                   geometry_msgs/TransformStamped on /vicon/quad/quad
+  make_logs.py odom-FMT OUT CHILD the pose as nav_msgs/Odometry on /odom with child_frame_id
+                                  CHILD (`-` for empty; the twist is in the body frame unless
+                                  CHILD is empty or `world`, the header's frame_id), /reference,
+                                  /cmd_vel; FMT is bag1 (rosbags' ROS 1 bag), db3 (rosbags'
+                                  rosbag2 sqlite3, CDR) or ros1mcap (rosbags' ROS 1
+                                  serialization in an MCAP with ros1msg schemas)
+  make_logs.py tf-FMT OUT         the same with the pose on /tf (tf2_msgs/TFMessage) as child
+                                  frame `quad`, among `camera` (fixed, 2 per message with
+                                  quad), `odom` (a message of its own, 30 Hz) and `marker`
+                                  (quad's position with an unset, all-zero rotation)
 
 The flight: motion capture at 240 Hz with a changing yaw and a 0.5 s dropout at 10 s, a
 reference at 100 Hz, commands at 100 Hz offset by 2 ms, u = K e in the heading frame plus a
@@ -308,6 +318,100 @@ def write_bag1(out, compression="none", seconds=30.0, camera_bytes=2000, camera_
                 w.write(co, n, ts.serialize_ros1(m, "nav_msgs/msg/Odometry"))
 
 
+def write_frames(out, fmt, child=None, tf=False):
+    """rosbags' serializers: the flight's pose as Odometry with a chosen child_frame_id, or as
+    child frames of /tf, in a ROS 1 bag, a rosbag2 sqlite3 folder or a ROS 1 MCAP."""
+    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+    ros1 = fmt in ("bag1", "ros1mcap")
+    ts = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+    if "tf2_msgs/msg/TFMessage" not in ts.types:
+        ts.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms", "tf2_msgs/msg/TFMessage"))
+    T = lambda n: ts.types[n if "/" in n else "geometry_msgs/msg/" + n]
+    ser = ts.serialize_ros1 if ros1 else ts.serialize_cdr
+    poses, refs, cmds = flight()
+    topics = {"/odom": "nav_msgs/msg/Odometry", "/reference": "geometry_msgs/msg/PoseStamped",
+              "/cmd_vel": "geometry_msgs/msg/Twist"}
+    if tf:
+        del topics["/odom"]
+        topics["/tf"] = "tf2_msgs/msg/TFMessage"
+    if fmt == "bag1":
+        from rosbags.rosbag1 import Writer
+        w = Writer(out)
+        w.open()
+        conns = {t: w.add_connection(t, ty, typestore=ts) for t, ty in topics.items()}
+        write = lambda topic, n, data: w.write(conns[topic], n, data)
+    elif fmt == "db3":
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        w = Writer(out, version=8, storage_plugin=StoragePlugin.SQLITE3)
+        w.open()
+        conns = {t: w.add_connection(t, ty, typestore=ts) for t, ty in topics.items()}
+        write = lambda topic, n, data: w.write(conns[topic], n, data)
+    else:
+        from mcap.writer import Writer
+        f = open(out, "wb")
+        w = Writer(f)
+        w.start(profile="ros1", library="make_logs.py (rosbags serialization)")
+        conns = {}
+        for t, ty in topics.items():
+            name = ty.replace("/msg/", "/")
+            sid = w.register_schema(name, "ros1msg", ts.generate_msgdef(ty)[0].encode())
+            conns[t] = w.register_channel(t, "ros1", sid)
+        write = lambda topic, n, data: w.add_message(conns[topic], log_time=n, data=bytes(data), publish_time=n)
+    hdr = lambda t, frame, seq: (T("std_msgs/msg/Header")(seq=seq, stamp=T("builtin_interfaces/msg/Time")(
+        sec=ns(t) // 10**9, nanosec=ns(t) % 10**9), frame_id=frame) if ros1 else T("std_msgs/msg/Header")(
+        stamp=T("builtin_interfaces/msg/Time")(sec=ns(t) // 10**9, nanosec=ns(t) % 10**9), frame_id=frame))
+    vec = lambda v: T("Vector3")(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+    quat = lambda q: T("Quaternion")(x=q[0], y=q[1], z=q[2], w=q[3])
+    zero = np.zeros(36)
+
+    def tfs(t, child, p, q, seq):
+        return T("TransformStamped")(header=hdr(t, "world", seq), child_frame_id=child,
+                                     transform=T("Transform")(translation=vec(p), rotation=quat(q)))
+
+    events = [(x[0], 0, x) for x in poses] + [(x[0], 1, x) for x in refs] + [(x[0], 2, x) for x in cmds]
+    if tf:
+        events += [(k / 30.0 + 0.001, 3, None) for k in range(int(poses[-1][0] * 30))]
+    events.sort(key=lambda e: (e[0], e[1]))
+    for seq, (t, kind, x) in enumerate(events):
+        n = ns(t)
+        if kind == 0 and tf:
+            q = x[2]
+            m = T("tf2_msgs/msg/TFMessage")(transforms=[
+                tfs(t, "camera", (0.1, 0.0, -0.05), (0.0, 0.0, 0.0, 1.0), seq),
+                tfs(t, "quad", x[1], q, seq),
+                tfs(t, "marker", x[1], (0.0, 0.0, 0.0, 0.0), seq)])
+            write("/tf", n, ser(m, "tf2_msgs/msg/TFMessage"))
+        elif kind == 3:
+            m = T("tf2_msgs/msg/TFMessage")(transforms=[tfs(t, "odom", (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), seq)])
+            write("/tf", n, ser(m, "tf2_msgs/msg/TFMessage"))
+        elif kind == 0:
+            vw = np.array([-0.5 * math.sin(0.5 * t - 0.2), 0.5 * math.cos(0.5 * t - 0.2),
+                           0.06 * math.cos(0.3 * t - 0.1)])
+            qx, qy, qz, qw = x[2]
+            yaw = 2 * math.atan2(qz, qw)
+            c, s = math.cos(yaw), math.sin(yaw)
+            body = child not in ("", "world")
+            v = [c * vw[0] + s * vw[1], -s * vw[0] + c * vw[1], vw[2]] if body else vw
+            pose = T("Pose")(position=T("Point")(x=x[1][0], y=x[1][1], z=x[1][2]), orientation=quat(x[2]))
+            tw = T("Twist")(linear=vec(v), angular=vec((0, 0, 0)))
+            m = T("nav_msgs/msg/Odometry")(header=hdr(t, "world", seq), child_frame_id=child,
+                                           pose=T("PoseWithCovariance")(pose=pose, covariance=zero),
+                                           twist=T("TwistWithCovariance")(twist=tw, covariance=zero))
+            write("/odom", n, ser(m, "nav_msgs/msg/Odometry"))
+        elif kind == 1:
+            m = T("PoseStamped")(header=hdr(t, "world", seq), pose=T("Pose")(
+                position=T("Point")(x=x[1][0], y=x[1][1], z=x[1][2]), orientation=quat((0.0, 0.0, 0.0, 1.0))))
+            write("/reference", n, ser(m, "geometry_msgs/msg/PoseStamped"))
+        else:
+            m = T("Twist")(linear=vec(x[1]), angular=vec((0, 0, 0)))
+            write("/cmd_vel", n, ser(m, "geometry_msgs/msg/Twist"))
+    if fmt == "ros1mcap":
+        w.finish()
+        f.close()
+    else:
+        w.close()
+
+
 def write_json(out):
     from mcap.writer import Writer
     poses, refs, cmds = flight()
@@ -354,6 +458,10 @@ if __name__ == "__main__":
         write_rosbags(out)
     elif kind == "json":
         write_json(out)
+    elif kind.startswith("odom-"):
+        write_frames(out, kind[5:], child="" if sys.argv[3] == "-" else sys.argv[3])
+    elif kind.startswith("tf-"):
+        write_frames(out, kind[3:], tf=True)
     elif kind == "bag1":
         a = sys.argv[3:]
         write_bag1(out, a[0] if a else "none", *(float(x) if i == 0 else int(x) for i, x in enumerate(a[1:3])))

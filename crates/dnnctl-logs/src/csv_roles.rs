@@ -564,5 +564,6 @@ pub fn build(
         lost: lost.counts,
         gaps: gaps.counts,
         step_modes: Vec::new(),
+        frames: Vec::new(),
     })
 }

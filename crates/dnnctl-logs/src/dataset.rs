@@ -61,6 +61,10 @@ pub struct LogReport {
     /// records none).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub flight_modes: BTreeMap<String, ModeSteps>,
+    /// Which frames were read (a transform topic's child frame, an odometry twist's frame);
+    /// absent when nothing was to choose.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub frames: Vec<String>,
 }
 
 /// The command steps logged in one flight mode and those kept in segments.

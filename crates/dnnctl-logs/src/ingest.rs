@@ -236,6 +236,7 @@ pub fn ingest(
             lost_messages: series.lost.clone(),
             gaps: series.gaps.clone(),
             flight_modes: flight_modes(&series, &r),
+            frames: series.frames.clone(),
         });
     }
     let mut rates: Vec<f64> = logs.iter().map(|l| l.command.rate_hz).collect();

@@ -40,10 +40,12 @@
 //! counts the messages lost, by reason (in the manifest's `lost_messages`); `strict` makes
 //! either an error.
 //!
-//! Types read without a mapping ([`extract::SUPPORTED_TYPES`]): `geometry_msgs/PoseStamped`, `TransformStamped`,
-//! `PoseWithCovarianceStamped`, `TwistStamped`, `Twist`, `Vector3Stamped`, `PointStamped`,
-//! `nav_msgs/Odometry` (twist in the child frame, rotated to the world), and Foxglove's
-//! `foxglove.PoseInFrame` in JSON. Any other type (or JSON schema) through field paths in a
+//! Types read without a mapping ([`extract::SUPPORTED_TYPES`]): `geometry_msgs/PoseStamped`,
+//! `TransformStamped`, `PoseWithCovarianceStamped`, `TwistStamped`, `Twist`, `Vector3Stamped`,
+//! `PointStamped`, `nav_msgs/Odometry` (the twist in `child_frame_id`: rotated to the world
+//! unless that is empty or equal to `header.frame_id`), `tf2_msgs/TFMessage` (the transforms
+//! of one child frame, chosen with `child_frame`), and Foxglove's `foxglove.PoseInFrame` in
+//! JSON. Any other type (or JSON schema) through field paths in a
 //! [`Mapping`] (TOML, see [`mapping`]).
 //!
 //! Roles: the measured pose (default `/odom`, else `/pose`), the reference (`/reference`),

@@ -12,6 +12,7 @@
 //! velocity = "twist.twist.linear"    # optional
 //! velocity_frame = "body"      # "body" (REP 105 odometry twist) or "world"
 //! stamp = "header.stamp"       # or "log_time"
+//! child_frame = "quad"         # a transform topic's child frame (/tf: tf2_msgs/TFMessage)
 //!
 //! [command]
 //! topic = "/cmd"
@@ -92,6 +93,9 @@ pub struct PoseMapping {
     pub velocity_frame: Option<Frame>,
     /// `header.stamp`-like path, or `log_time`.
     pub stamp: Option<String>,
+    /// The one child frame to read from a transform topic (`tf2_msgs/TFMessage`, whose
+    /// messages carry several; or a `geometry_msgs/TransformStamped` topic named here).
+    pub child_frame: Option<String>,
 }
 
 impl PoseMapping {

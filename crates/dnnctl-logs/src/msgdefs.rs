@@ -66,6 +66,38 @@ pub fn odometry() -> String {
     )
 }
 
+const TRANSFORM: (&str, &str) = (
+    "geometry_msgs/Transform",
+    "Vector3 translation\nQuaternion rotation\n",
+);
+const TRANSFORM_STAMPED: (&str, &str) = (
+    "geometry_msgs/TransformStamped",
+    "std_msgs/Header header\nstring child_frame_id\nTransform transform\n",
+);
+
+/// `geometry_msgs/msg/TransformStamped`.
+pub fn transform_stamped() -> String {
+    concat(
+        TRANSFORM_STAMPED.1,
+        &[HEADER, TIME, TRANSFORM, VECTOR3, QUATERNION],
+    )
+}
+
+/// `tf2_msgs/msg/TFMessage`.
+pub fn tf_message() -> String {
+    concat(
+        "geometry_msgs/TransformStamped[] transforms\n",
+        &[
+            TRANSFORM_STAMPED,
+            HEADER,
+            TIME,
+            TRANSFORM,
+            VECTOR3,
+            QUATERNION,
+        ],
+    )
+}
+
 /// The ROS 2 definition of a type ingest reads without a mapping
 /// ([`crate::extract::SUPPORTED_TYPES`]), for storage that does not carry its definitions
 /// (rosbag2 sqlite3 before schema version 4, i.e. up to ROS 2 Humble). `pkg/Type` or
@@ -81,6 +113,8 @@ pub fn ros2_builtin(name: &str) -> Option<String> {
         "geometry_msgs/PoseStamped" => pose_stamped(),
         "geometry_msgs/Twist" => twist(),
         "nav_msgs/Odometry" => odometry(),
+        "geometry_msgs/TransformStamped" => transform_stamped(),
+        "tf2_msgs/TFMessage" => tf_message(),
         "geometry_msgs/PoseWithCovarianceStamped" => stamped(
             "std_msgs/Header header\ngeometry_msgs/PoseWithCovariance pose\n",
             &[POSE_COV, POSE, POINT, QUATERNION],

@@ -63,6 +63,9 @@ pub struct LogSeries {
     /// Samples left out as gaps (not damage: a NaN setpoint outside position control), by
     /// reason.
     pub gaps: BTreeMap<String, u64>,
+    /// Which frames were read, per role (the child frame kept from a transform topic, the
+    /// frame an odometry twist was read in); empty when nothing was to choose.
+    pub frames: Vec<String>,
     /// The flight mode of each command step, when the log records one (ULog's
     /// `vehicle_status.nav_state`); empty otherwise.
     pub step_modes: Vec<String>,

@@ -106,6 +106,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
                 "warnings": l.warnings,
                 "gaps": l.gaps,
                 "flight_modes": l.flight_modes,
+                "frames": l.frames,
             })).collect::<Vec<_>>(),
         });
         println!("{}", serde_json::to_string_pretty(&summary)?);
@@ -131,6 +132,9 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
             }
             for (why, n) in &l.gaps {
                 eprintln!("  gap: {n} samples left out: {why}");
+            }
+            for f in &l.frames {
+                eprintln!("  frames: {f}");
             }
             for (mode, s) in &l.flight_modes {
                 eprintln!(

@@ -41,6 +41,10 @@ pub struct SourceArgs {
     /// Field paths of the x, y and z axis commands, comma-separated (e.g. linear.x,linear.y,linear.z).
     #[arg(long, value_delimiter = ',')]
     pub command_fields: Option<Vec<String>>,
+    /// The child frame whose transform is the measured pose, on a /tf topic
+    /// (tf2_msgs/TFMessage, which carries several); the mapping's [pose] child_frame.
+    #[arg(long)]
+    pub child_frame: Option<String>,
     /// Which message times to use.
     #[arg(long, value_enum)]
     pub time: Option<TimeArg>,
@@ -56,6 +60,7 @@ impl SourceArgs {
             && self.pose_field.is_none()
             && self.reference_field.is_none()
             && self.command_fields.is_none()
+            && self.child_frame.is_none()
             && self.time.is_none()
     }
 
@@ -82,6 +87,9 @@ impl SourceArgs {
         }
         if let Some(f) = &self.command_fields {
             m.command.fields = Some(f.clone());
+        }
+        if let Some(c) = &self.child_frame {
+            m.pose.child_frame = Some(c.clone());
         }
         if let Some(t) = self.time {
             m.options.time = match t {

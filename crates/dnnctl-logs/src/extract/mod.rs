@@ -35,6 +35,40 @@ struct TopicData {
     width: usize,
     /// First decoding failure: (message index, what).
     error: Option<(u64, String)>,
+    /// The one child frame kept (`--child-frame`, `[pose] child_frame`): rows of other
+    /// child frames are left out.
+    child: Option<String>,
+    /// The type carries several child frames (tf2_msgs/TFMessage): without a chosen child
+    /// no row is kept.
+    needs_child: bool,
+    /// The last column of a row says whether the twist is in the body frame (1) or the
+    /// header's (0), from the message's `child_frame_id` (nav_msgs/Odometry).
+    vel_from_child: bool,
+    /// `(header.frame_id, child_frame_id)` pairs seen, with their counts (the first
+    /// [`MAX_FRAMES`]).
+    frames: Vec<(Vec<u8>, Vec<u8>, u64)>,
+}
+
+/// The most distinct frame pairs a topic records (for messages and errors).
+const MAX_FRAMES: usize = 64;
+
+impl TopicData {
+    /// The frame pairs seen, as `child (in parent, N)`, most common first.
+    fn frames_text(&self) -> String {
+        let mut f: Vec<_> = self.frames.iter().collect();
+        f.sort_by(|a, b| b.2.cmp(&a.2).then(a.1.cmp(&b.1)));
+        let name = |b: &[u8]| {
+            if b.is_empty() {
+                "(empty)".to_string()
+            } else {
+                format!("`{}`", String::from_utf8_lossy(b))
+            }
+        };
+        f.iter()
+            .map(|(p, c, n)| format!("{} (in {}, {n} times)", name(c), name(p)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
 }
 
 struct Collector<'m> {
@@ -54,6 +88,27 @@ struct Collector<'m> {
 }
 
 impl Collector<'_> {
+    /// The child frame chosen for a topic: the role's that names it, else (for a type
+    /// that needs one) the pose's, else the reference's.
+    fn child_for(&self, topic: &str, spec: &Spec) -> Option<String> {
+        let m = self.mapping;
+        let named = |t: &Option<String>| t.as_deref() == Some(topic);
+        if named(&m.pose.topic) && m.pose.child_frame.is_some() {
+            return m.pose.child_frame.clone();
+        }
+        if named(&m.reference.topic) && m.reference.child_frame.is_some() {
+            return m.reference.child_frame.clone();
+        }
+        if spec.needs_child {
+            return m
+                .pose
+                .child_frame
+                .clone()
+                .or(m.reference.child_frame.clone());
+        }
+        None
+    }
+
     fn spec_for(&self, topic: &str, schema: &str) -> Option<Spec> {
         let m = self.mapping;
         let named = |t: &Option<String>| t.as_deref() == Some(topic);
@@ -105,8 +160,14 @@ impl McapVisitor for Collector<'_> {
             self.by_channel[ch.id as usize] = Some(i);
             return Ok(());
         }
+        let spec = self.spec_for(&ch.topic, &schema);
+        let child = spec.as_ref().and_then(|s| self.child_for(&ch.topic, s));
+        let needs_child = spec.as_ref().is_some_and(|s| s.needs_child);
+        let vel_from_child = spec
+            .as_ref()
+            .is_some_and(|s| s.velocity_frame_from_child && s.velocity.is_some());
         let decoder =
-            match self.spec_for(&ch.topic, &schema) {
+            match spec {
                 None => Err(format!(
                 "type {} is not one ingest reads without a mapping (supported: {}; or name its \
                  fields in a mapping file)",
@@ -125,16 +186,12 @@ impl McapVisitor for Collector<'_> {
                             String::from_utf8(text)
                                 .map_err(|_| "the message definition is not UTF-8".to_string())
                                 .and_then(|t| Layout::parse(&schema, &t, wire))
-                                .and_then(|l| l.plan(&slots.paths))
+                                .and_then(|l| {
+                                    l.plan_full(&slots.paths, &slots.strings, slots.each.as_deref())
+                                })
                                 .map(Decoder::Ros)
                         }
-                        ("json", _) => Ok(Decoder::Json(
-                            slots
-                                .paths
-                                .iter()
-                                .map(|p| p.split('.').map(str::to_string).collect())
-                                .collect(),
-                        )),
+                        ("json", _) => Ok(Decoder::json(&slots)),
                         (me, se) => Err(format!(
                             "message encoding `{me}` with schema encoding `{se}` is not supported \
                          (expected cdr/ros2msg, ros1/ros1msg or json)"
@@ -143,7 +200,9 @@ impl McapVisitor for Collector<'_> {
                     dec.map(|d| (d, slots))
                 }
             };
-        let width = 1 + decoder.as_ref().map(|(_, s)| s.paths.len()).unwrap_or(0);
+        let width = 1
+            + decoder.as_ref().map(|(_, s)| s.paths.len()).unwrap_or(0)
+            + usize::from(vel_from_child);
         self.topics.push(TopicData {
             topic: ch.topic.clone(),
             schema,
@@ -154,6 +213,10 @@ impl McapVisitor for Collector<'_> {
             rows: Vec::new(),
             width,
             error: None,
+            child,
+            needs_child,
+            vel_from_child,
+            frames: Vec::new(),
         });
         let i = self.topics.len() - 1;
         self.by_topic.insert(ch.topic.clone(), i);
@@ -165,13 +228,14 @@ impl McapVisitor for Collector<'_> {
         let Some(i) = self.by_channel[channel as usize] else {
             return Ok(());
         };
+        let scratch = &mut self.scratch;
         let t = &mut self.topics[i];
         let index = t.count;
         t.count += 1;
         if t.error.is_some() {
             return Ok(());
         }
-        if let Ok((dec, _)) = &t.decoder {
+        if let Ok((dec, slots)) = &t.decoder {
             let data = if self.message_zstd {
                 self.unzipped.clear();
                 if let Err(e) = zstd::stream::copy_decode(data, &mut self.unzipped) {
@@ -188,13 +252,35 @@ impl McapVisitor for Collector<'_> {
             } else {
                 data
             };
-            self.scratch.resize(t.width - 1, 0.0);
-            match dec.run(data, &mut self.scratch) {
-                Ok(()) => {
-                    t.rows.push(h.log_time as f64 * 1e-9);
-                    t.rows.extend_from_slice(&self.scratch);
+            scratch.resize(slots.paths.len(), 0.0);
+            let log_time_s = h.log_time as f64 * 1e-9;
+            let (rows, frames) = (&mut t.rows, &mut t.frames);
+            let (child, needs_child, vel_from_child) =
+                (t.child.as_deref(), t.needs_child, t.vel_from_child);
+            let mut emit = |vals: &[f64], strs: &[&[u8]]| {
+                let fid = slots.frame_id.map_or(&b""[..], |k| strs[k]);
+                let cid = slots.child_frame.map_or(&b""[..], |k| strs[k]);
+                if slots.child_frame.is_some() {
+                    if let Some(f) = frames.iter_mut().find(|f| f.0 == fid && f.1 == cid) {
+                        f.2 += 1;
+                    } else if frames.len() < MAX_FRAMES {
+                        frames.push((fid.to_vec(), cid.to_vec(), 1));
+                    }
                 }
-                Err(e) => t.error = Some((index, e)),
+                match child {
+                    Some(want) if cid != want.as_bytes() => return,
+                    None if needs_child => return,
+                    _ => {}
+                }
+                rows.push(log_time_s);
+                rows.extend_from_slice(vals);
+                if vel_from_child {
+                    let body = !cid.is_empty() && cid != fid;
+                    rows.push(if body { 1.0 } else { 0.0 });
+                }
+            };
+            if let Err(e) = dec.run(data, scratch, &mut emit) {
+                t.error = Some((index, e));
             }
         }
         Ok(())
@@ -423,6 +509,55 @@ fn read_pass(
 
     let (mut role_sources, picks) = role_choice::choose(&path, &topics, mapping)?;
     let roles = [Role::Pose, Role::Reference, Role::Command];
+    let mut frames = Vec::new();
+    for (k, &i) in picks.iter().enumerate() {
+        let t = &topics[i];
+        if t.error.is_some() {
+            continue; // reported below, with the message
+        }
+        let present = if t.frames.is_empty() {
+            "none (the topic has no messages)".to_string()
+        } else {
+            t.frames_text()
+        };
+        match &t.child {
+            None if t.needs_child => {
+                return Err(LogError::Topic {
+                    path: path.clone(),
+                    what: format!(
+                        "the {} topic {} ({}) carries transforms of several child frames; choose \
+                         one with --child-frame NAME (or child_frame in the mapping's [{}]); \
+                         child frames present: {present}",
+                        roles[k].name(),
+                        t.topic,
+                        t.schema,
+                        roles[k].name()
+                    ),
+                    topics: listing(&topics),
+                })
+            }
+            Some(want) if t.rows.is_empty() => {
+                return Err(LogError::Topic {
+                    path: path.clone(),
+                    what: format!(
+                        "the child frame `{want}` chosen for the {} never appears in topic {} \
+                         ({}); child frames present: {present}",
+                        roles[k].name(),
+                        t.topic,
+                        t.schema
+                    ),
+                    topics: listing(&topics),
+                })
+            }
+            Some(want) => frames.push(format!(
+                "{} {}: child frame `{want}` ({} of the topic's transforms)",
+                roles[k].name(),
+                t.topic,
+                t.rows.len() / t.width
+            )),
+            None => {}
+        }
+    }
     // One clock for all roles.
     let all_stamped = picks.iter().all(|&i| {
         let t = &topics[i];
@@ -510,25 +645,68 @@ fn read_pass(
                 (None, Some(y)) => Some(rows().map(|r| r[y]).collect()),
                 _ => None,
             };
+            if let Some(q) = &quats {
+                let bad = q.iter().filter(|q| !unit_quaternion(q)).count();
+                if bad > 0 {
+                    series.warnings.push(format!(
+                        "topic {}: {bad} of {} orientations are not unit quaternions (e.g. all \
+                         zeros, a rotation left unset): their yaw is unavailable and taken as 0",
+                        t.topic,
+                        q.len()
+                    ));
+                }
+            }
             let spec_frame = if slots.velocity.is_some() {
                 // The frame is recorded in the spec only through defaults and mapping.
                 frame_of(t, mapping, roles[k])
             } else {
                 Frame::World
             };
+            // Per message from child_frame_id (Odometry): the last column, 1 for body.
+            let body_row = |r: &[f64]| {
+                if t.vel_from_child {
+                    r[t.width - 2] == 1.0
+                } else {
+                    spec_frame == Frame::Body
+                }
+            };
             let vel = slots.velocity.map(|vs| {
                 rows()
                     .enumerate()
                     .map(|(m, r)| {
                         let v = [r[vs[0]], r[vs[1]], r[vs[2]]];
-                        match (spec_frame, &quats) {
-                            (Frame::Body, Some(q)) => body_to_world(&q[m], &v),
+                        match (body_row(r), &quats) {
+                            (true, Some(q)) => body_to_world(&q[m], &v),
                             _ => v,
                         }
                     })
                     .collect()
             });
-            if spec_frame == Frame::Body && quats.is_none() && vel.is_some() {
+            if t.vel_from_child && vel.is_some() {
+                let body = rows().filter(|r| body_row(r)).count();
+                let all = t.rows.len() / t.width;
+                let how = if body == all {
+                    "in the body frame (child_frame_id differs from header.frame_id), rotated to \
+                     the world by the orientation"
+                } else if body == 0 {
+                    "in the header's frame (child_frame_id empty or equal to header.frame_id), \
+                     not rotated"
+                } else {
+                    series.warnings.push(format!(
+                        "topic {}: the twist's frame changes within the topic ({body} of {all} \
+                         messages in the body frame); each message is read in its own frame",
+                        t.topic
+                    ));
+                    "in each message's frame (child_frame_id)"
+                };
+                frames.push(format!(
+                    "{} {}: twist {how}; frames: {}",
+                    roles[k].name(),
+                    t.topic,
+                    t.frames_text()
+                ));
+            }
+            if (spec_frame == Frame::Body || t.vel_from_child) && quats.is_none() && vel.is_some() {
                 series.warnings.push(format!(
                     "topic {}: velocity given in the body frame but no orientation; taken as world frame",
                     t.topic
@@ -550,7 +728,14 @@ fn read_pass(
         }
     }
     series.roles = role_sources;
+    series.frames = frames;
     Ok((series, reports))
+}
+
+/// Whether a quaternion is (close to) unit length, so that its yaw means something.
+fn unit_quaternion(q: &[f64; 4]) -> bool {
+    let n2: f64 = q.iter().map(|x| x * x).sum();
+    (n2 - 1.0).abs() < 0.1
 }
 
 fn frame_of(t: &TopicData, mapping: &Mapping, role: Role) -> Frame {

@@ -5,9 +5,10 @@
 use super::*;
 
 /// The message types read without a mapping, by normalized name (`pkg/Type`).
-pub const SUPPORTED_TYPES: [&str; 8] = [
+pub const SUPPORTED_TYPES: [&str; 9] = [
     "geometry_msgs/PoseStamped",
     "geometry_msgs/TransformStamped",
+    "tf2_msgs/TFMessage",
     "geometry_msgs/PoseWithCovarianceStamped",
     "nav_msgs/Odometry",
     "geometry_msgs/TwistStamped",
@@ -26,6 +27,17 @@ pub(super) struct Spec {
     pub(super) velocity: Option<Vec<String>>,
     pub(super) velocity_frame: Frame,
     pub(super) command: Option<Vec<String>>,
+    /// `header.frame_id` and `child_frame_id`: read as strings, to tell an odometry twist's
+    /// frame and to pick one child frame of a transform topic.
+    pub(super) frame_id: Option<String>,
+    pub(super) child_frame: Option<String>,
+    /// The twist's frame is told per message by `child_frame_id` (nav_msgs/Odometry: empty
+    /// or equal to `header.frame_id`, the header's frame; otherwise the body frame).
+    pub(super) velocity_frame_from_child: bool,
+    /// A top-level array of messages, each element a row (tf2_msgs/TFMessage's `transforms`).
+    pub(super) each: Option<String>,
+    /// The topic carries several child frames: only the chosen one's rows are kept.
+    pub(super) needs_child: bool,
 }
 
 pub(super) fn v(base: &str, n: usize) -> Option<Vec<String>> {
@@ -60,6 +72,20 @@ pub(super) fn default_spec(schema: &str) -> Option<Spec> {
             stamp: hs,
             position: v("transform.translation", 3),
             orientation: v("transform.rotation", 4),
+            frame_id: Some("header.frame_id".into()),
+            child_frame: Some("child_frame_id".into()),
+            ..Spec::default()
+        },
+        // /tf: several transforms per message, of several child frames; one is chosen
+        // (`--child-frame`, `[pose] child_frame`).
+        "tf2_msgs/TFMessage" => Spec {
+            stamp: Some("transforms.header.stamp".into()),
+            position: v("transforms.transform.translation", 3),
+            orientation: v("transforms.transform.rotation", 4),
+            frame_id: Some("transforms.header.frame_id".into()),
+            child_frame: Some("transforms.child_frame_id".into()),
+            each: Some("transforms".into()),
+            needs_child: true,
             ..Spec::default()
         },
         "geometry_msgs/PoseWithCovarianceStamped" => Spec {
@@ -74,6 +100,9 @@ pub(super) fn default_spec(schema: &str) -> Option<Spec> {
             orientation: v("pose.pose.orientation", 4),
             velocity: v("twist.twist.linear", 3),
             velocity_frame: Frame::Body,
+            frame_id: Some("header.frame_id".into()),
+            child_frame: Some("child_frame_id".into()),
+            velocity_frame_from_child: true,
             ..Spec::default()
         },
         "geometry_msgs/TwistStamped" => Spec {
@@ -121,8 +150,10 @@ pub(super) fn apply_pose_mapping(spec: &mut Spec, m: &PoseMapping) {
     if let Some(p) = &m.velocity {
         spec.velocity = p.components(3).ok();
         spec.velocity_frame = m.velocity_frame.unwrap_or(Frame::World);
+        spec.velocity_frame_from_child = false;
     } else if let Some(f) = m.velocity_frame {
         spec.velocity_frame = f;
+        spec.velocity_frame_from_child = false;
     }
     if let Some(s) = &m.stamp {
         spec.stamp = if s == "log_time" {
@@ -143,6 +174,11 @@ pub(super) struct Slots {
     pub(super) yaw: Option<usize>,
     pub(super) velocity: Option<[usize; 3]>,
     pub(super) command: Option<[usize; 3]>,
+    /// String paths; `frame_id` and `child_frame` index into them.
+    pub(super) strings: Vec<String>,
+    pub(super) frame_id: Option<usize>,
+    pub(super) child_frame: Option<usize>,
+    pub(super) each: Option<String>,
 }
 
 pub(super) fn add_path(paths: &mut Vec<String>, p: &str) -> usize {
@@ -178,6 +214,12 @@ impl Slots {
             ]
         });
         let yaw = spec.yaw.as_deref().map(|p| add_path(&mut paths, p));
+        let mut strings = Vec::new();
+        let frame_id = spec.frame_id.as_deref().map(|p| add_path(&mut strings, p));
+        let child_frame = spec
+            .child_frame
+            .as_deref()
+            .map(|p| add_path(&mut strings, p));
         Slots {
             paths,
             stamp,
@@ -186,37 +228,108 @@ impl Slots {
             yaw,
             velocity,
             command,
+            strings,
+            frame_id,
+            child_frame,
+            each: spec.each.clone(),
         }
     }
 }
 
 pub(super) enum Decoder {
     Ros(Plan),
-    Json(Vec<Vec<String>>),
+    /// Field paths split at the dots (relative to an `each` array's elements when given).
+    Json {
+        numbers: Vec<Vec<String>>,
+        strings: Vec<Vec<String>>,
+        each: Option<String>,
+    },
+}
+
+/// `path`'s value in `doc`, or an error naming the path.
+fn json_at<'v>(doc: &'v Value, path: &[String]) -> Result<&'v Value, String> {
+    let mut cur = doc;
+    for part in path {
+        cur = cur
+            .get(part.as_str())
+            .ok_or_else(|| format!("no field `{}` (at `{part}`)", path.join(".")))?;
+    }
+    Ok(cur)
 }
 
 impl Decoder {
-    pub(super) fn run(&self, data: &[u8], out: &mut [f64]) -> Result<(), String> {
+    pub(super) fn json(slots: &Slots) -> Decoder {
+        let rel = |p: &String| -> Vec<String> {
+            let p = match &slots.each {
+                Some(e) => p.strip_prefix(&format!("{e}.")).unwrap_or(p),
+                None => p,
+            };
+            p.split('.').map(str::to_string).collect()
+        };
+        Decoder::Json {
+            numbers: slots.paths.iter().map(rel).collect(),
+            strings: slots.strings.iter().map(rel).collect(),
+            each: slots.each.clone(),
+        }
+    }
+
+    /// Decodes one message; `emit` gets the values and strings of each row (one per
+    /// message, or one per element of the `each` array).
+    pub(super) fn run(
+        &self,
+        data: &[u8],
+        out: &mut [f64],
+        emit: &mut dyn FnMut(&[f64], &[&[u8]]),
+    ) -> Result<(), String> {
         match self {
-            Decoder::Ros(p) => p.run(data, out),
-            Decoder::Json(paths) => {
+            Decoder::Ros(p) => p.run_each(data, out, emit),
+            Decoder::Json {
+                numbers,
+                strings,
+                each,
+            } => {
                 let doc: Value =
                     serde_json::from_slice(data).map_err(|e| format!("not valid JSON: {e}"))?;
-                for (slot, path) in paths.iter().enumerate() {
-                    let mut cur = &doc;
-                    for part in path {
-                        cur = cur.get(part.as_str()).ok_or_else(|| {
-                            format!("no field `{}` (at `{part}`)", path.join("."))
+                let one = |el: &Value,
+                           out: &mut [f64],
+                           emit: &mut dyn FnMut(&[f64], &[&[u8]])|
+                 -> Result<(), String> {
+                    for (slot, path) in numbers.iter().enumerate() {
+                        let cur = json_at(el, path)?;
+                        out[slot] = json_number(cur).ok_or_else(|| {
+                            format!(
+                                "field `{}` is not a number or a time: {cur}",
+                                path.join(".")
+                            )
                         })?;
                     }
-                    out[slot] = json_number(cur).ok_or_else(|| {
-                        format!(
-                            "field `{}` is not a number or a time: {cur}",
-                            path.join(".")
-                        )
-                    })?;
+                    let mut s: Vec<&[u8]> = Vec::with_capacity(strings.len());
+                    for path in strings {
+                        let cur = json_at(el, path)?;
+                        s.push(
+                            cur.as_str()
+                                .ok_or_else(|| {
+                                    format!("field `{}` is not a string: {cur}", path.join("."))
+                                })?
+                                .as_bytes(),
+                        );
+                    }
+                    emit(out, &s);
+                    Ok(())
+                };
+                match each {
+                    None => one(&doc, out, emit),
+                    Some(e) => {
+                        let arr = doc
+                            .get(e.as_str())
+                            .and_then(Value::as_array)
+                            .ok_or_else(|| format!("no array field `{e}`"))?;
+                        for el in arr {
+                            one(el, out, emit)?;
+                        }
+                        Ok(())
+                    }
                 }
-                Ok(())
             }
         }
     }

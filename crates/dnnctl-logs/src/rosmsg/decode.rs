@@ -83,7 +83,43 @@ impl Plan {
     }
 
     /// Decodes one message, writing the requested values into `out` (length `slots()`).
+    /// For a plan with strings or `each`, use [`Plan::run_each`].
     pub fn run(&self, data: &[u8], out: &mut [f64]) -> Result<(), String> {
+        let mut spans = [(0usize, 0usize); MAX_STRINGS];
+        self.decode(data, out, &mut spans, &mut |_, _| {})
+    }
+
+    /// Decodes one message and calls `emit` with the values and the strings of each row:
+    /// once, or once per element of the `each` array.
+    pub fn run_each(
+        &self,
+        data: &[u8],
+        out: &mut [f64],
+        emit: &mut dyn FnMut(&[f64], &[&[u8]]),
+    ) -> Result<(), String> {
+        let mut spans = [(0usize, 0usize); MAX_STRINGS];
+        let n = self.strings;
+        let mut row = |out: &[f64], spans: &[(usize, usize)]| {
+            let mut s: [&[u8]; MAX_STRINGS] = [&[]; MAX_STRINGS];
+            for (k, &(a, b)) in spans.iter().enumerate().take(n) {
+                s[k] = &data[a..b];
+            }
+            emit(out, &s[..n]);
+        };
+        self.decode(data, out, &mut spans, &mut row)?;
+        if !self.each {
+            row(out, &spans);
+        }
+        Ok(())
+    }
+
+    fn decode(
+        &self,
+        data: &[u8],
+        out: &mut [f64],
+        spans: &mut [(usize, usize); MAX_STRINGS],
+        emit: &mut dyn FnMut(&[f64], &[(usize, usize)]),
+    ) -> Result<(), String> {
         out.iter_mut().for_each(|v| *v = 0.0);
         let mut c = match self.wire {
             Wire::Cdr => {
@@ -118,18 +154,65 @@ impl Plan {
                 align: false,
             },
         };
-        run_ops(&self.ops, &mut c, out, self.wire).map_err(Fail::describe)
+        let mut ctx = Ctx { out, spans, emit };
+        run_ops(&self.ops, &mut c, &mut ctx, self.wire).map_err(Fail::describe)
     }
 }
 
-pub(super) fn run_ops(ops: &[Op], c: &mut Cursor, out: &mut [f64], wire: Wire) -> Result<(), Fail> {
+/// Where a running plan puts what it reads.
+pub(super) struct Ctx<'o, 'e> {
+    out: &'o mut [f64],
+    spans: &'o mut [(usize, usize); MAX_STRINGS],
+    emit: &'e mut dyn FnMut(&[f64], &[(usize, usize)]),
+}
+
+fn repeat_count(n: &Option<usize>, c: &mut Cursor) -> Result<usize, Fail> {
+    let n = match n {
+        Some(n) => *n,
+        None => c.u32()? as usize,
+    };
+    if n > c.buf.len() {
+        return Err(Fail::TooMany {
+            n,
+            len: c.buf.len(),
+        });
+    }
+    Ok(n)
+}
+
+pub(super) fn run_ops(ops: &[Op], c: &mut Cursor, ctx: &mut Ctx, wire: Wire) -> Result<(), Fail> {
     for op in ops {
         match op {
+            Op::Str(store) => {
+                c.align_to(4);
+                let n = u32::from_le_bytes(c.bytes()?) as usize;
+                if wire == Wire::Cdr && n == 0 {
+                    return Err(Fail::EmptyString { at: c.pos - 4 });
+                }
+                c.need(n)?;
+                let (a, mut b) = (c.pos, c.pos + n);
+                if wire == Wire::Cdr && c.buf[b - 1] == 0 {
+                    b -= 1;
+                }
+                c.pos += n;
+                if let Some(slot) = store {
+                    ctx.spans[*slot] = (a, b);
+                }
+            }
+            Op::Each(n, sub) => {
+                let n = repeat_count(n, c)?;
+                for _ in 0..n {
+                    ctx.out.iter_mut().for_each(|v| *v = 0.0);
+                    *ctx.spans = [(0, 0); MAX_STRINGS];
+                    run_ops(sub, c, ctx, wire)?;
+                    (ctx.emit)(ctx.out, &ctx.spans[..]);
+                }
+            }
             Op::Prim(p, store) => {
                 let v = read_prim(*p, c, wire)?;
                 if let Some((slot, scale)) = store {
-                    out[*slot] += match scale {
-                        Scale::One => v,
+                    ctx.out[*slot] += match scale {
+                        Scale::One | Scale::Str => v,
                         Scale::Nano => v * 1e-9,
                     };
                 }
@@ -154,18 +237,9 @@ pub(super) fn run_ops(ops: &[Op], c: &mut Cursor, out: &mut [f64], wire: Wire) -
                 }
             }
             Op::Repeat(n, sub) => {
-                let n = match n {
-                    Some(n) => *n,
-                    None => c.u32()? as usize,
-                };
-                if n > c.buf.len() {
-                    return Err(Fail::TooMany {
-                        n,
-                        len: c.buf.len(),
-                    });
-                }
+                let n = repeat_count(n, c)?;
                 for _ in 0..n {
-                    run_ops(sub, c, out, wire)?;
+                    run_ops(sub, c, ctx, wire)?;
                 }
             }
         }

@@ -6,6 +6,11 @@
 //! once per channel into a [`Layout`], the requested field paths are compiled into slots,
 //! and each message is walked once, storing the requested numbers and skipping the rest
 //! (fixed arrays of primitives in one step). No allocation per message.
+//!
+//! Besides numbers a plan can read strings (as byte ranges of the message, e.g.
+//! `child_frame_id`, which says the frame of an odometry twist) and can emit one row per
+//! element of a top-level array of messages (`tf2_msgs/TFMessage`'s `transforms`), so that a
+//! message carrying several transforms gives one row for each.
 
 use std::collections::HashMap;
 
@@ -269,10 +274,10 @@ impl Layout {
         Ok(())
     }
 
-    /// Resolves a path to the field chain; returns the final type.
-    fn resolve(&self, path: &str) -> Result<Ty, String> {
-        let mut t = 0usize;
-        let mut ty = Ty::Msg(0);
+    /// Resolves a path to the field chain from type `root`; returns the final type.
+    fn resolve(&self, root: usize, path: &str) -> Result<Ty, String> {
+        let mut t = root;
+        let mut ty = Ty::Msg(root);
         for (k, part) in path.split('.').enumerate() {
             let Ty::Msg(cur) = ty else {
                 return Err(format!("`{path}`: `{part}` is inside a number"));
@@ -308,10 +313,55 @@ impl Layout {
     /// field, or a time (ROS 1 `time`, or a message with `sec` and `nanosec`/`nsec`), in
     /// seconds. Slot `i` of the output is request `i`.
     pub fn plan(&self, requests: &[String]) -> Result<Plan, String> {
+        self.plan_full(requests, &[], None)
+    }
+
+    /// Like [`Layout::plan`], and also reads the string fields `strings` (slot `i` of the
+    /// strings is `strings[i]`, at most [`MAX_STRINGS`]). With `each`, the name of a
+    /// top-level array of messages, every path must be inside it (`transforms.header.stamp`)
+    /// and the plan emits one row per element.
+    pub fn plan_full(
+        &self,
+        requests: &[String],
+        strings: &[String],
+        each: Option<&str>,
+    ) -> Result<Plan, String> {
+        if strings.len() > MAX_STRINGS {
+            return Err(format!("at most {MAX_STRINGS} string fields can be read"));
+        }
+        // Where paths are resolved from: the root type, or the element type of `each`.
+        let (root, prefix) = match each {
+            None => (0, String::new()),
+            Some(name) => {
+                let f = self.types[0]
+                    .fields
+                    .iter()
+                    .find(|f| f.name == name)
+                    .ok_or_else(|| format!("no field `{name}` in {}", self.types[0].name))?;
+                match (&f.ty, f.count) {
+                    (Ty::Msg(i), Count::Seq | Count::Fixed(_)) => (*i, format!("{name}.")),
+                    _ => return Err(format!("`{name}` is not an array of messages")),
+                }
+            }
+        };
+        let inner = |req: &str| -> Result<String, String> {
+            if prefix.is_empty() {
+                return Ok(req.to_string());
+            }
+            req.strip_prefix(prefix.as_str())
+                .map(str::to_string)
+                .ok_or_else(|| format!("`{req}` is not inside `{}`", &prefix[..prefix.len() - 1]))
+        };
         // Map each leaf (type index, field index path) to a slot; build the op program.
         let mut leaves: Vec<(Vec<String>, usize, Scale)> = Vec::new();
+        for (slot, req) in strings.iter().enumerate() {
+            match self.resolve(root, &inner(req)?)? {
+                Ty::Prim(Prim::Str) => leaves.push((split(req), slot, Scale::Str)),
+                _ => return Err(format!("`{req}` is not a string")),
+            }
+        }
         for (slot, req) in requests.iter().enumerate() {
-            let ty = self.resolve(req)?;
+            let ty = self.resolve(root, &inner(req)?)?;
             match ty {
                 Ty::Prim(Prim::Str) => return Err(format!("`{req}` is a string, not a number")),
                 Ty::Prim(_) => leaves.push((split(req), slot, Scale::One)),
@@ -345,6 +395,8 @@ impl Layout {
             ops,
             wire: self.wire,
             slots: requests.len(),
+            strings: strings.len(),
+            each: each.is_some(),
         })
     }
 
@@ -366,6 +418,10 @@ impl Layout {
                 .iter()
                 .any(|(p, _, _)| p.len() > prefix.len() && p[..prefix.len()] == prefix[..]);
             match (&f.ty, f.count) {
+                (Ty::Prim(Prim::Str), Count::One) => {
+                    let store = wanted.iter().find(|w| w.1 == Scale::Str).map(|w| w.0);
+                    ops.push(Op::Str(store));
+                }
                 (Ty::Prim(p), Count::One) => {
                     let store = wanted.first().copied();
                     push_prim(ops, *p, store);
@@ -380,6 +436,16 @@ impl Layout {
                         self.compile(*i, prefix, &[], &mut sub);
                         ops.extend(sub);
                     }
+                }
+                (Ty::Msg(i), count) if inside => {
+                    // Only `each` has paths inside an array (plan_full checks it).
+                    let mut sub = Vec::new();
+                    self.compile(*i, prefix, leaves, &mut sub);
+                    let n = match count {
+                        Count::Fixed(n) => Some(n),
+                        _ => None,
+                    };
+                    ops.push(Op::Each(n, sub));
                 }
                 (Ty::Msg(i), count) => {
                     let mut sub = Vec::new();
@@ -419,7 +485,12 @@ fn push_prim(ops: &mut Vec<Op>, p: Prim, store: Option<(usize, Scale)>) {
 enum Scale {
     One,
     Nano,
+    /// A string slot (only with [`Op::Str`]).
+    Str,
 }
+
+/// The most string fields a plan reads.
+pub const MAX_STRINGS: usize = 4;
 
 #[derive(Debug, Clone)]
 enum Op {
@@ -429,6 +500,10 @@ enum Op {
     SkipPrims(Prim, Option<usize>),
     /// Repeat a sub-program `n` times (`None`: a u32 count first).
     Repeat(Option<usize>, Vec<Op>),
+    /// Read a string; store its byte range (without CDR's NUL) into the string slot.
+    Str(Option<usize>),
+    /// Like `Repeat`, emitting a row after each element (the slots cleared before each).
+    Each(Option<usize>, Vec<Op>),
 }
 
 /// A compiled extraction: run it on each message's bytes.
@@ -437,6 +512,9 @@ pub struct Plan {
     ops: Vec<Op>,
     wire: Wire,
     slots: usize,
+    strings: usize,
+    /// One row per element of a top-level array ([`Op::Each`]), else one per message.
+    each: bool,
 }
 
 mod decode;
@@ -477,6 +555,99 @@ mod tests {
             let _ = plan.run(&bytes[..n], &mut out);
         }
         assert!(plan.run(&bytes[..80], &mut out).is_err());
+    }
+
+    /// Strings come back without CDR's NUL; a TFMessage gives one row per transform; a
+    /// wrong element count or a cut message is an error, never a panic.
+    #[test]
+    fn reads_strings_and_one_row_per_transform() {
+        let layout =
+            Layout::parse("tf2_msgs/msg/TFMessage", &msgdefs::tf_message(), Wire::Cdr).unwrap();
+        let mut w = CdrWriter::new();
+        w.u32(2);
+        for (k, child) in ["cam", "quad"].iter().enumerate() {
+            w.time_ns(2_000_000_000 + k as u64);
+            w.string("world");
+            w.string(child);
+            w.f64s(&[k as f64, 2.0, 3.0, 0.0, 0.0, 0.0, 1.0]);
+        }
+        let bytes = w.into_bytes();
+        let plan = layout
+            .plan_full(
+                &[
+                    "transforms.header.stamp".into(),
+                    "transforms.transform.translation.x".into(),
+                ],
+                &[
+                    "transforms.header.frame_id".into(),
+                    "transforms.child_frame_id".into(),
+                ],
+                Some("transforms"),
+            )
+            .unwrap();
+        let mut rows = Vec::new();
+        let mut out = [0.0; 2];
+        plan.run_each(&bytes, &mut out, &mut |v, s| {
+            rows.push((v.to_vec(), s[0].to_vec(), s[1].to_vec()))
+        })
+        .unwrap();
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[1].0[1], 1.0);
+        assert_eq!(rows[0].1, b"world");
+        assert_eq!(rows[1].2, b"quad");
+        for n in 0..bytes.len() {
+            let _ = plan.run_each(&bytes[..n], &mut out, &mut |_, _| {});
+        }
+        assert!(plan
+            .run_each(&bytes[..60], &mut out, &mut |_, _| {})
+            .is_err());
+        let mut huge = bytes.clone();
+        huge[4..8].copy_from_slice(&u32::MAX.to_le_bytes());
+        let e = plan.run_each(&huge, &mut out, &mut |_, _| {}).unwrap_err();
+        assert!(e.contains("cannot fit"), "{e}");
+        // A path outside the array, or a string asked for as a number: plan errors.
+        assert!(layout
+            .plan_full(&["transforms".into()], &[], Some("transforms"))
+            .is_err());
+        let e = layout
+            .plan_full(
+                &["transforms.child_frame_id".into()],
+                &[],
+                Some("transforms"),
+            )
+            .unwrap_err();
+        assert!(e.contains("is a string"), "{e}");
+    }
+
+    #[test]
+    fn reads_ros1_strings() {
+        let layout = Layout::parse(
+            "nav_msgs/Odometry",
+            "std_msgs/Header header\nstring child_frame_id\n=====\nMSG: std_msgs/Header\nuint32 seq\ntime stamp\nstring frame_id\n",
+            Wire::Ros1,
+        )
+        .unwrap();
+        let mut b = vec![7, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0];
+        for s in ["world", ""] {
+            b.extend_from_slice(&(s.len() as u32).to_le_bytes());
+            b.extend_from_slice(s.as_bytes());
+        }
+        let plan = layout
+            .plan_full(
+                &["header.stamp".into()],
+                &["header.frame_id".into(), "child_frame_id".into()],
+                None,
+            )
+            .unwrap();
+        let mut got = Vec::new();
+        plan.run_each(&b, &mut [0.0], &mut |v, s| {
+            got.push((v[0], s[0].to_vec(), s[1].to_vec()))
+        })
+        .unwrap();
+        assert_eq!(got, vec![(1.0, b"world".to_vec(), Vec::new())]);
+        assert!(plan
+            .run_each(&b[..b.len() - 5], &mut [0.0], &mut |_, _| {})
+            .is_err());
     }
 
     #[test]
