@@ -318,3 +318,63 @@ fn tf_messages_give_the_chosen_child_frame_with_its_rotation() {
         );
     }
 }
+
+/// Time jumps in a bag or MCAP topic are dropouts: three pose messages delivered late (their
+/// times 2 s behind) are left out and split the segment, the 0.5 s mocap dropout is a
+/// counted forward jump; both per reason in the summary and the manifest. `--strict` refuses
+/// each, naming the topic and the message.
+#[test]
+fn time_jumps_in_bags_are_counted_dropouts_and_strict_errors() {
+    let dir = tempdir();
+    for fmt in ["bag1", "ros1mcap"] {
+        let log = frames_log(
+            dir.path(),
+            "odom",
+            fmt,
+            &format!("late_{fmt}"),
+            &["base_link", "late"],
+        );
+        let ds = dir.path().join(format!("late_{fmt}.parquet"));
+        let s = summary_of(&log, &ds, &[]);
+        let l = &s["logs"][0];
+        let back = "time jumps back in /odom (log_time times; the messages behind are left out)";
+        assert_eq!(l["gaps"][back], 3, "{fmt}: {s}");
+        assert_eq!(
+            l["gaps"]["time jumps in /odom (more than 4 median periods)"], 1,
+            "{s}"
+        );
+        // The dropout at 10 s and the clock going back at 20 s: three segments.
+        assert_eq!(l["segments"], 3, "{s}");
+        assert_eq!(manifest(&ds)["logs"][0]["gaps"], l["gaps"]);
+        assert!(
+            l["warnings"]
+                .to_string()
+                .contains("3 messages whose time (log_time) goes back were left out"),
+            "{s}"
+        );
+        // Without the late messages: only the forward jump, two segments.
+        let clean = frames_log(
+            dir.path(),
+            "odom",
+            fmt,
+            &format!("clean_{fmt}"),
+            &["base_link"],
+        );
+        let s = summary_of(&clean, &ds, &[]);
+        assert_eq!(s["logs"][0]["segments"], 2, "{s}");
+        assert!(s["logs"][0]["gaps"].get(back).is_none(), "{s}");
+
+        let out = dir.path().join("strict.parquet");
+        for (input, want) in [
+            (&log, "topic /odom, message 4682 (log_time): time goes backwards"),
+            (&clean, "topic /odom, message 2401 (log_time): time jumps from 1700000010 s to 1700000010.5 s (120.0 median periods"),
+        ] {
+            let o = fails(dnnctl().args(["ingest", "--strict"]).arg(input).arg("-o").arg(&out));
+            let err = stderr(&o);
+            assert!(err.contains(want), "{fmt}: {err}");
+            assert!(err.contains(input.file_name().unwrap().to_str().unwrap()), "{err}");
+            assert_eq!(o.status.code(), Some(2));
+            assert!(!out.exists());
+        }
+    }
+}

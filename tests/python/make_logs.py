@@ -23,7 +23,9 @@ ingest interop tests:
                                   CHILD is empty or `world`, the header's frame_id), /reference,
                                   /cmd_vel; FMT is bag1 (rosbags' ROS 1 bag), db3 (rosbags'
                                   rosbag2 sqlite3, CDR) or ros1mcap (rosbags' ROS 1
-                                  serialization in an MCAP with ros1msg schemas)
+                                  serialization in an MCAP with ros1msg schemas); a 4th
+                                  argument `late` adds three pose messages written at 20 s
+                                  with the times of 18 s (a clock going back)
   make_logs.py tf-FMT OUT         the same with the pose on /tf (tf2_msgs/TFMessage) as child
                                   frame `quad`, among `camera` (fixed, 2 per message with
                                   quad), `odom` (a message of its own, 30 Hz) and `marker`
@@ -318,7 +320,7 @@ def write_bag1(out, compression="none", seconds=30.0, camera_bytes=2000, camera_
                 w.write(co, n, ts.serialize_ros1(m, "nav_msgs/msg/Odometry"))
 
 
-def write_frames(out, fmt, child=None, tf=False):
+def write_frames(out, fmt, child=None, tf=False, late=False):
     """rosbags' serializers: the flight's pose as Odometry with a chosen child_frame_id, or as
     child frames of /tf, in a ROS 1 bag, a rosbag2 sqlite3 folder or a ROS 1 MCAP."""
     from rosbags.typesys import Stores, get_typestore, get_types_from_msg
@@ -371,8 +373,12 @@ def write_frames(out, fmt, child=None, tf=False):
     events = [(x[0], 0, x) for x in poses] + [(x[0], 1, x) for x in refs] + [(x[0], 2, x) for x in cmds]
     if tf:
         events += [(k / 30.0 + 0.001, 3, None) for k in range(int(poses[-1][0] * 30))]
+    if late:
+        events += [(20.001 + 0.001 * i, 0, x) for i, x in enumerate(p for p in poses if 18.0 <= p[0] < 18.0125)]
     events.sort(key=lambda e: (e[0], e[1]))
     for seq, (t, kind, x) in enumerate(events):
+        if kind == 0:
+            t = x[0]  # a late message keeps its own time
         n = ns(t)
         if kind == 0 and tf:
             q = x[2]
@@ -459,7 +465,7 @@ if __name__ == "__main__":
     elif kind == "json":
         write_json(out)
     elif kind.startswith("odom-"):
-        write_frames(out, kind[5:], child="" if sys.argv[3] == "-" else sys.argv[3])
+        write_frames(out, kind[5:], child="" if sys.argv[3] == "-" else sys.argv[3], late="late" in sys.argv[4:])
     elif kind.startswith("tf-"):
         write_frames(out, kind[3:], tf=True)
     elif kind == "bag1":

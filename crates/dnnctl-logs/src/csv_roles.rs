@@ -565,5 +565,6 @@ pub fn build(
         gaps: gaps.counts,
         step_modes: Vec::new(),
         frames: Vec::new(),
+        breaks_s: Vec::new(),
     })
 }

@@ -111,6 +111,16 @@ pub enum LogError {
         previous_s: f64,
         found_s: f64,
     },
+    /// A forward time jump of more than `limit_periods` median periods (an error only
+    /// with `--strict`; otherwise a counted gap that splits segments).
+    TimeJump {
+        path: PathBuf,
+        place: String,
+        previous_s: f64,
+        found_s: f64,
+        periods: f64,
+        limit_periods: f64,
+    },
     /// A CSV file that does not have the expected shape.
     Csv {
         path: PathBuf,
@@ -265,6 +275,20 @@ impl fmt::Display for LogError {
             NonFinite { path, place } => write!(
                 f,
                 "{}: {place}: expected a finite number, found NaN or infinity",
+                path.display()
+            ),
+            TimeJump {
+                path,
+                place,
+                previous_s,
+                found_s,
+                periods,
+                limit_periods,
+            } => write!(
+                f,
+                "{}: {place}: time jumps from {previous_s} s to {found_s} s ({periods:.1} median \
+                 periods, more than options.gap_periods = {limit_periods}); --strict refuses \
+                 time jumps (without it they are counted and split segments)",
                 path.display()
             ),
             TimeBackwards {

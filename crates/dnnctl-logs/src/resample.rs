@@ -12,7 +12,8 @@
 //! - A dropout: two consecutive samples of a series (or two commands) further apart than
 //!   `gap_periods` median periods. A command step whose surrounding pose or reference samples
 //!   span a dropout is dropped; segments are the runs of consecutive kept steps with no
-//!   command dropout between them. The first two steps of a segment have no
+//!   command dropout between them, nor a time where a role's clock went back
+//!   ([`LogSeries::breaks_s`]). The first two steps of a segment have no
 //!   `e_k-1, e_k-2` history and give no sample.
 
 use std::collections::BTreeMap;
@@ -203,12 +204,24 @@ pub fn resample(log: &LogSeries, opts: &Options) -> Result<Resampled, String> {
             }
         }
     };
+    let mut breaks = log.breaks_s.clone();
+    breaks.sort_by(f64::total_cmp);
+    let mut next_break = 0;
     for (k, &t) in log.command.t_s.iter().enumerate() {
         out.steps += 1;
         if let Some(lt) = last_t {
             if t - lt > opts.gap_periods * cp {
                 close(&mut cur, &mut out);
             }
+        }
+        // A clock that went back between the previous step and this one.
+        let mut crossed = false;
+        while next_break < breaks.len() && breaks[next_break] < t {
+            crossed |= last_t.is_some_and(|lt| lt <= breaks[next_break]);
+            next_break += 1;
+        }
+        if crossed {
+            close(&mut cur, &mut out);
         }
         last_t = Some(t);
         let a = pose.at(t, &P);

@@ -63,6 +63,9 @@ pub struct LogSeries {
     /// Samples left out as gaps (not damage: a NaN setpoint outside position control), by
     /// reason.
     pub gaps: BTreeMap<String, u64>,
+    /// Times at which a role's clock went back (the last time before the jump): segments
+    /// are split there. Empty when no clock went back.
+    pub breaks_s: Vec<f64>,
     /// Which frames were read, per role (the child frame kept from a transform topic, the
     /// frame an odometry twist was read in); empty when nothing was to choose.
     pub frames: Vec<String>,

@@ -597,6 +597,11 @@ fn read_pass(
         let place =
             |m: usize, field: &str| format!("topic {}, message {m}, field {field}", t.topic);
         let mut times = Vec::with_capacity(t.count as usize);
+        // Rows kept: a row whose time goes back (behind the latest kept) is left out,
+        // counted, and splits the segment there; a forward jump of more than gap_periods
+        // median periods is counted (resampling splits segments at it). --strict refuses both.
+        let mut kept = Vec::with_capacity(t.count as usize);
+        let mut back: Option<(usize, f64, f64, u64)> = None;
         for (m, r) in t.rows.chunks(t.width).enumerate() {
             for (j, p) in slots.paths.iter().enumerate() {
                 if !r[1 + j].is_finite() {
@@ -613,17 +618,70 @@ fn read_pass(
             };
             if let Some(&prev) = times.last() {
                 if time < prev {
-                    return Err(LogError::TimeBackwards {
-                        path: path.clone(),
-                        place: format!("topic {}, message {m} ({time_source})", t.topic),
-                        previous_s: prev,
-                        found_s: time,
-                    });
+                    if strict {
+                        return Err(LogError::TimeBackwards {
+                            path: path.clone(),
+                            place: format!("topic {}, message {m} ({time_source})", t.topic),
+                            previous_s: prev,
+                            found_s: time,
+                        });
+                    }
+                    if series.breaks_s.last() != Some(&prev) {
+                        series.breaks_s.push(prev);
+                    }
+                    back.get_or_insert((m, prev, time, 0)).3 += 1;
+                    continue;
                 }
             }
             times.push(time);
+            kept.push(m);
         }
-        let rows = || t.rows.chunks(t.width).map(|r| &r[1..]);
+        if let Some((m, prev, time, n)) = back {
+            *series
+                .gaps
+                .entry(format!(
+                    "time jumps back in {} ({time_source} times; the messages behind are left out)",
+                    t.topic
+                ))
+                .or_insert(0) += n;
+            series.warnings.push(format!(
+                "topic {}: {n} messages whose time ({time_source}) goes back were left out and \
+                 split segments; the first: message {m}, {time} s after {prev} s",
+                t.topic
+            ));
+        }
+        if let Some(per) = crate::series::median_period(&times) {
+            let limit = mapping.options.gap_periods * per;
+            let mut jumps = times
+                .windows(2)
+                .enumerate()
+                .filter(|(_, w)| w[1] - w[0] > limit);
+            if let Some((j, w)) = jumps.next() {
+                if strict {
+                    return Err(LogError::TimeJump {
+                        path: path.clone(),
+                        place: format!(
+                            "topic {}, message {} ({time_source})",
+                            t.topic,
+                            kept[j + 1]
+                        ),
+                        previous_s: w[0],
+                        found_s: w[1],
+                        periods: (w[1] - w[0]) / per,
+                        limit_periods: mapping.options.gap_periods,
+                    });
+                }
+                *series
+                    .gaps
+                    .entry(format!(
+                        "time jumps in {} (more than {} median periods)",
+                        t.topic, mapping.options.gap_periods
+                    ))
+                    .or_insert(0) += 1 + jumps.count() as u64;
+            }
+        }
+        let w = t.width;
+        let rows = || kept.iter().map(|&m| &t.rows[m * w + 1..(m + 1) * w]);
         let (rate, span) = rate_and_span(&times);
         role_sources[k].rate_hz = rate;
         role_sources[k].span_s = span;
@@ -684,7 +742,7 @@ fn read_pass(
             });
             if t.vel_from_child && vel.is_some() {
                 let body = rows().filter(|r| body_row(r)).count();
-                let all = t.rows.len() / t.width;
+                let all = kept.len();
                 let how = if body == all {
                     "in the body frame (child_frame_id differs from header.frame_id), rotated to \
                      the world by the orientation"
