@@ -82,6 +82,9 @@ pub(super) fn close_chunk(
     uncounted: &mut Vec<usize>,
 ) {
     let Some(c) = chunk.take() else { return };
+    if c.unread {
+        return;
+    }
     if !c.indexed {
         if let Some(k) = c.finding {
             uncounted.push(k);

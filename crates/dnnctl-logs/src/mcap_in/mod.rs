@@ -17,6 +17,15 @@
 //! - whether the file is complete (it ends with a Footer and the magic): then a record length
 //!   that runs past the footer is a corrupted length (an error), not a truncation.
 //!
+//! A chunk that holds only channels the visitor does not want (a camera) is skipped unread
+//! when the summary's chunk indexes say so ([`McapVisitor::wants`]; the ChunkIndex records'
+//! `message_index_offsets` list a chunk's channels), once every channel of the summary has
+//! been seen (so that no Channel record is in a skipped chunk): its message indexes count its
+//! messages as skipped. Its bytes are never touched (a bag on disk is not read there), so
+//! neither its CRC nor DataEnd's CRC of the data section is checked; every chunk that is read
+//! still has its own CRC checked. A file without a usable summary is read chunk by chunk in
+//! order, as before.
+//!
 //! A file cut short yields every message before the cut and says where it ended (the number
 //! of messages after the cut is not known); `strict` makes that an error. Bytes skipped whose
 //! lost messages cannot be counted (no message index and no statistics) are an error.
@@ -97,6 +106,8 @@ pub struct ScanReport {
     /// The byte offset where a truncated file ended inside a record.
     pub truncated_at: Option<u64>,
     pub chunks: u64,
+    /// Chunks left compressed: they held only unwanted channels.
+    pub chunks_skipped: u64,
     pub compression: Vec<String>,
     /// Messages the file holds that were not read, by reason (see [`lost`]).
     pub lost: BTreeMap<String, u64>,
@@ -224,6 +235,8 @@ struct ChunkSeen {
     indexed: bool,
     /// Index of the chunk's first finding about a skipped record.
     finding: Option<usize>,
+    /// Left compressed (only unwanted channels): its message indexes count its messages.
+    unread: bool,
 }
 
 /// Scans an MCAP held in memory, in file order, calling `v` for each channel and message.
@@ -265,8 +278,11 @@ pub fn scan(
     let mut last_progress = 0usize;
     let mut chunk_buf: Vec<u8> = Vec::new();
     // The data section's CRC, kept as the walk goes: a memory-mapped file is then read once.
-    let mut data_crc = crc32fast::Hasher::new();
-    data_crc.update(&bytes[..8]);
+    let mut data_crc = Some(crc32fast::Hasher::new());
+    if let Some(c) = data_crc.as_mut() {
+        c.update(&bytes[..8]);
+    }
+    let mut chunk_map = ChunkMap::read(bytes, footer_pos);
     loop {
         if pos + 9 > limit {
             if let Some(f) = footer_pos {
@@ -330,7 +346,6 @@ pub fn scan(
                 if !report.compression.contains(&header.compression) {
                     report.compression.push(header.compression.clone());
                 }
-                let records = decompress_chunk(path, pos, &header, &data, &mut chunk_buf)?;
                 let mut seen = ChunkSeen {
                     offset: pos,
                     messages: Vec::new(),
@@ -338,7 +353,22 @@ pub fn scan(
                     skipped: Vec::new(),
                     indexed: false,
                     finding: None,
+                    unread: false,
                 };
+                if chunk_map
+                    .as_mut()
+                    .is_some_and(|m| m.skippable(pos, &st, &*v))
+                {
+                    // Its bytes are never touched: not decompressed, not checksummed (so the
+                    // data section's CRC cannot be checked either).
+                    report.chunks_skipped += 1;
+                    seen.unread = true;
+                    chunk = Some(seen);
+                    data_crc = None;
+                    pos = body_start + len as usize;
+                    continue;
+                }
+                let records = decompress_chunk(path, pos, &header, &data, &mut chunk_buf)?;
                 walk_chunk(path, pos, records, &mut st, &mut report, &mut seen, v)?;
                 seen.matched = vec![false; seen.messages.len()];
                 chunk = Some(seen);
@@ -352,7 +382,13 @@ pub fn scan(
                     {
                         close_chunk(&mut chunk, &mut report, &mut uncounted);
                     }
-                    if let Some(c) = chunk.as_mut() {
+                    if let Some(c) = chunk.as_mut().filter(|c| c.unread) {
+                        // A chunk left compressed: its index counts its messages.
+                        c.indexed = true;
+                        let n = idx.records.len() as u64;
+                        v.skipped(idx.channel_id, n);
+                        *st.read.entry(idx.channel_id).or_default() += n;
+                    } else if let Some(c) = chunk.as_mut() {
                         check_index(pos, &idx, c, &mut report, &mut st);
                     } else if let Some(k) = skipped_before {
                         // The skipped record was a chunk: its index counts what it held.
@@ -394,7 +430,8 @@ pub fn scan(
                     corrupt(pos, "DataEnd".into(), format!("cannot be parsed: {e}"))
                 })?;
                 if let Record::DataEnd(d) = record {
-                    let calculated = data_crc.clone().finalize();
+                    let calculated = data_crc.clone().map(|c| c.finalize());
+                    let calculated = calculated.unwrap_or(d.data_section_crc);
                     if d.data_section_crc != 0 && d.data_section_crc != calculated {
                         report.findings.push(Finding {
                             offset: pos as u64,
@@ -447,7 +484,9 @@ pub fn scan(
                 after_skip = Some(k);
             }
         }
-        data_crc.update(&bytes[pos..body_start + len as usize]);
+        if let Some(c) = data_crc.as_mut() {
+            c.update(&bytes[pos..body_start + len as usize]);
+        }
         pos = body_start + len as usize;
         if pos - last_progress > (1 << 20) {
             v.progress(pos as u64);
@@ -516,4 +555,133 @@ pub fn scan(
         }
     }
     Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Wants `/odom` only; counts what it gets (odom, camera) and what is skipped.
+    #[derive(Default)]
+    struct OdomOnly {
+        topics: BTreeMap<u16, String>,
+        read: u64,
+        camera: u64,
+        skipped: u64,
+    }
+
+    impl McapVisitor for OdomOnly {
+        fn channel(&mut self, ch: &ChannelRec) -> Result<(), LogError> {
+            self.topics.insert(ch.id, ch.topic.clone());
+            Ok(())
+        }
+        fn message(
+            &mut self,
+            c: u16,
+            _: &records::MessageHeader,
+            _: &[u8],
+        ) -> Result<(), LogError> {
+            // Messages of unwanted channels in a chunk that is read are passed on (and
+            // ignored by the collector); only whole chunks are skipped.
+            if self.topics[&c] == "/odom" {
+                self.read += 1;
+            } else {
+                self.camera += 1;
+            }
+            Ok(())
+        }
+        fn wants(&self, c: u16) -> bool {
+            self.topics.get(&c).is_some_and(|t| t == "/odom")
+        }
+        fn skipped(&mut self, _: u16, n: u64) {
+            self.skipped += n;
+        }
+    }
+
+    /// An MCAP whose chunks are: odom + camera, camera only (x2), odom only, repeated 3
+    /// times. `indexed`: with chunk indexes in the summary.
+    fn mcap_with_camera_chunks(indexed: bool) -> Vec<u8> {
+        let mut w = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(None)
+            .emit_chunk_indexes(indexed)
+            .create(std::io::Cursor::new(Vec::new()))
+            .unwrap();
+        let none = BTreeMap::new();
+        let odom = w.add_channel(0, "/odom", "cdr", &none).unwrap();
+        let cam = w.add_channel(0, "/camera", "cdr", &none).unwrap();
+        let mut t = 0u64;
+        let mut put = |w: &mut mcap::Writer<_>, ch: u16, n: usize| {
+            for _ in 0..n {
+                t += 1;
+                let h = records::MessageHeader {
+                    channel_id: ch,
+                    sequence: 0,
+                    log_time: t,
+                    publish_time: t,
+                };
+                w.write_to_known_channel(&h, &[7u8; 300]).unwrap();
+            }
+        };
+        for _ in 0..3 {
+            put(&mut w, odom, 4);
+            put(&mut w, cam, 2);
+            w.flush().unwrap();
+            put(&mut w, cam, 5);
+            w.flush().unwrap();
+            put(&mut w, cam, 5);
+            w.flush().unwrap();
+            put(&mut w, odom, 4);
+            w.flush().unwrap();
+        }
+        w.finish().unwrap();
+        w.into_inner().into_inner()
+    }
+
+    #[test]
+    fn chunks_of_unwanted_channels_are_left_compressed() {
+        let b = mcap_with_camera_chunks(true);
+        let mut v = OdomOnly::default();
+        let r = scan(Path::new("x.mcap"), &b, true, &mut v).unwrap();
+        assert_eq!(r.chunks, 12);
+        assert_eq!(r.chunks_skipped, 6, "{r:?}");
+        assert_eq!((v.read, v.camera, v.skipped), (24, 6, 30));
+        assert!(r.findings.is_empty() && r.lost.is_empty(), "{r:?}");
+
+        // Unindexed: every chunk read in order, the camera messages passed over unread.
+        let b = mcap_with_camera_chunks(false);
+        let mut v = OdomOnly::default();
+        let r = scan(Path::new("x.mcap"), &b, false, &mut v).unwrap();
+        assert_eq!(
+            (r.chunks, r.chunks_skipped, v.read, v.camera),
+            (12, 0, 24, 36)
+        );
+    }
+
+    /// A byte flipped in a skipped chunk is never read (neither it nor the data section's
+    /// CRC is checked: that would read every byte of the camera): the flight is intact and
+    /// even --strict accepts the file; the same byte in a chunk that is read is an error.
+    #[test]
+    fn a_skipped_chunk_is_never_read() {
+        let clean = mcap_with_camera_chunks(true);
+        let chunks: Vec<_> = top_level_records(&clean)
+            .into_iter()
+            .filter(|r| r.1 == 0x06)
+            .collect();
+        for (k, skipped) in [(1, true), (0, false)] {
+            let mut b = clean.clone();
+            let (at, _, len) = chunks[k];
+            b[at + 9 + len - 10] ^= 0x40;
+            let mut v = OdomOnly::default();
+            let r = scan(Path::new("x.mcap"), &b, true, &mut v);
+            if skipped {
+                let r = r.unwrap();
+                assert_eq!((v.read, r.chunks_skipped), (24, 6));
+                assert!(r.findings.is_empty(), "{:?}", r.findings);
+            } else {
+                let e = r.unwrap_err().to_string();
+                assert!(e.contains("x.mcap") && e.contains(&format!("{at}")), "{e}");
+            }
+        }
+    }
 }

@@ -285,3 +285,81 @@ pub(super) fn summary(
     uncounted.clear();
     Ok(())
 }
+
+/// What the summary says before the data section is walked: the channels of each chunk (the
+/// keys of its ChunkIndex's `message_index_offsets`) and every channel the file has, so that
+/// a chunk holding only unwanted channels is left compressed.
+pub(super) struct ChunkMap {
+    /// Chunk start offset -> the channel ids with messages in it.
+    by_offset: BTreeMap<u64, Vec<u16>>,
+    /// The summary's channel ids: a chunk is skipped only once each of them has been seen
+    /// in the data section, so that no Channel record is ever inside a skipped chunk.
+    channels: Vec<u16>,
+    all_seen: bool,
+}
+
+impl ChunkMap {
+    /// Reads the summary ahead of the walk. `None` when it cannot be trusted or has no chunk
+    /// indexes (no footer, no summary, a CRC mismatch, a record that runs past the footer or
+    /// does not parse): then every chunk is read, as in an unindexed file. [`summary`] checks
+    /// the same records afterwards and reports what is wrong with them.
+    pub(super) fn read(bytes: &[u8], footer_pos: Option<usize>) -> Option<ChunkMap> {
+        let footer_pos = footer_pos?;
+        let Ok(Record::Footer(footer)) =
+            mcap::read::parse_record(0x02, &bytes[footer_pos + 9..footer_pos + FOOTER_LEN])
+        else {
+            return None;
+        };
+        let start = usize::try_from(footer.summary_start).ok()?;
+        if start == 0 || start >= footer_pos {
+            return None;
+        }
+        if footer.summary_crc != 0
+            && crc32fast::hash(&bytes[start..footer_pos + 9 + 16]) != footer.summary_crc
+        {
+            return None;
+        }
+        let mut map = ChunkMap {
+            by_offset: BTreeMap::new(),
+            channels: Vec::new(),
+            all_seen: false,
+        };
+        let mut pos = start;
+        while pos < footer_pos {
+            if pos + 9 > footer_pos || le_u64(bytes, pos + 1) > (footer_pos - pos - 9) as u64 {
+                return None;
+            }
+            let op = bytes[pos];
+            let len = le_u64(bytes, pos + 1) as usize;
+            if op == 0x04 || op == 0x08 {
+                match mcap::read::parse_record(op, &bytes[pos + 9..pos + 9 + len]) {
+                    Ok(Record::Channel(c)) => map.channels.push(c.id),
+                    Ok(Record::ChunkIndex(c)) => {
+                        let ids = c.message_index_offsets.keys().copied().collect();
+                        map.by_offset.insert(c.chunk_start_offset, ids);
+                    }
+                    _ => return None,
+                }
+            }
+            pos += 9 + len;
+        }
+        (!map.by_offset.is_empty() && !map.channels.is_empty()).then_some(map)
+    }
+
+    /// Whether the chunk at `offset` can be left compressed: the summary lists its channels,
+    /// every channel of the file has been seen, and none of its channels is wanted.
+    pub(super) fn skippable(&mut self, offset: usize, st: &State, v: &dyn McapVisitor) -> bool {
+        if !self.all_seen {
+            self.all_seen = self
+                .channels
+                .iter()
+                .all(|&id| st.channels[id as usize].is_some());
+            if !self.all_seen {
+                return false;
+            }
+        }
+        self.by_offset
+            .get(&(offset as u64))
+            .is_some_and(|ids| !ids.is_empty() && ids.iter().all(|&c| !v.wants(c)))
+    }
+}
