@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
 """Writes flight exports as third-party tools lay them out, for the CSV mapping tests:
 
-  make_csv_exports.py crazyflie OUT.csv     a cflib / crazyflie-suite style log
+  make_csv_exports.py crazyflie OUT.csv [SECONDS]   a cflib / crazyflie-suite style log
   make_csv_exports.py ulog2csv LOG.ulg DIR  pyulog's ulog2csv: one CSV per topic instance
 
-The Crazyflie log, 100 Hz, 30 s: timeTick in ms (from 12345), stateX/Y/Z (m), stateYaw in
+The Crazyflie log, 100 Hz, 30 s (or SECONDS): timeTick in ms (from 12345), stateX/Y/Z (m), stateYaw in
 degrees (40 + 30 sin(0.2 t)), stateVX/VY/VZ (world, m/s), target_x/y/z and target_vx/vy/vz,
 ctrl_pitch and ctrl_roll in degrees (ctrl_pitch positive nose up, the opposite of dnnctl's
 pitch command), ctrl_vz (m/s). The first 2 s on the ground (target all zero), one empty cell
@@ -14,12 +14,12 @@ import math
 import sys
 
 
-def crazyflie(out):
+def crazyflie(out, seconds=30.0):
     cols = ["timeTick", "stateX", "stateY", "stateZ", "stateYaw", "stateVX", "stateVY", "stateVZ",
             "target_x", "target_y", "target_z", "target_vx", "target_vy", "target_vz",
             "ctrl_pitch", "ctrl_roll", "ctrl_vz"]
     lines = [",".join(cols)]
-    for k in range(3000):
+    for k in range(int(seconds * 100)):
         t = k / 100.0
         tick = 12345 + 10 * k
         if t < 2.0:
@@ -57,6 +57,6 @@ def ulog2csv(log, out):
 
 if __name__ == "__main__":
     if sys.argv[1] == "crazyflie":
-        crazyflie(sys.argv[2])
+        crazyflie(sys.argv[2], *(float(x) for x in sys.argv[3:4]))
     else:
         ulog2csv(sys.argv[2], sys.argv[3])

@@ -193,7 +193,7 @@ def write_ros1(out):
         w.finish()
 
 
-def write_rosbags(out, plugin=None, mode=None, seconds=30.0, camera_bytes=0, camera_hz=30.0):
+def write_rosbags(out, plugin=None, mode=None, seconds=30.0, camera_bytes=0, camera_hz=30.0, cameras=1):
     import os
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
@@ -215,9 +215,13 @@ def write_rosbags(out, plugin=None, mode=None, seconds=30.0, camera_bytes=0, cam
         co = w.add_connection("/drone/odom", "nav_msgs/msg/Odometry", typestore=ts)
         cr = w.add_connection("/drone/reference", "geometry_msgs/msg/PoseStamped", typestore=ts)
         cc = w.add_connection("/drone/cmd", "geometry_msgs/msg/TwistStamped", typestore=ts)
-        ci = cams and w.add_connection("/camera/image/compressed", "sensor_msgs/msg/CompressedImage", typestore=ts)
+        # A rig of `cameras` cameras triggered together: /camera/image/compressed, then
+        # /camera2/..., each frame at the same time.
+        cis = [w.add_connection("/camera%s/image/compressed" % ("" if k == 0 else k + 1),
+                                "sensor_msgs/msg/CompressedImage", typestore=ts)
+               for k in range(cameras if cams else 0)]
         events = [(x[0], 0, x) for x in poses] + [(x[0], 1, x) for x in refs] + [(x[0], 2, x) for x in cmds]
-        events += [(t, 3, None) for t in cams]
+        events += [(t, 3, k) for t in cams for k in range(len(cis))]
         events.sort(key=lambda e: (e[0], e[1]))
         for t, kind, x in events:
             n = ns(t)
@@ -225,7 +229,7 @@ def write_rosbags(out, plugin=None, mode=None, seconds=30.0, camera_bytes=0, cam
             if kind == 3:
                 m = ts.types["sensor_msgs/msg/CompressedImage"](
                     header=hdr, format="jpeg", data=np.frombuffer(os.urandom(camera_bytes), dtype=np.uint8))
-                w.write(ci, n, ts.serialize_cdr(m, "sensor_msgs/msg/CompressedImage"))
+                w.write(cis[x], n, ts.serialize_cdr(m, "sensor_msgs/msg/CompressedImage"))
             elif kind == 0:
                 vw = np.array([-0.5 * math.sin(0.5 * t - 0.2), 0.5 * math.cos(0.5 * t - 0.2),
                                0.06 * math.cos(0.3 * t - 0.1)])

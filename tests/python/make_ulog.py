@@ -2,7 +2,7 @@
 """Writes a synthetic PX4 flight as a ULog file with pyulog's writer (ULog.write_ulog), not
 dnnctl, for the ULog interop tests:
 
-  make_ulog.py OUT.ulg [--no-heading] [--appended]
+  make_ulog.py OUT.ulg [--no-heading] [--appended] [--seconds S]
 
 The flight (PX4's frames: NED world, FRD body), 40 s, yawed (heading 1.2 + 0.5 sin(0.2 t) rad):
 vehicle_local_position at 100 Hz (instance 0; an instance 1 with other values that must not
@@ -78,7 +78,10 @@ def manual(t):
 
 
 def main():
+    global DURATION
     out = sys.argv[1]
+    if "--seconds" in sys.argv:  # a longer flight (the benchmark's 3 minutes)
+        DURATION = float(sys.argv[sys.argv.index("--seconds") + 1])
     no_heading = "--no-heading" in sys.argv
     appended = "--appended" in sys.argv
     formats = dict(FORMATS)
