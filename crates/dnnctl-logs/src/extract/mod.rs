@@ -12,7 +12,7 @@ use serde_json::Value;
 
 use crate::mapping::{Frame, Mapping, PoseMapping, TimeSource};
 use crate::mcap_in::{self, ChannelRec, McapVisitor, ScanReport};
-use crate::rosmsg::{Layout, Plan, Wire};
+use crate::rosmsg::{EmitRow, Layout, Plan, Wire};
 use crate::series::{rate_and_span, yaw_of, CommandSeries, LogSeries, PoseSeries};
 use crate::{body_to_world, container, LogError, TopicListing};
 

@@ -279,7 +279,7 @@ impl Decoder {
         &self,
         data: &[u8],
         out: &mut [f64],
-        emit: &mut dyn FnMut(&[f64], &[&[u8]]),
+        emit: &mut EmitRow<'_>,
     ) -> Result<(), String> {
         match self {
             Decoder::Ros(p) => p.run_each(data, out, emit),
@@ -290,33 +290,31 @@ impl Decoder {
             } => {
                 let doc: Value =
                     serde_json::from_slice(data).map_err(|e| format!("not valid JSON: {e}"))?;
-                let one = |el: &Value,
-                           out: &mut [f64],
-                           emit: &mut dyn FnMut(&[f64], &[&[u8]])|
-                 -> Result<(), String> {
-                    for (slot, path) in numbers.iter().enumerate() {
-                        let cur = json_at(el, path)?;
-                        out[slot] = json_number(cur).ok_or_else(|| {
-                            format!(
-                                "field `{}` is not a number or a time: {cur}",
-                                path.join(".")
-                            )
-                        })?;
-                    }
-                    let mut s: Vec<&[u8]> = Vec::with_capacity(strings.len());
-                    for path in strings {
-                        let cur = json_at(el, path)?;
-                        s.push(
-                            cur.as_str()
-                                .ok_or_else(|| {
-                                    format!("field `{}` is not a string: {cur}", path.join("."))
-                                })?
-                                .as_bytes(),
-                        );
-                    }
-                    emit(out, &s);
-                    Ok(())
-                };
+                let one =
+                    |el: &Value, out: &mut [f64], emit: &mut EmitRow<'_>| -> Result<(), String> {
+                        for (slot, path) in numbers.iter().enumerate() {
+                            let cur = json_at(el, path)?;
+                            out[slot] = json_number(cur).ok_or_else(|| {
+                                format!(
+                                    "field `{}` is not a number or a time: {cur}",
+                                    path.join(".")
+                                )
+                            })?;
+                        }
+                        let mut s: Vec<&[u8]> = Vec::with_capacity(strings.len());
+                        for path in strings {
+                            let cur = json_at(el, path)?;
+                            s.push(
+                                cur.as_str()
+                                    .ok_or_else(|| {
+                                        format!("field `{}` is not a string: {cur}", path.join("."))
+                                    })?
+                                    .as_bytes(),
+                            );
+                        }
+                        emit(out, &s);
+                        Ok(())
+                    };
                 match each {
                     None => one(&doc, out, emit),
                     Some(e) => {

@@ -77,6 +77,12 @@ impl Cursor<'_> {
     }
 }
 
+/// What [`Plan::run_each`] calls per row: the numbers and the strings (bytes of the message).
+pub type EmitRow<'a> = dyn FnMut(&[f64], &[&[u8]]) + 'a;
+
+/// A row inside the decoder: the strings as byte ranges of the message.
+type EmitSpans<'a> = dyn FnMut(&[f64], &[(usize, usize)]) + 'a;
+
 impl Plan {
     pub fn slots(&self) -> usize {
         self.slots
@@ -95,7 +101,7 @@ impl Plan {
         &self,
         data: &[u8],
         out: &mut [f64],
-        emit: &mut dyn FnMut(&[f64], &[&[u8]]),
+        emit: &mut EmitRow<'_>,
     ) -> Result<(), String> {
         let mut spans = [(0usize, 0usize); MAX_STRINGS];
         let n = self.strings;
@@ -118,7 +124,7 @@ impl Plan {
         data: &[u8],
         out: &mut [f64],
         spans: &mut [(usize, usize); MAX_STRINGS],
-        emit: &mut dyn FnMut(&[f64], &[(usize, usize)]),
+        emit: &mut EmitSpans<'_>,
     ) -> Result<(), String> {
         out.iter_mut().for_each(|v| *v = 0.0);
         let mut c = match self.wire {
@@ -163,7 +169,7 @@ impl Plan {
 pub(super) struct Ctx<'o, 'e> {
     out: &'o mut [f64],
     spans: &'o mut [(usize, usize); MAX_STRINGS],
-    emit: &'e mut dyn FnMut(&[f64], &[(usize, usize)]),
+    emit: &'e mut EmitSpans<'e>,
 }
 
 fn repeat_count(n: &Option<usize>, c: &mut Cursor) -> Result<usize, Fail> {

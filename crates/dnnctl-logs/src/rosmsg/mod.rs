@@ -519,6 +519,8 @@ pub struct Plan {
 
 mod decode;
 
+pub use decode::EmitRow;
+
 #[cfg(test)]
 mod tests {
     use super::*;
