@@ -378,3 +378,30 @@ fn time_jumps_in_bags_are_counted_dropouts_and_strict_errors() {
         }
     }
 }
+
+/// A garbage /tf message (an array count of 2^32 - 1 in 14 bytes) is an error naming the
+/// file, the topic and the message, in CDR and ROS 1; nothing is written, nothing panics.
+#[test]
+fn a_garbage_tf_message_is_an_error_naming_its_place() {
+    let dir = tempdir();
+    for fmt in ["db3", "bag1"] {
+        let log = frames_log(dir.path(), "tf", fmt, &format!("bad_{fmt}"), &["bad"]);
+        let ds = dir.path().join("d.parquet");
+        let out = fails(
+            dnnctl()
+                .args(["ingest", "--child-frame", "quad"])
+                .arg(&log)
+                .arg("-o")
+                .arg(&ds),
+        );
+        let err = stderr(&out);
+        assert!(
+            err.contains(&format!("bad_{fmt}"))
+                && err.contains("topic /tf, message 3931: array of 4294967295 elements cannot fit"),
+            "{fmt}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        assert_eq!(out.status.code(), Some(2));
+        assert!(!ds.exists());
+    }
+}

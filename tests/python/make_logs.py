@@ -29,7 +29,8 @@ ingest interop tests:
   make_logs.py tf-FMT OUT         the same with the pose on /tf (tf2_msgs/TFMessage) as child
                                   frame `quad`, among `camera` (fixed, 2 per message with
                                   quad), `odom` (a message of its own, 30 Hz) and `marker`
-                                  (quad's position with an unset, all-zero rotation)
+                                  (quad's position with an unset, all-zero rotation); a 3rd
+                                  argument `bad` makes one /tf message at 15 s garbage
 
 The flight: motion capture at 240 Hz with a changing yaw and a 0.5 s dropout at 10 s, a
 reference at 100 Hz, commands at 100 Hz offset by 2 ms, u = K e in the heading frame plus a
@@ -324,7 +325,7 @@ def write_bag1(out, compression="none", seconds=30.0, camera_bytes=2000, camera_
                 w.write(co, n, ts.serialize_ros1(m, "nav_msgs/msg/Odometry"))
 
 
-def write_frames(out, fmt, child=None, tf=False, late=False):
+def write_frames(out, fmt, child=None, tf=False, late=False, bad=False):
     """rosbags' serializers: the flight's pose as Odometry with a chosen child_frame_id, or as
     child frames of /tf, in a ROS 1 bag, a rosbag2 sqlite3 folder or a ROS 1 MCAP."""
     from rosbags.typesys import Stores, get_typestore, get_types_from_msg
@@ -384,7 +385,11 @@ def write_frames(out, fmt, child=None, tf=False, late=False):
         if kind == 0:
             t = x[0]  # a late message keeps its own time
         n = ns(t)
-        if kind == 0 and tf:
+        if kind == 0 and tf and bad and 15.0 <= t < 15.004:
+            import struct
+            head = b"" if ros1 else b"\x00\x01\x00\x00"
+            write("/tf", n, head + struct.pack("<I", 0xFFFFFFFF) + b"\x00" * 6)
+        elif kind == 0 and tf:
             q = x[2]
             m = T("tf2_msgs/msg/TFMessage")(transforms=[
                 tfs(t, "camera", (0.1, 0.0, -0.05), (0.0, 0.0, 0.0, 1.0), seq),
@@ -471,7 +476,7 @@ if __name__ == "__main__":
     elif kind.startswith("odom-"):
         write_frames(out, kind[5:], child="" if sys.argv[3] == "-" else sys.argv[3], late="late" in sys.argv[4:])
     elif kind.startswith("tf-"):
-        write_frames(out, kind[3:], tf=True)
+        write_frames(out, kind[3:], tf=True, bad="bad" in sys.argv[3:])
     elif kind == "bag1":
         a = sys.argv[3:]
         write_bag1(out, a[0] if a else "none", *(float(x) if i == 0 else int(x) for i, x in enumerate(a[1:3])))
