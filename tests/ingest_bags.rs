@@ -198,7 +198,7 @@ pub fn chunk_offsets(b: &[u8]) -> Vec<usize> {
 fn frames_log(dir: &Path, kind: &str, fmt: &str, name: &str, args: &[&str]) -> PathBuf {
     let ext = match fmt {
         "bag1" => ".bag",
-        "ros1mcap" => ".mcap",
+        "ros1mcap" | "json" => ".mcap",
         _ => "",
     };
     make_log_args(dir, &format!("{kind}-{fmt}"), &format!("{name}{ext}"), args)
@@ -216,13 +216,14 @@ fn summary_of(input: &Path, ds: &Path, extra: &[&str]) -> Value {
 
 /// nav_msgs/Odometry's `child_frame_id` says the twist's frame (REP 105): empty or equal to
 /// `header.frame_id`, the header's (world) frame; otherwise the body frame. A yawed flight
-/// (up to 0.5 rad) in ROS 2 CDR (sqlite3), a ROS 1 bag and a ROS 1 MCAP, each written with
-/// the twist in the frame its child_frame_id names; the velocities (de0..de2) match the
-/// independent computation only when the frame is honoured.
+/// (up to 0.5 rad) in ROS 2 CDR (sqlite3), a ROS 1 bag, a ROS 1 MCAP and JSON channels (an
+/// empty child_frame_id left out, as JSON writers do), each written with the twist in the
+/// frame its child_frame_id names; the velocities (de0..de2) match the independent
+/// computation only when the frame is honoured.
 #[test]
 fn odometry_child_frame_id_decides_the_twist_frame_in_cdr_and_ros1() {
     let dir = tempdir();
-    for fmt in ["db3", "bag1", "ros1mcap"] {
+    for fmt in ["db3", "bag1", "ros1mcap", "json"] {
         for (child, how) in [
             ("-", "in the header's frame"),
             ("world", "in the header's frame"),

@@ -79,7 +79,9 @@ def extract(m, schema):
         q = [g(q, c) for c in "xyzw"]
         # REP 105: the twist is in child_frame_id; empty or the header's frame means the
         # header's (world) frame, else the body frame, rotated to the world.
-        child, parent = g(m, "child_frame_id"), g(g(m, "header"), "frame_id")
+        # (JSON writers leave an empty child_frame_id out.)
+        child = m.get("child_frame_id", "") if isinstance(m, dict) else g(m, "child_frame_id")
+        parent = g(g(m, "header"), "frame_id")
         vel = rot(q, lin) if child not in ("", parent) else np.asarray(lin)
         return stamp(g(g(m, "header"), "stamp")), [g(p, c) for c in "xyz"], q, vel, None
     if s == "TransformStamped":

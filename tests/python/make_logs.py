@@ -23,7 +23,8 @@ ingest interop tests:
                                   CHILD is empty or `world`, the header's frame_id), /reference,
                                   /cmd_vel; FMT is bag1 (rosbags' ROS 1 bag), db3 (rosbags'
                                   rosbag2 sqlite3, CDR) or ros1mcap (rosbags' ROS 1
-                                  serialization in an MCAP with ros1msg schemas); a 4th
+                                  serialization in an MCAP with ros1msg schemas) or json (JSON
+                                  channels; an empty child_frame_id left out); a 4th
                                   argument `late` adds three pose messages written at 20 s
                                   with the times of 18 s (a clock going back)
   make_logs.py tf-FMT OUT         the same with the pose on /tf (tf2_msgs/TFMessage) as child
@@ -353,6 +354,26 @@ def write_frames(out, fmt, child=None, tf=False, late=False, bad=False):
         w.open()
         conns = {t: w.add_connection(t, ty, typestore=ts) for t, ty in topics.items()}
         write = lambda topic, n, data: w.write(conns[topic], n, data)
+    elif fmt == "json":
+        # JSON channels (jsonschema schemas named by the ROS type), as a ROS bridge writes
+        # them; an empty child_frame_id is left out, as JSON writers drop empty fields.
+        import dataclasses
+        from mcap.writer import Writer
+        f = open(out, "wb")
+        w = Writer(f)
+        w.start(profile="", library="make_logs.py (json)")
+        conns = {t: w.register_channel(t, "json", w.register_schema(ty.replace("/msg/", "/"), "jsonschema", b"{}"))
+                 for t, ty in topics.items()}
+
+        def plain(x):
+            if dataclasses.is_dataclass(x):
+                return {k.name: plain(getattr(x, k.name)) for k in dataclasses.fields(x)
+                        if not (k.name == "child_frame_id" and getattr(x, k.name) == "")}
+            if isinstance(x, np.ndarray):
+                return x.tolist()
+            return x
+        ser = lambda m, ty: json.dumps(plain(m)).encode()
+        write = lambda topic, n, data: w.add_message(conns[topic], log_time=n, data=bytes(data), publish_time=n)
     else:
         from mcap.writer import Writer
         f = open(out, "wb")
@@ -420,7 +441,7 @@ def write_frames(out, fmt, child=None, tf=False, late=False, bad=False):
         else:
             m = T("Twist")(linear=vec(x[1]), angular=vec((0, 0, 0)))
             write("/cmd_vel", n, ser(m, "geometry_msgs/msg/Twist"))
-    if fmt == "ros1mcap":
+    if fmt in ("ros1mcap", "json"):
         w.finish()
         f.close()
     else:

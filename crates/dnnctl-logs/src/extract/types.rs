@@ -290,31 +290,37 @@ impl Decoder {
             } => {
                 let doc: Value =
                     serde_json::from_slice(data).map_err(|e| format!("not valid JSON: {e}"))?;
-                let one =
-                    |el: &Value, out: &mut [f64], emit: &mut EmitRow<'_>| -> Result<(), String> {
-                        for (slot, path) in numbers.iter().enumerate() {
-                            let cur = json_at(el, path)?;
-                            out[slot] = json_number(cur).ok_or_else(|| {
-                                format!(
-                                    "field `{}` is not a number or a time: {cur}",
-                                    path.join(".")
-                                )
-                            })?;
-                        }
-                        let mut s: Vec<&[u8]> = Vec::with_capacity(strings.len());
-                        for path in strings {
-                            let cur = json_at(el, path)?;
-                            s.push(
+                let one = |el: &Value,
+                           out: &mut [f64],
+                           emit: &mut EmitRow<'_>|
+                 -> Result<(), String> {
+                    for (slot, path) in numbers.iter().enumerate() {
+                        let cur = json_at(el, path)?;
+                        out[slot] = json_number(cur).ok_or_else(|| {
+                            format!(
+                                "field `{}` is not a number or a time: {cur}",
+                                path.join(".")
+                            )
+                        })?;
+                    }
+                    let mut s: Vec<&[u8]> = Vec::with_capacity(strings.len());
+                    // A string field left out of a JSON message counts as empty
+                    // (JSON writers drop empty fields); the summary's `frames` shows it.
+                    for path in strings {
+                        match json_at(el, path) {
+                            Err(_) | Ok(Value::Null) => s.push(b""),
+                            Ok(cur) => s.push(
                                 cur.as_str()
                                     .ok_or_else(|| {
                                         format!("field `{}` is not a string: {cur}", path.join("."))
                                     })?
                                     .as_bytes(),
-                            );
+                            ),
                         }
-                        emit(out, &s);
-                        Ok(())
-                    };
+                    }
+                    emit(out, &s);
+                    Ok(())
+                };
                 match each {
                     None => one(&doc, out, emit),
                     Some(e) => {
