@@ -251,15 +251,15 @@ fn odometry_child_frame_id_decides_the_twist_frame_in_cdr_and_ros1() {
     }
 }
 
-/// /tf (tf2_msgs/TFMessage) with several child frames per message and messages of other
-/// frames only: `--child-frame quad` reads the flight's transforms with their rotation
+/// /tf (tf2_msgs/TFMessage; sqlite3 CDR, ROS 1 bag, ROS 1 MCAP, JSON) with several child
+/// frames per message and messages of other frames only: `--child-frame quad` reads the flight's transforms with their rotation
 /// (yawed), checked against the independent computation; without the option, or with a
 /// frame that never appears, the error names the frames present; a child frame whose
 /// rotation is unset (all zeros) gives a warning that its yaw is taken as 0.
 #[test]
 fn tf_messages_give_the_chosen_child_frame_with_its_rotation() {
     let dir = tempdir();
-    for fmt in ["db3", "bag1", "ros1mcap"] {
+    for fmt in ["db3", "bag1", "ros1mcap", "json"] {
         let log = frames_log(dir.path(), "tf", fmt, &format!("tf_{fmt}"), &[]);
         let ds = dir.path().join(format!("tf_{fmt}.parquet"));
         let s = summary_of(&log, &ds, &["--child-frame", "quad"]);

@@ -371,6 +371,8 @@ def write_frames(out, fmt, child=None, tf=False, late=False, bad=False):
                         if not (k.name == "child_frame_id" and getattr(x, k.name) == "")}
             if isinstance(x, np.ndarray):
                 return x.tolist()
+            if isinstance(x, list):
+                return [plain(y) for y in x]
             return x
         ser = lambda m, ty: json.dumps(plain(m)).encode()
         write = lambda topic, n, data: w.add_message(conns[topic], log_time=n, data=bytes(data), publish_time=n)
