@@ -193,3 +193,216 @@ pub fn chunk_offsets(b: &[u8]) -> Vec<usize> {
     }
     out
 }
+
+/// The extension `make_logs.py odom-FMT` / `tf-FMT` expects for each container.
+fn frames_log(dir: &Path, kind: &str, fmt: &str, name: &str, args: &[&str]) -> PathBuf {
+    let ext = match fmt {
+        "bag1" => ".bag",
+        "ros1mcap" | "json" => ".mcap",
+        _ => "",
+    };
+    make_log_args(dir, &format!("{kind}-{fmt}"), &format!("{name}{ext}"), args)
+}
+
+fn summary_of(input: &Path, ds: &Path, extra: &[&str]) -> Value {
+    let out = ok(dnnctl()
+        .args(["ingest", "--json", "--samples-per-axis", &N.to_string()])
+        .args(extra)
+        .arg(input)
+        .arg("-o")
+        .arg(ds));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// nav_msgs/Odometry's `child_frame_id` says the twist's frame (REP 105): empty or equal to
+/// `header.frame_id`, the header's (world) frame; otherwise the body frame. A yawed flight
+/// (up to 0.5 rad) in ROS 2 CDR (sqlite3), a ROS 1 bag, a ROS 1 MCAP and JSON channels (an
+/// empty child_frame_id left out, as JSON writers do), each written with the twist in the
+/// frame its child_frame_id names; the velocities (de0..de2) match the independent
+/// computation only when the frame is honoured.
+#[test]
+fn odometry_child_frame_id_decides_the_twist_frame_in_cdr_and_ros1() {
+    let dir = tempdir();
+    for fmt in ["db3", "bag1", "ros1mcap", "json"] {
+        for (child, how) in [
+            ("-", "in the header's frame"),
+            ("world", "in the header's frame"),
+            ("base_link", "in the body frame"),
+        ] {
+            let log = frames_log(dir.path(), "odom", fmt, &format!("{fmt}_{child}"), &[child]);
+            let ds = dir.path().join(format!("{fmt}_{child}.parquet"));
+            let s = summary_of(&log, &ds, &[]);
+            let frames = s["logs"][0]["frames"].to_string();
+            assert!(
+                frames.contains(&format!("pose /odom: twist {how}")),
+                "{fmt} {child}: {s}"
+            );
+            assert_eq!(manifest(&ds)["logs"][0]["frames"], s["logs"][0]["frames"]);
+            let rep = expected(
+                &log,
+                &ds,
+                ["/odom", "/reference", "/cmd_vel"],
+                "log_time",
+                N,
+            );
+            assert_matches(&rep, N);
+            assert_eq!(manifest(&ds)["logs"][0]["pose"]["has_velocity"], true);
+        }
+    }
+}
+
+/// /tf (tf2_msgs/TFMessage; sqlite3 CDR, ROS 1 bag, ROS 1 MCAP, JSON) with several child
+/// frames per message and messages of other frames only: `--child-frame quad` reads the flight's transforms with their rotation
+/// (yawed), checked against the independent computation; without the option, or with a
+/// frame that never appears, the error names the frames present; a child frame whose
+/// rotation is unset (all zeros) gives a warning that its yaw is taken as 0.
+#[test]
+fn tf_messages_give_the_chosen_child_frame_with_its_rotation() {
+    let dir = tempdir();
+    for fmt in ["db3", "bag1", "ros1mcap", "json"] {
+        let log = frames_log(dir.path(), "tf", fmt, &format!("tf_{fmt}"), &[]);
+        let ds = dir.path().join(format!("tf_{fmt}.parquet"));
+        let s = summary_of(&log, &ds, &["--child-frame", "quad"]);
+        assert!(
+            s["logs"][0]["frames"]
+                .to_string()
+                .contains("pose /tf: child frame `quad` (7081 of"),
+            "{s}"
+        );
+        let out = ok(python()
+            .arg(crate::util::python_script("expected_dataset.py"))
+            .arg(&log)
+            .arg(&ds)
+            .args(["--pose", "/tf", "--reference", "/reference"])
+            .args(["--command", "/cmd_vel", "--time", "log_time"])
+            .args(["--n", &N.to_string(), "--child-frame", "quad"]));
+        assert_matches(&serde_json::from_slice(&out.stdout).unwrap(), N);
+        let w = s["logs"][0]["warnings"].to_string();
+        assert!(!w.contains("taken as 0"), "{w}");
+
+        let bad = dir.path().join(format!("bad_{fmt}.parquet"));
+        for extra in [&[][..], &["--child-frame", "base"][..]] {
+            let out = fails(
+                dnnctl()
+                    .arg("ingest")
+                    .args(extra)
+                    .arg(&log)
+                    .arg("-o")
+                    .arg(&bad),
+            );
+            let err = stderr(&out);
+            for want in [
+                "child frames present: ",
+                "`quad` (in `world`, 7081 times)",
+                "`camera`",
+                "`odom` (in `world`, 899 times)",
+            ] {
+                assert!(err.contains(want), "{fmt} {extra:?}: {err}");
+            }
+            let why = if extra.is_empty() {
+                "choose one with --child-frame NAME"
+            } else {
+                "the child frame `base` chosen for the pose never appears in topic /tf"
+            };
+            assert!(err.contains(why), "{err}");
+            assert!(!err.contains("panicked"), "{err}");
+            assert_eq!(out.status.code(), Some(2), "{err}");
+            assert!(!bad.exists());
+        }
+
+        let s = summary_of(&log, &ds, &["--child-frame", "marker"]);
+        let w = s["logs"][0]["warnings"].to_string();
+        assert!(
+            w.contains("topic /tf: 7081 of 7081 orientations are not unit quaternions")
+                && w.contains("taken as 0"),
+            "{w}"
+        );
+    }
+}
+
+/// Time jumps in a bag or MCAP topic are dropouts: three pose messages delivered late (their
+/// times 2 s behind) are left out and split the segment, the 0.5 s mocap dropout is a
+/// counted forward jump; both per reason in the summary and the manifest. `--strict` refuses
+/// each, naming the topic and the message.
+#[test]
+fn time_jumps_in_bags_are_counted_dropouts_and_strict_errors() {
+    let dir = tempdir();
+    for fmt in ["bag1", "ros1mcap"] {
+        let log = frames_log(
+            dir.path(),
+            "odom",
+            fmt,
+            &format!("late_{fmt}"),
+            &["base_link", "late"],
+        );
+        let ds = dir.path().join(format!("late_{fmt}.parquet"));
+        let s = summary_of(&log, &ds, &[]);
+        let l = &s["logs"][0];
+        let back = "time jumps back in /odom (log_time times; the messages behind are left out)";
+        assert_eq!(l["gaps"][back], 3, "{fmt}: {s}");
+        assert_eq!(
+            l["gaps"]["time jumps in /odom (more than 4 median periods)"], 1,
+            "{s}"
+        );
+        // The dropout at 10 s and the clock going back at 20 s: three segments.
+        assert_eq!(l["segments"], 3, "{s}");
+        assert_eq!(manifest(&ds)["logs"][0]["gaps"], l["gaps"]);
+        assert!(
+            l["warnings"]
+                .to_string()
+                .contains("3 messages whose time (log_time) goes back were left out"),
+            "{s}"
+        );
+        // Without the late messages: only the forward jump, two segments.
+        let clean = frames_log(
+            dir.path(),
+            "odom",
+            fmt,
+            &format!("clean_{fmt}"),
+            &["base_link"],
+        );
+        let s = summary_of(&clean, &ds, &[]);
+        assert_eq!(s["logs"][0]["segments"], 2, "{s}");
+        assert!(s["logs"][0]["gaps"].get(back).is_none(), "{s}");
+
+        let out = dir.path().join("strict.parquet");
+        for (input, want) in [
+            (&log, "topic /odom, message 4682 (log_time): time goes backwards"),
+            (&clean, "topic /odom, message 2401 (log_time): time jumps from 1700000010 s to 1700000010.5 s (120.0 median periods"),
+        ] {
+            let o = fails(dnnctl().args(["ingest", "--strict"]).arg(input).arg("-o").arg(&out));
+            let err = stderr(&o);
+            assert!(err.contains(want), "{fmt}: {err}");
+            assert!(err.contains(input.file_name().unwrap().to_str().unwrap()), "{err}");
+            assert_eq!(o.status.code(), Some(2));
+            assert!(!out.exists());
+        }
+    }
+}
+
+/// A garbage /tf message (an array count of 2^32 - 1 in 14 bytes) is an error naming the
+/// file, the topic and the message, in CDR and ROS 1; nothing is written, nothing panics.
+#[test]
+fn a_garbage_tf_message_is_an_error_naming_its_place() {
+    let dir = tempdir();
+    for fmt in ["db3", "bag1"] {
+        let log = frames_log(dir.path(), "tf", fmt, &format!("bad_{fmt}"), &["bad"]);
+        let ds = dir.path().join("d.parquet");
+        let out = fails(
+            dnnctl()
+                .args(["ingest", "--child-frame", "quad"])
+                .arg(&log)
+                .arg("-o")
+                .arg(&ds),
+        );
+        let err = stderr(&out);
+        assert!(
+            err.contains(&format!("bad_{fmt}"))
+                && err.contains("topic /tf, message 3931: array of 4294967295 elements cannot fit"),
+            "{fmt}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        assert_eq!(out.status.code(), Some(2));
+        assert!(!ds.exists());
+    }
+}

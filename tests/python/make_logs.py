@@ -18,6 +18,20 @@ ingest interop tests:
                                   the same with MCAP storage
   make_logs.py transform OUT.mcap like ros2, the pose as vicon_bridge publishes it:
                                   geometry_msgs/TransformStamped on /vicon/quad/quad
+  make_logs.py odom-FMT OUT CHILD the pose as nav_msgs/Odometry on /odom with child_frame_id
+                                  CHILD (`-` for empty; the twist is in the body frame unless
+                                  CHILD is empty or `world`, the header's frame_id), /reference,
+                                  /cmd_vel; FMT is bag1 (rosbags' ROS 1 bag), db3 (rosbags'
+                                  rosbag2 sqlite3, CDR) or ros1mcap (rosbags' ROS 1
+                                  serialization in an MCAP with ros1msg schemas) or json (JSON
+                                  channels; an empty child_frame_id left out); a 4th
+                                  argument `late` adds three pose messages written at 20 s
+                                  with the times of 18 s (a clock going back)
+  make_logs.py tf-FMT OUT         the same with the pose on /tf (tf2_msgs/TFMessage) as child
+                                  frame `quad`, among `camera` (fixed, 2 per message with
+                                  quad), `odom` (a message of its own, 30 Hz) and `marker`
+                                  (quad's position with an unset, all-zero rotation); a 3rd
+                                  argument `bad` makes one /tf message at 15 s garbage
 
 The flight: motion capture at 240 Hz with a changing yaw and a 0.5 s dropout at 10 s, a
 reference at 100 Hz, commands at 100 Hz offset by 2 ms, u = K e in the heading frame plus a
@@ -181,7 +195,7 @@ def write_ros1(out):
         w.finish()
 
 
-def write_rosbags(out, plugin=None, mode=None, seconds=30.0, camera_bytes=0, camera_hz=30.0):
+def write_rosbags(out, plugin=None, mode=None, seconds=30.0, camera_bytes=0, camera_hz=30.0, cameras=1):
     import os
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
@@ -203,9 +217,13 @@ def write_rosbags(out, plugin=None, mode=None, seconds=30.0, camera_bytes=0, cam
         co = w.add_connection("/drone/odom", "nav_msgs/msg/Odometry", typestore=ts)
         cr = w.add_connection("/drone/reference", "geometry_msgs/msg/PoseStamped", typestore=ts)
         cc = w.add_connection("/drone/cmd", "geometry_msgs/msg/TwistStamped", typestore=ts)
-        ci = cams and w.add_connection("/camera/image/compressed", "sensor_msgs/msg/CompressedImage", typestore=ts)
+        # A rig of `cameras` cameras triggered together: /camera/image/compressed, then
+        # /camera2/..., each frame at the same time.
+        cis = [w.add_connection("/camera%s/image/compressed" % ("" if k == 0 else k + 1),
+                                "sensor_msgs/msg/CompressedImage", typestore=ts)
+               for k in range(cameras if cams else 0)]
         events = [(x[0], 0, x) for x in poses] + [(x[0], 1, x) for x in refs] + [(x[0], 2, x) for x in cmds]
-        events += [(t, 3, None) for t in cams]
+        events += [(t, 3, k) for t in cams for k in range(len(cis))]
         events.sort(key=lambda e: (e[0], e[1]))
         for t, kind, x in events:
             n = ns(t)
@@ -213,7 +231,7 @@ def write_rosbags(out, plugin=None, mode=None, seconds=30.0, camera_bytes=0, cam
             if kind == 3:
                 m = ts.types["sensor_msgs/msg/CompressedImage"](
                     header=hdr, format="jpeg", data=np.frombuffer(os.urandom(camera_bytes), dtype=np.uint8))
-                w.write(ci, n, ts.serialize_cdr(m, "sensor_msgs/msg/CompressedImage"))
+                w.write(cis[x], n, ts.serialize_cdr(m, "sensor_msgs/msg/CompressedImage"))
             elif kind == 0:
                 vw = np.array([-0.5 * math.sin(0.5 * t - 0.2), 0.5 * math.cos(0.5 * t - 0.2),
                                0.06 * math.cos(0.3 * t - 0.1)])
@@ -308,6 +326,130 @@ def write_bag1(out, compression="none", seconds=30.0, camera_bytes=2000, camera_
                 w.write(co, n, ts.serialize_ros1(m, "nav_msgs/msg/Odometry"))
 
 
+def write_frames(out, fmt, child=None, tf=False, late=False, bad=False):
+    """rosbags' serializers: the flight's pose as Odometry with a chosen child_frame_id, or as
+    child frames of /tf, in a ROS 1 bag, a rosbag2 sqlite3 folder or a ROS 1 MCAP."""
+    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+    ros1 = fmt in ("bag1", "ros1mcap")
+    ts = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+    if "tf2_msgs/msg/TFMessage" not in ts.types:
+        ts.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms", "tf2_msgs/msg/TFMessage"))
+    T = lambda n: ts.types[n if "/" in n else "geometry_msgs/msg/" + n]
+    ser = ts.serialize_ros1 if ros1 else ts.serialize_cdr
+    poses, refs, cmds = flight()
+    topics = {"/odom": "nav_msgs/msg/Odometry", "/reference": "geometry_msgs/msg/PoseStamped",
+              "/cmd_vel": "geometry_msgs/msg/Twist"}
+    if tf:
+        del topics["/odom"]
+        topics["/tf"] = "tf2_msgs/msg/TFMessage"
+    if fmt == "bag1":
+        from rosbags.rosbag1 import Writer
+        w = Writer(out)
+        w.open()
+        conns = {t: w.add_connection(t, ty, typestore=ts) for t, ty in topics.items()}
+        write = lambda topic, n, data: w.write(conns[topic], n, data)
+    elif fmt == "db3":
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        w = Writer(out, version=8, storage_plugin=StoragePlugin.SQLITE3)
+        w.open()
+        conns = {t: w.add_connection(t, ty, typestore=ts) for t, ty in topics.items()}
+        write = lambda topic, n, data: w.write(conns[topic], n, data)
+    elif fmt == "json":
+        # JSON channels (jsonschema schemas named by the ROS type), as a ROS bridge writes
+        # them; an empty child_frame_id is left out, as JSON writers drop empty fields.
+        import dataclasses
+        from mcap.writer import Writer
+        f = open(out, "wb")
+        w = Writer(f)
+        w.start(profile="", library="make_logs.py (json)")
+        conns = {t: w.register_channel(t, "json", w.register_schema(ty.replace("/msg/", "/"), "jsonschema", b"{}"))
+                 for t, ty in topics.items()}
+
+        def plain(x):
+            if dataclasses.is_dataclass(x):
+                return {k.name: plain(getattr(x, k.name)) for k in dataclasses.fields(x)
+                        if not (k.name == "child_frame_id" and getattr(x, k.name) == "")}
+            if isinstance(x, np.ndarray):
+                return x.tolist()
+            if isinstance(x, list):
+                return [plain(y) for y in x]
+            return x
+        ser = lambda m, ty: json.dumps(plain(m)).encode()
+        write = lambda topic, n, data: w.add_message(conns[topic], log_time=n, data=bytes(data), publish_time=n)
+    else:
+        from mcap.writer import Writer
+        f = open(out, "wb")
+        w = Writer(f)
+        w.start(profile="ros1", library="make_logs.py (rosbags serialization)")
+        conns = {}
+        for t, ty in topics.items():
+            name = ty.replace("/msg/", "/")
+            sid = w.register_schema(name, "ros1msg", ts.generate_msgdef(ty)[0].encode())
+            conns[t] = w.register_channel(t, "ros1", sid)
+        write = lambda topic, n, data: w.add_message(conns[topic], log_time=n, data=bytes(data), publish_time=n)
+    hdr = lambda t, frame, seq: (T("std_msgs/msg/Header")(seq=seq, stamp=T("builtin_interfaces/msg/Time")(
+        sec=ns(t) // 10**9, nanosec=ns(t) % 10**9), frame_id=frame) if ros1 else T("std_msgs/msg/Header")(
+        stamp=T("builtin_interfaces/msg/Time")(sec=ns(t) // 10**9, nanosec=ns(t) % 10**9), frame_id=frame))
+    vec = lambda v: T("Vector3")(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+    quat = lambda q: T("Quaternion")(x=q[0], y=q[1], z=q[2], w=q[3])
+    zero = np.zeros(36)
+
+    def tfs(t, child, p, q, seq):
+        return T("TransformStamped")(header=hdr(t, "world", seq), child_frame_id=child,
+                                     transform=T("Transform")(translation=vec(p), rotation=quat(q)))
+
+    events = [(x[0], 0, x) for x in poses] + [(x[0], 1, x) for x in refs] + [(x[0], 2, x) for x in cmds]
+    if tf:
+        events += [(k / 30.0 + 0.001, 3, None) for k in range(int(poses[-1][0] * 30))]
+    if late:
+        events += [(20.001 + 0.001 * i, 0, x) for i, x in enumerate(p for p in poses if 18.0 <= p[0] < 18.0125)]
+    events.sort(key=lambda e: (e[0], e[1]))
+    for seq, (t, kind, x) in enumerate(events):
+        if kind == 0:
+            t = x[0]  # a late message keeps its own time
+        n = ns(t)
+        if kind == 0 and tf and bad and 15.0 <= t < 15.004:
+            import struct
+            head = b"" if ros1 else b"\x00\x01\x00\x00"
+            write("/tf", n, head + struct.pack("<I", 0xFFFFFFFF) + b"\x00" * 6)
+        elif kind == 0 and tf:
+            q = x[2]
+            m = T("tf2_msgs/msg/TFMessage")(transforms=[
+                tfs(t, "camera", (0.1, 0.0, -0.05), (0.0, 0.0, 0.0, 1.0), seq),
+                tfs(t, "quad", x[1], q, seq),
+                tfs(t, "marker", x[1], (0.0, 0.0, 0.0, 0.0), seq)])
+            write("/tf", n, ser(m, "tf2_msgs/msg/TFMessage"))
+        elif kind == 3:
+            m = T("tf2_msgs/msg/TFMessage")(transforms=[tfs(t, "odom", (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), seq)])
+            write("/tf", n, ser(m, "tf2_msgs/msg/TFMessage"))
+        elif kind == 0:
+            vw = np.array([-0.5 * math.sin(0.5 * t - 0.2), 0.5 * math.cos(0.5 * t - 0.2),
+                           0.06 * math.cos(0.3 * t - 0.1)])
+            qx, qy, qz, qw = x[2]
+            yaw = 2 * math.atan2(qz, qw)
+            c, s = math.cos(yaw), math.sin(yaw)
+            body = child not in ("", "world")
+            v = [c * vw[0] + s * vw[1], -s * vw[0] + c * vw[1], vw[2]] if body else vw
+            pose = T("Pose")(position=T("Point")(x=x[1][0], y=x[1][1], z=x[1][2]), orientation=quat(x[2]))
+            tw = T("Twist")(linear=vec(v), angular=vec((0, 0, 0)))
+            m = T("nav_msgs/msg/Odometry")(header=hdr(t, "world", seq), child_frame_id=child,
+                                           pose=T("PoseWithCovariance")(pose=pose, covariance=zero),
+                                           twist=T("TwistWithCovariance")(twist=tw, covariance=zero))
+            write("/odom", n, ser(m, "nav_msgs/msg/Odometry"))
+        elif kind == 1:
+            m = T("PoseStamped")(header=hdr(t, "world", seq), pose=T("Pose")(
+                position=T("Point")(x=x[1][0], y=x[1][1], z=x[1][2]), orientation=quat((0.0, 0.0, 0.0, 1.0))))
+            write("/reference", n, ser(m, "geometry_msgs/msg/PoseStamped"))
+        else:
+            m = T("Twist")(linear=vec(x[1]), angular=vec((0, 0, 0)))
+            write("/cmd_vel", n, ser(m, "geometry_msgs/msg/Twist"))
+    if fmt in ("ros1mcap", "json"):
+        w.finish()
+        f.close()
+    else:
+        w.close()
+
+
 def write_json(out):
     from mcap.writer import Writer
     poses, refs, cmds = flight()
@@ -354,6 +496,10 @@ if __name__ == "__main__":
         write_rosbags(out)
     elif kind == "json":
         write_json(out)
+    elif kind.startswith("odom-"):
+        write_frames(out, kind[5:], child="" if sys.argv[3] == "-" else sys.argv[3], late="late" in sys.argv[4:])
+    elif kind.startswith("tf-"):
+        write_frames(out, kind[3:], tf=True, bad="bad" in sys.argv[3:])
     elif kind == "bag1":
         a = sys.argv[3:]
         write_bag1(out, a[0] if a else "none", *(float(x) if i == 0 else int(x) for i, x in enumerate(a[1:3])))

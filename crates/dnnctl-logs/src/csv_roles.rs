@@ -564,5 +564,7 @@ pub fn build(
         lost: lost.counts,
         gaps: gaps.counts,
         step_modes: Vec::new(),
+        frames: Vec::new(),
+        breaks_s: Vec::new(),
     })
 }
