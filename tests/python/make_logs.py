@@ -114,6 +114,19 @@ def flight(duration=30.0):
     return poses, refs, cmds
 
 
+def flight_velocity(t, q, body):
+    """The velocity of `flight()` at t (its derivative), in the world frame, or in the body
+    frame of the yaw-only attitude q = (x, y, z, w) when `body`."""
+    vw = np.array([-0.5 * math.sin(0.5 * t - 0.2), 0.5 * math.cos(0.5 * t - 0.2),
+                   0.06 * math.cos(0.3 * t - 0.1)])
+    if not body:
+        return vw
+    _, _, qz, qw = q
+    yaw = 2 * math.atan2(qz, qw)
+    c, s = math.cos(yaw), math.sin(yaw)
+    return [c * vw[0] + s * vw[1], -s * vw[0] + c * vw[1], vw[2]]
+
+
 def ns(t):
     return int(round((T0 + t) * 1e9))
 
@@ -233,12 +246,8 @@ def write_rosbags(out, plugin=None, mode=None, seconds=30.0, camera_bytes=0, cam
                     header=hdr, format="jpeg", data=np.frombuffer(os.urandom(camera_bytes), dtype=np.uint8))
                 w.write(cis[x], n, ts.serialize_cdr(m, "sensor_msgs/msg/CompressedImage"))
             elif kind == 0:
-                vw = np.array([-0.5 * math.sin(0.5 * t - 0.2), 0.5 * math.cos(0.5 * t - 0.2),
-                               0.06 * math.cos(0.3 * t - 0.1)])
+                vb = flight_velocity(t, x[2], body=True)
                 qx, qy, qz, qw = x[2]
-                yaw = 2 * math.atan2(qz, qw)
-                c, s = math.cos(yaw), math.sin(yaw)
-                vb = [c * vw[0] + s * vw[1], -s * vw[0] + c * vw[1], vw[2]]
                 pose = G["Pose"](position=G["Point"](x=x[1][0], y=x[1][1], z=x[1][2]),
                                  orientation=G["Quaternion"](x=qx, y=qy, z=qz, w=qw))
                 tw = G["Twist"](linear=G["Vector3"](x=vb[0], y=vb[1], z=vb[2]),
@@ -423,13 +432,7 @@ def write_frames(out, fmt, child=None, tf=False, late=False, bad=False):
             m = T("tf2_msgs/msg/TFMessage")(transforms=[tfs(t, "odom", (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), seq)])
             write("/tf", n, ser(m, "tf2_msgs/msg/TFMessage"))
         elif kind == 0:
-            vw = np.array([-0.5 * math.sin(0.5 * t - 0.2), 0.5 * math.cos(0.5 * t - 0.2),
-                           0.06 * math.cos(0.3 * t - 0.1)])
-            qx, qy, qz, qw = x[2]
-            yaw = 2 * math.atan2(qz, qw)
-            c, s = math.cos(yaw), math.sin(yaw)
-            body = child not in ("", "world")
-            v = [c * vw[0] + s * vw[1], -s * vw[0] + c * vw[1], vw[2]] if body else vw
+            v = flight_velocity(t, x[2], body=child not in ("", "world"))
             pose = T("Pose")(position=T("Point")(x=x[1][0], y=x[1][1], z=x[1][2]), orientation=quat(x[2]))
             tw = T("Twist")(linear=vec(v), angular=vec((0, 0, 0)))
             m = T("nav_msgs/msg/Odometry")(header=hdr(t, "world", seq), child_frame_id=child,
