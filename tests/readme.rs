@@ -3,7 +3,8 @@
 //! directory, in order, with the built binary in place of `target/release/dnnctl` (`$B`);
 //! `cargo build` is skipped. Each must exit 0, and every relative path it names (inputs and
 //! outputs) must exist after it. The quick start must be there, must write its report under
-//! its own name, and must not write `reports/paper/` (the committed report).
+//! its own name, must not write `reports/paper/` (the committed report), its online DNN must
+//! beat the PID and DNN0 on all three test trajectories, and the README must quote its MAE.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -129,4 +130,17 @@ fn every_readme_command_runs_as_written() {
     ] {
         assert!(dir.path().join(f).exists(), "the quick start left no {f}");
     }
+    // The quick start's learner wins too (issue 13), and the README quotes what it measures.
+    let mae = crate::reproduce::headline(&dir.path().join("reports/quickstart/report.json"), false);
+    let dnn = |t: &str| mae[&(t.to_string(), "DNN".to_string())];
+    let quoted = format!(
+        "{:.3} / {:.3} / {:.3}",
+        dnn("slow circle"),
+        dnn("fast circle"),
+        dnn("square")
+    );
+    assert!(
+        readme.contains(&quoted),
+        "the README's quick start paragraph does not give the online DNN's MAE it measures ({quoted} m)"
+    );
 }

@@ -32,7 +32,12 @@ fn reproduce_gives_the_headline_online_dnn_beats_pid_and_dnn0_on_all_three() {
     }
 }
 
-fn headline(report: &std::path::Path, below_tuned: bool) {
+/// Asserts the headline on an `evaluate` report; returns its mean MAE per (trajectory,
+/// controller), in m.
+pub(crate) fn headline(
+    report: &std::path::Path,
+    below_tuned: bool,
+) -> BTreeMap<(String, String), f64> {
     let report: Value = serde_json::from_slice(&std::fs::read(report).unwrap()).unwrap();
     let mut mae: BTreeMap<(String, String), f64> = BTreeMap::new();
     for g in report["groups"].as_array().unwrap() {
@@ -53,4 +58,5 @@ fn headline(report: &std::path::Path, below_tuned: bool) {
              {tuned:.3} m"
         );
     }
+    mae
 }
