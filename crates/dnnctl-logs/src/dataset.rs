@@ -54,7 +54,8 @@ pub struct LogReport {
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub lost_messages: BTreeMap<String, u64>,
     /// Samples left out as gaps that split segments (NaN setpoints outside position
-    /// control, samples flagged not valid), by reason (absent when none).
+    /// control, samples flagged not valid, messages with a non-finite field or a time going
+    /// back), and forward time jumps, by reason (absent when none).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub gaps: BTreeMap<String, u64>,
     /// Command steps per flight mode (ULog's `vehicle_status.nav_state`; absent when the log

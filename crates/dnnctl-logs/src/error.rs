@@ -98,7 +98,8 @@ pub enum LogError {
         what: String,
         topics: Vec<TopicListing>,
     },
-    /// A value that is NaN or infinite.
+    /// A value that is NaN or infinite (an error only with `--strict`; otherwise the row or
+    /// message is a counted dropout).
     NonFinite {
         path: PathBuf,
         /// "topic /pose, message 12, field pose.position.x" or "line 5, column x_m".
@@ -274,7 +275,8 @@ impl fmt::Display for LogError {
             }
             NonFinite { path, place } => write!(
                 f,
-                "{}: {place}: expected a finite number, found NaN or infinity",
+                "{}: {place}: expected a finite number, found NaN or infinity (--strict refuses \
+                 it; without --strict the row or message is left out, counted and splits segments)",
                 path.display()
             ),
             TimeJump {

@@ -12,8 +12,8 @@
 //! - A dropout: two consecutive samples of a series (or two commands) further apart than
 //!   `gap_periods` median periods. A command step whose surrounding pose or reference samples
 //!   span a dropout is dropped; segments are the runs of consecutive kept steps with no
-//!   command dropout between them, nor a time where a role's clock went back
-//!   ([`LogSeries::breaks_s`]). The first two steps of a segment have no
+//!   command dropout between them, nor a time where a role's clock went back or a message
+//!   was left out ([`LogSeries::breaks_s`]). The first two steps of a segment have no
 //!   `e_k-1, e_k-2` history and give no sample.
 
 use std::collections::BTreeMap;

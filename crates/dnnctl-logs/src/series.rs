@@ -60,11 +60,12 @@ pub struct LogSeries {
     pub warnings: Vec<String>,
     /// Messages (MCAP) or rows (CSV) the log holds that could not be read, by reason.
     pub lost: BTreeMap<String, u64>,
-    /// Samples left out as gaps (not damage: a NaN setpoint outside position control), by
-    /// reason.
+    /// Samples left out as gaps (not damage: a NaN setpoint outside position control, a
+    /// message with a non-finite field), by reason.
     pub gaps: BTreeMap<String, u64>,
-    /// Times at which a role's clock went back (the last time before the jump): segments
-    /// are split there. Empty when no clock went back.
+    /// Times at which a role's clock went back, or after which a message was left out for a
+    /// non-finite field (the latest time kept before it): segments are split there. Empty
+    /// when neither happened.
     pub breaks_s: Vec<f64>,
     /// Which frames were read, per role (the child frame kept from a transform topic, the
     /// frame an odometry twist was read in); empty when nothing was to choose.

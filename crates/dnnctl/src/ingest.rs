@@ -26,9 +26,10 @@ pub struct Args {
     pub samples_per_axis: usize,
     #[command(flatten)]
     pub source: SourceArgs,
-    /// Fail on any damage (a truncated or corrupted MCAP or ULog; a CSV row cut, with an empty
-    /// or NaN cell, or a time that repeats or goes back) instead of using what can be read and
-    /// warning of what was lost.
+    /// Fail on any damage or dropout (a truncated or corrupted MCAP, bag or ULog; a message
+    /// with a NaN or infinite field, a time that goes back or jumps; a CSV row cut, with an
+    /// empty or NaN cell, or a time that repeats or goes back) instead of using what can be
+    /// read and counting what was left out.
     #[arg(long)]
     pub strict: bool,
     /// Print the summary as JSON on stdout.

@@ -3,6 +3,12 @@
 //! supported type. One pass over the file decodes every topic whose type is known; the
 //! roles are chosen afterwards, so that the error for a missing or ambiguous role can list
 //! every topic with its schema and message count.
+//!
+//! Dropouts, not aborts: a message with a non-finite value in a field used, or whose time goes
+//! back, is left out, counted per topic and reason in [`LogSeries::gaps`] and splits the
+//! segment ([`LogSeries::breaks_s`]); forward time jumps are counted. Real logs have them (a
+//! tracker losing the body publishes NaN), and one bad message should not cost the flight;
+//! `--strict` makes each an error naming the file, topic, message index and field.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -33,6 +39,9 @@ struct TopicData {
     /// Rows of `1 + slots` values: log time (s), then the slots.
     rows: Vec<f64>,
     width: usize,
+    /// The message index (0-based, on the topic) of each row: a row is a message, or one
+    /// transform of a tf2_msgs/TFMessage, and rows of other child frames are not kept.
+    row_msg: Vec<u64>,
     /// First decoding failure: (message index, what).
     error: Option<(u64, String)>,
     /// The one child frame kept (`--child-frame`, `[pose] child_frame`): rows of other
@@ -212,6 +221,7 @@ impl McapVisitor for Collector<'_> {
             decoder,
             rows: Vec::new(),
             width,
+            row_msg: Vec::new(),
             error: None,
             child,
             needs_child,
@@ -254,7 +264,7 @@ impl McapVisitor for Collector<'_> {
             };
             scratch.resize(slots.paths.len(), 0.0);
             let log_time_s = h.log_time as f64 * 1e-9;
-            let (rows, frames) = (&mut t.rows, &mut t.frames);
+            let (rows, row_msg, frames) = (&mut t.rows, &mut t.row_msg, &mut t.frames);
             let (child, needs_child, vel_from_child) =
                 (t.child.as_deref(), t.needs_child, t.vel_from_child);
             let mut emit = |vals: &[f64], strs: &[&[u8]]| {
@@ -274,6 +284,7 @@ impl McapVisitor for Collector<'_> {
                 }
                 rows.push(log_time_s);
                 rows.extend_from_slice(vals);
+                row_msg.push(index);
                 if vel_from_child {
                     let body = !cid.is_empty() && cid != fid;
                     rows.push(if body { 1.0 } else { 0.0 });
@@ -594,22 +605,44 @@ fn read_pass(
     for k in 0..3 {
         let t = &topics[picks[k]];
         let (_, slots) = t.decoder.as_ref().expect("checked above");
-        let place =
-            |m: usize, field: &str| format!("topic {}, message {m}, field {field}", t.topic);
+        // Where a row is: its message's index on the topic, and the child frame kept from a
+        // transform topic (a row is one transform of a message there).
+        let child_note = match (&t.child, slots.child_frame) {
+            (Some(c), Some(_)) => format!(", child frame `{c}`"),
+            _ => String::new(),
+        };
+        let msg_at = |m: usize| format!("message {}{child_note}", t.row_msg[m]);
+        let at = |m: usize| format!("topic {}, {}", t.topic, msg_at(m));
+        // The fields used: all the topic's numbers but a header stamp that is not the clock.
+        let checked: Vec<usize> = (0..slots.paths.len())
+            .filter(|&j| use_header || Some(j) != slots.stamp)
+            .collect();
         let mut times = Vec::with_capacity(t.count as usize);
-        // Rows kept: a row whose time goes back (behind the latest kept) is left out,
-        // counted, and splits the segment there; a forward jump of more than gap_periods
-        // median periods is counted (resampling splits segments at it). --strict refuses both.
+        // Rows kept: a row with a non-finite field is left out, counted per field, and splits
+        // the segment there; so is a row whose time goes back (behind the latest kept); a
+        // forward jump of more than gap_periods median periods is counted (resampling splits
+        // segments at it). --strict refuses all three.
         let mut kept = Vec::with_capacity(t.count as usize);
         let mut back: Option<(usize, f64, f64, u64)> = None;
+        let mut nonfinite: BTreeMap<&str, u64> = BTreeMap::new();
+        let mut first_nonfinite: Option<(usize, &str)> = None;
         for (m, r) in t.rows.chunks(t.width).enumerate() {
-            for (j, p) in slots.paths.iter().enumerate() {
-                if !r[1 + j].is_finite() {
+            if let Some(&j) = checked.iter().find(|&&j| !r[1 + j].is_finite()) {
+                let field = slots.paths[j].as_str();
+                if strict {
                     return Err(LogError::NonFinite {
                         path: path.clone(),
-                        place: place(m, p),
+                        place: format!("{}, field {field}", at(m)),
                     });
                 }
+                if let Some(&prev) = times.last() {
+                    if series.breaks_s.last() != Some(&prev) {
+                        series.breaks_s.push(prev);
+                    }
+                }
+                *nonfinite.entry(field).or_insert(0) += 1;
+                first_nonfinite.get_or_insert((m, field));
+                continue;
             }
             let time = if use_header {
                 r[1 + slots.stamp.expect("stamped")]
@@ -621,7 +654,7 @@ fn read_pass(
                     if strict {
                         return Err(LogError::TimeBackwards {
                             path: path.clone(),
-                            place: format!("topic {}, message {m} ({time_source})", t.topic),
+                            place: format!("{} ({time_source})", at(m)),
                             previous_s: prev,
                             found_s: time,
                         });
@@ -636,18 +669,67 @@ fn read_pass(
             times.push(time);
             kept.push(m);
         }
+        if let Some((m, field)) = first_nonfinite {
+            let n: u64 = nonfinite.values().sum();
+            let counts = nonfinite
+                .iter()
+                .map(|(f, k)| format!("{f} in {k}"))
+                .collect::<Vec<_>>()
+                .join(", ");
+            if kept.is_empty() {
+                let noun = match roles[k] {
+                    Role::Pose => "poses",
+                    Role::Reference => "references",
+                    Role::Command => "commands",
+                };
+                return Err(LogError::Topic {
+                    path: path.clone(),
+                    what: format!(
+                        "the log has no usable {noun}: every one of the {n} {} of the {} topic \
+                         {}{child_note} has a non-finite field (NaN or infinity: {counts}) and \
+                         was left out",
+                        if child_note.is_empty() {
+                            "messages"
+                        } else {
+                            "transforms"
+                        },
+                        roles[k].name(),
+                        t.topic,
+                    ),
+                    topics: listing(&topics),
+                });
+            }
+            for (f, n) in &nonfinite {
+                *series
+                    .gaps
+                    .entry(format!(
+                        "non-finite field {f} in {}{child_note} (NaN or infinity; the messages \
+                         are left out)",
+                        t.topic
+                    ))
+                    .or_insert(0) += n;
+            }
+            series.warnings.push(format!(
+                "topic {}: {n} messages with a non-finite field (NaN or infinity: {counts}) were \
+                 left out and split segments; the first: {}, field {field}",
+                t.topic,
+                msg_at(m)
+            ));
+        }
         if let Some((m, prev, time, n)) = back {
             *series
                 .gaps
                 .entry(format!(
-                    "time jumps back in {} ({time_source} times; the messages behind are left out)",
+                    "time jumps back in {}{child_note} ({time_source} times; the messages behind \
+                     are left out)",
                     t.topic
                 ))
                 .or_insert(0) += n;
             series.warnings.push(format!(
                 "topic {}: {n} messages whose time ({time_source}) goes back were left out and \
-                 split segments; the first: message {m}, {time} s after {prev} s",
-                t.topic
+                 split segments; the first: {}, {time} s after {prev} s",
+                t.topic,
+                msg_at(m)
             ));
         }
         if let Some(per) = crate::series::median_period(&times) {
@@ -660,11 +742,7 @@ fn read_pass(
                 if strict {
                     return Err(LogError::TimeJump {
                         path: path.clone(),
-                        place: format!(
-                            "topic {}, message {} ({time_source})",
-                            t.topic,
-                            kept[j + 1]
-                        ),
+                        place: format!("{} ({time_source})", at(kept[j + 1])),
                         previous_s: w[0],
                         found_s: w[1],
                         periods: (w[1] - w[0]) / per,
@@ -674,7 +752,7 @@ fn read_pass(
                 *series
                     .gaps
                     .entry(format!(
-                        "time jumps in {} (more than {} median periods)",
+                        "time jumps in {}{child_note} (more than {} median periods)",
                         t.topic, mapping.options.gap_periods
                     ))
                     .or_insert(0) += 1 + jumps.count() as u64;
