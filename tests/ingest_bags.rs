@@ -322,8 +322,9 @@ fn tf_messages_give_the_chosen_child_frame_with_its_rotation() {
 
 /// Time jumps in a bag or MCAP topic are dropouts: three pose messages delivered late (their
 /// times 2 s behind) are left out and split the segment, the 0.5 s mocap dropout is a
-/// counted forward jump; both per reason in the summary and the manifest. `--strict` refuses
-/// each, naming the topic and the message.
+/// counted forward jump; both per reason in the summary and the manifest, and the MCAP's
+/// dataset matches the independent computation. `--strict` refuses each, naming the topic
+/// and the message.
 #[test]
 fn time_jumps_in_bags_are_counted_dropouts_and_strict_errors() {
     let dir = tempdir();
@@ -353,6 +354,19 @@ fn time_jumps_in_bags_are_counted_dropouts_and_strict_errors() {
                 .contains("3 messages whose time (log_time) goes back were left out"),
             "{s}"
         );
+        // The independent computation, with the same rule, agrees segment by segment (on the
+        // MCAP: rosbags' bag reader gives the messages sorted by time, not in file order).
+        if fmt == "ros1mcap" {
+            let rep = expected(
+                &log,
+                &ds,
+                ["/odom", "/reference", "/cmd_vel"],
+                "log_time",
+                N,
+            );
+            assert_matches(&rep, N);
+            assert_eq!(rep["segments"], 3, "{rep}");
+        }
         // Without the late messages: only the forward jump, two segments.
         let clean = frames_log(
             dir.path(),
@@ -405,4 +419,156 @@ fn a_garbage_tf_message_is_an_error_naming_its_place() {
         assert_eq!(out.status.code(), Some(2));
         assert!(!ds.exists());
     }
+}
+
+/// The `gaps` key of a non-finite field (`make_logs.py`'s `nan`).
+fn nonfinite_gap(field: &str, topic: &str) -> String {
+    format!("non-finite field {field} in {topic} (NaN or infinity; the messages are left out)")
+}
+
+/// NaN or infinite values in messages are dropouts: `make_logs.py odom-FMT ... nan` writes
+/// (with rosbags' serializers: a ROS 1 bag, a rosbag2 sqlite3 folder in CDR; and JSON
+/// channels with null) a NaN position x at 5 s, a NaN orientation z at 7 s, a NaN twist y in
+/// two consecutive messages at 12 s, a NaN command x at 15 s and an infinite command z at
+/// 20.5 s. Each message is left out, counted per topic and field in the summary's and the
+/// manifest's `gaps`, and splits the segment: 2 segments (the mocap dropout at 10 s) + 5.
+/// The dataset matches the independent computation, which applies the same rule, segment by
+/// segment. `--strict` refuses the first, naming the file, topic, message and field.
+#[test]
+fn non_finite_fields_in_bags_are_counted_dropouts_and_strict_errors() {
+    let dir = tempdir();
+    for fmt in ["bag1", "db3", "json"] {
+        let log = frames_log(
+            dir.path(),
+            "odom",
+            fmt,
+            &format!("nan_{fmt}"),
+            &["base_link", "nan"],
+        );
+        let ds = dir.path().join(format!("nan_{fmt}.parquet"));
+        let s = summary_of(&log, &ds, &[]);
+        let l = &s["logs"][0];
+        for (field, topic, n) in [
+            ("pose.pose.position.x", "/odom", 1),
+            ("pose.pose.orientation.z", "/odom", 1),
+            ("twist.twist.linear.y", "/odom", 2),
+            ("linear.x", "/cmd_vel", 1),
+            ("linear.z", "/cmd_vel", 1),
+        ] {
+            assert_eq!(
+                l["gaps"][nonfinite_gap(field, topic)],
+                n,
+                "{fmt} {field}: {s}"
+            );
+        }
+        assert_eq!(l["segments"], 7, "{fmt}: {s}");
+        assert_eq!(manifest(&ds)["logs"][0]["gaps"], l["gaps"]);
+        let w = l["warnings"].to_string();
+        assert!(
+            w.contains("topic /odom: 4 messages with a non-finite field")
+                && w.contains("the first: message 1200, field pose.pose.position.x")
+                && w.contains("topic /cmd_vel: 2 messages with a non-finite field"),
+            "{fmt}: {w}"
+        );
+        let rep = expected(
+            &log,
+            &ds,
+            ["/odom", "/reference", "/cmd_vel"],
+            "log_time",
+            N,
+        );
+        assert_matches(&rep, N);
+        assert_eq!(rep["segments"], 7, "{rep}");
+
+        let out = dir.path().join("strict.parquet");
+        let o = fails(
+            dnnctl()
+                .args(["ingest", "--strict"])
+                .arg(&log)
+                .arg("-o")
+                .arg(&out),
+        );
+        let err = stderr(&o);
+        assert!(
+            err.contains(&format!("nan_{fmt}"))
+                && err.contains(
+                    "topic /odom, message 1200, field pose.pose.position.x: expected a finite \
+                     number, found NaN or infinity"
+                ),
+            "{fmt}: {err}"
+        );
+        assert_eq!(o.status.code(), Some(2));
+        assert!(!out.exists());
+    }
+}
+
+/// A log whose every command has a NaN field has no usable commands: the error says so,
+/// with the topic and the field, and lists the log's topics; nothing is written.
+#[test]
+fn a_log_with_only_nan_commands_says_it_has_no_usable_commands() {
+    let dir = tempdir();
+    for fmt in ["bag1", "db3"] {
+        let log = frames_log(
+            dir.path(),
+            "odom",
+            fmt,
+            &format!("nancmd_{fmt}"),
+            &["base_link", "nancmd"],
+        );
+        let ds = dir.path().join("d.parquet");
+        let o = fails(dnnctl().arg("ingest").arg(&log).arg("-o").arg(&ds));
+        let err = stderr(&o);
+        for want in [
+            "the log has no usable commands: every one of the 3000 messages of the command \
+             topic /cmd_vel has a non-finite field (NaN or infinity: linear.x in 3000)",
+            "topics in the log:",
+            "/odom  nav_msgs",
+        ] {
+            assert!(err.contains(want), "{fmt}: {err}");
+        }
+        assert!(!err.contains("panicked"), "{err}");
+        assert_eq!(o.status.code(), Some(2));
+        assert!(!ds.exists());
+    }
+}
+
+/// A non-finite transform on /tf: counted with its child frame; `--strict` names the
+/// message's index on the topic (1350: the 1200 earlier `quad` transforms share the topic
+/// with 150 messages of `odom` alone), not the transform's row (1200), and the child frame.
+#[test]
+fn a_non_finite_tf_transform_is_named_by_message_and_child_frame() {
+    let dir = tempdir();
+    let log = frames_log(dir.path(), "tf", "bag1", "tf_nan", &["nan"]);
+    let ds = dir.path().join("d.parquet");
+    let s = summary_of(&log, &ds, &["--child-frame", "quad"]);
+    let l = &s["logs"][0];
+    let key = nonfinite_gap(
+        "transforms.transform.translation.x",
+        "/tf, child frame `quad`",
+    );
+    assert_eq!(l["gaps"][&key], 1, "{s}");
+    assert_eq!(l["segments"], 3, "{s}");
+    let out = ok(python()
+        .arg(crate::util::python_script("expected_dataset.py"))
+        .arg(&log)
+        .arg(&ds)
+        .args(["--pose", "/tf", "--reference", "/reference"])
+        .args(["--command", "/cmd_vel", "--time", "log_time"])
+        .args(["--n", &N.to_string(), "--child-frame", "quad"]));
+    assert_matches(&serde_json::from_slice(&out.stdout).unwrap(), N);
+    let o = fails(
+        dnnctl()
+            .args(["ingest", "--strict", "--child-frame", "quad"])
+            .arg(&log)
+            .arg("-o")
+            .arg(dir.path().join("s.parquet")),
+    );
+    let err = stderr(&o);
+    assert!(
+        err.contains(
+            "tf_nan.bag: topic /tf, message 1350, child frame `quad`, field \
+             transforms.transform.translation.x: expected a finite number"
+        ),
+        "{err}"
+    );
 }

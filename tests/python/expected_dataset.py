@@ -18,6 +18,10 @@ a step is dropped outside a series' span or when its two neighbouring samples ar
 apart than 4 median periods (the median is the element n//2 of the sorted positive
 differences); a command gap of more than 4 periods starts a new segment; the first two steps
 of a segment give no sample; sample i of N is row floor((2i+1) M / (2N)).
+Dropouts: a message with a non-finite value (NaN, infinity; JSON null) in a field used (the
+position, quaternion, velocity or command; the header stamp when it is the clock), or whose
+time is behind the latest kept on its topic, is left out, and a new segment starts at the
+first command step after the latest time kept on its topic before it.
 """
 import argparse
 import json
@@ -147,7 +151,7 @@ def read_messages(log, topics):
             if ch.topic not in out:
                 continue
             if ch.message_encoding == "json":
-                m = json.loads(msg.data)
+                m = nulls_to_nan(json.loads(msg.data))
             else:
                 m = next(iter(r.iter_decoded_messages(topics=[ch.topic], start_time=msg.log_time,
                                                       end_time=msg.log_time + 1, log_time_order=False)))[3] \
@@ -167,9 +171,35 @@ def read_messages(log, topics):
 DEC = {}
 
 
-def series(msgs, use_header):
-    t = np.array([(x[1][0] if use_header else x[0]) for x in msgs])
-    return t, [x[1] for x in msgs]
+def nulls_to_nan(x):
+    """A JSON document with its nulls (how JSON writers write NaN) as NaN."""
+    if isinstance(x, dict):
+        return {k: nulls_to_nan(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [nulls_to_nan(v) for v in x]
+    return math.nan if x is None else x
+
+
+def finite(x):
+    return x is None or all(v is not None and math.isfinite(v) for v in np.ravel(np.asarray(x, dtype=object)))
+
+
+def series(msgs, use_header, breaks):
+    """(times, extracted) of the messages kept; appends to `breaks` the latest kept time
+    before each message left out (see the module's doc)."""
+    ts, xs = [], []
+    for lt, x in msgs:
+        t = x[0] if use_header else lt
+        ok = all(finite(v) for v in x[1:]) and (not use_header or finite(t))
+        if ok and ts and t < ts[-1]:
+            ok = False
+        if not ok:
+            if ts:
+                breaks.append(ts[-1])
+            continue
+        ts.append(t)
+        xs.append(x)
+    return np.array(ts), xs
 
 
 def median_period(t):
@@ -227,27 +257,37 @@ def main():
     msgs = read_messages(a.log, [a.pose, a.reference, a.command])
     use_header = a.time == "header"
     roles = {}
+    breaks = []
     for name, topic in (("pose", a.pose), ("ref", a.reference)):
-        t, xs = series(msgs[topic], use_header)
+        t, xs = series(msgs[topic], use_header, breaks)
         pos = np.array([x[1] for x in xs])
         yaw = np.array([yaw_of(x[2]) for x in xs]) if xs[0][2] is not None else None
         vel = None
         if xs[0][3] is not None:
             vel = np.array([x[3] for x in xs])  # world frame (extract rotates body twists)
         roles[name] = (t, pos, yaw, vel, median_period(t))
-    tc, xs = series(msgs[a.command], use_header)
+    tc, xs = series(msgs[a.command], use_header, breaks)
     u = np.array([x[4] for x in xs])
-    print(json.dumps(compare(roles, tc, u, a.n, a.gap, a.half_window, a.dataset)))
+    print(json.dumps(compare(roles, tc, u, a.n, a.gap, a.half_window, a.dataset, breaks)))
 
 
-def compare(roles, tc, u, n, gap, half_window, dataset):
+def compare(roles, tc, u, n, gap, half_window, dataset, breaks=()):
     """Resamples the roles onto the command times tc (commands u), picks n samples per axis
     and compares them with the Parquet file: the report as a dict. roles: {"pose", "ref"} ->
-    (t, pos, yaw or None, world velocity or None, median period)."""
+    (t, pos, yaw or None, world velocity or None, median period); a segment also ends before
+    the first command step after each time in `breaks`."""
     cp = median_period(tc)
+    bs, nb = sorted(breaks), 0
     segments, cur, last = [], [], None
     for k, t in enumerate(tc):
         if last is not None and t - last > gap * cp:
+            segments.append(cur)
+            cur = []
+        crossed = False
+        while nb < len(bs) and bs[nb] < t:
+            crossed |= last is not None and last <= bs[nb]
+            nb += 1
+        if crossed:
             segments.append(cur)
             cur = []
         last = t
@@ -272,7 +312,7 @@ def compare(roles, tc, u, n, gap, half_window, dataset):
     M, N = len(rows), n
     pick = [((2 * i + 1) * M) // (2 * N) for i in range(N)]
     df = pl.read_parquet(dataset)
-    result = {"rows": df.height, "expected_rows": 3 * N, "available": M, "max_abs_diff": {},
+    result = {"rows": df.height, "expected_rows": 3 * N, "available": M, "segments": sid, "max_abs_diff": {},
               "same_axis": True, "same_segment": True, "control_sign": {}}
     for ax, axis in enumerate("xyz"):
         d = df.filter(pl.col("axis") == axis)

@@ -26,12 +26,15 @@ ingest interop tests:
                                   serialization in an MCAP with ros1msg schemas) or json (JSON
                                   channels; an empty child_frame_id left out); a 4th
                                   argument `late` adds three pose messages written at 20 s
-                                  with the times of 18 s (a clock going back)
+                                  with the times of 18 s (a clock going back); `nan` puts
+                                  non-finite values in six messages (NAN_POSES, NAN_COMMANDS:
+                                  NaN, or null in JSON), `nancmd` makes every command NaN
   make_logs.py tf-FMT OUT         the same with the pose on /tf (tf2_msgs/TFMessage) as child
                                   frame `quad`, among `camera` (fixed, 2 per message with
                                   quad), `odom` (a message of its own, 30 Hz) and `marker`
                                   (quad's position with an unset, all-zero rotation); a 3rd
-                                  argument `bad` makes one /tf message at 15 s garbage
+                                  argument `bad` makes one /tf message at 15 s garbage,
+                                  `nan` quad's translation x NaN at 5 s
 
 The flight: motion capture at 240 Hz with a changing yaw and a 0.5 s dropout at 10 s, a
 reference at 100 Hz, commands at 100 Hz offset by 2 ms, u = K e in the heading frame plus a
@@ -335,9 +338,26 @@ def write_bag1(out, compression="none", seconds=30.0, camera_bytes=2000, camera_
                 w.write(co, n, ts.serialize_ros1(m, "nav_msgs/msg/Odometry"))
 
 
-def write_frames(out, fmt, child=None, tf=False, late=False, bad=False):
+# `nan`: the pose messages (by time, s) given a non-finite value, and in which field; then the
+# commands'. 12.0 to 12.0042 s is two consecutive pose messages.
+NAN_POSES = [((5.0, 5.0), "position.x"), ((7.0, 7.0), "orientation.z"),
+             ((12.0, 12.0042), "twist.linear.y")]
+NAN_COMMANDS = [(15.002, "linear.x", math.nan), (20.502, "linear.z", math.inf)]
+
+
+def nan_pose_field(t):
+    """The pose field `nan` makes non-finite at time t, or None."""
+    for (a, b), f in NAN_POSES:
+        if a - 1e-9 <= t <= b + 1e-9:
+            return f
+    return None
+
+
+def write_frames(out, fmt, child=None, tf=False, late=False, bad=False, nan=None):
     """rosbags' serializers: the flight's pose as Odometry with a chosen child_frame_id, or as
-    child frames of /tf, in a ROS 1 bag, a rosbag2 sqlite3 folder or a ROS 1 MCAP."""
+    child frames of /tf, in a ROS 1 bag, a rosbag2 sqlite3 folder or a ROS 1 MCAP. `nan`:
+    "few" puts non-finite values in the messages NAN_POSES and NAN_COMMANDS name, "cmds"
+    makes every command's linear.x NaN."""
     from rosbags.typesys import Stores, get_typestore, get_types_from_msg
     ros1 = fmt in ("bag1", "ros1mcap")
     ts = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
@@ -380,6 +400,8 @@ def write_frames(out, fmt, child=None, tf=False, late=False, bad=False):
                         if not (k.name == "child_frame_id" and getattr(x, k.name) == "")}
             if isinstance(x, np.ndarray):
                 return x.tolist()
+            if isinstance(x, float) and not math.isfinite(x):
+                return None  # JSON has no NaN: writers emit null
             if isinstance(x, list):
                 return [plain(y) for y in x]
             return x
@@ -423,9 +445,12 @@ def write_frames(out, fmt, child=None, tf=False, late=False, bad=False):
             write("/tf", n, head + struct.pack("<I", 0xFFFFFFFF) + b"\x00" * 6)
         elif kind == 0 and tf:
             q = x[2]
+            p = x[1]
+            if nan and abs(t - 5.0) < 1e-9:
+                p = (math.nan, p[1], p[2])
             m = T("tf2_msgs/msg/TFMessage")(transforms=[
                 tfs(t, "camera", (0.1, 0.0, -0.05), (0.0, 0.0, 0.0, 1.0), seq),
-                tfs(t, "quad", x[1], q, seq),
+                tfs(t, "quad", p, q, seq),
                 tfs(t, "marker", x[1], (0.0, 0.0, 0.0, 0.0), seq)])
             write("/tf", n, ser(m, "tf2_msgs/msg/TFMessage"))
         elif kind == 3:
@@ -433,7 +458,15 @@ def write_frames(out, fmt, child=None, tf=False, late=False, bad=False):
             write("/tf", n, ser(m, "tf2_msgs/msg/TFMessage"))
         elif kind == 0:
             v = flight_velocity(t, x[2], body=child not in ("", "world"))
-            pose = T("Pose")(position=T("Point")(x=x[1][0], y=x[1][1], z=x[1][2]), orientation=quat(x[2]))
+            p, q = list(x[1]), list(x[2])
+            bad_field = nan_pose_field(t) if nan == "few" else None
+            if bad_field == "position.x":
+                p[0] = math.nan
+            elif bad_field == "orientation.z":
+                q[2] = math.nan
+            elif bad_field == "twist.linear.y":
+                v = [v[0], math.nan, v[2]]
+            pose = T("Pose")(position=T("Point")(x=p[0], y=p[1], z=p[2]), orientation=quat(q))
             tw = T("Twist")(linear=vec(v), angular=vec((0, 0, 0)))
             m = T("nav_msgs/msg/Odometry")(header=hdr(t, "world", seq), child_frame_id=child,
                                            pose=T("PoseWithCovariance")(pose=pose, covariance=zero),
@@ -444,7 +477,13 @@ def write_frames(out, fmt, child=None, tf=False, late=False, bad=False):
                 position=T("Point")(x=x[1][0], y=x[1][1], z=x[1][2]), orientation=quat((0.0, 0.0, 0.0, 1.0))))
             write("/reference", n, ser(m, "geometry_msgs/msg/PoseStamped"))
         else:
-            m = T("Twist")(linear=vec(x[1]), angular=vec((0, 0, 0)))
+            u = list(x[1])
+            if nan == "cmds":
+                u[0] = math.nan
+            for tc, field, val in (NAN_COMMANDS if nan == "few" else []):
+                if abs(t - tc) < 1e-9:
+                    u["xyz".index(field[-1])] = val
+            m = T("Twist")(linear=vec(u), angular=vec((0, 0, 0)))
             write("/cmd_vel", n, ser(m, "geometry_msgs/msg/Twist"))
     if fmt in ("ros1mcap", "json"):
         w.finish()
@@ -500,9 +539,11 @@ if __name__ == "__main__":
     elif kind == "json":
         write_json(out)
     elif kind.startswith("odom-"):
-        write_frames(out, kind[5:], child="" if sys.argv[3] == "-" else sys.argv[3], late="late" in sys.argv[4:])
+        rest = sys.argv[4:]
+        nan = "few" if "nan" in rest else "cmds" if "nancmd" in rest else None
+        write_frames(out, kind[5:], child="" if sys.argv[3] == "-" else sys.argv[3], late="late" in rest, nan=nan)
     elif kind.startswith("tf-"):
-        write_frames(out, kind[3:], tf=True, bad="bad" in sys.argv[3:])
+        write_frames(out, kind[3:], tf=True, bad="bad" in sys.argv[3:], nan="nan" in sys.argv[3:])
     elif kind == "bag1":
         a = sys.argv[3:]
         write_bag1(out, a[0] if a else "none", *(float(x) if i == 0 else int(x) for i, x in enumerate(a[1:3])))
