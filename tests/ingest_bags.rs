@@ -572,3 +572,58 @@ fn a_non_finite_tf_transform_is_named_by_message_and_child_frame() {
         "{err}"
     );
 }
+
+/// The pose and the reference as two child frames of one /tf topic (`make_logs.py tf-FMT
+/// ... tfref`: the reference as child frame `target`, no /reference topic): `--child-frame`
+/// and `--reference-child-frame` read each with its own times, checked against the
+/// independent computation. The same topic and child frame for both is an error (the error
+/// would be zero at every step).
+#[test]
+fn the_pose_and_the_reference_can_be_two_child_frames_of_one_tf_topic() {
+    let dir = tempdir();
+    for fmt in ["db3", "bag1"] {
+        let log = frames_log(dir.path(), "tf", fmt, &format!("tfref_{fmt}"), &["tfref"]);
+        let ds = dir.path().join(format!("tfref_{fmt}.parquet"));
+        let both = ["--pose-topic", "/tf", "--reference-topic", "/tf"];
+        let mut args = both.to_vec();
+        args.extend(["--child-frame", "quad", "--reference-child-frame", "target"]);
+        let s = summary_of(&log, &ds, &args);
+        let f = s["logs"][0]["frames"].to_string();
+        assert!(
+            f.contains("pose /tf: child frame `quad` (7081 of")
+                && f.contains("reference /tf: child frame `target` (3000 of"),
+            "{fmt}: {s}"
+        );
+        let out = ok(python()
+            .arg(crate::util::python_script("expected_dataset.py"))
+            .arg(&log)
+            .arg(&ds)
+            .args(["--pose", "/tf", "--reference", "/tf"])
+            .args(["--command", "/cmd_vel", "--time", "log_time"])
+            .args(["--n", &N.to_string(), "--child-frame", "quad"])
+            .args(["--reference-child-frame", "target"]));
+        assert_matches(&serde_json::from_slice(&out.stdout).unwrap(), N);
+
+        let bad = dir.path().join("bad.parquet");
+        let mut args = both.to_vec();
+        args.extend(["--child-frame", "quad"]);
+        let o = fails(
+            dnnctl()
+                .arg("ingest")
+                .args(&args)
+                .arg(&log)
+                .arg("-o")
+                .arg(&bad),
+        );
+        let err = stderr(&o);
+        assert!(
+            err.contains(
+                "the pose and the reference are both topic /tf with child frame `quad`: the \
+                 error would be zero"
+            ),
+            "{fmt}: {err}"
+        );
+        assert_eq!(o.status.code(), Some(2));
+        assert!(!bad.exists());
+    }
+}

@@ -7,6 +7,7 @@ comparison with the Parquet file dnnctl wrote (read with polars).
 
 Usage: expected_dataset.py LOG DATASET.parquet --pose T --reference T --command T
          [--time header|log_time] [--n N] [--gap 4] [--half-window 2.5] [--child-frame F]
+         [--reference-child-frame F]
 Prints JSON: {"rows": ..., "expected_rows": ..., "max_abs_diff": {col: ...}, "same_axis",
 "same_segment", "control_sign": {...}}.
 
@@ -103,17 +104,19 @@ def extract(m, schema):
     raise ValueError(schema)
 
 
-CHILD = None  # --child-frame: the transform kept from a tf2_msgs/TFMessage topic
+CHILDREN = ()  # --child-frame, --reference-child-frame: the transforms kept from a TFMessage topic
 
 
 def add(out, topic, t, m, msgtype):
-    """Appends the message's (log time, extracted) rows: one, or a TFMessage's CHILD transforms."""
+    """Appends the message's (log time, extracted, child frame) rows: one (child None), or a
+    TFMessage's transforms of the CHILDREN."""
     if msgtype.split("/")[-1] == "TFMessage":
         for tr in g(m, "transforms"):
-            if g(tr, "child_frame_id") == CHILD:
-                out[topic].append((t * 1e-9, extract(tr, "geometry_msgs/TransformStamped")))
+            c = g(tr, "child_frame_id")
+            if c in CHILDREN:
+                out[topic].append((t * 1e-9, extract(tr, "geometry_msgs/TransformStamped"), c))
     else:
-        out[topic].append((t * 1e-9, extract(m, msgtype)))
+        out[topic].append((t * 1e-9, extract(m, msgtype), None))
 
 
 def read_messages(log, topics):
@@ -188,7 +191,7 @@ def series(msgs, use_header, breaks):
     """(times, extracted) of the messages kept; appends to `breaks` the latest kept time
     before each message left out (see the module's doc)."""
     ts, xs = [], []
-    for lt, x in msgs:
+    for lt, x, _ in msgs:
         t = x[0] if use_header else lt
         ok = all(finite(v) for v in x[1:]) and (not use_header or finite(t))
         if ok and ts and t < ts[-1]:
@@ -251,15 +254,17 @@ def main():
     ap.add_argument("--gap", type=float, default=4.0)
     ap.add_argument("--half-window", type=float, default=2.5)
     ap.add_argument("--child-frame")
+    ap.add_argument("--reference-child-frame")
     a = ap.parse_args()
-    global CHILD
-    CHILD = a.child_frame
+    global CHILDREN
+    ref_child = a.reference_child_frame or a.child_frame
+    CHILDREN = (a.child_frame, ref_child)
     msgs = read_messages(a.log, [a.pose, a.reference, a.command])
     use_header = a.time == "header"
     roles = {}
     breaks = []
-    for name, topic in (("pose", a.pose), ("ref", a.reference)):
-        t, xs = series(msgs[topic], use_header, breaks)
+    for name, topic, child in (("pose", a.pose, a.child_frame), ("ref", a.reference, ref_child)):
+        t, xs = series([m for m in msgs[topic] if m[2] in (None, child)], use_header, breaks)
         pos = np.array([x[1] for x in xs])
         yaw = np.array([yaw_of(x[2]) for x in xs]) if xs[0][2] is not None else None
         vel = None

@@ -34,7 +34,8 @@ ingest interop tests:
                                   quad), `odom` (a message of its own, 30 Hz) and `marker`
                                   (quad's position with an unset, all-zero rotation); a 3rd
                                   argument `bad` makes one /tf message at 15 s garbage,
-                                  `nan` quad's translation x NaN at 5 s
+                                  `nan` quad's translation x NaN at 5 s; `tfref` moves the
+                                  reference from /reference to /tf, child frame `target`
 
 The flight: motion capture at 240 Hz with a changing yaw and a 0.5 s dropout at 10 s, a
 reference at 100 Hz, commands at 100 Hz offset by 2 ms, u = K e in the heading frame plus a
@@ -353,7 +354,7 @@ def nan_pose_field(t):
     return None
 
 
-def write_frames(out, fmt, child=None, tf=False, late=False, bad=False, nan=None):
+def write_frames(out, fmt, child=None, tf=False, late=False, bad=False, nan=None, tfref=False):
     """rosbags' serializers: the flight's pose as Odometry with a chosen child_frame_id, or as
     child frames of /tf, in a ROS 1 bag, a rosbag2 sqlite3 folder or a ROS 1 MCAP. `nan`:
     "few" puts non-finite values in the messages NAN_POSES and NAN_COMMANDS name, "cmds"
@@ -371,6 +372,8 @@ def write_frames(out, fmt, child=None, tf=False, late=False, bad=False, nan=None
     if tf:
         del topics["/odom"]
         topics["/tf"] = "tf2_msgs/msg/TFMessage"
+    if tfref:
+        del topics["/reference"]
     if fmt == "bag1":
         from rosbags.rosbag1 import Writer
         w = Writer(out)
@@ -472,6 +475,9 @@ def write_frames(out, fmt, child=None, tf=False, late=False, bad=False, nan=None
                                            pose=T("PoseWithCovariance")(pose=pose, covariance=zero),
                                            twist=T("TwistWithCovariance")(twist=tw, covariance=zero))
             write("/odom", n, ser(m, "nav_msgs/msg/Odometry"))
+        elif kind == 1 and tfref:
+            m = T("tf2_msgs/msg/TFMessage")(transforms=[tfs(t, "target", x[1], (0.0, 0.0, 0.0, 1.0), seq)])
+            write("/tf", n, ser(m, "tf2_msgs/msg/TFMessage"))
         elif kind == 1:
             m = T("PoseStamped")(header=hdr(t, "world", seq), pose=T("Pose")(
                 position=T("Point")(x=x[1][0], y=x[1][1], z=x[1][2]), orientation=quat((0.0, 0.0, 0.0, 1.0))))
@@ -543,7 +549,8 @@ if __name__ == "__main__":
         nan = "few" if "nan" in rest else "cmds" if "nancmd" in rest else None
         write_frames(out, kind[5:], child="" if sys.argv[3] == "-" else sys.argv[3], late="late" in rest, nan=nan)
     elif kind.startswith("tf-"):
-        write_frames(out, kind[3:], tf=True, bad="bad" in sys.argv[3:], nan="nan" in sys.argv[3:])
+        write_frames(out, kind[3:], tf=True, bad="bad" in sys.argv[3:], nan="nan" in sys.argv[3:],
+                     tfref="tfref" in sys.argv[3:])
     elif kind == "bag1":
         a = sys.argv[3:]
         write_bag1(out, a[0] if a else "none", *(float(x) if i == 0 else int(x) for i, x in enumerate(a[1:3])))

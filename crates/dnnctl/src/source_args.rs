@@ -45,6 +45,10 @@ pub struct SourceArgs {
     /// (tf2_msgs/TFMessage, which carries several); the mapping's [pose] child_frame.
     #[arg(long)]
     pub child_frame: Option<String>,
+    /// The child frame whose transform is the reference, on a transform topic (the same /tf
+    /// as the pose's, with --reference-topic /tf); the mapping's [reference] child_frame.
+    #[arg(long)]
+    pub reference_child_frame: Option<String>,
     /// Which message times to use.
     #[arg(long, value_enum)]
     pub time: Option<TimeArg>,
@@ -66,6 +70,7 @@ impl SourceArgs {
             && self.reference_field.is_none()
             && self.command_fields.is_none()
             && self.child_frame.is_none()
+            && self.reference_child_frame.is_none()
             && self.time.is_none()
             && self.flight_modes.is_none()
     }
@@ -96,6 +101,9 @@ impl SourceArgs {
         }
         if let Some(c) = &self.child_frame {
             m.pose.child_frame = Some(c.clone());
+        }
+        if let Some(c) = &self.reference_child_frame {
+            m.reference.child_frame = Some(c.clone());
         }
         if let Some(t) = self.time {
             m.options.time = match t {

@@ -44,9 +44,12 @@ struct TopicData {
     row_msg: Vec<u64>,
     /// First decoding failure: (message index, what).
     error: Option<(u64, String)>,
-    /// The one child frame kept (`--child-frame`, `[pose] child_frame`): rows of other
-    /// child frames are left out.
-    child: Option<String>,
+    /// The child frames kept (`--child-frame`, `[pose]`/`[reference] child_frame`; two when
+    /// the pose and the reference are transforms of one topic): rows of other child frames
+    /// are left out.
+    children: Vec<String>,
+    /// The index into `children` of each row's child frame (0 when none is chosen).
+    row_child: Vec<u8>,
     /// The type carries several child frames (tf2_msgs/TFMessage): without a chosen child
     /// no row is kept.
     needs_child: bool,
@@ -97,25 +100,23 @@ struct Collector<'m> {
 }
 
 impl Collector<'_> {
-    /// The child frame chosen for a topic: the role's that names it, else (for a type
-    /// that needs one) the pose's, else the reference's.
-    fn child_for(&self, topic: &str, spec: &Spec) -> Option<String> {
+    /// The child frames kept from a topic: the pose's and the reference's, each when its
+    /// role names the topic or (for a type that needs one) names no topic.
+    fn children_for(&self, topic: &str, spec: &Spec) -> Vec<String> {
         let m = self.mapping;
-        let named = |t: &Option<String>| t.as_deref() == Some(topic);
-        if named(&m.pose.topic) && m.pose.child_frame.is_some() {
-            return m.pose.child_frame.clone();
+        let mut out: Vec<String> = Vec::new();
+        for r in [&m.pose, &m.reference] {
+            let applies = match &r.topic {
+                Some(t) => t == topic,
+                None => spec.needs_child,
+            };
+            if let Some(c) = r.child_frame.as_ref().filter(|_| applies) {
+                if !out.contains(c) {
+                    out.push(c.clone());
+                }
+            }
         }
-        if named(&m.reference.topic) && m.reference.child_frame.is_some() {
-            return m.reference.child_frame.clone();
-        }
-        if spec.needs_child {
-            return m
-                .pose
-                .child_frame
-                .clone()
-                .or(m.reference.child_frame.clone());
-        }
-        None
+        out
     }
 
     fn spec_for(&self, topic: &str, schema: &str) -> Option<Spec> {
@@ -170,7 +171,10 @@ impl McapVisitor for Collector<'_> {
             return Ok(());
         }
         let spec = self.spec_for(&ch.topic, &schema);
-        let child = spec.as_ref().and_then(|s| self.child_for(&ch.topic, s));
+        let children = spec
+            .as_ref()
+            .map(|s| self.children_for(&ch.topic, s))
+            .unwrap_or_default();
         let needs_child = spec.as_ref().is_some_and(|s| s.needs_child);
         let vel_from_child = spec
             .as_ref()
@@ -223,7 +227,8 @@ impl McapVisitor for Collector<'_> {
             width,
             row_msg: Vec::new(),
             error: None,
-            child,
+            children,
+            row_child: Vec::new(),
             needs_child,
             vel_from_child,
             frames: Vec::new(),
@@ -264,9 +269,10 @@ impl McapVisitor for Collector<'_> {
             };
             scratch.resize(slots.paths.len(), 0.0);
             let log_time_s = h.log_time as f64 * 1e-9;
-            let (rows, row_msg, frames) = (&mut t.rows, &mut t.row_msg, &mut t.frames);
-            let (child, needs_child, vel_from_child) =
-                (t.child.as_deref(), t.needs_child, t.vel_from_child);
+            let (rows, row_msg, row_child, frames) =
+                (&mut t.rows, &mut t.row_msg, &mut t.row_child, &mut t.frames);
+            let (children, needs_child, vel_from_child) =
+                (&t.children, t.needs_child, t.vel_from_child);
             let mut emit = |vals: &[f64], strs: &[&[u8]]| {
                 let fid = slots.frame_id.map_or(&b""[..], |k| strs[k]);
                 let cid = slots.child_frame.map_or(&b""[..], |k| strs[k]);
@@ -277,14 +283,14 @@ impl McapVisitor for Collector<'_> {
                         frames.push((fid.to_vec(), cid.to_vec(), 1));
                     }
                 }
-                match child {
-                    Some(want) if cid != want.as_bytes() => return,
-                    None if needs_child => return,
-                    _ => {}
+                let which = children.iter().position(|c| c.as_bytes() == cid);
+                if which.is_none() && (needs_child || !children.is_empty()) {
+                    return;
                 }
                 rows.push(log_time_s);
                 rows.extend_from_slice(vals);
                 row_msg.push(index);
+                row_child.push(which.unwrap_or(0) as u8);
                 if vel_from_child {
                     let body = !cid.is_empty() && cid != fid;
                     rows.push(if body { 1.0 } else { 0.0 });
@@ -520,6 +526,28 @@ fn read_pass(
 
     let (mut role_sources, picks) = role_choice::choose(&path, &topics, mapping)?;
     let roles = [Role::Pose, Role::Reference, Role::Command];
+    // One topic as both the pose and the reference is meaningful only as two child frames of
+    // a transform topic: otherwise the error would be zero at every step.
+    if picks[0] == picks[1] {
+        let t = &topics[picks[0]];
+        let pose = role_child(t, mapping, Role::Pose);
+        if pose.is_none() || pose == role_child(t, mapping, Role::Reference) {
+            return Err(LogError::Topic {
+                path: path.clone(),
+                what: format!(
+                    "the pose and the reference are both topic {}{}: the error would be zero (a \
+                     topic is read with one set of fields); \
+                     name another reference topic (--reference-topic), or on a transform topic \
+                     the reference's child frame (--reference-child-frame NAME, or child_frame \
+                     in the mapping's [reference])",
+                    t.topic,
+                    pose.map(|c| format!(" with child frame `{}`", t.children[c]))
+                        .unwrap_or_default()
+                ),
+                topics: listing(&topics),
+            });
+        }
+    }
     let mut frames = Vec::new();
     for (k, &i) in picks.iter().enumerate() {
         let t = &topics[i];
@@ -531,7 +559,8 @@ fn read_pass(
         } else {
             t.frames_text()
         };
-        match &t.child {
+        let want = role_child(t, mapping, roles[k]).map(|c| &t.children[c]);
+        match want {
             None if t.needs_child => {
                 return Err(LogError::Topic {
                     path: path.clone(),
@@ -547,7 +576,7 @@ fn read_pass(
                     topics: listing(&topics),
                 })
             }
-            Some(want) if t.rows.is_empty() => {
+            Some(want) if role_rows(t, mapping, roles[k]) == 0 => {
                 return Err(LogError::Topic {
                     path: path.clone(),
                     what: format!(
@@ -564,7 +593,7 @@ fn read_pass(
                 "{} {}: child frame `{want}` ({} of the topic's transforms)",
                 roles[k].name(),
                 t.topic,
-                t.rows.len() / t.width
+                role_rows(t, mapping, roles[k])
             )),
             None => {}
         }
@@ -607,8 +636,9 @@ fn read_pass(
         let (_, slots) = t.decoder.as_ref().expect("checked above");
         // Where a row is: its message's index on the topic, and the child frame kept from a
         // transform topic (a row is one transform of a message there).
-        let child_note = match (&t.child, slots.child_frame) {
-            (Some(c), Some(_)) => format!(", child frame `{c}`"),
+        let child = role_child(t, mapping, roles[k]);
+        let child_note = match (child, slots.child_frame) {
+            (Some(c), Some(_)) => format!(", child frame `{}`", t.children[c]),
             _ => String::new(),
         };
         let msg_at = |m: usize| format!("message {}{child_note}", t.row_msg[m]);
@@ -627,6 +657,9 @@ fn read_pass(
         let mut nonfinite: BTreeMap<&str, u64> = BTreeMap::new();
         let mut first_nonfinite: Option<(usize, &str)> = None;
         for (m, r) in t.rows.chunks(t.width).enumerate() {
+            if child.is_some_and(|c| usize::from(t.row_child[m]) != c) {
+                continue; // the other role's child frame
+            }
             if let Some(&j) = checked.iter().find(|&&j| !r[1 + j].is_finite()) {
                 let field = slots.paths[j].as_str();
                 if strict {
@@ -866,6 +899,28 @@ fn read_pass(
     series.roles = role_sources;
     series.frames = frames;
     Ok((series, reports))
+}
+
+/// The index into the topic's `children` of the child frame a role reads: the role's own
+/// (`child_frame` in its mapping section), else the topic's only one.
+fn role_child(t: &TopicData, mapping: &Mapping, role: Role) -> Option<usize> {
+    let own = match role {
+        Role::Pose => mapping.pose.child_frame.as_ref(),
+        Role::Reference => mapping.reference.child_frame.as_ref(),
+        Role::Command => None,
+    };
+    own.and_then(|c| t.children.iter().position(|x| x == c))
+        .or((t.children.len() == 1).then_some(0))
+}
+
+/// The number of rows a role reads from its topic (those of its child frame).
+fn role_rows(t: &TopicData, mapping: &Mapping, role: Role) -> usize {
+    match role_child(t, mapping, role) {
+        Some(c) if t.children.len() > 1 => {
+            t.row_child.iter().filter(|&&x| usize::from(x) == c).count()
+        }
+        _ => t.row_msg.len(),
+    }
 }
 
 /// Whether a quaternion is (close to) unit length, so that its yaw means something.
