@@ -8,7 +8,8 @@ Parquet file dnnctl wrote.
 
 The definitions (what the mapping documents): a last line without a line end is left out; rows
 failing `where` are left out; a row is left out of every role where a cell the mapping reads
-from that file is empty or NaN;
+from that file is empty or NaN; every row left out, and every command step without a recent
+joined row, ends the segment at the latest kept time before it;
 units to SI (ms -> s, deg -> rad), signs applied; NED -> ENU is (x, y, z) -> (y, x, -z) and
 yaw -> pi/2 - yaw; a command column from another file is the latest row at or before the
 command time when that is at most 4 of its median periods old.
@@ -39,13 +40,25 @@ def finite(d, cols):
     return np.isfinite(d[cols].to_numpy(dtype=float)).all(axis=1)
 
 
-def crazyflie(path):
+def breaks_of(t, kept, breaks):
+    """Appends to `breaks` the latest kept time before each run of rows left out: every row
+    left out (by `where`, a NaN, a join without a recent row) ends the segment there."""
+    last = None
+    for ti, k in zip(t, kept):
+        if k:
+            last = ti
+        elif last is not None and (not breaks or breaks[-1] != last):
+            breaks.append(last)
+
+
+def crazyflie(path, breaks):
     d = read(path)
-    d = d[d["target_z"] > 0.2]
     pc = ["timeTick", "stateX", "stateY", "stateZ", "stateVX", "stateVY", "stateVZ", "stateYaw"]
     rc = ["timeTick", "target_x", "target_y", "target_z", "target_vx", "target_vy", "target_vz"]
     cc = ["timeTick", "ctrl_pitch", "ctrl_roll", "ctrl_vz"]
-    d = d[finite(d, pc + rc + cc)]
+    kept = (d["target_z"] > 0.2).to_numpy() & finite(d, pc + rc + cc)
+    breaks_of(d["timeTick"].to_numpy(float) * 1e-3, kept, breaks)
+    d = d[kept]
     p = d
     t = p["timeTick"].to_numpy(float) * 1e-3
     roles = {"pose": (t, p[pc[1:4]].to_numpy(float), np.radians(p["stateYaw"].to_numpy(float)),
@@ -65,19 +78,23 @@ def enu(d, cols):
     return np.stack([a[:, 1], a[:, 0], -a[:, 2]], axis=1)
 
 
-def ulog2csv(folder, gap=4.0):
+def ulog2csv(folder, breaks, gap=4.0):
     def topic(name):
         return pd.read_csv(glob.glob(os.path.join(folder, f"*_{name}.csv"))[0])
     lp = topic("vehicle_local_position_0")
-    lp = lp[(lp["xy_valid"] == 1) & (lp["z_valid"] == 1)]
-    lp = lp[finite(lp, ["x", "y", "z", "vx", "vy", "vz", "heading"])]
+    kept = ((lp["xy_valid"] == 1) & (lp["z_valid"] == 1)).to_numpy() & finite(
+        lp, ["x", "y", "z", "vx", "vy", "vz", "heading"])
+    breaks_of(lp["timestamp"].to_numpy(float) * 1e-6, kept, breaks)
+    lp = lp[kept]
     t = lp["timestamp"].to_numpy(float) * 1e-6
     roles = {"pose": (t, enu(lp, ["x", "y", "z"]), math.pi / 2 - lp["heading"].to_numpy(float),
                       enu(lp, ["vx", "vy", "vz"]), median_period(t))}
     ts = topic("trajectory_setpoint_0")
     pc = [f"position[{i}]" for i in range(3)]
     vc = [f"velocity[{i}]" for i in range(3)]
-    ts = ts[finite(ts, pc + vc)]
+    kept = finite(ts, pc + vc)
+    breaks_of(ts["timestamp"].to_numpy(float) * 1e-6, kept, breaks)
+    ts = ts[kept]
     rt = ts["timestamp"].to_numpy(float) * 1e-6
     roles["ref"] = (rt, enu(ts, pc), None, enu(ts, vc), median_period(rt))
     att = topic("vehicle_attitude_setpoint_0")
@@ -89,6 +106,8 @@ def ulog2csv(folder, gap=4.0):
         tt = row["timestamp"] * 1e-6
         j = np.searchsorted(zt, tt, side="right") - 1
         if j < 0 or tt - zt[j] > gap * zp:
+            if tc and (not breaks or breaks[-1] != tc[-1]):
+                breaks.append(tc[-1])
             continue
         tc.append(tt)
         u.append((-row["pitch_body"], row["roll_body"], -lps["vz"].iloc[j]))
@@ -102,8 +121,9 @@ def main():
     ap.add_argument("dataset")
     ap.add_argument("--n", type=int, required=True)
     a = ap.parse_args()
-    roles, tc, u = crazyflie(a.log) if a.kind == "crazyflie" else ulog2csv(a.log)
-    print(json.dumps(compare(roles, tc, u, a.n, 4.0, 2.5, a.dataset)))
+    breaks = []
+    roles, tc, u = crazyflie(a.log, breaks) if a.kind == "crazyflie" else ulog2csv(a.log, breaks)
+    print(json.dumps(compare(roles, tc, u, a.n, 4.0, 2.5, a.dataset, breaks)))
 
 
 if __name__ == "__main__":

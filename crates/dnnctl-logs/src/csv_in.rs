@@ -11,7 +11,8 @@
 //! left out, counted per reason, an error under `strict`): a last line without a line end (a
 //! cut file: its last number may be cut short), an empty or NaN cell, a time that repeats or
 //! goes back. Gaps (counted, never errors): rows the `where` filter leaves out, and time jumps
-//! of more than `gap_periods` median periods; both split segments.
+//! of more than `gap_periods` median periods. Every row left out and every gap splits the
+//! segment, as a NaN or late message does in a bag, so no sample's history reaches across it.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -133,6 +133,20 @@ impl Tally {
 struct Rows {
     t_s: Vec<f64>,
     vals: Vec<Vec<f64>>,
+    /// The last kept time before each run of rows left out: the segment ends there
+    /// ([`LogSeries::breaks_s`]), so no step's `e_k-1, e_k-2` reach across a lost row.
+    breaks_s: Vec<f64>,
+}
+
+impl Rows {
+    /// A row is left out: the kept rows before it and after it are in different segments.
+    fn break_here(&mut self) {
+        if let Some(&prev) = self.t_s.last() {
+            if self.breaks_s.last() != Some(&prev) {
+                self.breaks_s.push(prev);
+            }
+        }
+    }
 }
 
 /// The columns every role reads from `file`: a row with an empty or NaN cell in any of them
@@ -208,6 +222,7 @@ fn rows(
     let mut out = Rows {
         t_s: Vec::new(),
         vals: Vec::new(),
+        breaks_s: Vec::new(),
     };
     let mut last_line = t.header_line;
     'row: for (lno, cells) in &t.rows {
@@ -219,6 +234,7 @@ fn rows(
                     map.filter.as_deref().unwrap_or_default()
                 );
                 gaps.add(why, role.file, lno, String::new);
+                out.break_here();
                 continue 'row;
             }
         }
@@ -235,6 +251,7 @@ fn rows(
                 lost.add(why, role.file, lno, || {
                     format!("{}: line {lno}, column {col}", path.display())
                 });
+                out.break_here();
                 continue 'row;
             }
         }
@@ -264,6 +281,7 @@ fn rows(
                 lost.add(why, role.file, lno, || {
                     format!("{}: line {lno}, column {}", path.display(), map.time)
                 });
+                out.break_here();
                 continue;
             }
         }
@@ -324,6 +342,7 @@ fn join_command(
             .into_owned();
         let mut j = 0;
         let mut keep = Vec::with_capacity(c.t_s.len());
+        let mut last_kept_s = None;
         for (i, &t) in c.t_s.iter().enumerate() {
             while j < o.t_s.len() && o.t_s[j] <= t {
                 j += 1;
@@ -334,12 +353,16 @@ fn join_command(
                 Some(v) => {
                     c.vals[i].push(v);
                     keep.push(true);
+                    last_kept_s = Some(t);
                 }
                 None => {
                     let why =
                         format!("command steps without a recent row of {name} (column {col})");
                     *gaps.counts.entry(why).or_insert(0) += 1;
                     keep.push(false);
+                    if let Some(prev) = last_kept_s.filter(|p| c.breaks_s.last() != Some(p)) {
+                        c.breaks_s.push(prev);
+                    }
                 }
             }
         }
@@ -417,6 +440,10 @@ pub fn build(
     join_command(
         tables, plan, map, options, strict, &mut lost, &mut gaps, &mut c,
     )?;
+    let breaks_s: Vec<f64> = [&p, &r, &c]
+        .iter()
+        .flat_map(|rows| rows.breaks_s.iter().copied())
+        .collect();
     let frame = map.frame;
     let nv = map.velocity.is_some();
     let nq = map.quaternion.is_some();
@@ -565,6 +592,6 @@ pub fn build(
         gaps: gaps.counts,
         step_modes: Vec::new(),
         frames: Vec::new(),
-        breaks_s: Vec::new(),
+        breaks_s,
     })
 }
