@@ -27,7 +27,9 @@
 
 use serde::Serialize;
 
-use dnnctl_sim::math::{mat_t_mat, norm, rotation_from_euler, vee, wrap_angle_rad, Mat3, Vec3};
+use dnnctl_sim::math::{
+    exp_so3, mat_mat, mat_t_mat, rotation_from_euler, vee, wrap_angle_rad, Mat3, Vec3,
+};
 
 use crate::align::Segment;
 use crate::lsq::{self, Degenerate, Quality};
@@ -411,29 +413,6 @@ struct Loops {
     tau_s: f64,
     wn: [f64; 2],
     zeta: [f64; 2],
-}
-
-fn mat_mat(a: &Mat3, b: &Mat3) -> Mat3 {
-    std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
-}
-
-/// `exp(hat(w))` (Rodrigues).
-fn exp_so3(w: Vec3) -> Mat3 {
-    let th = norm(w);
-    let k = hat(w);
-    let k2 = mat_mat(&k, &k);
-    let (a, b) = if th < 1e-6 {
-        (1.0 - th * th / 6.0, 0.5 - th * th / 24.0)
-    } else {
-        (th.sin() / th, (1.0 - th.cos()) / (th * th))
-    };
-    std::array::from_fn(|i| {
-        std::array::from_fn(|j| f64::from(u8::from(i == j)) + a * k[i][j] + b * k2[i][j])
-    })
-}
-
-fn hat(w: Vec3) -> Mat3 {
-    [[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]]
 }
 
 /// The loops' response to the delayed commands, `[roll, pitch]` at the measurement times.

@@ -59,6 +59,31 @@ pub fn transpose(m: &Mat3) -> Mat3 {
     ]
 }
 
+/// `a b`.
+pub fn mat_mat(a: &Mat3, b: &Mat3) -> Mat3 {
+    std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
+}
+
+/// `exp(hat(w))` (Rodrigues).
+pub fn exp_so3(w: Vec3) -> Mat3 {
+    let th = norm(w);
+    let k = hat(w);
+    let k2 = mat_mat(&k, &k);
+    let (a, b) = if th < 1e-6 {
+        (1.0 - th * th / 6.0, 0.5 - th * th / 24.0)
+    } else {
+        (th.sin() / th, (1.0 - th.cos()) / (th * th))
+    };
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| f64::from(u8::from(i == j)) + a * k[i][j] + b * k2[i][j])
+    })
+}
+
+/// The skew-symmetric matrix of `w`: `hat(w) v = w x v`.
+pub fn hat(w: Vec3) -> Mat3 {
+    [[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]]
+}
+
 /// Body-to-world rotation for ZYX Euler angles (yaw `psi`, then pitch `theta`, then roll
 /// `phi`), the convention of the paper's model (eq. 2): its third column is the thrust
 /// direction `[c_phi c_psi s_theta + s_phi s_psi, c_phi s_psi s_theta - c_psi s_phi, c_phi c_theta]`.

@@ -3,13 +3,17 @@
 //! elimination, the only candidate of a capable type among the topics not yet taken (the
 //! reference may also be told apart by its name). A role left unfilled, or filled by a topic
 //! that cannot serve it, is an error that lists every topic with its schema and count.
+//! Also what a chosen topic gives its role: the child frame and rows it reads, and the frame
+//! its velocity is in.
 
 use std::path::Path;
 
-use super::{listing, normalize_type, Role, TopicData};
-use crate::mapping::Mapping;
+use super::types::default_spec;
+use super::{normalize_type, TopicData};
+use crate::mapping::{Frame, Mapping};
 use crate::series::RoleSource;
 use crate::LogError;
+use crate::TopicListing;
 
 /// The topic index and [`RoleSource`] of each role, in the order pose, reference, command.
 pub(super) fn choose(
@@ -206,4 +210,77 @@ pub(super) fn choose(
         picks[k] = i;
     }
     Ok((role_sources, picks))
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub(super) enum Role {
+    Pose,
+    Reference,
+    Command,
+}
+
+impl Role {
+    pub(super) fn name(self) -> &'static str {
+        match self {
+            Role::Pose => "pose",
+            Role::Reference => "reference",
+            Role::Command => "command",
+        }
+    }
+}
+
+pub(super) fn listing(topics: &[TopicData]) -> Vec<TopicListing> {
+    topics
+        .iter()
+        .map(|t| TopicListing {
+            topic: t.topic.clone(),
+            schema: if t.schema.is_empty() {
+                "(no schema)".into()
+            } else {
+                t.schema.clone()
+            },
+            encoding: t.encoding.clone(),
+            count: t.count,
+        })
+        .collect()
+}
+
+/// The index into the topic's `children` of the child frame a role reads: the role's own
+/// (`child_frame` in its mapping section), else the topic's only one.
+pub(super) fn role_child(t: &TopicData, mapping: &Mapping, role: Role) -> Option<usize> {
+    let own = match role {
+        Role::Pose => mapping.pose.child_frame.as_ref(),
+        Role::Reference => mapping.reference.child_frame.as_ref(),
+        Role::Command => None,
+    };
+    own.and_then(|c| t.children.iter().position(|x| x == c))
+        .or((t.children.len() == 1).then_some(0))
+}
+
+/// The number of rows a role reads from its topic (those of its child frame).
+pub(super) fn role_rows(t: &TopicData, mapping: &Mapping, role: Role) -> usize {
+    match role_child(t, mapping, role) {
+        Some(c) if t.children.len() > 1 => {
+            t.row_child.iter().filter(|&&x| usize::from(x) == c).count()
+        }
+        _ => t.row_msg.len(),
+    }
+}
+
+pub(super) fn frame_of(t: &TopicData, mapping: &Mapping, role: Role) -> Frame {
+    let m = match role {
+        Role::Pose => &mapping.pose,
+        _ => &mapping.reference,
+    };
+    if m.topic.as_deref() == Some(t.topic.as_str()) {
+        if let Some(f) = m.velocity_frame {
+            return f;
+        }
+        if m.velocity.is_some() {
+            return Frame::World;
+        }
+    }
+    default_spec(&t.schema)
+        .map(|s| s.velocity_frame)
+        .unwrap_or(Frame::World)
 }
