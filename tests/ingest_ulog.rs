@@ -277,11 +277,11 @@ fn ulog_attitude_is_flu_in_enu_at_the_pose_times() {
     let dir = tempdir();
     let log = make_ulog(dir.path(), "att.ulg", &["--attitude"]);
     let bytes = std::fs::read(&log).unwrap();
-    let series = dnnctl_logs::ulog::read_ulog_log(
+    let series = dnnctl_ingest::ulog::read_ulog_log(
         "att",
         &log,
         &bytes,
-        &dnnctl_logs::Mapping::default(),
+        &dnnctl_ingest::Mapping::default(),
         false,
     )
     .unwrap();
@@ -337,11 +337,11 @@ fn ulog_attitude_is_flu_in_enu_at_the_pose_times() {
     // The yaw is still the heading's (the ingest results of the file without attitude).
     let plain = make_ulog(dir.path(), "plain.ulg", &[]);
     let pb = std::fs::read(&plain).unwrap();
-    let p = dnnctl_logs::ulog::read_ulog_log(
+    let p = dnnctl_ingest::ulog::read_ulog_log(
         "plain",
         &plain,
         &pb,
-        &dnnctl_logs::Mapping::default(),
+        &dnnctl_ingest::Mapping::default(),
         false,
     )
     .unwrap();

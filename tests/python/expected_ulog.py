@@ -71,6 +71,17 @@ def attitude_at(u, t, gap):
     return out
 
 
+def breaks_of(t, keep):
+    """The row rule: a run of rows left out ends the segment at the latest kept time."""
+    out, last = [], None
+    for ti, k in zip(t, keep):
+        if k:
+            last = float(ti)
+        elif last is not None and (not out or out[-1] != last):
+            out.append(last)
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("log")
@@ -92,6 +103,7 @@ def main():
             "xyzw": [None if r is None else r.as_quat().tolist() for r in rows],
         }))
         return
+    breaks = breaks_of(lp["timestamp"] * 1e-6, keep)
     t = lp["timestamp"][keep] * 1e-6
     pos = enu(lp, ["x", "y", "z"])[keep]
     vel = enu(lp, ["vx", "vy", "vz"])[keep]
@@ -106,6 +118,7 @@ def main():
     rp = enu(ts, ["position[0]", "position[1]", "position[2]"])
     rv = enu(ts, ["velocity[0]", "velocity[1]", "velocity[2]"])
     keep = np.isfinite(rp).all(axis=1)
+    breaks += breaks_of(ts["timestamp"] * 1e-6, keep)
     rt = ts["timestamp"][keep] * 1e-6
     roles["ref"] = (rt, rp[keep], None, rv[keep], median_period(rt))
     att = topic(u, "vehicle_attitude_setpoint")
@@ -120,13 +133,15 @@ def main():
     for i, tt in enumerate(att["timestamp"] * 1e-6):
         j = np.searchsorted(zt, tt, side="right") - 1
         if j < 0 or tt - zt[j] > a.gap * zp:
+            if tc and (not breaks or breaks[-1] != tc[-1]):
+                breaks.append(tc[-1])
             continue
         k = np.searchsorted(st["timestamp"] * 1e-6, tt, side="right") - 1
         mode = names[int(st["nav_state"][k])] if k >= 0 else "before the first vehicle_status"
         modes[mode] = modes.get(mode, 0) + 1
         tc.append(tt)
         cmds.append((-ypr[i, 1], ypr[i, 2], -float(lps["vz"][j])))
-    rep = compare(roles, np.array(tc), np.array(cmds), a.n, a.gap, 2.5, a.dataset)
+    rep = compare(roles, np.array(tc), np.array(cmds), a.n, a.gap, 2.5, a.dataset, breaks=breaks)
     rep["modes"] = modes
     print(json.dumps(rep))
 

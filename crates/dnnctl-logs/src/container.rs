@@ -7,13 +7,12 @@
 
 use std::path::Path;
 
-use mcap::records::MessageHeader;
+use std::collections::BTreeMap;
 
-use crate::mcap_in::{self, ChannelRec, McapVisitor, ScanReport};
-use crate::{bag1, db3, LogError};
+use crate::{bag1, db3, mcap_in, LogError};
 
 /// What a file's first bytes say it is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Format {
     Mcap,
     /// `#ROSBAG V2.0` (any `#ROSBAG` line: other versions get an error naming theirs).
@@ -24,6 +23,7 @@ pub enum Format {
     Zstd,
     /// PX4 ULog magic `ULog` `01 12 35`.
     Ulog,
+    #[default]
     Unknown,
 }
 
@@ -56,6 +56,121 @@ impl Format {
     }
 }
 
+/// One message as every container yields it: its channel, the container's own times (ns) and
+/// the serialized bytes.
+#[derive(Debug, Clone, Copy)]
+pub struct Message<'a> {
+    pub channel: u16,
+    /// The time the message was logged (MCAP `log_time`, a bag's record time, sqlite3's
+    /// `timestamp`), ns.
+    pub log_time_ns: u64,
+    /// MCAP `publish_time`; the log time where the container has no other.
+    pub publish_time_ns: u64,
+    pub data: &'a [u8],
+}
+
+/// A schema as stored in the file.
+#[derive(Debug, Clone)]
+pub struct SchemaRec {
+    pub name: String,
+    pub encoding: String,
+    pub data: Vec<u8>,
+}
+
+/// A channel as stored in the file, with its schema (if any).
+#[derive(Debug, Clone)]
+pub struct ChannelRec {
+    pub id: u16,
+    pub topic: String,
+    pub message_encoding: String,
+    pub schema: Option<SchemaRec>,
+}
+
+/// One place where the scan skipped bytes or found the file inconsistent.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Finding {
+    /// Byte offset in the file of the record concerned.
+    pub offset: u64,
+    /// The record kind: "Chunk", "MessageIndex", "unknown (opcode 0x85)", ...
+    pub record: String,
+    /// What was found and what was expected.
+    pub what: String,
+}
+
+impl Finding {
+    /// The finding as an error of `path` (what `strict` returns).
+    pub fn to_error(&self, path: &Path) -> LogError {
+        LogError::Corrupt {
+            path: path.to_path_buf(),
+            offset: self.offset,
+            record: self.record.clone(),
+            what: self.what.clone(),
+        }
+    }
+}
+
+/// What a scan found besides the messages.
+#[derive(Debug, Clone, Default)]
+pub struct ScanReport {
+    /// The container read.
+    pub format: Format,
+    /// MCAP's profile (`ros2`, `ros1`, ...), `ros1` for a bag, `rosbag2 sqlite3` for sqlite3.
+    pub profile: String,
+    /// Messages read (passed to the visitor).
+    pub messages: u64,
+    /// The byte offset where a truncated file ended inside a record.
+    pub truncated_at: Option<u64>,
+    pub chunks: u64,
+    /// Chunks left compressed: they held only unwanted channels.
+    pub chunks_skipped: u64,
+    pub compression: Vec<String>,
+    /// Messages the file holds that were not read, by reason (see [`lost`]).
+    pub lost: BTreeMap<String, u64>,
+    /// Every record skipped or found inconsistent, in the order found.
+    pub findings: Vec<Finding>,
+}
+
+impl ScanReport {
+    /// A finding as a warning line of `path`: where it is (a byte offset, except in SQLite
+    /// storage, whose findings name their table) and what was found.
+    pub fn warning(&self, path: &Path, f: &Finding) -> String {
+        if self.format == Format::Sqlite {
+            format!("{}: {}: {}", path.display(), f.record, f.what)
+        } else {
+            format!(
+                "{}: byte offset {}, {} record: {}",
+                path.display(),
+                f.offset,
+                f.record,
+                f.what
+            )
+        }
+    }
+
+    /// All messages counted lost.
+    pub fn lost_total(&self) -> u64 {
+        self.lost.values().sum()
+    }
+}
+
+/// Receives the records of a scan, whatever the container: every reader (MCAP, ROS 1 bag,
+/// rosbag2 sqlite3) yields through this one interface.
+pub trait Visitor {
+    /// A new channel (called once per channel id, before its messages).
+    fn channel(&mut self, ch: &ChannelRec) -> Result<(), LogError>;
+    /// One message of a channel passed to [`Visitor::channel`].
+    fn message(&mut self, message: &Message<'_>) -> Result<(), LogError>;
+    /// Progress: bytes of the file consumed so far.
+    fn progress(&mut self, _bytes: u64) {}
+    /// Whether the messages of a channel are wanted: a reader that can skip a chunk or a
+    /// query unread (ROS 1 bags, sqlite3) skips those holding no wanted channel.
+    fn wants(&self, _channel: u16) -> bool {
+        true
+    }
+    /// `n` messages of a channel that the reader counted but did not read (not wanted).
+    fn skipped(&mut self, _channel: u16, _n: u64) {}
+}
+
 /// The first 16 bytes of a file (fewer when it is shorter).
 fn head(path: &Path) -> Result<Vec<u8>, LogError> {
     use std::io::Read;
@@ -69,11 +184,7 @@ fn head(path: &Path) -> Result<Vec<u8>, LogError> {
 }
 
 /// Reads one log file through `v`, whatever its container. Errors name `path`.
-pub fn scan_file(
-    path: &Path,
-    strict: bool,
-    v: &mut dyn McapVisitor,
-) -> Result<ScanReport, LogError> {
+pub fn scan_file(path: &Path, strict: bool, v: &mut dyn Visitor) -> Result<ScanReport, LogError> {
     scan_as(path, path, strict, v)
 }
 
@@ -82,7 +193,7 @@ fn scan_as(
     shown: &Path,
     file: &Path,
     strict: bool,
-    v: &mut dyn McapVisitor,
+    v: &mut dyn Visitor,
 ) -> Result<ScanReport, LogError> {
     let b = head(file)?;
     match Format::of(&b) {
@@ -146,7 +257,7 @@ fn scan_mcap(
     shown: &Path,
     file: &Path,
     strict: bool,
-    v: &mut dyn McapVisitor,
+    v: &mut dyn Visitor,
 ) -> Result<ScanReport, LogError> {
     let f = std::fs::File::open(file).map_err(|e| LogError::io(shown, "opening", e))?;
     // SAFETY: the map is read-only and private to this call; a log file changed by another
@@ -162,18 +273,18 @@ fn scan_mcap(
 }
 
 struct Releasing<'a> {
-    inner: &'a mut dyn McapVisitor,
+    inner: &'a mut dyn Visitor,
     map: &'a memmap2::Mmap,
     released: usize,
 }
 
-impl McapVisitor for Releasing<'_> {
+impl Visitor for Releasing<'_> {
     fn channel(&mut self, ch: &ChannelRec) -> Result<(), LogError> {
         self.inner.channel(ch)
     }
 
-    fn message(&mut self, c: u16, h: &MessageHeader, data: &[u8]) -> Result<(), LogError> {
-        self.inner.message(c, h, data)
+    fn message(&mut self, m: &Message<'_>) -> Result<(), LogError> {
+        self.inner.message(m)
     }
 
     fn progress(&mut self, bytes: u64) {

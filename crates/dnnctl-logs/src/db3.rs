@@ -13,10 +13,9 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use mcap::records::MessageHeader;
 use rusqlite::{Connection, OpenFlags};
 
-use crate::mcap_in::{ChannelRec, Finding, McapVisitor, ScanReport, SchemaRec};
+use crate::container::{ChannelRec, Finding, Format, Message, ScanReport, SchemaRec, Visitor};
 use crate::LogError;
 
 /// The format's name in messages.
@@ -33,7 +32,7 @@ pub fn scan(
     shown: &Path,
     file: &Path,
     strict: bool,
-    v: &mut dyn McapVisitor,
+    v: &mut dyn Visitor,
 ) -> Result<ScanReport, LogError> {
     let err = |place: &str, what: String| LogError::Container {
         path: shown.to_path_buf(),
@@ -134,7 +133,8 @@ pub fn scan(
         .map(|c| counts.get(&(*c as i64)).copied().unwrap_or(0))
         .sum();
     let mut report = ScanReport {
-        profile: "rosbag2 sqlite3".into(),
+        format: Format::Sqlite,
+        profile: FORMAT.into(),
         ..Default::default()
     };
     if wanted.is_empty() {
@@ -168,14 +168,14 @@ pub fn scan(
             })?;
             last_row = Some(row);
             let c = topic as u16;
-            let h = MessageHeader {
-                channel_id: c,
-                sequence: 0,
-                log_time: t.max(0) as u64,
-                publish_time: t.max(0) as u64,
+            let m = Message {
+                channel: c,
+                log_time_ns: t.max(0) as u64,
+                publish_time_ns: t.max(0) as u64,
+                data,
             };
             report.messages += 1;
-            if let Err(e) = v.message(c, &h, data) {
+            if let Err(e) = v.message(&m) {
                 visit_error = Some(e);
                 break;
             }

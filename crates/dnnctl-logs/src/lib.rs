@@ -1,5 +1,17 @@
-//! Flight logs in and out: MCAP (ROS 2, ROS 1, JSON), rosbag2 folders and CSV, and the
-//! dataset that `dnnctl ingest` builds from them.
+//! Flight-log containers in and out, with no opinion on what a flight is: MCAP (ROS 2 `cdr`,
+//! ROS 1, JSON channels), ROS 1 bags ([`bag1`]), rosbag2 folders ([`rosbag2`]; sqlite3
+//! storage in [`db3`]), PX4 ULog ([`ulog`]) and CSV tables ([`csv_in`]), the ROS message
+//! decoding ([`rosmsg`]), and the writers of dnnctl's own flight logs (MCAP and CSV).
+//!
+//! Every container is streamed from disk and yields through one interface
+//! ([`container::Visitor`]: channels, then messages with their times and bytes), so no
+//! container pretends to be another; [`container::scan_file`] tells a file's container by its
+//! first bytes. zstd, lz4 and uncompressed MCAP chunks; every chunk's CRC-32 is checked, and so
+//! are the data section's and the summary's CRC, the message indexes against their chunks and
+//! the statistics against the messages read (see [`mcap_in`]). Damage a reader recovers from
+//! is a [`container::Finding`] and a count of the messages lost, by reason; `strict` makes it
+//! an error. Which topic or column is the pose, the reference or the command is
+//! `dnnctl-ingest`'s job, not this crate's.
 //!
 //! # The flight-log conventions (`dnnctl fly` writes them, `dnnctl ingest` reads them by default)
 //!
@@ -26,41 +38,6 @@
 //! [`FLIGHT_CSV_COLUMNS`] (`t_s`, `x_m`, ..., units in the names); its velocities are in the
 //! world frame.
 //!
-//! # Reading (`dnnctl ingest`)
-//!
-//! Inputs: MCAP files (ROS 2 `cdr`/`ros2msg`, ROS 1 `ros1`/`ros1msg`, `json` channels),
-//! ROS 1 bags ([`bag1`]), rosbag2 folders (`metadata.yaml` + MCAP or sqlite3 splits, zstd
-//! file or message compression, one log: [`rosbag2`], [`db3`]), PX4 ULog files ([`ulog`]),
-//! directories of them, and CSV files (one per flight, or a folder of one flight's files
-//! through a mapping, [`csv_in`]). Every container is streamed from disk ([`container`]):
-//! memory does not grow with the log's size or its other topics. zstd, lz4 and uncompressed chunks; every chunk's CRC-32 is checked, and so are the
-//! data section's and the summary's CRC, the message indexes against their chunks and the
-//! statistics against the messages read (see [`mcap_in`]). A truncated file gives its
-//! complete messages and a warning; damage the reader recovers from gives a warning that
-//! counts the messages lost, by reason (in the manifest's `lost_messages`); `strict` makes
-//! either an error.
-//!
-//! Types read without a mapping ([`extract::SUPPORTED_TYPES`]): `geometry_msgs/PoseStamped`,
-//! `TransformStamped`, `PoseWithCovarianceStamped`, `TwistStamped`, `Twist`, `Vector3Stamped`,
-//! `PointStamped`, `nav_msgs/Odometry` (the twist in `child_frame_id`: rotated to the world
-//! unless that is empty or equal to `header.frame_id`), `tf2_msgs/TFMessage` (the transforms
-//! of one child frame, chosen with `child_frame`), and Foxglove's `foxglove.PoseInFrame` in
-//! JSON. Any other type (or JSON schema) through field paths in a
-//! [`Mapping`] (TOML, see [`mapping`]).
-//!
-//! Roles: the measured pose (default `/odom`, else `/pose`), the reference (`/reference`),
-//! the command (`/cmd_vel`; fields x, y, z = pitch, roll, vertical velocity). Without those
-//! names: a role with exactly one candidate type among the topics is taken (the reference
-//! also by a name containing ref/setpoint/target/goal/desired/trajectory) and the summary
-//! says so; otherwise the error lists every topic with its schema and message count. Times:
-//! header stamps when every selected topic has them, else log times (one clock for all).
-//!
-//! Plausibility warnings (units, frames, rates) are in [`plausible`].
-//!
-//! The resampling, the heading frame, dropouts and segments are defined in [`resample`]; the
-//! selection of exactly N samples per axis and the control sign in [`ingest()`]; the files
-//! in [`dataset`] ([`read_dataset`] for the learners).
-//!
 //! # Writing
 //! ```no_run
 //! use std::collections::BTreeMap;
@@ -76,32 +53,16 @@ mod cdr;
 pub mod container;
 pub mod csv_in;
 mod csv_out;
-mod csv_roles;
-pub mod dataset;
 pub mod db3;
 mod error;
-pub mod extract;
 pub mod flight;
-pub mod ingest;
-pub mod mapping;
 pub mod mcap_in;
 mod mcap_out;
 pub mod msgdefs;
-pub mod plausible;
-pub mod resample;
 pub mod rosbag2;
 pub mod rosmsg;
-pub mod series;
-mod sources;
 pub mod ulog;
 
-pub use csv_in::read_csv_log;
 pub use csv_out::{write_flight_csv, FLIGHT_CSV_COLUMNS};
-pub use dataset::{read_dataset, write_dataset, AxisSamples, Dataset, Manifest, ManifestCopy};
-pub use error::{LogError, TopicListing};
-pub use ingest::{ingest, IngestOptions, Ingested};
-pub use mapping::Mapping;
-pub use mcap_out::{
-    body_to_world, rotation_matrix, topics, world_to_body, Ros2McapWriter, BODY_FRAME,
-    METADATA_NAME, WORLD_FRAME,
-};
+pub use error::LogError;
+pub use mcap_out::{topics, Ros2McapWriter, BODY_FRAME, METADATA_NAME, WORLD_FRAME};

@@ -12,6 +12,7 @@ use mcap::records::{MessageHeader, Metadata};
 use crate::cdr::CdrWriter;
 use crate::flight::{CommandSample, ControlStep, OdomSample, PoseSample};
 use crate::{msgdefs, LogError};
+use dnnctl_frames::rotation::world_to_body;
 
 /// The topics `dnnctl fly` writes and `dnnctl ingest` reads by default.
 pub mod topics {
@@ -215,55 +216,6 @@ enum Which {
     Reference,
     Truth,
     Cmd,
-}
-
-/// World-frame vector into the body frame: `R^T v` with `R` the rotation of the unit
-/// quaternion `[x, y, z, w]` (body to world).
-pub fn world_to_body(q: &[f64; 4], v: &[f64; 3]) -> [f64; 3] {
-    let r = rotation_matrix(q);
-    [
-        r[0][0] * v[0] + r[1][0] * v[1] + r[2][0] * v[2],
-        r[0][1] * v[0] + r[1][1] * v[1] + r[2][1] * v[2],
-        r[0][2] * v[0] + r[1][2] * v[1] + r[2][2] * v[2],
-    ]
-}
-
-/// Body-frame vector into the world frame: `R v`.
-pub fn body_to_world(q: &[f64; 4], v: &[f64; 3]) -> [f64; 3] {
-    let r = rotation_matrix(q);
-    [
-        r[0][0] * v[0] + r[0][1] * v[1] + r[0][2] * v[2],
-        r[1][0] * v[0] + r[1][1] * v[1] + r[1][2] * v[2],
-        r[2][0] * v[0] + r[2][1] * v[1] + r[2][2] * v[2],
-    ]
-}
-
-/// Rotation matrix of a quaternion `[x, y, z, w]`, normalized first (a zero quaternion gives
-/// the identity).
-pub fn rotation_matrix(q: &[f64; 4]) -> [[f64; 3]; 3] {
-    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-    let (x, y, z, w) = if n > 0.0 && n.is_finite() {
-        (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
-    } else {
-        (0.0, 0.0, 0.0, 1.0)
-    };
-    [
-        [
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y - z * w),
-            2.0 * (x * z + y * w),
-        ],
-        [
-            2.0 * (x * y + z * w),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z - x * w),
-        ],
-        [
-            2.0 * (x * z - y * w),
-            2.0 * (y * z + x * w),
-            1.0 - 2.0 * (x * x + y * y),
-        ],
-    ]
 }
 
 fn encode_odometry(ns: u64, o: &OdomSample) -> Vec<u8> {

@@ -99,7 +99,7 @@ pub fn tf_message() -> String {
 }
 
 /// The ROS 2 definition of a type ingest reads without a mapping
-/// ([`crate::extract::SUPPORTED_TYPES`]), for storage that does not carry its definitions
+/// (`dnnctl_ingest::extract::SUPPORTED_TYPES`), for storage that does not carry its definitions
 /// (rosbag2 sqlite3 before schema version 4, i.e. up to ROS 2 Humble). `pkg/Type` or
 /// `pkg/msg/Type`.
 pub fn ros2_builtin(name: &str) -> Option<String> {

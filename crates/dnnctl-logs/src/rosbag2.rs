@@ -38,7 +38,7 @@ pub fn parse_metadata(path: &Path, text: &str) -> Result<Metadata, LogError> {
             }
             in_files = false;
         }
-        let bad = |key: &str, v: &str, expected: &str| LogError::Mapping {
+        let bad = |key: &str, v: &str, expected: &str| LogError::Metadata {
             path: path.to_path_buf(),
             what: format!(
                 "line {}: {key} `{v}` is not supported (expected {expected})",
@@ -79,7 +79,7 @@ pub fn parse_metadata(path: &Path, text: &str) -> Result<Metadata, LogError> {
         }
     }
     if !["", "mcap", "sqlite3"].contains(&m.storage.as_str()) {
-        return Err(LogError::Mapping {
+        return Err(LogError::Metadata {
             path: path.to_path_buf(),
             what: format!(
                 "storage_identifier `{}` is not one dnnctl reads (expected mcap or sqlite3)",

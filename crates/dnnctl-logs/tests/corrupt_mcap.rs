@@ -8,7 +8,8 @@ mod scan;
 use std::io::Cursor;
 use std::path::Path;
 
-use dnnctl_logs::mcap_in::{self, lost, ScanReport};
+use dnnctl_logs::container::ScanReport;
+use dnnctl_logs::mcap_in::{self, lost};
 use dnnctl_logs::LogError;
 
 fn scan(b: &[u8], strict: bool) -> Result<ScanReport, LogError> {

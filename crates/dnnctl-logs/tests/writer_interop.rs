@@ -6,7 +6,8 @@ mod interop;
 
 use std::collections::BTreeMap;
 
-use dnnctl_logs::{world_to_body, write_flight_csv, Ros2McapWriter, FLIGHT_CSV_COLUMNS};
+use dnnctl_frames::rotation::world_to_body;
+use dnnctl_logs::{write_flight_csv, Ros2McapWriter, FLIGHT_CSV_COLUMNS};
 use serde_json::Value;
 
 fn close(a: f64, b: f64) -> bool {

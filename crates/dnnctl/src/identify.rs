@@ -1,5 +1,5 @@
 //! `dnnctl identify`: reads flight logs through the same source API as `ingest`
-//! (`dnnctl_logs::ingest::find_sources` and `read_source`, so every container ingest reads
+//! (`dnnctl_ingest::ingest::find_sources` and `read_source`, so every container ingest reads
 //! works here), fits the vehicle with `dnnctl-ident`, and writes the vehicle file with
 //! `<stem>.identify.md`, `.json` and `.svg` beside it; `--validate` also flies each log's own
 //! reference with the identified vehicle and PID and reports the simulated tracking error
@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use dnnctl_ident::{FlightLog, PidSegment, Report};
-use dnnctl_logs::mapping::Mapping;
-use dnnctl_logs::series::LogSeries;
+use dnnctl_ingest::mapping::Mapping;
+use dnnctl_ingest::series::LogSeries;
 use dnnctl_report::Series;
 use dnnctl_sim::pid::{Pid, PidGains};
 use dnnctl_sim::sim::{simulate, SimConfig};
@@ -89,7 +89,7 @@ fn euler(q: &[f64; 4]) -> [f64; 3] {
 }
 
 fn flight_log(series: &LogSeries, path: &Path, mapping: &Mapping) -> Result<FlightLog> {
-    let resampled = dnnctl_logs::resample::resample(series, &mapping.options)
+    let resampled = dnnctl_ingest::resample::resample(series, &mapping.options)
         .map_err(|what| anyhow::anyhow!("{}: {what}", path.display()))?;
     Ok(FlightLog {
         name: series.name.clone(),
@@ -217,16 +217,16 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         mapping.ulog.flight_modes = Some(f.clone());
         mapping.validate(args.mapping.as_deref().unwrap_or("(command line)".as_ref()))?;
     }
-    let sources = dnnctl_logs::ingest::find_sources(&args.logs)?;
-    let total = dnnctl_logs::ingest::total_bytes(&sources);
+    let sources = dnnctl_ingest::ingest::find_sources(&args.logs)?;
+    let total = dnnctl_ingest::ingest::total_bytes(&sources);
     let bar = crate::progress::bar(global, total, "identify (reading logs)");
     let mut done = 0u64;
     let mut read = Vec::new();
     for s in &sources {
-        let series = dnnctl_logs::ingest::read_source(s, &mapping, false, &mut |b| {
+        let series = dnnctl_ingest::ingest::read_source(s, &mapping, false, &mut |b| {
             bar.set_position(done + b)
         })?;
-        done += dnnctl_logs::ingest::total_bytes(std::slice::from_ref(s));
+        done += dnnctl_ingest::ingest::total_bytes(std::slice::from_ref(s));
         let log = flight_log(&series, &s.files[0], &mapping)?;
         read.push((series, log));
     }

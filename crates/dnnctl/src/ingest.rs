@@ -1,12 +1,12 @@
 //! `dnnctl ingest`: flight logs (MCAP files, rosbag2 folders, CSV) into the per-axis training
-//! dataset. Glue only: flags into a [`dnnctl_logs::Mapping`], the library's
+//! dataset. Glue only: flags into a [`dnnctl_ingest::Mapping`], the library's
 //! [`dnnctl_logs::ingest`], a progress bar, the summary, and the atomic write.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use dnnctl_logs::dataset::{manifest_path, AXES};
-use dnnctl_logs::IngestOptions;
+use dnnctl_dataset::{manifest_path, AXES};
+use dnnctl_ingest::IngestOptions;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::source_args::SourceArgs;
@@ -46,7 +46,7 @@ pub fn check_outputs(args: &Args) -> Result<()> {
         .map(PathBuf::as_path)
         .chain(args.source.mapping.as_deref())
         .collect();
-    Ok(dnnctl_logs::dataset::check_output(&args.output, &inputs)?)
+    Ok(dnnctl_dataset::check_output(&args.output, &inputs)?)
 }
 
 pub fn run(args: Args, global: &Global) -> Result<()> {
@@ -71,13 +71,13 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         b.set_message("ingesting");
         b
     };
-    let result = dnnctl_logs::ingest(&opts, &|done, total| {
+    let result = dnnctl_ingest::ingest(&opts, &|done, total| {
         bar.set_length(total);
         bar.set_position(done);
     });
     bar.finish_and_clear();
     let mut ingested = result?;
-    dnnctl_logs::write_dataset(
+    dnnctl_dataset::write_dataset(
         &args.output,
         &ingested.axes,
         &ingested.log_names,

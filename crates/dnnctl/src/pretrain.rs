@@ -1,5 +1,5 @@
 //! `dnnctl pretrain`: DNN0 per axis from the ingested dataset. Glue only: flags into a
-//! [`dnnctl_nn::TrainConfig`], [`dnnctl_logs::read_dataset`] in, [`dnnctl_nn::train_axes`]
+//! [`dnnctl_nn::TrainConfig`], [`dnnctl_dataset::read_dataset`] in, [`dnnctl_nn::train_axes`]
 //! (three axes in parallel), a progress bar per axis, the model file written atomically,
 //! a summary on stderr and, with `--json`, on stdout.
 
@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use anyhow::{anyhow, Context, Result};
 use clap::ValueEnum;
-use dnnctl_logs::dataset::AXES;
+use dnnctl_dataset::AXES;
 use dnnctl_nn::model::{AxisModel, ControlMeta, ModelFile};
 use dnnctl_nn::train::{
     train_axes, AxisData, ModelOptions, Optimizer, Progress, ProgressFn, TrainConfig,
@@ -150,7 +150,7 @@ fn threads_per_axis(threads: usize, jobs: usize) -> usize {
 /// Checks, before training, that the model file can be written without destroying the
 /// dataset or its manifest.
 pub fn check_outputs(args: &Args) -> Result<()> {
-    let manifest = dnnctl_logs::dataset::manifest_path(&args.dataset);
+    let manifest = dnnctl_dataset::manifest_path(&args.dataset);
     Ok(dnnctl_io::check_output_file(
         &args.output,
         &[&args.dataset, &manifest],
@@ -242,13 +242,13 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
     let config = train_config(&args)?;
 
     check_outputs(&args)?;
-    let ds = dnnctl_logs::read_dataset(&args.dataset)
+    let ds = dnnctl_dataset::read_dataset(&args.dataset)
         .with_context(|| format!("reading the dataset {}", args.dataset.display()))?;
-    if let dnnctl_logs::ManifestCopy::Stale { recorded_sha256 } = &ds.manifest_copy {
+    if let dnnctl_dataset::ManifestCopy::Stale { recorded_sha256 } = &ds.manifest_copy {
         eprintln!(
             "warning: {}: this manifest copy is not the dataset's (it records dataset_sha256 {:?}, the file's is {}): \
              written by another run, or by a run killed before it; the manifest embedded in {} is used",
-            dnnctl_logs::dataset::manifest_path(&args.dataset).display(),
+            dnnctl_dataset::manifest_path(&args.dataset).display(),
             recorded_sha256,
             ds.sha256,
             args.dataset.display()

@@ -9,8 +9,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{bail, Context, Result};
-use dnnctl_logs::mapping::Mapping;
-use dnnctl_logs::series::LogSeries;
+use dnnctl_ingest::mapping::Mapping;
+use dnnctl_ingest::series::LogSeries;
 use dnnctl_sim::trajectory::Table;
 use serde::Serialize;
 
@@ -19,8 +19,8 @@ use crate::nets::NetControllers;
 /// Reads one flight log (MCAP, rosbag2 folder, ULog, CSV or a folder of one flight's CSVs)
 /// through `mapping` (`evaluate`'s source options, the same as `ingest`'s).
 pub fn read_log(path: &Path, mapping: &Mapping) -> Result<LogSeries> {
-    let sources = dnnctl_logs::ingest::csv_sets(
-        dnnctl_logs::ingest::find_sources(&[path.to_path_buf()])?,
+    let sources = dnnctl_ingest::ingest::csv_sets(
+        dnnctl_ingest::ingest::find_sources(&[path.to_path_buf()])?,
         mapping,
     );
     let source = match sources.as_slice() {
@@ -28,7 +28,7 @@ pub fn read_log(path: &Path, mapping: &Mapping) -> Result<LogSeries> {
         [] => bail!("{}: no flight log found there", path.display()),
         many => bail!("{}: holds {} logs; give one", path.display(), many.len()),
     };
-    Ok(dnnctl_logs::ingest::read_source(
+    Ok(dnnctl_ingest::ingest::read_source(
         source,
         mapping,
         false,
@@ -126,7 +126,7 @@ pub fn open_loop(
     quiet: bool,
 ) -> Result<()> {
     let log = read_log(log_path, mapping)?;
-    let resampled = dnnctl_logs::resample::resample(&log, &mapping.options)
+    let resampled = dnnctl_ingest::resample::resample(&log, &mapping.options)
         .map_err(|e| anyhow::anyhow!("{}: {e}", log_path.display()))?;
     if resampled.segments.iter().all(|s| s.t_s.len() < 3) {
         bail!(

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use clap::ValueEnum;
-use dnnctl_logs::mapping::{TimeSource, VecPath};
-use dnnctl_logs::Mapping;
+use dnnctl_ingest::mapping::{TimeSource, VecPath};
+use dnnctl_ingest::Mapping;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum TimeArg {

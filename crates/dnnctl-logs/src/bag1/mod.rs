@@ -1,5 +1,5 @@
 //! ROS 1 bags (format 2.0, what `rosbag record` writes) read straight from the file, chunk by
-//! chunk, through the same [`McapVisitor`] as MCAP: a connection is a channel (message
+//! chunk, through the same [`Visitor`] as MCAP: a connection is a channel (message
 //! encoding `ros1`, its message definition a `ros1msg` schema), a message data record a
 //! message stamped with the record's time.
 //!
@@ -8,7 +8,7 @@
 //!
 //! An indexed bag (the bag header's `index_pos` points at its connection and chunk info
 //! records) is read through its index: the connections first, then only the chunks whose
-//! chunk info lists a connection the visitor wants ([`McapVisitor::wants`]); the others are
+//! chunk info lists a connection the visitor wants ([`Visitor::wants`]); the others are
 //! counted from their chunk info and never read. A chunk that cannot be read or decompressed
 //! loses the messages its chunk info lists (counted, by reason); a chunk holding fewer
 //! messages than listed loses the difference. A bag without a usable index (not closed by
@@ -25,9 +25,7 @@ use std::fs::File;
 use std::io::{BufReader, Read};
 use std::path::Path;
 
-use mcap::records::MessageHeader;
-
-use crate::mcap_in::{ChannelRec, Finding, McapVisitor, ScanReport, SchemaRec};
+use crate::container::{ChannelRec, Finding, Format, Message, ScanReport, SchemaRec, Visitor};
 use crate::LogError;
 
 mod index;
@@ -79,7 +77,7 @@ struct ChunkInfo {
 
 struct Scan<'v> {
     path: &'v Path,
-    v: &'v mut dyn McapVisitor,
+    v: &'v mut dyn Visitor,
     report: ScanReport,
     /// Connections passed to the visitor.
     known: BTreeMap<u32, ()>,
@@ -222,14 +220,14 @@ impl Scan<'_> {
                     match u16::try_from(conn) {
                         Ok(c) if self.known.contains_key(&conn) => {
                             if self.v.wants(c) {
-                                let h = MessageHeader {
-                                    channel_id: c,
-                                    sequence: 0,
-                                    log_time: time,
-                                    publish_time: time,
+                                let m = Message {
+                                    channel: c,
+                                    log_time_ns: time,
+                                    publish_time_ns: time,
+                                    data,
                                 };
                                 self.report.messages += 1;
-                                if let Err(e) = self.v.message(c, &h, data) {
+                                if let Err(e) = self.v.message(&m) {
                                     result = Err(e);
                                     break;
                                 }
@@ -270,7 +268,7 @@ impl Scan<'_> {
 }
 
 /// Scans a ROS 1 bag, calling `v` for each connection and each wanted message.
-pub fn scan(path: &Path, strict: bool, v: &mut dyn McapVisitor) -> Result<ScanReport, LogError> {
+pub fn scan(path: &Path, strict: bool, v: &mut dyn Visitor) -> Result<ScanReport, LogError> {
     let file = File::open(path).map_err(|e| LogError::io(path, "opening", e))?;
     let len = file
         .metadata()
@@ -281,6 +279,7 @@ pub fn scan(path: &Path, strict: bool, v: &mut dyn McapVisitor) -> Result<ScanRe
         path,
         v,
         report: ScanReport {
+            format: Format::Bag1,
             profile: "ros1".into(),
             ..Default::default()
         },

@@ -184,7 +184,7 @@ pub(super) fn walk_chunk(
     st: &mut State,
     report: &mut ScanReport,
     seen: &mut ChunkSeen,
-    v: &mut dyn McapVisitor,
+    v: &mut dyn Visitor,
 ) -> Result<(), LogError> {
     let bad = |at: usize, what: String| LogError::Mcap {
         path: path.to_path_buf(),
@@ -252,7 +252,7 @@ pub(super) fn message(
     data: &[u8],
     st: &mut State,
     report: &mut ScanReport,
-    v: &mut dyn McapVisitor,
+    v: &mut dyn Visitor,
 ) -> Result<(), LogError> {
     if st.channels[header.channel_id as usize].is_none() {
         return Err(LogError::Mcap {
@@ -266,7 +266,12 @@ pub(super) fn message(
     }
     report.messages += 1;
     *st.read.entry(header.channel_id).or_default() += 1;
-    v.message(header.channel_id, header, data)
+    v.message(&Message {
+        channel: header.channel_id,
+        log_time_ns: header.log_time,
+        publish_time_ns: header.publish_time,
+        data,
+    })
 }
 
 pub(super) fn handle(
@@ -275,7 +280,7 @@ pub(super) fn handle(
     rec: Record<'_>,
     st: &mut State,
     report: &mut ScanReport,
-    v: &mut dyn McapVisitor,
+    v: &mut dyn Visitor,
 ) -> Result<(), LogError> {
     match rec {
         Record::Schema { header, data } => {

@@ -18,7 +18,7 @@
 //!   that runs past the footer is a corrupted length (an error), not a truncation.
 //!
 //! A chunk that holds only channels the visitor does not want (a camera) is skipped unread
-//! when the summary's chunk indexes say so ([`McapVisitor::wants`]; the ChunkIndex records'
+//! when the summary's chunk indexes say so ([`Visitor::wants`]; the ChunkIndex records'
 //! `message_index_offsets` list a chunk's channels), once every channel of the summary has
 //! been seen (so that no Channel record is in a skipped chunk): its message indexes count its
 //! messages as skipped. Its bytes are never touched (a bag on disk is not read there), so
@@ -35,6 +35,7 @@ use std::path::Path;
 
 use mcap::records::{self, Record};
 
+use crate::container::{ChannelRec, Finding, Format, Message, ScanReport, SchemaRec, Visitor};
 use crate::LogError;
 
 mod chunk;
@@ -55,93 +56,6 @@ pub mod lost {
         "a chunk whose opcode is unknown (skipped; counted by its message indexes)";
     pub const NOT_FOUND: &str =
         "missing from the data section (counted by the summary's statistics)";
-}
-
-/// A schema as stored in the file.
-#[derive(Debug, Clone)]
-pub struct SchemaRec {
-    pub name: String,
-    pub encoding: String,
-    pub data: Vec<u8>,
-}
-
-/// A channel as stored in the file, with its schema (if any).
-#[derive(Debug, Clone)]
-pub struct ChannelRec {
-    pub id: u16,
-    pub topic: String,
-    pub message_encoding: String,
-    pub schema: Option<SchemaRec>,
-}
-
-/// One place where the scan skipped bytes or found the file inconsistent.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Finding {
-    /// Byte offset in the file of the record concerned.
-    pub offset: u64,
-    /// The record kind: "Chunk", "MessageIndex", "unknown (opcode 0x85)", ...
-    pub record: String,
-    /// What was found and what was expected.
-    pub what: String,
-}
-
-impl Finding {
-    /// The finding as an error of `path` (what `strict` returns).
-    pub fn to_error(&self, path: &Path) -> LogError {
-        LogError::Corrupt {
-            path: path.to_path_buf(),
-            offset: self.offset,
-            record: self.record.clone(),
-            what: self.what.clone(),
-        }
-    }
-}
-
-/// What a scan found besides the messages.
-#[derive(Debug, Clone, Default)]
-pub struct ScanReport {
-    pub profile: String,
-    /// Messages read (passed to the visitor).
-    pub messages: u64,
-    /// The byte offset where a truncated file ended inside a record.
-    pub truncated_at: Option<u64>,
-    pub chunks: u64,
-    /// Chunks left compressed: they held only unwanted channels.
-    pub chunks_skipped: u64,
-    pub compression: Vec<String>,
-    /// Messages the file holds that were not read, by reason (see [`lost`]).
-    pub lost: BTreeMap<String, u64>,
-    /// Every record skipped or found inconsistent, in the order found.
-    pub findings: Vec<Finding>,
-}
-
-impl ScanReport {
-    /// All messages counted lost.
-    pub fn lost_total(&self) -> u64 {
-        self.lost.values().sum()
-    }
-}
-
-/// Receives the records of a scan.
-pub trait McapVisitor {
-    /// A new channel (called once per channel id, before its messages).
-    fn channel(&mut self, ch: &ChannelRec) -> Result<(), LogError>;
-    /// One message of a channel passed to [`McapVisitor::channel`].
-    fn message(
-        &mut self,
-        channel: u16,
-        header: &records::MessageHeader,
-        data: &[u8],
-    ) -> Result<(), LogError>;
-    /// Progress: bytes of the file consumed so far.
-    fn progress(&mut self, _bytes: u64) {}
-    /// Whether the messages of a channel are wanted: a reader that can skip a chunk or a
-    /// query unread (ROS 1 bags, sqlite3) skips those holding no wanted channel.
-    fn wants(&self, _channel: u16) -> bool {
-        true
-    }
-    /// `n` messages of a channel that the reader counted but did not read (not wanted).
-    fn skipped(&mut self, _channel: u16, _n: u64) {}
 }
 
 /// Checks the start of a file: MCAP magic, else an error naming the format it is when it is
@@ -244,10 +158,13 @@ pub fn scan(
     path: &Path,
     bytes: &[u8],
     strict: bool,
-    v: &mut dyn McapVisitor,
+    v: &mut dyn Visitor,
 ) -> Result<ScanReport, LogError> {
     check_magic(path, bytes)?;
-    let mut report = ScanReport::default();
+    let mut report = ScanReport {
+        format: Format::Mcap,
+        ..Default::default()
+    };
     let mut st = State {
         schemas: vec![None; 1 << 16],
         channels: vec![None; 1 << 16],
@@ -570,17 +487,13 @@ mod tests {
         skipped: u64,
     }
 
-    impl McapVisitor for OdomOnly {
+    impl Visitor for OdomOnly {
         fn channel(&mut self, ch: &ChannelRec) -> Result<(), LogError> {
             self.topics.insert(ch.id, ch.topic.clone());
             Ok(())
         }
-        fn message(
-            &mut self,
-            c: u16,
-            _: &records::MessageHeader,
-            _: &[u8],
-        ) -> Result<(), LogError> {
+        fn message(&mut self, m: &Message<'_>) -> Result<(), LogError> {
+            let c = m.channel;
             // Messages of unwanted channels in a chunk that is read are passed on (and
             // ignored by the collector); only whole chunks are skipped.
             if self.topics[&c] == "/odom" {

@@ -348,7 +348,7 @@ impl ChunkMap {
 
     /// Whether the chunk at `offset` can be left compressed: the summary lists its channels,
     /// every channel of the file has been seen, and none of its channels is wanted.
-    pub(super) fn skippable(&mut self, offset: usize, st: &State, v: &dyn McapVisitor) -> bool {
+    pub(super) fn skippable(&mut self, offset: usize, st: &State, v: &dyn Visitor) -> bool {
         if !self.all_seen {
             self.all_seen = self
                 .channels

@@ -4,18 +4,16 @@
 /// A scan visitor that only lets the scan count the messages.
 pub struct Count;
 
-impl dnnctl_logs::mcap_in::McapVisitor for Count {
+impl dnnctl_logs::container::Visitor for Count {
     fn channel(
         &mut self,
-        _: &dnnctl_logs::mcap_in::ChannelRec,
+        _: &dnnctl_logs::container::ChannelRec,
     ) -> Result<(), dnnctl_logs::LogError> {
         Ok(())
     }
     fn message(
         &mut self,
-        _: u16,
-        _: &mcap::records::MessageHeader,
-        _: &[u8],
+        _: &dnnctl_logs::container::Message<'_>,
     ) -> Result<(), dnnctl_logs::LogError> {
         Ok(())
     }

@@ -123,7 +123,7 @@ impl Collector<'_> {
     }
 }
 
-impl McapVisitor for Collector<'_> {
+impl Visitor for Collector<'_> {
     fn channel(&mut self, ch: &ChannelRec) -> Result<(), LogError> {
         let (schema, schema_enc, text) = match &ch.schema {
             Some(s) => (s.name.clone(), s.encoding.clone(), s.data.clone()),
@@ -214,7 +214,8 @@ impl McapVisitor for Collector<'_> {
         Ok(())
     }
 
-    fn message(&mut self, channel: u16, h: &MessageHeader, data: &[u8]) -> Result<(), LogError> {
+    fn message(&mut self, m: &Message<'_>) -> Result<(), LogError> {
+        let (channel, data) = (m.channel, m.data);
         let Some(i) = self.by_channel[channel as usize] else {
             return Ok(());
         };
@@ -243,7 +244,7 @@ impl McapVisitor for Collector<'_> {
                 data
             };
             scratch.resize(slots.paths.len(), 0.0);
-            let log_time_s = h.log_time as f64 * 1e-9;
+            let log_time_s = m.log_time_ns as f64 * 1e-9;
             let (rows, row_msg, row_child, frames) =
                 (&mut t.rows, &mut t.row_msg, &mut t.row_child, &mut t.frames);
             let (children, needs_child, vel_from_child) =

@@ -5,12 +5,12 @@
 
 use std::path::PathBuf;
 
-use crate::dataset::{AxisReport, AxisSamples, LogReport, Manifest, Range, SourceFile};
-use crate::dataset::{AXES, AXIS_COMMANDS, COLUMNS};
 use crate::mapping::{Mapping, VecPath};
 use crate::series::LogSeries;
 pub use crate::sources::{csv_sets, find_sources, read_source, total_bytes, Source, SourceKind};
-use crate::{plausible, resample, LogError};
+use crate::{plausible, resample, IngestError};
+use dnnctl_dataset::{AxisReport, AxisSamples, LogReport, Manifest, Range, SourceFile};
+use dnnctl_dataset::{AXES, AXIS_COMMANDS, COLUMNS};
 
 /// What an ingest needs.
 #[derive(Debug, Clone)]
@@ -26,7 +26,7 @@ pub struct IngestOptions {
     pub dnnctl_version: String,
 }
 
-/// The dataset in memory, ready for [`crate::write_dataset`].
+/// The dataset in memory, ready for [`dnnctl_dataset::write_dataset`].
 #[derive(Debug, Clone)]
 pub struct Ingested {
     pub axes: [AxisSamples; 3],
@@ -34,12 +34,12 @@ pub struct Ingested {
     pub manifest: Manifest,
 }
 
-fn checksum(files: &[PathBuf]) -> Result<Vec<SourceFile>, LogError> {
+fn checksum(files: &[PathBuf]) -> Result<Vec<SourceFile>, IngestError> {
     files
         .iter()
         .filter(|f| f.exists())
         .map(|f| {
-            let (sha256, bytes) = crate::dataset::sha256_file(f)?;
+            let (sha256, bytes) = dnnctl_dataset::sha256_file(f)?;
             Ok(SourceFile {
                 path: f.display().to_string(),
                 sha256,
@@ -70,17 +70,13 @@ fn process(
     s: &Source,
     opts: &IngestOptions,
     progress: &mut dyn FnMut(u64),
-) -> Result<Done, LogError> {
+) -> Result<Done, IngestError> {
     // Checksums first, as a stream: no log is ever held whole in memory.
     let mut files = checksum(&s.files)?;
     files.extend(checksum(&s.extra)?);
     let series = read_source(s, &opts.mapping, opts.strict, progress)?;
-    let resampled = resample::resample(&series, &opts.mapping.options).map_err(|what| {
-        LogError::InvalidInput {
-            path: s.files[0].clone(),
-            what,
-        }
-    })?;
+    let resampled = resample::resample(&series, &opts.mapping.options)
+        .map_err(|what| IngestError::invalid(s.files[0].clone(), what))?;
     Ok(Done {
         series,
         resampled,
@@ -91,7 +87,7 @@ fn process(
 /// Message fields given for the pose or reference (flags or `[pose]`/`[reference]`) that no
 /// log would use, since every log is a CSV (whose columns come from `[csv]`): an error naming
 /// the field and the columns there are, never a silently ignored option.
-fn unused_fields(sources: &[Source], mapping: &Mapping) -> Result<(), LogError> {
+fn unused_fields(sources: &[Source], mapping: &Mapping) -> Result<(), IngestError> {
     let Some(first) = sources.first() else {
         return Ok(());
     };
@@ -109,7 +105,7 @@ fn unused_fields(sources: &[Source], mapping: &Mapping) -> Result<(), LogError> 
             (None, None) => "fields".to_string(),
         };
         let f = &first.files[0];
-        let bytes = std::fs::read(f).map_err(|e| LogError::io(f, "reading", e))?;
+        let bytes = std::fs::read(f).map_err(|e| IngestError::io(f, "reading", e))?;
         let delim = mapping
             .csv
             .as_ref()
@@ -120,7 +116,7 @@ fn unused_fields(sources: &[Source], mapping: &Mapping) -> Result<(), LogError> 
             .find(|l| !l.trim().is_empty())
             .map(|l| l.split(delim).map(str::trim).collect::<Vec<_>>().join(", "))
             .unwrap_or_default();
-        return Err(LogError::Mapping {
+        return Err(IngestError::Mapping {
             path: f.clone(),
             what: format!(
                 "the {role} {field} names a message field, but this log is a CSV file (expected \
@@ -136,109 +132,16 @@ fn unused_fields(sources: &[Source], mapping: &Mapping) -> Result<(), LogError> 
     Ok(())
 }
 
-/// Runs the whole ingest in memory, the logs read in parallel (one thread per core).
+/// Runs the whole ingest in memory, the logs read in parallel (rayon, one thread per core).
 /// `progress(bytes_done, total_bytes)` may be called from any of the threads.
 pub fn ingest(
     opts: &IngestOptions,
     progress: &(dyn Fn(u64, u64) + Sync),
-) -> Result<Ingested, LogError> {
-    use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+) -> Result<Ingested, IngestError> {
     let sources = csv_sets(find_sources(&opts.inputs)?, &opts.mapping);
     unused_fields(&sources, &opts.mapping)?;
-    let total = total_bytes(&sources);
-    let done_bytes = AtomicU64::new(0);
-    let next = AtomicUsize::new(0);
-    let workers = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
-        .min(sources.len())
-        .max(1);
-    let mut results: Vec<Option<Result<Done, LogError>>> =
-        (0..sources.len()).map(|_| None).collect();
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..workers)
-            .map(|_| {
-                scope.spawn(|| {
-                    let mut mine = Vec::new();
-                    loop {
-                        let i = next.fetch_add(1, Ordering::Relaxed);
-                        if i >= sources.len() {
-                            break;
-                        }
-                        let mut last = 0u64;
-                        let r = process(&sources[i], opts, &mut |b| {
-                            let d = done_bytes.fetch_add(b.saturating_sub(last), Ordering::Relaxed)
-                                + b.saturating_sub(last);
-                            last = last.max(b);
-                            progress(d, total);
-                        });
-                        let failed = r.is_err();
-                        mine.push((i, r));
-                        if failed {
-                            // Stop early: the first error (in source order) is reported.
-                            next.store(sources.len(), Ordering::Relaxed);
-                        }
-                    }
-                    mine
-                })
-            })
-            .collect();
-        for h in handles {
-            for (i, r) in h.join().expect("an ingest worker panicked") {
-                results[i] = Some(r);
-            }
-        }
-    });
-    let mut logs = Vec::new();
-    let mut all: Vec<Row> = Vec::new();
-    let mut next_segment = 0u32;
-    for (li, (s, r)) in sources.iter().zip(results).enumerate() {
-        let Some(r) = r else { continue };
-        let Done {
-            series,
-            resampled: r,
-            files,
-        } = r?;
-        let mut available = 0u64;
-        for seg in &r.segments {
-            for k in 2..seg.t_s.len() {
-                let x = seg.net_inputs(k);
-                all.push(Row {
-                    log: li as u32,
-                    segment: next_segment,
-                    t_s: seg.t_s[k],
-                    x,
-                    u: seg.u[k],
-                });
-                available += 1;
-            }
-            next_segment += 1;
-        }
-        let [pose, reference, command] = series.roles.clone();
-        logs.push(LogReport {
-            name: s.name.clone(),
-            kind: s.kind.name().into(),
-            files,
-            pose,
-            reference,
-            command,
-            time_source: series.time_source.clone(),
-            control_steps: r.steps,
-            segments: r.segments.len() as u64,
-            samples_available: available,
-            dropped: r.dropped.clone(),
-            warnings: series
-                .warnings
-                .iter()
-                .cloned()
-                .chain(plausible::warnings(&series, &r))
-                .collect(),
-            lost_messages: series.lost.clone(),
-            gaps: series.gaps.clone(),
-            flight_modes: flight_modes(&series, &r),
-            frames: series.frames.clone(),
-        });
-    }
+    let read = read_all(&sources, opts, progress);
+    let (mut logs, all, segments) = rows_of(&sources, read)?;
     let mut rates: Vec<f64> = logs.iter().map(|l| l.command.rate_hz).collect();
     rates.sort_by(f64::total_cmp);
     if let Some(&median) = rates.get(rates.len() / 2) {
@@ -250,18 +153,141 @@ pub fn ingest(
     let m = all.len();
     let n = opts.samples_per_axis;
     if n == 0 || n > m {
-        return Err(LogError::NotEnoughSamples {
+        return Err(IngestError::NotEnoughSamples {
             axis: 'x',
             wanted: n,
             available: m,
         });
     }
-    // Deterministic, evenly spread: sample i is row floor((i + 1/2) M / N).
-    let pick: Vec<usize> = (0..n)
-        .map(|i| ((2 * i as u128 + 1) * m as u128 / (2 * n as u128)) as usize)
-        .collect();
+    let axes = pick_samples(&all, n);
+    let manifest = Manifest {
+        dnnctl_version: opts.dnnctl_version.clone(),
+        command_line: opts.command_line.clone(),
+        dataset_sha256: String::new(),
+        samples_per_axis: n as u64,
+        columns: COLUMNS.iter().map(|c| c.to_string()).collect(),
+        logs,
+        axes: axis_reports(&axes, m),
+        gap_periods: opts.mapping.options.gap_periods,
+        derivative_half_window_periods: opts.mapping.options.derivative_half_window_periods,
+        segments,
+    };
+    Ok(Ingested {
+        axes,
+        log_names: sources.iter().map(|s| s.name.clone()).collect(),
+        manifest,
+    })
+}
+
+/// Every source read and resampled, in parallel, in source order. After a source fails, the
+/// sources after it are not read (`None`): the first error in source order is the one
+/// reported, whatever the threads' timing.
+fn read_all(
+    sources: &[Source],
+    opts: &IngestOptions,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Vec<Option<Result<Done, IngestError>>> {
+    use rayon::prelude::*;
+    use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+    let total = total_bytes(sources);
+    let done_bytes = AtomicU64::new(0);
+    let first_failed = AtomicUsize::new(usize::MAX);
+    sources
+        .par_iter()
+        .enumerate()
+        .map(|(i, source)| {
+            if i > first_failed.load(Ordering::Relaxed) {
+                return None;
+            }
+            let mut last = 0u64;
+            let r = process(source, opts, &mut |b| {
+                let d = done_bytes.fetch_add(b.saturating_sub(last), Ordering::Relaxed)
+                    + b.saturating_sub(last);
+                last = last.max(b);
+                progress(d, total);
+            });
+            if r.is_err() {
+                first_failed.fetch_min(i, Ordering::Relaxed);
+            }
+            Some(r)
+        })
+        .collect()
+}
+
+/// The samples every log gives (three steps of history each, within a segment), numbered by
+/// log and by segment across logs, with each log's report; the number of segments.
+fn rows_of(
+    sources: &[Source],
+    read: Vec<Option<Result<Done, IngestError>>>,
+) -> Result<(Vec<LogReport>, Vec<Row>, u64), IngestError> {
+    let mut logs = Vec::new();
+    let mut all: Vec<Row> = Vec::new();
+    let mut next_segment = 0u32;
+    for (li, (s, r)) in sources.iter().zip(read).enumerate() {
+        let Some(r) = r else { continue };
+        let Done {
+            series,
+            resampled: r,
+            files,
+        } = r?;
+        let mut available = 0u64;
+        for seg in &r.segments {
+            for k in 2..seg.t_s.len() {
+                all.push(Row {
+                    log: li as u32,
+                    segment: next_segment,
+                    t_s: seg.t_s[k],
+                    x: seg.net_inputs(k),
+                    u: seg.u[k],
+                });
+                available += 1;
+            }
+            next_segment += 1;
+        }
+        logs.push(log_report(s, &series, &r, files, available));
+    }
+    Ok((logs, all, next_segment as u64))
+}
+
+fn log_report(
+    s: &Source,
+    series: &LogSeries,
+    r: &resample::Resampled,
+    files: Vec<SourceFile>,
+    available: u64,
+) -> LogReport {
+    let [pose, reference, command] = series.roles.clone();
+    LogReport {
+        name: s.name.clone(),
+        kind: s.kind.name().into(),
+        files,
+        pose,
+        reference,
+        command,
+        time_source: series.time_source.clone(),
+        control_steps: r.steps,
+        segments: r.segments.len() as u64,
+        samples_available: available,
+        dropped: r.dropped.clone(),
+        warnings: series
+            .warnings
+            .iter()
+            .cloned()
+            .chain(plausible::warnings(series, r))
+            .collect(),
+        lost_messages: series.lost.clone(),
+        gaps: series.gaps.clone(),
+        flight_modes: flight_modes(series, r),
+        frames: series.frames.clone(),
+    }
+}
+
+/// `n` of the rows, deterministic and evenly spread: sample i is row floor((i + 1/2) M / N).
+fn pick_samples(all: &[Row], n: usize) -> [AxisSamples; 3] {
+    let m = all.len();
     let mut axes: [AxisSamples; 3] = Default::default();
-    for &p in &pick {
+    for i in 0..n {
+        let p = ((2 * i as u128 + 1) * m as u128 / (2 * n as u128)) as usize;
         let Row {
             log,
             segment: seg,
@@ -277,17 +303,26 @@ pub fn ingest(
             ax.targets.push(u[a]);
         }
     }
-    let mut axis_reports = std::collections::BTreeMap::new();
+    axes
+}
+
+/// Per axis: the command, the counts, the control sign (of the regression of the command
+/// on the error) and the ranges, of the `available` rows' chosen samples.
+fn axis_reports(
+    axes: &[AxisSamples; 3],
+    available: usize,
+) -> std::collections::BTreeMap<String, AxisReport> {
+    let mut reports = std::collections::BTreeMap::new();
     for (a, ax) in axes.iter().enumerate() {
         let e: Vec<f64> = ax.inputs.iter().map(|x| x[0]).collect();
         let ed: Vec<f64> = ax.inputs.iter().map(|x| x[3]).collect();
         let slope = regression_slope(&e, &ax.targets);
-        axis_reports.insert(
+        reports.insert(
             AXES[a].to_string(),
             AxisReport {
                 command: AXIS_COMMANDS[a].into(),
-                samples: n as u64,
-                available: m as u64,
+                samples: ax.targets.len() as u64,
+                available: available as u64,
                 control_sign: if slope < 0.0 { -1 } else { 1 },
                 regression_slope: slope,
                 e: Range::of(&e),
@@ -296,23 +331,7 @@ pub fn ingest(
             },
         );
     }
-    let manifest = Manifest {
-        dnnctl_version: opts.dnnctl_version.clone(),
-        command_line: opts.command_line.clone(),
-        dataset_sha256: String::new(),
-        samples_per_axis: n as u64,
-        columns: COLUMNS.iter().map(|c| c.to_string()).collect(),
-        logs,
-        axes: axis_reports,
-        gap_periods: opts.mapping.options.gap_periods,
-        derivative_half_window_periods: opts.mapping.options.derivative_half_window_periods,
-        segments: next_segment as u64,
-    };
-    Ok(Ingested {
-        axes,
-        log_names: sources.iter().map(|s| s.name.clone()).collect(),
-        manifest,
-    })
+    reports
 }
 
 /// Per flight mode of the command steps (when the log records modes): the steps logged in
@@ -320,8 +339,8 @@ pub fn ingest(
 fn flight_modes(
     series: &LogSeries,
     r: &resample::Resampled,
-) -> std::collections::BTreeMap<String, crate::dataset::ModeSteps> {
-    let mut out: std::collections::BTreeMap<String, crate::dataset::ModeSteps> = Default::default();
+) -> std::collections::BTreeMap<String, dnnctl_dataset::ModeSteps> {
+    let mut out: std::collections::BTreeMap<String, dnnctl_dataset::ModeSteps> = Default::default();
     if series.step_modes.len() != series.command.t_s.len() {
         return out;
     }

@@ -3,6 +3,9 @@
 //! from, embedded in the file's key-value metadata and copied beside it as JSON (same name,
 //! `.json`, with the file's SHA-256). [`read_dataset`] is what `pretrain` and the
 //! online learner use.
+//!
+//! Why a crate of its own: it is the only part of the log pipeline that needs polars; a caller
+//! that only reads a bag, or only builds the samples, does not link it.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -11,8 +14,8 @@ use polars::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::series::RoleSource;
-use crate::LogError;
+mod error;
+pub use error::DatasetError;
 
 /// The axes, in order: x (pitch command), y (roll command), z (vertical-velocity command).
 pub const AXES: [&str; 3] = ["x", "y", "z"];
@@ -22,6 +25,26 @@ pub const AXIS_COMMANDS: [&str; 3] = [
     "roll command (rad)",
     "vertical-velocity command (m/s)",
 ];
+
+/// Where one role came from, for the manifest and the summary.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+pub struct RoleSource {
+    /// Topic, or CSV column names joined by commas.
+    pub source: String,
+    /// Message type (schema name) or "csv".
+    pub schema: String,
+    /// Field paths or columns used, in order.
+    pub fields: Vec<String>,
+    /// How this role was chosen: "flag", "mapping", "default", "auto (...)".
+    pub chosen_by: String,
+    pub messages: u64,
+    /// Median rate, Hz.
+    pub rate_hz: f64,
+    /// First and last time, s.
+    pub span_s: [f64; 2],
+    /// Whether velocities came with the data (else they are differentiated).
+    pub has_velocity: bool,
+}
 
 /// One file read, with its checksum.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -204,16 +227,16 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 }
 
 /// The SHA-256 (hex) and size of a file, read as a stream.
-pub fn sha256_file(path: &Path) -> Result<(String, u64), LogError> {
+pub fn sha256_file(path: &Path) -> Result<(String, u64), DatasetError> {
     use std::io::Read;
-    let mut f = std::fs::File::open(path).map_err(|e| LogError::io(path, "opening", e))?;
+    let mut f = std::fs::File::open(path).map_err(|e| DatasetError::io(path, "opening", e))?;
     let mut h = Sha256::new();
     let mut buf = vec![0u8; 1 << 20];
     let mut n = 0u64;
     loop {
         let k = f
             .read(&mut buf)
-            .map_err(|e| LogError::io(path, "reading", e))?;
+            .map_err(|e| DatasetError::io(path, "reading", e))?;
         if k == 0 {
             break;
         }
@@ -223,8 +246,8 @@ pub fn sha256_file(path: &Path) -> Result<(String, u64), LogError> {
     Ok((h.finalize().iter().map(|b| format!("{b:02x}")).collect(), n))
 }
 
-fn pl_err(path: &Path, what: &str, e: PolarsError) -> LogError {
-    LogError::Dataset {
+fn pl_err(path: &Path, what: &str, e: PolarsError) -> DatasetError {
+    DatasetError::Dataset {
         path: path.to_path_buf(),
         column: None,
         row: None,
@@ -242,9 +265,10 @@ pub fn write_dataset(
     axes: &[AxisSamples; 3],
     log_names: &[String],
     manifest: &mut Manifest,
-) -> Result<(), LogError> {
+) -> Result<(), DatasetError> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| LogError::io(dir, "creating the directory", e))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| DatasetError::io(dir, "creating the directory", e))?;
     }
     let n: usize = axes.iter().map(|a| a.targets.len()).sum();
     let mut axis = Vec::with_capacity(n);
@@ -282,7 +306,7 @@ pub fn write_dataset(
         command_line: Vec::new(),
         ..manifest.clone()
     })
-    .map_err(|e| LogError::Dataset {
+    .map_err(|e| DatasetError::Dataset {
         path: path.to_path_buf(),
         column: None,
         row: None,
@@ -302,9 +326,9 @@ pub fn write_dataset(
         .finish(&mut df)
         .map_err(|e| pl_err(path, "writing Parquet", e))?;
     let bytes = std::fs::read(tmp.temp_path())
-        .map_err(|e| LogError::io(tmp.temp_path(), "reading back", e))?;
+        .map_err(|e| DatasetError::io(tmp.temp_path(), "reading back", e))?;
     manifest.dataset_sha256 = sha256_hex(&bytes);
-    let json = serde_json::to_vec_pretty(&manifest).map_err(|e| LogError::Dataset {
+    let json = serde_json::to_vec_pretty(&manifest).map_err(|e| DatasetError::Dataset {
         path: manifest_path(path),
         column: None,
         row: None,
@@ -312,17 +336,18 @@ pub fn write_dataset(
     })?;
     let mpath = manifest_path(path);
     let mut mtmp = dnnctl_io::AtomicFile::create(&mpath)?;
-    std::io::Write::write_all(&mut mtmp, &json).map_err(|e| LogError::io(&mpath, "writing", e))?;
+    std::io::Write::write_all(&mut mtmp, &json)
+        .map_err(|e| DatasetError::io(&mpath, "writing", e))?;
     Ok(dnnctl_io::commit_together(vec![tmp, mtmp])?)
 }
 
 /// Checks, before any work, that a dataset can be written at `path` (and its manifest beside
 /// it, [`manifest_path`]) without destroying anything: neither is one of `inputs` (files or
 /// folders of logs), a directory, a device, a link or read-only, and the two differ.
-pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<(), LogError> {
+pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<(), DatasetError> {
     let mpath = manifest_path(path);
     if mpath == path {
-        return Err(LogError::InvalidInput {
+        return Err(DatasetError::InvalidInput {
             path: path.to_path_buf(),
             what: "a dataset path must not end in .json: its manifest is written beside it \
                    with that extension (give e.g. dataset.parquet)"
@@ -336,9 +361,9 @@ pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<(), LogError> {
 
 /// Reads a dataset written by `dnnctl ingest` and its manifest. A missing column, a wrong
 /// type, a null or a non-finite number is an error naming the column and the row; a manifest
-/// whose `dataset_sha256` is not the file's is [`LogError::ManifestMismatch`].
-pub fn read_dataset(path: &Path) -> Result<Dataset, LogError> {
-    let bytes = std::fs::read(path).map_err(|e| LogError::io(path, "reading", e))?;
+/// whose `dataset_sha256` is not the file's is [`DatasetError::ManifestMismatch`].
+pub fn read_dataset(path: &Path) -> Result<Dataset, DatasetError> {
+    let bytes = std::fs::read(path).map_err(|e| DatasetError::io(path, "reading", e))?;
     let sha256 = sha256_hex(&bytes);
     // the bytes hashed are the bytes parsed, even if the file is replaced meanwhile
     let mut reader = ParquetReader::new(std::io::Cursor::new(bytes));
@@ -347,7 +372,7 @@ pub fn read_dataset(path: &Path) -> Result<Dataset, LogError> {
     let copy = match std::fs::read(&mpath) {
         Ok(text) => {
             Some(
-                serde_json::from_slice::<Manifest>(&text).map_err(|e| LogError::Dataset {
+                serde_json::from_slice::<Manifest>(&text).map_err(|e| DatasetError::Dataset {
                     path: mpath.clone(),
                     column: None,
                     row: None,
@@ -356,7 +381,7 @@ pub fn read_dataset(path: &Path) -> Result<Dataset, LogError> {
             )
         }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-        Err(e) => return Err(LogError::io(&mpath, "reading the manifest", e)),
+        Err(e) => return Err(DatasetError::io(&mpath, "reading the manifest", e)),
     };
     let (manifest, manifest_copy) = match (embedded, copy) {
         (Some(mut m), copy) => {
@@ -374,7 +399,7 @@ pub fn read_dataset(path: &Path) -> Result<Dataset, LogError> {
             (m, status)
         }
         (None, None) => {
-            return Err(LogError::io(
+            return Err(DatasetError::io(
                 &mpath,
                 "reading the manifest (the dataset embeds none)",
                 std::io::ErrorKind::NotFound.into(),
@@ -383,7 +408,7 @@ pub fn read_dataset(path: &Path) -> Result<Dataset, LogError> {
         (None, Some(copy)) => {
             let m = copy?;
             if m.dataset_sha256 != sha256 {
-                return Err(LogError::ManifestMismatch {
+                return Err(DatasetError::ManifestMismatch {
                     dataset: path.to_path_buf(),
                     manifest: mpath,
                     recorded_sha256: m.dataset_sha256,
@@ -396,7 +421,7 @@ pub fn read_dataset(path: &Path) -> Result<Dataset, LogError> {
     let df = reader
         .finish()
         .map_err(|e| pl_err(path, "reading Parquet", e))?;
-    let derr = |column: &str, row: Option<usize>, what: String| LogError::Dataset {
+    let derr = |column: &str, row: Option<usize>, what: String| DatasetError::Dataset {
         path: path.to_path_buf(),
         column: Some(column.to_string()),
         row,
@@ -418,7 +443,7 @@ pub fn read_dataset(path: &Path) -> Result<Dataset, LogError> {
             )
         })
     };
-    let strings = |name: &str| -> Result<Vec<String>, LogError> {
+    let strings = |name: &str| -> Result<Vec<String>, DatasetError> {
         let c = get(name)?;
         let ca = c
             .str()
@@ -431,7 +456,7 @@ pub fn read_dataset(path: &Path) -> Result<Dataset, LogError> {
             })
             .collect()
     };
-    let floats = |name: &str| -> Result<Vec<f64>, LogError> {
+    let floats = |name: &str| -> Result<Vec<f64>, DatasetError> {
         let c = get(name)?;
         let ca = c
             .f64()
@@ -509,7 +534,7 @@ pub fn read_dataset(path: &Path) -> Result<Dataset, LogError> {
 fn embedded_manifest(
     path: &Path,
     reader: &mut ParquetReader<std::io::Cursor<Vec<u8>>>,
-) -> Result<Option<Manifest>, LogError> {
+) -> Result<Option<Manifest>, DatasetError> {
     let meta = reader
         .get_metadata()
         .map_err(|e| pl_err(path, "reading the Parquet footer", e))?;
@@ -524,7 +549,7 @@ fn embedded_manifest(
     };
     serde_json::from_str(&value)
         .map(Some)
-        .map_err(|e| LogError::Dataset {
+        .map_err(|e| DatasetError::Dataset {
             path: path.to_path_buf(),
             column: None,
             row: None,

@@ -48,7 +48,7 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-use crate::LogError;
+use crate::IngestError;
 
 /// A vector field given either as one message path (whose `x`, `y`, `z` [, `w`] are taken) or
 /// as explicit paths per component.
@@ -438,13 +438,14 @@ pub struct UlogMapping {
 impl Mapping {
     /// Reads a TOML mapping file. Unknown keys, wrong types and bad values are errors naming
     /// the line and column.
-    pub fn from_file(path: &Path) -> Result<Mapping, LogError> {
-        let text = std::fs::read_to_string(path).map_err(|e| LogError::io(path, "reading", e))?;
+    pub fn from_file(path: &Path) -> Result<Mapping, IngestError> {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| IngestError::io(path, "reading", e))?;
         Mapping::from_toml(path, &text)
     }
 
-    pub fn from_toml(path: &Path, text: &str) -> Result<Mapping, LogError> {
-        let m: Mapping = toml::from_str(text).map_err(|e| LogError::Mapping {
+    pub fn from_toml(path: &Path, text: &str) -> Result<Mapping, IngestError> {
+        let m: Mapping = toml::from_str(text).map_err(|e| IngestError::Mapping {
             path: path.to_path_buf(),
             what: format!("invalid mapping file: {}", e.to_string().trim_end()),
         })?;
@@ -452,8 +453,8 @@ impl Mapping {
         Ok(m)
     }
 
-    pub fn validate(&self, path: &Path) -> Result<(), LogError> {
-        let bad = |what: String| LogError::Mapping {
+    pub fn validate(&self, path: &Path) -> Result<(), IngestError> {
+        let bad = |what: String| IngestError::Mapping {
             path: path.to_path_buf(),
             what,
         };

@@ -19,7 +19,7 @@
 //! gap).
 
 use super::{Columns, Reader};
-use crate::LogError;
+use crate::IngestError;
 
 /// The attitude samples of a log, in PX4's convention.
 pub(super) struct Attitudes {
@@ -30,12 +30,7 @@ pub(super) struct Attitudes {
     max_gap_s: f64,
 }
 
-/// `q_enu_flu` as `[x, y, z, w]` from PX4's `q_ned_frd` as `[w, x, y, z]`.
-pub fn ned_frd_to_enu_flu(q_wxyz: [f64; 4]) -> [f64; 4] {
-    let [w, x, y, z] = q_wxyz;
-    let s = std::f64::consts::FRAC_1_SQRT_2;
-    [(x + y) * s, (x - y) * s, (w - z) * s, (w + z) * s]
-}
+pub use dnnctl_frames::rotation::ned_frd_to_enu_flu;
 
 fn slerp(a: [f64; 4], b: [f64; 4], f: f64) -> [f64; 4] {
     let mut dot: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
@@ -60,7 +55,7 @@ fn slerp(a: [f64; 4], b: [f64; 4], f: f64) -> [f64; 4] {
 impl Attitudes {
     /// `vehicle_attitude` (instance 0) when the log has it with its `q`; samples with a
     /// non-finite or zero quaternion are left out.
-    pub(super) fn read(r: &Reader, gap_periods: f64) -> Result<Option<Attitudes>, LogError> {
+    pub(super) fn read(r: &Reader, gap_periods: f64) -> Result<Option<Attitudes>, IngestError> {
         let Some(topic) = r
             .log
             .topics
@@ -93,7 +88,7 @@ impl Attitudes {
             a.t_s.push(t);
             a.q_wxyz.push(q.map(|v| v / n));
         }
-        let period = crate::series::median_period(&a.t_s).unwrap_or(0.0);
+        let period = dnnctl_frames::clock::median_period(&a.t_s).unwrap_or(0.0);
         a.max_gap_s = gap_periods * period;
         Ok((!a.t_s.is_empty()).then_some(a))
     }
@@ -127,7 +122,7 @@ impl Attitudes {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::series::yaw_of;
+    use dnnctl_frames::rotation::yaw_of;
 
     /// PX4's `matrix::Quatf(Eulerf(roll, pitch, yaw))` (`w, x, y, z`).
     fn px4_quat(roll: f64, pitch: f64, yaw: f64) -> [f64; 4] {

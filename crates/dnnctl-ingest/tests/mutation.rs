@@ -1,14 +1,16 @@
 //! A seeded mutation loop: MCAP and CSV bytes with flipped, cut, duplicated and overwritten
 //! spans go through the readers, which must return (an error or data) and never panic.
 
+#[path = "../../dnnctl-logs/tests/common/mod.rs"]
 mod common;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use dnnctl_logs::extract::read_mcap_bytes;
-use dnnctl_logs::mapping::CsvMapping;
-use dnnctl_logs::{read_csv_log, write_flight_csv, Mapping, Ros2McapWriter};
+use dnnctl_ingest::extract::read_mcap_bytes;
+use dnnctl_ingest::mapping::CsvMapping;
+use dnnctl_ingest::{read_csv_log, Mapping};
+use dnnctl_logs::{write_flight_csv, Ros2McapWriter};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

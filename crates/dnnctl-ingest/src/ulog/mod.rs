@@ -26,12 +26,14 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::mapping::{Mapping, UlogZCommand};
-use crate::series::{rate_and_span, CommandSeries, LogSeries, PoseSeries, RoleSource};
-use crate::{LogError, TopicListing};
+use crate::series::{CommandSeries, LogSeries, PoseSeries, RoleSource};
+use crate::{rows, IngestError, TopicListing};
+use dnnctl_frames::clock::rate_and_span;
+use dnnctl_frames::rotation::{euler_of, ned_to_enu};
 
 pub mod attitude;
 mod modes;
-pub mod parse;
+pub use dnnctl_logs::ulog as parse;
 
 pub use modes::{flight_mode, flight_modes, nav_state_name};
 
@@ -81,7 +83,7 @@ impl<'a> Reader<'a> {
         want: Option<&str>,
         defaults: &[&str],
         role: &str,
-    ) -> Result<(Columns<'a>, String), LogError> {
+    ) -> Result<(Columns<'a>, String), IngestError> {
         let by = |label: &str| self.log.topics.iter().find(|t| t.label() == label);
         let found = match want {
             Some(w) => by(w).map(|t| (t, "flag or mapping".to_string())),
@@ -97,7 +99,7 @@ impl<'a> Reader<'a> {
                     defaults.join(" or ")
                 ),
             };
-            return Err(LogError::Topic {
+            return Err(IngestError::Topic {
                 path: self.path.to_path_buf(),
                 what,
                 topics: self.listing(),
@@ -113,8 +115,8 @@ impl<'a> Reader<'a> {
         Ok((c, why))
     }
 
-    fn field_error(&self, t: &Topic, want: &str) -> LogError {
-        LogError::Schema {
+    fn field_error(&self, t: &Topic, want: &str) -> IngestError {
+        IngestError::Schema {
             path: self.path.to_path_buf(),
             topic: t.label(),
             schema: "ulog".into(),
@@ -129,20 +131,20 @@ impl<'a> Reader<'a> {
         }
     }
 
-    fn need<'c>(&self, c: &'c Columns, names: &[&str]) -> Result<&'c parse::Field, LogError> {
+    fn need<'c>(&self, c: &'c Columns, names: &[&str]) -> Result<&'c parse::Field, IngestError> {
         c.find(names)
             .ok_or_else(|| self.field_error(c.topic, &names.join(" or ")))
     }
 
     /// Times in s, checked non-decreasing.
-    fn times(&self, c: &Columns) -> Result<Vec<f64>, LogError> {
+    fn times(&self, c: &Columns) -> Result<Vec<f64>, IngestError> {
         let f = self.need(c, &["timestamp"])?;
         let mut out = Vec::with_capacity(c.topic.samples.len());
         for i in 0..c.topic.samples.len() {
             let t = c.get(i, f) * 1e-6;
             if let Some(&p) = out.last() {
                 if t < p {
-                    return Err(LogError::TimeBackwards {
+                    return Err(IngestError::TimeBackwards {
                         path: self.path.to_path_buf(),
                         place: format!("topic {}, message {i}, field timestamp", c.topic.label()),
                         previous_s: p,
@@ -154,10 +156,6 @@ impl<'a> Reader<'a> {
         }
         Ok(out)
     }
-}
-
-fn ned_to_enu(v: [f64; 3]) -> [f64; 3] {
-    [v[1], v[0], -v[2]]
 }
 
 fn role(c: &Columns, why: String, t: &[f64], fields: Vec<String>, vel: bool) -> RoleSource {
@@ -189,8 +187,8 @@ pub fn read_ulog_log(
     bytes: &[u8],
     mapping: &Mapping,
     strict: bool,
-) -> Result<LogSeries, LogError> {
-    let log = parse::parse(bytes).map_err(|e| LogError::Ulog {
+) -> Result<LogSeries, IngestError> {
+    let log = parse::parse(bytes).map_err(|e| IngestError::Ulog {
         path: path.to_path_buf(),
         offset: e.offset as u64,
         what: e.what,
@@ -206,7 +204,7 @@ pub fn read_ulog_log(
             d.times, d.bytes, d.first_offset
         );
         if strict {
-            return Err(LogError::Ulog {
+            return Err(IngestError::Ulog {
                 path: path.to_path_buf(),
                 offset: d.first_offset as u64,
                 what: format!(
@@ -290,6 +288,7 @@ pub fn read_ulog_log(
                     pc.topic.label()
                 ))
                 .or_insert(0) += 1;
+            rows::leave_out(&pose.t_s, &mut series.breaks_s);
             continue;
         }
         let q = att.as_ref().map(|a| a.at(t, &mut ja));
@@ -301,6 +300,7 @@ pub fn read_ulog_log(
                     pc.topic.label()
                 ))
                 .or_insert(0) += 1;
+            rows::leave_out(&pose.t_s, &mut series.breaks_s);
             continue;
         }
         if let Some(o) = pose.orientation_xyzw.as_mut() {
@@ -315,7 +315,7 @@ pub fn read_ulog_log(
         }
         if let Some(y) = pose.yaw_rad.as_mut() {
             y.push(match q.flatten() {
-                Some(q) if yaw_from_att => crate::series::yaw_of(&q),
+                Some(q) if yaw_from_att => dnnctl_frames::rotation::yaw_of(&q),
                 _ => std::f64::consts::FRAC_PI_2 - h,
             });
         }
@@ -383,6 +383,7 @@ pub fn read_ulog_log(
                     rc.topic.label()
                 ))
                 .or_insert(0) += 1;
+            rows::leave_out(&reference.t_s, &mut series.breaks_s);
             continue;
         }
         let v = rvf.map(|f| f.map_or(f64::NAN, |f| rc.get(i, f)));
@@ -432,7 +433,7 @@ pub fn read_ulog_log(
             (c, f, format!("-{}.vz (m/s up)", t.label()))
         }
         (UlogZCommand::Velocity, None) => {
-            return Err(LogError::Topic {
+            return Err(IngestError::Topic {
                 path: path.to_path_buf(),
                 what: "no vertical-velocity command in this ULog (expected the topic \
                        vehicle_local_position_setpoint with a vz field, as ulog.z_command = \
@@ -469,18 +470,18 @@ pub fn read_ulog_log(
         None => (Vec::new(), None),
     };
     let (mut jz, mut js) = (0, 0);
-    let zperiod = crate::series::median_period(&zt).unwrap_or(f64::INFINITY);
+    let zperiod = dnnctl_frames::clock::median_period(&zt).unwrap_or(f64::INFINITY);
     let mut command = CommandSeries::default();
     let mut modes = Vec::new();
     let keep_modes = match &mapping.ulog.flight_modes {
-        Some(names) => Some(flight_modes(names).map_err(|what| LogError::Mapping {
+        Some(names) => Some(flight_modes(names).map_err(|what| IngestError::Mapping {
             path: path.to_path_buf(),
             what,
         })?),
         None => None,
     };
     if keep_modes.is_some() && sf.is_none() {
-        return Err(LogError::Topic {
+        return Err(IngestError::Topic {
             path: path.to_path_buf(),
             what: "flight modes are to be kept (ulog.flight_modes, --flight-modes) but the log \
                    has no vehicle_status with nav_state"
@@ -494,8 +495,7 @@ pub fn read_ulog_log(
             // Normalized first: q_d is stored as float, its norm is 1 only to ~1e-7.
             let n = (w * w + x * x + y * y + z * z).sqrt();
             let [w, x, y, z] = [w / n, x / n, y / n, z / n];
-            let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
-            let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
+            let [roll, pitch, _] = euler_of(&[x, y, z, w]);
             (pitch, roll)
         } else {
             (
@@ -524,6 +524,7 @@ pub fn read_ulog_log(
                     cc.topic.label()
                 ))
                 .or_insert(0) += 1;
+            rows::leave_out(&command.t_s, &mut series.breaks_s);
             continue;
         }
         if keep_modes.as_ref().is_some_and(|k| !k.contains(&mode)) {
@@ -533,6 +534,7 @@ pub fn read_ulog_log(
                     cc.topic.label()
                 ))
                 .or_insert(0) += 1;
+            rows::leave_out(&command.t_s, &mut series.breaks_s);
             continue;
         }
         command.t_s.push(t);
@@ -559,7 +561,7 @@ pub fn read_ulog_log(
         ("command", &command.t_s),
     ] {
         if s.is_empty() {
-            return Err(LogError::Topic {
+            return Err(IngestError::Topic {
                 path: path.to_path_buf(),
                 what: format!(
                     "no usable {what} sample in this ULog (every one is NaN, not valid, or the \

@@ -7,16 +7,19 @@
 //! Seeded and bounded (256 cases each, no regression files), so the runs are the same every
 //! time and take seconds.
 
+#[path = "../../dnnctl-logs/tests/common/mod.rs"]
 mod common;
+#[path = "../../dnnctl-logs/tests/scan/mod.rs"]
 mod scan;
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use dnnctl_logs::extract::read_mcap_bytes;
-use dnnctl_logs::mapping::CsvMapping;
+use dnnctl_ingest::extract::read_mcap_bytes;
+use dnnctl_ingest::mapping::CsvMapping;
+use dnnctl_ingest::{read_csv_log, Mapping};
 use dnnctl_logs::mcap_in;
-use dnnctl_logs::{read_csv_log, write_flight_csv, Mapping};
+use dnnctl_logs::write_flight_csv;
 use proptest::prelude::*;
 use proptest::sample::Index;
 use proptest::test_runner::{Config, RngSeed};

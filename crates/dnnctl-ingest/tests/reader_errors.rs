@@ -1,15 +1,17 @@
 //! Errors (and dropouts) of the MCAP reader that name the topic, the message and the field.
 
+#[path = "../../dnnctl-logs/tests/common/mod.rs"]
 mod common;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use dnnctl_logs::extract::read_mcap_bytes;
-use dnnctl_logs::series::LogSeries;
-use dnnctl_logs::{LogError, Mapping, Ros2McapWriter};
+use dnnctl_ingest::extract::read_mcap_bytes;
+use dnnctl_ingest::series::LogSeries;
+use dnnctl_ingest::{IngestError, Mapping};
+use dnnctl_logs::Ros2McapWriter;
 
-fn read(path: &std::path::Path, m: &Mapping, strict: bool) -> Result<LogSeries, LogError> {
+fn read(path: &std::path::Path, m: &Mapping, strict: bool) -> Result<LogSeries, IngestError> {
     let bytes = std::fs::read(path).unwrap();
     read_mcap_bytes("x", &[(PathBuf::from(path), bytes)], m, strict, &mut |_| {}).map(|r| r.0)
 }

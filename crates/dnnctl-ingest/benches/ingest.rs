@@ -12,9 +12,10 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use dnnctl_logs::extract::read_mcap_bytes;
+use dnnctl_ingest::extract::read_mcap_bytes;
+use dnnctl_ingest::{ingest, IngestOptions, Mapping};
 use dnnctl_logs::flight::{CommandSample, ControlStep, OdomSample, PoseSample};
-use dnnctl_logs::{ingest, IngestOptions, Mapping, Ros2McapWriter};
+use dnnctl_logs::Ros2McapWriter;
 
 /// A flight of `seconds` in dnnctl fly's layout: 240 Hz poses, four topics at 100 Hz.
 fn write_flight(path: &std::path::Path, seconds: f64) -> u64 {

@@ -1,15 +1,18 @@
 //! From CSV tables to the three role series, through a [`CsvMapping`]: which file holds each
 //! role's columns, the per-column transforms, the frame conversions, the row filter, and the
-//! dropouts and gaps counted per reason (the definitions are in [`crate::csv_in`]).
+//! dropouts and gaps counted per reason (the definitions are in [`dnnctl_logs::csv_in`]).
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 use std::path::Path;
 
-use crate::csv_in::Table;
 use crate::mapping::{parse_filter, Condition, CsvMapping, Frame, Options, WorldFrame};
+use crate::rows::{self, Tally};
 use crate::series::RoleSource;
-use crate::series::{median_period, rate_and_span, yaw_of, CommandSeries, LogSeries, PoseSeries};
-use crate::{body_to_world, LogError};
+use crate::series::{CommandSeries, LogSeries, PoseSeries};
+use crate::IngestError;
+use dnnctl_frames::clock::{median_period, rate_and_span};
+use dnnctl_frames::rotation::{body_to_world, yaw_of};
+use dnnctl_logs::csv_in::Table;
 
 /// The loss reason of a last line without a line end.
 pub const CUT_LAST_LINE: &str = "a last line without a line end (the file is cut)";
@@ -33,14 +36,14 @@ pub struct Plan {
     filter: Vec<(usize, Condition, String)>,
 }
 
-type Locate<'a> = dyn FnMut(&str) -> Result<(usize, String), LogError> + 'a;
+type Locate<'a> = dyn FnMut(&str) -> Result<(usize, String), IngestError> + 'a;
 
 fn role_plan(
     path: &Path,
     role: &str,
     cols: &[&String],
     locate: &mut Locate,
-) -> Result<RolePlan, LogError> {
+) -> Result<RolePlan, IngestError> {
     let mut file = None;
     let mut names = Vec::new();
     let mut joined = Vec::new();
@@ -54,7 +57,7 @@ fn role_plan(
             continue;
         }
         if file.is_some_and(|x| x != f) {
-            return Err(LogError::Mapping {
+            return Err(IngestError::Mapping {
                 path: path.to_path_buf(),
                 what: format!(
                     "the {role} columns are in more than one file (`{c}` is not in the file of \
@@ -75,7 +78,7 @@ fn role_plan(
 }
 
 /// Finds every mapped column (parsing the files it needs).
-pub fn plan(map: &CsvMapping, path: &Path, locate: &mut Locate) -> Result<Plan, LogError> {
+pub fn plan(map: &CsvMapping, path: &Path, locate: &mut Locate) -> Result<Plan, IngestError> {
     let mut pcols: Vec<&String> = map.position.iter().collect();
     pcols.extend(map.velocity.iter().flatten());
     pcols.extend(map.quaternion.iter().flatten());
@@ -96,7 +99,7 @@ pub fn plan(map: &CsvMapping, path: &Path, locate: &mut Locate) -> Result<Plan, 
     }
     let mut filter = Vec::new();
     if let Some(f) = &map.filter {
-        for c in parse_filter(f).map_err(|what| LogError::Mapping {
+        for c in parse_filter(f).map_err(|what| IngestError::Mapping {
             path: path.to_path_buf(),
             what: format!("csv.where: {what}"),
         })? {
@@ -113,23 +116,6 @@ pub fn plan(map: &CsvMapping, path: &Path, locate: &mut Locate) -> Result<Plan, 
     })
 }
 
-/// Counts of left-out rows, each row counted once per reason.
-#[derive(Default)]
-struct Tally {
-    seen: BTreeSet<(String, usize, u64)>,
-    counts: BTreeMap<String, u64>,
-    first: BTreeMap<String, String>,
-}
-
-impl Tally {
-    fn add(&mut self, why: String, file: usize, line: u64, place: impl FnOnce() -> String) {
-        if self.seen.insert((why.clone(), file, line)) {
-            *self.counts.entry(why.clone()).or_insert(0) += 1;
-            self.first.entry(why).or_insert_with(place);
-        }
-    }
-}
-
 struct Rows {
     t_s: Vec<f64>,
     vals: Vec<Vec<f64>>,
@@ -141,11 +127,7 @@ struct Rows {
 impl Rows {
     /// A row is left out: the kept rows before it and after it are in different segments.
     fn break_here(&mut self) {
-        if let Some(&prev) = self.t_s.last() {
-            if self.breaks_s.last() != Some(&prev) {
-                self.breaks_s.push(prev);
-            }
-        }
+        rows::leave_out(&self.t_s, &mut self.breaks_s);
     }
 }
 
@@ -172,15 +154,11 @@ fn rows(
     strict: bool,
     lost: &mut Tally,
     gaps: &mut Tally,
-) -> Result<Rows, LogError> {
+) -> Result<Rows, IngestError> {
     let t = &tables[&role.file];
     let path = &t.path;
-    let csv_err = |line, column: &str, what| LogError::Csv {
-        path: path.clone(),
-        line,
-        column: Some(column.to_string()),
-        what,
-    };
+    let csv_err =
+        |line, column: &str, what| IngestError::csv(path.clone(), line, Some(column.into()), what);
     let tcol = t.column(&map.time).ok_or_else(|| {
         csv_err(
             t.header_line,
@@ -242,7 +220,7 @@ fn rows(
             if !cells[c].is_finite() {
                 let col = &t.header[c];
                 if strict {
-                    return Err(LogError::NonFinite {
+                    return Err(IngestError::NonFinite {
                         path: path.clone(),
                         place: format!("line {lno}, column {col}"),
                     });
@@ -256,8 +234,10 @@ fn rows(
             }
         }
         let time = cells[tcol] * scale;
-        if let Some(&prev) = out.t_s.last() {
-            if time <= prev {
+        if let rows::Order::Repeats { previous_s: prev } | rows::Order::Back { previous_s: prev } =
+            rows::order(&out.t_s, time)
+        {
+            {
                 if strict {
                     return Err(if time == prev {
                         csv_err(
@@ -269,7 +249,7 @@ fn rows(
                             ),
                         )
                     } else {
-                        LogError::TimeBackwards {
+                        IngestError::TimeBackwards {
                             path: path.clone(),
                             place: format!("line {lno}, column {}", map.time),
                             previous_s: prev,
@@ -309,7 +289,7 @@ fn join_command(
     lost: &mut Tally,
     gaps: &mut Tally,
     c: &mut Rows,
-) -> Result<(), LogError> {
+) -> Result<(), IngestError> {
     let plan = &whole.command;
     let filter = &whole.filter;
     // Positions in c.vals: the primary file's columns first, in role order.
@@ -360,9 +340,7 @@ fn join_command(
                         format!("command steps without a recent row of {name} (column {col})");
                     *gaps.counts.entry(why).or_insert(0) += 1;
                     keep.push(false);
-                    if let Some(prev) = last_kept_s.filter(|p| c.breaks_s.last() != Some(p)) {
-                        c.breaks_s.push(prev);
-                    }
+                    rows::leave_out(last_kept_s.as_slice(), &mut c.breaks_s);
                 }
             }
         }
@@ -402,7 +380,7 @@ pub fn build(
     map: &CsvMapping,
     options: &Options,
     strict: bool,
-) -> Result<LogSeries, LogError> {
+) -> Result<LogSeries, IngestError> {
     let mut warnings = Vec::new();
     let mut lost = Tally::default();
     let mut gaps = Tally::default();
@@ -419,12 +397,7 @@ pub fn build(
             if strict { "" } else { "; the row is not used" }
         );
         if strict {
-            return Err(LogError::Csv {
-                path: t.path.clone(),
-                line: lno,
-                column: None,
-                what,
-            });
+            return Err(IngestError::csv(t.path.clone(), lno, None, what));
         }
         warnings.push(format!("{}: line {lno}: {what}", t.path.display()));
         lost.add(CUT_LAST_LINE.into(), *i, lno, String::new);
@@ -507,15 +480,15 @@ pub fn build(
     ] {
         let t = &tables[&file];
         if s.is_empty() {
-            return Err(LogError::Csv {
-                path: t.path.clone(),
-                line: 0,
-                column: None,
-                what: format!(
+            return Err(IngestError::csv(
+                t.path.clone(),
+                0,
+                None,
+                format!(
                     "no usable row for the {role} (every row is left out: by the where filter, \
                      an empty or NaN cell, or a time that does not increase)"
                 ),
-            });
+            ));
         }
         if let Some(per) = median_period(s) {
             let jumps = s

@@ -1,10 +1,11 @@
 //! The dataset files: written atomically, read back exactly by [`read_dataset`], and a bad
 //! file (NaN, missing column) is an error naming the column and the row.
 
+#[path = "../../dnnctl-logs/tests/interop/mod.rs"]
 mod interop;
 
-use dnnctl_logs::dataset::{manifest_path, AxisSamples, Manifest};
-use dnnctl_logs::{read_dataset, write_dataset};
+use dnnctl_dataset::{manifest_path, AxisSamples, Manifest};
+use dnnctl_dataset::{read_dataset, write_dataset};
 
 fn samples(n: usize, k: usize) -> AxisSamples {
     let mut a = AxisSamples::default();
@@ -68,9 +69,9 @@ fn round_trip_and_bad_values() {
     let e = read_dataset(&p3).unwrap_err().to_string();
     assert!(e.contains("belongs to another dataset"), "{e}");
     // with a manifest that records the file's hash, the missing column is named
-    let mut m3: dnnctl_logs::Manifest =
+    let mut m3: dnnctl_dataset::Manifest =
         serde_json::from_slice(&std::fs::read(manifest_path(&p3)).unwrap()).unwrap();
-    m3.dataset_sha256 = dnnctl_logs::dataset::sha256_hex(&std::fs::read(&p3).unwrap());
+    m3.dataset_sha256 = dnnctl_dataset::sha256_hex(&std::fs::read(&p3).unwrap());
     std::fs::write(manifest_path(&p3), serde_json::to_vec(&m3).unwrap()).unwrap();
     let e = read_dataset(&p3).unwrap_err().to_string();
     assert!(e.contains("column e2: missing column"), "{e}");

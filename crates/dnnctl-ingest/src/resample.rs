@@ -19,7 +19,9 @@
 use std::collections::BTreeMap;
 
 use crate::mapping::Options;
-use crate::series::{median_period, LogSeries, PoseSeries};
+use crate::series::{LogSeries, PoseSeries};
+use dnnctl_frames::clock::median_period;
+use dnnctl_frames::rotation::wrap_rad;
 
 /// A run of consecutive control steps without a dropout.
 #[derive(Debug, Clone, Default)]
@@ -63,17 +65,6 @@ enum At {
     Drop(&'static str),
 }
 
-fn wrap(a: f64) -> f64 {
-    let two_pi = std::f64::consts::TAU;
-    let mut x = a % two_pi;
-    if x > std::f64::consts::PI {
-        x -= two_pi;
-    } else if x < -std::f64::consts::PI {
-        x += two_pi;
-    }
-    x
-}
-
 fn lerp3(a: &[f64; 3], b: &[f64; 3], w: f64) -> [f64; 3] {
     [
         a[0] + w * (b[0] - a[0]),
@@ -105,7 +96,7 @@ impl Cursor<'_> {
         };
         let p = lerp3(&self.s.position_m[a], &self.s.position_m[b], w);
         let yaw = match &self.s.yaw_rad {
-            Some(y) => y[a] + w * wrap(y[b] - y[a]),
+            Some(y) => y[a] + w * wrap_rad(y[b] - y[a]),
             None => 0.0,
         };
         let v = match &self.s.velocity_world_m_s {

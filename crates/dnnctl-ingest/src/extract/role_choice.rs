@@ -12,25 +12,50 @@ use super::types::default_spec;
 use super::{normalize_type, TopicData};
 use crate::mapping::{Frame, Mapping};
 use crate::series::RoleSource;
-use crate::LogError;
+use crate::IngestError;
 use crate::TopicListing;
 
-/// The topic index and [`RoleSource`] of each role, in the order pose, reference, command.
+/// The topic index and [`RoleSource`] of each role, in the order pose, reference, command:
+/// named by a flag or the mapping, else by dnnctl fly's or the paper's names, else the only
+/// candidate of its type; then checked (decodable, capable, with messages).
 pub(super) fn choose(
     path: &Path,
     topics: &[TopicData],
     mapping: &Mapping,
-) -> Result<([RoleSource; 3], [usize; 3]), LogError> {
-    let mut chosen: [Option<(usize, String)>; 3] = [None, None, None];
-    let roles = [Role::Pose, Role::Reference, Role::Command];
-    let capable = |t: &TopicData, r: Role| match &t.decoder {
+) -> Result<([RoleSource; 3], [usize; 3]), IngestError> {
+    let mut chosen = named(path, topics, mapping)?;
+    by_default_names(topics, &mut chosen);
+    by_type(topics, &mut chosen);
+    checked(path, topics, chosen)
+}
+
+const ROLES: [Role; 3] = [Role::Pose, Role::Reference, Role::Command];
+
+/// dnnctl fly's names of the roles.
+const DEFAULTS: [&[&str]; 3] = [&["/odom", "/pose"], &["/reference"], &["/cmd_vel"]];
+
+/// A role chosen: the topic's index and why.
+type Chosen = [Option<(usize, String)>; 3];
+
+/// Whether a topic's type can fill a role.
+fn capable(t: &TopicData, r: Role) -> bool {
+    match &t.decoder {
         Ok((_, s)) => match r {
             Role::Command => s.command.is_some(),
             _ => s.position.is_some(),
         },
         Err(_) => false,
-    };
-    let find = |name: &str| topics.iter().position(|t| t.topic == name);
+    }
+}
+
+fn find(topics: &[TopicData], name: &str) -> Option<usize> {
+    topics.iter().position(|t| t.topic == name)
+}
+
+/// The roles whose topic a flag or the mapping names.
+fn named(path: &Path, topics: &[TopicData], mapping: &Mapping) -> Result<Chosen, IngestError> {
+    let mut chosen: Chosen = [None, None, None];
+    let roles = ROLES;
     for (k, r) in roles.iter().enumerate() {
         let explicit = match r {
             Role::Pose => &mapping.pose.topic,
@@ -38,7 +63,7 @@ pub(super) fn choose(
             Role::Command => &mapping.command.topic,
         };
         if let Some(name) = explicit {
-            let i = find(name).ok_or_else(|| LogError::Topic {
+            let i = find(topics, name).ok_or_else(|| IngestError::Topic {
                 path: path.to_path_buf(),
                 what: format!("the {} topic {name} is not in the log", r.name()),
                 topics: listing(topics),
@@ -46,7 +71,12 @@ pub(super) fn choose(
             chosen[k] = Some((i, "flag or mapping".into()));
         }
     }
-    let defaults: [&[&str]; 3] = [&["/odom", "/pose"], &["/reference"], &["/cmd_vel"]];
+    Ok(chosen)
+}
+
+/// The roles left, by dnnctl fly's names or the paper's.
+fn by_default_names(topics: &[TopicData], chosen: &mut Chosen) {
+    let (defaults, roles) = (DEFAULTS, ROLES);
     // The paper's setup (a Bebop 2 under Vicon, ROS 1): vicon_bridge's `/vicon/<name>/<name>`
     // is the measured pose, bebop_autonomy's `/bebop/cmd_vel` the command.
     let paper: [&[&str]; 3] = [&["/vicon/*/*"], &[], &["/bebop/cmd_vel"]];
@@ -70,7 +100,7 @@ pub(super) fn choose(
                         .iter()
                         .position(|t| vicon(&t.topic) && capable(t, roles[k]))
                 } else {
-                    find(d)
+                    find(topics, d)
                 };
                 if let Some(i) = found {
                     if capable(&topics[i], roles[k]) {
@@ -81,8 +111,12 @@ pub(super) fn choose(
             }
         }
     }
-    // Auto: a role left with exactly one candidate among the unclaimed topics. The
-    // reference may also be told apart by its name.
+}
+
+/// Auto: a role left with exactly one candidate among the unclaimed topics. The reference may
+/// also be told apart by its name.
+fn by_type(topics: &[TopicData], chosen: &mut Chosen) {
+    let roles = ROLES;
     let hints = ["ref", "setpoint", "target", "goal", "desired", "trajectory"];
     let ignore = ["/ground_truth"];
     for _ in 0..3 {
@@ -132,6 +166,16 @@ pub(super) fn choose(
             }
         }
     }
+}
+
+/// Every role's choice checked: there is one, its topic decodes, has the role's fields and
+/// messages.
+fn checked(
+    path: &Path,
+    topics: &[TopicData],
+    chosen: Chosen,
+) -> Result<([RoleSource; 3], [usize; 3]), IngestError> {
+    let (defaults, roles) = (DEFAULTS, ROLES);
     let mut role_sources: [RoleSource; 3] = Default::default();
     let mut picks = [0usize; 3];
     let no_command = chosen[2].is_none()
@@ -139,7 +183,7 @@ pub(super) fn choose(
             .iter()
             .any(|t| t.count > 0 && capable(t, Role::Command));
     if no_command {
-        return Err(LogError::Topic {
+        return Err(IngestError::Topic {
             path: path.to_path_buf(),
             what: "the log has no command: no topic has a command type (geometry_msgs/Twist, \
                    TwistStamped or Vector3Stamped) with messages; name one with --command-topic \
@@ -149,7 +193,7 @@ pub(super) fn choose(
         });
     }
     for k in 0..3 {
-        let (i, why) = chosen[k].clone().ok_or_else(|| LogError::Topic {
+        let (i, why) = chosen[k].clone().ok_or_else(|| IngestError::Topic {
             path: path.to_path_buf(),
             what: format!(
                 "cannot tell which topic is the {}: none has dnnctl fly's name ({}) and the types \
@@ -161,14 +205,14 @@ pub(super) fn choose(
             topics: listing(topics),
         })?;
         let t = &topics[i];
-        let (_, slots) = t.decoder.as_ref().map_err(|e| LogError::Schema {
+        let (_, slots) = t.decoder.as_ref().map_err(|e| IngestError::Schema {
             path: path.to_path_buf(),
             topic: t.topic.clone(),
             schema: t.schema.clone(),
             what: format!("cannot be the {}: {e}", roles[k].name()),
         })?;
         if !capable(t, roles[k]) {
-            return Err(LogError::Schema {
+            return Err(IngestError::Schema {
                 path: path.to_path_buf(),
                 topic: t.topic.clone(),
                 schema: t.schema.clone(),
@@ -184,7 +228,7 @@ pub(super) fn choose(
             });
         }
         if let Some((m, e)) = &t.error {
-            return Err(LogError::Decode {
+            return Err(IngestError::Decode {
                 path: path.to_path_buf(),
                 topic: t.topic.clone(),
                 message: *m,
@@ -192,7 +236,7 @@ pub(super) fn choose(
             });
         }
         if t.count == 0 {
-            return Err(LogError::Topic {
+            return Err(IngestError::Topic {
                 path: path.to_path_buf(),
                 what: format!("the {} topic {} has no messages", roles[k].name(), t.topic),
                 topics: listing(topics),

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use crate::mapping::{CsvMapping, Mapping};
 use crate::series::LogSeries;
-use crate::{csv_in, extract, ulog, LogError};
+use crate::{csv_log, extract, ulog, IngestError};
 
 /// What kind of log a source is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -50,7 +50,7 @@ pub struct Source {
     pub messages_compressed: bool,
 }
 
-fn kind_of_file(p: &Path) -> Result<Option<SourceKind>, LogError> {
+fn kind_of_file(p: &Path) -> Result<Option<SourceKind>, IngestError> {
     let ext = p
         .extension()
         .map(|e| e.to_string_lossy().to_lowercase())
@@ -65,8 +65,8 @@ fn kind_of_file(p: &Path) -> Result<Option<SourceKind>, LogError> {
     })
 }
 
-fn rosbag2(dir: &Path) -> Result<Source, LogError> {
-    let (files, messages_compressed) = crate::rosbag2::splits(dir)?;
+fn rosbag2(dir: &Path) -> Result<Source, IngestError> {
+    let (files, messages_compressed) = dnnctl_logs::rosbag2::splits(dir)?;
     Ok(Source {
         name: dir
             .file_name()
@@ -97,17 +97,17 @@ fn sniff(p: &Path) -> SourceKind {
 /// Expands the inputs: files as they are (any name: the content decides), directories into
 /// their `.mcap` and `.csv` files and rosbag2 sub-folders (a directory with `metadata.yaml` is
 /// itself one rosbag2 log).
-pub fn find_sources(inputs: &[PathBuf]) -> Result<Vec<Source>, LogError> {
+pub fn find_sources(inputs: &[PathBuf]) -> Result<Vec<Source>, IngestError> {
     let mut out = Vec::new();
     for input in inputs {
-        let meta = std::fs::metadata(input).map_err(|e| LogError::io(input, "opening", e))?;
+        let meta = std::fs::metadata(input).map_err(|e| IngestError::io(input, "opening", e))?;
         if meta.is_dir() {
             if input.join("metadata.yaml").exists() {
                 out.push(rosbag2(input)?);
                 continue;
             }
             let mut entries: Vec<PathBuf> = std::fs::read_dir(input)
-                .map_err(|e| LogError::io(input, "listing", e))?
+                .map_err(|e| IngestError::io(input, "listing", e))?
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .collect();
             entries.sort();
@@ -128,12 +128,12 @@ pub fn find_sources(inputs: &[PathBuf]) -> Result<Vec<Source>, LogError> {
                 }
             }
             if out.len() == before {
-                return Err(LogError::InvalidInput {
-                    path: input.clone(),
-                    what: "no logs in this directory (expected .mcap, .bag, .db3, .ulg or .csv \
-                           files, or rosbag2 folders with metadata.yaml)"
+                return Err(IngestError::invalid(
+                    input.clone(),
+                    "no logs in this directory (expected .mcap, .bag, .db3, .ulg or .csv \
+                     files, or rosbag2 folders with metadata.yaml)"
                         .into(),
-                });
+                ));
             }
         } else {
             let kind = kind_of_file(input)?.unwrap_or_else(|| sniff(input));
@@ -222,22 +222,22 @@ pub fn read_source(
     mapping: &Mapping,
     strict: bool,
     progress: &mut dyn FnMut(u64),
-) -> Result<LogSeries, LogError> {
+) -> Result<LogSeries, IngestError> {
     match s.kind {
         SourceKind::Csv => {
             let mut loaded = Vec::new();
             for f in &s.files {
-                let bytes = std::fs::read(f).map_err(|e| LogError::io(f, "reading", e))?;
+                let bytes = std::fs::read(f).map_err(|e| IngestError::io(f, "reading", e))?;
                 loaded.push((f.clone(), bytes));
             }
             let map = mapping.csv.clone().unwrap_or_else(CsvMapping::fly);
-            let series = csv_in::read_csv_files(&s.name, &loaded, &map, &mapping.options, strict)?;
+            let series = csv_log::read_csv_files(&s.name, &loaded, &map, &mapping.options, strict)?;
             progress(loaded.iter().map(|l| l.1.len() as u64).sum());
             Ok(series)
         }
         SourceKind::Ulog => {
             let f = &s.files[0];
-            let bytes = std::fs::read(f).map_err(|e| LogError::io(f, "reading", e))?;
+            let bytes = std::fs::read(f).map_err(|e| IngestError::io(f, "reading", e))?;
             let series = ulog::read_ulog_log(&s.name, f, &bytes, mapping, strict)?;
             progress(bytes.len() as u64);
             Ok(series)

@@ -1,0 +1,66 @@
+//! The error of reading or writing a dataset (the Parquet file and its JSON manifest): the
+//! file, the column and row where it applies, and what was expected.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong reading or writing a dataset.
+#[derive(Debug, thiserror::Error)]
+pub enum DatasetError {
+    /// An operating-system error on `path` while doing `action` ("reading", "renaming", ...).
+    #[error("{}: error {action}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        action: &'static str,
+        #[source]
+        source: std::io::Error,
+    },
+    /// An output path refused before any work, or a write that failed (see `dnnctl-io`).
+    #[error(transparent)]
+    Output(#[from] dnnctl_io::OutputError),
+    /// The manifest beside a dataset belongs to another dataset file.
+    #[error(
+        "{}: the manifest {} belongs to another dataset (it records dataset_sha256 {recorded_sha256}, \
+         the file's is {actual_sha256}); they were written by different runs: run dnnctl ingest again",
+        dataset.display(),
+        manifest.display()
+    )]
+    ManifestMismatch {
+        dataset: PathBuf,
+        manifest: PathBuf,
+        recorded_sha256: String,
+        actual_sha256: String,
+    },
+    /// A dataset that cannot be read or written: the column and row where it applies.
+    #[error("{}{}{}: {what}", path.display(), column_of(column), row_of(row))]
+    Dataset {
+        path: PathBuf,
+        column: Option<String>,
+        row: Option<usize>,
+        what: String,
+    },
+    /// A value passed to the writer that cannot be written.
+    #[error("{}: {what}", path.display())]
+    InvalidInput { path: PathBuf, what: String },
+}
+
+impl DatasetError {
+    /// An operating-system error on `path` while doing `action`.
+    pub fn io(path: impl Into<PathBuf>, action: &'static str, source: std::io::Error) -> Self {
+        DatasetError::Io {
+            path: path.into(),
+            action,
+            source,
+        }
+    }
+}
+
+fn column_of(column: &Option<String>) -> String {
+    column
+        .as_ref()
+        .map(|c| format!(": column {c}"))
+        .unwrap_or_default()
+}
+
+fn row_of(row: &Option<usize>) -> String {
+    row.map(|r| format!(", row {r}")).unwrap_or_default()
+}

@@ -1,0 +1,152 @@
+//! The error of turning logs into a dataset: a container's or the dataset's own error passed
+//! through as it is, or what the roles, the mapping, the clocks and the sample count can get
+//! wrong. Every variant names the file and the place (topic, message, row, column).
+
+use std::path::PathBuf;
+
+use dnnctl_dataset::DatasetError;
+use dnnctl_logs::LogError;
+
+/// A topic found in a log, for the error that lists them all.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TopicListing {
+    pub topic: String,
+    pub schema: String,
+    pub encoding: String,
+    pub count: u64,
+}
+
+/// Everything that can go wrong reading a flight's roles from its logs and building the dataset.
+#[derive(Debug, thiserror::Error)]
+pub enum IngestError {
+    /// The container could not be read ([`dnnctl_logs`]).
+    #[error(transparent)]
+    Log(#[from] LogError),
+    /// The dataset could not be written ([`dnnctl_dataset`]).
+    #[error(transparent)]
+    Dataset(#[from] DatasetError),
+    /// A PX4 ULog file that cannot be read: the byte offset and what was expected.
+    #[error("{}: PX4 ULog at byte offset {offset}: {what}", path.display())]
+    Ulog {
+        path: PathBuf,
+        offset: u64,
+        what: String,
+    },
+    /// A message definition that cannot be parsed, or a type this crate does not read.
+    #[error("{}: topic {topic} (schema {schema}): {what}", path.display())]
+    Schema {
+        path: PathBuf,
+        topic: String,
+        schema: String,
+        what: String,
+    },
+    /// A message whose bytes do not decode under its schema.
+    #[error("{}: topic {topic}, message {message}: {what}", path.display())]
+    Decode {
+        path: PathBuf,
+        topic: String,
+        /// 0-based index of the message on its topic.
+        message: u64,
+        what: String,
+    },
+    /// A role (pose, reference, command) that no topic fills; every topic is listed.
+    #[error("{}: {what}{}", path.display(), listing(topics))]
+    Topic {
+        path: PathBuf,
+        what: String,
+        topics: Vec<TopicListing>,
+    },
+    /// A value that is NaN or infinite (an error only with `--strict`; otherwise the row or
+    /// message is a counted dropout).
+    #[error(
+        "{}: {place}: expected a finite number, found NaN or infinity (--strict refuses \
+         it; without --strict the row or message is left out, counted and splits segments)",
+        path.display()
+    )]
+    NonFinite {
+        path: PathBuf,
+        /// "topic /pose, message 12, field pose.position.x" or "line 5, column x_m".
+        place: String,
+    },
+    /// Time going backwards on one topic or in one CSV column.
+    #[error(
+        "{}: {place}: time goes backwards ({found_s} s after {previous_s} s); expected \
+         non-decreasing times",
+        path.display()
+    )]
+    TimeBackwards {
+        path: PathBuf,
+        place: String,
+        previous_s: f64,
+        found_s: f64,
+    },
+    /// A forward time jump of more than `limit_periods` median periods (an error only
+    /// with `--strict`; otherwise a counted gap that splits segments).
+    #[error(
+        "{}: {place}: time jumps from {previous_s} s to {found_s} s ({periods:.1} median \
+         periods, more than options.gap_periods = {limit_periods}); --strict refuses \
+         time jumps (without it they are counted and split segments)",
+        path.display()
+    )]
+    TimeJump {
+        path: PathBuf,
+        place: String,
+        previous_s: f64,
+        found_s: f64,
+        periods: f64,
+        limit_periods: f64,
+    },
+    /// A mapping file (TOML) or a mapping option that cannot be used.
+    #[error("{}: {what}", path.display())]
+    Mapping { path: PathBuf, what: String },
+    /// Fewer samples than asked for (`axis` is the first axis short; all share the steps).
+    #[error(
+        "not enough samples: {available} per axis available (the axes share the control \
+         steps), {wanted} asked for (fly longer, add logs, or pass \
+         --samples-per-axis {available} or fewer)"
+    )]
+    NotEnoughSamples {
+        axis: char,
+        wanted: usize,
+        available: usize,
+    },
+}
+
+fn listing(topics: &[TopicListing]) -> String {
+    if topics.is_empty() {
+        return "; the log has no topics".into();
+    }
+    let mut s = String::from("; topics in the log:");
+    for t in topics {
+        s.push_str(&format!(
+            "\n    {}  {} ({}), {} messages",
+            t.topic, t.schema, t.encoding, t.count
+        ));
+    }
+    s
+}
+
+impl IngestError {
+    /// An operating-system error on `path` while doing `action` (a [`LogError::Io`]).
+    pub fn io(path: impl Into<PathBuf>, action: &'static str, source: std::io::Error) -> Self {
+        IngestError::Log(LogError::io(path, action, source))
+    }
+
+    /// A CSV file that does not have the expected shape (a [`LogError::Csv`]).
+    pub fn csv(path: impl Into<PathBuf>, line: u64, column: Option<String>, what: String) -> Self {
+        IngestError::Log(LogError::Csv {
+            path: path.into(),
+            line,
+            column,
+            what,
+        })
+    }
+
+    /// A value that cannot be used (a [`LogError::InvalidInput`]).
+    pub fn invalid(path: impl Into<PathBuf>, what: String) -> Self {
+        IngestError::Log(LogError::InvalidInput {
+            path: path.into(),
+            what,
+        })
+    }
+}
