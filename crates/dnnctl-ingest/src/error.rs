@@ -32,14 +32,6 @@ pub enum IngestError {
         offset: u64,
         what: String,
     },
-    /// A message definition that cannot be parsed, or a type this crate does not read.
-    #[error("{}: topic {topic} (schema {schema}): {what}", path.display())]
-    Schema {
-        path: PathBuf,
-        topic: String,
-        schema: String,
-        what: String,
-    },
     /// A message whose bytes do not decode under its schema.
     #[error("{}: topic {topic}, message {message}: {what}", path.display())]
     Decode {
@@ -138,6 +130,16 @@ impl IngestError {
             path: path.into(),
             line,
             column,
+            what,
+        })
+    }
+
+    /// A topic whose type cannot serve (a [`LogError::Schema`]).
+    pub fn schema(path: impl Into<PathBuf>, topic: String, schema: String, what: String) -> Self {
+        IngestError::Log(LogError::Schema {
+            path: path.into(),
+            topic,
+            schema,
             what,
         })
     }

@@ -14,6 +14,7 @@ use crate::mapping::{Frame, Mapping};
 use crate::series::RoleSource;
 use crate::IngestError;
 use crate::TopicListing;
+use dnnctl_logs::LogError;
 
 /// The topic index and [`RoleSource`] of each role, in the order pose, reference, command:
 /// named by a flag or the mapping, else by dnnctl fly's or the paper's names, else the only
@@ -205,14 +206,16 @@ fn checked(
             topics: listing(topics),
         })?;
         let t = &topics[i];
-        let (_, slots) = t.decoder.as_ref().map_err(|e| IngestError::Schema {
-            path: path.to_path_buf(),
-            topic: t.topic.clone(),
-            schema: t.schema.clone(),
-            what: format!("cannot be the {}: {e}", roles[k].name()),
+        let (_, slots) = t.decoder.as_ref().map_err(|e| {
+            IngestError::Log(LogError::Schema {
+                path: path.to_path_buf(),
+                topic: t.topic.clone(),
+                schema: t.schema.clone(),
+                what: format!("cannot be the {}: {e}", roles[k].name()),
+            })
         })?;
         if !capable(t, roles[k]) {
-            return Err(IngestError::Schema {
+            return Err(IngestError::Log(LogError::Schema {
                 path: path.to_path_buf(),
                 topic: t.topic.clone(),
                 schema: t.schema.clone(),
@@ -225,7 +228,7 @@ fn checked(
                         "position"
                     }
                 ),
-            });
+            }));
         }
         if let Some((m, e)) = &t.error {
             return Err(IngestError::Decode {

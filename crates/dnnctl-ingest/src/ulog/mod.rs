@@ -30,8 +30,10 @@ use crate::series::{CommandSeries, LogSeries, PoseSeries, RoleSource};
 use crate::{rows, IngestError, TopicListing};
 use dnnctl_frames::clock::rate_and_span;
 use dnnctl_frames::rotation::{euler_of, ned_to_enu};
+use dnnctl_logs::LogError;
 
 pub mod attitude;
+mod command;
 mod modes;
 pub use dnnctl_logs::ulog as parse;
 
@@ -46,8 +48,8 @@ struct Columns<'a> {
     bytes: &'a [u8],
 }
 
-impl Columns<'_> {
-    fn find(&self, names: &[&str]) -> Option<&parse::Field> {
+impl<'t> Columns<'t> {
+    fn find(&self, names: &[&str]) -> Option<&'t parse::Field> {
         names.iter().find_map(|n| self.topic.field(n))
     }
 
@@ -116,7 +118,7 @@ impl<'a> Reader<'a> {
     }
 
     fn field_error(&self, t: &Topic, want: &str) -> IngestError {
-        IngestError::Schema {
+        IngestError::Log(LogError::Schema {
             path: self.path.to_path_buf(),
             topic: t.label(),
             schema: "ulog".into(),
@@ -128,10 +130,10 @@ impl<'a> Reader<'a> {
                     .collect::<Vec<_>>()
                     .join(", ")
             ),
-        }
+        })
     }
 
-    fn need<'c>(&self, c: &'c Columns, names: &[&str]) -> Result<&'c parse::Field, IngestError> {
+    fn need<'c>(&self, c: &Columns<'c>, names: &[&str]) -> Result<&'c parse::Field, IngestError> {
         c.find(names)
             .ok_or_else(|| self.field_error(c.topic, &names.join(" or ")))
     }
@@ -198,6 +200,49 @@ pub fn read_ulog_log(
         time_source: "ULog timestamp fields (us since boot)".into(),
         ..Default::default()
     };
+    count_damage(&log, path, strict, &mut series)?;
+    let r = Reader {
+        path,
+        log: &log,
+        bytes,
+    };
+    let mut gaps: BTreeMap<String, u64> = BTreeMap::new();
+    let (pose, pose_role) = read_pose(&r, mapping, &mut series, &mut gaps)?;
+    let (reference, ref_role) = read_reference(&r, mapping, &mut series, &mut gaps)?;
+    let (command, cmd_role, modes) = command::read_command(&r, mapping, &mut series, &mut gaps)?;
+    for (what, s) in [
+        ("pose", &pose.t_s),
+        ("reference", &reference.t_s),
+        ("command", &command.t_s),
+    ] {
+        if s.is_empty() {
+            return Err(IngestError::Topic {
+                path: r.path.to_path_buf(),
+                what: format!(
+                    "no usable {what} sample in this ULog (every one is NaN, not valid, or the \
+                     topic has no messages)"
+                ),
+                topics: r.listing(),
+            });
+        }
+    }
+    series.pose = pose;
+    series.reference = reference;
+    series.command = command;
+    series.roles = [pose_role, ref_role, cmd_role];
+    series.gaps = gaps;
+    series.step_modes = modes;
+    Ok(series)
+}
+
+/// The damage the parser recovered from and the logger's own dropouts: counted as lost, with
+/// a warning each (the first damage an error under `--strict`).
+fn count_damage(
+    log: &Ulog,
+    path: &Path,
+    strict: bool,
+    series: &mut LogSeries,
+) -> Result<(), IngestError> {
     for (why, d) in &log.damage {
         let what = format!(
             "{why}: {} time(s), {} bytes, first at byte offset {}",
@@ -227,14 +272,17 @@ pub fn read_ulog_log(
             log.dropouts.0,
         );
     }
-    let r = Reader {
-        path,
-        log: &log,
-        bytes,
-    };
-    let mut gaps: BTreeMap<String, u64> = BTreeMap::new();
+    Ok(())
+}
 
-    // Pose.
+/// The measured pose: `vehicle_local_position` in ENU, its yaw from `heading` (else the
+/// attitude's), its orientation from `vehicle_attitude`; invalid samples left out.
+fn read_pose(
+    r: &Reader,
+    mapping: &Mapping,
+    series: &mut LogSeries,
+    gaps: &mut BTreeMap<String, u64>,
+) -> Result<(PoseSeries, RoleSource), IngestError> {
     let (pc, pwhy) = r.topic(
         mapping.pose.topic.as_deref(),
         &["vehicle_local_position"],
@@ -353,7 +401,17 @@ pub fn read_ulog_log(
     }
     let pose_role = role(&pc, pwhy, &pose.t_s, pfields, has_v);
 
-    // Reference.
+    Ok((pose, pose_role))
+}
+
+/// The reference: the position (and velocity) setpoint in ENU; NaN setpoints (modes without
+/// position control) left out.
+fn read_reference(
+    r: &Reader,
+    mapping: &Mapping,
+    series: &mut LogSeries,
+    gaps: &mut BTreeMap<String, u64>,
+) -> Result<(PoseSeries, RoleSource), IngestError> {
     let (rc, rwhy) = r.topic(
         mapping.reference.topic.as_deref(),
         &["trajectory_setpoint", "vehicle_local_position_setpoint"],
@@ -408,174 +466,5 @@ pub fn read_ulog_log(
         .collect();
     let ref_role = role(&rc, rwhy, &reference.t_s, rfields, rvel_ok);
 
-    // Command.
-    let (cc, cwhy) = r.topic(
-        mapping.command.topic.as_deref(),
-        &["vehicle_attitude_setpoint"],
-        "command",
-    )?;
-    let ct = r.times(&cc)?;
-    let q = ["q_d[0]", "q_d[1]", "q_d[2]", "q_d[3]"].map(|n| cc.find(&[n]));
-    let euler = [cc.find(&["pitch_body"]), cc.find(&["roll_body"])];
-    let use_q = q.iter().all(Option::is_some);
-    if !use_q && !euler.iter().all(Option::is_some) {
-        return Err(r.field_error(cc.topic, "q_d[4] (or pitch_body and roll_body)"));
-    }
-    let z_kind = mapping.ulog.z_command;
-    let lps = log
-        .topics
-        .iter()
-        .find(|t| t.label() == "vehicle_local_position_setpoint" && t.field("vz").is_some());
-    let (zc, zf, zname): (Columns, &parse::Field, String) = match (z_kind, lps) {
-        (UlogZCommand::Velocity | UlogZCommand::Auto, Some(t)) => {
-            let c = Columns { topic: t, bytes };
-            let f = t.field("vz").expect("checked above");
-            (c, f, format!("-{}.vz (m/s up)", t.label()))
-        }
-        (UlogZCommand::Velocity, None) => {
-            return Err(IngestError::Topic {
-                path: path.to_path_buf(),
-                what: "no vertical-velocity command in this ULog (expected the topic \
-                       vehicle_local_position_setpoint with a vz field, as ulog.z_command = \
-                       \"velocity\" asks)"
-                    .into(),
-                topics: r.listing(),
-            })
-        }
-        _ => {
-            let f = r.need(&cc, &["thrust_body[2]", "thrust"])?;
-            series.warnings.push(format!(
-                "the z command is the collective thrust {} (normalized, not a vertical velocity \
-                 in m/s)",
-                f.name
-            ));
-            (
-                Columns {
-                    topic: cc.topic,
-                    bytes,
-                },
-                f,
-                format!("-{}.{}", cc.topic.label(), f.name),
-            )
-        }
-    };
-    let zt = r.times(&zc)?;
-    let zsign = if zf.name == "thrust" { 1.0 } else { -1.0 };
-    let status = log.topics.iter().find(|t| t.label() == "vehicle_status");
-    let (st, sf) = match status.and_then(|t| t.field("nav_state").map(|f| (t, f))) {
-        Some((t, f)) => (
-            r.times(&Columns { topic: t, bytes })?,
-            Some((Columns { topic: t, bytes }, f)),
-        ),
-        None => (Vec::new(), None),
-    };
-    let (mut jz, mut js) = (0, 0);
-    let zperiod = dnnctl_frames::clock::median_period(&zt).unwrap_or(f64::INFINITY);
-    let mut command = CommandSeries::default();
-    let mut modes = Vec::new();
-    let keep_modes = match &mapping.ulog.flight_modes {
-        Some(names) => Some(flight_modes(names).map_err(|what| IngestError::Mapping {
-            path: path.to_path_buf(),
-            what,
-        })?),
-        None => None,
-    };
-    if keep_modes.is_some() && sf.is_none() {
-        return Err(IngestError::Topic {
-            path: path.to_path_buf(),
-            what: "flight modes are to be kept (ulog.flight_modes, --flight-modes) but the log \
-                   has no vehicle_status with nav_state"
-                .into(),
-            topics: r.listing(),
-        });
-    }
-    for (i, &t) in ct.iter().enumerate() {
-        let (pitch, roll) = if use_q {
-            let [w, x, y, z] = q.map(|f| cc.get(i, f.expect("checked")));
-            // Normalized first: q_d is stored as float, its norm is 1 only to ~1e-7.
-            let n = (w * w + x * x + y * y + z * z).sqrt();
-            let [w, x, y, z] = [w / n, x / n, y / n, z / n];
-            let [roll, pitch, _] = euler_of(&[x, y, z, w]);
-            (pitch, roll)
-        } else {
-            (
-                cc.get(i, euler[0].expect("checked")),
-                cc.get(i, euler[1].expect("checked")),
-            )
-        };
-        let zv = latest(&zt, &mut jz, t)
-            .filter(|&k| t - zt[k] <= mapping.options.gap_periods * zperiod)
-            .map(|k| zsign * zc.get(k, zf));
-        let mode = match &sf {
-            Some((c, f)) => latest(&st, &mut js, t).map(|k| c.get(k, f) as u8),
-            None => None,
-        };
-        let u = [-pitch, roll, zv.unwrap_or(f64::NAN)];
-        let mode = match (mode, &sf) {
-            (Some(m), _) => nav_state_name(m),
-            (None, Some(_)) => "before the first vehicle_status".into(),
-            (None, None) => "unknown (no vehicle_status)".into(),
-        };
-        if !u.iter().all(|x| x.is_finite()) {
-            *gaps
-                .entry(format!(
-                    "{} steps without a finite command (NaN attitude setpoint, or no fresh z \
-                     command), flight mode {mode}",
-                    cc.topic.label()
-                ))
-                .or_insert(0) += 1;
-            rows::leave_out(&command.t_s, &mut series.breaks_s);
-            continue;
-        }
-        if keep_modes.as_ref().is_some_and(|k| !k.contains(&mode)) {
-            *gaps
-                .entry(format!(
-                    "{} steps in flight mode {mode}, not among the modes kept (--flight-modes)",
-                    cc.topic.label()
-                ))
-                .or_insert(0) += 1;
-            rows::leave_out(&command.t_s, &mut series.breaks_s);
-            continue;
-        }
-        command.t_s.push(t);
-        command.u.push(u);
-        modes.push(mode);
-    }
-    let cfields = vec![
-        if use_q {
-            "-pitch(q_d)".to_string()
-        } else {
-            "-pitch_body".into()
-        },
-        if use_q {
-            "roll(q_d)".to_string()
-        } else {
-            "roll_body".into()
-        },
-        zname,
-    ];
-    let cmd_role = role(&cc, cwhy, &command.t_s, cfields, false);
-    for (what, s) in [
-        ("pose", &pose.t_s),
-        ("reference", &reference.t_s),
-        ("command", &command.t_s),
-    ] {
-        if s.is_empty() {
-            return Err(IngestError::Topic {
-                path: path.to_path_buf(),
-                what: format!(
-                    "no usable {what} sample in this ULog (every one is NaN, not valid, or the \
-                     topic has no messages)"
-                ),
-                topics: r.listing(),
-            });
-        }
-    }
-    series.pose = pose;
-    series.reference = reference;
-    series.command = command;
-    series.roles = [pose_role, ref_role, cmd_role];
-    series.gaps = gaps;
-    series.step_modes = modes;
-    Ok(series)
+    Ok((reference, ref_role))
 }

@@ -5,13 +5,14 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use crate::mapping::{parse_filter, Condition, CsvMapping, Frame, Options, WorldFrame};
+use crate::mapping::{parse_filter, Condition, CsvMapping, Options};
+mod series;
+use series::{pose_series, reference_series, role_source, v3};
+
 use crate::rows::{self, Tally};
-use crate::series::RoleSource;
-use crate::series::{CommandSeries, LogSeries, PoseSeries};
+use crate::series::{CommandSeries, LogSeries};
 use crate::IngestError;
-use dnnctl_frames::clock::{median_period, rate_and_span};
-use dnnctl_frames::rotation::{body_to_world, yaw_of};
+use dnnctl_frames::clock::median_period;
 use dnnctl_logs::csv_in::Table;
 
 /// The loss reason of a last line without a line end.
@@ -361,17 +362,6 @@ fn join_command(
     Ok(())
 }
 
-fn to_enu(frame: WorldFrame, v: [f64; 3]) -> [f64; 3] {
-    match frame {
-        WorldFrame::Enu => v,
-        WorldFrame::Ned => [v[1], v[0], -v[2]],
-    }
-}
-
-fn v3(v: &[f64]) -> [f64; 3] {
-    [v[0], v[1], v[2]]
-}
-
 /// Builds the role series.
 pub fn build(
     name: &str,
@@ -384,24 +374,7 @@ pub fn build(
     let mut warnings = Vec::new();
     let mut lost = Tally::default();
     let mut gaps = Tally::default();
-    for (i, t) in tables {
-        let used = [&plan.pose, &plan.reference, &plan.command]
-            .iter()
-            .any(|r| r.file == *i);
-        let Some(lno) = t.cut_line.filter(|_| used) else {
-            continue;
-        };
-        let what = format!(
-            "the last line has no line end: the file is cut, so the row may be too (expected \
-             every line to end with a line end){}",
-            if strict { "" } else { "; the row is not used" }
-        );
-        if strict {
-            return Err(IngestError::csv(t.path.clone(), lno, None, what));
-        }
-        warnings.push(format!("{}: line {lno}: {what}", t.path.display()));
-        lost.add(CUT_LAST_LINE.into(), *i, lno, String::new);
-    }
+    cut_last_lines(tables, plan, strict, &mut warnings, &mut lost)?;
     let f = &plan.filter;
     let mut read = |r: &RolePlan| {
         let used = used_in(plan, r.file);
@@ -417,58 +390,8 @@ pub fn build(
         .iter()
         .flat_map(|rows| rows.breaks_s.iter().copied())
         .collect();
-    let frame = map.frame;
-    let nv = map.velocity.is_some();
-    let nq = map.quaternion.is_some();
-    let mut pose = PoseSeries {
-        t_s: p.t_s.clone(),
-        yaw_rad: (nq || map.yaw.is_some()).then(Vec::new),
-        // The attitude (identify's roll and pitch) in dnnctl's ENU frame only.
-        orientation_xyzw: (nq && matches!(frame, WorldFrame::Enu)).then(Vec::new),
-        velocity_world_m_s: nv.then(Vec::new),
-        ..Default::default()
-    };
-    for v in &p.vals {
-        pose.position_m.push(to_enu(frame, v3(v)));
-        let o = if nv { 6 } else { 3 };
-        let q = nq.then(|| [v[o], v[o + 1], v[o + 2], v[o + 3]]);
-        let yaw_src = match q {
-            Some(q) => yaw_of(&q),
-            None => map.yaw.as_ref().map_or(0.0, |_| v[o]),
-        };
-        if let (Some(q), Some(o)) = (q, pose.orientation_xyzw.as_mut()) {
-            o.push(q);
-        }
-        if let Some(y) = pose.yaw_rad.as_mut() {
-            y.push(match frame {
-                WorldFrame::Enu => yaw_src,
-                WorldFrame::Ned => std::f64::consts::FRAC_PI_2 - yaw_src,
-            });
-        }
-        if let Some(vs) = pose.velocity_world_m_s.as_mut() {
-            let b = v3(&v[3..6]);
-            let w = match (map.velocity_frame, q) {
-                (Frame::World, _) => b,
-                (Frame::Body, Some(q)) => body_to_world(&q, &b),
-                (Frame::Body, None) => {
-                    let (s, c) = yaw_src.sin_cos();
-                    [c * b[0] - s * b[1], s * b[0] + c * b[1], b[2]]
-                }
-            };
-            vs.push(to_enu(frame, w));
-        }
-    }
-    let mut reference = PoseSeries {
-        t_s: r.t_s.clone(),
-        velocity_world_m_s: map.reference_velocity.is_some().then(Vec::new),
-        ..Default::default()
-    };
-    for v in &r.vals {
-        reference.position_m.push(to_enu(frame, v3(v)));
-        if let Some(vs) = reference.velocity_world_m_s.as_mut() {
-            vs.push(to_enu(frame, v3(&v[3..6])));
-        }
-    }
+    let pose = pose_series(&p, map);
+    let reference = reference_series(&r, map);
     let command = CommandSeries {
         t_s: c.t_s.clone(),
         u: c.vals.iter().map(|v| v3(v)).collect(),
@@ -478,34 +401,9 @@ pub fn build(
         ("reference", &reference.t_s, plan.reference.file),
         ("command", &command.t_s, plan.command.file),
     ] {
-        let t = &tables[&file];
-        if s.is_empty() {
-            return Err(IngestError::csv(
-                t.path.clone(),
-                0,
-                None,
-                format!(
-                    "no usable row for the {role} (every row is left out: by the where filter, \
-                     an empty or NaN cell, or a time that does not increase)"
-                ),
-            ));
-        }
-        if let Some(per) = median_period(s) {
-            let jumps = s
-                .windows(2)
-                .filter(|w| w[1] - w[0] > options.gap_periods * per)
-                .count() as u64;
-            if jumps > 0 {
-                let why = format!(
-                    "time jumps in {} (more than {} median periods)",
-                    t.path.file_name().unwrap_or_default().to_string_lossy(),
-                    options.gap_periods
-                );
-                *gaps.counts.entry(why).or_insert(0) += jumps;
-            }
-        }
+        refuse_empty_and_count_jumps(&tables[&file], role, s, options, &mut gaps)?;
     }
-    if !nq && map.yaw.is_none() {
+    if map.quaternion.is_none() && map.yaw.is_none() {
         warnings.push(
             "the pose has no orientation columns (csv.quaternion or csv.yaw): yaw is unavailable \
              and taken as 0, so the errors are in the world frame, not the heading frame"
@@ -519,33 +417,10 @@ pub fn build(
         }
     }
     let role = |rp: &RolePlan, s: &[f64], has_velocity: bool| {
-        let (rate_hz, span_s) = rate_and_span(s);
-        let t = &tables[&rp.file];
-        RoleSource {
-            source: if tables.len() > 1 {
-                format!(
-                    "{}:{}",
-                    t.path.file_name().unwrap_or_default().to_string_lossy(),
-                    rp.cols.join(",")
-                )
-            } else {
-                rp.cols.join(",")
-            },
-            schema: "csv".into(),
-            fields: rp.keys.clone(),
-            chosen_by: if *map == CsvMapping::fly() {
-                "default (dnnctl fly's columns)".into()
-            } else {
-                "mapping".into()
-            },
-            messages: s.len() as u64,
-            rate_hz,
-            span_s,
-            has_velocity,
-        }
+        role_source(tables, map, rp, s, has_velocity)
     };
     let roles = [
-        role(&plan.pose, &pose.t_s, nv),
+        role(&plan.pose, &pose.t_s, map.velocity.is_some()),
         role(
             &plan.reference,
             &reference.t_s,
@@ -567,4 +442,71 @@ pub fn build(
         frames: Vec::new(),
         breaks_s,
     })
+}
+
+/// A used file whose last line has no line end (a cut file): its row left out and counted,
+/// with a warning (an error under `--strict`).
+fn cut_last_lines(
+    tables: &BTreeMap<usize, Table>,
+    plan: &Plan,
+    strict: bool,
+    warnings: &mut Vec<String>,
+    lost: &mut Tally,
+) -> Result<(), IngestError> {
+    for (i, t) in tables {
+        let used = [&plan.pose, &plan.reference, &plan.command]
+            .iter()
+            .any(|r| r.file == *i);
+        let Some(lno) = t.cut_line.filter(|_| used) else {
+            continue;
+        };
+        let what = format!(
+            "the last line has no line end: the file is cut, so the row may be too (expected \
+             every line to end with a line end){}",
+            if strict { "" } else { "; the row is not used" }
+        );
+        if strict {
+            return Err(IngestError::csv(t.path.clone(), lno, None, what));
+        }
+        warnings.push(format!("{}: line {lno}: {what}", t.path.display()));
+        lost.add(CUT_LAST_LINE.into(), *i, lno, String::new);
+    }
+    Ok(())
+}
+
+/// A role with no usable row is an error; forward time jumps of more than `gap_periods`
+/// median periods are counted.
+fn refuse_empty_and_count_jumps(
+    t: &Table,
+    role: &str,
+    s: &[f64],
+    options: &Options,
+    gaps: &mut Tally,
+) -> Result<(), IngestError> {
+    if s.is_empty() {
+        return Err(IngestError::csv(
+            t.path.clone(),
+            0,
+            None,
+            format!(
+                "no usable row for the {role} (every row is left out: by the where filter, \
+                 an empty or NaN cell, or a time that does not increase)"
+            ),
+        ));
+    }
+    if let Some(per) = median_period(s) {
+        let jumps = s
+            .windows(2)
+            .filter(|w| w[1] - w[0] > options.gap_periods * per)
+            .count() as u64;
+        if jumps > 0 {
+            let why = format!(
+                "time jumps in {} (more than {} median periods)",
+                t.path.file_name().unwrap_or_default().to_string_lossy(),
+                options.gap_periods
+            );
+            *gaps.counts.entry(why).or_insert(0) += jumps;
+        }
+    }
+    Ok(())
 }
