@@ -5,11 +5,27 @@
 //! outputs) must exist after it. The quick start must be there, must write its report under
 //! its own name, must not write `reports/paper/` (the committed report), its online DNN must
 //! beat the PID and DNN0 on all three test trajectories, and the README must quote its MAE.
+//! The README stays a newcomer's page: under 12 KB, with one example of every subcommand
+//! (what leaves it goes to docs/, issue 19).
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::util::{dnnctl, ok, repo_root, sh_blocks, shell_words, tempdir};
+
+/// The README's ceiling, bytes (issue 19: "README back to a newcomer's page under 12 KB").
+const README_MAX_BYTES: usize = 12 * 1024;
+
+/// The subcommands the README shows one example of each.
+const SUBCOMMANDS: [&str; 7] = [
+    "fly",
+    "ingest",
+    "pretrain",
+    "evaluate",
+    "identify",
+    "seeds",
+    "reproduce",
+];
 
 /// Expands `$VAR` words from the block's assignments.
 fn expand(word: &str, vars: &BTreeMap<String, String>) -> String {
@@ -28,9 +44,14 @@ fn expand(word: &str, vars: &BTreeMap<String, String>) -> String {
     }
 }
 
-/// Runs one block's commands in `dir`; returns how many dnnctl commands ran.
-fn run_block(section: &str, block: &str, dir: &Path, vars: &mut BTreeMap<String, String>) -> usize {
-    let mut ran = 0;
+/// Runs one block's commands in `dir`; returns the subcommand of each dnnctl command run.
+fn run_block(
+    section: &str,
+    block: &str,
+    dir: &Path,
+    vars: &mut BTreeMap<String, String>,
+) -> Vec<String> {
+    let mut ran = Vec::new();
     for line in block.lines() {
         let words = shell_words(line);
         if words.is_empty() {
@@ -81,9 +102,24 @@ fn run_block(section: &str, block: &str, dir: &Path, vars: &mut BTreeMap<String,
                 report.display()
             );
         }
-        ran += 1;
+        ran.push(
+            args.iter()
+                .find(|a| !a.starts_with('-'))
+                .cloned()
+                .unwrap_or_default(),
+        );
     }
     ran
+}
+
+#[test]
+fn the_readme_is_a_newcomers_page() {
+    let readme = std::fs::read(repo_root().join("README.md")).expect("README.md");
+    assert!(
+        readme.len() < README_MAX_BYTES,
+        "README.md is {} bytes, over {README_MAX_BYTES}: move the detail into docs/",
+        readme.len()
+    );
 }
 
 #[test]
@@ -97,6 +133,7 @@ fn every_readme_command_runs_as_written() {
     let dir = tempdir();
     let mut vars = BTreeMap::new();
     let mut quick_start = 0;
+    let mut shown = Vec::new();
     for (i, (section, block)) in blocks.iter().enumerate() {
         if i == 0 {
             // The two commands: `cargo run --release -- reproduce` and `bash scripts/test.sh`
@@ -110,12 +147,19 @@ fn every_readme_command_runs_as_written() {
         }
         let ran = run_block(section, block, dir.path(), &mut vars);
         if section == "Quick start" {
-            quick_start += ran;
+            quick_start += ran.len();
             assert!(
                 !dir.path().join("reports/paper").exists(),
                 "the quick start writes reports/paper/, over the committed report"
             );
         }
+        shown.extend(ran);
+    }
+    for sub in SUBCOMMANDS {
+        assert!(
+            shown.iter().any(|s| s == sub),
+            "the README runs no example of `dnnctl {sub}`"
+        );
     }
     assert!(
         quick_start >= 5,
