@@ -3,10 +3,6 @@
 
 use super::*;
 
-pub(super) fn is_known(op: u8) -> bool {
-    (0x01..=0x0F).contains(&op)
-}
-
 /// How many entries of an index point at a message of the chunk.
 pub(super) fn matching(idx: &records::MessageIndex, c: &ChunkSeen) -> usize {
     idx.records
@@ -75,33 +71,31 @@ pub(super) fn check_index(
     }
 }
 
-/// The end of a chunk and its indexes: what the indexes did not account for.
-pub(super) fn close_chunk(
-    chunk: &mut Option<ChunkSeen>,
-    report: &mut ScanReport,
-    uncounted: &mut Vec<usize>,
-) {
-    let Some(c) = chunk.take() else { return };
-    if c.unread {
-        return;
-    }
-    if !c.indexed {
-        if let Some(k) = c.finding {
-            uncounted.push(k);
+impl Scanner<'_, '_> {
+    /// The end of a chunk and its indexes: what the indexes did not account for.
+    pub(super) fn close_chunk(&mut self) {
+        let Some(c) = self.chunk.take() else { return };
+        if c.unread {
+            return;
         }
-        return;
-    }
-    let unindexed = c.matched.iter().filter(|m| !**m).count();
-    if unindexed > 0 {
-        report.findings.push(Finding {
-            offset: c.offset as u64,
-            record: "Chunk".into(),
-            what: format!(
-                "{unindexed} of its {} messages are in none of its message indexes (expected \
-                 every message to be indexed); they were read",
-                c.messages.len()
-            ),
-        });
+        if !c.indexed {
+            if let Some(k) = c.finding {
+                self.uncounted.push(k);
+            }
+            return;
+        }
+        let unindexed = c.matched.iter().filter(|m| !**m).count();
+        if unindexed > 0 {
+            self.finding(
+                c.offset,
+                "Chunk",
+                format!(
+                    "{unindexed} of its {} messages are in none of its message indexes \
+                     (expected every message to be indexed); they were read",
+                    c.messages.len()
+                ),
+            );
+        }
     }
 }
 
@@ -196,7 +190,7 @@ pub(super) fn walk_chunk(
         if recs.len() - i < 9 {
             return Err(bad(i, "a record header is cut short".into()));
         }
-        let op = recs[i];
+        let opcode = recs[i];
         let len = le_u64(recs, i + 1);
         if len > (recs.len() - i - 9) as u64 {
             return Err(bad(
@@ -205,8 +199,8 @@ pub(super) fn walk_chunk(
             ));
         }
         let body = &recs[i + 9..i + 9 + len as usize];
-        match op {
-            0x05 => {
+        match opcode {
+            op::MESSAGE => {
                 if body.len() < 22 {
                     return Err(bad(i, "a message record shorter than its header".into()));
                 }
@@ -220,20 +214,20 @@ pub(super) fn walk_chunk(
                     .push((i as u64, header.channel_id, header.log_time));
                 message(path, pos, &header, &body[22..], st, report, v)?;
             }
-            0x03 | 0x04 => {
-                let rec = mcap::read::parse_record(op, body)
-                    .map_err(|e| bad(i, format!("record with opcode 0x{op:02X}: {e}")))?;
+            op::SCHEMA | op::CHANNEL => {
+                let rec = mcap::read::parse_record(opcode, body)
+                    .map_err(|e| bad(i, format!("record with opcode 0x{opcode:02X}: {e}")))?;
                 handle(path, pos, rec, st, report, v)?;
             }
             _ => {
-                seen.skipped.push((i as u64, op, false));
+                seen.skipped.push((i as u64, opcode, false));
                 report.findings.push(Finding {
                     offset: pos as u64,
                     record: "Chunk".into(),
                     what: format!(
                         "at byte {i} of the chunk's data, a {} record of {} bytes, which cannot \
                          be in a chunk (expected Schema, Channel or Message); skipped",
-                        record_kind(op),
+                        record_kind(opcode),
                         9 + len
                     ),
                 });

@@ -33,13 +33,14 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use mcap::records::{self, Record};
+use mcap::records::{self, op, Record};
 
 use crate::container::{ChannelRec, Finding, Format, Message, ScanReport, SchemaRec, Visitor};
 use crate::LogError;
 
 mod chunk;
 mod summary;
+mod walk;
 
 use chunk::*;
 use summary::*;
@@ -82,26 +83,31 @@ pub fn check_magic(path: &Path, bytes: &[u8]) -> Result<(), LogError> {
 }
 
 /// The name of a record kind, for messages.
-pub fn record_kind(op: u8) -> String {
-    match op {
-        0x01 => "Header",
-        0x02 => "Footer",
-        0x03 => "Schema",
-        0x04 => "Channel",
-        0x05 => "Message",
-        0x06 => "Chunk",
-        0x07 => "MessageIndex",
-        0x08 => "ChunkIndex",
-        0x09 => "Attachment",
-        0x0A => "AttachmentIndex",
-        0x0B => "Statistics",
-        0x0C => "Metadata",
-        0x0D => "MetadataIndex",
-        0x0E => "SummaryOffset",
-        0x0F => "DataEnd",
-        _ => return format!("unknown (opcode 0x{op:02X})"),
+pub fn record_kind(opcode: u8) -> String {
+    match opcode {
+        op::HEADER => "Header",
+        op::FOOTER => "Footer",
+        op::SCHEMA => "Schema",
+        op::CHANNEL => "Channel",
+        op::MESSAGE => "Message",
+        op::CHUNK => "Chunk",
+        op::MESSAGE_INDEX => "MessageIndex",
+        op::CHUNK_INDEX => "ChunkIndex",
+        op::ATTACHMENT => "Attachment",
+        op::ATTACHMENT_INDEX => "AttachmentIndex",
+        op::STATISTICS => "Statistics",
+        op::METADATA => "Metadata",
+        op::METADATA_INDEX => "MetadataIndex",
+        op::SUMMARY_OFFSET => "SummaryOffset",
+        op::DATA_END => "DataEnd",
+        _ => return format!("unknown (opcode 0x{opcode:02X})"),
     }
     .to_string()
+}
+
+/// Whether MCAP defines the opcode.
+fn is_known(opcode: u8) -> bool {
+    (op::HEADER..=op::DATA_END).contains(&opcode)
 }
 
 fn le_u64(b: &[u8], at: usize) -> u64 {
@@ -117,10 +123,10 @@ pub fn top_level_records(b: &[u8]) -> Vec<(usize, u8, usize)> {
     let mut out = Vec::new();
     let mut pos = 8;
     while pos + 9 <= b.len() {
-        let op = b[pos];
+        let opcode = b[pos];
         let len = le_u64(b, pos + 1);
-        out.push((pos, op, len as usize));
-        if op == 0x02 || len > (b.len() - pos - 9) as u64 {
+        out.push((pos, opcode, len as usize));
+        if opcode == op::FOOTER || len > (b.len() - pos - 9) as u64 {
             break;
         }
         pos += 9 + len as usize;
@@ -153,6 +159,20 @@ struct ChunkSeen {
     unread: bool,
 }
 
+impl ChunkSeen {
+    fn new(offset: usize) -> Self {
+        ChunkSeen {
+            offset,
+            messages: Vec::new(),
+            matched: Vec::new(),
+            skipped: Vec::new(),
+            indexed: false,
+            finding: None,
+            unread: false,
+        }
+    }
+}
+
 /// Scans an MCAP held in memory, in file order, calling `v` for each channel and message.
 pub fn scan(
     path: &Path,
@@ -161,317 +181,159 @@ pub fn scan(
     v: &mut dyn Visitor,
 ) -> Result<ScanReport, LogError> {
     check_magic(path, bytes)?;
-    let mut report = ScanReport {
-        format: Format::Mcap,
-        ..Default::default()
-    };
-    let mut st = State {
-        schemas: vec![None; 1 << 16],
-        channels: vec![None; 1 << 16],
-        read: BTreeMap::new(),
-        lost: BTreeMap::new(),
-    };
-    let corrupt = |offset: usize, record: String, what: String| LogError::Corrupt {
-        path: path.to_path_buf(),
-        offset: offset as u64,
-        record,
-        what,
-    };
-    // A complete file ends with a Footer record and the magic.
-    let footer_pos = (bytes.len() >= 8 + 8 + FOOTER_LEN
-        && &bytes[bytes.len() - 8..] == MAGIC
-        && bytes[bytes.len() - 8 - FOOTER_LEN] == 0x02
-        && le_u64(bytes, bytes.len() - 8 - FOOTER_LEN + 1) == 20)
-        .then(|| bytes.len() - 8 - FOOTER_LEN);
-    let limit = footer_pos.unwrap_or(bytes.len());
-    // Findings about skipped bytes whose lost messages are not counted yet.
-    let mut uncounted: Vec<usize> = Vec::new();
-    let mut chunk: Option<ChunkSeen> = None;
-    // The previous top-level record was skipped (its index in `findings`).
-    let mut after_skip: Option<usize> = None;
-    let mut chunk_offsets: Vec<(usize, usize)> = Vec::new();
-    let mut data_end: Option<usize> = None;
-    let mut pos = 8usize;
-    let mut last_progress = 0usize;
-    let mut chunk_buf: Vec<u8> = Vec::new();
-    // The data section's CRC, kept as the walk goes: a memory-mapped file is then read once.
-    let mut data_crc = Some(crc32fast::Hasher::new());
-    if let Some(c) = data_crc.as_mut() {
-        c.update(&bytes[..8]);
+    let mut scanner = Scanner::new(path, bytes, v);
+    if let Some(summary_start) = scanner.walk()? {
+        scanner.summary(summary_start)?;
     }
-    let mut chunk_map = ChunkMap::read(bytes, footer_pos);
-    loop {
-        if pos + 9 > limit {
-            if let Some(f) = footer_pos {
-                if pos != f {
-                    return Err(corrupt(
-                        pos,
-                        "DataEnd".into(),
-                        format!(
-                            "{} bytes before the footer at byte offset {f} are not a record \
-                             (expected a DataEnd record)",
-                            f - pos
-                        ),
-                    ));
-                }
-                close_chunk(&mut chunk, &mut report, &mut uncounted);
-                report.findings.push(Finding {
-                    offset: pos as u64,
-                    record: "Footer".into(),
-                    what: "the data section has no DataEnd record (expected one before the \
-                           footer), so its CRC cannot be checked"
-                        .into(),
-                });
-            } else {
-                report.truncated_at = Some(pos as u64);
-            }
-            break;
-        }
-        let op = bytes[pos];
-        let len = le_u64(bytes, pos + 1);
-        let body_start = pos + 9;
-        if len > (limit - body_start) as u64 {
-            if let Some(f) = footer_pos {
-                return Err(corrupt(
-                    pos,
-                    record_kind(op),
-                    format!(
-                        "the record claims {len} bytes, which runs past the footer at byte \
-                         offset {f}; the file is complete (it ends with a footer and the MCAP \
-                         magic), so this length is corrupted, not a truncation"
-                    ),
-                ));
-            }
-            report.truncated_at = Some(pos as u64);
-            break;
-        }
-        let body = &bytes[body_start..body_start + len as usize];
-        // A chunk's context lasts through its message indexes (and records skipped among them).
-        if op != 0x07 && is_known(op) {
-            close_chunk(&mut chunk, &mut report, &mut uncounted);
-        }
-        let skipped_before = after_skip.take();
-        match op {
-            0x06 => {
-                let record = mcap::read::parse_record(op, body)
-                    .map_err(|e| corrupt(pos, "Chunk".into(), format!("cannot be parsed: {e}")))?;
-                let Record::Chunk { header, data } = record else {
-                    return Err(corrupt(pos, "Chunk".into(), "is not a chunk".into()));
-                };
-                report.chunks += 1;
-                chunk_offsets.push((pos, 9 + len as usize));
-                if !report.compression.contains(&header.compression) {
-                    report.compression.push(header.compression.clone());
-                }
-                let mut seen = ChunkSeen {
-                    offset: pos,
-                    messages: Vec::new(),
-                    matched: Vec::new(),
-                    skipped: Vec::new(),
-                    indexed: false,
-                    finding: None,
-                    unread: false,
-                };
-                if chunk_map
-                    .as_mut()
-                    .is_some_and(|m| m.skippable(pos, &st, &*v))
-                {
-                    // Its bytes are never touched: not decompressed, not checksummed (so the
-                    // data section's CRC cannot be checked either).
-                    report.chunks_skipped += 1;
-                    seen.unread = true;
-                    chunk = Some(seen);
-                    data_crc = None;
-                    pos = body_start + len as usize;
-                    continue;
-                }
-                let records = decompress_chunk(path, pos, &header, &data, &mut chunk_buf)?;
-                walk_chunk(path, pos, records, &mut st, &mut report, &mut seen, v)?;
-                seen.matched = vec![false; seen.messages.len()];
-                chunk = Some(seen);
-            }
-            0x07 => match mcap::read::parse_record(op, body) {
-                Ok(Record::MessageIndex(idx)) => {
-                    // After a skipped record, an index that fits nothing of the open chunk is
-                    // that of the skipped record: a chunk whose opcode was damaged.
-                    if skipped_before.is_some()
-                        && chunk.as_ref().is_some_and(|c| matching(&idx, c) == 0)
-                    {
-                        close_chunk(&mut chunk, &mut report, &mut uncounted);
-                    }
-                    if let Some(c) = chunk.as_mut().filter(|c| c.unread) {
-                        // A chunk left compressed: its index counts its messages.
-                        c.indexed = true;
-                        let n = idx.records.len() as u64;
-                        v.skipped(idx.channel_id, n);
-                        *st.read.entry(idx.channel_id).or_default() += n;
-                    } else if let Some(c) = chunk.as_mut() {
-                        check_index(pos, &idx, c, &mut report, &mut st);
-                    } else if let Some(k) = skipped_before {
-                        // The skipped record was a chunk: its index counts what it held.
-                        let n = idx.records.len() as u64;
-                        *report.lost.entry(lost::SKIPPED_CHUNK.into()).or_default() += n;
-                        *st.lost.entry(idx.channel_id).or_default() += n;
-                        uncounted.retain(|u| *u != k);
-                        after_skip = Some(k);
-                    } else {
-                        report.findings.push(Finding {
-                            offset: pos as u64,
-                            record: "MessageIndex".into(),
-                            what: format!(
-                                "an index of channel {} with no chunk before it (expected \
-                                 message indexes only right after their chunk)",
-                                idx.channel_id
-                            ),
-                        });
-                    }
-                }
-                other => {
-                    let e = match other {
-                        Err(e) => e.to_string(),
-                        Ok(_) => "not a message index".to_string(),
-                    };
-                    report.findings.push(Finding {
-                        offset: pos as u64,
-                        record: "MessageIndex".into(),
-                        what: format!("cannot be parsed ({e}); skipped"),
-                    });
-                    if let Some(c) = chunk.as_mut() {
-                        // The chunk's messages cannot all be checked against its index.
-                        c.indexed = true;
-                    }
-                }
-            },
-            0x0F => {
-                let record = mcap::read::parse_record(op, body).map_err(|e| {
-                    corrupt(pos, "DataEnd".into(), format!("cannot be parsed: {e}"))
-                })?;
-                if let Record::DataEnd(d) = record {
-                    let calculated = data_crc.clone().map(|c| c.finalize());
-                    let calculated = calculated.unwrap_or(d.data_section_crc);
-                    if d.data_section_crc != 0 && d.data_section_crc != calculated {
-                        report.findings.push(Finding {
-                            offset: pos as u64,
-                            record: "DataEnd".into(),
-                            what: format!(
-                                "the CRC-32 of the {pos} bytes before it is {calculated:08X}, \
-                                 DataEnd says {:08X}: some byte of the data section changed",
-                                d.data_section_crc
-                            ),
-                        });
-                    }
-                }
-                data_end = Some(body_start + len as usize);
-                break;
-            }
-            0x02 => {
-                // A footer before the end of the file: what follows it is not the MCAP.
-                return Err(corrupt(
-                    pos,
-                    "Footer".into(),
-                    format!(
-                        "a footer in the data section, {} bytes before the end of the file \
-                         (expected the data section to end with a DataEnd record, and the \
-                         footer to be the last record)",
-                        bytes.len() - pos
-                    ),
-                ));
-            }
-            // Attachments are not read (nothing here uses them), so not parsed either.
-            0x09 => {}
-            0x01 | 0x03 | 0x04 | 0x05 | 0x08 | 0x0A..=0x0E => {
-                let rec = mcap::read::parse_record(op, body)
-                    .map_err(|e| corrupt(pos, record_kind(op), format!("cannot be parsed: {e}")))?;
-                match rec {
-                    Record::Header(h) => report.profile = h.profile,
-                    rec => handle(path, pos, rec, &mut st, &mut report, v)?,
-                }
-            }
-            _ => {
-                report.findings.push(Finding {
-                    offset: pos as u64,
-                    record: record_kind(op),
-                    what: format!(
-                        "a record of {} bytes with an opcode MCAP does not define; skipped",
-                        9 + len
-                    ),
-                });
-                let k = report.findings.len() - 1;
-                uncounted.push(k);
-                after_skip = Some(k);
-            }
-        }
-        if let Some(c) = data_crc.as_mut() {
-            c.update(&bytes[pos..body_start + len as usize]);
-        }
-        pos = body_start + len as usize;
-        if pos - last_progress > (1 << 20) {
-            v.progress(pos as u64);
-            last_progress = pos;
-        }
-    }
-    if let Some(start) = data_end {
-        summary(
+    scanner.finish(strict)
+}
+
+/// The walk of one file: where it is, what it has seen and what it still owes. The data
+/// section's records are read by the methods in `walk.rs` (one per record kind), the
+/// summary is checked by those in `summary.rs`, and [`Scanner::finish`] decides whether
+/// what was found is an error.
+struct Scanner<'a, 'v> {
+    path: &'a Path,
+    bytes: &'a [u8],
+    v: &'v mut dyn Visitor,
+    report: ScanReport,
+    st: State,
+    /// The footer's byte offset, when the file is complete (it ends with a Footer record and
+    /// the magic).
+    footer_pos: Option<usize>,
+    /// Where the data section's records must end: the footer, else the end of the file.
+    limit: usize,
+    /// The byte offset of the record being read.
+    pos: usize,
+    /// Where progress was last reported.
+    last_progress: usize,
+    /// Findings about skipped bytes whose lost messages are not counted yet.
+    uncounted: Vec<usize>,
+    /// The last chunk, until the records after it (its message indexes) are done.
+    chunk: Option<ChunkSeen>,
+    /// The previous top-level record was skipped (its index in `findings`).
+    after_skip: Option<usize>,
+    /// Every chunk of the data section: (byte offset, record length).
+    chunk_offsets: Vec<(usize, usize)>,
+    /// The buffer chunks are decompressed into.
+    chunk_buf: Vec<u8>,
+    /// The data section's CRC, kept as the walk goes (a memory-mapped file is then read
+    /// once); `None` once a chunk is left unread.
+    data_crc: Option<crc32fast::Hasher>,
+    /// The summary's chunk indexes, to leave chunks of unwanted channels unread.
+    chunk_map: Option<ChunkMap>,
+}
+
+impl<'a, 'v> Scanner<'a, 'v> {
+    fn new(path: &'a Path, bytes: &'a [u8], v: &'v mut dyn Visitor) -> Self {
+        // A complete file ends with a Footer record and the magic.
+        let footer_pos = (bytes.len() >= 8 + 8 + FOOTER_LEN
+            && &bytes[bytes.len() - 8..] == MAGIC
+            && bytes[bytes.len() - 8 - FOOTER_LEN] == op::FOOTER
+            && le_u64(bytes, bytes.len() - 8 - FOOTER_LEN + 1) == 20)
+            .then(|| bytes.len() - 8 - FOOTER_LEN);
+        let mut data_crc = crc32fast::Hasher::new();
+        data_crc.update(&bytes[..8]);
+        Scanner {
             path,
             bytes,
-            start,
+            v,
+            report: ScanReport {
+                format: Format::Mcap,
+                ..Default::default()
+            },
+            st: State {
+                schemas: vec![None; 1 << 16],
+                channels: vec![None; 1 << 16],
+                read: BTreeMap::new(),
+                lost: BTreeMap::new(),
+            },
             footer_pos,
-            &chunk_offsets,
-            &mut st,
-            &mut report,
-            &mut uncounted,
-        )?;
-    }
-    if let Some(at) = report.truncated_at {
-        if strict || report.messages == 0 {
-            return Err(LogError::Truncated {
-                path: path.to_path_buf(),
-                offset: at,
-                messages: report.messages,
-            });
+            limit: footer_pos.unwrap_or(bytes.len()),
+            pos: 8,
+            last_progress: 0,
+            uncounted: Vec::new(),
+            chunk: None,
+            after_skip: None,
+            chunk_offsets: Vec::new(),
+            chunk_buf: Vec::new(),
+            data_crc: Some(data_crc),
+            chunk_map: ChunkMap::read(bytes, footer_pos),
         }
-    } else if let Some(&k) = uncounted.first() {
-        let f = &report.findings[k];
-        return Err(corrupt(
-            f.offset as usize,
-            f.record.clone(),
-            format!(
-                "{}, and the messages lost with it cannot be counted (no message index for it \
-                 and no usable statistics in the summary)",
-                f.what
-            ),
-        ));
     }
-    if report.messages == 0 && report.lost_total() > 0 {
-        let f = report.findings.first().cloned().unwrap_or(Finding {
-            offset: 0,
-            record: "Header".into(),
-            what: String::new(),
+
+    fn corrupt(&self, offset: usize, record: impl Into<String>, what: String) -> LogError {
+        LogError::Corrupt {
+            path: self.path.to_path_buf(),
+            offset: offset as u64,
+            record: record.into(),
+            what,
+        }
+    }
+
+    fn finding(&mut self, offset: usize, record: impl Into<String>, what: String) {
+        self.report.findings.push(Finding {
+            offset: offset as u64,
+            record: record.into(),
+            what,
         });
-        return Err(corrupt(
-            f.offset as usize,
-            f.record,
-            format!(
-                "{}; no message could be read: all {} messages are lost",
-                f.what,
-                report.lost_total()
-            ),
-        ));
     }
-    if strict {
-        if let Some(f) = report.findings.first() {
-            let mut e = f.to_error(path);
-            if let LogError::Corrupt { what, .. } = &mut e {
-                let more = report.findings.len() - 1;
-                if more > 0 {
-                    what.push_str(&format!(" ({more} more findings after it)"));
-                }
-                what.push_str("; --strict accepts no damaged input");
+
+    /// The end of the scan: a truncation, skipped bytes whose losses are not counted, a file
+    /// of which nothing could be read, or (with `strict`) any finding is an error.
+    fn finish(self, strict: bool) -> Result<ScanReport, LogError> {
+        let report = &self.report;
+        if let Some(at) = report.truncated_at {
+            if strict || report.messages == 0 {
+                return Err(LogError::Truncated {
+                    path: self.path.to_path_buf(),
+                    offset: at,
+                    messages: report.messages,
+                });
             }
-            return Err(e);
+        } else if let Some(&k) = self.uncounted.first() {
+            let f = &report.findings[k];
+            return Err(self.corrupt(
+                f.offset as usize,
+                f.record.clone(),
+                format!(
+                    "{}, and the messages lost with it cannot be counted (no message index for \
+                     it and no usable statistics in the summary)",
+                    f.what
+                ),
+            ));
         }
+        if report.messages == 0 && report.lost_total() > 0 {
+            let f = report.findings.first().cloned().unwrap_or(Finding {
+                offset: 0,
+                record: "Header".into(),
+                what: String::new(),
+            });
+            return Err(self.corrupt(
+                f.offset as usize,
+                f.record,
+                format!(
+                    "{}; no message could be read: all {} messages are lost",
+                    f.what,
+                    report.lost_total()
+                ),
+            ));
+        }
+        if strict {
+            if let Some(f) = report.findings.first() {
+                let mut e = f.to_error(self.path);
+                if let LogError::Corrupt { what, .. } = &mut e {
+                    let more = report.findings.len() - 1;
+                    if more > 0 {
+                        what.push_str(&format!(" ({more} more findings after it)"));
+                    }
+                    what.push_str("; --strict accepts no damaged input");
+                }
+                return Err(e);
+            }
+        }
+        Ok(self.report)
     }
-    Ok(report)
 }
 
 #[cfg(test)]
@@ -579,7 +441,7 @@ mod tests {
         let clean = mcap_with_camera_chunks(true);
         let chunks: Vec<_> = top_level_records(&clean)
             .into_iter()
-            .filter(|r| r.1 == 0x06)
+            .filter(|r| r.1 == op::CHUNK)
             .collect();
         for (k, skipped) in [(1, true), (0, false)] {
             let mut b = clean.clone();
