@@ -199,50 +199,9 @@ impl Scan<'_> {
                     }
                 }
                 Ok(OP_MSG) => {
-                    let (conn, time) = match (fields.u32("conn"), fields.get("time")) {
-                        (Ok(c), Ok(t)) if t.len() == 8 => {
-                            (c, time_ns(t.try_into().expect("8 bytes")))
-                        }
-                        _ => {
-                            self.finding(
-                                at,
-                                "Chunk".into(),
-                                format!(
-                                    "inside the chunk, at byte {i}: a message record without \
-                                     `conn` and an 8-byte `time`; skipped"
-                                ),
-                            );
-                            i = next;
-                            continue;
-                        }
-                    };
-                    *found.entry(conn).or_default() += 1;
-                    match u16::try_from(conn) {
-                        Ok(c) if self.known.contains_key(&conn) => {
-                            if self.v.wants(c) {
-                                let m = Message {
-                                    channel: c,
-                                    log_time_ns: time,
-                                    publish_time_ns: time,
-                                    data,
-                                };
-                                self.report.messages += 1;
-                                if let Err(e) = self.v.message(&m) {
-                                    result = Err(e);
-                                    break;
-                                }
-                            } else {
-                                self.v.skipped(c, 1);
-                            }
-                        }
-                        _ => self.finding(
-                            at,
-                            "Chunk".into(),
-                            format!(
-                                "inside the chunk, at byte {i}: a message of connection {conn}, \
-                                 which no connection record defines; skipped"
-                            ),
-                        ),
+                    if let Err(e) = self.chunk_message(at, i, &fields, data, &mut found) {
+                        result = Err(e);
+                        break;
                     }
                 }
                 Ok(op) => self.finding(
@@ -265,6 +224,59 @@ impl Scan<'_> {
         self.buf = buf;
         result.map(|_| found)
     }
+
+    /// A message data record at byte `i` of the chunk at `at`: counted in `found`, passed on
+    /// when its connection is known and wanted; without `conn` and `time`, or of a connection
+    /// no record defines, it is a finding.
+    fn chunk_message(
+        &mut self,
+        at: u64,
+        i: usize,
+        fields: &Fields,
+        data: &[u8],
+        found: &mut BTreeMap<u32, u64>,
+    ) -> Result<(), LogError> {
+        let (conn, time) = match (fields.u32("conn"), fields.get("time")) {
+            (Ok(c), Ok(t)) if t.len() == 8 => (c, time_ns(t.try_into().expect("8 bytes"))),
+            _ => {
+                self.finding(
+                    at,
+                    "Chunk".into(),
+                    format!(
+                        "inside the chunk, at byte {i}: a message record without `conn` and an \
+                         8-byte `time`; skipped"
+                    ),
+                );
+                return Ok(());
+            }
+        };
+        *found.entry(conn).or_default() += 1;
+        match u16::try_from(conn) {
+            Ok(c) if self.known.contains_key(&conn) => {
+                if self.v.wants(c) {
+                    let m = Message {
+                        channel: c,
+                        log_time_ns: time,
+                        publish_time_ns: time,
+                        data,
+                    };
+                    self.report.messages += 1;
+                    self.v.message(&m)?;
+                } else {
+                    self.v.skipped(c, 1);
+                }
+            }
+            _ => self.finding(
+                at,
+                "Chunk".into(),
+                format!(
+                    "inside the chunk, at byte {i}: a message of connection {conn}, which no \
+                     connection record defines; skipped"
+                ),
+            ),
+        }
+        Ok(())
+    }
 }
 
 /// Scans a ROS 1 bag, calling `v` for each connection and each wanted message.
@@ -286,111 +298,136 @@ pub fn scan(path: &Path, strict: bool, v: &mut dyn Visitor) -> Result<ScanReport
         known: BTreeMap::new(),
         buf: Vec::new(),
     };
-    let mut magic = [0u8; 13];
-    if r.read_exact(&mut magic).is_err() || &magic != MAGIC {
-        return Err(s.error(
-            0,
-            format!(
-                "expected the line `#ROSBAG V2.0` at byte 0, found {:?} (dnnctl reads format 2.0)",
-                String::from_utf8_lossy(&magic).trim_end_matches('\0')
-            ),
-        ));
-    }
-    let io = |e: RecError, at: u64, s: &Scan| match e {
-        RecError::Io(e) => LogError::io(path, "reading", e),
-        RecError::Truncated => s.error(at, "the file ends inside the bag header record".into()),
-        RecError::Bad(w) => s.error(at, format!("bag header record: {w}")),
-    };
-    let hdr = read_at(&mut r, 13, len, false).map_err(|e| io(e, 13, &s))?;
-    let field = |f: Result<u64, String>, s: &Scan| {
-        f.map_err(|w| s.error(13, format!("bag header record: {w}")))
-    };
-    if hdr.fields.op().ok() != Some(OP_BAG_HEADER) {
-        return Err(s.error(13, "the first record is not a bag header (op 0x03)".into()));
-    }
-    let index_pos = field(hdr.fields.u64("index_pos"), &s)?;
-    let chunk_count = field(hdr.fields.u32("chunk_count").map(u64::from), &s)?;
-    let conn_count = field(hdr.fields.u32("conn_count").map(u64::from), &s)?;
-    let index = if index_pos == 0 {
-        s.finding(
-            13,
-            "BagHeader".into(),
-            "the bag is not indexed (index_pos 0: its recorder did not close it; `rosbag \
-             reindex` repairs it); read in file order"
-                .into(),
-        );
-        None
-    } else if index_pos < hdr.next || index_pos >= len {
-        s.finding(
-            13,
-            "BagHeader".into(),
-            format!(
-                "index_pos {index_pos} is outside the file's {len} bytes (a file cut short, or a \
-                 damaged header); read in file order"
-            ),
-        );
-        None
-    } else {
-        match read_index(&mut r, index_pos, len, conn_count, chunk_count) {
-            Ok(ix) => Some(ix),
-            Err((at, what)) => {
-                s.finding(at, "index".into(), format!("{what}; read in file order"));
-                None
-            }
-        }
-    };
-    let cut = index_pos >= len;
-    match index {
+    let header = s.bag_header(&mut r, len)?;
+    let cut = header.index_pos >= len;
+    match header.index {
         Some((conns, infos)) => indexed(&mut s, &mut r, len, conns, infos)?,
-        None => sequential(&mut s, &mut r, hdr.next, len)?,
+        None => sequential(&mut s, &mut r, header.next, len)?,
     }
     if cut && s.report.truncated_at.is_none() {
         // The index the header points at was cut off with the end of the file.
         s.report.truncated_at = Some(len);
     }
     s.v.progress(len);
-    let report = s.report;
-    let err = |place: u64, what: String| LogError::Container {
-        path: path.to_path_buf(),
-        format: FORMAT,
-        place: format!("byte offset {place}"),
-        what,
-    };
-    if let Some(at) = report.truncated_at {
-        if strict || report.messages == 0 {
-            return Err(err(
-                at,
+    s.finish(strict)
+}
+
+/// What the start of a bag says: where its records begin and its index, if usable.
+struct BagHeader {
+    /// The byte offset of the record after the bag header.
+    next: u64,
+    /// The header's `index_pos`.
+    index_pos: u64,
+    /// The connections and chunk infos, `None` when the bag is to be read in file order.
+    index: Option<Index>,
+}
+
+impl Scan<'_> {
+    /// Checks the magic line and reads the bag header record and the index it points at (an
+    /// index that is missing, out of the file or damaged is a finding).
+    fn bag_header(&mut self, r: &mut BufReader<File>, len: u64) -> Result<BagHeader, LogError> {
+        let mut magic = [0u8; 13];
+        if r.read_exact(&mut magic).is_err() || &magic != MAGIC {
+            return Err(self.error(
+                0,
                 format!(
-                    "the file ends inside a record ({} complete messages before it); without \
-                     --strict the complete messages are used",
-                    report.messages
+                    "expected the line `#ROSBAG V2.0` at byte 0, found {:?} (dnnctl reads format \
+                     2.0)",
+                    String::from_utf8_lossy(&magic).trim_end_matches('\0')
                 ),
             ));
         }
-    }
-    if strict {
-        if let Some(f) = report.findings.first() {
-            return Err(err(
-                f.offset,
+        let hdr = read_at(r, 13, len, false).map_err(|e| match e {
+            RecError::Io(e) => LogError::io(self.path, "reading", e),
+            RecError::Truncated => {
+                self.error(13, "the file ends inside the bag header record".into())
+            }
+            RecError::Bad(w) => self.error(13, format!("bag header record: {w}")),
+        })?;
+        let field = |f: Result<u64, String>| {
+            f.map_err(|w| self.error(13, format!("bag header record: {w}")))
+        };
+        if hdr.fields.op().ok() != Some(OP_BAG_HEADER) {
+            return Err(self.error(13, "the first record is not a bag header (op 0x03)".into()));
+        }
+        let index_pos = field(hdr.fields.u64("index_pos"))?;
+        let chunk_count = field(hdr.fields.u32("chunk_count").map(u64::from))?;
+        let conn_count = field(hdr.fields.u32("conn_count").map(u64::from))?;
+        let index = if index_pos == 0 {
+            self.finding(
+                13,
+                "BagHeader".into(),
+                "the bag is not indexed (index_pos 0: its recorder did not close it; `rosbag \
+                 reindex` repairs it); read in file order"
+                    .into(),
+            );
+            None
+        } else if index_pos < hdr.next || index_pos >= len {
+            self.finding(
+                13,
+                "BagHeader".into(),
                 format!(
-                    "{} record: {}; --strict accepts no damaged input",
-                    f.record, f.what
+                    "index_pos {index_pos} is outside the file's {len} bytes (a file cut short, \
+                     or a damaged header); read in file order"
+                ),
+            );
+            None
+        } else {
+            match read_index(r, index_pos, len, conn_count, chunk_count) {
+                Ok(ix) => Some(ix),
+                Err((at, what)) => {
+                    self.finding(at, "index".into(), format!("{what}; read in file order"));
+                    None
+                }
+            }
+        };
+        Ok(BagHeader {
+            next: hdr.next,
+            index_pos,
+            index,
+        })
+    }
+
+    /// The end of the scan: a truncation (under `strict`, or with no message read), any finding
+    /// under `strict`, or a bag of which every message is lost is an error.
+    fn finish(self, strict: bool) -> Result<ScanReport, LogError> {
+        let report = &self.report;
+        if let Some(at) = report.truncated_at {
+            if strict || report.messages == 0 {
+                return Err(self.error(
+                    at,
+                    format!(
+                        "the file ends inside a record ({} complete messages before it); without \
+                         --strict the complete messages are used",
+                        report.messages
+                    ),
+                ));
+            }
+        }
+        if strict {
+            if let Some(f) = report.findings.first() {
+                return Err(self.error(
+                    f.offset,
+                    format!(
+                        "{} record: {}; --strict accepts no damaged input",
+                        f.record, f.what
+                    ),
+                ));
+            }
+        }
+        if report.messages == 0 && report.lost.values().sum::<u64>() > 0 {
+            let f = report.findings.first();
+            return Err(self.error(
+                f.map(|f| f.offset).unwrap_or(0),
+                format!(
+                    "no message could be read: all {} are lost ({})",
+                    report.lost.values().sum::<u64>(),
+                    f.map(|f| f.what.as_str()).unwrap_or("")
                 ),
             ));
         }
+        Ok(self.report)
     }
-    if report.messages == 0 && report.lost.values().sum::<u64>() > 0 {
-        let f = report.findings.first();
-        return Err(err(
-            f.map(|f| f.offset).unwrap_or(0),
-            format!(
-                "no message could be read: all {} are lost ({})",
-                report.lost.values().sum::<u64>(),
-                f.map(|f| f.what.as_str()).unwrap_or("")
-            ),
-        ));
-    }
-    Ok(report)
 }
 
 type Index = (Vec<(u64, Fields, Vec<u8>)>, Vec<ChunkInfo>);
