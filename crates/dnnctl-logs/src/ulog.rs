@@ -381,46 +381,8 @@ fn message(
     match kind {
         b'B' if pos == 16 => {}
         b'B' => return damaged("a flag-bits message after the first message"),
-        b'F' => {
-            let Some((name, rest)) = std::str::from_utf8(m).ok().and_then(|s| s.split_once(':'))
-            else {
-                return damaged("a format message that is not `name:fields` text");
-            };
-            let mut fields = Vec::new();
-            for f in rest.split(';').filter(|f| !f.trim().is_empty()) {
-                match parse_field(f) {
-                    Some(x) => fields.push(x),
-                    None => {
-                        return Err(bad(
-                            pos,
-                            format!(
-                                "format `{name}`: field `{f}` is not `type name` or `type[n] name`"
-                            ),
-                        ))
-                    }
-                }
-            }
-            formats.insert(name.to_string(), fields);
-        }
-        b'A' => {
-            if size < 4 {
-                return damaged("an add-logged message shorter than 4 bytes");
-            }
-            let name = String::from_utf8_lossy(&m[3..]).into_owned();
-            let mut fields = Vec::new();
-            let full = flatten(formats, &name, "", 0, &mut fields, 0)
-                .map_err(|w| bad(pos, format!("subscription of `{name}`: {w}")))?;
-            let pad = formats.get(&name).map_or(0, |f| trailing_padding(f));
-            by_id.insert(u16::from_le_bytes([m[1], m[2]]), log.topics.len());
-            log.topics.push(Topic {
-                name,
-                multi_id: m[0],
-                fields,
-                size: full,
-                size_unpadded: full - pad,
-                samples: Vec::new(),
-            });
-        }
+        b'F' => return format_definition(pos, m, formats),
+        b'A' => return subscription(pos, m, log, formats, by_id),
         b'R' if size >= 2 => {
             by_id.remove(&u16::from_le_bytes([m[0], m[1]]));
         }
@@ -452,5 +414,59 @@ fn message(
         b'I' | b'M' | b'P' | b'Q' | b'L' | b'C' | b'S' | b'R' | b'O' => {}
         k => return damaged(format!("an unknown message type 0x{k:02X}")),
     }
+    Ok(Ok(()))
+}
+
+/// A format message (`F`, `name:type field;...`): the format is defined.
+fn format_definition(
+    pos: usize,
+    m: &[u8],
+    formats: &mut BTreeMap<String, Vec<(String, usize, String)>>,
+) -> Result<Result<(), Skip>, UlogError> {
+    let Some((name, rest)) = std::str::from_utf8(m).ok().and_then(|s| s.split_once(':')) else {
+        return damaged("a format message that is not `name:fields` text");
+    };
+    let mut fields = Vec::new();
+    for f in rest.split(';').filter(|f| !f.trim().is_empty()) {
+        match parse_field(f) {
+            Some(x) => fields.push(x),
+            None => {
+                return Err(bad(
+                    pos,
+                    format!("format `{name}`: field `{f}` is not `type name` or `type[n] name`"),
+                ))
+            }
+        }
+    }
+    formats.insert(name.to_string(), fields);
+    Ok(Ok(()))
+}
+
+/// An add-logged message (`A`: multi id, message id, format name): a topic instance
+/// subscribed, its fields flattened.
+fn subscription(
+    pos: usize,
+    m: &[u8],
+    log: &mut Ulog,
+    formats: &BTreeMap<String, Vec<(String, usize, String)>>,
+    by_id: &mut BTreeMap<u16, usize>,
+) -> Result<Result<(), Skip>, UlogError> {
+    if m.len() < 4 {
+        return damaged("an add-logged message shorter than 4 bytes");
+    }
+    let name = String::from_utf8_lossy(&m[3..]).into_owned();
+    let mut fields = Vec::new();
+    let full = flatten(formats, &name, "", 0, &mut fields, 0)
+        .map_err(|w| bad(pos, format!("subscription of `{name}`: {w}")))?;
+    let pad = formats.get(&name).map_or(0, |f| trailing_padding(f));
+    by_id.insert(u16::from_le_bytes([m[1], m[2]]), log.topics.len());
+    log.topics.push(Topic {
+        name,
+        multi_id: m[0],
+        fields,
+        size: full,
+        size_unpadded: full - pad,
+        samples: Vec::new(),
+    });
     Ok(Ok(()))
 }
