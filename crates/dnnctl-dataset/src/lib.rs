@@ -7,15 +7,18 @@
 //! Why a crate of its own: it is the only part of the log pipeline that needs polars; a caller
 //! that only reads a bag, or only builds the samples, does not link it.
 
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use polars::prelude::*;
-use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 mod error;
+mod manifest;
 pub use error::DatasetError;
+pub use manifest::{
+    manifest_path, AxisReport, LogReport, Manifest, ManifestCopy, ModeSteps, Range, RoleSource,
+    SourceFile, MANIFEST_KEY,
+};
 
 /// The axes, in order: x (pitch command), y (roll command), z (vertical-velocity command).
 pub const AXES: [&str; 3] = ["x", "y", "z"];
@@ -25,139 +28,6 @@ pub const AXIS_COMMANDS: [&str; 3] = [
     "roll command (rad)",
     "vertical-velocity command (m/s)",
 ];
-
-/// Where one role came from, for the manifest and the summary.
-#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
-pub struct RoleSource {
-    /// Topic, or CSV column names joined by commas.
-    pub source: String,
-    /// Message type (schema name) or "csv".
-    pub schema: String,
-    /// Field paths or columns used, in order.
-    pub fields: Vec<String>,
-    /// How this role was chosen: "flag", "mapping", "default", "auto (...)".
-    pub chosen_by: String,
-    pub messages: u64,
-    /// Median rate, Hz.
-    pub rate_hz: f64,
-    /// First and last time, s.
-    pub span_s: [f64; 2],
-    /// Whether velocities came with the data (else they are differentiated).
-    pub has_velocity: bool,
-}
-
-/// One file read, with its checksum.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct SourceFile {
-    pub path: String,
-    pub sha256: String,
-    pub bytes: u64,
-}
-
-/// What was taken from one log and what was left out.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct LogReport {
-    pub name: String,
-    /// "mcap", "rosbag2" or "csv".
-    pub kind: String,
-    pub files: Vec<SourceFile>,
-    pub pose: RoleSource,
-    pub reference: RoleSource,
-    pub command: RoleSource,
-    pub time_source: String,
-    pub control_steps: u64,
-    pub segments: u64,
-    /// Samples this log offers per axis (before the selection of N).
-    pub samples_available: u64,
-    /// Control steps dropped, by reason.
-    pub dropped: BTreeMap<String, u64>,
-    pub warnings: Vec<String>,
-    /// Messages (MCAP) or rows (CSV) of the log that could not be read, by reason (absent
-    /// when none).
-    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
-    pub lost_messages: BTreeMap<String, u64>,
-    /// Samples left out as gaps that split segments (NaN setpoints outside position
-    /// control, samples flagged not valid, messages with a non-finite field or a time going
-    /// back), and forward time jumps, by reason (absent when none).
-    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
-    pub gaps: BTreeMap<String, u64>,
-    /// Command steps per flight mode (ULog's `vehicle_status.nav_state`; absent when the log
-    /// records none).
-    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
-    pub flight_modes: BTreeMap<String, ModeSteps>,
-    /// Which frames were read (a transform topic's child frame, an odometry twist's frame);
-    /// absent when nothing was to choose.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub frames: Vec<String>,
-}
-
-/// The command steps logged in one flight mode and those kept in segments.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
-pub struct ModeSteps {
-    pub steps: u64,
-    pub kept: u64,
-}
-
-/// Robust ranges of one quantity: for fuzzy scales and command limits.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
-pub struct Range {
-    pub min: f64,
-    pub max: f64,
-    /// 95th percentile of |value|.
-    pub p95_abs: f64,
-    pub max_abs: f64,
-}
-
-impl Range {
-    pub fn of(v: &[f64]) -> Range {
-        if v.is_empty() {
-            return Range::default();
-        }
-        let mut a: Vec<f64> = v.iter().map(|x| x.abs()).collect();
-        a.sort_by(f64::total_cmp);
-        // Nearest-rank percentile.
-        let rank = ((0.95 * a.len() as f64).ceil() as usize).clamp(1, a.len());
-        Range {
-            min: v.iter().copied().fold(f64::INFINITY, f64::min),
-            max: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            p95_abs: a[rank - 1],
-            max_abs: a[a.len() - 1],
-        }
-    }
-}
-
-/// Per-axis facts the learners need.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct AxisReport {
-    /// What `u` is on this axis.
-    pub command: String,
-    pub samples: u64,
-    pub available: u64,
-    /// Sign of the regression slope of `u` on `e` (+1 or -1): the control direction.
-    pub control_sign: i8,
-    /// The slope itself (u per m).
-    pub regression_slope: f64,
-    pub e: Range,
-    pub edot: Range,
-    pub u: Range,
-}
-
-/// The manifest beside a dataset.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct Manifest {
-    pub dnnctl_version: String,
-    pub command_line: Vec<String>,
-    /// SHA-256 of the Parquet file this manifest describes.
-    pub dataset_sha256: String,
-    pub samples_per_axis: u64,
-    pub columns: Vec<String>,
-    pub logs: Vec<LogReport>,
-    /// Keyed by axis name (x, y, z).
-    pub axes: BTreeMap<String, AxisReport>,
-    pub gap_periods: f64,
-    pub derivative_half_window_periods: f64,
-    pub segments: u64,
-}
 
 /// The samples of one axis.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -175,23 +45,6 @@ pub struct AxisSamples {
 pub const COLUMNS: [&str; 11] = [
     "axis", "log", "segment", "t", "e0", "e1", "e2", "de0", "de1", "de2", "u",
 ];
-
-/// The key of the Parquet file's key-value metadata that holds the manifest (without its
-/// `dataset_sha256`, which a file cannot hold of itself, and without the `command_line`,
-/// so that the file's bytes depend only on its inputs and settings).
-pub const MANIFEST_KEY: &str = "dnnctl_manifest";
-
-/// How the JSON copy of the manifest beside a dataset relates to the dataset.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum ManifestCopy {
-    /// It records this dataset's SHA-256.
-    Matches,
-    /// There is none (the manifest embedded in the dataset is used).
-    Missing,
-    /// It describes another dataset file (a run killed between the two renames, or another
-    /// run writing the same path); the manifest embedded in the dataset is used.
-    Stale { recorded_sha256: String },
-}
 
 /// A dataset as read back.
 #[derive(Debug, Clone)]
@@ -214,11 +67,6 @@ impl Dataset {
             .position(|a| a.starts_with(name))
             .map(|i| &self.axes[i])
     }
-}
-
-/// The manifest path beside a dataset path.
-pub fn manifest_path(dataset: &Path) -> PathBuf {
-    dataset.with_extension("json")
 }
 
 pub fn sha256_hex(bytes: &[u8]) -> String {
@@ -246,7 +94,7 @@ pub fn sha256_file(path: &Path) -> Result<(String, u64), DatasetError> {
     Ok((h.finalize().iter().map(|b| format!("{b:02x}")).collect(), n))
 }
 
-fn pl_err(path: &Path, what: &str, e: PolarsError) -> DatasetError {
+pub(crate) fn pl_err(path: &Path, what: &str, e: PolarsError) -> DatasetError {
     DatasetError::Dataset {
         path: path.to_path_buf(),
         column: None,
@@ -367,162 +215,15 @@ pub fn read_dataset(path: &Path) -> Result<Dataset, DatasetError> {
     let sha256 = sha256_hex(&bytes);
     // the bytes hashed are the bytes parsed, even if the file is replaced meanwhile
     let mut reader = ParquetReader::new(std::io::Cursor::new(bytes));
-    let embedded = embedded_manifest(path, &mut reader)?;
-    let mpath = manifest_path(path);
-    let copy = match std::fs::read(&mpath) {
-        Ok(text) => {
-            Some(
-                serde_json::from_slice::<Manifest>(&text).map_err(|e| DatasetError::Dataset {
-                    path: mpath.clone(),
-                    column: None,
-                    row: None,
-                    what: format!("invalid manifest: {e}"),
-                }),
-            )
-        }
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-        Err(e) => return Err(DatasetError::io(&mpath, "reading the manifest", e)),
-    };
-    let (manifest, manifest_copy) = match (embedded, copy) {
-        (Some(mut m), copy) => {
-            m.dataset_sha256 = sha256.clone();
-            let status = match copy {
-                None => ManifestCopy::Missing,
-                Some(Ok(c)) if c.dataset_sha256 == sha256 => ManifestCopy::Matches,
-                Some(Ok(c)) => ManifestCopy::Stale {
-                    recorded_sha256: c.dataset_sha256,
-                },
-                Some(Err(_)) => ManifestCopy::Stale {
-                    recorded_sha256: String::new(),
-                },
-            };
-            (m, status)
-        }
-        (None, None) => {
-            return Err(DatasetError::io(
-                &mpath,
-                "reading the manifest (the dataset embeds none)",
-                std::io::ErrorKind::NotFound.into(),
-            ))
-        }
-        (None, Some(copy)) => {
-            let m = copy?;
-            if m.dataset_sha256 != sha256 {
-                return Err(DatasetError::ManifestMismatch {
-                    dataset: path.to_path_buf(),
-                    manifest: mpath,
-                    recorded_sha256: m.dataset_sha256,
-                    actual_sha256: sha256,
-                });
-            }
-            (m, ManifestCopy::Matches)
-        }
-    };
+    let embedded = manifest::embedded(path, &mut reader)?;
+    let (manifest, manifest_copy) = manifest::choose(path, &sha256, embedded)?;
     let df = reader
         .finish()
         .map_err(|e| pl_err(path, "reading Parquet", e))?;
-    let derr = |column: &str, row: Option<usize>, what: String| DatasetError::Dataset {
-        path: path.to_path_buf(),
-        column: Some(column.to_string()),
-        row,
-        what,
-    };
-    let get = |name: &str| {
-        df.column(name).map_err(|_| {
-            derr(
-                name,
-                None,
-                format!(
-                    "missing column (the file has: {})",
-                    df.get_column_names()
-                        .iter()
-                        .map(|c| c.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            )
-        })
-    };
-    let strings = |name: &str| -> Result<Vec<String>, DatasetError> {
-        let c = get(name)?;
-        let ca = c
-            .str()
-            .map_err(|_| derr(name, None, format!("expected strings, found {}", c.dtype())))?;
-        ca.iter()
-            .enumerate()
-            .map(|(i, v)| {
-                v.map(str::to_string)
-                    .ok_or_else(|| derr(name, Some(i), "missing value (null)".into()))
-            })
-            .collect()
-    };
-    let floats = |name: &str| -> Result<Vec<f64>, DatasetError> {
-        let c = get(name)?;
-        let ca = c
-            .f64()
-            .map_err(|_| derr(name, None, format!("expected float64, found {}", c.dtype())))?;
-        ca.iter()
-            .enumerate()
-            .map(|(i, v)| match v {
-                Some(x) if x.is_finite() => Ok(x),
-                Some(x) => Err(derr(
-                    name,
-                    Some(i),
-                    format!("expected a finite number, found {x}"),
-                )),
-                None => Err(derr(name, Some(i), "missing value (null)".into())),
-            })
-            .collect()
-    };
-    let axis = strings("axis")?;
-    let log = strings("log")?;
-    let seg: Vec<u32> = {
-        let c = get("segment")?;
-        let ca = c.u32().map_err(|_| {
-            derr(
-                "segment",
-                None,
-                format!("expected uint32, found {}", c.dtype()),
-            )
-        })?;
-        ca.iter()
-            .enumerate()
-            .map(|(i, v)| v.ok_or_else(|| derr("segment", Some(i), "missing value (null)".into())))
-            .collect::<Result<_, _>>()?
-    };
-    let t = floats("t")?;
-    let mut cols = Vec::new();
-    for name in &COLUMNS[4..] {
-        cols.push(floats(name)?);
-    }
-    let mut log_names: Vec<String> = manifest.logs.iter().map(|l| l.name.clone()).collect();
-    let mut out: [AxisSamples; 3] = Default::default();
-    for i in 0..axis.len() {
-        let k = AXES.iter().position(|a| *a == axis[i]).ok_or_else(|| {
-            derr(
-                "axis",
-                Some(i),
-                format!("expected x, y or z, found `{}`", axis[i]),
-            )
-        })?;
-        let li = match log_names.iter().position(|n| *n == log[i]) {
-            Some(p) => p,
-            None => {
-                log_names.push(log[i].clone());
-                log_names.len() - 1
-            }
-        };
-        let a = &mut out[k];
-        a.log.push(li as u32);
-        a.segment.push(seg[i]);
-        a.t_s.push(t[i]);
-        a.inputs.push([
-            cols[0][i], cols[1][i], cols[2][i], cols[3][i], cols[4][i], cols[5][i],
-        ]);
-        a.targets.push(cols[6][i]);
-    }
+    let columns = Columns::read(&Table { path, df: &df })?;
+    let (axes, log_names) = columns.samples(path, &manifest)?;
     Ok(Dataset {
-        axes: out,
+        axes,
         log_names,
         manifest,
         sha256,
@@ -530,29 +231,160 @@ pub fn read_dataset(path: &Path) -> Result<Dataset, DatasetError> {
     })
 }
 
-/// The manifest in the Parquet file's key-value metadata, if it has one.
-fn embedded_manifest(
-    path: &Path,
-    reader: &mut ParquetReader<std::io::Cursor<Vec<u8>>>,
-) -> Result<Option<Manifest>, DatasetError> {
-    let meta = reader
-        .get_metadata()
-        .map_err(|e| pl_err(path, "reading the Parquet footer", e))?;
-    let Some(value) = meta
-        .key_value_metadata
-        .iter()
-        .flatten()
-        .find(|kv| kv.key == MANIFEST_KEY)
-        .and_then(|kv| kv.value.clone())
-    else {
-        return Ok(None);
-    };
-    serde_json::from_str(&value)
-        .map(Some)
-        .map_err(|e| DatasetError::Dataset {
-            path: path.to_path_buf(),
-            column: None,
-            row: None,
-            what: format!("invalid manifest in the key-value metadata {MANIFEST_KEY:?}: {e}"),
+/// A Parquet table as read, and its path for errors.
+struct Table<'a> {
+    path: &'a Path,
+    df: &'a DataFrame,
+}
+
+impl Table<'_> {
+    fn column(&self, name: &str) -> Result<&Column, DatasetError> {
+        self.df.column(name).map_err(|_| {
+            column_error(
+                self.path,
+                name,
+                None,
+                format!(
+                    "missing column (the file has: {})",
+                    self.df
+                        .get_column_names()
+                        .iter()
+                        .map(|c| c.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )
         })
+    }
+
+    /// A column of strings without nulls.
+    fn strings(&self, name: &str) -> Result<Vec<String>, DatasetError> {
+        let derr = |row, what| column_error(self.path, name, row, what);
+        let c = self.column(name)?;
+        let ca = c
+            .str()
+            .map_err(|_| derr(None, format!("expected strings, found {}", c.dtype())))?;
+        ca.iter()
+            .enumerate()
+            .map(|(i, v)| {
+                v.map(str::to_string)
+                    .ok_or_else(|| derr(Some(i), "missing value (null)".into()))
+            })
+            .collect()
+    }
+
+    /// A column of finite float64 numbers.
+    fn floats(&self, name: &str) -> Result<Vec<f64>, DatasetError> {
+        let derr = |row, what| column_error(self.path, name, row, what);
+        let c = self.column(name)?;
+        let ca = c
+            .f64()
+            .map_err(|_| derr(None, format!("expected float64, found {}", c.dtype())))?;
+        ca.iter()
+            .enumerate()
+            .map(|(i, v)| match v {
+                Some(x) if x.is_finite() => Ok(x),
+                Some(x) => Err(derr(
+                    Some(i),
+                    format!("expected a finite number, found {x}"),
+                )),
+                None => Err(derr(Some(i), "missing value (null)".into())),
+            })
+            .collect()
+    }
+
+    /// A column of uint32 without nulls.
+    fn u32s(&self, name: &str) -> Result<Vec<u32>, DatasetError> {
+        let derr = |row, what| column_error(self.path, name, row, what);
+        let c = self.column(name)?;
+        let ca = c
+            .u32()
+            .map_err(|_| derr(None, format!("expected uint32, found {}", c.dtype())))?;
+        ca.iter()
+            .enumerate()
+            .map(|(i, v)| v.ok_or_else(|| derr(Some(i), "missing value (null)".into())))
+            .collect()
+    }
+}
+
+fn column_error(path: &Path, column: &str, row: Option<usize>, what: String) -> DatasetError {
+    DatasetError::Dataset {
+        path: path.to_path_buf(),
+        column: Some(column.to_string()),
+        row,
+        what,
+    }
+}
+
+/// The dataset's columns ([`COLUMNS`]), checked.
+struct Columns {
+    axis: Vec<String>,
+    log: Vec<String>,
+    segment: Vec<u32>,
+    t: Vec<f64>,
+    /// `e0, e1, e2, de0, de1, de2, u`.
+    values: Vec<Vec<f64>>,
+}
+
+impl Columns {
+    /// Reads the columns in order; the first that is missing, of the wrong type, or holds a
+    /// null or a non-finite number is the error.
+    fn read(table: &Table) -> Result<Columns, DatasetError> {
+        let axis = table.strings("axis")?;
+        let log = table.strings("log")?;
+        let segment = table.u32s("segment")?;
+        let t = table.floats("t")?;
+        let mut values = Vec::new();
+        for name in &COLUMNS[4..] {
+            values.push(table.floats(name)?);
+        }
+        Ok(Columns {
+            axis,
+            log,
+            segment,
+            t,
+            values,
+        })
+    }
+
+    /// The rows as samples of their axis; the log names are the manifest's, then any the rows
+    /// name that it does not.
+    fn samples(
+        &self,
+        path: &Path,
+        manifest: &Manifest,
+    ) -> Result<([AxisSamples; 3], Vec<String>), DatasetError> {
+        let cols = &self.values;
+        let mut log_names: Vec<String> = manifest.logs.iter().map(|l| l.name.clone()).collect();
+        let mut out: [AxisSamples; 3] = Default::default();
+        for i in 0..self.axis.len() {
+            let k = AXES
+                .iter()
+                .position(|a| *a == self.axis[i])
+                .ok_or_else(|| {
+                    column_error(
+                        path,
+                        "axis",
+                        Some(i),
+                        format!("expected x, y or z, found `{}`", self.axis[i]),
+                    )
+                })?;
+            let li = match log_names.iter().position(|n| *n == self.log[i]) {
+                Some(p) => p,
+                None => {
+                    log_names.push(self.log[i].clone());
+                    log_names.len() - 1
+                }
+            };
+            let a = &mut out[k];
+            a.log.push(li as u32);
+            a.segment.push(self.segment[i]);
+            a.t_s.push(self.t[i]);
+            a.inputs.push([
+                cols[0][i], cols[1][i], cols[2][i], cols[3][i], cols[4][i], cols[5][i],
+            ]);
+            a.targets.push(cols[6][i]);
+        }
+        Ok((out, log_names))
+    }
 }
