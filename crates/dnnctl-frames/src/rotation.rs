@@ -133,7 +133,10 @@ mod tests {
     #[test]
     fn body_and_world_are_inverse_and_yaw_turns_x_into_y() {
         let q = quaternion_from_euler(0.0, 0.0, FRAC_PI_2);
-        assert!(close(&body_to_world(&q, &[1.0, 0.0, 0.0]), &[0.0, 1.0, 0.0]));
+        assert!(close(
+            &body_to_world(&q, &[1.0, 0.0, 0.0]),
+            &[0.0, 1.0, 0.0]
+        ));
         let v = [0.3, -1.2, 2.0];
         let q = quaternion_from_euler(0.4, 0.1, -2.0);
         assert!(close(&world_to_body(&q, &body_to_world(&q, &v)), &v));
@@ -142,7 +145,10 @@ mod tests {
 
     #[test]
     fn heading_frame_and_wrap() {
-        assert!(close(&world_to_heading([0.0, 1.0, 0.5], FRAC_PI_2), &[1.0, 0.0, 0.5]));
+        assert!(close(
+            &world_to_heading([0.0, 1.0, 0.5], FRAC_PI_2),
+            &[1.0, 0.0, 0.5]
+        ));
         assert_eq!(wrap_rad(0.1), 0.1);
         assert!((wrap_rad(3.0 * PI) - PI).abs() < 1e-12);
         assert!((wrap_rad(-0.5 - TAU) + 0.5).abs() < 1e-12);
