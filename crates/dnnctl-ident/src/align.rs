@@ -7,7 +7,11 @@
 //! does a command period more than [`GAP_PERIODS`] times the median, and, in a log with
 //! attitude, a step whose pose samples have no orientation (NaN: a ULog's pose sample with
 //! no `vehicle_attitude` around it).
+//!
+//! The median period and the gap rule are [`dnnctl_frames::clock`]'s, the ones `ingest`
+//! cuts its segments at; only the threshold, [`GAP_PERIODS`], is identify's own.
 
+use dnnctl_frames::clock::{is_gap, median_period};
 use dnnctl_sim::math::wrap_angle_rad;
 
 use crate::FlightLog;
@@ -26,21 +30,6 @@ pub struct Segment {
     pub command: Vec<[f64; 3]>,
 }
 
-/// Median of the positive differences of `t`.
-pub fn median_period(t: &[f64]) -> Option<f64> {
-    let mut d: Vec<f64> = t
-        .windows(2)
-        .map(|w| w[1] - w[0])
-        .filter(|d| *d > 0.0)
-        .collect();
-    if d.is_empty() {
-        return None;
-    }
-    let mid = d.len() / 2;
-    let (_, m, _) = d.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-    Some(*m)
-}
-
 /// The log's control steps with the pose at each, in segments (each at least `min_len`).
 pub fn segments(log: &FlightLog, command_period_s: f64, min_len: usize) -> Vec<Segment> {
     let pose_period = median_period(&log.pose_t_s).unwrap_or(f64::INFINITY);
@@ -55,7 +44,7 @@ pub fn segments(log: &FlightLog, command_period_s: f64, min_len: usize) -> Vec<S
         }
     };
     for (k, &t) in log.command_t_s.iter().enumerate() {
-        if last_t.is_some_and(|l| t - l > GAP_PERIODS * command_period_s || t <= l) {
+        if last_t.is_some_and(|l| is_gap(t - l, command_period_s, GAP_PERIODS) || t <= l) {
             finish(&mut cur, &mut out);
         }
         last_t = Some(t);
@@ -64,7 +53,7 @@ pub fn segments(log: &FlightLog, command_period_s: f64, min_len: usize) -> Vec<S
         }
         let ok = j + 1 < log.pose_t_s.len()
             && log.pose_t_s[j] <= t
-            && log.pose_t_s[j + 1] - log.pose_t_s[j] <= GAP_PERIODS * pose_period
+            && pose_follows(log.pose_t_s[j + 1] - log.pose_t_s[j], pose_period)
             && log
                 .attitude_rad
                 .as_ref()
@@ -95,4 +84,9 @@ pub fn segments(log: &FlightLog, command_period_s: f64, min_len: usize) -> Vec<S
     }
     finish(&mut cur, &mut out);
     out
+}
+
+/// Whether two pose samples `dt_s` apart are no gap (a NaN difference is one).
+fn pose_follows(dt_s: f64, pose_period_s: f64) -> bool {
+    !dt_s.is_nan() && !is_gap(dt_s, pose_period_s, GAP_PERIODS)
 }

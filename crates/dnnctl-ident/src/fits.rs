@@ -3,10 +3,11 @@
 //! cannot determine. They run in this order because each later fit takes the earlier ones'
 //! values: the vertical loop the latency, the drag the mass factor.
 
+use dnnctl_frames::clock::median_period;
 use dnnctl_sim::pid::PidGains;
 use dnnctl_sim::vehicle::VehiclePid;
 
-use crate::align::{median_period, Segment};
+use crate::align::Segment;
 use crate::attitude::{self, AttitudeFit, AttitudeProblem};
 use crate::decisions::{Decisions, Status};
 use crate::lsq;
