@@ -12,6 +12,7 @@
 use std::fmt;
 use std::path::Path;
 
+use dnnctl_frames::rotation::world_to_heading;
 use dnnctl_nn::inputs::InputHistory;
 use dnnctl_nn::model::ModelFile;
 use dnnctl_nn::net::Net;
@@ -80,13 +81,6 @@ fn check(input: &'static str, v: &[f64; 3]) -> Result<(), NonFiniteInput> {
         }),
         None => Ok(()),
     }
-}
-
-/// `v` (world frame) in the heading frame of yaw `psi_rad` (x forward, y left, z up), as the
-/// simulator and the log reader compute the errors.
-pub fn world_to_heading(v: [f64; 3], psi_rad: f64) -> [f64; 3] {
-    let (s, c) = psi_rad.sin_cos();
-    [c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]]
 }
 
 /// DNN0 (frozen or learning) with its error history.

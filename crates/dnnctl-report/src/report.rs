@@ -7,6 +7,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
+use dnnctl_frames::clock::median_period;
 use serde::{Deserialize, Serialize};
 
 use crate::error::ReportError;
@@ -177,15 +178,6 @@ fn ordered<'a>(hint: &[String], seen: impl Iterator<Item = &'a str>) -> Vec<Stri
     out
 }
 
-fn median_step_s(t_s: &[f64]) -> f64 {
-    if t_s.len() < 2 {
-        return 0.0;
-    }
-    let mut d: Vec<f64> = t_s.windows(2).map(|w| w[1] - w[0]).collect();
-    d.sort_by(f64::total_cmp);
-    d[d.len() / 2]
-}
-
 fn trace_metrics(spec: &ReportSpec, trace: &Trace) -> Result<TraceMetrics, ReportError> {
     let t0 = spec.scoring_start_s;
     let mut scored = Accumulator::default();
@@ -218,7 +210,8 @@ fn trace_metrics(spec: &ReportSpec, trace: &Trace) -> Result<TraceMetrics, Repor
             last_t_s,
         });
     }
-    let dt = median_step_s(&trace.t_s);
+    // The trace is validated: its times increase, so every step counts.
+    let dt = median_period(&trace.t_s).unwrap_or(0.0);
     let last_rel = last_t_s - t0;
     let windows = spec
         .windows

@@ -1,4 +1,9 @@
-//! The few 3-vector and 3x3-matrix operations the simulator needs, on plain arrays.
+//! The few 3-vector and 3x3-matrix operations the simulator needs, on plain arrays, and the
+//! SO(3) maps of its attitude loop. Quaternions, the heading frame and yaw are
+//! [`dnnctl_frames::rotation`]'s.
+
+/// Re-exported for the CLI, which builds poses and heading-frame vectors from the sim's.
+pub use dnnctl_frames::rotation::{quaternion_from_euler, world_to_heading};
 
 pub type Vec3 = [f64; 3];
 /// Row-major 3x3 matrix.
@@ -98,19 +103,6 @@ pub fn rotation_from_euler(phi_rad: f64, theta_rad: f64, psi_rad: f64) -> Mat3 {
     ]
 }
 
-/// Unit quaternion `[x, y, z, w]` of the same ZYX Euler angles.
-pub fn quaternion_from_euler(phi_rad: f64, theta_rad: f64, psi_rad: f64) -> [f64; 4] {
-    let (sr, cr) = (phi_rad / 2.0).sin_cos();
-    let (sp, cp) = (theta_rad / 2.0).sin_cos();
-    let (sy, cy) = (psi_rad / 2.0).sin_cos();
-    [
-        sr * cp * cy - cr * sp * sy,
-        cr * sp * cy + sr * cp * sy,
-        cr * cp * sy - sr * sp * cy,
-        cr * cp * cy + sr * sp * sy,
-    ]
-}
-
 /// Wraps an angle to (-pi, pi].
 pub fn wrap_angle_rad(a: f64) -> f64 {
     let two_pi = std::f64::consts::TAU;
@@ -119,13 +111,6 @@ pub fn wrap_angle_rad(a: f64) -> f64 {
         x += two_pi;
     }
     x
-}
-
-/// Rotates a world-frame horizontal vector into the heading frame (by `-psi` about z);
-/// z is left as it is.
-pub fn world_to_heading(v: Vec3, psi_rad: f64) -> Vec3 {
-    let (s, c) = psi_rad.sin_cos();
-    [c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]]
 }
 
 #[cfg(test)]
@@ -147,12 +132,6 @@ mod tests {
         assert!((r[0][2] - 2.0 * (x * z + w * y)).abs() < 1e-14);
         assert!((r[2][1] - 2.0 * (y * z + w * x)).abs() < 1e-14);
         assert!((r[1][0] - 2.0 * (x * y + w * z)).abs() < 1e-14);
-    }
-
-    #[test]
-    fn heading_frame_rotation() {
-        let v = world_to_heading([0.0, 1.0, 0.5], std::f64::consts::FRAC_PI_2);
-        assert!((v[0] - 1.0).abs() < 1e-15 && v[1].abs() < 1e-15 && v[2] == 0.5);
     }
 
     #[test]

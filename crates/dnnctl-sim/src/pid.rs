@@ -136,7 +136,7 @@ impl Controller for Pid {
     fn command(&mut self, obs: &Observation) -> [f64; 3] {
         let ff = match self.feedforward {
             Some(g) => {
-                let a = crate::math::world_to_heading(
+                let a = dnnctl_frames::rotation::world_to_heading(
                     obs.reference.acceleration_m_s2,
                     obs.estimate.euler_rad[2],
                 );

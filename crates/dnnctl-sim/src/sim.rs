@@ -7,6 +7,7 @@ use std::collections::VecDeque;
 use std::fmt;
 use std::time::Instant;
 
+use dnnctl_frames::rotation::world_to_heading;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -14,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::controller::{Controller, Observation};
 use crate::dynamics::{rk4_step, Inputs, RigidBody, State};
 use crate::inner::{HighLevelCommand, InnerLoop, InnerLoopGains};
-use crate::math::{add, norm, sub, world_to_heading, wrap_angle_rad, Vec3};
+use crate::math::{add, norm, sub, wrap_angle_rad, Vec3};
 use crate::params::VehicleParams;
 use crate::sensors::{Estimate, Mocap, MocapSample, SensingConfig};
 use crate::trajectory::{ReferenceSample, Trajectory};
