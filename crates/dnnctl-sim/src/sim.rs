@@ -115,6 +115,11 @@ fn within(v: f64, lo: f64, hi: f64) -> bool {
     v.is_finite() && (lo..=hi).contains(&v)
 }
 
+/// Whether `v` is finite and in `(0, hi]`.
+fn positive_within(v: f64, hi: f64) -> bool {
+    within(v, 0.0, hi) && v > 0.0
+}
+
 impl SimConfig {
     fn steps_per_control(&self) -> usize {
         (self.physics_rate_hz / self.control_rate_hz).round() as usize
@@ -122,15 +127,23 @@ impl SimConfig {
 
     /// Checks every setting; the error names the setting, the value and the valid range.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let pos = |v: f64, hi: f64| within(v, 0.0, hi) && v > 0.0;
+        self.validate_rates()?;
+        self.validate_sensing()?;
+        self.validate_flight()?;
+        self.validate_vehicle()?;
+        self.validate_disturbances()
+    }
+
+    /// The physics, control and motion-capture rates.
+    fn validate_rates(&self) -> Result<(), ConfigError> {
         require(
-            pos(self.physics_rate_hz, MAX_PHYSICS_RATE_HZ),
+            positive_within(self.physics_rate_hz, MAX_PHYSICS_RATE_HZ),
             "physics_rate_hz",
             self.physics_rate_hz,
             format!("be in (0, {MAX_PHYSICS_RATE_HZ}] Hz"),
         )?;
         require(
-            pos(self.control_rate_hz, MAX_SAMPLE_RATE_HZ),
+            positive_within(self.control_rate_hz, MAX_SAMPLE_RATE_HZ),
             "control_rate_hz",
             self.control_rate_hz,
             format!("be in (0, {MAX_SAMPLE_RATE_HZ}] Hz"),
@@ -143,15 +156,19 @@ impl SimConfig {
             format!("divide the physics rate {} Hz", self.physics_rate_hz),
         )?;
         let mocap_max = self.physics_rate_hz.min(MAX_SAMPLE_RATE_HZ);
-        let sensing = &self.sensing;
         require(
-            pos(sensing.mocap_rate_hz, mocap_max),
+            positive_within(self.sensing.mocap_rate_hz, mocap_max),
             "sensing.mocap_rate_hz",
-            sensing.mocap_rate_hz,
+            self.sensing.mocap_rate_hz,
             format!(
                 "be in (0, {mocap_max}] Hz (at most the physics rate and {MAX_SAMPLE_RATE_HZ} Hz)"
             ),
-        )?;
+        )
+    }
+
+    /// The motion capture's noise and the velocity estimator's window.
+    fn validate_sensing(&self) -> Result<(), ConfigError> {
+        let sensing = &self.sensing;
         require(
             within(sensing.position_noise_std_m, 0.0, 1.0),
             "sensing.position_noise_std_m",
@@ -169,7 +186,11 @@ impl SimConfig {
             "sensing.velocity_window",
             sensing.velocity_window,
             "be 1 to 1000 samples",
-        )?;
+        )
+    }
+
+    /// The latency, duration, yaw hold and flight box.
+    fn validate_flight(&self) -> Result<(), ConfigError> {
         require(
             within(self.latency_s, 0.0, 2.0),
             "latency_s",
@@ -177,7 +198,7 @@ impl SimConfig {
             "be in [0, 2] s",
         )?;
         require(
-            pos(self.duration_s, MAX_DURATION_S),
+            positive_within(self.duration_s, MAX_DURATION_S),
             "duration_s",
             self.duration_s,
             format!(
@@ -192,24 +213,34 @@ impl SimConfig {
             "be in [0, 100] 1/s",
         )?;
         require(
-            self.flight_box_m.iter().all(|&b| pos(b, 1e4)),
+            self.flight_box_m.iter().all(|&b| positive_within(b, 1e4)),
             "flight_box_m",
             self.flight_box_m,
             "be three sizes in (0, 10000] m",
-        )?;
+        )
+    }
+
+    /// The vehicle's tilt limit, mass, thrust and gravity.
+    fn validate_vehicle(&self) -> Result<(), ConfigError> {
         let v = &self.vehicle;
         require(
-            pos(v.max_tilt_rad, 60f64.to_radians()),
+            positive_within(v.max_tilt_rad, 60f64.to_radians()),
             "vehicle.max_tilt_rad",
             v.max_tilt_rad,
             "be in (0, 60 degrees] (the inner loop holds altitude with the thrust's vertical part)",
         )?;
         require(
-            pos(v.mass_kg, 1e3) && pos(v.max_thrust_n, 1e5) && pos(v.gravity_m_s2, 100.0),
+            positive_within(v.mass_kg, 1e3)
+                && positive_within(v.max_thrust_n, 1e5)
+                && positive_within(v.gravity_m_s2, 100.0),
             "vehicle",
             (v.mass_kg, v.max_thrust_n, v.gravity_m_s2),
             "have a positive mass (kg), maximum thrust (N) and gravity (m/s^2)",
-        )?;
+        )
+    }
+
+    /// Drag, wind, gusts, the mass factor and the payload.
+    fn validate_disturbances(&self) -> Result<(), ConfigError> {
         let d = &self.disturbances;
         require(
             within(d.drag_n_s_per_m, 0.0, 10.0),
@@ -230,13 +261,13 @@ impl SimConfig {
             "be in [0, 10] m/s",
         )?;
         require(
-            pos(d.gust_time_constant_s, 1e3),
+            positive_within(d.gust_time_constant_s, 1e3),
             "disturbances.gust_time_constant_s",
             d.gust_time_constant_s,
             "be in (0, 1000] s",
         )?;
         require(
-            pos(d.mass_factor, 1.9),
+            positive_within(d.mass_factor, 1.9),
             "disturbances.mass_factor",
             d.mass_factor,
             "be in (0, 1.9] (thrust-to-weight 2)",
@@ -324,151 +355,231 @@ pub fn simulate(
     progress: &mut dyn FnMut(f64),
 ) -> Result<Flight, ConfigError> {
     config.validate()?;
-    let dt = 1.0 / config.physics_rate_hz;
-    let per_control = config.steps_per_control();
-    let latency_steps = (config.latency_s / dt).round() as usize;
-    let total_steps = (config.duration_s / dt).round() as usize;
-    let vehicle = config.vehicle;
-    let dist = config.disturbances;
-    let nominal_mass = vehicle.mass_kg;
-    let mut body = RigidBody {
-        mass_kg: nominal_mass * dist.mass_factor,
-        inertia_kg_m2: vehicle.inertia_kg_m2,
-        gravity_m_s2: vehicle.gravity_m_s2,
-    };
+    let mut run = Run::new(config, trajectory);
+    for n in 0..run.total_steps {
+        let t = n as f64 * run.dt;
+        if n % run.per_control == 0 {
+            run.control_step(n, t, trajectory, controller);
+        }
+        let previous = run.physics_step(n, t);
+        let t_next = (n + 1) as f64 * run.dt;
+        if let Some(stop) = run.stop_reason(t_next) {
+            run.flight.stop = stop;
+            break;
+        }
+        run.sample_mocap(&previous, t, t_next);
+        if (n + 1) % config.physics_rate_hz as usize == 0 {
+            progress(t_next);
+        }
+    }
+    Ok(run.flight)
+}
 
-    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
-    let start = trajectory.sample(0.0);
-    let mut state = State {
-        euler_rad: [0.0, 0.0, start.yaw_rad],
-        ..State::hovering_at(start.position_m)
-    };
-    let mut inner = InnerLoop::new(vehicle, config.inner, &state);
-    let mut mocap = Mocap::new(config.sensing, &state);
-    let mocap_period = mocap.period_s();
-    let mut wind = Wind::new(dist);
-    let mut next_mocap: u64 = 0;
-    let mut pending: VecDeque<(usize, HighLevelCommand)> = VecDeque::new();
-    let mut applied = HighLevelCommand::default();
-    let mut flight = Flight {
-        stop: StopReason::Finished,
-        mocap: Vec::with_capacity((config.duration_s * config.sensing.mocap_rate_hz) as usize + 2),
-        steps: Vec::with_capacity(total_steps / per_control + 1),
-        controller_time_us: Vec::with_capacity(total_steps / per_control + 1),
-    };
-    // The first motion-capture sample, at t = 0.
-    flight.mocap.push(mocap.measure(0.0, &state, &mut rng));
-    next_mocap += 1;
-    let mut payload_added = false;
+/// A flight in progress: the vehicle, its sensors and loops, the commands on their way, and
+/// what has been recorded.
+struct Run<'a> {
+    config: &'a SimConfig,
+    /// Physics step, s.
+    dt: f64,
+    /// Physics steps per control step, of the latency, and of the flight.
+    per_control: usize,
+    latency_steps: usize,
+    total_steps: usize,
+    body: RigidBody,
+    state: State,
+    inner: InnerLoop,
+    mocap: Mocap,
+    mocap_period_s: f64,
+    wind: Wind,
+    rng: ChaCha8Rng,
+    /// Index of the next motion-capture sample (at `next_mocap * mocap_period_s`).
+    next_mocap: u64,
+    /// Commands sent, with the physics step they take effect at.
+    pending: VecDeque<(usize, HighLevelCommand)>,
+    applied: HighLevelCommand,
+    payload_added: bool,
+    flight: Flight,
+}
 
-    for n in 0..total_steps {
-        let t = n as f64 * dt;
-        if n % per_control == 0 {
-            let reference = trajectory.sample(t);
-            let estimate = mocap.estimate();
-            let yaw = estimate.euler_rad[2];
-            let error_m = world_to_heading(sub(reference.position_m, estimate.position_m), yaw);
-            let error_rate_m_s =
-                world_to_heading(sub(reference.velocity_m_s, estimate.velocity_m_s), yaw);
-            let obs = Observation {
-                t_s: t,
-                error_m,
-                error_rate_m_s,
-                reference,
-                estimate,
-            };
-            let clock = Instant::now();
-            let u = controller.command(&obs);
-            flight
-                .controller_time_us
-                .push(clock.elapsed().as_secs_f64() * 1e6);
-            let command = HighLevelCommand {
-                pitch_rad: u[0],
-                roll_rad: u[1],
-                vertical_velocity_m_s: u[2],
-                yaw_rate_rad_s: config.yaw_gain_1_s * wrap_angle_rad(reference.yaw_rad - yaw),
+impl<'a> Run<'a> {
+    /// Hovering at the trajectory's start, facing its yaw, with the first motion-capture
+    /// sample (t = 0) taken.
+    fn new(config: &'a SimConfig, trajectory: &dyn Trajectory) -> Run<'a> {
+        let dt = 1.0 / config.physics_rate_hz;
+        let per_control = config.steps_per_control();
+        let total_steps = (config.duration_s / dt).round() as usize;
+        let vehicle = config.vehicle;
+        let body = RigidBody {
+            mass_kg: vehicle.mass_kg * config.disturbances.mass_factor,
+            inertia_kg_m2: vehicle.inertia_kg_m2,
+            gravity_m_s2: vehicle.gravity_m_s2,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let start = trajectory.sample(0.0);
+        let state = State {
+            euler_rad: [0.0, 0.0, start.yaw_rad],
+            ..State::hovering_at(start.position_m)
+        };
+        let mut mocap = Mocap::new(config.sensing, &state);
+        let mut flight = Flight {
+            stop: StopReason::Finished,
+            mocap: Vec::with_capacity(
+                (config.duration_s * config.sensing.mocap_rate_hz) as usize + 2,
+            ),
+            steps: Vec::with_capacity(total_steps / per_control + 1),
+            controller_time_us: Vec::with_capacity(total_steps / per_control + 1),
+        };
+        flight.mocap.push(mocap.measure(0.0, &state, &mut rng));
+        Run {
+            config,
+            dt,
+            per_control,
+            latency_steps: (config.latency_s / dt).round() as usize,
+            total_steps,
+            body,
+            inner: InnerLoop::new(vehicle, config.inner, &state),
+            mocap_period_s: mocap.period_s(),
+            mocap,
+            state,
+            wind: Wind::new(config.disturbances),
+            rng,
+            next_mocap: 1,
+            pending: VecDeque::new(),
+            applied: HighLevelCommand::default(),
+            payload_added: false,
+            flight,
+        }
+    }
+
+    /// The controller's step at physics step `n` (time `t`): the heading-frame errors of
+    /// the estimate, the command (clamped, sent to apply `latency_s` later), the record.
+    fn control_step(
+        &mut self,
+        n: usize,
+        t: f64,
+        trajectory: &dyn Trajectory,
+        controller: &mut dyn Controller,
+    ) {
+        let config = self.config;
+        let reference = trajectory.sample(t);
+        let estimate = self.mocap.estimate();
+        let yaw = estimate.euler_rad[2];
+        let error_m = world_to_heading(sub(reference.position_m, estimate.position_m), yaw);
+        let error_rate_m_s =
+            world_to_heading(sub(reference.velocity_m_s, estimate.velocity_m_s), yaw);
+        let obs = Observation {
+            t_s: t,
+            error_m,
+            error_rate_m_s,
+            reference,
+            estimate,
+        };
+        let clock = Instant::now();
+        let u = controller.command(&obs);
+        self.flight
+            .controller_time_us
+            .push(clock.elapsed().as_secs_f64() * 1e6);
+        let command = HighLevelCommand {
+            pitch_rad: u[0],
+            roll_rad: u[1],
+            vertical_velocity_m_s: u[2],
+            yaw_rate_rad_s: config.yaw_gain_1_s * wrap_angle_rad(reference.yaw_rad - yaw),
+        }
+        .clamped(&config.vehicle);
+        self.pending.push_back((n + self.latency_steps, command));
+        self.flight.steps.push(StepRecord {
+            t_s: t,
+            estimate,
+            reference,
+            error_m,
+            error_rate_m_s,
+            command,
+            truth: self.state,
+        });
+    }
+
+    /// Physics step `n` (from time `t`): the commands now due, the payload, the inner loop,
+    /// the wind and one RK4 step. Returns the state before the step.
+    fn physics_step(&mut self, n: usize, t: f64) -> State {
+        while self.pending.front().is_some_and(|(due, _)| *due <= n) {
+            self.applied = self
+                .pending
+                .pop_front()
+                .map(|(_, c)| c)
+                .unwrap_or(self.applied);
+        }
+        if let Some((t_payload, extra_kg)) = self.config.disturbances.payload {
+            if !self.payload_added && t >= t_payload {
+                self.body.mass_kg += extra_kg;
+                self.payload_added = true;
             }
-            .clamped(&vehicle);
-            pending.push_back((n + latency_steps, command));
-            flight.steps.push(StepRecord {
-                t_s: t,
-                estimate,
-                reference,
-                error_m,
-                error_rate_m_s,
-                command,
-                truth: state,
-            });
         }
-        while pending.front().is_some_and(|(due, _)| *due <= n) {
-            applied = pending.pop_front().map(|(_, c)| c).unwrap_or(applied);
-        }
-        if let Some((t_payload, extra_kg)) = dist.payload {
-            if !payload_added && t >= t_payload {
-                body.mass_kg += extra_kg;
-                payload_added = true;
-            }
-        }
-        let act = inner.update(&applied, &state, dt);
-        wind.advance(dt, &mut rng);
+        let act = self.inner.update(&self.applied, &self.state, self.dt);
+        self.wind.advance(self.dt, &mut self.rng);
         let inputs = Inputs {
             thrust_n: act.thrust_n,
             torque_n_m: act.torque_n_m,
-            external_force_n: wind.drag_force_n(state.velocity_m_s),
+            external_force_n: self.wind.drag_force_n(self.state.velocity_m_s),
         };
-        let previous = state;
-        state = rk4_step(&body, &state, &inputs, dt);
-        let t_next = (n + 1) as f64 * dt;
+        let previous = self.state;
+        self.state = rk4_step(&self.body, &self.state, &inputs, self.dt);
+        previous
+    }
 
+    /// Why the flight stops at `t_next`, if it does: the state not finite, a crash, or the
+    /// flight box left. A vehicle resting on the ground is held at z = 0.
+    fn stop_reason(&mut self, t_next: f64) -> Option<StopReason> {
+        let state = &mut self.state;
         if !state.is_finite() {
-            flight.stop = StopReason::Diverged { t_s: t_next };
-            break;
+            return Some(StopReason::Diverged { t_s: t_next });
         }
         if state.position_m[2] < 0.0 {
             let speed = norm(state.velocity_m_s);
             let tilt = state.euler_rad[0].abs().max(state.euler_rad[1].abs());
             if speed > 1.0 || tilt > 1.0 {
-                flight.stop = StopReason::Crashed {
+                return Some(StopReason::Crashed {
                     t_s: t_next,
                     speed_m_s: speed,
-                };
-                break;
+                });
             }
             // Resting on the ground: it cannot go below z = 0.
             state.position_m[2] = 0.0;
             state.velocity_m_s = [0.0; 3];
         }
-        let b = config.flight_box_m;
+        let b = self.config.flight_box_m;
         let p = state.position_m;
         if p[0].abs() > b[0] || p[1].abs() > b[1] || p[2] > b[2] {
-            flight.stop = StopReason::LeftFlightBox {
+            return Some(StopReason::LeftFlightBox {
                 t_s: t_next,
                 position_m: p,
-            };
-            break;
+            });
         }
-        // Motion-capture samples in (t, t_next], from the state interpolated in time.
+        None
+    }
+
+    /// Motion-capture samples in (t, t_next], from the state interpolated in time between
+    /// `previous` (at `t`) and the current one.
+    fn sample_mocap(&mut self, previous: &State, t: f64, t_next: f64) {
         loop {
-            let tm = next_mocap as f64 * mocap_period;
+            let tm = self.next_mocap as f64 * self.mocap_period_s;
             if tm > t_next + 1e-12 {
                 break;
             }
-            let f = ((tm - t) / dt).clamp(0.0, 1.0);
+            let f = ((tm - t) / self.dt).clamp(0.0, 1.0);
             let lerp = |a: Vec3, b: Vec3| add(a, crate::math::scale(sub(b, a), f));
+            let now = &self.state;
             let at = State {
-                position_m: lerp(previous.position_m, state.position_m),
-                euler_rad: lerp(previous.euler_rad, state.euler_rad),
-                velocity_m_s: lerp(previous.velocity_m_s, state.velocity_m_s),
-                body_rates_rad_s: lerp(previous.body_rates_rad_s, state.body_rates_rad_s),
+                position_m: lerp(previous.position_m, now.position_m),
+                euler_rad: lerp(previous.euler_rad, now.euler_rad),
+                velocity_m_s: lerp(previous.velocity_m_s, now.velocity_m_s),
+                body_rates_rad_s: lerp(previous.body_rates_rad_s, now.body_rates_rad_s),
             };
-            flight.mocap.push(mocap.measure(tm, &at, &mut rng));
-            next_mocap += 1;
-        }
-        if (n + 1) % config.physics_rate_hz as usize == 0 {
-            progress(t_next);
+            self.flight
+                .mocap
+                .push(self.mocap.measure(tm, &at, &mut self.rng));
+            self.next_mocap += 1;
         }
     }
-    Ok(flight)
 }
 
 /// Mean Euclidean tracking error of the true position against the reference over the control
