@@ -19,12 +19,16 @@
 //!
 //! The blocks are cut into [`SHARDS`] contiguous shards, each summed on its own and the
 //! shard sums added in shard order, so the result depends on the shard count, which is
-//! fixed, and not on how many threads run the shards ([`Scratch::with_threads`]): a model
-//! trained on one core and on eight is the same, byte for byte.
+//! fixed, and not on how many threads run the shards ([`Scratch::with_threads`]: a rayon
+//! pool of that many threads maps the shards, a thread whose core is busy taking fewer): a
+//! model trained on one core and on eight is the same, byte for byte.
 
 use crate::net::{Layout, INPUTS};
 use crate::tanh::{madd, tanh_generic};
+use rayon::prelude::*;
+use rayon::{ThreadPool, ThreadPoolBuilder};
 use std::ops::Range;
+use std::sync::{Arc, Mutex};
 
 /// Samples per block: the kernel's loops run over this many samples at a time.
 pub const BLOCK: usize = 64;
@@ -155,36 +159,27 @@ struct BlockScratch {
     zeros: Vec<f64>,
 }
 
-/// One thread's memory: its kernel scratch, the shards it summed in the last call, and
-/// their losses and gradients (shard `k`'s at index `k` and `k * n_params`).
-#[derive(Debug, Clone)]
-struct Worker {
-    block: BlockScratch,
-    done: Vec<usize>,
-    shard_loss: Vec<f64>,
-    shard_grad: Vec<f64>,
-}
-
-impl Worker {
-    fn new(layout: &Layout) -> Worker {
-        let block = BlockScratch {
+impl BlockScratch {
+    fn new(layout: &Layout) -> BlockScratch {
+        BlockScratch {
             acts: padded(layout.n_hidden() + 1, [0.0; BLOCK]),
             deltas: padded(layout.n_hidden() + 1, [0.0; BLOCK]),
             gacc: padded(layout.n_params(), [0.0; LANES]),
             wt: padded(layout.n_params(), 0.0),
             zeros: padded(layout.max_width(), 0.0),
-        };
-        Worker {
-            block,
-            done: Vec::with_capacity(SHARDS),
-            shard_loss: padded(SHARDS, 0.0),
-            shard_grad: padded(SHARDS * layout.n_params(), 0.0),
         }
     }
 }
 
+/// One shard's loss and gradient of the last call.
+#[derive(Debug, Clone)]
+struct ShardSum {
+    loss: f64,
+    grad: Vec<f64>,
+}
+
 /// A vector with unused capacity past its end, so that no cache line of it is shared with
-/// the next allocation: two threads' workers written block after block would otherwise
+/// the next allocation: two threads' scratch written block after block would otherwise
 /// fight over the lines where their buffers meet (measured: 1.5x instead of 2x on 2 cores).
 fn padded<T: Copy>(len: usize, value: T) -> Vec<T> {
     let slack = 256usize.div_ceil(std::mem::size_of::<T>().max(1));
@@ -193,12 +188,17 @@ fn padded<T: Copy>(len: usize, value: T) -> Vec<T> {
     v
 }
 
-/// Scratch for the kernel: one [`Worker`] per thread.
-#[derive(Debug, Clone)]
+/// Scratch for the kernel: a [`BlockScratch`] per thread, the shards' sums, and the threads.
+#[derive(Debug)]
 pub struct Scratch {
     kernel: Kernel,
     layout: Layout,
-    workers: Vec<Worker>,
+    /// One per thread of the pool (at its index in the pool), one without a pool. Each
+    /// thread locks only its own, so the lock is never contended.
+    blocks: Vec<Mutex<BlockScratch>>,
+    shards: Vec<ShardSum>,
+    /// `None`: the shards run one after another on the calling thread.
+    pool: Option<Arc<ThreadPool>>,
 }
 
 impl Scratch {
@@ -213,21 +213,33 @@ impl Scratch {
         } else {
             Kernel::Portable
         };
-        let worker = Worker::new(layout);
         Scratch {
             kernel,
             layout: layout.clone(),
-            workers: vec![worker],
+            blocks: vec![Mutex::new(BlockScratch::new(layout))],
+            shards: (0..SHARDS)
+                .map(|_| ShardSum {
+                    loss: 0.0,
+                    grad: padded(layout.n_params(), 0.0),
+                })
+                .collect(),
+            pool: None,
         }
     }
-    /// Runs the shards on `threads` threads (the calling one and `threads - 1` scoped
-    /// ones, 1 to [`SHARDS`]). The result is the same for every thread count.
+    /// Runs the shards on a pool of `threads` threads (1 to [`SHARDS`]; 1, or a pool the
+    /// system cannot start, runs them on the calling thread). The result is the same for
+    /// every thread count.
     pub fn with_threads(mut self, threads: usize) -> Scratch {
         let threads = threads.clamp(1, SHARDS);
-        let layout = self.layout.clone();
-        self.workers.truncate(threads);
-        while self.workers.len() < threads {
-            self.workers.push(Worker::new(&layout));
+        self.pool = (threads > 1)
+            .then(|| ThreadPoolBuilder::new().num_threads(threads).build().ok())
+            .flatten()
+            .map(Arc::new);
+        let threads = self.pool.as_ref().map_or(1, |p| p.current_num_threads());
+        let layout = &self.layout;
+        self.blocks.truncate(threads);
+        while self.blocks.len() < threads {
+            self.blocks.push(Mutex::new(BlockScratch::new(layout)));
         }
         self
     }
@@ -263,58 +275,42 @@ fn run(
     s: &mut Scratch,
     grad: Option<&mut [f64]>,
 ) -> f64 {
-    let n = layout.n_params();
     let want_grad = grad.is_some();
     let blocks = batch.blocks();
-    let shard_range = |k: usize| k * blocks / SHARDS..(k + 1) * blocks / SHARDS;
     let kernel = s.kernel;
-    // Shards are handed out one at a time from a counter, so a thread whose core is busy
-    // (a shared VM) takes fewer; who summed which shard does not change the result.
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let work = |w: &mut Worker| {
-        w.done.clear();
-        loop {
-            let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            if k >= SHARDS {
-                break;
-            }
-            let g = want_grad.then(|| &mut w.shard_grad[k * n..(k + 1) * n]);
-            w.shard_loss[k] = run_shard(
-                kernel,
-                layout,
-                params,
-                batch,
-                shard_range(k),
-                &mut w.block,
-                g,
-            );
-            w.done.push(k);
-        }
+    let sum_shard = |k: usize, shard: &mut ShardSum, block: &mut BlockScratch| {
+        let range = k * blocks / SHARDS..(k + 1) * blocks / SHARDS;
+        let g = want_grad.then_some(&mut shard.grad[..]);
+        shard.loss = run_shard(kernel, layout, params, batch, range, block, g);
     };
-    match s.workers.split_first_mut() {
-        Some((own, [])) => work(own),
-        Some((own, others)) => std::thread::scope(|scope| {
-            for w in others {
-                scope.spawn(|| work(w));
-            }
-            work(own);
+    let Scratch {
+        blocks: scratch,
+        shards,
+        pool,
+        ..
+    } = s;
+    match pool {
+        Some(pool) => pool.install(|| {
+            shards.par_iter_mut().enumerate().for_each(|(k, shard)| {
+                let thread = pool.current_thread_index().expect("a thread of the pool");
+                let mut block = scratch[thread].lock().unwrap_or_else(|e| e.into_inner());
+                sum_shard(k, shard, &mut block);
+            })
         }),
-        None => {}
+        None => {
+            let block = scratch[0].get_mut().unwrap_or_else(|e| e.into_inner());
+            for (k, shard) in shards.iter_mut().enumerate() {
+                sum_shard(k, shard, block);
+            }
+        }
     }
-    let owner = |k: usize| {
-        s.workers
-            .iter()
-            .find(|w| w.done.contains(&k))
-            .expect("every shard is summed")
-    };
     if let Some(grad) = grad {
         grad.iter_mut().for_each(|g| *g = 0.0);
-        for k in 0..SHARDS {
-            let g = &owner(k).shard_grad[k * n..(k + 1) * n];
-            grad.iter_mut().zip(g).for_each(|(a, b)| *a += b);
+        for shard in shards.iter() {
+            grad.iter_mut().zip(&shard.grad).for_each(|(a, b)| *a += b);
         }
     }
-    (0..SHARDS).map(|k| owner(k).shard_loss[k]).sum()
+    shards.iter().map(|shard| shard.loss).sum()
 }
 
 /// One shard's sum of squared residuals (and gradient), on the chosen kernel.
