@@ -76,7 +76,7 @@ pub struct TrajectoryArgs {
 impl TrajectoryArgs {
     pub fn build(&self) -> Result<Box<dyn Trajectory>> {
         if let Some(path) = &self.reference {
-            return Ok(Box::new(crate::reference::read_reference_csv(path)?));
+            return Ok(Box::new(dnnctl_lab::reference::read_reference_csv(path)?));
         }
         let shape = match self.trajectory.unwrap_or(TrajectoryKind::Circle) {
             TrajectoryKind::Circle => Shape::Circle {

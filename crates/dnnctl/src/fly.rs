@@ -4,13 +4,12 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::ValueEnum;
-use dnnctl_logs::flight::{CommandSample, ControlStep, OdomSample, PoseSample};
-use dnnctl_sim::math::quaternion_from_euler;
+use dnnctl_lab::flight_log::{write_flight, LogFormat};
 use dnnctl_sim::paper;
 use dnnctl_sim::pid::{Pid, PidGains};
-use dnnctl_sim::sim::{mean_position_error_m, simulate, Flight, SimConfig, StopReason};
+use dnnctl_sim::sim::{mean_position_error_m, simulate, SimConfig, StopReason};
 use dnnctl_sim::trajectory::Trajectory;
 use serde::Serialize;
 
@@ -21,6 +20,15 @@ use crate::Global;
 pub enum Format {
     Mcap,
     Csv,
+}
+
+impl From<Format> for LogFormat {
+    fn from(f: Format) -> LogFormat {
+        match f {
+            Format::Mcap => LogFormat::Mcap,
+            Format::Csv => LogFormat::Csv,
+        }
+    }
 }
 
 #[derive(clap::Args)]
@@ -143,15 +151,15 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
                 ..config
             };
             let path = args.output.join(format!("{}.{ext}", flight.stem));
-            summaries.push(fly_one(
-                &config,
+            let one = OneFlight {
+                config: &config,
                 gains,
-                &flight.trajectory,
-                &path,
+                trajectory: &flight.trajectory,
+                path: &path,
                 format,
-                args.trajectory.hover,
-                global,
-            )?);
+                hover_s: args.trajectory.hover,
+            };
+            summaries.push(one.fly(global)?);
         }
     } else {
         let trajectory = args.trajectory.build()?;
@@ -161,15 +169,15 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
                     Some("csv") => Format::Csv,
                     _ => Format::Mcap,
                 });
-        summaries.push(fly_one(
-            &config,
+        let one = OneFlight {
+            config: &config,
             gains,
-            trajectory.as_ref(),
-            &args.output,
+            trajectory: trajectory.as_ref(),
+            path: &args.output,
             format,
-            args.trajectory.hover,
-            global,
-        )?);
+            hover_s: args.trajectory.hover,
+        };
+        summaries.push(one.fly(global)?);
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summaries)?);
@@ -184,57 +192,71 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
     Ok(())
 }
 
-fn fly_one(
-    config: &SimConfig,
+/// One flight to fly and write.
+struct OneFlight<'a> {
+    config: &'a SimConfig,
     gains: PidGains,
-    trajectory: &dyn Trajectory,
-    path: &Path,
+    trajectory: &'a dyn Trajectory,
+    /// Where the log goes (a flight that does not finish goes to its [`failed_path`]).
+    path: &'a Path,
     format: Format,
+    /// The hover before the MAE is scored, s.
     hover_s: f64,
-    global: &Global,
-) -> Result<Summary> {
-    let mut pid = Pid::new(gains, &config.vehicle, 1.0 / config.control_rate_hz);
-    let bar = crate::progress::bar(
-        global,
-        config.duration_s as u64,
-        &format!("fly {}", trajectory.name()),
-    );
-    let flight = simulate(config, trajectory, &mut pid, &mut |t| {
-        bar.set_position(t as u64)
-    })?;
-    bar.finish_and_clear();
-    let metadata = metadata(config, &gains, trajectory);
-    let path = if flight.stop == StopReason::Finished {
-        path.to_path_buf()
-    } else {
-        failed_path(path)
-    };
-    write_flight(&flight, &path, format, &metadata)?;
-    let summary = Summary {
-        file: path.display().to_string(),
-        trajectory: trajectory.name(),
-        seed: config.seed,
-        stop: flight.stop,
-        duration_s: flight.steps.last().map_or(0.0, |s| s.t_s),
-        control_steps: flight.steps.len(),
-        mocap_samples: flight.mocap.len(),
-        mae_m: mean_position_error_m(&flight, hover_s),
-    };
-    if !global.quiet {
-        eprintln!(
-            "{}: {} ({} control steps, {} motion-capture samples), MAE after the hover {}: {}",
-            summary.file,
-            summary.trajectory,
-            summary.control_steps,
-            summary.mocap_samples,
-            summary.mae_m.map_or(
-                "n/a (the flight ended during the hover)".into(),
-                |m| format!("{m:.3} m")
-            ),
-            summary.stop
+}
+
+impl OneFlight<'_> {
+    fn fly(&self, global: &Global) -> Result<Summary> {
+        let OneFlight {
+            config,
+            gains,
+            trajectory,
+            path,
+            format,
+            hover_s,
+        } = *self;
+        let mut pid = Pid::new(gains, &config.vehicle, 1.0 / config.control_rate_hz);
+        let bar = crate::progress::bar(
+            global,
+            config.duration_s as u64,
+            &format!("fly {}", trajectory.name()),
         );
+        let flight = simulate(config, trajectory, &mut pid, &mut |t| {
+            bar.set_position(t as u64)
+        })?;
+        bar.finish_and_clear();
+        let metadata = metadata(config, &gains, trajectory);
+        let path = if flight.stop == StopReason::Finished {
+            path.to_path_buf()
+        } else {
+            failed_path(path)
+        };
+        write_flight(&flight, &path, format.into(), &metadata)?;
+        let summary = Summary {
+            file: path.display().to_string(),
+            trajectory: trajectory.name(),
+            seed: config.seed,
+            stop: flight.stop,
+            duration_s: flight.steps.last().map_or(0.0, |s| s.t_s),
+            control_steps: flight.steps.len(),
+            mocap_samples: flight.mocap.len(),
+            mae_m: mean_position_error_m(&flight, hover_s),
+        };
+        if !global.quiet {
+            eprintln!(
+                "{}: {} ({} control steps, {} motion-capture samples), MAE after the hover {}: {}",
+                summary.file,
+                summary.trajectory,
+                summary.control_steps,
+                summary.mocap_samples,
+                summary.mae_m.map_or(
+                    "n/a (the flight ended during the hover)".into(),
+                    |m| format!("{m:.3} m")
+                ),
+                summary.stop
+            );
+        }
+        Ok(summary)
     }
-    Ok(summary)
 }
 
 /// Where the log of a flight that did not finish goes: beside the output, `NAME.failed.EXT`,
@@ -287,95 +309,5 @@ mod erased {
         fn json(&self) -> String {
             serde_json::to_string(self).unwrap_or_default()
         }
-    }
-}
-
-/// The flight in the log conventions of `dnnctl-logs`.
-pub fn control_steps(flight: &Flight) -> Vec<ControlStep> {
-    flight
-        .steps
-        .iter()
-        .map(|s| {
-            let e = &s.estimate;
-            let r = &s.reference;
-            let truth = &s.truth;
-            ControlStep {
-                estimate: OdomSample {
-                    t_s: s.t_s,
-                    position_m: e.position_m,
-                    orientation_xyzw: quaternion_from_euler(
-                        e.euler_rad[0],
-                        e.euler_rad[1],
-                        e.euler_rad[2],
-                    ),
-                    velocity_world_m_s: e.velocity_m_s,
-                    angular_velocity_body_rad_s: [0.0; 3],
-                },
-                reference: OdomSample {
-                    t_s: s.t_s,
-                    position_m: r.position_m,
-                    orientation_xyzw: quaternion_from_euler(0.0, 0.0, r.yaw_rad),
-                    velocity_world_m_s: r.velocity_m_s,
-                    angular_velocity_body_rad_s: [0.0; 3],
-                },
-                command: CommandSample {
-                    t_s: s.t_s,
-                    pitch_rad: s.command.pitch_rad,
-                    roll_rad: s.command.roll_rad,
-                    vertical_velocity_m_s: s.command.vertical_velocity_m_s,
-                    yaw_rate_rad_s: s.command.yaw_rate_rad_s,
-                },
-                truth: OdomSample {
-                    t_s: s.t_s,
-                    position_m: truth.position_m,
-                    orientation_xyzw: quaternion_from_euler(
-                        truth.euler_rad[0],
-                        truth.euler_rad[1],
-                        truth.euler_rad[2],
-                    ),
-                    velocity_world_m_s: truth.velocity_m_s,
-                    angular_velocity_body_rad_s: truth.body_rates_rad_s,
-                },
-            }
-        })
-        .collect()
-}
-
-pub fn write_flight(
-    flight: &Flight,
-    path: &Path,
-    format: Format,
-    metadata: &BTreeMap<String, String>,
-) -> Result<()> {
-    let steps = control_steps(flight);
-    match format {
-        Format::Csv => dnnctl_logs::write_flight_csv(path, &steps)
-            .with_context(|| format!("writing {}", path.display()))?,
-        Format::Mcap => {
-            let mut w = dnnctl_logs::Ros2McapWriter::create(path, metadata)
-                .with_context(|| format!("writing {}", path.display()))?;
-            // Messages in time order: the poses up to each control step, then the step.
-            let mut poses = flight.mocap.iter().peekable();
-            for step in &steps {
-                while let Some(p) = poses.next_if(|p| p.t_s <= step.command.t_s) {
-                    w.pose(&pose_sample(p))?;
-                }
-                w.control_step(step)?;
-            }
-            for p in poses {
-                w.pose(&pose_sample(p))?;
-            }
-            w.finish()
-                .with_context(|| format!("writing {}", path.display()))?;
-        }
-    }
-    Ok(())
-}
-
-fn pose_sample(p: &dnnctl_sim::sensors::MocapSample) -> PoseSample {
-    PoseSample {
-        t_s: p.t_s,
-        position_m: p.position_m,
-        orientation_xyzw: quaternion_from_euler(p.euler_rad[0], p.euler_rad[1], p.euler_rad[2]),
     }
 }

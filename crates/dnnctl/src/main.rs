@@ -1,5 +1,7 @@
-//! The `dnnctl` command line: glue between the library crates, nothing more.
-//! Each subcommand lives in its own module with its clap arguments and its `run`.
+//! The `dnnctl` command line: `main` parses and dispatches. Each subcommand lives in its own
+//! module with its clap arguments, the checks of its options and output paths before any
+//! work, and its `run`, which turns the options into the settings of a library crate (the
+//! experiments are `dnnctl-lab`'s), draws the progress bars and prints what came back.
 
 use std::process::ExitCode;
 
@@ -9,20 +11,13 @@ mod evaluate;
 mod flight_args;
 mod fly;
 mod identify;
-mod identify_md;
 mod ingest;
-mod limits;
-mod model;
 mod nets;
-mod parallel;
 mod pretrain;
 mod progress;
 mod ranges;
-mod reference;
 mod reproduce;
-mod save_online;
 mod seeds;
-mod shadow;
 mod source_args;
 
 #[derive(Parser)]

@@ -1,15 +1,13 @@
-//! Glue between `evaluate`'s learner flags, DNN0's model file and the simulator's controller
-//! trait: the flags become the online crate's [`Settings`], and the controller flown is its
-//! [`dnnctl_online::NetController`] (the one the C library and the Python module fly).
+//! `evaluate`'s and `seeds`' learner flags: they become the online crate's [`Settings`],
+//! checked, with which `dnnctl_lab::NetControllers` makes DNN0's frozen and learning
+//! controllers.
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
-use dnnctl_online::learner::{LearnerConfig, StepInput, UpdateRule};
-use dnnctl_online::{BeyondRange, Controllers, FeedForwardConfig, Mode, Settings};
-use dnnctl_sim::controller::{Controller, Observation};
-use dnnctl_sim::math::world_to_heading;
-use dnnctl_sim::trajectory::Trajectory;
+use anyhow::Result;
+use dnnctl_lab::NetControllers;
+use dnnctl_online::learner::{LearnerConfig, UpdateRule};
+use dnnctl_online::{BeyondRange, FeedForwardConfig, Mode, Settings};
 use serde::{Serialize, Serializer};
 
 /// `--update`: the online update rule.
@@ -159,6 +157,12 @@ pub struct LearnerArgs {
 }
 
 impl LearnerArgs {
+    /// DNN0 from `path`, ready to fly with these settings.
+    pub fn load(&self, path: &Path) -> Result<NetControllers> {
+        let settings = self.settings()?;
+        Ok(NetControllers::load(path, settings)?)
+    }
+
     /// Every setting of a controller ([`Settings`], mode online), checked.
     pub fn settings(&self) -> Result<Settings> {
         Ok(Settings {
@@ -216,126 +220,5 @@ impl LearnerArgs {
             })?;
         }
         Ok(config)
-    }
-}
-
-/// DNN0 as loaded, ready to make frozen and online controllers.
-pub struct NetControllers {
-    frozen: dnnctl_online::NetController,
-    online: dnnctl_online::NetController,
-    description: serde_json::Value,
-}
-
-impl NetControllers {
-    pub fn load(path: &Path, args: &LearnerArgs) -> Result<NetControllers> {
-        let settings = args.settings()?;
-        let model = crate::model::load_model(path)
-            .with_context(|| format!("loading DNN0 from {}", path.display()))?;
-        let make = |mode| {
-            dnnctl_online::NetController::new(
-                model.file.clone(),
-                path,
-                Settings { mode, ..settings },
-            )
-            .with_context(|| format!("loading DNN0 from {}", path.display()))
-        };
-        Ok(NetControllers {
-            frozen: make(Mode::Frozen)?,
-            online: make(Mode::Online)?,
-            description: model.description,
-        })
-    }
-
-    /// The controller (with its error history), frozen (DNN0) or learning, as made.
-    pub fn controller(&self, online: bool) -> dnnctl_online::NetController {
-        if online {
-            self.online.clone()
-        } else {
-            self.frozen.clone()
-        }
-    }
-
-    /// The three axes, frozen (DNN0) or learning.
-    pub fn controllers(&self, online: bool) -> Controllers {
-        self.controller(online).axes().clone()
-    }
-
-    pub fn frozen(&self) -> NetController<'static> {
-        NetController::new(self.controller(false), None)
-    }
-
-    /// The online DNN flying `trajectory`: the feed-forward learner reads its reference
-    /// ahead of each step (a planned trajectory is known in advance).
-    pub fn online<'t>(&self, trajectory: &'t dyn Trajectory) -> NetController<'t> {
-        let inner = self.controller(true);
-        let preview = inner
-            .settings()
-            .learner
-            .feedforward
-            .map(|ff| (trajectory, ff.preview_s));
-        NetController::new(inner, preview)
-    }
-
-    pub fn command_limits(&self) -> [f64; 3] {
-        self.online.setups().map(|s| s.command_limit)
-    }
-
-    pub fn describe(&self) -> serde_json::Value {
-        serde_json::json!({ "model": self.description, "axes": self.online.setups() })
-    }
-}
-
-/// A net controller for the simulator: the observation's errors in, commands out; with the
-/// feed-forward learner also the trajectory it flies and how far ahead to read it, s.
-pub struct NetController<'t> {
-    inner: dnnctl_online::NetController,
-    preview: Option<(&'t dyn Trajectory, f64)>,
-}
-
-impl<'t> NetController<'t> {
-    fn new(
-        inner: dnnctl_online::NetController,
-        preview: Option<(&'t dyn Trajectory, f64)>,
-    ) -> NetController<'t> {
-        NetController { inner, preview }
-    }
-
-    /// The learner's event counts (nan fallback, rollback, saturated) and its final drift.
-    pub fn events(&self) -> std::collections::BTreeMap<String, u64> {
-        let e = self.inner.events();
-        let mut m = std::collections::BTreeMap::new();
-        m.insert("nan_fallback".into(), e.nan_fallback);
-        m.insert("rollback".into(), e.rollback);
-        m.insert("saturated".into(), e.saturated);
-        m
-    }
-
-    /// The model file of the weights now (DNN0's when frozen).
-    pub fn learned_model(&self) -> dnnctl_nn::model::ModelFile {
-        self.inner.learned_model()
-    }
-}
-
-impl Controller for NetController<'_> {
-    fn command(&mut self, obs: &Observation) -> [f64; 3] {
-        let Some((trajectory, preview_s)) = self.preview else {
-            return self
-                .inner
-                .step_errors(&obs.error_m, &obs.error_rate_m_s)
-                .commands;
-        };
-        let ahead = trajectory.sample(obs.t_s + preview_s);
-        let yaw_rad = obs.estimate.euler_rad[2];
-        let a = world_to_heading(ahead.acceleration_m_s2, yaw_rad);
-        let v = world_to_heading(ahead.velocity_m_s, yaw_rad);
-        self.inner
-            .step_errors_with(&obs.error_m, &obs.error_rate_m_s, |axis, errors| {
-                StepInput {
-                    errors,
-                    reference_acceleration_m_s2: a[axis],
-                    reference_velocity_m_s: v[axis],
-                }
-            })
-            .commands
     }
 }

@@ -133,7 +133,7 @@ struct Summary {
     max_iterations: u64,
     axes: Vec<AxisSummary>,
     /// The command limits stored in the model and where they came from.
-    command_limits: Vec<crate::limits::Limit>,
+    command_limits: Vec<dnnctl_lab::limits::Limit>,
     seconds: f64,
 }
 
@@ -309,7 +309,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
     for (s, a) in seen.iter_mut().zip(&ds.axes) {
         *s = a.targets.iter().fold(0.0, |m, u| m.max(u.abs()));
     }
-    let limits = crate::limits::command_limits(
+    let limits = dnnctl_lab::limits::command_limits(
         args.tilt_limit_deg,
         args.vz_limit,
         args.vehicle.as_deref(),

@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use anyhow::Result;
+use crate::error::Result;
 use dnnctl_sim::vehicle::Vehicle;
 use serde::Serialize;
 

@@ -3,20 +3,19 @@
 //! validation flights.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
 
 use dnnctl_ident::Report;
 
-use crate::identify::Validation;
+use super::{IdentifyFiles, Validation};
 
 fn name(p: &std::path::Path) -> String {
     p.file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
 }
 
-pub fn markdown(r: &Report, validation: &[Validation], files: &[PathBuf]) -> String {
+pub(super) fn markdown(r: &Report, validation: &[Validation], files: &IdentifyFiles) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "# Vehicle identification: {}\n", name(&files[0]));
+    let _ = writeln!(s, "# Vehicle identification: {}\n", name(&files.vehicle));
     let _ = writeln!(
         s,
         "From {} log(s) ({}): {} control steps in {} segments at {:.2} Hz, pose at {:.2} Hz.\n",
@@ -52,6 +51,35 @@ pub fn markdown(r: &Report, validation: &[Validation], files: &[PathBuf]) -> Str
             );
         }
     }
+    attitude_and_loops(&mut s, r, files);
+    if !r.not_identified.is_empty() {
+        let _ = writeln!(s, "\n## Not identified (left at the base vehicle's)\n");
+        for (what, why) in &r.not_identified {
+            let _ = writeln!(s, "- `{what}`: {why}");
+        }
+    }
+    if !validation.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n## The sim-to-real gap\n\nEach log's reference flown in the simulator with the identified vehicle and PID \
+             (figure: {}). Mean |error| per axis, heading frame, m:\n\n| log | recorded x | y | z | simulated x | y | z | simulated flight |\n|---|---|---|---|---|---|---|---|",
+            name(&files.validate_svg)
+        );
+        for v in validation {
+            let [a, b, c] = v.recorded_mae_m;
+            let [d, e, f] = v.simulated_mae_m;
+            let _ = writeln!(
+                s,
+                "| {} | {a:.4} | {b:.4} | {c:.4} | {d:.4} | {e:.4} | {f:.4} | {} |",
+                v.log, v.stop
+            );
+        }
+    }
+    s
+}
+
+/// The attitude loop and latency, the vertical loop and the drag, as far as identified.
+fn attitude_and_loops(s: &mut String, r: &Report, files: &IdentifyFiles) {
     if let Some(a) = &r.attitude {
         let _ = writeln!(
             s,
@@ -65,7 +93,7 @@ pub fn markdown(r: &Report, validation: &[Validation], files: &[PathBuf]) -> Str
             a.output_error_rad2,
             a.refine_iterations,
             a.trace_mae_rad,
-            name(&files[3])
+            name(&files.fit_svg)
         );
         for x in &a.axes {
             let q = &x.quality;
@@ -93,28 +121,4 @@ pub fn markdown(r: &Report, validation: &[Validation], files: &[PathBuf]) -> Str
         let q = &d.quality;
         let _ = writeln!(s, "\n## Drag\n\n{:.4} N s/m, tilt gain {:.4}; R^2 {:.4}, {} windows, condition {:.0}, velocity std {:.3} m/s.", d.drag_n_s_per_m, d.tilt_gain, q.r2, q.samples, q.condition, d.velocity_std_m_s);
     }
-    if !r.not_identified.is_empty() {
-        let _ = writeln!(s, "\n## Not identified (left at the base vehicle's)\n");
-        for (what, why) in &r.not_identified {
-            let _ = writeln!(s, "- `{what}`: {why}");
-        }
-    }
-    if !validation.is_empty() {
-        let _ = writeln!(
-            s,
-            "\n## The sim-to-real gap\n\nEach log's reference flown in the simulator with the identified vehicle and PID \
-             (figure: {}). Mean |error| per axis, heading frame, m:\n\n| log | recorded x | y | z | simulated x | y | z | simulated flight |\n|---|---|---|---|---|---|---|---|",
-            name(&files[4])
-        );
-        for v in validation {
-            let [a, b, c] = v.recorded_mae_m;
-            let [d, e, f] = v.simulated_mae_m;
-            let _ = writeln!(
-                s,
-                "| {} | {a:.4} | {b:.4} | {c:.4} | {d:.4} | {e:.4} | {f:.4} | {} |",
-                v.log, v.stop
-            );
-        }
-    }
-    s
 }

@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use anyhow::Result;
+use crate::error::Result;
 use dnnctl_nn::model::ModelFile;
 use serde_json::json;
 

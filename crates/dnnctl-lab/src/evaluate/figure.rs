@@ -1,32 +1,18 @@
-//! What `evaluate` prints and draws beside its report: the MAE table on the terminal and the
-//! figure of DNN0's commands against the PID's.
+//! The figure `dnn0-vs-pid.svg` beside evaluate's report: DNN0's commands computed open loop
+//! from a PID flight's errors, against the PID's.
 
-use super::*;
+use dnnctl_nn::inputs::InputHistory;
+use dnnctl_sim::sim::Flight;
+use serde_json::json;
 
-pub(super) fn print_table(report: &Report, spec: &ReportSpec, controllers: &[Column]) {
-    eprintln!("MAE (m), mean over repetitions, after the hover:");
-    eprint!("{:14}", "trajectory");
-    for c in controllers {
-        eprint!("{:>12}", c.name());
-    }
-    eprintln!();
-    for t in &spec.trajectories {
-        eprint!("{t:14}");
-        for c in controllers {
-            match report.group(t, c.name()) {
-                Some(g) => eprint!("{:>12.3}", g.mae_m.mean),
-                None => eprint!("{:>12}", "-"),
-            }
-        }
-        eprintln!();
-    }
-}
+use crate::error::Result;
+use crate::nets::NetControllers;
 
 /// The figure `dnn0-vs-pid.svg`: on a PID flight that DNN0 never saw (an evaluation seed; the
 /// fast circle when flown), DNN0's command computed open loop from the same errors against the
 /// PID's, for the x axis (pitch), over 10 s after the hover; and its NSE against the PID's
 /// command over the whole flight, per axis, in `dnn0-vs-pid.json`.
-pub(super) fn dnn0_vs_pid_figure(
+pub(super) fn dnn0_vs_pid(
     nets: &NetControllers,
     trajectory: &str,
     flight: &Flight,

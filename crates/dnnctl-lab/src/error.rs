@@ -1,0 +1,104 @@
+//! What can go wrong in an experiment, as one enum: the errors of the crates it drives,
+//! passed through unchanged (their messages and causes are the user's), and the experiment's
+//! own, each with the words the command line has always printed.
+
+use std::path::PathBuf;
+
+use dnnctl_ident::IdentError;
+use dnnctl_ingest::IngestError;
+use dnnctl_io::OutputError;
+use dnnctl_logs::LogError;
+use dnnctl_nn::NnError;
+use dnnctl_online::settings::SettingsError;
+use dnnctl_report::ReportError;
+use dnnctl_sim::sim::ConfigError;
+use dnnctl_sim::trajectory::TrajectoryError;
+use dnnctl_sim::vehicle::VehicleError;
+
+use crate::reference::ReferenceError;
+
+#[derive(Debug, thiserror::Error)]
+pub enum LabError {
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error(transparent)]
+    Report(#[from] ReportError),
+    #[error(transparent)]
+    Sim(#[from] ConfigError),
+    #[error(transparent)]
+    Trajectory(#[from] TrajectoryError),
+    #[error(transparent)]
+    Vehicle(#[from] VehicleError),
+    #[error(transparent)]
+    Nn(#[from] NnError),
+    #[error(transparent)]
+    Settings(#[from] SettingsError),
+    #[error(transparent)]
+    Log(#[from] LogError),
+    #[error(transparent)]
+    Ingest(#[from] IngestError),
+    #[error(transparent)]
+    Ident(#[from] IdentError),
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    #[error(transparent)]
+    Reference(#[from] ReferenceError),
+    #[error("cannot start the worker threads: {0}")]
+    Threads(#[from] rayon::ThreadPoolBuildError),
+    #[error("--repetitions must be at least 1")]
+    NoRepetitions,
+    #[error("loading DNN0 from {}", .path.display())]
+    LoadModel {
+        path: PathBuf,
+        #[source]
+        source: Box<LabError>,
+    },
+    #[error("no PID gains of the search grid finished the training flights")]
+    NoTunedGains,
+    #[error("computing the report")]
+    ComputeReport(#[source] ReportError),
+    #[error("writing the report to {}", .dir.display())]
+    WriteReport {
+        dir: PathBuf,
+        #[source]
+        source: Box<LabError>,
+    },
+    #[error("writing {}", .path.display())]
+    WriteFlight {
+        path: PathBuf,
+        #[source]
+        source: LogError,
+    },
+    /// A log that cannot be resampled onto its control steps (the resampler's reason).
+    #[error("{}: {what}", .path.display())]
+    Resample { path: PathBuf, what: String },
+    #[error("{}: no flight log found there", .path.display())]
+    NoLog { path: PathBuf },
+    #[error("{}: holds {count} logs; give one", .path.display())]
+    ManyLogs { path: PathBuf, count: usize },
+    #[error(
+        "{}: the log's reference has {messages} messages; at least 2 are needed to fly it",
+        .path.display()
+    )]
+    ShortReference { path: PathBuf, messages: usize },
+    #[error("{log}: the recorded reference cannot be flown")]
+    Unflyable {
+        log: String,
+        #[source]
+        source: TrajectoryError,
+    },
+    #[error("{}: no run of at least 3 control steps to replay", .path.display())]
+    NothingToReplay { path: PathBuf },
+}
+
+impl LabError {
+    /// `error` with the report directory it was writing.
+    pub(crate) fn writing_report(dir: &std::path::Path, error: impl Into<LabError>) -> LabError {
+        LabError::WriteReport {
+            dir: dir.to_path_buf(),
+            source: Box::new(error.into()),
+        }
+    }
+}
+
+pub type Result<T, E = LabError> = std::result::Result<T, E>;

@@ -1,0 +1,372 @@
+//! Evaluate: PID, DNN0, the online DNN and two reference rows (the PID tuned to the limit,
+//! the PID with acceleration feed-forward) flown in the simulator on the same trajectories
+//! with the same noise seeds, and the report written to `<reports>/<name>/`.
+//!
+//! In stages, so that a caller can say what happens between them: [`Evaluation::prepare`]
+//! (the trajectories and DNN0), [`Evaluation::tune_pid`], [`Evaluation::fly`] and
+//! [`Evaluation::write`].
+
+mod figure;
+mod settings;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use dnnctl_ingest::Mapping;
+use dnnctl_nn::model::ModelFile;
+use dnnctl_online::Settings;
+use dnnctl_report::{paper_reference, Report, ReportSpec, Trace};
+use dnnctl_sim::paper;
+use dnnctl_sim::pid::PidGains;
+use dnnctl_sim::sim::{mean_position_error_m, Flight, SimConfig, StopReason};
+use dnnctl_sim::trajectory::Trajectory;
+use serde::Serialize;
+
+use crate::error::{LabError, Result};
+use crate::flight_log::{write_flight, LogFormat};
+use crate::flying::{fly, paper_test_set, repetition, trace_of, Column, Pilot, TraceLabel};
+use crate::nets::NetControllers;
+use crate::parallel::Runner;
+use crate::progress::Stage;
+
+/// What to fly: the paper's test set, one trajectory, or the reference recorded in a log.
+pub enum Route {
+    PaperTestSet,
+    Trajectory(Box<dyn Trajectory>),
+    /// The reference of this log, read through the mapping (as `ingest` reads it).
+    Log {
+        path: PathBuf,
+        mapping: Mapping,
+    },
+}
+
+/// Everything an evaluation is.
+pub struct EvaluateConfig {
+    /// The report is written to `<reports>/<name>/`.
+    pub name: String,
+    pub reports: PathBuf,
+    /// DNN0's model file.
+    pub model: PathBuf,
+    pub route: Route,
+    /// Flights per trajectory and controller, each with its own noise seed (seed, seed+1, ...).
+    pub repetitions: u32,
+    /// The hover before scoring starts, s.
+    pub hover_s: f64,
+    /// The scored flight time after the hover, s.
+    pub scored_s: f64,
+    /// The simulator's settings (its `duration_s` is replaced by `hover_s + scored_s`).
+    pub sim: SimConfig,
+    /// The PID's gains.
+    pub pid: PidGains,
+    /// The online learner's settings.
+    pub learner: Settings,
+    /// The learner's options as given, for the report's settings.
+    pub learner_options: serde_json::Value,
+    /// Also write the MCAP of every flight under `<report>/flights/`.
+    pub mcap: bool,
+    /// Write the online DNN's weights at the end of each flight to this directory.
+    pub save_online: Option<PathBuf>,
+}
+
+/// What the report says of one flight.
+#[derive(Serialize)]
+pub struct FlightSummary {
+    pub trajectory: String,
+    pub controller: String,
+    pub seed: u64,
+    pub stop: StopReason,
+    pub mae_m: Option<f64>,
+}
+
+/// One flight as the report keeps it: its trace, its summary, the flight itself when it is
+/// drawn or written, and the online DNN's weights when they are saved.
+struct FlightResult {
+    trace: Trace,
+    summary: FlightSummary,
+    flight: Option<Flight>,
+    learned: Option<ModelFile>,
+}
+
+/// The evaluation's flights, flown, in job order (trajectory, repetition, controller).
+pub struct Flights {
+    tuned: PidGains,
+    results: Vec<FlightResult>,
+}
+
+impl Flights {
+    /// The PID tuned to the limit that flew the `PID tuned` row.
+    pub fn tuned(&self) -> &PidGains {
+        &self.tuned
+    }
+
+    /// The flights that did not finish (crashed, diverged, left the flight box).
+    pub fn unfinished(&self) -> impl Iterator<Item = &FlightSummary> {
+        self.results
+            .iter()
+            .map(|r| &r.summary)
+            .filter(|s| s.stop != StopReason::Finished)
+    }
+}
+
+/// The written report.
+pub struct Evaluated {
+    pub report: Report,
+    /// Where it was written.
+    pub dir: PathBuf,
+    /// The MAE table, mean over repetitions, after the hover, one trajectory a line.
+    pub table: String,
+}
+
+/// An evaluation under way.
+pub struct Evaluation {
+    config: EvaluateConfig,
+    /// The simulator's settings of the first repetition.
+    base: SimConfig,
+    trajectories: Vec<(String, Box<dyn Trajectory>)>,
+    nets: NetControllers,
+}
+
+/// One flight of the evaluation: trajectory index, repetition (0-based), controller.
+type Job = (usize, u32, Column);
+
+impl Evaluation {
+    /// Reads what the flights need (the log's reference, DNN0).
+    pub fn prepare(mut config: EvaluateConfig) -> Result<Evaluation> {
+        if config.repetitions == 0 {
+            return Err(LabError::NoRepetitions);
+        }
+        let base = SimConfig {
+            duration_s: config.hover_s + config.scored_s,
+            ..config.sim
+        };
+        // The route is spent on the trajectories: a given one moves into them.
+        let route = std::mem::replace(&mut config.route, Route::PaperTestSet);
+        let trajectories = match route {
+            Route::Log { path, mapping } => {
+                let t = crate::shadow::recorded_reference(&path, &mapping)?;
+                vec![(t.name(), Box::new(t) as Box<dyn Trajectory>)]
+            }
+            Route::Trajectory(t) => vec![(t.name(), t)],
+            Route::PaperTestSet => paper_test_set(config.hover_s)?,
+        };
+        let nets = NetControllers::load(&config.model, config.learner)?;
+        Ok(Evaluation {
+            config,
+            base,
+            trajectories,
+            nets,
+        })
+    }
+
+    /// The PID tuned to the limit ([`crate::tune_pid`]) on this evaluation's vehicle.
+    pub fn tune_pid(&self, runner: Runner<'_>) -> Result<PidGains> {
+        crate::tune_pid(&self.base, &self.config.pid, self.config.hover_s, runner)
+    }
+
+    /// Flies every controller on every trajectory, `repetitions` times, in parallel.
+    pub fn fly(&self, tuned: PidGains, runner: Runner<'_>) -> Result<Flights> {
+        let mut jobs: Vec<Job> = Vec::new();
+        for traj_index in 0..self.trajectories.len() {
+            for rep in 0..self.config.repetitions {
+                for c in Column::ALL {
+                    jobs.push((traj_index, rep, c));
+                }
+            }
+        }
+        let results = runner.map(Stage::EvaluateFlights, &jobs, |job| {
+            self.fly_one(*job, &tuned)
+        })?;
+        Ok(Flights { tuned, results })
+    }
+
+    fn fly_one(&self, (traj_index, rep, column): Job, tuned: &PidGains) -> Result<FlightResult> {
+        let (name, trajectory) = &self.trajectories[traj_index];
+        let config = repetition(&self.base, rep);
+        let pilot = match column {
+            Column::Pid => Pilot::Pid(self.config.pid),
+            Column::PidTuned => Pilot::Pid(*tuned),
+            Column::PidFf => Pilot::PidFf(self.config.pid),
+            Column::Dnn0 => Pilot::Frozen(&self.nets),
+            Column::Dnn => Pilot::Online(&self.nets),
+        };
+        let flown = fly(
+            &config,
+            trajectory.as_ref(),
+            pilot,
+            self.config.save_online.is_some(),
+        )?;
+        let flight = flown.flight;
+        let mut events = flown.events;
+        if flight.stop != StopReason::Finished {
+            events.insert(format!("stopped: {}", stop_name(&flight.stop)), 1);
+        }
+        let summary = FlightSummary {
+            trajectory: name.clone(),
+            controller: column.name().to_string(),
+            seed: config.seed,
+            stop: flight.stop,
+            mae_m: mean_position_error_m(&flight, self.config.hover_s),
+        };
+        let label = TraceLabel {
+            trajectory: name,
+            controller: column.name(),
+            repetition: rep + 1,
+            seed: config.seed,
+        };
+        let mut trace = trace_of(label, &flight);
+        trace.compute_us = Some(flight.controller_time_us.clone());
+        trace.events = events;
+        // The PID flight of the DNN0 figure: the first repetition on the fast circle (the
+        // second trajectory of the paper's set, never seen in training), or on the only one.
+        let figure_trajectory = 1.min(self.trajectories.len() - 1);
+        let keep = self.config.mcap
+            || (column == Column::Pid && rep == 0 && traj_index == figure_trajectory);
+        Ok(FlightResult {
+            trace,
+            summary,
+            flight: keep.then_some(flight),
+            learned: flown.learned,
+        })
+    }
+
+    /// Writes the report (with the DNN0 figure and, when asked, the flights' MCAPs) and the
+    /// online DNN's weights.
+    pub fn write(&self, flights: Flights) -> Result<Evaluated> {
+        let tuned = flights.tuned;
+        let kept = Kept::sort(flights.results, self.config.mcap);
+        let spec = self.spec(&tuned);
+        let dir = self.config.reports.join(&self.config.name);
+        let (report, staged) = stage_report(&spec, &kept.traces, &dir)?;
+        if let Some((name, flight)) = kept.dnn0_figure_flight.as_ref() {
+            figure::dnn0_vs_pid(&self.nets, name, flight, &staged)?;
+        }
+        for (stem, flight) in &kept.flights {
+            let path = staged.path().join("flights").join(format!("{stem}.mcap"));
+            write_flight(flight, &path, LogFormat::Mcap, &BTreeMap::new())?;
+        }
+        staged
+            .commit()
+            .map_err(|e| LabError::writing_report(&dir, e))?;
+        if let Some(online_dir) = &self.config.save_online {
+            crate::save_online::write(online_dir, &kept.learned_models)?;
+        }
+        let table = mae_table(&report, &spec.trajectories, &Column::ALL);
+        Ok(Evaluated { report, dir, table })
+    }
+
+    fn spec(&self, tuned: &PidGains) -> ReportSpec {
+        let name = &self.config.name;
+        let mut spec = ReportSpec::new(name.clone(), format!("dnnctl evaluate: {name}"));
+        spec.scoring_start_s = self.config.hover_s;
+        spec.paper = paper_reference(&paper::MAE_M, &paper::CONTROLLERS);
+        spec.baselines = vec![
+            Column::Pid.name().to_string(),
+            Column::Dnn0.name().to_string(),
+        ];
+        spec.controllers = Column::ALL.iter().map(|c| c.name().to_string()).collect();
+        spec.trajectories = self.trajectories.iter().map(|(n, _)| n.clone()).collect();
+        spec.settings = settings::settings(&self.config, &self.base, tuned, &self.nets);
+        spec.notes = settings::notes(&self.config, &self.base, tuned);
+        spec
+    }
+}
+
+/// The flights' results sorted by what becomes of them.
+struct Kept {
+    traces: Vec<Trace>,
+    /// The MCAPs to write, by file stem.
+    flights: Vec<(String, Flight)>,
+    /// The PID flight of the DNN0 figure, with its trajectory's name.
+    dnn0_figure_flight: Option<(String, Flight)>,
+    /// The online DNN's weights, by file stem.
+    learned_models: Vec<(String, ModelFile)>,
+}
+
+impl Kept {
+    fn sort(results: Vec<FlightResult>, mcap: bool) -> Kept {
+        let mut kept = Kept {
+            traces: Vec::new(),
+            flights: Vec::new(),
+            dnn0_figure_flight: None,
+            learned_models: Vec::new(),
+        };
+        for r in results {
+            let summary = &r.summary;
+            if let Some(model) = r.learned {
+                let stem = format!(
+                    "{}_seed{}",
+                    dnnctl_report::slug(&summary.trajectory),
+                    summary.seed
+                );
+                kept.learned_models.push((stem, model));
+            }
+            if let Some(f) = r.flight {
+                if summary.controller == Column::Pid.name() && kept.dnn0_figure_flight.is_none() {
+                    kept.dnn0_figure_flight = Some((summary.trajectory.clone(), f.clone()));
+                }
+                if mcap {
+                    let stem = format!(
+                        "{}_{}_seed{}",
+                        dnnctl_report::slug(&summary.trajectory),
+                        dnnctl_report::slug(&summary.controller),
+                        summary.seed
+                    );
+                    kept.flights.push((stem, f));
+                }
+            }
+            kept.traces.push(r.trace);
+        }
+        kept
+    }
+}
+
+/// The report of `traces`, computed and written into a staged `dir` (committed by the
+/// caller once it has added its own files).
+pub(crate) fn stage_report(
+    spec: &ReportSpec,
+    traces: &[Trace],
+    dir: &Path,
+) -> Result<(Report, dnnctl_io::StagedDir)> {
+    let report = Report::compute(spec, traces).map_err(LabError::ComputeReport)?;
+    let staged = dnnctl_io::StagedDir::create(dir, dnnctl_report::REPORT_DIR)?;
+    report
+        .write_into(&staged)
+        .map_err(|e| LabError::writing_report(dir, e))?;
+    Ok((report, staged))
+}
+
+fn stop_name(s: &StopReason) -> &'static str {
+    match s {
+        StopReason::Finished => "finished",
+        StopReason::Crashed { .. } => "crashed",
+        StopReason::Diverged { .. } => "diverged",
+        StopReason::LeftFlightBox { .. } => "left flight box",
+    }
+}
+
+/// The MAE table of `report` (m, mean over repetitions, after the hover): a title line, a
+/// header, one line per trajectory, `-` where a controller has no flights.
+pub fn mae_table(report: &Report, trajectories: &[String], columns: &[Column]) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from("MAE (m), mean over repetitions, after the hover:\n");
+    let _ = write!(s, "{:14}", "trajectory");
+    for c in columns {
+        let _ = write!(s, "{:>12}", c.name());
+    }
+    s.push('\n');
+    for t in trajectories {
+        let _ = write!(s, "{t:14}");
+        for c in columns {
+            match report.group(t, c.name()) {
+                Some(g) => {
+                    let _ = write!(s, "{:>12.3}", g.mae_m.mean);
+                }
+                None => {
+                    let _ = write!(s, "{:>12}", "-");
+                }
+            }
+        }
+        s.push('\n');
+    }
+    s
+}

@@ -1,0 +1,70 @@
+//! What the report says of how it was made: its settings (every number that decides a
+//! flight) and its notes (how to read the reference rows and the spread).
+
+use std::collections::BTreeMap;
+
+use dnnctl_sim::pid::PidGains;
+use dnnctl_sim::sim::SimConfig;
+use serde_json::json;
+
+use super::EvaluateConfig;
+use crate::nets::NetControllers;
+
+pub(super) fn settings(
+    config: &EvaluateConfig,
+    base: &SimConfig,
+    tuned: &PidGains,
+    nets: &NetControllers,
+) -> BTreeMap<String, serde_json::Value> {
+    let mut s = BTreeMap::new();
+    s.insert("dnnctl_version".into(), json!(env!("CARGO_PKG_VERSION")));
+    s.insert("model".into(), json!(config.model.display().to_string()));
+    s.insert("model_summary".into(), nets.describe());
+    s.insert("learner".into(), config.learner_options.clone());
+    s.insert("repetitions".into(), json!(config.repetitions));
+    s.insert(
+        "seeds".into(),
+        json!((0..config.repetitions)
+            .map(|r| base.seed + r as u64)
+            .collect::<Vec<_>>()),
+    );
+    s.insert("hover_s".into(), json!(config.hover_s));
+    s.insert("scored_duration_s".into(), json!(config.scored_s));
+    s.insert("vehicle".into(), json!(base.vehicle));
+    s.insert("inner_loop".into(), json!(base.inner));
+    s.insert("sensing".into(), json!(base.sensing));
+    s.insert("disturbances".into(), json!(base.disturbances));
+    s.insert("latency_s".into(), json!(base.latency_s));
+    s.insert("control_rate_hz".into(), json!(base.control_rate_hz));
+    s.insert("physics_rate_hz".into(), json!(base.physics_rate_hz));
+    s.insert("pid_gains".into(), json!(config.pid));
+    s.insert("pid_tuned_gains".into(), json!(tuned));
+    s
+}
+
+/// How to read the report, from the settings: the reference rows, and what varies between
+/// repetitions.
+pub(super) fn notes(config: &EvaluateConfig, base: &SimConfig, tuned: &PidGains) -> Vec<String> {
+    let g = tuned.axes[0];
+    let mut notes = vec![format!(
+        "PID tuned and PID+FF are reference rows, not the paper's controllers: the same PID \
+         with its x/y gains tuned by a grid search on the training flights (kp {} ki {:.4} kd \
+         {}), and the PID with the reference's acceleration as feed-forward. They show where \
+         the online DNN stands against a PID tuned to the limit and one that knows the \
+         trajectory ahead.",
+        g.kp, g.ki, g.kd
+    )];
+    if config.repetitions > 1 && base.disturbances.gust_std_m_s == 0.0 {
+        notes.push(
+            "Repetitions differ only in their sensor-noise seed (no gusts), so the spread is \
+             small; `--gusts` makes flights that vary more."
+                .to_string(),
+        );
+    }
+    notes.push(
+        "The online DNN's result depends on the DNN0 it starts from: see the README for the \
+         same evaluation with DNN0 trained from other seeds."
+            .to_string(),
+    );
+    notes
+}

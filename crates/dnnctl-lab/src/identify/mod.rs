@@ -1,0 +1,350 @@
+//! Identify: flight logs read through the same source API as `ingest`
+//! (`dnnctl_ingest::ingest::find_sources` and `read_source`, so every container ingest reads
+//! works here), the vehicle fitted by `dnnctl-ident`, and the vehicle file written with
+//! `<stem>.identify.md`, `.json` and `.svg` beside it, all or none; with validation also each
+//! log's own reference flown with the identified vehicle and PID, the simulated tracking
+//! error beside the recorded one (`<stem>.validate.svg`).
+
+mod markdown;
+
+use std::path::{Path, PathBuf};
+
+use dnnctl_frames::rotation::euler_of;
+use dnnctl_ident::{FlightLog, PidSegment, Report};
+use dnnctl_ingest::mapping::Mapping;
+use dnnctl_ingest::series::LogSeries;
+use dnnctl_report::Series;
+use dnnctl_sim::pid::{Pid, PidGains};
+use dnnctl_sim::sim::{simulate, SimConfig};
+use dnnctl_sim::vehicle::Vehicle;
+use serde::Serialize;
+
+use crate::error::{LabError, Result};
+use crate::progress::{Progress, Stage};
+
+/// What to identify from, and where the vehicle file goes.
+pub struct IdentifyConfig {
+    /// Flight logs, or directories of them.
+    pub logs: Vec<PathBuf>,
+    /// The vehicle file to write (TOML); the report is written beside it.
+    pub vehicle_file: PathBuf,
+    /// Which topic or column is what.
+    pub mapping: Mapping,
+    /// The vehicle whose values stand where the logs say nothing, and its file (none: the
+    /// built-in bebop2).
+    pub base: Vehicle,
+    pub base_file: Option<PathBuf>,
+    /// Also fly each log's reference with the identified vehicle and PID.
+    pub validate: bool,
+}
+
+/// The files identify writes: the vehicle file and, beside it, `<stem>.identify.md`,
+/// `.identify.json`, `.identify.svg` and `.validate.svg`.
+pub struct IdentifyFiles {
+    pub vehicle: PathBuf,
+    pub markdown: PathBuf,
+    pub json: PathBuf,
+    pub fit_svg: PathBuf,
+    pub validate_svg: PathBuf,
+}
+
+impl IdentifyFiles {
+    pub fn beside(vehicle: &Path) -> IdentifyFiles {
+        let stem = vehicle
+            .file_stem()
+            .map_or("vehicle".into(), |s| s.to_string_lossy().into_owned());
+        let with = |ext: &str| vehicle.with_file_name(format!("{stem}.{ext}"));
+        IdentifyFiles {
+            vehicle: vehicle.to_path_buf(),
+            markdown: with("identify.md"),
+            json: with("identify.json"),
+            fit_svg: with("identify.svg"),
+            validate_svg: with("validate.svg"),
+        }
+    }
+
+    /// Every file, the vehicle file first.
+    pub fn all(&self) -> [&Path; 5] {
+        [
+            &self.vehicle,
+            &self.markdown,
+            &self.json,
+            &self.fit_svg,
+            &self.validate_svg,
+        ]
+    }
+}
+
+/// The simulated and recorded tracking error of one log.
+#[derive(Serialize)]
+pub struct Validation {
+    pub log: String,
+    /// Mean |error| per axis x, y, z (heading frame), m.
+    pub recorded_mae_m: [f64; 3],
+    pub simulated_mae_m: [f64; 3],
+    pub stop: String,
+}
+
+/// What identify found, as written.
+pub struct Identified {
+    pub report: Report,
+    pub vehicle: Vehicle,
+    pub validation: Vec<Validation>,
+    /// `<stem>.identify.json`.
+    pub json: String,
+}
+
+#[derive(Serialize)]
+struct Output<'a> {
+    format: &'static str,
+    vehicle_file: String,
+    #[serde(flatten)]
+    report: &'a Report,
+    validation: &'a [Validation],
+}
+
+/// Reads the logs, fits the vehicle, validates it when asked, and writes every file.
+pub fn identify(config: &IdentifyConfig, progress: &dyn Progress) -> Result<Identified> {
+    let read = read_logs(config, progress)?;
+    let logs: Vec<FlightLog> = read.iter().map(|(_, l)| l.clone()).collect();
+    let report = dnnctl_ident::identify(&logs, &config.base)?;
+    let vehicle = report.vehicle().clone();
+    let mut validation = Vec::new();
+    let mut validation_figure = Vec::new();
+    if config.validate {
+        let gains = vehicle
+            .pid
+            .as_ref()
+            .map_or_else(PidGains::default, |p| p.gains);
+        for (series, log) in &read {
+            let (v, fig) = validate(series, log, &vehicle, gains)?;
+            if validation_figure.is_empty() {
+                validation_figure = fig;
+            }
+            validation.push(v);
+        }
+    }
+    let files = IdentifyFiles::beside(&config.vehicle_file);
+    let toml = vehicle_toml(config, &report, &files)?;
+    let json = serde_json::to_string_pretty(&Output {
+        format: "dnnctl-identify/1",
+        vehicle_file: config.vehicle_file.display().to_string(),
+        report: &report,
+        validation: &validation,
+    })?;
+    let md = markdown::markdown(&report, &validation, &files);
+    let mut writes: Vec<(&Path, Vec<u8>)> = vec![
+        (&files.vehicle, toml.into_bytes()),
+        (&files.markdown, md.into_bytes()),
+        (&files.json, json.clone().into_bytes()),
+    ];
+    writes.extend(figures(&report, &validation_figure, &files)?);
+    write_together(&writes)?;
+    Ok(Identified {
+        report,
+        vehicle,
+        validation,
+        json,
+    })
+}
+
+/// Every log of `config`, as read and as `dnnctl-ident` takes it.
+fn read_logs(
+    config: &IdentifyConfig,
+    progress: &dyn Progress,
+) -> Result<Vec<(LogSeries, FlightLog)>> {
+    let sources = dnnctl_ingest::ingest::find_sources(&config.logs)?;
+    let total = dnnctl_ingest::ingest::total_bytes(&sources);
+    let bar = progress.start(Stage::ReadLogs, total);
+    let mut done = 0u64;
+    let mut read = Vec::new();
+    for s in &sources {
+        let series = dnnctl_ingest::ingest::read_source(s, &config.mapping, false, &mut |b| {
+            bar.set_position(done + b)
+        })?;
+        done += dnnctl_ingest::ingest::total_bytes(std::slice::from_ref(s));
+        let log = flight_log(&series, &s.files[0], &config.mapping)?;
+        read.push((series, log));
+    }
+    bar.finish();
+    Ok(read)
+}
+
+fn flight_log(series: &LogSeries, path: &Path, mapping: &Mapping) -> Result<FlightLog> {
+    let resampled = dnnctl_ingest::resample::resample(series, &mapping.options).map_err(|what| {
+        LabError::Resample {
+            path: path.to_path_buf(),
+            what,
+        }
+    })?;
+    Ok(FlightLog {
+        name: series.name.clone(),
+        pose_t_s: series.pose.t_s.clone(),
+        position_m: series.pose.position_m.clone(),
+        attitude_rad: series
+            .pose
+            .orientation_xyzw
+            .as_ref()
+            .map(|q| q.iter().map(euler_of).collect()),
+        command_t_s: series.command.t_s.clone(),
+        command: series.command.u.clone(),
+        pid_segments: resampled
+            .segments
+            .into_iter()
+            .map(|s| PidSegment {
+                t_s: s.t_s,
+                e_m: s.e_m,
+                edot_m_s: s.edot_m_s,
+                u: s.u,
+            })
+            .collect(),
+    })
+}
+
+fn mae(errors: &[[f64; 3]]) -> [f64; 3] {
+    let n = errors.len().max(1) as f64;
+    let mut m = [0.0; 3];
+    for e in errors {
+        for i in 0..3 {
+            m[i] += e[i].abs() / n;
+        }
+    }
+    m
+}
+
+/// The log's reference flown with `vehicle` and the PID of `gains`: the tracking errors, and
+/// the figure of both errors' norms.
+fn validate(
+    series: &LogSeries,
+    log: &FlightLog,
+    vehicle: &Vehicle,
+    gains: PidGains,
+) -> Result<(Validation, Vec<Series>)> {
+    let table =
+        crate::shadow::reference_table(series, format!("replay of {}", series.name), &series.name)?;
+    let r = &series.reference;
+    let t0 = r.t_s[0];
+    let span = r.t_s[r.t_s.len() - 1] - t0;
+    let mut config = SimConfig {
+        duration_s: span.min(dnnctl_sim::sim::MAX_DURATION_S),
+        ..SimConfig::default()
+    };
+    vehicle.apply(&mut config);
+    let mut pid = Pid::new(gains, &config.vehicle, 1.0 / config.control_rate_hz);
+    let flight = simulate(&config, &table, &mut pid, &mut |_| {})?;
+    let sim_e: Vec<[f64; 3]> = flight.steps.iter().map(|s| s.error_m).collect();
+    let rec_e: Vec<[f64; 3]> = log
+        .pid_segments
+        .iter()
+        .flat_map(|s| s.e_m.iter().copied())
+        .collect();
+    let rec_t: Vec<f64> = log
+        .pid_segments
+        .iter()
+        .flat_map(|s| s.t_s.iter().map(|t| t - t0))
+        .collect();
+    let norm = |e: &[f64; 3]| (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
+    let figure = vec![
+        Series {
+            name: format!("recorded ({})", series.name),
+            t_s: rec_t,
+            values: rec_e.iter().map(norm).collect(),
+        },
+        Series {
+            name: "simulated, identified vehicle and PID".into(),
+            t_s: flight.steps.iter().map(|s| s.t_s).collect(),
+            values: sim_e.iter().map(norm).collect(),
+        },
+    ];
+    Ok((
+        Validation {
+            log: series.name.clone(),
+            recorded_mae_m: mae(&rec_e),
+            simulated_mae_m: mae(&sim_e),
+            stop: flight.stop.to_string(),
+        },
+        figure,
+    ))
+}
+
+/// The vehicle file's text, checked to read back (no NaN, every key in range).
+fn vehicle_toml(config: &IdentifyConfig, report: &Report, files: &IdentifyFiles) -> Result<String> {
+    let header = vec![
+        format!(
+            "dnnctl vehicle file, identified by `dnnctl identify` {}",
+            env!("CARGO_PKG_VERSION")
+        ),
+        format!(
+            "from {} log(s): {}",
+            report.logs.len(),
+            report.logs.join(", ")
+        ),
+        format!(
+            "base: {}",
+            config
+                .base_file
+                .as_ref()
+                .map_or("the built-in bebop2".into(), |p| p.display().to_string())
+        ),
+        format!(
+            "fits and figures: {}",
+            files
+                .markdown
+                .file_name()
+                .unwrap_or_default()
+                .to_string_lossy()
+        ),
+    ];
+    let toml = report.vehicle().to_toml(&header);
+    Vehicle::parse(&toml, &config.vehicle_file)?;
+    Ok(toml)
+}
+
+/// The figures: the attitude fit (when identified) and the validation flights (when flown).
+fn figures<'f>(
+    report: &Report,
+    validation_figure: &[Series],
+    files: &'f IdentifyFiles,
+) -> Result<Vec<(&'f Path, Vec<u8>)>> {
+    let mut writes = Vec::new();
+    if let Some(a) = &report.attitude {
+        let trace = &a.trace;
+        let t = |i: usize| trace.iter().map(move |r| r[i]);
+        let svg = dnnctl_report::time_series_svg(
+            "identify.svg",
+            &format!(
+                "Pitch: measured and the identified model's response to the delayed command (latency {:.3} s)",
+                a.latency_s
+            ),
+            "pitch (rad)",
+            &[
+                Series { name: "measured".into(), t_s: t(0).collect(), values: t(1).collect() },
+                Series { name: "identified model".into(), t_s: t(0).collect(), values: t(2).collect() },
+            ],
+        )?;
+        writes.push((files.fit_svg.as_path(), svg.into_bytes()));
+    }
+    if !validation_figure.is_empty() {
+        let svg = dnnctl_report::time_series_svg(
+            "validate.svg",
+            "Tracking error: the log against the simulator with the identified vehicle and PID",
+            "|error| (m)",
+            validation_figure,
+        )?;
+        writes.push((files.validate_svg.as_path(), svg.into_bytes()));
+    }
+    Ok(writes)
+}
+
+/// Writes every file, all or none.
+fn write_together(writes: &[(&Path, Vec<u8>)]) -> Result<()> {
+    let mut staged = Vec::new();
+    for (path, bytes) in writes {
+        let mut f = dnnctl_io::AtomicFile::create(path)?;
+        std::io::Write::write_all(f.as_file_mut(), bytes)
+            .map_err(|e| dnnctl_io::OutputError::io(path, "writing", e))?;
+        staged.push(f);
+    }
+    dnnctl_io::commit_together(staged)?;
+    Ok(())
+}

@@ -1,0 +1,227 @@
+//! The pretrain-seed study. The online DNN's result depends on the DNN0 it starts from, so
+//! one evaluation says little; this flies the paper's test set with several DNN0s (one per
+//! pretraining seed), each frozen and with both learners (the paper's and `ff`), beside the
+//! PID and the two reference rows, and writes `<reports>/<name>/`: `seeds.md` / `seeds.json`
+//! (MAE per seed and trajectory, and how many seeds beat the PID and DNN0, and the PID tuned,
+//! on all three) and the usual report over every flight (its `mae-box.svg`: MAE per
+//! trajectory across seeds and repetitions). The flights are evaluate's
+//! ([`crate::flying`]).
+
+mod study;
+
+use std::path::{Path, PathBuf};
+
+use dnnctl_online::Settings;
+use dnnctl_report::{ReportSpec, Trace};
+use dnnctl_sim::pid::PidGains;
+use dnnctl_sim::sim::{mean_position_error_m, SimConfig, StopReason};
+use dnnctl_sim::trajectory::Trajectory;
+
+use crate::error::{LabError, Result};
+use crate::evaluate::stage_report;
+use crate::flying::{fly, paper_test_set, repetition, trace_of, Pilot, TraceLabel};
+use crate::nets::NetControllers;
+use crate::parallel::Runner;
+use crate::progress::Stage;
+pub use study::{SeedRow, Study};
+use study::{DNN, DNN0, DNN_FF, PER_MODEL, PID, PID_FF, PID_TUNED};
+
+/// Everything a seed study is.
+pub struct SeedsConfig {
+    /// The report is written to `<reports>/<name>/`.
+    pub name: String,
+    pub reports: PathBuf,
+    /// DNN0 model files, one per pretraining seed (labelled by file stem).
+    pub models: Vec<PathBuf>,
+    /// Flights per trajectory, controller and model, each with its own noise seed.
+    pub repetitions: u32,
+    /// The hover before scoring starts, s.
+    pub hover_s: f64,
+    /// The scored flight time after the hover, s.
+    pub scored_s: f64,
+    /// The simulator's settings (its `duration_s` is replaced by `hover_s + scored_s`).
+    pub sim: SimConfig,
+    /// The PID's gains.
+    pub pid: PidGains,
+    /// `(kp, kd)` of the PID tuned row (x and y), instead of the grid search.
+    pub pid_tuned_xy: Option<(f64, f64)>,
+    /// The settings of the paper's learner (`DNN`) and of the learner beyond it (`DNN ff`).
+    pub learners: [Settings; 2],
+    /// The vehicle or the wind is not the paper's (the table says so).
+    pub changed_vehicle_or_wind: bool,
+}
+
+/// The written study.
+pub struct SeedStudy {
+    pub study: Study,
+    /// `seeds.json`.
+    pub json: String,
+    /// Where the report was written.
+    pub dir: PathBuf,
+}
+
+/// One DNN0 of the study, with its label and its controllers for both learners.
+struct Model {
+    label: String,
+    paper: NetControllers,
+    ff: NetControllers,
+}
+
+/// One flight: trajectory, repetition (0-based), model (none for the PID rows), controller.
+type Job<'a> = (usize, u32, Option<usize>, &'a str);
+/// What the study keeps of a flight: its trace, its MAE after the hover, how it ended.
+type Flown = (Trace, Option<f64>, StopReason);
+
+/// The flights of a study and what they fly.
+struct Fleet {
+    base: SimConfig,
+    pid: PidGains,
+    tuned: PidGains,
+    trajectories: Vec<(String, Box<dyn Trajectory>)>,
+    models: Vec<Model>,
+}
+
+/// Flies the study and writes its report.
+pub fn run(config: &SeedsConfig, runner: Runner<'_>) -> Result<SeedStudy> {
+    let fleet = Fleet::prepare(config, runner)?;
+    let jobs = fleet.jobs(config.repetitions);
+    let results = runner.map(Stage::SeedFlights, &jobs, |job| fleet.fly_one(*job, config))?;
+    let trajectories: Vec<String> = fleet.trajectories.iter().map(|(n, _)| n.clone()).collect();
+    let labels: Vec<String> = fleet.models.iter().map(|m| m.label.clone()).collect();
+    let study = study::tabulate(&jobs, &results, &trajectories, &labels);
+    let mut spec = ReportSpec::new(
+        config.name.clone(),
+        format!("dnnctl seeds: {} DNN0s, both learners", fleet.models.len()),
+    );
+    spec.scoring_start_s = config.hover_s;
+    spec.controllers = [PID, DNN0, DNN, DNN_FF, PID_TUNED, PID_FF]
+        .map(String::from)
+        .to_vec();
+    spec.trajectories = trajectories;
+    spec.notes = vec![format!(
+        "Each DNN0, DNN and DNN ff box holds {} flights: {} DNN0s (pretraining seeds) times {} \
+         repetitions; the PID rows do not depend on DNN0 and hold {} each. The table per seed \
+         is seeds.md.",
+        fleet.models.len() * config.repetitions as usize,
+        fleet.models.len(),
+        config.repetitions,
+        config.repetitions
+    )];
+    spec.settings = fleet.settings(config);
+    let traces: Vec<Trace> = results.into_iter().map(|(t, _, _)| t).collect();
+    let dir = config.reports.join(&config.name);
+    let (_, staged) = stage_report(&spec, &traces, &dir)?;
+    let json = serde_json::to_string_pretty(&study)? + "\n";
+    staged.write("seeds.json", json.as_bytes())?;
+    staged.write("seeds.md", study::markdown(&study, config).as_bytes())?;
+    staged
+        .commit()
+        .map_err(|e| LabError::writing_report(&dir, e))?;
+    Ok(SeedStudy { study, json, dir })
+}
+
+/// A model's label: its file stem.
+fn label_of(path: &Path) -> String {
+    path.file_stem().map_or_else(
+        || path.display().to_string(),
+        |s| s.to_string_lossy().into(),
+    )
+}
+
+impl Fleet {
+    /// Loads the models, builds the test set and tunes the PID (unless its gains are given).
+    fn prepare(config: &SeedsConfig, runner: Runner<'_>) -> Result<Fleet> {
+        let base = SimConfig {
+            duration_s: config.hover_s + config.scored_s,
+            ..config.sim
+        };
+        let [paper, ff] = config.learners;
+        let models = config
+            .models
+            .iter()
+            .map(|path| -> Result<Model> {
+                Ok(Model {
+                    label: label_of(path),
+                    paper: NetControllers::load(path, paper)?,
+                    ff: NetControllers::load(path, ff)?,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let trajectories = paper_test_set(config.hover_s)?;
+        let tuned = match config.pid_tuned_xy {
+            Some(pair) => dnnctl_sim::tune::with_xy(&config.pid, pair),
+            None => crate::tune_pid(&base, &config.pid, config.hover_s, runner)?,
+        };
+        Ok(Fleet {
+            base,
+            pid: config.pid,
+            tuned,
+            trajectories,
+            models,
+        })
+    }
+
+    /// Per trajectory and repetition: the PID rows, then per model DNN0 and both learners.
+    fn jobs(&self, repetitions: u32) -> Vec<Job<'static>> {
+        let mut jobs = Vec::new();
+        for t in 0..self.trajectories.len() {
+            for rep in 0..repetitions {
+                for c in [PID, PID_TUNED, PID_FF] {
+                    jobs.push((t, rep, None, c));
+                }
+                for m in 0..self.models.len() {
+                    for c in PER_MODEL {
+                        jobs.push((t, rep, Some(m), c));
+                    }
+                }
+            }
+        }
+        jobs
+    }
+
+    fn fly_one(&self, (t, rep, model, controller): Job<'_>, config: &SeedsConfig) -> Result<Flown> {
+        let (name, trajectory) = &self.trajectories[t];
+        let sim = repetition(&self.base, rep);
+        let pilot = match (model.map(|m| &self.models[m]), controller) {
+            (None, PID) => Pilot::Pid(self.pid),
+            (None, PID_TUNED) => Pilot::Pid(self.tuned),
+            (None, _) => Pilot::PidFf(self.pid),
+            (Some(m), DNN0) => Pilot::Frozen(&m.paper),
+            (Some(m), DNN) => Pilot::Online(&m.paper),
+            (Some(m), _) => Pilot::Online(&m.ff),
+        };
+        let flight = fly(&sim, trajectory.as_ref(), pilot, false)?.flight;
+        // Repetitions of the per-model rows are numbered model by model, so that the report's
+        // box plot has one box per controller over every seed and repetition.
+        let label = TraceLabel {
+            trajectory: name,
+            controller,
+            repetition: model.unwrap_or(0) as u32 * config.repetitions + rep + 1,
+            seed: sim.seed,
+        };
+        let trace = trace_of(label, &flight);
+        Ok((
+            trace,
+            mean_position_error_m(&flight, config.hover_s),
+            flight.stop,
+        ))
+    }
+
+    fn settings(
+        &self,
+        config: &SeedsConfig,
+    ) -> std::collections::BTreeMap<String, serde_json::Value> {
+        let mut s = std::collections::BTreeMap::new();
+        let [paper, ff] = &config.learners;
+        s.insert("models".into(), serde_json::json!(config.models));
+        s.insert("learner_paper".into(), serde_json::json!(paper.learner));
+        s.insert("learner_ff".into(), serde_json::json!(ff.learner));
+        s.insert("vehicle".into(), serde_json::json!(self.base.vehicle));
+        s.insert(
+            "disturbances".into(),
+            serde_json::json!(self.base.disturbances),
+        );
+        s.insert("pid_tuned_gains".into(), serde_json::json!(self.tuned));
+        s
+    }
+}
