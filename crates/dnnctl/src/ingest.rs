@@ -1,11 +1,11 @@
 //! `dnnctl ingest`: flight logs (MCAP files, rosbag2 folders, CSV) into the per-axis training
 //! dataset. Glue only: flags into a [`dnnctl_ingest::Mapping`], the library's
-//! [`dnnctl_logs::ingest`], a progress bar, the summary, and the atomic write.
+//! [`dnnctl_ingest::ingest`], a progress bar, the summary, and the atomic write.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use dnnctl_dataset::{manifest_path, AXES};
+use dnnctl_dataset::{manifest_path, Manifest, AXES};
 use dnnctl_ingest::IngestOptions;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -59,18 +59,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         command_line: std::env::args().collect(),
         dnnctl_version: env!("CARGO_PKG_VERSION").to_string(),
     };
-    let bar = if global.quiet {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::new(0);
-        b.set_style(
-            ProgressStyle::with_template("{msg:12} [{bar:30}] {bytes}/{total_bytes} ({eta})")
-                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                .progress_chars("=> "),
-        );
-        b.set_message("ingesting");
-        b
-    };
+    let bar = bytes_bar(global);
     let result = dnnctl_ingest::ingest(&opts, &|done, total| {
         bar.set_length(total);
         bar.set_position(done);
@@ -86,66 +75,99 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
     .with_context(|| format!("writing the dataset {}", args.output.display()))?;
     let m = &ingested.manifest;
     if args.json {
-        let summary = serde_json::json!({
-            "dataset": args.output.display().to_string(),
-            "manifest": manifest_path(&args.output).display().to_string(),
-            "dataset_sha256": m.dataset_sha256,
-            "samples_per_axis": m.samples_per_axis,
-            "segments": m.segments,
-            "axes": m.axes,
-            "logs": m.logs.iter().map(|l| serde_json::json!({
-                "name": l.name,
-                "pose": l.pose.source,
-                "reference": l.reference.source,
-                "command": l.command.source,
-                "time_source": l.time_source,
-                "control_steps": l.control_steps,
-                "segments": l.segments,
-                "samples_available": l.samples_available,
-                "dropped": l.dropped,
-                "lost_messages": l.lost_messages,
-                "warnings": l.warnings,
-                "gaps": l.gaps,
-                "flight_modes": l.flight_modes,
-                "frames": l.frames,
-            })).collect::<Vec<_>>(),
-        });
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        println!("{}", serde_json::to_string_pretty(&json_summary(&args, m))?);
     }
     if !global.quiet {
-        for l in &m.logs {
-            eprintln!(
-                "{}: {} control steps, {} segments, {} samples available; pose {} ({}), reference {} ({}), command {} ({}); times: {}",
-                l.name,
-                l.control_steps,
-                l.segments,
-                l.samples_available,
-                l.pose.source,
-                l.pose.chosen_by,
-                l.reference.source,
-                l.reference.chosen_by,
-                l.command.source,
-                l.command.chosen_by,
-                l.time_source
-            );
-            for (why, n) in &l.dropped {
-                eprintln!("  dropped {n} steps: {why}");
-            }
-            for (why, n) in &l.gaps {
-                eprintln!("  gap: {n} samples left out: {why}");
-            }
-            for f in &l.frames {
-                eprintln!("  frames: {f}");
-            }
-            for (mode, s) in &l.flight_modes {
-                eprintln!(
-                    "  flight mode {mode}: {} of {} command steps kept",
-                    s.kept, s.steps
-                );
-            }
-        }
+        print_logs(m);
     }
     // Damage and loss are printed even with --quiet: nothing lost goes unsaid.
+    print_losses(m);
+    if !global.quiet {
+        print_axes(&args, m);
+    }
+    Ok(())
+}
+
+/// The bar of bytes read (hidden with `--quiet`).
+fn bytes_bar(global: &Global) -> ProgressBar {
+    if global.quiet {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(0);
+    b.set_style(
+        ProgressStyle::with_template("{msg:12} [{bar:30}] {bytes}/{total_bytes} ({eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    b.set_message("ingesting");
+    b
+}
+
+/// `--json`: the dataset, its manifest's summary and what each log gave.
+fn json_summary(args: &Args, m: &Manifest) -> serde_json::Value {
+    serde_json::json!({
+        "dataset": args.output.display().to_string(),
+        "manifest": manifest_path(&args.output).display().to_string(),
+        "dataset_sha256": m.dataset_sha256,
+        "samples_per_axis": m.samples_per_axis,
+        "segments": m.segments,
+        "axes": m.axes,
+        "logs": m.logs.iter().map(|l| serde_json::json!({
+            "name": l.name,
+            "pose": l.pose.source,
+            "reference": l.reference.source,
+            "command": l.command.source,
+            "time_source": l.time_source,
+            "control_steps": l.control_steps,
+            "segments": l.segments,
+            "samples_available": l.samples_available,
+            "dropped": l.dropped,
+            "lost_messages": l.lost_messages,
+            "warnings": l.warnings,
+            "gaps": l.gaps,
+            "flight_modes": l.flight_modes,
+            "frames": l.frames,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// Per log: what was read from where, and what was left out.
+fn print_logs(m: &Manifest) {
+    for l in &m.logs {
+        eprintln!(
+            "{}: {} control steps, {} segments, {} samples available; pose {} ({}), reference {} ({}), command {} ({}); times: {}",
+            l.name,
+            l.control_steps,
+            l.segments,
+            l.samples_available,
+            l.pose.source,
+            l.pose.chosen_by,
+            l.reference.source,
+            l.reference.chosen_by,
+            l.command.source,
+            l.command.chosen_by,
+            l.time_source
+        );
+        for (why, n) in &l.dropped {
+            eprintln!("  dropped {n} steps: {why}");
+        }
+        for (why, n) in &l.gaps {
+            eprintln!("  gap: {n} samples left out: {why}");
+        }
+        for f in &l.frames {
+            eprintln!("  frames: {f}");
+        }
+        for (mode, s) in &l.flight_modes {
+            eprintln!(
+                "  flight mode {mode}: {} of {} command steps kept",
+                s.kept, s.steps
+            );
+        }
+    }
+}
+
+/// Damage and loss, per log.
+fn print_losses(m: &Manifest) {
     for l in &m.logs {
         for (why, n) in &l.lost_messages {
             eprintln!("{}: warning: lost {n} messages: {why}", l.name);
@@ -154,29 +176,30 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
             eprintln!("{}: warning: {w}", l.name);
         }
     }
-    if !global.quiet {
-        eprintln!(
-            "{} samples per axis from {} segments -> {} (manifest {})",
-            m.samples_per_axis,
-            m.segments,
-            args.output.display(),
-            manifest_path(&args.output).display()
-        );
-        eprintln!("  axis  sign  |e| p95 / max (m)     |edot| p95 / max (m/s)  |u| p95 / max");
-        for a in AXES {
-            if let Some(r) = m.axes.get(a) {
-                eprintln!(
-                    "  {a}     {:+}    {:.4} / {:.4}       {:.4} / {:.4}         {:.4} / {:.4}",
-                    r.control_sign,
-                    r.e.p95_abs,
-                    r.e.max_abs,
-                    r.edot.p95_abs,
-                    r.edot.max_abs,
-                    r.u.p95_abs,
-                    r.u.max_abs
-                );
-            }
+}
+
+/// The dataset's size and each axis's sign and ranges.
+fn print_axes(args: &Args, m: &Manifest) {
+    eprintln!(
+        "{} samples per axis from {} segments -> {} (manifest {})",
+        m.samples_per_axis,
+        m.segments,
+        args.output.display(),
+        manifest_path(&args.output).display()
+    );
+    eprintln!("  axis  sign  |e| p95 / max (m)     |edot| p95 / max (m/s)  |u| p95 / max");
+    for a in AXES {
+        if let Some(r) = m.axes.get(a) {
+            eprintln!(
+                "  {a}     {:+}    {:.4} / {:.4}       {:.4} / {:.4}         {:.4} / {:.4}",
+                r.control_sign,
+                r.e.p95_abs,
+                r.e.max_abs,
+                r.edot.p95_abs,
+                r.edot.max_abs,
+                r.u.p95_abs,
+                r.u.max_abs
+            );
         }
     }
-    Ok(())
 }

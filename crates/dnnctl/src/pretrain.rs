@@ -12,7 +12,7 @@ use clap::ValueEnum;
 use dnnctl_dataset::AXES;
 use dnnctl_nn::model::{AxisModel, ControlMeta, ModelFile};
 use dnnctl_nn::train::{
-    train_axes, AxisData, ModelOptions, Optimizer, Progress, ProgressFn, TrainConfig,
+    train_axes, AxisData, AxisTraining, ModelOptions, Optimizer, Progress, ProgressFn, TrainConfig,
 };
 use dnnctl_nn::{NnError, ScalingMethod};
 use dnnctl_sim::params::VehicleParams;
@@ -242,6 +242,62 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
     let config = train_config(&args)?;
 
     check_outputs(&args)?;
+    let ds = read_dataset(&args)?;
+    let data: Vec<AxisData<'_>> = ds
+        .axes
+        .iter()
+        .zip(AXES)
+        .map(|(a, name)| AxisData {
+            name,
+            inputs: &a.inputs,
+            targets: &a.targets,
+            segments: &a.segment,
+        })
+        .collect();
+    let (bars, progress) = training_bars(&args, global)?;
+    let trained = train_axes(&data, &config, Some(progress), args.jobs)?;
+    for b in &bars {
+        b.finish();
+    }
+
+    let mut seen = [0.0f64; 3];
+    for (s, a) in seen.iter_mut().zip(&ds.axes) {
+        *s = a.targets.iter().fold(0.0, |m, u| m.max(u.abs()));
+    }
+    let limits = dnnctl_lab::limits::command_limits(
+        args.tilt_limit_deg,
+        args.vz_limit,
+        args.vehicle.as_deref(),
+        seen,
+    )?;
+    let (axes, summaries) = axis_models(&args, &ds, &trained, &limits);
+    let model = ModelFile::new(Some(ds.sha256.clone()), args.seed, axes);
+    model
+        .save(&args.output)
+        .with_context(|| format!("writing the model {}", args.output.display()))?;
+
+    let summary = Summary {
+        model: args.output.display().to_string(),
+        dataset: args.dataset.display().to_string(),
+        dataset_sha256: ds.sha256.clone(),
+        seed: args.seed,
+        hidden: args.hidden.clone(),
+        max_iterations: args.max_iters,
+        axes: summaries,
+        command_limits: limits.to_vec(),
+        seconds: started.elapsed().as_secs_f64(),
+    };
+    if !global.quiet {
+        print_summary(&summary, &args);
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    }
+    Ok(())
+}
+
+/// The dataset, with a warning when the manifest copy beside it is another run's.
+fn read_dataset(args: &Args) -> Result<dnnctl_dataset::Dataset> {
     let ds = dnnctl_dataset::read_dataset(&args.dataset)
         .with_context(|| format!("reading the dataset {}", args.dataset.display()))?;
     if let dnnctl_dataset::ManifestCopy::Stale { recorded_sha256 } = &ds.manifest_copy {
@@ -254,18 +310,12 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
             args.dataset.display()
         );
     }
-    let data: Vec<AxisData<'_>> = ds
-        .axes
-        .iter()
-        .zip(AXES)
-        .map(|(a, name)| AxisData {
-            name,
-            inputs: &a.inputs,
-            targets: &a.targets,
-            segments: &a.segment,
-        })
-        .collect();
+    Ok(ds)
+}
 
+/// A bar per axis (hidden with `--quiet`), and the training's progress callback that moves
+/// them.
+fn training_bars(args: &Args, global: &Global) -> Result<(Vec<ProgressBar>, ProgressFn)> {
     let multi = MultiProgress::with_draw_target(if global.quiet {
         ProgressDrawTarget::hidden()
     } else {
@@ -299,25 +349,19 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
             b.set_message(format!("loss {:.3e}{val}", p.loss));
         }
     });
+    Ok((bars, progress))
+}
 
-    let trained = train_axes(&data, &config, Some(progress), args.jobs)?;
-    for b in &bars {
-        b.finish();
-    }
-
-    let mut seen = [0.0f64; 3];
-    for (s, a) in seen.iter_mut().zip(&ds.axes) {
-        *s = a.targets.iter().fold(0.0, |m, u| m.max(u.abs()));
-    }
-    let limits = dnnctl_lab::limits::command_limits(
-        args.tilt_limit_deg,
-        args.vz_limit,
-        args.vehicle.as_deref(),
-        seen,
-    )?;
+/// Each axis's model (its net and control facts) and summary.
+fn axis_models(
+    args: &Args,
+    ds: &dnnctl_dataset::Dataset,
+    trained: &[AxisTraining],
+    limits: &[dnnctl_lab::limits::Limit; 3],
+) -> (Vec<AxisModel>, Vec<AxisSummary>) {
     let mut axes = Vec::new();
     let mut summaries = Vec::new();
-    for (((t, name), a), lim) in trained.iter().zip(AXES).zip(&ds.axes).zip(&limits) {
+    for (((t, name), a), lim) in trained.iter().zip(AXES).zip(&ds.axes).zip(limits) {
         let report = ds.manifest.axes.get(name);
         let limit = lim.limit;
         // The sign and ranges ingest computed (the dataset's manifest), or, for a dataset
@@ -353,50 +397,32 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
             seconds: t.seconds,
         });
     }
-    let model = ModelFile::new(Some(ds.sha256.clone()), args.seed, axes);
-    model
-        .save(&args.output)
-        .with_context(|| format!("writing the model {}", args.output.display()))?;
+    (axes, summaries)
+}
 
-    let summary = Summary {
-        model: args.output.display().to_string(),
-        dataset: args.dataset.display().to_string(),
-        dataset_sha256: ds.sha256.clone(),
-        seed: args.seed,
-        hidden: args.hidden.clone(),
-        max_iterations: args.max_iters,
-        axes: summaries,
-        command_limits: limits.to_vec(),
-        seconds: started.elapsed().as_secs_f64(),
-    };
-    if !global.quiet {
-        for a in &summary.axes {
-            let val = a
-                .validation_nse
-                .map(|v| format!("{v:.4e}"))
-                .unwrap_or_else(|| "-".into());
-            eprintln!(
-                "axis {}: {} rows ({} validation), {} iterations ({}), NSE train {:.4e} validation {val}, {:.1} s",
-                a.axis,
-                a.samples,
-                a.validation_rows,
-                a.iterations,
-                a.termination,
-                a.train_nse,
-                a.seconds
-            );
-        }
-        for l in &summary.command_limits {
-            eprintln!("axis {} command limit {:.4}: {}", l.axis, l.limit, l.source);
-        }
+fn print_summary(summary: &Summary, args: &Args) {
+    for a in &summary.axes {
+        let val = a
+            .validation_nse
+            .map(|v| format!("{v:.4e}"))
+            .unwrap_or_else(|| "-".into());
         eprintln!(
-            "wrote {} in {:.1} s",
-            args.output.display(),
-            summary.seconds
+            "axis {}: {} rows ({} validation), {} iterations ({}), NSE train {:.4e} validation {val}, {:.1} s",
+            a.axis,
+            a.samples,
+            a.validation_rows,
+            a.iterations,
+            a.termination,
+            a.train_nse,
+            a.seconds
         );
     }
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+    for l in &summary.command_limits {
+        eprintln!("axis {} command limit {:.4}: {}", l.axis, l.limit, l.source);
     }
-    Ok(())
+    eprintln!(
+        "wrote {} in {:.1} s",
+        args.output.display(),
+        summary.seconds
+    );
 }

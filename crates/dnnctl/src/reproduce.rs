@@ -6,7 +6,7 @@
 //! study (`dnnctl seeds`: DNN0 pretrained with seeds 0-9, both learners, on the test set, and
 //! five of them with the heavier vehicle in wind).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::Parser;
@@ -63,128 +63,127 @@ fn evaluate_step(args: &Args, name: &str, extra: &[&str]) -> Vec<String> {
     step
 }
 
-pub fn run(args: Args, global: &Global) -> Result<()> {
-    let p = |p: &PathBuf| p.display().to_string();
-    let seed = args.seed.to_string();
-    let mut steps: Vec<Vec<String>> = vec![
-        vec![
-            "fly".into(),
-            "--training-set".into(),
-            "--seed".into(),
-            seed.clone(),
-            "-o".into(),
-            p(&args.logs),
-        ],
-        vec![
-            "ingest".into(),
-            p(&args.logs),
-            "-o".into(),
-            p(&args.dataset),
-        ],
-        vec![
-            "pretrain".into(),
-            "--dataset".into(),
-            p(&args.dataset),
-            "--seed".into(),
-            seed,
-            "-o".into(),
-            p(&args.model),
-        ],
-        vec![
-            "evaluate".into(),
-            "--model".into(),
-            p(&args.model),
-            "--name".into(),
-            "paper".into(),
-            "--reports".into(),
-            p(&args.reports),
-        ],
-        evaluate_step(&args, "beyond", &["--learner", "ff"]),
-    ];
+/// The path as an argument.
+fn arg(p: &Path) -> String {
+    p.display().to_string()
+}
+
+/// Every step, in order: the paper's (fly, ingest, pretrain, evaluate, beyond) and, unless
+/// `--quick`, the robustness and long-flight evaluations and the seed studies; with
+/// `--vehicle`, every fly and evaluate step flies that vehicle.
+fn steps(args: &Args) -> Vec<Vec<String>> {
+    let mut steps = paper_steps(args);
     if !args.quick {
-        steps.push(
-            [
-                "evaluate",
-                "--model",
-                &p(&args.model),
-                "--name",
-                "paper-mismatch",
-                "--reports",
-                &p(&args.reports),
-                "--mass-factor",
-                "1.3",
-                "--wind",
-                "1,0,0",
-            ]
-            .map(String::from)
-            .to_vec(),
-        );
-        steps.push(
-            [
-                "evaluate",
-                "--model",
-                &p(&args.model),
-                "--name",
-                "paper-300s",
-                "--reports",
-                &p(&args.reports),
-                "--duration",
-                "300",
-                "--repetitions",
-                "2",
-            ]
-            .map(String::from)
-            .to_vec(),
-        );
-        steps.push(evaluate_step(
-            &args,
-            "beyond-300s",
-            &["--learner", "ff", "--duration", "300", "--repetitions", "2"],
-        ));
-        let models: Vec<String> = STUDY_SEEDS
-            .map(|s| p(&args.seed_models.join(format!("dnn0-seed{s}.json"))))
-            .to_vec();
-        for (s, model) in STUDY_SEEDS.iter().zip(&models) {
-            steps.push(
-                [
-                    "pretrain",
-                    "--dataset",
-                    &p(&args.dataset),
-                    "--seed",
-                    &s.to_string(),
-                    "-o",
-                    model,
-                ]
-                .map(String::from)
-                .to_vec(),
-            );
-        }
-        let study = |name: &str, models: &[String], extra: &[&str]| {
-            let mut step: Vec<String> = ["seeds", "--name", name, "--reports", &p(&args.reports)]
-                .map(String::from)
-                .to_vec();
-            step.extend(extra.iter().map(|s| s.to_string()));
-            step.push("--models".into());
-            step.extend(models.iter().cloned());
-            step
-        };
-        steps.push(study("seeds", &models, &[]));
-        steps.push(study(
-            "seeds-mismatch",
-            &models[..MISMATCH_SEEDS],
-            &["--mass-factor", "1.3", "--wind", "1,0,0"],
-        ));
+        steps.extend(robustness_steps(args));
+        steps.extend(seed_study_steps(args));
     }
     if let Some(v) = &args.vehicle {
         for step in steps
             .iter_mut()
             .filter(|s| s[0] == "fly" || s[0] == "evaluate")
         {
-            step.extend(["--vehicle".to_string(), p(v)]);
+            step.extend(["--vehicle".to_string(), arg(v)]);
         }
     }
-    let total = steps.len();
-    let mut parsed = Vec::with_capacity(total);
+    steps
+}
+
+/// Fly the training set, ingest it, pretrain DNN0, evaluate it with both learners.
+fn paper_steps(args: &Args) -> Vec<Vec<String>> {
+    let seed = args.seed.to_string();
+    vec![
+        vec![
+            "fly".into(),
+            "--training-set".into(),
+            "--seed".into(),
+            seed.clone(),
+            "-o".into(),
+            arg(&args.logs),
+        ],
+        vec![
+            "ingest".into(),
+            arg(&args.logs),
+            "-o".into(),
+            arg(&args.dataset),
+        ],
+        vec![
+            "pretrain".into(),
+            "--dataset".into(),
+            arg(&args.dataset),
+            "--seed".into(),
+            seed,
+            "-o".into(),
+            arg(&args.model),
+        ],
+        evaluate_step(args, "paper", &[]),
+        evaluate_step(args, "beyond", &["--learner", "ff"]),
+    ]
+}
+
+/// The heavier vehicle in wind, and the long flights with both learners.
+fn robustness_steps(args: &Args) -> Vec<Vec<String>> {
+    vec![
+        evaluate_step(
+            args,
+            "paper-mismatch",
+            &["--mass-factor", "1.3", "--wind", "1,0,0"],
+        ),
+        evaluate_step(
+            args,
+            "paper-300s",
+            &["--duration", "300", "--repetitions", "2"],
+        ),
+        evaluate_step(
+            args,
+            "beyond-300s",
+            &["--learner", "ff", "--duration", "300", "--repetitions", "2"],
+        ),
+    ]
+}
+
+/// DNN0 pretrained with each study seed, then the seed study on them and on the first few
+/// with the heavier vehicle in wind.
+fn seed_study_steps(args: &Args) -> Vec<Vec<String>> {
+    let models: Vec<String> = STUDY_SEEDS
+        .map(|s| arg(&args.seed_models.join(format!("dnn0-seed{s}.json"))))
+        .to_vec();
+    let mut steps = Vec::new();
+    for (s, model) in STUDY_SEEDS.iter().zip(&models) {
+        steps.push(
+            [
+                "pretrain",
+                "--dataset",
+                &arg(&args.dataset),
+                "--seed",
+                &s.to_string(),
+                "-o",
+                model,
+            ]
+            .map(String::from)
+            .to_vec(),
+        );
+    }
+    let study = |name: &str, models: &[String], extra: &[&str]| {
+        let mut step: Vec<String> = ["seeds", "--name", name, "--reports", &arg(&args.reports)]
+            .map(String::from)
+            .to_vec();
+        step.extend(extra.iter().map(|s| s.to_string()));
+        step.push("--models".into());
+        step.extend(models.iter().cloned());
+        step
+    };
+    steps.push(study("seeds", &models, &[]));
+    steps.push(study(
+        "seeds-mismatch",
+        &models[..MISMATCH_SEEDS],
+        &["--mass-factor", "1.3", "--wind", "1,0,0"],
+    ));
+    steps
+}
+
+/// Every step parsed and checked before the first runs.
+fn parse_all(steps: Vec<Vec<String>>, global: &Global) -> Result<Vec<(Vec<String>, Cli)>> {
+    let mut parsed = Vec::with_capacity(steps.len());
     for step in steps {
         let mut argv = vec!["dnnctl".to_string()];
         if global.quiet {
@@ -202,6 +201,12 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         })?;
         parsed.push((argv, cli));
     }
+    Ok(parsed)
+}
+
+pub fn run(args: Args, global: &Global) -> Result<()> {
+    let parsed = parse_all(steps(&args), global)?;
+    let total = parsed.len();
     for (i, (argv, cli)) in parsed.into_iter().enumerate() {
         if !global.quiet {
             eprintln!("[{}/{total}] {}", i + 1, argv.join(" "));
