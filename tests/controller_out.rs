@@ -1,67 +1,16 @@
 //! Issue 14: the learned controller out of dnnctl, as a C library and a Python module, checked
 //! against the CLI's shadow mode on the same 120 s log (its `steps.csv` holds the errors fed
 //! and the Rust controller's commands, frozen and online): the C example built with the
-//! system compiler against the header and the static library, and the Python module built
-//! with maturin, command the same bits. Also `evaluate --save-online`.
+//! system compiler against the header and the static library commands the same bits (the
+//! Python module built with maturin: `tests/interop/controller_out.rs`). Also `evaluate
+//! --save-online`.
 
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::OnceLock;
 
-use crate::util::dnnctl;
-use crate::util::{ok, python, repo_root, small_dataset, tempdir};
-
-struct Fixture {
-    _dir: tempfile::TempDir,
-    dir: PathBuf,
-    model: PathBuf,
-    log: PathBuf,
-    steps: PathBuf,
-}
-
-/// A small DNN0, a 120 s PID flight and its shadow-mode replay.
-fn fixture() -> &'static Fixture {
-    static FIXTURE: OnceLock<Fixture> = OnceLock::new();
-    FIXTURE.get_or_init(|| {
-        let tmp = tempdir();
-        let dir = tmp.path().to_path_buf();
-        let dataset = small_dataset(&dir);
-        let model = dir.join("dnn0.json");
-        ok(dnnctl()
-            .args(["--quiet", "pretrain", "--max-iters", "40", "--dataset"])
-            .arg(&dataset)
-            .arg("-o")
-            .arg(&model));
-        let log = dir.join("circle.mcap");
-        ok(dnnctl()
-            .args(["--quiet", "fly", "--trajectory", "circle", "--speed", "1.5"])
-            .args(["--duration", "120", "-o"])
-            .arg(&log));
-        ok(dnnctl()
-            .args([
-                "--quiet",
-                "evaluate",
-                "--open-loop",
-                "--name",
-                "shadow",
-                "--model",
-            ])
-            .arg(&model)
-            .arg("--log")
-            .arg(&log)
-            .arg("--reports")
-            .arg(dir.join("reports")));
-        let steps = dir.join("reports/shadow/steps.csv");
-        Fixture {
-            _dir: tmp,
-            dir,
-            model,
-            log,
-            steps,
-        }
-    })
-}
+use crate::util::shadow::shadow;
+use crate::util::{dnnctl, ok, repo_root, small_dataset, tempdir};
 
 /// Shadow mode's commands per step: `(dnn0, online)`, each three f64 as bits.
 fn shadow_commands(steps: &Path) -> (Vec<[u64; 3]>, Vec<[u64; 3]>) {
@@ -95,7 +44,7 @@ fn static_library() -> PathBuf {
 
 #[test]
 fn the_c_example_commands_what_shadow_mode_did_bit_for_bit() {
-    let f = fixture();
+    let f = shadow();
     let exe = f.dir.join("replay");
     let root = repo_root();
     ok(Command::new("cc")
@@ -149,7 +98,7 @@ fn the_c_example_commands_what_shadow_mode_did_bit_for_bit() {
 
 #[test]
 fn evaluate_saves_the_online_weights_of_each_flight_as_loadable_models() {
-    let f = fixture();
+    let f = shadow();
     let saved = f.dir.join("online-weights");
     ok(dnnctl()
         .args([
@@ -215,55 +164,4 @@ fn evaluate_saves_the_online_weights_of_each_flight_as_loadable_models() {
     let err = crate::util::stderr(&out);
     assert!(err.contains("--save-online directory"), "{err}");
     assert!(!f.dir.join("reports/refused").exists());
-}
-
-#[test]
-fn the_python_module_commands_what_shadow_mode_did_bit_for_bit() {
-    let f = fixture();
-    let root = repo_root();
-    let wheels = f.dir.join("wheels");
-    let site = f.dir.join("site");
-    // Its own target directory: this test runs inside `cargo test`, which holds the
-    // workspace's.
-    ok(python()
-        .args(["-m", "maturin", "build", "--release", "--quiet", "-m"])
-        .arg(root.join("crates/dnnctl-py/Cargo.toml"))
-        .arg("--target-dir")
-        .arg(root.join("target/maturin"))
-        .arg("-o")
-        .arg(&wheels)
-        .arg("--interpreter")
-        .arg(python_exe()));
-    let wheel = fs::read_dir(&wheels)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .find(|p| p.extension().is_some_and(|x| x == "whl"))
-        .expect("a wheel");
-    ok(python()
-        .args([
-            "-m",
-            "pip",
-            "install",
-            "--quiet",
-            "--no-deps",
-            "--disable-pip-version-check",
-            "--target",
-        ])
-        .arg(&site)
-        .arg(&wheel));
-    let out = ok(python()
-        .env("PYTHONPATH", &site)
-        .arg(root.join("tests/python/controller_check.py"))
-        .arg(&f.model)
-        .arg(&f.steps)
-        .arg(&f.dir));
-    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert!(summary["steps"].as_u64().unwrap() >= 12_000, "{summary}");
-    eprintln!("python module: {summary}");
-}
-
-fn python_exe() -> PathBuf {
-    std::env::var_os("DNNCTL_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| repo_root().join(".venv/bin/python"))
 }

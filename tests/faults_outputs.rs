@@ -86,17 +86,6 @@ fn snapshot(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     out
 }
 
-/// Asserts a refusal: non-zero exit, no panic, the message contains every `needles`.
-fn refused(out: &Output, needles: &[&str]) {
-    assert!(!out.status.success());
-    assert_eq!(out.status.code(), Some(2), "{}", stderr(out));
-    let err = stderr(out);
-    assert!(!err.contains("panicked"), "{err}");
-    for n in needles {
-        assert!(err.contains(n), "expected {n:?} in:\n{err}");
-    }
-}
-
 /// `evaluate --open-loop` of the fixture's log through `model`, into `<reports>/<name>`.
 fn shadow_cmd(reports: &Path, name: &str, model: &Path) -> Command {
     let mut c = dnnctl();
@@ -115,16 +104,6 @@ fn ingest_cmd(input: &Path, output: &Path) -> Command {
     let mut c = dnnctl();
     c.args(["--quiet", "ingest", "--samples-per-axis", "500"])
         .arg(input)
-        .arg("-o")
-        .arg(output);
-    c
-}
-
-/// A 5-iteration `pretrain --dataset DATASET -o OUTPUT`.
-fn pretrain_cmd(dataset: &Path, output: &Path) -> Command {
-    let mut c = dnnctl();
-    c.args(["--quiet", "pretrain", "--max-iters", "5", "--dataset"])
-        .arg(dataset)
         .arg("-o")
         .arg(output);
     c
@@ -380,27 +359,6 @@ fn a_manifest_copy_of_another_dataset_is_noticed_and_the_embedded_one_used() {
     assert_eq!(stale, good);
     fs::remove_file(ds.with_extension("json")).unwrap();
     assert_eq!(model_with("missing.json").0, good);
-}
-
-#[test]
-fn a_dataset_without_an_embedded_manifest_needs_the_matching_copy() {
-    // a dataset of an earlier dnnctl (no manifest in the Parquet metadata), made with polars
-    let f = fixture();
-    let dir = tempdir();
-    let old = dir.path().join("old.parquet");
-    ok(python()
-        .arg("-c")
-        .arg("import polars as pl, sys; pl.read_parquet(sys.argv[1]).write_parquet(sys.argv[2])")
-        .arg(&f.dataset)
-        .arg(&old));
-    fs::copy(f.dataset.with_extension("json"), old.with_extension("json")).unwrap();
-    let model = dir.path().join("m.json");
-    let o = fails(&mut pretrain_cmd(&old, &model));
-    refused(
-        &o,
-        &["old.json", "belongs to another dataset", "ingest again"],
-    );
-    assert!(!model.exists());
 }
 
 /// The SHA-256 the manifest beside `ds` records, and the dataset's own.

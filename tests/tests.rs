@@ -1,20 +1,17 @@
-//! End-to-end tests of the `dnnctl` binary. One test binary; each module one subcommand.
+//! End-to-end tests of the `dnnctl` binary. One test binary; each module one subcommand. None
+//! needs Python: the tests against third-party writers and readers are the `interop` binary
+//! (`tests/interop/main.rs`, feature `interop`), which `scripts/test.sh` runs too.
 
 mod util;
 
 mod controller_out;
 mod evaluate;
-mod faults_bags;
 mod faults_logs;
 mod faults_outputs;
 mod faults_params;
 mod fly;
 mod identify;
 mod ingest;
-mod ingest_bags;
-mod ingest_exports;
-mod ingest_ulog;
-mod old_readers;
 mod pretrain;
 mod readme;
 mod reproduce;

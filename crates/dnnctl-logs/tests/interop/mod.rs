@@ -1,9 +1,9 @@
 //! The interop Python for the crate's own tests: found by the workspace's one finder
-//! (`tests/interop_python.rs` at the repository root), run here on a script or `-c` code.
+//! (`tests/interop/python_env.rs` at the repository root), run here on a script or `-c` code.
 
 use std::path::{Path, PathBuf};
 
-#[path = "../../../../tests/interop_python.rs"]
+#[path = "../../../../tests/interop/python_env.rs"]
 mod interop_python;
 
 pub fn repo_root() -> PathBuf {

@@ -11,20 +11,13 @@ use std::process::Command;
 
 use serde_json::Value;
 
-use crate::ingest::{assert_matches, manifest};
-use crate::util::{dnnctl, fails, ok, python, python_script, stderr, tempdir};
+use crate::ingest::assert_matches;
+use crate::python::{python, python_script};
+use crate::util::{
+    crazyflie_mapping, dnnctl, fails, ingest_cmd, manifest, ok, stderr, tempdir, write_file,
+};
 
 const N: usize = 1000;
-
-/// `dnnctl ingest LOG [--mapping MAP] -o OUT ARGS`, the summary on stderr.
-pub(crate) fn ingest_cmd(log: &Path, map: Option<&Path>, out: &Path, args: &[&str]) -> Command {
-    let mut c = dnnctl();
-    c.arg("ingest").arg(log).arg("-o").arg(out).args(args);
-    if let Some(m) = map {
-        c.arg("--mapping").arg(m);
-    }
-    c
-}
 
 fn expected(kind: &str, log: &Path, ds: &Path) -> Value {
     let out = ok(python()
@@ -36,35 +29,6 @@ fn expected(kind: &str, log: &Path, ds: &Path) -> Value {
     serde_json::from_slice(&out.stdout).expect("json from expected_csv.py")
 }
 
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-/// The Crazyflie mapping; `deg` false maps the command's degrees as radians (wrongly).
-fn crazyflie_mapping(deg: bool) -> String {
-    let unit = if deg { "unit = \"deg\", " } else { "" };
-    format!(
-        r#"[csv]
-time = "timeTick"
-time_unit = "ms"
-position = ["stateX", "stateY", "stateZ"]
-velocity = ["stateVX", "stateVY", "stateVZ"]
-yaw = "stateYaw"
-reference_position = ["target_x", "target_y", "target_z"]
-reference_velocity = ["target_vx", "target_vy", "target_vz"]
-command = ["ctrl_pitch", "ctrl_roll", "ctrl_vz"]
-where = "target_z > 0.2"
-
-[csv.fields]
-stateYaw = {{ unit = "deg" }}
-ctrl_pitch = {{ {unit}sign = -1 }}
-ctrl_roll = {{ {unit}sign = 1 }}
-"#
-    )
-}
-
 #[test]
 fn crazyflie_csv_through_a_mapping_matches_an_independent_computation() {
     let dir = tempdir();
@@ -74,7 +38,7 @@ fn crazyflie_csv_through_a_mapping_matches_an_independent_computation() {
         .arg(python_script("make_csv_exports.py"))
         .arg("crazyflie")
         .arg(&log));
-    let map = write(d, "cf.toml", &crazyflie_mapping(true));
+    let map = write_file(d, "cf.toml", &crazyflie_mapping(true));
     let ds = d.join("cf.parquet");
     let out = ok(&mut ingest_cmd(
         &log,
@@ -100,7 +64,7 @@ fn crazyflie_csv_through_a_mapping_matches_an_independent_computation() {
     );
     assert!(!l["warnings"].to_string().contains("unit = "), "{l}");
     // The same degrees mapped as radians: it reads, with a warning.
-    let wrong = write(d, "wrong.toml", &crazyflie_mapping(false));
+    let wrong = write_file(d, "wrong.toml", &crazyflie_mapping(false));
     let out = ok(&mut ingest_cmd(
         &log,
         Some(&wrong),
@@ -164,7 +128,7 @@ fn ulog2csv_folder_is_one_flight_joined_on_time() {
         .arg("ulog2csv")
         .arg(&ulg)
         .arg(&folder));
-    let map = write(d, "px4.toml", ULOG2CSV_MAPPING);
+    let map = write_file(d, "px4.toml", ULOG2CSV_MAPPING);
     let ds = d.join("px4.parquet");
     let out = ok(&mut ingest_cmd(
         &folder,
@@ -200,35 +164,6 @@ fn ulog2csv_folder_is_one_flight_joined_on_time() {
 }
 
 #[test]
-fn mapping_errors_name_the_key() {
-    let dir = tempdir();
-    let d = dir.path();
-    let log = write(d, "x.csv", "t,a\n0,1\n");
-    for (text, want) in [
-        (
-            crazyflie_mapping(true).replace("{ unit = \"deg\" }", "{ unit = \"furlong\" }"),
-            "unknown variant `furlong`",
-        ),
-        (
-            crazyflie_mapping(true).replace("{ unit = \"deg\" }", "{ unit = \"mm\" }"),
-            "csv.fields.\"stateYaw\".unit = \"mm\" is a unit of length, but the column is mapped as an angle",
-        ),
-        (
-            crazyflie_mapping(true).replace("sign = 1", "sign = 2"),
-            "csv.fields.\"ctrl_roll\".sign = 2: expected 1 or -1",
-        ),
-        (
-            crazyflie_mapping(true).replace("target_z > 0.2", "target_z is high"),
-            "csv.where: `target_z is high`: expected `COLUMN OP NUMBER`",
-        ),
-    ] {
-        let map = write(d, "m.toml", &text);
-        let out = fails(&mut ingest_cmd(&log, Some(&map), &d.join("o.parquet"), &[]));
-        assert!(stderr(&out).contains(want), "{want}: {}", stderr(&out));
-    }
-}
-
-#[test]
 fn evaluate_reads_a_log_with_the_same_source_options_as_ingest() {
     let dir = tempdir();
     let d = dir.path();
@@ -237,7 +172,7 @@ fn evaluate_reads_a_log_with_the_same_source_options_as_ingest() {
         .arg(python_script("make_csv_exports.py"))
         .arg("crazyflie")
         .arg(&log));
-    let map = write(d, "cf.toml", &crazyflie_mapping(true));
+    let map = write_file(d, "cf.toml", &crazyflie_mapping(true));
     let ulg = d.join("flight.ulg");
     ok(python().arg(python_script("make_ulog.py")).arg(&ulg));
     let shadow = |name: &str, log: &Path, extra: &[&std::ffi::OsStr]| -> Value {

@@ -1,8 +1,12 @@
-//! Shared helpers: a temporary directory per test, a runner for the binary that prints what it
-//! ran when it fails, and the Python interpreter with the interop packages.
+//! Helpers of both test binaries (`tests/tests.rs` and `tests/interop/main.rs`): a temporary
+//! directory per test, a runner for the binary that prints what it ran when it fails, the
+//! README's commands, small datasets and logs.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+pub mod identify;
+pub mod shadow;
 
 /// The built `dnnctl` binary.
 pub fn dnnctl() -> Command {
@@ -46,19 +50,6 @@ pub fn tempdir() -> tempfile::TempDir {
 /// The repository root.
 pub fn repo_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-#[path = "interop_python.rs"]
-mod interop_python;
-
-/// The Python interpreter of the test environment ([`interop_python`]).
-pub fn python() -> Command {
-    interop_python::python_in(&repo_root())
-}
-
-/// A script in `tests/python/`.
-pub fn python_script(name: &str) -> PathBuf {
-    repo_root().join("tests/python").join(name)
 }
 
 /// The fenced ```` ```sh ```` blocks of a Markdown text, in order, each with the title of the
@@ -198,4 +189,97 @@ pub fn ingest(file: &Path, out: &Path, args: &[&str]) -> Output {
         .args(args)
         .output()
         .expect("failed to start dnnctl")
+}
+
+/// The manifest (`.json`) beside a dataset.
+pub fn manifest(ds: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(ds.with_extension("json")).unwrap()).unwrap()
+}
+
+/// `dnnctl fly` for 30 s with seed 7 into `path` (`.mcap` or `.csv`), with `extra` arguments.
+pub fn fly_to(path: &Path, extra: &[&str]) {
+    fly_seeded(path, 7, extra)
+}
+
+/// [`fly_to`] with another seed.
+pub fn fly_seeded(path: &Path, seed: u64, extra: &[&str]) {
+    let mut cmd = dnnctl();
+    cmd.args([
+        "--quiet",
+        "fly",
+        "--duration",
+        "30",
+        "--seed",
+        &seed.to_string(),
+        "-o",
+    ])
+    .arg(path)
+    .args(extra);
+    ok(&mut cmd);
+}
+
+/// A JSON number; panics naming the value when it is not one.
+pub fn number(v: &serde_json::Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+/// Asserts a refusal: non-zero exit, no panic, the message contains every `needles`.
+pub fn refused(out: &Output, needles: &[&str]) {
+    assert!(!out.status.success());
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(out));
+    let err = stderr(out);
+    assert!(!err.contains("panicked"), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "expected {n:?} in:\n{err}");
+    }
+}
+
+/// A 5-iteration `pretrain --dataset DATASET -o OUTPUT`.
+pub fn pretrain_cmd(dataset: &Path, output: &Path) -> Command {
+    let mut c = dnnctl();
+    c.args(["--quiet", "pretrain", "--max-iters", "5", "--dataset"])
+        .arg(dataset)
+        .arg("-o")
+        .arg(output);
+    c
+}
+
+/// `dnnctl ingest LOG [--mapping MAP] -o OUT ARGS`, the summary on stderr.
+pub fn ingest_cmd(log: &Path, map: Option<&Path>, out: &Path, args: &[&str]) -> Command {
+    let mut c = dnnctl();
+    c.arg("ingest").arg(log).arg("-o").arg(out).args(args);
+    if let Some(m) = map {
+        c.arg("--mapping").arg(m);
+    }
+    c
+}
+
+/// Writes `text` to `dir/name`; returns the path.
+pub fn write_file(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// The mapping of a Crazyflie-style CSV export (`tests/python/make_csv_exports.py`); `deg` false maps the command's degrees as radians (wrongly).
+pub fn crazyflie_mapping(deg: bool) -> String {
+    let unit = if deg { "unit = \"deg\", " } else { "" };
+    format!(
+        r#"[csv]
+time = "timeTick"
+time_unit = "ms"
+position = ["stateX", "stateY", "stateZ"]
+velocity = ["stateVX", "stateVY", "stateVZ"]
+yaw = "stateYaw"
+reference_position = ["target_x", "target_y", "target_z"]
+reference_velocity = ["target_vx", "target_vy", "target_vz"]
+command = ["ctrl_pitch", "ctrl_roll", "ctrl_vz"]
+where = "target_z > 0.2"
+
+[csv.fields]
+stateYaw = {{ unit = "deg" }}
+ctrl_pitch = {{ {unit}sign = -1 }}
+ctrl_roll = {{ {unit}sign = 1 }}
+"#
+    )
 }

@@ -1,6 +1,6 @@
 //! The Python interpreter of the interop tests, found in one place for the workspace's tests
-//! (`tests/util.rs`) and the crates' own (`crates/dnnctl-logs/tests/interop/mod.rs`), which
-//! include this file: the environment that `scripts/test.sh` sets up (`.venv/`, packages from
+//! (`tests/interop/main.rs`) and the crates' own (`crates/dnnctl-logs/tests/interop/mod.rs`),
+//! which include this file: the environment that `scripts/test.sh` sets up (`.venv/`, packages from
 //! `tests/python/requirements.txt`), or `DNNCTL_PYTHON`. Interop tests fail, not skip, when it
 //! is missing.
 

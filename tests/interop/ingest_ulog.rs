@@ -8,9 +8,9 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use crate::ingest::{assert_matches, manifest};
-use crate::ingest_exports::ingest_cmd;
-use crate::util::{dnnctl, fails, ingest, ok, python, python_script, stderr, tempdir};
+use crate::ingest::assert_matches;
+use crate::python::{python, python_script};
+use crate::util::{dnnctl, fails, ingest, ingest_cmd, manifest, ok, stderr, tempdir};
 
 fn make_ulog(dir: &Path, name: &str, flags: &[&str]) -> PathBuf {
     let out = dir.join(name);

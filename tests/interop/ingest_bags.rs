@@ -7,8 +7,9 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use crate::ingest::{assert_matches, expected, make_log_args, manifest};
-use crate::util::{dnnctl, fails, ok, python, stderr, tempdir};
+use crate::ingest::{assert_matches, expected, make_log_args};
+use crate::python::python;
+use crate::util::{dnnctl, fails, manifest, ok, stderr, tempdir};
 
 const N: usize = 2000;
 
@@ -98,34 +99,6 @@ fn a_log_with_no_command_says_so_and_lists_its_topics() {
         "{err}"
     );
     assert!(!ds.exists());
-}
-
-#[test]
-fn formats_dnnctl_recognises_under_another_name_or_cannot_read_are_named() {
-    let dir = tempdir();
-    let ds = dir.path().join("d.parquet");
-    let cases: [(&str, &[u8], &str); 3] = [
-        (
-            "flight.mcap",
-            b"ULog\x01\x12\x35\x01rest",
-            "PX4 ULog, byte offset 0",
-        ),
-        (
-            "old.bag",
-            b"#ROSBAG V1.2\nxxxxxxxxxxxxxxxx",
-            "expected the line `#ROSBAG V2.0`",
-        ),
-        ("x.db3", b"SQLite format 3\0 not really", "rosbag2 sqlite3"),
-    ];
-    for (name, bytes, want) in cases {
-        let f = dir.path().join(name);
-        std::fs::write(&f, bytes).unwrap();
-        let out = fails(dnnctl().arg("ingest").arg(&f).arg("-o").arg(&ds));
-        let err = stderr(&out);
-        assert!(err.contains(want) && err.contains(name), "{name}: {err}");
-        assert!(!err.contains("panicked"), "{err}");
-        assert_eq!(out.status.code(), Some(2));
-    }
 }
 
 fn find_db3(bag: &Path) -> PathBuf {

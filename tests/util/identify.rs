@@ -1,0 +1,58 @@
+//! Vehicle files and `dnnctl identify` runs, for `tests/identify.rs` and the third-party
+//! logs of `tests/interop/identify.rs`.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+
+use super::{dnnctl, ok, repo_root};
+
+/// The built-in vehicle file with some values replaced.
+pub fn vehicle_file(dir: &Path, name: &str, values: &[(&str, f64)]) -> PathBuf {
+    let builtin = fs::read_to_string(repo_root().join("data/vehicles/bebop2.toml")).unwrap();
+    let mut text = String::new();
+    for line in builtin.lines() {
+        match values
+            .iter()
+            .find(|(k, _)| line.starts_with(&format!("{k} = ")))
+        {
+            Some((k, v)) => {
+                text.push_str(&format!("{k} = {{ value = {v:?}, source = \"test\" }}\n"))
+            }
+            None => text.push_str(&format!("{line}\n")),
+        }
+    }
+    let p = dir.join(format!("{name}.toml"));
+    fs::write(&p, text).unwrap();
+    p
+}
+
+/// `dnnctl identify --json LOGS -o DIR/identified.toml EXTRA`: the file and the report.
+pub fn identify(dir: &Path, logs: &[PathBuf], extra: &[&str]) -> (PathBuf, Value) {
+    let out = dir.join("identified.toml");
+    let o = ok(dnnctl()
+        .args(["--quiet", "identify", "--json"])
+        .args(logs)
+        .arg("-o")
+        .arg(&out)
+        .args(extra));
+    (
+        out,
+        serde_json::from_slice(&o.stdout).expect("identify --json prints the report"),
+    )
+}
+
+/// A value of an identify report and its status.
+pub fn value(report: &Value, key: &str) -> (f64, String) {
+    let d = report["values"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["key"] == key)
+        .unwrap_or_else(|| panic!("{key} in the report"));
+    (
+        d["value"][0].as_f64().unwrap(),
+        d["status"].as_str().unwrap().to_string(),
+    )
+}
