@@ -1,9 +1,10 @@
 //! The dataset files: written atomically, read back exactly by [`read_dataset`], and a bad
 //! file (NaN, missing column) is an error naming the column and the row.
 
+#[cfg(feature = "interop")]
 mod interop;
 
-use dnnctl_logs::dataset::{manifest_path, AxisSamples, Manifest};
+use dnnctl_logs::dataset::{AxisSamples, Manifest};
 use dnnctl_logs::{read_dataset, write_dataset};
 
 fn samples(n: usize, k: usize) -> AxisSamples {
@@ -53,8 +54,17 @@ fn round_trip_and_bad_values() {
     write_dataset(&p2, &bad, &["log0".into()], &mut manifest()).unwrap();
     let e = read_dataset(&p2).unwrap_err().to_string();
     assert!(e.contains("column de1, row 57"), "{e}");
+}
 
-    // A column dropped by another tool.
+/// A column dropped by another tool (polars, feature `interop`).
+#[cfg(feature = "interop")]
+#[test]
+fn a_column_dropped_by_polars_is_named() {
+    use dnnctl_logs::dataset::manifest_path;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("sub/ds.parquet");
+    let axes = [samples(50, 0), samples(50, 1), samples(50, 2)];
+    write_dataset(&path, &axes, &["log0".into()], &mut manifest()).unwrap();
     let p3 = dir.path().join("drop.parquet");
     let code = "import polars as pl, sys; pl.read_parquet(sys.argv[1]).drop('e2').write_parquet(sys.argv[2])";
     interop::run_python(&[
