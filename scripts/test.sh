@@ -6,7 +6,9 @@
 #    pandas, and a C compiler (the C example's test);
 # 2. cargo fmt --check and cargo clippy (warnings are errors);
 # 3. every test of the workspace, in release mode (the numeric tests fly minutes of
-#    simulated flight; the README's run command shares the same compiled dependencies).
+#    simulated flight; the README's run command shares the same compiled dependencies),
+#    with the interop tests that run third-party readers and writers in Python (the
+#    features below; a plain `cargo test --release --workspace` runs the others, no Python).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -16,7 +18,7 @@ if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import mcap_ros2, mcap_ro
   .venv/bin/pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
 fi
 export DNNCTL_PYTHON="$PWD/.venv/bin/python"
-# An old reader of the dataset (pyarrow 14, pandas 2.1) in its own venv: tests/old_readers.rs.
+# An old reader of the dataset (pyarrow 14, pandas 2.1) in its own venv: tests/interop/old_readers.rs.
 if [ ! -x .venv-pyarrow14/bin/python ] || ! .venv-pyarrow14/bin/python -c 'import pyarrow, pandas; assert pyarrow.__version__ == "14.0.2"' 2>/dev/null; then
   echo "== setting up .venv-pyarrow14 (tests/python/requirements-pyarrow14.txt)"
   python3 -m venv .venv-pyarrow14
@@ -30,7 +32,9 @@ fi
 
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
+# The interop test targets: tests/interop/ (the dnnctl binary) and dnnctl-logs' own.
+INTEROP="dnnctl/interop,dnnctl-logs/interop"
 echo "== cargo clippy"
-cargo clippy --release --workspace --all-targets -- -D warnings
+cargo clippy --release --workspace --all-targets --features "$INTEROP" -- -D warnings
 echo "== cargo test"
-cargo test --release --workspace
+cargo test --release --workspace --features "$INTEROP"
