@@ -107,7 +107,10 @@ fn mcap_is_decoded_by_foxglove_python_and_matches_the_simulation() {
             number(&table["true_x_m"][k]),
             "true x at step {k}"
         );
-        assert!((number(&odom[k][0]) - t).abs() < 1e-9, "odom stamp at step {k}");
+        assert!(
+            (number(&odom[k][0]) - t).abs() < 1e-9,
+            "odom stamp at step {k}"
+        );
         assert_eq!(odom[k][14], "world");
         assert_eq!(odom[k][15], "base_link");
         // The reference is the analytic circle: centre (0, 0, 2), r = 1 m, 1 rad/s after 5 s of hover.

@@ -117,7 +117,11 @@ fn check_topics(file: &str, got: &Messages, want: &Value) {
     assert_eq!(topics, want.keys().collect::<Vec<_>>(), "{file}: topics");
     for (topic, w) in want {
         let msgs = &got.by_topic[topic];
-        assert_eq!(msgs.len() as u64, w["count"].as_u64().unwrap(), "{file} {topic}");
+        assert_eq!(
+            msgs.len() as u64,
+            w["count"].as_u64().unwrap(),
+            "{file} {topic}"
+        );
         let ch = got.channel_of(topic);
         let schema = ch.schema.as_ref().expect("a schema");
         assert_eq!(short_type(&schema.name), w["type"].as_str().unwrap());
@@ -144,9 +148,17 @@ fn check_topics(file: &str, got: &Messages, want: &Value) {
         for (which, k) in [("first", 0), ("last", msgs.len() - 1)] {
             let w = &w[which];
             let place = format!("{file} {topic}, {which} message");
-            assert_eq!(msgs[k].0, w["log_time_ns"].as_u64().unwrap(), "{place}: log time");
+            assert_eq!(
+                msgs[k].0,
+                w["log_time_ns"].as_u64().unwrap(),
+                "{place}: log time"
+            );
             let (values, strs) = &decoded[k];
-            for ((name, got), want) in fields.iter().zip(values).zip(w["values"].as_array().unwrap()) {
+            for ((name, got), want) in fields
+                .iter()
+                .zip(values)
+                .zip(w["values"].as_array().unwrap())
+            {
                 let want = number(want);
                 // A stamp is seconds since 1970 as f64 here and in Python (sec + nanosec 1e-9).
                 let tol = if name.ends_with("stamp") { 1e-6 } else { 0.0 };
@@ -174,7 +186,10 @@ fn check_complete(name: &str) {
         }
         let read: u64 = reports.iter().map(|r| r.messages).sum();
         let total: usize = got.by_topic.values().map(Vec::len).sum();
-        assert_eq!(read, total as u64, "{name}: the report counts what was read");
+        assert_eq!(
+            read, total as u64,
+            "{name}: the report counts what was read"
+        );
         check_topics(name, &got, want);
     }
 }
@@ -200,7 +215,11 @@ fn ros1_bags_with_bz2_and_lz4_chunks_from_rosbags() {
     for name in ["ros1_bz2.bag", "ros1_lz4.bag"] {
         check_complete(name);
         let (_, reports) = scan(&data(name), true).unwrap();
-        assert!(reports[0].chunks > 1, "{name}: {} chunks", reports[0].chunks);
+        assert!(
+            reports[0].chunks > 1,
+            "{name}: {} chunks",
+            reports[0].chunks
+        );
     }
 }
 
@@ -223,7 +242,9 @@ fn a_truncated_mcap_gives_its_complete_chunks_and_says_where_it_ends() {
     let len = std::fs::metadata(data(name)).unwrap().len();
     let at = reports[0].truncated_at.expect("a truncation reported");
     assert!(at < len, "truncated at {at} of {len}");
-    let e = scan(&data(name), true).err().expect("strict refuses a cut file");
+    let e = scan(&data(name), true)
+        .err()
+        .expect("strict refuses a cut file");
     assert!(e.to_string().contains("truncated.mcap"), "{e}");
 }
 
@@ -242,7 +263,12 @@ fn px4_ulog_rows_and_first_values_as_pyulog_reads_them() {
     assert_eq!(labels, topics.keys().cloned().collect::<Vec<_>>());
     for t in &u.topics {
         let w = &topics[&t.label()];
-        assert_eq!(t.samples.len() as u64, w["rows"].as_u64().unwrap(), "{}", t.label());
+        assert_eq!(
+            t.samples.len() as u64,
+            w["rows"].as_u64().unwrap(),
+            "{}",
+            t.label()
+        );
         let first = w["first"].as_object().unwrap();
         let mut names: Vec<&str> = t.fields.iter().map(|f| f.name.as_str()).collect();
         names.sort();
@@ -251,7 +277,12 @@ fn px4_ulog_rows_and_first_values_as_pyulog_reads_them() {
         for f in &t.fields {
             let got = f.scalar.read(&b[start + f.offset..]);
             let want = number(&first[&f.name]);
-            assert!(same(got, want), "{} {}: {got} (pyulog {want})", t.label(), f.name);
+            assert!(
+                same(got, want),
+                "{} {}: {got} (pyulog {want})",
+                t.label(),
+                f.name
+            );
         }
     }
 }
@@ -269,7 +300,11 @@ fn csv_with_a_quoted_header_and_quoted_cells_as_python_csv_reads_it() {
         let w: Vec<f64> = w.as_array().unwrap().iter().map(number).collect();
         assert_eq!(t.rows[k].1.len(), w.len());
         for (c, (got, want)) in t.rows[k].1.iter().zip(&w).enumerate() {
-            assert!(same(*got, *want), "row {k}, {}: {got} vs {want}", t.header[c]);
+            assert!(
+                same(*got, *want),
+                "row {k}, {}: {got} vs {want}",
+                t.header[c]
+            );
         }
     };
     row(0, &want["first"]);
@@ -332,11 +367,17 @@ fn check_damaged(name: &str, path: &Path, what: &str) {
         Ok((_, reports)) => {
             let read: u64 = reports.iter().map(|r| r.messages).sum();
             let lost: u64 = reports.iter().map(|r| r.lost_total()).sum();
-            assert!(read + lost <= all, "{name} {what}: {read} read + {lost} lost");
+            assert!(
+                read + lost <= all,
+                "{name} {what}: {read} read + {lost} lost"
+            );
             let said = reports
                 .iter()
                 .any(|r| r.lost_total() > 0 || !r.findings.is_empty() || r.truncated_at.is_some());
-            assert!(read == all || said, "{name} {what}: {read} of {all} read, no damage reported");
+            assert!(
+                read == all || said,
+                "{name} {what}: {read} of {all} read, no damage reported"
+            );
         }
     }
     if let Ok((_, reports)) = scan(path, true) {
@@ -392,7 +433,11 @@ fn a_damaged_bag_chunk_is_counted_lost() {
         let (_, reports) = scan(&path, false).unwrap();
         let r = &reports[0];
         assert!(r.lost_total() > 0, "{name}: {:?}", r.lost);
-        assert!(r.lost.contains_key(bag1::lost::BAD_CHUNK), "{name}: {:?}", r.lost);
+        assert!(
+            r.lost.contains_key(bag1::lost::BAD_CHUNK),
+            "{name}: {:?}",
+            r.lost
+        );
         assert_eq!(r.messages + r.lost_total(), total(name), "{name}");
         assert!(scan(&path, true).is_err(), "{name}: strict");
     }
@@ -412,7 +457,11 @@ fn a_damaged_sqlite3_split_is_an_error_or_a_counted_loss() {
         if let Ok((_, reports)) = scan(&path, false) {
             let r = &reports[0];
             let after = r.lost.get(db3::lost::AFTER_DAMAGE).copied().unwrap_or(0);
-            assert!(r.messages + after <= total("rosbag2_sqlite3"), "{:?}", r.lost);
+            assert!(
+                r.messages + after <= total("rosbag2_sqlite3"),
+                "{:?}",
+                r.lost
+            );
         }
     }
 }
@@ -440,7 +489,9 @@ fn a_cut_or_damaged_mcap_reports_the_place() {
 fn a_ulog_cut_or_with_a_flipped_byte_is_an_error_or_counted_damage() {
     let b = std::fs::read(data("px4.ulg")).unwrap();
     let full = parse_ulog(&b).unwrap();
-    let rows = |u: &dnnctl_logs::ulog::parse::Ulog| u.topics.iter().map(|t| t.samples.len()).sum::<usize>();
+    let rows = |u: &dnnctl_logs::ulog::parse::Ulog| {
+        u.topics.iter().map(|t| t.samples.len()).sum::<usize>()
+    };
     for frac in [0.0, 0.05, 0.3, 0.5, 0.77, 0.99] {
         let cut = &b[..(b.len() as f64 * frac) as usize];
         if let Ok(u) = parse_ulog(cut) {
@@ -469,6 +520,8 @@ fn a_csv_cut_mid_line_or_with_a_letter_in_a_number_is_reported_by_line() {
     assert_eq!(t.rows.len(), rows - 1);
     assert_eq!(t.cut_line, Some(rows as u64 + 1));
     let text = String::from_utf8(b).unwrap().replacen("0.9", "0.x", 1);
-    let e = parse_table(&path, text.as_bytes(), ',').unwrap_err().to_string();
+    let e = parse_table(&path, text.as_bytes(), ',')
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("line") && e.contains("0.x"), "{e}");
 }
