@@ -1,8 +1,9 @@
 //! `dnnctl ingest` on damaged copies of its own logs and on files it recognises but cannot
 //! read: a truncated MCAP is recovered (or refused under `--strict`), a flipped byte in a
 //! compressed chunk is a CRC error naming its offset, and a ULog, an old bag or a fake sqlite3
-//! file under another name is named for what it is; a bad mapping names its key. No third-party writer is needed here; the
-//! interop binary (`tests/interop/ingest.rs`) holds the logs written by other libraries.
+//! file under another name is named for what it is; a bad mapping names its key. No
+//! third-party writer is needed here; the interop binary (`tests/interop/ingest.rs`) holds the
+//! logs written by other libraries.
 
 use std::path::{Path, PathBuf};
 

@@ -15,8 +15,7 @@ use std::path::Path;
 
 use serde_json::Value;
 
-use crate::ingest::make_log_args;
-use crate::ingest_bags::chunk_offsets;
+use crate::logs::{chunk_offsets, make_log_args};
 use crate::util::{ingest, tempdir};
 
 fn check(dir: &Path, case: &str, bytes: &[u8], name: &str, place: &[&str]) -> bool {

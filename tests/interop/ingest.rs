@@ -8,56 +8,9 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use crate::python::{python, python_script};
+use crate::logs::{assert_matches, expected, make_log};
+use crate::python::python;
 use crate::util::{dnnctl, fails, manifest, ok, stderr, tempdir};
-
-/// Writes a third-party log with `tests/python/make_logs.py`.
-fn make_log(dir: &Path, kind: &str, name: &str) -> PathBuf {
-    make_log_args(dir, kind, name, &[])
-}
-
-/// [`make_log`] with the writer's extra arguments (compression, ...).
-pub fn make_log_args(dir: &Path, kind: &str, name: &str, args: &[&str]) -> PathBuf {
-    let out = dir.join(name);
-    ok(python()
-        .arg(python_script("make_logs.py"))
-        .arg(kind)
-        .arg(&out)
-        .args(args));
-    out
-}
-
-/// Runs the independent computation and returns its comparison report.
-pub fn expected(log: &Path, ds: &Path, roles: [&str; 3], time: &str, n: usize) -> Value {
-    let out = ok(python()
-        .arg(python_script("expected_dataset.py"))
-        .arg(log)
-        .arg(ds)
-        .args([
-            "--pose",
-            roles[0],
-            "--reference",
-            roles[1],
-            "--command",
-            roles[2],
-        ])
-        .args(["--time", time, "--n", &n.to_string()]));
-    serde_json::from_slice(&out.stdout).expect("json from expected_dataset.py")
-}
-
-/// The dataset equals the independent computation to rounding, on every column and row.
-pub fn assert_matches(report: &Value, n: usize) {
-    assert_eq!(report["rows"].as_u64().unwrap() as usize, 3 * n, "{report}");
-    assert_eq!(report["same_axis"], true, "{report}");
-    assert_eq!(report["same_segment"], true, "{report}");
-    for (col, d) in report["max_abs_diff"].as_object().unwrap() {
-        let tol = if col == "t" { 1e-6 } else { 1e-9 };
-        assert!(
-            d.as_f64().unwrap() <= tol,
-            "column {col} differs by {d}: {report}"
-        );
-    }
-}
 
 fn sha256_of(p: &Path) -> String {
     let code =

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use crate::ingest::{assert_matches, expected, make_log_args};
+use crate::logs::{assert_matches, chunk_offsets, expected, make_log_args};
 use crate::python::python;
 use crate::util::{dnnctl, fails, manifest, ok, stderr, tempdir};
 
@@ -145,26 +145,6 @@ fn a_damaged_bag_chunk_is_counted_in_the_summary_and_the_manifest() {
         "{}",
         stderr(&strict)
     );
-}
-
-/// Byte offsets of the top-level chunk records of a bag (header field `op=\x05`).
-pub fn chunk_offsets(b: &[u8]) -> Vec<usize> {
-    let mut out = Vec::new();
-    let mut pos = 13usize;
-    while pos + 8 <= b.len() {
-        let hlen = u32::from_le_bytes(b[pos..pos + 4].try_into().unwrap()) as usize;
-        let h = &b[pos + 4..(pos + 4 + hlen).min(b.len())];
-        if pos + 8 + hlen > b.len() {
-            break;
-        }
-        let dlen =
-            u32::from_le_bytes(b[pos + 4 + hlen..pos + 8 + hlen].try_into().unwrap()) as usize;
-        if h.windows(4).any(|w| w == b"op=\x05") {
-            out.push(pos);
-        }
-        pos += 8 + hlen + dlen;
-    }
-    out
 }
 
 /// The extension `make_logs.py odom-FMT` / `tf-FMT` expects for each container.

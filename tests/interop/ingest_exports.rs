@@ -11,7 +11,7 @@ use std::process::Command;
 
 use serde_json::Value;
 
-use crate::ingest::assert_matches;
+use crate::logs::assert_matches;
 use crate::python::{python, python_script};
 use crate::util::{
     crazyflie_mapping, dnnctl, fails, ingest_cmd, manifest, ok, stderr, tempdir, write_file,

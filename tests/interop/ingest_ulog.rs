@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use crate::ingest::assert_matches;
+use crate::logs::assert_matches;
 use crate::python::{python, python_script};
 use crate::util::{dnnctl, fails, ingest, ingest_cmd, manifest, ok, stderr, tempdir};
 

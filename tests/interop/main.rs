@@ -41,4 +41,5 @@ mod ingest;
 mod ingest_bags;
 mod ingest_exports;
 mod ingest_ulog;
+mod logs;
 mod old_readers;

@@ -261,7 +261,8 @@ pub fn write_file(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
-/// The mapping of a Crazyflie-style CSV export (`tests/python/make_csv_exports.py`); `deg` false maps the command's degrees as radians (wrongly).
+/// The mapping of a Crazyflie-style CSV export (`tests/python/make_csv_exports.py`); `deg`
+/// false maps the command's degrees as radians (wrongly).
 pub fn crazyflie_mapping(deg: bool) -> String {
     let unit = if deg { "unit = \"deg\", " } else { "" };
     format!(
