@@ -419,7 +419,7 @@ fn containers_with_a_flipped_byte_give_an_error_or_a_counted_loss() {
 }
 
 /// A chunk of a compressed bag whose bytes are damaged: the messages it held are counted
-/// lost (by the bag's index), the others read; `strict` refuses it.
+/// lost (by its chunk info), the others read; `strict` refuses it.
 #[test]
 fn a_damaged_bag_chunk_is_counted_lost() {
     for name in ["ros1_bz2.bag", "ros1_lz4.bag"] {
@@ -433,11 +433,11 @@ fn a_damaged_bag_chunk_is_counted_lost() {
         let (_, reports) = scan(&path, false).unwrap();
         let r = &reports[0];
         assert!(r.lost_total() > 0, "{name}: {:?}", r.lost);
-        assert!(
-            r.lost.contains_key(bag1::lost::BAD_CHUNK),
-            "{name}: {:?}",
-            r.lost
-        );
+        // bzip2 has a CRC: the chunk does not decompress. (lz4 may decompress to garbage:
+        // then the messages missing from the chunk are counted.)
+        if name == "ros1_bz2.bag" {
+            assert!(r.lost.contains_key(bag1::lost::BAD_CHUNK), "{:?}", r.lost);
+        }
         assert_eq!(r.messages + r.lost_total(), total(name), "{name}");
         assert!(scan(&path, true).is_err(), "{name}: strict");
     }
