@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use crate::util::shadow::shadow;
-use crate::util::{dnnctl, ok, repo_root, small_dataset, tempdir};
+use crate::util::{dnnctl, ok, repo_root};
 
 /// Shadow mode's commands per step: `(dnn0, online)`, each three f64 as bits.
 fn shadow_commands(steps: &Path) -> (Vec<[u64; 3]>, Vec<[u64; 3]>) {

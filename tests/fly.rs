@@ -3,7 +3,6 @@
 //! MCAP and CSV read by Foxglove's decoder and polars: `tests/interop/fly.rs`.)
 
 use std::fs;
-use std::path::Path;
 
 use serde_json::Value;
 

@@ -4,7 +4,7 @@
 //! (`tests/python/expected_dataset.py`); the round trip with `dnnctl fly --training-set`;
 //! and every kind of bad input, each a clear error with a non-zero exit and no output.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde_json::Value;
 

@@ -6,8 +6,7 @@
 //! degrees mapped as radians give a warning. And vicon_bridge's pose type,
 //! `geometry_msgs/TransformStamped`, read with its rotation.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
 use serde_json::Value;
 

@@ -3,6 +3,8 @@
 //! refused with nothing left at the destination. (Its output decoded by Foxglove's Python
 //! readers: `writer_interop.rs`, feature `interop`.)
 
+// Only the synthetic flight: the writer is driven message by message here.
+#[allow(dead_code)]
 mod common;
 
 use std::collections::BTreeMap;
