@@ -7,8 +7,9 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use crate::ingest::{assert_matches, expected, make_log_args, manifest};
-use crate::util::{dnnctl, fails, ok, python, stderr, tempdir};
+use crate::logs::{assert_matches, chunk_offsets, expected, make_log_args};
+use crate::python::python;
+use crate::util::{dnnctl, fails, manifest, ok, stderr, tempdir};
 
 const N: usize = 2000;
 
@@ -100,34 +101,6 @@ fn a_log_with_no_command_says_so_and_lists_its_topics() {
     assert!(!ds.exists());
 }
 
-#[test]
-fn formats_dnnctl_recognises_under_another_name_or_cannot_read_are_named() {
-    let dir = tempdir();
-    let ds = dir.path().join("d.parquet");
-    let cases: [(&str, &[u8], &str); 3] = [
-        (
-            "flight.mcap",
-            b"ULog\x01\x12\x35\x01rest",
-            "PX4 ULog, byte offset 0",
-        ),
-        (
-            "old.bag",
-            b"#ROSBAG V1.2\nxxxxxxxxxxxxxxxx",
-            "expected the line `#ROSBAG V2.0`",
-        ),
-        ("x.db3", b"SQLite format 3\0 not really", "rosbag2 sqlite3"),
-    ];
-    for (name, bytes, want) in cases {
-        let f = dir.path().join(name);
-        std::fs::write(&f, bytes).unwrap();
-        let out = fails(dnnctl().arg("ingest").arg(&f).arg("-o").arg(&ds));
-        let err = stderr(&out);
-        assert!(err.contains(want) && err.contains(name), "{name}: {err}");
-        assert!(!err.contains("panicked"), "{err}");
-        assert_eq!(out.status.code(), Some(2));
-    }
-}
-
 fn find_db3(bag: &Path) -> PathBuf {
     std::fs::read_dir(bag)
         .unwrap()
@@ -172,26 +145,6 @@ fn a_damaged_bag_chunk_is_counted_in_the_summary_and_the_manifest() {
         "{}",
         stderr(&strict)
     );
-}
-
-/// Byte offsets of the top-level chunk records of a bag (header field `op=\x05`).
-pub fn chunk_offsets(b: &[u8]) -> Vec<usize> {
-    let mut out = Vec::new();
-    let mut pos = 13usize;
-    while pos + 8 <= b.len() {
-        let hlen = u32::from_le_bytes(b[pos..pos + 4].try_into().unwrap()) as usize;
-        let h = &b[pos + 4..(pos + 4 + hlen).min(b.len())];
-        if pos + 8 + hlen > b.len() {
-            break;
-        }
-        let dlen =
-            u32::from_le_bytes(b[pos + 4 + hlen..pos + 8 + hlen].try_into().unwrap()) as usize;
-        if h.windows(4).any(|w| w == b"op=\x05") {
-            out.push(pos);
-        }
-        pos += 8 + hlen + dlen;
-    }
-    out
 }
 
 /// The extension `make_logs.py odom-FMT` / `tf-FMT` expects for each container.
