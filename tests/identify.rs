@@ -153,7 +153,7 @@ fn the_closed_loop_on_the_identified_vehicle_matches_the_true_one() {
             name,
         ])
         .arg("--model")
-        .arg(crate::evaluate::model())
+        .arg(crate::util::model())
         .arg("--reports")
         .arg(dir.path().join("reports"))
         .arg("--vehicle")

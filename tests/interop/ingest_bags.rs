@@ -223,7 +223,7 @@ fn tf_messages_give_the_chosen_child_frame_with_its_rotation() {
             "{s}"
         );
         let out = ok(python()
-            .arg(crate::util::python_script("expected_dataset.py"))
+            .arg(crate::python::python_script("expected_dataset.py"))
             .arg(&log)
             .arg(&ds)
             .args(["--pose", "/tf", "--reference", "/reference"])
@@ -502,7 +502,7 @@ fn a_non_finite_tf_transform_is_named_by_message_and_child_frame() {
     assert_eq!(l["gaps"][&key], 1, "{s}");
     assert_eq!(l["segments"], 3, "{s}");
     let out = ok(python()
-        .arg(crate::util::python_script("expected_dataset.py"))
+        .arg(crate::python::python_script("expected_dataset.py"))
         .arg(&log)
         .arg(&ds)
         .args(["--pose", "/tf", "--reference", "/reference"])
@@ -548,7 +548,7 @@ fn the_pose_and_the_reference_can_be_two_child_frames_of_one_tf_topic() {
             "{fmt}: {s}"
         );
         let out = ok(python()
-            .arg(crate::util::python_script("expected_dataset.py"))
+            .arg(crate::python::python_script("expected_dataset.py"))
             .arg(&log)
             .arg(&ds)
             .args(["--pose", "/tf", "--reference", "/tf"])

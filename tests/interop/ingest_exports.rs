@@ -184,7 +184,7 @@ fn evaluate_reads_a_log_with_the_same_source_options_as_ingest() {
                 name,
                 "--model",
             ])
-            .arg(crate::evaluate::model())
+            .arg(crate::util::model())
             .arg("--log")
             .arg(log)
             .arg("--reports")
@@ -209,7 +209,7 @@ fn evaluate_reads_a_log_with_the_same_source_options_as_ingest() {
     let out = fails(
         dnnctl()
             .args(["evaluate", "--model"])
-            .arg(crate::evaluate::model())
+            .arg(crate::util::model())
             .arg("--mapping")
             .arg(&map)
             .arg("--reports")

@@ -284,3 +284,34 @@ ctrl_roll = {{ {unit}sign = 1 }}
 "#
     )
 }
+
+/// A DNN0 trained on the real training set (fewer samples and iterations than the defaults,
+/// to keep the suite fast). Made once per test run.
+pub fn model() -> PathBuf {
+    static MODEL: std::sync::OnceLock<(tempfile::TempDir, PathBuf)> = std::sync::OnceLock::new();
+    MODEL
+        .get_or_init(|| {
+            let dir = tempdir();
+            let logs = dir.path().join("logs");
+            let dataset = dir.path().join("dataset.parquet");
+            let model = dir.path().join("dnn0.json");
+            ok(dnnctl()
+                .args(["--quiet", "fly", "--training-set", "-o"])
+                .arg(&logs));
+            ok(dnnctl()
+                .args(["--quiet", "ingest"])
+                .arg(&logs)
+                .arg("-o")
+                .arg(&dataset)
+                .args(["--samples-per-axis", "30000"]));
+            ok(dnnctl()
+                .args(["--quiet", "pretrain", "--dataset"])
+                .arg(&dataset)
+                .arg("-o")
+                .arg(&model)
+                .args(["--max-iters", "150", "--seed", "3"]));
+            (dir, model)
+        })
+        .1
+        .clone()
+}

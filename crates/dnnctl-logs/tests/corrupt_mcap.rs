@@ -10,7 +10,7 @@ use std::path::Path;
 
 use dnnctl_logs::container::ScanReport;
 use dnnctl_logs::mcap_in::{self, lost};
-use dnnctl_ingest::IngestError;
+use dnnctl_logs::LogError;
 
 fn scan(b: &[u8], strict: bool) -> Result<ScanReport, LogError> {
     mcap_in::scan(Path::new("bad.mcap"), b, strict, &mut scan::Count)

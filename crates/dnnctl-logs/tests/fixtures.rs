@@ -8,10 +8,11 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use dnnctl_logs::container::scan_file;
+use dnnctl_logs::container::{ChannelRec, Message, ScanReport, Visitor};
 use dnnctl_logs::csv_in::parse_table;
-use dnnctl_logs::mcap_in::{self, ChannelRec, McapVisitor, ScanReport};
+use dnnctl_logs::mcap_in;
 use dnnctl_logs::rosmsg::{Layout, Wire};
-use dnnctl_logs::ulog::parse::parse as parse_ulog;
+use dnnctl_logs::ulog::parse as parse_ulog;
 use dnnctl_logs::{bag1, db3, rosbag2, LogError};
 use serde_json::Value;
 
@@ -41,23 +42,18 @@ struct Messages {
     by_topic: BTreeMap<String, Vec<(u64, Vec<u8>)>>,
 }
 
-impl McapVisitor for Messages {
+impl Visitor for Messages {
     fn channel(&mut self, ch: &ChannelRec) -> Result<(), LogError> {
         self.channels.insert(ch.id, ch.clone());
         Ok(())
     }
 
-    fn message(
-        &mut self,
-        channel: u16,
-        header: &mcap::records::MessageHeader,
-        data: &[u8],
-    ) -> Result<(), LogError> {
-        let topic = self.channels[&channel].topic.clone();
+    fn message(&mut self, m: &Message<'_>) -> Result<(), LogError> {
+        let topic = self.channels[&m.channel].topic.clone();
         self.by_topic
             .entry(topic)
             .or_default()
-            .push((header.log_time, data.to_vec()));
+            .push((m.log_time_ns, m.data.to_vec()));
         Ok(())
     }
 }
@@ -489,9 +485,8 @@ fn a_cut_or_damaged_mcap_reports_the_place() {
 fn a_ulog_cut_or_with_a_flipped_byte_is_an_error_or_counted_damage() {
     let b = std::fs::read(data("px4.ulg")).unwrap();
     let full = parse_ulog(&b).unwrap();
-    let rows = |u: &dnnctl_logs::ulog::parse::Ulog| {
-        u.topics.iter().map(|t| t.samples.len()).sum::<usize>()
-    };
+    let rows =
+        |u: &dnnctl_logs::ulog::Ulog| u.topics.iter().map(|t| t.samples.len()).sum::<usize>();
     for frac in [0.0, 0.05, 0.3, 0.5, 0.77, 0.99] {
         let cut = &b[..(b.len() as f64 * frac) as usize];
         if let Ok(u) = parse_ulog(cut) {

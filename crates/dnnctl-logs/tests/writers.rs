@@ -9,7 +9,8 @@ mod common;
 
 use std::collections::BTreeMap;
 
-use dnnctl_logs::{world_to_body, Ros2McapWriter};
+use dnnctl_frames::rotation::world_to_body;
+use dnnctl_logs::Ros2McapWriter;
 
 #[test]
 fn twist_in_body_frame_follows_rep_105() {

@@ -8,13 +8,13 @@ impl dnnctl_logs::container::Visitor for Count {
     fn channel(
         &mut self,
         _: &dnnctl_logs::container::ChannelRec,
-    ) -> Result<(), dnnctl_ingest::IngestError> {
+    ) -> Result<(), dnnctl_logs::LogError> {
         Ok(())
     }
     fn message(
         &mut self,
         _: &dnnctl_logs::container::Message<'_>,
-    ) -> Result<(), dnnctl_ingest::IngestError> {
+    ) -> Result<(), dnnctl_logs::LogError> {
         Ok(())
     }
 }
