@@ -208,3 +208,41 @@ pub fn read_reference_csv(path: &Path) -> Result<Table, ReferenceError> {
         },
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dnnctl_sim::trajectory::Trajectory;
+
+    fn write(text: &str) -> (tempfile::TempDir, PathBuf) {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ref.csv");
+        std::fs::write(&path, text).unwrap();
+        (dir, path)
+    }
+
+    #[test]
+    fn reads_positions_and_names_the_table_by_stem() {
+        let (_dir, path) = write("t,x,y,z\n0,0,0,1\n1,1,0,1\n2,2,0,1\n");
+        let table = read_reference_csv(&path).unwrap();
+        assert_eq!(table.name(), "ref");
+        assert_eq!(table.sample(1.0).position_m, [1.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn errors_name_the_row_and_the_column() {
+        let (_dir, path) = write("t_s,x_m,y_m\n0,0,0\n");
+        let e = read_reference_csv(&path).unwrap_err().to_string();
+        assert!(e.contains("missing column z_m"), "{e}");
+        assert!(e.contains("found: t_s, x_m, y_m"), "{e}");
+
+        let (_dir, path) = write("t_s,x_m,y_m,z_m\n0,0,0,1\n1,abc,0,1\n");
+        let e = read_reference_csv(&path).unwrap_err();
+        assert!(e.to_string().ends_with("row 3, column x_m: \"abc\" is not a number"));
+        assert!(std::error::Error::source(&e).is_some());
+
+        let (_dir, path) = write("t_s,x_m,y_m,z_m,vx_m_s\n0,0,0,1,0\n");
+        let e = read_reference_csv(&path).unwrap_err().to_string();
+        assert!(e.ends_with("give all three velocity columns (vx_m_s, vy_m_s, vz_m_s) or none"));
+    }
+}
