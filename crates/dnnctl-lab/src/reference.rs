@@ -238,7 +238,9 @@ mod tests {
 
         let (_dir, path) = write("t_s,x_m,y_m,z_m\n0,0,0,1\n1,abc,0,1\n");
         let e = read_reference_csv(&path).unwrap_err();
-        assert!(e.to_string().ends_with("row 3, column x_m: \"abc\" is not a number"));
+        assert!(e
+            .to_string()
+            .ends_with("row 3, column x_m: \"abc\" is not a number"));
         assert!(std::error::Error::source(&e).is_some());
 
         let (_dir, path) = write("t_s,x_m,y_m,z_m,vx_m_s\n0,0,0,1,0\n");

@@ -5,8 +5,8 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
-use dnnctl_lab::identify::{IdentifyConfig, IdentifyFiles};
 use dnnctl_ingest::mapping::Mapping;
+use dnnctl_lab::identify::{IdentifyConfig, IdentifyFiles};
 use dnnctl_sim::vehicle::Vehicle;
 
 use crate::progress::Bars;

@@ -171,12 +171,13 @@ fn read_logs(
 }
 
 fn flight_log(series: &LogSeries, path: &Path, mapping: &Mapping) -> Result<FlightLog> {
-    let resampled = dnnctl_ingest::resample::resample(series, &mapping.options).map_err(|what| {
-        LabError::Resample {
-            path: path.to_path_buf(),
-            what,
-        }
-    })?;
+    let resampled =
+        dnnctl_ingest::resample::resample(series, &mapping.options).map_err(|what| {
+            LabError::Resample {
+                path: path.to_path_buf(),
+                what,
+            }
+        })?;
     Ok(FlightLog {
         name: series.name.clone(),
         pose_t_s: series.pose.t_s.clone(),
