@@ -349,6 +349,8 @@ impl Columns {
 
     /// The rows as samples of their axis; the log names are the manifest's, then any the rows
     /// name that it does not.
+    // Row `i` addresses the same row of every column (axis, log, segment, t, the inputs, u).
+    #[allow(clippy::needless_range_loop)]
     fn samples(
         &self,
         path: &Path,

@@ -11,7 +11,7 @@
 //! `--strict` makes each an error naming the file, topic, message index and field.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
@@ -255,7 +255,7 @@ fn scan_all(
 /// One topic as both the pose and the reference is meaningful only as two child frames of
 /// a transform topic: otherwise the error would be zero at every step.
 fn refuse_one_topic_for_two_roles(
-    path: &PathBuf,
+    path: &Path,
     topics: &[TopicData],
     picks: &[usize; 3],
     mapping: &Mapping,
@@ -265,7 +265,7 @@ fn refuse_one_topic_for_two_roles(
         let pose = role_child(t, mapping, Role::Pose);
         if pose.is_none() || pose == role_child(t, mapping, Role::Reference) {
             return Err(IngestError::Topic {
-                path: path.clone(),
+                path: path.to_path_buf(),
                 what: format!(
                     "the pose and the reference are both topic {}{}: the error would be zero (a \
                      topic is read with one set of fields); \
@@ -276,7 +276,7 @@ fn refuse_one_topic_for_two_roles(
                     pose.map(|c| format!(" with child frame `{}`", t.children[c]))
                         .unwrap_or_default()
                 ),
-                topics: listing(&topics),
+                topics: listing(topics),
             });
         }
     }
@@ -287,7 +287,7 @@ fn refuse_one_topic_for_two_roles(
 /// manifest), or the error when a topic needs one and none is chosen, or the chosen one is
 /// never there.
 fn child_frames(
-    path: &PathBuf,
+    path: &Path,
     topics: &[TopicData],
     picks: &[usize; 3],
     mapping: &Mapping,
@@ -308,7 +308,7 @@ fn child_frames(
         match want {
             None if t.needs_child => {
                 return Err(IngestError::Topic {
-                    path: path.clone(),
+                    path: path.to_path_buf(),
                     what: format!(
                         "the {} topic {} ({}) carries transforms of several child frames; choose \
                          one with --child-frame NAME (or child_frame in the mapping's [{}]); \
@@ -318,12 +318,12 @@ fn child_frames(
                         t.schema,
                         roles[k].name()
                     ),
-                    topics: listing(&topics),
+                    topics: listing(topics),
                 })
             }
             Some(want) if role_rows(t, mapping, roles[k]) == 0 => {
                 return Err(IngestError::Topic {
-                    path: path.clone(),
+                    path: path.to_path_buf(),
                     what: format!(
                         "the child frame `{want}` chosen for the {} never appears in topic {} \
                          ({}); child frames present: {present}",
@@ -331,7 +331,7 @@ fn child_frames(
                         t.topic,
                         t.schema
                     ),
-                    topics: listing(&topics),
+                    topics: listing(topics),
                 })
             }
             Some(want) => frames.push(format!(
@@ -349,7 +349,7 @@ fn child_frames(
 /// One clock for all roles: whether the times are the header stamps (every selected topic has
 /// them, or the mapping says so) rather than the log times.
 fn header_clock(
-    path: &PathBuf,
+    path: &Path,
     topics: &[TopicData],
     picks: &[usize; 3],
     mapping: &Mapping,
@@ -367,7 +367,7 @@ fn header_clock(
         TimeSource::Header => {
             if !all_stamped {
                 return Err(IngestError::Mapping {
-                    path: path.clone(),
+                    path: path.to_path_buf(),
                     what: "options.time = \"header\", but a selected topic has no header stamps \
                            (use \"log_time\" or \"auto\")"
                         .into(),

@@ -221,7 +221,7 @@ fn count_jumps(
     let child_note = &place.child_note;
     let time_source = time_source(pass);
     let times = &kept.times;
-    if let Some(per) = dnnctl_frames::clock::median_period(&times) {
+    if let Some(per) = dnnctl_frames::clock::median_period(times) {
         let limit = pass.mapping.options.gap_periods * per;
         let mut jumps = times
             .windows(2)

@@ -167,7 +167,7 @@ fn z_command<'a>(
             })
         }
         _ => {
-            let f = r.need(&cc, &["thrust_body[2]", "thrust"])?;
+            let f = r.need(cc, &["thrust_body[2]", "thrust"])?;
             series.warnings.push(format!(
                 "the z command is the collective thrust {} (normalized, not a vertical velocity \
                  in m/s)",

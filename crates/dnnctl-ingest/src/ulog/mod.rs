@@ -299,7 +299,7 @@ fn read_pose(
     // The yaw stays `heading` where the log has it: EKF2 publishes it as the yaw of the same
     // attitude estimate, sampled with the position; vehicle_attitude's yaw stands in only
     // when the field is missing.
-    let att = match attitude::Attitudes::read(&r, mapping.options.gap_periods) {
+    let att = match attitude::Attitudes::read(r, mapping.options.gap_periods) {
         Ok(a) => a,
         Err(e) => {
             series.warnings.push(format!(

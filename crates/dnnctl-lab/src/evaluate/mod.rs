@@ -30,6 +30,8 @@ use crate::parallel::Runner;
 use crate::progress::Stage;
 
 /// What to fly: the paper's test set, one trajectory, or the reference recorded in a log.
+// One per evaluation: the mapping's size does not matter.
+#[allow(clippy::large_enum_variant)]
 pub enum Route {
     PaperTestSet,
     Trajectory(Box<dyn Trajectory>),
