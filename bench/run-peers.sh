@@ -110,8 +110,8 @@ for pair in "${PAIRS[@]}"; do
         ;;
       decode)
         need_mcap
-        echo "[$pair $run/$N] dnnctl: DNNCTL_BENCH_MCAP=$MCAP cargo bench -p dnnctl-logs --bench ingest -- decode_mcap/given_file"
-        DNNCTL_BENCH_MCAP=$MCAP cargo bench -p dnnctl-logs --bench ingest -- decode_mcap/given_file > "$WORK/decode-$run.log" 2>&1
+        echo "[$pair $run/$N] dnnctl: DNNCTL_BENCH_MCAP=$MCAP cargo bench -p dnnctl-ingest --bench ingest -- decode_mcap/given_file"
+        DNNCTL_BENCH_MCAP=$MCAP cargo bench -p dnnctl-ingest --bench ingest -- decode_mcap/given_file > "$WORK/decode-$run.log" 2>&1
         record "$pair" "$run" dnnctl file "$(criterion_seconds "$WORK/decode-$run.log" decode_mcap/given_file)" "criterion estimate, 600000 messages"
         echo "[$pair $run/$N] peer:   $PY bench/peers/decode_mcap.py $MCAP"
         "$PY" bench/peers/decode_mcap.py "$MCAP" > "$WORK/decode-peer-$run.txt"

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The Python peer of dnnctl's MCAP decoding (`decode_mcap/given_file` in
-`cargo bench -p dnnctl-logs --bench ingest`): decodes every ROS 2 message of an MCAP file
+`cargo bench -p dnnctl-ingest --bench ingest`): decodes every ROS 2 message of an MCAP file
 with Foxglove's `mcap` reader and `mcap-ros2-support` decoder, and prints the number of
 messages, the seconds and the messages per second (file read and decoding both timed).
 

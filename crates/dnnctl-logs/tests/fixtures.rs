@@ -414,8 +414,10 @@ fn containers_with_a_flipped_byte_give_an_error_or_a_counted_loss() {
     }
 }
 
-/// A chunk of a compressed bag whose bytes are damaged: the messages it held are counted
-/// lost (by its chunk info), the others read; `strict` refuses it.
+/// A chunk of a bz2-compressed bag whose bytes are damaged: bzip2's own CRC catches it, the
+/// messages it held are counted lost (by its chunk info), the others read; `strict` refuses
+/// it. (An lz4 chunk has no checksum in the bag format: damaged bytes may decompress to other
+/// bytes, which only the message decoding can then notice; there it must not panic.)
 #[test]
 fn a_damaged_bag_chunk_is_counted_lost() {
     for name in ["ros1_bz2.bag", "ros1_lz4.bag"] {
@@ -426,14 +428,21 @@ fn a_damaged_bag_chunk_is_counted_lost() {
                 *x ^= 0xFF;
             }
         });
-        let (_, reports) = scan(&path, false).unwrap();
-        let r = &reports[0];
-        assert!(r.lost_total() > 0, "{name}: {:?}", r.lost);
-        // bzip2 has a CRC: the chunk does not decompress. (lz4 may decompress to garbage:
-        // then the messages missing from the chunk are counted.)
-        if name == "ros1_bz2.bag" {
-            assert!(r.lost.contains_key(bag1::lost::BAD_CHUNK), "{:?}", r.lost);
+        let lenient = scan(&path, false);
+        if name == "ros1_lz4.bag" {
+            if let Ok((_, reports)) = &lenient {
+                let r = &reports[0];
+                assert!(
+                    r.messages + r.lost_total() <= total(name),
+                    "{name}: {:?}",
+                    r.lost
+                );
+            }
+            continue;
         }
+        let (_, reports) = lenient.unwrap();
+        let r = &reports[0];
+        assert!(r.lost.contains_key(bag1::lost::BAD_CHUNK), "{:?}", r.lost);
         assert_eq!(r.messages + r.lost_total(), total(name), "{name}");
         assert!(scan(&path, true).is_err(), "{name}: strict");
     }
@@ -462,23 +471,27 @@ fn a_damaged_sqlite3_split_is_an_error_or_a_counted_loss() {
     }
 }
 
+/// A flipped byte inside an MCAP chunk's compressed data: its CRC-32 does not match, which is
+/// an error naming the chunk's byte offset (with or without `strict`: a damaged chunk is never
+/// read as numbers; recovering the other chunks through the chunk index is issue 20's).
 #[test]
-fn a_cut_or_damaged_mcap_reports_the_place() {
+fn a_damaged_mcap_chunk_is_an_error_naming_its_offset() {
     let b = std::fs::read(data("ros2.mcap")).unwrap();
     let chunks: Vec<_> = mcap_in::top_level_records(&b)
         .into_iter()
         .filter(|r| r.1 == mcap::records::op::CHUNK)
         .collect();
     assert!(chunks.len() > 1);
-    // A flipped byte inside the second chunk's compressed data: its CRC does not match.
     let (off, _, len) = chunks[1];
     let (_dir, path) = damaged("ros2.mcap", |b| b[off + 9 + len / 2] ^= 0x01);
-    let (_, reports) = scan(&path, false).unwrap();
-    let r = &reports[0];
-    assert!(r.lost_total() > 0, "{:?}", r);
-    assert_eq!(r.messages + r.lost_total(), total("ros2.mcap"));
-    let e = scan(&path, true).err().expect("strict").to_string();
-    assert!(e.contains(&format!("byte offset {off}")), "{e}");
+    for strict in [false, true] {
+        let e = scan(&path, strict)
+            .err()
+            .expect("a bad chunk CRC")
+            .to_string();
+        assert!(e.contains(&format!("byte offset {off}")), "{e}");
+        assert!(e.contains("CRC-32"), "{e}");
+    }
 }
 
 #[test]
