@@ -138,15 +138,21 @@ impl StagedDir {
         write().map_err(|e| OutputError::io(&self.dest.join(relative), "writing", e))
     }
 
-    /// Swaps the staging directory into place. An existing destination (checked once more)
-    /// is moved aside first and put back if the swap fails; once the new one is in place the
-    /// old one is removed.
+    /// Swaps the staging directory into place. An existing destination (checked once more) is
+    /// exchanged with it in one step where the system can ([`exchange`]), so that a kill at
+    /// any instant leaves the old report or the new one, never none; elsewhere it is moved
+    /// aside first and put back if the swap fails. Once the new one is in place the old one
+    /// is removed (a kill before that leaves it under the staging name, which the next run's
+    /// [`stale::clean`] removes).
     pub fn commit(mut self) -> Result<(), OutputError> {
         let staging = self.staging.take().expect("staging exists until commit");
         let dest = self.dest.clone();
         let result = (|| {
             check_replaceable(&dest, &self.kind)?;
-            if fs::symlink_metadata(&dest).is_ok() {
+            if fs::symlink_metadata(&dest).is_ok() && exchange(&staging, &dest) {
+                // The new report is in place and the old one where the staging was.
+                let _ = fs::remove_dir_all(&staging);
+            } else if fs::symlink_metadata(&dest).is_ok() {
                 let old = PathBuf::from(format!("{}old{}", staging.display(), stale::SUFFIX));
                 fs::rename(&dest, &old).map_err(|e| OutputError::io(&dest, "moving aside", e))?;
                 if let Err(e) = fs::rename(&staging, &dest) {
@@ -166,6 +172,37 @@ impl StagedDir {
         sync_folder(&dest);
         result
     }
+}
+
+/// Exchanges two existing paths atomically (Linux `renameat2` with `RENAME_EXCHANGE`, since
+/// 3.15): at every instant each name holds one of the two directories. `false` where the
+/// system or the file system cannot; nothing has moved then.
+#[cfg(target_os = "linux")]
+fn exchange(a: &Path, b: &Path) -> bool {
+    use std::ffi::CString;
+    use std::os::unix::ffi::OsStrExt;
+    let (Ok(a), Ok(b)) = (
+        CString::new(a.as_os_str().as_bytes()),
+        CString::new(b.as_os_str().as_bytes()),
+    ) else {
+        return false;
+    };
+    // SAFETY: both are NUL-terminated paths that outlive the call, which only reads them.
+    let r = unsafe {
+        libc::renameat2(
+            libc::AT_FDCWD,
+            a.as_ptr(),
+            libc::AT_FDCWD,
+            b.as_ptr(),
+            libc::RENAME_EXCHANGE,
+        )
+    };
+    r == 0
+}
+
+#[cfg(not(target_os = "linux"))]
+fn exchange(_: &Path, _: &Path) -> bool {
+    false
 }
 
 impl Drop for StagedDir {
