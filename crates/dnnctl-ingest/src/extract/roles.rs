@@ -346,7 +346,7 @@ fn pose_series(
     }
     series.roles[k].has_velocity = vel.is_some();
     PoseSeries {
-        t_s: kept.times.clone(),
+        t_s: kept.times,
         position_m: rows().map(|r| [r[p[0]], r[p[1]], r[p[2]]]).collect(),
         yaw_rad: yaw,
         velocity_world_m_s: vel,
