@@ -12,7 +12,7 @@
 //! cuts its segments at; only the threshold, [`GAP_PERIODS`], is identify's own.
 
 use dnnctl_frames::clock::{is_gap, median_period};
-use dnnctl_sim::math::wrap_angle_rad;
+use dnnctl_frames::rotation::wrap_rad;
 
 use crate::FlightLog;
 
@@ -77,7 +77,7 @@ pub fn segments(log: &FlightLog, command_period_s: f64, min_len: usize) -> Vec<S
         if let Some(att) = &log.attitude_rad {
             let (a, b) = (att[j], att[j + 1]);
             let mut at = lerp(a, b);
-            at[2] = wrap_angle_rad(a[2] + w * wrap_angle_rad(b[2] - a[2]));
+            at[2] = wrap_rad(a[2] + w * wrap_rad(b[2] - a[2]));
             cur.attitude_rad.push(at);
         }
         cur.command.push(log.command[k]);

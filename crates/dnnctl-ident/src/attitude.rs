@@ -27,9 +27,8 @@
 
 use serde::Serialize;
 
-use dnnctl_sim::math::{
-    exp_so3, mat_mat, mat_t_mat, rotation_from_euler, vee, wrap_angle_rad, Mat3, Vec3,
-};
+use dnnctl_frames::rotation::wrap_rad;
+use dnnctl_sim::math::{exp_so3, mat_mat, mat_t_mat, rotation_from_euler, vee, Mat3, Vec3};
 
 use crate::align::Segment;
 use crate::lsq::{self, Degenerate, Quality};
@@ -130,7 +129,7 @@ fn body_angles(s: &Segment) -> Vec<[f64; 2]> {
     for w in s.attitude_rad.windows(2) {
         let (a, b) = (w[0], w[1]);
         let mid = |i: usize| 0.5 * (a[i] + b[i]);
-        let d = [b[0] - a[0], b[1] - a[1], wrap_angle_rad(b[2] - a[2])];
+        let d = [b[0] - a[0], b[1] - a[1], wrap_rad(b[2] - a[2])];
         let (sf, cf) = mid(0).sin_cos();
         let (st, ct) = mid(1).sin_cos();
         // p = phi' - psi' sin(theta), q = theta' cos(phi) + psi' sin(phi) cos(theta) (ZYX).
@@ -168,7 +167,7 @@ fn rows_for(
             [
                 a[0] + w * (b[0] - a[0]),
                 a[1] + w * (b[1] - a[1]),
-                a[2] + w * wrap_angle_rad(b[2] - a[2]),
+                a[2] + w * wrap_rad(b[2] - a[2]),
             ]
         };
         let y = |i: usize, w: f64| {

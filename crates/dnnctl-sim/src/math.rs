@@ -103,16 +103,6 @@ pub fn rotation_from_euler(phi_rad: f64, theta_rad: f64, psi_rad: f64) -> Mat3 {
     ]
 }
 
-/// Wraps an angle to (-pi, pi].
-pub fn wrap_angle_rad(a: f64) -> f64 {
-    let two_pi = std::f64::consts::TAU;
-    let mut x = (a + std::f64::consts::PI).rem_euclid(two_pi) - std::f64::consts::PI;
-    if x <= -std::f64::consts::PI {
-        x += two_pi;
-    }
-    x
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -132,11 +122,5 @@ mod tests {
         assert!((r[0][2] - 2.0 * (x * z + w * y)).abs() < 1e-14);
         assert!((r[2][1] - 2.0 * (y * z + w * x)).abs() < 1e-14);
         assert!((r[1][0] - 2.0 * (x * y + w * z)).abs() < 1e-14);
-    }
-
-    #[test]
-    fn wrap() {
-        assert!((wrap_angle_rad(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
-        assert!((wrap_angle_rad(-0.5) + 0.5).abs() < 1e-15);
     }
 }

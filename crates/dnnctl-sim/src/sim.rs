@@ -7,7 +7,7 @@ use std::collections::VecDeque;
 use std::fmt;
 use std::time::Instant;
 
-use dnnctl_frames::rotation::world_to_heading;
+use dnnctl_frames::rotation::{world_to_heading, wrap_rad};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::controller::{Controller, Observation};
 use crate::dynamics::{rk4_step, Inputs, RigidBody, State};
 use crate::inner::{HighLevelCommand, InnerLoop, InnerLoopGains};
-use crate::math::{add, norm, sub, wrap_angle_rad, Vec3};
+use crate::math::{add, norm, sub, Vec3};
 use crate::params::VehicleParams;
 use crate::sensors::{Estimate, Mocap, MocapSample, SensingConfig};
 use crate::trajectory::{ReferenceSample, Trajectory};
@@ -483,7 +483,7 @@ impl<'a> Run<'a> {
             pitch_rad: u[0],
             roll_rad: u[1],
             vertical_velocity_m_s: u[2],
-            yaw_rate_rad_s: config.yaw_gain_1_s * wrap_angle_rad(reference.yaw_rad - yaw),
+            yaw_rate_rad_s: config.yaw_gain_1_s * wrap_rad(reference.yaw_rad - yaw),
         }
         .clamped(&config.vehicle);
         self.pending.push_back((n + self.latency_steps, command));
