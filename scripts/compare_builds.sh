@@ -29,7 +29,11 @@ run_set() {
   # The wall-clock rows: the step-time fields of report.json and the step-time table of report.md.
   find . \( -name '*.json' -o -name '*.txt' \) -exec sed -i -E '/"(mean|p99|max)_us"|"command_line"|"compute|"seconds"/d' {} +
   find . \( -name '*.json' -o -name '*.txt' \) -exec sed -i -E '/target\/release\/dnnctl|\/dnnctl",?$/d' {} +
-  find . -name '*.md' -exec sed -i -E '/^\| [A-Za-z0-9+ ]+ \| [0-9]+ \| [0-9.]+ \| [0-9.]+ \| [0-9.]+ \|$/d; /compute/d' {} +
+  # The step-time table: the rows under its header `| Controller | steps | mean | p99 | max |`.
+  for f in $(find . -name '*.md'); do
+    awk '/^\| Controller \| steps \| mean \| p99 \| max \|$/ { t = 1; print; next }
+         t && /^\|/ { next } { t = 0 } !/compute/' "$f" > "$f.tmp" && mv "$f.tmp" "$f"
+  done
 }
 W=$(readlink -f "$3"); rm -rf "$W/old" "$W/new"
 (run_set "$1" "$W/old")

@@ -57,12 +57,12 @@ fn truncated_mcap_is_recovered_or_refused_under_strict() {
     let cut = dir.path().join("cut.mcap");
     std::fs::write(&cut, &bytes[..bytes.len() * 6 / 10]).unwrap();
     let ds = dir.path().join("d.parquet");
-    let out = ok(dnnctl()
-        .arg("ingest")
-        .arg(&cut)
-        .arg("-o")
-        .arg(&ds)
-        .args(["--samples-per-axis", "1000"]));
+    let out = ok(&mut ingest_cmd(
+        &cut,
+        None,
+        &ds,
+        &["--samples-per-axis", "1000"],
+    ));
     let err = stderr(&out);
     assert!(err.contains("truncated at byte offset"), "{err}");
     let m = manifest(&ds);
@@ -109,7 +109,7 @@ fn flipped_byte_in_a_compressed_chunk_is_a_crc_error_with_its_offset() {
         let f = dir.path().join("bad.mcap");
         std::fs::write(&f, &bad).unwrap();
         let ds = dir.path().join("d.parquet");
-        let out = fails(dnnctl().arg("ingest").arg(&f).arg("-o").arg(&ds));
+        let out = fails(&mut ingest_cmd(&f, None, &ds, &[]));
         let err = stderr(&out);
         assert!(
             err.contains(&format!("byte offset {pos}")),
@@ -147,7 +147,7 @@ fn formats_dnnctl_recognises_under_another_name_or_cannot_read_are_named() {
     for (name, bytes, want) in cases {
         let f = dir.path().join(name);
         std::fs::write(&f, bytes).unwrap();
-        let out = fails(dnnctl().arg("ingest").arg(&f).arg("-o").arg(&ds));
+        let out = fails(&mut ingest_cmd(&f, None, &ds, &[]));
         let err = stderr(&out);
         assert!(err.contains(want) && err.contains(name), "{name}: {err}");
         assert!(!err.contains("panicked"), "{err}");

@@ -8,9 +8,9 @@ use std::path::Path;
 
 use serde_json::Value;
 
-use crate::logs::{assert_matches, expected, make_log};
+use crate::logs::{make_log, matches_independent};
 use crate::python::python;
-use crate::util::{dnnctl, fails, manifest, ok, stderr, tempdir};
+use crate::util::{dnnctl, fails, ingest_cmd, manifest, ok, stderr, tempdir};
 
 fn sha256_of(p: &Path) -> String {
     let code =
@@ -28,24 +28,24 @@ fn ros2_log_from_mcap_ros2_support_matches_an_independent_computation() {
     let ds = dir.path().join("out/dataset.parquet");
     // No dnnctl names: the command and pose are picked from the schemas, the reference by
     // its name; the summary says so.
-    let out = ok(dnnctl().arg("ingest").arg(&log).arg("-o").arg(&ds).args([
-        "--samples-per-axis",
-        &N.to_string(),
-        "--json",
-    ]));
+    let out = ok(&mut ingest_cmd(
+        &log,
+        None,
+        &ds,
+        &["--samples-per-axis", &N.to_string(), "--json"],
+    ));
     let err = stderr(&out);
     assert!(err.contains("auto (the only candidate"), "{err}");
     assert!(err.contains("pose dropout"), "{err}");
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(summary["samples_per_axis"], N);
-    let rep = expected(
+    let rep = matches_independent(
         &log,
         &ds,
         ["/vicon/quad", "/setpoint", "/control/cmd"],
         "header",
         N,
     );
-    assert_matches(&rep, N);
     let m = manifest(&ds);
     assert_eq!(m["logs"][0]["files"][0]["sha256"], sha256_of(&log));
     assert_eq!(m["dataset_sha256"], sha256_of(&ds));
@@ -99,14 +99,13 @@ fn ros1_log_from_mcap_ros1_support_matches_an_independent_computation() {
         .args(["--samples-per-axis", &N.to_string()]));
     // The command is a plain Twist (no header): every role then uses the log times.
     assert!(stderr(&out).contains("times: log_time"), "{}", stderr(&out));
-    let rep = expected(
+    matches_independent(
         &log,
         &ds,
         ["/mocap", "/reference_pose", "/cmd"],
         "log_time",
         N,
     );
-    assert_matches(&rep, N);
 }
 
 #[test]
@@ -123,14 +122,13 @@ fn rosbag2_folder_from_rosbags_matches_an_independent_computation() {
         .arg(&ds)
         .args(["--samples-per-axis", &N.to_string(), "--quiet"]));
     // Odometry twist (body frame) is used for the velocity, the reference is differentiated.
-    let rep = expected(
+    matches_independent(
         &bag,
         &ds,
         ["/drone/odom", "/drone/reference", "/drone/cmd"],
         "header",
         N,
     );
-    assert_matches(&rep, N);
     let m = manifest(&ds);
     assert_eq!(m["logs"][0]["kind"], "rosbag2");
     assert_eq!(m["logs"][0]["pose"]["has_velocity"], true);
@@ -162,22 +160,19 @@ time = "log_time"
     )
     .unwrap();
     let ds = dir.path().join("d.parquet");
-    ok(dnnctl()
-        .arg("ingest")
-        .arg(&log)
-        .arg("--mapping")
-        .arg(&map)
-        .arg("-o")
-        .arg(&ds)
-        .args(["--samples-per-axis", &N.to_string()]));
-    let rep = expected(
+    ok(&mut ingest_cmd(
+        &log,
+        Some(&map),
+        &ds,
+        &["--samples-per-axis", &N.to_string()],
+    ));
+    matches_independent(
         &log,
         &ds,
         ["/mocap/pose", "/plan/pose", "/ctrl"],
         "log_time",
         N,
     );
-    assert_matches(&rep, N);
 }
 
 #[test]
@@ -186,20 +181,19 @@ fn lz4_and_uncompressed_chunks() {
     for kind in ["lz4", "none"] {
         let log = make_log(dir.path(), kind, &format!("{kind}.mcap"));
         let ds = dir.path().join(format!("{kind}.parquet"));
-        ok(dnnctl()
-            .arg("ingest")
-            .arg(&log)
-            .arg("-o")
-            .arg(&ds)
-            .args(["--samples-per-axis", &N.to_string()]));
-        let rep = expected(
+        ok(&mut ingest_cmd(
+            &log,
+            None,
+            &ds,
+            &["--samples-per-axis", &N.to_string()],
+        ));
+        matches_independent(
             &log,
             &ds,
             ["/vicon/quad", "/setpoint", "/control/cmd"],
             "header",
             N,
         );
-        assert_matches(&rep, N);
     }
 }
 
@@ -238,14 +232,12 @@ command = ["pitch", "roll", "vz"]
     )
     .unwrap();
     let ds = dir.path().join("d.parquet");
-    ok(dnnctl()
-        .arg("ingest")
-        .arg(&csv)
-        .arg("--mapping")
-        .arg(&map)
-        .arg("-o")
-        .arg(&ds)
-        .args(["--samples-per-axis", "100", "--quiet"]));
+    ok(&mut ingest_cmd(
+        &csv,
+        Some(&map),
+        &ds,
+        &["--samples-per-axis", "100", "--quiet"],
+    ));
     // World error (0.1, 0, 0) seen with yaw 90 degrees: heading-frame error (0, -0.1, 0);
     // both move at 0.5 m/s along x, so the error rate is zero.
     let code = "import polars as pl, sys, json; d = pl.read_parquet(sys.argv[1]); \
@@ -271,11 +263,12 @@ fn bad_inputs_are_clear_errors_and_leave_the_previous_dataset_untouched() {
     let d = dir.path();
     let good = make_log(d, "ros2", "good.mcap");
     let ds = d.join("data/dataset.parquet");
-    ok(dnnctl().arg("ingest").arg(&good).arg("-o").arg(&ds).args([
-        "--samples-per-axis",
-        "500",
-        "--quiet",
-    ]));
+    ok(&mut ingest_cmd(
+        &good,
+        None,
+        &ds,
+        &["--samples-per-axis", "500", "--quiet"],
+    ));
     let before = (
         std::fs::read(&ds).unwrap(),
         std::fs::read(ds.with_extension("json")).unwrap(),
@@ -473,20 +466,21 @@ fn round_trip_with_fly() {
     // u is the PID's output for those errors: one flight, every sample, replayed.
     let one = logs.join("train_circle_xy.mcap");
     let ds1 = dir.path().join("one.parquet");
-    let out = ok(dnnctl().arg("ingest").arg(&one).arg("-o").arg(&ds1).args([
-        "--samples-per-axis",
-        "1",
-        "--json",
-        "--quiet",
-    ]));
+    let out = ok(&mut ingest_cmd(
+        &one,
+        None,
+        &ds1,
+        &["--samples-per-axis", "1", "--json", "--quiet"],
+    ));
     let avail = serde_json::from_slice::<Value>(&out.stdout).unwrap()["axes"]["x"]["available"]
         .as_u64()
         .unwrap();
-    ok(dnnctl().arg("ingest").arg(&one).arg("-o").arg(&ds1).args([
-        "--samples-per-axis",
-        &avail.to_string(),
-        "--quiet",
-    ]));
+    ok(&mut ingest_cmd(
+        &one,
+        None,
+        &ds1,
+        &["--samples-per-axis", &avail.to_string(), "--quiet"],
+    ));
     let code = "import sys, json; from mcap.reader import make_reader; \
                 r = make_reader(open(sys.argv[1], 'rb')); \
                 print(json.dumps({m.name: dict(m.metadata) for m in r.iter_metadata()}))";
@@ -540,16 +534,18 @@ fn round_trip_with_fly() {
         .args(["--duration", "20", "--seed", "3", "-o"])
         .arg(&mcap));
     let (a, b) = (dir.path().join("a.parquet"), dir.path().join("b.parquet"));
-    ok(dnnctl().arg("ingest").arg(&csv).arg("-o").arg(&a).args([
-        "--samples-per-axis",
-        "1500",
-        "--quiet",
-    ]));
-    ok(dnnctl().arg("ingest").arg(&mcap).arg("-o").arg(&b).args([
-        "--samples-per-axis",
-        "1500",
-        "--quiet",
-    ]));
+    ok(&mut ingest_cmd(
+        &csv,
+        None,
+        &a,
+        &["--samples-per-axis", "1500", "--quiet"],
+    ));
+    ok(&mut ingest_cmd(
+        &mcap,
+        None,
+        &b,
+        &["--samples-per-axis", "1500", "--quiet"],
+    ));
     let code = "import polars as pl, sys; a = pl.read_parquet(sys.argv[1]); b = pl.read_parquet(sys.argv[2]); \
                 print(max(float((a[c] - b[c]).abs().max()) for c in ['t','e0','e1','e2','de0','de1','de2','u']))";
     let out = ok(python().args(["-c", code]).arg(&a).arg(&b));

@@ -7,19 +7,19 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use crate::logs::{assert_matches, chunk_offsets, expected, make_log_args};
+use crate::logs::{assert_matches, chunk_offsets, make_log_args, matches_independent};
 use crate::python::python;
-use crate::util::{dnnctl, fails, manifest, ok, stderr, tempdir};
+use crate::util::{dnnctl, fails, ingest_cmd, manifest, ok, stderr, tempdir};
 
 const N: usize = 2000;
 
 fn ingest_ok(input: &Path, ds: &Path) -> String {
-    let out = ok(dnnctl()
-        .arg("ingest")
-        .arg(input)
-        .arg("-o")
-        .arg(ds)
-        .args(["--samples-per-axis", &N.to_string()]));
+    let out = ok(&mut ingest_cmd(
+        input,
+        None,
+        ds,
+        &["--samples-per-axis", &N.to_string()],
+    ));
     stderr(&out)
 }
 
@@ -34,14 +34,13 @@ fn ros1_bags_with_the_papers_topics_match_an_independent_computation() {
         let err = ingest_ok(&bag, &ds);
         assert!(err.contains("the paper's Bebop/Vicon name"), "{err}");
         assert!(err.contains("times: log_time"), "{err}");
-        let rep = expected(
+        matches_independent(
             &bag,
             &ds,
             ["/vicon/bebop/bebop", "/bebop/reference", "/bebop/cmd_vel"],
             "log_time",
             N,
         );
-        assert_matches(&rep, N);
         let m = manifest(&ds);
         let log = &m["logs"][0];
         assert_eq!(log["kind"], "ros1 bag", "{comp}");
@@ -67,14 +66,13 @@ fn rosbag2_sqlite3_and_compressed_folders_match_an_independent_computation() {
         let bag = make_log_args(dir.path(), kind, &format!("{kind}_{comp}"), &[comp]);
         let ds = dir.path().join(format!("{kind}_{comp}.parquet"));
         ingest_ok(&bag, &ds);
-        let rep = expected(
+        matches_independent(
             &bag,
             &ds,
             ["/drone/odom", "/drone/reference", "/drone/cmd"],
             "header",
             N,
         );
-        assert_matches(&rep, N);
         let m = manifest(&ds);
         assert_eq!(m["logs"][0]["kind"], "rosbag2", "{kind} {comp}");
         assert_eq!(m["logs"][0]["pose"]["has_velocity"], true);
@@ -91,7 +89,7 @@ fn a_log_with_no_command_says_so_and_lists_its_topics() {
                 d.execute(\"DELETE FROM topics WHERE name = '/drone/cmd'\"); d.commit()";
     ok(python().args(["-c", code]).arg(&db));
     let ds = dir.path().join("d.parquet");
-    let out = fails(dnnctl().arg("ingest").arg(&bag).arg("-o").arg(&ds));
+    let out = fails(&mut ingest_cmd(&bag, None, &ds, &[]));
     let err = stderr(&out);
     assert!(err.contains("the log has no command"), "{err}");
     assert!(
@@ -191,14 +189,13 @@ fn odometry_child_frame_id_decides_the_twist_frame_in_cdr_and_ros1() {
                 "{fmt} {child}: {s}"
             );
             assert_eq!(manifest(&ds)["logs"][0]["frames"], s["logs"][0]["frames"]);
-            let rep = expected(
+            matches_independent(
                 &log,
                 &ds,
                 ["/odom", "/reference", "/cmd_vel"],
                 "log_time",
                 N,
             );
-            assert_matches(&rep, N);
             assert_eq!(manifest(&ds)["logs"][0]["pose"]["has_velocity"], true);
         }
     }
@@ -310,14 +307,13 @@ fn time_jumps_in_bags_are_counted_dropouts_and_strict_errors() {
         // The independent computation, with the same rule, agrees segment by segment (on the
         // MCAP: rosbags' bag reader gives the messages sorted by time, not in file order).
         if fmt == "ros1mcap" {
-            let rep = expected(
+            let rep = matches_independent(
                 &log,
                 &ds,
                 ["/odom", "/reference", "/cmd_vel"],
                 "log_time",
                 N,
             );
-            assert_matches(&rep, N);
             assert_eq!(rep["segments"], 3, "{rep}");
         }
         // Without the late messages: only the forward jump, two segments.
@@ -423,14 +419,13 @@ fn non_finite_fields_in_bags_are_counted_dropouts_and_strict_errors() {
                 && w.contains("topic /cmd_vel: 2 messages with a non-finite field"),
             "{fmt}: {w}"
         );
-        let rep = expected(
+        let rep = matches_independent(
             &log,
             &ds,
             ["/odom", "/reference", "/cmd_vel"],
             "log_time",
             N,
         );
-        assert_matches(&rep, N);
         assert_eq!(rep["segments"], 7, "{rep}");
 
         let out = dir.path().join("strict.parquet");
@@ -469,7 +464,7 @@ fn a_log_with_only_nan_commands_says_it_has_no_usable_commands() {
             &["base_link", "nancmd"],
         );
         let ds = dir.path().join("d.parquet");
-        let o = fails(dnnctl().arg("ingest").arg(&log).arg("-o").arg(&ds));
+        let o = fails(&mut ingest_cmd(&log, None, &ds, &[]));
         let err = stderr(&o);
         for want in [
             "the log has no usable commands: every one of the 3000 messages of the command \

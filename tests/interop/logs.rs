@@ -57,6 +57,14 @@ pub fn assert_matches(report: &Value, n: usize) {
     }
 }
 
+/// [`expected`] and [`assert_matches`]: the dataset `ds` ingested from `log` with `n` samples
+/// per axis equals the independent computation; returns its report.
+pub fn matches_independent(log: &Path, ds: &Path, roles: [&str; 3], time: &str, n: usize) -> Value {
+    let rep = expected(log, ds, roles, time, n);
+    assert_matches(&rep, n);
+    rep
+}
+
 /// Byte offsets of the top-level chunk records of a bag (header field `op=\x05`).
 pub fn chunk_offsets(b: &[u8]) -> Vec<usize> {
     let mut out = Vec::new();

@@ -6,15 +6,8 @@ use std::path::PathBuf;
 /// Everything that can go wrong reading or writing a dataset.
 #[derive(Debug, thiserror::Error)]
 pub enum DatasetError {
-    /// An operating-system error on `path` while doing `action` ("reading", "renaming", ...).
-    #[error("{}: error {action}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        action: &'static str,
-        #[source]
-        source: std::io::Error,
-    },
-    /// An output path refused before any work, or a write that failed (see `dnnctl-io`).
+    /// An output path refused before any work, a write that failed, or an operating-system
+    /// error on a path while reading it (one error type for them all: `dnnctl-io`'s).
     #[error(transparent)]
     Output(#[from] dnnctl_io::OutputError),
     /// The manifest beside a dataset belongs to another dataset file.
@@ -44,13 +37,9 @@ pub enum DatasetError {
 }
 
 impl DatasetError {
-    /// An operating-system error on `path` while doing `action`.
+    /// An operating-system error on `path` while doing `action` ("reading", "renaming", ...).
     pub fn io(path: impl Into<PathBuf>, action: &'static str, source: std::io::Error) -> Self {
-        DatasetError::Io {
-            path: path.into(),
-            action,
-            source,
-        }
+        DatasetError::Output(dnnctl_io::OutputError::io(&path.into(), action, source))
     }
 }
 

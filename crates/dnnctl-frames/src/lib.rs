@@ -7,6 +7,8 @@
 //! - [`clock`]: the median sampling period of a series and the one rule for a gap (two
 //!   consecutive samples further apart than a number of median periods), which both `ingest`
 //!   and `identify` cut their segments at.
+//! - [`steps`]: a run of control steps without a gap (error, error rate and command in the
+//!   heading frame), what `ingest` resamples a log into and `identify` fits the PID on.
 //!
 //! Why a crate of its own: every other crate needs these and none should depend on another
 //! crate's internals to get them (the simulator knows nothing of logs, the log readers nothing
@@ -21,3 +23,4 @@
 
 pub mod clock;
 pub mod rotation;
+pub mod steps;

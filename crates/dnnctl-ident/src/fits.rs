@@ -11,9 +11,10 @@ use crate::align::Segment;
 use crate::attitude::{self, AttitudeFit, AttitudeProblem};
 use crate::decisions::{Decisions, Status};
 use crate::lsq;
-use crate::pid_fit::{self, PidAxisFit, PidSegment};
+use crate::pid_fit::{self, PidAxisFit};
 use crate::translate::{self, DragFit, Known, VerticalFit};
 use crate::{FlightLog, IdentError, MIN_STEPS, PHYSICS_RATE_HZ};
+use dnnctl_frames::steps::ControlSegment;
 
 /// The keys the attitude fit determines.
 const ATTITUDE_KEYS: [&str; 3] = [
@@ -295,7 +296,7 @@ fn position_noise(logs: &[FlightLog]) -> Option<f64> {
 /// The PID that flew the logs, per axis; the vehicle's PID when all three axes fit with
 /// non-negative gains.
 pub(crate) fn pid(d: &mut Decisions<'_>, logs: &[FlightLog], period_s: f64) -> Vec<PidAxisFit> {
-    let pid_segments: Vec<PidSegment> = logs
+    let pid_segments: Vec<ControlSegment> = logs
         .iter()
         .flat_map(|l| l.pid_segments.iter().cloned())
         .collect();

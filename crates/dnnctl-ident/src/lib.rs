@@ -26,8 +26,8 @@ use serde::Serialize;
 use decisions::Decisions;
 
 pub use decisions::{Decided, Status};
+pub use dnnctl_frames::steps::ControlSegment;
 pub use error::IdentError;
-pub use pid_fit::PidSegment;
 
 /// Fewest control steps a log must have.
 pub const MIN_STEPS: usize = 200;
@@ -50,7 +50,7 @@ pub struct FlightLog {
     /// `[pitch rad, roll rad, vertical velocity m/s]`.
     pub command: Vec<[f64; 3]>,
     /// The controller's errors and commands (as `ingest` resamples them), for the PID fit.
-    pub pid_segments: Vec<PidSegment>,
+    pub pid_segments: Vec<ControlSegment>,
 }
 
 /// Everything `identify` found.

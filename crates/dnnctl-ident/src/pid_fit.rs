@@ -5,16 +5,7 @@
 use serde::Serialize;
 
 use crate::lsq::{self, Degenerate, Quality};
-
-/// The controller's view at the control steps of one run without gaps: heading-frame error
-/// and error rate, and the command.
-#[derive(Debug, Clone, Default)]
-pub struct PidSegment {
-    pub t_s: Vec<f64>,
-    pub e_m: Vec<[f64; 3]>,
-    pub edot_m_s: Vec<[f64; 3]>,
-    pub u: Vec<[f64; 3]>,
-}
+use dnnctl_frames::steps::ControlSegment;
 
 /// One axis's gains.
 #[derive(Debug, Clone, Serialize)]
@@ -38,7 +29,7 @@ const KI_PER_DECADE: usize = 40;
 /// `ki` is scanned (1e-4 to 10, log-spaced), the clamped integral term computed at each, and
 /// `kp`, `kd` fitted by least squares on the rest; the `ki` of least residual wins.
 pub fn fit_axis(
-    segments: &[PidSegment],
+    segments: &[ControlSegment],
     axis: usize,
     period_s: f64,
     integral_limit: f64,

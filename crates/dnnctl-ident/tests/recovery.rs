@@ -2,7 +2,7 @@
 //! from the built-in one, identify it from the flight, compare. (The CLI test does the same
 //! through `dnnctl fly` logs.)
 
-use dnnctl_ident::{identify, FlightLog, PidSegment};
+use dnnctl_ident::{identify, ControlSegment, FlightLog};
 use dnnctl_sim::pid::{Pid, PidGains};
 use dnnctl_sim::sim::{simulate, SimConfig};
 use dnnctl_sim::trajectory::{BuiltIn, Plane, Shape};
@@ -34,7 +34,7 @@ fn log_of(config: &SimConfig, shape: Shape, plane: Plane, seed: u64) -> FlightLo
                 ]
             })
             .collect(),
-        pid_segments: vec![PidSegment {
+        pid_segments: vec![ControlSegment {
             t_s: steps.iter().map(|s| s.t_s).collect(),
             e_m: steps.iter().map(|s| s.error_m).collect(),
             edot_m_s: steps.iter().map(|s| s.error_rate_m_s).collect(),

@@ -119,7 +119,7 @@ fn listing(topics: &[TopicListing]) -> String {
 }
 
 impl IngestError {
-    /// An operating-system error on `path` while doing `action` (a [`LogError::Io`]).
+    /// An operating-system error on `path` while doing `action` (a [`LogError::io`]).
     pub fn io(path: impl Into<PathBuf>, action: &'static str, source: std::io::Error) -> Self {
         IngestError::Log(LogError::io(path, action, source))
     }

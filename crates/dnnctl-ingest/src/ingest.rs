@@ -237,7 +237,7 @@ fn rows_of(
                     log: li as u32,
                     segment: next_segment,
                     t_s: seg.t_s[k],
-                    x: seg.net_inputs(k),
+                    x: dnnctl_nn::inputs::at_step(&seg.e_m, &seg.edot_m_s, k),
                     u: seg.u[k],
                 });
                 available += 1;

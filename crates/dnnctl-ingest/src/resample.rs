@@ -22,31 +22,12 @@ use crate::mapping::Options;
 use crate::series::{LogSeries, PoseSeries};
 use dnnctl_frames::clock::median_period;
 use dnnctl_frames::rotation::wrap_rad;
-
-/// A run of consecutive control steps without a dropout.
-#[derive(Debug, Clone, Default)]
-pub struct Segment {
-    pub t_s: Vec<f64>,
-    /// Error in the heading frame, m.
-    pub e_m: Vec<[f64; 3]>,
-    /// Error rate in the heading frame, m/s.
-    pub edot_m_s: Vec<[f64; 3]>,
-    /// The command, per axis.
-    pub u: Vec<[f64; 3]>,
-}
-
-impl Segment {
-    /// The nets' inputs at step `k` (at least 2) for the three axes:
-    /// `[e_k, e_k-1, e_k-2, edot_k, edot_k-1, edot_k-2]` ([`dnnctl_nn::inputs`]).
-    pub fn net_inputs(&self, k: usize) -> [dnnctl_nn::inputs::Inputs; 3] {
-        dnnctl_nn::inputs::at_step(&self.e_m, &self.edot_m_s, k)
-    }
-}
+pub use dnnctl_frames::steps::ControlSegment;
 
 /// A log resampled onto its control steps.
 #[derive(Debug, Clone, Default)]
 pub struct Resampled {
-    pub segments: Vec<Segment>,
+    pub segments: Vec<ControlSegment>,
     /// Command steps dropped, by reason.
     pub dropped: BTreeMap<String, u64>,
     pub steps: u64,
@@ -180,9 +161,9 @@ pub fn resample(log: &LogSeries, opts: &Options) -> Result<Resampled, String> {
         "",
     ];
     let mut out = Resampled::default();
-    let mut cur = Segment::default();
+    let mut cur = ControlSegment::default();
     let mut last_t: Option<f64> = None;
-    let close = |cur: &mut Segment, out: &mut Resampled| {
+    let close = |cur: &mut ControlSegment, out: &mut Resampled| {
         if !cur.t_s.is_empty() {
             let n = cur.t_s.len() as u64;
             *out.dropped
@@ -191,7 +172,7 @@ pub fn resample(log: &LogSeries, opts: &Options) -> Result<Resampled, String> {
             if n > 2 {
                 out.segments.push(std::mem::take(cur));
             } else {
-                *cur = Segment::default();
+                *cur = ControlSegment::default();
             }
         }
     };

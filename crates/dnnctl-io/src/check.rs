@@ -133,13 +133,10 @@ fn input_equal_to(dest: &Path, inputs: &[&Path]) -> Option<PathBuf> {
     None
 }
 
-/// The name every probe file starts with.
-const PROBE_PREFIX: &str = ".dnnctl-probe.";
-
 /// Proves that `dest` can be created: its folder, or the nearest folder above it that
-/// exists (the rest is created when writing), is a folder and takes a file created and
-/// removed there. Nothing is left behind, and a probe a killed run left there (killed between
-/// creating and removing it) is removed.
+/// exists (the rest is created when writing), is a folder and takes a file created there.
+/// The probe is an unnamed file (`O_TMPFILE` on Linux, through [`tempfile::tempfile_in`]),
+/// so no name ever appears in the folder and a run killed meanwhile leaves nothing behind.
 fn probe_folder(dest: &Path) -> Result<(), OutputError> {
     let mut folder = parent_of(dest);
     loop {
@@ -153,27 +150,9 @@ fn probe_folder(dest: &Path) -> Result<(), OutputError> {
             Err(e) => return Err(OutputError::io(&folder, "inspecting the folder", e)),
         }
     }
-    remove_left_probes(&folder);
-    tempfile::Builder::new()
-        .prefix(PROBE_PREFIX)
-        .tempfile_in(&folder)
+    tempfile::tempfile_in(&folder)
         .map(drop)
         .map_err(|e| OutputError::io(&folder, "writing in the folder", e))
-}
-
-/// Removes the empty probe files of killed runs from `folder` (a probe of a run going on at the
-/// same time may go too: that run's own removal then finds nothing, which it ignores).
-fn remove_left_probes(folder: &Path) {
-    let Ok(entries) = fs::read_dir(folder) else {
-        return;
-    };
-    for e in entries.flatten() {
-        let probe = e.file_name().to_string_lossy().starts_with(PROBE_PREFIX)
-            && e.metadata().is_ok_and(|m| m.is_file() && m.len() == 0);
-        if probe {
-            let _ = fs::remove_file(e.path());
-        }
-    }
 }
 
 /// Checks, before any work, that a file can be written at `dest` without losing anything:
@@ -326,16 +305,15 @@ mod tests {
     }
 
     #[test]
-    fn a_probe_left_by_a_killed_run_is_removed_and_other_files_kept() {
+    fn the_probe_leaves_no_name_in_the_folder() {
         let t = tempfile::tempdir().unwrap();
-        let left = t.path().join(".dnnctl-probe.AbC123");
-        fs::write(&left, "").unwrap();
-        let kept = t.path().join(".dnnctl-probe.notes");
-        fs::write(&kept, "not empty: not a probe").unwrap();
+        let kept = t.path().join("notes.txt");
+        fs::write(&kept, "mine").unwrap();
         check_output_file(&t.path().join("out.json"), &[]).unwrap();
-        assert!(!left.exists());
-        assert!(kept.exists());
-        let names: Vec<_> = fs::read_dir(t.path()).unwrap().collect();
-        assert_eq!(names.len(), 1, "only the non-empty file is left");
+        let names: Vec<_> = fs::read_dir(t.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("notes.txt")]);
     }
 }

@@ -7,15 +7,8 @@ use std::path::PathBuf;
 /// Everything that can go wrong reading a log container or writing a log.
 #[derive(Debug, thiserror::Error)]
 pub enum LogError {
-    /// An operating-system error on `path` while doing `action` ("reading", "renaming", ...).
-    #[error("{}: error {action}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        action: &'static str,
-        #[source]
-        source: std::io::Error,
-    },
-    /// An output path refused before any work, or a write that failed (see `dnnctl-io`).
+    /// An output path refused before any work, a write that failed, or an operating-system
+    /// error on a path while reading it (one error type for them all: `dnnctl-io`'s).
     #[error(transparent)]
     Output(#[from] dnnctl_io::OutputError),
     /// The file does not start with the magic bytes of any container dnnctl reads.
@@ -102,13 +95,9 @@ pub enum LogError {
 }
 
 impl LogError {
-    /// An operating-system error on `path` while doing `action`.
+    /// An operating-system error on `path` while doing `action` ("reading", "renaming", ...).
     pub fn io(path: impl Into<PathBuf>, action: &'static str, source: std::io::Error) -> Self {
-        LogError::Io {
-            path: path.into(),
-            action,
-            source,
-        }
+        LogError::Output(dnnctl_io::OutputError::io(&path.into(), action, source))
     }
 }
 

@@ -83,14 +83,13 @@ pub fn read_log(
     strict: bool,
     progress: &mut dyn FnMut(u64),
 ) -> Result<(LogSeries, Vec<ScanReport>), IngestError> {
-    read_files(
+    let log = LogFiles {
         name,
-        Files::Paths(files),
+        files: Files::Paths(files),
         message_zstd,
-        mapping,
         strict,
-        progress,
-    )
+    };
+    read_files(log, mapping, progress)
 }
 
 /// [`read_log`] on MCAP files already in memory: `(path for messages, bytes)`.
@@ -101,15 +100,28 @@ pub fn read_mcap_bytes(
     strict: bool,
     progress: &mut dyn FnMut(u64),
 ) -> Result<(LogSeries, Vec<ScanReport>), IngestError> {
-    read_files(name, Files::Bytes(files), false, mapping, strict, progress)
+    let log = LogFiles {
+        name,
+        files: Files::Bytes(files),
+        message_zstd: false,
+        strict,
+    };
+    read_files(log, mapping, progress)
+}
+
+/// One log's files and how they are read.
+#[derive(Clone, Copy)]
+struct LogFiles<'a> {
+    name: &'a str,
+    files: Files<'a>,
+    /// Every message's bytes are zstd-compressed (rosbag2 message mode).
+    message_zstd: bool,
+    strict: bool,
 }
 
 fn read_files(
-    name: &str,
-    files: Files,
-    message_zstd: bool,
+    log: LogFiles,
     mapping: &Mapping,
-    strict: bool,
     progress: &mut dyn FnMut(u64),
 ) -> Result<(LogSeries, Vec<ScanReport>), IngestError> {
     // Fields of a role whose topic is not named apply to the topic chosen for the role: the
@@ -132,7 +144,7 @@ fn read_files(
         if unnamed[2] {
             plain.command = Default::default();
         }
-        let (first, _) = read_pass(name, files, message_zstd, &plain, strict, &mut |_| {})?;
+        let (first, _) = read_pass(log, &plain, &mut |_| {})?;
         let mut named = mapping.clone();
         let [pose, reference, command] = &first.roles;
         if unnamed[0] {
@@ -144,19 +156,22 @@ fn read_files(
         if unnamed[2] {
             named.command.topic = Some(command.source.clone());
         }
-        return read_pass(name, files, message_zstd, &named, strict, progress);
+        return read_pass(log, &named, progress);
     }
-    read_pass(name, files, message_zstd, mapping, strict, progress)
+    read_pass(log, mapping, progress)
 }
 
 fn read_pass(
-    name: &str,
-    files: Files,
-    message_zstd: bool,
+    log: LogFiles,
     mapping: &Mapping,
-    strict: bool,
     progress: &mut dyn FnMut(u64),
 ) -> Result<(LogSeries, Vec<ScanReport>), IngestError> {
+    let LogFiles {
+        name,
+        files,
+        message_zstd,
+        strict,
+    } = log;
     let paths = files.paths();
     let mut c = Collector {
         mapping,

@@ -10,7 +10,7 @@ mod markdown;
 use std::path::{Path, PathBuf};
 
 use dnnctl_frames::rotation::euler_of;
-use dnnctl_ident::{FlightLog, PidSegment, Report};
+use dnnctl_ident::{FlightLog, Report};
 use dnnctl_ingest::mapping::Mapping;
 use dnnctl_ingest::series::LogSeries;
 use dnnctl_report::Series;
@@ -189,16 +189,7 @@ fn flight_log(series: &LogSeries, path: &Path, mapping: &Mapping) -> Result<Flig
             .map(|q| q.iter().map(euler_of).collect()),
         command_t_s: series.command.t_s.clone(),
         command: series.command.u.clone(),
-        pid_segments: resampled
-            .segments
-            .into_iter()
-            .map(|s| PidSegment {
-                t_s: s.t_s,
-                e_m: s.e_m,
-                edot_m_s: s.edot_m_s,
-                u: s.u,
-            })
-            .collect(),
+        pid_segments: resampled.segments,
     })
 }
 
