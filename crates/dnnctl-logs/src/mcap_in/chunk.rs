@@ -304,11 +304,12 @@ pub(super) fn handle(
                         })?,
                 )
             };
-            st.channels[c.id as usize] = Some((
-                c.topic.clone(),
-                c.message_encoding.clone(),
-                schema.as_ref().map(|s| s.name.clone()).unwrap_or_default(),
-            ));
+            st.channels[c.id as usize] = Some(DataChannel {
+                topic: c.topic.clone(),
+                message_encoding: c.message_encoding.clone(),
+                schema_id: c.schema_id,
+                schema_name: schema.as_ref().map(|s| s.name.clone()).unwrap_or_default(),
+            });
             v.channel(&ChannelRec {
                 id: c.id,
                 topic: c.topic,

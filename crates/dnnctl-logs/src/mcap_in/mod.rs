@@ -134,10 +134,21 @@ pub fn top_level_records(b: &[u8]) -> Vec<(usize, u8, usize)> {
     out
 }
 
+/// A channel as the data section defines it, to check the summary's copy against.
+#[derive(Clone)]
+struct DataChannel {
+    topic: String,
+    message_encoding: String,
+    /// 0: no schema.
+    schema_id: u16,
+    /// The schema's name ("" without a schema).
+    schema_name: String,
+}
+
 struct State {
     schemas: Vec<Option<SchemaRec>>,
-    /// Data-section channels by id: (topic, message encoding, schema name).
-    channels: Vec<Option<(String, String, String)>>,
+    /// Data-section channels by id.
+    channels: Vec<Option<DataChannel>>,
     /// Messages read per channel.
     read: BTreeMap<u16, u64>,
     /// Messages counted lost per channel.

@@ -260,25 +260,37 @@ impl Scanner<'_, '_> {
         }
     }
 
-    /// The summary's channels are the data section's: a difference is an error.
+    /// The summary's channels are the data section's: a difference is an error. The summary
+    /// need not repeat the schemas (the spec makes that optional): a channel's schema is
+    /// compared by id, and by name too where the summary has the schema.
     fn check_channels(&self, footer_pos: usize, summary: &SummaryRecords) -> Result<(), LogError> {
         for (id, (topic, enc, schema_id)) in &summary.channels {
-            if let Some((t, e, s)) = &self.st.channels[*id as usize] {
-                let schema = summary
-                    .schema_names
-                    .get(schema_id)
-                    .cloned()
-                    .unwrap_or_default();
-                if t != topic || e != enc || *s != schema {
-                    return Err(self.corrupt(
-                        footer_pos,
-                        "Channel",
-                        format!(
-                            "channel {id} is {topic} ({schema}, {enc}) in the summary but {t} \
-                             ({s}, {e}) in the data section; one of them is corrupted"
-                        ),
-                    ));
-                }
+            let Some(d) = &self.st.channels[*id as usize] else {
+                continue;
+            };
+            let name = summary.schema_names.get(schema_id);
+            let same = d.topic == *topic
+                && d.message_encoding == *enc
+                && d.schema_id == *schema_id
+                && name.is_none_or(|n| *n == d.schema_name);
+            if !same {
+                let shown = |sid: u16, name: Option<&String>| match (sid, name) {
+                    (0, _) => "no schema".to_string(),
+                    (s, Some(n)) => format!("schema {s} `{n}`"),
+                    (s, None) => format!("schema {s}"),
+                };
+                return Err(self.corrupt(
+                    footer_pos,
+                    "Channel",
+                    format!(
+                        "channel {id} is {topic} ({}, {enc}) in the summary but {} ({}, {}) in \
+                         the data section; one of them is corrupted",
+                        shown(*schema_id, name),
+                        d.topic,
+                        shown(d.schema_id, Some(&d.schema_name)),
+                        d.message_encoding
+                    ),
+                ));
             }
         }
         Ok(())
