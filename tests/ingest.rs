@@ -1,6 +1,7 @@
 //! `dnnctl ingest` on damaged copies of its own logs and on files it recognises but cannot
 //! read: a truncated MCAP is recovered (or refused under `--strict`), a flipped byte in a
-//! compressed chunk is a CRC error naming its offset, and a ULog, an old bag or a fake sqlite3
+//! compressed chunk loses that chunk, counted (or is an error naming its offset under
+//! `--strict`), and a ULog, an old bag or a fake sqlite3
 //! file under another name is named for what it is; a bad mapping names its key. No
 //! third-party writer is needed here; the interop binary (`tests/interop/ingest.rs`) holds the
 //! logs written by other libraries.
@@ -93,8 +94,12 @@ fn truncated_mcap_is_recovered_or_refused_under_strict() {
     assert!(!ds2.exists() && !ds2.with_extension("json").exists());
 }
 
+/// A flipped byte in a compressed chunk of an indexed MCAP: the chunk fails its CRC-32 or
+/// does not decompress, so it is skipped, its messages counted lost in the manifest with a
+/// warning naming its byte offset, and the rest of the flight ingested (issue 20: it used to
+/// fail the whole file); `--strict` fails naming the offset, and writes nothing.
 #[test]
-fn flipped_byte_in_a_compressed_chunk_is_a_crc_error_with_its_offset() {
+fn flipped_byte_in_a_compressed_chunk_loses_that_chunk_or_fails_strict() {
     let dir = tempdir();
     let log = fly_log(dir.path(), 20);
     let bytes = std::fs::read(&log).unwrap();
@@ -109,16 +114,38 @@ fn flipped_byte_in_a_compressed_chunk_is_a_crc_error_with_its_offset() {
         let f = dir.path().join("bad.mcap");
         std::fs::write(&f, &bad).unwrap();
         let ds = dir.path().join("d.parquet");
-        let out = fails(dnnctl().arg("ingest").arg(&f).arg("-o").arg(&ds));
+        let ingest = || {
+            let mut c = dnnctl();
+            c.args(["ingest", "--samples-per-axis", "500"]).arg(&f);
+            c.arg("-o").arg(&ds);
+            c
+        };
+        let out = ok(&mut ingest());
+        let err = stderr(&out);
+        assert!(
+            err.contains(&format!("byte offset {pos}, Chunk record")),
+            "flip at {at}: {err}"
+        );
+        let m = manifest(&ds);
+        let lost = &m["logs"][0]["lost_messages"];
+        let n = lost
+            .as_object()
+            .and_then(|o| o.iter().find(|(k, _)| k.contains("fails its CRC-32")))
+            .and_then(|(_, n)| n.as_u64());
+        assert!(n.is_some_and(|n| n > 0), "flip at {at}: {m}");
+        if err.contains("CRC-32 of its decompressed data") {
+            crc_errors += 1;
+        }
+        std::fs::remove_file(&ds).unwrap();
+        std::fs::remove_file(ds.with_extension("json")).unwrap();
+        let out = fails(ingest().arg("--strict"));
         let err = stderr(&out);
         assert!(
             err.contains(&format!("byte offset {pos}")),
             "flip at {at}: {err}"
         );
+        assert!(err.contains("messages are lost"), "{err}");
         assert!(!err.contains("panicked"), "{err}");
-        if err.contains("CRC-32") {
-            crc_errors += 1;
-        }
         assert!(!ds.exists());
     }
     assert!(

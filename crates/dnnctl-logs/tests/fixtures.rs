@@ -471,11 +471,12 @@ fn a_damaged_sqlite3_split_is_an_error_or_a_counted_loss() {
     }
 }
 
-/// A flipped byte inside an MCAP chunk's compressed data: its CRC-32 does not match, which is
-/// an error naming the chunk's byte offset (with or without `strict`: a damaged chunk is never
-/// read as numbers; recovering the other chunks through the chunk index is issue 20's).
+/// A flipped byte inside a chunk of a third-party MCAP (indexed, with statistics): the
+/// chunk does not decompress or fails its CRC-32, so it is skipped and its messages are
+/// counted lost (by its message indexes), and every other chunk is read; `strict` makes it
+/// an error naming the chunk's byte offset. (Until issue 20 the whole file was an error.)
 #[test]
-fn a_damaged_mcap_chunk_is_an_error_naming_its_offset() {
+fn a_damaged_mcap_chunk_is_skipped_and_counted_or_a_strict_error_naming_its_offset() {
     let b = std::fs::read(data("ros2.mcap")).unwrap();
     let chunks: Vec<_> = mcap_in::top_level_records(&b)
         .into_iter()
@@ -484,14 +485,18 @@ fn a_damaged_mcap_chunk_is_an_error_naming_its_offset() {
     assert!(chunks.len() > 1);
     let (off, _, len) = chunks[1];
     let (_dir, path) = damaged("ros2.mcap", |b| b[off + 9 + len / 2] ^= 0x01);
-    for strict in [false, true] {
-        let e = scan(&path, strict)
-            .err()
-            .expect("a bad chunk CRC")
-            .to_string();
-        assert!(e.contains(&format!("byte offset {off}")), "{e}");
-        assert!(e.contains("CRC-32"), "{e}");
-    }
+    let (m, reports) = scan(&path, false).unwrap();
+    let lost = reports[0].lost[mcap_in::lost::BAD_CHUNK];
+    assert!(lost > 0);
+    let read: u64 = m.by_topic.values().map(|v| v.len() as u64).sum();
+    assert_eq!(read + lost, total("ros2.mcap"));
+    assert_eq!(reports[0].findings[0].offset, off as u64);
+    let e = scan(&path, true)
+        .err()
+        .expect("a bad chunk under --strict")
+        .to_string();
+    assert!(e.contains(&format!("byte offset {off}")), "{e}");
+    assert!(e.contains("messages are lost"), "{e}");
 }
 
 #[test]

@@ -4,15 +4,18 @@
 //! read is counted in [`ScanReport::lost`] by reason, and `strict` makes either an error.
 //!
 //! What is checked, and against what:
-//! - every chunk's CRC-32 (an error: a flipped byte in a compressed chunk is never silently
-//!   wrong numbers);
+//! - every chunk's CRC-32 (a flipped byte in a compressed chunk is never silently wrong
+//!   numbers): a chunk that fails it or does not decompress is skipped, a finding, and its
+//!   messages are lost, counted by its MessageIndex records (else by the statistics; else the
+//!   scan fails); channels it may have defined are defined from the summary;
 //! - the records inside a chunk against the chunk's MessageIndex records: a record that is
 //!   not a message where the index has one is a lost message of that channel, an index entry
 //!   that points at no such message is a finding;
 //! - DataEnd's `data_section_crc` over the bytes before it (magic and header included);
 //! - the summary: its CRC (Footer's `summary_crc`), its records, the Footer's offsets, the
 //!   ChunkIndex and SummaryOffset records against what the scan saw, the channels against the
-//!   data section's, and the Statistics' message counts per channel against the messages read
+//!   data section's (by schema id, and by schema name where the summary repeats the schemas:
+//!   the spec makes that optional), and the Statistics' message counts per channel against the messages read
 //!   plus those counted lost (a shortfall is lost messages, a surplus an error);
 //! - whether the file is complete (it ends with a Footer and the magic): then a record length
 //!   that runs past the footer is a corrupted length (an error), not a truncation.
@@ -57,6 +60,8 @@ pub mod lost {
         "a chunk whose opcode is unknown (skipped; counted by its message indexes)";
     pub const NOT_FOUND: &str =
         "missing from the data section (counted by the summary's statistics)";
+    pub const BAD_CHUNK: &str =
+        "in a chunk that does not decompress or fails its CRC-32 (counted by its message indexes)";
 }
 
 /// Checks the start of a file: MCAP magic, else an error naming the format it is when it is
@@ -168,6 +173,9 @@ struct ChunkSeen {
     finding: Option<usize>,
     /// Left compressed (only unwanted channels): its message indexes count its messages.
     unread: bool,
+    /// Damaged (it does not decompress, or its CRC fails): not read, its message indexes
+    /// count its messages as lost.
+    damaged: bool,
 }
 
 impl ChunkSeen {
@@ -180,6 +188,7 @@ impl ChunkSeen {
             indexed: false,
             finding: None,
             unread: false,
+            damaged: false,
         }
     }
 }

@@ -362,6 +362,9 @@ pub(super) struct ChunkMap {
     /// in the data section, so that no Channel record is ever inside a skipped chunk.
     channels: Vec<u16>,
     all_seen: bool,
+    /// The summary's Schema and Channel records, `(byte offset, opcode, content length)`:
+    /// the channels a damaged chunk defined are defined from them.
+    pub(super) definitions: Vec<(usize, u8, usize)>,
 }
 
 impl ChunkMap {
@@ -389,6 +392,7 @@ impl ChunkMap {
             by_offset: BTreeMap::new(),
             channels: Vec::new(),
             all_seen: false,
+            definitions: Vec::new(),
         };
         let mut pos = start;
         while pos < footer_pos {
@@ -397,6 +401,9 @@ impl ChunkMap {
             }
             let opcode = bytes[pos];
             let len = le_u64(bytes, pos + 1) as usize;
+            if opcode == op::SCHEMA || opcode == op::CHANNEL {
+                map.definitions.push((pos, opcode, len));
+            }
             if opcode == op::CHANNEL || opcode == op::CHUNK_INDEX {
                 match mcap::read::parse_record(opcode, &bytes[pos + 9..pos + 9 + len]) {
                     Ok(Record::Channel(c)) => map.channels.push(c.id),

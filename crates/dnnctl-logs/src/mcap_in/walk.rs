@@ -151,7 +151,10 @@ impl Scanner<'_, '_> {
             self.data_crc = None;
             return Ok(Walked::LeftCompressed);
         }
-        let records = decompress_chunk(self.path, pos, &header, &data, &mut self.chunk_buf)?;
+        let records = match decompress_chunk(self.path, pos, &header, &data, &mut self.chunk_buf) {
+            Ok(r) => r,
+            Err(e) => return Ok(self.damaged_chunk(seen, e)),
+        };
         walk_chunk(
             self.path,
             pos,
@@ -164,6 +167,70 @@ impl Scanner<'_, '_> {
         seen.matched = vec![false; seen.messages.len()];
         self.chunk = Some(seen);
         Ok(Walked::Read)
+    }
+
+    /// A chunk that does not decompress or fails its CRC: a finding, and its messages lost,
+    /// counted by its message indexes (else by the statistics; else the scan fails, as for
+    /// any bytes skipped uncounted). Channels the summary has but the data section has not
+    /// defined yet are defined from the summary: the damaged chunk may have held their
+    /// Channel records. Its bytes still count towards DataEnd's CRC.
+    fn damaged_chunk(&mut self, mut seen: ChunkSeen, e: LogError) -> Walked {
+        let what = match e {
+            LogError::BadChunkCrc {
+                saved, calculated, ..
+            } => format!(
+                "the CRC-32 of its decompressed data is {calculated:08X}, the chunk says \
+                 {saved:08X}"
+            ),
+            LogError::Mcap { what, .. } => what,
+            e => e.to_string(),
+        };
+        self.finding(
+            seen.offset,
+            "Chunk",
+            format!("{what}; the chunk is skipped and its messages are lost"),
+        );
+        let k = self.report.findings.len() - 1;
+        self.uncounted.push(k);
+        seen.unread = true;
+        seen.damaged = true;
+        seen.finding = Some(k);
+        self.chunk = Some(seen);
+        self.define_summary_channels();
+        Walked::Read
+    }
+
+    /// Defines, from the summary's Schema and Channel records, the channels the data section
+    /// has not defined (each whose schema is known: in the summary or defined already).
+    fn define_summary_channels(&mut self) {
+        let Some(defs) = self.chunk_map.as_ref().map(|m| m.definitions.clone()) else {
+            return;
+        };
+        for (at, opcode, len) in defs {
+            let body = &self.bytes[at + 9..at + 9 + len];
+            let Ok(rec) = mcap::read::parse_record(opcode, body) else {
+                continue;
+            };
+            let defined = match &rec {
+                Record::Schema { header, .. } => self.st.schemas[header.id as usize].is_some(),
+                Record::Channel(c) => {
+                    self.st.channels[c.id as usize].is_some()
+                        || (c.schema_id != 0 && self.st.schemas[c.schema_id as usize].is_none())
+                }
+                _ => true,
+            };
+            if !defined {
+                // Cannot fail: the channel's schema is defined.
+                let _ = handle(
+                    self.path,
+                    at,
+                    rec,
+                    &mut self.st,
+                    &mut self.report,
+                    &mut *self.v,
+                );
+            }
+        }
     }
 
     /// A message index: checked against the chunk before it, or counting the messages of a
@@ -195,7 +262,15 @@ impl Scanner<'_, '_> {
         if skipped_before.is_some() && self.chunk.as_ref().is_some_and(|c| matching(&idx, c) == 0) {
             self.close_chunk();
         }
-        if let Some(c) = self.chunk.as_mut().filter(|c| c.unread) {
+        if let Some(c) = self.chunk.as_mut().filter(|c| c.damaged) {
+            // A damaged chunk: its index counts the messages lost with it.
+            c.indexed = true;
+            let n = idx.records.len() as u64;
+            *self.report.lost.entry(lost::BAD_CHUNK.into()).or_default() += n;
+            *self.st.lost.entry(idx.channel_id).or_default() += n;
+            let k = c.finding;
+            self.uncounted.retain(|u| Some(*u) != k);
+        } else if let Some(c) = self.chunk.as_mut().filter(|c| c.unread) {
             // A chunk left compressed: its index counts its messages.
             c.indexed = true;
             let n = idx.records.len() as u64;
