@@ -84,3 +84,45 @@ pub(super) fn read_index(
     infos.sort_by_key(|i| i.chunk_pos);
     Ok((conns, infos))
 }
+
+/// What [`read_index`] cannot see: every connection parses, every chunk info points at a
+/// chunk record between the bag header (`data_start`) and the index, and lists only
+/// connections of the index. `Err((offset, what))` for the first that does not.
+pub(super) fn check_index(
+    r: &mut BufReader<File>,
+    (conns, infos): &Index,
+    data_start: u64,
+    index_pos: u64,
+    len: u64,
+) -> Result<(), (u64, String)> {
+    let mut ids = Vec::with_capacity(conns.len());
+    for (at, fields, data) in conns {
+        let (id, _) =
+            parse_connection(fields, data).map_err(|w| (*at, format!("connection record: {w}")))?;
+        ids.push(id);
+    }
+    for info in infos {
+        let bad = |what: String| (info.at, format!("chunk info: {what}"));
+        if info.chunk_pos < data_start {
+            return Err(bad(format!(
+                "points at byte {}, inside the bag header",
+                info.chunk_pos
+            )));
+        }
+        match read_at(r, info.chunk_pos, len, false) {
+            Ok(rec) if rec.fields.op().ok() == Some(OP_CHUNK) && rec.next <= index_pos => {}
+            _ => {
+                return Err(bad(format!(
+                    "points at byte {}, where no chunk record before the index begins",
+                    info.chunk_pos
+                )))
+            }
+        }
+        if let Some((c, _)) = info.counts.iter().find(|(c, _)| !ids.contains(c)) {
+            return Err(bad(format!(
+                "lists connection {c}, which the index does not have"
+            )));
+        }
+    }
+    Ok(())
+}

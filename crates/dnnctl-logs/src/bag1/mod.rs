@@ -31,7 +31,7 @@ use crate::LogError;
 mod index;
 mod record;
 
-use index::read_index;
+use index::{check_index, read_index};
 use record::{parse_in, read_at, time_ns, Fields, RecError, Record};
 
 /// The first line of a version 2.0 bag.
@@ -75,6 +75,30 @@ struct ChunkInfo {
     counts: Vec<(u32, u32)>,
 }
 
+/// A connection record's id and the channel it defines.
+fn parse_connection(fields: &Fields, data: &[u8]) -> Result<(u32, ChannelRec), String> {
+    let id = fields.u32("conn")?;
+    let topic = fields.string("topic")?;
+    let ch = Fields::parse(data)?;
+    let ty = ch.string("type")?;
+    let def = ch.get("message_definition")?.to_vec();
+    let id16 =
+        u16::try_from(id).map_err(|_| format!("connection id {id} (at most 65535 are read)"))?;
+    Ok((
+        id,
+        ChannelRec {
+            id: id16,
+            topic,
+            message_encoding: "ros1".into(),
+            schema: Some(SchemaRec {
+                name: ty,
+                encoding: "ros1msg".into(),
+                data: def,
+            }),
+        },
+    ))
+}
+
 struct Scan<'v> {
     path: &'v Path,
     v: &'v mut dyn Visitor,
@@ -108,30 +132,16 @@ impl Scan<'_> {
         }
     }
 
-    /// A connection record (header `conn`, `topic`; data: the connection header).
+    /// A connection record (header `conn`, `topic`; data: the connection header), passed to
+    /// the visitor the first time its id is seen.
     fn connection(&mut self, at: u64, fields: &Fields, data: &[u8]) -> Result<(), LogError> {
-        let bad = |w: String| self.error(at, format!("connection record: {w}"));
-        let id = fields.u32("conn").map_err(bad)?;
+        let (id, ch) = parse_connection(fields, data)
+            .map_err(|w| self.error(at, format!("connection record: {w}")))?;
         if self.known.contains_key(&id) {
             return Ok(());
         }
-        let topic = fields.string("topic").map_err(bad)?;
-        let ch = Fields::parse(data).map_err(bad)?;
-        let ty = ch.string("type").map_err(bad)?;
-        let def = ch.get("message_definition").map_err(bad)?.to_vec();
-        let id16 = u16::try_from(id)
-            .map_err(|_| bad(format!("connection id {id} (at most 65535 are read)")))?;
         self.known.insert(id, ());
-        self.v.channel(&ChannelRec {
-            id: id16,
-            topic,
-            message_encoding: "ros1".into(),
-            schema: Some(SchemaRec {
-                name: ty,
-                encoding: "ros1msg".into(),
-                data: def,
-            }),
-        })
+        self.v.channel(&ch)
     }
 
     /// Decompresses a chunk record's data into `self.buf`.
@@ -302,7 +312,12 @@ pub fn scan(path: &Path, strict: bool, v: &mut dyn Visitor) -> Result<ScanReport
     let cut = header.index_pos >= len;
     match header.index {
         Some((conns, infos)) => indexed(&mut s, &mut r, len, conns, infos)?,
-        None => sequential(&mut s, &mut r, header.next, len)?,
+        None => {
+            // Where the header says the index is (and it is in the file), the data ends.
+            let index_at = (header.index_pos >= header.next && header.index_pos < len)
+                .then_some(header.index_pos);
+            sequential(&mut s, &mut r, header.next, len, index_at)?
+        }
     }
     if cut && s.report.truncated_at.is_none() {
         // The index the header points at was cut off with the end of the file.
@@ -373,10 +388,19 @@ impl Scan<'_> {
             );
             None
         } else {
-            match read_index(r, index_pos, len, conn_count, chunk_count) {
+            let ix = read_index(r, index_pos, len, conn_count, chunk_count)
+                .and_then(|ix| check_index(r, &ix, hdr.next, index_pos, len).map(|()| ix));
+            match ix {
                 Ok(ix) => Some(ix),
                 Err((at, what)) => {
-                    self.finding(at, "index".into(), format!("{what}; read in file order"));
+                    self.finding(
+                        at,
+                        "index".into(),
+                        format!(
+                            "{what}: the index is damaged; every chunk precedes it (from byte \
+                             offset {index_pos}), so the bag is read in file order instead"
+                        ),
+                    );
                     None
                 }
             }
@@ -509,13 +533,31 @@ fn indexed(
     Ok(())
 }
 
-fn sequential(s: &mut Scan, r: &mut BufReader<File>, start: u64, len: u64) -> Result<(), LogError> {
+/// Reads the bag in file order from `start`. `index_at`: where the bag header says the index
+/// begins; a record there or after it that cannot be read is the damaged index (a finding,
+/// the end of the scan: the chunks all precede it), not lost data.
+fn sequential(
+    s: &mut Scan,
+    r: &mut BufReader<File>,
+    start: u64,
+    len: u64,
+    index_at: Option<u64>,
+) -> Result<(), LogError> {
     let mut pos = start;
     while pos < len {
+        let in_index = index_at.is_some_and(|i| pos >= i);
         let rec = match read_at(r, pos, len, true) {
             Ok(rec) => rec,
             Err(RecError::Truncated) => {
                 s.report.truncated_at = Some(pos);
+                break;
+            }
+            Err(RecError::Bad(w)) if in_index => {
+                s.finding(
+                    pos,
+                    "index".into(),
+                    format!("{w}; the rest of the index is skipped (no chunk follows it)"),
+                );
                 break;
             }
             Err(RecError::Bad(w)) => {
@@ -542,6 +584,15 @@ fn sequential(s: &mut Scan, r: &mut BufReader<File>, start: u64, len: u64) -> Re
                     ));
                 }
                 s.walk_chunk(pos)?;
+            }
+            Ok(OP_CONNECTION) if in_index => {
+                if let Err(e) = s.connection(pos, &rec.fields, &rec.data) {
+                    s.finding(
+                        pos,
+                        "Connection".into(),
+                        format!("{e}; skipped (in the index)"),
+                    );
+                }
             }
             Ok(OP_CONNECTION) => s.connection(pos, &rec.fields, &rec.data)?,
             Ok(OP_INDEX | OP_CHUNK_INFO) => {}
