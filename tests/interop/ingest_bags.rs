@@ -273,13 +273,15 @@ fn tf_messages_give_the_chosen_child_frame_with_its_rotation() {
     }
 }
 
-/// Time jumps in a bag or MCAP topic are dropouts: three pose messages delivered late (their
-/// times 2 s behind) are left out and split the segment, the 0.5 s mocap dropout is a
-/// counted forward jump; both per reason in the summary and the manifest, and the MCAP's
-/// dataset matches the independent computation. `--strict` refuses each, naming the topic
-/// and the message.
+/// Messages out of log-time order in a bag or an MCAP (three pose messages written at 20 s
+/// with the log times of 18 s: both formats allow it) are read in log-time order, as a
+/// sorting reader gives them, with a warning naming the topic (issue 20: they used to be
+/// left out as a clock going back); the 0.5 s mocap dropout is a counted forward jump, per
+/// reason in the summary and the manifest, and the MCAP's dataset matches the independent
+/// computation. `--strict` accepts the order (nothing is lost) and refuses the dropout,
+/// naming the topic and the message.
 #[test]
-fn time_jumps_in_bags_are_counted_dropouts_and_strict_errors() {
+fn messages_out_of_order_in_bags_are_sorted_and_time_jumps_counted() {
     let dir = tempdir();
     for fmt in ["bag1", "ros1mcap"] {
         let log = frames_log(
@@ -293,22 +295,21 @@ fn time_jumps_in_bags_are_counted_dropouts_and_strict_errors() {
         let s = summary_of(&log, &ds, &[]);
         let l = &s["logs"][0];
         let back = "time jumps back in /odom (log_time times; the messages behind are left out)";
-        assert_eq!(l["gaps"][back], 3, "{fmt}: {s}");
+        assert!(l["gaps"].get(back).is_none(), "{fmt}: {s}");
         assert_eq!(
             l["gaps"]["time jumps in /odom (more than 4 median periods)"], 1,
             "{s}"
         );
-        // The dropout at 10 s and the clock going back at 20 s: three segments.
-        assert_eq!(l["segments"], 3, "{s}");
+        // Only the dropout at 10 s splits the flight.
+        assert_eq!(l["segments"], 2, "{s}");
         assert_eq!(manifest(&ds)["logs"][0]["gaps"], l["gaps"]);
         assert!(
-            l["warnings"]
-                .to_string()
-                .contains("3 messages whose time (log_time) goes back were left out"),
+            l["warnings"].to_string().contains(
+                "topic /odom: 3 messages come after a message with a later log time in the file"
+            ),
             "{s}"
         );
-        // The independent computation, with the same rule, agrees segment by segment (on the
-        // MCAP: rosbags' bag reader gives the messages sorted by time, not in file order).
+        // The independent computation, with the same rule, agrees segment by segment.
         if fmt == "ros1mcap" {
             let rep = expected(
                 &log,
@@ -318,9 +319,9 @@ fn time_jumps_in_bags_are_counted_dropouts_and_strict_errors() {
                 N,
             );
             assert_matches(&rep, N);
-            assert_eq!(rep["segments"], 3, "{rep}");
+            assert_eq!(rep["segments"], 2, "{rep}");
         }
-        // Without the late messages: only the forward jump, two segments.
+        // Without the late messages: the same, with no warning about the order.
         let clean = frames_log(
             dir.path(),
             "odom",
@@ -330,17 +331,30 @@ fn time_jumps_in_bags_are_counted_dropouts_and_strict_errors() {
         );
         let s = summary_of(&clean, &ds, &[]);
         assert_eq!(s["logs"][0]["segments"], 2, "{s}");
-        assert!(s["logs"][0]["gaps"].get(back).is_none(), "{s}");
+        assert!(
+            !s["logs"][0]["warnings"]
+                .to_string()
+                .contains("later log time"),
+            "{s}"
+        );
 
         let out = dir.path().join("strict.parquet");
-        for (input, want) in [
-            (&log, "topic /odom, message 4682 (log_time): time goes backwards"),
-            (&clean, "topic /odom, message 2401 (log_time): time jumps from 1700000010 s to 1700000010.5 s (120.0 median periods"),
-        ] {
-            let o = fails(dnnctl().args(["ingest", "--strict"]).arg(input).arg("-o").arg(&out));
+        for input in [&log, &clean] {
+            let want = "topic /odom, message 2401 (log_time): time jumps from 1700000010 s to \
+                        1700000010.5 s (120.0 median periods";
+            let o = fails(
+                dnnctl()
+                    .args(["ingest", "--strict"])
+                    .arg(input)
+                    .arg("-o")
+                    .arg(&out),
+            );
             let err = stderr(&o);
             assert!(err.contains(want), "{fmt}: {err}");
-            assert!(err.contains(input.file_name().unwrap().to_str().unwrap()), "{err}");
+            assert!(
+                err.contains(input.file_name().unwrap().to_str().unwrap()),
+                "{err}"
+            );
             assert_eq!(o.status.code(), Some(2));
             assert!(!out.exists());
         }

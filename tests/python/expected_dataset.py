@@ -19,9 +19,10 @@ a step is dropped outside a series' span or when its two neighbouring samples ar
 apart than 4 median periods (the median is the element n//2 of the sorted positive
 differences); a command gap of more than 4 periods starts a new segment; the first two steps
 of a segment give no sample; sample i of N is row floor((2i+1) M / (2N)).
-Dropouts: a message with a non-finite value (NaN, infinity; JSON null) in a field used (the
-position, quaternion, velocity or command; the header stamp when it is the clock), or whose
-time is behind the latest kept on its topic, is left out, and a new segment starts at the
+Each topic's messages are taken in log-time order (a stable sort: MCAP and bags need not be
+in time order). Dropouts: a message with a non-finite value (NaN, infinity; JSON null) in a
+field used (the position, quaternion, velocity or command; the header stamp when it is the
+clock), or whose time is behind the latest kept on its topic, is left out, and a new segment starts at the
 first command step after the latest time kept on its topic before it.
 """
 import argparse
@@ -120,6 +121,15 @@ def add(out, topic, t, m, msgtype):
 
 
 def read_messages(log, topics):
+    """Each topic's (log time, extracted, child frame) rows in log-time order (stable: rows of
+    one time keep their file order), as dnnctl reads every container."""
+    out = _read_messages(log, topics)
+    for rows in out.values():
+        rows.sort(key=lambda r: r[0])
+    return out
+
+
+def _read_messages(log, topics):
     out = {t: [] for t in topics}
     if log.endswith(".bag"):
         from rosbags.rosbag1 import Reader

@@ -36,6 +36,39 @@ pub(super) struct TopicData {
     pub(super) frames: Vec<(Vec<u8>, Vec<u8>, u64)>,
 }
 
+impl TopicData {
+    /// Puts the rows in log-time order, stably (rows of one time keep their file order):
+    /// MCAP does not require a file's messages to be in time order, nor do bags, and a
+    /// sqlite3 storage is read in timestamp order, so every container is read alike. Returns
+    /// how many rows came behind a later one in the file, and the message index of the
+    /// first, when any did.
+    pub(super) fn sort_by_log_time(&mut self) -> Option<(u64, u64)> {
+        let w = self.width;
+        let n = self.row_msg.len();
+        let mut latest = f64::NEG_INFINITY;
+        let mut behind = 0u64;
+        let mut first = None;
+        for m in 0..n {
+            let t = self.rows[m * w];
+            if t < latest {
+                behind += 1;
+                first.get_or_insert(self.row_msg[m]);
+            }
+            latest = latest.max(t);
+        }
+        let first = first?;
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| self.rows[a * w].total_cmp(&self.rows[b * w]));
+        self.rows = order
+            .iter()
+            .flat_map(|&m| self.rows[m * w..(m + 1) * w].iter().copied())
+            .collect();
+        self.row_msg = order.iter().map(|&m| self.row_msg[m]).collect();
+        self.row_child = order.iter().map(|&m| self.row_child[m]).collect();
+        Some((behind, first))
+    }
+}
+
 /// The most distinct frame pairs a topic records (for messages and errors).
 pub(super) const MAX_FRAMES: usize = 64;
 

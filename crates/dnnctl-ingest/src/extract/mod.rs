@@ -172,8 +172,9 @@ fn read_pass(
     };
     let (warnings, lost, reports) = scan_all(files, &paths, strict, &mut c)?;
     let path = paths.first().cloned().unwrap_or_default();
-    let topics = c.topics;
+    let mut topics = c.topics;
     let (role_sources, picks) = role_choice::choose(&path, &topics, mapping)?;
+    let warnings = [warnings, sort_by_log_time(&mut topics, &picks)].concat();
     refuse_one_topic_for_two_roles(&path, &topics, &picks, mapping)?;
     let frames = child_frames(&path, &topics, &picks, mapping)?;
     let use_header = header_clock(&path, &topics, &picks, mapping)?;
@@ -201,6 +202,29 @@ fn read_pass(
         roles::read_role(&pass, &topics[picks[k]], role, k, &mut series)?;
     }
     Ok((series, reports))
+}
+
+/// The roles' topics put in log-time order ([`TopicData::sort_by_log_time`]); a warning for
+/// each that was not in order in the file. Nothing is lost: the messages are read as a
+/// reader that sorts by log time gives them.
+fn sort_by_log_time(topics: &mut [TopicData], picks: &[usize; 3]) -> Vec<String> {
+    let mut warnings = Vec::new();
+    let mut done = Vec::new();
+    for &k in picks {
+        if done.contains(&k) {
+            continue;
+        }
+        done.push(k);
+        if let Some((n, first)) = topics[k].sort_by_log_time() {
+            warnings.push(format!(
+                "topic {}: {n} messages come after a message with a later log time in the file \
+                 (the first: message {first}); they were read in log-time order (MCAP and bags \
+                 do not require time order)",
+                topics[k].topic
+            ));
+        }
+    }
+    warnings
 }
 
 /// What every role of one pass is read with.
