@@ -33,6 +33,7 @@ use dnnctl_frames::rotation::{euler_of, ned_to_enu};
 use dnnctl_logs::LogError;
 
 pub mod attitude;
+mod clock;
 mod command;
 mod modes;
 pub use dnnctl_logs::ulog as parse;
@@ -190,7 +191,7 @@ pub fn read_ulog_log(
     mapping: &Mapping,
     strict: bool,
 ) -> Result<LogSeries, IngestError> {
-    let log = parse::parse(bytes).map_err(|e| IngestError::Ulog {
+    let mut log = parse::parse(bytes).map_err(|e| IngestError::Ulog {
         path: path.to_path_buf(),
         offset: e.offset as u64,
         what: e.what,
@@ -201,6 +202,7 @@ pub fn read_ulog_log(
         ..Default::default()
     };
     count_damage(&log, path, strict, &mut series)?;
+    clock::drop_time_glitches(&mut log, bytes, path, strict, &mut series)?;
     let r = Reader {
         path,
         log: &log,
@@ -230,7 +232,7 @@ pub fn read_ulog_log(
     series.reference = reference;
     series.command = command;
     series.roles = [pose_role, ref_role, cmd_role];
-    series.gaps = gaps;
+    series.gaps.extend(gaps);
     series.step_modes = modes;
     Ok(series)
 }
