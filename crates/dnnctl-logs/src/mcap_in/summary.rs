@@ -260,25 +260,37 @@ impl Scanner<'_, '_> {
         }
     }
 
-    /// The summary's channels are the data section's: a difference is an error.
+    /// The summary's channels are the data section's: a difference is an error. The summary
+    /// need not repeat the schemas (the spec makes that optional): a channel's schema is
+    /// compared by id, and by name too where the summary has the schema.
     fn check_channels(&self, footer_pos: usize, summary: &SummaryRecords) -> Result<(), LogError> {
         for (id, (topic, enc, schema_id)) in &summary.channels {
-            if let Some((t, e, s)) = &self.st.channels[*id as usize] {
-                let schema = summary
-                    .schema_names
-                    .get(schema_id)
-                    .cloned()
-                    .unwrap_or_default();
-                if t != topic || e != enc || *s != schema {
-                    return Err(self.corrupt(
-                        footer_pos,
-                        "Channel",
-                        format!(
-                            "channel {id} is {topic} ({schema}, {enc}) in the summary but {t} \
-                             ({s}, {e}) in the data section; one of them is corrupted"
-                        ),
-                    ));
-                }
+            let Some(d) = &self.st.channels[*id as usize] else {
+                continue;
+            };
+            let name = summary.schema_names.get(schema_id);
+            let same = d.topic == *topic
+                && d.message_encoding == *enc
+                && d.schema_id == *schema_id
+                && name.is_none_or(|n| *n == d.schema_name);
+            if !same {
+                let shown = |sid: u16, name: Option<&String>| match (sid, name) {
+                    (0, _) => "no schema".to_string(),
+                    (s, Some(n)) => format!("schema {s} `{n}`"),
+                    (s, None) => format!("schema {s}"),
+                };
+                return Err(self.corrupt(
+                    footer_pos,
+                    "Channel",
+                    format!(
+                        "channel {id} is {topic} ({}, {enc}) in the summary but {} ({}, {}) in \
+                         the data section; one of them is corrupted",
+                        shown(*schema_id, name),
+                        d.topic,
+                        shown(d.schema_id, Some(&d.schema_name)),
+                        d.message_encoding
+                    ),
+                ));
             }
         }
         Ok(())
@@ -350,6 +362,9 @@ pub(super) struct ChunkMap {
     /// in the data section, so that no Channel record is ever inside a skipped chunk.
     channels: Vec<u16>,
     all_seen: bool,
+    /// The summary's Schema and Channel records, `(byte offset, opcode, content length)`:
+    /// the channels a damaged chunk defined are defined from them.
+    pub(super) definitions: Vec<(usize, u8, usize)>,
 }
 
 impl ChunkMap {
@@ -377,6 +392,7 @@ impl ChunkMap {
             by_offset: BTreeMap::new(),
             channels: Vec::new(),
             all_seen: false,
+            definitions: Vec::new(),
         };
         let mut pos = start;
         while pos < footer_pos {
@@ -385,6 +401,9 @@ impl ChunkMap {
             }
             let opcode = bytes[pos];
             let len = le_u64(bytes, pos + 1) as usize;
+            if opcode == op::SCHEMA || opcode == op::CHANNEL {
+                map.definitions.push((pos, opcode, len));
+            }
             if opcode == op::CHANNEL || opcode == op::CHUNK_INDEX {
                 match mcap::read::parse_record(opcode, &bytes[pos + 9..pos + 9 + len]) {
                     Ok(Record::Channel(c)) => map.channels.push(c.id),
