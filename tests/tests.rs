@@ -6,6 +6,7 @@ mod util;
 
 mod controller_out;
 mod evaluate;
+mod faults_data;
 mod faults_logs;
 mod faults_outputs;
 mod faults_params;

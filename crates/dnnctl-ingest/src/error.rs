@@ -72,6 +72,42 @@ pub enum IngestError {
         previous_s: f64,
         found_s: f64,
     },
+    /// A row whose time is far ahead of the next one's while its neighbours are in order
+    /// ([`crate::rows::time_outliers`]): an error with `--strict`, or when there are many.
+    #[error(
+        "{}: {place}: {what} (a time outlier: ahead of the next row's time by more than \
+         options.gap_periods median periods while the rows either side are in order); {}",
+        path.display(),
+        if *count > 1 {
+            format!(
+                "{count} of {rows} rows are, more than {:.0} %: the clock is broken, expected \
+                 one time per row that advances",
+                100.0 * crate::rows::MAX_TIME_OUTLIER_FRACTION
+            )
+        } else {
+            "--strict refuses it (without it the row is left out and counted)".to_string()
+        }
+    )]
+    TimeOutlier {
+        path: PathBuf,
+        place: String,
+        /// "the time 1e300 s, the next 12.34 s".
+        what: String,
+        count: u64,
+        rows: usize,
+    },
+    /// Two messages of one topic at the same time (an error only with `--strict`; otherwise
+    /// the first is kept and the repeats counted).
+    #[error(
+        "{}: {place}: the time {time_s} s repeats that of the message before it (a duplicate; \
+         --strict refuses it, without it the first is kept and the repeats are counted)",
+        path.display()
+    )]
+    DuplicateTime {
+        path: PathBuf,
+        place: String,
+        time_s: f64,
+    },
     /// A forward time jump of more than `limit_periods` median periods (an error only
     /// with `--strict`; otherwise a counted gap that splits segments).
     #[error(

@@ -7,8 +7,10 @@ use std::path::PathBuf;
 
 use crate::mapping::{Mapping, VecPath};
 use crate::series::LogSeries;
-pub use crate::sources::{csv_sets, find_sources, read_source, total_bytes, Source, SourceKind};
-use crate::{plausible, resample, IngestError};
+pub use crate::sources::{
+    csv_sets, find_sources, read_source, skipped_folders, total_bytes, Source, SourceKind,
+};
+use crate::{plausible, resample, rows, IngestError};
 use dnnctl_dataset::{AxisReport, AxisSamples, LogReport, Manifest, Range, SourceFile};
 use dnnctl_dataset::{AXES, AXIS_COMMANDS, COLUMNS};
 
@@ -74,7 +76,8 @@ fn process(
     // Checksums first, as a stream: no log is ever held whole in memory.
     let mut files = checksum(&s.files)?;
     files.extend(checksum(&s.extra)?);
-    let series = read_source(s, &opts.mapping, opts.strict, progress)?;
+    let mut series = read_source(s, &opts.mapping, opts.strict, progress)?;
+    rows::drop_command_outliers(&mut series, &s.files[0], opts.strict)?;
     let resampled = resample::resample(&series, &opts.mapping.options)
         .map_err(|what| IngestError::invalid(s.files[0].clone(), what))?;
     Ok(Done {
@@ -142,6 +145,7 @@ pub fn ingest(
     unused_fields(&sources, &opts.mapping)?;
     let read = read_all(&sources, opts, progress);
     let (mut logs, all, segments) = rows_of(&sources, read)?;
+    warn_same_content(&mut logs);
     let mut rates: Vec<f64> = logs.iter().map(|l| l.command.rate_hz).collect();
     rates.sort_by(f64::total_cmp);
     if let Some(&median) = rates.get(rates.len() / 2) {
@@ -177,6 +181,28 @@ pub fn ingest(
         log_names: sources.iter().map(|s| s.name.clone()).collect(),
         manifest,
     })
+}
+
+/// A file whose bytes (SHA-256) are those of another input's file: one log under two names,
+/// whose samples would be in the dataset twice. A warning on the later log (the same file
+/// under two spellings is refused before anything is read, [`find_sources`]).
+fn warn_same_content(logs: &mut [LogReport]) {
+    let mut seen: std::collections::BTreeMap<String, String> = Default::default();
+    for l in logs.iter_mut() {
+        for f in &l.files {
+            match seen.get(&f.sha256) {
+                Some(first) if *first != f.path => l.warnings.push(format!(
+                    "{} has the same bytes as {first} (SHA-256 {}): one log under two names? \
+                     Its samples are in the dataset twice",
+                    f.path,
+                    &f.sha256[..f.sha256.len().min(16)]
+                )),
+                _ => {
+                    seen.insert(f.sha256.clone(), f.path.clone());
+                }
+            }
+        }
+    }
 }
 
 /// Every source read and resampled, in parallel, in source order. After a source fails, the

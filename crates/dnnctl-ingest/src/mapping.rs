@@ -350,6 +350,30 @@ impl CsvMapping {
         }
     }
 
+    /// Every column the table maps (as the mapping spells them), the filter's included: the
+    /// columns a `[csv.fields]` transform may name.
+    pub fn mapped_columns(&self) -> Vec<String> {
+        let mut out: Vec<String> = std::iter::once(&self.time)
+            .chain(&self.position)
+            .chain(self.velocity.iter().flatten())
+            .chain(self.yaw.iter())
+            .chain(self.quaternion.iter().flatten())
+            .chain(&self.reference_position)
+            .chain(self.reference_velocity.iter().flatten())
+            .chain(&self.command)
+            .cloned()
+            .collect();
+        if let Some(f) = &self.filter {
+            out.extend(
+                parse_filter(f)
+                    .unwrap_or_default()
+                    .into_iter()
+                    .map(|c| c.column),
+            );
+        }
+        out
+    }
+
     /// Seconds per unit of the time column.
     pub fn time_scale(&self) -> Result<f64, String> {
         Ok(match self.time_unit.as_str() {
@@ -527,7 +551,22 @@ impl Mapping {
                         .into(),
                 ));
             }
+            if c.quaternion.is_some() && c.yaw.is_some() {
+                return Err(bad(
+                    "csv: give quaternion or yaw, not both (the orientation is one or the other)"
+                        .into(),
+                ));
+            }
+            let mapped = c.mapped_columns();
             for (col, t) in &c.fields {
+                let bare = |m: &String| m.rsplit_once(':').is_some_and(|(_, b)| b == col);
+                if !mapped.iter().any(|m| m == col || bare(m)) {
+                    return Err(bad(format!(
+                        "csv.fields.\"{col}\": no such mapped column (a transform applies to \
+                         a column the [csv] table maps; mapped: {})",
+                        mapped.join(", ")
+                    )));
+                }
                 if !(t.sign == 1.0 || t.sign == -1.0) {
                     return Err(bad(format!(
                         "csv.fields.\"{col}\".sign = {}: expected 1 or -1",

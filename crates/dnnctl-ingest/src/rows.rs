@@ -8,12 +8,26 @@
 //!   across it;
 //! - a kept row's time must advance past the latest kept one ([`order`] says how it
 //!   fails otherwise; whether a repeat is an error or a dropout is the format's word);
+//! - a **time outlier**, a row whose time is ahead of the next row's by more than a gap while
+//!   the rows either side of it are in order (one `t = 1e300` among thousands), is that one
+//!   row left out and counted ([`time_outliers`]), not the end of every row after it; more
+//!   than [`MAX_TIME_OUTLIER_FRACTION`] of the rows so is a broken clock, an error
+//!   ([`too_many_time_outliers`]);
 //! - forward jumps of more than `gap_periods` median periods are counted by the resampling,
 //!   which ends segments there ([`crate::resample`], `dnnctl_frames::clock::is_gap`).
+//!
+//! - a command step whose value is an outlier by [`dnnctl_nn::robust`]'s rule (beyond what a
+//!   vehicle can be commanded, and far outside the rest of its series: a `1e300` among
+//!   thousands) is left out like the rows above, counted per axis with the worst value
+//!   ([`drop_command_outliers`], one place for every format, after reading).
 //!
 //! Under `--strict` each format turns the first row left out into its error instead.
 
 use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+use crate::series::LogSeries;
+use crate::IngestError;
 
 /// How a row's time stands against the latest kept one.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,6 +60,36 @@ pub fn order(kept_t_s: &[f64], t_s: f64) -> Order {
     }
 }
 
+/// More than this fraction of a series' rows being time outliers is an error, not a count.
+pub const MAX_TIME_OUTLIER_FRACTION: f64 = 0.01;
+
+/// Which rows of a series (times `t_s`, in row order; non-finite ones are not rows to judge)
+/// are time outliers: ahead of the next row by more than `gap_periods` median periods, while
+/// the row before (if any) is not after the next. Such a row would otherwise be kept and every
+/// row after it, up to its time, left out as going back.
+pub fn time_outliers(t_s: &[f64], gap_periods: f64) -> Vec<bool> {
+    let mut out = vec![false; t_s.len()];
+    let idx: Vec<usize> = (0..t_s.len()).filter(|&i| t_s[i].is_finite()).collect();
+    let mut sorted: Vec<f64> = idx.iter().map(|&i| t_s[i]).collect();
+    sorted.sort_by(f64::total_cmp);
+    let Some(period) = dnnctl_frames::clock::median_period(&sorted) else {
+        return out;
+    };
+    for k in 0..idx.len().saturating_sub(1) {
+        let (t, next) = (t_s[idx[k]], t_s[idx[k + 1]]);
+        let before_ok = k == 0 || t_s[idx[k - 1]] <= next;
+        if before_ok && dnnctl_frames::clock::is_gap(t - next, period, gap_periods) {
+            out[idx[k]] = true;
+        }
+    }
+    out
+}
+
+/// Whether `outliers` time outliers among `rows` rows are too many to be glitches.
+pub fn too_many_time_outliers(outliers: u64, rows: usize) -> bool {
+    outliers as f64 > MAX_TIME_OUTLIER_FRACTION * rows as f64
+}
+
 /// Counts of rows left out, by reason, each row counted once per reason, with the place of
 /// the first (for the warning that names it).
 #[derive(Debug, Default)]
@@ -65,6 +109,90 @@ impl Tally {
     }
 }
 
+/// The command steps of `series` whose value is an outlier on some axis
+/// ([`dnnctl_nn::robust::command_outliers`]) are left out: each such run ends the segment at
+/// the latest kept step, the steps are counted in `series.gaps` per axis, and a warning
+/// names the axis, the count, the worst value and its time. With `strict`, the first axis
+/// with an outlier is the error instead.
+pub fn drop_command_outliers(
+    series: &mut LogSeries,
+    path: &Path,
+    strict: bool,
+) -> Result<(), IngestError> {
+    let c = &series.command;
+    let mut out = vec![false; c.t_s.len()];
+    for (a, axis) in ["x (pitch)", "y (roll)", "z (vertical velocity)"]
+        .iter()
+        .enumerate()
+    {
+        let u: Vec<f64> = c.u.iter().map(|u| u[a]).collect();
+        let o = dnnctl_nn::robust::command_outliers(a, &u);
+        let Some(&first) = o.rows.first() else {
+            continue;
+        };
+        let worst_at = o
+            .rows
+            .iter()
+            .copied()
+            .find(|&i| u[i] == o.worst)
+            .unwrap_or(first);
+        let what = format!(
+            "{} command steps of axis {axis} are outliers (beyond {:.3} {}, the largest \
+             command a model may store, and outside [{:.3e}, {:.3e}], the 0.1-99.9 % quantile \
+             range of the log's commands widened by its width); the worst {:.3e} at t = {:.3} \
+             s ({})",
+            o.rows.len(),
+            dnnctl_nn::robust::PLAUSIBLE_COMMAND[a],
+            if a == 2 { "m/s" } else { "rad" },
+            o.fences[0],
+            o.fences[1],
+            o.worst,
+            c.t_s[worst_at],
+            series.roles[2].source,
+        );
+        if strict {
+            return Err(IngestError::invalid(
+                path,
+                format!("{what}; --strict refuses them (without it they are left out, counted and split segments)"),
+            ));
+        }
+        series
+            .warnings
+            .push(format!("{what}: left out, and they split segments"));
+        *series
+            .gaps
+            .entry(format!("command outliers on axis {axis} (left out)"))
+            .or_insert(0) += o.rows.len() as u64;
+        for i in o.rows {
+            out[i] = true;
+        }
+    }
+    if !out.contains(&true) {
+        return Ok(());
+    }
+    let c = &mut series.command;
+    let mut kept_t = Vec::with_capacity(c.t_s.len());
+    let mut kept_u = Vec::with_capacity(c.t_s.len());
+    let modes = series.step_modes.len() == c.t_s.len();
+    let mut kept_modes = Vec::new();
+    for (i, &drop) in out.iter().enumerate() {
+        if drop {
+            leave_out(&kept_t, &mut series.breaks_s);
+            continue;
+        }
+        kept_t.push(c.t_s[i]);
+        kept_u.push(c.u[i]);
+        if modes {
+            kept_modes.push(series.step_modes[i].clone());
+        }
+    }
+    (c.t_s, c.u) = (kept_t, kept_u);
+    if modes {
+        series.step_modes = kept_modes;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -81,6 +209,23 @@ mod tests {
         assert_eq!(order(&t, 0.3), Order::Repeats { previous_s: 0.3 });
         assert_eq!(order(&t, 0.2), Order::Back { previous_s: 0.3 });
         assert_eq!(order(&t, 0.4), Order::Advances);
+    }
+
+    #[test]
+    fn a_time_outlier_is_the_one_row_ahead_not_the_rows_after_it() {
+        let mut t: Vec<f64> = (0..100).map(|i| i as f64 * 0.01).collect();
+        t[40] = 1e300;
+        t[0] = 5.0; // a first row ahead of all the others
+        let o = time_outliers(&t, 4.0);
+        let at: Vec<usize> = (0..100).filter(|&i| o[i]).collect();
+        assert_eq!(at, vec![0, 40]);
+        // A clock that restarts is not an outlier: the rows after it go back.
+        let r = [1.0, 1.01, 1.02, 1.03, 0.0, 0.01, 0.02];
+        assert!(!time_outliers(&r, 4.0).contains(&true));
+        // Jitter within a gap is not one either.
+        assert!(!time_outliers(&[0.0, 0.01, 0.025, 0.02, 0.03], 4.0).contains(&true));
+        assert!(!too_many_time_outliers(1, 100));
+        assert!(too_many_time_outliers(2, 100));
     }
 
     #[test]

@@ -1,6 +1,8 @@
 //! The logs among `ingest`'s inputs: which files and folders are logs, of which kind
 //! ([`find_sources`], [`csv_sets`]), and reading one into its role series ([`read_source`]),
-//! the call `ingest`, `evaluate --log` and `identify` share.
+//! the call `ingest`, `evaluate --log` and `identify` share. One file given twice is refused;
+//! a folder's sub-folders that are not rosbag2 logs are not read, and [`skipped_folders`]
+//! lists them for the warning.
 
 use std::path::{Path, PathBuf};
 
@@ -146,6 +148,7 @@ pub fn find_sources(inputs: &[PathBuf]) -> Result<Vec<Source>, IngestError> {
             });
         }
     }
+    refuse_repeated_files(&out)?;
     // Log names: the file or folder name, the full path where two would clash.
     let short = |s: &Source| {
         let p = if s.kind == SourceKind::Rosbag2 {
@@ -167,6 +170,51 @@ pub fn find_sources(inputs: &[PathBuf]) -> Result<Vec<Source>, IngestError> {
         }
     }
     Ok(out)
+}
+
+/// One file given twice (`a.mcap ./a.mcap ../d/a.mcap`, or a folder and a file in it) would
+/// put one log in the dataset twice: refused, naming both spellings and the file they are.
+/// (The same bytes under two names are another file each; `ingest` warns of those by their
+/// checksums.)
+fn refuse_repeated_files(sources: &[Source]) -> Result<(), IngestError> {
+    let mut seen: std::collections::BTreeMap<PathBuf, &Path> = Default::default();
+    for f in sources.iter().flat_map(|s| &s.files) {
+        let canonical = std::fs::canonicalize(f).map_err(|e| IngestError::io(f, "opening", e))?;
+        if let Some(first) = seen.insert(canonical.clone(), f) {
+            return Err(IngestError::invalid(
+                f.clone(),
+                format!(
+                    "is the same file as {} ({}): given twice, its log would be in the dataset \
+                     twice; expected each log once",
+                    first.display(),
+                    canonical.display()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Sub-folders of the input folders that are not logs (no `metadata.yaml`): `ingest` does not
+/// look inside them (only a folder's own files and its rosbag2 sub-folders are read), and says
+/// so rather than skip them silently.
+pub fn skipped_folders(inputs: &[PathBuf]) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for input in inputs.iter().filter(|i| i.is_dir()) {
+        if input.join("metadata.yaml").exists() {
+            continue;
+        }
+        let Ok(entries) = std::fs::read_dir(input) else {
+            continue;
+        };
+        let mut dirs: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.is_dir() && !p.join("metadata.yaml").exists())
+            .collect();
+        dirs.sort();
+        out.extend(dirs);
+    }
+    out
 }
 
 /// With a mapping whose CSV columns name their file (`FILE:column`), the CSV files of one

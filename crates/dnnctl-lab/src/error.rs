@@ -45,6 +45,29 @@ pub enum LabError {
     Reference(#[from] ReferenceError),
     #[error("cannot start the worker threads: {0}")]
     Threads(#[from] rayon::ThreadPoolBuildError),
+    /// The data's largest command is beyond what a model may store (and no option or vehicle
+    /// file gives the limit).
+    #[error(
+        "axis {axis}: the dataset's largest command, {seen:.4} {unit}, is beyond the largest \
+         command limit a model may store ({max:.4} {unit}, {flag}'s range); a unit read \
+         wrongly (degrees as radians)? Give the limit with {flag} or --vehicle FILE, or fix \
+         the mapping's unit"
+    )]
+    ImplausibleLimit {
+        axis: &'static str,
+        seen: f64,
+        max: f64,
+        unit: &'static str,
+        flag: &'static str,
+    },
+    /// One model file given twice to a seed study.
+    #[error(
+        "--models: {} and {} are the same file: it would be counted as two DNN0s; expected \
+         each model once",
+        .first.display(),
+        .second.display()
+    )]
+    SameModelTwice { first: PathBuf, second: PathBuf },
     #[error("--repetitions must be at least 1")]
     NoRepetitions,
     #[error("loading DNN0 from {}", .path.display())]

@@ -1,11 +1,14 @@
 //! The command limits `pretrain` stores in a model: an option's, else the `--vehicle` file's,
 //! else the data's (the larger of the built-in vehicle's limit and the largest command the
 //! dataset holds, so that a vehicle commanded beyond the simulator's limits is never clamped
-//! to them silently). Each with where it came from, for the summary.
+//! to them silently, but never beyond the largest limit a model may store: such data is
+//! refused, [`LabError::ImplausibleLimit`]). Each with where it came from, for the summary.
+//! The largest command is the caller's, taken without the command outliers
+//! (`dnnctl_nn::robust`).
 
 use std::path::Path;
 
-use crate::error::Result;
+use crate::error::{LabError, Result};
 use dnnctl_sim::vehicle::Vehicle;
 use serde::Serialize;
 
@@ -28,7 +31,7 @@ pub fn command_limits(
 ) -> Result<[Limit; 3]> {
     let file = vehicle.map(Vehicle::read).transpose()?;
     let builtin = Vehicle::builtin();
-    let one = |a: usize| -> Limit {
+    let one = |a: usize| -> Result<Limit> {
         let axis = ["x", "y", "z"][a];
         let (key, flag, option) = if a == 2 {
             ("max_vertical_speed_m_s", "--vz-limit", vz_limit_m_s)
@@ -41,21 +44,31 @@ pub fn command_limits(
         };
         let unit = if a == 2 { "m/s" } else { "rad" };
         if let Some(v) = option {
-            return Limit {
+            return Ok(Limit {
                 axis,
                 limit: v,
                 source: flag.to_string(),
-            };
+            });
         }
         if let (Some(f), Some(p)) = (&file, vehicle) {
-            return Limit {
+            return Ok(Limit {
                 axis,
                 limit: f.get(key),
                 source: format!("the vehicle file {}: {key}", p.display()),
-            };
+            });
         }
         let b = builtin.get(key);
-        if seen[a] > b {
+        let max = dnnctl_nn::robust::PLAUSIBLE_COMMAND[a];
+        if seen[a] > max {
+            return Err(LabError::ImplausibleLimit {
+                axis,
+                seen: seen[a],
+                max,
+                unit,
+                flag,
+            });
+        }
+        Ok(if seen[a] > b {
             Limit {
                 axis,
                 limit: seen[a],
@@ -73,7 +86,7 @@ pub fn command_limits(
                     seen[a]
                 ),
             }
-        }
+        })
     };
-    Ok([one(0), one(1), one(2)])
+    Ok([one(0)?, one(1)?, one(2)?])
 }

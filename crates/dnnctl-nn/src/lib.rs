@@ -13,6 +13,8 @@
 //! - [`model`]: the JSON model file, written atomically, checked on load ([`param_check`]:
 //!   no parameter non-finite or absurdly large).
 //! - [`scaling`]: OpenNN's scaling layers.
+//! - [`robust`]: the outliers of a command series (robust quantile fences and a plausible
+//!   bound), which `ingest` drops and `pretrain` leaves out of training and limits.
 //!
 //! The online learner (Algorithm 2) and the fuzzy rule base live in `dnnctl-online`, which
 //! builds on this crate's single-sample passes.
@@ -47,6 +49,7 @@ pub mod inputs;
 pub mod model;
 pub mod net;
 pub mod param_check;
+pub mod robust;
 pub mod scaling;
 pub mod tanh;
 pub mod train;
@@ -57,6 +60,6 @@ pub use net::{Layout, Net, Workspace, INPUTS, INPUT_NAMES};
 pub use scaling::{Scaling, ScalingMethod};
 pub use tanh::tanh;
 pub use train::{
-    train_axes, train_axis, AxisData, AxisTraining, Optimizer, Progress, ProgressFn, Termination,
-    TrainConfig, TrainingRecord,
+    train_axes, train_axis, AxisData, AxisTraining, Optimizer, OutlierRecord, Progress, ProgressFn,
+    Termination, TrainConfig, TrainingRecord,
 };

@@ -2,7 +2,8 @@
 //!
 //! Minimum-maximum (the default): `x_s = 2 (x - min) / (max - min) - 1`, unscaling
 //! `y = (y_s + 1) (max - min) / 2 + min`. Mean/standard deviation: `x_s = (x - mean) / std`.
-//! Statistics come from the training rows only. Both reduce to an affine map
+//! Statistics come from the training rows only (which `pretrain` takes without the command
+//! outliers of [`crate::robust`], so one absurd value cannot stretch a range). Both reduce to an affine map
 //! `x_s = a x + c`, which is what the net applies; the statistics themselves are what the
 //! model file stores, so another program can rebuild the layer from its definition.
 //!

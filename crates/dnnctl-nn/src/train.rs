@@ -43,7 +43,7 @@ use crate::net::{Net, INPUTS};
 
 pub use config::{
     time_limit, ModelOptions, Optimizer, TrainConfig, MAX_BFGS_PARAMS, MAX_ITERATIONS,
-    MAX_LBFGS_MEMORY, MAX_PARAMS, MAX_TIME_LIMIT_S,
+    MAX_LBFGS_MEMORY, MAX_PARAMS, MAX_TILT_LIMIT_DEG, MAX_TIME_LIMIT_S, MAX_VZ_LIMIT_M_S,
 };
 
 /// One axis's training data, as plain slices: row `r` is `inputs[r]` (in the order
@@ -107,6 +107,21 @@ pub struct TrainingRecord {
     /// NSE of the kept parameters (without the L2 term).
     pub train_nse: f64,
     pub validation_nse: Option<f64>,
+    /// The samples left out of training as command outliers ([`crate::robust`]); absent when
+    /// there were none (so a clean dataset's model file is what it always was).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub outliers: Option<OutlierRecord>,
+}
+
+/// The command outliers of one axis's data, as the model file records them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OutlierRecord {
+    /// How many samples were left out.
+    pub samples: usize,
+    /// The outlier of largest magnitude (rad or m/s).
+    pub worst: f64,
+    /// The robust fences of the axis's commands (rad or m/s).
+    pub fences: [f64; 2],
 }
 
 /// A trained axis: the net, its record, and the wall-clock time it took.
@@ -216,6 +231,7 @@ pub fn train_axis(
             validation_segments: prepared.validation_segments,
             train_nse,
             validation_nse,
+            outliers: None,
         },
         seconds: started.elapsed().as_secs_f64(),
     })

@@ -59,6 +59,15 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         command_line: std::env::args().collect(),
         dnnctl_version: env!("CARGO_PKG_VERSION").to_string(),
     };
+    // Printed even with --quiet: nothing in the inputs goes unread without a word.
+    for d in dnnctl_ingest::ingest::skipped_folders(&args.inputs) {
+        eprintln!(
+            "warning: {}: a folder that is not a log (no metadata.yaml) is not read: ingest \
+             reads the logs in each input folder and its rosbag2 folders, not deeper (give it \
+             as an input to read its logs)",
+            d.display()
+        );
+    }
     let bar = bytes_bar(global);
     let result = dnnctl_ingest::ingest(&opts, &|done, total| {
         bar.set_length(total);

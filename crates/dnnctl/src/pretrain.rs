@@ -11,10 +11,11 @@ use anyhow::{anyhow, Context, Result};
 use clap::ValueEnum;
 use dnnctl_dataset::AXES;
 use dnnctl_nn::model::{AxisModel, ControlMeta, ModelFile};
+use dnnctl_nn::robust::{drop_outlier_rows, KeptRows};
 use dnnctl_nn::train::{
     train_axes, AxisData, AxisTraining, ModelOptions, Optimizer, Progress, ProgressFn, TrainConfig,
 };
-use dnnctl_nn::{NnError, ScalingMethod};
+use dnnctl_nn::{NnError, OutlierRecord, ScalingMethod, TrainingRecord};
 use dnnctl_sim::params::VehicleParams;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
@@ -79,7 +80,7 @@ pub struct Args {
     pub tol_grad: f64,
     /// Pitch and roll command limit stored in the model, degrees, in (0, 60] [default: the
     /// --vehicle file's, else the built-in vehicle's 25 or the data's largest command if
-    /// larger].
+    /// larger (command outliers left out; beyond 60 refused)].
     #[arg(long)]
     pub tilt_limit_deg: Option<f64>,
     /// Vertical-velocity command limit stored in the model, m/s, in (0, 10] [default: as
@@ -134,7 +135,47 @@ struct Summary {
     axes: Vec<AxisSummary>,
     /// The command limits stored in the model and where they came from.
     command_limits: Vec<dnnctl_lab::limits::Limit>,
+    /// The axes whose command outliers were left out of training, limits and ranges.
+    outliers: Vec<OutlierSummary>,
     seconds: f64,
+}
+
+#[derive(Serialize)]
+struct OutlierSummary {
+    axis: &'static str,
+    #[serde(flatten)]
+    record: OutlierRecord,
+}
+
+fn outlier_summaries(kept: &[Option<KeptRows>]) -> Vec<OutlierSummary> {
+    kept.iter()
+        .zip(AXES)
+        .filter_map(|(k, axis)| {
+            k.as_ref().map(|k| OutlierSummary {
+                axis,
+                record: k.outliers.clone(),
+            })
+        })
+        .collect()
+}
+
+/// A warning per axis with command outliers: how many, the worst, the fences.
+fn warn_outliers(args: &Args, kept: &[Option<KeptRows>]) {
+    for s in outlier_summaries(kept) {
+        let r = &s.record;
+        eprintln!(
+            "warning: {}: axis {}: {} samples have an outlier command (the worst {:.3e}; \
+             outside [{:.3e}, {:.3e}], the 0.1-99.9 % quantile range widened by its width, and \
+             beyond the largest limit a model may store): left out of training, the command \
+             limit and the ranges (recorded in the model's training.outliers)",
+            args.dataset.display(),
+            s.axis,
+            r.samples,
+            r.worst,
+            r.fences[0],
+            r.fences[1]
+        );
+    }
 }
 
 /// `--threads`, or with 0 the machine's cores shared among the axes trained at once.
@@ -243,17 +284,34 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
 
     check_outputs(&args)?;
     let ds = read_dataset(&args)?;
+    // Command outliers (dnnctl_nn::robust) are left out of training, limits and ranges.
+    let kept: Vec<Option<KeptRows>> = ds
+        .axes
+        .iter()
+        .enumerate()
+        .map(|(k, a)| drop_outlier_rows(k, &a.inputs, &a.targets, &a.segment))
+        .collect();
     let data: Vec<AxisData<'_>> = ds
         .axes
         .iter()
+        .zip(&kept)
         .zip(AXES)
-        .map(|(a, name)| AxisData {
-            name,
-            inputs: &a.inputs,
-            targets: &a.targets,
-            segments: &a.segment,
+        .map(|((a, k), name)| match k {
+            Some(k) => AxisData {
+                name,
+                inputs: &k.inputs,
+                targets: &k.targets,
+                segments: &k.segments,
+            },
+            None => AxisData {
+                name,
+                inputs: &a.inputs,
+                targets: &a.targets,
+                segments: &a.segment,
+            },
         })
         .collect();
+    warn_outliers(&args, &kept);
     let (bars, progress) = training_bars(&args, global)?;
     let trained = train_axes(&data, &config, Some(progress), args.jobs)?;
     for b in &bars {
@@ -261,7 +319,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
     }
 
     let mut seen = [0.0f64; 3];
-    for (s, a) in seen.iter_mut().zip(&ds.axes) {
+    for (s, a) in seen.iter_mut().zip(&data) {
         *s = a.targets.iter().fold(0.0, |m, u| m.max(u.abs()));
     }
     let limits = dnnctl_lab::limits::command_limits(
@@ -270,7 +328,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         args.vehicle.as_deref(),
         seen,
     )?;
-    let (axes, summaries) = axis_models(&args, &ds, &trained, &limits);
+    let (axes, summaries) = axis_models(&args, &ds, &data, &kept, &trained, &limits);
     let model = ModelFile::new(Some(ds.sha256.clone()), args.seed, axes);
     model
         .save(&args.output)
@@ -285,6 +343,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         max_iterations: args.max_iters,
         axes: summaries,
         command_limits: limits.to_vec(),
+        outliers: outlier_summaries(&kept),
         seconds: started.elapsed().as_secs_f64(),
     };
     if !global.quiet {
@@ -356,17 +415,26 @@ fn training_bars(args: &Args, global: &Global) -> Result<(Vec<ProgressBar>, Prog
 fn axis_models(
     args: &Args,
     ds: &dnnctl_dataset::Dataset,
+    data: &[AxisData],
+    kept: &[Option<KeptRows>],
     trained: &[AxisTraining],
     limits: &[dnnctl_lab::limits::Limit; 3],
 ) -> (Vec<AxisModel>, Vec<AxisSummary>) {
     let mut axes = Vec::new();
     let mut summaries = Vec::new();
-    for (((t, name), a), lim) in trained.iter().zip(AXES).zip(&ds.axes).zip(limits) {
+    for ((((t, name), a), lim), k) in trained.iter().zip(AXES).zip(data).zip(limits).zip(kept) {
         let report = ds.manifest.axes.get(name);
         let limit = lim.limit;
         // The sign and ranges ingest computed (the dataset's manifest), or, for a dataset
-        // without them, read off the data.
+        // without them or with outliers left out, read off the rows trained on (the sign
+        // stays the manifest's).
         let control = match report {
+            Some(r) if k.is_some() => ControlMeta {
+                sign: if r.control_sign < 0 { -1.0 } else { 1.0 },
+                fuzzy_e_scale: args.fuzzy_e_scale,
+                fuzzy_edot_scale: args.fuzzy_edot_scale,
+                ..ControlMeta::from_data(a.inputs, a.targets, Some(limit))
+            },
             Some(r) => ControlMeta {
                 sign: if r.control_sign < 0 { -1.0 } else { 1.0 },
                 command_limit: limit,
@@ -379,10 +447,14 @@ fn axis_models(
             None => ControlMeta {
                 fuzzy_e_scale: args.fuzzy_e_scale,
                 fuzzy_edot_scale: args.fuzzy_edot_scale,
-                ..ControlMeta::from_data(&a.inputs, &a.targets, Some(limit))
+                ..ControlMeta::from_data(a.inputs, a.targets, Some(limit))
             },
         };
-        axes.push(AxisModel::new(name, &t.net, control, t.record.clone()));
+        let record = TrainingRecord {
+            outliers: k.as_ref().map(|k| k.outliers.clone()),
+            ..t.record.clone()
+        };
+        axes.push(AxisModel::new(name, &t.net, control, record));
         summaries.push(AxisSummary {
             axis: name.to_string(),
             samples: a.targets.len(),

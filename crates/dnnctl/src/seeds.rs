@@ -16,7 +16,8 @@ use crate::Global;
     "Scored flight time after the hover, s (the hover, --hover, is flown before it)"
 )))]
 pub struct Args {
-    /// DNN0 model files, one per pretraining seed (labelled by file stem in the tables).
+    /// DNN0 model files, one per pretraining seed (labelled by file stem in the tables, by the
+    /// path where two share a stem; one file given twice is refused).
     #[arg(long, num_args = 1.., required = true)]
     pub models: Vec<PathBuf>,
     /// Name of the report: it is written to `<reports>/<name>/`.
@@ -55,6 +56,7 @@ pub fn check(args: &Args) -> Result<()> {
             args.models.len()
         );
     }
+    dnnctl_lab::seeds::model_labels(&args.models)?;
     learners(&args.learner)?;
     args.sim.config_after_hover(args.hover)?;
     args.sim.pid_gains()?;

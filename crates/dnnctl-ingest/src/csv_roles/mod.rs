@@ -152,7 +152,7 @@ fn rows(
     role: &RolePlan,
     map: &CsvMapping,
     filter: &[(usize, Condition, String)],
-    strict: bool,
+    (strict, gap_periods): (bool, f64),
     lost: &mut Tally,
     gaps: &mut Tally,
 ) -> Result<Rows, IngestError> {
@@ -204,8 +204,33 @@ fn rows(
         breaks_s: Vec::new(),
     };
     let mut last_line = t.header_line;
-    'row: for (lno, cells) in &t.rows {
+    let all_times: Vec<f64> = t.rows.iter().map(|(_, c)| c[tcol] * scale).collect();
+    let spikes = rows::time_outliers(&all_times, gap_periods);
+    let outliers = spikes.iter().filter(|s| **s).count() as u64;
+    if let Some(i) = spikes.iter().position(|s| *s) {
+        if strict || rows::too_many_time_outliers(outliers, spikes.len()) {
+            return Err(IngestError::TimeOutlier {
+                path: path.clone(),
+                place: format!("line {}, column {}", t.rows[i].0, map.time),
+                what: format!("the time {:.6e} s", all_times[i]),
+                count: if strict { 1 } else { outliers },
+                rows: spikes.len(),
+            });
+        }
+    }
+    'row: for (i, (lno, cells)) in t.rows.iter().enumerate() {
         let lno = *lno;
+        if spikes[i] {
+            let why = format!(
+                "rows whose time (column {}) is far ahead of both neighbours' (time outliers)",
+                map.time
+            );
+            lost.add(why, role.file, lno, || {
+                format!("{}: line {lno}, column {}", path.display(), map.time)
+            });
+            out.break_here();
+            continue;
+        }
         for (ci, c, ctf) in &conds {
             if !c.holds(ctf.apply(cells[*ci])) {
                 let why = format!(
@@ -310,7 +335,7 @@ fn join_command(
             &one,
             map,
             filter,
-            strict,
+            (strict, options.gap_periods),
             lost,
             gaps,
         )?;
@@ -378,7 +403,8 @@ pub fn build(
     let f = &plan.filter;
     let mut read = |r: &RolePlan| {
         let used = used_in(plan, r.file);
-        rows(tables, &used, r, map, f, strict, &mut lost, &mut gaps)
+        let how = (strict, options.gap_periods);
+        rows(tables, &used, r, map, f, how, &mut lost, &mut gaps)
     };
     let p = read(&plan.pose)?;
     let r = read(&plan.reference)?;
@@ -403,6 +429,7 @@ pub fn build(
     ] {
         refuse_empty_and_count_jumps(&tables[&file], role, s, options, &mut gaps)?;
     }
+    check_time_unit(&tables[&plan.command.file], map, &command.t_s)?;
     if map.quaternion.is_none() && map.yaw.is_none() {
         warnings.push(
             "the pose has no orientation columns (csv.quaternion or csv.yaw): yaw is unavailable \
@@ -476,6 +503,50 @@ fn cut_last_lines(
 
 /// A role with no usable row is an error; forward time jumps of more than `gap_periods`
 /// median periods are counted.
+/// The plausible control periods, s: a median period between control steps outside them is
+/// a time column read in the wrong unit (`time_unit = "s"` on milliseconds gives 0.1 Hz).
+pub const PLAUSIBLE_PERIOD_S: [f64; 2] = [1e-3, 1.0];
+
+/// An error when the command's median period is outside [`PLAUSIBLE_PERIOD_S`], naming the
+/// time column and the unit that would put it inside (the one nearest 10 ms).
+fn check_time_unit(t: &Table, map: &CsvMapping, command_t_s: &[f64]) -> Result<(), IngestError> {
+    let Some(period) = median_period(command_t_s) else {
+        return Ok(());
+    };
+    let [lo, hi] = PLAUSIBLE_PERIOD_S;
+    if (lo..=hi).contains(&period) {
+        return Ok(());
+    }
+    let raw = period / map.time_scale().unwrap_or(1.0);
+    let likely = [("s", 1.0), ("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9)]
+        .into_iter()
+        .filter(|(_, f)| (lo..=hi).contains(&(raw * f)))
+        .min_by(|a, b| {
+            let d = |f: f64| (raw * f / 0.01).ln().abs();
+            d(a.1).total_cmp(&d(b.1))
+        });
+    let hint = match likely {
+        Some((u, f)) => format!(
+            "; is the column in {u}? (time_unit = \"{u}\" gives a period of {:.3} ms)",
+            raw * f * 1e3
+        ),
+        None => "; no time_unit puts it there".to_string(),
+    };
+    Err(IngestError::csv(
+        t.path.clone(),
+        0,
+        Some(map.time.clone()),
+        format!(
+            "with time_unit = \"{}\" the median period between control steps is {period:.4e} s \
+             ({:.4e} Hz), outside the plausible {} ms to {} s{hint}",
+            map.time_unit,
+            1.0 / period,
+            lo * 1e3,
+            hi
+        ),
+    ))
+}
+
 fn refuse_empty_and_count_jumps(
     t: &Table,
     role: &str,

@@ -100,15 +100,31 @@ fn keep_rows(
     let checked: Vec<usize> = (0..slots.paths.len())
         .filter(|&j| use_header || Some(j) != slots.stamp)
         .collect();
+    let row_time = |r: &[f64]| {
+        if use_header {
+            r[1 + slots.stamp.expect("stamped")]
+        } else {
+            r[0]
+        }
+    };
+    let mine = |m: usize| child.is_none_or(|c| usize::from(t.row_child[m]) == c);
+    let all_times: Vec<f64> = (t.rows.chunks(t.width).enumerate())
+        .filter(|(m, _)| mine(*m))
+        .map(|(_, r)| row_time(r))
+        .collect();
+    let spikes = rows::time_outliers(&all_times, pass.mapping.options.gap_periods);
+    let mut odd = OddTimes::default();
     let mut times = Vec::with_capacity(t.count as usize);
-    let mut kept = Vec::with_capacity(t.count as usize);
+    let mut kept: Vec<usize> = Vec::with_capacity(t.count as usize);
     let mut back: Option<(usize, f64, f64, u64)> = None;
     let mut nonfinite: BTreeMap<&str, u64> = BTreeMap::new();
     let mut first_nonfinite: Option<(usize, &str)> = None;
+    let mut spike = spikes.iter();
     for (m, r) in t.rows.chunks(t.width).enumerate() {
-        if child.is_some_and(|c| usize::from(t.row_child[m]) != c) {
+        if !mine(m) {
             continue; // the other role's child frame
         }
+        let is_spike = *spike.next().unwrap_or(&false);
         if let Some(&j) = checked.iter().find(|&&j| !r[1 + j].is_finite()) {
             let field = slots.paths[j].as_str();
             if pass.strict {
@@ -122,11 +138,29 @@ fn keep_rows(
             first_nonfinite.get_or_insert((m, field));
             continue;
         }
-        let time = if use_header {
-            r[1 + slots.stamp.expect("stamped")]
-        } else {
-            r[0]
-        };
+        let time = row_time(r);
+        if is_spike {
+            if pass.strict {
+                return Err(odd.outlier_error(pass, place, m, time, 1, all_times.len()));
+            }
+            rows::leave_out(&times, &mut series.breaks_s);
+            odd.outlier(m, time);
+            continue;
+        }
+        if let rows::Order::Repeats { .. } = rows::order(&times, time) {
+            if pass.strict {
+                return Err(IngestError::DuplicateTime {
+                    path: pass.path.clone(),
+                    place: format!("{} ({time_source})", place.at(m)),
+                    time_s: time,
+                });
+            }
+            let before = kept
+                .last()
+                .map(|&k| &t.rows[k * t.width + 1..(k + 1) * t.width]);
+            odd.duplicate(m, time, before != Some(&r[1..]));
+            continue;
+        }
         if let rows::Order::Back { previous_s: prev } = rows::order(&times, time) {
             if pass.strict {
                 return Err(IngestError::TimeBackwards {
@@ -206,7 +240,102 @@ fn keep_rows(
             place.msg_at(m)
         ));
     }
+    odd.report(pass, place, all_times.len(), series)?;
     Ok(Kept { times, rows: kept })
+}
+
+/// The rows of a topic left out for their time alone: time outliers
+/// ([`rows::time_outliers`]) and duplicates (a time that repeats the latest kept one's: the
+/// first is kept, the repeats left out without ending the segment, since the steps kept are
+/// then those the log would have without them). Each kind's count and first row.
+#[derive(Default)]
+struct OddTimes {
+    outliers: u64,
+    first_outlier: Option<(usize, f64)>,
+    duplicates: u64,
+    /// Of the duplicates, those whose values differ from the message kept at that time.
+    conflicting: u64,
+    first_duplicate: Option<(usize, f64)>,
+}
+
+impl OddTimes {
+    fn outlier(&mut self, m: usize, time: f64) {
+        self.outliers += 1;
+        self.first_outlier.get_or_insert((m, time));
+    }
+
+    fn duplicate(&mut self, m: usize, time: f64, conflicting: bool) {
+        self.duplicates += 1;
+        self.conflicting += u64::from(conflicting);
+        self.first_duplicate.get_or_insert((m, time));
+    }
+
+    fn outlier_error(
+        &self,
+        pass: &Pass,
+        place: &Place,
+        m: usize,
+        time: f64,
+        count: u64,
+        rows: usize,
+    ) -> IngestError {
+        IngestError::TimeOutlier {
+            path: pass.path.clone(),
+            place: format!("{} ({})", place.at(m), time_source(pass)),
+            what: format!("the time {time:.6e} s"),
+            count,
+            rows,
+        }
+    }
+
+    /// The counts into `series.gaps` and a warning each; too many outliers are the error.
+    fn report(
+        &self,
+        pass: &Pass,
+        place: &Place,
+        rows: usize,
+        series: &mut LogSeries,
+    ) -> Result<(), IngestError> {
+        let (topic, child_note) = (&place.topic.topic, &place.child_note);
+        let time_source = time_source(pass);
+        if let Some((m, time)) = self.first_outlier {
+            if rows::too_many_time_outliers(self.outliers, rows) {
+                return Err(self.outlier_error(pass, place, m, time, self.outliers, rows));
+            }
+            *series
+                .gaps
+                .entry(format!(
+                    "time outliers in {topic}{child_note} ({time_source} times far ahead of \
+                     both neighbours; the messages are left out)"
+                ))
+                .or_insert(0) += self.outliers;
+            series.warnings.push(format!(
+                "topic {topic}: {} messages whose time ({time_source}) is far ahead of the \
+                 next one's while their neighbours are in order were left out as time \
+                 outliers and split segments; the first: {}, {time:.6e} s",
+                self.outliers,
+                place.msg_at(m)
+            ));
+        }
+        if let Some((m, time)) = self.first_duplicate {
+            *series
+                .gaps
+                .entry(format!(
+                    "duplicate times in {topic}{child_note} ({time_source} times repeating \
+                     the message before; the first is kept, the repeats left out)"
+                ))
+                .or_insert(0) += self.duplicates;
+            series.warnings.push(format!(
+                "topic {topic}: {} messages repeat the time ({time_source}) of the message \
+                 before them ({} of them with other values): the first at each time is kept, \
+                 the repeats are left out; the first: {}, {time:.6} s",
+                self.duplicates,
+                self.conflicting,
+                place.msg_at(m)
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Forward time jumps of more than `gap_periods` median periods: counted (the resampling ends

@@ -128,6 +128,35 @@ fn label_of(path: &Path) -> String {
     )
 }
 
+/// The models' labels, one per model and all different: the file stem, or where two models
+/// share one, the path as given (`a/dnn0.json` and `b/dnn0.json` are `a/dnn0` and `b/dnn0`).
+/// One file given twice (under any spelling) would count one model twice: refused, before
+/// any flight.
+pub fn model_labels(models: &[PathBuf]) -> Result<Vec<String>> {
+    let mut seen: std::collections::BTreeMap<PathBuf, &Path> = Default::default();
+    for m in models {
+        let canonical = std::fs::canonicalize(m).unwrap_or_else(|_| m.clone());
+        if let Some(first) = seen.insert(canonical, m) {
+            return Err(LabError::SameModelTwice {
+                first: first.to_path_buf(),
+                second: m.clone(),
+            });
+        }
+    }
+    let stems: Vec<String> = models.iter().map(|m| label_of(m)).collect();
+    Ok(models
+        .iter()
+        .zip(&stems)
+        .map(|(m, stem)| {
+            if stems.iter().filter(|s| *s == stem).count() == 1 {
+                stem.clone()
+            } else {
+                m.with_extension("").display().to_string()
+            }
+        })
+        .collect())
+}
+
 impl Fleet {
     /// Loads the models, builds the test set and tunes the PID (unless its gains are given).
     fn prepare(config: &SeedsConfig, runner: Runner<'_>) -> Result<Fleet> {
@@ -136,12 +165,14 @@ impl Fleet {
             ..config.sim
         };
         let [paper, ff] = config.learners;
+        let labels = model_labels(&config.models)?;
         let models = config
             .models
             .iter()
-            .map(|path| -> Result<Model> {
+            .zip(labels)
+            .map(|(path, label)| -> Result<Model> {
                 Ok(Model {
-                    label: label_of(path),
+                    label,
                     paper: NetControllers::load(path, paper)?,
                     ff: NetControllers::load(path, ff)?,
                 })
@@ -223,5 +254,23 @@ impl Fleet {
         );
         s.insert("pid_tuned_gains".into(), serde_json::json!(self.tuned));
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn models_sharing_a_stem_are_labelled_by_their_paths() {
+        let models = [
+            PathBuf::from("a/dnn0.json"),
+            PathBuf::from("b/dnn0.json"),
+            PathBuf::from("c/other.json"),
+        ];
+        assert_eq!(
+            model_labels(&models).unwrap(),
+            ["a/dnn0", "b/dnn0", "other"]
+        );
     }
 }

@@ -102,6 +102,12 @@ pub fn time_limit(seconds: f64) -> Result<Duration, NnError> {
     }
 }
 
+/// The largest pitch and roll command limit a model may store, degrees (the simulator flies
+/// no more).
+pub const MAX_TILT_LIMIT_DEG: f64 = 60.0;
+/// The largest vertical-velocity command limit a model may store, m/s.
+pub const MAX_VZ_LIMIT_M_S: f64 = 10.0;
+
 /// What a model file stores beside the nets that comes from options, not data: the command
 /// limits and the fuzzy scales.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -119,8 +125,13 @@ impl ModelOptions {
     /// simulator flies no more), a vertical limit in (0, 10] m/s, fuzzy scales in (0, 100].
     pub fn validate(&self) -> Result<(), NnError> {
         let checks = [
-            ("tilt_limit_deg", self.tilt_limit_deg, 60.0, "degrees"),
-            ("vz_limit", self.vz_limit_m_s, 10.0, "m/s"),
+            (
+                "tilt_limit_deg",
+                self.tilt_limit_deg,
+                MAX_TILT_LIMIT_DEG,
+                "degrees",
+            ),
+            ("vz_limit", self.vz_limit_m_s, MAX_VZ_LIMIT_M_S, "m/s"),
             ("fuzzy_e_scale", self.fuzzy_e_scale_m, 100.0, "m"),
             ("fuzzy_edot_scale", self.fuzzy_edot_scale_m_s, 100.0, "m/s"),
         ];
