@@ -34,6 +34,7 @@ mod python {
 
 mod controller_out;
 mod faults_bags;
+mod faults_data;
 mod faults_outputs;
 mod fly;
 mod identify;
