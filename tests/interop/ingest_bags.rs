@@ -335,9 +335,12 @@ fn messages_out_of_order_in_bags_are_sorted_and_time_jumps_counted() {
         );
 
         let out = dir.path().join("strict.parquet");
-        for input in [&log, &clean] {
-            let want = "topic /odom, message 2401 (log_time): time jumps from 1700000010 s to \
-                        1700000010.5 s (120.0 median periods";
+        // The late messages repeat the times of messages already there: once sorted in, they
+        // are duplicates, which --strict refuses first; the clean log fails at its jump.
+        let jump = "topic /odom, message 2401 (log_time): time jumps from 1700000010 s to \
+                    1700000010.5 s (120.0 median periods";
+        let repeat = "repeats that of the message before it (a duplicate";
+        for (input, want) in [(&log, repeat), (&clean, jump)] {
             let o = fails(
                 dnnctl()
                     .args(["ingest", "--strict"])
