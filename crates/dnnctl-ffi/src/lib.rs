@@ -215,6 +215,10 @@ pub unsafe extern "C" fn dnnctl_new(
     out: *mut *mut DnnctlController,
 ) -> DnnctlStatus {
     guard(|| {
+        // Every pointer first: nothing is read or parsed for a call that cannot return it.
+        if out.is_null() {
+            return fail(DnnctlStatus::NullPointer, "out is NULL");
+        }
         let path = text(model_path, "model_path")?;
         let settings = settings(settings_json)?;
         let ctl = NetController::load(Path::new(path), settings).map_err(settings_failure)?;
@@ -237,6 +241,9 @@ pub unsafe extern "C" fn dnnctl_new_from_buffer(
     guard(|| {
         if model_json.is_null() {
             return fail(DnnctlStatus::NullPointer, "model_json is NULL");
+        }
+        if out.is_null() {
+            return fail(DnnctlStatus::NullPointer, "out is NULL");
         }
         let bytes = std::slice::from_raw_parts(model_json, model_len);
         let settings = settings(settings_json)?;

@@ -49,6 +49,15 @@ pub enum NnError {
         index: String,
         value: f64,
     },
+    /// A number of a model file outside the range a trained model has (see
+    /// [`crate::plausible`]): the file, the axis, the field, its value and the range.
+    Implausible {
+        path: PathBuf,
+        axis: String,
+        field: String,
+        value: String,
+        range: String,
+    },
     /// The optimizer failed (other than the benign "not a descent direction" at convergence).
     Optimizer { axis: String, message: String },
     /// Training produced a non-finite loss.
@@ -118,6 +127,18 @@ impl fmt::Display for NnError {
                  means nothing); the file is corrupt or not a trained model",
                 path.display(),
                 crate::param_check::MAX_PARAM_MAGNITUDE
+            ),
+            NnError::Implausible {
+                path,
+                axis,
+                field,
+                value,
+                range,
+            } => write!(
+                f,
+                "{}: axis {axis}: {field} is {value}, expected {range}; the file is corrupt, \
+                 hand-edited or not a trained model (retrain with `dnnctl pretrain`)",
+                path.display()
             ),
             NnError::Optimizer { axis, message } => {
                 write!(f, "axis {axis}: optimizer failed: {message}")

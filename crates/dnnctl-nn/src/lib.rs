@@ -11,7 +11,8 @@
 //!   random-search initialization, BFGS with a More-Thuente line search (argmin),
 //!   validation on held-out segments; three axes in parallel.
 //! - [`model`]: the JSON model file, written atomically, checked on load ([`param_check`]:
-//!   no parameter non-finite or absurdly large).
+//!   no parameter non-finite or absurdly large; [`plausible`]: the command limit, ranges,
+//!   scaling and fuzzy scales inside what `pretrain` writes, one entry per axis).
 //! - [`scaling`]: OpenNN's scaling layers.
 //!
 //! The online learner (Algorithm 2) and the fuzzy rule base live in `dnnctl-online`, which
@@ -47,6 +48,7 @@ pub mod inputs;
 pub mod model;
 pub mod net;
 pub mod param_check;
+pub mod plausible;
 pub mod scaling;
 pub mod tanh;
 pub mod train;

@@ -268,6 +268,7 @@ impl AxisModel {
         if !(c.fuzzy_e_scale > 0.0 && c.fuzzy_edot_scale > 0.0) {
             return Err(shape("fuzzy scales must be > 0".into()));
         }
+        self.check_plausible(path)?;
         Net::new(
             layout,
             params,
@@ -302,6 +303,8 @@ impl ModelFile {
     /// Writes the file atomically (temporary file in the same folder, then rename),
     /// creating the folder if needed.
     pub fn save(&self, path: &Path) -> Result<(), NnError> {
+        // What would not load is not written: the same checks as on load.
+        ModelFile::from_slice(self.to_json()?.as_bytes(), path)?;
         let text = self.to_json()?;
         Ok(dnnctl_io::write_file(path, text.as_bytes())?)
     }
@@ -332,11 +335,15 @@ impl ModelFile {
         }
         let header: Header = serde_json::from_slice(bytes).map_err(parse)?;
         if header.format.as_deref() != Some(FORMAT) {
+            let found = match &header.format {
+                Some(f) => format!("format {f:?}"),
+                None => "no \"format\" key".to_string(),
+            };
             return Err(NnError::Shape {
                 path: path.to_path_buf(),
                 message: format!(
-                    "format {:?}, expected {FORMAT:?}",
-                    header.format.unwrap_or_default()
+                    "{found}, expected \"format\": {FORMAT:?} (a DNN0 model file written by \
+                     `dnnctl pretrain`)"
                 ),
             });
         }
@@ -355,6 +362,8 @@ impl ModelFile {
                 message: "no axes".into(),
             });
         }
+        let names: Vec<&str> = m.axes.iter().map(|a| a.axis.as_str()).collect();
+        crate::plausible::check_axis_names(&names, path)?;
         for a in &m.axes {
             a.to_net(path)?;
         }

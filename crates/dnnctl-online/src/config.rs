@@ -11,7 +11,7 @@ pub use crate::feedforward::{FeedForwardConfig, MAX_FEEDFORWARD_RATE, MAX_PREVIE
 
 /// How the net is updated at each step; each variant is a rule of [`crate::rules`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "rule", rename_all = "snake_case")]
+#[serde(tag = "rule", rename_all = "snake_case", deny_unknown_fields)]
 pub enum UpdateRule {
     /// Plain gradient steps on the new sample (the authors' code: up to 10); see
     /// [`crate::rules::gradient`].

@@ -153,12 +153,26 @@ fn output_s(
     }
 }
 
-/// DNN0 frozen: the command only.
+/// Largest magnitude of an error (m) or error rate (m/s) the nets are given; beyond it the
+/// input is held there, sign kept. Why: a finite error near `f64::MAX` overflowed in the
+/// scaling layer to infinity and gave a command of 0 (issue 20); any error this large is
+/// far beyond every training range, so the command is at its limit either way.
+pub const MAX_INPUT_MAGNITUDE: f64 = 1e6;
+
+/// `x` with every entry held within [`MAX_INPUT_MAGNITUDE`] (NaN stays NaN, for the
+/// fallback guard).
+fn bounded(x: &Inputs) -> Inputs {
+    x.map(|v| v.clamp(-MAX_INPUT_MAGNITUDE, MAX_INPUT_MAGNITUDE))
+}
+
+/// DNN0 frozen: the command only, with the same counts as the learner of the commands at
+/// the limit and of non-finite outputs (there is nothing to roll back).
 #[derive(Debug, Clone)]
 pub struct FrozenAxis {
     net: Net,
     ws: Workspace,
     setup: AxisSetup,
+    pub events: Events,
 }
 
 impl FrozenAxis {
@@ -168,6 +182,7 @@ impl FrozenAxis {
             net,
             ws,
             setup: *setup,
+            events: Events::default(),
         }
     }
 
@@ -178,13 +193,17 @@ impl FrozenAxis {
 
     pub fn command(&mut self, x: &Inputs) -> f64 {
         let limit = self.setup.command_limit;
-        let (_, ys, linear) = output_s(&self.net, self.net.params(), &self.setup, x, &mut self.ws);
+        let x = bounded(x);
+        let (_, ys, linear) = output_s(&self.net, self.net.params(), &self.setup, &x, &mut self.ws);
         let u = self.net.unscale_output(ys + linear);
-        if u.is_finite() {
-            u.clamp(-limit, limit)
-        } else {
-            0.0
+        if !u.is_finite() {
+            self.events.nan_fallback += 1;
+            return 0.0;
         }
+        if u.abs() >= limit {
+            self.events.saturated += 1;
+        }
+        u.clamp(-limit, limit)
     }
 }
 
@@ -256,7 +275,7 @@ impl AxisLearner {
     /// when configured) and updates the net towards `u + du` on this input, `u` the net's
     /// command, and the feed-forward weights towards `du`.
     pub fn step_with(&mut self, input: &StepInput) -> f64 {
-        let x_true = &input.errors;
+        let x_true = &bounded(&input.errors);
         let limit = self.setup.command_limit;
         let (x, ys, linear) = output_s(&self.net, &self.params, &self.setup, x_true, &mut self.ws);
         let x = &x;

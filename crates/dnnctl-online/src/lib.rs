@@ -96,13 +96,18 @@ impl Controllers {
 
     /// The guards' counts, summed over the axes.
     pub fn events(&self) -> Events {
+        let sum = |acc: Events, e: &Events| Events {
+            nan_fallback: acc.nan_fallback + e.nan_fallback,
+            rollback: acc.rollback + e.rollback,
+            saturated: acc.saturated + e.saturated,
+        };
         match self {
-            Controllers::Frozen(_) => Events::default(),
-            Controllers::Online(axes) => axes.iter().fold(Events::default(), |acc, a| Events {
-                nan_fallback: acc.nan_fallback + a.events.nan_fallback,
-                rollback: acc.rollback + a.events.rollback,
-                saturated: acc.saturated + a.events.saturated,
-            }),
+            Controllers::Frozen(axes) => axes
+                .iter()
+                .fold(Events::default(), |acc, a| sum(acc, &a.events)),
+            Controllers::Online(axes) => axes
+                .iter()
+                .fold(Events::default(), |acc, a| sum(acc, &a.events)),
         }
     }
 
