@@ -206,6 +206,15 @@ impl SimConfig {
                  than the vehicle's battery lasts)"
             ),
         )?;
+        // At least one control period: a shorter flight has no step to score, and was
+        // refused only after simulating (issue 20: `--duration 1e-320`).
+        let period_s = 1.0 / self.control_rate_hz;
+        require(
+            self.duration_s >= period_s,
+            "duration_s",
+            self.duration_s,
+            format!("be at least one control period, {period_s} s (a shorter flight has no step)"),
+        )?;
         require(
             within(self.yaw_gain_1_s, 0.0, 100.0),
             "yaw_gain_1_s",
@@ -652,6 +661,14 @@ mod tests {
                 },
                 "duration_s",
                 "(0, 1800] s",
+            ),
+            (
+                SimConfig {
+                    duration_s: 1e-320,
+                    ..d()
+                },
+                "duration_s",
+                "at least one control period, 0.01 s",
             ),
             (
                 SimConfig {

@@ -136,6 +136,20 @@ fn positive(name: &'static str, v: f64, max: f64, unit: &str) -> Result<(), Traj
     }
 }
 
+/// How far the path of `shape` in `plane` goes below its centre, m (the in-plane second
+/// coordinate is z in the xz and yz planes; see [`BuiltIn::planar`]).
+fn vertical_half_extent_m(shape: Shape, plane: Plane) -> f64 {
+    if plane == Plane::Xy {
+        return 0.0;
+    }
+    match shape {
+        Shape::Circle { radius_m, .. } => radius_m,
+        Shape::Eight { size_m, .. } => size_m / 2.0,
+        Shape::Square { side_m, .. } => side_m / 2.0,
+        Shape::Hover => 0.0,
+    }
+}
+
 impl BuiltIn {
     pub fn new(
         shape: Shape,
@@ -180,6 +194,17 @@ impl BuiltIn {
                 positive("speed_m_s", speed_m_s, MAX_SPEED_M_S, "m/s")?;
             }
             Shape::Hover => {}
+        }
+        let lowest_m = centre_m[2] - vertical_half_extent_m(shape, plane);
+        if lowest_m < 0.0 {
+            return Err(TrajectoryError::OutOfRange {
+                setting: "centre_m",
+                value: format!("{centre_m:?}"),
+                requirement: format!(
+                    "keep the path above the ground (z = 0 m): its lowest point would be at \
+                     z = {lowest_m} m; raise the centre's z"
+                ),
+            });
         }
         Ok(BuiltIn {
             shape,
