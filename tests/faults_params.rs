@@ -16,8 +16,9 @@ const REFUSED_WITHIN: Duration = Duration::from_secs(15);
 /// How long a short evaluation may take before it counts as hung.
 const EVALUATE_WITHIN: Duration = Duration::from_secs(120);
 
-/// A small DNN0 (two short flights, 3000 samples, 30 iterations), made once per run.
-fn model() -> PathBuf {
+/// A small DNN0 (two short flights, 3000 samples, 30 iterations), made once per run (also
+/// used by `faults_paths`).
+pub fn model() -> PathBuf {
     static MODEL: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
     MODEL
         .get_or_init(|| {

@@ -6,9 +6,11 @@ mod util;
 
 mod controller_out;
 mod evaluate;
+mod faults_flags;
 mod faults_logs;
 mod faults_outputs;
 mod faults_params;
+mod faults_paths;
 mod fly;
 mod identify;
 mod ingest;

@@ -189,10 +189,15 @@ pub fn write_dataset(
     Ok(dnnctl_io::commit_together(vec![tmp, mtmp])?)
 }
 
+/// What every manifest `dnnctl ingest` writes holds (its `dnnctl_version` key).
+pub const MANIFEST_MARK: &[u8] = b"\"dnnctl_version\"";
+
 /// Checks, before any work, that a dataset can be written at `path` (and its manifest beside
 /// it, [`manifest_path`]) without destroying anything: neither is one of `inputs` (files or
-/// folders of logs), a directory, a device, a link or read-only, and the two differ.
-pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<(), DatasetError> {
+/// folders of logs), a directory, a device, a link or read-only, and the two differ. The
+/// manifest is not named by the user, so an existing file there is replaced only when it is
+/// a dnnctl manifest (it records `dnnctl_version`) or with `force`.
+pub fn check_output(path: &Path, inputs: &[&Path], force: bool) -> Result<(), DatasetError> {
     let mpath = manifest_path(path);
     if mpath == path {
         return Err(DatasetError::InvalidInput {
@@ -203,7 +208,13 @@ pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<(), DatasetError> {
         });
     }
     dnnctl_io::check_output_file(path, inputs)?;
-    dnnctl_io::check_output_file(&mpath, inputs)?;
+    dnnctl_io::check_sibling(
+        &mpath,
+        inputs,
+        &[MANIFEST_MARK],
+        "a dnnctl dataset manifest (written beside the dataset by `dnnctl ingest`)",
+        force,
+    )?;
     Ok(())
 }
 

@@ -91,16 +91,18 @@ pub enum IngestError {
     /// A mapping file (TOML) or a mapping option that cannot be used.
     #[error("{}: {what}", path.display())]
     Mapping { path: PathBuf, what: String },
-    /// Fewer samples than asked for (`axis` is the first axis short; all share the steps).
+    /// Fewer samples than asked for (`axis` is the first axis short; all share the steps);
+    /// `logs` says, per log, what it gave and why not more, and `advice` what to do.
     #[error(
         "not enough samples: {available} per axis available (the axes share the control \
-         steps), {wanted} asked for (fly longer, add logs, or pass \
-         --samples-per-axis {available} or fewer)"
+         steps), {wanted} asked for; {logs}; {advice}"
     )]
     NotEnoughSamples {
         axis: char,
         wanted: usize,
         available: usize,
+        logs: String,
+        advice: String,
     },
 }
 

@@ -12,6 +12,39 @@ use crate::{plausible, resample, IngestError};
 use dnnctl_dataset::{AxisReport, AxisSamples, LogReport, Manifest, Range, SourceFile};
 use dnnctl_dataset::{AXES, AXIS_COMMANDS, COLUMNS};
 
+/// Per log: the samples it gave, from how many control steps and segments, and the steps it
+/// dropped by reason (the first 5 logs, then how many more), for the not-enough-samples error.
+fn samples_by_log(logs: &[LogReport]) -> String {
+    const SHOWN: usize = 5;
+    let mut parts: Vec<String> = logs
+        .iter()
+        .take(SHOWN)
+        .map(|l| {
+            let dropped: Vec<String> = l
+                .dropped
+                .iter()
+                .map(|(why, k)| format!("{k} dropped: {why}"))
+                .collect();
+            let dropped = if dropped.is_empty() {
+                String::new()
+            } else {
+                format!("; {}", dropped.join("; "))
+            };
+            format!(
+                "{}: {} samples from {} control steps in {} segments{dropped}",
+                l.name, l.samples_available, l.control_steps, l.segments
+            )
+        })
+        .collect();
+    if logs.len() > SHOWN {
+        parts.push(format!("and {} more logs", logs.len() - SHOWN));
+    }
+    if parts.is_empty() {
+        return "no log was read".into();
+    }
+    parts.join(", ")
+}
+
 /// What an ingest needs.
 #[derive(Debug, Clone)]
 pub struct IngestOptions {
@@ -157,6 +190,15 @@ pub fn ingest(
             axis: 'x',
             wanted: n,
             available: m,
+            logs: samples_by_log(&logs),
+            advice: if m == 0 {
+                "a sample needs three consecutive control steps in one segment with the pose \
+                 and reference around them: check the roles chosen (--pose-topic, \
+                 --reference-topic, --command-topic or --mapping) and the steps dropped"
+                    .into()
+            } else {
+                format!("fly longer, add logs, or pass --samples-per-axis {m} or fewer")
+            },
         });
     }
     let axes = pick_samples(&all, n);

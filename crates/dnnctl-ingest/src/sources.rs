@@ -94,6 +94,17 @@ fn sniff(p: &Path) -> SourceKind {
     }
 }
 
+/// Refuses a log that is not a regular file (a FIFO would block the read forever).
+fn regular(p: &Path) -> Result<(), IngestError> {
+    dnnctl_io::check_inputs(&[p]).map_err(|e| {
+        let text = e.to_string();
+        let what = text
+            .strip_prefix(&format!("{}: ", p.display()))
+            .unwrap_or(&text);
+        IngestError::invalid(p, what.to_string())
+    })
+}
+
 /// Expands the inputs: files as they are (any name: the content decides), directories into
 /// their `.mcap` and `.csv` files and rosbag2 sub-folders (a directory with `metadata.yaml` is
 /// itself one rosbag2 log).
@@ -118,6 +129,7 @@ pub fn find_sources(inputs: &[PathBuf]) -> Result<Vec<Source>, IngestError> {
                         out.push(rosbag2(&p)?);
                     }
                 } else if let Some(kind) = kind_of_file(&p)? {
+                    regular(&p)?;
                     out.push(Source {
                         name: p.display().to_string(),
                         kind,
@@ -136,6 +148,7 @@ pub fn find_sources(inputs: &[PathBuf]) -> Result<Vec<Source>, IngestError> {
                 ));
             }
         } else {
+            regular(input)?;
             let kind = kind_of_file(input)?.unwrap_or_else(|| sniff(input));
             out.push(Source {
                 name: input.display().to_string(),

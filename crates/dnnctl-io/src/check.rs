@@ -176,10 +176,40 @@ fn remove_left_probes(folder: &Path) {
     }
 }
 
+/// Longest file name of an output, bytes: the temporary file beside it is named
+/// `.<name>.dnnctl-<pid>.<random>.tmp`, and file systems end names at 255 bytes, so a longer
+/// name would fail only when writing, after the work.
+pub const MAX_OUTPUT_NAME_BYTES: usize = 200;
+
+/// Refuses a `dest` that names no file (`out/`, `out/.`, `..`) or whose name is too long to
+/// be written.
+fn check_file_name(dest: &Path) -> Result<(), OutputError> {
+    let text = dest.as_os_str().to_string_lossy();
+    let bad = |reason| {
+        Err(OutputError::BadName {
+            what: "output file",
+            name: text.to_string(),
+            reason,
+        })
+    };
+    let trailing = text.ends_with(std::path::MAIN_SEPARATOR) || text.ends_with('/');
+    match dest.components().next_back() {
+        Some(Component::Normal(_)) if !trailing => {}
+        _ => {
+            return bad("does not end in a file name (a trailing `/`, `.` or `..`); give the file's path, e.g. out/model.json")
+        }
+    }
+    if dest.file_name().map_or(0, |n| n.len()) > MAX_OUTPUT_NAME_BYTES {
+        return bad("has a file name longer than 200 bytes (the temporary file beside it would not fit the file system's 255)");
+    }
+    Ok(())
+}
+
 /// Checks, before any work, that a file can be written at `dest` without losing anything:
-/// nothing there or a regular, writable file that is none of `inputs` (files, or folders
-/// whose files are compared), and a folder where it can be created.
+/// a file name, nothing there or a regular, writable file that is none of `inputs` (files,
+/// or folders whose files are compared), and a folder where it can be created.
 pub fn check_output_file(dest: &Path, inputs: &[&Path]) -> Result<(), OutputError> {
+    check_file_name(dest)?;
     check_existing_file(dest)?;
     if let Some(input) = input_equal_to(dest, inputs) {
         return Err(OutputError::SameAsInput {
@@ -219,6 +249,96 @@ pub fn check_output_dir(
     probe_folder(dest)
 }
 
+/// Checks, before any work, that every input that exists is a regular file or a folder
+/// (links followed): a FIFO, device or socket is refused before it is opened. A missing
+/// input is left to the reader, whose message names it.
+pub fn check_inputs(inputs: &[&Path]) -> Result<(), OutputError> {
+    for input in inputs {
+        let Ok(meta) = fs::metadata(input) else {
+            continue;
+        };
+        if meta.is_dir() {
+            continue;
+        }
+        if let Some(kind) = special_kind(&meta.file_type()) {
+            return Err(OutputError::InputNotRegular {
+                path: input.to_path_buf(),
+                kind,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Checks that two outputs a command replaces whole (report directories) are apart:
+/// neither is, or lies inside, the other (compared as written and, where they exist, as
+/// canonical paths).
+pub fn check_apart(a: &Path, b: &Path) -> Result<(), OutputError> {
+    let absolute = |p: &Path| -> PathBuf {
+        let mut out = match fs::canonicalize(parent_of(p)) {
+            Ok(parent) => parent,
+            Err(_) => std::env::current_dir()
+                .unwrap_or_default()
+                .join(parent_of(p)),
+        };
+        if let Some(name) = p.file_name() {
+            out.push(name);
+        }
+        out
+    };
+    let (x, y) = (absolute(a), absolute(b));
+    let inside = |inner: &Path, outer: &Path, ip: &Path, op: &Path| {
+        (inner.starts_with(outer) || ip.starts_with(op)).then(|| OutputError::OutputInside {
+            inner: ip.to_path_buf(),
+            outer: op.to_path_buf(),
+        })
+    };
+    match inside(&x, &y, a, b).or_else(|| inside(&y, &x, b, a)) {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+/// Checks, before any work, a file a command writes beside the output it was given (a
+/// sibling the user did not name: the dataset's manifest, `identify`'s report files, the log
+/// of a flight that did not finish). Nothing there, `force`, or a file whose first 64 KiB
+/// hold one of `marks` (what dnnctl writes in that kind of file) may be replaced; anything
+/// else is refused, naming `expected` (e.g. "a dnnctl dataset manifest"). The checks of
+/// [`check_output_file`] apply too.
+pub fn check_sibling(
+    dest: &Path,
+    inputs: &[&Path],
+    marks: &[&[u8]],
+    expected: &str,
+    force: bool,
+) -> Result<(), OutputError> {
+    check_output_file(dest, inputs)?;
+    if force || fs::symlink_metadata(dest).is_err() {
+        return Ok(());
+    }
+    let mut head = Vec::new();
+    let read = fs::File::open(dest).and_then(|f| {
+        use std::io::Read;
+        f.take(64 * 1024).read_to_end(&mut head)
+    });
+    read.map_err(|e| OutputError::io(dest, "reading", e))?;
+    let ours = marks
+        .iter()
+        .any(|m| !m.is_empty() && head.windows(m.len()).any(|w| w == *m));
+    if ours {
+        Ok(())
+    } else {
+        Err(OutputError::NotOurFile {
+            path: dest.to_path_buf(),
+            expected: expected.to_string(),
+        })
+    }
+}
+
+/// Longest report name, bytes (its staging directory adds a prefix and suffix, and a file
+/// system's names end at 255 bytes).
+pub const MAX_NAME_BYTES: usize = 200;
+
 /// Checks that `name` is one plain path component (not empty, `.`, `..`, absolute, with a
 /// separator or a leading dot; letters, digits, `-`, `_` and `.` only), as a report name
 /// under a reports folder must be. `what` names it in the
@@ -239,6 +359,9 @@ pub fn check_name(name: &str, what: &'static str) -> Result<(), OutputError> {
     }
     if name.contains('\0') {
         return bad("contains a NUL byte");
+    }
+    if name.len() > MAX_NAME_BYTES {
+        return bad("is longer than 200 bytes (a file system's names end at 255, and the staging directory needs the rest)");
     }
     let mut components = Path::new(name).components();
     match (components.next(), components.next()) {

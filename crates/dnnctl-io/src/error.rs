@@ -29,6 +29,14 @@ pub enum OutputError {
     InputInside { input: PathBuf, output: PathBuf },
     /// An existing directory that is not a report of the expected kind.
     NotOurs { path: PathBuf, expected: String },
+    /// An input that is not a regular file or a folder (a FIFO would block the read forever,
+    /// a device would be read without end).
+    InputNotRegular { path: PathBuf, kind: &'static str },
+    /// One output lies inside (or is) another that is replaced whole.
+    OutputInside { inner: PathBuf, outer: PathBuf },
+    /// An existing file beside the output that this command would replace but did not
+    /// write (not recognisably dnnctl's output of the same kind): refused without `--force`.
+    NotOurFile { path: PathBuf, expected: String },
     /// A name that must be one path component is not.
     BadName {
         what: &'static str,
@@ -99,6 +107,25 @@ impl fmt::Display for OutputError {
                 f,
                 "{}: exists and is not {expected}; dnnctl replaces only an empty directory or \
                  one it wrote itself (choose another name, or move it away)",
+                path.display()
+            ),
+            OutputError::InputNotRegular { path, kind } => write!(
+                f,
+                "{}: is a {kind}, not a regular file; dnnctl reads only regular files and \
+                 folders (reading it could block forever or never end)",
+                path.display()
+            ),
+            OutputError::OutputInside { inner, outer } => write!(
+                f,
+                "{}: is inside {}, which this command also writes (and replaces whole); \
+                 give two separate places",
+                inner.display(),
+                outer.display()
+            ),
+            OutputError::NotOurFile { path, expected } => write!(
+                f,
+                "{}: exists and is not {expected}; this command would replace it beside its \
+                 output: move it away, choose another output name, or pass --force",
                 path.display()
             ),
             OutputError::BadName { what, name, reason } => {

@@ -37,7 +37,10 @@ mod error;
 mod file;
 mod stale;
 
-pub use check::{check_name, check_output_dir, check_output_file, same_file};
+pub use check::{
+    check_apart, check_inputs, check_name, check_output_dir, check_output_file, check_sibling,
+    same_file, MAX_NAME_BYTES, MAX_OUTPUT_NAME_BYTES,
+};
 pub use dir::{DirKind, StagedDir};
 pub use error::OutputError;
 pub use file::{commit_together, write_file, AtomicFile};

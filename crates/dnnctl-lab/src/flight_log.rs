@@ -18,6 +18,11 @@ pub enum LogFormat {
     Csv,
 }
 
+/// What a flight log [`write_flight`] wrote holds near its start, in either format: the
+/// MCAP header's library (`dnnctl-logs <version>`), or the CSV header's first columns. Used
+/// to tell dnnctl's own log (which `fly` may replace beside its output) from a user's file.
+pub const MARKS: [&[u8]; 2] = [b"dnnctl-logs ", b"t_s,x_m,y_m,z_m,qx,qy,qz,qw,"];
+
 /// The flight in the log conventions of `dnnctl-logs`.
 pub fn control_steps(flight: &Flight) -> Vec<ControlStep> {
     flight

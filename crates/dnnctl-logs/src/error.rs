@@ -30,7 +30,8 @@ pub enum LogError {
     /// nothing at all could be read).
     #[error(
         "{}: truncated MCAP: the file ends inside a record at byte offset {offset} \
-         ({messages} complete messages before it); without --strict the complete messages are used",
+         ({messages} complete messages before it; a truncation is an error with --strict, or when \
+         no complete message precedes it, else the complete messages are used and the loss counted)",
         path.display()
     )]
     Truncated {

@@ -55,7 +55,14 @@ pub struct Args {
     pub log: Option<PathBuf>,
     /// With --log: shadow mode. Feed the log's recorded errors through DNN0 and the online
     /// learner (no simulation) and report how their commands differ from the recorded ones.
-    #[arg(long, requires = "log")]
+    /// Not with the options of a flight (trajectory, vehicle, disturbances, timing, PID,
+    /// --repetitions, --mcap): nothing flies.
+    #[arg(long, requires = "log", conflicts_with_all = [
+        "trajectory", "plane", "radius", "size", "side", "speed", "centre", "hover",
+        "duration", "seed", "vehicle", "pid_from", "latency", "control_rate", "physics_rate",
+        "mocap_rate", "position_noise", "drag", "wind", "gusts", "mass_factor", "payload",
+        "pid_xy", "pid_z", "repetitions", "mcap",
+    ])]
     pub open_loop: bool,
     /// With --log: where the log's pose, reference and command are (as for ingest).
     #[command(flatten)]
@@ -115,8 +122,9 @@ pub fn validate(args: &Args) -> Result<()> {
 }
 
 pub fn run(args: Args, global: &Global) -> Result<()> {
-    validate(&args)?;
+    // The paths first: validating the options reads the mapping and vehicle files.
     check_outputs(&args)?;
+    validate(&args)?;
     if args.open_loop {
         return open_loop(&args, global);
     }
@@ -140,14 +148,24 @@ pub fn check_outputs(args: &Args) -> Result<()> {
     ]
     .into_iter()
     .flatten()
+    .chain(args.sim.reads())
     .collect();
+    crate::paths::check_reads(&inputs)?;
     let kind = if args.open_loop {
         SHADOW_DIR
     } else {
         dnnctl_report::REPORT_DIR
     };
-    dnnctl_io::check_output_dir(&args.reports.join(&args.name), &kind, &inputs)?;
+    if let Some(log) = &args.log {
+        crate::source_args::check_flight_modes(
+            args.source.flight_modes.as_ref(),
+            std::slice::from_ref(log),
+        )?;
+    }
+    let report = args.reports.join(&args.name);
+    dnnctl_io::check_output_dir(&report, &kind, &inputs)?;
     if let Some(dir) = &args.save_online {
+        dnnctl_io::check_apart(dir, &report)?;
         dnnctl_lab::save_online::check(dir, &inputs)?;
     }
     Ok(())

@@ -6,7 +6,7 @@
 //! setting an error names back into the option that set it, so that the message says
 //! `--duration 1e9: must be in (0, 1800] s`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, bail, Context, Result};
 use clap::ValueEnum;
@@ -78,7 +78,16 @@ impl TrajectoryArgs {
         if let Some(path) = &self.reference {
             return Ok(Box::new(dnnctl_lab::reference::read_reference_csv(path)?));
         }
-        let shape = match self.trajectory.unwrap_or(TrajectoryKind::Circle) {
+        let built = self.built_in(
+            self.trajectory.unwrap_or(TrajectoryKind::Circle),
+            &self.centre,
+        )?;
+        Ok(Box::new(built))
+    }
+
+    /// The built-in trajectory `kind` with these options, centred at `centre`.
+    fn built_in(&self, kind: TrajectoryKind, centre: &[f64]) -> Result<BuiltIn> {
+        let shape = match kind {
             TrajectoryKind::Circle => Shape::Circle {
                 radius_m: self.radius,
                 speed_m_s: self.speed,
@@ -93,8 +102,8 @@ impl TrajectoryArgs {
             },
             TrajectoryKind::Hover => Shape::Hover,
         };
-        let c = triple(&self.centre, "centre")?;
-        let built = BuiltIn::new(shape, self.plane.into(), c, self.hover).map_err(|e| match e {
+        let c = triple(centre, "centre")?;
+        BuiltIn::new(shape, self.plane.into(), c, self.hover).map_err(|e| match e {
             TrajectoryError::OutOfRange {
                 setting,
                 value,
@@ -112,8 +121,7 @@ impl TrajectoryArgs {
                 anyhow!("--{flag} {value}: must {requirement}")
             }
             other => other.into(),
-        })?;
-        Ok(Box::new(built))
+        })
     }
 
     /// Checks the options without reading files: the shape's (also when a --reference is
@@ -123,7 +131,19 @@ impl TrajectoryArgs {
             reference: None,
             ..self.clone()
         };
-        shape_only.build().map(drop)
+        shape_only.build()?;
+        // The shape options of the other shapes too (a NaN --size with a circle was taken
+        // without a word): their ranges only, each shape put high above the ground so that
+        // the centre, checked above with the shape flown, does not count twice.
+        let high = [0.0, 0.0, dnnctl_sim::trajectory::MAX_CENTRE_M];
+        for kind in [
+            TrajectoryKind::Circle,
+            TrajectoryKind::Eight,
+            TrajectoryKind::Square,
+        ] {
+            self.built_in(kind, &high)?;
+        }
+        Ok(())
     }
 }
 
@@ -217,6 +237,14 @@ pub struct SimArgs {
 }
 
 impl SimArgs {
+    /// The files these options read: the vehicle file and the one the PID comes from.
+    pub fn reads(&self) -> impl Iterator<Item = &Path> {
+        self.vehicle
+            .iter()
+            .chain(&self.pid_from)
+            .map(PathBuf::as_path)
+    }
+
     pub fn config(&self) -> Result<SimConfig> {
         let mut c = SimConfig {
             duration_s: self.duration,

@@ -37,21 +37,32 @@ pub struct Args {
     pub trajectory: TrajectoryArgs,
     #[command(flatten)]
     pub sim: SimArgs,
-    /// Output file (or, with --training-set, directory).
+    /// Output file (or, with --training-set, directory). A flight that does not finish is
+    /// written beside it instead, as NAME.failed.EXT (f.mcap -> f.failed.mcap), so the output
+    /// is never replaced by a failed flight; an existing NAME.failed.EXT is replaced only
+    /// when it is a dnnctl flight log, or with --force.
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Replace the files this command writes beside its output (see above) even when they
+    /// are not recognisably dnnctl's own output of that kind.
+    #[arg(long)]
+    pub force: bool,
+
     /// Log format (default: csv for a .csv output, else mcap).
     #[arg(long, value_enum)]
     pub format: Option<Format>,
     /// Write the training flights instead: the paper's slow circle and eight on the xy, xz and
     /// yz planes at 1 m/s, then the eights of --extra-eights, 180 s each (18,000 control steps
-    /// each).
-    #[arg(long)]
+    /// each); not with the options of one flight (--trajectory and its shape, --reference,
+    /// --duration).
+    #[arg(long, conflicts_with_all = [
+        "trajectory", "reference", "duration", "plane", "radius", "size", "side", "speed", "centre",
+    ])]
     pub training_set: bool,
     /// With --training-set: speeds of extra eights flown in each plane after the paper's six
     /// flights, m/s, comma-separated (each 0.1 to 5), e.g. 2 (the test set's fastest speed);
     /// `none` (the default): the paper's six only. Measured in docs/experiments.md.
-    #[arg(long, default_value = "none", value_parser = parse_speeds)]
+    #[arg(long, default_value = "none", value_parser = parse_speeds, requires = "training_set")]
     pub extra_eights: ExtraEights,
     /// Print a JSON summary on stdout.
     #[arg(long)]
@@ -81,15 +92,29 @@ fn parse_speeds(s: &str) -> Result<ExtraEights, String> {
     if s == "none" {
         return Ok(ExtraEights(Vec::new()));
     }
-    s.split(',')
+    let speeds: Vec<f64> = s
+        .split(',')
         .map(|v| match v.trim().parse::<f64>() {
             Ok(x) if (0.1..=5.0).contains(&x) => Ok(x),
             _ => Err(format!(
                 "--extra-eights takes speeds in m/s, each 0.1 to 5, comma-separated, or `none`; got {v:?}"
             )),
         })
-        .collect::<Result<_, _>>()
-        .map(ExtraEights)
+        .collect::<Result<_, _>>()?;
+    // Each speed names three files (`train_eight_xy_v2...`): a speed given twice would fly
+    // its flights twice into the same files.
+    if let Some(twice) = speeds
+        .iter()
+        .enumerate()
+        .find(|(i, v)| speeds[..*i].contains(v))
+        .map(|(_, v)| v)
+    {
+        return Err(format!(
+            "--extra-eights: the speed {twice} is given twice (each speed is three flights, \
+             written to files named by the speed)"
+        ));
+    }
+    Ok(ExtraEights(speeds))
 }
 
 /// The training flights `--training-set` writes.
@@ -107,14 +132,16 @@ const TRAINING_FLIGHT_S: f64 = 180.0;
 /// `--training-set`, each flight in the output directory) and where the log of a flight that
 /// does not finish would go.
 pub fn check_outputs(args: &Args) -> Result<()> {
+    let inputs: Vec<&Path> = args
+        .trajectory
+        .reference
+        .iter()
+        .map(PathBuf::as_path)
+        .chain(args.sim.reads())
+        .collect();
+    crate::paths::check_reads(&inputs)?;
     if !args.training_set {
-        let inputs: Vec<&Path> = args
-            .trajectory
-            .reference
-            .iter()
-            .map(PathBuf::as_path)
-            .collect();
-        return check_destinations(&args.output, &inputs);
+        return check_destinations(&args.output, &inputs, args.force);
     }
     if args.output.exists() && !args.output.is_dir() {
         bail!(
@@ -127,16 +154,21 @@ pub fn check_outputs(args: &Args) -> Result<()> {
         Format::Mcap => "mcap",
     };
     for flight in training_flights(args)? {
-        check_destinations(&args.output.join(format!("{}.{ext}", flight.stem)), &[])?;
+        check_destinations(
+            &args.output.join(format!("{}.{ext}", flight.stem)),
+            &inputs,
+            args.force,
+        )?;
     }
     Ok(())
 }
 
 pub fn run(args: Args, global: &Global) -> Result<()> {
+    // The paths first: the options below read the vehicle files.
+    check_outputs(&args)?;
     args.trajectory.validate()?;
     let gains = args.sim.pid_gains()?;
     let config = args.sim.config()?;
-    check_outputs(&args)?;
     let mut summaries = Vec::new();
     if args.training_set {
         if args.trajectory.reference.is_some() {
@@ -272,10 +304,17 @@ pub fn failed_path(path: &Path) -> PathBuf {
     path.with_file_name(name)
 }
 
-/// Checks, before flying, the output and the file a failed flight would be written to.
-fn check_destinations(path: &Path, inputs: &[&Path]) -> Result<()> {
+/// Checks, before flying, the output and the file a failed flight would be written to (not
+/// named by the user: replaced only when it is a flight log dnnctl wrote, or with `force`).
+fn check_destinations(path: &Path, inputs: &[&Path], force: bool) -> Result<()> {
     dnnctl_io::check_output_file(path, inputs)?;
-    dnnctl_io::check_output_file(&failed_path(path), inputs)?;
+    dnnctl_io::check_sibling(
+        &failed_path(path),
+        inputs,
+        &dnnctl_lab::flight_log::MARKS,
+        "a flight log of dnnctl fly",
+        force,
+    )?;
     Ok(())
 }
 

@@ -18,9 +18,16 @@ pub struct Args {
     /// directories of them, as for `ingest`.
     #[arg(required = true)]
     pub logs: Vec<PathBuf>,
-    /// The identified vehicle file (TOML); the report is written beside it.
+    /// The identified vehicle file (TOML). Its report is written beside it: for v.toml,
+    /// v.identify.md, v.identify.json, v.identify.svg and (with --validate) v.validate.svg;
+    /// an existing one of these is replaced only when it is dnnctl identify's, or with --force.
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Replace the files this command writes beside its output (see above) even when they
+    /// are not recognisably dnnctl's own output of that kind.
+    #[arg(long)]
+    pub force: bool,
+
     /// Which topic or column is what (the TOML mapping file of `ingest --mapping`); the
     /// pose's orientation is needed for the attitude loop, the latency and the drag.
     #[arg(long, value_name = "FILE")]
@@ -46,8 +53,18 @@ pub fn check_outputs(args: &Args) -> Result<()> {
     let mut inputs: Vec<&Path> = args.logs.iter().map(PathBuf::as_path).collect();
     inputs.extend(args.mapping.as_deref());
     inputs.extend(args.base.as_deref());
-    for o in IdentifyFiles::beside(&args.output).all() {
-        dnnctl_io::check_output_file(o, &inputs)?;
+    crate::paths::check_reads(&inputs)?;
+    crate::source_args::check_flight_modes(args.flight_modes.as_ref(), &args.logs)?;
+    let files = IdentifyFiles::beside(&args.output);
+    dnnctl_io::check_output_file(&files.vehicle, &inputs)?;
+    for (sibling, marks) in IdentifyFiles::marks(&files) {
+        dnnctl_io::check_sibling(
+            sibling,
+            &inputs,
+            &marks,
+            "a report file of dnnctl identify",
+            args.force,
+        )?;
     }
     Ok(())
 }

@@ -17,9 +17,16 @@ pub struct Args {
     /// MCAP files, rosbag2 folders, PX4 ULog (.ulg) files, CSV files, or directories of them.
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
-    /// The dataset to write (the manifest goes beside it, as .json).
+    /// The dataset to write. Writes two files: the dataset and its manifest beside it, with
+    /// the extension .json (a.parquet -> a.json); an existing manifest is replaced only when
+    /// it is a dnnctl manifest, or with --force.
     #[arg(short, long, default_value = "data/dataset.parquet")]
     pub output: PathBuf,
+    /// Replace the files this command writes beside its output (see above) even when they
+    /// are not recognisably dnnctl's own output of that kind.
+    #[arg(long)]
+    pub force: bool,
+
     /// Samples per axis, chosen evenly over all segments of all logs (1 to 100,000,000; at
     /// most the control steps the logs hold).
     #[arg(long, default_value_t = 100_000, value_parser = crate::ranges::count::<usize, 1, 100_000_000>)]
@@ -46,7 +53,13 @@ pub fn check_outputs(args: &Args) -> Result<()> {
         .map(PathBuf::as_path)
         .chain(args.source.mapping.as_deref())
         .collect();
-    Ok(dnnctl_dataset::check_output(&args.output, &inputs)?)
+    crate::paths::check_reads(&inputs)?;
+    crate::source_args::check_flight_modes(args.source.flight_modes.as_ref(), &args.inputs)?;
+    Ok(dnnctl_dataset::check_output(
+        &args.output,
+        &inputs,
+        args.force,
+    )?)
 }
 
 pub fn run(args: Args, global: &Global) -> Result<()> {

@@ -12,7 +12,9 @@ mod flight_args;
 mod fly;
 mod identify;
 mod ingest;
+mod messages;
 mod nets;
+mod paths;
 mod pretrain;
 mod progress;
 mod ranges;
@@ -77,19 +79,19 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
 pub fn check_before_work(cli: &Cli) -> anyhow::Result<()> {
     match &cli.command {
         Command::Fly(args) => {
+            fly::check_outputs(args)?;
             args.trajectory.validate()?;
             args.sim.pid_gains()?;
-            args.sim.config()?;
-            fly::check_outputs(args)
+            args.sim.config().map(drop)
         }
         Command::Ingest(args) => ingest::check_outputs(args),
         Command::Pretrain(args) => {
-            pretrain::train_config(args)?;
-            pretrain::check_outputs(args)
+            pretrain::check_outputs(args)?;
+            pretrain::train_config(args).map(drop)
         }
         Command::Evaluate(args) => {
-            evaluate::validate(args)?;
-            evaluate::check_outputs(args)
+            evaluate::check_outputs(args)?;
+            evaluate::validate(args)
         }
         Command::Identify(args) => identify::check_outputs(args),
         Command::Reproduce(_) => Ok(()),
@@ -101,9 +103,9 @@ fn main() -> ExitCode {
     match dispatch(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
-            eprintln!("error: {err}");
+            eprintln!("error: {}", messages::tidy(&err.to_string()));
             for cause in err.chain().skip(1) {
-                eprintln!("  caused by: {cause}");
+                eprintln!("  caused by: {}", messages::tidy(&cause.to_string()));
             }
             ExitCode::from(2)
         }

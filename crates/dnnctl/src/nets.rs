@@ -132,12 +132,16 @@ pub struct LearnerArgs {
     /// Update rule: gradient (steps per control step from --gradient-steps) or quasi-newton.
     #[arg(long, value_enum, default_value = "gradient")]
     pub update: Update,
-    /// Gradient steps per control step, 1 to 100 (the authors' code: up to 10).
-    #[arg(long, default_value_t = 1)]
-    pub gradient_steps: u32,
-    /// Samples in the quasi-Newton window, 1 to 1000.
-    #[arg(long, default_value_t = 10)]
-    pub window: usize,
+    /// With --update gradient: gradient steps per control step, 1 to 100 (the authors' code:
+    /// up to 10) [default: 1].
+    #[arg(long)]
+    #[serde(serialize_with = "serialize_steps")]
+    pub gradient_steps: Option<u32>,
+    /// With --update quasi-newton: samples in the quasi-Newton window, 1 to 1000 [default:
+    /// 10].
+    #[arg(long)]
+    #[serde(serialize_with = "serialize_window")]
+    pub window: Option<usize>,
     /// Fuzzy scales `E,Ed` (m, m/s): the error and error rate that count as "big" in the rule
     /// base, for every axis; `model` (the default) takes the model file's (`dnnctl pretrain
     /// --fuzzy-e-scale --fuzzy-edot-scale`, default 0.5 m and 1 m/s, chosen by measurement).
@@ -154,6 +158,20 @@ pub struct LearnerArgs {
     /// measured in docs/experiments.md) or false (the paper's plain step).
     #[arg(long, default_value_t = LearnerConfig::default().normalize, action = clap::ArgAction::Set)]
     pub normalize: bool,
+}
+
+/// `--gradient-steps` when not given.
+const DEFAULT_GRADIENT_STEPS: u32 = 1;
+/// `--window` when not given.
+const DEFAULT_WINDOW: usize = 10;
+
+/// The report's settings show the value in use, given or not.
+fn serialize_steps<S: Serializer>(v: &Option<u32>, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_u32(v.unwrap_or(DEFAULT_GRADIENT_STEPS))
+}
+
+fn serialize_window<S: Serializer>(v: &Option<usize>, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_u64(v.unwrap_or(DEFAULT_WINDOW) as u64)
 }
 
 impl LearnerArgs {
@@ -192,10 +210,10 @@ impl LearnerArgs {
             feedforward: (self.learner == Learner::Ff).then_some(ff),
             rule: match self.update {
                 Update::QuasiNewton => UpdateRule::QuasiNewton {
-                    window: self.window,
+                    window: self.window.unwrap_or(DEFAULT_WINDOW),
                 },
                 Update::Gradient => UpdateRule::Gradient {
-                    steps: self.gradient_steps,
+                    steps: self.gradient_steps.unwrap_or(DEFAULT_GRADIENT_STEPS),
                 },
             },
         };
@@ -205,10 +223,10 @@ impl LearnerArgs {
             feedforward: Some(ff),
             rule: match config.rule {
                 UpdateRule::Gradient { .. } => UpdateRule::QuasiNewton {
-                    window: self.window,
+                    window: self.window.unwrap_or(DEFAULT_WINDOW),
                 },
                 UpdateRule::QuasiNewton { .. } => UpdateRule::Gradient {
-                    steps: self.gradient_steps,
+                    steps: self.gradient_steps.unwrap_or(DEFAULT_GRADIENT_STEPS),
                 },
             },
             ..config
@@ -218,6 +236,18 @@ impl LearnerArgs {
                 let flag = e.setting().replace('_', "-");
                 anyhow::anyhow!("--{flag} {}: must be {}", e.value(), e.valid_range())
             })?;
+        }
+        // Then: an option of the other rule would be ignored without a word.
+        match (self.update, self.window, self.gradient_steps) {
+            (Update::Gradient, Some(w), _) => anyhow::bail!(
+                "--window {w} is the quasi-Newton rule's: give --update quasi-newton, or leave \
+                 --window out (the gradient rule's option is --gradient-steps)"
+            ),
+            (Update::QuasiNewton, _, Some(n)) => anyhow::bail!(
+                "--gradient-steps {n} is the gradient rule's: give --update gradient, or leave \
+                 --gradient-steps out (the quasi-Newton rule's option is --window)"
+            ),
+            _ => {}
         }
         Ok(config)
     }

@@ -60,9 +60,9 @@ pub struct Args {
     pub time_limit_s: Option<f64>,
     #[arg(long, value_enum, default_value = "bfgs")]
     pub optimizer: OptimizerArg,
-    /// Curvature pairs kept by L-BFGS (1 to 100).
-    #[arg(long, default_value_t = 10)]
-    pub lbfgs_memory: usize,
+    /// With --optimizer lbfgs: curvature pairs kept, 1 to 100 [default: 10].
+    #[arg(long)]
+    pub lbfgs_memory: Option<usize>,
     #[arg(long, value_enum, default_value = "min-max")]
     pub scaling: ScalingArg,
     /// Weight of the L2 penalty on the parameters, 0 to 1000 (the authors used 1e-3).
@@ -137,6 +137,9 @@ struct Summary {
     seconds: f64,
 }
 
+/// `--lbfgs-memory` when not given.
+const DEFAULT_LBFGS_MEMORY: usize = 10;
+
 /// `--threads`, or with 0 the machine's cores shared among the axes trained at once.
 fn threads_per_axis(threads: usize, jobs: usize) -> usize {
     if threads > 0 {
@@ -151,10 +154,12 @@ fn threads_per_axis(threads: usize, jobs: usize) -> usize {
 /// dataset or its manifest.
 pub fn check_outputs(args: &Args) -> Result<()> {
     let manifest = dnnctl_dataset::manifest_path(&args.dataset);
-    Ok(dnnctl_io::check_output_file(
-        &args.output,
-        &[&args.dataset, &manifest],
-    )?)
+    let inputs: Vec<&std::path::Path> = [args.dataset.as_path(), manifest.as_path()]
+        .into_iter()
+        .chain(args.vehicle.as_deref())
+        .collect();
+    crate::paths::check_reads(&inputs)?;
+    Ok(dnnctl_io::check_output_file(&args.output, &inputs)?)
 }
 
 /// A training option's error in terms of the command line.
@@ -193,7 +198,7 @@ pub fn train_config(args: &Args) -> Result<TrainConfig> {
         optimizer: match args.optimizer {
             OptimizerArg::Bfgs => Optimizer::Bfgs,
             OptimizerArg::Lbfgs => Optimizer::Lbfgs {
-                memory: args.lbfgs_memory,
+                memory: args.lbfgs_memory.unwrap_or(DEFAULT_LBFGS_MEMORY),
             },
         },
         max_iterations: args.max_iters,
@@ -211,16 +216,18 @@ pub fn train_config(args: &Args) -> Result<TrainConfig> {
     if let Some(p) = &args.vehicle {
         dnnctl_sim::vehicle::Vehicle::read(p)?;
     }
-    if args.optimizer == OptimizerArg::Bfgs {
-        // --lbfgs-memory is not used with BFGS; a bad value is still a mistake.
+    if let (OptimizerArg::Bfgs, Some(m)) = (args.optimizer, args.lbfgs_memory) {
+        // Its range first (a bad value is a mistake either way), then: it would be ignored
+        // without a word.
         TrainConfig {
-            optimizer: Optimizer::Lbfgs {
-                memory: args.lbfgs_memory,
-            },
+            optimizer: Optimizer::Lbfgs { memory: m },
             ..config.clone()
         }
         .check()
         .map_err(option_error)?;
+        anyhow::bail!(
+            "--lbfgs-memory {m} is L-BFGS's: give --optimizer lbfgs, or leave --lbfgs-memory out"
+        );
     }
     ModelOptions {
         tilt_limit_deg: args
@@ -239,9 +246,10 @@ pub fn train_config(args: &Args) -> Result<TrainConfig> {
 
 pub fn run(args: Args, global: &Global) -> Result<()> {
     let started = Instant::now();
+    // The paths first: checking the options reads the vehicle file.
+    check_outputs(&args)?;
     let config = train_config(&args)?;
 
-    check_outputs(&args)?;
     let ds = read_dataset(&args)?;
     let data: Vec<AxisData<'_>> = ds
         .axes

@@ -55,12 +55,21 @@ pub fn check(args: &Args) -> Result<()> {
             args.models.len()
         );
     }
+    // Every path it reads first (the options below read the vehicle files).
+    let inputs: Vec<&std::path::Path> = args
+        .models
+        .iter()
+        .map(PathBuf::as_path)
+        .chain(args.sim.reads())
+        .collect();
+    crate::paths::check_reads(&inputs)?;
     learners(&args.learner)?;
-    args.sim.config_after_hover(args.hover)?;
-    args.sim.pid_gains()?;
+    // --hover first: the flight's length check below names both options.
     if !(args.hover.is_finite() && (0.0..=600.0).contains(&args.hover)) {
         bail!("--hover {}: must be 0 to 600 s", args.hover);
     }
+    args.sim.config_after_hover(args.hover)?;
+    args.sim.pid_gains()?;
     if let Some(g) = &args.pid_tuned_xy {
         if g.len() != 2
             || !g
@@ -71,7 +80,6 @@ pub fn check(args: &Args) -> Result<()> {
         }
     }
     dnnctl_io::check_name(&args.name, "--name")?;
-    let inputs: Vec<&std::path::Path> = args.models.iter().map(PathBuf::as_path).collect();
     dnnctl_io::check_output_dir(
         &args.reports.join(&args.name),
         &dnnctl_report::REPORT_DIR,

@@ -59,6 +59,28 @@ pub struct SourceArgs {
     pub flight_modes: Option<Vec<String>>,
 }
 
+/// Refuses `--flight-modes` when no input is a PX4 ULog (the only format with flight modes):
+/// it would be ignored without a word.
+pub fn check_flight_modes(flight_modes: Option<&Vec<String>>, inputs: &[PathBuf]) -> Result<()> {
+    if flight_modes.is_none() {
+        return Ok(());
+    }
+    let sources = dnnctl_ingest::ingest::find_sources(inputs)?;
+    if sources
+        .iter()
+        .any(|s| s.kind == dnnctl_ingest::ingest::SourceKind::Ulog)
+    {
+        return Ok(());
+    }
+    let first = sources
+        .first()
+        .map_or(String::new(), |s| format!(" ({} is {:?})", s.name, s.kind));
+    anyhow::bail!(
+        "--flight-modes keeps the steps of PX4 ULog logs flown in those modes, and none of the \
+         inputs is a ULog{first}; leave --flight-modes out"
+    )
+}
+
 impl SourceArgs {
     /// Whether no option is given.
     pub fn is_empty(&self) -> bool {

@@ -63,6 +63,23 @@ impl IdentifyFiles {
         }
     }
 
+    /// The report files beside the vehicle file, each with what dnnctl writes in it (its
+    /// heading, format or figure title), by which an existing one is known as identify's.
+    pub fn marks(&self) -> [(&Path, Vec<&'static [u8]>); 4] {
+        [
+            (
+                self.markdown.as_path(),
+                vec![&b"# Vehicle identification: "[..]],
+            ),
+            (self.json.as_path(), vec![&b"\"dnnctl-identify/"[..]]),
+            (self.fit_svg.as_path(), vec![&b"the identified model"[..]]),
+            (
+                self.validate_svg.as_path(),
+                vec![&b"the identified vehicle and PID"[..]],
+            ),
+        ]
+    }
+
     /// Every file, the vehicle file first.
     pub fn all(&self) -> [&Path; 5] {
         [
