@@ -165,8 +165,8 @@ pub fn check_outputs(args: &Args) -> Result<()> {
     let report = args.reports.join(&args.name);
     dnnctl_io::check_output_dir(&report, &kind, &inputs)?;
     if let Some(dir) = &args.save_online {
-        dnnctl_io::check_apart(dir, &report)?;
         dnnctl_lab::save_online::check(dir, &inputs)?;
+        dnnctl_io::check_apart(dir, &report)?;
     }
     Ok(())
 }

@@ -164,9 +164,9 @@ pub fn check_outputs(args: &Args) -> Result<()> {
 }
 
 pub fn run(args: Args, global: &Global) -> Result<()> {
-    // The paths first: the options below read the vehicle files.
-    check_outputs(&args)?;
+    // The shape (no file read), then the paths: the options below read the vehicle files.
     args.trajectory.validate()?;
+    check_outputs(&args)?;
     let gains = args.sim.pid_gains()?;
     let config = args.sim.config()?;
     let mut summaries = Vec::new();

@@ -182,11 +182,16 @@ fn print_logs(m: &Manifest) {
 /// Damage and loss, per log.
 fn print_losses(m: &Manifest) {
     for l in &m.logs {
+        // Tidied like the errors: a warning may quote the input.
         for (why, n) in &l.lost_messages {
-            eprintln!("{}: warning: lost {n} messages: {why}", l.name);
+            let text = format!("{}: warning: lost {n} messages: {why}", l.name);
+            eprintln!("{}", crate::messages::tidy(&text));
         }
         for w in &l.warnings {
-            eprintln!("{}: warning: {w}", l.name);
+            eprintln!(
+                "{}",
+                crate::messages::tidy(&format!("{}: warning: {w}", l.name))
+            );
         }
     }
 }

@@ -79,8 +79,8 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
 pub fn check_before_work(cli: &Cli) -> anyhow::Result<()> {
     match &cli.command {
         Command::Fly(args) => {
-            fly::check_outputs(args)?;
             args.trajectory.validate()?;
+            fly::check_outputs(args)?;
             args.sim.pid_gains()?;
             args.sim.config().map(drop)
         }

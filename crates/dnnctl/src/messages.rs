@@ -1,5 +1,5 @@
-//! Every error message is tidied here before it is printed, so that the rules of issue 20
-//! hold whichever crate wrote the text:
+//! Every error message (and `ingest`'s warnings, which may quote the input) is tidied here
+//! before it is printed, so that the rules of issue 20 hold whichever crate wrote the text:
 //!
 //! - no number has more than 6 significant digits (Rust prints `1e300` as 301 digits and
 //!   `0.1 + 0.2` as 17): a decimal number with more is rounded to 6, an integer of more than
