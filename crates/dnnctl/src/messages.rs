@@ -1,9 +1,11 @@
 //! Every error message (and `ingest`'s warnings, which may quote the input) is tidied here
 //! before it is printed, so that the rules of issue 20 hold whichever crate wrote the text:
 //!
-//! - no number has more than 6 significant digits (Rust prints `1e300` as 301 digits and
-//!   `0.1 + 0.2` as 17): a decimal number with more is rounded to 6, an integer of more than
-//!   20 digits (no `u64` has more; only a float prints so) is written as `1e300`;
+//! - no number is printed with float-printing noise (Rust prints `1e300` as 301 digits and
+//!   `0.1 + 0.2` as 17 significant digits): a fraction of more than 6 digits is rounded to 6
+//!   significant digits (a number whose integer part has 6 or more, such as a time in
+//!   seconds since 1970, keeps that part), an integer of more than 20 digits (no `u64` has
+//!   more; only a float prints so) is written as `1e300`;
 //! - no control character reaches the terminal: each is written as an escape (`\0`,
 //!   `\x1b`), and a run of one repeated is shortened (a CSV of 5,000 NUL bytes printed
 //!   them all);
@@ -81,23 +83,33 @@ fn number_end(chars: &[char], start: usize) -> usize {
     i
 }
 
-/// `token` as printed: itself, or rounded to 6 significant digits when it has more.
+/// `token` as printed: itself, or shorter when its length is float-printing noise: an
+/// integer of more than 20 digits, a fraction of more than 6 digits, a mantissa of more than
+/// 6 significant digits. A number whose integer part alone has 6 digits or more (a time in
+/// seconds since 1970) keeps that part whole: rounding it would change what it says.
 fn rounded(token: &str) -> String {
-    let mantissa = token.split(['e', 'E']).next().unwrap_or(token);
-    let is_integer = mantissa == token && !token.contains('.');
-    let significant = mantissa
-        .chars()
-        .filter(char::is_ascii_digit)
-        .skip_while(|&c| c == '0')
-        .count();
-    let too_long = if is_integer {
-        token.len() > 20
-    } else {
-        significant > 6
+    let Ok(v) = token.parse::<f64>() else {
+        return token.to_string();
     };
-    match token.parse::<f64>() {
-        Ok(v) if too_long => short(v),
-        _ => token.to_string(),
+    let significant = |s: &str| {
+        s.chars()
+            .filter(char::is_ascii_digit)
+            .skip_while(|&c| c == '0')
+            .count()
+    };
+    if let Some((mantissa, _)) = token.split_once(['e', 'E']) {
+        return if significant(mantissa) > 6 {
+            short(v)
+        } else {
+            token.to_string()
+        };
+    }
+    match token.split_once('.') {
+        None if token.len() > 20 => short(v),
+        None => token.to_string(),
+        Some((_, fraction)) if fraction.len() <= 6 => token.to_string(),
+        Some((int, _)) if significant(int) >= 6 => format!("{v:.0}"),
+        Some(_) => short(v),
     }
 }
 
@@ -183,6 +195,10 @@ mod tests {
             "x 2.5e-7 and 1.23457e-300"
         );
         assert_eq!(tidy("sha abc123456789012"), "sha abc123456789012");
+        assert_eq!(
+            tidy("from 1700000010 s to 1700000010.5 s, then 1700000010.12345678"),
+            "from 1700000010 s to 1700000010.5 s, then 1700000010"
+        );
     }
 
     #[test]
