@@ -85,7 +85,7 @@ fn learns_a_pid_like_law_with_validation_on_held_out_segments() {
 #[test]
 fn same_seed_same_bytes_other_seed_other_bytes() {
     let s = synth(800, 4, 2.0, 0.6, 2);
-    let meta = ControlMeta::from_data(&s.inputs, &s.targets, None);
+    let meta = ControlMeta::from_data(&s.inputs, &s.targets, Some(0.35)); // a plausible limit (the data command up to 3 rad)
     let file = |seed: u64| {
         let cfg = TrainConfig {
             seed,
@@ -166,7 +166,7 @@ fn model_file_round_trips_and_predicts_the_same() {
 fn wrong_version_and_shapes_are_clear_errors() {
     let s = synth(300, 2, 1.0, 0.2, 4);
     let t = train_axis(&s.data("x"), &quick(), 0, None).unwrap();
-    let meta = ControlMeta::from_data(&s.inputs, &s.targets, None);
+    let meta = ControlMeta::from_data(&s.inputs, &s.targets, Some(0.35)); // a plausible limit (the data command up to 3 rad)
     let m = ModelFile::new(
         None,
         0,
@@ -299,7 +299,7 @@ fn runs_to_convergence_without_error() {
 fn absurd_parameters_are_refused_with_their_place() {
     let s = synth(300, 2, 1.0, 0.2, 4);
     let t = train_axis(&s.data("z"), &quick(), 2, None).unwrap();
-    let meta = ControlMeta::from_data(&s.inputs, &s.targets, None);
+    let meta = ControlMeta::from_data(&s.inputs, &s.targets, Some(0.35)); // a plausible limit (the data command up to 3 rad)
     let m = ModelFile::new(None, 0, vec![AxisModel::new("z", &t.net, meta, t.record)]);
     let path = std::path::Path::new("models/odd.json");
     let largest = m.axes[0]
