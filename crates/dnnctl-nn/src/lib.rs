@@ -11,7 +11,8 @@
 //!   random-search initialization, BFGS with a More-Thuente line search (argmin),
 //!   validation on held-out segments; three axes in parallel.
 //! - [`model`]: the JSON model file, written atomically, checked on load ([`param_check`]:
-//!   no parameter non-finite or absurdly large).
+//!   no parameter non-finite or absurdly large; [`plausible`]: the command limit, ranges,
+//!   scaling and fuzzy scales inside what `pretrain` writes, one entry per axis).
 //! - [`scaling`]: OpenNN's scaling layers.
 //! - [`robust`]: the outliers of a command series (robust quantile fences and a plausible
 //!   bound), which `ingest` drops and `pretrain` leaves out of training and limits.
@@ -49,6 +50,7 @@ pub mod inputs;
 pub mod model;
 pub mod net;
 pub mod param_check;
+pub mod plausible;
 pub mod robust;
 pub mod scaling;
 pub mod tanh;
