@@ -54,7 +54,7 @@ fn the_paper_test_set_gives_every_controller_on_every_trajectory_reproducibly() 
     let a = evaluate(dir.path(), "a", &[]);
     let table = mae_table(&a);
     for t in ["slow circle", "fast circle", "square"] {
-        for c in ["PID", "DNN0", "DNN", "PID tuned", "PID+FF"] {
+        for c in ["PID", "DNN0", "DNN", "PID tuned", "PID+FF", "PID tuned+FF"] {
             let m = table
                 .iter()
                 .find(|(tt, cc, _)| tt == t && cc == c)
@@ -118,6 +118,44 @@ fn a_heavier_vehicle_in_wind_does_not_diverge() {
     assert!(!md.contains("stopped:"), "a flight did not finish:\n{md}");
 }
 
+/// `PID tuned+FF` is tuned on the training flights only: other test trajectories (and another
+/// scored duration) leave its gains and preview as they were, and they are in the report.
+#[test]
+fn the_tuned_feed_forward_row_is_tuned_on_the_training_flights_only() {
+    let dir = tempdir();
+    let hover = evaluate_n(dir.path(), "hover", 1, &["--trajectory", "hover"]);
+    let circle = evaluate_n(
+        dir.path(),
+        "circle",
+        1,
+        &[
+            "--trajectory",
+            "circle",
+            "--speed",
+            "1.5",
+            "--duration",
+            "20",
+        ],
+    );
+    for key in ["pid_tuned_ff", "pid_tuned_gains"] {
+        let a = &hover["settings"][key];
+        assert!(a.is_object(), "{key} missing: {}", hover["settings"]);
+        assert_eq!(a, &circle["settings"][key], "{key}");
+    }
+    let ff = &circle["settings"]["pid_tuned_ff"];
+    for field in ["acceleration_gain", "velocity_gain", "preview_s"] {
+        assert!(ff[field].as_f64().is_some(), "{field}: {ff}");
+    }
+    // The row flies, and on a fast circle the reference ahead pays: below the PID tuned.
+    let table = mae_table(&circle);
+    let get = |c: &str| table.iter().find(|(_, cc, _)| cc == c).unwrap().2;
+    assert!(get("PID tuned+FF") < get("PID tuned"), "{table:?}");
+    let saved: Value =
+        serde_json::from_slice(&fs::read(dir.path().join("circle").join("report.json")).unwrap())
+            .unwrap();
+    assert_eq!(&saved["settings"]["pid_tuned_ff"], ff);
+}
+
 #[test]
 fn mcap_of_each_flight_on_request() {
     let dir = tempdir();
@@ -130,7 +168,7 @@ fn mcap_of_each_flight_on_request() {
     let flights = fs::read_dir(dir.path().join("withmcap/flights"))
         .unwrap()
         .count();
-    assert_eq!(flights, 5);
+    assert_eq!(flights, 6);
 }
 
 #[test]
@@ -218,7 +256,7 @@ fn a_recorded_log_is_replayed_and_shadowed() {
     // Replay: the log's reference flown again by every controller.
     let r = evaluate_n(dir.path(), "replay", 1, &["--log", log.to_str().unwrap()]);
     let table = mae_table(&r);
-    assert_eq!(table.len(), 5, "{table:?}");
+    assert_eq!(table.len(), 6, "{table:?}");
     assert!(
         table
             .iter()

@@ -16,7 +16,11 @@ use dnnctl_sim::tune;
 use crate::error::{LabError, Result};
 use crate::nets::NetControllers;
 use crate::parallel::Runner;
+use crate::preview_pid::{PreviewPid, Tuned};
 use crate::progress::Stage;
+
+/// The report name of the `PID tuned+FF` row (evaluate's and the seed study's).
+pub const PID_TUNED_FF: &str = "PID tuned+FF";
 
 /// The controllers of evaluate's report.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -31,16 +35,20 @@ pub enum Column {
     PidTuned,
     /// The PID with the reference's acceleration as feed-forward; a reference row.
     PidFf,
+    /// The PID tuned plus feed-forward of the reference sampled ahead, its gains and preview
+    /// tuned on the training flights ([`crate::preview_pid`]); a reference row.
+    PidTunedFf,
 }
 
 impl Column {
     /// Every controller, in column order.
-    pub const ALL: [Column; 5] = [
+    pub const ALL: [Column; 6] = [
         Column::Pid,
         Column::Dnn0,
         Column::Dnn,
         Column::PidTuned,
         Column::PidFf,
+        Column::PidTunedFf,
     ];
 
     /// Its column name in the report (and in the paper's table, for the first three).
@@ -51,6 +59,7 @@ impl Column {
             Column::Dnn => "DNN",
             Column::PidTuned => "PID tuned",
             Column::PidFf => "PID+FF",
+            Column::PidTunedFf => PID_TUNED_FF,
         }
     }
 }
@@ -62,6 +71,8 @@ pub enum Pilot<'n> {
     Pid(PidGains),
     /// A PID with these gains and the reference's acceleration as feed-forward.
     PidFf(PidGains),
+    /// The tuned PID with feed-forward of the reference it flies, sampled ahead.
+    PidPreview(Tuned),
     /// DNN0, frozen.
     Frozen(&'n NetControllers),
     /// The online DNN, starting from DNN0.
@@ -98,6 +109,12 @@ pub fn fly(
             plain(sim(&mut Pid::new(gains, &config.vehicle, dt)
                 .with_feedforward(config.vehicle.gravity_m_s2))?)
         }
+        Pilot::PidPreview(t) => plain(sim(&mut PreviewPid::new(
+            config,
+            t.pid,
+            t.feedforward,
+            trajectory,
+        ))?),
         Pilot::Frozen(nets) => plain(sim(&mut nets.frozen())?),
         Pilot::Online(nets) => {
             let mut online = nets.online(trajectory);
@@ -159,28 +176,57 @@ pub fn paper_test_set(hover_s: f64) -> Result<Vec<(String, Box<dyn Trajectory>)>
         .collect()
 }
 
+/// The flights the reference rows are tuned on: the paper's training flights in the xy plane
+/// (slow circle and eight, 60 s after the hover), with `base`'s vehicle and latency.
+pub(crate) struct TrainingFlights {
+    pub config: SimConfig,
+    pub hover_s: f64,
+    set: Vec<paper::TrainingFlight>,
+}
+
+impl TrainingFlights {
+    pub fn trajectories(&self) -> Vec<&dyn Trajectory> {
+        self.set
+            .iter()
+            .map(|f| &f.trajectory as &dyn Trajectory)
+            .collect()
+    }
+}
+
+pub(crate) fn training_flights(base: &SimConfig, hover_s: f64) -> Result<TrainingFlights> {
+    let set = paper::training_set(hover_s)?
+        .into_iter()
+        .filter(|f| f.plane == Plane::Xy)
+        .collect();
+    Ok(TrainingFlights {
+        config: SimConfig {
+            duration_s: hover_s + 60.0,
+            ..*base
+        },
+        hover_s,
+        set,
+    })
+}
+
 /// The PID "tuned to the limit" ([`dnnctl_sim::tune`]): its grid searched on the xy-plane
-/// training flights (slow circle and eight, 60 s after the hover, `base`'s vehicle and
-/// latency), in parallel.
+/// training flights ([`training_flights`]), in parallel.
 pub fn tune_pid(
     base: &SimConfig,
     start: &PidGains,
     hover_s: f64,
     runner: Runner<'_>,
 ) -> Result<PidGains> {
-    let training = paper::training_set(hover_s)?;
-    let flights: Vec<&dyn Trajectory> = training
-        .iter()
-        .filter(|f| f.plane == Plane::Xy)
-        .map(|f| &f.trajectory as &dyn Trajectory)
-        .collect();
-    let config = SimConfig {
-        duration_s: hover_s + 60.0,
-        ..*base
-    };
+    let training = training_flights(base, hover_s)?;
+    let flights = training.trajectories();
     let grid = tune::grid();
     let scores = runner.map(Stage::TunePid, &grid, |&pair| {
-        Ok(tune::score(&config, start, pair, &flights, hover_s)?)
+        Ok(tune::score(
+            &training.config,
+            start,
+            pair,
+            &flights,
+            hover_s,
+        )?)
     })?;
     let best = tune::best(&grid, &scores).ok_or(LabError::NoTunedGains)?;
     Ok(tune::with_xy(start, best))

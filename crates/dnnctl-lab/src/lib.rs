@@ -1,8 +1,9 @@
 //! The experiment engine of dnnctl: what the paper's experiments do, as functions of typed
 //! settings, with no command line in them.
 //!
-//! - [`evaluate`]: PID, DNN0, the online DNN and two reference rows (the PID tuned to the
-//!   limit by [`tune_pid`], the PID with feed-forward) flown on the same trajectories with the
+//! - [`evaluate`]: PID, DNN0, the online DNN and three reference rows (the PID tuned to the
+//!   limit by [`tune_pid`], the PID with feed-forward, and the tuned PID with feed-forward of
+//!   the reference ahead, [`preview_pid`]) flown on the same trajectories with the
 //!   same noise seeds, and the report ([`Evaluation`], set up by an [`EvaluateConfig`]).
 //! - [`seeds`]: the pretrain-seed study, several DNN0s with both learners, flown as evaluate
 //!   flies ([`flying`]), with its table.
@@ -47,7 +48,7 @@
 //! };
 //! let runner = Runner::silent();
 //! let evaluation = Evaluation::prepare(config)?;
-//! let tuned = evaluation.tune_pid(runner)?;
+//! let tuned = evaluation.tune(runner)?;
 //! let flights = evaluation.fly(tuned, runner)?;
 //! let written = evaluation.write(flights)?;
 //! print!("{}", written.table);
@@ -63,6 +64,7 @@ pub mod identify;
 pub mod limits;
 pub mod nets;
 pub mod parallel;
+pub mod preview_pid;
 pub mod progress;
 pub mod reference;
 pub mod save_online;
@@ -74,4 +76,5 @@ pub use evaluate::{EvaluateConfig, Evaluation, Route};
 pub use flying::{tune_pid, Column};
 pub use nets::NetControllers;
 pub use parallel::Runner;
+pub use preview_pid::Tuned;
 pub use progress::{Bar, Progress, Silent, Stage};

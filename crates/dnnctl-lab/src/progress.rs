@@ -8,6 +8,8 @@
 pub enum Stage {
     /// The PID grid search ([`crate::tune_pid`]); units: gain pairs.
     TunePid,
+    /// The feed-forward grid of `PID tuned+FF` ([`crate::preview_pid`]); units: settings.
+    TuneFeedForward,
     /// Evaluate's flights; units: flights.
     EvaluateFlights,
     /// The seed study's flights; units: flights.

@@ -132,22 +132,18 @@ impl Pid {
     }
 }
 
-impl Controller for Pid {
-    fn command(&mut self, obs: &Observation) -> [f64; 3] {
-        let ff = match self.feedforward {
-            Some(g) => {
-                let a = dnnctl_frames::rotation::world_to_heading(
-                    obs.reference.acceleration_m_s2,
-                    obs.estimate.euler_rad[2],
-                );
-                [
-                    (a[0] / g).atan(),
-                    -(a[1] / g).atan(),
-                    obs.reference.velocity_m_s[2],
-                ]
-            }
-            None => [0.0; 3],
-        };
+impl Pid {
+    /// One control step with `feedforward_cmd` added to each axis's output before the limits
+    /// (command units: rad for x and y, m/s for z; already in the control direction). The
+    /// caller decides what it is: [`Controller::command`] passes the current step's reference
+    /// acceleration when [`Pid::with_feedforward`] is set, a caller that knows the reference
+    /// ahead may pass a sample of it.
+    pub fn command_with_feedforward(
+        &mut self,
+        obs: &Observation,
+        feedforward_cmd: [f64; 3],
+    ) -> [f64; 3] {
+        let ff = feedforward_cmd;
         let mut out = [0.0; 3];
         for axis in 0..3 {
             let g = &self.gains.axes[axis];
@@ -175,5 +171,42 @@ impl Controller for Pid {
                 unsaturated(self.integral[axis]).clamp(-self.limits[axis], self.limits[axis]);
         }
         out
+    }
+}
+
+/// The feed-forward command of a reference sample's acceleration and velocity in the heading
+/// frame: tilt `acceleration_gain * atan(a / g) + velocity_gain * v` along x and y (with the
+/// control sign), and `v_z` for the vertical-velocity axis.
+pub fn feedforward_cmd(
+    acceleration_heading_m_s2: [f64; 3],
+    velocity_heading_m_s: [f64; 3],
+    gravity_m_s2: f64,
+    acceleration_gain: f64,
+    velocity_gain: f64,
+) -> [f64; 3] {
+    let tilt = |axis: usize| {
+        CONTROL_SIGN[axis]
+            * (acceleration_gain * (acceleration_heading_m_s2[axis] / gravity_m_s2).atan()
+                + velocity_gain * velocity_heading_m_s[axis])
+    };
+    [tilt(0), tilt(1), velocity_heading_m_s[2]]
+}
+
+impl Controller for Pid {
+    fn command(&mut self, obs: &Observation) -> [f64; 3] {
+        let ff = match self.feedforward {
+            Some(g) => {
+                let a = dnnctl_frames::rotation::world_to_heading(
+                    obs.reference.acceleration_m_s2,
+                    obs.estimate.euler_rad[2],
+                );
+                // Only the vertical velocity: the current-step row has no velocity term.
+                let mut v = [0.0; 3];
+                v[2] = obs.reference.velocity_m_s[2];
+                feedforward_cmd(a, v, g, 1.0, 0.0)
+            }
+            None => [0.0; 3],
+        };
+        self.command_with_feedforward(obs, ff)
     }
 }

@@ -60,8 +60,9 @@ pub fn score(
     Ok(Some(total / flights.len() as f64))
 }
 
-/// The pair of `grid` with the lowest score (the first of equals), `None` when none finished.
-pub fn best(grid: &[(f64, f64)], scores: &[Option<f64>]) -> Option<(f64, f64)> {
+/// The point of `grid` (gain pairs here, any settings elsewhere) with the lowest score (the
+/// first of equals), `None` when none finished.
+pub fn best<T: Copy>(grid: &[T], scores: &[Option<f64>]) -> Option<T> {
     grid.iter()
         .zip(scores)
         .filter_map(|(g, s)| s.map(|s| (g, s)))

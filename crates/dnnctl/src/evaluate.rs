@@ -188,12 +188,14 @@ fn config(args: &Args) -> Result<EvaluateConfig> {
 pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     let bars = Bars::new(global);
     let evaluation = Evaluation::prepare(config(args)?)?;
-    let tuned = evaluation.tune_pid(bars.runner())?;
+    let tuned = evaluation.tune(bars.runner())?;
     if !global.quiet {
-        let g = tuned.axes[0];
+        let g = tuned.pid.axes[0];
+        let ff = tuned.feedforward;
         eprintln!(
-            "PID tuned to the limit on the training flights: xy kp {} ki {} kd {}",
-            g.kp, g.ki, g.kd
+            "PID tuned to the limit on the training flights: xy kp {} ki {} kd {}; PID \
+             tuned+FF: acceleration gain {}, velocity gain {} rad s/m, preview {} s",
+            g.kp, g.ki, g.kd, ff.acceleration_gain, ff.velocity_gain, ff.preview_s
         );
     }
     let flights = evaluation.fly(tuned, bars.runner())?;

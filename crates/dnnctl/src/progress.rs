@@ -46,6 +46,10 @@ impl Progress for Bars {
         let global = Global { quiet: self.quiet };
         let (message, units) = match stage {
             Stage::TunePid => ("tune PID (grid)", Some("{pos}/{len} gain pairs")),
+            Stage::TuneFeedForward => (
+                "tune PID tuned+FF (grid)",
+                Some("{pos}/{len} feed-forward settings"),
+            ),
             Stage::EvaluateFlights => ("evaluate (flights)", Some("{pos}/{len} flights ({eta})")),
             Stage::SeedFlights => ("seed study (flights)", None),
             Stage::ReadLogs => ("identify (reading logs)", None),

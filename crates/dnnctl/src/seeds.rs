@@ -127,9 +127,11 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         eprintln!("report written to {}", done.dir.display());
         for (learner, n) in &study.beat_pid_and_dnn0 {
             eprintln!(
-                "{learner}: {n} of {} seeds beat the PID and DNN0 on all three; {} below the PID tuned",
+                "{learner}: {n} of {} seeds beat the PID and DNN0 on all three; {} below the PID \
+                 tuned, {} below the PID tuned+FF",
                 study.seeds.len(),
-                study.below_pid_tuned[learner]
+                study.below_pid_tuned[learner],
+                study.below_pid_tuned_ff[learner]
             );
         }
     }

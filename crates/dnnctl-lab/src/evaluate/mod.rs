@@ -1,9 +1,10 @@
-//! Evaluate: PID, DNN0, the online DNN and two reference rows (the PID tuned to the limit,
-//! the PID with acceleration feed-forward) flown in the simulator on the same trajectories
+//! Evaluate: PID, DNN0, the online DNN and three reference rows (the PID tuned to the limit,
+//! the PID with acceleration feed-forward, the tuned PID with feed-forward of the reference
+//! ahead) flown in the simulator on the same trajectories
 //! with the same noise seeds, and the report written to `<reports>/<name>/`.
 //!
 //! In stages, so that a caller can say what happens between them: [`Evaluation::prepare`]
-//! (the trajectories and DNN0), [`Evaluation::tune_pid`], [`Evaluation::fly`] and
+//! (the trajectories and DNN0), [`Evaluation::tune`], [`Evaluation::fly`] and
 //! [`Evaluation::write`].
 
 mod figure;
@@ -27,6 +28,7 @@ use crate::flight_log::{write_flight, LogFormat};
 use crate::flying::{fly, paper_test_set, repetition, trace_of, Column, Pilot, TraceLabel};
 use crate::nets::NetControllers;
 use crate::parallel::Runner;
+use crate::preview_pid::Tuned;
 use crate::progress::Stage;
 
 /// What to fly: the paper's test set, one trajectory, or the reference recorded in a log.
@@ -91,13 +93,13 @@ struct FlightResult {
 
 /// The evaluation's flights, flown, in job order (trajectory, repetition, controller).
 pub struct Flights {
-    tuned: PidGains,
+    tuned: Tuned,
     results: Vec<FlightResult>,
 }
 
 impl Flights {
-    /// The PID tuned to the limit that flew the `PID tuned` row.
-    pub fn tuned(&self) -> &PidGains {
+    /// The tuned gains that flew the `PID tuned` and `PID tuned+FF` rows.
+    pub fn tuned(&self) -> &Tuned {
         &self.tuned
     }
 
@@ -160,13 +162,15 @@ impl Evaluation {
         })
     }
 
-    /// The PID tuned to the limit ([`crate::tune_pid`]) on this evaluation's vehicle.
-    pub fn tune_pid(&self, runner: Runner<'_>) -> Result<PidGains> {
-        crate::tune_pid(&self.base, &self.config.pid, self.config.hover_s, runner)
+    /// The PID tuned to the limit ([`crate::tune_pid`]) and the feed-forward of `PID
+    /// tuned+FF` on it ([`crate::preview_pid`]), on this evaluation's vehicle and on the
+    /// training flights only: the trajectories flown here do not enter.
+    pub fn tune(&self, runner: Runner<'_>) -> Result<Tuned> {
+        crate::preview_pid::tune(&self.base, &self.config.pid, self.config.hover_s, runner)
     }
 
     /// Flies every controller on every trajectory, `repetitions` times, in parallel.
-    pub fn fly(&self, tuned: PidGains, runner: Runner<'_>) -> Result<Flights> {
+    pub fn fly(&self, tuned: Tuned, runner: Runner<'_>) -> Result<Flights> {
         let mut jobs: Vec<Job> = Vec::new();
         for traj_index in 0..self.trajectories.len() {
             for rep in 0..self.config.repetitions {
@@ -181,13 +185,14 @@ impl Evaluation {
         Ok(Flights { tuned, results })
     }
 
-    fn fly_one(&self, (traj_index, rep, column): Job, tuned: &PidGains) -> Result<FlightResult> {
+    fn fly_one(&self, (traj_index, rep, column): Job, tuned: &Tuned) -> Result<FlightResult> {
         let (name, trajectory) = &self.trajectories[traj_index];
         let config = repetition(&self.base, rep);
         let pilot = match column {
             Column::Pid => Pilot::Pid(self.config.pid),
-            Column::PidTuned => Pilot::Pid(*tuned),
+            Column::PidTuned => Pilot::Pid(tuned.pid),
             Column::PidFf => Pilot::PidFf(self.config.pid),
+            Column::PidTunedFf => Pilot::PidPreview(*tuned),
             Column::Dnn0 => Pilot::Frozen(&self.nets),
             Column::Dnn => Pilot::Online(&self.nets),
         };
@@ -256,7 +261,7 @@ impl Evaluation {
         Ok(Evaluated { report, dir, table })
     }
 
-    fn spec(&self, tuned: &PidGains) -> ReportSpec {
+    fn spec(&self, tuned: &Tuned) -> ReportSpec {
         let name = &self.config.name;
         let mut spec = ReportSpec::new(name.clone(), format!("dnnctl evaluate: {name}"));
         spec.scoring_start_s = self.config.hover_s;
@@ -350,10 +355,12 @@ fn stop_name(s: &StopReason) -> &'static str {
 /// header, one line per trajectory, `-` where a controller has no flights.
 pub fn mae_table(report: &Report, trajectories: &[String], columns: &[Column]) -> String {
     use std::fmt::Write as _;
+    // Wide enough for the longest name ("PID tuned+FF") and a space.
+    const W: usize = 13;
     let mut s = String::from("MAE (m), mean over repetitions, after the hover:\n");
     let _ = write!(s, "{:14}", "trajectory");
     for c in columns {
-        let _ = write!(s, "{:>12}", c.name());
+        let _ = write!(s, "{:>W$}", c.name());
     }
     s.push('\n');
     for t in trajectories {
@@ -361,10 +368,10 @@ pub fn mae_table(report: &Report, trajectories: &[String], columns: &[Column]) -
         for c in columns {
             match report.group(t, c.name()) {
                 Some(g) => {
-                    let _ = write!(s, "{:>12.3}", g.mae_m.mean);
+                    let _ = write!(s, "{:>W$.3}", g.mae_m.mean);
                 }
                 None => {
-                    let _ = write!(s, "{:>12}", "-");
+                    let _ = write!(s, "{:>W$}", "-");
                 }
             }
         }

@@ -3,17 +3,17 @@
 
 use std::collections::BTreeMap;
 
-use dnnctl_sim::pid::PidGains;
 use dnnctl_sim::sim::SimConfig;
 use serde_json::json;
 
 use super::EvaluateConfig;
 use crate::nets::NetControllers;
+use crate::preview_pid::Tuned;
 
 pub(super) fn settings(
     config: &EvaluateConfig,
     base: &SimConfig,
-    tuned: &PidGains,
+    tuned: &Tuned,
     nets: &NetControllers,
 ) -> BTreeMap<String, serde_json::Value> {
     let mut s = BTreeMap::new();
@@ -38,21 +38,25 @@ pub(super) fn settings(
     s.insert("control_rate_hz".into(), json!(base.control_rate_hz));
     s.insert("physics_rate_hz".into(), json!(base.physics_rate_hz));
     s.insert("pid_gains".into(), json!(config.pid));
-    s.insert("pid_tuned_gains".into(), json!(tuned));
+    s.insert("pid_tuned_gains".into(), json!(tuned.pid));
+    s.insert("pid_tuned_ff".into(), json!(tuned.feedforward));
     s
 }
 
 /// How to read the report, from the settings: the reference rows, and what varies between
 /// repetitions.
-pub(super) fn notes(config: &EvaluateConfig, base: &SimConfig, tuned: &PidGains) -> Vec<String> {
-    let g = tuned.axes[0];
+pub(super) fn notes(config: &EvaluateConfig, base: &SimConfig, tuned: &Tuned) -> Vec<String> {
+    let g = tuned.pid.axes[0];
+    let ff = tuned.feedforward;
     let mut notes = vec![format!(
-        "PID tuned and PID+FF are reference rows, not the paper's controllers: the same PID \
-         with its x/y gains tuned by a grid search on the training flights (kp {} ki {:.4} kd \
-         {}), and the PID with the reference's acceleration as feed-forward. They show where \
-         the online DNN stands against a PID tuned to the limit and one that knows the \
-         trajectory ahead.",
-        g.kp, g.ki, g.kd
+        "PID tuned, PID+FF and PID tuned+FF are reference rows, not the paper's controllers: \
+         the same PID with its x/y gains tuned by a grid search on the training flights (kp {} \
+         ki {:.4} kd {}); the PID with the current step's reference acceleration as \
+         feed-forward; and the tuned PID with feed-forward of the reference sampled {} s ahead \
+         (tilt {} atan(a/g) + {} rad s/m times v, and the vertical velocity), its gains and \
+         preview chosen on the training flights only. The last has the information of the \
+         learner beyond the paper (--learner ff): the reference ahead.",
+        g.kp, g.ki, g.kd, ff.preview_s, ff.acceleration_gain, ff.velocity_gain
     )];
     if config.repetitions > 1 && base.disturbances.gust_std_m_s == 0.0 {
         notes.push(

@@ -1,11 +1,11 @@
 //! The pretrain-seed study. The online DNN's result depends on the DNN0 it starts from, so
 //! one evaluation says little; this flies the paper's test set with several DNN0s (one per
 //! pretraining seed), each frozen and with both learners (the paper's and `ff`), beside the
-//! PID and the two reference rows, and writes `<reports>/<name>/`: `seeds.md` / `seeds.json`
-//! (MAE per seed and trajectory, and how many seeds beat the PID and DNN0, and the PID tuned,
-//! on all three) and the usual report over every flight (its `mae-box.svg`: MAE per
-//! trajectory across seeds and repetitions). The flights are evaluate's
-//! ([`crate::flying`]).
+//! PID and the three reference rows, and writes `<reports>/<name>/`: `seeds.md` / `seeds.json`
+//! (MAE per seed and trajectory, its mean and spread over seeds, and how many seeds beat the
+//! PID and DNN0, the PID tuned and the PID tuned+FF on all three) and the usual report over
+//! every flight (its `mae-box.svg`: MAE per trajectory across seeds and repetitions). The
+//! flights are evaluate's ([`crate::flying`]).
 
 mod study;
 
@@ -22,9 +22,10 @@ use crate::evaluate::stage_report;
 use crate::flying::{fly, paper_test_set, repetition, trace_of, Pilot, TraceLabel};
 use crate::nets::NetControllers;
 use crate::parallel::Runner;
+use crate::preview_pid::{tune_feedforward, Tuned};
 use crate::progress::Stage;
 pub use study::{SeedRow, Study};
-use study::{DNN, DNN0, DNN_FF, PER_MODEL, PID, PID_FF, PID_TUNED};
+use study::{DNN, DNN0, DNN_FF, PER_MODEL, PID, PID_FF, PID_TUNED, PID_TUNED_FF, REFERENCE};
 
 /// Everything a seed study is.
 pub struct SeedsConfig {
@@ -43,7 +44,8 @@ pub struct SeedsConfig {
     pub sim: SimConfig,
     /// The PID's gains.
     pub pid: PidGains,
-    /// `(kp, kd)` of the PID tuned row (x and y), instead of the grid search.
+    /// `(kp, kd)` of the PID tuned row (x and y), instead of the grid search (the
+    /// feed-forward of PID tuned+FF is still searched, on these gains).
     pub pid_tuned_xy: Option<(f64, f64)>,
     /// The settings of the paper's learner (`DNN`) and of the learner beyond it (`DNN ff`).
     pub learners: [Settings; 2],
@@ -76,7 +78,7 @@ type Flown = (Trace, Option<f64>, StopReason);
 struct Fleet {
     base: SimConfig,
     pid: PidGains,
-    tuned: PidGains,
+    tuned: Tuned,
     trajectories: Vec<(String, Box<dyn Trajectory>)>,
     models: Vec<Model>,
 }
@@ -94,7 +96,7 @@ pub fn run(config: &SeedsConfig, runner: Runner<'_>) -> Result<SeedStudy> {
         format!("dnnctl seeds: {} DNN0s, both learners", fleet.models.len()),
     );
     spec.scoring_start_s = config.hover_s;
-    spec.controllers = [PID, DNN0, DNN, DNN_FF, PID_TUNED, PID_FF]
+    spec.controllers = [PID, DNN0, DNN, DNN_FF, PID_TUNED, PID_FF, PID_TUNED_FF]
         .map(String::from)
         .to_vec();
     spec.trajectories = trajectories;
@@ -149,8 +151,14 @@ impl Fleet {
             .collect::<Result<Vec<_>>>()?;
         let trajectories = paper_test_set(config.hover_s)?;
         let tuned = match config.pid_tuned_xy {
-            Some(pair) => dnnctl_sim::tune::with_xy(&config.pid, pair),
-            None => crate::tune_pid(&base, &config.pid, config.hover_s, runner)?,
+            Some(pair) => {
+                let pid = dnnctl_sim::tune::with_xy(&config.pid, pair);
+                Tuned {
+                    pid,
+                    feedforward: tune_feedforward(&base, pid, config.hover_s, runner)?,
+                }
+            }
+            None => crate::preview_pid::tune(&base, &config.pid, config.hover_s, runner)?,
         };
         Ok(Fleet {
             base,
@@ -166,7 +174,7 @@ impl Fleet {
         let mut jobs = Vec::new();
         for t in 0..self.trajectories.len() {
             for rep in 0..repetitions {
-                for c in [PID, PID_TUNED, PID_FF] {
+                for c in REFERENCE {
                     jobs.push((t, rep, None, c));
                 }
                 for m in 0..self.models.len() {
@@ -184,7 +192,8 @@ impl Fleet {
         let sim = repetition(&self.base, rep);
         let pilot = match (model.map(|m| &self.models[m]), controller) {
             (None, PID) => Pilot::Pid(self.pid),
-            (None, PID_TUNED) => Pilot::Pid(self.tuned),
+            (None, PID_TUNED) => Pilot::Pid(self.tuned.pid),
+            (None, PID_TUNED_FF) => Pilot::PidPreview(self.tuned),
             (None, _) => Pilot::PidFf(self.pid),
             (Some(m), DNN0) => Pilot::Frozen(&m.paper),
             (Some(m), DNN) => Pilot::Online(&m.paper),
@@ -221,7 +230,11 @@ impl Fleet {
             "disturbances".into(),
             serde_json::json!(self.base.disturbances),
         );
-        s.insert("pid_tuned_gains".into(), serde_json::json!(self.tuned));
+        s.insert("pid_tuned_gains".into(), serde_json::json!(self.tuned.pid));
+        s.insert(
+            "pid_tuned_ff".into(),
+            serde_json::json!(self.tuned.feedforward),
+        );
         s
     }
 }

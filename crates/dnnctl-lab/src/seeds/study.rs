@@ -1,6 +1,6 @@
-//! The seed study's table: the MAE per seed, learner and trajectory, the reference rows, how
-//! many seeds beat the PID and their DNN0 (and the PID tuned) on every trajectory, as
-//! `seeds.json` and `seeds.md`.
+//! The seed study's table: the MAE per seed, learner and trajectory, its mean and spread over
+//! seeds, the reference rows, how many seeds beat the PID and their DNN0 (and the PID tuned,
+//! and the PID tuned+FF) on every trajectory, as `seeds.json` and `seeds.md`.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -15,6 +15,9 @@ use super::{Flown, Job, SeedsConfig};
 pub(super) const PID: &str = "PID";
 pub(super) const PID_TUNED: &str = "PID tuned";
 pub(super) const PID_FF: &str = "PID+FF";
+pub(super) const PID_TUNED_FF: &str = crate::flying::PID_TUNED_FF;
+/// The rows that do not depend on DNN0.
+pub(super) const REFERENCE: [&str; 4] = [PID, PID_TUNED, PID_FF, PID_TUNED_FF];
 pub(super) const DNN0: &str = "DNN0";
 pub(super) const DNN: &str = "DNN";
 pub(super) const DNN_FF: &str = "DNN ff";
@@ -31,15 +34,20 @@ pub struct SeedRow {
 #[derive(Serialize)]
 pub struct Study {
     pub trajectories: Vec<String>,
-    /// Per reference controller (PID, PID tuned, PID+FF) and trajectory, m.
+    /// Per reference controller (PID, PID tuned, PID+FF, PID tuned+FF) and trajectory, m.
     pub reference_mae_m: BTreeMap<String, Vec<Option<f64>>>,
     pub seeds: Vec<SeedRow>,
     /// Per learner: seeds whose online DNN beats the PID and its DNN0 on every trajectory.
     pub beat_pid_and_dnn0: BTreeMap<String, usize>,
     /// Per learner: seeds whose online DNN is below the PID tuned on every trajectory.
     pub below_pid_tuned: BTreeMap<String, usize>,
+    /// Per learner: seeds whose online DNN is below the PID tuned+FF on every trajectory.
+    pub below_pid_tuned_ff: BTreeMap<String, usize>,
     /// Per learner and trajectory: the mean over seeds, m.
     pub mean_over_seeds_m: BTreeMap<String, Vec<Option<f64>>>,
+    /// Per learner and trajectory: the sample standard deviation over seeds, m (0 with one
+    /// seed).
+    pub std_over_seeds_m: BTreeMap<String, Vec<Option<f64>>>,
     /// Flights that did not finish (left the box, crashed, diverged).
     pub unfinished: Vec<String>,
 }
@@ -80,7 +88,7 @@ pub(super) fn tabulate(
     let row = |model: Option<usize>, c: &str| {
         (0..n_traj).map(|t| mean((model, c, t))).collect::<Vec<_>>()
     };
-    let reference_mae_m: BTreeMap<String, Vec<Option<f64>>> = [PID, PID_TUNED, PID_FF]
+    let reference_mae_m: BTreeMap<String, Vec<Option<f64>>> = REFERENCE
         .iter()
         .map(|c| (c.to_string(), row(None, c)))
         .collect();
@@ -102,10 +110,13 @@ pub(super) fn tabulate(
     };
     let mut beat_pid_and_dnn0 = BTreeMap::new();
     let mut below_pid_tuned = BTreeMap::new();
+    let mut below_pid_tuned_ff = BTreeMap::new();
     let mut mean_over_seeds_m = BTreeMap::new();
+    let mut std_over_seeds_m = BTreeMap::new();
     for learner in [DNN, DNN_FF] {
         let pid = &reference_mae_m[PID];
         let tuned = &reference_mae_m[PID_TUNED];
+        let tuned_ff = &reference_mae_m[PID_TUNED_FF];
         let wins = seeds
             .iter()
             .filter(|s| below(&s.mae_m[learner], pid) && below(&s.mae_m[learner], &s.mae_m[DNN0]))
@@ -116,13 +127,16 @@ pub(super) fn tabulate(
             .count();
         beat_pid_and_dnn0.insert(learner.to_string(), wins);
         below_pid_tuned.insert(learner.to_string(), under_tuned);
-        let means: Vec<Option<f64>> = (0..n_traj)
-            .map(|t| {
-                let v: Option<Vec<f64>> = seeds.iter().map(|s| s.mae_m[learner][t]).collect();
-                v.map(|v| v.iter().sum::<f64>() / v.len().max(1) as f64)
-            })
-            .collect();
+        let under_tuned_ff = seeds
+            .iter()
+            .filter(|s| below(&s.mae_m[learner], tuned_ff))
+            .count();
+        below_pid_tuned_ff.insert(learner.to_string(), under_tuned_ff);
+        let per_seed =
+            |t: usize| -> Option<Vec<f64>> { seeds.iter().map(|s| s.mae_m[learner][t]).collect() };
+        let (means, stds) = (0..n_traj).map(|t| mean_and_std(per_seed(t))).unzip();
         mean_over_seeds_m.insert(learner.to_string(), means);
+        std_over_seeds_m.insert(learner.to_string(), stds);
     }
     Study {
         trajectories: trajectories.to_vec(),
@@ -130,14 +144,40 @@ pub(super) fn tabulate(
         seeds,
         beat_pid_and_dnn0,
         below_pid_tuned,
+        below_pid_tuned_ff,
         mean_over_seeds_m,
+        std_over_seeds_m,
         unfinished,
     }
+}
+
+/// The mean and sample standard deviation of `v` (`None` when a value is missing; the
+/// deviation is 0 for one value).
+fn mean_and_std(v: Option<Vec<f64>>) -> (Option<f64>, Option<f64>) {
+    let Some(v) = v else {
+        return (None, None);
+    };
+    let n = v.len().max(1) as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    (Some(mean), Some(var.sqrt()))
 }
 
 fn cells(v: &[Option<f64>]) -> String {
     v.iter()
         .map(|x| x.map_or("not finished".to_string(), |x| format!("{x:.3}")))
+        .collect::<Vec<_>>()
+        .join(" / ")
+}
+
+/// `a - b` per trajectory, signed, or `-` where one is missing.
+fn difference_cells(a: &[Option<f64>], b: &[Option<f64>]) -> String {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| match (x, y) {
+            (Some(x), Some(y)) => format!("{:+.3}", x - y),
+            _ => "-".to_string(),
+        })
         .collect::<Vec<_>>()
         .join(" / ")
 }
@@ -176,12 +216,18 @@ pub(super) fn markdown(study: &Study, config: &SeedsConfig) -> String {
     }
     let _ = writeln!(
         md,
-        "| mean over seeds | | {} | {} |\n",
+        "| mean over seeds | | {} | {} |",
         cells(&study.mean_over_seeds_m[DNN]),
         cells(&study.mean_over_seeds_m[DNN_FF])
     );
+    let _ = writeln!(
+        md,
+        "| std over seeds | | {} | {} |\n",
+        cells(&study.std_over_seeds_m[DNN]),
+        cells(&study.std_over_seeds_m[DNN_FF])
+    );
     let _ = writeln!(md, "| reference | MAE |\n|---|---|");
-    for c in [PID, PID_TUNED, PID_FF] {
+    for c in REFERENCE {
         let _ = writeln!(md, "| {c} | {} |", cells(&study.reference_mae_m[c]));
     }
     let _ = writeln!(md);
@@ -189,8 +235,15 @@ pub(super) fn markdown(study: &Study, config: &SeedsConfig) -> String {
         let _ = writeln!(
             md,
             "- `{learner}`: {} of {n} seeds beat the PID and their DNN0 on all three; {} of {n} \
-             are below the PID tuned on all three.",
-            study.beat_pid_and_dnn0[learner], study.below_pid_tuned[learner]
+             are below the PID tuned on all three, {} of {n} below the PID tuned+FF; mean over \
+             seeds minus PID tuned+FF: {} m.",
+            study.beat_pid_and_dnn0[learner],
+            study.below_pid_tuned[learner],
+            study.below_pid_tuned_ff[learner],
+            difference_cells(
+                &study.mean_over_seeds_m[learner],
+                &study.reference_mae_m[PID_TUNED_FF]
+            )
         );
     }
     if study.unfinished.is_empty() {
