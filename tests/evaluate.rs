@@ -119,7 +119,7 @@ fn a_heavier_vehicle_in_wind_does_not_diverge() {
 }
 
 /// `PID tuned+FF` is tuned on the training flights only: other test trajectories (and another
-/// scored duration) leave its gains and preview as they were, and they are in the report.
+/// number of repetitions) leave its gains and preview as they were, and they are in the report.
 #[test]
 fn the_tuned_feed_forward_row_is_tuned_on_the_training_flights_only() {
     let dir = tempdir();
@@ -127,22 +127,19 @@ fn the_tuned_feed_forward_row_is_tuned_on_the_training_flights_only() {
     let circle = evaluate_n(
         dir.path(),
         "circle",
-        1,
-        &[
-            "--trajectory",
-            "circle",
-            "--speed",
-            "1.5",
-            "--duration",
-            "20",
-        ],
+        2,
+        &["--trajectory", "circle", "--speed", "1.5"],
     );
     for key in ["pid_tuned_ff", "pid_tuned_gains"] {
-        let a = &hover["settings"][key];
-        assert!(a.is_object(), "{key} missing: {}", hover["settings"]);
-        assert_eq!(a, &circle["settings"][key], "{key}");
+        let a = &hover["spec"]["settings"][key];
+        assert!(
+            a.is_object(),
+            "{key} missing: {}",
+            hover["spec"]["settings"]
+        );
+        assert_eq!(a, &circle["spec"]["settings"][key], "{key}");
     }
-    let ff = &circle["settings"]["pid_tuned_ff"];
+    let ff = &circle["spec"]["settings"]["pid_tuned_ff"];
     for field in ["acceleration_gain", "velocity_gain", "preview_s"] {
         assert!(ff[field].as_f64().is_some(), "{field}: {ff}");
     }
@@ -153,7 +150,7 @@ fn the_tuned_feed_forward_row_is_tuned_on_the_training_flights_only() {
     let saved: Value =
         serde_json::from_slice(&fs::read(dir.path().join("circle").join("report.json")).unwrap())
             .unwrap();
-    assert_eq!(&saved["settings"]["pid_tuned_ff"], ff);
+    assert_eq!(&saved["spec"]["settings"]["pid_tuned_ff"], ff);
 }
 
 #[test]
