@@ -23,6 +23,7 @@
 //! assert_eq!(flight.steps.len(), 1000);
 //! ```
 
+mod config_check;
 pub mod controller;
 pub mod dynamics;
 pub mod inner;

@@ -204,20 +204,7 @@ fn rows(
         breaks_s: Vec::new(),
     };
     let mut last_line = t.header_line;
-    let all_times: Vec<f64> = t.rows.iter().map(|(_, c)| c[tcol] * scale).collect();
-    let spikes = rows::time_outliers(&all_times, gap_periods);
-    let outliers = spikes.iter().filter(|s| **s).count() as u64;
-    if let Some(i) = spikes.iter().position(|s| *s) {
-        if strict || rows::too_many_time_outliers(outliers, spikes.len()) {
-            return Err(IngestError::TimeOutlier {
-                path: path.clone(),
-                place: format!("line {}, column {}", t.rows[i].0, map.time),
-                what: format!("the time {:.6e} s", all_times[i]),
-                count: if strict { 1 } else { outliers },
-                rows: spikes.len(),
-            });
-        }
-    }
+    let spikes = time_spikes(t, tcol, scale, map, (strict, gap_periods))?;
     'row: for (i, (lno, cells)) in t.rows.iter().enumerate() {
         let lno = *lno;
         if spikes[i] {
@@ -263,33 +250,31 @@ fn rows(
         if let rows::Order::Repeats { previous_s: prev } | rows::Order::Back { previous_s: prev } =
             rows::order(&out.t_s, time)
         {
-            {
-                if strict {
-                    return Err(if time == prev {
-                        csv_err(
-                            lno,
-                            &map.time,
-                            format!(
-                                "the time {time} s repeats that of line {last_line} (expected \
-                                 increasing times: one row per control step)"
-                            ),
-                        )
-                    } else {
-                        IngestError::TimeBackwards {
-                            path: path.clone(),
-                            place: format!("line {lno}, column {}", map.time),
-                            previous_s: prev,
-                            found_s: time,
-                        }
-                    });
-                }
-                let why = "rows whose time repeats or goes back".to_string();
-                lost.add(why, role.file, lno, || {
-                    format!("{}: line {lno}, column {}", path.display(), map.time)
+            if strict {
+                return Err(if time == prev {
+                    csv_err(
+                        lno,
+                        &map.time,
+                        format!(
+                            "the time {time} s repeats that of line {last_line} (expected \
+                             increasing times: one row per control step)"
+                        ),
+                    )
+                } else {
+                    IngestError::TimeBackwards {
+                        path: path.clone(),
+                        place: format!("line {lno}, column {}", map.time),
+                        previous_s: prev,
+                        found_s: time,
+                    }
                 });
-                out.break_here();
-                continue;
             }
+            let why = "rows whose time repeats or goes back".to_string();
+            lost.add(why, role.file, lno, || {
+                format!("{}: line {lno}, column {}", path.display(), map.time)
+            });
+            out.break_here();
+            continue;
         }
         last_line = lno;
         out.t_s.push(time);
@@ -301,6 +286,33 @@ fn rows(
         );
     }
     Ok(out)
+}
+
+/// Which rows' times are outliers ([`rows::time_outliers`]); an error naming the first under
+/// `strict`, or when there are too many to be glitches.
+fn time_spikes(
+    t: &Table,
+    tcol: usize,
+    scale: f64,
+    map: &CsvMapping,
+    (strict, gap_periods): (bool, f64),
+) -> Result<Vec<bool>, IngestError> {
+    let path = &t.path;
+    let all_times: Vec<f64> = t.rows.iter().map(|(_, c)| c[tcol] * scale).collect();
+    let spikes = rows::time_outliers(&all_times, gap_periods);
+    let outliers = spikes.iter().filter(|s| **s).count() as u64;
+    if let Some(i) = spikes.iter().position(|s| *s) {
+        if strict || rows::too_many_time_outliers(outliers, spikes.len()) {
+            return Err(IngestError::TimeOutlier {
+                path: path.clone(),
+                place: format!("line {}, column {}", t.rows[i].0, map.time),
+                what: format!("the time {:.6e} s", all_times[i]),
+                count: if strict { 1 } else { outliers },
+                rows: spikes.len(),
+            });
+        }
+    }
+    Ok(spikes)
 }
 
 /// The command columns from other files: at each command time, the latest row at or before

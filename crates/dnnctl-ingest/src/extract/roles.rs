@@ -93,7 +93,6 @@ fn keep_rows(
     series: &mut LogSeries,
 ) -> Result<Kept, IngestError> {
     let t = place.topic;
-    let child_note = &place.child_note;
     let time_source = time_source(pass);
     let use_header = pass.use_header;
     // The fields used: all the topic's numbers but a header stamp that is not the clock.
@@ -177,6 +176,33 @@ fn keep_rows(
         times.push(time);
         kept.push(m);
     }
+    report_nonfinite(
+        pass,
+        place,
+        role,
+        &nonfinite,
+        first_nonfinite,
+        kept.is_empty(),
+        series,
+    )?;
+    report_back(pass, place, back, series);
+    odd.report(pass, place, all_times.len(), series)?;
+    Ok(Kept { times, rows: kept })
+}
+
+/// The rows left out for a non-finite field: counted per field in `series.gaps`, with a
+/// warning naming the first; an error when no row of the topic is left (`none_kept`).
+fn report_nonfinite(
+    pass: &Pass,
+    place: &Place,
+    role: Role,
+    nonfinite: &BTreeMap<&str, u64>,
+    first_nonfinite: Option<(usize, &str)>,
+    none_kept: bool,
+    series: &mut LogSeries,
+) -> Result<(), IngestError> {
+    let t = place.topic;
+    let child_note = &place.child_note;
     if let Some((m, field)) = first_nonfinite {
         let n: u64 = nonfinite.values().sum();
         let counts = nonfinite
@@ -184,7 +210,7 @@ fn keep_rows(
             .map(|(f, k)| format!("{f} in {k}"))
             .collect::<Vec<_>>()
             .join(", ");
-        if kept.is_empty() {
+        if none_kept {
             let noun = match role {
                 Role::Pose => "poses",
                 Role::Reference => "references",
@@ -194,8 +220,8 @@ fn keep_rows(
                 path: pass.path.clone(),
                 what: format!(
                     "the log has no usable {noun}: every one of the {n} {} of the {} topic \
-                     {}{child_note} has a non-finite field (NaN or infinity: {counts}) and \
-                     was left out",
+                 {}{child_note} has a non-finite field (NaN or infinity: {counts}) and \
+                 was left out",
                     if child_note.is_empty() {
                         "messages"
                     } else {
@@ -207,41 +233,53 @@ fn keep_rows(
                 topics: listing(pass.topics),
             });
         }
-        for (f, n) in &nonfinite {
+        for (f, n) in nonfinite {
             *series
                 .gaps
                 .entry(format!(
                     "non-finite field {f} in {}{child_note} (NaN or infinity; the messages \
-                     are left out)",
+                 are left out)",
                     t.topic
                 ))
                 .or_insert(0) += n;
         }
         series.warnings.push(format!(
             "topic {}: {n} messages with a non-finite field (NaN or infinity: {counts}) were \
-             left out and split segments; the first: {}, field {field}",
+         left out and split segments; the first: {}, field {field}",
             t.topic,
             place.msg_at(m)
         ));
     }
+    Ok(())
+}
+
+/// The rows left out because their time goes back (`back`: the first row, the time before
+/// it, its time, and the count): counted in `series.gaps`, with a warning naming the first.
+fn report_back(
+    pass: &Pass,
+    place: &Place,
+    back: Option<(usize, f64, f64, u64)>,
+    series: &mut LogSeries,
+) {
+    let t = place.topic;
+    let child_note = &place.child_note;
+    let time_source = time_source(pass);
     if let Some((m, prev, time, n)) = back {
         *series
             .gaps
             .entry(format!(
                 "time jumps back in {}{child_note} ({time_source} times; the messages behind \
-                 are left out)",
+             are left out)",
                 t.topic
             ))
             .or_insert(0) += n;
         series.warnings.push(format!(
             "topic {}: {n} messages whose time ({time_source}) goes back were left out and \
-             split segments; the first: {}, {time} s after {prev} s",
+         split segments; the first: {}, {time} s after {prev} s",
             t.topic,
             place.msg_at(m)
         ));
     }
-    odd.report(pass, place, all_times.len(), series)?;
-    Ok(Kept { times, rows: kept })
 }
 
 /// The rows of a topic left out for their time alone: time outliers
