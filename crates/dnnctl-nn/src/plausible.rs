@@ -20,7 +20,7 @@ use crate::scaling::Scaling;
 pub const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
 /// Largest pitch or roll command limit, rad (60 degrees: `pretrain --tilt-limit-deg` and a
 /// vehicle file's `max_tilt_rad` end there).
-pub const MAX_TILT_LIMIT_RAD: f64 = 1.047_197_551_196_597_6;
+pub const MAX_TILT_LIMIT_RAD: f64 = crate::train::MAX_TILT_LIMIT_DEG * std::f64::consts::PI / 180.0;
 /// Largest vertical-velocity command limit, m/s (a vehicle file's `max_vertical_speed_m_s`).
 pub const MAX_VZ_LIMIT_M_S: f64 = 100.0;
 /// Largest magnitude of a training range or scaling statistic: errors in m, rates in m/s,

@@ -36,8 +36,8 @@ pub const MARGIN: f64 = 1.0;
 /// vertical m/s): the upper ends of `pretrain`'s `--tilt-limit-deg` (60 degrees) and
 /// `--vz-limit` (10 m/s) ranges.
 pub const PLAUSIBLE_COMMAND: [f64; 3] = [
-    crate::train::MAX_TILT_LIMIT_DEG * std::f64::consts::PI / 180.0,
-    crate::train::MAX_TILT_LIMIT_DEG * std::f64::consts::PI / 180.0,
+    crate::plausible::MAX_TILT_LIMIT_RAD,
+    crate::plausible::MAX_TILT_LIMIT_RAD,
     crate::train::MAX_VZ_LIMIT_M_S,
 ];
 
