@@ -11,8 +11,8 @@
 //! - a **time outlier**, a row whose time is ahead of the next row's by more than a gap while
 //!   the rows either side of it are in order (one `t = 1e300` among thousands), is that one
 //!   row left out and counted ([`time_outliers`]), not the end of every row after it; more
-//!   than [`MAX_TIME_OUTLIER_FRACTION`] of the rows so is a broken clock, an error
-//!   ([`too_many_time_outliers`]);
+//!   than one and more than [`MAX_TIME_OUTLIER_FRACTION`] of the rows so is a broken clock,
+//!   an error ([`too_many_time_outliers`]);
 //! - forward jumps of more than `gap_periods` median periods are counted by the resampling,
 //!   which ends segments there ([`crate::resample`], `dnnctl_frames::clock::is_gap`).
 //!
@@ -85,9 +85,128 @@ pub fn time_outliers(t_s: &[f64], gap_periods: f64) -> Vec<bool> {
     out
 }
 
-/// Whether `outliers` time outliers among `rows` rows are too many to be glitches.
+/// Whether `outliers` time outliers among `rows` rows are too many to be glitches: more
+/// than [`MAX_TIME_OUTLIER_FRACTION`] of them, and more than one (a single outlier is a
+/// glitch in a short series too: one of a ULog topic's 20 samples).
 pub fn too_many_time_outliers(outliers: u64, rows: usize) -> bool {
-    outliers as f64 > MAX_TIME_OUTLIER_FRACTION * rows as f64
+    outliers > 1 && outliers as f64 > MAX_TIME_OUTLIER_FRACTION * rows as f64
+}
+
+/// The error for a time outlier at `place` of the file `path` (`count` of them among the
+/// series' `rows` rows): `--strict`'s refusal of the first, or a broken clock.
+pub fn outlier_error(
+    path: &Path,
+    place: String,
+    time_s: f64,
+    count: u64,
+    rows: usize,
+) -> IngestError {
+    IngestError::TimeOutlier {
+        path: path.to_path_buf(),
+        place,
+        what: format!("the time {} s", dnnctl_io::seconds(time_s)),
+        count,
+        rows,
+    }
+}
+
+/// Where the rows of one series are, for the counts and warnings of [`OddTimes`].
+pub struct SeriesNames<'a> {
+    /// The topic (`/odom`, `vehicle_attitude_setpoint`).
+    pub topic: &'a str,
+    /// `, child frame `NAME`` when the series is one child frame of a transform topic, or
+    /// empty.
+    pub child_note: &'a str,
+    /// The clock the times are read from (`log_time`, `header`, `timestamp`).
+    pub time_source: &'a str,
+}
+
+/// The rows of one series left out for their time alone, the same for every format that
+/// has topics (MCAP, bags, rosbag2 and ULog; CSV counts its rows by line): time outliers
+/// ([`time_outliers`]) and duplicates (a time that repeats the latest kept one's: the first
+/// is kept, the repeats left out without ending the segment, since the steps kept are then
+/// those the log would have without them). Each kind's count and first row (its index on the
+/// topic and its time).
+#[derive(Debug, Default)]
+pub struct OddTimes {
+    outliers: u64,
+    first_outlier: Option<(usize, f64)>,
+    duplicates: u64,
+    /// Of the duplicates, those whose values differ from the row kept at that time.
+    conflicting: u64,
+    first_duplicate: Option<(usize, f64)>,
+}
+
+impl OddTimes {
+    /// Row `row`, at `time_s`, is a time outlier.
+    pub fn outlier(&mut self, row: usize, time_s: f64) {
+        self.outliers += 1;
+        self.first_outlier.get_or_insert((row, time_s));
+    }
+
+    /// Row `row`, at `time_s`, repeats the latest kept row's time; `conflicting` when its
+    /// values differ from that row's.
+    pub fn duplicate(&mut self, row: usize, time_s: f64, conflicting: bool) {
+        self.duplicates += 1;
+        self.conflicting += u64::from(conflicting);
+        self.first_duplicate.get_or_insert((row, time_s));
+    }
+
+    /// The counts into `series.gaps` and a warning each (`msg_at` names a row: `message
+    /// 12`). Too many outliers among the series' `rows` rows are a broken clock: `Err` with
+    /// the first outlier's row and time and the count, for the caller's error.
+    pub fn report(
+        &self,
+        names: &SeriesNames,
+        msg_at: impl Fn(usize) -> String,
+        rows: usize,
+        series: &mut LogSeries,
+    ) -> Result<(), (usize, f64, u64)> {
+        let SeriesNames {
+            topic,
+            child_note,
+            time_source,
+        } = names;
+        if let Some((m, time)) = self.first_outlier {
+            if too_many_time_outliers(self.outliers, rows) {
+                return Err((m, time, self.outliers));
+            }
+            *series
+                .gaps
+                .entry(format!(
+                    "time outliers in {topic}{child_note} ({time_source} times far ahead of \
+                     both neighbours; the messages are left out)"
+                ))
+                .or_insert(0) += self.outliers;
+            series.warnings.push(format!(
+                "topic {topic}: {} messages whose time ({time_source}) is far ahead of the \
+                 next one's while their neighbours are in order were left out as time \
+                 outliers and split segments; the first: {}, {} s",
+                self.outliers,
+                msg_at(m),
+                dnnctl_io::seconds(time)
+            ));
+        }
+        if let Some((m, time)) = self.first_duplicate {
+            *series
+                .gaps
+                .entry(format!(
+                    "duplicate times in {topic}{child_note} ({time_source} times repeating \
+                     the message before; the first is kept, the repeats left out)"
+                ))
+                .or_insert(0) += self.duplicates;
+            series.warnings.push(format!(
+                "topic {topic}: {} messages repeat the time ({time_source}) of the message \
+                 before them ({} of them with other values): the first at each time is kept, \
+                 the repeats are left out; the first: {}, {} s",
+                self.duplicates,
+                self.conflicting,
+                msg_at(m),
+                dnnctl_io::seconds(time)
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Counts of rows left out, by reason, each row counted once per reason, with the place of
@@ -139,15 +258,15 @@ pub fn drop_command_outliers(
         let what = format!(
             "{} command steps of axis {axis} are outliers (beyond {:.3} {}, the largest \
              command a model may store, and outside [{:.3e}, {:.3e}], the 0.1-99.9 % quantile \
-             range of the log's commands widened by its width); the worst {:.3e} at t = {:.3} \
-             s ({})",
+             range of the log's commands widened by its width); the worst {:.3e} at t = {} s \
+             ({})",
             o.rows.len(),
             dnnctl_nn::robust::PLAUSIBLE_COMMAND[a],
             if a == 2 { "m/s" } else { "rad" },
             o.fences[0],
             o.fences[1],
             o.worst,
-            c.t_s[worst_at],
+            dnnctl_io::seconds(c.t_s[worst_at]),
             series.roles[2].source,
         );
         if strict {
@@ -226,6 +345,8 @@ mod tests {
         assert!(!time_outliers(&[0.0, 0.01, 0.025, 0.02, 0.03], 4.0).contains(&true));
         assert!(!too_many_time_outliers(1, 100));
         assert!(too_many_time_outliers(2, 100));
+        assert!(!too_many_time_outliers(1, 20));
+        assert!(too_many_time_outliers(2, 20));
     }
 
     #[test]

@@ -132,16 +132,32 @@ fn a_glitched_ulog_timestamp_is_a_counted_dropout_and_a_strict_error() {
     let (clean, at) = px4();
     let want = read_ulog(&clean, true).unwrap();
     let k = at.len() / 2;
-    // One flipped byte: the time of sample k jumps 2^40 us (12.7 days) ahead, or goes back
-    // by 2^16 us (65 ms, behind the samples before it at the fixture's 50 Hz and more).
-    for (byte, bit) in [(5usize, 0u8), (2, 0)] {
+    // One flipped byte: the time of sample k jumps 2^40 us (12.7 days) ahead (a time
+    // outlier, counted as in every format), or goes back by 2^16 us (65 ms, behind the
+    // samples before it at the fixture's 50 Hz and more: a glitch).
+    for (byte, bit, key, warning, error) in [
+        (
+            5usize,
+            0u8,
+            "time outliers in vehicle_local_position (timestamp times far ahead of both \
+             neighbours; the messages are left out)",
+            "vehicle_local_position: 1 messages whose time (timestamp) is far ahead",
+            "a time outlier",
+        ),
+        (
+            2,
+            0,
+            "timestamp glitches in vehicle_local_position (a time behind the latest kept, or \
+             a jump the next sample comes back from; the samples are left out)",
+            "vehicle_local_position: 1 samples with a glitched timestamp",
+            "time goes backwards",
+        ),
+    ] {
         let mut b = clean.clone();
         let before = u64::from_le_bytes(b[at[k]..at[k] + 8].try_into().unwrap());
         b[at[k] + byte] ^= 1 << bit;
         let after = u64::from_le_bytes(b[at[k]..at[k] + 8].try_into().unwrap());
         let got = read_ulog(&b, false).unwrap_or_else(|e| panic!("byte {byte}: {e}"));
-        let key = "timestamp glitches in vehicle_local_position (a time behind the latest \
-                   kept, or a jump the next sample comes back from; the samples are left out)";
         assert_eq!(
             got.gaps.get(key),
             Some(&1),
@@ -159,9 +175,7 @@ fn a_glitched_ulog_timestamp_is_a_counted_dropout_and_a_strict_error() {
         let prev = want.pose.t_s[i.unwrap() - 1];
         assert!(got.breaks_s.contains(&prev), "{:?} {prev}", got.breaks_s);
         assert!(
-            got.warnings
-                .iter()
-                .any(|w| w.contains("vehicle_local_position: 1 samples with a glitched timestamp")),
+            got.warnings.iter().any(|w| w.contains(warning)),
             "{:?}",
             got.warnings
         );
@@ -171,6 +185,69 @@ fn a_glitched_ulog_timestamp_is_a_counted_dropout_and_a_strict_error() {
             e.contains("px4.ulg") && e.contains("topic vehicle_local_position, message"),
             "{e}"
         );
-        assert!(e.contains("time goes backwards"), "{e}");
+        assert!(e.contains(error), "{e}");
     }
+}
+
+/// ULog gets the duplicate and time-outlier rules of MCAP, bags, rosbag2 and CSV, worded and
+/// counted the same (`rows::OddTimes`): a sample that repeats the time of the one before is
+/// left out (the first kept) and the segment goes on; a sample far ahead of both neighbours
+/// is left out and the segment split; `strict` refuses the first of them.
+#[test]
+fn a_ulog_duplicate_or_time_outlier_is_counted_as_in_every_format() {
+    let (clean, at) = px4();
+    let want = read_ulog(&clean, true).unwrap();
+    let stamp = |b: &[u8], i: usize| u64::from_le_bytes(b[at[i]..at[i] + 8].try_into().unwrap());
+    let set =
+        |b: &mut Vec<u8>, i: usize, v: u64| b[at[i]..at[i] + 8].copy_from_slice(&v.to_le_bytes());
+    let k = at.len() / 3;
+    let mut b = clean.clone();
+    // Sample k repeats sample k-1's time; sample 2k is 1e6 s (11.6 days) ahead.
+    let prev = stamp(&b, k - 1);
+    set(&mut b, k, prev);
+    let far = stamp(&b, 2 * k) + 1_000_000_000_000;
+    set(&mut b, 2 * k, far);
+    let got = read_ulog(&b, false).unwrap();
+    let dup = "duplicate times in vehicle_local_position (timestamp times repeating the message \
+               before; the first is kept, the repeats left out)";
+    let out = "time outliers in vehicle_local_position (timestamp times far ahead of both \
+               neighbours; the messages are left out)";
+    assert_eq!(got.gaps.get(dup), Some(&1), "{:?}", got.gaps);
+    assert_eq!(got.gaps.get(out), Some(&1), "{:?}", got.gaps);
+    assert_eq!(got.pose.t_s.len(), want.pose.t_s.len() - 2);
+    let w = got.warnings.join("\n");
+    assert!(
+        w.contains(&format!(
+            "topic vehicle_local_position: 1 messages repeat the time (timestamp) of the \
+             message before them (1 of them with other values): the first at each time is \
+             kept, the repeats are left out; the first: message {k}"
+        )),
+        "{w}"
+    );
+    assert!(
+        w.contains(&format!(
+            "left out as time outliers and split segments; the first: message {}",
+            2 * k
+        )),
+        "{w}"
+    );
+    // The outlier splits the segment at the sample before it; the duplicate does not.
+    let t = |i: usize| stamp(&clean, i) as f64 * 1e-6;
+    assert!(got.breaks_s.contains(&t(2 * k - 1)), "{:?}", got.breaks_s);
+    assert!(!got.breaks_s.contains(&t(k - 1)), "{:?}", got.breaks_s);
+    // --strict: the duplicate (first in the file) is the error, naming topic and message.
+    let e = read_ulog(&b, true).unwrap_err().to_string();
+    assert!(
+        e.contains(&format!(
+            "topic vehicle_local_position, message {k}, field timestamp"
+        )) && e.contains("repeats that of the message before it"),
+        "{e}"
+    );
+    let mut only_outlier = clean.clone();
+    set(&mut only_outlier, 2 * k, far);
+    let e = read_ulog(&only_outlier, true).unwrap_err().to_string();
+    assert!(
+        e.contains("a time outlier") && e.contains(&format!("message {}", 2 * k)),
+        "{e}"
+    );
 }

@@ -18,6 +18,8 @@
 //! - Temporary files and staging directories are named `.<name>.dnnctl-<pid>.<random>.tmp`;
 //!   the next write to the same destination removes those of processes that no longer run
 //!   (a killed run leaves nothing behind for long). On systems without `/proc` they are kept.
+//! - [`short`] prints a number for a message with at most 6 significant digits: the one rule
+//!   every crate's errors, warnings and summaries use ([`number`]).
 //!
 //! ```
 //! use std::io::Write;
@@ -35,6 +37,7 @@ mod check;
 mod dir;
 mod error;
 mod file;
+pub mod number;
 mod stale;
 
 pub use check::{
@@ -44,3 +47,4 @@ pub use check::{
 pub use dir::{DirKind, StagedDir};
 pub use error::OutputError;
 pub use file::{commit_together, write_file, AtomicFile};
+pub use number::{seconds, short};

@@ -256,8 +256,9 @@ fn rows(
                         lno,
                         &map.time,
                         format!(
-                            "the time {time} s repeats that of line {last_line} (expected \
-                             increasing times: one row per control step)"
+                            "the time {} s repeats that of line {last_line} (expected \
+                             increasing times: one row per control step)",
+                            dnnctl_io::seconds(time)
                         ),
                     )
                 } else {
@@ -303,13 +304,13 @@ fn time_spikes(
     let outliers = spikes.iter().filter(|s| **s).count() as u64;
     if let Some(i) = spikes.iter().position(|s| *s) {
         if strict || rows::too_many_time_outliers(outliers, spikes.len()) {
-            return Err(IngestError::TimeOutlier {
-                path: path.clone(),
-                place: format!("line {}, column {}", t.rows[i].0, map.time),
-                what: format!("the time {:.6e} s", all_times[i]),
-                count: if strict { 1 } else { outliers },
-                rows: spikes.len(),
-            });
+            return Err(rows::outlier_error(
+                path,
+                format!("line {}, column {}", t.rows[i].0, map.time),
+                all_times[i],
+                if strict { 1 } else { outliers },
+                spikes.len(),
+            ));
         }
     }
     Ok(spikes)

@@ -112,7 +112,7 @@ fn keep_rows(
         .map(|(_, r)| row_time(r))
         .collect();
     let spikes = rows::time_outliers(&all_times, pass.mapping.options.gap_periods);
-    let mut odd = OddTimes::default();
+    let mut odd = rows::OddTimes::default();
     let mut times = Vec::with_capacity(t.count as usize);
     let mut kept: Vec<usize> = Vec::with_capacity(t.count as usize);
     let mut back: Option<(usize, f64, f64, u64)> = None;
@@ -140,7 +140,7 @@ fn keep_rows(
         let time = row_time(r);
         if is_spike {
             if pass.strict {
-                return Err(odd.outlier_error(pass, place, m, time, 1, all_times.len()));
+                return Err(outlier_error(pass, place, m, time, 1, all_times.len()));
             }
             rows::leave_out(&times, &mut series.breaks_s);
             odd.outlier(m, time);
@@ -186,7 +186,7 @@ fn keep_rows(
         series,
     )?;
     report_back(pass, place, back, series);
-    odd.report(pass, place, all_times.len(), series)?;
+    report_odd(&odd, pass, place, all_times.len(), series)?;
     Ok(Kept { times, rows: kept })
 }
 
@@ -275,105 +275,44 @@ fn report_back(
             .or_insert(0) += n;
         series.warnings.push(format!(
             "topic {}: {n} messages whose time ({time_source}) goes back were left out and \
-         split segments; the first: {}, {time} s after {prev} s",
+         split segments; the first: {}, {} s after {} s",
             t.topic,
-            place.msg_at(m)
+            place.msg_at(m),
+            dnnctl_io::seconds(time),
+            dnnctl_io::seconds(prev)
         ));
     }
 }
 
-/// The rows of a topic left out for their time alone: time outliers
-/// ([`rows::time_outliers`]) and duplicates (a time that repeats the latest kept one's: the
-/// first is kept, the repeats left out without ending the segment, since the steps kept are
-/// then those the log would have without them). Each kind's count and first row.
-#[derive(Default)]
-struct OddTimes {
-    outliers: u64,
-    first_outlier: Option<(usize, f64)>,
-    duplicates: u64,
-    /// Of the duplicates, those whose values differ from the message kept at that time.
-    conflicting: u64,
-    first_duplicate: Option<(usize, f64)>,
+/// The error for the time outlier at row `m` (`count` of them among `rows`).
+fn outlier_error(
+    pass: &Pass,
+    place: &Place,
+    m: usize,
+    time: f64,
+    count: u64,
+    rows: usize,
+) -> IngestError {
+    let at = format!("{} ({})", place.at(m), time_source(pass));
+    rows::outlier_error(pass.path, at, time, count, rows)
 }
 
-impl OddTimes {
-    fn outlier(&mut self, m: usize, time: f64) {
-        self.outliers += 1;
-        self.first_outlier.get_or_insert((m, time));
-    }
-
-    fn duplicate(&mut self, m: usize, time: f64, conflicting: bool) {
-        self.duplicates += 1;
-        self.conflicting += u64::from(conflicting);
-        self.first_duplicate.get_or_insert((m, time));
-    }
-
-    fn outlier_error(
-        &self,
-        pass: &Pass,
-        place: &Place,
-        m: usize,
-        time: f64,
-        count: u64,
-        rows: usize,
-    ) -> IngestError {
-        IngestError::TimeOutlier {
-            path: pass.path.clone(),
-            place: format!("{} ({})", place.at(m), time_source(pass)),
-            what: format!("the time {time:.6e} s"),
-            count,
-            rows,
-        }
-    }
-
-    /// The counts into `series.gaps` and a warning each; too many outliers are the error.
-    fn report(
-        &self,
-        pass: &Pass,
-        place: &Place,
-        rows: usize,
-        series: &mut LogSeries,
-    ) -> Result<(), IngestError> {
-        let (topic, child_note) = (&place.topic.topic, &place.child_note);
-        let time_source = time_source(pass);
-        if let Some((m, time)) = self.first_outlier {
-            if rows::too_many_time_outliers(self.outliers, rows) {
-                return Err(self.outlier_error(pass, place, m, time, self.outliers, rows));
-            }
-            *series
-                .gaps
-                .entry(format!(
-                    "time outliers in {topic}{child_note} ({time_source} times far ahead of \
-                     both neighbours; the messages are left out)"
-                ))
-                .or_insert(0) += self.outliers;
-            series.warnings.push(format!(
-                "topic {topic}: {} messages whose time ({time_source}) is far ahead of the \
-                 next one's while their neighbours are in order were left out as time \
-                 outliers and split segments; the first: {}, {time:.6e} s",
-                self.outliers,
-                place.msg_at(m)
-            ));
-        }
-        if let Some((m, time)) = self.first_duplicate {
-            *series
-                .gaps
-                .entry(format!(
-                    "duplicate times in {topic}{child_note} ({time_source} times repeating \
-                     the message before; the first is kept, the repeats left out)"
-                ))
-                .or_insert(0) += self.duplicates;
-            series.warnings.push(format!(
-                "topic {topic}: {} messages repeat the time ({time_source}) of the message \
-                 before them ({} of them with other values): the first at each time is kept, \
-                 the repeats are left out; the first: {}, {time:.6} s",
-                self.duplicates,
-                self.conflicting,
-                place.msg_at(m)
-            ));
-        }
-        Ok(())
-    }
+/// The counts of `odd` into `series` ([`rows::OddTimes::report`]); too many outliers are
+/// the error.
+fn report_odd(
+    odd: &rows::OddTimes,
+    pass: &Pass,
+    place: &Place,
+    rows: usize,
+    series: &mut LogSeries,
+) -> Result<(), IngestError> {
+    let names = rows::SeriesNames {
+        topic: &place.topic.topic,
+        child_note: &place.child_note,
+        time_source: time_source(pass),
+    };
+    odd.report(&names, |m| place.msg_at(m), rows, series)
+        .map_err(|(m, time, n)| outlier_error(pass, place, m, time, n, rows))
 }
 
 /// Forward time jumps of more than `gap_periods` median periods: counted (the resampling ends

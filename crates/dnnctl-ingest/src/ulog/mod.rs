@@ -202,7 +202,8 @@ pub fn read_ulog_log(
         ..Default::default()
     };
     count_damage(&log, path, strict, &mut series)?;
-    clock::drop_time_glitches(&mut log, bytes, path, strict, &mut series)?;
+    let gap_periods = mapping.options.gap_periods;
+    clock::drop_time_glitches(&mut log, bytes, path, (strict, gap_periods), &mut series)?;
     let r = Reader {
         path,
         log: &log,
