@@ -341,3 +341,48 @@ fn a_log_without_a_reference_is_a_clear_error() {
     }
     assert!(!dir.path().join("r").exists());
 }
+
+/// The `--ff-*` options are the feed-forward learner's: with the paper's (the default, or
+/// given), they would be ignored without a word, so they are refused before any work; with
+/// `--learner ff` they are taken.
+#[test]
+fn feed_forward_options_with_the_papers_learner_are_refused() {
+    let dir = tempdir();
+    let cases: [(&[&str], &str); 3] = [
+        (
+            &["--ff-preview", "0.3"],
+            "--ff-preview 0.3 is the feed-forward",
+        ),
+        (
+            &[
+                "--learner",
+                "paper",
+                "--ff-leak",
+                "0.1",
+                "--ff-weight-bound",
+                "1",
+            ],
+            "--ff-leak 0.1, --ff-weight-bound 1 are the feed-forward",
+        ),
+        (
+            &["--ff-acceleration-rate", "0.5"],
+            "(--learner paper, the default)",
+        ),
+    ];
+    for (extra, expected) in cases {
+        let out = fails(
+            dnnctl()
+                .args(["evaluate", "--model"])
+                .arg(model())
+                .args(extra)
+                .arg("--reports")
+                .arg(dir.path().join("r")),
+        );
+        let err = stderr(&out);
+        assert!(
+            err.contains(expected) && err.contains("give --learner ff"),
+            "{extra:?}: {err}"
+        );
+        assert!(!dir.path().join("r").exists());
+    }
+}

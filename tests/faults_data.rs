@@ -490,3 +490,174 @@ fn csv_mapping_keys_that_would_be_ignored_are_refused() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+/// The numbers in `text` with more than 6 significant digits (issue 20: "no message prints a
+/// number with more than 6 significant digits unless asked"): a number with a fraction or
+/// an exponent whose mantissa has more than 6 digits after its leading zeros (trailing zeros
+/// count: `1.000000e300` is float noise too), or an integer of more than 20 digits (no
+/// count or byte offset has more; only a float prints so). A number touching a letter, `_`
+/// or `.` is part of a name or a version, not a number, unless it has more than 20 digits.
+fn long_numbers(text: &str) -> Vec<String> {
+    let c: Vec<char> = text.chars().collect();
+    let part_of_word = |i: Option<usize>| {
+        i.and_then(|i| c.get(i))
+            .is_some_and(|&ch| ch.is_alphanumeric() || ch == '_' || ch == '.')
+    };
+    let digits = |mut i: usize| {
+        while i < c.len() && c[i].is_ascii_digit() {
+            i += 1;
+        }
+        i
+    };
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < c.len() {
+        let after_dot = i > 0 && c[i - 1] == '.';
+        if !c[i].is_ascii_digit() || after_dot {
+            i += 1;
+            continue;
+        }
+        let mut end = digits(i);
+        let mut float = false;
+        if end + 1 < c.len() && c[end] == '.' && c[end + 1].is_ascii_digit() {
+            end = digits(end + 1);
+            float = true;
+        }
+        let mantissa_end = end;
+        if end + 1 < c.len() && (c[end] == 'e' || c[end] == 'E') {
+            let j = if matches!(c.get(end + 1), Some('-' | '+')) {
+                end + 2
+            } else {
+                end + 1
+            };
+            if c.get(j).is_some_and(char::is_ascii_digit) {
+                end = digits(j);
+                float = true;
+            }
+        }
+        let token: String = c[i..end].iter().collect();
+        let significant = c[i..mantissa_end]
+            .iter()
+            .filter(|ch| ch.is_ascii_digit())
+            .skip_while(|&&ch| ch == '0')
+            .count();
+        let long = if float {
+            significant > 6
+        } else {
+            token.len() > 20
+        };
+        let in_word = part_of_word(i.checked_sub(1)) || part_of_word(Some(end));
+        // A run of more than 20 digits is noise even inside a name (`v0.000...01`).
+        if (long && !in_word) || digits(i) - i > 20 {
+            out.push(token);
+        }
+        i = end;
+    }
+    out
+}
+
+#[test]
+fn the_number_scanner_tells_noise_from_counts_and_names() {
+    let noisy = "speed 1e-320 is 0.0000000000000001234567, 1.000000e300, 12.340000 s, r1.5-v2";
+    assert_eq!(
+        long_numbers(noisy),
+        ["0.0000000000000001234567", "1.000000e300", "12.340000"]
+    );
+    let fine =
+        "3000 rows, byte offset 1234567, t 1700000010 s, 1.23457e300, v0.1.0, sha abc1234567";
+    assert!(long_numbers(fine).is_empty(), "{:?}", long_numbers(fine));
+    assert_eq!(long_numbers(&"9".repeat(25)).len(), 1);
+}
+
+/// A set of runs with bad or odd input, refused or warned of: every number in everything
+/// they print on stderr has at most 6 significant digits, whichever crate wrote the
+/// message (the trajectory's name in `fly`'s summary, a time outlier's error and warning,
+/// ingest's outlier warning, the options' refusals).
+#[test]
+fn no_message_prints_a_number_with_more_than_six_significant_digits() {
+    let dir = tempdir();
+    let d = dir.path();
+    let mut runs: Vec<(String, String)> = Vec::new();
+    let mut run = |what: &str, cmd: &mut std::process::Command| {
+        let o = cmd.current_dir(d).output().unwrap();
+        runs.push((what.to_string(), stderr(&o)));
+    };
+    // Flights with settings the name and summary print (accepted: a tiny speed flies).
+    for (i, extra) in [
+        &["--speed", "1e-320"][..],
+        &["--radius", "1.23456789"][..],
+        &[
+            "--trajectory",
+            "square",
+            "--side",
+            "0.333333333",
+            "--speed",
+            "0.1234567",
+        ][..],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let out = format!("f{i}.mcap");
+        run(
+            &format!("fly {extra:?}"),
+            dnnctl()
+                .args(["fly", "--duration", "1", "-o", &out])
+                .args(*extra),
+        );
+    }
+    // Options refused.
+    for args in [
+        &["fly", "--duration", "1e-320", "-o", "x.mcap"][..],
+        &["fly", "--radius", "1e300", "-o", "x.mcap"][..],
+        &[
+            "fly",
+            "--speed",
+            "0.1234567891",
+            "--duration",
+            "0.1234567891",
+            "-o",
+            "y.mcap",
+        ][..],
+        &["evaluate", "--duration", "1e300"][..],
+    ] {
+        run(&format!("{args:?}"), dnnctl().args(args));
+    }
+    // A time outlier, under --strict (its time in the error) and without (the warning).
+    let log = csv_with(d, "t.csv", &[(1000, "t_s", "1234.56789012")]);
+    for strict in [true, false] {
+        let mut c = dnnctl();
+        c.args(["ingest", "--samples-per-axis", "2000"]).arg(&log);
+        if strict {
+            c.arg("--strict");
+        }
+        run(
+            &format!("ingest t.csv strict {strict}"),
+            c.arg("-o").arg(d.join(format!("t{strict}.parquet"))),
+        );
+    }
+    // An absurd command among 3,000: ingest's warning, and pretrain's on a dataset kept so.
+    let log = csv_with(d, "u.csv", &[(1500, "cmd_pitch_rad", "1.23456789e300")]);
+    run(
+        "ingest u.csv",
+        dnnctl()
+            .args(["ingest", "--samples-per-axis", "2000"])
+            .arg(&log)
+            .arg("-o")
+            .arg(d.join("u.parquet")),
+    );
+    for (what, stderr) in &runs {
+        let long = long_numbers(stderr);
+        assert!(long.is_empty(), "{what}: {long:?} in:\n{stderr}");
+    }
+    // The names round their settings as every message does.
+    assert!(
+        runs.iter().any(|(_, e)| e.contains("circle-xy-r1-v1e-320")),
+        "{runs:?}"
+    );
+    assert!(
+        runs.iter()
+            .any(|(_, e)| e.contains("circle-xy-r1.23457-v1")),
+        "{runs:?}"
+    );
+}

@@ -77,8 +77,17 @@ fn bad_study_options_and_missing_models_are_refused() {
     let dir = tempdir();
     let d = dir.path();
     let missing = d.join("nope.json");
-    let cases: [(&[&str], &str); 3] = [
+    let cases: [(&[&str], &str); 5] = [
         (&["--pid-tuned-xy", "0.1"], "--pid-tuned-xy"),
+        // Both learners are flown: a --learner would be ignored.
+        (
+            &["--learner", "paper", "--ff-leak", "0.1"],
+            "--learner paper: seeds flies both learners",
+        ),
+        (
+            &["--learner", "ff"],
+            "--learner ff: seeds flies both learners",
+        ),
         (&["--ff-preview", "5"], "--ff-preview"),
         (&["--ff-acceleration-rate", "nan"], "--ff-acceleration-rate"),
     ];

@@ -40,27 +40,8 @@ fn implausible(path: &Path, axis: &str, field: String, value: String, range: &st
     }
 }
 
-/// A number for a message: at most 6 significant digits (1e300 is `1e300`, not 301 digits).
-pub fn short(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return v.to_string();
-    }
-    let a = v.abs();
-    if (1e-4..1e6).contains(&a) {
-        let decimals = (5 - a.log10().floor() as i32).max(0) as usize;
-        let s = format!("{v:.decimals$}");
-        if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            s
-        }
-    } else {
-        let s = format!("{v:.5e}");
-        let (mantissa, exp) = s.split_once('e').unwrap_or((&s, "0"));
-        let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
-        format!("{mantissa}e{exp}")
-    }
-}
+/// A number for a message: at most 6 significant digits (the one rule, [`dnnctl_io::short`]).
+pub use dnnctl_io::short;
 
 /// Checks that the axis names are `x`, `y`, `z`, each at most once, and at most three.
 pub fn check_axis_names(names: &[&str], path: &Path) -> Result<(), NnError> {
@@ -215,22 +196,5 @@ impl AxisModel {
         }
         check_scaling(path, axis, "input_scaling", &self.input_scaling, false)?;
         check_scaling(path, axis, "output_scaling", &self.output_scaling, true)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::short;
-
-    #[test]
-    fn numbers_in_messages_have_at_most_six_significant_digits() {
-        assert_eq!(short(1e300), "1e300");
-        assert_eq!(short(1.7e308), "1.7e308");
-        assert_eq!(short(1e-300), "1e-300");
-        assert_eq!(short(0.4363323129985824), "0.436332");
-        assert_eq!(short(-1.0), "-1");
-        assert_eq!(short(123456.7), "123457");
-        assert_eq!(short(0.0), "0");
-        assert_eq!(short(2.5), "2.5");
     }
 }

@@ -8,6 +8,7 @@
 use std::f64::consts::TAU;
 use std::fmt;
 
+use dnnctl_io::short;
 use serde::{Deserialize, Serialize};
 
 use crate::math::Vec3;
@@ -130,7 +131,7 @@ fn positive(name: &'static str, v: f64, max: f64, unit: &str) -> Result<(), Traj
     } else {
         Err(TrajectoryError::OutOfRange {
             setting: name,
-            value: v.to_string(),
+            value: short(v),
             requirement: format!("be in (0, {max}] {unit}"),
         })
     }
@@ -161,7 +162,7 @@ impl BuiltIn {
         if !(hover_s.is_finite() && (0.0..=max_hover).contains(&hover_s)) {
             return Err(TrajectoryError::OutOfRange {
                 setting: "hover_s",
-                value: hover_s.to_string(),
+                value: short(hover_s),
                 requirement: format!("be in [0, {max_hover}] s (the longest flight)"),
             });
         }
@@ -282,9 +283,13 @@ impl Trajectory for BuiltIn {
             Shape::Circle {
                 radius_m,
                 speed_m_s,
-            } => format!("circle-{plane}-r{radius_m}-v{speed_m_s}"),
-            Shape::Eight { size_m, speed_m_s } => format!("eight-{plane}-a{size_m}-v{speed_m_s}"),
-            Shape::Square { side_m, speed_m_s } => format!("square-{plane}-s{side_m}-v{speed_m_s}"),
+            } => format!("circle-{plane}-r{}-v{}", short(radius_m), short(speed_m_s)),
+            Shape::Eight { size_m, speed_m_s } => {
+                format!("eight-{plane}-a{}-v{}", short(size_m), short(speed_m_s))
+            }
+            Shape::Square { side_m, speed_m_s } => {
+                format!("square-{plane}-s{}-v{}", short(side_m), short(speed_m_s))
+            }
             Shape::Hover => "hover".to_string(),
         }
     }

@@ -82,12 +82,15 @@ const MAX_REPORT_STEPS: f64 = 20e6;
 
 /// Every option checked before any file is read or anything flies.
 pub fn validate(args: &Args) -> Result<()> {
-    args.learner.config()?;
-    if args.open_loop && args.learner.learner == crate::nets::Learner::Ff {
+    args.learner.config_for_one_learner()?;
+    if args.open_loop && args.learner.learner() == crate::nets::Learner::Ff {
         // Shadow mode feeds the recorded errors only; the ff learner would run without the
         // reference ahead it learns from, i.e. as the paper's learner, under its name.
         bail!(
-            "--open-loop with --learner ff: shadow mode feeds the log's recorded errors only,              not the reference ahead that the learner beyond the paper reads, so it would run              as the paper's learner; use --learner paper, or fly the log's reference with              --log FILE without --open-loop"
+            "--open-loop with --learner ff: shadow mode feeds the log's recorded errors only, \
+             not the reference ahead that the learner beyond the paper reads, so it would run \
+             as the paper's learner; use --learner paper, or fly the log's reference with \
+             --log FILE without --open-loop"
         );
     }
     if args.log.is_none() && !args.source.is_empty() {
@@ -210,22 +213,30 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     if !global.quiet {
         let g = tuned.pid.axes[0];
         let ff = tuned.feedforward;
-        eprintln!(
+        crate::messages::say!(
             "PID tuned to the limit on the training flights: xy kp {} ki {} kd {}; PID \
              tuned+FF: acceleration gain {}, velocity gain {} rad s/m, preview {} s",
-            g.kp, g.ki, g.kd, ff.acceleration_gain, ff.velocity_gain, ff.preview_s
+            g.kp,
+            g.ki,
+            g.kd,
+            ff.acceleration_gain,
+            ff.velocity_gain,
+            ff.preview_s
         );
     }
     let flights = evaluation.fly(tuned, bars.runner())?;
     for s in flights.unfinished() {
-        eprintln!(
+        crate::messages::say!(
             "warning: {} on {} (seed {}): {}",
-            s.controller, s.trajectory, s.seed, s.stop
+            s.controller,
+            s.trajectory,
+            s.seed,
+            s.stop
         );
     }
     let written = evaluation.write(flights)?;
     if !global.quiet {
-        eprintln!("report written to {}", written.dir.display());
+        crate::messages::say!("report written to {}", written.dir.display());
         eprint!("{}", written.table);
     }
     Ok(written.report)
@@ -245,8 +256,9 @@ fn open_loop(args: &Args, global: &Global) -> Result<()> {
     };
     let replay = dnnctl_lab::shadow::replay(&config, &nets)?;
     for a in replay.over_limit() {
-        eprintln!(
-            "warning: {}: axis {}: {} recorded commands exceed the model's command limit {:.4} (up to {:.4});              the nets are clamped to it (pretrain --vehicle FILE stores your vehicle's limits)",
+        crate::messages::say!(
+            "warning: {}: axis {}: {} recorded commands exceed the model's command limit {:.4} (up to {:.4}); \
+             the nets are clamped to it (pretrain --vehicle FILE stores your vehicle's limits)",
             config.log.display(),
             a.axis,
             a.recorded_steps_over_limit,
@@ -257,7 +269,7 @@ fn open_loop(args: &Args, global: &Global) -> Result<()> {
     let dir = replay.write(&config)?;
     if !global.quiet {
         eprint!("{}", replay.markdown());
-        eprintln!("written to {}", dir.display());
+        crate::messages::say!("written to {}", dir.display());
     }
     Ok(())
 }

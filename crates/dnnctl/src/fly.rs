@@ -274,7 +274,7 @@ impl OneFlight<'_> {
             mae_m: mean_position_error_m(&flight, hover_s),
         };
         if !global.quiet {
-            eprintln!(
+            crate::messages::say!(
                 "{}: {} ({} control steps, {} motion-capture samples), MAE after the hover {}: {}",
                 summary.file,
                 summary.trajectory,

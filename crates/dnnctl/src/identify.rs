@@ -104,10 +104,10 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
 /// What could not be identified, the main values, and each validation flight's errors.
 fn print_summary(output: &Path, found: &dnnctl_lab::identify::Identified) {
     for (what, why) in &found.report.not_identified {
-        eprintln!("not identified: {what}: {why}");
+        crate::messages::say!("not identified: {what}: {why}");
     }
     let g = |k: &str| found.vehicle.get(k);
-    eprintln!(
+    crate::messages::say!(
         "{}: latency {:.3} s, attitude wn {:.2} rad/s zeta {:.2}, vertical gain {:.2} 1/s, mass factor {:.3}, drag {:.3} N s/m",
         output.display(),
         g("latency_s"),
@@ -118,7 +118,7 @@ fn print_summary(output: &Path, found: &dnnctl_lab::identify::Identified) {
         g("drag_n_s_per_m"),
     );
     for v in &found.validation {
-        eprintln!(
+        crate::messages::say!(
             "validate {}: MAE x/y/z recorded {:.3}/{:.3}/{:.3} m, simulated {:.3}/{:.3}/{:.3} m",
             v.log,
             v.recorded_mae_m[0],

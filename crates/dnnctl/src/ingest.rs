@@ -74,7 +74,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
     };
     // Printed even with --quiet: nothing in the inputs goes unread without a word.
     for d in dnnctl_ingest::ingest::skipped_folders(&args.inputs) {
-        eprintln!(
+        crate::messages::say!(
             "warning: {}: a folder that is not a log (no metadata.yaml) is not read: ingest \
              reads the logs in each input folder and its rosbag2 folders, not deeper (give it \
              as an input to read its logs)",
@@ -156,7 +156,7 @@ fn json_summary(args: &Args, m: &Manifest) -> serde_json::Value {
 /// Per log: what was read from where, and what was left out.
 fn print_logs(m: &Manifest) {
     for l in &m.logs {
-        eprintln!(
+        crate::messages::say!(
             "{}: {} control steps, {} segments, {} samples available; pose {} ({}), reference {} ({}), command {} ({}); times: {}",
             l.name,
             l.control_steps,
@@ -171,18 +171,19 @@ fn print_logs(m: &Manifest) {
             l.time_source
         );
         for (why, n) in &l.dropped {
-            eprintln!("  dropped {n} steps: {why}");
+            crate::messages::say!("  dropped {n} steps: {why}");
         }
         for (why, n) in &l.gaps {
-            eprintln!("  gap: {n} samples left out: {why}");
+            crate::messages::say!("  gap: {n} samples left out: {why}");
         }
         for f in &l.frames {
-            eprintln!("  frames: {f}");
+            crate::messages::say!("  frames: {f}");
         }
         for (mode, s) in &l.flight_modes {
-            eprintln!(
+            crate::messages::say!(
                 "  flight mode {mode}: {} of {} command steps kept",
-                s.kept, s.steps
+                s.kept,
+                s.steps
             );
         }
     }
@@ -191,33 +192,31 @@ fn print_logs(m: &Manifest) {
 /// Damage and loss, per log.
 fn print_losses(m: &Manifest) {
     for l in &m.logs {
-        // Tidied like the errors: a warning may quote the input.
+        // Tidied like the errors (`say!`): a warning may quote the input.
         for (why, n) in &l.lost_messages {
-            let text = format!("{}: warning: lost {n} messages: {why}", l.name);
-            eprintln!("{}", crate::messages::tidy(&text));
+            crate::messages::say!("{}: warning: lost {n} messages: {why}", l.name);
         }
         for w in &l.warnings {
-            eprintln!(
-                "{}",
-                crate::messages::tidy(&format!("{}: warning: {w}", l.name))
-            );
+            crate::messages::say!("{}: warning: {w}", l.name);
         }
     }
 }
 
 /// The dataset's size and each axis's sign and ranges.
 fn print_axes(args: &Args, m: &Manifest) {
-    eprintln!(
+    crate::messages::say!(
         "{} samples per axis from {} segments -> {} (manifest {})",
         m.samples_per_axis,
         m.segments,
         args.output.display(),
         manifest_path(&args.output).display()
     );
-    eprintln!("  axis  sign  |e| p95 / max (m)     |edot| p95 / max (m/s)  |u| p95 / max");
+    crate::messages::say!(
+        "  axis  sign  |e| p95 / max (m)     |edot| p95 / max (m/s)  |u| p95 / max"
+    );
     for a in AXES {
         if let Some(r) = m.axes.get(a) {
-            eprintln!(
+            crate::messages::say!(
                 "  {a}     {:+}    {:.4} / {:.4}       {:.4} / {:.4}         {:.4} / {:.4}",
                 r.control_sign,
                 r.e.p95_abs,

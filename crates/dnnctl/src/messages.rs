@@ -17,6 +17,16 @@ pub const MAX_QUOTED_BYTES: usize = 200;
 /// Longest run of one repeated control character printed before it is counted.
 const MAX_RUN: usize = 8;
 
+/// `eprintln!` of a message through [`tidy`]: every warning, note and summary line the
+/// CLI prints goes through it (the errors through `main`), so a number from any crate or
+/// option (`--speed 1e-320`) is printed with at most 6 significant digits.
+macro_rules! say {
+    ($($arg:tt)*) => {
+        eprintln!("{}", $crate::messages::tidy(&format!($($arg)*)))
+    };
+}
+pub(crate) use say;
+
 /// `text` with the rules above applied.
 pub fn tidy(text: &str) -> String {
     shorten_quotes(&escape_controls(&round_numbers(text)))
@@ -24,7 +34,7 @@ pub fn tidy(text: &str) -> String {
 
 /// A number with at most 6 significant digits.
 fn short(v: f64) -> String {
-    dnnctl_nn::plausible::short(v)
+    dnnctl_io::short(v)
 }
 
 /// Whether `c` may touch a number on either side without making it part of a word, a

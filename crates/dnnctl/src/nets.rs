@@ -99,23 +99,35 @@ impl Serialize for FuzzyScales {
 pub struct LearnerArgs {
     /// Online learner: paper (Algorithm 2) or ff (beyond the paper: also learns a
     /// feed-forward from the reference's acceleration ahead, the fuzzy correction its teacher).
-    #[arg(long, value_enum, default_value = "paper")]
-    pub learner: Learner,
-    /// With --learner ff: LMS rate of the reference-acceleration feature's weight, 0 to 10.
-    #[arg(long, default_value_t = FeedForwardConfig::default().acceleration_rate)]
-    pub ff_acceleration_rate: f64,
-    /// With --learner ff: LMS rate of the reference-velocity feature's weight, 0 to 10.
-    #[arg(long, default_value_t = FeedForwardConfig::default().velocity_rate)]
-    pub ff_velocity_rate: f64,
-    /// With --learner ff: how far ahead the reference is read for the features, s (0 to 2).
-    #[arg(long, default_value_t = FeedForwardConfig::default().preview_s)]
-    pub ff_preview: f64,
-    /// With --learner ff: leak of the feed-forward weights towards 0 per step, 0 to 1.
-    #[arg(long, default_value_t = FeedForwardConfig::default().leak)]
-    pub ff_leak: f64,
-    /// With --learner ff: largest feed-forward weight magnitude (rad per g), > 0.
-    #[arg(long, default_value_t = FeedForwardConfig::default().weight_bound)]
-    pub ff_weight_bound: f64,
+    /// [default: paper]
+    #[arg(long, value_enum)]
+    #[serde(serialize_with = "serialize_learner")]
+    pub learner: Option<Learner>,
+    /// With --learner ff: LMS rate of the reference-acceleration feature's weight, 0 to 10
+    /// [default: 0.2].
+    #[arg(long)]
+    #[serde(serialize_with = "serialize_ff_acceleration_rate")]
+    pub ff_acceleration_rate: Option<f64>,
+    /// With --learner ff: LMS rate of the reference-velocity feature's weight, 0 to 10
+    /// [default: 0].
+    #[arg(long)]
+    #[serde(serialize_with = "serialize_ff_velocity_rate")]
+    pub ff_velocity_rate: Option<f64>,
+    /// With --learner ff: how far ahead the reference is read for the features, s (0 to 2)
+    /// [default: 0.15].
+    #[arg(long)]
+    #[serde(serialize_with = "serialize_ff_preview")]
+    pub ff_preview: Option<f64>,
+    /// With --learner ff: leak of the feed-forward weights towards 0 per step, 0 to 1
+    /// [default: 0].
+    #[arg(long)]
+    #[serde(serialize_with = "serialize_ff_leak")]
+    pub ff_leak: Option<f64>,
+    /// With --learner ff: largest feed-forward weight magnitude (rad per g), > 0 [default:
+    /// 2].
+    #[arg(long)]
+    #[serde(serialize_with = "serialize_ff_weight_bound")]
+    pub ff_weight_bound: Option<f64>,
     /// Fuzzy correction size, as a fraction of the axis's command limit (0 to 1).
     #[arg(long, default_value_t = LearnerConfig::default().alpha)]
     pub alpha: f64,
@@ -174,7 +186,65 @@ fn serialize_window<S: Serializer>(v: &Option<usize>, s: S) -> Result<S::Ok, S::
     s.serialize_u64(v.unwrap_or(DEFAULT_WINDOW) as u64)
 }
 
+fn serialize_learner<S: Serializer>(v: &Option<Learner>, s: S) -> Result<S::Ok, S::Error> {
+    v.unwrap_or(Learner::Paper).serialize(s)
+}
+
+/// The `serialize_with` of an `--ff-*` option: the value in use, given or the default.
+macro_rules! serialize_ff {
+    ($name:ident, $field:ident) => {
+        fn $name<S: Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+            s.serialize_f64(v.unwrap_or(FeedForwardConfig::default().$field))
+        }
+    };
+}
+serialize_ff!(serialize_ff_acceleration_rate, acceleration_rate);
+serialize_ff!(serialize_ff_velocity_rate, velocity_rate);
+serialize_ff!(serialize_ff_preview, preview_s);
+serialize_ff!(serialize_ff_leak, leak);
+serialize_ff!(serialize_ff_weight_bound, weight_bound);
+
 impl LearnerArgs {
+    /// The learner in use: `--learner`, or the paper's.
+    pub fn learner(&self) -> Learner {
+        self.learner.unwrap_or(Learner::Paper)
+    }
+
+    /// The `--ff-*` options given, by flag.
+    fn ff_given(&self) -> Vec<String> {
+        [
+            ("--ff-acceleration-rate", self.ff_acceleration_rate),
+            ("--ff-velocity-rate", self.ff_velocity_rate),
+            ("--ff-preview", self.ff_preview),
+            ("--ff-leak", self.ff_leak),
+            ("--ff-weight-bound", self.ff_weight_bound),
+        ]
+        .into_iter()
+        .filter_map(|(flag, v)| v.map(|v| format!("{flag} {v}")))
+        .collect()
+    }
+
+    /// [`Self::config`], and a refusal of the options the chosen learner would ignore: an
+    /// `--ff-*` option is the feed-forward learner's, and the paper's has none.
+    pub fn config_for_one_learner(&self) -> Result<LearnerConfig> {
+        let config = self.config()?;
+        let given = self.ff_given();
+        if self.learner() == Learner::Paper && !given.is_empty() {
+            anyhow::bail!(
+                "{} {} the feed-forward learner's, and the learner is the paper's (--learner \
+                 paper{}): give --learner ff, or leave the --ff-* options out",
+                given.join(", "),
+                if given.len() == 1 { "is" } else { "are" },
+                if self.learner.is_none() {
+                    ", the default"
+                } else {
+                    ""
+                }
+            );
+        }
+        Ok(config)
+    }
+
     /// DNN0 from `path`, ready to fly with these settings.
     pub fn load(&self, path: &Path) -> Result<NetControllers> {
         let settings = self.settings()?;
@@ -194,12 +264,13 @@ impl LearnerArgs {
     /// The learner's settings, checked by [`LearnerConfig::validate`] (the error names the
     /// option: every setting is the option of the same name).
     pub fn config(&self) -> Result<LearnerConfig> {
+        let d = FeedForwardConfig::default();
         let ff = FeedForwardConfig {
-            acceleration_rate: self.ff_acceleration_rate,
-            velocity_rate: self.ff_velocity_rate,
-            preview_s: self.ff_preview,
-            leak: self.ff_leak,
-            weight_bound: self.ff_weight_bound,
+            acceleration_rate: self.ff_acceleration_rate.unwrap_or(d.acceleration_rate),
+            velocity_rate: self.ff_velocity_rate.unwrap_or(d.velocity_rate),
+            preview_s: self.ff_preview.unwrap_or(d.preview_s),
+            leak: self.ff_leak.unwrap_or(d.leak),
+            weight_bound: self.ff_weight_bound.unwrap_or(d.weight_bound),
         };
         let config = LearnerConfig {
             alpha: self.alpha,
@@ -207,7 +278,7 @@ impl LearnerArgs {
             leak: self.leak,
             weight_bound: self.weight_bound,
             normalize: self.normalize,
-            feedforward: (self.learner == Learner::Ff).then_some(ff),
+            feedforward: (self.learner() == Learner::Ff).then_some(ff),
             rule: match self.update {
                 Update::QuasiNewton => UpdateRule::QuasiNewton {
                     window: self.window.unwrap_or(DEFAULT_WINDOW),

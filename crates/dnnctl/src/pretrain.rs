@@ -163,7 +163,7 @@ fn outlier_summaries(kept: &[Option<KeptRows>]) -> Vec<OutlierSummary> {
 fn warn_outliers(args: &Args, kept: &[Option<KeptRows>]) {
     for s in outlier_summaries(kept) {
         let r = &s.record;
-        eprintln!(
+        crate::messages::say!(
             "warning: {}: axis {}: {} samples have an outlier command (the worst {:.3e}; \
              outside [{:.3e}, {:.3e}], the 0.1-99.9 % quantile range widened by its width, and \
              beyond the largest limit a model may store): left out of training, the command \
@@ -368,7 +368,7 @@ fn read_dataset(args: &Args) -> Result<dnnctl_dataset::Dataset> {
     let ds = dnnctl_dataset::read_dataset(&args.dataset)
         .with_context(|| format!("reading the dataset {}", args.dataset.display()))?;
     if let dnnctl_dataset::ManifestCopy::Stale { recorded_sha256 } = &ds.manifest_copy {
-        eprintln!(
+        crate::messages::say!(
             "warning: {}: this manifest copy is not the dataset's (it records dataset_sha256 {:?}, the file's is {}): \
              written by another run, or by a run killed before it; the manifest embedded in {} is used",
             dnnctl_dataset::manifest_path(&args.dataset).display(),
@@ -486,7 +486,7 @@ fn print_summary(summary: &Summary, args: &Args) {
             .validation_nse
             .map(|v| format!("{v:.4e}"))
             .unwrap_or_else(|| "-".into());
-        eprintln!(
+        crate::messages::say!(
             "axis {}: {} rows ({} validation), {} iterations ({}), NSE train {:.4e} validation {val}, {:.1} s",
             a.axis,
             a.samples,
@@ -498,9 +498,9 @@ fn print_summary(summary: &Summary, args: &Args) {
         );
     }
     for l in &summary.command_limits {
-        eprintln!("axis {} command limit {:.4}: {}", l.axis, l.limit, l.source);
+        crate::messages::say!("axis {} command limit {:.4}: {}", l.axis, l.limit, l.source);
     }
-    eprintln!(
+    crate::messages::say!(
         "wrote {} in {:.1} s",
         args.output.display(),
         summary.seconds

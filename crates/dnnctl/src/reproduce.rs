@@ -209,13 +209,13 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
     let total = parsed.len();
     for (i, (argv, cli)) in parsed.into_iter().enumerate() {
         if !global.quiet {
-            eprintln!("[{}/{total}] {}", i + 1, argv.join(" "));
+            crate::messages::say!("[{}/{total}] {}", i + 1, argv.join(" "));
         }
         crate::dispatch(cli)
             .with_context(|| format!("step {} of {total} failed: {}", i + 1, argv.join(" ")))?;
     }
     if !global.quiet {
-        eprintln!(
+        crate::messages::say!(
             "done: the paper's report is {}",
             args.reports.join("paper").join("report.md").display()
         );

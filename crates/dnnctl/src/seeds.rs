@@ -41,7 +41,7 @@ pub struct Args {
     pub json: bool,
     #[command(flatten)]
     pub sim: SimArgs,
-    /// The learners' settings; `--learner` is ignored: both are flown.
+    /// The learners' settings; both learners are flown, so `--learner` is refused.
     #[command(flatten)]
     pub learner: LearnerArgs,
 }
@@ -92,8 +92,16 @@ pub fn check(args: &Args) -> Result<()> {
 
 /// The learner settings of the two learners: `args` with `--learner paper`, then `ff`.
 fn learners(args: &LearnerArgs) -> Result<[LearnerArgs; 2]> {
+    if let Some(l) = args.learner {
+        let name = serde_json::to_value(l)?;
+        bail!(
+            "--learner {}: seeds flies both learners (the paper's, and ff with the --ff-* \
+             options), so --learner would be ignored; leave it out",
+            name.as_str().unwrap_or_default()
+        );
+    }
     let with = |learner| LearnerArgs {
-        learner,
+        learner: Some(learner),
         ..args.clone()
     };
     let both = [with(Learner::Paper), with(Learner::Ff)];
@@ -128,15 +136,15 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
     let done = dnnctl_lab::seeds::run(&config, bars.runner())?;
     let study = &done.study;
     for u in &study.unfinished {
-        eprintln!("warning: {u}");
+        crate::messages::say!("warning: {u}");
     }
     if args.json {
         println!("{}", done.json);
     }
     if !global.quiet {
-        eprintln!("report written to {}", done.dir.display());
+        crate::messages::say!("report written to {}", done.dir.display());
         for (learner, n) in &study.beat_pid_and_dnn0 {
-            eprintln!(
+            crate::messages::say!(
                 "{learner}: {n} of {} seeds beat the PID and DNN0 on all three; {} below the PID \
                  tuned, {} below the PID tuned+FF",
                 study.seeds.len(),
