@@ -151,6 +151,59 @@ fn pretrain_leaves_out_an_outlier_command_and_records_it() {
     assert!(mj["axes"][2]["training"].get("outliers").is_none());
 }
 
+/// One absurd error (e, m) and one absurd error rate (edot, m/s) among 3,000 samples: the
+/// same rule as for commands, so those samples are left out of training, the input scaling
+/// and the stored ranges, named in a warning and recorded in the model.
+#[test]
+fn pretrain_leaves_out_outlier_inputs_and_records_them() {
+    let dir = tempdir();
+    let d = dir.path();
+    let clean = small_dataset(d);
+    let mut ds = dnnctl_dataset::read_dataset(&clean).unwrap();
+    ds.axes[0].inputs[1500][0] = 1e300;
+    ds.axes[0].inputs[77][4] = -3e5;
+    let bad = d.join("bad-e.parquet");
+    let mut manifest = ds.manifest.clone();
+    dnnctl_dataset::write_dataset(&bad, &ds.axes, &ds.log_names, &mut manifest).unwrap();
+    let model = d.join("bad-e-model.json");
+    let o = ok(crate::util::pretrain_cmd(&bad, &model).arg("--json"));
+    let err = stderr(&o);
+    assert!(
+        err.contains("axis x: 2 samples have an outlier input (the worst 1.000e300 m in e0"),
+        "{err}"
+    );
+    let summary: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(summary["input_outliers"][0]["axis"], "x", "{summary}");
+    assert_eq!(summary["input_outliers"][0]["samples"], 2);
+    let mj: Value = serde_json::from_slice(&std::fs::read(&model).unwrap()).unwrap();
+    let x = &mj["axes"][0];
+    let rec = &x["training"]["input_outliers"];
+    assert_eq!(rec["samples"], 2, "{}", x["training"]);
+    assert_eq!(rec["column"], "e0");
+    assert_eq!(rec["worst"].as_f64(), Some(1e300));
+    // Neither the scaling nor the ranges are stretched by them: every input statistic and
+    // range stays within the flight's metres.
+    let scaling = &x["input_scaling"];
+    for key in ["minimum", "maximum"] {
+        for v in scaling[key].as_array().unwrap() {
+            assert!(v.as_f64().unwrap().abs() < 100.0, "{scaling}");
+        }
+    }
+    for key in ["e_range", "edot_range"] {
+        for v in x["control"][key].as_array().unwrap() {
+            assert!(v.as_f64().unwrap().abs() < 100.0, "{}", x["control"]);
+        }
+    }
+    assert_eq!(
+        x["training"]["train_rows"].as_u64().unwrap()
+            + x["training"]["validation_rows"].as_u64().unwrap(),
+        2998
+    );
+    // The other axes record nothing (a clean axis's model is what it was).
+    assert!(mj["axes"][1]["training"].get("input_outliers").is_none());
+    assert!(mj["axes"][1]["training"].get("outliers").is_none());
+}
+
 /// Commands every one of which is beyond what a model may store (degrees read as radians):
 /// not outliers of their series, so kept, but `pretrain` refuses to store such a limit.
 #[test]

@@ -62,6 +62,6 @@ pub use net::{Layout, Net, Workspace, INPUTS, INPUT_NAMES};
 pub use scaling::{Scaling, ScalingMethod};
 pub use tanh::tanh;
 pub use train::{
-    train_axes, train_axis, AxisData, AxisTraining, Optimizer, OutlierRecord, Progress, ProgressFn,
-    Termination, TrainConfig, TrainingRecord,
+    train_axes, train_axis, AxisData, AxisTraining, InputOutlierRecord, Optimizer, OutlierRecord,
+    Progress, ProgressFn, Termination, TrainConfig, TrainingRecord,
 };

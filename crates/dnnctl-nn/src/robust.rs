@@ -1,6 +1,11 @@
-//! Outliers of a command series: the one rule `ingest` and `pretrain` share, so that one
-//! absurd value (a `1e300` among thousands) can never decide a command limit, a scaling range
-//! or a model's training.
+//! Outliers of a command series, and of the nets' inputs: the one rule `ingest` and
+//! `pretrain` share, so that one absurd value (a `1e300` among thousands) can never decide a
+//! command limit, a scaling range or a model's training.
+//!
+//! The inputs (the errors `e` in m and their rates `edot` in m/s, each of the six columns
+//! on its own) follow the same rule with their own plausible bound, [`PLAUSIBLE_INPUT`]
+//! ([`input_outliers`]): a row with an outlier in any input is left out like a row with an
+//! outlier command, so the input scaling and the stored training ranges come from the rest.
 //!
 //! A value is an **outlier** when both hold:
 //!
@@ -25,8 +30,9 @@
 //! (3 of 3,000) may be absurd without moving the fences; a whole width of margin, so that a
 //! series bounded by a limit it reaches now and then (a PID saturating) is nowhere near them.
 
+use crate::inputs::INPUT_NAMES;
 use crate::net::INPUTS;
-use crate::train::OutlierRecord;
+use crate::train::{InputOutlierRecord, OutlierRecord};
 
 /// The tail probability of the quantiles the fences start from (0.1 %).
 pub const TAIL: f64 = 0.001;
@@ -40,6 +46,11 @@ pub const PLAUSIBLE_COMMAND: [f64; 3] = [
     crate::plausible::MAX_TILT_LIMIT_RAD,
     crate::train::MAX_VZ_LIMIT_M_S,
 ];
+
+/// The largest magnitude of an error (m) or error rate (m/s) that can be training data:
+/// a model file refuses a training range or scaling statistic beyond it
+/// ([`crate::plausible::MAX_RANGE_MAGNITUDE`], a kilometre).
+pub const PLAUSIBLE_INPUT: f64 = crate::plausible::MAX_RANGE_MAGNITUDE;
 
 /// The `p`-quantile of sorted values (linear interpolation between order statistics, the
 /// definition numpy and R call type 7). `sorted` must not be empty.
@@ -78,7 +89,12 @@ pub struct Outliers {
 /// The outliers of axis `axis`'s (0: x, 1: y, 2: z) command series `u` by the rule of the
 /// module docs. Non-finite values are not this rule's business (the row rule drops them).
 pub fn command_outliers(axis: usize, u: &[f64]) -> Outliers {
-    let bound = PLAUSIBLE_COMMAND[axis];
+    outliers_beyond(PLAUSIBLE_COMMAND[axis], u)
+}
+
+/// The outliers of one series by the rule of the module docs, with `bound` the plausible
+/// magnitude: the values beyond it and outside the series' robust fences.
+fn outliers_beyond(bound: f64, u: &[f64]) -> Outliers {
     let implausible = |v: f64| v.is_finite() && v.abs() > bound;
     // Nothing beyond the bound (every clean flight): no sort.
     let fences = if u.iter().any(|&v| implausible(v)) {
@@ -105,17 +121,50 @@ pub fn command_outliers(axis: usize, u: &[f64]) -> Outliers {
     }
 }
 
-/// One axis's training rows without its command outliers, and what was left out.
+/// The rows of a series of net inputs with an outlier in some input column (each column
+/// judged on its own, bound [`PLAUSIBLE_INPUT`]): a flag per row, and the record (the count,
+/// and the worst value with its column and that column's fences); `None` when there is none.
+pub fn input_outliers(inputs: &[[f64; INPUTS]]) -> (Vec<bool>, Option<InputOutlierRecord>) {
+    let mut out = vec![false; inputs.len()];
+    let mut worst: Option<(usize, Outliers)> = None;
+    for c in 0..INPUTS {
+        let column: Vec<f64> = inputs.iter().map(|x| x[c]).collect();
+        let o = outliers_beyond(PLAUSIBLE_INPUT, &column);
+        if o.rows.is_empty() {
+            continue;
+        }
+        o.rows.iter().for_each(|&i| out[i] = true);
+        if worst
+            .as_ref()
+            .is_none_or(|(_, w)| o.worst.abs() > w.worst.abs())
+        {
+            worst = Some((c, o));
+        }
+    }
+    let record = worst.map(|(c, o)| InputOutlierRecord {
+        samples: out.iter().filter(|&&o| o).count(),
+        column: INPUT_NAMES[c].to_string(),
+        worst: o.worst,
+        fences: o.fences,
+    });
+    (out, record)
+}
+
+/// One axis's training rows without its outliers, and what was left out.
 #[derive(Debug, Clone)]
 pub struct KeptRows {
     pub inputs: Vec<[f64; INPUTS]>,
     pub targets: Vec<f64>,
     pub segments: Vec<u32>,
-    pub outliers: OutlierRecord,
+    /// The command outliers, when there were any.
+    pub outliers: Option<OutlierRecord>,
+    /// The rows with an input outlier, when there were any.
+    pub input_outliers: Option<InputOutlierRecord>,
 }
 
-/// Axis `axis`'s rows without those whose command is an outlier ([`command_outliers`]);
-/// `None` when there is none (the rows are used as they are).
+/// Axis `axis`'s rows without those whose command is an outlier ([`command_outliers`]) or
+/// that have an outlier input ([`input_outliers`]); `None` when there is none (the rows are
+/// used as they are).
 pub fn drop_outlier_rows(
     axis: usize,
     inputs: &[[f64; INPUTS]],
@@ -123,10 +172,10 @@ pub fn drop_outlier_rows(
     segments: &[u32],
 ) -> Option<KeptRows> {
     let o = command_outliers(axis, targets);
-    if o.rows.is_empty() {
+    let (mut out, input_record) = input_outliers(inputs);
+    if o.rows.is_empty() && input_record.is_none() {
         return None;
     }
-    let mut out = vec![false; targets.len()];
     o.rows.iter().for_each(|&i| out[i] = true);
     let keep = |i: &usize| !out[*i];
     let idx: Vec<usize> = (0..targets.len()).filter(keep).collect();
@@ -134,11 +183,12 @@ pub fn drop_outlier_rows(
         inputs: idx.iter().map(|&i| inputs[i]).collect(),
         targets: idx.iter().map(|&i| targets[i]).collect(),
         segments: idx.iter().map(|&i| segments[i]).collect(),
-        outliers: OutlierRecord {
+        outliers: (!o.rows.is_empty()).then_some(OutlierRecord {
             samples: o.rows.len(),
             worst: o.worst,
             fences: o.fences,
-        },
+        }),
+        input_outliers: input_record,
     })
 }
 
@@ -189,8 +239,49 @@ mod tests {
             (2999, 2999, 2999)
         );
         assert_eq!(k.inputs[7][0], 8.0);
-        assert_eq!((k.outliers.samples, k.outliers.worst), (1, -1e300));
+        let o = k.outliers.expect("a command outlier");
+        assert_eq!((o.samples, o.worst), (1, -1e300));
+        assert!(k.input_outliers.is_none());
         assert!(drop_outlier_rows(1, &x, &series(3000), &seg).is_none());
+    }
+
+    /// Errors of a smooth flight (m, m/s): every column within a metre.
+    fn input_rows(n: usize) -> Vec<[f64; INPUTS]> {
+        (0..n)
+            .map(|i| {
+                let e = series(n)[i];
+                [e, e * 0.9, e * 0.8, e * 2.0, e * 1.9, e * 1.8]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn one_absurd_error_among_thousands_is_the_one_input_outlier() {
+        let mut x = input_rows(3000);
+        assert!(input_outliers(&x).1.is_none());
+        x[1500][0] = 1e300;
+        x[42][4] = -2e5;
+        let (out, record) = input_outliers(&x);
+        let r = record.expect("two outliers");
+        assert_eq!((r.samples, r.column.as_str(), r.worst), (2, "e0", 1e300));
+        assert!(r.fences[1] < 1.0, "{:?}", r.fences);
+        let flagged: Vec<usize> = (0..out.len()).filter(|&i| out[i]).collect();
+        assert_eq!(flagged, [42, 1500]);
+        // Left out of every column, commands included; the command record stays empty.
+        let u = series(3000);
+        let seg = vec![0u32; 3000];
+        let k = drop_outlier_rows(0, &x, &u, &seg).expect("two input outliers");
+        assert_eq!(k.targets.len(), 2998);
+        assert!(k.outliers.is_none());
+        assert!(k.inputs.iter().flatten().all(|v| v.abs() < 1.0));
+    }
+
+    #[test]
+    fn large_but_plausible_errors_are_kept() {
+        // A take-off 50 m from the reference: far outside the fences, but a real error.
+        let mut x = input_rows(3000);
+        x[0] = [50.0, 50.0, 50.0, 10.0, 10.0, 10.0];
+        assert!(input_outliers(&x).1.is_none());
     }
 
     #[test]

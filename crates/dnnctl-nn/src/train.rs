@@ -111,6 +111,24 @@ pub struct TrainingRecord {
     /// there were none (so a clean dataset's model file is what it always was).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub outliers: Option<OutlierRecord>,
+    /// The samples left out of training for an outlier input ([`crate::robust`]); absent
+    /// when there were none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input_outliers: Option<InputOutlierRecord>,
+}
+
+/// The samples of one axis's data with an outlier input (e in m, edot in m/s), as the model
+/// file records them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InputOutlierRecord {
+    /// How many samples were left out.
+    pub samples: usize,
+    /// The input column of the worst outlier (`e0` .. `de2`).
+    pub column: String,
+    /// The outlier of largest magnitude (m or m/s).
+    pub worst: f64,
+    /// The robust fences of that column (m or m/s).
+    pub fences: [f64; 2],
 }
 
 /// The command outliers of one axis's data, as the model file records them.
@@ -232,6 +250,7 @@ pub fn train_axis(
             train_nse,
             validation_nse,
             outliers: None,
+            input_outliers: None,
         },
         seconds: started.elapsed().as_secs_f64(),
     })

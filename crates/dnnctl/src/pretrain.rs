@@ -15,7 +15,7 @@ use dnnctl_nn::robust::{drop_outlier_rows, KeptRows};
 use dnnctl_nn::train::{
     train_axes, AxisData, AxisTraining, ModelOptions, Optimizer, Progress, ProgressFn, TrainConfig,
 };
-use dnnctl_nn::{NnError, OutlierRecord, ScalingMethod, TrainingRecord};
+use dnnctl_nn::{InputOutlierRecord, NnError, OutlierRecord, ScalingMethod, TrainingRecord};
 use dnnctl_sim::params::VehicleParams;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
@@ -137,26 +137,75 @@ struct Summary {
     command_limits: Vec<dnnctl_lab::limits::Limit>,
     /// The axes whose command outliers were left out of training, limits and ranges.
     outliers: Vec<OutlierSummary>,
+    /// The axes whose samples with an outlier input were left out of training, the input
+    /// scaling and the ranges.
+    input_outliers: Vec<InputOutlierSummary>,
     seconds: f64,
 }
 
+/// One axis's outliers of one kind (`OutlierRecord`, `InputOutlierRecord`), for the summary.
 #[derive(Serialize)]
-struct OutlierSummary {
+struct AxisOutliers<R> {
     axis: &'static str,
     #[serde(flatten)]
-    record: OutlierRecord,
+    record: R,
 }
 
-fn outlier_summaries(kept: &[Option<KeptRows>]) -> Vec<OutlierSummary> {
+type OutlierSummary = AxisOutliers<OutlierRecord>;
+type InputOutlierSummary = AxisOutliers<InputOutlierRecord>;
+
+/// The axes with a record of the kind `pick` takes from their kept rows.
+fn axis_outliers<R: Clone>(
+    kept: &[Option<KeptRows>],
+    pick: impl Fn(&KeptRows) -> &Option<R>,
+) -> Vec<AxisOutliers<R>> {
     kept.iter()
         .zip(AXES)
         .filter_map(|(k, axis)| {
-            k.as_ref().map(|k| OutlierSummary {
-                axis,
-                record: k.outliers.clone(),
-            })
+            let record = pick(k.as_ref()?).clone()?;
+            Some(AxisOutliers { axis, record })
         })
         .collect()
+}
+
+fn outlier_summaries(kept: &[Option<KeptRows>]) -> Vec<OutlierSummary> {
+    axis_outliers(kept, |k| &k.outliers)
+}
+
+fn input_outlier_summaries(kept: &[Option<KeptRows>]) -> Vec<InputOutlierSummary> {
+    axis_outliers(kept, |k| &k.input_outliers)
+}
+
+/// A warning per axis with input outliers: how many rows, the worst, its column's fences.
+fn warn_input_outliers(args: &Args, kept: &[Option<KeptRows>]) {
+    for s in input_outlier_summaries(kept) {
+        let r = &s.record;
+        crate::messages::say!(
+            "warning: {}: axis {}: {} samples have an outlier input (the worst {:.3e} {} in \
+             {}; outside [{:.3e}, {:.3e}], the column's 0.1-99.9 % quantile range widened by \
+             its width, and beyond {} {}, the largest range a model may store): left out of \
+             training, the input scaling and the ranges (recorded in the model's \
+             training.input_outliers)",
+            args.dataset.display(),
+            s.axis,
+            r.samples,
+            r.worst,
+            if r.column.starts_with('d') {
+                "m/s"
+            } else {
+                "m"
+            },
+            r.column,
+            r.fences[0],
+            r.fences[1],
+            dnnctl_nn::robust::PLAUSIBLE_INPUT,
+            if r.column.starts_with('d') {
+                "m/s"
+            } else {
+                "m"
+            },
+        );
+    }
 }
 
 /// A warning per axis with command outliers: how many, the worst, the fences.
@@ -292,7 +341,8 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
     let config = train_config(&args)?;
 
     let ds = read_dataset(&args)?;
-    // Command outliers (dnnctl_nn::robust) are left out of training, limits and ranges.
+    // Command and input outliers (dnnctl_nn::robust) are left out of training, limits,
+    // scaling and ranges.
     let kept: Vec<Option<KeptRows>> = ds
         .axes
         .iter()
@@ -320,6 +370,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         })
         .collect();
     warn_outliers(&args, &kept);
+    warn_input_outliers(&args, &kept);
     let (bars, progress) = training_bars(&args, global)?;
     let trained = train_axes(&data, &config, Some(progress), args.jobs)?;
     for b in &bars {
@@ -352,6 +403,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         axes: summaries,
         command_limits: limits.to_vec(),
         outliers: outlier_summaries(&kept),
+        input_outliers: input_outlier_summaries(&kept),
         seconds: started.elapsed().as_secs_f64(),
     };
     if !global.quiet {
@@ -459,7 +511,8 @@ fn axis_models(
             },
         };
         let record = TrainingRecord {
-            outliers: k.as_ref().map(|k| k.outliers.clone()),
+            outliers: k.as_ref().and_then(|k| k.outliers.clone()),
+            input_outliers: k.as_ref().and_then(|k| k.input_outliers.clone()),
             ..t.record.clone()
         };
         axes.push(AxisModel::new(name, &t.net, control, record));
