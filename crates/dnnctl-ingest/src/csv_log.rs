@@ -106,6 +106,12 @@ pub fn read_csv_files(
         match found.as_slice() {
             [i] => Ok((*i, column.to_string())),
             [] => {
+                if let Some((t, why)) = candidates
+                    .iter()
+                    .find_map(|i| Some((&tables[i], tables[i].why_not_a_column(column)?)))
+                {
+                    return Err(csv_err(&t.path, t.header_line, Some(column), why));
+                }
                 let t = &tables[&candidates[0]];
                 Err(csv_err(
                     &t.path,
