@@ -480,7 +480,7 @@ fn csv_mapping_keys_that_would_be_ignored_are_refused() {
         ],
     );
     let o = ingest_mapped(&good, &fly_mapping(d, "s", "yaw = \"r_rad_s\"", ""), &out);
-    refused(&o, &["map.toml", "give quaternion or yaw, not both"]);
+    refused(&o, &["map.toml", "give one of yaw, quaternion and euler"]);
     // A transform of a mapped column (and of the filter's) is used.
     let fields = "cmd_roll_rad = { sign = 1 }\nref_z_m = { scale = 1.0 }";
     let o = ingest_mapped(

@@ -5,6 +5,7 @@
 mod util;
 
 mod controller_out;
+mod csv_layouts;
 mod evaluate;
 mod faults_data;
 mod faults_flags;

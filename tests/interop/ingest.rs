@@ -281,9 +281,14 @@ fn bad_inputs_are_clear_errors_and_leave_the_previous_dataset_untouched() {
         p
     };
     let fly_header = dnnctl_logs::FLIGHT_CSV_COLUMNS.join(",");
+    // Zeros but the time, x and the unit quaternion's w (a zero quaternion is left out).
     let row = |t: f64, x: &str| {
         let mut cells = vec![t.to_string(), x.to_string()];
-        cells.extend((2..dnnctl_logs::FLIGHT_CSV_COLUMNS.len()).map(|_| "0".to_string()));
+        cells.extend(
+            dnnctl_logs::FLIGHT_CSV_COLUMNS[2..]
+                .iter()
+                .map(|c| if c.ends_with("qw") { "1" } else { "0" }.to_string()),
+        );
         cells.join(",")
     };
     let csv_rows = |rows: &[String]| format!("{fly_header}\n{}\n", rows.join("\n"));

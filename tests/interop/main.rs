@@ -41,6 +41,7 @@ mod identify;
 mod ingest;
 mod ingest_bags;
 mod ingest_exports;
+mod ingest_layouts;
 mod ingest_ulog;
 mod logs;
 mod old_readers;

@@ -2,11 +2,14 @@
 //! mapping (units, scale, offset, sign, NED, a body-frame velocity, a row filter), from one
 //! file or from several files of one flight (one per topic, as pyulog's `ulog2csv` writes
 //! them), each role from the file that holds its columns, joined on their time columns by the
-//! resampling. Written by hand rather than through polars' reader, so that every defect has
-//! its line and column.
+//! resampling. Records are split by the `csv` crate and the cells parsed in
+//! [`dnnctl_logs::csv_in`] rather than through polars' reader, so that every defect has its
+//! line, column and byte offset.
 //!
 //! Cells: numbers (`nan` and `inf` too), `True`/`False` (1/0, as `ulog2csv` writes bools),
-//! or empty (missing). Errors (the file cannot be read as a table): a row with too few or too many fields, a cell
+//! vectors (`"[0.33, -0.07, 2.17]"`, their elements mapped as `p[0]`, `R[0][2]`), or empty
+//! (missing). The attitude may be a quaternion (scalar first or last), Euler columns or a
+//! yaw; the x, y commands an attitude quaternion setpoint (see [`crate::csv_roles::attitude`]). Errors (the file cannot be read as a table): a row with too few or too many fields, a cell
 //! that is not a number, text that is not UTF-8, no header or no rows. Dropouts (the row is
 //! left out, counted per reason, an error under `strict`): a last line without a line end (a
 //! cut file: its last number may be cut short), an empty or NaN cell, a time that repeats or

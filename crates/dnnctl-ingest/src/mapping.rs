@@ -24,9 +24,12 @@
 //! position = ["x", "y", "z"]
 //! velocity = ["vx", "vy", "vz"]       # optional (world frame)
 //! yaw = "yaw"                  # optional, rad; or quaternion = ["qx", "qy", "qz", "qw"]
+//! # quaternion_scalar = "first"       # w, x, y, z; or euler = ["roll", "pitch", "yaw"] with
+//! # euler_unit = "deg" and euler_convention = "zyx_intrinsic" (both required)
 //! reference_position = ["xr", "yr", "zr"]
 //! reference_velocity = ["vxr", "vyr", "vzr"]   # optional
-//! command = ["pitch", "roll", "thrust_vz"]
+//! command = ["pitch", "roll", "thrust_vz"]     # vector elements too: "cmd[0]", "R[0][2]"
+//! # or command_quaternion = ["q_d[0]", ...] (command_quaternion_scalar) and command_z = "vz"
 //! frame = "enu"                # or "ned"; velocity_frame = "world" or "body"
 //! where = "zr > 0.2"           # row filter: COLUMN OP NUMBER [and ...]
 //! # columns may be FILE:column for a folder of one flight's CSVs (ulog2csv)
@@ -120,7 +123,10 @@ pub struct CommandMapping {
 }
 
 mod csv;
-pub use csv::{parse_filter, Condition, CsvMapping, FieldTransform, Unit, WorldFrame};
+pub use csv::{
+    parse_filter, Condition, CsvMapping, EulerConvention, FieldTransform, ScalarAt, Unit,
+    WorldFrame,
+};
 
 /// How message times are taken.
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default, serde::Serialize)]
@@ -266,7 +272,6 @@ impl Mapping {
                 ("velocity", c.velocity.as_ref()),
                 ("reference_position", Some(&c.reference_position)),
                 ("reference_velocity", c.reference_velocity.as_ref()),
-                ("command", Some(&c.command)),
             ] {
                 if let Some(v) = v {
                     if v.len() != 3 {
@@ -280,16 +285,13 @@ impl Mapping {
             if let Some(f) = &c.filter {
                 parse_filter(f).map_err(|e| bad(format!("csv.where: {e}")))?;
             }
-            if c.velocity_frame == Frame::Body && c.quaternion.is_none() && c.yaw.is_none() {
+            c.check_attitude_and_command()
+                .map_err(|e| bad(format!("csv.{e}")))?;
+            let no_attitude = c.quaternion.is_none() && c.yaw.is_none() && c.euler.is_none();
+            if c.velocity_frame == Frame::Body && no_attitude {
                 return Err(bad(
-                    "csv.velocity_frame = \"body\" needs the orientation (csv.quaternion or \
-                     csv.yaw) to rotate the velocity to the world"
-                        .into(),
-                ));
-            }
-            if c.quaternion.is_some() && c.yaw.is_some() {
-                return Err(bad(
-                    "csv: give quaternion or yaw, not both (the orientation is one or the other)"
+                    "csv.velocity_frame = \"body\" needs the orientation (csv.quaternion, \
+                     csv.euler or csv.yaw) to rotate the velocity to the world"
                         .into(),
                 ));
             }
@@ -319,6 +321,11 @@ impl Mapping {
                         "csv.fields.\"{col}\": the time column's unit is csv.time_unit"
                     )));
                 }
+                if t.unit.is_some() && c.euler.iter().flatten().any(|e| e == col) {
+                    return Err(bad(format!(
+                        "csv.fields.\"{col}\": the euler columns' unit is csv.euler_unit"
+                    )));
+                }
                 if let (Some(u), Some(want)) = (t.unit, c.quantity_of(col)) {
                     if u.quantity() != want {
                         return Err(bad(format!(
@@ -333,14 +340,6 @@ impl Mapping {
                             }
                         )));
                     }
-                }
-            }
-            if let Some(q) = &c.quaternion {
-                if q.len() != 4 {
-                    return Err(bad(format!(
-                        "csv.quaternion: expected 4 column names (x, y, z, w), found {}",
-                        q.len()
-                    )));
                 }
             }
         }

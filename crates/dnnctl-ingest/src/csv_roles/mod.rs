@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::mapping::{parse_filter, Condition, CsvMapping, Options};
+pub mod attitude;
 mod series;
 use series::{pose_series, reference_series, role_source, v3};
 
@@ -27,6 +28,9 @@ pub struct RolePlan {
     keys: Vec<String>,
     /// The command's columns in other files: (position in the role, file, column).
     joined: Vec<(usize, usize, String)>,
+    /// The positions in the role where a quaternion's four columns start: a row whose
+    /// quaternion is not a rotation ([`attitude::is_rotation`]) is left out.
+    quats: Vec<usize>,
 }
 
 pub struct Plan {
@@ -75,7 +79,32 @@ fn role_plan(
         cols: names,
         keys,
         joined,
+        quats: Vec::new(),
     })
+}
+
+/// The command's plan: a quaternion setpoint's four columns must be in one file (the
+/// command's first), since a row's quaternion is checked and converted whole.
+fn command_plan(
+    path: &Path,
+    map: &CsvMapping,
+    locate: &mut Locate,
+) -> Result<RolePlan, IngestError> {
+    let mut plan = role_plan(path, "command", &map.command_columns(), locate)?;
+    if map.command_quaternion.is_some() {
+        if let Some((_, _, col)) = plan.joined.iter().find(|j| j.0 < 4) {
+            return Err(IngestError::Mapping {
+                path: path.to_path_buf(),
+                what: format!(
+                    "csv.command_quaternion: `{col}` is not in the file of `{}` (expected the \
+                     quaternion's four columns in one file)",
+                    plan.keys[0]
+                ),
+            });
+        }
+        plan.quats.push(0);
+    }
+    Ok(plan)
 }
 
 /// Finds every mapped column (parsing the files it needs).
@@ -83,10 +112,10 @@ pub fn plan(map: &CsvMapping, path: &Path, locate: &mut Locate) -> Result<Plan, 
     let mut pcols: Vec<&String> = map.position.iter().collect();
     pcols.extend(map.velocity.iter().flatten());
     pcols.extend(map.quaternion.iter().flatten());
+    pcols.extend(map.euler.iter().flatten());
     pcols.extend(map.yaw.iter());
     let mut rcols: Vec<&String> = map.reference_position.iter().collect();
     rcols.extend(map.reference_velocity.iter().flatten());
-    let ccols: Vec<&String> = map.command.iter().collect();
     // A missing column is reported in this order: positions and velocities, the reference,
     // the command, then the orientation.
     let first = map
@@ -94,7 +123,7 @@ pub fn plan(map: &CsvMapping, path: &Path, locate: &mut Locate) -> Result<Plan, 
         .iter()
         .chain(map.velocity.iter().flatten())
         .chain(rcols.iter().copied())
-        .chain(map.command.iter());
+        .chain(map.command_columns());
     for c in first {
         locate(c)?;
     }
@@ -109,10 +138,14 @@ pub fn plan(map: &CsvMapping, path: &Path, locate: &mut Locate) -> Result<Plan, 
             filter.push((file, Condition { column, ..c }, key));
         }
     }
+    let mut pose = role_plan(path, "pose", &pcols, locate)?;
+    if map.quaternion.is_some() {
+        pose.quats.push(if map.velocity.is_some() { 6 } else { 3 });
+    }
     Ok(Plan {
-        pose: role_plan(path, "pose", &pcols, locate)?,
+        pose,
         reference: role_plan(path, "reference", &rcols, locate)?,
-        command: role_plan(path, "command", &ccols, locate)?,
+        command: command_plan(path, map, locate)?,
         filter,
     })
 }
@@ -132,15 +165,29 @@ impl Rows {
     }
 }
 
-/// The columns every role reads from `file`: a row with an empty or NaN cell in any of them
-/// is left out of every role, so that one file's roles share their rows (one row, one step).
-fn used_in(plan: &Plan, file: usize) -> Vec<String> {
-    let mut out = Vec::new();
+/// What every role reading `file` checks in each row, so that one file's roles share their
+/// rows (one row, one step): a row with an empty or NaN cell in any column a role reads
+/// from it, or whose quaternion (of any role) is not a rotation, is left out of every role.
+struct Checks {
+    finite: Vec<String>,
+    /// Each quaternion's four columns.
+    quats: Vec<Vec<String>>,
+}
+
+fn used_in(plan: &Plan, file: usize) -> Checks {
+    let mut out = Checks {
+        finite: Vec::new(),
+        quats: Vec::new(),
+    };
     for r in [&plan.pose, &plan.reference, &plan.command] {
         if r.file == file {
-            out.extend(r.cols.iter().filter(|c| !c.is_empty()).cloned());
+            out.finite
+                .extend(r.cols.iter().filter(|c| !c.is_empty()).cloned());
+            out.quats
+                .extend(r.quats.iter().map(|&k| r.cols[k..k + 4].to_vec()));
         }
-        out.extend(r.joined.iter().filter(|j| j.1 == file).map(|j| j.2.clone()));
+        out.finite
+            .extend(r.joined.iter().filter(|j| j.1 == file).map(|j| j.2.clone()));
     }
     out
 }
@@ -148,7 +195,7 @@ fn used_in(plan: &Plan, file: usize) -> Vec<String> {
 #[allow(clippy::too_many_arguments)]
 fn rows(
     tables: &BTreeMap<usize, Table>,
-    checked: &[String],
+    checked: &Checks,
     role: &RolePlan,
     map: &CsvMapping,
     filter: &[(usize, Condition, String)],
@@ -191,7 +238,7 @@ fn rows(
         .map(|&k| tf(&role.keys[k], &role.cols[k]))
         .collect();
     let check: Vec<usize> = std::iter::once(tcol)
-        .chain(checked.iter().filter_map(|c| t.column(c)))
+        .chain(checked.finite.iter().filter_map(|c| t.column(c)))
         .collect();
     let conds: Vec<(usize, &Condition, _)> = filter
         .iter()
@@ -246,6 +293,17 @@ fn rows(
                 continue 'row;
             }
         }
+        if let Some((col, what)) = not_a_rotation(t, &checked.quats, cells) {
+            if strict {
+                return Err(csv_err(lno, col, what));
+            }
+            let why = format!("rows whose quaternion (from column {col}) is not a rotation");
+            lost.add(why, role.file, lno, || {
+                format!("{}: line {lno}, column {col}: {what}", path.display())
+            });
+            out.break_here();
+            continue;
+        }
         let time = cells[tcol] * scale;
         if let rows::Order::Repeats { previous_s: prev } | rows::Order::Back { previous_s: prev } =
             rows::order(&out.t_s, time)
@@ -286,6 +344,35 @@ fn rows(
         );
     }
     Ok(out)
+}
+
+/// The first of `quats` (column groups) that is not a rotation in this row (its norm far
+/// from 1): its first column and why.
+fn not_a_rotation<'a>(
+    t: &Table,
+    quats: &'a [Vec<String>],
+    cells: &[f64],
+) -> Option<(&'a String, String)> {
+    quats.iter().find_map(|cols| {
+        let q: Vec<f64> = cols
+            .iter()
+            .map(|c| cells[t.column(c).expect("located")])
+            .collect();
+        (!attitude::is_rotation(&q)).then(|| {
+            let what = format!(
+                "the quaternion ({}) = ({}) has norm {:.3e} (expected a rotation: norm 1 \
+                 within {})",
+                cols.join(", "),
+                q.iter()
+                    .map(|x| x.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                attitude::norm(&q),
+                attitude::UNIT_NORM_TOLERANCE
+            );
+            (&cols[0], what)
+        })
+    })
 }
 
 /// Which rows' times are outliers ([`rows::time_outliers`]); an error naming the first under
@@ -340,6 +427,7 @@ fn join_command(
             cols: vec![col.clone()],
             keys: vec![plan.keys[*k].clone()],
             joined: Vec::new(),
+            quats: Vec::new(),
         };
         let o = rows(
             tables,
@@ -432,7 +520,7 @@ pub fn build(
     let reference = reference_series(&r, map);
     let command = CommandSeries {
         t_s: c.t_s.clone(),
-        u: c.vals.iter().map(|v| v3(v)).collect(),
+        u: c.vals.iter().map(|v| command_of(map, v)).collect(),
     };
     for (role, s, file) in [
         ("pose", &pose.t_s, plan.pose.file),
@@ -442,9 +530,10 @@ pub fn build(
         refuse_empty_and_count_jumps(&tables[&file], role, s, options, &mut gaps)?;
     }
     check_time_unit(&tables[&plan.command.file], map, &command.t_s)?;
-    if map.quaternion.is_none() && map.yaw.is_none() {
+    if map.quaternion.is_none() && map.yaw.is_none() && map.euler.is_none() {
         warnings.push(
-            "the pose has no orientation columns (csv.quaternion or csv.yaw): yaw is unavailable \
+            "the pose has no orientation columns (csv.quaternion, csv.euler or csv.yaw): yaw is \
+             unavailable \
              and taken as 0, so the errors are in the world frame, not the heading frame"
                 .into(),
         );
@@ -481,6 +570,17 @@ pub fn build(
         frames: Vec::new(),
         breaks_s,
     })
+}
+
+/// A command row's x, y, z commands: the columns as they are, or a quaternion setpoint's
+/// pitch and roll and the z column.
+fn command_of(map: &CsvMapping, v: &[f64]) -> [f64; 3] {
+    if map.command_quaternion.is_some() {
+        let [pitch, roll] = attitude::commanded_tilt(map, &v[..4]);
+        [pitch, roll, v[4]]
+    } else {
+        v3(v)
+    }
 }
 
 /// A used file whose last line has no line end (a cut file): its row left out and counted,

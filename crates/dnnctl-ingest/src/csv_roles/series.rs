@@ -18,7 +18,7 @@ use crate::series::PoseSeries;
 pub(super) fn pose_series(p: &Rows, map: &CsvMapping) -> PoseSeries {
     let frame = map.frame;
     let nv = map.velocity.is_some();
-    let nq = map.quaternion.is_some();
+    let nq = map.quaternion.is_some() || map.euler.is_some();
     let mut pose = PoseSeries {
         t_s: p.t_s.clone(),
         yaw_rad: (nq || map.yaw.is_some()).then(Vec::new),
@@ -30,7 +30,7 @@ pub(super) fn pose_series(p: &Rows, map: &CsvMapping) -> PoseSeries {
     for v in &p.vals {
         pose.position_m.push(to_enu(frame, v3(v)));
         let o = if nv { 6 } else { 3 };
-        let q = nq.then(|| [v[o], v[o + 1], v[o + 2], v[o + 3]]);
+        let q = super::attitude::measured(map, &v[o..]);
         let yaw_src = match q {
             Some(q) => yaw_of(&q),
             None => map.yaw.as_ref().map_or(0.0, |_| v[o]),

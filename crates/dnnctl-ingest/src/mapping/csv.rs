@@ -14,9 +14,28 @@ pub struct CsvMapping {
     pub velocity: Option<Vec<String>>,
     pub yaw: Option<String>,
     pub quaternion: Option<Vec<String>>,
+    /// Where `quaternion`'s scalar is: last (`x, y, z, w`, the default) or first.
+    #[serde(default)]
+    pub quaternion_scalar: ScalarAt,
+    /// The measured attitude as roll, pitch, yaw columns (instead of `quaternion` or `yaw`).
+    pub euler: Option<Vec<String>>,
+    /// The unit of the `euler` columns (`deg` or `rad`; required with them).
+    pub euler_unit: Option<Unit>,
+    /// The convention of the `euler` columns (required with them).
+    pub euler_convention: Option<EulerConvention>,
     pub reference_position: Vec<String>,
     pub reference_velocity: Option<Vec<String>>,
+    /// The x (pitch), y (roll) and z commands; empty with `command_quaternion`.
+    #[serde(default)]
     pub command: Vec<String>,
+    /// The commanded attitude as a quaternion setpoint: the x and y commands are its pitch
+    /// and roll (ZYX), the z command is `command_z`.
+    pub command_quaternion: Option<Vec<String>>,
+    /// Where `command_quaternion`'s scalar is.
+    #[serde(default)]
+    pub command_quaternion_scalar: ScalarAt,
+    /// The z command column with `command_quaternion`.
+    pub command_z: Option<String>,
     pub delimiter: Option<char>,
     /// The world frame of positions, velocities and yaw: ENU (dnnctl's) or NED (converted).
     #[serde(default)]
@@ -31,6 +50,39 @@ pub struct CsvMapping {
     /// Per column: unit, scale, offset, sign (see [`FieldTransform`]).
     #[serde(default)]
     pub fields: BTreeMap<String, FieldTransform>,
+}
+
+/// Where a quaternion's scalar part is among its four columns.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ScalarAt {
+    /// `x, y, z, w` (ROS, Eigen's coefficients, scipy).
+    #[default]
+    Last,
+    /// `w, x, y, z` (PX4's `q[0..4]`, Crazyflie, MATLAB).
+    First,
+}
+
+impl ScalarAt {
+    /// `[x, y, z, w]` from four values in this order.
+    pub fn xyzw(self, v: &[f64]) -> [f64; 4] {
+        match self {
+            ScalarAt::Last => [v[0], v[1], v[2], v[3]],
+            ScalarAt::First => [v[1], v[2], v[3], v[0]],
+        }
+    }
+}
+
+/// The convention of Euler angle columns (roll about x, pitch about y, yaw about z).
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+pub enum EulerConvention {
+    /// Yaw, then pitch about the new y, then roll about the newest x: `R = Rz Ry Rx` (the
+    /// aerospace convention: PX4, ROS's RPY, Crazyflie, dnnctl's own).
+    #[serde(rename = "zyx_intrinsic", alias = "xyz_extrinsic")]
+    ZyxIntrinsic,
+    /// Roll, then pitch about the new y, then yaw about the newest z: `R = Rx Ry Rz`.
+    #[serde(rename = "xyz_intrinsic", alias = "zyx_extrinsic")]
+    XyzIntrinsic,
 }
 
 /// The world frame of a CSV export.
@@ -204,9 +256,16 @@ impl CsvMapping {
             velocity: Some(s(&["vx_m_s", "vy_m_s", "vz_m_s"])),
             yaw: None,
             quaternion: Some(s(&["qx", "qy", "qz", "qw"])),
+            quaternion_scalar: ScalarAt::Last,
+            euler: None,
+            euler_unit: None,
+            euler_convention: None,
             reference_position: s(&["ref_x_m", "ref_y_m", "ref_z_m"]),
             reference_velocity: Some(s(&["ref_vx_m_s", "ref_vy_m_s", "ref_vz_m_s"])),
             command: s(&["cmd_pitch_rad", "cmd_roll_rad", "cmd_vz_m_s"]),
+            command_quaternion: None,
+            command_quaternion_scalar: ScalarAt::Last,
+            command_z: None,
             delimiter: None,
             frame: WorldFrame::Enu,
             velocity_frame: Frame::World,
@@ -227,8 +286,12 @@ impl CsvMapping {
         } else if self.yaw.as_deref() == Some(col) || is(&self.command[..2.min(self.command.len())])
         {
             Some("angle")
-        } else if self.command.get(2).map(String::as_str) == Some(col) {
+        } else if self.command.get(2).map(String::as_str) == Some(col)
+            || self.command_z.as_deref() == Some(col)
+        {
             Some("speed")
+        } else if opt(&self.euler) {
+            Some("angle")
         } else {
             None
         }
@@ -242,9 +305,12 @@ impl CsvMapping {
             .chain(self.velocity.iter().flatten())
             .chain(self.yaw.iter())
             .chain(self.quaternion.iter().flatten())
+            .chain(self.euler.iter().flatten())
             .chain(&self.reference_position)
             .chain(self.reference_velocity.iter().flatten())
             .chain(&self.command)
+            .chain(self.command_quaternion.iter().flatten())
+            .chain(self.command_z.iter())
             .cloned()
             .collect();
         if let Some(f) = &self.filter {
@@ -256,6 +322,87 @@ impl CsvMapping {
             );
         }
         out
+    }
+
+    /// The command role's columns: the three commands, or the quaternion setpoint's four
+    /// and the z command.
+    pub fn command_columns(&self) -> Vec<&String> {
+        match &self.command_quaternion {
+            Some(q) => q.iter().chain(self.command_z.iter()).collect(),
+            None => self.command.iter().collect(),
+        }
+    }
+
+    /// Checks the attitude keys (one of `yaw`, `quaternion`, `euler`, each complete) and the
+    /// command keys (`command`, or `command_quaternion` with `command_z`).
+    pub fn check_attitude_and_command(&self) -> Result<(), String> {
+        let given = [
+            self.yaw.is_some(),
+            self.quaternion.is_some(),
+            self.euler.is_some(),
+        ];
+        if given.iter().filter(|g| **g).count() > 1 {
+            return Err(
+                "give one of yaw, quaternion and euler (the orientation is one of \
+                        them)"
+                    .into(),
+            );
+        }
+        let count = |k: &str, v: &Option<Vec<String>>, n: usize, what: &str| match v {
+            Some(v) if v.len() != n => Err(format!(
+                "{k}: expected {n} column names ({what}), found {}",
+                v.len()
+            )),
+            _ => Ok(()),
+        };
+        count("quaternion", &self.quaternion, 4, "x, y, z, w by default")?;
+        count(
+            "command_quaternion",
+            &self.command_quaternion,
+            4,
+            "x, y, z, w by default",
+        )?;
+        count("euler", &self.euler, 3, "roll, pitch, yaw")?;
+        if self.euler.is_some() {
+            match self.euler_unit {
+                Some(Unit::Deg | Unit::Rad) => {}
+                Some(u) => {
+                    return Err(format!(
+                        "euler_unit = \"{}\": expected \"deg\" or \"rad\"",
+                        u.name()
+                    ))
+                }
+                None => return Err("euler needs euler_unit (\"deg\" or \"rad\")".into()),
+            }
+            if self.euler_convention.is_none() {
+                return Err(
+                    "euler needs euler_convention (\"zyx_intrinsic\": R = Rz Ry Rx, \
+                            the aerospace one; or \"xyz_intrinsic\")"
+                        .into(),
+                );
+            }
+        } else if self.euler_unit.is_some() || self.euler_convention.is_some() {
+            return Err("euler_unit and euler_convention go with euler".into());
+        }
+        match (
+            &self.command_quaternion,
+            self.command.len(),
+            &self.command_z,
+        ) {
+            (None, 3, None) | (Some(_), 0, Some(_)) => Ok(()),
+            (None, n, None) => Err(format!(
+                "command: expected 3 column names (x, y, z axis commands), found {n}"
+            )),
+            (Some(_), 0, None) => Err("command_quaternion needs command_z (the z command \
+                                       column)"
+                .into()),
+            (Some(_), _, _) => Err("give command or command_quaternion with command_z, not \
+                                    both"
+                .into()),
+            (None, _, Some(_)) => Err("command_z goes with command_quaternion (else the z \
+                                       command is command's third column)"
+                .into()),
+        }
     }
 
     /// Seconds per unit of the time column.
