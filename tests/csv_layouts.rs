@@ -212,3 +212,58 @@ fn incomplete_attitude_and_command_keys_are_refused_before_reading() {
         &["euler needs euler_convention"],
     );
 }
+
+#[test]
+fn a_declared_control_sign_is_used_and_a_disagreeing_one_warned() {
+    let dir = tempdir();
+    let d = dir.path();
+    let (plain, _) = vector_csv(d, "vec.csv", None);
+    let out = d.join("o.parquet");
+    let with_sign = |signs: &str| {
+        let map = write_file(
+            d,
+            "sign.toml",
+            &format!("[command]\ncontrol_sign = {signs}\n"),
+        );
+        ingest_mapped(&plain, &map, &out, false)
+    };
+    // The fly PID's own directions: used, no warning.
+    let o = with_sign("[1, -1, 1]");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("warning: axis"), "{}", stderr(&o));
+    let y = &axes(&out)["y"];
+    assert_eq!(
+        (y["control_sign"].as_i64(), y["declared_sign"].as_i64()),
+        (Some(-1), Some(-1))
+    );
+    assert!(y.get("sign_warning").is_none(), "{y}");
+    // A declaration the data contradicts: the declared sign is used, with a warning (also
+    // under --quiet) and in the manifest.
+    let o = with_sign("[1, 1, 1]");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let want = "warning: axis y: the mapping declares control_sign +1 but the regression of \
+                the command on the error gives -1";
+    assert!(stderr(&o).contains(want), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("warning: axis x"), "{}", stderr(&o));
+    let y = &axes(&out)["y"];
+    assert_eq!(y["control_sign"], 1);
+    assert!(
+        y["sign_warning"].as_str().unwrap().contains("feed-forward"),
+        "{y}"
+    );
+    // Without a declaration the manifest has no declared sign.
+    ok(&mut crate::util::ingest_cmd(
+        &plain,
+        None,
+        &out,
+        &["--samples-per-axis", SAMPLES],
+    ));
+    assert!(axes(&out)["y"].get("declared_sign").is_none());
+    refused(
+        &with_sign("[1, 0, 1]"),
+        &[
+            "sign.toml",
+            "command.control_sign = [1, 0, 1]: expected 1 or -1",
+        ],
+    );
+}

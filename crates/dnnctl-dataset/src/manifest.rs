@@ -123,10 +123,17 @@ pub struct AxisReport {
     pub command: String,
     pub samples: u64,
     pub available: u64,
-    /// Sign of the regression slope of `u` on `e` (+1 or -1): the control direction.
+    /// The control direction (+1 or -1): the mapping's declared sign when it gives one,
+    /// else the sign of the regression slope of `u` on `e`.
     pub control_sign: i8,
     /// The slope itself (u per m).
     pub regression_slope: f64,
+    /// The sign the mapping declared (`[command] control_sign`), when it did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub declared_sign: Option<i8>,
+    /// Why the declared sign and the regression's disagree, when they do.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sign_warning: Option<String>,
     pub e: Range,
     pub edot: Range,
     pub u: Range,

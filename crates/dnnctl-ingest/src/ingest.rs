@@ -213,7 +213,7 @@ pub fn ingest(
         samples_per_axis: n as u64,
         columns: COLUMNS.iter().map(|c| c.to_string()).collect(),
         logs,
-        axes: axis_reports(&axes, m),
+        axes: axis_reports(&axes, m, opts.mapping.command.control_sign),
         gap_periods: opts.mapping.options.gap_periods,
         derivative_half_window_periods: opts.mapping.options.derivative_half_window_periods,
         segments,
@@ -374,25 +374,32 @@ fn pick_samples(all: &[Row], n: usize) -> [AxisSamples; 3] {
     axes
 }
 
-/// Per axis: the command, the counts, the control sign (of the regression of the command
-/// on the error) and the ranges, of the `available` rows' chosen samples.
+/// Per axis: the command, the counts, the control sign (declared, else of the regression of
+/// the command on the error) and the ranges, of the `available` rows' chosen samples.
 fn axis_reports(
     axes: &[AxisSamples; 3],
     available: usize,
+    declared: Option<[i8; 3]>,
 ) -> std::collections::BTreeMap<String, AxisReport> {
     let mut reports = std::collections::BTreeMap::new();
     for (a, ax) in axes.iter().enumerate() {
         let e: Vec<f64> = ax.inputs.iter().map(|x| x[0]).collect();
         let ed: Vec<f64> = ax.inputs.iter().map(|x| x[3]).collect();
         let slope = regression_slope(&e, &ax.targets);
+        let regressed = if slope < 0.0 { -1 } else { 1 };
+        let declared_sign = declared.map(|d| d[a]);
         reports.insert(
             AXES[a].to_string(),
             AxisReport {
                 command: AXIS_COMMANDS[a].into(),
                 samples: ax.targets.len() as u64,
                 available: available as u64,
-                control_sign: if slope < 0.0 { -1 } else { 1 },
+                control_sign: declared_sign.unwrap_or(regressed),
                 regression_slope: slope,
+                declared_sign,
+                sign_warning: declared_sign
+                    .filter(|d| *d != regressed && slope != 0.0)
+                    .map(|d| sign_disagrees(d, slope)),
                 e: Range::of(&e),
                 edot: Range::of(&ed),
                 u: Range::of(&ax.targets),
@@ -400,6 +407,17 @@ fn axis_reports(
         );
     }
     reports
+}
+
+/// The warning when the declared control sign `d` is not the regression's (slope `slope`).
+fn sign_disagrees(d: i8, slope: f64) -> String {
+    format!(
+        "the mapping declares control_sign {d:+} but the regression of the command on the error \
+         gives {:+} (slope {slope:.4}): the declared sign is used. A regressed sign flips on \
+         vehicles flown with feed-forward; on a PID-only vehicle, check the declaration and \
+         the command's sign in the mapping",
+        -d
+    )
 }
 
 /// Per flight mode of the command steps (when the log records modes): the steps logged in

@@ -17,6 +17,7 @@
 //! [command]
 //! topic = "/cmd"
 //! fields = ["linear.x", "linear.y", "linear.z"]  # pitch (x axis), roll (y axis), vertical velocity (z axis)
+//! control_sign = [1, -1, 1]    # optional: declared, instead of the regression's (any format)
 //!
 //! [csv]                        # column mapping for CSV exports
 //! time = "timestamp"
@@ -120,6 +121,11 @@ pub struct CommandMapping {
     pub topic: Option<String>,
     pub fields: Option<Vec<String>>,
     pub stamp: Option<String>,
+    /// The control direction per axis (x, y, z; 1 or -1: the sign of the command's response
+    /// to a positive error), declared instead of found by regression (any log format). A
+    /// regressed sign flips on vehicles flown with feed-forward; ingest warns where the
+    /// regression disagrees.
+    pub control_sign: Option<[i8; 3]>,
 }
 
 mod csv;
@@ -255,6 +261,13 @@ impl Mapping {
             }
             if p.orientation.is_some() && p.yaw.is_some() {
                 return Err(bad(format!("{role}: give orientation or yaw, not both")));
+            }
+        }
+        if let Some(signs) = self.command.control_sign {
+            if signs.iter().any(|s| s.abs() != 1) {
+                return Err(bad(format!(
+                    "command.control_sign = {signs:?}: expected 1 or -1 per axis (x, y, z)"
+                )));
             }
         }
         if let Some(f) = &self.command.fields {

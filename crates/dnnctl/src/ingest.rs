@@ -188,8 +188,13 @@ fn print_logs(m: &Manifest) {
     }
 }
 
-/// Damage and loss, per log.
+/// Damage and loss, per log; a declared control sign the data disagrees with, per axis.
 fn print_losses(m: &Manifest) {
+    for a in AXES {
+        if let Some(w) = m.axes.get(a).and_then(|r| r.sign_warning.as_ref()) {
+            eprintln!("warning: axis {a}: {w}");
+        }
+    }
     for l in &m.logs {
         // Tidied like the errors: a warning may quote the input.
         for (why, n) in &l.lost_messages {
