@@ -88,7 +88,12 @@ fn identify_recovers_seven_simulated_vehicles() {
             let v = got(k);
             assert!((v - want).abs() <= 0.1 * want, "{case}: {k} {v}");
         }
-        let d = got("drag_n_s_per_m");
+        // No drag: the fit gives a value about zero, of either sign; a negative drag is
+        // refused (the base's 0 stands).
+        let (d, status) = value(&report, "drag_n_s_per_m");
+        if drag > 0.0 {
+            assert_eq!(status, "identified", "{case}: {report:#}");
+        }
         assert!(
             (d - drag).abs() <= (0.1 * drag).max(0.02),
             "{case}: drag {d}"

@@ -14,6 +14,7 @@ mod faults_params;
 mod faults_paths;
 mod fly;
 mod identify;
+mod identify_gates;
 mod ingest;
 mod pretrain;
 mod readme;

@@ -485,6 +485,16 @@ fn simulate(s: &Segment, m: &Loops, period_s: f64) -> Vec<[f64; 2]> {
     out
 }
 
+/// The latencies the scan covers, s: whole control steps from 0 to [`MAX_LATENCY_S`] (the
+/// last step may reach beyond it by less than one step).
+pub fn scan_range_s(period_s: f64) -> [f64; 2] {
+    [0.0, scan_steps(period_s) as f64 * period_s]
+}
+
+fn scan_steps(period_s: f64) -> usize {
+    (MAX_LATENCY_S / period_s).ceil() as usize
+}
+
 /// One axis's least-squares fit: the solution, the commands, `wn` and `zeta`.
 type AxisLs = (lsq::Solution, Vec<f64>, f64, f64);
 
@@ -495,7 +505,7 @@ pub fn fit(
     period_s: f64,
     tau_s: f64,
 ) -> Result<AttitudeFit, AttitudeProblem> {
-    let max_steps = (MAX_LATENCY_S / period_s).ceil() as usize;
+    let max_steps = scan_steps(period_s);
     let segments: Vec<Segment> = segments
         .iter()
         .filter(|s| !s.attitude_rad.is_empty())

@@ -88,9 +88,17 @@ impl<'a> Decisions<'a> {
         Ok(())
     }
 
-    /// [`Decisions::set`], noting a value outside the key's range as not identified.
-    pub fn set_or_note(&mut self, key: &'static str, value: Vec<f64>, source: String) {
-        if let Err(why) = self.set(key, value, Status::Identified, source) {
+    /// [`Decisions::set`] as identified when `gate` passed, else (or when a number is
+    /// outside the key's range) noting the key as not identified with the reason: the
+    /// base's value then stands.
+    pub fn set_gated(
+        &mut self,
+        key: &'static str,
+        value: Vec<f64>,
+        source: String,
+        gate: Result<(), String>,
+    ) {
+        if let Err(why) = gate.and_then(|()| self.set(key, value, Status::Identified, source)) {
             self.note(key, why);
         }
     }

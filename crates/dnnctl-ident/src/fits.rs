@@ -10,6 +10,7 @@ use dnnctl_sim::vehicle::VehiclePid;
 use crate::align::Segment;
 use crate::attitude::{self, AttitudeFit, AttitudeProblem};
 use crate::decisions::{Decisions, Status};
+use crate::gates;
 use crate::lsq;
 use crate::pid_fit::{self, PidAxisFit};
 use crate::translate::{self, DragFit, Known, VerticalFit};
@@ -154,7 +155,7 @@ pub(crate) fn attitude(
     }
     match attitude::fit(segments, period_s, d.base.get("motor_time_constant_s")) {
         Ok(a) => {
-            decide_attitude(d, &a);
+            decide_attitude(d, &a, period_s);
             Some(a)
         }
         Err(AttitudeProblem::Degenerate { axis, why }) => {
@@ -170,20 +171,66 @@ pub(crate) fn attitude(
     }
 }
 
-/// The latency and both axes' mean natural frequency and damping of the attitude fit.
-fn decide_attitude(d: &mut Decisions<'_>, a: &AttitudeFit) {
+/// The latency and both axes' mean natural frequency and damping of the attitude fit, each
+/// written as identified only when it passes its gates ([`attitude_gates`]).
+fn decide_attitude(d: &mut Decisions<'_>, a: &AttitudeFit, period_s: f64) {
     let mean =
         |f: fn(&attitude::AxisFit) -> f64| a.axes.iter().map(f).sum::<f64>() / a.axes.len() as f64;
     let q = |i: usize| fit_text(&a.axes[i].quality);
     let axes = format!("pitch {}; roll {}", q(0), q(1));
-    let tries: [(&'static str, f64, String); 3] = [
-        ("latency_s", a.latency_s, format!("identified: the delay that best explains the attitude response (scanned 0 to {} s in control steps and tenths: {:.4} s; then refined with both axes' loops by least output error on SO(3), {} Gauss-Newton iterations, output error {:.4} rad^2); {axes}", attitude::MAX_LATENCY_S, a.scan_latency_s, a.refine_iterations, a.output_error_rad2)),
-        ("attitude_natural_frequency_rad_s", mean(|x| x.natural_frequency_rad_s), format!("identified: pitch {:.3}, roll {:.3} rad/s (second-order loop on SO(3) behind the base's rotor lag {} s, refined by output error; least squares alone pitch {:.3}, roll {:.3}); {axes}", a.axes[0].natural_frequency_rad_s, a.axes[1].natural_frequency_rad_s, a.rotor_time_constant_s, a.axes[0].least_squares[0], a.axes[1].least_squares[0])),
-        ("attitude_damping_ratio", mean(|x| x.damping_ratio), format!("identified: pitch {:.3}, roll {:.3} (refined by output error; least squares alone pitch {:.3}, roll {:.3}); {axes}", a.axes[0].damping_ratio, a.axes[1].damping_ratio, a.axes[0].least_squares[1], a.axes[1].least_squares[1])),
+    let (wn, zeta) = (
+        mean(|x| x.natural_frequency_rad_s),
+        mean(|x| x.damping_ratio),
+    );
+    let [latency_ok, wn_ok, zeta_ok] = attitude_gates(a, wn, zeta, period_s);
+    let tries: [(&'static str, f64, String, Result<(), String>); 3] = [
+        ("latency_s", a.latency_s, format!("identified: the delay that best explains the attitude response (scanned 0 to {} s in control steps and tenths: {:.4} s; then refined with both axes' loops by least output error on SO(3), {} Gauss-Newton iterations, output error {:.4} rad^2); {axes}", attitude::MAX_LATENCY_S, a.scan_latency_s, a.refine_iterations, a.output_error_rad2), latency_ok),
+        ("attitude_natural_frequency_rad_s", wn, format!("identified: pitch {:.3}, roll {:.3} rad/s (second-order loop on SO(3) behind the base's rotor lag {} s, refined by output error; least squares alone pitch {:.3}, roll {:.3}); {axes}", a.axes[0].natural_frequency_rad_s, a.axes[1].natural_frequency_rad_s, a.rotor_time_constant_s, a.axes[0].least_squares[0], a.axes[1].least_squares[0]), wn_ok),
+        ("attitude_damping_ratio", zeta, format!("identified: pitch {:.3}, roll {:.3} (refined by output error; least squares alone pitch {:.3}, roll {:.3}); {axes}", a.axes[0].damping_ratio, a.axes[1].damping_ratio, a.axes[0].least_squares[1], a.axes[1].least_squares[1]), zeta_ok),
     ];
-    for (key, v, src) in tries {
-        d.set_or_note(key, vec![v], src);
+    for (key, v, src, gate) in tries {
+        d.set_gated(key, vec![v], src, gate);
     }
+}
+
+/// The gates of the attitude keys `[latency, wn, zeta]`: both axes' fits explain the
+/// attitude and their commands vary (for all three); the latency inside its scan by half a
+/// control step (and so within 0 to 300 ms); the damping plausible. A latency at the top of
+/// the scan fails the loops as well: they were fitted with too short a delay and absorb the
+/// rest (a simulated 0.35 s gives wn 7.6 for 10 rad/s); at the bottom (0 s) the loops stand.
+fn attitude_gates(a: &AttitudeFit, wn: f64, zeta: f64, period_s: f64) -> [Result<(), String>; 3] {
+    let fit = gates::first(a.axes.iter().flat_map(|x| {
+        [
+            gates::excited(
+                &format!("the {} command", x.axis),
+                x.command_std_rad,
+                gates::ATTITUDE_MIN_COMMAND_STD_RAD,
+                "rad",
+            ),
+            gates::fits(x.axis, x.quality.r2, gates::ATTITUDE_MIN_R2),
+        ]
+    }));
+    let range = attitude::scan_range_s(period_s);
+    let margin = 0.5 * period_s;
+    let latency = fit
+        .clone()
+        .and_then(|()| gates::inside_scan("latency (s)", a.latency_s, range, margin));
+    let loops = fit.and_then(|()| {
+        if range[1] - a.latency_s > margin {
+            Ok(())
+        } else {
+            Err(format!(
+                "fitted with the latency at the top of its scan ({:.4} s of {:.2} s): the loop \
+                 absorbs the rest of the delay",
+                a.latency_s, range[1]
+            ))
+        }
+    });
+    let wn_ok = loops
+        .clone()
+        .and_then(|()| gates::positive("the natural frequency", wn, "rad/s"));
+    let zeta_ok = loops.and_then(|()| gates::plausible("damping", zeta, gates::DAMPING_RANGE));
+    [latency, wn_ok, zeta_ok]
 }
 
 /// What the translational fits take as known: the period, the latency as decided, the
@@ -208,11 +255,12 @@ pub(crate) fn vertical(
         Ok(v) => {
             let q = fit_text(&v.quality);
             let ex = format!("vertical-velocity command std {:.3} m/s", v.command_std_m_s);
+            let gate = vertical_gates(&v);
             for (key, val, what) in [
                 ("mass_factor", v.mass_factor, "identified: from the hover offset of the vertical loop"),
                 ("vertical_velocity_gain_1_s", v.gain_1_s, "identified: vertical acceleration against the delayed vertical-velocity command"),
             ] {
-                d.set_or_note(key, vec![val], format!("{what}; {q}; {ex}"));
+                d.set_gated(key, vec![val], format!("{what}; {q}; {ex}"), gate.clone());
             }
             Some(v)
         }
@@ -225,6 +273,43 @@ pub(crate) fn vertical(
     }
 }
 
+/// The gates of the vertical loop, for its gain and the mass factor together (the gain is
+/// the fitted slope times the mass factor): the fit explains the velocity, the command
+/// varies, the gain and the mass factor are plausible.
+fn vertical_gates(v: &VerticalFit) -> Result<(), String> {
+    gates::first([
+        gates::excited(
+            "the vertical-velocity command",
+            v.command_std_m_s,
+            gates::VERTICAL_MIN_COMMAND_STD_M_S,
+            "m/s",
+        ),
+        gates::fits("vertical loop", v.quality.r2, gates::VERTICAL_MIN_R2),
+        gates::plausible(
+            "the vertical-velocity gain (1/s)",
+            v.gain_1_s,
+            gates::VERTICAL_GAIN_RANGE_1_S,
+        ),
+        gates::plausible("the mass factor", v.mass_factor, gates::MASS_FACTOR_RANGE),
+    ])
+}
+
+/// The gates of the drag: the fit explains the horizontal velocity, the velocity varies,
+/// the tilt explains the acceleration (tilt gain plausible) and the drag is positive.
+fn drag_gates(f: &DragFit) -> Result<(), String> {
+    gates::first([
+        gates::excited(
+            "the horizontal velocity",
+            f.velocity_std_m_s,
+            gates::DRAG_MIN_VELOCITY_STD_M_S,
+            "m/s",
+        ),
+        gates::fits("horizontal", f.quality.r2, gates::DRAG_MIN_R2),
+        gates::plausible("the tilt gain", f.tilt_gain, gates::TILT_GAIN_RANGE),
+        gates::positive("the drag", f.drag_n_s_per_m, "N s/m"),
+    ])
+}
+
 /// The linear drag, with the mass factor as decided (it needs the attitude).
 pub(crate) fn drag(d: &mut Decisions<'_>, segments: &[Segment], known: &Known) -> Option<DragFit> {
     let f = d.vehicle.get("mass_factor");
@@ -234,7 +319,12 @@ pub(crate) fn drag(d: &mut Decisions<'_>, segments: &[Segment], known: &Known) -
                 "identified: horizontal acceleration against tilt and velocity, with the base mass {} kg times the mass factor {f:.3}; tilt gain {:.3}; {}; horizontal velocity std {:.3} m/s",
                 known.mass_kg, fit.tilt_gain, fit_text(&fit.quality), fit.velocity_std_m_s
             );
-            d.set_or_note("drag_n_s_per_m", vec![fit.drag_n_s_per_m.max(0.0)], src);
+            d.set_gated(
+                "drag_n_s_per_m",
+                vec![fit.drag_n_s_per_m],
+                src,
+                drag_gates(&fit),
+            );
             Some(fit)
         }
         Err(e) => {
@@ -293,8 +383,9 @@ fn position_noise(logs: &[FlightLog]) -> Option<f64> {
     Some(*m / (0.674_489_75 * 6f64.sqrt()))
 }
 
-/// The PID that flew the logs, per axis; the vehicle's PID when all three axes fit with
-/// non-negative gains.
+/// The PID that flew the logs, per axis: every axis fitted, each written into the vehicle's
+/// PID only when it passes its gates ([`pid_gates`]); a rejected axis keeps the base's gains
+/// (its reason noted as `pid.<axis>`).
 pub(crate) fn pid(d: &mut Decisions<'_>, logs: &[FlightLog], period_s: f64) -> Vec<PidAxisFit> {
     let pid_segments: Vec<ControlSegment> = logs
         .iter()
@@ -305,21 +396,37 @@ pub(crate) fn pid(d: &mut Decisions<'_>, logs: &[FlightLog], period_s: f64) -> V
     for axis in 0..3 {
         let limit = base_gains.axes[axis].integral_limit;
         match pid_fit::fit_axis(&pid_segments, axis, period_s, limit) {
-            Ok(f) if f.kp >= 0.0 && f.ki >= 0.0 && f.kd >= 0.0 => pid.push(f),
-            Ok(f) => d.note(
-                format!("pid.{}", f.axis),
-                format!("the fit gives a negative gain (kp {:.4}, ki {:.4}, kd {:.4}): the log's controller is not a PID on these errors", f.kp, f.ki, f.kd),
-            ),
+            Ok(mut f) => {
+                if let Err(why) = pid_gates(&f) {
+                    d.note(format!("pid.{}", f.axis), why.clone());
+                    f.rejected = Some(why);
+                }
+                pid.push(f);
+            }
             Err(e) => d.note(
                 format!("pid.{}", ["x", "y", "z"][axis]),
                 degenerate_text("the error", &e),
             ),
         }
     }
-    if pid.len() == 3 {
+    if pid.iter().any(|f| f.rejected.is_none()) {
         decide_pid(d, &pid);
     }
     pid
+}
+
+/// The gates of one PID axis: non-negative gains, the fit explains the command, and the
+/// integral gain inside its scan (more than a tenth of a decade from either end: a PID with
+/// no integral term gives the scan's least).
+fn pid_gates(f: &PidAxisFit) -> Result<(), String> {
+    if f.kp < 0.0 || f.ki < 0.0 || f.kd < 0.0 {
+        return Err(format!("the fit gives a negative gain (kp {:.4}, ki {:.4}, kd {:.4}): the log's controller is not a PID on these errors", f.kp, f.ki, f.kd));
+    }
+    let [lo, hi] = pid_fit::KI_SCAN;
+    gates::first([
+        gates::fits("PID", f.quality.r2, gates::PID_MIN_R2),
+        gates::inside_scan("ki (log10)", f.ki.log10(), [lo.log10(), hi.log10()], 0.1),
+    ])
 }
 
 /// The base vehicle's PID gains (the default PID's when it has none).
@@ -330,22 +437,36 @@ fn base_gains(d: &Decisions<'_>) -> PidGains {
         .map_or_else(PidGains::default, |p| p.gains)
 }
 
-/// The vehicle's PID: the three fitted axes' gains, the base's integral limits.
+/// The vehicle's PID: the accepted axes' fitted gains, the base's gains on the rejected axes,
+/// the base's integral limits.
 fn decide_pid(d: &mut Decisions<'_>, pid: &[PidAxisFit]) {
     let mut gains = base_gains(d);
-    for (g, f) in gains.axes.iter_mut().zip(pid) {
-        (g.kp, g.ki, g.kd) = (f.kp, f.ki, f.kd);
+    let mut parts = Vec::new();
+    for f in pid {
+        let i = ["x", "y", "z"]
+            .iter()
+            .position(|a| *a == f.axis)
+            .expect("an axis");
+        match &f.rejected {
+            None => {
+                let g = &mut gains.axes[i];
+                (g.kp, g.ki, g.kd) = (f.kp, f.ki, f.kd);
+                parts.push(format!("{} identified (R^2 {:.4})", f.axis, f.quality.r2));
+            }
+            Some(why) => parts.push(format!("{} the base's ({why})", f.axis)),
+        }
     }
-    let r2: Vec<String> = pid
-        .iter()
-        .map(|f| format!("{} {:.4}", f.axis, f.quality.r2))
-        .collect();
+    for axis in ["x", "y", "z"] {
+        if !pid.iter().any(|f| f.axis == axis) {
+            parts.push(format!("{axis} the base's (not fitted)"));
+        }
+    }
+    let samples = pid.first().map_or(0, |f| f.quality.samples);
     d.vehicle.pid = Some(VehiclePid {
         gains,
         source: format!(
-            "identified: u = kp e + ki sum(e) dt + kd edot per axis, R^2 {}, {} samples; integral limits the base's",
-            r2.join(", "),
-            pid[0].quality.samples
+            "u = kp e + ki sum(e) dt + kd edot per axis, {samples} samples: {}; integral limits the base's",
+            parts.join("; ")
         ),
     });
 }

@@ -3,9 +3,11 @@
 //! vertical-velocity loop with the mass factor and the linear drag ([`translate`]), the sensor
 //! noise, the rates and the command limits seen, and the PID that flew the logs ([`pid_fit`]).
 //!
-//! Every value comes with its fit quality; a value the data cannot determine (no attitude,
-//! no excitation, a degenerate fit) is left at the base vehicle's and marked so, with the
-//! reason: never invented. [`identify`] returns the [`Report`]; [`Report::vehicle`] is the
+//! Every value comes with its fit quality, and is written as identified only when it passes
+//! the [`gates`] (the fit explains the data, the data excites it, the value is inside its
+//! scan and physically plausible); a value the data cannot determine (no attitude, no
+//! excitation, a degenerate or implausible fit) is left at the base vehicle's and marked so,
+//! with the reason: never invented. [`identify`] returns the [`Report`]; [`Report::vehicle`] is the
 //! base vehicle with the identified values and their sources.
 //!
 //! The input is plain data ([`FlightLog`]): the CLI reads logs through the same source API
@@ -16,6 +18,7 @@ pub mod attitude;
 mod decisions;
 mod error;
 mod fits;
+pub mod gates;
 pub mod lsq;
 pub mod pid_fit;
 pub mod translate;
@@ -114,8 +117,12 @@ pub fn identify(logs: &[FlightLog], base: &Vehicle) -> Result<Report, IdentError
     let noise = fits::noise(&mut d, logs);
     let pid = fits::pid(&mut d, logs, period);
     d.finish();
-    // The noise and the rates alone are no identification of the vehicle.
-    if att.is_none() && vertical.is_none() && drag.is_none() && pid.len() < 3 {
+    // The noise, the rates and the limits alone are no identification of the vehicle.
+    let fitted = d
+        .values
+        .iter()
+        .any(|v| v.status == Status::Identified && v.key != "position_noise_std_m");
+    if !fitted && pid.iter().all(|f| f.rejected.is_some()) {
         return Err(IdentError::NothingIdentified {
             reasons: d.not_identified,
         });

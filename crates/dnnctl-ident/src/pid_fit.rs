@@ -16,6 +16,9 @@ pub struct PidAxisFit {
     pub kd: f64,
     /// Of the command.
     pub quality: Quality,
+    /// Why the axis is not written into the vehicle's PID (the base's gains stand), when
+    /// it fails a gate.
+    pub rejected: Option<String>,
 }
 
 /// Sign of d(acceleration)/d(command) per axis (x pitch, y roll, z vertical velocity).
@@ -23,6 +26,9 @@ pub const CONTROL_SIGN: [f64; 3] = [1.0, -1.0, 1.0];
 
 /// Integral gains scanned (log-spaced, per decade).
 const KI_PER_DECADE: usize = 40;
+
+/// The integral gains scanned: the least and the largest.
+pub const KI_SCAN: [f64; 2] = [1e-4, 10.0];
 
 /// Fits one axis. `integral_limit` is the largest magnitude of `ki sum(e) dt` the controller
 /// allows (the base PID's): a heavy vehicle's hover keeps the integral at that clamp, so
@@ -60,8 +66,9 @@ pub fn fit_axis(
         (rows, y)
     };
     let mut best: Option<(f64, f64, lsq::Solution)> = None;
-    for i in 0..=5 * KI_PER_DECADE {
-        let ki = 1e-4 * 10f64.powf(i as f64 / KI_PER_DECADE as f64);
+    let decades = (KI_SCAN[1] / KI_SCAN[0]).log10().round() as usize;
+    for i in 0..=decades * KI_PER_DECADE {
+        let ki = KI_SCAN[0] * 10f64.powf(i as f64 / KI_PER_DECADE as f64);
         let (rows, y) = build(ki);
         let s = lsq::solve(&rows, &y)?;
         let ssr: f64 = s.residual.iter().map(|r| r * r).sum();
@@ -87,5 +94,6 @@ pub fn fit_axis(
         ki,
         kd: s.x[1],
         quality,
+        rejected: None,
     })
 }

@@ -101,32 +101,13 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
     Ok(())
 }
 
-/// What could not be identified, the main values, and each validation flight's errors.
+/// What could not be identified, the main values (each not identified one marked with its
+/// reason), and each validation flight's errors or that it is not validated.
 fn print_summary(output: &Path, found: &dnnctl_lab::identify::Identified) {
     for (what, why) in &found.report.not_identified {
         eprintln!("not identified: {what}: {why}");
     }
-    let g = |k: &str| found.vehicle.get(k);
-    eprintln!(
-        "{}: latency {:.3} s, attitude wn {:.2} rad/s zeta {:.2}, vertical gain {:.2} 1/s, mass factor {:.3}, drag {:.3} N s/m",
-        output.display(),
-        g("latency_s"),
-        g("attitude_natural_frequency_rad_s"),
-        g("attitude_damping_ratio"),
-        g("vertical_velocity_gain_1_s"),
-        g("mass_factor"),
-        g("drag_n_s_per_m"),
-    );
-    for v in &found.validation {
-        eprintln!(
-            "validate {}: MAE x/y/z recorded {:.3}/{:.3}/{:.3} m, simulated {:.3}/{:.3}/{:.3} m",
-            v.log,
-            v.recorded_mae_m[0],
-            v.recorded_mae_m[1],
-            v.recorded_mae_m[2],
-            v.simulated_mae_m[0],
-            v.simulated_mae_m[1],
-            v.simulated_mae_m[2]
-        );
+    for line in found.summary(output) {
+        eprintln!("{line}");
     }
 }

@@ -41,16 +41,7 @@ pub(super) fn markdown(r: &Report, validation: &[Validation], files: &IdentifyFi
             d.source.replace('|', "/")
         );
     }
-    if let Some(pid) = &r.vehicle().pid {
-        let _ = writeln!(s, "\n## The PID that flew the logs\n\n{}\n\n| axis | kp | ki | kd | R^2 | samples |\n|---|---|---|---|---|---|", pid.source);
-        for f in &r.pid {
-            let _ = writeln!(
-                s,
-                "| {} | {:.5} | {:.5} | {:.5} | {:.4} | {} |",
-                f.axis, f.kp, f.ki, f.kd, f.quality.r2, f.quality.samples
-            );
-        }
-    }
+    pid_table(&mut s, r);
     attitude_and_loops(&mut s, r, files);
     if !r.not_identified.is_empty() {
         let _ = writeln!(s, "\n## Not identified (left at the base vehicle's)\n");
@@ -67,10 +58,13 @@ pub(super) fn markdown(r: &Report, validation: &[Validation], files: &IdentifyFi
         );
         for v in validation {
             let [a, b, c] = v.recorded_mae_m;
-            let [d, e, f] = v.simulated_mae_m;
+            let simulated = v.simulated_mae_m.map_or_else(
+                || "not validated | not validated | not validated".to_string(),
+                |[d, e, f]| format!("{d:.4} | {e:.4} | {f:.4}"),
+            );
             let _ = writeln!(
                 s,
-                "| {} | {a:.4} | {b:.4} | {c:.4} | {d:.4} | {e:.4} | {f:.4} | {} |",
+                "| {} | {a:.4} | {b:.4} | {c:.4} | {simulated} | {} |",
                 v.log, v.stop
             );
         }
@@ -78,7 +72,54 @@ pub(super) fn markdown(r: &Report, validation: &[Validation], files: &IdentifyFi
     s
 }
 
-/// The attitude loop and latency, the vertical loop and the drag, as far as identified.
+/// The fitted PID per axis, each with whether it is written into the vehicle file.
+fn pid_table(s: &mut String, r: &Report) {
+    if r.pid.is_empty() {
+        return;
+    }
+    let source = r.vehicle().pid.as_ref().map_or(
+        "No axis passed its gates: the vehicle file has no [pid] table.",
+        |p| p.source.as_str(),
+    );
+    let _ = writeln!(s, "\n## The PID that flew the logs\n\n{source}\n\n| axis | kp | ki | kd | R^2 | samples | written |\n|---|---|---|---|---|---|---|");
+    for f in &r.pid {
+        let written = f.rejected.as_ref().map_or("identified".to_string(), |why| {
+            format!("no, the base's: {why}")
+        });
+        let _ = writeln!(
+            s,
+            "| {} | {:.5} | {:.5} | {:.5} | {:.4} | {} | {} |",
+            f.axis, f.kp, f.ki, f.kd, f.quality.r2, f.quality.samples, written
+        );
+    }
+}
+
+/// Whether the fit's `keys` are written as identified, or stay at the base's and why.
+fn verdict(r: &Report, keys: &[&str]) -> String {
+    let mut out = Vec::new();
+    for k in keys {
+        let identified = r
+            .values
+            .iter()
+            .any(|d| d.key == *k && d.status == dnnctl_ident::Status::Identified);
+        if identified {
+            out.push(format!("`{k}` written as identified."));
+        } else {
+            let why = r
+                .not_identified
+                .iter()
+                .find(|(key, _)| key == k)
+                .map_or("not identified", |(_, w)| w.as_str());
+            out.push(format!(
+                "`{k}` not written (the base's value stands): {why}."
+            ));
+        }
+    }
+    out.join(" ")
+}
+
+/// The attitude loop and latency, the vertical loop and the drag, as far as fitted, each
+/// with whether its values are written.
 fn attitude_and_loops(s: &mut String, r: &Report, files: &IdentifyFiles) {
     if let Some(a) = &r.attitude {
         let _ = writeln!(
@@ -87,7 +128,7 @@ fn attitude_and_loops(s: &mut String, r: &Report, files: &IdentifyFiles) {
              then refined together with both axes' loops by least output error on SO(3), {:.4} rad^2 after {} Gauss-Newton iterations. \
              The identified model, fed the delayed command alone, follows the measured pitch within {:.4} rad on average \
              (figure: {}). wn and zeta are the refined values; least squares alone gave the values in brackets, and the fit \
-             qualities.\n\n| axis | wn (rad/s) | zeta | R^2 | residual | samples | condition | command std (rad) |\n|---|---|---|---|---|---|---|---|",
+             qualities.",
             a.latency_s,
             a.scan_latency_s,
             a.output_error_rad2,
@@ -95,6 +136,19 @@ fn attitude_and_loops(s: &mut String, r: &Report, files: &IdentifyFiles) {
             a.trace_mae_rad,
             name(&files.fit_svg)
         );
+        let _ = writeln!(
+            s,
+            "\n{}\n",
+            verdict(
+                r,
+                &[
+                    "latency_s",
+                    "attitude_natural_frequency_rad_s",
+                    "attitude_damping_ratio"
+                ]
+            )
+        );
+        let _ = writeln!(s, "| axis | wn (rad/s) | zeta | R^2 | residual | samples | condition | command std (rad) |\n|---|---|---|---|---|---|---|---|");
         for x in &a.axes {
             let q = &x.quality;
             let _ = writeln!(
@@ -115,10 +169,10 @@ fn attitude_and_loops(s: &mut String, r: &Report, files: &IdentifyFiles) {
     }
     if let Some(v) = &r.vertical {
         let q = &v.quality;
-        let _ = writeln!(s, "\n## Vertical loop\n\nMass factor {:.4}, gain {:.3} 1/s (drag seen vertically {:.3} N s/m); R^2 {:.4}, {} windows, condition {:.0}, command std {:.3} m/s.", v.mass_factor, v.gain_1_s, v.drag_n_s_per_m, q.r2, q.samples, q.condition, v.command_std_m_s);
+        let _ = writeln!(s, "\n## Vertical loop\n\nMass factor {:.4}, gain {:.3} 1/s (drag seen vertically {:.3} N s/m); R^2 {:.4}, {} windows, condition {:.0}, command std {:.3} m/s. {}", v.mass_factor, v.gain_1_s, v.drag_n_s_per_m, q.r2, q.samples, q.condition, v.command_std_m_s, verdict(r, &["mass_factor", "vertical_velocity_gain_1_s"]));
     }
     if let Some(d) = &r.drag {
         let q = &d.quality;
-        let _ = writeln!(s, "\n## Drag\n\n{:.4} N s/m, tilt gain {:.4}; R^2 {:.4}, {} windows, condition {:.0}, velocity std {:.3} m/s.", d.drag_n_s_per_m, d.tilt_gain, q.r2, q.samples, q.condition, d.velocity_std_m_s);
+        let _ = writeln!(s, "\n## Drag\n\n{:.4} N s/m, tilt gain {:.4}; R^2 {:.4}, {} windows, condition {:.0}, velocity std {:.3} m/s. {}", d.drag_n_s_per_m, d.tilt_gain, q.r2, q.samples, q.condition, d.velocity_std_m_s, verdict(r, &["drag_n_s_per_m"]));
     }
 }

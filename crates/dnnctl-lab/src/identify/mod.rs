@@ -15,7 +15,7 @@ use dnnctl_ingest::mapping::Mapping;
 use dnnctl_ingest::series::LogSeries;
 use dnnctl_report::Series;
 use dnnctl_sim::pid::{Pid, PidGains};
-use dnnctl_sim::sim::{simulate, SimConfig};
+use dnnctl_sim::sim::{simulate, SimConfig, StopReason};
 use dnnctl_sim::vehicle::Vehicle;
 use serde::Serialize;
 
@@ -98,8 +98,30 @@ pub struct Validation {
     pub log: String,
     /// Mean |error| per axis x, y, z (heading frame), m.
     pub recorded_mae_m: [f64; 3],
-    pub simulated_mae_m: [f64; 3],
+    /// The simulated flight's; `None` when it did not finish (crashed, diverged, left the
+    /// flight box): the gap is then not validated.
+    pub simulated_mae_m: Option<[f64; 3]>,
+    /// How the simulated flight ended (`finished`, or crashed / left the box and when).
     pub stop: String,
+    /// Whether the simulated flight finished, so that the gap is measured.
+    pub validated: bool,
+}
+
+impl Validation {
+    /// One line: both errors, or that the gap is not validated and why.
+    pub fn line(&self) -> String {
+        let [a, b, c] = self.recorded_mae_m;
+        match self.simulated_mae_m {
+            Some([d, e, f]) => format!(
+                "validate {}: MAE x/y/z recorded {a:.3}/{b:.3}/{c:.3} m, simulated {d:.3}/{e:.3}/{f:.3} m",
+                self.log
+            ),
+            None => format!(
+                "validate {}: not validated: the simulated flight with the identified vehicle and PID {} (recorded MAE x/y/z {a:.3}/{b:.3}/{c:.3} m)",
+                self.log, self.stop
+            ),
+        }
+    }
 }
 
 /// What identify found, as written.
@@ -109,6 +131,55 @@ pub struct Identified {
     pub validation: Vec<Validation>,
     /// `<stem>.identify.json`.
     pub json: String,
+}
+
+/// The main values of the summary line: key, label, unit.
+const SUMMARY: [(&str, &str, &str); 6] = [
+    ("latency_s", "latency", "s"),
+    ("attitude_natural_frequency_rad_s", "attitude wn", "rad/s"),
+    ("attitude_damping_ratio", "zeta", ""),
+    ("vertical_velocity_gain_1_s", "vertical gain", "1/s"),
+    ("mass_factor", "mass factor", ""),
+    ("drag_n_s_per_m", "drag", "N s/m"),
+];
+
+impl Identified {
+    /// The summary: the main values as written, each not identified one marked with its
+    /// reason; the PID's axes left at the base's; each validation flight's line.
+    pub fn summary(&self, output: &Path) -> Vec<String> {
+        let mut parts = Vec::new();
+        for (key, label, unit) in SUMMARY {
+            let v = self.vehicle.get(key);
+            let unit = if unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {unit}")
+            };
+            let mark = match self.report.values.iter().find(|d| d.key == key) {
+                Some(d) if d.status == dnnctl_ident::Status::Identified => String::new(),
+                _ => format!(" (base: {})", self.reason(key)),
+            };
+            parts.push(format!("{label} {v:.3}{unit}{mark}"));
+        }
+        let mut lines = vec![format!("{}: {}", output.display(), parts.join(", "))];
+        for f in self.report.pid.iter().filter(|f| f.rejected.is_some()) {
+            lines.push(format!(
+                "pid.{}: the base's gains ({})",
+                f.axis,
+                self.reason(&format!("pid.{}", f.axis))
+            ));
+        }
+        lines.extend(self.validation.iter().map(Validation::line));
+        lines
+    }
+
+    fn reason(&self, key: &str) -> &str {
+        self.report
+            .not_identified
+            .iter()
+            .find(|(k, _)| k == key)
+            .map_or("not identified", |(_, w)| w.as_str())
+    }
 }
 
 #[derive(Serialize)]
@@ -265,12 +336,14 @@ fn validate(
             values: sim_e.iter().map(norm).collect(),
         },
     ];
+    let finished = flight.stop == StopReason::Finished;
     Ok((
         Validation {
             log: series.name.clone(),
             recorded_mae_m: mae(&rec_e),
-            simulated_mae_m: mae(&sim_e),
+            simulated_mae_m: finished.then(|| mae(&sim_e)),
             stop: flight.stop.to_string(),
+            validated: finished,
         },
         figure,
     ))
