@@ -6,6 +6,7 @@ mod util;
 
 mod controller_out;
 mod evaluate;
+mod evaluate_rows;
 mod faults_data;
 mod faults_flags;
 mod faults_logs;

@@ -78,6 +78,20 @@ pub enum LabError {
     },
     #[error("no PID gains of the search grid finished the training flights")]
     NoTunedGains,
+    /// `evaluate --log` without `--duration`: the log's reference is what is scored after
+    /// the hover, and it must outlast the hover and fit a flight.
+    #[error(
+        "{}: the log's reference lasts {duration_s:.3} s; flown as it is (without --duration) \
+         the scored time after the {hover_s} s hover must be positive and the flight at most \
+         {max_s} s; give --duration (the scored time) or a shorter --hover",
+        .path.display()
+    )]
+    LogDuration {
+        path: PathBuf,
+        duration_s: f64,
+        hover_s: f64,
+        max_s: f64,
+    },
     #[error("computing the report")]
     ComputeReport(#[source] ReportError),
     #[error("writing the report to {}", .dir.display())]

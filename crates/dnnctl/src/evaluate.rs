@@ -20,8 +20,9 @@ use crate::Global;
 #[derive(clap::Args)]
 #[command(mut_arg("duration", |a| a.help(
     "Scored flight time after the hover, s (the hover, --hover, is flown before it; the two \
-     together at most 1800 s)"
-)))]
+     together at most 1800 s) [default: 120; with --log, the log's reference as long as it \
+     lasts]"
+).hide_default_value(true)))]
 pub struct Args {
     /// DNN0, as `dnnctl pretrain` wrote it.
     #[arg(long, default_value = "models/dnn0.json")]
@@ -50,7 +51,8 @@ pub struct Args {
     #[command(flatten)]
     pub sim: SimArgs,
     /// Fly again the reference recorded in this flight log (MCAP, rosbag2 folder, ULog or CSV), with
-    /// every controller ("replaying the log"); not with --trajectory or --reference.
+    /// every controller ("replaying the log"), as long as the log's reference lasts unless
+    /// --duration says otherwise; not with --trajectory or --reference.
     #[arg(long, value_name = "FILE", conflicts_with_all = ["trajectory", "reference"])]
     pub log: Option<PathBuf>,
     /// With --log: shadow mode. Feed the log's recorded errors through DNN0 and the online
@@ -73,6 +75,10 @@ pub struct Args {
     /// file per flight (loadable by --model, the C library and the Python module).
     #[arg(long, value_name = "DIR")]
     pub save_online: Option<PathBuf>,
+    /// Whether --duration was given on the command line (set by [`crate::Cli::parse_args`]):
+    /// without it, `--log` scores the log's own duration.
+    #[arg(skip)]
+    pub duration_given: bool,
 }
 
 /// Most control steps the report's traces hold, over all flights (each step keeps its time,
@@ -179,6 +185,7 @@ fn config(args: &Args) -> Result<EvaluateConfig> {
         Route::Log {
             path: log.clone(),
             mapping: args.source.mapping()?,
+            own_duration: !args.duration_given,
         }
     } else if args.trajectory.trajectory.is_some() || args.trajectory.reference.is_some() {
         Route::Trajectory(args.trajectory.build()?)
@@ -207,14 +214,18 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     let bars = Bars::new(global);
     let evaluation = Evaluation::prepare(config(args)?)?;
     let tuned = evaluation.tune(bars.runner())?;
-    if !global.quiet {
-        let g = tuned.pid.axes[0];
-        let ff = tuned.feedforward;
-        eprintln!(
-            "PID tuned to the limit on the training flights: xy kp {} ki {} kd {}; PID \
-             tuned+FF: acceleration gain {}, velocity gain {} rad s/m, preview {} s",
-            g.kp, g.ki, g.kd, ff.acceleration_gain, ff.velocity_gain, ff.preview_s
-        );
+    match &tuned {
+        Some(t) if !global.quiet => {
+            let g = t.pid.axes[0];
+            let ff = t.feedforward;
+            eprintln!(
+                "PID tuned to the limit on the training flights: xy kp {} ki {} kd {}; PID \
+                 tuned+FF: acceleration gain {}, velocity gain {} rad s/m, preview {} s",
+                g.kp, g.ki, g.kd, ff.acceleration_gain, ff.velocity_gain, ff.preview_s
+            );
+        }
+        Some(_) => {}
+        None => eprintln!("warning: {}", dnnctl_lab::evaluate::NOT_TUNED),
     }
     let flights = evaluation.fly(tuned, bars.runner())?;
     for s in flights.unfinished() {

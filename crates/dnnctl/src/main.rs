@@ -5,7 +5,8 @@
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::parser::ValueSource;
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 mod evaluate;
 mod flight_args;
@@ -55,6 +56,26 @@ enum Command {
     Seeds(seeds::Args),
 }
 
+impl Cli {
+    /// Parses `argv` as [`Parser::try_parse_from`] does, noting the options whose default
+    /// depends on whether they were given (`evaluate --duration`, with `--log`).
+    pub fn parse_args<I, T>(argv: I) -> Result<Cli, clap::Error>
+    where
+        I: IntoIterator<Item = T>,
+        T: Into<std::ffi::OsString> + Clone,
+    {
+        let matches = Cli::command().try_get_matches_from(argv)?;
+        let mut cli = Cli::from_arg_matches(&matches)?;
+        if let Command::Evaluate(args) = &mut cli.command {
+            args.duration_given = matches
+                .subcommand_matches("evaluate")
+                .and_then(|m| m.value_source("duration"))
+                == Some(ValueSource::CommandLine);
+        }
+        Ok(cli)
+    }
+}
+
 /// Options every subcommand sees.
 pub struct Global {
     pub quiet: bool,
@@ -100,7 +121,8 @@ pub fn check_before_work(cli: &Cli) -> anyhow::Result<()> {
 }
 
 fn main() -> ExitCode {
-    match dispatch(Cli::parse()) {
+    let cli = Cli::parse_args(std::env::args_os()).unwrap_or_else(|e| e.exit());
+    match dispatch(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
             eprintln!("error: {}", messages::tidy(&err.to_string()));

@@ -9,7 +9,6 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use clap::Parser;
 
 use crate::{Cli, Global};
 
@@ -190,8 +189,8 @@ fn parse_all(steps: Vec<Vec<String>>, global: &Global) -> Result<Vec<(Vec<String
             argv.push("--quiet".into());
         }
         argv.extend(step);
-        let cli = Cli::try_parse_from(&argv)
-            .with_context(|| format!("internal: {argv:?} does not parse"))?;
+        let cli =
+            Cli::parse_args(&argv).with_context(|| format!("internal: {argv:?} does not parse"))?;
         crate::check_before_work(&cli).with_context(|| {
             format!(
                 "before any work: step {}: {}",

@@ -6,9 +6,16 @@
 //! In stages, so that a caller can say what happens between them: [`Evaluation::prepare`]
 //! (the trajectories and DNN0), [`Evaluation::tune`], [`Evaluation::fly`] and
 //! [`Evaluation::write`].
+//!
+//! One controller never loses the report: a vehicle on which no gains of the tuning grid
+//! finish the training flights has no `PID tuned` and `PID tuned+FF` rows, and a flight that
+//! stops (crashes, diverges, leaves the flight box) before the scoring starts has no trace;
+//! the report's notes say which and when, and every other row stands.
 
 mod figure;
 mod settings;
+
+pub use settings::NOT_TUNED;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -41,6 +48,9 @@ pub enum Route {
     Log {
         path: PathBuf,
         mapping: Mapping,
+        /// Score the log's own duration (its reference's span less the hover) instead of
+        /// [`EvaluateConfig::scored_s`].
+        own_duration: bool,
     },
 }
 
@@ -93,14 +103,15 @@ struct FlightResult {
 
 /// The evaluation's flights, flown, in job order (trajectory, repetition, controller).
 pub struct Flights {
-    tuned: Tuned,
+    tuned: Option<Tuned>,
     results: Vec<FlightResult>,
 }
 
 impl Flights {
-    /// The tuned gains that flew the `PID tuned` and `PID tuned+FF` rows.
-    pub fn tuned(&self) -> &Tuned {
-        &self.tuned
+    /// The tuned gains that flew the `PID tuned` and `PID tuned+FF` rows (none when no gains
+    /// of the grid finished the training flights: those rows are not flown).
+    pub fn tuned(&self) -> Option<&Tuned> {
+        self.tuned.as_ref()
     }
 
     /// The flights that did not finish (crashed, diverged, left the flight box).
@@ -139,19 +150,26 @@ impl Evaluation {
         if config.repetitions == 0 {
             return Err(LabError::NoRepetitions);
         }
-        let base = SimConfig {
-            duration_s: config.hover_s + config.scored_s,
-            ..config.sim
-        };
         // The route is spent on the trajectories: a given one moves into them.
         let route = std::mem::replace(&mut config.route, Route::PaperTestSet);
         let trajectories = match route {
-            Route::Log { path, mapping } => {
+            Route::Log {
+                path,
+                mapping,
+                own_duration,
+            } => {
                 let t = crate::shadow::recorded_reference(&path, &mapping)?;
+                if own_duration {
+                    config.scored_s = log_scored_s(&path, t.duration_s(), config.hover_s)?;
+                }
                 vec![(t.name(), Box::new(t) as Box<dyn Trajectory>)]
             }
             Route::Trajectory(t) => vec![(t.name(), t)],
             Route::PaperTestSet => paper_test_set(config.hover_s)?,
+        };
+        let base = SimConfig {
+            duration_s: config.hover_s + config.scored_s,
+            ..config.sim
         };
         let nets = NetControllers::load(&config.model, config.learner)?;
         Ok(Evaluation {
@@ -164,35 +182,49 @@ impl Evaluation {
 
     /// The PID tuned to the limit ([`crate::tune_pid`]) and the feed-forward of `PID
     /// tuned+FF` on it ([`crate::preview_pid`]), on this evaluation's vehicle and on the
-    /// training flights only: the trajectories flown here do not enter.
-    pub fn tune(&self, runner: Runner<'_>) -> Result<Tuned> {
-        crate::preview_pid::tune(&self.base, &self.config.pid, self.config.hover_s, runner)
+    /// training flights only: the trajectories flown here do not enter. `None` when no gains
+    /// of the grid finish the training flights on this vehicle (the two rows are then not
+    /// flown, and the report says so).
+    pub fn tune(&self, runner: Runner<'_>) -> Result<Option<Tuned>> {
+        match crate::preview_pid::tune(&self.base, &self.config.pid, self.config.hover_s, runner) {
+            Ok(t) => Ok(Some(t)),
+            Err(LabError::NoTunedGains) => Ok(None),
+            Err(e) => Err(e),
+        }
     }
 
-    /// Flies every controller on every trajectory, `repetitions` times, in parallel.
-    pub fn fly(&self, tuned: Tuned, runner: Runner<'_>) -> Result<Flights> {
+    /// Flies every controller on every trajectory, `repetitions` times, in parallel (the
+    /// tuned rows only with `tuned` gains).
+    pub fn fly(&self, tuned: Option<Tuned>, runner: Runner<'_>) -> Result<Flights> {
         let mut jobs: Vec<Job> = Vec::new();
         for traj_index in 0..self.trajectories.len() {
             for rep in 0..self.config.repetitions {
                 for c in Column::ALL {
-                    jobs.push((traj_index, rep, c));
+                    if tuned.is_some() || !is_tuned(c) {
+                        jobs.push((traj_index, rep, c));
+                    }
                 }
             }
         }
         let results = runner.map(Stage::EvaluateFlights, &jobs, |job| {
-            self.fly_one(*job, &tuned)
+            self.fly_one(*job, tuned.as_ref())
         })?;
         Ok(Flights { tuned, results })
     }
 
-    fn fly_one(&self, (traj_index, rep, column): Job, tuned: &Tuned) -> Result<FlightResult> {
+    fn fly_one(
+        &self,
+        (traj_index, rep, column): Job,
+        tuned: Option<&Tuned>,
+    ) -> Result<FlightResult> {
         let (name, trajectory) = &self.trajectories[traj_index];
         let config = repetition(&self.base, rep);
+        let tuned = || tuned.copied().ok_or(LabError::NoTunedGains);
         let pilot = match column {
             Column::Pid => Pilot::Pid(self.config.pid),
-            Column::PidTuned => Pilot::Pid(tuned.pid),
+            Column::PidTuned => Pilot::Pid(tuned()?.pid),
             Column::PidFf => Pilot::PidFf(self.config.pid),
-            Column::PidTunedFf => Pilot::PidPreview(*tuned),
+            Column::PidTunedFf => Pilot::PidPreview(tuned()?),
             Column::Dnn0 => Pilot::Frozen(&self.nets),
             Column::Dnn => Pilot::Online(&self.nets),
         };
@@ -240,8 +272,9 @@ impl Evaluation {
     /// online DNN's weights.
     pub fn write(&self, flights: Flights) -> Result<Evaluated> {
         let tuned = flights.tuned;
-        let kept = Kept::sort(flights.results, self.config.mcap);
-        let spec = self.spec(&tuned);
+        let kept = Kept::sort(flights.results, self.config.mcap, self.config.hover_s);
+        let mut spec = self.spec(tuned.as_ref());
+        spec.notes.extend(kept.unscored.iter().cloned());
         let dir = self.config.reports.join(&self.config.name);
         let (report, staged) = stage_report(&spec, &kept.traces, &dir)?;
         if let Some((name, flight)) = kept.dnn0_figure_flight.as_ref() {
@@ -261,7 +294,7 @@ impl Evaluation {
         Ok(Evaluated { report, dir, table })
     }
 
-    fn spec(&self, tuned: &Tuned) -> ReportSpec {
+    fn spec(&self, tuned: Option<&Tuned>) -> ReportSpec {
         let name = &self.config.name;
         let mut spec = ReportSpec::new(name.clone(), format!("dnnctl evaluate: {name}"));
         spec.scoring_start_s = self.config.hover_s;
@@ -287,18 +320,29 @@ struct Kept {
     dnn0_figure_flight: Option<(String, Flight)>,
     /// The online DNN's weights, by file stem.
     learned_models: Vec<(String, ModelFile)>,
+    /// A note for each flight that did not finish: scored up to its stop, or (stopped
+    /// before the scoring start) without a trace.
+    unscored: Vec<String>,
 }
 
 impl Kept {
-    fn sort(results: Vec<FlightResult>, mcap: bool) -> Kept {
+    fn sort(results: Vec<FlightResult>, mcap: bool, scoring_start_s: f64) -> Kept {
         let mut kept = Kept {
             traces: Vec::new(),
             flights: Vec::new(),
             dnn0_figure_flight: None,
             learned_models: Vec::new(),
+            unscored: Vec::new(),
         };
         for r in results {
             let summary = &r.summary;
+            let scored = match unfinished_note(summary, scoring_start_s) {
+                Some((note, scored)) => {
+                    kept.unscored.push(note);
+                    scored
+                }
+                None => true,
+            };
             if let Some(model) = r.learned {
                 let stem = format!(
                     "{}_seed{}",
@@ -321,10 +365,69 @@ impl Kept {
                     kept.flights.push((stem, f));
                 }
             }
-            kept.traces.push(r.trace);
+            if scored {
+                kept.traces.push(r.trace);
+            }
         }
         kept
     }
+}
+
+/// The scored time of a log's reference of `duration_s` flown as it is: what follows the
+/// hover, positive and within a flight's longest.
+fn log_scored_s(path: &Path, duration_s: f64, hover_s: f64) -> Result<f64> {
+    let max_s = dnnctl_sim::sim::MAX_DURATION_S;
+    let scored = duration_s - hover_s;
+    if scored > 0.0 && duration_s <= max_s {
+        Ok(scored)
+    } else {
+        Err(LabError::LogDuration {
+            path: path.to_path_buf(),
+            duration_s,
+            hover_s,
+            max_s,
+        })
+    }
+}
+
+/// `PID tuned` and `PID tuned+FF`: flown only with tuned gains.
+fn is_tuned(c: Column) -> bool {
+    matches!(c, Column::PidTuned | Column::PidTunedFf)
+}
+
+/// The time a flight stopped at, when it did not finish.
+fn stop_time_s(s: &StopReason) -> Option<f64> {
+    match s {
+        StopReason::Finished => None,
+        StopReason::Crashed { t_s, .. }
+        | StopReason::Diverged { t_s }
+        | StopReason::LeftFlightBox { t_s, .. } => Some(*t_s),
+    }
+}
+
+/// For a flight that did not finish: the report's note of it, and whether its trace is
+/// scored (it stopped after the scoring start: scored up to the stop).
+fn unfinished_note(s: &FlightSummary, scoring_start_s: f64) -> Option<(String, bool)> {
+    let t = stop_time_s(&s.stop)?;
+    let who = format!("{} on {} (seed {})", s.controller, s.trajectory, s.seed);
+    Some(if t > scoring_start_s {
+        (
+            format!(
+                "{who} did not finish: it {} after {:.2} s of scoring; its row is scored up to the stop.",
+                s.stop,
+                t - scoring_start_s
+            ),
+            true,
+        )
+    } else {
+        (
+            format!(
+                "{who} did not finish: it {}, before the scoring starts at {scoring_start_s} s; it has no row.",
+                s.stop
+            ),
+            false,
+        )
+    })
 }
 
 /// The report of `traces`, computed and written into a staged `dir` (committed by the
@@ -378,4 +481,56 @@ pub fn mae_table(report: &Report, trajectories: &[String], columns: &[Column]) -
         s.push('\n');
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn summary(stop: StopReason) -> FlightSummary {
+        FlightSummary {
+            trajectory: "circle".into(),
+            controller: "DNN0".into(),
+            seed: 3,
+            stop,
+            mae_m: None,
+        }
+    }
+
+    #[test]
+    fn a_flight_that_stops_is_a_note_saying_how_and_when() {
+        assert_eq!(unfinished_note(&summary(StopReason::Finished), 5.0), None);
+        let left = StopReason::LeftFlightBox {
+            t_s: 12.5,
+            position_m: [20.5, 0.0, 2.0],
+        };
+        let (note, scored) = unfinished_note(&summary(left), 5.0).unwrap();
+        assert!(scored);
+        assert!(
+            note.starts_with(
+                "DNN0 on circle (seed 3) did not finish: it left the flight box at t = 12.50 s"
+            ) && note.contains("after 7.50 s of scoring"),
+            "{note}"
+        );
+        let crashed = StopReason::Crashed {
+            t_s: 0.91,
+            speed_m_s: 3.0,
+        };
+        let (note, scored) = unfinished_note(&summary(crashed), 5.0).unwrap();
+        assert!(!scored);
+        assert!(
+            note.contains("crashed at t = 0.91 s") && note.contains("it has no row"),
+            "{note}"
+        );
+    }
+
+    #[test]
+    fn a_logs_own_duration_is_scored_after_the_hover() {
+        let p = Path::new("l.mcap");
+        assert_eq!(log_scored_s(p, 30.0, 5.0).unwrap(), 25.0);
+        for (d, h) in [(5.0, 5.0), (3.0, 5.0), (2000.0, 5.0)] {
+            let e = log_scored_s(p, d, h).unwrap_err().to_string();
+            assert!(e.contains("l.mcap") && e.contains("give --duration"), "{e}");
+        }
+    }
 }

@@ -13,7 +13,7 @@ use crate::preview_pid::Tuned;
 pub(super) fn settings(
     config: &EvaluateConfig,
     base: &SimConfig,
-    tuned: &Tuned,
+    tuned: Option<&Tuned>,
     nets: &NetControllers,
 ) -> BTreeMap<String, serde_json::Value> {
     let mut s = BTreeMap::new();
@@ -38,26 +38,19 @@ pub(super) fn settings(
     s.insert("control_rate_hz".into(), json!(base.control_rate_hz));
     s.insert("physics_rate_hz".into(), json!(base.physics_rate_hz));
     s.insert("pid_gains".into(), json!(config.pid));
-    s.insert("pid_tuned_gains".into(), json!(tuned.pid));
-    s.insert("pid_tuned_ff".into(), json!(tuned.feedforward));
+    s.insert("pid_tuned_gains".into(), json!(tuned.map(|t| t.pid)));
+    s.insert("pid_tuned_ff".into(), json!(tuned.map(|t| t.feedforward)));
     s
 }
 
 /// How to read the report, from the settings: the reference rows, and what varies between
 /// repetitions.
-pub(super) fn notes(config: &EvaluateConfig, base: &SimConfig, tuned: &Tuned) -> Vec<String> {
-    let g = tuned.pid.axes[0];
-    let ff = tuned.feedforward;
-    let mut notes = vec![format!(
-        "PID tuned, PID+FF and PID tuned+FF are reference rows, not the paper's controllers: \
-         the same PID with its x/y gains tuned by a grid search on the training flights (kp {} \
-         ki {:.4} kd {}); the PID with the current step's reference acceleration as \
-         feed-forward; and the tuned PID with feed-forward of the reference sampled {} s ahead \
-         (tilt {} atan(a/g) + {} rad s/m times v, and the vertical velocity), its gains and \
-         preview chosen on the training flights only. The last has the information of the \
-         learner beyond the paper (--learner ff): the reference ahead.",
-        g.kp, g.ki, g.kd, ff.preview_s, ff.acceleration_gain, ff.velocity_gain
-    )];
+pub(super) fn notes(
+    config: &EvaluateConfig,
+    base: &SimConfig,
+    tuned: Option<&Tuned>,
+) -> Vec<String> {
+    let mut notes = vec![tuned.map_or_else(|| NOT_TUNED.to_string(), reference_rows)];
     if config.repetitions > 1 && base.disturbances.gust_std_m_s == 0.0 {
         notes.push(
             "Repetitions differ only in their sensor-noise seed (no gusts), so the spread is \
@@ -71,4 +64,26 @@ pub(super) fn notes(config: &EvaluateConfig, base: &SimConfig, tuned: &Tuned) ->
             .to_string(),
     );
     notes
+}
+
+/// The note of a vehicle on which no gains of the tuning grid finish the training flights.
+pub const NOT_TUNED: &str = "PID tuned and PID tuned+FF: not flown. No PID gains of the search \
+     grid finished the training flights on this vehicle (every one crashed, diverged or left \
+     the flight box), so there are no tuned gains; PID+FF is a reference row: the PID with \
+     the current step's reference acceleration as feed-forward.";
+
+/// The note on the reference rows, with the tuned gains.
+fn reference_rows(tuned: &Tuned) -> String {
+    let g = tuned.pid.axes[0];
+    let ff = tuned.feedforward;
+    format!(
+        "PID tuned, PID+FF and PID tuned+FF are reference rows, not the paper's controllers: \
+         the same PID with its x/y gains tuned by a grid search on the training flights (kp {} \
+         ki {:.4} kd {}); the PID with the current step's reference acceleration as \
+         feed-forward; and the tuned PID with feed-forward of the reference sampled {} s ahead \
+         (tilt {} atan(a/g) + {} rad s/m times v, and the vertical velocity), its gains and \
+         preview chosen on the training flights only. The last has the information of the \
+         learner beyond the paper (--learner ff): the reference ahead.",
+        g.kp, g.ki, g.kd, ff.preview_s, ff.acceleration_gain, ff.velocity_gain
+    )
 }
