@@ -19,6 +19,7 @@ fn bench(c: &mut Criterion) {
             gust_time_constant_s: 5.0,
             mass_factor: 1.15,
             payload: Some((30.0, 0.05)),
+            payload_drop_s: None,
         },
         ..SimConfig::default()
     };

@@ -223,6 +223,18 @@ impl SimConfig {
                 format!("be a time in [0, {MAX_DURATION_S}] s and a mass in [0, 10] kg"),
             )?;
         }
+        if let Some(drop_s) = d.payload_drop_s {
+            let picked_up_s = d.payload.map(|(t, _)| t);
+            require(
+                picked_up_s.is_some_and(|t| drop_s > t && drop_s <= MAX_DURATION_S),
+                "disturbances.payload_drop_s",
+                drop_s,
+                format!(
+                    "be after the payload's pick-up time and at most {MAX_DURATION_S} s (a \
+                     payload must be picked up before it is dropped)"
+                ),
+            )?;
+        }
         Ok(())
     }
 }

@@ -186,7 +186,8 @@ struct Run<'a> {
     /// Commands sent, with the physics step they take effect at.
     pending: VecDeque<(usize, HighLevelCommand)>,
     applied: HighLevelCommand,
-    payload_added: bool,
+    /// The vehicle's own mass (with the mass factor), kg: the payload comes and goes on it.
+    unloaded_mass_kg: f64,
     flight: Flight,
 }
 
@@ -235,7 +236,7 @@ impl<'a> Run<'a> {
             next_mocap: 1,
             pending: VecDeque::new(),
             applied: HighLevelCommand::default(),
-            payload_added: false,
+            unloaded_mass_kg: vehicle.mass_kg * config.disturbances.mass_factor,
             flight,
         }
     }
@@ -297,12 +298,7 @@ impl<'a> Run<'a> {
                 .map(|(_, c)| c)
                 .unwrap_or(self.applied);
         }
-        if let Some((t_payload, extra_kg)) = self.config.disturbances.payload {
-            if !self.payload_added && t >= t_payload {
-                self.body.mass_kg += extra_kg;
-                self.payload_added = true;
-            }
-        }
+        self.body.mass_kg = self.unloaded_mass_kg + self.config.disturbances.payload_kg_at(t);
         let act = self.inner.update(&self.applied, &self.state, self.dt);
         self.wind.advance(self.dt, &mut self.rng);
         let inputs = Inputs {
@@ -415,6 +411,11 @@ mod tests {
         mass.disturbances.mass_factor = 5.0;
         let mut payload = d();
         payload.disturbances.payload = Some((1.0, 1e9));
+        let mut drop_first = d();
+        drop_first.disturbances.payload = Some((10.0, 0.1));
+        drop_first.disturbances.payload_drop_s = Some(5.0);
+        let mut drop_alone = d();
+        drop_alone.disturbances.payload_drop_s = Some(5.0);
         let mut tilt = d();
         tilt.vehicle.max_tilt_rad = 1000f64.to_radians();
         let cases = [
@@ -479,6 +480,16 @@ mod tests {
             (noise, "sensing.position_noise_std_m", "[0, 1] m"),
             (mass, "disturbances.mass_factor", "(0, 1.9]"),
             (payload, "disturbances.payload", "[0, 10] kg"),
+            (
+                drop_first,
+                "disturbances.payload_drop_s",
+                "after the payload's pick-up",
+            ),
+            (
+                drop_alone,
+                "disturbances.payload_drop_s",
+                "picked up before",
+            ),
             (tilt, "vehicle.max_tilt_rad", "(0, 60 degrees]"),
         ];
         for (c, setting, range) in cases {

@@ -1,6 +1,7 @@
 //! Disturbances: linear drag on the air-relative velocity, a constant wind with gusts (an
 //! Ornstein-Uhlenbeck process per axis), a true mass different from the nominal one, and a
-//! payload added at a given time. All off by default.
+//! payload picked up at a given time and, optionally, dropped again later (the controller is
+//! not told of either). All off by default.
 
 use rand_chacha::ChaCha8Rng;
 use rand_distr::Distribution;
@@ -24,6 +25,9 @@ pub struct Disturbances {
     pub mass_factor: f64,
     /// A payload added during the flight: `(time_s, added_mass_kg)`.
     pub payload: Option<(f64, f64)>,
+    /// When the payload is dropped again, s (after its pick-up; `None`: it stays on).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub payload_drop_s: Option<f64>,
 }
 
 impl Default for Disturbances {
@@ -35,6 +39,22 @@ impl Default for Disturbances {
             gust_time_constant_s: 5.0,
             mass_factor: 1.0,
             payload: None,
+            payload_drop_s: None,
+        }
+    }
+}
+
+impl Disturbances {
+    /// The payload's mass on board at time `t_s`, kg: from its pick-up time until it is
+    /// dropped (or the end), 0 otherwise.
+    pub fn payload_kg_at(&self, t_s: f64) -> f64 {
+        match self.payload {
+            Some((picked_up_s, kg))
+                if t_s >= picked_up_s && self.payload_drop_s.is_none_or(|d| t_s < d) =>
+            {
+                kg
+            }
+            _ => 0.0,
         }
     }
 }
@@ -76,5 +96,25 @@ impl Wind {
             sub(velocity_m_s, self.velocity_m_s()),
             -self.config.drag_n_s_per_m,
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_payload_is_on_board_from_its_pick_up_until_its_drop() {
+        let mut d = Disturbances {
+            payload: Some((60.0, 0.15)),
+            ..Disturbances::default()
+        };
+        assert_eq!(d.payload_kg_at(59.99), 0.0);
+        assert_eq!(d.payload_kg_at(60.0), 0.15);
+        assert_eq!(d.payload_kg_at(1e3), 0.15);
+        d.payload_drop_s = Some(120.0);
+        assert_eq!(d.payload_kg_at(119.99), 0.15);
+        assert_eq!(d.payload_kg_at(120.0), 0.0);
+        assert_eq!(Disturbances::default().payload_kg_at(100.0), 0.0);
     }
 }

@@ -215,6 +215,48 @@ fn a_heavy_payload_crashes_the_vehicle() {
     );
 }
 
+/// A payload dropped mid-flight: the flight is the one that keeps it until the drop, and
+/// after it the lighter vehicle climbs above the reference (the controller, told nothing,
+/// still holds the loaded vehicle's thrust), where the one that keeps it does not.
+#[test]
+fn a_dropped_payload_leaves_the_vehicle_lighter() {
+    let kept = SimConfig {
+        duration_s: 20.0,
+        disturbances: Disturbances {
+            payload: Some((6.0, 0.15)),
+            ..Disturbances::default()
+        },
+        ..SimConfig::default()
+    };
+    let mut dropped = kept;
+    dropped.disturbances.payload_drop_s = Some(12.0);
+    let hover = shape(Shape::Hover);
+    let (a, b) = (fly(&kept, &hover), fly(&dropped, &hover));
+    assert_eq!(a.stop, StopReason::Finished);
+    assert_eq!(b.stop, StopReason::Finished);
+    let before = |f: &Flight| -> Vec<[f64; 3]> {
+        f.steps
+            .iter()
+            .filter(|s| s.t_s < 12.0)
+            .map(|s| s.truth.position_m)
+            .collect()
+    };
+    assert_eq!(before(&a), before(&b));
+    let highest_above_m = |f: &Flight| {
+        f.steps
+            .iter()
+            .filter(|s| (12.0..15.0).contains(&s.t_s))
+            .map(|s| s.truth.position_m[2] - s.reference.position_m[2])
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    assert!(
+        highest_above_m(&b) > highest_above_m(&a) + 0.01,
+        "{} vs {}",
+        highest_above_m(&b),
+        highest_above_m(&a)
+    );
+}
+
 #[test]
 fn a_far_reference_leaves_the_flight_box() {
     let config = SimConfig {
