@@ -153,6 +153,80 @@ fn the_tuned_feed_forward_row_is_tuned_on_the_training_flights_only() {
     assert_eq!(&saved["spec"]["settings"]["pid_tuned_ff"], ff);
 }
 
+/// The tuned rows come from the cache when it holds this vehicle's: a scenario flies with the
+/// nominal vehicle's gains (read back, no second file), in its own disturbances; a changed
+/// vehicle is tuned again (a second file).
+#[test]
+fn a_scenario_flies_with_the_cached_gains_and_a_changed_vehicle_is_tuned_again() {
+    let dir = tempdir();
+    let d = dir.path();
+    let cache = d.join("tuned");
+    let c = cache.display().to_string();
+    let files = || fs::read_dir(&cache).unwrap().count();
+    let circle = ["--trajectory", "circle", "--tune-cache", &c];
+    let nominal = evaluate_n(d, "nominal", 1, &circle);
+    assert_eq!(files(), 1);
+    let mut windy_args = circle.to_vec();
+    windy_args.extend(["--scenario", "wind-3"]);
+    let windy = evaluate_n(d, "windy", 1, &windy_args);
+    assert_eq!(files(), 1, "the scenario read the nominal vehicle's gains");
+    let settings = |r: &Value, k: &str| r["spec"]["settings"][k].clone();
+    for key in ["pid_tuned_ff", "pid_tuned_gains"] {
+        assert_eq!(settings(&nominal, key), settings(&windy, key), "{key}");
+    }
+    assert_eq!(settings(&windy, "scenario"), "wind-3");
+    assert_eq!(
+        settings(&windy, "disturbances")["wind_mean_m_s"],
+        serde_json::json!([3.0, 0.0, 0.0])
+    );
+    let pid = |r: &Value| {
+        mae_table(r)
+            .into_iter()
+            .find(|(_, c, _)| c == "PID")
+            .unwrap()
+            .2
+    };
+    assert!(
+        pid(&windy) > pid(&nominal),
+        "{} vs {}",
+        pid(&windy),
+        pid(&nominal)
+    );
+    let mut heavier = circle.to_vec();
+    heavier.extend(["--mass-factor", "1.1"]);
+    evaluate_n(d, "heavier", 1, &heavier);
+    assert_eq!(files(), 2, "a changed vehicle is tuned again");
+}
+
+#[test]
+fn bad_scenarios_and_cache_paths_are_refused_before_flying() {
+    let dir = tempdir();
+    let d = dir.path();
+    let file = d.join("a-file");
+    fs::write(&file, "x").unwrap();
+    let f = file.display().to_string();
+    let cases: [(&[&str], &str); 4] = [
+        (&["--scenario", "wind-2"], "expected one of nominal, wind-0"),
+        (&["--scenario", "payload-step"], "give --duration above 120"),
+        (&["--scenario", "gusts", "--wind", "1,0,0"], "--wind"),
+        (&["--tune-cache", &f], "not a directory"),
+    ];
+    for (extra, expected) in cases {
+        let out = fails(
+            dnnctl()
+                .args(["--quiet", "evaluate", "--name", "x", "--duration", "30"])
+                .arg("--model")
+                .arg(model())
+                .arg("--reports")
+                .arg(d)
+                .args(extra),
+        );
+        let err = stderr(&out);
+        assert!(err.contains(expected), "{extra:?}: {err}");
+        assert!(!d.join("x").exists(), "{extra:?}: a report was written");
+    }
+}
+
 #[test]
 fn mcap_of_each_flight_on_request() {
     let dir = tempdir();

@@ -118,6 +118,14 @@ fn bad_fly_options_are_refused_before_flying() {
         (&["--mass-factor", "NaN"], &["--mass-factor", "(0, 1.9]"]),
         (&["--mass-factor", "5"], &["--mass-factor", "(0, 1.9]"]),
         (&["--payload", "10,1e9"], &["--payload", "[0, 10] kg"]),
+        (
+            &["--payload", "10,0.1,5"],
+            &["--payload", "after the payload's pick-up"],
+        ),
+        (
+            &["--payload", "10,0.1,5,6"],
+            &["--payload", "time_s,mass_kg,drop_s"],
+        ),
         (&["--pid-xy", "1e9,0,0"], &["--pid-xy", "[0, 1000]"]),
         (&["--pid-z", "NaN,0,0"], &["--pid-z", "[0, 1000]"]),
         (&["--radius", "0"], &["--radius", "(0, 100] m"]),

@@ -111,3 +111,83 @@ fn bad_study_options_and_missing_models_are_refused() {
     assert!(err.contains("nope.json"), "{err}");
     assert!(!d.join("seeds").exists(), "nothing written");
 }
+
+/// The robustness study on one small DNN0 in two scenarios: its table has a row per scenario
+/// and trajectory with every controller, the payload step's three minutes and two return
+/// times (also where the flight did not finish, as `-`; this weak DNN0's learners may leave
+/// the box), its figure, and refuses an unknown scenario before any flight.
+#[test]
+fn a_small_robustness_study_tabulates_every_scenario_and_controller() {
+    let dir = tempdir();
+    let d = dir.path();
+    let dataset = small_dataset(d);
+    let model = d.join("dnn0-seed0.json");
+    ok(dnnctl()
+        .args(["--quiet", "pretrain", "--max-iters", "30", "--seed", "0"])
+        .arg("--dataset")
+        .arg(&dataset)
+        .arg("-o")
+        .arg(&model));
+    let out = fails(
+        dnnctl()
+            .args([
+                "--quiet",
+                "seeds",
+                "--scenarios",
+                "wind-3,wind-2",
+                "--reports",
+            ])
+            .arg(d.join("reports"))
+            .arg("--models")
+            .arg(&model),
+    );
+    assert!(
+        stderr(&out).contains("--scenario wind-2: no such scenario"),
+        "{}",
+        stderr(&out)
+    );
+    let out = ok(dnnctl()
+        .args(["--quiet", "seeds", "--json", "--repetitions", "1"])
+        .args([
+            "--scenarios",
+            "payload-step,wind-3",
+            "--pid-tuned-xy",
+            "0.09,0.7",
+        ])
+        .args(["--name", "robust", "--reports"])
+        .arg(d.join("reports"))
+        .arg("--models")
+        .arg(&model));
+    let table: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = table["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 6);
+    for r in rows {
+        let cells = r["cells"].as_array().unwrap();
+        assert_eq!(cells.len(), 7, "{r}");
+        let payload = r["scenario"] == "payload-step";
+        for c in cells {
+            assert_eq!(c["flights"], 1, "{c}");
+            let minutes = c["minute_mae_mean_m"].as_array().unwrap();
+            assert_eq!(minutes.len(), if payload { 3 } else { 2 }, "{c}");
+            assert_eq!(
+                c["return_mean_s"].as_array().unwrap().len(),
+                if payload { 2 } else { 0 },
+                "{c}"
+            );
+        }
+    }
+    // The payload weighs on the PID in the second minute.
+    let pid_minutes = &rows[1]["cells"][0]["minute_mae_mean_m"];
+    assert_eq!(rows[1]["trajectory"], "fast circle");
+    assert!(
+        pid_minutes[1].as_f64().unwrap() > pid_minutes[0].as_f64().unwrap(),
+        "{pid_minutes}"
+    );
+    let report = d.join("reports/robust");
+    for f in ["robustness.md", "robustness.json", "payload-step.svg"] {
+        assert!(report.join(f).is_file(), "{f} missing");
+    }
+    let md = std::fs::read_to_string(report.join("robustness.md")).unwrap();
+    assert!(md.contains("| wind-3 | square |"), "{md}");
+    assert!(md.contains("## Payload step: time to return"), "{md}");
+}

@@ -76,6 +76,23 @@ pub enum LabError {
         #[source]
         source: Box<LabError>,
     },
+    /// The cache of tuned gains cannot be used (its directory, or the executable it is keyed
+    /// by).
+    #[error("the cache of tuned gains: {}: {what}", .path.display())]
+    TuneCache { path: PathBuf, what: String },
+    #[error("--scenario {name}: no such scenario; expected one of {known}")]
+    UnknownScenario { name: String, known: String },
+    #[error(
+        "--scenario {scenario}: its last change is at {last_change_s} s after the hover, the \
+         scored flight of {scored_s} s ends before it; give --duration above {last_change_s} \
+         ({needed_s} shows the scenario whole)"
+    )]
+    ScenarioTooShort {
+        scenario: String,
+        last_change_s: f64,
+        scored_s: f64,
+        needed_s: f64,
+    },
     #[error("no PID gains of the search grid finished the training flights")]
     NoTunedGains,
     #[error("computing the report")]

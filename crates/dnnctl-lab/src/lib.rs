@@ -7,6 +7,9 @@
 //!   same noise seeds, and the report ([`Evaluation`], set up by an [`EvaluateConfig`]).
 //! - [`seeds`]: the pretrain-seed study, several DNN0s with both learners, flown as evaluate
 //!   flies ([`flying`]), with its table.
+//! - [`robustness`]: the seed study's controllers in every disturbance [`scenario`] (wind,
+//!   gusts, mass, a payload step), tabulated per minute, with the return times after a
+//!   change.
 //! - [`shadow`]: shadow mode, a real log's recorded errors fed through DNN0 and the online
 //!   learner, open loop; and a log's reference as a trajectory to fly again.
 //! - [`identify`]: the vehicle fitted from flight logs (by `dnnctl-ident`), validated in the
@@ -45,6 +48,8 @@
 //!     learner_options: serde_json::json!({}),
 //!     mcap: false,
 //!     save_online: None,
+//!     scenario: None,
+//!     tune_cache: None,
 //! };
 //! let runner = Runner::silent();
 //! let evaluation = Evaluation::prepare(config)?;
@@ -67,9 +72,12 @@ pub mod parallel;
 pub mod preview_pid;
 pub mod progress;
 pub mod reference;
+pub mod robustness;
 pub mod save_online;
+pub mod scenario;
 pub mod seeds;
 pub mod shadow;
+pub mod tune_cache;
 
 pub use error::{LabError, Result};
 pub use evaluate::{EvaluateConfig, Evaluation, Route};
@@ -78,3 +86,5 @@ pub use nets::NetControllers;
 pub use parallel::Runner;
 pub use preview_pid::Tuned;
 pub use progress::{Bar, Progress, Silent, Stage};
+pub use scenario::Scenario;
+pub use tune_cache::TuneCache;

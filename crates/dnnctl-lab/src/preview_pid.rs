@@ -15,7 +15,7 @@ use dnnctl_sim::controller::{Controller, Observation};
 use dnnctl_sim::pid::{feedforward_cmd, Pid, PidGains};
 use dnnctl_sim::sim::{mean_position_error_m, simulate, SimConfig, StopReason};
 use dnnctl_sim::trajectory::Trajectory;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::{LabError, Result};
 use crate::flying::{training_flights, TrainingFlights};
@@ -25,7 +25,7 @@ use crate::progress::Stage;
 /// The feed-forward of the `PID tuned+FF` row: tilt `acceleration_gain * atan(a / g) +
 /// velocity_gain * v` (rad, v in m/s) on x and y and the reference vertical velocity on z,
 /// all sampled `preview_s` ahead.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FeedForwardGains {
     /// Scale of the acceleration term, rad per rad of `atan(a / g)` (1: the hover tilt).
     pub acceleration_gain: f64,
@@ -37,21 +37,23 @@ pub struct FeedForwardGains {
 
 /// The tuned reference rows of one evaluation (one vehicle): the PID's gains and the
 /// feed-forward of `PID tuned+FF` on top of them.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Tuned {
     pub pid: PidGains,
     pub feedforward: FeedForwardGains,
 }
 
-/// The searched feed-forward settings: 5 acceleration gains x 3 velocity gains x 10 previews
+/// The searched feed-forward settings: 5 acceleration gains x 5 velocity gains x 10 previews
 /// (the learner's 0.15 s among them). Around the physical inverse (gain 1, the tilt that gives
 /// the acceleration in hover). The previews reach 0.6 s: a first grid that stopped at 0.3 s
 /// chose 0.3 s on the default vehicle, its edge (the attitude loop lags more than the
-/// command latency alone).
+/// command latency alone). The velocity gains reach below 0: the grid that started at 0
+/// chose 0, its edge, on the default vehicle (a negative gain leads the tilt less on a
+/// curve, where the velocity term points along the path).
 pub fn grid() -> Vec<FeedForwardGains> {
     let mut grid = Vec::new();
     for acceleration_gain in [0.6, 0.7, 0.8, 0.9, 1.0] {
-        for velocity_gain in [0.0, 0.02, 0.05] {
+        for velocity_gain in [-0.05, -0.02, 0.0, 0.02, 0.05] {
             for preview_s in [0.0, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6] {
                 grid.push(FeedForwardGains {
                     acceleration_gain,

@@ -11,7 +11,7 @@ use dnnctl_lab::Column;
 use dnnctl_report::Report;
 use dnnctl_sim::paper;
 
-use crate::flight_args::{SimArgs, TrajectoryArgs};
+use crate::flight_args::{SimArgs, TrajectoryArgs, TuneCacheArgs};
 use crate::nets::LearnerArgs;
 use crate::progress::Bars;
 use crate::source_args::SourceArgs;
@@ -73,6 +73,16 @@ pub struct Args {
     /// file per flight (loadable by --model, the C library and the Python module).
     #[arg(long, value_name = "DIR")]
     pub save_online: Option<PathBuf>,
+    /// Fly a disturbance scenario, unknown to every controller: nominal, wind-0, wind-1,
+    /// wind-3, wind-6 (steady wind along x, m/s, with the vehicle's drag or 0.2 N s/m), gusts,
+    /// mass-1.3, mass-1.3-wind-1, payload-step (mass +30 % picked up 60 s after the hover,
+    /// dropped at 120 s: give --duration above 120). Not with the disturbance options.
+    #[arg(long, value_name = "NAME", conflicts_with_all = [
+        "open_loop", "drag", "wind", "gusts", "mass_factor", "payload",
+    ])]
+    pub scenario: Option<String>,
+    #[command(flatten)]
+    pub tune_cache: TuneCacheArgs,
 }
 
 /// Most control steps the report's traces hold, over all flights (each step keeps its time,
@@ -94,6 +104,9 @@ pub fn validate(args: &Args) -> Result<()> {
         bail!("--mapping and the topic, field and --time options read a log: give --log FILE");
     }
     args.source.mapping()?;
+    if let Some(name) = &args.scenario {
+        dnnctl_lab::Scenario::from_name(name)?.check_scored(args.sim.duration)?;
+    }
     args.trajectory.validate()?;
     let config = args.sim.config_after_hover(args.trajectory.hover)?;
     args.sim.pid_gains()?;
@@ -151,6 +164,7 @@ pub fn check_outputs(args: &Args) -> Result<()> {
     .chain(args.sim.reads())
     .collect();
     crate::paths::check_reads(&inputs)?;
+    args.tune_cache.check(&inputs)?;
     let kind = if args.open_loop {
         SHADOW_DIR
     } else {
@@ -199,6 +213,12 @@ fn config(args: &Args) -> Result<EvaluateConfig> {
         learner_options: serde_json::to_value(&args.learner)?,
         mcap: args.mcap,
         save_online: args.save_online.clone(),
+        scenario: args
+            .scenario
+            .as_deref()
+            .map(dnnctl_lab::Scenario::from_name)
+            .transpose()?,
+        tune_cache: args.tune_cache.cache()?,
     })
 }
 

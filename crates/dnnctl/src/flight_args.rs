@@ -160,7 +160,7 @@ fn sim_flag(setting: &str) -> Option<&'static str> {
         "disturbances.wind_mean_m_s" => "--wind",
         "disturbances.gust_std_m_s" => "--gusts",
         "disturbances.mass_factor" => "--mass-factor",
-        "disturbances.payload" => "--payload",
+        "disturbances.payload" | "disturbances.payload_drop_s" => "--payload",
         "pid_gains.x" | "pid_gains.y" => "--pid-xy",
         "pid_gains.z" => "--pid-z",
         _ => return None,
@@ -225,7 +225,9 @@ pub struct SimArgs {
     /// [default: the vehicle's, 1 built in].
     #[arg(long, allow_negative_numbers = true)]
     pub mass_factor: Option<f64>,
-    /// A payload picked up during the flight: `time_s,mass_kg` (0 to 1800 s, 0 to 10 kg).
+    /// A payload picked up during the flight: `time_s,mass_kg` (0 to 1800 s, 0 to 10 kg), or
+    /// `time_s,mass_kg,drop_s` to drop it again at `drop_s` (after the pick-up). The
+    /// controller is told of neither.
     #[arg(long, value_delimiter = ',')]
     pub payload: Option<Vec<f64>>,
     /// PID gains for x and y: `kp,ki,kd` (rad/m, rad/(m s), rad/(m/s)), each 0 to 1000.
@@ -267,10 +269,14 @@ impl SimArgs {
             .as_deref()
             .map(|w| triple(w, "wind"))
             .transpose()?;
-        let payload = match self.payload.as_deref() {
-            None => None,
-            Some([t, kg]) => Some((*t, *kg)),
-            Some(other) => bail!("--payload takes time_s,mass_kg, got {} values", other.len()),
+        let (payload, payload_drop_s) = match self.payload.as_deref() {
+            None => (None, None),
+            Some([t, kg]) => (Some((*t, *kg)), None),
+            Some([t, kg, drop]) => (Some((*t, *kg)), Some(*drop)),
+            Some(other) => bail!(
+                "--payload takes time_s,mass_kg or time_s,mass_kg,drop_s, got {} values",
+                other.len()
+            ),
         };
         let unset_drag = if vehicle.is_some() {
             c.disturbances.drag_n_s_per_m
@@ -285,6 +291,7 @@ impl SimArgs {
             gust_std_m_s: self.gusts,
             mass_factor: self.mass_factor.unwrap_or(c.disturbances.mass_factor),
             payload,
+            payload_drop_s,
             ..Disturbances::default()
         };
         c.validate().map_err(sim_error)?;
@@ -361,5 +368,45 @@ fn triple(v: &[f64], option: &str) -> Result<[f64; 3]> {
             "--{option} takes three comma-separated numbers x,y,z, got {} values",
             v.len()
         ),
+    }
+}
+
+/// Where the tuned reference rows are cached (`evaluate`, `seeds`, `reproduce`).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct TuneCacheArgs {
+    /// Keep the tuned reference rows (PID tuned, PID tuned+FF) in this directory, one JSON file
+    /// per vehicle, timing and build of dnnctl, and read them from there instead of searching
+    /// their grids again (about 3/4 of an evaluation's time); it only ever holds these files
+    /// [default: none, searched every time; `reproduce` uses data/tuned].
+    #[arg(long, value_name = "DIR")]
+    pub tune_cache: Option<PathBuf>,
+}
+
+impl TuneCacheArgs {
+    /// Refuses, before any work, a cache path that is not a directory or is one of `inputs`.
+    pub fn check(&self, inputs: &[&Path]) -> Result<()> {
+        let Some(dir) = &self.tune_cache else {
+            return Ok(());
+        };
+        if dir.exists() && !dir.is_dir() {
+            bail!(
+                "--tune-cache {}: not a directory (expected a directory of tuned gains, or a \
+                 path where one can be made)",
+                dir.display()
+            );
+        }
+        if inputs.iter().any(|i| dnnctl_io::same_file(i, dir)) {
+            bail!("--tune-cache {}: is one of the inputs", dir.display());
+        }
+        Ok(())
+    }
+
+    /// The cache, keyed by this executable.
+    pub fn cache(&self) -> Result<Option<dnnctl_lab::TuneCache>> {
+        Ok(self
+            .tune_cache
+            .clone()
+            .map(dnnctl_lab::TuneCache::for_this_program)
+            .transpose()?)
     }
 }

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Result};
 use dnnctl_lab::seeds::SeedsConfig;
 
-use crate::flight_args::SimArgs;
+use crate::flight_args::{SimArgs, TuneCacheArgs};
 use crate::nets::{Learner, LearnerArgs};
 use crate::progress::Bars;
 use crate::Global;
@@ -44,6 +44,35 @@ pub struct Args {
     /// The learners' settings; `--learner` is ignored: both are flown.
     #[command(flatten)]
     pub learner: LearnerArgs,
+    /// The robustness study instead: fly the study in each of these disturbance scenarios
+    /// (comma-separated, see `evaluate --scenario`; `all`: every one), each for its own time
+    /// (two minutes, three for the payload step), and write robustness.md / .json and
+    /// payload-step.svg. Not with --duration or the disturbance options.
+    #[arg(long, value_delimiter = ',', value_name = "NAMES", conflicts_with_all = [
+        "duration", "drag", "wind", "gusts", "mass_factor", "payload",
+    ])]
+    pub scenarios: Option<Vec<String>>,
+    #[command(flatten)]
+    pub tune_cache: TuneCacheArgs,
+}
+
+/// The scenarios `--scenarios` names (`all`: every one), none without it.
+fn scenarios(args: &Args) -> Result<Option<Vec<dnnctl_lab::Scenario>>> {
+    let Some(names) = &args.scenarios else {
+        return Ok(None);
+    };
+    if names.iter().any(|n| n == "all") {
+        return Ok(Some(dnnctl_lab::Scenario::ALL.to_vec()));
+    }
+    let mut list = Vec::new();
+    for name in names {
+        let s = dnnctl_lab::Scenario::from_name(name)?;
+        if list.contains(&s) {
+            bail!("--scenarios: {name} is given twice; expected each scenario once");
+        }
+        list.push(s);
+    }
+    Ok(Some(list))
 }
 
 /// Most models in one study.
@@ -81,12 +110,14 @@ pub fn check(args: &Args) -> Result<()> {
             bail!("--pid-tuned-xy {g:?}: give kp,kd, each 0 to 1000");
         }
     }
+    let kind = if scenarios(args)?.is_some() {
+        dnnctl_lab::robustness::ROBUSTNESS_DIR
+    } else {
+        dnnctl_report::REPORT_DIR
+    };
+    args.tune_cache.check(&inputs)?;
     dnnctl_io::check_name(&args.name, "--name")?;
-    dnnctl_io::check_output_dir(
-        &args.reports.join(&args.name),
-        &dnnctl_report::REPORT_DIR,
-        &inputs,
-    )?;
+    dnnctl_io::check_output_dir(&args.reports.join(&args.name), &kind, &inputs)?;
     Ok(())
 }
 
@@ -123,8 +154,26 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         changed_vehicle_or_wind: args.sim.mass_factor.is_some_and(|m| m != 1.0)
             || args.sim.vehicle.is_some()
             || args.sim.wind.is_some(),
+        tune_cache: args.tune_cache.cache()?,
     };
     let bars = Bars::new(global);
+    if let Some(scenarios) = scenarios(&args)? {
+        let config = dnnctl_lab::robustness::RobustnessConfig {
+            study: config,
+            scenarios,
+        };
+        let done = dnnctl_lab::robustness::run(&config, bars.runner())?;
+        for u in &done.table.unfinished {
+            eprintln!("warning: {u}");
+        }
+        if args.json {
+            println!("{}", done.json);
+        }
+        if !global.quiet {
+            eprintln!("robustness report written to {}", done.dir.display());
+        }
+        return Ok(());
+    }
     let done = dnnctl_lab::seeds::run(&config, bars.runner())?;
     let study = &done.study;
     for u in &study.unfinished {

@@ -30,6 +30,8 @@ use crate::nets::NetControllers;
 use crate::parallel::Runner;
 use crate::preview_pid::Tuned;
 use crate::progress::Stage;
+use crate::scenario::Scenario;
+use crate::tune_cache::TuneCache;
 
 /// What to fly: the paper's test set, one trajectory, or the reference recorded in a log.
 // One per evaluation: the mapping's size does not matter.
@@ -70,6 +72,11 @@ pub struct EvaluateConfig {
     pub mcap: bool,
     /// Write the online DNN's weights at the end of each flight to this directory.
     pub save_online: Option<PathBuf>,
+    /// A disturbance scenario on top of `sim`, for the flights only (the reference rows are
+    /// tuned without it).
+    pub scenario: Option<Scenario>,
+    /// Where the tuned reference rows are cached (none: searched every time).
+    pub tune_cache: Option<TuneCache>,
 }
 
 /// What the report says of one flight.
@@ -124,8 +131,11 @@ pub struct Evaluated {
 /// An evaluation under way.
 pub struct Evaluation {
     config: EvaluateConfig,
-    /// The simulator's settings of the first repetition.
+    /// The simulator's settings of the first repetition, without the scenario (the
+    /// reference rows are tuned on it).
     base: SimConfig,
+    /// The same with the scenario: what flies.
+    flown: SimConfig,
     trajectories: Vec<(String, Box<dyn Trajectory>)>,
     nets: NetControllers,
 }
@@ -143,6 +153,13 @@ impl Evaluation {
             duration_s: config.hover_s + config.scored_s,
             ..config.sim
         };
+        let flown = match config.scenario {
+            Some(s) => {
+                s.check_scored(config.scored_s)?;
+                s.apply(&base, config.hover_s)
+            }
+            None => base,
+        };
         // The route is spent on the trajectories: a given one moves into them.
         let route = std::mem::replace(&mut config.route, Route::PaperTestSet);
         let trajectories = match route {
@@ -157,6 +174,7 @@ impl Evaluation {
         Ok(Evaluation {
             config,
             base,
+            flown,
             trajectories,
             nets,
         })
@@ -164,9 +182,16 @@ impl Evaluation {
 
     /// The PID tuned to the limit ([`crate::tune_pid`]) and the feed-forward of `PID
     /// tuned+FF` on it ([`crate::preview_pid`]), on this evaluation's vehicle and on the
-    /// training flights only: the trajectories flown here do not enter.
+    /// training flights only: the trajectories flown here do not enter (nor the scenario).
+    /// Read from the cache when it holds this vehicle's.
     pub fn tune(&self, runner: Runner<'_>) -> Result<Tuned> {
-        crate::preview_pid::tune(&self.base, &self.config.pid, self.config.hover_s, runner)
+        crate::tune_cache::tune_cached(
+            &self.base,
+            &self.config.pid,
+            self.config.hover_s,
+            self.config.tune_cache.as_ref(),
+            runner,
+        )
     }
 
     /// Flies every controller on every trajectory, `repetitions` times, in parallel.
@@ -187,7 +212,7 @@ impl Evaluation {
 
     fn fly_one(&self, (traj_index, rep, column): Job, tuned: &Tuned) -> Result<FlightResult> {
         let (name, trajectory) = &self.trajectories[traj_index];
-        let config = repetition(&self.base, rep);
+        let config = repetition(&self.flown, rep);
         let pilot = match column {
             Column::Pid => Pilot::Pid(self.config.pid),
             Column::PidTuned => Pilot::Pid(tuned.pid),
@@ -272,8 +297,8 @@ impl Evaluation {
         ];
         spec.controllers = Column::ALL.iter().map(|c| c.name().to_string()).collect();
         spec.trajectories = self.trajectories.iter().map(|(n, _)| n.clone()).collect();
-        spec.settings = settings::settings(&self.config, &self.base, tuned, &self.nets);
-        spec.notes = settings::notes(&self.config, &self.base, tuned);
+        spec.settings = settings::settings(&self.config, &self.flown, tuned, &self.nets);
+        spec.notes = settings::notes(&self.config, &self.flown, tuned);
         spec
     }
 }

@@ -34,6 +34,9 @@ pub(super) fn settings(
     s.insert("inner_loop".into(), json!(base.inner));
     s.insert("sensing".into(), json!(base.sensing));
     s.insert("disturbances".into(), json!(base.disturbances));
+    if let Some(scenario) = config.scenario {
+        s.insert("scenario".into(), json!(scenario.name()));
+    }
     s.insert("latency_s".into(), json!(base.latency_s));
     s.insert("control_rate_hz".into(), json!(base.control_rate_hz));
     s.insert("physics_rate_hz".into(), json!(base.physics_rate_hz));
@@ -58,6 +61,14 @@ pub(super) fn notes(config: &EvaluateConfig, base: &SimConfig, tuned: &Tuned) ->
          learner beyond the paper (--learner ff): the reference ahead.",
         g.kp, g.ki, g.kd, ff.preview_s, ff.acceleration_gain, ff.velocity_gain
     )];
+    if let Some(scenario) = config.scenario {
+        notes.push(format!(
+            "Scenario {} ({}): every controller flies it unprepared; the tuned rows were tuned \
+             on the vehicle without it.",
+            scenario.name(),
+            scenario.describe()
+        ));
+    }
     if config.repetitions > 1 && base.disturbances.gust_std_m_s == 0.0 {
         notes.push(
             "Repetitions differ only in their sensor-noise seed (no gusts), so the spread is \

@@ -24,8 +24,11 @@ use crate::nets::NetControllers;
 use crate::parallel::Runner;
 use crate::preview_pid::{tune_feedforward, Tuned};
 use crate::progress::Stage;
+use crate::tune_cache::TuneCache;
 pub use study::{SeedRow, Study};
-use study::{DNN, DNN0, DNN_FF, PER_MODEL, PID, PID_FF, PID_TUNED, PID_TUNED_FF, REFERENCE};
+pub(crate) use study::{
+    DNN, DNN0, DNN_FF, PER_MODEL, PID, PID_FF, PID_TUNED, PID_TUNED_FF, REFERENCE,
+};
 
 /// Everything a seed study is.
 pub struct SeedsConfig {
@@ -51,6 +54,8 @@ pub struct SeedsConfig {
     pub learners: [Settings; 2],
     /// The vehicle or the wind is not the paper's (the table says so).
     pub changed_vehicle_or_wind: bool,
+    /// Where the tuned reference rows are cached (none: searched every time).
+    pub tune_cache: Option<TuneCache>,
 }
 
 /// The written study.
@@ -63,24 +68,24 @@ pub struct SeedStudy {
 }
 
 /// One DNN0 of the study, with its label and its controllers for both learners.
-struct Model {
-    label: String,
+pub(crate) struct Model {
+    pub(crate) label: String,
     paper: NetControllers,
     ff: NetControllers,
 }
 
 /// One flight: trajectory, repetition (0-based), model (none for the PID rows), controller.
-type Job<'a> = (usize, u32, Option<usize>, &'a str);
+pub(crate) type Job<'a> = (usize, u32, Option<usize>, &'a str);
 /// What the study keeps of a flight: its trace, its MAE after the hover, how it ended.
 type Flown = (Trace, Option<f64>, StopReason);
 
 /// The flights of a study and what they fly.
-struct Fleet {
-    base: SimConfig,
+pub(crate) struct Fleet {
+    pub(crate) base: SimConfig,
     pid: PidGains,
-    tuned: Tuned,
-    trajectories: Vec<(String, Box<dyn Trajectory>)>,
-    models: Vec<Model>,
+    pub(crate) tuned: Tuned,
+    pub(crate) trajectories: Vec<(String, Box<dyn Trajectory>)>,
+    pub(crate) models: Vec<Model>,
 }
 
 /// Flies the study and writes its report.
@@ -161,7 +166,7 @@ pub fn model_labels(models: &[PathBuf]) -> Result<Vec<String>> {
 
 impl Fleet {
     /// Loads the models, builds the test set and tunes the PID (unless its gains are given).
-    fn prepare(config: &SeedsConfig, runner: Runner<'_>) -> Result<Fleet> {
+    pub(crate) fn prepare(config: &SeedsConfig, runner: Runner<'_>) -> Result<Fleet> {
         let base = SimConfig {
             duration_s: config.hover_s + config.scored_s,
             ..config.sim
@@ -189,7 +194,13 @@ impl Fleet {
                     feedforward: tune_feedforward(&base, pid, config.hover_s, runner)?,
                 }
             }
-            None => crate::preview_pid::tune(&base, &config.pid, config.hover_s, runner)?,
+            None => crate::tune_cache::tune_cached(
+                &base,
+                &config.pid,
+                config.hover_s,
+                config.tune_cache.as_ref(),
+                runner,
+            )?,
         };
         Ok(Fleet {
             base,
@@ -201,7 +212,7 @@ impl Fleet {
     }
 
     /// Per trajectory and repetition: the PID rows, then per model DNN0 and both learners.
-    fn jobs(&self, repetitions: u32) -> Vec<Job<'static>> {
+    pub(crate) fn jobs(&self, repetitions: u32) -> Vec<Job<'static>> {
         let mut jobs = Vec::new();
         for t in 0..self.trajectories.len() {
             for rep in 0..repetitions {
@@ -221,15 +232,7 @@ impl Fleet {
     fn fly_one(&self, (t, rep, model, controller): Job<'_>, config: &SeedsConfig) -> Result<Flown> {
         let (name, trajectory) = &self.trajectories[t];
         let sim = repetition(&self.base, rep);
-        let pilot = match (model.map(|m| &self.models[m]), controller) {
-            (None, PID) => Pilot::Pid(self.pid),
-            (None, PID_TUNED) => Pilot::Pid(self.tuned.pid),
-            (None, PID_TUNED_FF) => Pilot::PidPreview(self.tuned),
-            (None, _) => Pilot::PidFf(self.pid),
-            (Some(m), DNN0) => Pilot::Frozen(&m.paper),
-            (Some(m), DNN) => Pilot::Online(&m.paper),
-            (Some(m), _) => Pilot::Online(&m.ff),
-        };
+        let pilot = self.pilot(model, controller);
         let flight = fly(&sim, trajectory.as_ref(), pilot, false)?.flight;
         // Repetitions of the per-model rows are numbered model by model, so that the report's
         // box plot has one box per controller over every seed and repetition.
@@ -245,6 +248,19 @@ impl Fleet {
             mean_position_error_m(&flight, config.hover_s),
             flight.stop,
         ))
+    }
+
+    /// What flies row `controller` (of `model`, for the per-model rows).
+    pub(crate) fn pilot(&self, model: Option<usize>, controller: &str) -> Pilot<'_> {
+        match (model.map(|m| &self.models[m]), controller) {
+            (None, PID) => Pilot::Pid(self.pid),
+            (None, PID_TUNED) => Pilot::Pid(self.tuned.pid),
+            (None, PID_TUNED_FF) => Pilot::PidPreview(self.tuned),
+            (None, _) => Pilot::PidFf(self.pid),
+            (Some(m), DNN0) => Pilot::Frozen(&m.paper),
+            (Some(m), DNN) => Pilot::Online(&m.paper),
+            (Some(m), _) => Pilot::Online(&m.ff),
+        }
     }
 
     fn settings(

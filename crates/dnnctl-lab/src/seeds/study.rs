@@ -12,16 +12,16 @@ use super::{Flown, Job, SeedsConfig};
 
 /// The study's controllers, by report name: the PID and the reference rows (one per
 /// repetition, not per model), then per model DNN0 and the two learners.
-pub(super) const PID: &str = "PID";
-pub(super) const PID_TUNED: &str = "PID tuned";
-pub(super) const PID_FF: &str = "PID+FF";
-pub(super) const PID_TUNED_FF: &str = crate::flying::PID_TUNED_FF;
+pub(crate) const PID: &str = "PID";
+pub(crate) const PID_TUNED: &str = "PID tuned";
+pub(crate) const PID_FF: &str = "PID+FF";
+pub(crate) const PID_TUNED_FF: &str = crate::flying::PID_TUNED_FF;
 /// The rows that do not depend on DNN0.
-pub(super) const REFERENCE: [&str; 4] = [PID, PID_TUNED, PID_FF, PID_TUNED_FF];
-pub(super) const DNN0: &str = "DNN0";
-pub(super) const DNN: &str = "DNN";
-pub(super) const DNN_FF: &str = "DNN ff";
-pub(super) const PER_MODEL: [&str; 3] = [DNN0, DNN, DNN_FF];
+pub(crate) const REFERENCE: [&str; 4] = [PID, PID_TUNED, PID_FF, PID_TUNED_FF];
+pub(crate) const DNN0: &str = "DNN0";
+pub(crate) const DNN: &str = "DNN";
+pub(crate) const DNN_FF: &str = "DNN ff";
+pub(crate) const PER_MODEL: [&str; 3] = [DNN0, DNN, DNN_FF];
 
 /// One seed's row: per trajectory (test-set order) the MAE of each per-model controller, m,
 /// mean over repetitions; `None` when a flight did not finish.

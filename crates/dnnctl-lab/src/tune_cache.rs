@@ -1,0 +1,234 @@
+//! The tuned reference rows (`PID tuned`, `PID tuned+FF`) cached per vehicle. Their grids fly
+//! about 600 training flights, about three quarters of an evaluation's time, and give the same
+//! gains every time for the same vehicle: so they are kept in a cache directory, one JSON file
+//! per key, and searched again only when the key changes.
+//!
+//! The key is everything the search depends on: the training flights' simulator settings
+//! (vehicle, disturbances, timing, noise seed), the PID the search starts from, the hover, both
+//! grids, and the program that searched (its version and the SHA-256 of its executable, so that
+//! a rebuilt simulator never reads gains another build found). The file is named by the key's
+//! SHA-256 and holds the key itself, checked on reading; it is written atomically. A file that
+//! does not parse or holds another key is searched again and replaced; stale files of old keys
+//! stay until the directory is removed (it only ever holds these files).
+
+use std::path::{Path, PathBuf};
+
+use dnnctl_sim::pid::PidGains;
+use dnnctl_sim::sim::SimConfig;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::error::{LabError, Result};
+use crate::parallel::Runner;
+use crate::preview_pid::Tuned;
+
+/// The `format` of a cache file.
+const FORMAT: &str = "dnnctl-tuned-cache";
+
+/// Where tuned gains are kept, and which build of the program they belong to.
+#[derive(Debug, Clone)]
+pub struct TuneCache {
+    pub dir: PathBuf,
+    /// Identifies the program that tunes (a rebuilt one does not read another's gains).
+    pub build: String,
+}
+
+impl TuneCache {
+    /// A cache in `dir` for the running executable (its SHA-256).
+    pub fn for_this_program(dir: PathBuf) -> Result<TuneCache> {
+        let exe = std::env::current_exe().map_err(|e| LabError::TuneCache {
+            path: PathBuf::from("the running program"),
+            what: format!("cannot find the executable: {e}"),
+        })?;
+        let bytes = std::fs::read(&exe).map_err(|e| LabError::TuneCache {
+            path: exe.clone(),
+            what: format!("cannot read the executable: {e}"),
+        })?;
+        Ok(TuneCache {
+            dir,
+            build: sha256_hex(&bytes),
+        })
+    }
+
+    /// The file of `key`.
+    fn path(&self, key: &serde_json::Value) -> PathBuf {
+        let hash = sha256_hex(key.to_string().as_bytes());
+        self.dir.join(format!("tuned-{}.json", &hash[..16]))
+    }
+}
+
+/// One cache file: the key it was searched for and what the search found.
+#[derive(Serialize, Deserialize)]
+struct Entry {
+    format: String,
+    key: serde_json::Value,
+    tuned: Tuned,
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// The key of a search on `base`'s vehicle from `start`, after a hover of `hover_s`.
+fn key(
+    cache: &TuneCache,
+    base: &SimConfig,
+    start: &PidGains,
+    hover_s: f64,
+) -> Result<serde_json::Value> {
+    let training = crate::flying::training_flights(base, hover_s)?.config;
+    Ok(serde_json::json!({
+        "dnnctl_version": env!("CARGO_PKG_VERSION"),
+        "build_sha256": cache.build,
+        "training_sim": training,
+        "start_gains": start,
+        "hover_s": hover_s,
+        "pid_grid": dnnctl_sim::tune::grid(),
+        "feedforward_grid": crate::preview_pid::grid(),
+    }))
+}
+
+/// The cached gains of `key`, if its file is there, parses and holds that key.
+fn read(path: &Path, key: &serde_json::Value) -> Option<Tuned> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let entry: Entry = serde_json::from_str(&text).ok()?;
+    (entry.format == FORMAT && &entry.key == key).then_some(entry.tuned)
+}
+
+/// [`crate::preview_pid::tune`], read from `cache` when it holds this search, else searched
+/// and written there; without a cache, searched.
+pub fn tune_cached(
+    base: &SimConfig,
+    start: &PidGains,
+    hover_s: f64,
+    cache: Option<&TuneCache>,
+    runner: Runner<'_>,
+) -> Result<Tuned> {
+    let Some(cache) = cache else {
+        return crate::preview_pid::tune(base, start, hover_s, runner);
+    };
+    let key = key(cache, base, start, hover_s)?;
+    let path = cache.path(&key);
+    if let Some(tuned) = read(&path, &key) {
+        return Ok(tuned);
+    }
+    let tuned = crate::preview_pid::tune(base, start, hover_s, runner)?;
+    let entry = Entry {
+        format: FORMAT.into(),
+        key,
+        tuned,
+    };
+    std::fs::create_dir_all(&cache.dir).map_err(|e| LabError::TuneCache {
+        path: cache.dir.clone(),
+        what: format!("cannot create the directory: {e}"),
+    })?;
+    let json = serde_json::to_string_pretty(&entry)? + "\n";
+    dnnctl_io::write_file(&path, json.as_bytes())?;
+    Ok(tuned)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cache(dir: &Path) -> TuneCache {
+        TuneCache {
+            dir: dir.join("tuned"),
+            build: "test".into(),
+        }
+    }
+
+    /// The key changes with the vehicle, the start gains and the build, not with what the
+    /// evaluation flies after the training flights (its duration).
+    #[test]
+    fn the_key_follows_the_vehicle_and_the_build() {
+        let dir = tempfile::tempdir().unwrap();
+        let c = cache(dir.path());
+        let base = SimConfig::default();
+        let start = PidGains::default();
+        let k = key(&c, &base, &start, 5.0).unwrap();
+        let longer = SimConfig {
+            duration_s: 300.0,
+            ..base
+        };
+        assert_eq!(key(&c, &longer, &start, 5.0).unwrap(), k);
+        let mut heavier = base;
+        heavier.vehicle.mass_kg *= 1.1;
+        assert_ne!(key(&c, &heavier, &start, 5.0).unwrap(), k);
+        assert_ne!(key(&c, &base, &start, 4.0).unwrap(), k);
+        let other = TuneCache {
+            build: "other".into(),
+            ..c.clone()
+        };
+        assert_ne!(key(&other, &base, &start, 5.0).unwrap(), k);
+        assert_ne!(
+            c.path(&k),
+            other.path(&key(&other, &base, &start, 5.0).unwrap())
+        );
+    }
+
+    /// A file that does not parse or holds another key is not read.
+    #[test]
+    fn a_damaged_or_foreign_file_is_not_read() {
+        let dir = tempfile::tempdir().unwrap();
+        let c = cache(dir.path());
+        let k = key(&c, &SimConfig::default(), &PidGains::default(), 5.0).unwrap();
+        let path = dir.path().join("x.json");
+        std::fs::write(&path, "{ not json").unwrap();
+        assert!(read(&path, &k).is_none());
+        let entry = Entry {
+            format: FORMAT.into(),
+            key: serde_json::json!({"other": 1}),
+            tuned: Tuned {
+                pid: PidGains::default(),
+                feedforward: crate::preview_pid::grid()[0],
+            },
+        };
+        std::fs::write(&path, serde_json::to_string(&entry).unwrap()).unwrap();
+        assert!(read(&path, &k).is_none());
+        let entry = Entry {
+            key: k.clone(),
+            ..entry
+        };
+        std::fs::write(&path, serde_json::to_string(&entry).unwrap()).unwrap();
+        assert_eq!(read(&path, &k), Some(entry.tuned));
+    }
+
+    /// The search's gains are the cached ones: searched once (a miss, written), then read
+    /// (a hit, the same gains to the bit); a file holding this key is what is returned (the
+    /// search does not run); a changed vehicle has another file, so it is searched.
+    #[test]
+    fn the_cache_returns_what_the_search_found_and_a_changed_vehicle_searches_again() {
+        let dir = tempfile::tempdir().unwrap();
+        let c = cache(dir.path());
+        let base = SimConfig::default();
+        let start = PidGains::default();
+        let runner = Runner::silent();
+        let searched = tune_cached(&base, &start, 5.0, Some(&c), runner).unwrap();
+        let k = key(&c, &base, &start, 5.0).unwrap();
+        assert!(c.path(&k).is_file());
+        let read_back = tune_cached(&base, &start, 5.0, Some(&c), runner).unwrap();
+        assert_eq!(read_back, searched);
+        // A planted entry under this key is returned as it is: the search did not run.
+        let mut planted = searched;
+        planted.feedforward.preview_s = 123.0;
+        let entry = Entry {
+            format: FORMAT.into(),
+            key: k.clone(),
+            tuned: planted,
+        };
+        std::fs::write(c.path(&k), serde_json::to_string(&entry).unwrap()).unwrap();
+        assert_eq!(
+            tune_cached(&base, &start, 5.0, Some(&c), runner).unwrap(),
+            planted
+        );
+        let mut heavier = base;
+        heavier.disturbances.mass_factor = 1.3;
+        let k2 = key(&c, &heavier, &start, 5.0).unwrap();
+        assert_ne!(c.path(&k2), c.path(&k));
+        assert!(read(&c.path(&k2), &k2).is_none());
+    }
+}
