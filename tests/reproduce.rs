@@ -23,7 +23,13 @@ fn reproduce_gives_the_headline_online_dnn_beats_pid_and_dnn0_on_all_three() {
         .arg("--model")
         .arg(d.join("dnn0.json"))
         .arg("--reports")
-        .arg(d.join("reports")));
+        .arg(d.join("reports"))
+        .arg("--tune-cache")
+        .arg(d.join("tuned")));
+    // Both evaluations fly the same vehicle: the second read the first's tuned gains, one
+    // cache file for both.
+    let cached: Vec<_> = std::fs::read_dir(d.join("tuned")).unwrap().collect();
+    assert_eq!(cached.len(), 1, "{cached:?}");
     for (name, below_tuned) in [("paper", false), ("beyond", true)] {
         headline(
             &d.join("reports").join(name).join("report.json"),

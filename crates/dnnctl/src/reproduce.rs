@@ -2,9 +2,12 @@
 //! user would type (each printed before it runs): fly the training set, ingest it, pretrain
 //! DNN0, evaluate on the paper's test set, then the same evaluation with a heavier vehicle in
 //! wind (robustness) and a long flight (stability of the online learner); the learner beyond
-//! the paper (`--learner ff`) on the test set and the long flight; and the pretrain-seed
-//! study (`dnnctl seeds`: DNN0 pretrained with seeds 0-9, both learners, on the test set, and
-//! five of them with the heavier vehicle in wind).
+//! the paper (`--learner ff`) on the test set and the long flight; the pretrain-seed study
+//! (`dnnctl seeds`: DNN0 pretrained with seeds 0-19, both learners, on the test set: seeds
+//! 0-9, on which the defaults were chosen, and 10-19, held out, reported apart; five of them
+//! with the heavier vehicle in wind); and the robustness study (`dnnctl seeds --scenarios
+//! all`: five DNN0s in every disturbance scenario). The tuned reference rows are cached in
+//! `--tune-cache` (`data/tuned`), so each vehicle's grids are searched once.
 
 use std::path::{Path, PathBuf};
 
@@ -39,11 +42,17 @@ pub struct Args {
     /// Fly and evaluate this vehicle file instead of the built-in Bebop 2-class vehicle.
     #[arg(long, value_name = "FILE")]
     pub vehicle: Option<PathBuf>,
+    /// Where the evaluations keep the tuned reference rows (see `evaluate --tune-cache`);
+    /// remove it to search the grids again.
+    #[arg(long, value_name = "DIR", default_value = "data/tuned")]
+    pub tune_cache: PathBuf,
 }
 
-/// Pretraining seeds of the seed study.
-const STUDY_SEEDS: [u64; 10] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9];
-/// How many of them the mismatch study flies.
+/// Pretraining seeds of the seed study: the first [`CHOSEN_ON`] are those the defaults were
+/// chosen on, the rest are held out and reported apart.
+const STUDY_SEEDS: std::ops::Range<u64> = 0..20;
+const CHOSEN_ON: usize = 10;
+/// How many of them the mismatch and robustness studies fly.
 const MISMATCH_SEEDS: usize = 5;
 
 /// `evaluate --model <model> --name <name> --reports <reports>` and `extra`.
@@ -76,6 +85,12 @@ fn steps(args: &Args) -> Vec<Vec<String>> {
     if !args.quick {
         steps.extend(robustness_steps(args));
         steps.extend(seed_study_steps(args));
+    }
+    for step in steps
+        .iter_mut()
+        .filter(|s| s[0] == "seeds" || s[0] == "evaluate")
+    {
+        step.extend(["--tune-cache".to_string(), arg(&args.tune_cache)]);
     }
     if let Some(v) = &args.vehicle {
         for step in steps
@@ -146,9 +161,9 @@ fn robustness_steps(args: &Args) -> Vec<Vec<String>> {
 fn seed_study_steps(args: &Args) -> Vec<Vec<String>> {
     let models: Vec<String> = STUDY_SEEDS
         .map(|s| arg(&args.seed_models.join(format!("dnn0-seed{s}.json"))))
-        .to_vec();
+        .collect();
     let mut steps = Vec::new();
-    for (s, model) in STUDY_SEEDS.iter().zip(&models) {
+    for (s, model) in STUDY_SEEDS.zip(&models) {
         steps.push(
             [
                 "pretrain",
@@ -172,11 +187,17 @@ fn seed_study_steps(args: &Args) -> Vec<Vec<String>> {
         step.extend(models.iter().cloned());
         step
     };
-    steps.push(study("seeds", &models, &[]));
+    steps.push(study("seeds", &models[..CHOSEN_ON], &[]));
+    steps.push(study("seeds-heldout", &models[CHOSEN_ON..], &[]));
     steps.push(study(
         "seeds-mismatch",
         &models[..MISMATCH_SEEDS],
         &["--mass-factor", "1.3", "--wind", "1,0,0"],
+    ));
+    steps.push(study(
+        "robustness",
+        &models[..MISMATCH_SEEDS],
+        &["--scenarios", "all", "--repetitions", "1"],
     ));
     steps
 }
