@@ -8,6 +8,9 @@
 #include <stddef.h>
 #include <stdint.h>
 
+// Longest moving-average window of the velocity estimator, samples.
+#define MAX_VELOCITY_WINDOW 1000
+
 // What a call did. Every failure also leaves a message for `dnnctl_last_error`.
 typedef enum DnnctlStatus {
   // Success.
@@ -29,10 +32,25 @@ typedef enum DnnctlStatus {
   DNNCTL_STATUS_NON_FINITE_INPUT = 7,
   // A bug inside the library (a caught panic); the handle should be freed.
   DNNCTL_STATUS_PANIC = 8,
+  // An argument out of its range: a window, a time not after the last one, a sample
+  // that does not exist, a step after the end of a simulated flight.
+  DNNCTL_STATUS_INVALID_INPUT = 9,
 } DnnctlStatus;
 
 // An opaque controller: DNN0 (frozen or learning online) with its error history.
 typedef struct DnnctlController DnnctlController;
+
+// The PID of `evaluate`'s `PID` row (the default gains; a vehicle file's limits and rate).
+typedef struct DnnctlPid DnnctlPid;
+
+// A simulated flight in progress.
+typedef struct DnnctlSim DnnctlSim;
+
+// A built-in trajectory, as `dnnctl fly --trajectory` flies it.
+typedef struct DnnctlTrajectory DnnctlTrajectory;
+
+// The velocity estimator of the simulator's motion capture.
+typedef struct DnnctlVelocityEstimator DnnctlVelocityEstimator;
 
 // One step's result.
 typedef struct DnnctlStep {
@@ -53,6 +71,30 @@ typedef struct DnnctlEvents {
   uint64_t rollback;
   uint64_t saturated;
 } DnnctlEvents;
+
+// The reference at one instant, world frame.
+typedef struct DnnctlReference {
+  double position_m[3];
+  double velocity_m_s[3];
+  double acceleration_m_s2[3];
+  double yaw_rad;
+} DnnctlReference;
+
+// Where a simulated flight is: the time of the control step waiting for its command,
+// whether the flight goes on (1) or has ended (0), the motion-capture samples so far.
+typedef struct DnnctlSimState {
+  double t_s;
+  uint32_t running;
+  size_t mocap_samples;
+} DnnctlSimState;
+
+// One motion-capture sample: time since the start of the flight, position (world, m),
+// `[roll, pitch, yaw]` (rad).
+typedef struct DnnctlMocapSample {
+  double t_s;
+  double position_m[3];
+  double euler_rad[3];
+} DnnctlMocapSample;
 
 #ifdef __cplusplus
 extern "C" {
@@ -162,6 +204,146 @@ size_t dnnctl_last_error(char *buf, size_t len);
 
 // The library's version, e.g. `"0.1.0"` (a static string).
 const char *dnnctl_version(void);
+
+// Makes a built-in trajectory from `trajectory_json`: `{"trajectory": "circle" | "eight" |
+// "square" | "hover", "radius_m", "size_m", "side_m", "speed_m_s", "plane": "xy" | "xz" |
+// "yz", "centre_m": [x, y, z], "hover_s"}`, every key but `trajectory` optional (the
+// defaults of `dnnctl fly`: 1 m, 1 m, 2 m, 1 m/s, xy, [0, 0, 2], 5 s).
+//
+// # Safety
+// `trajectory_json` must be a NUL-terminated string and `out` point to writable storage
+// for a pointer.
+enum DnnctlStatus dnnctl_trajectory_new(const char *trajectory_json, struct DnnctlTrajectory **out);
+
+// The reference `t_s` seconds after the start of the flight (the hover first).
+//
+// # Safety
+// `h` must be a live handle and `out` point to a writable `DnnctlReference`.
+enum DnnctlStatus dnnctl_trajectory_sample(const struct DnnctlTrajectory *h,
+                                           double t_s,
+                                           struct DnnctlReference *out);
+
+// Releases a trajectory; NULL is ignored.
+//
+// # Safety
+// `h` must be NULL or a handle not yet freed, used by no other thread.
+void dnnctl_trajectory_free(struct DnnctlTrajectory *h);
+
+// Starts a simulated flight: the vehicle file at `vehicle_path` (NULL: the built-in
+// vehicle), the trajectory of `trajectory_json` (as `dnnctl_trajectory_new`), `duration_s`
+// scored after the trajectory's hover, the noise `seed`: `dnnctl evaluate`'s flight with
+// the same options. The vehicle hovers at the start with the first motion-capture sample
+// taken, waiting for the command of the control step at t = 0.
+//
+// # Safety
+// `vehicle_path` must be NULL or a NUL-terminated string, `trajectory_json` a
+// NUL-terminated string, `out` point to writable storage for a pointer.
+enum DnnctlStatus dnnctl_sim_new(const char *vehicle_path,
+                                 const char *trajectory_json,
+                                 double duration_s,
+                                 uint64_t seed,
+                                 struct DnnctlSim **out);
+
+// Where the flight is (`DnnctlSimState`).
+//
+// # Safety
+// `h` must be a live handle and `out` point to a writable `DnnctlSimState`.
+enum DnnctlStatus dnnctl_sim_state(struct DnnctlSim *h, struct DnnctlSimState *out);
+
+// The motion-capture sample number `index` (0 to `mocap_samples - 1`).
+//
+// # Safety
+// `h` must be a live handle and `out` point to a writable `DnnctlMocapSample`.
+enum DnnctlStatus dnnctl_sim_mocap(struct DnnctlSim *h,
+                                   size_t index,
+                                   struct DnnctlMocapSample *out);
+
+// Sends `command` (`{pitch rad, roll rad, vertical velocity m/s}`, clamped to the
+// vehicle's limits, applied after its latency) for the control step waiting, with the
+// controller's time (recorded, microseconds), and flies to the next control step. After
+// the end of the flight it returns `DNNCTL_STATUS_INVALID_INPUT`; a non-finite command
+// `DNNCTL_STATUS_NON_FINITE_INPUT` (the flight waits).
+//
+// # Safety
+// `h` must be a live handle and `command` point to 3 readable doubles.
+enum DnnctlStatus dnnctl_sim_step(struct DnnctlSim *h,
+                                  const double *command,
+                                  double controller_time_us);
+
+// The flight's mean tracking error (true position against the reference, after the
+// hover), m, as `evaluate` scores it. A flight that stopped before its end (crashed, left
+// the flight box) returns `DNNCTL_STATUS_INVALID_INPUT` with the reason.
+//
+// # Safety
+// `h` must be a live handle and `mae_m` point to a writable double.
+enum DnnctlStatus dnnctl_sim_mae(struct DnnctlSim *h, double *mae_m);
+
+// Releases a simulated flight; NULL is ignored.
+//
+// # Safety
+// `h` must be NULL or a handle not yet freed, used by no other thread.
+void dnnctl_sim_free(struct DnnctlSim *h);
+
+// Makes a velocity estimator averaging `window` finite differences (1 to 1000; the
+// simulator's and the paper's: 10).
+//
+// # Safety
+// `out` must point to writable storage for a pointer.
+enum DnnctlStatus dnnctl_velocity_new(size_t window, struct DnnctlVelocityEstimator **out);
+
+// Adds the position measured at `t_s` (world frame, m) and writes the velocity estimate
+// (m/s, 3 doubles; zero until the second position). A non-finite input returns
+// `DNNCTL_STATUS_NON_FINITE_INPUT`, a time not after the last one
+// `DNNCTL_STATUS_INVALID_INPUT`; neither changes the estimator.
+//
+// # Safety
+// `h` must be a live handle, `position_m` point to 3 readable doubles and `velocity_m_s`
+// to 3 writable ones.
+enum DnnctlStatus dnnctl_velocity_push(struct DnnctlVelocityEstimator *h,
+                                       double t_s,
+                                       const double *position_m,
+                                       double *velocity_m_s);
+
+// Forgets every position (after a dropout).
+//
+// # Safety
+// `h` must be a live handle.
+enum DnnctlStatus dnnctl_velocity_clear(struct DnnctlVelocityEstimator *h);
+
+// Releases a velocity estimator; NULL is ignored.
+//
+// # Safety
+// `h` must be NULL or a handle not yet freed, used by no other thread.
+void dnnctl_velocity_free(struct DnnctlVelocityEstimator *h);
+
+// Makes the PID of `evaluate`'s `PID` row: the default gains, the command limits and
+// control rate of the vehicle file at `vehicle_path` (NULL: the built-in vehicle).
+//
+// # Safety
+// `vehicle_path` must be NULL or a NUL-terminated string; `out` must point to writable
+// storage for a pointer.
+enum DnnctlStatus dnnctl_pid_new(const char *vehicle_path, struct DnnctlPid **out);
+
+// One PID step from the measured and reference states (as `dnnctl_step`: world frame,
+// errors rotated into the measured heading); writes `{pitch rad, roll rad, vertical
+// velocity m/s}` to `command` (3 doubles). A non-finite input changes nothing.
+//
+// # Safety
+// `h` must be a live handle; the inputs must point to 3 readable doubles each and
+// `command` to 3 writable ones.
+enum DnnctlStatus dnnctl_pid_step(struct DnnctlPid *h,
+                                  const double *position_m,
+                                  const double *velocity_m_s,
+                                  double yaw_rad,
+                                  const double *ref_position_m,
+                                  const double *ref_velocity_m_s,
+                                  double *command);
+
+// Releases a PID; NULL is ignored.
+//
+// # Safety
+// `h` must be NULL or a handle not yet freed, used by no other thread.
+void dnnctl_pid_free(struct DnnctlPid *h);
 
 #ifdef __cplusplus
 }  // extern "C"

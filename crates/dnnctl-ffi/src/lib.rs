@@ -11,6 +11,13 @@
 //! calling thread. Nothing the library allocates is handed to the caller except the handle,
 //! which [`dnnctl_free`] releases. A handle may be used from any thread; calls on one handle
 //! are serialized by a lock inside it. A step allocates nothing.
+//!
+//! Beside the controller, what a node around it needs from the same code as the simulator:
+//! the velocity estimator and the PID ([`station`]), and the simulator itself, stepped by the
+//! caller ([`simulator`]), which the ROS nodes under `ros/` use.
+
+pub mod simulator;
+pub mod station;
 
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr};
@@ -46,6 +53,9 @@ pub enum DnnctlStatus {
     NonFiniteInput = 7,
     /// A bug inside the library (a caught panic); the handle should be freed.
     Panic = 8,
+    /// An argument out of its range: a window, a time not after the last one, a sample
+    /// that does not exist, a step after the end of a simulated flight.
+    InvalidInput = 9,
 }
 
 /// One step's result.
@@ -81,9 +91,9 @@ thread_local! {
     static LAST_ERROR: RefCell<String> = const { RefCell::new(String::new()) };
 }
 
-struct Failure(DnnctlStatus, String);
+pub(crate) struct Failure(pub(crate) DnnctlStatus, pub(crate) String);
 
-fn fail<T>(status: DnnctlStatus, message: impl Into<String>) -> Result<T, Failure> {
+pub(crate) fn fail<T>(status: DnnctlStatus, message: impl Into<String>) -> Result<T, Failure> {
     Err(Failure(status, message.into()))
 }
 
@@ -103,7 +113,7 @@ fn settings_failure(e: SettingsError) -> Failure {
 }
 
 /// Runs `body`, catching a panic; records a failure's message.
-fn guard(body: impl FnOnce() -> Result<(), Failure>) -> DnnctlStatus {
+pub(crate) fn guard(body: impl FnOnce() -> Result<(), Failure>) -> DnnctlStatus {
     let result = catch_unwind(AssertUnwindSafe(body)).unwrap_or_else(|panic| {
         let what = panic
             .downcast_ref::<&str>()
@@ -124,7 +134,7 @@ fn guard(body: impl FnOnce() -> Result<(), Failure>) -> DnnctlStatus {
     }
 }
 
-unsafe fn text<'a>(p: *const c_char, what: &str) -> Result<&'a str, Failure> {
+pub(crate) unsafe fn text<'a>(p: *const c_char, what: &str) -> Result<&'a str, Failure> {
     if p.is_null() {
         return fail(DnnctlStatus::NullPointer, format!("{what} is NULL"));
     }
@@ -143,7 +153,7 @@ unsafe fn settings(p: *const c_char) -> Result<Settings, Failure> {
     Settings::from_json(text(p, "settings_json")?).map_err(settings_failure)
 }
 
-unsafe fn vec3(p: *const f64, what: &str) -> Result<[f64; 3], Failure> {
+pub(crate) unsafe fn vec3(p: *const f64, what: &str) -> Result<[f64; 3], Failure> {
     if p.is_null() {
         return fail(DnnctlStatus::NullPointer, format!("{what} is NULL"));
     }
@@ -158,20 +168,50 @@ unsafe fn optional_vec3(p: *const f64, what: &str) -> Result<Option<[f64; 3]>, F
     }
 }
 
+/// Refuses a non-finite input, naming it.
+pub(crate) fn finite3(x: &[f64; 3], what: &str) -> Result<(), Failure> {
+    match x.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(axis) => fail(
+            DnnctlStatus::NonFiniteInput,
+            format!("{what}[{axis}] is {}: expected a finite number", x[axis]),
+        ),
+    }
+}
+
+/// Runs `body` on the value behind a handle's lock (`what` names the handle in messages).
+pub(crate) fn lock<T, R>(
+    inner: Option<&Mutex<T>>,
+    what: &str,
+    body: impl FnOnce(&mut T) -> Result<R, Failure>,
+) -> Result<R, Failure> {
+    let Some(inner) = inner else {
+        return fail(
+            DnnctlStatus::NullPointer,
+            format!("the {what} handle is NULL"),
+        );
+    };
+    let mut value = inner.lock().or_else(|_| {
+        fail(
+            DnnctlStatus::Panic,
+            format!("the {what} was left inconsistent by an earlier internal error; free it"),
+        )
+    })?;
+    body(&mut value)
+}
+
+/// Releases a handle made by `Box::into_raw`; NULL is ignored, a panic in a drop is caught.
+pub(crate) unsafe fn free_box<T>(h: *mut T) {
+    if !h.is_null() {
+        let _ = catch_unwind(AssertUnwindSafe(|| drop(Box::from_raw(h))));
+    }
+}
+
 unsafe fn with<T>(
     h: *mut DnnctlController,
     body: impl FnOnce(&mut NetController) -> Result<T, Failure>,
 ) -> Result<T, Failure> {
-    let Some(h) = h.as_ref() else {
-        return fail(DnnctlStatus::NullPointer, "the controller handle is NULL");
-    };
-    let mut ctl = h.inner.lock().or_else(|_| {
-        fail(
-            DnnctlStatus::Panic,
-            "the controller was left inconsistent by an earlier internal error; free it",
-        )
-    })?;
-    body(&mut ctl)
+    lock(h.as_ref().map(|h| &h.inner), "controller", body)
 }
 
 unsafe fn put(out: *mut *mut DnnctlController, ctl: NetController) -> Result<(), Failure> {
@@ -408,9 +448,7 @@ pub unsafe extern "C" fn dnnctl_save_weights(
 /// `h` must be NULL or a handle not yet freed, used by no other thread.
 #[no_mangle]
 pub unsafe extern "C" fn dnnctl_free(h: *mut DnnctlController) {
-    if !h.is_null() {
-        let _ = catch_unwind(AssertUnwindSafe(|| drop(Box::from_raw(h))));
-    }
+    free_box(h);
 }
 
 /// Copies the message of this thread's last failure into `buf` (at most `len` bytes with

@@ -57,13 +57,64 @@ pub struct Estimate {
     pub velocity_m_s: Vec3,
 }
 
+/// The velocity estimator of the ground station: the finite differences of successive
+/// positions, averaged over the last `window` of them. One type for the simulator's
+/// [`Mocap`] and a vehicle's node (the C library exposes it), so both estimate the same
+/// velocity from the same poses.
+#[derive(Debug, Clone)]
+pub struct VelocityEstimator {
+    window: usize,
+    previous: Option<(f64, Vec3)>,
+    differences: VecDeque<Vec3>,
+}
+
+impl VelocityEstimator {
+    /// An estimator averaging `window` differences (0 is taken as 1).
+    pub fn new(window: usize) -> VelocityEstimator {
+        VelocityEstimator {
+            window: window.max(1),
+            previous: None,
+            differences: VecDeque::with_capacity(window.max(1) + 1),
+        }
+    }
+
+    /// Adds the position measured at `t_s` and returns the velocity estimate, m/s (zero
+    /// until a second position arrives). The caller passes increasing, finite times.
+    pub fn push(&mut self, t_s: f64, position_m: Vec3) -> Vec3 {
+        if let Some((prev_t_s, prev_m)) = self.previous {
+            let diff = scale(sub(position_m, prev_m), 1.0 / (t_s - prev_t_s));
+            self.differences.push_back(diff);
+            if self.differences.len() > self.window {
+                self.differences.pop_front();
+            }
+        }
+        self.previous = Some((t_s, position_m));
+        let n = self.differences.len().max(1) as f64;
+        let sum = self
+            .differences
+            .iter()
+            .fold([0.0; 3], |acc, d| crate::math::add(acc, *d));
+        scale(sum, 1.0 / n)
+    }
+
+    /// Time of the last position pushed, s.
+    pub fn last_time_s(&self) -> Option<f64> {
+        self.previous.map(|(t_s, _)| t_s)
+    }
+
+    /// Forgets every position (after a dropout: the next one starts again from zero).
+    pub fn clear(&mut self) {
+        self.previous = None;
+        self.differences.clear();
+    }
+}
+
 /// The motion-capture system and the velocity estimator.
 pub struct Mocap {
     config: SensingConfig,
     position_noise: Normal<f64>,
     attitude_noise: Normal<f64>,
-    previous: Option<MocapSample>,
-    differences: VecDeque<Vec3>,
+    velocity: VelocityEstimator,
     estimate: Estimate,
 }
 
@@ -74,8 +125,7 @@ impl Mocap {
             // Standard deviations are validated in `SimConfig::validate`.
             position_noise: normal(config.position_noise_std_m),
             attitude_noise: normal(config.attitude_noise_std_rad),
-            previous: None,
-            differences: VecDeque::with_capacity(config.velocity_window + 1),
+            velocity: VelocityEstimator::new(config.velocity_window),
             estimate: Estimate {
                 t_s: 0.0,
                 position_m: initial.position_m,
@@ -107,27 +157,12 @@ impl Mocap {
             position_m,
             euler_rad,
         };
-        if let Some(prev) = self.previous {
-            let diff = scale(
-                sub(sample.position_m, prev.position_m),
-                1.0 / (t_s - prev.t_s),
-            );
-            self.differences.push_back(diff);
-            if self.differences.len() > self.config.velocity_window.max(1) {
-                self.differences.pop_front();
-            }
-        }
-        self.previous = Some(sample);
-        let n = self.differences.len().max(1) as f64;
-        let sum = self
-            .differences
-            .iter()
-            .fold([0.0; 3], |acc, d| crate::math::add(acc, *d));
+        let velocity_m_s = self.velocity.push(t_s, position_m);
         self.estimate = Estimate {
             t_s,
             position_m,
             euler_rad,
-            velocity_m_s: scale(sum, 1.0 / n),
+            velocity_m_s,
         };
         sample
     }

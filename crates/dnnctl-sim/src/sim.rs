@@ -143,31 +143,93 @@ pub fn simulate(
     controller: &mut dyn Controller,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Flight, ConfigError> {
-    config.validate()?;
-    let mut run = Run::new(config, trajectory);
-    for n in 0..run.total_steps {
-        let t = n as f64 * run.dt;
-        if n % run.per_control == 0 {
-            run.control_step(n, t, trajectory, controller);
-        }
-        let previous = run.physics_step(n, t);
-        let t_next = (n + 1) as f64 * run.dt;
-        if let Some(stop) = run.stop_reason(t_next) {
-            run.flight.stop = stop;
-            break;
-        }
-        run.sample_mocap(&previous, t, t_next);
-        if (n + 1) % config.physics_rate_hz as usize == 0 {
-            progress(t_next);
+    let mut run = Stepper::new(config, trajectory)?;
+    while let Some(obs) = run.observe(trajectory) {
+        let clock = Instant::now();
+        let u = controller.command(&obs);
+        let elapsed_us = clock.elapsed().as_secs_f64() * 1e6;
+        run.send(&obs, u, elapsed_us);
+        run.advance(progress);
+    }
+    Ok(run.finish())
+}
+
+/// A flight flown one control step at a time by a caller that owns the controller (a node
+/// on a ROS graph, the C library): [`Stepper::observe`] gives the control step's
+/// observation, [`Stepper::send`] the command for it, [`Stepper::advance`] flies to the next
+/// control step. [`simulate`] is this loop with a [`Controller`], so both fly the same
+/// numbers. The motion-capture samples appear in [`Stepper::flight`] as they are taken.
+pub struct Stepper {
+    run: Run,
+    /// The next physics step.
+    n: usize,
+    stopped: bool,
+}
+
+impl Stepper {
+    /// Hovering at the trajectory's start with the first motion-capture sample taken.
+    pub fn new(config: &SimConfig, trajectory: &dyn Trajectory) -> Result<Stepper, ConfigError> {
+        config.validate()?;
+        Ok(Stepper {
+            run: Run::new(*config, trajectory),
+            n: 0,
+            stopped: false,
+        })
+    }
+
+    /// The observation of the current control step; `None` once the flight has ended
+    /// (flown its duration, or stopped: [`Flight::stop`]).
+    pub fn observe(&self, trajectory: &dyn Trajectory) -> Option<Observation> {
+        (!self.stopped && self.n < self.run.total_steps)
+            .then(|| self.run.observe(self.n as f64 * self.run.dt, trajectory))
+    }
+
+    /// Sends `command` (`[pitch rad, roll rad, vertical velocity m/s]`) for the control step
+    /// `obs` came from; it applies `latency_s` later. `controller_time_us` is recorded.
+    pub fn send(&mut self, obs: &Observation, command: [f64; 3], controller_time_us: f64) {
+        self.run.send(self.n, obs, command, controller_time_us);
+    }
+
+    /// Flies the physics steps up to the next control step (or the end of the flight).
+    /// `progress` is called once per simulated second with the simulated time.
+    pub fn advance(&mut self, progress: &mut dyn FnMut(f64)) {
+        let run = &mut self.run;
+        while self.n < run.total_steps {
+            let n = self.n;
+            let t = n as f64 * run.dt;
+            let previous = run.physics_step(n, t);
+            let t_next = (n + 1) as f64 * run.dt;
+            self.n += 1;
+            if let Some(stop) = run.stop_reason(t_next) {
+                run.flight.stop = stop;
+                self.stopped = true;
+                return;
+            }
+            run.sample_mocap(&previous, t, t_next);
+            if (n + 1).is_multiple_of(run.config.physics_rate_hz as usize) {
+                progress(t_next);
+            }
+            if self.n.is_multiple_of(run.per_control) {
+                return;
+            }
         }
     }
-    Ok(run.flight)
+
+    /// The flight so far.
+    pub fn flight(&self) -> &Flight {
+        &self.run.flight
+    }
+
+    /// The flight as flown.
+    pub fn finish(self) -> Flight {
+        self.run.flight
+    }
 }
 
 /// A flight in progress: the vehicle, its sensors and loops, the commands on their way, and
 /// what has been recorded.
-struct Run<'a> {
-    config: &'a SimConfig,
+struct Run {
+    config: SimConfig,
     /// Physics step, s.
     dt: f64,
     /// Physics steps per control step, of the latency, and of the flight.
@@ -190,10 +252,10 @@ struct Run<'a> {
     flight: Flight,
 }
 
-impl<'a> Run<'a> {
+impl Run {
     /// Hovering at the trajectory's start, facing its yaw, with the first motion-capture
     /// sample (t = 0) taken.
-    fn new(config: &'a SimConfig, trajectory: &dyn Trajectory) -> Run<'a> {
+    fn new(config: SimConfig, trajectory: &dyn Trajectory) -> Run {
         let dt = 1.0 / config.physics_rate_hz;
         let per_control = config.steps_per_control();
         let total_steps = (config.duration_s / dt).round() as usize;
@@ -240,48 +302,44 @@ impl<'a> Run<'a> {
         }
     }
 
-    /// The controller's step at physics step `n` (time `t`): the heading-frame errors of
-    /// the estimate, the command (clamped, sent to apply `latency_s` later), the record.
-    fn control_step(
-        &mut self,
-        n: usize,
-        t: f64,
-        trajectory: &dyn Trajectory,
-        controller: &mut dyn Controller,
-    ) {
-        let config = self.config;
+    /// The observation at the control step at time `t`: the heading-frame errors of the
+    /// estimate against the reference.
+    fn observe(&self, t: f64, trajectory: &dyn Trajectory) -> Observation {
         let reference = trajectory.sample(t);
         let estimate = self.mocap.estimate();
         let yaw = estimate.euler_rad[2];
         let error_m = world_to_heading(sub(reference.position_m, estimate.position_m), yaw);
         let error_rate_m_s =
             world_to_heading(sub(reference.velocity_m_s, estimate.velocity_m_s), yaw);
-        let obs = Observation {
+        Observation {
             t_s: t,
             error_m,
             error_rate_m_s,
             reference,
             estimate,
-        };
-        let clock = Instant::now();
-        let u = controller.command(&obs);
-        self.flight
-            .controller_time_us
-            .push(clock.elapsed().as_secs_f64() * 1e6);
+        }
+    }
+
+    /// The command `u` of the control step at physics step `n`: clamped, sent to apply
+    /// `latency_s` later, recorded.
+    fn send(&mut self, n: usize, obs: &Observation, u: [f64; 3], controller_time_us: f64) {
+        let config = self.config;
+        let yaw = obs.estimate.euler_rad[2];
+        self.flight.controller_time_us.push(controller_time_us);
         let command = HighLevelCommand {
             pitch_rad: u[0],
             roll_rad: u[1],
             vertical_velocity_m_s: u[2],
-            yaw_rate_rad_s: config.yaw_gain_1_s * wrap_rad(reference.yaw_rad - yaw),
+            yaw_rate_rad_s: config.yaw_gain_1_s * wrap_rad(obs.reference.yaw_rad - yaw),
         }
         .clamped(&config.vehicle);
         self.pending.push_back((n + self.latency_steps, command));
         self.flight.steps.push(StepRecord {
-            t_s: t,
-            estimate,
-            reference,
-            error_m,
-            error_rate_m_s,
+            t_s: obs.t_s,
+            estimate: obs.estimate,
+            reference: obs.reference,
+            error_m: obs.error_m,
+            error_rate_m_s: obs.error_rate_m_s,
             command,
             truth: self.state,
         });

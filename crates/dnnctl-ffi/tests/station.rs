@@ -1,0 +1,244 @@
+//! The ABI's simulator, velocity estimator and PID (issue 24: what `ros/dnnctl_node` and
+//! `ros/dnnctl_sim_node` are made of) against the simulator's own loop: a flight stepped
+//! through the C functions, with the velocity estimated from the published motion-capture
+//! samples and the PID of the ABI, is `simulate` with `Pid` bit for bit; every bad input is
+//! refused with its status and a message.
+
+use std::ffi::CString;
+use std::ptr::null_mut;
+
+use dnnctl_ffi::simulator::*;
+use dnnctl_ffi::station::*;
+use dnnctl_ffi::{dnnctl_last_error, DnnctlStatus};
+use dnnctl_sim::paper::CENTRE_M;
+use dnnctl_sim::pid::{Pid, PidGains};
+use dnnctl_sim::sim::{mean_position_error_m, simulate, SimConfig};
+use dnnctl_sim::trajectory::{BuiltIn, Plane, Shape};
+
+const FAST_CIRCLE: &str =
+    r#"{"trajectory": "circle", "radius_m": 1, "speed_m_s": 2, "hover_s": 2}"#;
+
+fn message() -> String {
+    let mut buf = vec![0u8; 512];
+    let n = unsafe { dnnctl_last_error(buf.as_mut_ptr().cast(), buf.len()) };
+    String::from_utf8_lossy(&buf[..n.min(511)]).into_owned()
+}
+
+/// Flies `duration_s` through the ABI as a node does: each control step, the samples taken
+/// so far into the velocity estimator, the latest one's pose and the reference into the
+/// PID, its command into the simulator. Returns the MAE and the commands.
+fn fly_through_the_abi(duration_s: f64) -> (f64, Vec<[f64; 3]>) {
+    let spec = CString::new(FAST_CIRCLE).unwrap();
+    unsafe {
+        let (mut sim, mut pid, mut vel, mut traj) =
+            (null_mut(), null_mut(), null_mut(), null_mut());
+        assert_eq!(
+            dnnctl_sim_new(std::ptr::null(), spec.as_ptr(), duration_s, 3, &mut sim),
+            DnnctlStatus::Ok
+        );
+        assert_eq!(dnnctl_pid_new(std::ptr::null(), &mut pid), DnnctlStatus::Ok);
+        assert_eq!(dnnctl_velocity_new(10, &mut vel), DnnctlStatus::Ok);
+        assert_eq!(
+            dnnctl_trajectory_new(spec.as_ptr(), &mut traj),
+            DnnctlStatus::Ok
+        );
+        let (mut used, mut v, mut commands) = (0, [0.0; 3], Vec::new());
+        let mut latest = DnnctlMocapSample::default();
+        let mut state = DnnctlSimState::default();
+        assert_eq!(dnnctl_sim_state(sim, &mut state), DnnctlStatus::Ok);
+        while state.running == 1 {
+            for i in used..state.mocap_samples {
+                assert_eq!(dnnctl_sim_mocap(sim, i, &mut latest), DnnctlStatus::Ok);
+                let s = dnnctl_velocity_push(
+                    vel,
+                    latest.t_s,
+                    latest.position_m.as_ptr(),
+                    v.as_mut_ptr(),
+                );
+                assert_eq!(s, DnnctlStatus::Ok);
+            }
+            used = state.mocap_samples;
+            let mut r = DnnctlReference::default();
+            assert_eq!(
+                dnnctl_trajectory_sample(traj, state.t_s, &mut r),
+                DnnctlStatus::Ok
+            );
+            let mut u = [0.0; 3];
+            let s = dnnctl_pid_step(
+                pid,
+                latest.position_m.as_ptr(),
+                v.as_ptr(),
+                latest.euler_rad[2],
+                r.position_m.as_ptr(),
+                r.velocity_m_s.as_ptr(),
+                u.as_mut_ptr(),
+            );
+            assert_eq!(s, DnnctlStatus::Ok);
+            commands.push(u);
+            assert_eq!(dnnctl_sim_step(sim, u.as_ptr(), 0.0), DnnctlStatus::Ok);
+            assert_eq!(dnnctl_sim_state(sim, &mut state), DnnctlStatus::Ok);
+        }
+        let mut mae = f64::NAN;
+        assert_eq!(dnnctl_sim_mae(sim, &mut mae), DnnctlStatus::Ok);
+        // After the end: refused, nothing flown.
+        assert_eq!(
+            dnnctl_sim_step(sim, [0.0; 3].as_ptr(), 0.0),
+            DnnctlStatus::InvalidInput
+        );
+        assert!(message().contains("ended"), "{}", message());
+        dnnctl_sim_free(sim);
+        dnnctl_pid_free(pid);
+        dnnctl_velocity_free(vel);
+        dnnctl_trajectory_free(traj);
+        (mae, commands)
+    }
+}
+
+#[test]
+fn a_flight_stepped_through_the_abi_is_simulate_bit_for_bit() {
+    let duration_s = 8.0;
+    let (mae, commands) = fly_through_the_abi(duration_s);
+    let shape = Shape::Circle {
+        radius_m: 1.0,
+        speed_m_s: 2.0,
+    };
+    let trajectory = BuiltIn::new(shape, Plane::Xy, CENTRE_M, 2.0).unwrap();
+    let config = SimConfig {
+        duration_s: 2.0 + duration_s,
+        seed: 3,
+        ..SimConfig::default()
+    };
+    let mut pid = Pid::new(
+        PidGains::default(),
+        &config.vehicle,
+        1.0 / config.control_rate_hz,
+    );
+    let flight = simulate(&config, &trajectory, &mut pid, &mut |_| {}).unwrap();
+    let expected = mean_position_error_m(&flight, 2.0).unwrap();
+    assert_eq!(commands.len(), flight.steps.len());
+    for (k, (u, s)) in commands.iter().zip(&flight.steps).enumerate() {
+        let c = s.command;
+        // The simulator records the clamped command; the PID's are within the limits.
+        let recorded = [c.pitch_rad, c.roll_rad, c.vertical_velocity_m_s];
+        assert_eq!(u.map(f64::to_bits), recorded.map(f64::to_bits), "step {k}");
+    }
+    assert_eq!(
+        mae.to_bits(),
+        expected.to_bits(),
+        "{mae} against {expected}"
+    );
+}
+
+#[test]
+fn bad_inputs_are_refused_with_a_status_and_a_message() {
+    unsafe {
+        let mut vel = null_mut();
+        assert_eq!(dnnctl_velocity_new(0, &mut vel), DnnctlStatus::InvalidInput);
+        assert!(message().contains("window 0"), "{}", message());
+        assert_eq!(dnnctl_velocity_new(10, &mut vel), DnnctlStatus::Ok);
+        let mut v = [7.0; 3];
+        let p = [1.0, 2.0, 3.0];
+        assert_eq!(
+            dnnctl_velocity_push(vel, 1.0, p.as_ptr(), v.as_mut_ptr()),
+            DnnctlStatus::Ok
+        );
+        assert_eq!(v, [0.0; 3], "no velocity from one position");
+        let nan = [f64::NAN, 0.0, 0.0];
+        assert_eq!(
+            dnnctl_velocity_push(vel, 2.0, nan.as_ptr(), v.as_mut_ptr()),
+            DnnctlStatus::NonFiniteInput
+        );
+        assert!(message().contains("position_m[0] is NaN"), "{}", message());
+        assert_eq!(
+            dnnctl_velocity_push(vel, 1.0, p.as_ptr(), v.as_mut_ptr()),
+            DnnctlStatus::InvalidInput
+        );
+        assert!(message().contains("after the last one"), "{}", message());
+        let q = [1.5, 2.0, 3.0];
+        assert_eq!(
+            dnnctl_velocity_push(vel, 1.5, q.as_ptr(), v.as_mut_ptr()),
+            DnnctlStatus::Ok
+        );
+        assert_eq!(v, [1.0, 0.0, 0.0], "the refused positions changed nothing");
+        dnnctl_velocity_free(vel);
+
+        let mut traj = null_mut();
+        for (spec, says) in [
+            (
+                r#"{"trajectory": "circle", "radius": 1}"#,
+                "unknown field `radius`",
+            ),
+            (r#"{"trajectory": "spiral"}"#, "trajectory `spiral`"),
+            (r#"{"trajectory": "circle", "plane": "xw"}"#, "plane `xw`"),
+            (r#"{"trajectory": "circle", "speed_m_s": -1}"#, "speed_m_s"),
+            ("not json", "trajectory_json"),
+        ] {
+            let c = CString::new(spec).unwrap();
+            assert_eq!(
+                dnnctl_trajectory_new(c.as_ptr(), &mut traj),
+                DnnctlStatus::Settings,
+                "{spec}"
+            );
+            assert!(message().contains(says), "{spec}: {}", message());
+        }
+        assert!(traj.is_null(), "nothing made");
+
+        let mut sim = null_mut();
+        let spec = CString::new(FAST_CIRCLE).unwrap();
+        let vehicle = CString::new("/nonexistent/vehicle.toml").unwrap();
+        assert_eq!(
+            dnnctl_sim_new(vehicle.as_ptr(), spec.as_ptr(), 1.0, 1, &mut sim),
+            DnnctlStatus::Io
+        );
+        assert!(
+            message().contains("/nonexistent/vehicle.toml"),
+            "{}",
+            message()
+        );
+        assert_eq!(
+            dnnctl_sim_new(std::ptr::null(), spec.as_ptr(), 1e9, 1, &mut sim),
+            DnnctlStatus::Settings
+        );
+        assert!(message().contains("duration_s"), "{}", message());
+        assert_eq!(
+            dnnctl_sim_new(std::ptr::null(), spec.as_ptr(), 1.0, 1, &mut sim),
+            DnnctlStatus::Ok
+        );
+        let mut sample = DnnctlMocapSample::default();
+        assert_eq!(
+            dnnctl_sim_mocap(sim, 5, &mut sample),
+            DnnctlStatus::InvalidInput
+        );
+        assert!(message().contains("mocap sample 5"), "{}", message());
+        let bad = [0.0, f64::INFINITY, 0.0];
+        assert_eq!(
+            dnnctl_sim_step(sim, bad.as_ptr(), 0.0),
+            DnnctlStatus::NonFiniteInput
+        );
+        let mut state = DnnctlSimState::default();
+        assert_eq!(dnnctl_sim_state(sim, &mut state), DnnctlStatus::Ok);
+        assert_eq!(
+            (state.t_s, state.running, state.mocap_samples),
+            (0.0, 1, 1),
+            "the flight waits"
+        );
+        dnnctl_sim_free(sim);
+
+        let mut pid = null_mut();
+        assert_eq!(dnnctl_pid_new(std::ptr::null(), &mut pid), DnnctlStatus::Ok);
+        let mut u = [9.0; 3];
+        let z = [0.0; 3];
+        let s = dnnctl_pid_step(
+            pid,
+            nan.as_ptr(),
+            z.as_ptr(),
+            0.0,
+            z.as_ptr(),
+            z.as_ptr(),
+            u.as_mut_ptr(),
+        );
+        assert_eq!(s, DnnctlStatus::NonFiniteInput);
+        assert_eq!(u, [9.0; 3], "outputs untouched on failure");
+        dnnctl_pid_free(pid);
+    }
+}
