@@ -40,3 +40,4 @@ cat >target/ros/package.xml <<'XML'
 </package>
 XML
 echo "built target/ros/dnnctl_node and target/ros/dnnctl_sim_node"
+echo "for roslaunch: export ROS_PACKAGE_PATH=$PWD/target/ros:\${ROS_PACKAGE_PATH:-}"

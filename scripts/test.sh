@@ -8,7 +8,9 @@
 # 3. every test of the workspace, in release mode (the numeric tests fly minutes of
 #    simulated flight; the README's run command shares the same compiled dependencies),
 #    with the interop tests that run third-party readers and writers in Python (the
-#    features below; a plain `cargo test --release --workspace` runs the others, no Python).
+#    features below; a plain `cargo test --release --workspace` runs the others, no Python);
+# 4. the ROS 1 tests (scripts/test-ros.sh: installs Debian's ROS 1 with apt when missing,
+#    builds the nodes under ros/, starts and stops its own roscore; docs/controller.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -38,3 +40,5 @@ echo "== cargo clippy"
 cargo clippy --release --workspace --all-targets --features "$INTEROP" -- -D warnings
 echo "== cargo test"
 cargo test --release --workspace --features "$INTEROP"
+echo "== ROS 1 nodes over a real roscore (scripts/test-ros.sh)"
+bash scripts/test-ros.sh

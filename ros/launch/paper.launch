@@ -1,9 +1,9 @@
 <!-- The paper's setup: vicon_bridge's pose of the Bebop 2 in, bebop_autonomy's cmd_vel out,
      dnnctl_node stepping at 100 Hz on the wall clock. Needs scripts/build-ros.sh and
-       ROS_PACKAGE_PATH=$PWD/target/ros:$ROS_PACKAGE_PATH roslaunch ros/launch/paper.launch model:=$PWD/models/dnn0.json
+       ROS_PACKAGE_PATH=$PWD/target/ros:$ROS_PACKAGE_PATH roslaunch ros/launch/paper.launch
      (docs/controller.md, "On a ROS 1 graph"). -->
 <launch>
-  <arg name="model"/>
+  <arg name="model" default="$(dirname)/../../models/dnn0.json"/>
   <arg name="mode" default="online"/>
   <arg name="settings" default=""/>
   <arg name="trajectory" default='{"trajectory": "circle", "radius_m": 1, "speed_m_s": 1}'/>

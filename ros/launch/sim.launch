@@ -1,10 +1,10 @@
 <!-- The closed loop on a ROS 1 graph: dnnctl_sim_node (the simulator, poses as vicon_bridge
      publishes them, cmd_vel in, /clock) and dnnctl_node, in simulated time. Needs
      scripts/build-ros.sh and
-       ROS_PACKAGE_PATH=$PWD/target/ros:$ROS_PACKAGE_PATH roslaunch ros/launch/sim.launch model:=$PWD/models/dnn0.json
+       ROS_PACKAGE_PATH=$PWD/target/ros:$ROS_PACKAGE_PATH roslaunch ros/launch/sim.launch
      The flight ends after duration_s; the simulator node prints its MAE. -->
 <launch>
-  <arg name="model"/>
+  <arg name="model" default="$(dirname)/../../models/dnn0.json"/>
   <arg name="mode" default="online"/>
   <arg name="trajectory" default='{"trajectory": "circle", "radius_m": 1, "speed_m_s": 1}'/>
   <arg name="duration_s" default="120"/>

@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# The ROS 1 tests (issue 24), run by scripts/test.sh after cargo has built the C library:
+# builds dnnctl_node and dnnctl_sim_node (scripts/build-ros.sh, which installs Debian's ROS 1
+# with scripts/ros-deps.sh), starts its own roscore on a free port, and over that graph
+#  1. flies the paper's three test trajectories with the PID, DNN0 and the online DNN
+#     (simulator node <-> dnnctl_node, lock-step in simulated time) and compares each MAE
+#     with `dnnctl evaluate`'s for the same flight (within 5 %), the commands missed, the
+#     wall time and the node's step time p99 (under 100 us) reported;
+#  2. stops the pose stream for 1 s mid-flight (the hover command within the timeout, the
+#     loop back after it) and sends one NaN pose (refused and counted);
+#  3. flies `evaluate --model` on the weights the node saved at shutdown;
+# then stops roscore. tests/ros/check.py checks the numbers.
+#   bash scripts/test-ros.sh [DURATION_S]    (default 30 s after the 5 s hover)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+DURATION_S="${1:-30}"
+bash scripts/build-ros.sh
+OUT="$(mktemp -d /tmp/dnnctl-ros.XXXXXX)"
+echo "== ROS tests in $OUT"
+PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+export ROS_MASTER_URI="http://127.0.0.1:$PORT" ROS_IP=127.0.0.1 ROS_HOME="$OUT/ros_home" ROS_LOG_DIR="$OUT/log"
+roscore -p "$PORT" >"$OUT/roscore.log" 2>&1 &
+CORE=$!
+trap 'kill -INT $CORE 2>/dev/null || true; wait $CORE 2>/dev/null || true' EXIT
+for _ in $(seq 1 100); do
+  rosparam set /use_sim_time true 2>/dev/null && break
+  sleep 0.2
+done
+rosparam get /use_sim_time >/dev/null || { echo "test-ros.sh: roscore did not start (see $OUT/roscore.log)" >&2; exit 1; }
+NODE=target/ros/dnnctl_node
+SIM=target/ros/dnnctl_sim_node
+BIN=target/release/dnnctl
+
+# fly NAME TRAJECTORY_JSON MODE [sim node parameters...]
+fly() {
+  local name=$1 trajectory=$2 mode=$3
+  shift 3
+  "$NODE" __name:=dnnctl_node _model:=models/dnn0.json _mode:="$mode" _trajectory:="$trajectory" \
+    _pose_topic:=/vicon/bebop/bebop _pose_type:=TransformStamped _start_time:=1000.0 \
+    _diagnostics_file:="$OUT/$name.diagnostics.json" _save_on_shutdown:="$OUT/$name.learned.json" \
+    >"$OUT/$name.node.log" 2>&1 &
+  local node=$!
+  "$SIM" __name:=dnnctl_sim_node _trajectory:="$trajectory" _duration_s:="$DURATION_S" _seed:=1 \
+    _result:="$OUT/$name.result.json" _commands_csv:="$OUT/$name.commands.csv" "$@" \
+    >"$OUT/$name.sim.log" 2>&1
+  kill -INT "$node"
+  wait "$node"
+}
+
+TRAJ_slow='{"trajectory": "circle", "radius_m": 1, "speed_m_s": 1}'
+TRAJ_fast='{"trajectory": "circle", "radius_m": 1, "speed_m_s": 2}'
+TRAJ_square='{"trajectory": "square", "side_m": 2, "speed_m_s": 1}'
+for t in slow fast square; do
+  var="TRAJ_$t"
+  for mode in pid frozen online; do
+    echo "-- $t $mode"
+    fly "${t}_$mode" "${!var}" "$mode"
+  done
+done
+echo "-- evaluate (the same flights in-process)"
+"$BIN" evaluate --model models/dnn0.json --reports "$OUT/reports" --name slow --trajectory circle --radius 1 --speed 1 --duration "$DURATION_S" --repetitions 1 --quiet --json >"$OUT/slow.evaluate.json"
+"$BIN" evaluate --model models/dnn0.json --reports "$OUT/reports" --name fast --trajectory circle --radius 1 --speed 2 --duration "$DURATION_S" --repetitions 1 --quiet --json >"$OUT/fast.evaluate.json"
+"$BIN" evaluate --model models/dnn0.json --reports "$OUT/reports" --name square --trajectory square --side 2 --speed 1 --duration "$DURATION_S" --repetitions 1 --quiet --json >"$OUT/square.evaluate.json"
+
+echo "-- watchdog: no poses from t = 10 s to 11 s; a NaN pose at 20 s"
+fly guards "$TRAJ_slow" online _pose_gap_from_s:=10.0 _pose_gap_to_s:=11.0 _nan_pose_at_s:=20.0
+echo "-- evaluate --model on the weights the node saved"
+"$BIN" evaluate --model "$OUT/slow_online.learned.json" --reports "$OUT/reports" --name learned --duration 5 --repetitions 1 --quiet --json >"$OUT/learned.evaluate.json"
+python3 tests/ros/check.py "$OUT"

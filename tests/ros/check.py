@@ -1,0 +1,105 @@
+"""Checks the numbers scripts/test-ros.sh produced in OUT (issue 24): the closed loop over
+roscore against `dnnctl evaluate`, the stale-pose watchdog, the NaN guard, the saved weights.
+Prints a table of what it measured; exits non-zero naming each check that failed.
+    python3 tests/ros/check.py OUT
+"""
+import csv
+import json
+import sys
+from pathlib import Path
+
+MAE_TOLERANCE = 0.05        # relative, against evaluate's
+STEP_P99_LIMIT_US = 100.0
+POSE_TIMEOUT_S = 0.1        # dnnctl_node's default ~pose_timeout_s
+CONTROL_PERIOD_S = 0.01
+GAP_S = (10.0, 11.0)        # scripts/test-ros.sh's pose gap
+ROWS = {"pid": "PID", "frozen": "DNN0", "online": "DNN"}
+
+
+def load(path):
+    return json.loads(Path(path).read_text())
+
+
+def evaluate_mae(doc, row):
+    """The scored MAE (after the hover) of controller `row` in an `evaluate --json` report of
+    one trajectory and one repetition."""
+    for trace in doc["traces"]:
+        if trace["controller"] == row:
+            return trace["scored"]["mae_m"]
+    raise KeyError(f"no trace of {row} in the evaluate JSON")
+
+
+def closed_loop(out, failures):
+    print("| trajectory | controller | MAE over ROS, m | evaluate, m | relative difference | missed commands | wall s | step p99 us |")
+    print("|---|---|---|---|---|---|---|---|")
+    for t in ["slow", "fast", "square"]:
+        ev = load(out / f"{t}.evaluate.json")
+        for mode, row in ROWS.items():
+            name = f"{t}_{mode}"
+            res = load(out / f"{name}.result.json")
+            diag = load(out / f"{name}.diagnostics.json")
+            want = evaluate_mae(ev, row)
+            got = res["mae_m"]
+            diff = (got - want) / want if got is not None else float("inf")
+            print(f"| {t} | {row} | {got} | {want:.6f} | {diff:+.1e} | {res['missed_commands']} "
+                  f"| {res['wall_s']:.1f} | {diag['step_p99_us']:.1f} |")
+            if res["stop"] != "finished" or abs(diff) > MAE_TOLERANCE:
+                failures.append(f"{name}: MAE {got} m against evaluate's {want} m ({res['stop']})")
+            if diag["step_p99_us"] >= STEP_P99_LIMIT_US:
+                failures.append(f"{name}: step time p99 {diag['step_p99_us']} us")
+            if diag["stale_pose"] or diag["non_finite_pose"]:
+                failures.append(f"{name}: guards fired in a clean flight: {diag}")
+
+
+def guards(out, failures):
+    steps = list(csv.DictReader(open(out / "guards.commands.csv")))
+    hover = lambda s: all(float(s[k]) == 0.0 for k in ("pitch_rad", "roll_rad", "vz_m_s"))
+    t = lambda s: float(s["t_s"])
+    in_gap = [s for s in steps if GAP_S[0] <= t(s) < GAP_S[1]]
+    first_hover = next((t(s) for s in in_gap if hover(s)), None)
+    deadline = GAP_S[0] + POSE_TIMEOUT_S + CONTROL_PERIOD_S + 1e-9
+    late = [t(s) for s in in_gap if t(s) >= deadline and not hover(s)]
+    after = [s for s in steps if GAP_S[1] + 2 * CONTROL_PERIOD_S <= t(s) < GAP_S[1] + 1.0]
+    diag = load(out / "guards.diagnostics.json")
+    res = load(out / "guards.result.json")
+    print(f"\nwatchdog: poses stopped at {GAP_S[0]} s, first hover command at {first_hover} s "
+          f"(timeout {POSE_TIMEOUT_S} s), hover steps counted {diag['stale_pose']}, "
+          f"flight {res['stop']}, MAE {res['mae_m']} m; NaN poses refused {diag['non_finite_pose']}")
+    if first_hover is None or first_hover > deadline:
+        failures.append(f"watchdog: first hover command at {first_hover} s, after {deadline} s")
+    if late:
+        failures.append(f"watchdog: not hovering at {late[:5]} s with no poses")
+    if not after or any(hover(s) for s in after):
+        failures.append("watchdog: the controller did not take over again after the gap")
+    hovered = sum(1 for s in in_gap if hover(s))
+    if diag["stale_pose"] != hovered:
+        failures.append(f"watchdog: {diag['stale_pose']} stale steps counted, {hovered} hover commands")
+    if res["stop"] != "finished":
+        failures.append(f"watchdog: the flight did not recover: {res['stop']}")
+    if diag["non_finite_pose"] != 1:
+        failures.append(f"NaN pose: {diag['non_finite_pose']} refused, expected 1")
+
+
+def saved_weights(out, failures):
+    doc = load(out / "learned.evaluate.json")
+    try:
+        mae = evaluate_mae(doc, "DNN0")
+    except KeyError as e:
+        failures.append(f"saved weights: {e}")
+        return
+    print(f"\nthe weights dnnctl_node saved fly with evaluate --model: DNN0 row MAE {mae:.4f} m")
+
+
+def main():
+    out = Path(sys.argv[1])
+    failures = []
+    closed_loop(out, failures)
+    guards(out, failures)
+    saved_weights(out, failures)
+    for f in failures:
+        print("FAILED:", f, file=sys.stderr)
+    sys.exit(1 if failures else 0)
+
+
+if __name__ == "__main__":
+    main()
