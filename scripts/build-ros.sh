@@ -19,6 +19,12 @@ if ! pkg-config --exists $PKGS; then
   exit 1
 fi
 mkdir -p target/ros
+# Up to date: both programs newer than every source, the header and the library.
+newest=$(ls -t ros/*/src/* crates/dnnctl-ffi/include/dnnctl.h "$LIB" scripts/build-ros.sh | head -n 1)
+if [ target/ros/dnnctl_node -nt "$newest" ] && [ target/ros/dnnctl_sim_node -nt "$newest" ] && [ -f target/ros/package.xml ]; then
+  echo "target/ros/dnnctl_node and dnnctl_sim_node are up to date"
+  exit 0
+fi
 CXXFLAGS="-std=c++17 -O2 -Wall -Wextra -Werror -Icrates/dnnctl-ffi/include"
 LIBS="$LIB $(pkg-config --libs $PKGS) -lpthread -ldl -lm"
 # shellcheck disable=SC2086

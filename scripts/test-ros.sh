@@ -8,7 +8,8 @@
 #     wall time and the node's step time p99 (under 100 us) reported;
 #  2. stops the pose stream for 1 s mid-flight (the hover command within the timeout, the
 #     loop back after it) and sends one NaN pose (refused and counted);
-#  3. flies `evaluate --model` on the weights the node saved at shutdown;
+#  3. calls ~save_weights and switches ~mode to pid after that flight, and flies
+#     `evaluate --model` on the weights the node saved at shutdown;
 # then stops roscore. tests/ros/check.py checks the numbers.
 #   bash scripts/test-ros.sh [DURATION_S]    (default 30 s after the 5 s hover)
 set -euo pipefail
@@ -38,11 +39,17 @@ fly() {
   "$NODE" __name:=dnnctl_node _model:=models/dnn0.json _mode:="$mode" _trajectory:="$trajectory" \
     _pose_topic:=/vicon/bebop/bebop _pose_type:=TransformStamped _start_time:=1000.0 \
     _diagnostics_file:="$OUT/$name.diagnostics.json" _save_on_shutdown:="$OUT/$name.learned.json" \
+    _save_path:="$OUT/$name.service.json" \
     >"$OUT/$name.node.log" 2>&1 &
   local node=$!
   "$SIM" __name:=dnnctl_sim_node _trajectory:="$trajectory" _duration_s:="$DURATION_S" _seed:=1 \
     _result:="$OUT/$name.result.json" _commands_csv:="$OUT/$name.commands.csv" "$@" \
     >"$OUT/$name.sim.log" 2>&1
+  if [ "$name" = guards ]; then
+    # The service and the mode topic on the graph, once the flight is over.
+    rosservice call /dnnctl_node/save_weights >"$OUT/guards.service.log"
+    rostopic pub -1 /dnnctl_node/mode std_msgs/String pid >/dev/null
+  fi
   kill -INT "$node"
   wait "$node"
 }
@@ -57,13 +64,14 @@ for t in slow fast square; do
     fly "${t}_$mode" "${!var}" "$mode"
   done
 done
+echo "   ${SECONDS} s so far (the build and nine flights)"
 echo "-- evaluate (the same flights in-process)"
-"$BIN" evaluate --model models/dnn0.json --reports "$OUT/reports" --name slow --trajectory circle --radius 1 --speed 1 --duration "$DURATION_S" --repetitions 1 --quiet --json >"$OUT/slow.evaluate.json"
-"$BIN" evaluate --model models/dnn0.json --reports "$OUT/reports" --name fast --trajectory circle --radius 1 --speed 2 --duration "$DURATION_S" --repetitions 1 --quiet --json >"$OUT/fast.evaluate.json"
-"$BIN" evaluate --model models/dnn0.json --reports "$OUT/reports" --name square --trajectory square --side 2 --speed 1 --duration "$DURATION_S" --repetitions 1 --quiet --json >"$OUT/square.evaluate.json"
+"$BIN" evaluate --model models/dnn0.json --reports "$OUT/reports" --name paper --duration "$DURATION_S" --repetitions 1 --quiet --json >"$OUT/paper.evaluate.json"
+echo "   ${SECONDS} s so far"
 
 echo "-- watchdog: no poses from t = 10 s to 11 s; a NaN pose at 20 s"
 fly guards "$TRAJ_slow" online _pose_gap_from_s:=10.0 _pose_gap_to_s:=11.0 _nan_pose_at_s:=20.0
 echo "-- evaluate --model on the weights the node saved"
 "$BIN" evaluate --model "$OUT/slow_online.learned.json" --reports "$OUT/reports" --name learned --duration 5 --repetitions 1 --quiet --json >"$OUT/learned.evaluate.json"
 python3 tests/ros/check.py "$OUT"
+echo "== ROS tests: ${SECONDS} s"

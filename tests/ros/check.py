@@ -20,25 +20,28 @@ def load(path):
     return json.loads(Path(path).read_text())
 
 
-def evaluate_mae(doc, row):
-    """The scored MAE (after the hover) of controller `row` in an `evaluate --json` report of
-    one trajectory and one repetition."""
+TRAJECTORIES = {"slow": "slow circle", "fast": "fast circle", "square": "square"}
+
+
+def evaluate_mae(doc, row, trajectory=None):
+    """The scored MAE (after the hover) of controller `row` on `trajectory` (None: the only
+    one) in an `evaluate --json` report of one repetition."""
     for trace in doc["traces"]:
-        if trace["controller"] == row:
+        if trace["controller"] == row and trajectory in (None, trace["trajectory"]):
             return trace["scored"]["mae_m"]
-    raise KeyError(f"no trace of {row} in the evaluate JSON")
+    raise KeyError(f"no trace of {row} on {trajectory} in the evaluate JSON")
 
 
 def closed_loop(out, failures):
     print("| trajectory | controller | MAE over ROS, m | evaluate, m | relative difference | missed commands | wall s | step p99 us |")
     print("|---|---|---|---|---|---|---|---|")
-    for t in ["slow", "fast", "square"]:
-        ev = load(out / f"{t}.evaluate.json")
+    ev = load(out / "paper.evaluate.json")
+    for t, trajectory in TRAJECTORIES.items():
         for mode, row in ROWS.items():
             name = f"{t}_{mode}"
             res = load(out / f"{name}.result.json")
             diag = load(out / f"{name}.diagnostics.json")
-            want = evaluate_mae(ev, row)
+            want = evaluate_mae(ev, row, trajectory)
             got = res["mae_m"]
             diff = (got - want) / want if got is not None else float("inf")
             print(f"| {t} | {row} | {got} | {want:.6f} | {diff:+.1e} | {res['missed_commands']} "
@@ -90,12 +93,27 @@ def saved_weights(out, failures):
     print(f"\nthe weights dnnctl_node saved fly with evaluate --model: DNN0 row MAE {mae:.4f} m")
 
 
+def service_and_mode(out, failures):
+    """After the guards flight: ~save_weights wrote the weights the node then saved at
+    shutdown (nothing flew between), and ~mode switched to pid."""
+    service = (out / "guards.service.json").read_bytes() if (out / "guards.service.json").exists() else b""
+    shutdown = (out / "guards.learned.json").read_bytes()
+    mode = load(out / "guards.diagnostics.json")["mode"]
+    print(f"~save_weights wrote {len(service)} bytes (the shutdown file's: {service == shutdown}); "
+          f"mode after ~mode pid: {mode}")
+    if service != shutdown:
+        failures.append("~save_weights: not the weights saved at shutdown")
+    if mode != "pid":
+        failures.append(f"~mode: the node is in {mode}, expected pid")
+
+
 def main():
     out = Path(sys.argv[1])
     failures = []
     closed_loop(out, failures)
     guards(out, failures)
     saved_weights(out, failures)
+    service_and_mode(out, failures)
     for f in failures:
         print("FAILED:", f, file=sys.stderr)
     sys.exit(1 if failures else 0)
