@@ -6,6 +6,7 @@
 #     (simulator node <-> dnnctl_node, lock-step in simulated time) and compares each MAE
 #     with `dnnctl evaluate`'s for the same flight (within 5 %), the commands missed, the
 #     wall time and the node's step time p99 (under 100 us) reported;
+#     and the slow circle again with the poses as PoseStamped (the same flight bit for bit);
 #  2. stops the pose stream for 1 s mid-flight (the hover command within the timeout, the
 #     loop back after it) and sends one NaN pose (refused and counted);
 #  3. calls ~save_weights and switches ~mode to pid after that flight, and flies
@@ -32,18 +33,19 @@ NODE=target/ros/dnnctl_node
 SIM=target/ros/dnnctl_sim_node
 BIN=target/release/dnnctl
 
-# fly NAME TRAJECTORY_JSON MODE [sim node parameters...]
+# fly NAME TRAJECTORY_JSON MODE [sim node parameters...]; POSE_TYPE the message of the poses
+POSE_TYPE=TransformStamped
 fly() {
   local name=$1 trajectory=$2 mode=$3
   shift 3
   "$NODE" __name:=dnnctl_node _model:=models/dnn0.json _mode:="$mode" _trajectory:="$trajectory" \
-    _pose_topic:=/vicon/bebop/bebop _pose_type:=TransformStamped _start_time:=1000.0 \
+    _pose_topic:=/vicon/bebop/bebop _pose_type:="$POSE_TYPE" _start_time:=1000.0 \
     _diagnostics_file:="$OUT/$name.diagnostics.json" _save_on_shutdown:="$OUT/$name.learned.json" \
     _save_path:="$OUT/$name.service.json" \
     >"$OUT/$name.node.log" 2>&1 &
   local node=$!
   "$SIM" __name:=dnnctl_sim_node _trajectory:="$trajectory" _duration_s:="$DURATION_S" _seed:=1 \
-    _result:="$OUT/$name.result.json" _commands_csv:="$OUT/$name.commands.csv" "$@" \
+    _result:="$OUT/$name.result.json" _commands_csv:="$OUT/$name.commands.csv" _pose_type:="$POSE_TYPE" "$@" \
     >"$OUT/$name.sim.log" 2>&1
   if [ "$name" = guards ]; then
     # The service and the mode topic on the graph, once the flight is over.
@@ -65,6 +67,8 @@ for t in slow fast square; do
   done
 done
 echo "   ${SECONDS} s so far (the build and nine flights)"
+echo "-- the slow circle online again, the poses as geometry_msgs/PoseStamped"
+POSE_TYPE=PoseStamped fly slow_online_posestamped "$TRAJ_slow" online
 echo "-- evaluate (the same flights in-process)"
 "$BIN" evaluate --model models/dnn0.json --reports "$OUT/reports" --name paper --duration "$DURATION_S" --repetitions 1 --quiet --json >"$OUT/paper.evaluate.json"
 echo "   ${SECONDS} s so far"

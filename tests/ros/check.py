@@ -54,6 +54,15 @@ def closed_loop(out, failures):
                 failures.append(f"{name}: guards fired in a clean flight: {diag}")
 
 
+def pose_stamped(out, failures):
+    """The same poses as PoseStamped instead of TransformStamped: the same flight."""
+    a = load(out / "slow_online.result.json")["mae_m"]
+    b = load(out / "slow_online_posestamped.result.json")["mae_m"]
+    print(f"\nslow circle online, poses as PoseStamped: MAE {b} m (TransformStamped: {a} m)")
+    if a != b:
+        failures.append(f"PoseStamped: MAE {b} m, TransformStamped {a} m")
+
+
 def guards(out, failures):
     steps = list(csv.DictReader(open(out / "guards.commands.csv")))
     hover = lambda s: all(float(s[k]) == 0.0 for k in ("pitch_rad", "roll_rad", "vz_m_s"))
@@ -111,6 +120,7 @@ def main():
     out = Path(sys.argv[1])
     failures = []
     closed_loop(out, failures)
+    pose_stamped(out, failures)
     guards(out, failures)
     saved_weights(out, failures)
     service_and_mode(out, failures)

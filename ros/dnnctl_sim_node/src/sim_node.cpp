@@ -11,12 +11,14 @@
 // does not come within ~command_timeout_s (wall time) is counted and the last one held.
 //
 // Parameters (~): vehicle (file; "" built in), trajectory (JSON, as dnnctl_trajectory_new),
-// duration_s (after the hover, 120), seed (1), pose_topic (/vicon/bebop/bebop), command_topic
+// duration_s (after the hover, 120), seed (1), pose_topic (/vicon/bebop/bebop), pose_type
+// (TransformStamped, or PoseStamped), command_topic
 // (/bebop/cmd_vel), start_time (clock at t = 0, 1000 s), command_timeout_s (1), result (a
 // JSON file written at the end: MAE, steps, missed commands, wall time), pose_gap_from_s and
 // pose_gap_to_s (no poses published in that span of flight time, for the watchdog test),
 // nan_pose_at_s (a NaN pose published at that time, for the guard test), commands_csv (a
 // file: every step's time and the command it got).
+#include <geometry_msgs/PoseStamped.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <geometry_msgs/Twist.h>
 #include <ros/ros.h>
@@ -96,7 +98,16 @@ class SimNode {
     if (dnnctl_sim_new(vehicle.empty() ? nullptr : vehicle.c_str(), trajectory.c_str(),
                        duration_s, static_cast<uint64_t>(seed), &sim_) != DNNCTL_STATUS_OK)
       throw std::runtime_error(last_error());
-    pose_pub_ = nh.advertise<geometry_msgs::TransformStamped>(pose_topic, 1000);
+    std::string pose_type;
+    pnh.param<std::string>("pose_type", pose_type, "TransformStamped");
+    if (pose_type != "TransformStamped" && pose_type != "PoseStamped")
+      throw std::runtime_error("parameter ~pose_type `" + pose_type +
+                               "`: expected TransformStamped or PoseStamped");
+    pose_stamped_ = pose_type == "PoseStamped";
+    if (pose_stamped_)
+      pose_pub_ = nh.advertise<geometry_msgs::PoseStamped>(pose_topic, 1000);
+    else
+      pose_pub_ = nh.advertise<geometry_msgs::TransformStamped>(pose_topic, 1000);
     clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 10);
     cmd_sub_ = nh.subscribe(command_topic, 100, &Commands::on, &commands_,
                             ros::TransportHints().tcpNoDelay());
@@ -189,8 +200,21 @@ class SimNode {
         m.transform.translation.x = std::numeric_limits<double>::quiet_NaN();
         nan_sent_ = true;
       }
-      pose_pub_.publish(m);
+      if (pose_stamped_)
+        pose_pub_.publish(as_pose_stamped(m));
+      else
+        pose_pub_.publish(m);
     }
+  }
+
+  static geometry_msgs::PoseStamped as_pose_stamped(const geometry_msgs::TransformStamped& t) {
+    geometry_msgs::PoseStamped p;
+    p.header = t.header;
+    p.pose.position.x = t.transform.translation.x;
+    p.pose.position.y = t.transform.translation.y;
+    p.pose.position.z = t.transform.translation.z;
+    p.pose.orientation = t.transform.rotation;
+    return p;
   }
 
   void write_result(double mae, uint64_t steps, uint64_t missed, double wall_s,
@@ -216,6 +240,7 @@ class SimNode {
   Commands commands_;
   size_t published_ = 0;
   bool nan_sent_ = false;
+  bool pose_stamped_ = false;
   std::ofstream csv_;
   ros::Publisher pose_pub_, clock_pub_;
   ros::Subscriber cmd_sub_;
