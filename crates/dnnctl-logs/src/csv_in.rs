@@ -372,8 +372,10 @@ pub fn parse_table(path: &Path, bytes: &[u8], delim: char) -> Result<Table, LogE
                 None,
                 format!(
                     "the row has {} fields, the header has {own} (expected one value per \
-                     column; a cell holding the delimiter must be quoted)",
-                    r.cells.len()
+                     column; a cell holding the delimiter must be quoted; the row starts at \
+                     byte offset {})",
+                    r.cells.len(),
+                    r.byte
                 ),
             ));
         }
@@ -466,7 +468,10 @@ mod tests {
             e.contains("line 2: the row has 4 fields, the header has 2"),
             "{e}"
         );
-        assert!(e.contains("must be quoted"), "{e}");
+        assert!(
+            e.contains("must be quoted; the row starts at byte offset 4)"),
+            "{e}"
+        );
     }
 
     #[test]
