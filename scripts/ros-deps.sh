@@ -10,11 +10,11 @@ set -euo pipefail
 PACKAGES=(ros-core libroscpp-dev librosconsole-dev libstd-msgs-dev libstd-srvs-dev
   libgeometry-msgs-dev libnav-msgs-dev libdiagnostic-msgs-dev
   python3-rospy python3-rosbag python3-geometry-msgs python3-nav-msgs python3-std-msgs
-  python3-std-srvs python3-diagnostic-msgs g++ cmake pkg-config)
+  python3-std-srvs python3-diagnostic-msgs g++ pkg-config)
 
 missing=()
 for p in "${PACKAGES[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+  [ "$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null)" = "install ok installed" ] || missing+=("$p")
 done
 if [ ${#missing[@]} -eq 0 ]; then
   exit 0

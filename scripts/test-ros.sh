@@ -11,6 +11,8 @@
 #     loop back after it) and sends one NaN pose (refused and counted);
 #  3. calls ~save_weights and switches ~mode to pid after that flight, and flies
 #     `evaluate --model` on the weights the node saved at shutdown;
+#  4. runs scripts/ros-deps.sh with no apt-get or dpkg-query on the PATH: it must fail
+#     naming the missing packages;
 # then stops roscore. tests/ros/check.py checks the numbers.
 #   bash scripts/test-ros.sh [DURATION_S]    (default 30 s after the 5 s hover)
 set -euo pipefail
@@ -77,5 +79,17 @@ echo "-- watchdog: no poses from t = 10 s to 11 s; a NaN pose at 20 s"
 fly guards "$TRAJ_slow" online _pose_gap_from_s:=10.0 _pose_gap_to_s:=11.0 _nan_pose_at_s:=20.0
 echo "-- evaluate --model on the weights the node saved"
 "$BIN" evaluate --model "$OUT/slow_online.learned.json" --reports "$OUT/reports" --name learned --duration 5 --repetitions 1 --quiet --json >"$OUT/learned.evaluate.json"
+echo "-- a machine without apt: scripts/ros-deps.sh names what is missing and fails"
+NO_APT="$OUT/no-apt-path"
+mkdir -p "$NO_APT"
+if env PATH="$NO_APT" /bin/bash scripts/ros-deps.sh 2>"$OUT/no-apt.log"; then
+  echo "FAILED: scripts/ros-deps.sh succeeded without apt-get and dpkg-query" >&2
+  exit 1
+fi
+grep -q "missing Debian packages: ros-core libroscpp-dev" "$OUT/no-apt.log" || {
+  echo "FAILED: scripts/ros-deps.sh without apt said:" >&2
+  cat "$OUT/no-apt.log" >&2
+  exit 1
+}
 python3 tests/ros/check.py "$OUT"
 echo "== ROS tests: ${SECONDS} s"
