@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 MAE_TOLERANCE = 0.05        # relative, against evaluate's
+SAME_FLIGHT_TOLERANCE = 1e-6  # relative, the same flight over the graph twice
 STEP_P99_LIMIT_US = 100.0
 POSE_TIMEOUT_S = 0.1        # dnnctl_node's default ~pose_timeout_s
 CONTROL_PERIOD_S = 0.01
@@ -55,11 +56,14 @@ def closed_loop(out, failures):
 
 
 def pose_stamped(out, failures):
-    """The same poses as PoseStamped instead of TransformStamped: the same flight."""
+    """The same poses as PoseStamped instead of TransformStamped: the same flight, up to a
+    pose that arrives after its step's clock (rare: it moves the MAE by about 1e-8)."""
     a = load(out / "slow_online.result.json")["mae_m"]
     b = load(out / "slow_online_posestamped.result.json")["mae_m"]
-    print(f"\nslow circle online, poses as PoseStamped: MAE {b} m (TransformStamped: {a} m)")
-    if a != b:
+    diff = abs(b - a) / a
+    print(f"\nslow circle online, poses as PoseStamped: MAE {b} m (TransformStamped: {a} m, "
+          f"relative difference {diff:.1e})")
+    if diff > SAME_FLIGHT_TOLERANCE:
         failures.append(f"PoseStamped: MAE {b} m, TransformStamped {a} m")
 
 
