@@ -162,6 +162,11 @@ fn evaluate_and_pretrain_refuse_options_of_what_they_do_not_run() {
         &["seeds", "--models", l, "--reports", r, "--window", "5"],
         &["--window 5"],
     );
+    for bounding in [&[][..], &["--bounding", "projection"]] {
+        let mut args = vec!["evaluate", "--reports", r, "--dead-zone", "1"];
+        args.extend(bounding);
+        refused_args(&args, &["--dead-zone 1", "--bounding dead-zone"]);
+    }
     let model = t.path().join("m.json");
     refused_args(
         &[

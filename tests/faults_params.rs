@@ -177,6 +177,21 @@ fn bad_evaluate_options_are_refused_before_flying() {
             &["--window", "1 to 1000"],
         ),
         (&["--scales", "1e300,1"], &["--scales", "(0, 100]"]),
+        (&["--bias-rate", "2"], &["--bias-rate", "0 to 1"]),
+        (&["--bias-rate", "NaN"], &["--bias-rate", "0 to 1"]),
+        (&["--bias-bound", "0"], &["--bias-bound", "greater than 0"]),
+        (
+            &["--learner", "ff", "--bias-bound", "1.5"],
+            &["--bias-bound", "at most 1"],
+        ),
+        (
+            &["--bounding", "dead-zone", "--dead-zone=-1"],
+            &["--dead-zone", "0 or more"],
+        ),
+        (
+            &["--bounding", "projection", "--weight-bound", "inf"],
+            &["--weight-bound", "finite with the projection"],
+        ),
         (&["--repetitions", "0"], &["--repetitions", "1 to 1000"]),
         (
             &["--repetitions", "4000000000"],

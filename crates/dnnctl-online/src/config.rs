@@ -7,6 +7,7 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::bias::{BiasConfig, MAX_BIAS_RATE, MAX_SMOOTHING_STEPS};
 pub use crate::feedforward::{FeedForwardConfig, MAX_FEEDFORWARD_RATE, MAX_PREVIEW_S};
 
 /// How the net is updated at each step; each variant is a rule of [`crate::rules`].
@@ -20,6 +21,30 @@ pub enum UpdateRule {
     /// samples, its inverse-Hessian estimate kept across control steps; see
     /// [`crate::rules::quasi_newton`].
     QuasiNewton { window: usize },
+}
+
+/// How the leak and the bound keep the net's weights near DNN0's (applied by both rules of
+/// [`crate::rules`] after each update). With `w0` DNN0's weight and `d = w - w0`:
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Bounding {
+    /// The sigma-modification: `d <- d - leak d` every step, an update that leaves
+    /// `weight_bound` rolled back. It pulls every correction back to DNN0 with a time
+    /// constant of `1 / leak` steps, a persistent one too (the default: the paper's row).
+    #[default]
+    Sigma,
+    /// The leak on the part of `d` beyond `radius` only (`d <- d - leak (d - clip(d,
+    /// radius))`): a correction within `radius` of DNN0 (same units as `weight_bound`) is
+    /// kept, one beyond it is pulled back to `radius`.
+    DeadZone { radius: f64 },
+    /// The e-modification (Narendra & Annaswamy, 1987): the leak scaled by
+    /// `min(1, |e| / E)`, the step's error over the axis's fuzzy error scale, so the pull
+    /// fades as the error does and a correction that cancelled the error is kept.
+    EModification,
+    /// Projection onto the box `|d| <= weight_bound` instead of a rollback (the discrete
+    /// form of Lavretsky & Wise's projection operator): an update that leaves the bound is
+    /// clipped to it, and a leak of 0 is meant (it needs a finite `weight_bound`).
+    Projection,
 }
 
 /// Settings of the online learner, shared by the three axes (a missing field, when read,
@@ -46,6 +71,12 @@ pub struct LearnerConfig {
     /// with the linear extension it keeps the quick start's DNN0 from lapping the fast
     /// circle (0.816 m without it, 0.557 m with it; `docs/experiments.md`).
     pub normalize: bool,
+    /// How the leak and the bound act on the net's weights (see [`Bounding`]).
+    pub bounding: Bounding,
+    /// An adaptive bias per axis added to the command ([`crate::bias`]); `None`: none (the
+    /// paper's learner).
+    #[serde(default)]
+    pub bias: Option<BiasConfig>,
     /// The learner beyond the paper: a feed-forward term learnt alongside the net from the
     /// same correction ([`crate::feedforward`]); `None`: the paper's learner alone.
     #[serde(default)]
@@ -61,6 +92,8 @@ impl Default for LearnerConfig {
             leak: 3e-4,
             weight_bound: 10.0,
             normalize: true,
+            bounding: Bounding::Sigma,
+            bias: None,
             feedforward: None,
         }
     }
@@ -91,6 +124,12 @@ pub enum LearnerConfigError {
     FfPreview(f64),
     FfLeak(f64),
     FfWeightBound(f64),
+    DeadZone(f64),
+    /// Projection with an infinite `weight_bound`: nothing to project onto.
+    ProjectionBound(f64),
+    BiasRate(f64),
+    BiasBound(f64),
+    BiasSmoothing(f64),
 }
 
 impl LearnerConfigError {
@@ -108,6 +147,11 @@ impl LearnerConfigError {
             LearnerConfigError::FfPreview(_) => "ff_preview",
             LearnerConfigError::FfLeak(_) => "ff_leak",
             LearnerConfigError::FfWeightBound(_) => "ff_weight_bound",
+            LearnerConfigError::DeadZone(_) => "dead_zone",
+            LearnerConfigError::ProjectionBound(_) => "weight_bound",
+            LearnerConfigError::BiasRate(_) => "bias_rate",
+            LearnerConfigError::BiasBound(_) => "bias_bound",
+            LearnerConfigError::BiasSmoothing(_) => "bias_smoothing_steps",
         }
     }
 
@@ -128,6 +172,17 @@ impl LearnerConfigError {
             LearnerConfigError::FfPreview(_) => "0 to 2 s",
             LearnerConfigError::FfLeak(_) => "0 to 1 (0: no leak)",
             LearnerConfigError::FfWeightBound(_) => "greater than 0 and finite",
+            LearnerConfigError::DeadZone(_) => {
+                "0 or more and finite, a distance of a weight from DNN0's"
+            }
+            LearnerConfigError::ProjectionBound(_) => {
+                "finite with the projection bounding (the box it projects onto)"
+            }
+            LearnerConfigError::BiasRate(_) => "0 to 1 (a fraction of the correction per step)",
+            LearnerConfigError::BiasBound(_) => {
+                "greater than 0 and at most 1 (a fraction of the command limit)"
+            }
+            LearnerConfigError::BiasSmoothing(_) => "1 to 10000 control steps",
         }
     }
 
@@ -142,7 +197,12 @@ impl LearnerConfigError {
             | LearnerConfigError::FfVelocityRate(v)
             | LearnerConfigError::FfPreview(v)
             | LearnerConfigError::FfLeak(v)
-            | LearnerConfigError::FfWeightBound(v) => v.to_string(),
+            | LearnerConfigError::FfWeightBound(v)
+            | LearnerConfigError::DeadZone(v)
+            | LearnerConfigError::ProjectionBound(v)
+            | LearnerConfigError::BiasRate(v)
+            | LearnerConfigError::BiasBound(v)
+            | LearnerConfigError::BiasSmoothing(v) => v.to_string(),
             LearnerConfigError::GradientSteps(n) => n.to_string(),
             LearnerConfigError::Window(n) => n.to_string(),
         }
@@ -164,6 +224,16 @@ impl fmt::Display for LearnerConfigError {
 impl std::error::Error for LearnerConfigError {}
 
 impl LearnerConfig {
+    /// The defaults of the learner beyond the paper (`--learner ff`): the paper's learner's
+    /// with the feed-forward and the adaptive bias (measured in `docs/experiments.md`).
+    pub fn beyond_paper() -> LearnerConfig {
+        LearnerConfig {
+            feedforward: Some(FeedForwardConfig::default()),
+            bias: Some(BiasConfig::default()),
+            ..LearnerConfig::default()
+        }
+    }
+
     /// Checks every setting before anything flies: a NaN rate rolls back every update, a
     /// negative one climbs the loss, a zero window divides by nothing. Infinite
     /// `weight_bound` is allowed (no bound); nothing else may be non-finite.
@@ -181,6 +251,7 @@ impl LearnerConfig {
         if self.weight_bound.is_nan() || self.weight_bound <= 0.0 {
             return Err(LearnerConfigError::WeightBound(self.weight_bound));
         }
+        self.validate_bounding()?;
         if let Some(ff) = &self.feedforward {
             if !within(ff.acceleration_rate, MAX_FEEDFORWARD_RATE) {
                 return Err(LearnerConfigError::FfAccelerationRate(ff.acceleration_rate));
@@ -207,6 +278,31 @@ impl LearnerConfig {
             }
             _ => Ok(()),
         }
+    }
+
+    /// The checks of [`Bounding`] and of the adaptive bias.
+    fn validate_bounding(&self) -> Result<(), LearnerConfigError> {
+        match self.bounding {
+            Bounding::DeadZone { radius } if !(radius.is_finite() && radius >= 0.0) => {
+                return Err(LearnerConfigError::DeadZone(radius));
+            }
+            Bounding::Projection if !self.weight_bound.is_finite() => {
+                return Err(LearnerConfigError::ProjectionBound(self.weight_bound));
+            }
+            _ => {}
+        }
+        if let Some(b) = &self.bias {
+            if !(0.0..=MAX_BIAS_RATE).contains(&b.rate) {
+                return Err(LearnerConfigError::BiasRate(b.rate));
+            }
+            if !(b.bound > 0.0 && b.bound <= 1.0) {
+                return Err(LearnerConfigError::BiasBound(b.bound));
+            }
+            if !(1.0..=MAX_SMOOTHING_STEPS).contains(&b.smoothing_steps) {
+                return Err(LearnerConfigError::BiasSmoothing(b.smoothing_steps));
+            }
+        }
+        Ok(())
     }
 }
 

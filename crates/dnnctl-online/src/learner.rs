@@ -25,6 +25,8 @@ use std::fmt;
 use dnnctl_nn::net::{Net, Workspace};
 use serde::{Deserialize, Serialize};
 
+use crate::bias::AdaptiveBias;
+use crate::config::Bounding;
 pub use crate::config::{
     LearnerConfig, LearnerConfigError, UpdateRule, MAX_ALPHA, MAX_GRADIENT_STEPS,
     MAX_LEARNING_RATE, MAX_WINDOW,
@@ -219,6 +221,8 @@ pub struct AxisLearner {
     ws: Workspace,
     rule: AnyRule,
     feedforward: Option<FeedForward>,
+    bias: Option<AdaptiveBias>,
+    bounding: Bounding,
     pub events: Events,
 }
 
@@ -231,6 +235,8 @@ impl AxisLearner {
             alpha: config.alpha,
             rule: AnyRule::new(&config, params.len()),
             feedforward: config.feedforward.map(FeedForward::new),
+            bias: config.bias.map(AdaptiveBias::new),
+            bounding: config.bounding,
             params0: params.clone(),
             backup: params.clone(),
             params,
@@ -256,6 +262,20 @@ impl AxisLearner {
     /// The feed-forward weights `[acceleration, velocity]`, when the learner has them.
     pub fn feedforward_weights(&self) -> Option<[f64; 2]> {
         self.feedforward.map(|f| f.weights())
+    }
+
+    /// The adaptive bias (command units), when the learner has one.
+    pub fn bias(&self) -> Option<f64> {
+        self.bias.map(|b| b.command())
+    }
+
+    /// What the leak is multiplied by at this step: `min(1, |e| / E)` with the
+    /// e-modification, else 1.
+    fn leak_scale(&self, x: &Inputs) -> f64 {
+        match self.bounding {
+            Bounding::EModification => (x[0] / self.setup.error_scale_m).abs().min(1.0),
+            _ => 1.0,
+        }
     }
 
     /// The fuzzy correction for this step's error and error rate (command units).
@@ -294,6 +314,9 @@ impl AxisLearner {
             if let Some(ff) = &mut self.feedforward {
                 ff.reset();
             }
+            if let Some(b) = &mut self.bias {
+                b.reset();
+            }
             return u.clamp(-limit, limit);
         }
         let du = self.correction(x_true);
@@ -303,12 +326,16 @@ impl AxisLearner {
         );
         let u_ff = self.feedforward.map_or(0.0, |ff| ff.command(&features));
         let u_net = u;
-        let u = u_net + if u_ff.is_finite() { u_ff } else { 0.0 };
-        if let Some(ff) = &mut self.feedforward {
-            // Anti-windup: a command at the limit cannot follow a correction pushing it
-            // further, so the feed-forward does not learn from it.
-            if u.abs() < limit || du * u < 0.0 {
+        let u_bias = self.bias.map_or(0.0, |b| b.command());
+        let u = u_net + u_bias + if u_ff.is_finite() { u_ff } else { 0.0 };
+        // Anti-windup: a command at the limit cannot follow a correction pushing it
+        // further, so neither the feed-forward nor the bias learns from it.
+        if u.abs() < limit || du * u < 0.0 {
+            if let Some(ff) = &mut self.feedforward {
                 ff.update(&features, du / limit);
+            }
+            if let Some(b) = &mut self.bias {
+                b.update(du, limit);
             }
         }
         let saturated = u.abs() >= limit;
@@ -326,12 +353,14 @@ impl AxisLearner {
             .scale_input(x_true)
             .iter()
             .fold(1.0f64, |m, v| m.max(v.abs()));
+        let leak_scale = self.leak_scale(x_true);
         let mut weights = Weights {
             net: &self.net,
             params: &mut self.params,
             params0: &self.params0,
             ws: &mut self.ws,
             input_reach,
+            leak_scale,
         };
         if !self.rule.update(&mut weights, x, ys, target_s) {
             self.events.rollback += 1;
@@ -404,6 +433,7 @@ mod tests {
             params0: &l.params0,
             ws: &mut l.ws,
             input_reach: 1.0,
+            leak_scale: 1.0,
         };
         assert!(rule.window_grads_valid);
         rule.sum_window_gradients();

@@ -4,6 +4,8 @@
 //!
 //! - [`fuzzy`]: the Mamdani rule base and its closed form (the paper's eq. 9), shown equal;
 //! - [`config`]: the learner's settings and their check before a flight;
+//! - [`bias`]: an adaptive bias per axis, integral action kept by a bound instead of a
+//!   leak, for persistent disturbances;
 //! - [`feedforward`]: the learner beyond the paper, a feed-forward term from the reference's
 //!   derivatives learnt with the same fuzzy correction as teacher;
 //! - [`rules`]: the update rules, one type per family behind one trait (gradient, the
@@ -18,6 +20,7 @@
 //!
 //! It depends on the net crate only; it knows nothing of the simulator.
 
+pub mod bias;
 pub mod config;
 pub mod controller;
 pub mod feedforward;
@@ -26,7 +29,8 @@ pub mod learner;
 pub mod rules;
 pub mod settings;
 
-pub use config::{FeedForwardConfig, LearnerConfig};
+pub use bias::BiasAxes;
+pub use config::{BiasConfig, Bounding, FeedForwardConfig, LearnerConfig};
 pub use controller::NetController;
 use learner::{AxisLearner, AxisSetup, Events, FrozenAxis, Inputs, StepInput};
 pub use settings::{BeyondRange, Mode, Settings};
@@ -54,10 +58,15 @@ impl Controllers {
         config: LearnerConfig,
     ) -> Controllers {
         let [a, b, c] = nets;
+        // The adaptive bias only on the axes it is configured for.
+        let on = |axis: usize| LearnerConfig {
+            bias: config.bias.filter(|b| b.axes.has(axis)),
+            ..config
+        };
         Controllers::Online(Box::new([
-            AxisLearner::new(a, setups[0], config),
-            AxisLearner::new(b, setups[1], config),
-            AxisLearner::new(c, setups[2], config),
+            AxisLearner::new(a, setups[0], on(0)),
+            AxisLearner::new(b, setups[1], on(1)),
+            AxisLearner::new(c, setups[2], on(2)),
         ]))
     }
 

@@ -8,6 +8,7 @@
 //! ```json
 //! { "mode": "online", "alpha": 0.1, "learning_rate": 0.0003, "leak": 0.0003,
 //!   "weight_bound": 10.0, "rule": { "rule": "gradient", "steps": 1 }, "normalize": false,
+//!   "bounding": { "kind": "sigma" }, "bias": { "rate": 0.05, "bound": 0.8 },
 //!   "scales": null, "beyond_range": "linear" }
 //! ```
 //! `weight_bound` may be `"inf"` or `null` (no bound; JSON has no infinity).
@@ -359,7 +360,7 @@ pub fn axis_setups(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::UpdateRule;
+    use crate::config::{BiasConfig, Bounding, UpdateRule};
 
     #[test]
     fn empty_json_is_the_defaults_and_every_key_round_trips() {
@@ -370,6 +371,13 @@ mod tests {
                 alpha: 0.2,
                 rule: UpdateRule::QuasiNewton { window: 5 },
                 normalize: true,
+                bounding: Bounding::DeadZone { radius: 0.5 },
+                bias: Some(BiasConfig {
+                    rate: 0.05,
+                    bound: 0.8,
+                    smoothing_steps: 300.0,
+                    axes: crate::BiasAxes::Vertical,
+                }),
                 ..LearnerConfig::default()
             },
             scales: Some([0.3, 0.7]),
@@ -394,6 +402,23 @@ mod tests {
             (r#"{"leak": 2}"#, "leak 2 is out of range"),
             (r#"{"scales": [0, 1]}"#, "scales 0 is out of range"),
             (r#"{"mode": "fast"}"#, "unknown variant `fast`"),
+            (
+                r#"{"bias": {"rate": 2, "bound": 1}}"#,
+                "bias_rate 2 is out of range",
+            ),
+            (r#"{"bias": {"rate": 0.1}}"#, "missing field `bound`"),
+            (
+                r#"{"bias": {"rate": 0.1, "bound": 1, "smoothing_steps": 0.5}}"#,
+                "bias_smoothing_steps 0.5 is out of range",
+            ),
+            (
+                r#"{"bounding": {"kind": "dead_zone", "radius": -1}}"#,
+                "dead_zone -1 is out of range",
+            ),
+            (
+                r#"{"bounding": {"kind": "projection"}, "weight_bound": "inf"}"#,
+                "weight_bound inf is out of range",
+            ),
             ("[1]", "expected a JSON object"),
             ("{", "EOF"),
         ];

@@ -7,7 +7,9 @@ use std::path::Path;
 use anyhow::Result;
 use dnnctl_lab::NetControllers;
 use dnnctl_online::learner::{LearnerConfig, UpdateRule};
-use dnnctl_online::{BeyondRange, FeedForwardConfig, Mode, Settings};
+use dnnctl_online::{
+    BeyondRange, BiasAxes, BiasConfig, Bounding, FeedForwardConfig, Mode, Settings,
+};
 use serde::{Serialize, Serializer};
 
 /// `--update`: the online update rule.
@@ -37,6 +39,39 @@ impl From<BeyondRangeArg> for BeyondRange {
             BeyondRangeArg::Linear => BeyondRange::Linear,
             BeyondRangeArg::Clamp => BeyondRange::Clamp,
             BeyondRangeArg::Extrapolate => BeyondRange::Extrapolate,
+        }
+    }
+}
+
+/// `--bounding`: how the leak and the bound keep the net's weights near DNN0's.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BoundingArg {
+    // Plain comments, not doc comments (see Update). The leak on every weight's distance
+    // from DNN0 (sigma-modification).
+    Sigma,
+    // The leak on the distance beyond --dead-zone only.
+    DeadZone,
+    // The leak scaled by the error (e-modification).
+    EModification,
+    // No rollback at --weight-bound: weights clipped to it (projection).
+    Projection,
+}
+
+/// `--bias-axes`: [`BiasAxes`] on the command line.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BiasAxesArg {
+    // Plain comments, not doc comments (see Update).
+    All,
+    Vertical,
+}
+
+impl From<BiasAxesArg> for BiasAxes {
+    fn from(a: BiasAxesArg) -> BiasAxes {
+        match a {
+            BiasAxesArg::All => BiasAxes::All,
+            BiasAxesArg::Vertical => BiasAxes::Vertical,
         }
     }
 }
@@ -116,6 +151,32 @@ pub struct LearnerArgs {
     /// With --learner ff: largest feed-forward weight magnitude (rad per g), > 0.
     #[arg(long, default_value_t = FeedForwardConfig::default().weight_bound)]
     pub ff_weight_bound: f64,
+    /// How the leak and the bound act on the net's weights: sigma (the leak on every weight's
+    /// distance from DNN0), dead-zone (the leak on the distance beyond --dead-zone only),
+    /// e-modification (the leak scaled by the error over its fuzzy scale, at most 1) or
+    /// projection (weights clipped to --weight-bound instead of a rollback) [default: the
+    /// learner's: paper sigma, ff see docs/experiments.md]
+    #[arg(long, value_enum)]
+    pub bounding: Option<BoundingArg>,
+    /// With --bounding dead-zone: the distance of a weight from DNN0's that the leak leaves
+    /// alone, 0 or more [default: 1]
+    #[arg(long)]
+    pub dead_zone: Option<f64>,
+    /// Adaptive bias per axis: the fraction of the fuzzy correction added to an offset on
+    /// the command every step, 0 to 1 (0: no bias) [default: the learner's: paper 0]
+    #[arg(long)]
+    pub bias_rate: Option<f64>,
+    /// Largest adaptive bias, as a fraction of the axis's command limit, in (0, 1]
+    /// [default: the learner's]
+    #[arg(long)]
+    pub bias_bound: Option<f64>,
+    /// The adaptive bias integrates the running mean of the correction over this many
+    /// control steps, 1 to 10000 (1: the correction itself) [default: the learner's]
+    #[arg(long)]
+    pub bias_smoothing_steps: Option<f64>,
+    /// The axes with the adaptive bias: all, or vertical (z only) [default: the learner's]
+    #[arg(long, value_enum)]
+    pub bias_axes: Option<BiasAxesArg>,
     /// Fuzzy correction size, as a fraction of the axis's command limit (0 to 1).
     #[arg(long, default_value_t = LearnerConfig::default().alpha)]
     pub alpha: f64,
@@ -160,6 +221,9 @@ pub struct LearnerArgs {
     pub normalize: bool,
 }
 
+/// `--dead-zone` when not given.
+const DEFAULT_DEAD_ZONE: f64 = 1.0;
+
 /// `--gradient-steps` when not given.
 const DEFAULT_GRADIENT_STEPS: u32 = 1;
 /// `--window` when not given.
@@ -201,12 +265,18 @@ impl LearnerArgs {
             leak: self.ff_leak,
             weight_bound: self.ff_weight_bound,
         };
+        let defaults = match self.learner {
+            Learner::Paper => LearnerConfig::default(),
+            Learner::Ff => LearnerConfig::beyond_paper(),
+        };
         let config = LearnerConfig {
             alpha: self.alpha,
             learning_rate: self.learning_rate,
             leak: self.leak,
             weight_bound: self.weight_bound,
             normalize: self.normalize,
+            bounding: self.bounding(defaults.bounding)?,
+            bias: self.bias(defaults.bias),
             feedforward: (self.learner == Learner::Ff).then_some(ff),
             rule: match self.update {
                 Update::QuasiNewton => UpdateRule::QuasiNewton {
@@ -250,5 +320,45 @@ impl LearnerArgs {
             _ => {}
         }
         Ok(config)
+    }
+
+    /// `--bias-*`, each not given the learner's default (`default`, or
+    /// [`BiasConfig::default`]'s bound and smoothing when the learner has no bias); `None`
+    /// when the learner has none and no --bias-* is given.
+    fn bias(&self, default: Option<BiasConfig>) -> Option<BiasConfig> {
+        let d = default.unwrap_or(BiasConfig {
+            rate: 0.0,
+            ..BiasConfig::default()
+        });
+        let bias = BiasConfig {
+            rate: self.bias_rate.unwrap_or(d.rate),
+            bound: self.bias_bound.unwrap_or(d.bound),
+            smoothing_steps: self.bias_smoothing_steps.unwrap_or(d.smoothing_steps),
+            axes: self.bias_axes.map_or(d.axes, BiasAxes::from),
+        };
+        // Any --bias-* given is checked, a NaN rate too.
+        let given = self.bias_rate.is_some()
+            || self.bias_bound.is_some()
+            || self.bias_smoothing_steps.is_some()
+            || self.bias_axes.is_some();
+        (default.is_some() || given).then_some(bias)
+    }
+
+    /// `--bounding` and `--dead-zone`, or the learner's default.
+    fn bounding(&self, default: Bounding) -> Result<Bounding> {
+        let radius = self.dead_zone.unwrap_or(DEFAULT_DEAD_ZONE);
+        Ok(match self.bounding {
+            None if self.dead_zone.is_some() => {
+                anyhow::bail!("--dead-zone {radius} is for --bounding dead-zone; give it too")
+            }
+            None => default,
+            Some(BoundingArg::DeadZone) => Bounding::DeadZone { radius },
+            Some(_) if self.dead_zone.is_some() => {
+                anyhow::bail!("--dead-zone {radius} is for --bounding dead-zone only")
+            }
+            Some(BoundingArg::Sigma) => Bounding::Sigma,
+            Some(BoundingArg::EModification) => Bounding::EModification,
+            Some(BoundingArg::Projection) => Bounding::Projection,
+        })
     }
 }

@@ -10,10 +10,10 @@
 //! (checked by [`crate::LearnerConfig::validate`]); one gradient buffer of the net's size,
 //! made in [`GradientRule::new`], so a step does not allocate.
 
-use crate::config::LearnerConfig;
+use crate::config::{Bounding, LearnerConfig};
 use crate::learner::Inputs;
 
-use super::{Rule, Weights};
+use super::{project_and_check, pull, Rule, Weights};
 
 /// Gradient steps on the new sample.
 #[derive(Debug, Clone)]
@@ -23,6 +23,7 @@ pub struct GradientRule {
     normalize: bool,
     leak: f64,
     weight_bound: f64,
+    bounding: Bounding,
     grad: Vec<f64>,
 }
 
@@ -36,6 +37,7 @@ impl GradientRule {
             normalize: config.normalize,
             leak: config.leak,
             weight_bound: config.weight_bound,
+            bounding: config.bounding,
             grad: vec![0.0; n_params],
         }
     }
@@ -65,16 +67,28 @@ impl GradientRule {
         }
     }
 
-    /// `w <- w - leak (w - w0)`, and whether every weight is finite and within the bound of
-    /// DNN0's, in one pass (no early exit, so it vectorizes).
+    /// `w <- w - leak (w - w0)` (as [`Bounding`] says), then the bound: whether every weight
+    /// is finite and within it of DNN0's.
     fn leak_and_check(&self, weights: &mut Weights<'_>) -> bool {
-        let (leak, bound) = (self.leak, self.weight_bound);
-        let mut ok = true;
-        for (w, w0) in weights.params.iter_mut().zip(weights.params0) {
-            *w -= leak * (*w - *w0);
-            ok &= w.is_finite() & ((*w - *w0).abs() <= bound);
+        let leak = self.leak * weights.leak_scale;
+        if self.bounding == Bounding::Sigma {
+            // The paper's row: one pass without a branch, so it vectorizes.
+            let mut ok = true;
+            for (w, w0) in weights.params.iter_mut().zip(weights.params0) {
+                *w -= leak * (*w - *w0);
+                ok &= w.is_finite() & ((*w - *w0).abs() <= self.weight_bound);
+            }
+            return ok;
         }
-        ok
+        for (w, w0) in weights.params.iter_mut().zip(weights.params0) {
+            *w -= pull(self.bounding, leak, *w - *w0);
+        }
+        project_and_check(
+            self.bounding,
+            weights.params,
+            weights.params0,
+            self.weight_bound,
+        )
     }
 }
 

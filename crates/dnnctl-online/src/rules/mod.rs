@@ -14,7 +14,7 @@ pub mod quasi_newton;
 
 use dnnctl_nn::net::{Net, Workspace};
 
-use crate::config::{LearnerConfig, UpdateRule};
+use crate::config::{Bounding, LearnerConfig, UpdateRule};
 use crate::learner::Inputs;
 pub use gradient::GradientRule;
 pub use quasi_newton::QuasiNewtonRule;
@@ -30,6 +30,9 @@ pub struct Weights<'a> {
     /// normalized rate divides by, squared. The input a rule is given may be clamped to the
     /// training range ([`crate::BeyondRange`]); this is measured before the clamp.
     pub input_reach: f64,
+    /// What the leak is multiplied by this step: 1, or with [`Bounding::EModification`] the
+    /// step's error over the fuzzy error scale, at most 1.
+    pub leak_scale: f64,
 }
 
 /// One family of update of the learner's weights.
@@ -81,9 +84,54 @@ impl Rule for AnyRule {
     }
 }
 
-/// Whether every weight is finite and within `bound` (max norm) of DNN0's.
-fn within_bound(params: &[f64], params0: &[f64], bound: f64) -> bool {
-    params.iter().zip(params0).fold(true, |ok, (w, w0)| {
-        ok & w.is_finite() & ((w - w0).abs() <= bound)
-    })
+/// The leak's pull on a weight whose distance from DNN0's is `d` (what is subtracted from
+/// it): `leak d`, or with a dead zone `leak` times the part of `d` beyond its radius.
+fn pull(bounding: Bounding, leak: f64, d: f64) -> f64 {
+    match bounding {
+        Bounding::DeadZone { radius } => leak * (d - d.clamp(-radius, radius)),
+        _ => leak * d,
+    }
+}
+
+/// After an update: with [`Bounding::Projection`] every weight clipped into `bound` of
+/// DNN0's; then whether every weight is finite and within the bound (max norm), in one pass
+/// without early exit.
+fn project_and_check(bounding: Bounding, params: &mut [f64], params0: &[f64], bound: f64) -> bool {
+    let project = bounding == Bounding::Projection;
+    let mut ok = true;
+    for (w, w0) in params.iter_mut().zip(params0) {
+        if project {
+            // NaN stays NaN (and is caught below); the bound is finite (validated).
+            *w = w.clamp(w0 - bound, w0 + bound);
+        }
+        ok &= w.is_finite() & ((*w - w0).abs() <= bound);
+    }
+    ok
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_dead_zone_pulls_only_the_excess_and_projection_clips() {
+        let zone = Bounding::DeadZone { radius: 0.5 };
+        assert_eq!(pull(zone, 0.1, 0.3), 0.0);
+        assert!((pull(zone, 0.1, -2.5) + 0.2).abs() < 1e-15);
+        assert_eq!(pull(Bounding::Sigma, 0.1, 0.3), 0.1 * 0.3);
+        let w0 = [1.0, -1.0, 0.0];
+        let mut w = [3.0, -1.5, f64::NAN];
+        assert!(!project_and_check(Bounding::Projection, &mut w, &w0, 1.0));
+        assert_eq!(&w[..2], &[2.0, -1.5]);
+        let mut w = [3.0, -1.5];
+        assert!(project_and_check(
+            Bounding::Projection,
+            &mut w,
+            &w0[..2],
+            1.0
+        ));
+        let mut w = [3.0, -1.5];
+        assert!(!project_and_check(Bounding::Sigma, &mut w, &w0[..2], 1.0));
+        assert_eq!(w, [3.0, -1.5], "no projection: the caller rolls back");
+    }
 }

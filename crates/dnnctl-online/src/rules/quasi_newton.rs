@@ -16,10 +16,10 @@
 //! per-sample gradients (`window * n`) are made in [`QuasiNewtonRule::new`]: a step does not
 //! allocate, but costs a forward and backward pass per window sample.
 
-use crate::config::LearnerConfig;
+use crate::config::{Bounding, LearnerConfig};
 use crate::learner::Inputs;
 
-use super::{within_bound, Rule, Weights};
+use super::{project_and_check, pull, Rule, Weights};
 
 /// BFGS on a window of recent samples.
 #[derive(Debug, Clone)]
@@ -27,6 +27,7 @@ pub struct QuasiNewtonRule {
     learning_rate: f64,
     leak: f64,
     weight_bound: f64,
+    bounding: Bounding,
     /// Inverse Hessian estimate, row-major `n * n`.
     h_inv: Vec<f64>,
     /// The window's gradient at the current weights.
@@ -60,6 +61,7 @@ impl QuasiNewtonRule {
             learning_rate: config.learning_rate,
             leak: config.leak,
             weight_bound: config.weight_bound,
+            bounding: config.bounding,
             h_inv,
             grad: vec![0.0; n],
             grad_prev: vec![0.0; n],
@@ -137,7 +139,7 @@ impl QuasiNewtonRule {
         for (w, s) in weights.params.iter_mut().zip(&self.step) {
             *w += s;
         }
-        let leak = self.leak;
+        let leak = self.leak * weights.leak_scale;
         if leak > 0.0 {
             for ((w, w0), s) in weights
                 .params
@@ -145,7 +147,7 @@ impl QuasiNewtonRule {
                 .zip(weights.params0)
                 .zip(&mut self.step)
             {
-                let pull = leak * (*w - *w0);
+                let pull = pull(self.bounding, leak, *w - *w0);
                 *w -= pull;
                 *s -= pull;
             }
@@ -183,7 +185,12 @@ impl QuasiNewtonRule {
 impl Rule for QuasiNewtonRule {
     fn update(&mut self, weights: &mut Weights<'_>, x: &Inputs, _ys: f64, target_s: f64) -> bool {
         self.quasi_newton_step(weights, x, target_s);
-        within_bound(weights.params, weights.params0, self.weight_bound)
+        project_and_check(
+            self.bounding,
+            weights.params,
+            weights.params0,
+            self.weight_bound,
+        )
     }
 
     /// Forgets the curvature (back to `learning_rate * I`) and the kept window gradients.
