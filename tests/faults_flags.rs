@@ -115,6 +115,8 @@ fn evaluate_and_pretrain_refuse_options_of_what_they_do_not_run() {
         ("--repetitions", "2"),
         ("--trajectory", "square"),
         ("--mass-factor", "1.2"),
+        ("--scenario", "wind-3"),
+        ("--tune-cache", "tuned"),
     ] {
         refused_args(
             &[

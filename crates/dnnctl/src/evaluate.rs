@@ -61,7 +61,7 @@ pub struct Args {
         "trajectory", "plane", "radius", "size", "side", "speed", "centre", "hover",
         "duration", "seed", "vehicle", "pid_from", "latency", "control_rate", "physics_rate",
         "mocap_rate", "position_noise", "drag", "wind", "gusts", "mass_factor", "payload",
-        "pid_xy", "pid_z", "repetitions", "mcap",
+        "pid_xy", "pid_z", "repetitions", "mcap", "tune_cache",
     ])]
     pub open_loop: bool,
     /// With --log: where the log's pose, reference and command are (as for ingest).
