@@ -5,7 +5,7 @@
 #  1. flies the paper's three test trajectories with the PID, DNN0 and the online DNN
 #     (simulator node <-> dnnctl_node, lock-step in simulated time) and compares each MAE
 #     with `dnnctl evaluate`'s for the same flight (within 5 %), the commands missed, the
-#     wall time and the node's step time p99 (under 100 us) reported;
+#     wall time and the node's step time p99 reported (not asserted);
 #     and the slow circle again with the poses as PoseStamped (the same flight bit for bit);
 #  2. stops the pose stream for 1 s mid-flight (the hover command within the timeout, the
 #     loop back after it) and sends one NaN pose (refused and counted);

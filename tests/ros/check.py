@@ -10,7 +10,8 @@ from pathlib import Path
 
 MAE_TOLERANCE = 0.05        # relative, against evaluate's
 SAME_FLIGHT_TOLERANCE = 1e-6  # relative, the same flight over the graph twice
-STEP_P99_LIMIT_US = 100.0
+# The step time is printed, not asserted: a timing target belongs to a benchmark, not to a
+# test a loaded machine can fail (docs/controller.md gives the measured p99).
 POSE_TIMEOUT_S = 0.1        # dnnctl_node's default ~pose_timeout_s
 CONTROL_PERIOD_S = 0.01
 GAP_S = (10.0, 11.0)        # scripts/test-ros.sh's pose gap
@@ -49,8 +50,6 @@ def closed_loop(out, failures):
                   f"| {res['wall_s']:.1f} | {diag['step_p99_us']:.1f} |")
             if res["stop"] != "finished" or abs(diff) > MAE_TOLERANCE:
                 failures.append(f"{name}: MAE {got} m against evaluate's {want} m ({res['stop']})")
-            if diag["step_p99_us"] >= STEP_P99_LIMIT_US:
-                failures.append(f"{name}: step time p99 {diag['step_p99_us']} us")
             if diag["stale_pose"] or diag["non_finite_pose"]:
                 failures.append(f"{name}: guards fired in a clean flight: {diag}")
 
