@@ -244,7 +244,12 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
             crate::messages::say!(
                 "PID tuned to the limit on the training flights: xy kp {} ki {} kd {}; PID \
                  tuned+FF: acceleration gain {}, velocity gain {} rad s/m, preview {} s",
-                g.kp, g.ki, g.kd, ff.acceleration_gain, ff.velocity_gain, ff.preview_s
+                g.kp,
+                g.ki,
+                g.kd,
+                ff.acceleration_gain,
+                ff.velocity_gain,
+                ff.preview_s
             );
         }
         Some(_) => {}
