@@ -206,6 +206,9 @@ fn a_flipped_byte_in_a_bags_index_never_costs_a_message() {
                 .unwrap_or_else(|e| panic!("{name}, byte {at} flipped: {e}"));
             assert_eq!(r.messages, total, "{name}, byte {at}: {:?}", r.findings);
             assert_eq!(got.counts.values().sum::<u64>(), total);
+            // Every message under its own topic: a flipped topic name in the index is found
+            // (the record names its topic twice) and the chunks' own records are read instead.
+            assert_eq!(got.counts, full.counts, "{name}, byte {at}: {:?}", r.findings);
             if r.findings
                 .iter()
                 .any(|f| f.what.contains("read in file order"))
@@ -219,8 +222,8 @@ fn a_flipped_byte_in_a_bags_index_never_costs_a_message() {
             }
         }
         // Flips of a field name, a length, an id or a chunk position are found and read
-        // past in file order (480 of the bz2 bag's); a flip inside a message definition's
-        // text or a topic name is not found (ROS 1 bags have no checksum).
+        // past in file order (480 of the bz2 bag's), and so is a flip in a topic name; a flip
+        // inside a message definition's text is not found (ROS 1 bags have no checksum).
         assert!(
             fell_back >= 100,
             "{name}: {fell_back} of {}",

@@ -85,6 +85,25 @@ pub(super) fn read_index(
     Ok((conns, infos))
 }
 
+/// A connection record names its topic twice, in its header and in the connection header
+/// of its data (where rosbag and rosbags both write it): they must agree, or one of the two
+/// was damaged and the index cannot say which connection is which topic (the chunks' own
+/// connection records, read in file order, can). A data without `topic` is not checked.
+fn check_topic_twice(id: u32, topic: &str, data: &[u8]) -> Result<(), String> {
+    let Some(inner) = Fields::parse(data).ok().and_then(|f| f.string("topic").ok()) else {
+        return Ok(());
+    };
+    if inner == topic {
+        return Ok(());
+    }
+    let shown = |t: &str| t.chars().take(80).collect::<String>();
+    Err(format!(
+        "connection record {id}: its header names topic `{}`, its connection header `{}`",
+        shown(topic),
+        shown(&inner)
+    ))
+}
+
 /// What [`read_index`] cannot see: every connection parses, every chunk info points at a
 /// chunk record between the bag header (`data_start`) and the index, and lists only
 /// connections of the index. `Err((offset, what))` for the first that does not.
@@ -97,8 +116,9 @@ pub(super) fn check_index(
 ) -> Result<(), (u64, String)> {
     let mut ids = Vec::with_capacity(conns.len());
     for (at, fields, data) in conns {
-        let (id, _) =
+        let (id, ch) =
             parse_connection(fields, data).map_err(|w| (*at, format!("connection record: {w}")))?;
+        check_topic_twice(id, &ch.topic, data).map_err(|w| (*at, w))?;
         ids.push(id);
     }
     for info in infos {
