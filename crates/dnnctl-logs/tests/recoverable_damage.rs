@@ -208,7 +208,11 @@ fn a_flipped_byte_in_a_bags_index_never_costs_a_message() {
             assert_eq!(got.counts.values().sum::<u64>(), total);
             // Every message under its own topic: a flipped topic name in the index is found
             // (the record names its topic twice) and the chunks' own records are read instead.
-            assert_eq!(got.counts, full.counts, "{name}, byte {at}: {:?}", r.findings);
+            assert_eq!(
+                got.counts, full.counts,
+                "{name}, byte {at}: {:?}",
+                r.findings
+            );
             if r.findings
                 .iter()
                 .any(|f| f.what.contains("read in file order"))

@@ -90,7 +90,10 @@ pub(super) fn read_index(
 /// was damaged and the index cannot say which connection is which topic (the chunks' own
 /// connection records, read in file order, can). A data without `topic` is not checked.
 fn check_topic_twice(id: u32, topic: &str, data: &[u8]) -> Result<(), String> {
-    let Some(inner) = Fields::parse(data).ok().and_then(|f| f.string("topic").ok()) else {
+    let Some(inner) = Fields::parse(data)
+        .ok()
+        .and_then(|f| f.string("topic").ok())
+    else {
         return Ok(());
     };
     if inner == topic {
