@@ -29,6 +29,9 @@ pub struct Cell {
     /// Per minute after the hover: the mean and the worst flight's error, m.
     pub minute_mae_mean_m: Vec<Option<f64>>,
     pub minute_mae_worst_m: Vec<Option<f64>>,
+    /// Per minute: the standard deviation (n - 1) of the flights' errors, m (`None` with
+    /// fewer than two flights): for the per-model rows, the spread across DNN0 seeds.
+    pub minute_mae_std_m: Vec<Option<f64>>,
     /// Per change of the vehicle: the mean and the longest return time, s, over the flights
     /// that returned, and how many did not.
     pub return_mean_s: Vec<Option<f64>>,
@@ -66,22 +69,33 @@ fn mean_and_worst(v: &[f64]) -> (Option<f64>, Option<f64>) {
     (Some(mean), v.iter().copied().reduce(f64::max))
 }
 
+/// The sample standard deviation (n - 1) of `v`, `None` with fewer than two values.
+fn sample_std(v: &[f64]) -> Option<f64> {
+    if v.len() < 2 {
+        return None;
+    }
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    let ss: f64 = v.iter().map(|x| (x - mean).powi(2)).sum();
+    Some((ss / (v.len() - 1) as f64).sqrt())
+}
+
 /// The cell of `controller` over `outcomes` in `scenario` (its minutes and changes, also
 /// when no flight finished).
 fn cell(controller: &str, outcomes: &[&Outcome], scenario: Scenario) -> Cell {
     let done: Vec<_> = outcomes.iter().filter_map(|o| o.as_ref().ok()).collect();
     let minutes = (scenario.scored_s() / 60.0).floor() as usize;
     let changes = scenario.changes_s().len();
-    let (minute_mae_mean_m, minute_mae_worst_m) = (0..minutes)
+    let per_minute: Vec<Vec<f64>> = (0..minutes)
         .map(|k| {
-            let v: Vec<f64> = done
-                .iter()
+            done.iter()
                 .filter_map(|m| m.minute_mae_m.get(k))
                 .copied()
-                .collect();
-            mean_and_worst(&v)
+                .collect()
         })
-        .unzip();
+        .collect();
+    let (minute_mae_mean_m, minute_mae_worst_m) =
+        per_minute.iter().map(|v| mean_and_worst(v)).unzip();
+    let minute_mae_std_m = per_minute.iter().map(|v| sample_std(v)).collect();
     let mut not_returned = Vec::new();
     let (return_mean_s, return_worst_s) = (0..changes)
         .map(|k| {
@@ -99,6 +113,7 @@ fn cell(controller: &str, outcomes: &[&Outcome], scenario: Scenario) -> Cell {
         unfinished: outcomes.len() - done.len(),
         minute_mae_mean_m,
         minute_mae_worst_m,
+        minute_mae_std_m,
         return_mean_s,
         return_worst_s,
         not_returned,
@@ -196,6 +211,28 @@ fn minutes_cell(c: &Cell) -> String {
     s
 }
 
+/// The second minute of each learner against `PID tuned+FF`'s, and whether the difference
+/// is larger than the learner's spread across its flights (DNN0 seeds x repetitions):
+/// "-0.361 m (-82 %; 36x the spread)", or the reason there is no number.
+fn against_tuned_ff(row: &Row, learner: &str) -> String {
+    let find = |c: &str| row.cells.iter().find(|x| x.controller == c);
+    let second = |c: Option<&Cell>| c.and_then(|c| c.minute_mae_mean_m.get(1).copied().flatten());
+    let (Some(l), Some(r)) = (second(find(learner)), second(find(PID_TUNED_FF))) else {
+        return "-".into();
+    };
+    let diff = l - r;
+    let mut s = format!("{diff:+.3} m ({:+.0} %", 100.0 * diff / r);
+    match find(learner).and_then(|c| c.minute_mae_std_m.get(1).copied().flatten()) {
+        Some(sd) if sd > 0.0 => {
+            let ratio = diff.abs() / sd;
+            let verdict = if ratio > 1.0 { "beyond" } else { "within" };
+            let _ = write!(s, "; {ratio:.1}x the spread, {verdict} it)");
+        }
+        _ => s.push_str("; no spread: one flight)"),
+    }
+    s
+}
+
 /// "pick-up / drop" return times: mean (longest), and how many never returned.
 fn return_cell(c: &Cell) -> String {
     (0..c.return_mean_s.len())
@@ -276,6 +313,28 @@ pub(super) fn markdown(table: &Table, config: &RobustnessConfig) -> String {
             let _ = writeln!(md, "| {} | {} |", r.trajectory, cells.join(" | "));
         }
     }
+    let _ = writeln!(
+        md,
+        "\n## The learners against {PID_TUNED_FF}\n\nSecond minute (the loaded one for the \
+         payload step): the learner's mean minus {PID_TUNED_FF}'s, in m and in % of it \
+         (negative: the learner is better), and the difference over the learner's standard \
+         deviation (n - 1) across its flights (DNN0 seeds x repetitions): beyond the spread \
+         when larger than one.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| scenario | trajectory | {DNN} | {DNN_FF} |\n|---|---|---|---|"
+    );
+    for r in &table.rows {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} |",
+            r.scenario,
+            r.trajectory,
+            against_tuned_ff(r, DNN),
+            against_tuned_ff(r, DNN_FF)
+        );
+    }
     md.push('\n');
     if table.unfinished.is_empty() {
         let _ = writeln!(md, "Every flight finished (none left the flight box).");
@@ -285,4 +344,61 @@ pub(super) fn markdown(table: &Table, config: &RobustnessConfig) -> String {
         }
     }
     md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cell(controller: &str, second_m: f64, std_m: Option<f64>) -> Cell {
+        Cell {
+            controller: controller.into(),
+            flights: 5,
+            unfinished: 0,
+            minute_mae_mean_m: vec![Some(1.0), Some(second_m)],
+            minute_mae_worst_m: vec![Some(1.0), Some(second_m)],
+            minute_mae_std_m: vec![None, std_m],
+            return_mean_s: vec![],
+            return_worst_s: vec![],
+            not_returned: vec![],
+        }
+    }
+
+    fn row(cells: Vec<Cell>) -> Row {
+        Row {
+            scenario: "mass-1.3".into(),
+            description: String::new(),
+            trajectory: "square".into(),
+            cells,
+        }
+    }
+
+    #[test]
+    fn the_sample_std_uses_n_minus_one_and_needs_two_values() {
+        assert_eq!(sample_std(&[1.0]), None);
+        assert!((sample_std(&[1.0, 3.0]).unwrap() - 2f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_learner_is_compared_with_the_tuned_row_and_its_own_spread() {
+        let r = row(vec![
+            cell(DNN_FF, 0.1, Some(0.01)),
+            cell(DNN, 0.39, Some(0.05)),
+            cell(PID_TUNED_FF, 0.4, None),
+        ]);
+        assert_eq!(
+            against_tuned_ff(&r, DNN_FF),
+            "-0.300 m (-75 %; 30.0x the spread, beyond it)"
+        );
+        assert_eq!(
+            against_tuned_ff(&r, DNN),
+            "-0.010 m (-3 %; 0.2x the spread, within it)"
+        );
+        let one = row(vec![cell(DNN, 0.5, None), cell(PID_TUNED_FF, 0.4, None)]);
+        assert_eq!(
+            against_tuned_ff(&one, DNN),
+            "+0.100 m (+25 %; no spread: one flight)"
+        );
+        assert_eq!(against_tuned_ff(&one, DNN_FF), "-");
+    }
 }
