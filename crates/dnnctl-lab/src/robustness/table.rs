@@ -6,6 +6,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
+use dnnctl_report::Stats;
 use serde::Serialize;
 
 use super::metrics::{BEFORE_S, RETURN_FACTOR, WINDOW_S};
@@ -69,14 +70,10 @@ fn mean_and_worst(v: &[f64]) -> (Option<f64>, Option<f64>) {
     (Some(mean), v.iter().copied().reduce(f64::max))
 }
 
-/// The sample standard deviation (n - 1) of `v`, `None` with fewer than two values.
+/// The sample standard deviation (n - 1) of `v` ([`Stats`], the reports' own), `None` with fewer than two
+/// values.
 fn sample_std(v: &[f64]) -> Option<f64> {
-    if v.len() < 2 {
-        return None;
-    }
-    let mean = v.iter().sum::<f64>() / v.len() as f64;
-    let ss: f64 = v.iter().map(|x| (x - mean).powi(2)).sum();
-    Some((ss / (v.len() - 1) as f64).sqrt())
+    Stats::of(v).filter(|s| s.n > 1).map(|s| s.std)
 }
 
 /// The cell of `controller` over `outcomes` in `scenario` (its minutes and changes, also
