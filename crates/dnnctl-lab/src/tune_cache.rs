@@ -13,10 +13,10 @@
 
 use std::path::{Path, PathBuf};
 
+use dnnctl_dataset::{sha256_file, sha256_hex};
 use dnnctl_sim::pid::PidGains;
 use dnnctl_sim::sim::SimConfig;
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
 use crate::error::{LabError, Result};
 use crate::parallel::Runner;
@@ -40,14 +40,11 @@ impl TuneCache {
             path: PathBuf::from("the running program"),
             what: format!("cannot find the executable: {e}"),
         })?;
-        let bytes = std::fs::read(&exe).map_err(|e| LabError::TuneCache {
+        let (build, _) = sha256_file(&exe).map_err(|e| LabError::TuneCache {
             path: exe.clone(),
             what: format!("cannot read the executable: {e}"),
         })?;
-        Ok(TuneCache {
-            dir,
-            build: sha256_hex(&bytes),
-        })
+        Ok(TuneCache { dir, build })
     }
 
     /// The file of `key`.
@@ -63,13 +60,6 @@ struct Entry {
     format: String,
     key: serde_json::Value,
     tuned: Tuned,
-}
-
-fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
 }
 
 /// The key of a search on `base`'s vehicle from `start`, after a hover of `hover_s`.
