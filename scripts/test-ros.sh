@@ -11,9 +11,13 @@
 #     loop back after it) and sends one NaN pose (refused and counted);
 #  3. calls ~save_weights and switches ~mode to pid after that flight, and flies
 #     `evaluate --model` on the weights the node saved at shutdown;
-#  4. runs scripts/ros-deps.sh with no apt-get or dpkg-query on the PATH: it must fail
+#  4. starts the simulator node with no controller: it must give up, naming it;
+#  5. runs scripts/ros-deps.sh with no apt-get or dpkg-query on the PATH: it must fail
 #     naming the missing packages;
-# then stops roscore. tests/ros/check.py checks the numbers.
+# then stops roscore. tests/ros/check.py checks the numbers. The DNN0 the nodes fly is made
+# here, as a user makes one (fly --training-set, ingest, pretrain; about 15 s), never taken
+# from models/ (a clean clone has none). Every process has a time limit; on a failure the
+# tail of each log is printed.
 #   bash scripts/test-ros.sh [DURATION_S]    (default 30 s after the 5 s hover)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -25,7 +29,20 @@ PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); p
 export ROS_MASTER_URI="http://127.0.0.1:$PORT" ROS_IP=127.0.0.1 ROS_HOME="$OUT/ros_home" ROS_LOG_DIR="$OUT/log"
 roscore -p "$PORT" >"$OUT/roscore.log" 2>&1 &
 CORE=$!
-trap 'kill -INT $CORE 2>/dev/null || true; wait $CORE 2>/dev/null || true' EXIT
+on_exit() {
+  local rc=$?
+  kill -INT $CORE 2>/dev/null || true
+  wait $CORE 2>/dev/null || true
+  if [ $rc -ne 0 ]; then
+    echo "test-ros.sh: FAILED (exit $rc); the last lines of each log in $OUT:" >&2
+    for log in $(ls -t "$OUT"/*.log 2>/dev/null | head -n 6); do
+      echo "--- $log" >&2
+      tail -n 15 "$log" >&2
+    done
+  fi
+  exit $rc
+}
+trap on_exit EXIT
 for _ in $(seq 1 100); do
   rosparam set /use_sim_time true 2>/dev/null && break
   sleep 0.2
@@ -34,25 +51,41 @@ rosparam get /use_sim_time >/dev/null || { echo "test-ros.sh: roscore did not st
 NODE=target/ros/dnnctl_node
 SIM=target/ros/dnnctl_sim_node
 BIN=target/release/dnnctl
+[ -x "$BIN" ] || { echo "test-ros.sh: $BIN is missing: build the workspace first (scripts/test.sh does)" >&2; exit 1; }
+echo "-- DNN0 for the nodes: fly --training-set, ingest, pretrain"
+MODEL="$OUT/dnn0.json"
+timeout 300 "$BIN" --quiet fly --training-set -o "$OUT/logs/" >"$OUT/fly.log" 2>&1
+timeout 300 "$BIN" --quiet ingest "$OUT/logs/" -o "$OUT/dataset.parquet" >"$OUT/ingest.log" 2>&1
+timeout 300 "$BIN" --quiet pretrain --dataset "$OUT/dataset.parquet" -o "$MODEL" >"$OUT/pretrain.log" 2>&1
+# A flight's limit: DURATION_S of simulated flight runs in a few seconds of wall time.
+FLIGHT_LIMIT_S=300
 
 # fly NAME TRAJECTORY_JSON MODE [sim node parameters...]; POSE_TYPE the message of the poses
 POSE_TYPE=TransformStamped
 fly() {
   local name=$1 trajectory=$2 mode=$3
   shift 3
-  "$NODE" __name:=dnnctl_node _model:=models/dnn0.json _mode:="$mode" _trajectory:="$trajectory" \
+  timeout $((FLIGHT_LIMIT_S + 30)) "$NODE" __name:=dnnctl_node _model:="$MODEL" _mode:="$mode" _trajectory:="$trajectory" \
     _pose_topic:=/vicon/bebop/bebop _pose_type:="$POSE_TYPE" _start_time:=1000.0 \
     _diagnostics_file:="$OUT/$name.diagnostics.json" _save_on_shutdown:="$OUT/$name.learned.json" \
     _save_path:="$OUT/$name.service.json" \
     >"$OUT/$name.node.log" 2>&1 &
   local node=$!
-  "$SIM" __name:=dnnctl_sim_node _trajectory:="$trajectory" _duration_s:="$DURATION_S" _seed:=1 \
+  if ! timeout "$FLIGHT_LIMIT_S" "$SIM" __name:=dnnctl_sim_node _trajectory:="$trajectory" _duration_s:="$DURATION_S" _seed:=1 \
     _result:="$OUT/$name.result.json" _commands_csv:="$OUT/$name.commands.csv" _pose_type:="$POSE_TYPE" "$@" \
-    >"$OUT/$name.sim.log" 2>&1
+    >"$OUT/$name.sim.log" 2>&1; then
+    echo "FAILED: flight $name: dnnctl_sim_node exited non-zero or ran over ${FLIGHT_LIMIT_S} s" >&2
+    kill -INT "$node" 2>/dev/null || true
+    exit 1
+  fi
+  if ! kill -0 "$node" 2>/dev/null; then
+    echo "FAILED: flight $name: dnnctl_node was not running at the end of the flight" >&2
+    exit 1
+  fi
   if [ "$name" = guards ]; then
     # The service and the mode topic on the graph, once the flight is over.
-    rosservice call /dnnctl_node/save_weights >"$OUT/guards.service.log"
-    rostopic pub -1 /dnnctl_node/mode std_msgs/String pid >/dev/null
+    timeout 60 rosservice call /dnnctl_node/save_weights >"$OUT/guards.service.log"
+    timeout 60 rostopic pub -1 /dnnctl_node/mode std_msgs/String pid >/dev/null
   fi
   kill -INT "$node"
   wait "$node"
@@ -72,13 +105,24 @@ echo "   ${SECONDS} s so far (the build and nine flights)"
 echo "-- the slow circle online again, the poses as geometry_msgs/PoseStamped"
 POSE_TYPE=PoseStamped fly slow_online_posestamped "$TRAJ_slow" online
 echo "-- evaluate (the same flights in-process)"
-"$BIN" evaluate --model models/dnn0.json --reports "$OUT/reports" --name paper --duration "$DURATION_S" --repetitions 1 --quiet --json >"$OUT/paper.evaluate.json"
+timeout 600 "$BIN" evaluate --model "$MODEL" --reports "$OUT/reports" --name paper --duration "$DURATION_S" --repetitions 1 --quiet --json >"$OUT/paper.evaluate.json"
 echo "   ${SECONDS} s so far"
 
 echo "-- watchdog: no poses from t = 10 s to 11 s; a NaN pose at 20 s"
 fly guards "$TRAJ_slow" online _pose_gap_from_s:=10.0 _pose_gap_to_s:=11.0 _nan_pose_at_s:=20.0
 echo "-- evaluate --model on the weights the node saved"
-"$BIN" evaluate --model "$OUT/slow_online.learned.json" --reports "$OUT/reports" --name learned --duration 5 --repetitions 1 --quiet --json >"$OUT/learned.evaluate.json"
+timeout 300 "$BIN" evaluate --model "$OUT/slow_online.learned.json" --reports "$OUT/reports" --name learned --duration 5 --repetitions 1 --quiet --json >"$OUT/learned.evaluate.json"
+echo "-- no controller on the graph: the simulator node gives up after ~connect_timeout_s, naming it"
+if timeout 60 "$SIM" __name:=dnnctl_sim_alone _trajectory:="$TRAJ_slow" _duration_s:=1 \
+  _pose_topic:=/nobody/listens _command_topic:=/nobody/commands _connect_timeout_s:=2 >"$OUT/alone.sim.log" 2>&1; then
+  echo "FAILED: dnnctl_sim_node flew with no controller on the graph" >&2
+  exit 1
+fi
+grep -q "no controller on the graph after 2 s" "$OUT/alone.sim.log" || {
+  echo "FAILED: dnnctl_sim_node without a controller said:" >&2
+  cat "$OUT/alone.sim.log" >&2
+  exit 1
+}
 echo "-- a machine without apt: scripts/ros-deps.sh names what is missing and fails"
 NO_APT="$OUT/no-apt-path"
 mkdir -p "$NO_APT"

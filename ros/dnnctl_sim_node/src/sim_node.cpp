@@ -13,7 +13,9 @@
 // Parameters (~): vehicle (file; "" built in), trajectory (JSON, as dnnctl_trajectory_new),
 // duration_s (after the hover, 120), seed (1), pose_topic (/vicon/bebop/bebop), pose_type
 // (TransformStamped, or PoseStamped), command_topic
-// (/bebop/cmd_vel), start_time (clock at t = 0, 1000 s), command_timeout_s (1), result (a
+// (/bebop/cmd_vel), start_time (clock at t = 0, 1000 s), command_timeout_s (1),
+// connect_timeout_s (wall time to wait for a controller on the graph before giving up, 60 s;
+// 0 waits for ever), result (a
 // JSON file written at the end: MAE, steps, missed commands, wall time), pose_gap_from_s and
 // pose_gap_to_s (no poses published in that span of flight time, for the watchdog test),
 // nan_pose_at_s (a NaN pose published at that time, for the guard test), commands_csv (a
@@ -66,7 +68,8 @@ struct Commands {
 };
 
 struct Options {
-  double start_time = 1000, timeout_s = 1, gap_from = -1, gap_to = -1, nan_at = -1;
+  double start_time = 1000, timeout_s = 1, connect_timeout_s = 60, gap_from = -1, gap_to = -1,
+         nan_at = -1;
   std::string result, commands_csv;
 };
 
@@ -85,6 +88,9 @@ class SimNode {
     pnh.param<std::string>("command_topic", command_topic, "/bebop/cmd_vel");
     pnh.param("start_time", o_.start_time, 1000.0);
     pnh.param("command_timeout_s", o_.timeout_s, 1.0);
+    pnh.param("connect_timeout_s", o_.connect_timeout_s, 60.0);
+    if (!(o_.connect_timeout_s >= 0))
+      throw std::runtime_error("parameter ~connect_timeout_s: expected 0 (no limit) or more seconds");
     pnh.param<std::string>("result", o_.result, "");
     pnh.param("pose_gap_from_s", o_.gap_from, -1.0);
     pnh.param("pose_gap_to_s", o_.gap_to, -1.0);
@@ -115,9 +121,14 @@ class SimNode {
   ~SimNode() { dnnctl_sim_free(sim_); }
 
   int run() {
-    wait_for_controller();
+    if (!wait_for_controller()) {
+      ROS_FATAL("dnnctl_sim_node: no controller on the graph after %.0f s (wall): nothing "
+                "subscribed to %s or published on %s; is dnnctl_node running (see its log)?",
+                o_.connect_timeout_s, pose_pub_.getTopic().c_str(), cmd_sub_.getTopic().c_str());
+      return 1;
+    }
     auto wall = std::chrono::steady_clock::now();
-    uint64_t steps = 0, missed = 0;
+    uint64_t steps = 0, missed = 0, consecutive_missed = 0;
     DnnctlSimState st;
     dnnctl_sim_state(sim_, &st);
     while (ros::ok() && st.running) {
@@ -127,6 +138,16 @@ class SimNode {
       double u[3];
       bool got = wait_command(before, u);
       if (!got) missed++;
+      consecutive_missed = got ? 0 : consecutive_missed + 1;
+      if (o_.connect_timeout_s > 0 && consecutive_missed * o_.timeout_s >= o_.connect_timeout_s) {
+        ROS_FATAL("dnnctl_sim_node: no command on %s for %lu steps in a row (%.0f s wall) at "
+                  "t = %.2f s: the controller is gone",
+                  cmd_sub_.getTopic().c_str(), static_cast<unsigned long>(consecutive_missed),
+                  consecutive_missed * o_.timeout_s, st.t_s);
+        write_result(std::numeric_limits<double>::quiet_NaN(), steps, missed, 0.0,
+                     "controller lost");
+        return 1;
+      }
       if (csv_.is_open())
         csv_ << st.t_s << ',' << u[0] << ',' << u[1] << ',' << u[2] << ',' << got << '\n';
       if (dnnctl_sim_step(sim_, u, 0.0) != DNNCTL_STATUS_OK) {
@@ -165,9 +186,14 @@ class SimNode {
   // clock stands 0.5 s before the flight until it has subscribed and advertised its
   // command, then runs to the flight in control periods (its timer, made on that clock, has
   // its phase on the flight's control steps).
-  void wait_for_controller() {
+  // False when no controller came within ~connect_timeout_s.
+  bool wait_for_controller() {
     ros::WallRate r(100);
+    const auto since = std::chrono::steady_clock::now();
     while (ros::ok() && (pose_pub_.getNumSubscribers() == 0 || cmd_sub_.getNumPublishers() == 0)) {
+      const double waited_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+      if (o_.connect_timeout_s > 0 && waited_s > o_.connect_timeout_s) return false;
       publish_clock(-0.5);
       r.sleep();
     }
@@ -175,6 +201,7 @@ class SimNode {
       publish_clock(k * 0.01);
       ros::WallDuration(0.004).sleep();
     }
+    return true;
   }
 
   void publish_clock(double t_s) {
