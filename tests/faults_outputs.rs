@@ -158,11 +158,9 @@ fn report_names_are_one_plain_name_and_foreign_folders_are_never_replaced() {
         let out = fails(&mut closed_loop_cmd(&reports, name));
         refused(&out, &[needle]);
     }
-    let started = Instant::now();
     let out = fails(&mut closed_loop_cmd(&reports, "X"));
     refused(&out, &["is not a dnnctl evaluate report"]);
-    // refused before flying anything
-    assert!(started.elapsed() < Duration::from_secs(5));
+    // refused before flying anything: nothing written anywhere
     assert_eq!(snapshot(top.path()), before);
 }
 

@@ -11,10 +11,13 @@ use std::time::Duration;
 
 use crate::util::*;
 
-/// How long a refused command may take: it must not fly, train or read anything.
-const REFUSED_WITHIN: Duration = Duration::from_secs(15);
-/// How long a short evaluation may take before it counts as hung.
-const EVALUATE_WITHIN: Duration = Duration::from_secs(120);
+/// The watchdog of a refused command: past it the command is killed and counted as hung. A
+/// hang detector, not a timing: a refusal takes milliseconds, and a loaded machine must not
+/// fail the test (that nothing was flown or written is checked on the files).
+const REFUSED_WITHIN: Duration = Duration::from_secs(300);
+/// The watchdog of a short evaluation (it hung for ever before issue 9); about 10 s alone,
+/// minutes beside the other test binaries on two loaded cores.
+const EVALUATE_WITHIN: Duration = Duration::from_secs(1200);
 
 /// A small DNN0 (two short flights, 3000 samples, 30 iterations), made once per run (also
 /// used by `faults_paths`).
@@ -41,7 +44,7 @@ pub fn model() -> PathBuf {
 fn refused(args: &[&str], expected: &[&str]) -> String {
     let mut cmd = dnnctl();
     cmd.args(args);
-    let (out, took) = run_within(&mut cmd, REFUSED_WITHIN);
+    let (out, _) = run_within(&mut cmd, REFUSED_WITHIN);
     let err = stderr(&out);
     assert_eq!(
         out.status.code(),
@@ -53,10 +56,6 @@ fn refused(args: &[&str], expected: &[&str]) -> String {
         assert!(err.contains(e), "{args:?}: expected {e:?} in:\n{err}");
     }
     assert!(!err.contains("panicked"), "{args:?}: {err}");
-    assert!(
-        took < REFUSED_WITHIN,
-        "{args:?} took {took:?}: it did work before refusing"
-    );
     err
 }
 

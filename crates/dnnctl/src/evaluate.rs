@@ -220,7 +220,7 @@ fn config(args: &Args) -> Result<EvaluateConfig> {
         pid,
         route,
         learner: args.learner.settings()?,
-        learner_options: serde_json::to_value(&args.learner)?,
+        learner_options: args.learner.options_in_use()?,
         mcap: args.mcap,
         save_online: args.save_online.clone(),
         scenario: args

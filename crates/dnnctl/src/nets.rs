@@ -309,6 +309,31 @@ impl LearnerArgs {
         Ok(config)
     }
 
+    /// The options as a report's settings show them: each value in use, given or the
+    /// learner's default. `bias_*` are null when the learner has no adaptive bias, and
+    /// `dead_zone` unless the bounding is dead-zone; the names are the flags' values.
+    pub fn options_in_use(&self) -> Result<serde_json::Value> {
+        let config = self.config()?;
+        let mut options = serde_json::to_value(self)?;
+        let bias = config.bias;
+        options["bias_rate"] = serde_json::json!(bias.map(|b| b.rate));
+        options["bias_bound"] = serde_json::json!(bias.map(|b| b.bound));
+        options["bias_smoothing_steps"] = serde_json::json!(bias.map(|b| b.smoothing_steps));
+        options["bias_axes"] = serde_json::json!(bias.map(|b| match b.axes {
+            BiasAxes::All => "all",
+            BiasAxes::Vertical => "vertical",
+        }));
+        let (bounding, dead_zone) = match config.bounding {
+            Bounding::Sigma => ("sigma", None),
+            Bounding::DeadZone { radius } => ("dead-zone", Some(radius)),
+            Bounding::EModification => ("e-modification", None),
+            Bounding::Projection => ("projection", None),
+        };
+        options["bounding"] = serde_json::json!(bounding);
+        options["dead_zone"] = serde_json::json!(dead_zone);
+        Ok(options)
+    }
+
     /// DNN0 from `path`, ready to fly with these settings.
     pub fn load(&self, path: &Path) -> Result<NetControllers> {
         let settings = self.settings()?;
@@ -431,5 +456,58 @@ impl LearnerArgs {
             Some(BoundingArg::EModification) => Bounding::EModification,
             Some(BoundingArg::Projection) => Bounding::Projection,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+    use dnnctl_online::learner::LearnerConfig;
+    use serde_json::{json, Value};
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        learner: super::LearnerArgs,
+    }
+
+    fn options_in_use(args: &[&str]) -> Value {
+        let argv = std::iter::once("evaluate").chain(args.iter().copied());
+        Cli::try_parse_from(argv)
+            .unwrap()
+            .learner
+            .options_in_use()
+            .unwrap()
+    }
+
+    #[test]
+    fn the_report_shows_the_bias_and_bounding_in_use_given_or_not() {
+        let paper = options_in_use(&[]);
+        assert_eq!(paper["bounding"], "sigma");
+        assert!(paper["bias_rate"].is_null() && paper["dead_zone"].is_null());
+
+        let bias = LearnerConfig::beyond_paper().bias.unwrap();
+        let ff = options_in_use(&["--learner", "ff"]);
+        assert_eq!(ff["bias_rate"], json!(bias.rate));
+        assert_eq!(ff["bias_bound"], json!(bias.bound));
+        assert_eq!(ff["bias_smoothing_steps"], json!(bias.smoothing_steps));
+        assert!(ff["bias_axes"].is_string() && ff["bounding"].is_string());
+
+        let given = options_in_use(&[
+            "--learner",
+            "ff",
+            "--bounding",
+            "dead-zone",
+            "--dead-zone",
+            "0.5",
+            "--bias-axes",
+            "all",
+            "--bias-rate",
+            "0.25",
+        ]);
+        assert_eq!(given["bounding"], "dead-zone");
+        assert_eq!(given["dead_zone"], json!(0.5));
+        assert_eq!(given["bias_axes"], "all");
+        assert_eq!(given["bias_rate"], json!(0.25));
     }
 }

@@ -5,6 +5,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
+use dnnctl_report::Stats;
 use dnnctl_sim::sim::StopReason;
 use serde::Serialize;
 
@@ -134,7 +135,12 @@ pub(super) fn tabulate(
         below_pid_tuned_ff.insert(learner.to_string(), under_tuned_ff);
         let per_seed =
             |t: usize| -> Option<Vec<f64>> { seeds.iter().map(|s| s.mae_m[learner][t]).collect() };
-        let (means, stds) = (0..n_traj).map(|t| mean_and_std(per_seed(t))).unzip();
+        let (means, stds) = (0..n_traj)
+            .map(|t| {
+                let stats = per_seed(t).and_then(|v| Stats::of(&v));
+                (stats.map(|s| s.mean), stats.map(|s| s.std))
+            })
+            .unzip();
         mean_over_seeds_m.insert(learner.to_string(), means);
         std_over_seeds_m.insert(learner.to_string(), stds);
     }
@@ -149,18 +155,6 @@ pub(super) fn tabulate(
         std_over_seeds_m,
         unfinished,
     }
-}
-
-/// The mean and sample standard deviation of `v` (`None` when a value is missing; the
-/// deviation is 0 for one value).
-fn mean_and_std(v: Option<Vec<f64>>) -> (Option<f64>, Option<f64>) {
-    let Some(v) = v else {
-        return (None, None);
-    };
-    let n = v.len().max(1) as f64;
-    let mean = v.iter().sum::<f64>() / n;
-    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
-    (Some(mean), Some(var.sqrt()))
 }
 
 fn cells(v: &[Option<f64>]) -> String {
