@@ -11,8 +11,11 @@
 #     loop back after it) and sends one NaN pose (refused and counted);
 #  3. calls ~save_weights and switches ~mode to pid after that flight, and flies
 #     `evaluate --model` on the weights the node saved at shutdown;
-#  4. starts the simulator node with no controller: it must give up, naming it;
-#  5. runs scripts/ros-deps.sh with no apt-get or dpkg-query on the PATH: it must fail
+#  4. plays a ROS 1 bag of a flight through a frozen and an online dnnctl_node in replay mode
+#     (a step on each pose), records their commands, and compares them with shadow mode's
+#     steps.csv (`evaluate --log BAG --open-loop`) bit for bit;
+#  5. starts the simulator node with no controller: it must give up, naming it;
+#  6. runs scripts/ros-deps.sh with no apt-get or dpkg-query on the PATH: it must fail
 #     naming the missing packages;
 # then stops roscore. tests/ros/check.py checks the numbers. The DNN0 the nodes fly is made
 # here, as a user makes one (fly --training-set, ingest, pretrain; about 15 s), never taken
@@ -112,6 +115,47 @@ echo "-- watchdog: no poses from t = 10 s to 11 s; a NaN pose at 20 s"
 fly guards "$TRAJ_slow" online _pose_gap_from_s:=10.0 _pose_gap_to_s:=11.0 _nan_pose_at_s:=20.0
 echo "-- evaluate --model on the weights the node saved"
 timeout 300 "$BIN" evaluate --model "$OUT/slow_online.learned.json" --reports "$OUT/reports" --name learned --duration 5 --repetitions 1 --quiet --json >"$OUT/learned.evaluate.json"
+echo "-- replay: a bag of a flight through dnnctl_node (~replay: a step on each pose), frozen and online"
+# The bag: a 10 s flight of `dnnctl fly` (the slow circle, seed 1) as a ROS 1 bag (/odom,
+# /reference, /bebop/cmd_vel at the 100 Hz control steps); shadow mode's steps.csv from it; the
+# bag played (wall time, 5 times faster: the node steps on the stamps, not on a clock) through
+# a frozen and an online node, their commands recorded with rosbag record.
+rosparam set /use_sim_time false
+timeout 120 "$BIN" --quiet fly --trajectory circle --radius 1 --speed 1 --duration 10 --seed 1 \
+  -o "$OUT/replay.flight.csv" >"$OUT/replay.fly.log" 2>&1
+timeout 60 /usr/bin/python3 tests/ros/make_bag.py "$OUT/replay.flight.csv" "$OUT/replay.bag" >"$OUT/make_bag.log" 2>&1
+timeout 120 "$BIN" --quiet evaluate --model "$MODEL" --log "$OUT/replay.bag" --open-loop --reports "$OUT/reports" \
+  --name replay --pose-topic /odom --reference-topic /reference --command-topic /bebop/cmd_vel >"$OUT/replay.evaluate.log" 2>&1
+timeout 120 rosbag record -O "$OUT/replay.commands.bag" /replay/frozen/cmd_vel /replay/online/cmd_vel \
+  __name:=replay_record >"$OUT/replay.record.log" 2>&1 &
+RECORD=$!
+REPLAY_NODES=()
+for mode in frozen online; do
+  timeout 120 "$NODE" __name:="replay_$mode" _model:="$MODEL" _mode:="$mode" _replay:=true _pose_topic:=/odom \
+    _pose_type:=Odometry _reference_topic:=/reference _command_topic:="/replay/$mode/cmd_vel" \
+    _diagnostics_file:="$OUT/replay_$mode.diagnostics.json" >"$OUT/replay_$mode.node.log" 2>&1 &
+  REPLAY_NODES+=($!)
+done
+# The recorder subscribed to both nodes' commands before the bag plays.
+for _ in $(seq 1 100); do
+  connected=0
+  for mode in frozen online; do
+    rostopic info "/replay/$mode/cmd_vel" 2>/dev/null | grep -q replay_record && connected=$((connected + 1))
+  done
+  [ $connected -eq 2 ] && break
+  sleep 0.2
+done
+[ $connected -eq 2 ] || { echo "FAILED: rosbag record did not subscribe to the replay nodes' commands" >&2; exit 1; }
+timeout 60 rosbag play --quiet --wait-for-subscribers -d 0.5 -r 5 "$OUT/replay.bag" --topics /odom /reference \
+  >"$OUT/replay.play.log" 2>&1
+sleep 1  # the last commands through the recorder
+for pid in "${REPLAY_NODES[@]}"; do
+  kill -INT "$pid"
+  wait "$pid"
+done
+kill -INT $RECORD
+wait $RECORD || true  # rosbag record exits non-zero on SIGINT; the check reads what it wrote
+rosparam set /use_sim_time true
 echo "-- no controller on the graph: the simulator node gives up after ~connect_timeout_s, naming it"
 if timeout 60 "$SIM" __name:=dnnctl_sim_alone _trajectory:="$TRAJ_slow" _duration_s:=1 \
   _pose_topic:=/nobody/listens _command_topic:=/nobody/commands _connect_timeout_s:=2 >"$OUT/alone.sim.log" 2>&1; then
@@ -135,5 +179,5 @@ grep -q "missing Debian packages: ros-core libroscpp-dev" "$OUT/no-apt.log" || {
   cat "$OUT/no-apt.log" >&2
   exit 1
 }
-python3 tests/ros/check.py "$OUT"
+/usr/bin/python3 tests/ros/check.py "$OUT"
 echo "== ROS tests: ${SECONDS} s"

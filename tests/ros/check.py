@@ -1,10 +1,12 @@
 """Checks the numbers scripts/test-ros.sh produced in OUT (issue 24): the closed loop over
-roscore against `dnnctl evaluate`, the stale-pose watchdog, the NaN guard, the saved weights.
-Prints a table of what it measured; exits non-zero naming each check that failed.
-    python3 tests/ros/check.py OUT
+roscore against `dnnctl evaluate`, the stale-pose watchdog, the NaN guard, the saved weights,
+the replay of a bag against shadow mode. Prints a table of what it measured; exits non-zero
+naming each check that failed. Debian's python3 (python3-rosbag reads the recorded bag):
+    /usr/bin/python3 tests/ros/check.py OUT
 """
 import csv
 import json
+import struct
 import sys
 from pathlib import Path
 
@@ -119,6 +121,40 @@ def service_and_mode(out, failures):
         failures.append(f"~mode: the node is in {mode}, expected pid")
 
 
+REPLAY_COLUMNS = {"frozen": "u_dnn0", "online": "u_online"}
+
+
+def bits(x):
+    return struct.pack("<d", x)
+
+
+def replay(out, failures):
+    """The bag played through dnnctl_node in replay mode: each recorded command, frozen and
+    online, the bits of shadow mode's steps.csv at the same step (the k-th command is the
+    k-th step: one command per pose, in the bag's order)."""
+    import rosbag  # Debian's python3-rosbag: run this file with /usr/bin/python3
+
+    steps = list(csv.DictReader(open(out / "reports" / "replay" / "steps.csv")))
+    with rosbag.Bag(str(out / "replay.commands.bag")) as bag:
+        for mode, column in REPLAY_COLUMNS.items():
+            got = [(m.linear.x, m.linear.y, m.linear.z)
+                   for _, m, _ in bag.read_messages(topics=[f"/replay/{mode}/cmd_vel"])]
+            diag = load(out / f"replay_{mode}.diagnostics.json")
+            differ = [k for k, (s, u) in enumerate(zip(steps, got))
+                      if any(bits(float(s[f"{column}_{a}"])) != bits(u[i]) for i, a in enumerate("xyz"))]
+            print(f"replay {mode}: {len(got)} commands recorded, {len(steps)} shadow-mode steps, "
+                  f"{len(differ)} differ in any bit; unpaired messages {diag['replay_unpaired']}")
+            if len(got) != len(steps):
+                failures.append(f"replay {mode}: {len(got)} commands recorded, shadow mode has {len(steps)} steps")
+            if differ:
+                k = differ[0]
+                failures.append(f"replay {mode}: {len(differ)} commands differ from steps.csv; the first at "
+                                f"step {k} (t = {steps[k]['t_s']} s): {got[k]} against "
+                                f"{[steps[k][f'{column}_{a}'] for a in 'xyz']}")
+            if diag["replay_unpaired"]:
+                failures.append(f"replay {mode}: {diag['replay_unpaired']} poses or references without a partner")
+
+
 def main():
     out = Path(sys.argv[1])
     failures = []
@@ -127,6 +163,7 @@ def main():
     guards(out, failures)
     saved_weights(out, failures)
     service_and_mode(out, failures)
+    replay(out, failures)
     for f in failures:
         print("FAILED:", f, file=sys.stderr)
     sys.exit(1 if failures else 0)

@@ -187,4 +187,33 @@ Diagnostics ControlLoop::diagnostics(double now_s) const {
   return d;
 }
 
+void ReplayPairs::push_pose(const Pose& pose) { poses_.emplace_back(pose.stamp_ns, pose); }
+
+void ReplayPairs::push_reference(uint64_t stamp_ns, const Reference& reference) {
+  references_[stamp_ns] = reference;
+}
+
+bool ReplayPairs::pop(Pose* pose, Reference* reference) {
+  while (!poses_.empty()) {
+    const uint64_t stamp = poses_.front().first;
+    // References older than the oldest waiting pose can pair with nothing any more.
+    while (!references_.empty() && references_.begin()->first < stamp) {
+      references_.erase(references_.begin());
+      unpaired_++;
+    }
+    auto it = references_.find(stamp);
+    if (it != references_.end()) {
+      *pose = poses_.front().second;
+      *reference = it->second;
+      poses_.pop_front();
+      references_.erase(it);
+      return true;
+    }
+    if (references_.empty()) return false;  // its reference may still come
+    poses_.pop_front();  // a later reference came first: this stamp has none
+    unpaired_++;
+  }
+  return false;
+}
+
 }  // namespace dnnctl_node

@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdint>
 #include <deque>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -40,6 +41,7 @@ struct Config {
 // when the message carries one (Odometry), else the estimator's.
 struct Pose {
   double t_s = 0;
+  uint64_t stamp_ns = 0;  // the message's stamp as ROS gives it (replay pairs by it)
   Vec3 position_m{};
   double yaw_rad = 0;
   bool has_velocity = false;
@@ -111,6 +113,25 @@ class ControlLoop {
   Vec3 estimated_velocity_m_s_{};
   Counts counts_;
   std::deque<double> step_us_;  // the latest step times (at most kStepTimes)
+};
+
+// Replay mode (a bag played through the node): each pose message is one control step, with
+// the reference message of the same stamp (ns), so that the step sees what shadow mode sees
+// at that command time, whatever order the two topics' messages arrive in. A pose waits
+// here until its reference has come; a pose whose stamp no reference has (a later one came
+// first) is dropped and counted, as is a reference older than every waiting pose.
+class ReplayPairs {
+ public:
+  void push_pose(const Pose& pose);
+  void push_reference(uint64_t stamp_ns, const Reference& reference);
+  // The oldest waiting pose whose reference has come, and that reference; false if none.
+  bool pop(Pose* pose, Reference* reference);
+  uint64_t unpaired() const { return unpaired_; }
+
+ private:
+  std::deque<std::pair<uint64_t, Pose>> poses_;
+  std::map<uint64_t, Reference> references_;
+  uint64_t unpaired_ = 0;
 };
 
 }  // namespace dnnctl_node

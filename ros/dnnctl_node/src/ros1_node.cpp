@@ -9,7 +9,8 @@
 // of the trajectory's t = 0; default: the first step), command_topic (/bebop/cmd_vel),
 // control_rate_hz (the model's: 100), pose_timeout_s (0.1), velocity_window (10),
 // save_on_shutdown (a file; "" for none), diagnostics_file (the last diagnostics as JSON,
-// written at shutdown; "" for none).
+// written at shutdown; "" for none), replay (false; true: no timer, one step on each pose
+// message with the reference of its stamp, for a bag played through the node).
 // Topics: ~mode (std_msgs/String in: online, frozen, pid), /diagnostics (out, 1 Hz).
 // Service: ~save_weights (std_srvs/Trigger: writes ~save_path, default learned.json).
 #include <diagnostic_msgs/DiagnosticArray.h>
@@ -40,6 +41,7 @@ Pose pose_of(const ros::Time& stamp, double x, double y, double z,
              const geometry_msgs::Quaternion& q) {
   Pose p;
   p.t_s = stamp.toSec();
+  p.stamp_ns = stamp.toNSec();
   p.position_m = {x, y, z};
   p.yaw_rad = yaw_of(q);
   return p;
@@ -69,18 +71,22 @@ class Ros1Node {
     pnh.param<std::string>("save_on_shutdown", save_on_shutdown_, "");
     pnh.param<std::string>("save_path", save_path_, "learned.json");
     pnh.param<std::string>("diagnostics_file", diagnostics_file_, "");
+    pnh.param("replay", replay_, false);
+    // Replay: no message may be dropped (a queue without a limit, 0), and the commands go
+    // out as fast as the bag plays.
+    queue_ = replay_ ? 0 : 100;
     subscribe_pose();
     std::string reference_topic;
     pnh.param<std::string>("reference_topic", reference_topic, "");
     if (!loop_->has_trajectory()) {
       if (reference_topic.empty())
         throw std::runtime_error("give ~trajectory (JSON) or ~reference_topic (nav_msgs/Odometry)");
-      reference_sub_ = nh.subscribe(reference_topic, 10, &Ros1Node::on_reference, this,
-                                    ros::TransportHints().tcpNoDelay());
+      reference_sub_ = nh.subscribe(reference_topic, replay_ ? 0 : 10, &Ros1Node::on_reference,
+                                    this, ros::TransportHints().tcpNoDelay());
     }
     std::string command_topic;
     pnh.param<std::string>("command_topic", command_topic, "/bebop/cmd_vel");
-    command_pub_ = nh.advertise<geometry_msgs::Twist>(command_topic, 10);
+    command_pub_ = nh.advertise<geometry_msgs::Twist>(command_topic, replay_ ? 10000 : 10);
     diagnostics_pub_ = nh.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 10);
     mode_sub_ = pnh.subscribe("mode", 10, &Ros1Node::on_mode, this);
     save_srv_ = pnh.advertiseService("save_weights", &Ros1Node::on_save, this);
@@ -88,7 +94,7 @@ class Ros1Node {
     pnh.param("control_rate_hz", rate_hz, 100.0);
     if (!(rate_hz > 0 && rate_hz <= 1000))
       throw std::runtime_error("parameter ~control_rate_hz: expected (0, 1000] Hz");
-    timer_ = nh.createTimer(ros::Duration(1.0 / rate_hz), &Ros1Node::on_timer, this);
+    if (!replay_) timer_ = nh.createTimer(ros::Duration(1.0 / rate_hz), &Ros1Node::on_timer, this);
     diag_timer_ = nh.createWallTimer(ros::WallDuration(1.0), &Ros1Node::on_diagnostics, this);
   }
 
@@ -111,11 +117,11 @@ class Ros1Node {
     pnh_.param<std::string>("pose_type", type, "TransformStamped");
     auto hints = ros::TransportHints().tcpNoDelay();
     if (type == "PoseStamped") {
-      pose_sub_ = nh_.subscribe(topic, 100, &Ros1Node::on_pose_stamped, this, hints);
+      pose_sub_ = nh_.subscribe(topic, queue_, &Ros1Node::on_pose_stamped, this, hints);
     } else if (type == "TransformStamped") {
-      pose_sub_ = nh_.subscribe(topic, 100, &Ros1Node::on_transform, this, hints);
+      pose_sub_ = nh_.subscribe(topic, queue_, &Ros1Node::on_transform, this, hints);
     } else if (type == "Odometry") {
-      pose_sub_ = nh_.subscribe(topic, 100, &Ros1Node::on_odometry, this, hints);
+      pose_sub_ = nh_.subscribe(topic, queue_, &Ros1Node::on_odometry, this, hints);
     } else {
       throw std::runtime_error("parameter ~pose_type `" + type +
                                "`: expected PoseStamped, TransformStamped or Odometry");
@@ -123,7 +129,16 @@ class Ros1Node {
   }
 
   void take(const Pose& p) {
-    if (!loop_->on_pose(p)) ROS_WARN_THROTTLE(1.0, "dnnctl_node: pose refused (non-finite or out of order)");
+    if (replay_ && loop_->has_trajectory()) return replay_step(p, nullptr);
+    if (replay_) {
+      replay_pairs_.push_pose(p);
+      replay_steps();
+      return;
+    }
+    if (!loop_->on_pose(p)) warn_refused();
+  }
+  static void warn_refused() {
+    ROS_WARN_THROTTLE(1.0, "dnnctl_node: pose refused (non-finite or out of order)");
   }
   void on_pose_stamped(const geometry_msgs::PoseStamped& m) {
     const auto& q = m.pose.position;
@@ -148,6 +163,10 @@ class Ros1Node {
     reference_.position_m = {p.x, p.y, p.z};
     reference_.velocity_m_s = {v.x, v.y, v.z};
     have_reference_ = true;
+    if (replay_) {
+      replay_pairs_.push_reference(m.header.stamp.toNSec(), reference_);
+      replay_steps();
+    }
   }
   void on_mode(const std_msgs::String& m) {
     try {
@@ -169,11 +188,32 @@ class Ros1Node {
     return true;
   }
 
+  // Replay: one step per pose, at its stamp, with the reference of that stamp (the
+  // trajectory's, or the reference topic's message of the same stamp once it has come).
+  void replay_steps() {
+    Pose p;
+    Reference ref;
+    while (replay_pairs_.pop(&p, &ref)) replay_step(p, &ref);
+  }
+  void replay_step(const Pose& p, const Reference* ref) {
+    if (!loop_->on_pose(p)) {
+      warn_refused();
+      return;
+    }
+    ros::Time stamp;
+    stamp.fromNSec(p.stamp_ns);
+    if (start_.isZero()) start_ = stamp;
+    publish(loop_->step(p.t_s, (stamp - start_).toSec(), ref));
+  }
+
   void on_timer(const ros::TimerEvent&) {
     ros::Time now = ros::Time::now();
     if (start_.isZero()) start_ = now;
-    StepResult r = loop_->step(now.toSec(), (now - start_).toSec(),
-                               have_reference_ ? &reference_ : nullptr);
+    publish(loop_->step(now.toSec(), (now - start_).toSec(),
+                        have_reference_ ? &reference_ : nullptr));
+  }
+
+  void publish(const StepResult& r) {
     if (r.kind == StepKind::Waiting) return;
     geometry_msgs::Twist cmd;  // bebop_autonomy: linear.x pitch, linear.y roll, linear.z climb
     cmd.linear.x = r.command[0];
@@ -194,7 +234,8 @@ class Ros1Node {
       << ", \"rollback\": " << d.counts.events.rollback
       << ", \"saturated\": " << d.counts.events.saturated
       << ", \"step_p50_us\": " << d.step_p50_us << ", \"step_p99_us\": " << d.step_p99_us
-      << ", \"mode\": \"" << mode_name(d.mode) << "\"}\n";
+      << ", \"replay_unpaired\": " << replay_pairs_.unpaired() << ", \"mode\": \""
+      << mode_name(d.mode) << "\"}\n";
     f.close();
     std::rename((diagnostics_file_ + ".tmp").c_str(), diagnostics_file_.c_str());
   }
@@ -241,6 +282,9 @@ class Ros1Node {
   std::string save_on_shutdown_, save_path_, diagnostics_file_;
   Reference reference_;
   bool have_reference_ = false;
+  bool replay_ = false;
+  uint32_t queue_ = 100;  // the pose subscriber's queue; 0 (no limit) in replay
+  ReplayPairs replay_pairs_;
   uint64_t last_stale_ = 0;
   ros::Subscriber pose_sub_, reference_sub_, mode_sub_;
   ros::Publisher command_pub_, diagnostics_pub_;
@@ -256,7 +300,11 @@ int main(int argc, char** argv) {
   ros::init(argc, argv, "dnnctl_node");
   ros::NodeHandle nh, pnh("~");
   try {
-    if (ros::Time::isSimTime()) ros::Time::waitForValid();
+    // The timer needs a valid clock; replay steps on the stamps, and `rosbag play --clock`
+    // starts its clock only once the node has subscribed.
+    bool replay = false;
+    pnh.param("replay", replay, false);
+    if (ros::Time::isSimTime() && !replay) ros::Time::waitForValid();
     dnnctl_node::Ros1Node node(nh, pnh);
     ros::spin();
   } catch (const std::exception& e) {
