@@ -6,7 +6,8 @@
 #     (simulator node <-> dnnctl_node, lock-step in simulated time) and compares each MAE
 #     with `dnnctl evaluate`'s for the same flight (within 5 %), the commands missed, the
 #     wall time and the node's step time p99 reported (not asserted);
-#     and the slow circle again with the poses as PoseStamped (the same flight bit for bit);
+#     and the slow circle again with the poses as PoseStamped and as Odometry (the same
+#     flight as evaluate's, within 1e-6);
 #  2. stops the pose stream for 1 s mid-flight (the hover command within the timeout, the
 #     loop back after it) and sends one NaN pose (refused and counted);
 #  3. calls ~save_weights and switches ~mode to pid after that flight, and flies
@@ -107,6 +108,8 @@ done
 echo "   ${SECONDS} s so far (the build and nine flights)"
 echo "-- the slow circle online again, the poses as geometry_msgs/PoseStamped"
 POSE_TYPE=PoseStamped fly slow_online_posestamped "$TRAJ_slow" online
+echo "-- and as nav_msgs/Odometry, the simulator's velocity estimate as the twist"
+POSE_TYPE=Odometry fly slow_online_odometry "$TRAJ_slow" online
 echo "-- evaluate (the same flights in-process)"
 timeout 600 "$BIN" evaluate --model "$MODEL" --reports "$OUT/reports" --name paper --duration "$DURATION_S" --repetitions 1 --quiet --json >"$OUT/paper.evaluate.json"
 echo "   ${SECONDS} s so far"

@@ -68,6 +68,20 @@ def pose_stamped(out, failures):
         failures.append(f"PoseStamped: MAE {b} m, TransformStamped {a} m")
 
 
+def odometry(out, failures):
+    """The poses as nav_msgs/Odometry, the simulator's velocity estimate as the twist: the
+    node takes the twist instead of estimating, on the same samples (at their exact times, not
+    the stamps' nanoseconds), so the flight is evaluate's."""
+    want = evaluate_mae(load(out / "paper.evaluate.json"), "DNN", "slow circle")
+    res = load(out / "slow_online_odometry.result.json")
+    got = res["mae_m"]
+    diff = (got - want) / want if got is not None else float("inf")
+    print(f"slow circle online, poses as Odometry: MAE {got} m (evaluate: {want} m, relative "
+          f"difference {diff:+.1e}), {res['missed_commands']} commands missed")
+    if res["stop"] != "finished" or abs(diff) > SAME_FLIGHT_TOLERANCE:
+        failures.append(f"Odometry: MAE {got} m, evaluate's {want} m ({res['stop']})")
+
+
 def guards(out, failures):
     steps = list(csv.DictReader(open(out / "guards.commands.csv")))
     hover = lambda s: all(float(s[k]) == 0.0 for k in ("pitch_rad", "roll_rad", "vz_m_s"))
@@ -160,6 +174,7 @@ def main():
     failures = []
     closed_loop(out, failures)
     pose_stamped(out, failures)
+    odometry(out, failures)
     guards(out, failures)
     saved_weights(out, failures)
     service_and_mode(out, failures)

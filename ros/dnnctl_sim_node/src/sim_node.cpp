@@ -12,7 +12,9 @@
 //
 // Parameters (~): vehicle (file; "" built in), trajectory (JSON, as dnnctl_trajectory_new),
 // duration_s (after the hover, 120), seed (1), pose_topic (/vicon/bebop/bebop), pose_type
-// (TransformStamped, or PoseStamped), command_topic
+// (TransformStamped, PoseStamped, or Odometry: nav_msgs/Odometry whose twist is the world-frame
+// velocity the simulator's estimator gives on the samples, `child_frame_id` empty; its window
+// velocity_window, 10), command_topic
 // (/bebop/cmd_vel), start_time (clock at t = 0, 1000 s), command_timeout_s (1),
 // connect_timeout_s (wall time to wait for a controller on the graph before giving up, 60 s;
 // 0 waits for ever), result (a
@@ -23,6 +25,7 @@
 #include <geometry_msgs/PoseStamped.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <geometry_msgs/Twist.h>
+#include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Clock.h>
 
@@ -67,6 +70,16 @@ struct Commands {
   }
 };
 
+enum class PoseType { TransformStamped, PoseStamped, Odometry };
+
+PoseType parse_pose_type(const std::string& name) {
+  if (name == "TransformStamped") return PoseType::TransformStamped;
+  if (name == "PoseStamped") return PoseType::PoseStamped;
+  if (name == "Odometry") return PoseType::Odometry;
+  throw std::runtime_error("parameter ~pose_type `" + name +
+                           "`: expected TransformStamped, PoseStamped or Odometry");
+}
+
 struct Options {
   double start_time = 1000, timeout_s = 1, connect_timeout_s = 60, gap_from = -1, gap_to = -1,
          nan_at = -1;
@@ -106,19 +119,32 @@ class SimNode {
       throw std::runtime_error(last_error());
     std::string pose_type;
     pnh.param<std::string>("pose_type", pose_type, "TransformStamped");
-    if (pose_type != "TransformStamped" && pose_type != "PoseStamped")
-      throw std::runtime_error("parameter ~pose_type `" + pose_type +
-                               "`: expected TransformStamped or PoseStamped");
-    pose_stamped_ = pose_type == "PoseStamped";
-    if (pose_stamped_)
-      pose_pub_ = nh.advertise<geometry_msgs::PoseStamped>(pose_topic, 1000);
-    else
-      pose_pub_ = nh.advertise<geometry_msgs::TransformStamped>(pose_topic, 1000);
+    pose_type_ = parse_pose_type(pose_type);
+    if (pose_type_ == PoseType::Odometry) {
+      int window;
+      pnh.param("velocity_window", window, 10);
+      if (window < 1 || dnnctl_velocity_new(static_cast<size_t>(window), &velocity_) != DNNCTL_STATUS_OK)
+        throw std::runtime_error("parameter ~velocity_window: expected at least 1");
+    }
+    switch (pose_type_) {
+      case PoseType::PoseStamped:
+        pose_pub_ = nh.advertise<geometry_msgs::PoseStamped>(pose_topic, 1000);
+        break;
+      case PoseType::Odometry:
+        pose_pub_ = nh.advertise<nav_msgs::Odometry>(pose_topic, 1000);
+        break;
+      case PoseType::TransformStamped:
+        pose_pub_ = nh.advertise<geometry_msgs::TransformStamped>(pose_topic, 1000);
+        break;
+    }
     clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 10);
     cmd_sub_ = nh.subscribe(command_topic, 100, &Commands::on, &commands_,
                             ros::TransportHints().tcpNoDelay());
   }
-  ~SimNode() { dnnctl_sim_free(sim_); }
+  ~SimNode() {
+    dnnctl_sim_free(sim_);
+    dnnctl_velocity_free(velocity_);
+  }
 
   int run() {
     if (!wait_for_controller()) {
@@ -215,6 +241,8 @@ class SimNode {
       DnnctlMocapSample s;
       dnnctl_sim_mocap(sim_, published_, &s);
       if (s.t_s >= o_.gap_from && s.t_s < o_.gap_to) continue;
+      // The estimate on the sample as measured (a NaN sample changes nothing in it).
+      if (velocity_) dnnctl_velocity_push(velocity_, s.t_s, s.position_m, velocity_m_s_);
       geometry_msgs::TransformStamped m;
       m.header.stamp = ros::Time(o_.start_time + s.t_s);
       m.header.frame_id = "world";
@@ -227,11 +255,28 @@ class SimNode {
         m.transform.translation.x = std::numeric_limits<double>::quiet_NaN();
         nan_sent_ = true;
       }
-      if (pose_stamped_)
-        pose_pub_.publish(as_pose_stamped(m));
-      else
-        pose_pub_.publish(m);
+      switch (pose_type_) {
+        case PoseType::PoseStamped: pose_pub_.publish(as_pose_stamped(m)); break;
+        case PoseType::Odometry: pose_pub_.publish(as_odometry(m, velocity_m_s_)); break;
+        case PoseType::TransformStamped: pose_pub_.publish(m); break;
+      }
     }
+  }
+
+  // Odometry as a motion-capture odometry gives it: the pose, and the velocity in the world
+  // frame (`child_frame_id` empty: the twist is in the header's frame).
+  static nav_msgs::Odometry as_odometry(const geometry_msgs::TransformStamped& t,
+                                        const double velocity_m_s[3]) {
+    nav_msgs::Odometry o;
+    o.header = t.header;
+    o.pose.pose.position.x = t.transform.translation.x;
+    o.pose.pose.position.y = t.transform.translation.y;
+    o.pose.pose.position.z = t.transform.translation.z;
+    o.pose.pose.orientation = t.transform.rotation;
+    o.twist.twist.linear.x = velocity_m_s[0];
+    o.twist.twist.linear.y = velocity_m_s[1];
+    o.twist.twist.linear.z = velocity_m_s[2];
+    return o;
   }
 
   static geometry_msgs::PoseStamped as_pose_stamped(const geometry_msgs::TransformStamped& t) {
@@ -267,7 +312,9 @@ class SimNode {
   Commands commands_;
   size_t published_ = 0;
   bool nan_sent_ = false;
-  bool pose_stamped_ = false;
+  PoseType pose_type_ = PoseType::TransformStamped;
+  DnnctlVelocityEstimator* velocity_ = nullptr;  // Odometry's twist
+  double velocity_m_s_[3] = {0, 0, 0};
   std::ofstream csv_;
   ros::Publisher pose_pub_, clock_pub_;
   ros::Subscriber cmd_sub_;
