@@ -36,6 +36,14 @@ def evaluate_mae(doc, row, trajectory=None):
     raise KeyError(f"no trace of {row} on {trajectory} in the evaluate JSON")
 
 
+def against_evaluate(res, want, tolerance):
+    """A flight's MAE against evaluate's: the relative difference, and whether it failed
+    (not finished, or beyond `tolerance`)."""
+    got = res["mae_m"]
+    diff = (got - want) / want if got is not None else float("inf")
+    return diff, res["stop"] != "finished" or abs(diff) > tolerance
+
+
 def closed_loop(out, failures):
     print("| trajectory | controller | MAE over ROS, m | evaluate, m | relative difference | missed commands | wall s | step p99 us |")
     print("|---|---|---|---|---|---|---|---|")
@@ -46,12 +54,11 @@ def closed_loop(out, failures):
             res = load(out / f"{name}.result.json")
             diag = load(out / f"{name}.diagnostics.json")
             want = evaluate_mae(ev, row, trajectory)
-            got = res["mae_m"]
-            diff = (got - want) / want if got is not None else float("inf")
-            print(f"| {t} | {row} | {got} | {want:.6f} | {diff:+.1e} | {res['missed_commands']} "
+            diff, failed = against_evaluate(res, want, MAE_TOLERANCE)
+            print(f"| {t} | {row} | {res['mae_m']} | {want:.6f} | {diff:+.1e} | {res['missed_commands']} "
                   f"| {res['wall_s']:.1f} | {diag['step_p99_us']:.1f} |")
-            if res["stop"] != "finished" or abs(diff) > MAE_TOLERANCE:
-                failures.append(f"{name}: MAE {got} m against evaluate's {want} m ({res['stop']})")
+            if failed:
+                failures.append(f"{name}: MAE {res['mae_m']} m against evaluate's {want} m ({res['stop']})")
             if diag["stale_pose"] or diag["non_finite_pose"]:
                 failures.append(f"{name}: guards fired in a clean flight: {diag}")
 
@@ -74,12 +81,11 @@ def odometry(out, failures):
     the stamps' nanoseconds), so the flight is evaluate's."""
     want = evaluate_mae(load(out / "paper.evaluate.json"), "DNN", "slow circle")
     res = load(out / "slow_online_odometry.result.json")
-    got = res["mae_m"]
-    diff = (got - want) / want if got is not None else float("inf")
-    print(f"slow circle online, poses as Odometry: MAE {got} m (evaluate: {want} m, relative "
-          f"difference {diff:+.1e}), {res['missed_commands']} commands missed")
-    if res["stop"] != "finished" or abs(diff) > SAME_FLIGHT_TOLERANCE:
-        failures.append(f"Odometry: MAE {got} m, evaluate's {want} m ({res['stop']})")
+    diff, failed = against_evaluate(res, want, SAME_FLIGHT_TOLERANCE)
+    print(f"slow circle online, poses as Odometry: MAE {res['mae_m']} m (evaluate: {want} m, "
+          f"relative difference {diff:+.1e}), {res['missed_commands']} commands missed")
+    if failed:
+        failures.append(f"Odometry: MAE {res['mae_m']} m, evaluate's {want} m ({res['stop']})")
 
 
 def guards(out, failures):
