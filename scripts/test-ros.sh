@@ -121,15 +121,18 @@ timeout 300 "$BIN" evaluate --model "$OUT/slow_online.learned.json" --reports "$
 echo "-- replay: a bag of a flight through dnnctl_node (~replay: a step on each pose), frozen and online"
 # The bag: a 10 s flight of `dnnctl fly` (the slow circle, seed 1) as a ROS 1 bag (/odom,
 # /reference, /bebop/cmd_vel at the 100 Hz control steps); shadow mode's steps.csv from it; the
-# bag played (wall time, 5 times faster: the node steps on the stamps, not on a clock) through
-# a frozen and an online node, their commands recorded with rosbag record.
+# bag played (wall time; the node steps on the stamps, not on a clock, and would take it faster,
+# but rosbag record's queue of 100 lost commands at 5 times real time on the loaded machine)
+# through a frozen and an online node and an online one with the reference from the file,
+# their commands recorded with rosbag record.
 rosparam set /use_sim_time false
 timeout 120 "$BIN" --quiet fly --trajectory circle --radius 1 --speed 1 --duration 10 --seed 1 \
   -o "$OUT/replay.flight.csv" >"$OUT/replay.fly.log" 2>&1
-timeout 60 /usr/bin/python3 tests/ros/make_bag.py "$OUT/replay.flight.csv" "$OUT/replay.bag" >"$OUT/make_bag.log" 2>&1
+timeout 60 /usr/bin/python3 tests/ros/make_bag.py "$OUT/replay.flight.csv" "$OUT/replay.bag" "$OUT/replay.reference.csv" \
+  >"$OUT/make_bag.log" 2>&1
 timeout 120 "$BIN" --quiet evaluate --model "$MODEL" --log "$OUT/replay.bag" --open-loop --reports "$OUT/reports" \
   --name replay --pose-topic /odom --reference-topic /reference --command-topic /bebop/cmd_vel >"$OUT/replay.evaluate.log" 2>&1
-timeout 120 rosbag record -O "$OUT/replay.commands.bag" /replay/frozen/cmd_vel /replay/online/cmd_vel \
+timeout 120 rosbag record -O "$OUT/replay.commands.bag" /replay/frozen/cmd_vel /replay/online/cmd_vel /replay/file/cmd_vel \
   __name:=replay_record >"$OUT/replay.record.log" 2>&1 &
 RECORD=$!
 REPLAY_NODES=()
@@ -139,17 +142,23 @@ for mode in frozen online; do
     _diagnostics_file:="$OUT/replay_$mode.diagnostics.json" >"$OUT/replay_$mode.node.log" 2>&1 &
   REPLAY_NODES+=($!)
 done
+# And online with the reference from the file (~reference_file) instead of the bag's topic.
+timeout 120 "$NODE" __name:=replay_file _model:="$MODEL" _mode:=online _replay:=true _pose_topic:=/odom \
+  _pose_type:=Odometry _reference_file:="$OUT/replay.reference.csv" _start_time:=1000.0 \
+  _command_topic:=/replay/file/cmd_vel _diagnostics_file:="$OUT/replay_file.diagnostics.json" \
+  >"$OUT/replay_file.node.log" 2>&1 &
+REPLAY_NODES+=($!)
 # The recorder subscribed to both nodes' commands before the bag plays.
 for _ in $(seq 1 100); do
   connected=0
-  for mode in frozen online; do
+  for mode in frozen online file; do
     rostopic info "/replay/$mode/cmd_vel" 2>/dev/null | grep -q replay_record && connected=$((connected + 1))
   done
-  [ $connected -eq 2 ] && break
+  [ $connected -eq 3 ] && break
   sleep 0.2
 done
-[ $connected -eq 2 ] || { echo "FAILED: rosbag record did not subscribe to the replay nodes' commands" >&2; exit 1; }
-timeout 60 rosbag play --quiet --wait-for-subscribers -d 0.5 -r 5 "$OUT/replay.bag" --topics /odom /reference \
+[ $connected -eq 3 ] || { echo "FAILED: rosbag record did not subscribe to the replay nodes' commands" >&2; exit 1; }
+timeout 60 rosbag play --quiet --wait-for-subscribers -d 0.5 "$OUT/replay.bag" --topics /odom /reference \
   >"$OUT/replay.play.log" 2>&1
 sleep 1  # the last commands through the recorder
 for pid in "${REPLAY_NODES[@]}"; do

@@ -162,10 +162,12 @@ def replay(out, failures):
             diag = load(out / f"replay_{mode}.diagnostics.json")
             differ = [k for k, (s, u) in enumerate(zip(steps, got))
                       if any(bits(float(s[f"{column}_{a}"])) != bits(u[i]) for i, a in enumerate("xyz"))]
-            print(f"replay {mode}: {len(got)} commands recorded, {len(steps)} shadow-mode steps, "
-                  f"{len(differ)} differ in any bit; unpaired messages {diag['replay_unpaired']}")
+            print(f"replay {mode}: {len(got)} commands recorded ({diag['steps']} steps in the node), "
+                  f"{len(steps)} shadow-mode steps, {len(differ)} differ in any bit; unpaired "
+                  f"messages {diag['replay_unpaired']}")
             if len(got) != len(steps):
-                failures.append(f"replay {mode}: {len(got)} commands recorded, shadow mode has {len(steps)} steps")
+                failures.append(f"replay {mode}: {len(got)} commands recorded ({diag['steps']} steps in "
+                                f"the node), shadow mode has {len(steps)} steps")
             if differ:
                 k = differ[0]
                 failures.append(f"replay {mode}: {len(differ)} commands differ from steps.csv; the first at "
@@ -173,6 +175,35 @@ def replay(out, failures):
                                 f"{[steps[k][f'{column}_{a}'] for a in 'xyz']}")
             if diag["replay_unpaired"]:
                 failures.append(f"replay {mode}: {diag['replay_unpaired']} poses or references without a partner")
+
+
+REFERENCE_FILE_TOLERANCE = 1e-6  # rad, m/s: the file's reference at the stamps' times
+
+
+def replay_reference_file(out, failures):
+    """The online node in replay mode with ~reference_file (the bag's reference as the CSV
+    `evaluate --reference` takes) instead of the reference topic: the reference is the file's
+    table at stamp - start_time, where the stamps hold the times to 1 ns, so the commands are
+    shadow mode's up to that rounding (reported: how many equal to the bit, the largest
+    difference), within REFERENCE_FILE_TOLERANCE. All but the last step: there the stamp may
+    round past the file's last row, where a table holds its last position with zero velocity
+    (as `evaluate --reference` flies it), while shadow mode has the bag's velocity."""
+    import rosbag
+
+    steps = list(csv.DictReader(open(out / "reports" / "replay" / "steps.csv")))
+    with rosbag.Bag(str(out / "replay.commands.bag")) as bag:
+        got = [(m.linear.x, m.linear.y, m.linear.z)
+               for _, m, _ in bag.read_messages(topics=["/replay/file/cmd_vel"])]
+    pairs = list(zip(steps, got))[:-1]
+    diffs = [abs(float(s[f"u_online_{a}"]) - u[i]) for s, u in pairs for i, a in enumerate("xyz")]
+    largest = max(diffs, default=float("inf"))
+    equal = sum(1 for s, u in pairs
+                if all(bits(float(s[f"u_online_{a}"])) == bits(u[i]) for i, a in enumerate("xyz")))
+    print(f"replay online, reference from ~reference_file: {len(got)} commands, {equal} of the "
+          f"first {len(pairs)} equal to steps.csv to the bit, largest difference {largest:.1e}")
+    if len(got) != len(steps) or largest > REFERENCE_FILE_TOLERANCE:
+        failures.append(f"replay with ~reference_file: {len(got)} commands of {len(steps)}, "
+                        f"largest difference from shadow mode {largest}")
 
 
 def main():
@@ -185,6 +216,7 @@ def main():
     saved_weights(out, failures)
     service_and_mode(out, failures)
     replay(out, failures)
+    replay_reference_file(out, failures)
     for f in failures:
         print("FAILED:", f, file=sys.stderr)
     sys.exit(1 if failures else 0)

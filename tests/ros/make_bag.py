@@ -5,8 +5,10 @@ take it in the header's frame), the reference as `nav_msgs/Odometry` on /referen
 PID's command as `geometry_msgs/Twist` on /bebop/cmd_vel, every message stamped (header and
 record time) at the step's time plus START_S. Each number is the CSV's, read back to the same
 bits (the CSV holds shortest round-trip decimals), so shadow mode and the node see one flight.
-Run with Debian's python3 (python3-rosbag):
-    /usr/bin/python3 tests/ros/make_bag.py FLIGHT.csv OUT.bag
+With REFERENCE.csv, the reference also as the file `dnnctl evaluate --reference` takes (t_s
+from the flight's start, x_m, y_m, z_m, vx_m_s, vy_m_s, vz_m_s), for dnnctl_node's
+~reference_file. Run with Debian's python3 (python3-rosbag):
+    /usr/bin/python3 tests/ros/make_bag.py FLIGHT.csv OUT.bag [REFERENCE.csv]
 """
 import csv
 import sys
@@ -41,8 +43,21 @@ def command(row):
     return m
 
 
+REFERENCE_COLUMNS = ["t_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s"]
+
+
+def write_reference(flight, path):
+    with open(flight, newline="") as f, open(path, "w", newline="") as out:
+        w = csv.writer(out)
+        w.writerow(REFERENCE_COLUMNS)
+        for row in csv.DictReader(f):
+            w.writerow([row["t_s"]] + [row["ref_" + c] for c in REFERENCE_COLUMNS[1:]])
+
+
 def main():
     flight, out = sys.argv[1], sys.argv[2]
+    if len(sys.argv) > 3:
+        write_reference(flight, sys.argv[3])
     steps = 0
     with open(flight, newline="") as f, rosbag.Bag(out, "w") as bag:
         for seq, row in enumerate(csv.DictReader(f)):

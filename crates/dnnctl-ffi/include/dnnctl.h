@@ -46,7 +46,8 @@ typedef struct DnnctlPid DnnctlPid;
 // A simulated flight in progress.
 typedef struct DnnctlSim DnnctlSim;
 
-// A built-in trajectory, as `dnnctl fly --trajectory` flies it.
+// A reference trajectory: a built-in one, as `dnnctl fly --trajectory` flies it, or a
+// reference file's table, as `--reference FILE` flies it.
 typedef struct DnnctlTrajectory DnnctlTrajectory;
 
 // The velocity estimator of the simulator's motion capture.
@@ -214,6 +215,18 @@ const char *dnnctl_version(void);
 // `trajectory_json` must be a NUL-terminated string and `out` point to writable storage
 // for a pointer.
 enum DnnctlStatus dnnctl_trajectory_new(const char *trajectory_json, struct DnnctlTrajectory **out);
+
+// Reads a reference trajectory from the CSV file at `path`, the file `dnnctl fly
+// --reference` and `dnnctl evaluate --reference` take (columns `t_s, x_m, y_m, z_m`,
+// optionally `vx_m_s, vy_m_s, vz_m_s`; `dnnctl_sim::reference_csv`, the same reader), sampled
+// by `dnnctl_trajectory_sample` at the file's times. A file that cannot be opened is
+// `DNNCTL_STATUS_IO`; a file that is not such a table (a missing column, a cell that is not a
+// finite number, times not increasing) `DNNCTL_STATUS_INVALID_INPUT`, the message naming the
+// file, the row and the column.
+//
+// # Safety
+// `path` must be a NUL-terminated string and `out` point to writable storage for a pointer.
+enum DnnctlStatus dnnctl_trajectory_from_file(const char *path, struct DnnctlTrajectory **out);
 
 // The reference `t_s` seconds after the start of the flight (the hover first).
 //

@@ -8,15 +8,17 @@ use std::sync::Mutex;
 
 use dnnctl_sim::controller::Observation;
 use dnnctl_sim::paper::CENTRE_M;
+use dnnctl_sim::reference_csv::{read_reference_csv, ReferenceError};
 use dnnctl_sim::sim::{mean_position_error_m, Stepper, StopReason};
 use dnnctl_sim::trajectory::{BuiltIn, Plane, Shape, Trajectory};
 use serde::Deserialize;
 
 use crate::{fail, guard, lock, text, DnnctlStatus, Failure};
 
-/// A built-in trajectory, as `dnnctl fly --trajectory` flies it.
+/// A reference trajectory: a built-in one, as `dnnctl fly --trajectory` flies it, or a
+/// reference file's table, as `--reference FILE` flies it.
 pub struct DnnctlTrajectory {
-    inner: BuiltIn,
+    inner: Box<dyn Trajectory>,
 }
 
 /// A simulated flight in progress.
@@ -147,8 +149,51 @@ pub unsafe extern "C" fn dnnctl_trajectory_new(
         if out.is_null() {
             return fail(DnnctlStatus::NullPointer, "out is NULL");
         }
-        let inner = built_in(trajectory_json)?;
+        let inner = Box::new(built_in(trajectory_json)?);
         *out = Box::into_raw(Box::new(DnnctlTrajectory { inner }));
+        Ok(())
+    })
+}
+
+/// An error's message and its cause's (the reason a file could not be opened, a number
+/// could not be parsed).
+fn with_cause(e: &dyn std::error::Error) -> String {
+    match e.source() {
+        Some(cause) => format!("{e}: {cause}"),
+        None => e.to_string(),
+    }
+}
+
+/// Reads a reference trajectory from the CSV file at `path`, the file `dnnctl fly
+/// --reference` and `dnnctl evaluate --reference` take (columns `t_s, x_m, y_m, z_m`,
+/// optionally `vx_m_s, vy_m_s, vz_m_s`; `dnnctl_sim::reference_csv`, the same reader), sampled
+/// by `dnnctl_trajectory_sample` at the file's times. A file that cannot be opened is
+/// `DNNCTL_STATUS_IO`; a file that is not such a table (a missing column, a cell that is not a
+/// finite number, times not increasing) `DNNCTL_STATUS_INVALID_INPUT`, the message naming the
+/// file, the row and the column.
+///
+/// # Safety
+/// `path` must be a NUL-terminated string and `out` point to writable storage for a pointer.
+#[no_mangle]
+pub unsafe extern "C" fn dnnctl_trajectory_from_file(
+    path: *const c_char,
+    out: *mut *mut DnnctlTrajectory,
+) -> DnnctlStatus {
+    guard(|| {
+        if out.is_null() {
+            return fail(DnnctlStatus::NullPointer, "out is NULL");
+        }
+        let path = std::path::Path::new(text(path, "path")?);
+        let table = read_reference_csv(path).map_err(|e| {
+            let status = match e {
+                ReferenceError::Open { .. } => DnnctlStatus::Io,
+                _ => DnnctlStatus::InvalidInput,
+            };
+            Failure(status, with_cause(&e))
+        })?;
+        *out = Box::into_raw(Box::new(DnnctlTrajectory {
+            inner: Box::new(table),
+        }));
         Ok(())
     })
 }

@@ -242,3 +242,76 @@ fn bad_inputs_are_refused_with_a_status_and_a_message() {
         dnnctl_pid_free(pid);
     }
 }
+
+/// Opens `csv` written to a scratch file through `dnnctl_trajectory_from_file`.
+fn trajectory_from_csv(
+    csv: &str,
+) -> (
+    tempfile::TempDir,
+    std::path::PathBuf,
+    DnnctlStatus,
+    *mut DnnctlTrajectory,
+) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ref.csv");
+    std::fs::write(&path, csv).unwrap();
+    let c = CString::new(path.to_str().unwrap()).unwrap();
+    let mut traj = null_mut();
+    let status = unsafe { dnnctl_trajectory_from_file(c.as_ptr(), &mut traj) };
+    (dir, path, status, traj)
+}
+
+#[test]
+fn a_reference_file_is_sampled_as_fly_reference_reads_it() {
+    use dnnctl_sim::reference_csv::read_reference_csv;
+    use dnnctl_sim::trajectory::Trajectory;
+    let csv = "t_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s\n0,0,0,2,0.5,0,0\n1,0.5,0.25,2,0.5,0.5,0\n3,1.5,1.25,2.5,0.5,0.5,0.25\n";
+    let (_dir, path, status, traj) = trajectory_from_csv(csv);
+    assert_eq!(status, DnnctlStatus::Ok, "{}", message());
+    let table = read_reference_csv(&path).unwrap();
+    for t_s in [0.0, 0.3, 1.0, 1.7, 2.999, 3.0, 10.0] {
+        let mut r = DnnctlReference::default();
+        assert_eq!(
+            unsafe { dnnctl_trajectory_sample(traj, t_s, &mut r) },
+            DnnctlStatus::Ok
+        );
+        let want = table.sample(t_s);
+        assert_eq!(r.position_m, want.position_m, "t = {t_s} s");
+        assert_eq!(r.velocity_m_s, want.velocity_m_s, "t = {t_s} s");
+    }
+    let mut r = DnnctlReference::default();
+    unsafe { dnnctl_trajectory_sample(traj, 0.5, &mut r) };
+    assert_eq!(
+        r.position_m,
+        [0.25, 0.125, 2.0],
+        "interpolated between the rows"
+    );
+    unsafe { dnnctl_trajectory_free(traj) };
+}
+
+#[test]
+fn a_bad_reference_file_names_the_file_the_row_and_the_column() {
+    let (_dir, path, status, traj) = trajectory_from_csv("t_s,x_m,y_m,z_m\n0,0,0,2\n1,abc,0,2\n");
+    assert_eq!(status, DnnctlStatus::InvalidInput);
+    assert!(traj.is_null(), "nothing handed out on failure");
+    let m = message();
+    assert!(m.contains(path.to_str().unwrap()), "{m}");
+    assert!(
+        m.contains("row 3, column x_m: \"abc\" is not a number"),
+        "{m}"
+    );
+
+    let (_dir, _path, status, _) = trajectory_from_csv("t_s,x_m,y_m\n0,0,0\n");
+    assert_eq!(status, DnnctlStatus::InvalidInput);
+    assert!(message().contains("missing column z_m"), "{}", message());
+
+    let missing = CString::new("/nonexistent/ref.csv").unwrap();
+    let mut traj = null_mut();
+    let status = unsafe { dnnctl_trajectory_from_file(missing.as_ptr(), &mut traj) };
+    assert_eq!(status, DnnctlStatus::Io);
+    assert!(message().contains("/nonexistent/ref.csv"), "{}", message());
+    let status = unsafe { dnnctl_trajectory_from_file(missing.as_ptr(), std::ptr::null_mut()) };
+    assert_eq!(status, DnnctlStatus::NullPointer);
+    let status = unsafe { dnnctl_trajectory_from_file(std::ptr::null(), &mut traj) };
+    assert_eq!(status, DnnctlStatus::NullPointer);
+}

@@ -71,7 +71,8 @@ pub mod nets;
 pub mod parallel;
 pub mod preview_pid;
 pub mod progress;
-pub mod reference;
+/// The reference CSV reader, in dnnctl-sim since the C library reads the same files.
+pub use dnnctl_sim::reference_csv as reference;
 pub mod robustness;
 pub mod save_online;
 pub mod scenario;

@@ -31,6 +31,7 @@ pub mod math;
 pub mod paper;
 pub mod params;
 pub mod pid;
+pub mod reference_csv;
 pub mod sensors;
 pub mod sim;
 pub mod trajectory;

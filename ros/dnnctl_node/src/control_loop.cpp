@@ -54,8 +54,13 @@ ControlLoop::ControlLoop(const Config& config) : config_(config), mode_(config.m
           "model " + config.model_path);
     check(dnnctl_pid_new(or_null(config.vehicle_path), &pid_), "PID");
     check(dnnctl_velocity_new(config.velocity_window, &velocity_), "velocity_window");
+    if (!config.trajectory_json.empty() && !config.reference_file.empty())
+      throw std::runtime_error("give ~trajectory or ~reference_file, not both");
     if (!config.trajectory_json.empty())
       check(dnnctl_trajectory_new(config.trajectory_json.c_str(), &trajectory_), "trajectory");
+    if (!config.reference_file.empty())
+      check(dnnctl_trajectory_from_file(config.reference_file.c_str(), &trajectory_),
+            "reference_file");
   } catch (...) {
     release();
     throw;

@@ -31,6 +31,7 @@ struct Config {
   std::string model_path;
   std::string settings_json;     // the ABI's settings (docs/controller.md), "" for defaults
   std::string trajectory_json;   // the reference as dnnctl_trajectory_new takes it, or ""
+  std::string reference_file;    // or a reference CSV, as `dnnctl evaluate --reference` takes it
   std::string vehicle_path;      // for the PID's limits and rate; "" for the built-in
   Mode mode = Mode::Online;
   double pose_timeout_s = 0.1;   // watchdog: no pose for this long gives the hover command

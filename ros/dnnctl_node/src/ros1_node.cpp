@@ -4,8 +4,8 @@
 //
 // Parameters (private, ~): model (file), settings (the ABI's settings JSON), vehicle (file,
 // for the PID), mode (online | frozen | pid), pose_topic, pose_type (PoseStamped |
-// TransformStamped | Odometry), trajectory (JSON as dnnctl_trajectory_new takes it) or
-// reference_topic (nav_msgs/Odometry: pose and twist of the reference), start_time (ROS time
+// TransformStamped | Odometry), trajectory (JSON as dnnctl_trajectory_new takes it),
+// reference_file (a CSV as `dnnctl evaluate --reference` takes it) or reference_topic (nav_msgs/Odometry: pose and twist of the reference), start_time (ROS time
 // of the trajectory's t = 0; default: the first step), command_topic (/bebop/cmd_vel),
 // control_rate_hz (the model's: 100), pose_timeout_s (0.1), velocity_window (10),
 // save_on_shutdown (a file; "" for none), diagnostics_file (the last diagnostics as JSON,
@@ -56,6 +56,7 @@ class Ros1Node {
     pnh.param<std::string>("settings", c.settings_json, "");
     pnh.param<std::string>("vehicle", c.vehicle_path, "");
     pnh.param<std::string>("trajectory", c.trajectory_json, "");
+    pnh.param<std::string>("reference_file", c.reference_file, "");
     std::string mode;
     pnh.param<std::string>("mode", mode, "online");
     c.mode = parse_mode(mode);
@@ -80,7 +81,8 @@ class Ros1Node {
     pnh.param<std::string>("reference_topic", reference_topic, "");
     if (!loop_->has_trajectory()) {
       if (reference_topic.empty())
-        throw std::runtime_error("give ~trajectory (JSON) or ~reference_topic (nav_msgs/Odometry)");
+        throw std::runtime_error(
+            "give ~trajectory (JSON), ~reference_file (CSV) or ~reference_topic (nav_msgs/Odometry)");
       reference_sub_ = nh.subscribe(reference_topic, replay_ ? 0 : 10, &Ros1Node::on_reference,
                                     this, ros::TransportHints().tcpNoDelay());
     }

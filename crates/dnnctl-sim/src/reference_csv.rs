@@ -1,12 +1,14 @@
 //! Reading a user's reference trajectory from a CSV file: columns `t_s, x_m, y_m, z_m` and
 //! optionally `vx_m_s, vy_m_s, vz_m_s` (header names required; `t`, `x`, `y`, `z`, `vx`, ...
 //! are accepted too). Errors name the file, the row (1-based, counting the header as row 1)
-//! and the column.
+//! and the column. Here, beside the tables it makes, so that `dnnctl fly --reference`,
+//! `evaluate --reference` and the C library's `dnnctl_trajectory_from_file` (dnnctl_node's
+//! `~reference_file`) read one format with one reader.
 
 use std::num::ParseFloatError;
 use std::path::{Path, PathBuf};
 
-use dnnctl_sim::trajectory::{Table, TrajectoryError};
+use crate::trajectory::{Table, TrajectoryError};
 
 /// Why a reference file cannot be flown.
 #[derive(Debug, thiserror::Error)]
@@ -156,6 +158,7 @@ fn cell(
     Ok(value)
 }
 
+/// Reads the reference table of the CSV file at `path`.
 pub fn read_reference_csv(path: &Path) -> Result<Table, ReferenceError> {
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
@@ -212,7 +215,7 @@ pub fn read_reference_csv(path: &Path) -> Result<Table, ReferenceError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use dnnctl_sim::trajectory::Trajectory;
+    use crate::trajectory::Trajectory;
 
     fn write(text: &str) -> (tempfile::TempDir, PathBuf) {
         let dir = tempfile::tempdir().unwrap();
