@@ -6,13 +6,17 @@
 #     (simulator node <-> dnnctl_node, lock-step in simulated time) and compares each MAE
 #     with `dnnctl evaluate`'s for the same flight (within 5 %), the commands missed, the
 #     wall time and the node's step time p99 reported (not asserted);
-#     and the slow circle again with the poses as PoseStamped (the same flight bit for bit);
+#     and the slow circle again with the poses as PoseStamped and as Odometry (the same
+#     flight as evaluate's, within 1e-6);
 #  2. stops the pose stream for 1 s mid-flight (the hover command within the timeout, the
 #     loop back after it) and sends one NaN pose (refused and counted);
 #  3. calls ~save_weights and switches ~mode to pid after that flight, and flies
 #     `evaluate --model` on the weights the node saved at shutdown;
-#  4. starts the simulator node with no controller: it must give up, naming it;
-#  5. runs scripts/ros-deps.sh with no apt-get or dpkg-query on the PATH: it must fail
+#  4. plays a ROS 1 bag of a flight through a frozen and an online dnnctl_node in replay mode
+#     (a step on each pose), records their commands, and compares them with shadow mode's
+#     steps.csv (`evaluate --log BAG --open-loop`) bit for bit;
+#  5. starts the simulator node with no controller: it must give up, naming it;
+#  6. runs scripts/ros-deps.sh with no apt-get or dpkg-query on the PATH: it must fail
 #     naming the missing packages;
 # then stops roscore. tests/ros/check.py checks the numbers. The DNN0 the nodes fly is made
 # here, as a user makes one (fly --training-set, ingest, pretrain; about 15 s), never taken
@@ -104,6 +108,8 @@ done
 echo "   ${SECONDS} s so far (the build and nine flights)"
 echo "-- the slow circle online again, the poses as geometry_msgs/PoseStamped"
 POSE_TYPE=PoseStamped fly slow_online_posestamped "$TRAJ_slow" online
+echo "-- and as nav_msgs/Odometry, the simulator's velocity estimate as the twist"
+POSE_TYPE=Odometry fly slow_online_odometry "$TRAJ_slow" online
 echo "-- evaluate (the same flights in-process)"
 timeout 600 "$BIN" evaluate --model "$MODEL" --reports "$OUT/reports" --name paper --duration "$DURATION_S" --repetitions 1 --quiet --json >"$OUT/paper.evaluate.json"
 echo "   ${SECONDS} s so far"
@@ -112,6 +118,56 @@ echo "-- watchdog: no poses from t = 10 s to 11 s; a NaN pose at 20 s"
 fly guards "$TRAJ_slow" online _pose_gap_from_s:=10.0 _pose_gap_to_s:=11.0 _nan_pose_at_s:=20.0
 echo "-- evaluate --model on the weights the node saved"
 timeout 300 "$BIN" evaluate --model "$OUT/slow_online.learned.json" --reports "$OUT/reports" --name learned --duration 5 --repetitions 1 --quiet --json >"$OUT/learned.evaluate.json"
+echo "-- replay: a bag of a flight through dnnctl_node (~replay: a step on each pose), frozen and online"
+# The bag: a 10 s flight of `dnnctl fly` (the slow circle, seed 1) as a ROS 1 bag (/odom,
+# /reference, /bebop/cmd_vel at the 100 Hz control steps); shadow mode's steps.csv from it; the
+# bag played (wall time; the node steps on the stamps, not on a clock, and would take it faster,
+# but rosbag record's queue of 100 lost commands at 5 times real time on the loaded machine)
+# through a frozen and an online node and an online one with the reference from the file,
+# their commands recorded with rosbag record.
+rosparam set /use_sim_time false
+timeout 120 "$BIN" --quiet fly --trajectory circle --radius 1 --speed 1 --duration 10 --seed 1 \
+  -o "$OUT/replay.flight.csv" >"$OUT/replay.fly.log" 2>&1
+timeout 60 /usr/bin/python3 tests/ros/make_bag.py "$OUT/replay.flight.csv" "$OUT/replay.bag" "$OUT/replay.reference.csv" \
+  >"$OUT/make_bag.log" 2>&1
+timeout 120 "$BIN" --quiet evaluate --model "$MODEL" --log "$OUT/replay.bag" --open-loop --reports "$OUT/reports" \
+  --name replay --pose-topic /odom --reference-topic /reference --command-topic /bebop/cmd_vel >"$OUT/replay.evaluate.log" 2>&1
+timeout 120 rosbag record -O "$OUT/replay.commands.bag" /replay/frozen/cmd_vel /replay/online/cmd_vel /replay/file/cmd_vel \
+  __name:=replay_record >"$OUT/replay.record.log" 2>&1 &
+RECORD=$!
+REPLAY_NODES=()
+for mode in frozen online; do
+  timeout 120 "$NODE" __name:="replay_$mode" _model:="$MODEL" _mode:="$mode" _replay:=true _pose_topic:=/odom \
+    _pose_type:=Odometry _reference_topic:=/reference _command_topic:="/replay/$mode/cmd_vel" \
+    _diagnostics_file:="$OUT/replay_$mode.diagnostics.json" >"$OUT/replay_$mode.node.log" 2>&1 &
+  REPLAY_NODES+=($!)
+done
+# And online with the reference from the file (~reference_file) instead of the bag's topic.
+timeout 120 "$NODE" __name:=replay_file _model:="$MODEL" _mode:=online _replay:=true _pose_topic:=/odom \
+  _pose_type:=Odometry _reference_file:="$OUT/replay.reference.csv" _start_time:=1000.0 \
+  _command_topic:=/replay/file/cmd_vel _diagnostics_file:="$OUT/replay_file.diagnostics.json" \
+  >"$OUT/replay_file.node.log" 2>&1 &
+REPLAY_NODES+=($!)
+# The recorder subscribed to both nodes' commands before the bag plays.
+for _ in $(seq 1 100); do
+  connected=0
+  for mode in frozen online file; do
+    rostopic info "/replay/$mode/cmd_vel" 2>/dev/null | grep -q replay_record && connected=$((connected + 1))
+  done
+  [ $connected -eq 3 ] && break
+  sleep 0.2
+done
+[ $connected -eq 3 ] || { echo "FAILED: rosbag record did not subscribe to the replay nodes' commands" >&2; exit 1; }
+timeout 60 rosbag play --quiet --wait-for-subscribers -d 0.5 "$OUT/replay.bag" --topics /odom /reference \
+  >"$OUT/replay.play.log" 2>&1
+sleep 1  # the last commands through the recorder
+for pid in "${REPLAY_NODES[@]}"; do
+  kill -INT "$pid"
+  wait "$pid"
+done
+kill -INT $RECORD
+wait $RECORD || true  # rosbag record exits non-zero on SIGINT; the check reads what it wrote
+rosparam set /use_sim_time true
 echo "-- no controller on the graph: the simulator node gives up after ~connect_timeout_s, naming it"
 if timeout 60 "$SIM" __name:=dnnctl_sim_alone _trajectory:="$TRAJ_slow" _duration_s:=1 \
   _pose_topic:=/nobody/listens _command_topic:=/nobody/commands _connect_timeout_s:=2 >"$OUT/alone.sim.log" 2>&1; then
@@ -135,5 +191,5 @@ grep -q "missing Debian packages: ros-core libroscpp-dev" "$OUT/no-apt.log" || {
   cat "$OUT/no-apt.log" >&2
   exit 1
 }
-python3 tests/ros/check.py "$OUT"
+/usr/bin/python3 tests/ros/check.py "$OUT"
 echo "== ROS tests: ${SECONDS} s"

@@ -1,10 +1,12 @@
 """Checks the numbers scripts/test-ros.sh produced in OUT (issue 24): the closed loop over
-roscore against `dnnctl evaluate`, the stale-pose watchdog, the NaN guard, the saved weights.
-Prints a table of what it measured; exits non-zero naming each check that failed.
-    python3 tests/ros/check.py OUT
+roscore against `dnnctl evaluate`, the stale-pose watchdog, the NaN guard, the saved weights,
+the replay of a bag against shadow mode. Prints a table of what it measured; exits non-zero
+naming each check that failed. Debian's python3 (python3-rosbag reads the recorded bag):
+    /usr/bin/python3 tests/ros/check.py OUT
 """
 import csv
 import json
+import struct
 import sys
 from pathlib import Path
 
@@ -34,6 +36,14 @@ def evaluate_mae(doc, row, trajectory=None):
     raise KeyError(f"no trace of {row} on {trajectory} in the evaluate JSON")
 
 
+def against_evaluate(res, want, tolerance):
+    """A flight's MAE against evaluate's: the relative difference, and whether it failed
+    (not finished, or beyond `tolerance`)."""
+    got = res["mae_m"]
+    diff = (got - want) / want if got is not None else float("inf")
+    return diff, res["stop"] != "finished" or abs(diff) > tolerance
+
+
 def closed_loop(out, failures):
     print("| trajectory | controller | MAE over ROS, m | evaluate, m | relative difference | missed commands | wall s | step p99 us |")
     print("|---|---|---|---|---|---|---|---|")
@@ -44,12 +54,11 @@ def closed_loop(out, failures):
             res = load(out / f"{name}.result.json")
             diag = load(out / f"{name}.diagnostics.json")
             want = evaluate_mae(ev, row, trajectory)
-            got = res["mae_m"]
-            diff = (got - want) / want if got is not None else float("inf")
-            print(f"| {t} | {row} | {got} | {want:.6f} | {diff:+.1e} | {res['missed_commands']} "
+            diff, failed = against_evaluate(res, want, MAE_TOLERANCE)
+            print(f"| {t} | {row} | {res['mae_m']} | {want:.6f} | {diff:+.1e} | {res['missed_commands']} "
                   f"| {res['wall_s']:.1f} | {diag['step_p99_us']:.1f} |")
-            if res["stop"] != "finished" or abs(diff) > MAE_TOLERANCE:
-                failures.append(f"{name}: MAE {got} m against evaluate's {want} m ({res['stop']})")
+            if failed:
+                failures.append(f"{name}: MAE {res['mae_m']} m against evaluate's {want} m ({res['stop']})")
             if diag["stale_pose"] or diag["non_finite_pose"]:
                 failures.append(f"{name}: guards fired in a clean flight: {diag}")
 
@@ -64,6 +73,19 @@ def pose_stamped(out, failures):
           f"relative difference {diff:.1e})")
     if diff > SAME_FLIGHT_TOLERANCE:
         failures.append(f"PoseStamped: MAE {b} m, TransformStamped {a} m")
+
+
+def odometry(out, failures):
+    """The poses as nav_msgs/Odometry, the simulator's velocity estimate as the twist: the
+    node takes the twist instead of estimating, on the same samples (at their exact times, not
+    the stamps' nanoseconds), so the flight is evaluate's."""
+    want = evaluate_mae(load(out / "paper.evaluate.json"), "DNN", "slow circle")
+    res = load(out / "slow_online_odometry.result.json")
+    diff, failed = against_evaluate(res, want, SAME_FLIGHT_TOLERANCE)
+    print(f"slow circle online, poses as Odometry: MAE {res['mae_m']} m (evaluate: {want} m, "
+          f"relative difference {diff:+.1e}), {res['missed_commands']} commands missed")
+    if failed:
+        failures.append(f"Odometry: MAE {res['mae_m']} m, evaluate's {want} m ({res['stop']})")
 
 
 def guards(out, failures):
@@ -119,14 +141,82 @@ def service_and_mode(out, failures):
         failures.append(f"~mode: the node is in {mode}, expected pid")
 
 
+REPLAY_COLUMNS = {"frozen": "u_dnn0", "online": "u_online"}
+
+
+def bits(x):
+    return struct.pack("<d", x)
+
+
+def replay(out, failures):
+    """The bag played through dnnctl_node in replay mode: each recorded command, frozen and
+    online, the bits of shadow mode's steps.csv at the same step (the k-th command is the
+    k-th step: one command per pose, in the bag's order)."""
+    import rosbag  # Debian's python3-rosbag: run this file with /usr/bin/python3
+
+    steps = list(csv.DictReader(open(out / "reports" / "replay" / "steps.csv")))
+    with rosbag.Bag(str(out / "replay.commands.bag")) as bag:
+        for mode, column in REPLAY_COLUMNS.items():
+            got = [(m.linear.x, m.linear.y, m.linear.z)
+                   for _, m, _ in bag.read_messages(topics=[f"/replay/{mode}/cmd_vel"])]
+            diag = load(out / f"replay_{mode}.diagnostics.json")
+            differ = [k for k, (s, u) in enumerate(zip(steps, got))
+                      if any(bits(float(s[f"{column}_{a}"])) != bits(u[i]) for i, a in enumerate("xyz"))]
+            print(f"replay {mode}: {len(got)} commands recorded ({diag['steps']} steps in the node), "
+                  f"{len(steps)} shadow-mode steps, {len(differ)} differ in any bit; unpaired "
+                  f"messages {diag['replay_unpaired']}")
+            if len(got) != len(steps):
+                failures.append(f"replay {mode}: {len(got)} commands recorded ({diag['steps']} steps in "
+                                f"the node), shadow mode has {len(steps)} steps")
+            if differ:
+                k = differ[0]
+                failures.append(f"replay {mode}: {len(differ)} commands differ from steps.csv; the first at "
+                                f"step {k} (t = {steps[k]['t_s']} s): {got[k]} against "
+                                f"{[steps[k][f'{column}_{a}'] for a in 'xyz']}")
+            if diag["replay_unpaired"]:
+                failures.append(f"replay {mode}: {diag['replay_unpaired']} poses or references without a partner")
+
+
+REFERENCE_FILE_TOLERANCE = 1e-6  # rad, m/s: the file's reference at the stamps' times
+
+
+def replay_reference_file(out, failures):
+    """The online node in replay mode with ~reference_file (the bag's reference as the CSV
+    `evaluate --reference` takes) instead of the reference topic: the reference is the file's
+    table at stamp - start_time, where the stamps hold the times to 1 ns, so the commands are
+    shadow mode's up to that rounding (reported: how many equal to the bit, the largest
+    difference), within REFERENCE_FILE_TOLERANCE. All but the last step: there the stamp may
+    round past the file's last row, where a table holds its last position with zero velocity
+    (as `evaluate --reference` flies it), while shadow mode has the bag's velocity."""
+    import rosbag
+
+    steps = list(csv.DictReader(open(out / "reports" / "replay" / "steps.csv")))
+    with rosbag.Bag(str(out / "replay.commands.bag")) as bag:
+        got = [(m.linear.x, m.linear.y, m.linear.z)
+               for _, m, _ in bag.read_messages(topics=["/replay/file/cmd_vel"])]
+    pairs = list(zip(steps, got))[:-1]
+    diffs = [abs(float(s[f"u_online_{a}"]) - u[i]) for s, u in pairs for i, a in enumerate("xyz")]
+    largest = max(diffs, default=float("inf"))
+    equal = sum(1 for s, u in pairs
+                if all(bits(float(s[f"u_online_{a}"])) == bits(u[i]) for i, a in enumerate("xyz")))
+    print(f"replay online, reference from ~reference_file: {len(got)} commands, {equal} of the "
+          f"first {len(pairs)} equal to steps.csv to the bit, largest difference {largest:.1e}")
+    if len(got) != len(steps) or largest > REFERENCE_FILE_TOLERANCE:
+        failures.append(f"replay with ~reference_file: {len(got)} commands of {len(steps)}, "
+                        f"largest difference from shadow mode {largest}")
+
+
 def main():
     out = Path(sys.argv[1])
     failures = []
     closed_loop(out, failures)
     pose_stamped(out, failures)
+    odometry(out, failures)
     guards(out, failures)
     saved_weights(out, failures)
     service_and_mode(out, failures)
+    replay(out, failures)
+    replay_reference_file(out, failures)
     for f in failures:
         print("FAILED:", f, file=sys.stderr)
     sys.exit(1 if failures else 0)

@@ -54,8 +54,13 @@ ControlLoop::ControlLoop(const Config& config) : config_(config), mode_(config.m
           "model " + config.model_path);
     check(dnnctl_pid_new(or_null(config.vehicle_path), &pid_), "PID");
     check(dnnctl_velocity_new(config.velocity_window, &velocity_), "velocity_window");
+    if (!config.trajectory_json.empty() && !config.reference_file.empty())
+      throw std::runtime_error("give ~trajectory or ~reference_file, not both");
     if (!config.trajectory_json.empty())
       check(dnnctl_trajectory_new(config.trajectory_json.c_str(), &trajectory_), "trajectory");
+    if (!config.reference_file.empty())
+      check(dnnctl_trajectory_from_file(config.reference_file.c_str(), &trajectory_),
+            "reference_file");
   } catch (...) {
     release();
     throw;
@@ -185,6 +190,35 @@ Diagnostics ControlLoop::diagnostics(double now_s) const {
   d.pose_age_s = have_pose_ ? now_s - pose_.t_s : -1;
   d.mode = mode_;
   return d;
+}
+
+void ReplayPairs::push_pose(const Pose& pose) { poses_.emplace_back(pose.stamp_ns, pose); }
+
+void ReplayPairs::push_reference(uint64_t stamp_ns, const Reference& reference) {
+  references_[stamp_ns] = reference;
+}
+
+bool ReplayPairs::pop(Pose* pose, Reference* reference) {
+  while (!poses_.empty()) {
+    const uint64_t stamp = poses_.front().first;
+    // References older than the oldest waiting pose can pair with nothing any more.
+    while (!references_.empty() && references_.begin()->first < stamp) {
+      references_.erase(references_.begin());
+      unpaired_++;
+    }
+    auto it = references_.find(stamp);
+    if (it != references_.end()) {
+      *pose = poses_.front().second;
+      *reference = it->second;
+      poses_.pop_front();
+      references_.erase(it);
+      return true;
+    }
+    if (references_.empty()) return false;  // its reference may still come
+    poses_.pop_front();  // a later reference came first: this stamp has none
+    unpaired_++;
+  }
+  return false;
 }
 
 }  // namespace dnnctl_node
