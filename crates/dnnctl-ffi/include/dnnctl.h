@@ -107,8 +107,11 @@ extern "C" {
 // `{"mode": "online" | "frozen", "alpha": 0.1, "learning_rate": 3e-4, "leak": 3e-4,
 // "weight_bound": 10 (or "inf"), "rule": {"rule": "gradient", "steps": 1} or
 // {"rule": "quasi_newton", "window": 10}, "normalize": true, "scales": [E_m, Ed_m_s] or
-// null (the model's), "beyond_range": "linear" | "clamp" | "extrapolate"}` (the options of
-// `dnnctl evaluate`).
+// null (the model's), "beyond_range": "linear" | "clamp" | "extrapolate", "learner":
+// "paper" | "ff", "feedforward": {"acceleration_rate": 0.2, "velocity_rate": 0,
+// "preview_s": 0.15, "leak": 0, "weight_bound": 2} (with "ff" only), "bias": {...},
+// "bounding": {...}}` (the options of `dnnctl evaluate`; docs/controller.md). With
+// `"learner": "ff"` the online controller steps by `dnnctl_step_ahead`.
 // On success `*out` is the new handle, to be released with `dnnctl_free`.
 //
 // # Safety
@@ -133,8 +136,10 @@ enum DnnctlStatus dnnctl_new_from_buffer(const uint8_t *model_json,
 // measured` are rotated into the measured heading (`yaw_rad`), as the simulator does.
 //
 // `position_m`, `velocity_m_s`, `ref_position_m`, `ref_velocity_m_s`: 3 doubles each.
-// `ref_acceleration_m_s2`: 3 doubles or NULL; today's learner ignores it. A NaN or
-// infinite input returns `DNNCTL_STATUS_NON_FINITE_INPUT` and changes nothing.
+// `ref_acceleration_m_s2`: 3 doubles or NULL; checked and otherwise ignored. A NaN or
+// infinite input returns `DNNCTL_STATUS_NON_FINITE_INPUT` and changes nothing. The online
+// feed-forward learner (`"learner": "ff"`) is refused here (`DNNCTL_STATUS_INVALID_INPUT`):
+// it reads the reference ahead, `dnnctl_step_ahead`.
 //
 // # Safety
 // `h` must be a live handle; each non-NULL pointer must point to 3 readable doubles and
@@ -150,7 +155,8 @@ enum DnnctlStatus dnnctl_step(struct DnnctlController *h,
 
 // One control step from the errors directly: `error_m = y* - y` and `error_rate_m_s =
 // ydot* - ydot` in the heading frame (x forward, y left, z up), 3 doubles each;
-// `ref_acceleration_m_s2` 3 doubles or NULL (ignored today). Otherwise as `dnnctl_step`.
+// `ref_acceleration_m_s2` 3 doubles or NULL (checked, ignored). Otherwise as `dnnctl_step`
+// (the ff learner: `dnnctl_step_errors_ahead`).
 //
 // # Safety
 // As `dnnctl_step`.
@@ -159,6 +165,48 @@ enum DnnctlStatus dnnctl_step_errors(struct DnnctlController *h,
                                      const double *error_rate_m_s,
                                      const double *ref_acceleration_m_s2,
                                      struct DnnctlStep *out);
+
+// How far ahead of each step the learner reads the reference, s: the settings'
+// `feedforward.preview_s` (0.15 s by default with `"learner": "ff"`), 0 for a learner
+// without feed-forward. Sample the trajectory at `t + *preview_s` for `dnnctl_step_ahead`.
+//
+// # Safety
+// `h` must be a live handle and `preview_s` point to a writable double.
+enum DnnctlStatus dnnctl_preview_s(struct DnnctlController *h, double *preview_s);
+
+// One control step with the reference ahead: as `dnnctl_step`, plus the reference's
+// velocity (m/s) and acceleration (m/s^2) at `t + preview_s` (`dnnctl_preview_s`), world
+// frame like the other inputs (rotated into the measured heading here), 3 doubles each,
+// required. The step of the learner beyond the paper (`"learner": "ff"`, `dnnctl evaluate
+// --learner ff`); every other learner ignores the reference ahead, so a loop may always call
+// this one. A NaN or infinite input returns `DNNCTL_STATUS_NON_FINITE_INPUT` and changes
+// nothing.
+//
+// # Safety
+// As `dnnctl_step`; `ahead_velocity_m_s` and `ahead_acceleration_m_s2` must point to 3
+// readable doubles each.
+enum DnnctlStatus dnnctl_step_ahead(struct DnnctlController *h,
+                                    const double *position_m,
+                                    const double *velocity_m_s,
+                                    double yaw_rad,
+                                    const double *ref_position_m,
+                                    const double *ref_velocity_m_s,
+                                    const double *ahead_velocity_m_s,
+                                    const double *ahead_acceleration_m_s2,
+                                    struct DnnctlStep *out);
+
+// As `dnnctl_step_errors`, with the reference's velocity and acceleration at `t +
+// preview_s` in the heading frame of the errors (x forward, y left, z up), 3 doubles each,
+// required. Otherwise as `dnnctl_step_ahead`.
+//
+// # Safety
+// As `dnnctl_step_ahead`.
+enum DnnctlStatus dnnctl_step_errors_ahead(struct DnnctlController *h,
+                                           const double *error_m,
+                                           const double *error_rate_m_s,
+                                           const double *ahead_velocity_m_s,
+                                           const double *ahead_acceleration_m_s2,
+                                           struct DnnctlStep *out);
 
 // The guards' counts since the handle was made or reset.
 //

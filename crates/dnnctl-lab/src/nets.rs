@@ -7,9 +7,8 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use dnnctl_frames::rotation::world_to_heading;
 use dnnctl_nn::model::ModelFile;
-use dnnctl_online::learner::StepInput;
+use dnnctl_online::controller::ReferenceAhead;
 use dnnctl_online::{Controllers, Mode, Settings};
 use dnnctl_sim::controller::{Controller, Observation};
 use dnnctl_sim::trajectory::Trajectory;
@@ -89,11 +88,7 @@ impl NetControllers {
     /// ahead of each step (a planned trajectory is known in advance).
     pub fn online<'t>(&self, trajectory: &'t dyn Trajectory) -> NetController<'t> {
         let inner = self.controller(true);
-        let preview = inner
-            .settings()
-            .learner
-            .feedforward
-            .map(|ff| (trajectory, ff.preview_s));
+        let preview = inner.settings().preview_s().map(|p| (trajectory, p));
         NetController::new(inner, preview)
     }
 
@@ -145,18 +140,14 @@ impl Controller for NetController<'_> {
                 .step_errors(&obs.error_m, &obs.error_rate_m_s)
                 .commands;
         };
-        let ahead = trajectory.sample(obs.t_s + preview_s);
-        let yaw_rad = obs.estimate.euler_rad[2];
-        let a = world_to_heading(ahead.acceleration_m_s2, yaw_rad);
-        let v = world_to_heading(ahead.velocity_m_s, yaw_rad);
+        let sample = trajectory.sample(obs.t_s + preview_s);
+        let ahead = ReferenceAhead {
+            velocity_m_s: sample.velocity_m_s,
+            acceleration_m_s2: sample.acceleration_m_s2,
+        };
+        let heading = ahead.in_heading(obs.estimate.euler_rad[2]);
         self.inner
-            .step_errors_with(&obs.error_m, &obs.error_rate_m_s, |axis, errors| {
-                StepInput {
-                    errors,
-                    reference_acceleration_m_s2: a[axis],
-                    reference_velocity_m_s: v[axis],
-                }
-            })
+            .step_errors_ahead(&obs.error_m, &obs.error_rate_m_s, &heading)
             .commands
     }
 }

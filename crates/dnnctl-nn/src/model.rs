@@ -10,8 +10,13 @@
 //!               "output_scaling": { "method": "minimum_maximum", "minimum": [..], "maximum": [..] },
 //!               "layers": [ { "weights": [[..6..] x6], "biases": [..6..] }, .., { "weights": [[..6..]], "biases": [b] } ],
 //!               "control": { "sign": 1.0, "command_limit": 0.35, "e_range": [lo, hi], ... },
-//!               "training": { ... } } ] }
+//!               "training": { ... },
+//!               "learned": { "feedforward_weights": [w_a, w_v], "bias": b } } ] }
 //! ```
+//! `learned` (optional, absent from DNN0 files) is what an online learner learnt beside the
+//! net's weights, written when its weights are saved: the feed-forward weights and the
+//! adaptive bias of the learner beyond the paper, each only when the learner has it. A
+//! learner with that term starts from it; a frozen DNN0 and a learner without it ignore it.
 //! `weights[j][i]` connects input `i` of the layer to its neuron `j`; the net computes
 //! `scale -> tanh(W1 x + b1) -> ... -> W_out h + b_out -> unscale`, the scaling layers as
 //! in [`crate::scaling`].
@@ -123,6 +128,49 @@ pub struct AxisModel {
     pub layers: Vec<LayerParams>,
     pub control: ControlMeta,
     pub training: TrainingRecord,
+    /// What an online learner learnt beside the net (see the module docs); `None` in a
+    /// file `pretrain` wrote.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub learned: Option<LearnedTerms>,
+}
+
+/// Largest magnitude of a learnt term accepted on load (command units per feature unit,
+/// or command units); the learner's own bounds are far smaller and clip it on start.
+pub const MAX_LEARNED_TERM: f64 = 1000.0;
+
+/// The terms of the learner beyond the paper, per axis, at the moment the weights were
+/// saved.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearnedTerms {
+    /// The feed-forward weights `[acceleration, velocity]` (command units per `a / g`, per
+    /// m/s), when the learner has the feed-forward.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feedforward_weights: Option<[f64; 2]>,
+    /// The adaptive bias, command units (rad or m/s), when the learner has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias: Option<f64>,
+}
+
+impl LearnedTerms {
+    /// Each value finite and within [`MAX_LEARNED_TERM`], or the message naming it.
+    fn check(&self) -> Result<(), String> {
+        let ff = self.feedforward_weights.unwrap_or_default();
+        let named = [
+            ("feedforward_weights[0]", ff[0]),
+            ("feedforward_weights[1]", ff[1]),
+            ("bias", self.bias.unwrap_or_default()),
+        ];
+        match named
+            .iter()
+            .find(|(_, v)| !(v.is_finite() && v.abs() <= MAX_LEARNED_TERM))
+        {
+            Some((name, v)) => Err(format!(
+                "learned.{name} is {v:e}: expected a finite number within +-{MAX_LEARNED_TERM}"
+            )),
+            None => Ok(()),
+        }
+    }
 }
 
 /// A whole model file.
@@ -161,6 +209,7 @@ impl AxisModel {
             layers,
             control,
             training,
+            learned: None,
         }
     }
 
@@ -366,6 +415,12 @@ impl ModelFile {
         crate::plausible::check_axis_names(&names, path)?;
         for a in &m.axes {
             a.to_net(path)?;
+            if let Some(Err(message)) = a.learned.map(|l| l.check()) {
+                return Err(NnError::Shape {
+                    path: path.to_path_buf(),
+                    message: format!("axis {}: {message}", a.axis),
+                });
+            }
         }
         Ok(m)
     }

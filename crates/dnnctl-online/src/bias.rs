@@ -89,6 +89,8 @@ pub struct AdaptiveBias {
     value: f64,
     /// The running mean of the correction, command units.
     mean: f64,
+    /// Where the bias starts and a reset takes it: 0, or a saved bias.
+    initial: f64,
 }
 
 impl AdaptiveBias {
@@ -98,7 +100,17 @@ impl AdaptiveBias {
             config,
             value: 0.0,
             mean: 0.0,
+            initial: 0.0,
         }
+    }
+
+    /// Starts (and resets) at `value`, e.g. saved at the end of an earlier flight, clipped
+    /// to the bound of an axis with `command_limit`; the running mean starts at 0.
+    pub fn start_at(&mut self, value: f64, command_limit: f64) {
+        let bound = self.config.bound * command_limit;
+        self.initial = value.clamp(-bound, bound);
+        self.value = self.initial;
+        self.mean = 0.0;
     }
 
     /// The bias, in command units.
@@ -118,9 +130,9 @@ impl AdaptiveBias {
         }
     }
 
-    /// Back to 0.
+    /// Back to the start (0 unless [`AdaptiveBias::start_at`]).
     pub fn reset(&mut self) {
-        self.value = 0.0;
+        self.value = self.initial;
         self.mean = 0.0;
     }
 }

@@ -14,7 +14,7 @@ use std::path::Path;
 
 use dnnctl_frames::rotation::world_to_heading;
 use dnnctl_nn::inputs::InputHistory;
-use dnnctl_nn::model::ModelFile;
+use dnnctl_nn::model::{LearnedTerms, ModelFile};
 use dnnctl_nn::net::Net;
 
 use crate::learner::{AxisSetup, Events, Inputs, StepInput};
@@ -35,9 +35,36 @@ pub struct Measured {
 pub struct Reference {
     pub position_m: [f64; 3],
     pub velocity_m_s: [f64; 3],
-    /// The reference's acceleration, m/s^2, when the trajectory has one; today's learner
-    /// ignores it (an input for learners with feed-forward).
+    /// The reference's acceleration, m/s^2, now, when the trajectory has one: checked and
+    /// otherwise ignored (the feed-forward learner reads the reference ahead instead,
+    /// [`ReferenceAhead`]).
     pub acceleration_m_s2: Option<[f64; 3]>,
+}
+
+/// The reference ahead of a step, for the feed-forward learner (`evaluate --learner ff`):
+/// its velocity and acceleration [`Settings::preview_s`] after the step's time, world frame
+/// (z up) in [`NetController::step_ahead`], heading frame in
+/// [`NetController::step_errors_ahead`]. A planned trajectory is known ahead: sample it at
+/// `t + preview_s` as at `t`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ReferenceAhead {
+    pub velocity_m_s: [f64; 3],
+    pub acceleration_m_s2: [f64; 3],
+}
+
+impl ReferenceAhead {
+    /// Rotated into the heading `yaw_rad` (the measured one, as the errors are).
+    pub fn in_heading(&self, yaw_rad: f64) -> ReferenceAhead {
+        ReferenceAhead {
+            velocity_m_s: world_to_heading(self.velocity_m_s, yaw_rad),
+            acceleration_m_s2: world_to_heading(self.acceleration_m_s2, yaw_rad),
+        }
+    }
+
+    fn check(&self) -> Result<(), NonFiniteInput> {
+        check("ahead_velocity_m_s", &self.velocity_m_s)?;
+        check("ahead_acceleration_m_s2", &self.acceleration_m_s2)
+    }
 }
 
 /// One step's result.
@@ -104,7 +131,7 @@ impl NetController {
         settings.validate()?;
         let (nets, mut setups) = axis_setups(&model, path)?;
         settings.apply(&mut setups);
-        let inner = make(&nets, &setups, &settings);
+        let inner = make(&model, &nets, &setups, &settings);
         Ok(NetController {
             model,
             nets,
@@ -167,6 +194,29 @@ impl NetController {
         self.counted(|c| c.step_with(&step))
     }
 
+    /// [`NetController::step_errors`] with the reference ahead in the heading frame (what
+    /// the feed-forward learner reads; the paper's learner and a frozen DNN0 ignore it). Not
+    /// checked, as `step_errors`.
+    pub fn step_errors_ahead(
+        &mut self,
+        error_m: &[f64; 3],
+        error_rate_m_s: &[f64; 3],
+        ahead: &ReferenceAhead,
+    ) -> Step {
+        self.step_errors_with(error_m, error_rate_m_s, |axis, errors| StepInput {
+            errors,
+            reference_acceleration_m_s2: ahead.acceleration_m_s2[axis],
+            reference_velocity_m_s: ahead.velocity_m_s[axis],
+        })
+    }
+
+    /// Whether a step needs the reference ahead: the feed-forward learner online. Its
+    /// steps without it ([`NetController::step`], [`NetController::checked_step_errors`])
+    /// would learn from a reference at rest, so callers refuse them.
+    pub fn reads_reference_ahead(&self) -> bool {
+        self.settings.mode == Mode::Online && self.settings.learner.feedforward.is_some()
+    }
+
     /// One step from the nets' inputs (the history is not touched).
     pub fn step_inputs(&mut self, inputs: &[Inputs; 3]) -> Step {
         self.counted(|c| c.step(inputs))
@@ -209,22 +259,36 @@ impl NetController {
         measured: &Measured,
         reference: &Reference,
     ) -> Result<Step, NonFiniteInput> {
-        check("position_m", &measured.position_m)?;
-        check("velocity_m_s", &measured.velocity_m_s)?;
-        check("reference_position_m", &reference.position_m)?;
-        check("reference_velocity_m_s", &reference.velocity_m_s)?;
-        if !measured.yaw_rad.is_finite() {
-            return Err(NonFiniteInput {
-                input: "yaw_rad",
-                axis: None,
-                value: measured.yaw_rad,
-            });
-        }
-        let yaw = measured.yaw_rad;
-        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-        let e = world_to_heading(sub(reference.position_m, measured.position_m), yaw);
-        let edot = world_to_heading(sub(reference.velocity_m_s, measured.velocity_m_s), yaw);
+        let (e, edot) = errors(measured, reference)?;
         self.checked_step_errors(&e, &edot, reference.acceleration_m_s2.as_ref())
+    }
+
+    /// [`NetController::step`] with the reference ahead (world frame, rotated into the
+    /// measured heading as the errors are): the step of the feed-forward learner, which
+    /// `evaluate --learner ff` flies. A non-finite input is refused; then nothing changes.
+    pub fn step_ahead(
+        &mut self,
+        measured: &Measured,
+        reference: &Reference,
+        ahead: &ReferenceAhead,
+    ) -> Result<Step, NonFiniteInput> {
+        let (e, edot) = errors(measured, reference)?;
+        ahead.check()?;
+        let heading = ahead.in_heading(measured.yaw_rad);
+        Ok(self.step_errors_ahead(&e, &edot, &heading))
+    }
+
+    /// [`NetController::checked_step_errors`] with the reference ahead, heading frame.
+    pub fn checked_step_errors_ahead(
+        &mut self,
+        error_m: &[f64; 3],
+        error_rate_m_s: &[f64; 3],
+        ahead: &ReferenceAhead,
+    ) -> Result<Step, NonFiniteInput> {
+        check("error_m", error_m)?;
+        check("error_rate_m_s", error_rate_m_s)?;
+        ahead.check()?;
+        Ok(self.step_errors_ahead(error_m, error_rate_m_s, ahead))
     }
 
     /// Forgets the error history, keeping what was learnt: the next step starts as if it
@@ -235,7 +299,7 @@ impl NetController {
 
     /// Back to DNN0's weights, no history and no events: as made.
     pub fn reset(&mut self) {
-        self.inner = make(&self.nets, &self.setups, &self.settings);
+        self.inner = make(&self.model, &self.nets, &self.setups, &self.settings);
         self.history = InputHistory::new();
     }
 
@@ -249,16 +313,22 @@ impl NetController {
         self.inner.drift()
     }
 
-    /// The model file with the current weights in place of DNN0's (everything else as
-    /// loaded): loadable as DNN0 by `evaluate --model`, the C library and the Python module.
+    /// The model file with the current weights in place of DNN0's, and the feed-forward
+    /// weights and bias the learner has as its `learned` terms (everything else as loaded):
+    /// loadable as DNN0 by `evaluate --model`, the C library and the Python module, and a
+    /// learner with those terms starts from them.
     pub fn learned_model(&self) -> ModelFile {
         let mut model = self.model.clone();
         let params = self.inner.params();
-        for (axis, p) in AXES.iter().zip(params) {
+        let terms = self.inner.learned_terms();
+        for ((axis, p), t) in AXES.iter().zip(params).zip(terms) {
             if let Some(m) = model.axes.iter_mut().find(|m| m.axis == *axis) {
                 // Same layout as loaded, so the lengths agree.
                 if let Ok(updated) = m.with_params(p) {
                     *m = updated;
+                }
+                if let Some(t) = t {
+                    m.learned = Some(merge_terms(m.learned, t));
                 }
             }
         }
@@ -266,9 +336,53 @@ impl NetController {
     }
 }
 
-fn make(nets: &[Net; 3], setups: &[AxisSetup; 3], settings: &Settings) -> Controllers {
+/// The heading-frame errors `reference - measured` and their rates, the states checked.
+fn errors(
+    measured: &Measured,
+    reference: &Reference,
+) -> Result<([f64; 3], [f64; 3]), NonFiniteInput> {
+    check("position_m", &measured.position_m)?;
+    check("velocity_m_s", &measured.velocity_m_s)?;
+    check("reference_position_m", &reference.position_m)?;
+    check("reference_velocity_m_s", &reference.velocity_m_s)?;
+    if !measured.yaw_rad.is_finite() {
+        return Err(NonFiniteInput {
+            input: "yaw_rad",
+            axis: None,
+            value: measured.yaw_rad,
+        });
+    }
+    let yaw = measured.yaw_rad;
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let e = world_to_heading(sub(reference.position_m, measured.position_m), yaw);
+    let edot = world_to_heading(sub(reference.velocity_m_s, measured.velocity_m_s), yaw);
+    Ok((e, edot))
+}
+
+/// The learner's terms over those loaded: a term the learner does not have keeps the
+/// loaded one.
+fn merge_terms(loaded: Option<LearnedTerms>, now: LearnedTerms) -> LearnedTerms {
+    let loaded = loaded.unwrap_or_default();
+    LearnedTerms {
+        feedforward_weights: now.feedforward_weights.or(loaded.feedforward_weights),
+        bias: now.bias.or(loaded.bias),
+    }
+}
+
+/// The controllers of the settings' mode, the learning ones started from the terms saved
+/// in the model file.
+fn make(
+    model: &ModelFile,
+    nets: &[Net; 3],
+    setups: &[AxisSetup; 3],
+    settings: &Settings,
+) -> Controllers {
     match settings.mode {
         Mode::Frozen => Controllers::frozen(nets.clone(), setups),
-        Mode::Online => Controllers::online(nets.clone(), setups, settings.learner),
+        Mode::Online => {
+            let mut c = Controllers::online(nets.clone(), setups, settings.learner);
+            c.start_from(&AXES.map(|a| model.axis(a).and_then(|m| m.learned)));
+            c
+        }
     }
 }

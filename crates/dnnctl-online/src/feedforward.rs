@@ -27,8 +27,11 @@ pub const FEATURES: usize = 2;
 /// `a / g` rad gives an acceleration of about `a` in hover; CGPM 1901).
 pub const GRAVITY_M_S2: f64 = 9.80665;
 
-/// Settings of the feed-forward part of the learner (see the module docs).
+/// Settings of the feed-forward part of the learner (see the module docs). Read from JSON
+/// (the C ABI's and the Python module's settings, key `feedforward`), a missing field takes
+/// its default, the `--ff-*` option's; an unknown one is refused.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct FeedForwardConfig {
     /// LMS rate of the acceleration feature's weight, per step, in command-limit fractions of
     /// `du` times the feature (0: the feature is not learnt).
@@ -68,6 +71,8 @@ pub const MAX_PREVIEW_S: f64 = 2.0;
 pub struct FeedForward {
     config: FeedForwardConfig,
     weights: [f64; FEATURES],
+    /// Where the weights start and a reset takes them: zero, or saved weights.
+    initial: [f64; FEATURES],
 }
 
 impl FeedForward {
@@ -76,7 +81,16 @@ impl FeedForward {
         FeedForward {
             config,
             weights: [0.0; FEATURES],
+            initial: [0.0; FEATURES],
         }
+    }
+
+    /// Starts (and resets) from `weights`, e.g. saved at the end of an earlier flight, each
+    /// clipped to the bound.
+    pub fn start_at(&mut self, weights: [f64; FEATURES]) {
+        let b = self.config.weight_bound;
+        self.initial = weights.map(|w| w.clamp(-b, b));
+        self.weights = self.initial;
     }
 
     /// The features of a step: `[a / g, v / (1 m/s)]`.
@@ -108,9 +122,9 @@ impl FeedForward {
         self.weights
     }
 
-    /// Back to zero weights.
+    /// Back to the starting weights (zero unless [`FeedForward::start_at`]).
     pub fn reset(&mut self) {
-        self.weights = [0.0; FEATURES];
+        self.weights = self.initial;
     }
 }
 

@@ -22,6 +22,7 @@
 
 use std::fmt;
 
+use dnnctl_nn::model::LearnedTerms;
 use dnnctl_nn::net::{Net, Workspace};
 use serde::{Deserialize, Serialize};
 
@@ -267,6 +268,26 @@ impl AxisLearner {
     /// The adaptive bias (command units), when the learner has one.
     pub fn bias(&self) -> Option<f64> {
         self.bias.map(|b| b.command())
+    }
+
+    /// Starts the feed-forward and the bias, those this learner has, from terms saved with
+    /// a model ([`dnnctl_nn::model::LearnedTerms`]); a term it does not have is ignored.
+    pub fn start_from(&mut self, terms: &LearnedTerms) {
+        if let (Some(ff), Some(w)) = (&mut self.feedforward, terms.feedforward_weights) {
+            ff.start_at(w);
+        }
+        if let (Some(b), Some(v)) = (&mut self.bias, terms.bias) {
+            b.start_at(v, self.setup.command_limit);
+        }
+    }
+
+    /// The terms learnt beside the net, to save with its weights (`None`: it has none).
+    pub fn learned_terms(&self) -> Option<LearnedTerms> {
+        let terms = LearnedTerms {
+            feedforward_weights: self.feedforward_weights(),
+            bias: self.bias(),
+        };
+        (terms.feedforward_weights.is_some() || terms.bias.is_some()).then_some(terms)
     }
 
     /// What the leak is multiplied by at this step: `min(1, |e| / E)` with the

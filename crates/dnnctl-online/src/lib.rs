@@ -128,6 +128,26 @@ impl Controllers {
         }
     }
 
+    /// Each axis's terms learnt beside the net (`None` when frozen or without any).
+    pub fn learned_terms(&self) -> [Option<dnnctl_nn::model::LearnedTerms>; 3] {
+        match self {
+            Controllers::Frozen(_) => [None; 3],
+            Controllers::Online(axes) => [0, 1, 2].map(|i| axes[i].learned_terms()),
+        }
+    }
+
+    /// Starts each learning axis's feed-forward and bias from saved terms (a frozen DNN0
+    /// has neither).
+    pub fn start_from(&mut self, terms: &[Option<dnnctl_nn::model::LearnedTerms>; 3]) {
+        if let Controllers::Online(axes) = self {
+            for (axis, t) in axes.iter_mut().zip(terms) {
+                if let Some(t) = t {
+                    axis.start_from(t);
+                }
+            }
+        }
+    }
+
     /// Largest weight drift from DNN0 over the axes (0 when frozen).
     pub fn drift(&self) -> f64 {
         match self {

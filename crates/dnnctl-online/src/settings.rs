@@ -13,6 +13,15 @@
 //! ```
 //! `weight_bound` may be `"inf"` or `null` (no bound; JSON has no infinity).
 //!
+//! `"learner"` (`"paper"`, the default, or `"ff"`) is `evaluate --learner`: which learner's
+//! defaults the other keys start from. With `"ff"` they are [`LearnerConfig::beyond_paper`]'s
+//! (the feed-forward and the adaptive bias on), and the fields of `feedforward` and `bias`
+//! not given keep that learner's defaults, as `--ff-*` and `--bias-*` do;
+//! `"feedforward": {"acceleration_rate", "velocity_rate", "preview_s", "leak",
+//! "weight_bound"}` is `--ff-acceleration-rate`, `--ff-velocity-rate`, `--ff-preview`,
+//! `--ff-leak` and `--ff-weight-bound`, and is refused with the paper's learner, as the CLI
+//! refuses those options.
+//!
 //! [`axis_setups`] reads a model file's per-axis control facts (sign, command limit, fuzzy
 //! scales, training ranges) and [`Settings::apply`] puts the settings' scales and
 //! [`BeyondRange`] on them.
@@ -41,6 +50,35 @@ pub enum Mode {
     Frozen,
     Online,
 }
+
+/// `"learner"` of the settings JSON, `evaluate --learner`: whose defaults the other keys
+/// start from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Learner {
+    /// The paper's Algorithm 2 ([`LearnerConfig::default`]).
+    Paper,
+    /// The learner beyond the paper ([`LearnerConfig::beyond_paper`]): it reads the
+    /// reference ahead of each step.
+    Ff,
+}
+
+impl Learner {
+    /// The settings of this learner when no other key is given.
+    pub fn defaults(self) -> Settings {
+        Settings {
+            learner: match self {
+                Learner::Paper => LearnerConfig::default(),
+                Learner::Ff => LearnerConfig::beyond_paper(),
+            },
+            ..Settings::default()
+        }
+    }
+}
+
+/// The keys whose objects, given, are merged field by field into the learner's defaults
+/// (as `--ff-*` and `--bias-*` each replace one field).
+const MERGED_KEYS: [&str; 2] = ["feedforward", "bias"];
 
 /// How a controller is made from a model file.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -127,7 +165,14 @@ impl fmt::Display for SettingsError {
                 "settings: unknown key {key:?} (the keys are: {})",
                 known.join(", ")
             ),
-            SettingsError::Learner(e) => write!(f, "settings: {e}"),
+            SettingsError::Learner(e) => write!(
+                f,
+                "settings: {} {} is out of range (evaluate's --{}): it must be {}",
+                json_key(e.setting()),
+                e.value(),
+                e.setting().replace('_', "-"),
+                e.valid_range()
+            ),
             SettingsError::Scale(v) => write!(
                 f,
                 "settings: scales {v} is out of range: each must be in (0, {MAX_SCALE}] (m, m/s)"
@@ -176,6 +221,12 @@ impl Settings {
                 known,
             });
         }
+        let learner = match map.remove("learner") {
+            None => Learner::Paper,
+            Some(v) => serde_json::from_value(v)
+                .map_err(|e| SettingsError::Json(format!("learner: {e} (\"paper\" or \"ff\")")))?,
+        };
+        check_feedforward(learner, map.get("feedforward"))?;
         // JSON has no infinity: serde_json writes it as null, and "inf" is accepted too.
         let unbounded = match map.get("weight_bound") {
             Some(serde_json::Value::Null) => true,
@@ -185,29 +236,30 @@ impl Settings {
         if unbounded {
             map.remove("weight_bound");
         }
+        let merged = merge_into_defaults(learner.defaults(), map)?;
         let mut settings: Settings =
-            serde_json::from_value(value).map_err(|e| SettingsError::Json(e.to_string()))?;
+            serde_json::from_value(merged).map_err(|e| SettingsError::Json(e.to_string()))?;
         if unbounded {
             settings.learner.weight_bound = f64::INFINITY;
-        }
-        if settings.learner.feedforward.is_some() {
-            return Err(SettingsError::Json(
-                "`feedforward` (the learner beyond the paper) reads the reference ahead of each \
-                 step, which this interface does not take yet; it runs in `dnnctl evaluate \
-                 --learner ff` only"
-                    .into(),
-            ));
         }
         settings.validate()?;
         Ok(settings)
     }
 
+    /// The preview of the feed-forward learner, s: how far ahead of each step the caller
+    /// reads the reference ([`crate::controller::ReferenceAhead`]); `None` for a learner that
+    /// reads no reference.
+    pub fn preview_s(&self) -> Option<f64> {
+        self.learner.feedforward.map(|ff| ff.preview_s)
+    }
+
     /// The JSON keys of the settings, in order.
     pub fn keys() -> Vec<String> {
-        match serde_json::to_value(Settings::default()) {
-            Ok(serde_json::Value::Object(map)) => map.keys().cloned().collect(),
-            _ => Vec::new(),
+        let mut keys = vec!["learner".to_string()];
+        if let Ok(serde_json::Value::Object(map)) = serde_json::to_value(Settings::default()) {
+            keys.extend(map.keys().cloned());
         }
+        keys
     }
 
     /// Checks every setting ([`LearnerConfig::validate`] and the scales).
@@ -237,6 +289,77 @@ impl Settings {
                 setup.error_rate_range_m_s = None;
             }
         }
+    }
+}
+
+/// The feed-forward is the ff learner's, as the CLI's `--ff-*` options are: refused with the
+/// paper's learner, and not removable from the ff learner (that is the paper's).
+fn check_feedforward(
+    learner: Learner,
+    feedforward: Option<&serde_json::Value>,
+) -> Result<(), SettingsError> {
+    let given = feedforward.is_some_and(|v| !v.is_null());
+    match learner {
+        Learner::Paper if given => Err(SettingsError::Json(
+            "`feedforward` is the ff learner's (evaluate's --ff-* options), and the learner is \
+             the paper's: give \"learner\": \"ff\", or leave `feedforward` out"
+                .into(),
+        )),
+        Learner::Ff if feedforward.is_some() && !given => Err(SettingsError::Json(
+            "`feedforward`: null with \"learner\": \"ff\": the ff learner has its \
+             feed-forward (give an object, or leave the key out); without one it is \
+             \"learner\": \"paper\""
+                .into(),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// The learner's defaults as JSON with the given keys on top; an object given for one of
+/// [`MERGED_KEYS`] replaces only the fields it names when the default has that object.
+fn merge_into_defaults(
+    defaults: Settings,
+    given: &serde_json::Map<String, serde_json::Value>,
+) -> Result<serde_json::Value, SettingsError> {
+    let mut merged =
+        serde_json::to_value(defaults).map_err(|e| SettingsError::Json(e.to_string()))?;
+    let Some(out) = merged.as_object_mut() else {
+        return Err(SettingsError::Json("the defaults are not an object".into()));
+    };
+    for (key, value) in given {
+        match (out.get_mut(key), value) {
+            (Some(serde_json::Value::Object(base)), serde_json::Value::Object(fields))
+                if MERGED_KEYS.contains(&key.as_str()) =>
+            {
+                base.extend(fields.iter().map(|(k, v)| (k.clone(), v.clone())));
+            }
+            _ => {
+                out.insert(key.clone(), value.clone());
+            }
+        }
+    }
+    Ok(merged)
+}
+
+/// A learner setting's name ([`LearnerConfigError::setting`], the CLI's option with `_`) as
+/// the settings JSON spells it.
+fn json_key(setting: &str) -> String {
+    if let Some(field) = setting.strip_prefix("ff_") {
+        let field = if field == "preview" {
+            "preview_s"
+        } else {
+            field
+        };
+        return format!("feedforward.{field}");
+    }
+    if let Some(field) = setting.strip_prefix("bias_") {
+        return format!("bias.{field}");
+    }
+    match setting {
+        "dead_zone" => "bounding.radius".into(),
+        "gradient_steps" => "rule.steps".into(),
+        "window" => "rule.window".into(),
+        other => other.into(),
     }
 }
 
@@ -360,7 +483,7 @@ pub fn axis_setups(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::{BiasConfig, Bounding, UpdateRule};
+    use crate::config::{BiasConfig, Bounding, FeedForwardConfig, UpdateRule};
 
     #[test]
     fn empty_json_is_the_defaults_and_every_key_round_trips() {
@@ -387,6 +510,89 @@ mod tests {
         assert_eq!(Settings::from_json(&text).unwrap(), s);
     }
 
+    /// `"learner": "ff"` is `--learner ff`: its defaults, and a field of `feedforward` or
+    /// `bias` given replaces that field only, as one `--ff-*` or `--bias-*` option does.
+    #[test]
+    fn the_ff_learner_takes_its_defaults_and_merges_the_fields_given() {
+        let ff = Settings::from_json(r#"{"learner": "ff"}"#).unwrap();
+        assert_eq!(ff, Learner::Ff.defaults());
+        assert_eq!(ff.learner, LearnerConfig::beyond_paper());
+        assert_eq!(ff.preview_s(), Some(0.15));
+        assert_eq!(Settings::default().preview_s(), None);
+        let text = r#"{"learner": "ff", "mode": "frozen", "feedforward": {"preview_s": 0.2},
+                       "bias": {"rate": 0.1}, "leak": 0.001}"#;
+        let s = Settings::from_json(text).unwrap();
+        let want_ff = FeedForwardConfig {
+            preview_s: 0.2,
+            ..FeedForwardConfig::default()
+        };
+        let want_bias = BiasConfig {
+            rate: 0.1,
+            ..BiasConfig::default()
+        };
+        assert_eq!(s.mode, Mode::Frozen);
+        assert_eq!(s.learner.feedforward, Some(want_ff));
+        assert_eq!(s.learner.bias, Some(want_bias));
+        assert_eq!(s.learner.leak, 0.001);
+        let no_bias = Settings::from_json(r#"{"learner": "ff", "bias": null}"#).unwrap();
+        assert_eq!(no_bias.learner.bias, None);
+    }
+
+    #[test]
+    fn bad_ff_settings_are_refused_by_name() {
+        let cases = [
+            (r#"{"learner": "fff"}"#, "learner: unknown variant `fff`"),
+            (
+                r#"{"feedforward": {"preview_s": 0.1}}"#,
+                "`feedforward` is the ff learner's",
+            ),
+            (
+                r#"{"learner": "paper", "feedforward": {}}"#,
+                "give \"learner\": \"ff\"",
+            ),
+            (
+                r#"{"learner": "ff", "feedforward": null}"#,
+                "the ff learner has its feed-forward",
+            ),
+            (
+                r#"{"learner": "ff", "feedforward": {"preview": 0.1}}"#,
+                "unknown field `preview`",
+            ),
+            (
+                r#"{"learner": "ff", "feedforward": {"preview_s": 3}}"#,
+                "feedforward.preview_s 3 is out of range (evaluate's --ff-preview): it must be 0 to 2 s",
+            ),
+            (
+                r#"{"learner": "ff", "feedforward": {"acceleration_rate": -1}}"#,
+                "feedforward.acceleration_rate -1 is out of range",
+            ),
+            (
+                r#"{"learner": "ff", "feedforward": {"weight_bound": 0}}"#,
+                "feedforward.weight_bound 0 is out of range",
+            ),
+            (
+                r#"{"learner": "ff", "feedforward": {"leak": 1.5}}"#,
+                "feedforward.leak 1.5 is out of range",
+            ),
+            (
+                r#"{"learner": "ff", "feedforward": {"velocity_rate": 11}}"#,
+                "feedforward.velocity_rate 11 is out of range",
+            ),
+            (
+                r#"{"learner": "ff", "bias": {"bound": 2}}"#,
+                "bias.bound 2 is out of range",
+            ),
+            (
+                r#"{"learner": "ff", "feedforward": {"leak": 0, "leak": 1}}"#,
+                "given twice",
+            ),
+        ];
+        for (text, needle) in cases {
+            let e = Settings::from_json(text).unwrap_err().to_string();
+            assert!(e.contains(needle), "{text}: {e}");
+        }
+    }
+
     #[test]
     fn infinite_bound_is_the_string_inf() {
         for text in [r#"{"weight_bound": "inf"}"#, r#"{"weight_bound": null}"#] {
@@ -404,16 +610,16 @@ mod tests {
             (r#"{"mode": "fast"}"#, "unknown variant `fast`"),
             (
                 r#"{"bias": {"rate": 2, "bound": 1}}"#,
-                "bias_rate 2 is out of range",
+                "bias.rate 2 is out of range (evaluate's --bias-rate)",
             ),
             (r#"{"bias": {"rate": 0.1}}"#, "missing field `bound`"),
             (
                 r#"{"bias": {"rate": 0.1, "bound": 1, "smoothing_steps": 0.5}}"#,
-                "bias_smoothing_steps 0.5 is out of range",
+                "bias.smoothing_steps 0.5 is out of range",
             ),
             (
                 r#"{"bounding": {"kind": "dead_zone", "radius": -1}}"#,
-                "dead_zone -1 is out of range",
+                "bounding.radius -1 is out of range (evaluate's --dead-zone)",
             ),
             (
                 r#"{"bounding": {"kind": "projection"}, "weight_bound": "inf"}"#,
