@@ -24,7 +24,11 @@ class OnlineController:
     "frozen"), ``alpha``, ``learning_rate``, ``leak``, ``weight_bound`` (a number, "inf" or
     None for no bound), ``rule`` ({"rule": "gradient", "steps": 1} or {"rule":
     "quasi_newton", "window": 10}), ``normalize``, ``scales`` ([E m, Ed m/s] or None for the
-    model's), ``beyond_range`` ("linear", "clamp" or "extrapolate"). An unknown or
+    model's), ``beyond_range`` ("linear", "clamp" or "extrapolate"), ``bounding``, ``bias``,
+    ``learner`` ("paper" or "ff", ``--learner``) and with "ff" ``feedforward``
+    ({"acceleration_rate", "velocity_rate", "preview_s", "leak", "weight_bound"}, the
+    ``--ff-*`` options; a field not given keeps its default). The online "ff" learner steps
+    by ``step_ahead``/``step_errors_ahead`` only. An unknown or
     out-of-range setting raises ValueError; a missing model file OSError; a malformed one or
     one of another format version ValueError.
     """
@@ -43,8 +47,30 @@ class OnlineController:
         ref_acceleration_m_s2: Optional[_Vec3] = None,
     ) -> Tuple[float, float, float]:
         """One step from the measured and reference states (world frame, z up); the errors
-        are rotated into the measured heading. The reference acceleration is ignored by
-        today's learner. A NaN or infinite input raises ValueError and changes nothing."""
+        are rotated into the measured heading. The reference acceleration is checked and
+        ignored. A NaN or infinite input raises ValueError and changes nothing; so does the
+        online "ff" learner (it needs ``step_ahead``)."""
+    def step_ahead(
+        self,
+        position_m: _Vec3,
+        velocity_m_s: _Vec3,
+        yaw_rad: float,
+        ref_position_m: _Vec3,
+        ref_velocity_m_s: _Vec3,
+        ahead_velocity_m_s: _Vec3,
+        ahead_acceleration_m_s2: _Vec3,
+    ) -> Tuple[float, float, float]:
+        """As ``step``, with the reference's velocity and acceleration at t + ``preview_s``
+        (world frame): the step of the learner beyond the paper (``learner="ff"``); every
+        learner takes it."""
+    def step_errors_ahead(
+        self,
+        error_m: _Vec3,
+        error_rate_m_s: _Vec3,
+        ahead_velocity_m_s: _Vec3,
+        ahead_acceleration_m_s2: _Vec3,
+    ) -> Tuple[float, float, float]:
+        """As ``step_errors``, with the reference ahead in the errors' heading frame."""
     def step_errors(
         self,
         error_m: _Vec3,
@@ -76,6 +102,10 @@ class OnlineController:
     @property
     def command_limits(self) -> Tuple[float, float, float]:
         """Each axis's command limit (rad, rad, m/s)."""
+    @property
+    def preview_s(self) -> float:
+        """How far ahead of each step the learner reads the reference, s (0 without
+        feed-forward)."""
     @property
     def drift(self) -> float:
         """Largest distance of a weight from DNN0's."""

@@ -1,16 +1,25 @@
 //! The learned controller as a Python module (crates/dnnctl-py, built with maturin) commands
 //! what the CLI's shadow mode did, bit for bit (`tests/python/controller_check.py`), as the C
-//! example does in `tests/controller_out.rs`.
+//! example does in `tests/controller_out.rs`; and with the learner beyond the paper, its
+//! `step_ahead` commands what `evaluate --learner ff`'s controller did on closed-loop
+//! flights (`tests/python/controller_ff_check.py`).
 
 use std::fs;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+use dnnctl_lab::NetControllers;
+use dnnctl_online::Settings;
+use dnnctl_sim::controller::{Controller, Observation};
+use dnnctl_sim::paper::CENTRE_M;
+use dnnctl_sim::sim::{simulate, SimConfig};
+use dnnctl_sim::trajectory::{BuiltIn, Plane, Shape, Trajectory};
 
 use crate::python::python;
 use crate::util::shadow::shadow;
 use crate::util::{ok, repo_root};
 
 #[test]
-fn the_python_module_commands_what_shadow_mode_did_bit_for_bit() {
+fn the_python_module_commands_what_shadow_mode_and_evaluate_ff_did_bit_for_bit() {
     let f = shadow();
     let root = repo_root();
     let wheels = f.dir.join("wheels");
@@ -52,6 +61,79 @@ fn the_python_module_commands_what_shadow_mode_did_bit_for_bit() {
     let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(summary["steps"].as_u64().unwrap() >= 12_000, "{summary}");
     eprintln!("python module: {summary}");
+    // The learner beyond the paper, on closed-loop flights of `evaluate --learner ff`.
+    let flights = [false, true].map(|online| {
+        let path = f.dir.join(format!("ff_online_{online}.csv"));
+        ff_flight_csv(&f.model, online, &path);
+        path
+    });
+    let out = ok(python()
+        .env("PYTHONPATH", &site)
+        .arg(root.join("tests/python/controller_ff_check.py"))
+        .arg(&f.model)
+        .args(&flights)
+        .arg(&f.dir));
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(summary["ff_steps"].as_u64().unwrap() > 2_000, "{summary}");
+    eprintln!("python module, ff: {summary}");
+}
+
+/// `evaluate --learner ff`'s controller (`dnnctl_lab::NetControllers`, frozen or online) on
+/// the slow circle, recording what a node hands `step_ahead` and what it commanded.
+struct Recorder<'t> {
+    inner: dnnctl_lab::nets::NetController<'t>,
+    trajectory: &'t BuiltIn,
+    preview_s: f64,
+    rows: Vec<String>,
+}
+
+impl Controller for Recorder<'_> {
+    fn command(&mut self, obs: &Observation) -> [f64; 3] {
+        let u = self.inner.command(obs);
+        let ahead = self.trajectory.sample(obs.t_s + self.preview_s);
+        let e = &obs.estimate;
+        let r = &obs.reference;
+        let mut row: Vec<f64> = [e.position_m, e.velocity_m_s].concat();
+        row.push(e.euler_rad[2]);
+        for v in [r.position_m, r.velocity_m_s, ahead.velocity_m_s] {
+            row.extend(v);
+        }
+        row.extend(ahead.acceleration_m_s2);
+        row.extend(u);
+        // Shortest round-trip decimals: numpy reads back the same bits.
+        let text: Vec<String> = row.iter().map(|x| x.to_string()).collect();
+        self.rows.push(text.join(","));
+        u
+    }
+}
+
+/// Writes a 12 s flight (after a 2 s hover) of the ff learner to `out`, one row a step.
+fn ff_flight_csv(model: &Path, online: bool, out: &Path) {
+    let settings = Settings::from_json(r#"{"learner": "ff"}"#).unwrap();
+    let nets = NetControllers::load(model, settings).unwrap();
+    let shape = Shape::Circle {
+        radius_m: 1.0,
+        speed_m_s: 1.0,
+    };
+    let trajectory = BuiltIn::new(shape, Plane::Xy, CENTRE_M, 2.0).unwrap();
+    let config = SimConfig {
+        duration_s: 14.0,
+        seed: 1,
+        ..SimConfig::default()
+    };
+    let inner = if online {
+        nets.online(&trajectory)
+    } else {
+        nets.frozen()
+    };
+    let mut rec = Recorder {
+        inner,
+        trajectory: &trajectory,
+        preview_s: 0.15,
+        rows: vec!["p,v,yaw,rp,rv,av,aa,u".into()],
+    };
+    simulate(&config, &trajectory, &mut rec, &mut |_| {}).unwrap();
+    fs::write(out, rec.rows.join("\n") + "\n").unwrap();
 }
 
 fn python_exe() -> PathBuf {

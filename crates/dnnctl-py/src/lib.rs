@@ -9,7 +9,7 @@
 use std::path::PathBuf;
 
 use dnnctl_nn::error::NnError;
-use dnnctl_online::controller::{Measured, NonFiniteInput, Reference, Step};
+use dnnctl_online::controller::{Measured, NonFiniteInput, Reference, ReferenceAhead, Step};
 use dnnctl_online::learner::Events;
 use dnnctl_online::settings::SettingsError;
 use dnnctl_online::{NetController, Settings};
@@ -63,11 +63,51 @@ fn rows(py: Python<'_>, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<[f64
     Ok(flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
 }
 
+/// The measured and reference states from `[position_m, velocity_m_s, ref_position_m,
+/// ref_velocity_m_s]`, no reference acceleration.
+fn states(
+    [position_m, velocity_m_s, ref_position_m, ref_velocity_m_s]: [[f64; 3]; 4],
+    yaw_rad: f64,
+) -> (Measured, Reference) {
+    let measured = Measured {
+        position_m,
+        velocity_m_s,
+        yaw_rad,
+    };
+    let reference = Reference {
+        position_m: ref_position_m,
+        velocity_m_s: ref_velocity_m_s,
+        acceleration_m_s2: None,
+    };
+    (measured, reference)
+}
+
+/// Refuses a step without the reference ahead on the online feed-forward learner.
+fn needs_no_reference_ahead(ctl: &NetController, method: &str) -> PyResult<()> {
+    if ctl.reads_reference_ahead() {
+        return Err(PyValueError::new_err(format!(
+            "{method}: the learner is \"ff\" (online), which reads the reference ahead of each \
+             step: call {method}_ahead with the reference's velocity and acceleration at t + \
+             preview_s"
+        )));
+    }
+    Ok(())
+}
+
 /// DNN0, frozen or learning online, with its error history: one `step` per control period.
 #[pyclass(name = "OnlineController", module = "dnnctl")]
 struct OnlineController {
     inner: NetController,
     last: Step,
+}
+
+impl OnlineController {
+    /// Keeps a step's result for `step_events` and returns its commands.
+    fn record(&mut self, step: Result<Step, NonFiniteInput>) -> PyResult<(f64, f64, f64)> {
+        self.last = step.map_err(input_err)?;
+        let [a, b, c] = self.last.commands;
+        Ok((a, b, c))
+    }
 }
 
 #[pymethods]
@@ -119,19 +159,59 @@ impl OnlineController {
         ref_velocity_m_s: [f64; 3],
         ref_acceleration_m_s2: Option<[f64; 3]>,
     ) -> PyResult<(f64, f64, f64)> {
-        let measured = Measured {
-            position_m,
-            velocity_m_s,
+        let (measured, mut reference) = states(
+            [position_m, velocity_m_s, ref_position_m, ref_velocity_m_s],
             yaw_rad,
+        );
+        reference.acceleration_m_s2 = ref_acceleration_m_s2;
+        needs_no_reference_ahead(&self.inner, "step")?;
+        let step = self.inner.step(&measured, &reference);
+        self.record(step)
+    }
+
+    /// One step with the reference ahead: as `step`, plus the reference's velocity and
+    /// acceleration at t + `preview_s`, world frame (the ff learner's step; every learner
+    /// takes it).
+    #[allow(clippy::too_many_arguments)]
+    fn step_ahead(
+        &mut self,
+        position_m: [f64; 3],
+        velocity_m_s: [f64; 3],
+        yaw_rad: f64,
+        ref_position_m: [f64; 3],
+        ref_velocity_m_s: [f64; 3],
+        ahead_velocity_m_s: [f64; 3],
+        ahead_acceleration_m_s2: [f64; 3],
+    ) -> PyResult<(f64, f64, f64)> {
+        let (measured, reference) = states(
+            [position_m, velocity_m_s, ref_position_m, ref_velocity_m_s],
+            yaw_rad,
+        );
+        let ahead = ReferenceAhead {
+            velocity_m_s: ahead_velocity_m_s,
+            acceleration_m_s2: ahead_acceleration_m_s2,
         };
-        let reference = Reference {
-            position_m: ref_position_m,
-            velocity_m_s: ref_velocity_m_s,
-            acceleration_m_s2: ref_acceleration_m_s2,
+        let step = self.inner.step_ahead(&measured, &reference, &ahead);
+        self.record(step)
+    }
+
+    /// As `step_errors`, with the reference's velocity and acceleration at t + `preview_s`
+    /// in the errors' heading frame.
+    fn step_errors_ahead(
+        &mut self,
+        error_m: [f64; 3],
+        error_rate_m_s: [f64; 3],
+        ahead_velocity_m_s: [f64; 3],
+        ahead_acceleration_m_s2: [f64; 3],
+    ) -> PyResult<(f64, f64, f64)> {
+        let ahead = ReferenceAhead {
+            velocity_m_s: ahead_velocity_m_s,
+            acceleration_m_s2: ahead_acceleration_m_s2,
         };
-        self.last = self.inner.step(&measured, &reference).map_err(input_err)?;
-        let [a, b, c] = self.last.commands;
-        Ok((a, b, c))
+        let step = self
+            .inner
+            .checked_step_errors_ahead(&error_m, &error_rate_m_s, &ahead);
+        self.record(step)
     }
 
     /// One step from the heading-frame errors and their rates.
@@ -142,12 +222,13 @@ impl OnlineController {
         error_rate_m_s: [f64; 3],
         ref_acceleration_m_s2: Option<[f64; 3]>,
     ) -> PyResult<(f64, f64, f64)> {
-        self.last = self
-            .inner
-            .checked_step_errors(&error_m, &error_rate_m_s, ref_acceleration_m_s2.as_ref())
-            .map_err(input_err)?;
-        let [a, b, c] = self.last.commands;
-        Ok((a, b, c))
+        needs_no_reference_ahead(&self.inner, "step_errors")?;
+        let step = self.inner.checked_step_errors(
+            &error_m,
+            &error_rate_m_s,
+            ref_acceleration_m_s2.as_ref(),
+        );
+        self.record(step)
     }
 
     /// Steps through `n` rows of errors and rates (arrays of shape (n, 3)); returns the
@@ -161,6 +242,7 @@ impl OnlineController {
         error_rates_m_s: &Bound<'py, PyAny>,
         segments: Option<Vec<i64>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        needs_no_reference_ahead(&self.inner, "replay")?;
         let e = rows(py, errors_m, "errors_m")?;
         let edot = rows(py, error_rates_m_s, "error_rates_m_s")?;
         if e.len() != edot.len() || segments.as_ref().is_some_and(|s| s.len() != e.len()) {
@@ -229,6 +311,13 @@ impl OnlineController {
     fn command_limits(&self) -> (f64, f64, f64) {
         let [a, b, c] = self.inner.setups().map(|s| s.command_limit);
         (a, b, c)
+    }
+
+    /// How far ahead of each step the learner reads the reference, s (0 without
+    /// feed-forward): sample the trajectory at t + `preview_s` for `step_ahead`.
+    #[getter]
+    fn preview_s(&self) -> f64 {
+        self.inner.settings().preview_s().unwrap_or(0.0)
     }
 
     /// Largest distance of a weight from DNN0's.
