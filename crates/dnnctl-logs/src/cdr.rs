@@ -6,18 +6,29 @@
 
 pub struct CdrWriter {
     buf: Vec<u8>,
+    /// Where this payload starts in `buf` (its encapsulation header).
+    start: usize,
 }
 
 impl CdrWriter {
-    /// Starts a payload with the CDR little-endian encapsulation header `00 01 00 00`.
+    /// Starts a payload with the CDR little-endian encapsulation header `00 01 00 00` (the
+    /// tests' encoder; the writer appends to its batch with [`CdrWriter::append_to`]).
+    #[cfg(test)]
     pub fn new() -> Self {
-        let mut buf = Vec::with_capacity(128);
+        Self::append_to(Vec::with_capacity(128))
+    }
+
+    /// Starts a payload at the end of `buf` (what is already in it is kept): the MCAP writer
+    /// encodes a batch of messages back to back into one buffer, allocating nothing per
+    /// message once the buffer has grown.
+    pub fn append_to(mut buf: Vec<u8>) -> Self {
+        let start = buf.len();
         buf.extend_from_slice(&[0, 1, 0, 0]);
-        CdrWriter { buf }
+        CdrWriter { buf, start }
     }
 
     fn align(&mut self, n: usize) {
-        let pos = self.buf.len() - 4;
+        let pos = self.buf.len() - self.start - 4;
         let pad = (n - pos % n) % n;
         self.buf.resize(self.buf.len() + pad, 0);
     }

@@ -58,6 +58,7 @@ mod error;
 pub mod flight;
 pub mod mcap_in;
 mod mcap_out;
+mod mcap_thread;
 pub mod msgdefs;
 pub mod rosbag2;
 pub mod rosmsg;
@@ -65,4 +66,4 @@ pub mod ulog;
 
 pub use csv_out::{write_flight_csv, FLIGHT_CSV_COLUMNS};
 pub use error::LogError;
-pub use mcap_out::{topics, Ros2McapWriter, BODY_FRAME, METADATA_NAME, WORLD_FRAME};
+pub use mcap_out::{topics, Ros2McapWriter, BODY_FRAME, METADATA_NAME, WORLD_FRAME, ZSTD_LEVEL};

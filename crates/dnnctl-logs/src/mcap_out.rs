@@ -11,6 +11,7 @@ use mcap::records::{MessageHeader, Metadata};
 
 use crate::cdr::CdrWriter;
 use crate::flight::{CommandSample, ControlStep, OdomSample, PoseSample};
+use crate::mcap_thread::WriterThread;
 use crate::{msgdefs, LogError};
 use dnnctl_frames::rotation::world_to_body;
 
@@ -34,14 +35,21 @@ struct Channel {
     seq: u32,
 }
 
+/// The zstd level of the chunks. Chosen by measurement (docs/benchmarks.md, "The flight
+/// log's compression"): on a 600 s flight's 157 MB of messages level 1 is 2.4 times as fast
+/// as the `mcap` crate's default (3) and the file no larger (23.2 MB of chunks against 23.1).
+pub const ZSTD_LEVEL: u32 = 1;
+
 /// Writes one flight as a ROS 2 MCAP (profile `ros2`, `ros2msg` schemas, CDR, zstd chunks).
 ///
+/// Messages are encoded on the caller's thread and written and compressed on the writer's
+/// own (`mcap_thread`); the file's bytes do not depend on the timing of the two.
 /// Messages must come in non-decreasing time order (an earlier time than one already written
 /// is an [`LogError::InvalidInput`]); times must be finite and non-negative.
 /// Nothing appears at `path` until [`Ros2McapWriter::finish`] succeeds.
 pub struct Ros2McapWriter {
     path: PathBuf,
-    writer: mcap::Writer<BufWriter<AtomicFile>>,
+    thread: WriterThread,
     pose: Channel,
     odom: Channel,
     reference: Channel,
@@ -64,6 +72,10 @@ impl Ros2McapWriter {
             .profile("ros2")
             .library(concat!("dnnctl-logs ", env!("CARGO_PKG_VERSION")))
             .compression(Some(mcap::Compression::Zstd))
+            .compression_level(ZSTD_LEVEL)
+            // One thread compresses (this writer's own): zstd's workers would split nothing
+            // of a 1 MiB chunk, and lock a mutex on every message.
+            .compression_threads(0)
             .create(BufWriter::with_capacity(1 << 20, tmp))
             .map_err(mk)?;
         let pose_schema = writer
@@ -109,7 +121,7 @@ impl Ros2McapWriter {
             .map_err(mk)?;
         Ok(Ros2McapWriter {
             path: path.to_path_buf(),
-            writer,
+            thread: WriterThread::spawn(path, writer)?,
             pose,
             odom,
             reference,
@@ -141,7 +153,8 @@ impl Ros2McapWriter {
         Ok(ns)
     }
 
-    fn put(&mut self, which: Which, ns: u64, data: &[u8]) -> Result<(), LogError> {
+    /// The next header of `which`'s channel.
+    fn header(&mut self, which: Which, ns: u64) -> MessageHeader {
         let ch = match which {
             Which::Pose => &mut self.pose,
             Which::Odom => &mut self.odom,
@@ -156,24 +169,29 @@ impl Ros2McapWriter {
             publish_time: ns,
         };
         ch.seq = ch.seq.wrapping_add(1);
-        self.writer
-            .write_to_known_channel(&header, data)
-            .map_err(|e| LogError::Mcap {
-                path: self.path.clone(),
-                offset: 0,
-                what: format!("writing a message: {e}"),
-            })
+        header
+    }
+
+    /// Appends one message, its payload encoded by `encode`, to the batch for the writer's
+    /// thread.
+    fn put(&mut self, which: Which, ns: u64, encode: impl FnOnce(&mut CdrWriter)) {
+        let header = self.header(which, ns);
+        let batch = &mut self.thread.batch;
+        let mut w = CdrWriter::append_to(batch.take_bytes());
+        encode(&mut w);
+        batch.push(header, w.into_bytes());
     }
 
     /// `/pose`: `geometry_msgs/msg/PoseStamped`, frame `world`, stamp = log time = `t_s`.
     pub fn pose(&mut self, p: &PoseSample) -> Result<(), LogError> {
         let ns = self.stamp(p.t_s, "/pose")?;
-        let mut w = CdrWriter::new();
-        w.time_ns(ns);
-        w.string(WORLD_FRAME);
-        w.f64s(&p.position_m);
-        w.f64s(&p.orientation_xyzw);
-        self.put(Which::Pose, ns, &w.into_bytes())
+        self.put(Which::Pose, ns, |w| {
+            w.time_ns(ns);
+            w.string(WORLD_FRAME);
+            w.f64s(&p.position_m);
+            w.f64s(&p.orientation_xyzw);
+        });
+        self.thread.flush_if_full()
     }
 
     /// `/odom` (estimate), `/reference`, `/ground_truth` (`nav_msgs/msg/Odometry`) and
@@ -185,27 +203,16 @@ impl Ros2McapWriter {
             (Which::Truth, &s.truth, topics::GROUND_TRUTH),
         ] {
             let ns = self.stamp(o.t_s, name)?;
-            let data = encode_odometry(ns, o);
-            self.put(which, ns, &data)?;
+            self.put(which, ns, |w| encode_odometry(w, ns, o));
         }
         let ns = self.stamp(s.command.t_s, topics::CMD_VEL)?;
-        let data = encode_twist(&s.command);
-        self.put(Which::Cmd, ns, &data)
+        self.put(Which::Cmd, ns, |w| encode_twist(w, &s.command));
+        self.thread.flush_if_full()
     }
 
     /// Writes the summary, flushes, and renames the file into place.
-    pub fn finish(mut self) -> Result<(), LogError> {
-        let path = self.path.clone();
-        self.writer.finish().map_err(|e| LogError::Mcap {
-            path: path.clone(),
-            offset: 0,
-            what: format!("finishing the file: {e}"),
-        })?;
-        let buf = self.writer.into_inner();
-        let tmp = buf
-            .into_inner()
-            .map_err(|e| LogError::io(&path, "flushing", e.into_error()))?;
-        Ok(tmp.commit()?)
+    pub fn finish(self) -> Result<(), LogError> {
+        Ok(self.thread.finish()?.commit()?)
     }
 }
 
@@ -218,8 +225,7 @@ enum Which {
     Cmd,
 }
 
-fn encode_odometry(ns: u64, o: &OdomSample) -> Vec<u8> {
-    let mut w = CdrWriter::new();
+fn encode_odometry(w: &mut CdrWriter, ns: u64, o: &OdomSample) {
     w.time_ns(ns);
     w.string(WORLD_FRAME);
     w.string(BODY_FRAME);
@@ -229,12 +235,136 @@ fn encode_odometry(ns: u64, o: &OdomSample) -> Vec<u8> {
     w.f64s(&world_to_body(&o.orientation_xyzw, &o.velocity_world_m_s));
     w.f64s(&o.angular_velocity_body_rad_s);
     w.f64s(&[0.0; 36]);
-    w.into_bytes()
 }
 
-fn encode_twist(c: &CommandSample) -> Vec<u8> {
-    let mut w = CdrWriter::new();
+fn encode_twist(w: &mut CdrWriter, c: &CommandSample) {
     w.f64s(&[c.pitch_rad, c.roll_rad, c.vertical_velocity_m_s]);
     w.f64s(&[0.0, 0.0, c.yaw_rate_rad_s]);
-    w.into_bytes()
+}
+
+#[cfg(test)]
+mod tests {
+    //! The log written through the writer's thread holds exactly the messages the encoders
+    //! make, in order, read back by the `mcap` crate's own reader, and is the same file byte
+    //! for byte when written twice.
+    use super::*;
+
+    fn odom(t_s: f64, k: f64) -> OdomSample {
+        OdomSample {
+            t_s,
+            position_m: [k.sin(), k.cos(), 2.0 + 0.1 * k],
+            orientation_xyzw: [0.0, 0.0, (k / 2.0).sin(), (k / 2.0).cos()],
+            velocity_world_m_s: [k.cos(), -k.sin(), 0.01 * k],
+            angular_velocity_body_rad_s: [0.1, -0.2, 0.3 * k],
+        }
+    }
+
+    /// Enough control steps for several batches and chunks (about 2.3 kB each).
+    fn flight() -> (Vec<PoseSample>, Vec<ControlStep>) {
+        let steps = (0..3000)
+            .map(|i| {
+                let t_s = i as f64 * 0.01;
+                let k = i as f64 * 1e-3;
+                ControlStep {
+                    estimate: odom(t_s, k),
+                    reference: odom(t_s, 2.0 * k),
+                    command: CommandSample {
+                        t_s,
+                        pitch_rad: k,
+                        roll_rad: -k,
+                        vertical_velocity_m_s: 0.5 * k,
+                        yaw_rate_rad_s: 0.1,
+                    },
+                    truth: odom(t_s, 3.0 * k),
+                }
+            })
+            .collect();
+        let poses = (0..7200)
+            .map(|i| PoseSample {
+                t_s: i as f64 / 240.0,
+                position_m: [i as f64, 1.0, 2.0],
+                orientation_xyzw: [0.0, 0.0, 0.0, 1.0],
+            })
+            .collect();
+        (poses, steps)
+    }
+
+    /// The messages the log must hold, in order: (topic, sequence, time, payload).
+    fn expected(poses: &[PoseSample], steps: &[ControlStep]) -> Vec<(String, u32, u64, Vec<u8>)> {
+        let ns = |t_s: f64| (t_s * 1e9).round() as u64;
+        let mut out = Vec::new();
+        let mut seq = BTreeMap::<&str, u32>::new();
+        let mut push = |topic: &'static str, t_s: f64, encode: &dyn Fn(&mut CdrWriter)| {
+            let s = seq.entry(topic).or_insert(0);
+            let mut w = CdrWriter::new();
+            encode(&mut w);
+            out.push((topic.to_string(), *s, ns(t_s), w.into_bytes()));
+            *s += 1;
+        };
+        let mut poses = poses.iter().peekable();
+        for step in steps {
+            while let Some(p) = poses.next_if(|p| p.t_s <= step.command.t_s) {
+                push(topics::POSE, p.t_s, &|w| {
+                    w.time_ns(ns(p.t_s));
+                    w.string(WORLD_FRAME);
+                    w.f64s(&p.position_m);
+                    w.f64s(&p.orientation_xyzw);
+                });
+            }
+            for (topic, o) in [
+                (topics::ODOM, &step.estimate),
+                (topics::REFERENCE, &step.reference),
+                (topics::GROUND_TRUTH, &step.truth),
+            ] {
+                push(topic, o.t_s, &|w| encode_odometry(w, ns(o.t_s), o));
+            }
+            push(topics::CMD_VEL, step.command.t_s, &|w| {
+                encode_twist(w, &step.command)
+            });
+        }
+        out
+    }
+
+    fn write(path: &Path, poses: &[PoseSample], steps: &[ControlStep]) {
+        let mut w = Ros2McapWriter::create(path, &BTreeMap::new()).unwrap();
+        let mut poses = poses.iter().peekable();
+        for step in steps {
+            while let Some(p) = poses.next_if(|p| p.t_s <= step.command.t_s) {
+                w.pose(p).unwrap();
+            }
+            w.control_step(step).unwrap();
+        }
+        w.finish().unwrap();
+    }
+
+    #[test]
+    fn the_log_holds_the_encoded_messages_in_order_and_is_reproducible() {
+        let dir = tempfile::tempdir().unwrap();
+        let (poses, steps) = flight();
+        let (a, b) = (dir.path().join("a.mcap"), dir.path().join("b.mcap"));
+        write(&a, &poses, &steps);
+        write(&b, &poses, &steps);
+        let bytes = std::fs::read(&a).unwrap();
+        assert!(bytes == std::fs::read(&b).unwrap(), "two writes differ");
+        let read: Vec<_> = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| {
+                let m = m.unwrap();
+                let (topic, data) = (m.channel.topic.clone(), m.data.into_owned());
+                assert_eq!(m.log_time, m.publish_time);
+                (topic, m.sequence, m.log_time, data)
+            })
+            .collect();
+        let want = expected(&poses, &steps);
+        assert_eq!(read.len(), want.len());
+        for (i, (got, want)) in read.iter().zip(&want).enumerate() {
+            assert!(got == want, "message {i}: {:?} against {:?}", got.0, want.0);
+        }
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        assert!(summary.chunk_indexes.len() > 3, "one chunk only");
+        assert!(summary
+            .chunk_indexes
+            .iter()
+            .all(|c| c.compression == "zstd"));
+    }
 }

@@ -143,6 +143,23 @@ pub fn simulate(
     controller: &mut dyn Controller,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Flight, ConfigError> {
+    simulate_streamed(config, trajectory, controller, progress, &mut |_| {})
+}
+
+/// Control steps between two calls of [`simulate_streamed`]'s `flown` (one simulated
+/// second at the default rate).
+pub const STREAMED_STEPS: usize = 100;
+
+/// [`simulate`], handing the flight so far to `flown` every [`STREAMED_STEPS`] control
+/// steps, for a caller that writes the flight while it is flown (`dnnctl fly`'s log); what
+/// `flown` does cannot change the flight.
+pub fn simulate_streamed(
+    config: &SimConfig,
+    trajectory: &dyn Trajectory,
+    controller: &mut dyn Controller,
+    progress: &mut dyn FnMut(f64),
+    flown: &mut dyn FnMut(&Flight),
+) -> Result<Flight, ConfigError> {
     let mut run = Stepper::new(config, trajectory)?;
     while let Some(obs) = run.observe(trajectory) {
         let clock = Instant::now();
@@ -150,6 +167,9 @@ pub fn simulate(
         let elapsed_us = clock.elapsed().as_secs_f64() * 1e6;
         run.send(&obs, u, elapsed_us);
         run.advance(progress);
+        if run.flight().steps.len().is_multiple_of(STREAMED_STEPS) {
+            flown(run.flight());
+        }
     }
     Ok(run.finish())
 }

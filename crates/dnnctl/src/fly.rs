@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 use clap::ValueEnum;
-use dnnctl_lab::flight_log::{write_flight, LogFormat};
+use dnnctl_lab::flight_log::{write_flight, LogFormat, McapFlightLog};
 use dnnctl_sim::paper;
 use dnnctl_sim::pid::{Pid, PidGains};
-use dnnctl_sim::sim::{mean_position_error_m, simulate, SimConfig, StopReason};
+use dnnctl_sim::sim::{mean_position_error_m, simulate_streamed, SimConfig, StopReason};
 use dnnctl_sim::trajectory::Trajectory;
 use serde::Serialize;
 
@@ -252,17 +252,41 @@ impl OneFlight<'_> {
             config.duration_s as u64,
             &format!("fly {}", trajectory.name()),
         );
-        let flight = simulate(config, trajectory, &mut pid, &mut |t| {
-            bar.set_position(t as u64)
-        })?;
-        bar.finish_and_clear();
         let metadata = metadata(config, &gains, trajectory);
-        let path = if flight.stop == StopReason::Finished {
-            path.to_path_buf()
-        } else {
-            failed_path(path)
+        // An MCAP is written while the flight is flown (its compression on the writer's
+        // thread beside the simulation), to the output path; a flight that does not finish
+        // goes to its failed path instead, written again from the start.
+        let mut log = match format {
+            Format::Mcap => Some(McapFlightLog::create(path, &metadata)?),
+            Format::Csv => None,
         };
-        write_flight(&flight, &path, format.into(), &metadata)?;
+        let flight = simulate_streamed(
+            config,
+            trajectory,
+            &mut pid,
+            &mut |t| bar.set_position(t as u64),
+            &mut |so_far| {
+                if let Some(log) = &mut log {
+                    log.write_new(so_far)
+                }
+            },
+        )?;
+        bar.finish_and_clear();
+        let path = match (flight.stop, log) {
+            (StopReason::Finished, Some(log)) => {
+                log.finish(&flight)?;
+                path.to_path_buf()
+            }
+            (StopReason::Finished, None) => {
+                write_flight(&flight, path, format.into(), &metadata)?;
+                path.to_path_buf()
+            }
+            _ => {
+                let failed = failed_path(path);
+                write_flight(&flight, &failed, format.into(), &metadata)?;
+                failed
+            }
+        };
         let summary = Summary {
             file: path.display().to_string(),
             trajectory: trajectory.name(),
