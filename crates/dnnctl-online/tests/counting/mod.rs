@@ -1,0 +1,56 @@
+//! A counting global allocator for the allocation tests (`no_alloc.rs` here, and
+//! `dnnctl-ffi`'s `no_alloc_flight.rs`, which includes this file by path): it counts only
+//! the allocations of a thread inside [`counted`] (the test harness's own threads allocate
+//! at any time, which made a process-wide count flaky).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    /// Whether this thread's allocations are counted (const-initialized: reading it never
+    /// allocates).
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if COUNTED.try_with(Cell::get).unwrap_or(false) {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// The allocations (and reallocations) this thread made in `f`.
+pub fn counted(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    COUNTED.set(true);
+    f();
+    COUNTED.set(false);
+    ALLOCATIONS.load(Ordering::SeqCst) - before
+}
+
+/// Whether the counter sees this thread's allocations: one `Vec` counts one.
+pub fn counter_works() -> bool {
+    counted(|| {
+        std::hint::black_box(vec![0u8; 16]);
+    }) == 1
+}
