@@ -5,7 +5,7 @@
 //! `[u v w]` here are the world-frame velocities `[vx vy vz]` (the paper's notation), and
 //! `[p q r]` the body rates. External forces (drag, wind) enter as a world-frame force.
 
-use crate::math::Vec3;
+use crate::math::{EulerTrig, Vec3};
 
 /// The 12 states of the paper's eq. 2.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -58,12 +58,16 @@ pub struct RigidBody {
 
 /// Time derivative of the state, the paper's eq. 2 verbatim.
 pub fn derivative(body: &RigidBody, s: &State, input: &Inputs) -> State {
-    let [phi, theta, psi] = s.euler_rad;
+    derivative_with(body, s, &EulerTrig::of(&s.euler_rad), input)
+}
+
+/// [`derivative`] with the sines and cosines of `s`'s angles already computed.
+fn derivative_with(body: &RigidBody, s: &State, trig: &EulerTrig, input: &Inputs) -> State {
     let [p, q, r] = s.body_rates_rad_s;
     let [ix, iy, iz] = body.inertia_kg_m2;
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    let (sp, cp) = psi.sin_cos();
+    let (sf, cf) = (trig.sin_phi, trig.cos_phi);
+    let (st, ct) = (trig.sin_theta, trig.cos_theta);
+    let (sp, cp) = (trig.sin_psi, trig.cos_psi);
     let tt = st / ct;
     let m = body.mass_kg;
     let t = input.thrust_n;
@@ -100,7 +104,19 @@ fn axpy(s: &State, k: f64, d: &State) -> State {
 
 /// One RK4 step of length `dt_s` with the inputs held constant over the step.
 pub fn rk4_step(body: &RigidBody, s: &State, input: &Inputs, dt_s: f64) -> State {
-    let k1 = derivative(body, s, input);
+    rk4_step_with(body, s, &EulerTrig::of(&s.euler_rad), input, dt_s)
+}
+
+/// [`rk4_step`] with the sines and cosines of `s`'s angles already computed (the inner loop
+/// computed them of the same state).
+pub fn rk4_step_with(
+    body: &RigidBody,
+    s: &State,
+    trig: &EulerTrig,
+    input: &Inputs,
+    dt_s: f64,
+) -> State {
+    let k1 = derivative_with(body, s, trig, input);
     let k2 = derivative(body, &axpy(s, dt_s / 2.0, &k1), input);
     let k3 = derivative(body, &axpy(s, dt_s / 2.0, &k2), input);
     let k4 = derivative(body, &axpy(s, dt_s, &k3), input);

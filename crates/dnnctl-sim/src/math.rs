@@ -89,18 +89,82 @@ pub fn hat(w: Vec3) -> Mat3 {
     [[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]]
 }
 
-/// Body-to-world rotation for ZYX Euler angles (yaw `psi`, then pitch `theta`, then roll
-/// `phi`), the convention of the paper's model (eq. 2): its third column is the thrust
-/// direction `[c_phi c_psi s_theta + s_phi s_psi, c_phi s_psi s_theta - c_psi s_phi, c_phi c_theta]`.
+/// The sines and cosines of ZYX Euler angles `[phi, theta, psi]`, computed once and shared:
+/// a physics step needs them of the same state for the inner loop's rotation, its tilt and
+/// the first stage of RK4 (issue 23: sin/cos was 15 % of `fly`'s cycles). The same calls on
+/// the same angles, so every result is bit for bit what computing them again gives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EulerTrig {
+    pub sin_phi: f64,
+    pub cos_phi: f64,
+    pub sin_theta: f64,
+    pub cos_theta: f64,
+    pub sin_psi: f64,
+    pub cos_psi: f64,
+}
+
+impl EulerTrig {
+    pub fn of(euler_rad: &Vec3) -> EulerTrig {
+        let (sin_phi, cos_phi) = euler_rad[0].sin_cos();
+        let (sin_theta, cos_theta) = euler_rad[1].sin_cos();
+        let (sin_psi, cos_psi) = euler_rad[2].sin_cos();
+        EulerTrig {
+            sin_phi,
+            cos_phi,
+            sin_theta,
+            cos_theta,
+            sin_psi,
+            cos_psi,
+        }
+    }
+
+    /// Body-to-world rotation for ZYX Euler angles (yaw `psi`, then pitch `theta`, then
+    /// roll `phi`), the convention of the paper's model (eq. 2): its third column is the
+    /// thrust direction `[c_phi c_psi s_theta + s_phi s_psi, c_phi s_psi s_theta - c_psi s_phi, c_phi c_theta]`.
+    pub fn rotation(&self) -> Mat3 {
+        let (sf, cf) = (self.sin_phi, self.cos_phi);
+        let (st, ct) = (self.sin_theta, self.cos_theta);
+        let (sp, cp) = (self.sin_psi, self.cos_psi);
+        [
+            [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+            [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+            [-st, ct * sf, ct * cf],
+        ]
+    }
+}
+
+/// A function's value at the last argument it was asked for: the simulator's step length
+/// is the same every step, and `exp` of it need not be computed 1000 times a second. Keyed
+/// by the argument's bits, so the value is bit for bit the function's.
+#[derive(Debug, Clone, Copy)]
+pub struct Memo {
+    arg: f64,
+    value: f64,
+}
+
+impl Default for Memo {
+    fn default() -> Self {
+        Memo {
+            arg: f64::NAN,
+            value: f64::NAN,
+        }
+    }
+}
+
+impl Memo {
+    /// `f(arg)`, computed only when `arg` differs from the last call's.
+    pub fn get(&mut self, arg: f64, f: impl FnOnce(f64) -> f64) -> f64 {
+        if arg.to_bits() != self.arg.to_bits() {
+            self.value = f(arg);
+            self.arg = arg;
+        }
+        self.value
+    }
+}
+
+/// [`EulerTrig::rotation`] of the angles.
 pub fn rotation_from_euler(phi_rad: f64, theta_rad: f64, psi_rad: f64) -> Mat3 {
-    let (sf, cf) = phi_rad.sin_cos();
-    let (st, ct) = theta_rad.sin_cos();
-    let (sp, cp) = psi_rad.sin_cos();
-    [
-        [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
-        [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
-        [-st, ct * sf, ct * cf],
-    ]
+    EulerTrig::of(&[phi_rad, theta_rad, psi_rad]).rotation()
 }
 
 #[cfg(test)]

@@ -13,9 +13,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{Controller, Observation};
-use crate::dynamics::{rk4_step, Inputs, RigidBody, State};
+use crate::dynamics::{rk4_step_with, Inputs, RigidBody, State};
 use crate::inner::{HighLevelCommand, InnerLoop, InnerLoopGains};
-use crate::math::{add, norm, sub, Vec3};
+use crate::math::{add, norm, sub, EulerTrig, Vec3};
 use crate::params::VehicleParams;
 use crate::sensors::{Estimate, Mocap, MocapSample, SensingConfig};
 use crate::trajectory::{ReferenceSample, Trajectory};
@@ -377,7 +377,11 @@ impl Run {
                 .unwrap_or(self.applied);
         }
         self.body.mass_kg = self.unloaded_mass_kg + self.config.disturbances.payload_kg_at(t);
-        let act = self.inner.update(&self.applied, &self.state, self.dt);
+        // The state's sines and cosines once, for the inner loop and RK4's first stage.
+        let trig = EulerTrig::of(&self.state.euler_rad);
+        let act = self
+            .inner
+            .update_with(&self.applied, &self.state, &trig, self.dt);
         self.wind.advance(self.dt, &mut self.rng);
         let inputs = Inputs {
             thrust_n: act.thrust_n,
@@ -385,7 +389,7 @@ impl Run {
             external_force_n: self.wind.drag_force_n(self.state.velocity_m_s),
         };
         let previous = self.state;
-        self.state = rk4_step(&self.body, &self.state, &inputs, self.dt);
+        self.state = rk4_step_with(&self.body, &self.state, &trig, &inputs, self.dt);
         previous
     }
 

@@ -4,7 +4,7 @@
 //! not told of either). All off by default.
 
 use rand_chacha::ChaCha8Rng;
-use rand_distr::Distribution;
+use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 use crate::math::{scale, sub, Vec3};
@@ -63,6 +63,8 @@ impl Disturbances {
 pub struct Wind {
     config: Disturbances,
     gust_m_s: Vec3,
+    /// The step length, decay factor and innovation law of the last step.
+    law: Option<(f64, f64, Normal<f64>)>,
 }
 
 impl Wind {
@@ -70,6 +72,7 @@ impl Wind {
         Wind {
             config,
             gust_m_s: [0.0; 3],
+            law: None,
         }
     }
 
@@ -78,11 +81,24 @@ impl Wind {
         if self.config.gust_std_m_s <= 0.0 {
             return;
         }
-        let a = (-dt_s / self.config.gust_time_constant_s).exp();
-        let std = self.config.gust_std_m_s * (1.0 - a * a).sqrt();
-        let n = crate::sensors::normal(std);
+        let (a, n) = self.step_law(dt_s);
         for g in &mut self.gust_m_s {
             *g = a * *g + n.sample(rng);
+        }
+    }
+
+    /// The decay factor and the innovation's law over a step of `dt_s`, computed again only
+    /// when the step length changes (it does not in a flight).
+    fn step_law(&mut self, dt_s: f64) -> (f64, Normal<f64>) {
+        match self.law {
+            Some((dt, a, n)) if dt.to_bits() == dt_s.to_bits() => (a, n),
+            _ => {
+                let a = (-dt_s / self.config.gust_time_constant_s).exp();
+                let std = self.config.gust_std_m_s * (1.0 - a * a).sqrt();
+                let n = crate::sensors::normal(std);
+                self.law = Some((dt_s, a, n));
+                (a, n)
+            }
         }
     }
 
