@@ -13,9 +13,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{Controller, Observation};
-use crate::dynamics::{rk4_step, Inputs, RigidBody, State};
+use crate::dynamics::{rk4_step_with, Inputs, RigidBody, State};
 use crate::inner::{HighLevelCommand, InnerLoop, InnerLoopGains};
-use crate::math::{add, norm, sub, Vec3};
+use crate::math::{add, norm, sub, EulerTrig, Vec3};
 use crate::params::VehicleParams;
 use crate::sensors::{Estimate, Mocap, MocapSample, SensingConfig};
 use crate::trajectory::{ReferenceSample, Trajectory};
@@ -143,6 +143,23 @@ pub fn simulate(
     controller: &mut dyn Controller,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Flight, ConfigError> {
+    simulate_streamed(config, trajectory, controller, progress, &mut |_| {})
+}
+
+/// Control steps between two calls of [`simulate_streamed`]'s `flown` (one simulated
+/// second at the default rate).
+pub const STREAMED_STEPS: usize = 100;
+
+/// [`simulate`], handing the flight so far to `flown` every [`STREAMED_STEPS`] control
+/// steps, for a caller that writes the flight while it is flown (`dnnctl fly`'s log); what
+/// `flown` does cannot change the flight.
+pub fn simulate_streamed(
+    config: &SimConfig,
+    trajectory: &dyn Trajectory,
+    controller: &mut dyn Controller,
+    progress: &mut dyn FnMut(f64),
+    flown: &mut dyn FnMut(&Flight),
+) -> Result<Flight, ConfigError> {
     let mut run = Stepper::new(config, trajectory)?;
     while let Some(obs) = run.observe(trajectory) {
         let clock = Instant::now();
@@ -150,6 +167,9 @@ pub fn simulate(
         let elapsed_us = clock.elapsed().as_secs_f64() * 1e6;
         run.send(&obs, u, elapsed_us);
         run.advance(progress);
+        if run.flight().steps.len().is_multiple_of(STREAMED_STEPS) {
+            flown(run.flight());
+        }
     }
     Ok(run.finish())
 }
@@ -357,7 +377,11 @@ impl Run {
                 .unwrap_or(self.applied);
         }
         self.body.mass_kg = self.unloaded_mass_kg + self.config.disturbances.payload_kg_at(t);
-        let act = self.inner.update(&self.applied, &self.state, self.dt);
+        // The state's sines and cosines once, for the inner loop and RK4's first stage.
+        let trig = EulerTrig::of(&self.state.euler_rad);
+        let act = self
+            .inner
+            .update_with(&self.applied, &self.state, &trig, self.dt);
         self.wind.advance(self.dt, &mut self.rng);
         let inputs = Inputs {
             thrust_n: act.thrust_n,
@@ -365,7 +389,7 @@ impl Run {
             external_force_n: self.wind.drag_force_n(self.state.velocity_m_s),
         };
         let previous = self.state;
-        self.state = rk4_step(&self.body, &self.state, &inputs, self.dt);
+        self.state = rk4_step_with(&self.body, &self.state, &trig, &inputs, self.dt);
         previous
     }
 
