@@ -150,7 +150,7 @@ pub unsafe extern "C" fn dnnctl_pid_new(
         }
         let config = vehicle_config(vehicle_path)?;
         let pid = Pid::new(
-            PidGains::default(),
+            PidGains::for_vehicle(&config.vehicle),
             &config.vehicle,
             1.0 / config.control_rate_hz,
         );

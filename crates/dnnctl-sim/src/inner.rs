@@ -1,7 +1,9 @@
 //! The inner loop the paper leaves to the vehicle: a geometric attitude controller on SO(3)
 //! (Lee, Leok & McClamroch, "Geometric tracking control of a quadrotor UAV on SE(3)", CDC 2010)
-//! that tracks `[phi*, theta*, psi*]`, and a vertical-velocity loop that tracks `w*` with
-//! thrust; then the rotors' first-order lag.
+//! that tracks `[phi*, theta*, psi*]`, and on the z channel either a vertical-velocity loop
+//! that tracks `w*` with thrust (the Bebop's) or the commanded thrust itself, clamped to
+//! `[0, max_thrust_n]` (a thrust-commanded vehicle, [`ZCommand::Thrust`]); then the rotors'
+//! first-order lag.
 //!
 //! The thrust loop knows only the *nominal* mass: a different true mass (a disturbance option)
 //! shows up as a vertical error that the outer controller must remove.
@@ -12,7 +14,7 @@ use crate::dynamics::State;
 use crate::math::{
     cross, mat_t_mat, mat_t_vec, norm, rotation_from_euler, scale, sub, transpose, vee, Vec3,
 };
-use crate::params::VehicleParams;
+use crate::params::{VehicleParams, ZCommand};
 
 /// Gains of the inner loop.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -43,11 +45,25 @@ impl Default for InnerLoopGains {
 pub struct HighLevelCommand {
     pub pitch_rad: f64,
     pub roll_rad: f64,
+    /// The z command in the vehicle's unit ([`VehicleParams::z_command`]): vertical velocity,
+    /// m/s, or on a thrust-commanded vehicle the collective thrust, N.
     pub vertical_velocity_m_s: f64,
     pub yaw_rate_rad_s: f64,
 }
 
 impl HighLevelCommand {
+    /// The command that holds a hover: level, no yaw rate, no vertical speed or the hover
+    /// thrust. What the vehicle flies until the first command arrives.
+    pub fn hover(p: &VehicleParams) -> HighLevelCommand {
+        HighLevelCommand {
+            vertical_velocity_m_s: match p.z_command {
+                ZCommand::VerticalVelocity => 0.0,
+                ZCommand::Thrust => p.hover_thrust_n(),
+            },
+            ..HighLevelCommand::default()
+        }
+    }
+
     /// The command limited to what the vehicle accepts.
     pub fn clamped(&self, p: &VehicleParams) -> HighLevelCommand {
         let c = |v: f64, lim: f64| {
@@ -60,9 +76,20 @@ impl HighLevelCommand {
         HighLevelCommand {
             pitch_rad: c(self.pitch_rad, p.max_tilt_rad),
             roll_rad: c(self.roll_rad, p.max_tilt_rad),
-            vertical_velocity_m_s: c(self.vertical_velocity_m_s, p.max_vertical_speed_m_s),
+            vertical_velocity_m_s: clamp_z(self.vertical_velocity_m_s, p),
             yaw_rate_rad_s: c(self.yaw_rate_rad_s, p.max_yaw_rate_rad_s),
         }
+    }
+}
+
+/// The z command limited to the vehicle's range; a non-finite command is the neutral one
+/// (no vertical speed, or the hover thrust).
+fn clamp_z(z: f64, p: &VehicleParams) -> f64 {
+    let (lo, hi) = p.z_command_range();
+    match (z.is_finite(), p.z_command) {
+        (true, _) => z.clamp(lo, hi),
+        (false, ZCommand::VerticalVelocity) => 0.0,
+        (false, ZCommand::Thrust) => p.hover_thrust_n().clamp(lo, hi),
     }
 }
 
@@ -141,11 +168,7 @@ impl InnerLoop {
             torque[i] = (-k_r * e_r[i] - k_w * e_w[i] + gyro[i])
                 .clamp(-p.max_torque_n_m[i], p.max_torque_n_m[i]);
         }
-        let tilt_cos = (s.euler_rad[0].cos() * s.euler_rad[1].cos()).max(0.5);
-        let accel_z = p.gravity_m_s2
-            + self.gains.vertical_velocity_gain_1_s
-                * (cmd.vertical_velocity_m_s - s.velocity_m_s[2]);
-        let thrust = (self.nominal_mass_kg * accel_z / tilt_cos).clamp(0.0, p.max_thrust_n);
+        let thrust = self.thrust_n(cmd, s);
 
         let k = 1.0 - (-dt_s / p.motor_time_constant_s).exp();
         self.rotors.thrust_n += k * (thrust - self.rotors.thrust_n);
@@ -153,5 +176,22 @@ impl InnerLoop {
             *out += k * (want - *out);
         }
         self.rotors
+    }
+
+    /// The thrust asked of the rotors, N: the vertical-velocity loop's (with the nominal
+    /// mass and the tilt compensated), or the command itself on a thrust-commanded vehicle.
+    fn thrust_n(&self, cmd: &HighLevelCommand, s: &State) -> f64 {
+        let p = &self.params;
+        let wanted = match p.z_command {
+            ZCommand::VerticalVelocity => {
+                let tilt_cos = (s.euler_rad[0].cos() * s.euler_rad[1].cos()).max(0.5);
+                let accel_z = p.gravity_m_s2
+                    + self.gains.vertical_velocity_gain_1_s
+                        * (cmd.vertical_velocity_m_s - s.velocity_m_s[2]);
+                self.nominal_mass_kg * accel_z / tilt_cos
+            }
+            ZCommand::Thrust => cmd.vertical_velocity_m_s,
+        };
+        wanted.clamp(0.0, p.max_thrust_n)
     }
 }

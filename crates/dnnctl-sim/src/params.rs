@@ -7,6 +7,50 @@ use serde::{Deserialize, Serialize};
 /// Standard gravity, m/s^2 (CGPM 1901, the conventional value used by ISO 80000-3).
 pub const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
 
+/// What the vehicle takes on its z command channel (the vehicle file's `z_command`).
+///
+/// Why two: the Bebop of the paper holds its own vertical-velocity loop and takes `w*` in
+/// m/s; a PX4 or Crazyflie flown in attitude mode, and most research quadrotors, take the
+/// collective thrust in newtons, and the vertical loop is the outer controller's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ZCommand {
+    /// Vertical velocity, m/s, tracked by the vehicle's own loop (the Bebop's; the default).
+    #[default]
+    VerticalVelocity,
+    /// Collective thrust, N, in `[0, max_thrust_n]`; hover is `mass_kg * gravity_m_s2`.
+    Thrust,
+}
+
+impl ZCommand {
+    /// The vehicle file's spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            ZCommand::VerticalVelocity => "vertical_velocity",
+            ZCommand::Thrust => "thrust",
+        }
+    }
+
+    /// The spelling read back (`None` for anything else).
+    pub fn from_name(name: &str) -> Option<ZCommand> {
+        [ZCommand::VerticalVelocity, ZCommand::Thrust]
+            .into_iter()
+            .find(|z| z.name() == name)
+    }
+
+    /// The unit of the z command, for messages and docs.
+    pub fn unit(self) -> &'static str {
+        match self {
+            ZCommand::VerticalVelocity => "m/s",
+            ZCommand::Thrust => "N",
+        }
+    }
+
+    fn is_vertical_velocity(&self) -> bool {
+        *self == ZCommand::VerticalVelocity
+    }
+}
+
 /// Physical parameters of the vehicle and the limits of its inner loop.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct VehicleParams {
@@ -38,6 +82,29 @@ pub struct VehicleParams {
     pub max_vertical_speed_m_s: f64,
     /// Maximum yaw-rate command, rad/s. Assumption: 100 deg/s.
     pub max_yaw_rate_rad_s: f64,
+    /// What the z command is. Left out of the serialized form when it is the default, so
+    /// that a vertical-velocity vehicle's configuration (the PID-tuning cache's key) reads
+    /// as it did before thrust-commanded vehicles existed.
+    #[serde(default, skip_serializing_if = "ZCommand::is_vertical_velocity")]
+    pub z_command: ZCommand,
+}
+
+impl VehicleParams {
+    /// The thrust that holds the nominal mass in hover, N.
+    pub fn hover_thrust_n(&self) -> f64 {
+        self.mass_kg * self.gravity_m_s2
+    }
+
+    /// The range the z command is clamped to: `[-max, max]` m/s of vertical speed, or
+    /// `[0, max_thrust_n]` N of thrust.
+    pub fn z_command_range(&self) -> (f64, f64) {
+        match self.z_command {
+            ZCommand::VerticalVelocity => {
+                (-self.max_vertical_speed_m_s, self.max_vertical_speed_m_s)
+            }
+            ZCommand::Thrust => (0.0, self.max_thrust_n),
+        }
+    }
 }
 
 impl Default for VehicleParams {
@@ -57,6 +124,7 @@ impl Default for VehicleParams {
             max_rate_rad_s: 200f64.to_radians(),
             max_vertical_speed_m_s: 1.0,
             max_yaw_rate_rad_s: 100f64.to_radians(),
+            z_command: ZCommand::VerticalVelocity,
         }
     }
 }

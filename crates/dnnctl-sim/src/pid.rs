@@ -3,6 +3,10 @@
 //! frame; integral anti-windup (clamped integral, no integration while the output saturates
 //! in the direction of the error) and output limits.
 //!
+//! On a thrust-commanded vehicle ([`ZCommand::Thrust`]) the z axis commands what that vehicle
+//! takes: `thrust = hover thrust + u`, in `[0, max_thrust_n]`, with z gains in N per m
+//! ([`PidGains::for_vehicle`] gives the default ones).
+//!
 //! Control direction: with yaw 0, a positive pitch accelerates towards +x but a positive roll
 //! towards -y (the paper's eq. 2: `vdot = (c_phi s_psi s_theta - c_psi s_phi) T / m`), so the roll
 //! axis's output carries a minus sign ([`CONTROL_SIGN`]).
@@ -10,7 +14,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{Controller, Observation};
-use crate::params::VehicleParams;
+use crate::params::{VehicleParams, ZCommand};
 
 /// Sign of the control direction per axis: the sign of d(acceleration)/d(command).
 pub const CONTROL_SIGN: [f64; 3] = [1.0, -1.0, 1.0];
@@ -28,7 +32,8 @@ pub struct AxisGains {
     pub integral_limit: f64,
 }
 
-/// Gains of the three axes. Commands: x and y in rad, z in m/s.
+/// Gains of the three axes. Commands: x and y in rad, z in m/s (N on a thrust-commanded
+/// vehicle).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PidGains {
     pub axes: [AxisGains; 3],
@@ -59,6 +64,31 @@ impl Default for PidGains {
         }
     }
 }
+
+impl PidGains {
+    /// The default gains for `vehicle`: [`PidGains::default`] on a vertical-velocity vehicle;
+    /// on a thrust-commanded one the same x and y, and z gains in N that give the closed loop
+    /// the built-in vehicle's own vertical-velocity loop (gain `K` = 4 1/s) gives its PID:
+    /// there `a = K (u - w)` and `-w` is about `edot`, so `thrust - hover = m K (kp e + ki int(e)
+    /// + (kd + 1) edot)`, with the integral limit scaled by `m K` too.
+    pub fn for_vehicle(vehicle: &VehicleParams) -> PidGains {
+        let mut gains = PidGains::default();
+        if vehicle.z_command == ZCommand::Thrust {
+            let scale = vehicle.mass_kg * BUILTIN_VERTICAL_GAIN_1_S;
+            let z = gains.axes[2];
+            gains.axes[2] = AxisGains {
+                kp: scale * z.kp,
+                ki: scale * z.ki,
+                kd: scale * (z.kd + 1.0),
+                integral_limit: scale * z.integral_limit,
+            };
+        }
+        gains
+    }
+}
+
+/// The built-in vehicle's vertical-velocity loop gain, 1/s ([`PidGains::for_vehicle`]).
+const BUILTIN_VERTICAL_GAIN_1_S: f64 = 4.0;
 
 /// Largest PID gain accepted (any unit): the default gains are below 1.2, and a gain a
 /// thousand times that saturates the command at a millimetre of error.
@@ -97,7 +127,11 @@ impl PidGains {
 #[derive(Debug, Clone)]
 pub struct Pid {
     gains: PidGains,
-    limits: [f64; 3],
+    /// The range each axis's output is clamped to, in the vehicle's command units.
+    limits: [(f64, f64); 3],
+    /// Added to the z output before the limits: the hover thrust on a thrust-commanded
+    /// vehicle, else `None` (nothing added, so a vertical-velocity vehicle flies the same bits).
+    z_offset: Option<f64>,
     dt_s: f64,
     integral: [f64; 3],
     /// Adds the reference acceleration as feed-forward (tilt `atan(a / g)`) and the reference
@@ -108,13 +142,11 @@ pub struct Pid {
 impl Pid {
     /// A PID running every `dt_s` seconds with the vehicle's command limits.
     pub fn new(gains: PidGains, vehicle: &VehicleParams, dt_s: f64) -> Pid {
+        let tilt = (-vehicle.max_tilt_rad, vehicle.max_tilt_rad);
         Pid {
             gains,
-            limits: [
-                vehicle.max_tilt_rad,
-                vehicle.max_tilt_rad,
-                vehicle.max_vertical_speed_m_s,
-            ],
+            limits: [tilt, tilt, vehicle.z_command_range()],
+            z_offset: (vehicle.z_command == ZCommand::Thrust).then(|| vehicle.hover_thrust_n()),
             dt_s,
             integral: [0.0; 3],
             feedforward: None,
@@ -133,8 +165,19 @@ impl Pid {
 }
 
 impl Pid {
+    /// An axis's output `u` shifted by the hover thrust where there is one (z on a
+    /// thrust-commanded vehicle).
+    fn shifted(&self, axis: usize, u: f64) -> f64 {
+        match self.z_offset {
+            Some(hover) if axis == 2 => hover + u,
+            _ => u,
+        }
+    }
+
     /// One control step with `feedforward_cmd` added to each axis's output before the limits
-    /// (command units: rad for x and y, m/s for z; already in the control direction). The
+    /// (command units: rad for x and y, m/s for z; already in the control direction; on a
+    /// thrust-commanded vehicle the z feed-forward is left out, the vertical loop is the
+    /// PID's own). The
     /// caller decides what it is: [`Controller::command`] passes the current step's reference
     /// acceleration when [`Pid::with_feedforward`] is set, a caller that knows the reference
     /// ahead may pass a sample of it.
@@ -143,7 +186,10 @@ impl Pid {
         obs: &Observation,
         feedforward_cmd: [f64; 3],
     ) -> [f64; 3] {
-        let ff = feedforward_cmd;
+        let mut ff = feedforward_cmd;
+        if self.z_offset.is_some() {
+            ff[2] = 0.0;
+        }
         let mut out = [0.0; 3];
         for axis in 0..3 {
             let g = &self.gains.axes[axis];
@@ -161,14 +207,16 @@ impl Pid {
             let candidate = candidate.clamp(-limit_integral, limit_integral);
             // Conditional integration: keep the old integral when the output saturates and the
             // error would drive it further into saturation.
-            let u_new = unsaturated(candidate);
-            let pushing_further =
-                u_new.abs() > self.limits[axis] && (u_new.signum() == (sign * e).signum());
+            let (lo, hi) = self.limits[axis];
+            let u_new = self.shifted(axis, unsaturated(candidate));
+            let towards = (sign * e).signum();
+            let pushing_further = (u_new > hi && towards == 1.0) || (u_new < lo && towards == -1.0);
             if !pushing_further {
                 self.integral[axis] = candidate;
             }
-            out[axis] =
-                unsaturated(self.integral[axis]).clamp(-self.limits[axis], self.limits[axis]);
+            out[axis] = self
+                .shifted(axis, unsaturated(self.integral[axis]))
+                .clamp(lo, hi);
         }
         out
     }

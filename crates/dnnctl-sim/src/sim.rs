@@ -297,7 +297,7 @@ impl Run {
             rng,
             next_mocap: 1,
             pending: VecDeque::new(),
-            applied: HighLevelCommand::default(),
+            applied: HighLevelCommand::hover(&vehicle),
             unloaded_mass_kg: vehicle.mass_kg * config.disturbances.mass_factor,
             flight,
         }

@@ -8,12 +8,17 @@
 //! `x = { kp = ..., ki = ..., kd = ..., integral_limit = ... }` and a `source`.
 //!
 //! A file must give every key of [`KEYS`], no other, each finite and in its range: the error
-//! names the file and the key.
+//! names the file and the key. One key is optional: `z_command = { value = "thrust", source
+//! = "..." }` says that the vehicle takes a collective thrust in newtons on its z channel
+//! (hover `mass_kg * gravity_m_s2`, limits `[0, max_thrust_n]`); without it, or with
+//! `"vertical_velocity"`, it takes a vertical velocity (the Bebop's), and a file without it
+//! is read, flown and written exactly as before the key existed.
 
 use std::collections::BTreeMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+use crate::params::ZCommand;
 use crate::pid::{AxisGains, PidGains};
 use crate::sim::SimConfig;
 
@@ -101,12 +106,24 @@ pub struct VehiclePid {
     pub source: String,
 }
 
+/// The optional key that says what the z command is.
+pub const Z_COMMAND_KEY: &str = "z_command";
+
+/// What the z command is, and where that came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SourcedZCommand {
+    pub value: ZCommand,
+    pub source: String,
+}
+
 /// A vehicle file, read and checked.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Vehicle {
     pub name: String,
     /// Every key of [`KEYS`].
     pub values: BTreeMap<&'static str, Sourced>,
+    /// `z_command`, when the file gives it (`None`: vertical velocity, not written).
+    pub z_command: Option<SourcedZCommand>,
     pub pid: Option<VehiclePid>,
 }
 
@@ -189,11 +206,12 @@ impl Vehicle {
                 .unwrap_or_default(),
         };
         for k in table.keys() {
-            if k != "name" && k != "pid" && !KEYS.iter().any(|key| key.name == k) {
+            let known = k == "name" || k == "pid" || k == Z_COMMAND_KEY;
+            if !known && !KEYS.iter().any(|key| key.name == k) {
                 return Err(err(
                     Some(k),
                     format!(
-                        "unknown key (expected one of: name, pid, {})",
+                        "unknown key (expected one of: name, pid, {Z_COMMAND_KEY}, {})",
                         KEYS.map(|k| k.name).join(", ")
                     ),
                 ));
@@ -217,11 +235,27 @@ impl Vehicle {
             .get("pid")
             .map(|p| pid_table(p).map_err(|(key, w)| err(Some(&key), w)))
             .transpose()?;
-        let v = Vehicle { name, values, pid };
+        let z_command = table
+            .get(Z_COMMAND_KEY)
+            .map(|z| sourced_z_command(z).map_err(|w| err(Some(Z_COMMAND_KEY), w)))
+            .transpose()?;
+        let v = Vehicle {
+            name,
+            values,
+            z_command,
+            pid,
+        };
         let mut c = SimConfig::default();
         v.apply(&mut c);
         c.validate().map_err(|e| err(None, e.to_string()))?;
         Ok(v)
+    }
+
+    /// What the vehicle takes on its z channel.
+    pub fn z_command(&self) -> ZCommand {
+        self.z_command
+            .as_ref()
+            .map_or(ZCommand::default(), |z| z.value)
     }
 
     /// The first number of a key.
@@ -253,6 +287,7 @@ impl Vehicle {
         v.max_rate_rad_s = self.get("max_rate_rad_s");
         v.max_vertical_speed_m_s = self.get("max_vertical_speed_m_s");
         v.max_yaw_rate_rad_s = self.get("max_yaw_rate_rad_s");
+        v.z_command = self.z_command();
         c.inner.attitude_natural_frequency_rad_s = self.get("attitude_natural_frequency_rad_s");
         c.inner.attitude_damping_ratio = self.get("attitude_damping_ratio");
         c.inner.vertical_velocity_gain_1_s = self.get("vertical_velocity_gain_1_s");
@@ -285,6 +320,13 @@ impl Vehicle {
                 "{} = {{ value = {value}, source = {} }}\n",
                 k.name,
                 quote(&s.source)
+            ));
+        }
+        if let Some(z) = &self.z_command {
+            out.push_str(&format!(
+                "{Z_COMMAND_KEY} = {{ value = {}, source = {} }}\n",
+                quote(z.value.name()),
+                quote(&z.source)
             ));
         }
         if let Some(pid) = &self.pid {
@@ -374,6 +416,28 @@ fn sourced(entry: &toml::Value, k: &Key) -> Result<Sourced, String> {
     Ok(Sourced { value, source })
 }
 
+/// `z_command = { value = "thrust" | "vertical_velocity", source = "..." }`.
+fn sourced_z_command(entry: &toml::Value) -> Result<SourcedZCommand, String> {
+    let expected = "expected `{ value = \"vertical_velocity\" or \"thrust\", source = \"...\" }`";
+    let t = entry.as_table().ok_or(expected.to_string())?;
+    if let Some(field) = t.keys().find(|f| *f != "value" && *f != "source") {
+        return Err(format!("unknown field `{field}` ({expected})"));
+    }
+    let value = match t.get("value") {
+        Some(toml::Value::String(s)) => {
+            ZCommand::from_name(s).ok_or(format!("value {s:?} is not a z command ({expected})"))?
+        }
+        _ => return Err(format!("no string `value` ({expected})")),
+    };
+    match t.get("source") {
+        Some(toml::Value::String(s)) if !s.trim().is_empty() => Ok(SourcedZCommand {
+            value,
+            source: s.clone(),
+        }),
+        _ => Err(format!("no `source` ({expected})")),
+    }
+}
+
 fn pid_table(p: &toml::Value) -> Result<VehiclePid, (String, String)> {
     let bad = |key: &str, what: String| (format!("pid.{key}"), what);
     let t = p
@@ -446,6 +510,19 @@ mod tests {
     }
 
     #[test]
+    fn a_file_without_z_command_takes_vertical_velocity_and_is_written_as_before() {
+        let v = Vehicle::builtin();
+        assert_eq!(v.z_command(), ZCommand::VerticalVelocity);
+        assert!(!v.to_toml(&[]).contains("z_command"));
+        let text =
+            format!("{BUILTIN_TOML}\nz_command = {{ value = \"thrust\", source = \"x\" }}\n");
+        let t = Vehicle::parse(&text, Path::new("t.toml")).unwrap();
+        let mut c = SimConfig::default();
+        t.apply(&mut c);
+        assert_eq!(c.vehicle.z_command, ZCommand::Thrust);
+    }
+
+    #[test]
     fn a_written_file_reads_back_the_same() {
         let mut v = Vehicle::builtin();
         v.set(
@@ -499,6 +576,21 @@ mod tests {
                 BUILTIN_TOML.replace("[0.0023, 0.0023, 0.0046]", "[0.0023, 0.0023]"),
                 "inertia_kg_m2",
                 "array of 3",
+            ),
+            (
+                format!("{BUILTIN_TOML}\nz_command = {{ value = \"throttle\", source = \"x\" }}\n"),
+                "z_command",
+                "\"throttle\" is not a z command",
+            ),
+            (
+                format!("{BUILTIN_TOML}\nz_command = {{ value = \"thrust\" }}\n"),
+                "z_command",
+                "no `source`",
+            ),
+            (
+                format!("{BUILTIN_TOML}\nz_command = \"thrust\"\n"),
+                "z_command",
+                "expected `{ value",
             ),
         ];
         for (text, key, what) in cases {

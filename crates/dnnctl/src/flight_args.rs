@@ -322,7 +322,8 @@ impl SimArgs {
 
     pub fn pid_gains(&self) -> Result<PidGains> {
         let mut g = match &self.pid_from {
-            None => PidGains::default(),
+            // The default gains for the vehicle flown: z in N on a thrust-commanded one.
+            None => PidGains::for_vehicle(&self.config()?.vehicle),
             Some(path) => {
                 Vehicle::read(path)?
                     .pid
