@@ -229,8 +229,8 @@ fn no_value_at_a_bound_of_its_scan_is_written_as_identified() {
     );
 }
 
-/// A base vehicle whose thrust cannot lift it (4 N for 0.5 kg, a thrust the logs, without
-/// attitude or vertical excitation, cannot correct): the validation flight crashes, and the
+/// A base vehicle whose inner loop assumes half its true mass (a mass factor the logs,
+/// without vertical excitation, cannot correct): the validation flight crashes, and the
 /// report, the JSON and the summary line say so and give no simulated error (on main: an
 /// MAE as if validated).
 #[test]
@@ -244,7 +244,11 @@ fn a_validation_flight_that_does_not_finish_is_not_validated() {
         "[csv]\ntime = \"t_s\"\nposition = [\"x_m\", \"y_m\", \"z_m\"]\nvelocity = [\"vx_m_s\", \"vy_m_s\", \"vz_m_s\"]\n\
          reference_position = [\"ref_x_m\", \"ref_y_m\", \"ref_z_m\"]\ncommand = [\"cmd_pitch_rad\", \"cmd_roll_rad\", \"cmd_vz_m_s\"]\n",
     );
-    let base = vehicle_file(dir.path(), "weak", &[("max_thrust_n", 4.0)]);
+    // A base whose inner loop assumes half the true mass (the log does not excite the
+    // vertical loop, so the mass factor stays the base's): the validation flight sinks and
+    // crashes. (A base whose thrust cannot lift it, max_thrust_n 4 N for 0.5 kg, was used
+    // here until identify refused such a base: tests/thrust.rs.)
+    let base = vehicle_file(dir.path(), "weak", &[("mass_factor", 1.9)]);
     let out = ok(dnnctl()
         .args(["identify", "--json", "--validate"])
         .arg(&log)

@@ -22,3 +22,4 @@ mod pretrain;
 mod readme;
 mod reproduce;
 mod seeds;
+mod thrust;

@@ -10,7 +10,17 @@ use super::{dnnctl, ok, repo_root};
 
 /// The built-in vehicle file with some values replaced.
 pub fn vehicle_file(dir: &Path, name: &str, values: &[(&str, f64)]) -> PathBuf {
-    let builtin = fs::read_to_string(repo_root().join("data/vehicles/bebop2.toml")).unwrap();
+    vehicle_file_from(
+        &repo_root().join("data/vehicles/bebop2.toml"),
+        dir,
+        name,
+        values,
+    )
+}
+
+/// The vehicle file `base` with some values replaced, written as `dir/name.toml`.
+pub fn vehicle_file_from(base: &Path, dir: &Path, name: &str, values: &[(&str, f64)]) -> PathBuf {
+    let builtin = fs::read_to_string(base).unwrap();
     let mut text = String::new();
     for line in builtin.lines() {
         match values

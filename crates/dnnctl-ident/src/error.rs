@@ -9,6 +9,13 @@ pub enum IdentError {
     NoCommands { log: String, steps: usize },
     /// A log whose command times have no regular period.
     NoRate { log: String },
+    /// The base vehicle's maximum thrust is below its weight.
+    BaseCannotLift {
+        base: String,
+        max_thrust_n: f64,
+        mass_kg: f64,
+        weight_n: f64,
+    },
     /// Every fit failed: each value and why.
     NothingIdentified { reasons: Vec<(String, String)> },
 }
@@ -26,6 +33,17 @@ impl fmt::Display for IdentError {
             IdentError::NoRate { log } => write!(
                 f,
                 "{log}: the command times have no regular period (expected commands at a control rate)"
+            ),
+            IdentError::BaseCannotLift {
+                base,
+                max_thrust_n,
+                mass_kg,
+                weight_n,
+            } => write!(
+                f,
+                "the base vehicle {base}: its max_thrust_n {max_thrust_n} N cannot lift its \
+                 mass_kg {mass_kg} kg (weight {weight_n:.4} N; expected max_thrust_n >= \
+                 mass_kg * gravity_m_s2): correct the base's mass or thrust"
             ),
             IdentError::NothingIdentified { reasons } => {
                 write!(f, "nothing could be identified from the logs:")?;

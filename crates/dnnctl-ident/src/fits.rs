@@ -13,9 +13,10 @@ use crate::decisions::{Decisions, Status};
 use crate::gates;
 use crate::lsq;
 use crate::pid_fit::{self, PidAxisFit};
-use crate::translate::{self, DragFit, Known, VerticalFit};
+use crate::translate::{self, DragFit, Known, ThrustFit, VerticalFit};
 use crate::{FlightLog, IdentError, MIN_STEPS, PHYSICS_RATE_HZ};
 use dnnctl_frames::steps::ControlSegment;
+use dnnctl_sim::params::ZCommand;
 
 /// The keys the attitude fit determines.
 const ATTITUDE_KEYS: [&str; 3] = [
@@ -111,10 +112,11 @@ pub(crate) fn largest_command(logs: &[FlightLog]) -> [f64; 3] {
 pub(crate) fn decide_limits(d: &mut Decisions<'_>, largest: [f64; 3]) {
     let base_name = d.base.name.clone();
     let tilt_seen = largest[0].max(largest[1]);
-    for (key, seen, unit) in [
-        ("max_tilt_rad", tilt_seen, "rad"),
-        ("max_vertical_speed_m_s", largest[2], "m/s"),
-    ] {
+    let z_limit = match d.base.z_command() {
+        ZCommand::VerticalVelocity => ("max_vertical_speed_m_s", largest[2], "m/s"),
+        ZCommand::Thrust => ("max_thrust_n", largest[2], "N"),
+    };
+    for (key, seen, unit) in [("max_tilt_rad", tilt_seen, "rad"), z_limit] {
         let b = d.base.get(key);
         let (v, status, src) = if seen > b {
             (
@@ -241,8 +243,56 @@ pub(crate) fn known(d: &Decisions<'_>, period_s: f64) -> Known {
         latency_s: d.vehicle.get("latency_s"),
         rotor_time_constant_s: d.vehicle.get("motor_time_constant_s"),
         gravity_m_s2: d.base.get("gravity_m_s2"),
-        mass_kg: d.base.get("mass_kg"),
+        // The base's, or a thrust-commanded vehicle's as identified ([`thrust`]).
+        mass_kg: d.vehicle.get("mass_kg"),
     }
+}
+
+/// The vertical balance of a thrust-commanded vehicle: its mass (the base's mass factor
+/// stands: the hover thrust is the identified mass's) and, as a check, the drag it sees.
+pub(crate) fn thrust(
+    d: &mut Decisions<'_>,
+    segments: &[Segment],
+    known: &Known,
+) -> Option<ThrustFit> {
+    d.note(
+        "vertical_velocity_gain_1_s",
+        "not used: the base vehicle is thrust-commanded (z_command = \"thrust\")",
+    );
+    match translate::thrust(segments, known) {
+        Ok(v) => {
+            let src = format!(
+                "identified: vertical acceleration against the delayed thrust command times cos(roll) cos(pitch); {}; thrust command std {:.4} N about a mean of {:.4} N",
+                fit_text(&v.quality), v.command_std_n, v.command_mean_n
+            );
+            d.set_gated("mass_kg", vec![v.mass_kg], src, thrust_gates(&v));
+            Some(v)
+        }
+        Err(e) => {
+            d.note("mass_kg", degenerate_text("the thrust command", &e));
+            None
+        }
+    }
+}
+
+/// The gates of the thrust balance: the fit explains the velocity, the thrust varies by at
+/// least [`gates::THRUST_MIN_COMMAND_STD_FRACTION`] of its mean, and the mass is within the
+/// plausible mass factors of the base's.
+fn thrust_gates(v: &ThrustFit) -> Result<(), String> {
+    gates::first([
+        gates::excited(
+            "the thrust command (as a fraction of its mean)",
+            v.command_std_n / v.command_mean_n.abs().max(f64::MIN_POSITIVE),
+            gates::THRUST_MIN_COMMAND_STD_FRACTION,
+            "",
+        ),
+        gates::fits("vertical thrust", v.quality.r2, gates::VERTICAL_MIN_R2),
+        gates::plausible(
+            "the mass over the base's",
+            v.mass_factor,
+            gates::MASS_FACTOR_RANGE,
+        ),
+    ])
 }
 
 /// The vertical-velocity loop: its gain and the mass factor.
@@ -393,9 +443,14 @@ pub(crate) fn pid(d: &mut Decisions<'_>, logs: &[FlightLog], period_s: f64) -> V
         .collect();
     let mut pid = Vec::new();
     let base_gains = base_gains(d);
+    let z_offset = match d.base.z_command() {
+        ZCommand::VerticalVelocity => 0.0,
+        ZCommand::Thrust => d.vehicle.get("mass_kg") * d.vehicle.get("gravity_m_s2"),
+    };
     for axis in 0..3 {
         let limit = base_gains.axes[axis].integral_limit;
-        match pid_fit::fit_axis(&pid_segments, axis, period_s, limit) {
+        let offset = if axis == 2 { z_offset } else { 0.0 };
+        match pid_fit::fit_axis(&pid_segments, axis, period_s, limit, offset) {
             Ok(mut f) => {
                 if let Err(why) = pid_gates(&f) {
                     d.note(format!("pid.{}", f.axis), why.clone());
@@ -430,11 +485,15 @@ fn pid_gates(f: &PidAxisFit) -> Result<(), String> {
 }
 
 /// The base vehicle's PID gains (the default PID's when it has none).
+/// The base's `[pid]`, else the default gains for its vehicle (z in N on a thrust-commanded
+/// one, [`PidGains::for_vehicle`]).
 fn base_gains(d: &Decisions<'_>) -> PidGains {
+    let mut c = dnnctl_sim::sim::SimConfig::default();
+    d.base.apply(&mut c);
     d.base
         .pid
         .as_ref()
-        .map_or_else(PidGains::default, |p| p.gains)
+        .map_or_else(|| PidGains::for_vehicle(&c.vehicle), |p| p.gains)
 }
 
 /// The vehicle's PID: the accepted axes' fitted gains, the base's gains on the rejected axes,

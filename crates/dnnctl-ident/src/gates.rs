@@ -24,6 +24,10 @@ pub const VERTICAL_MIN_R2: f64 = 0.05;
 /// Least standard deviation of the vertical-velocity command, m/s: a hover commands 0.008,
 /// the simulator's flights 0.38-0.49.
 pub const VERTICAL_MIN_COMMAND_STD_M_S: f64 = 0.05;
+/// Least standard deviation of a thrust command over its mean (a thrust-commanded vehicle's
+/// vertical excitation): 1 %, the share the vertical-velocity threshold (0.05 m/s of a loop
+/// of gain 4 1/s: 0.2 m/s^2, 2 % of g) halves. Not yet measured on hover logs.
+pub const THRUST_MIN_COMMAND_STD_FRACTION: f64 = 0.01;
 /// Least R^2 of the horizontal fit (the drag): the simulator's flights give 0.52-0.55.
 pub const DRAG_MIN_R2: f64 = 0.2;
 /// Least standard deviation of the horizontal velocity, m/s: a hover moves 0.07 (noise),

@@ -23,6 +23,7 @@ pub mod lsq;
 pub mod pid_fit;
 pub mod translate;
 
+use dnnctl_sim::params::ZCommand;
 use dnnctl_sim::vehicle::Vehicle;
 use serde::Serialize;
 
@@ -66,6 +67,8 @@ pub struct Report {
     pub pose_rate_hz: f64,
     pub attitude: Option<attitude::AttitudeFit>,
     pub vertical: Option<translate::VerticalFit>,
+    /// A thrust-commanded vehicle's vertical balance (its mass), in place of `vertical`.
+    pub thrust: Option<translate::ThrustFit>,
     pub drag: Option<translate::DragFit>,
     pub pid: Vec<pid_fit::PidAxisFit>,
     pub position_noise_std_m: Option<f64>,
@@ -94,6 +97,7 @@ pub fn identify(logs: &[FlightLog], base: &Vehicle) -> Result<Report, IdentError
     if logs.is_empty() {
         return Err(IdentError::NoLogs);
     }
+    check_lift(base)?;
     let period = fits::command_period_s(logs)?;
     let pose_rate = fits::pose_rate_hz(logs);
     let min_len = attitude_min_len(period);
@@ -108,7 +112,12 @@ pub fn identify(logs: &[FlightLog], base: &Vehicle) -> Result<Report, IdentError
     fits::decide_limits(&mut d, largest);
     let att = fits::attitude(&mut d, logs, &segments, period);
     let known = fits::known(&d, period);
-    let vertical = fits::vertical(&mut d, &segments, &known);
+    let (vertical, thrust) = match base.z_command() {
+        ZCommand::VerticalVelocity => (fits::vertical(&mut d, &segments, &known), None),
+        ZCommand::Thrust => (None, fits::thrust(&mut d, &segments, &known)),
+    };
+    // The drag with the mass as decided (a thrust-commanded vehicle's identified one).
+    let known = fits::known(&d, period);
     let drag = if att.is_some() {
         fits::drag(&mut d, &segments, &known)
     } else {
@@ -135,6 +144,7 @@ pub fn identify(logs: &[FlightLog], base: &Vehicle) -> Result<Report, IdentError
         pose_rate_hz: pose_rate,
         attitude: att,
         vertical,
+        thrust,
         drag,
         pid,
         position_noise_std_m: noise,
@@ -143,6 +153,23 @@ pub fn identify(logs: &[FlightLog], base: &Vehicle) -> Result<Report, IdentError
         values: d.values,
         vehicle: d.vehicle,
     })
+}
+
+/// A base whose maximum thrust cannot hold its own weight is refused: the values the logs
+/// cannot give (the mass, the thrust limit) come from it, and a vehicle that cannot hover
+/// cannot have flown them.
+fn check_lift(base: &Vehicle) -> Result<(), IdentError> {
+    let (mass_kg, g) = (base.get("mass_kg"), base.get("gravity_m_s2"));
+    let max_thrust_n = base.get("max_thrust_n");
+    if max_thrust_n < mass_kg * g {
+        return Err(IdentError::BaseCannotLift {
+            base: base.name.clone(),
+            max_thrust_n,
+            mass_kg,
+            weight_n: mass_kg * g,
+        });
+    }
+    Ok(())
 }
 
 /// Shortest segment used: the latency scan's history plus a second of data.

@@ -34,11 +34,14 @@ pub const KI_SCAN: [f64; 2] = [1e-4, 10.0];
 /// allows (the base PID's): a heavy vehicle's hover keeps the integral at that clamp, so
 /// `ki` is scanned (1e-4 to 10, log-spaced), the clamped integral term computed at each, and
 /// `kp`, `kd` fitted by least squares on the rest; the `ki` of least residual wins.
+/// `offset` is what the controller adds to the PID's output (the hover thrust on the z axis
+/// of a thrust-commanded vehicle, else 0), taken off the command first.
 pub fn fit_axis(
     segments: &[ControlSegment],
     axis: usize,
     period_s: f64,
     integral_limit: f64,
+    offset: f64,
 ) -> Result<PidAxisFit, Degenerate> {
     let largest = segments
         .iter()
@@ -60,7 +63,7 @@ pub fn fit_axis(
                     continue;
                 }
                 rows.push(vec![s.e_m[k][axis], s.edot_m_s[k][axis]]);
-                y.push(CONTROL_SIGN[axis] * s.u[k][axis] - ki * integral);
+                y.push(CONTROL_SIGN[axis] * (s.u[k][axis] - offset) - ki * integral);
             }
         }
         (rows, y)

@@ -4,6 +4,8 @@
 //! Vertical: the inner loop asks for the acceleration `g + kv (w* - w)` with the mass it
 //! assumes, `m / f`; with the true mass and drag `c`,
 //! `w' = g (1/f - 1) + (kv/f) w*(t - L) - ((kv + c/m_nom) / f) w`.
+//! Thrust-commanded (the vehicle takes a collective thrust `T`, N): with the true mass
+//! `m = f m_nom` and drag `c`, `w' = T(t - L) cos(roll) cos(pitch) / m - g - (c/m) w`.
 //! Horizontal, world frame: `a_h = (T/m) h(roll, pitch, yaw) - (c/m) v_h`, with `T/m` from
 //! the vertical balance, `(w' + g + (c/m) w) / (cos roll cos pitch)`.
 //! Both are fitted over windows of [`WINDOW_STEPS`] control steps in integrated form,
@@ -31,6 +33,23 @@ pub struct VerticalFit {
     pub quality: Quality,
     /// Standard deviation of the vertical-velocity command, m/s (the excitation).
     pub command_std_m_s: f64,
+}
+
+/// The vertical fit of a thrust-commanded vehicle.
+#[derive(Debug, Clone, Serialize)]
+pub struct ThrustFit {
+    /// True mass over the base's (`1 / (fitted 1/m) / m_nom`).
+    pub mass_factor: f64,
+    /// The true mass, kg.
+    pub mass_kg: f64,
+    /// Drag as the vertical fit sees it, N s/m.
+    pub drag_n_s_per_m: f64,
+    /// Of the velocity change over a window, m/s.
+    pub quality: Quality,
+    /// Standard deviation of the thrust command, N (the excitation).
+    pub command_std_n: f64,
+    /// Mean thrust command, N (the hover thrust, give or take the manoeuvres).
+    pub command_mean_n: f64,
 }
 
 /// The horizontal fit.
@@ -116,6 +135,60 @@ pub fn vertical(segments: &[Segment], known: &Known) -> Result<VerticalFit, Dege
         drag_n_s_per_m: known.mass_kg * f * (-b2 - b1),
         quality: s.quality,
         command_std_m_s: lsq::std(&cmds),
+    })
+}
+
+/// `cos(roll) cos(pitch)` per step (1 where the log has no attitude: the tilt is taken as
+/// small).
+fn tilt_cos(s: &Segment) -> Vec<f64> {
+    if s.attitude_rad.is_empty() {
+        return vec![1.0; s.t_s.len()];
+    }
+    s.attitude_rad
+        .iter()
+        .map(|a| (a[0].cos() * a[1].cos()).max(0.5))
+        .collect()
+}
+
+/// The vertical balance of a thrust-commanded vehicle: `1/m` and `c/m` by least squares of
+/// `w(t + h) - w(t) + g h = (1/m) integral of T(t - L) cc - (c/m) integral of w`, the thrust
+/// delayed by the latency and the rotors' lag, `cc` its vertical share.
+pub fn thrust(segments: &[Segment], known: &Known) -> Result<ThrustFit, Degenerate> {
+    let t = known.period_s;
+    let lag = known.rotor_time_constant_s / t;
+    let cmd_delay = known.latency_s / t + lag;
+    let first = (cmd_delay.ceil() as usize) + 2;
+    let h = WINDOW_STEPS;
+    let g = known.gravity_m_s2;
+    let (mut rows, mut y, mut cmds) = (Vec::new(), Vec::new(), Vec::new());
+    for s in segments {
+        let w: Vec<f64> = velocities(s, t).iter().map(|v| v[2]).collect();
+        let lift: Vec<f64> = s
+            .command
+            .iter()
+            .zip(tilt_cos(s))
+            .map(|(c, cc)| c[2] * cc)
+            .collect();
+        let mut k = first;
+        while k + h + 1 < s.t_s.len() {
+            rows.push(vec![
+                trap(t, k, h, |j| delayed(&lift, j, cmd_delay)),
+                -trap(t, k, h, |j| w[j]),
+            ]);
+            y.push(w[k + h] - w[k] + g * h as f64 * t);
+            cmds.push(s.command[k][2]);
+            k += h / 2;
+        }
+    }
+    let s = lsq::solve(&rows, &y)?;
+    let mass_kg = 1.0 / s.x[0];
+    Ok(ThrustFit {
+        mass_factor: mass_kg / known.mass_kg,
+        mass_kg,
+        drag_n_s_per_m: s.x[1] * mass_kg,
+        quality: s.quality,
+        command_std_n: lsq::std(&cmds),
+        command_mean_n: cmds.iter().sum::<f64>() / cmds.len().max(1) as f64,
     })
 }
 

@@ -9,6 +9,7 @@
 use std::path::Path;
 
 use crate::error::{LabError, Result};
+use dnnctl_sim::params::ZCommand;
 use dnnctl_sim::vehicle::Vehicle;
 use serde::Serialize;
 
@@ -16,7 +17,7 @@ use serde::Serialize;
 #[derive(Debug, Clone, Serialize)]
 pub struct Limit {
     pub axis: &'static str,
-    /// rad for x and y, m/s for z.
+    /// rad for x and y, m/s for z (N on a thrust-commanded `--vehicle`).
     pub limit: f64,
     pub source: String,
 }
@@ -43,6 +44,12 @@ pub fn command_limits(
             )
         };
         let unit = if a == 2 { "m/s" } else { "rad" };
+        // A thrust-commanded vehicle's z command is a thrust: its limit the file's maximum.
+        let thrust = a == 2
+            && file
+                .as_ref()
+                .is_some_and(|f| f.z_command() == ZCommand::Thrust);
+        let key = if thrust { "max_thrust_n" } else { key };
         if let Some(v) = option {
             return Ok(Limit {
                 axis,

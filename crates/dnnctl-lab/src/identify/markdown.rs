@@ -171,6 +171,10 @@ fn attitude_and_loops(s: &mut String, r: &Report, files: &IdentifyFiles) {
         let q = &v.quality;
         let _ = writeln!(s, "\n## Vertical loop\n\nMass factor {:.4}, gain {:.3} 1/s (drag seen vertically {:.3} N s/m); R^2 {:.4}, {} windows, condition {:.0}, command std {:.3} m/s. {}", v.mass_factor, v.gain_1_s, v.drag_n_s_per_m, q.r2, q.samples, q.condition, v.command_std_m_s, verdict(r, &["mass_factor", "vertical_velocity_gain_1_s"]));
     }
+    if let Some(v) = &r.thrust {
+        let q = &v.quality;
+        let _ = writeln!(s, "\n## Vertical thrust balance\n\nMass {:.4} kg ({:.4} of the base's; drag seen vertically {:.3} N s/m); R^2 {:.4}, {} windows, condition {:.0}, thrust command {:.4} N, std {:.4} N. {}", v.mass_kg, v.mass_factor, v.drag_n_s_per_m, q.r2, q.samples, q.condition, v.command_mean_n, v.command_std_n, verdict(r, &["mass_kg"]));
+    }
     if let Some(d) = &r.drag {
         let q = &d.quality;
         let _ = writeln!(s, "\n## Drag\n\n{:.4} N s/m, tilt gain {:.4}; R^2 {:.4}, {} windows, condition {:.0}, velocity std {:.3} m/s. {}", d.drag_n_s_per_m, d.tilt_gain, q.r2, q.samples, q.condition, d.velocity_std_m_s, verdict(r, &["drag_n_s_per_m"]));
