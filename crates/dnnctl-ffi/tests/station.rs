@@ -242,3 +242,46 @@ fn bad_inputs_are_refused_with_a_status_and_a_message() {
         dnnctl_pid_free(pid);
     }
 }
+
+/// The C ABI's PID on a thrust-commanded vehicle file (`data/vehicles/px4_x500.toml`)
+/// commands what that vehicle takes: on the reference, the hover thrust in N (2 kg * g);
+/// 0.1 m below it, more, by its z gain in N per m (for_vehicle: 2 kg * 4 1/s * 1 = 8 N/m).
+#[test]
+fn the_abi_pid_commands_thrust_on_a_thrust_commanded_vehicle() {
+    let path = CString::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../data/vehicles/px4_x500.toml"
+    ))
+    .unwrap();
+    let hover_n = 2.0 * 9.80665;
+    for (below_m, want_n) in [(0.0, hover_n), (0.1, hover_n + 0.8 + 0.1 * 0.8 * 0.01)] {
+        // SAFETY: every pointer is a live local of the right length; the handle is freed.
+        unsafe {
+            let mut pid = null_mut();
+            assert_eq!(
+                dnnctl_pid_new(path.as_ptr(), &mut pid),
+                DnnctlStatus::Ok,
+                "{}",
+                message()
+            );
+            let (p, zero, r) = ([0.0, 0.0, 2.0 - below_m], [0.0; 3], [0.0, 0.0, 2.0]);
+            let mut u = [0.0; 3];
+            let s = dnnctl_pid_step(
+                pid,
+                p.as_ptr(),
+                zero.as_ptr(),
+                0.0,
+                r.as_ptr(),
+                zero.as_ptr(),
+                u.as_mut_ptr(),
+            );
+            assert_eq!(s, DnnctlStatus::Ok);
+            assert!(
+                (u[2] - want_n).abs() < 1e-9,
+                "{below_m} m below: {} N, want {want_n} N",
+                u[2]
+            );
+            dnnctl_pid_free(pid);
+        }
+    }
+}
