@@ -2,7 +2,8 @@
 //! read: a truncated MCAP is recovered (or refused under `--strict`), a flipped byte in a
 //! compressed chunk loses that chunk, counted (or is an error naming its offset under
 //! `--strict`), and a ULog, an old bag or a fake sqlite3
-//! file under another name is named for what it is; a bad mapping names its key. No
+//! file under another name is named for what it is; a bad mapping names its key; the
+//! manifest's hashes are `sha256sum`'s. No
 //! third-party writer is needed here; the interop binary (`tests/interop/ingest.rs`) holds the
 //! logs written by other libraries.
 
@@ -208,5 +209,45 @@ fn mapping_errors_name_the_key() {
         let map = write_file(d, "m.toml", &text);
         let out = fails(&mut ingest_cmd(&log, Some(&map), &d.join("o.parquet"), &[]));
         assert!(stderr(&out).contains(want), "{want}: {}", stderr(&out));
+    }
+}
+
+/// The manifest's SHA-256 of each input, hashed on its own thread while the log is decoded,
+/// is coreutils' `sha256sum` of the file: for a log of several read buffers (MCAP) and for a
+/// small CSV, ingested together.
+#[test]
+fn the_manifests_hashes_are_sha256sums() {
+    let dir = tempdir();
+    let mcap = fly_log(dir.path(), 30);
+    let csv = dir.path().join("fly.csv");
+    crate::util::fly_to(&csv, &[]);
+    let ds = dir.path().join("d.parquet");
+    ok(dnnctl()
+        .args(["--quiet", "ingest"])
+        .args([&mcap, &csv])
+        .arg("-o")
+        .arg(&ds)
+        .args(["--samples-per-axis", "500"]));
+    let m = manifest(&ds);
+    let files: Vec<&serde_json::Value> = m["logs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|l| l["files"].as_array().unwrap())
+        .collect();
+    assert_eq!(files.len(), 2, "{m}");
+    for f in files {
+        let path = f["path"].as_str().unwrap();
+        let out = std::process::Command::new("sha256sum")
+            .arg(path)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "sha256sum {path}");
+        let want = String::from_utf8(out.stdout).unwrap();
+        assert_eq!(f["sha256"].as_str().unwrap(), &want[..64], "{path}");
+        assert_eq!(
+            f["bytes"].as_u64().unwrap(),
+            std::fs::metadata(path).unwrap().len()
+        );
     }
 }

@@ -31,6 +31,9 @@ pub enum DatasetError {
         row: Option<usize>,
         what: String,
     },
+    /// The hash of an input given up because the work it was for failed first.
+    #[error("{}: hashing stopped: the log's reading failed first", path.display())]
+    Stopped { path: PathBuf },
     /// A value passed to the writer that cannot be written.
     #[error("{}: {what}", path.display())]
     InvalidInput { path: PathBuf, what: String },

@@ -10,11 +10,11 @@
 use std::path::Path;
 
 use polars::prelude::*;
-use sha2::{Digest, Sha256};
-
 mod error;
+mod hash;
 mod manifest;
 pub use error::DatasetError;
+pub use hash::{sha256_file, sha256_file_until, sha256_hex};
 pub use manifest::{
     manifest_path, AxisReport, LogReport, Manifest, ManifestCopy, ModeSteps, Range, RoleSource,
     SourceFile, MANIFEST_KEY,
@@ -67,31 +67,6 @@ impl Dataset {
             .position(|a| a.starts_with(name))
             .map(|i| &self.axes[i])
     }
-}
-
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    let d = Sha256::digest(bytes);
-    d.iter().map(|b| format!("{b:02x}")).collect()
-}
-
-/// The SHA-256 (hex) and size of a file, read as a stream.
-pub fn sha256_file(path: &Path) -> Result<(String, u64), DatasetError> {
-    use std::io::Read;
-    let mut f = std::fs::File::open(path).map_err(|e| DatasetError::io(path, "opening", e))?;
-    let mut h = Sha256::new();
-    let mut buf = vec![0u8; 1 << 20];
-    let mut n = 0u64;
-    loop {
-        let k = f
-            .read(&mut buf)
-            .map_err(|e| DatasetError::io(path, "reading", e))?;
-        if k == 0 {
-            break;
-        }
-        h.update(&buf[..k]);
-        n += k as u64;
-    }
-    Ok((h.finalize().iter().map(|b| format!("{b:02x}")).collect(), n))
 }
 
 pub(crate) fn pl_err(path: &Path, what: &str, e: PolarsError) -> DatasetError {

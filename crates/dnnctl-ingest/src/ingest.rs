@@ -10,7 +10,7 @@ use crate::series::LogSeries;
 pub use crate::sources::{
     csv_sets, find_sources, read_source, skipped_folders, total_bytes, Source, SourceKind,
 };
-use crate::{plausible, resample, rows, IngestError};
+use crate::{plausible, provenance, resample, rows, IngestError};
 use dnnctl_dataset::{AxisReport, AxisSamples, LogReport, Manifest, Range, SourceFile};
 use dnnctl_dataset::{AXES, AXIS_COMMANDS, COLUMNS};
 
@@ -69,21 +69,6 @@ pub struct Ingested {
     pub manifest: Manifest,
 }
 
-fn checksum(files: &[PathBuf]) -> Result<Vec<SourceFile>, IngestError> {
-    files
-        .iter()
-        .filter(|f| f.exists())
-        .map(|f| {
-            let (sha256, bytes) = dnnctl_dataset::sha256_file(f)?;
-            Ok(SourceFile {
-                path: f.display().to_string(),
-                sha256,
-                bytes,
-            })
-        })
-        .collect()
-}
-
 /// One available sample, all three axes.
 struct Row {
     log: u32,
@@ -106,10 +91,12 @@ fn process(
     opts: &IngestOptions,
     progress: &mut dyn FnMut(u64),
 ) -> Result<Done, IngestError> {
-    // Checksums first, as a stream: no log is ever held whole in memory.
-    let mut files = checksum(&s.files)?;
-    files.extend(checksum(&s.extra)?);
-    let mut series = read_source(s, &opts.mapping, opts.strict, progress)?;
+    // Every file hashed on its own thread while the log is decoded (no log is ever held
+    // whole in memory).
+    let inputs: Vec<PathBuf> = s.files.iter().chain(&s.extra).cloned().collect();
+    let (mut series, files) = provenance::beside(&inputs, || {
+        read_source(s, &opts.mapping, opts.strict, progress)
+    })?;
     rows::drop_command_outliers(&mut series, &s.files[0], opts.strict)?;
     let resampled = resample::resample(&series, &opts.mapping.options)
         .map_err(|what| IngestError::invalid(s.files[0].clone(), what))?;

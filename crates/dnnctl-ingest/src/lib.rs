@@ -48,6 +48,7 @@ pub mod extract;
 pub mod ingest;
 pub mod mapping;
 pub mod plausible;
+mod provenance;
 pub mod resample;
 pub mod rows;
 pub mod series;

@@ -1,0 +1,110 @@
+//! The manifest's provenance hash: the SHA-256 of every input file, hex.
+//!
+//! Why it is shaped this way: on a 2 GB bag this hash was most of ingest's CPU time. The
+//! `sha2` crate already picks the CPU's SHA extensions at run time (`cpufeatures`; SHA-NI on
+//! x86-64): 1,415 MB/s of CPU here on bytes in memory, OpenSSL's 1,426 MB/s. What cost was
+//! the read buffer: a 1 MiB buffer does not stay in the core's cache, so the kernel's copy
+//! into it and the hash's pass over it both went to memory (742 MB/s of CPU for the whole
+//! read-and-hash). A [`BUFFER_BYTES`] buffer stays in cache: 1,189 MB/s, as fast as hashing
+//! a memory map of the file in place (1,206 MB/s) without a map's SIGBUS when another
+//! process truncates the file (measurements in docs/benchmarks.md). [`sha256_file_until`]
+//! is the same with a stop flag, for a hash run on its own thread beside the decoder
+//! (`dnnctl-ingest`), so a decode that fails does not wait for the hash of its file.
+
+use std::io::Read;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use sha2::{Digest, Sha256};
+
+use crate::DatasetError;
+
+/// The read buffer: small enough to stay in a core's L2 cache between the kernel's copy
+/// and the hash (64-128 KiB measured best here, 256 KiB and 1 MiB a third slower).
+pub const BUFFER_BYTES: usize = 128 << 10;
+
+/// The SHA-256 of `bytes`, hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    hex(&Sha256::digest(bytes))
+}
+
+/// The SHA-256 (hex) and size of a file, read as a stream.
+pub fn sha256_file(path: &Path) -> Result<(String, u64), DatasetError> {
+    sha256_file_until(path, &AtomicBool::new(false))
+}
+
+/// [`sha256_file`], given up with [`DatasetError::Stopped`] once `stop` is set.
+pub fn sha256_file_until(path: &Path, stop: &AtomicBool) -> Result<(String, u64), DatasetError> {
+    let mut f = std::fs::File::open(path).map_err(|e| DatasetError::io(path, "opening", e))?;
+    let mut h = Sha256::new();
+    let mut buf = vec![0u8; BUFFER_BYTES];
+    let mut n = 0u64;
+    loop {
+        if stop.load(Ordering::Relaxed) {
+            return Err(DatasetError::Stopped {
+                path: path.to_path_buf(),
+            });
+        }
+        let k = f
+            .read(&mut buf)
+            .map_err(|e| DatasetError::io(path, "reading", e))?;
+        if k == 0 {
+            return Ok((hex(&h.finalize()), n));
+        }
+        h.update(&buf[..k]);
+        n += k as u64;
+    }
+}
+
+fn hex(digest: &[u8]) -> String {
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bytes(n: usize) -> Vec<u8> {
+        (0..n).map(|i| (i * 131 % 251) as u8).collect()
+    }
+
+    #[test]
+    fn a_file_hashes_to_the_hash_of_its_bytes_across_buffer_edges() {
+        let dir = tempfile::tempdir().unwrap();
+        for n in [0, 1, 64, 1000, BUFFER_BYTES, 2 * BUFFER_BYTES + 65] {
+            let p = dir.path().join(format!("f{n}"));
+            let b = bytes(n);
+            std::fs::write(&p, &b).unwrap();
+            assert_eq!(
+                sha256_file(&p).unwrap(),
+                (sha256_hex(&b), n as u64),
+                "{n} bytes"
+            );
+        }
+    }
+
+    #[test]
+    fn the_known_answer() {
+        // FIPS 180-2's "abc".
+        assert_eq!(
+            sha256_hex(b"abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+    }
+
+    #[test]
+    fn a_set_stop_flag_gives_up_naming_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("big");
+        std::fs::write(&p, bytes(3 * BUFFER_BYTES)).unwrap();
+        let e = sha256_file_until(&p, &AtomicBool::new(true)).unwrap_err();
+        assert!(matches!(e, DatasetError::Stopped { .. }), "{e}");
+        assert!(e.to_string().contains("big"), "{e}");
+    }
+
+    #[test]
+    fn a_missing_file_is_an_error_naming_it() {
+        let e = sha256_file(Path::new("/nonexistent/dnnctl-hash-test")).unwrap_err();
+        assert!(e.to_string().contains("dnnctl-hash-test"), "{e}");
+    }
+}
