@@ -4,6 +4,7 @@
 
 mod util;
 
+mod control_rate;
 mod controller_out;
 mod csv_layouts;
 mod evaluate;

@@ -154,6 +154,29 @@ pub struct Manifest {
     pub gap_periods: f64,
     pub derivative_half_window_periods: f64,
     pub segments: u64,
+    /// The control rate of the dataset's logs, Hz (the median of their command rates; ingest
+    /// refuses logs of different rates). `pretrain` stores it in the model. Absent in
+    /// manifests written before it was recorded (the logs' `command.rate_hz` still say).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub control_rate_hz: Option<f64>,
+}
+
+impl Manifest {
+    /// The dataset's control rate: the recorded one, else (an older manifest) the median of
+    /// its logs' command rates; `None` when neither is known.
+    pub fn control_rate_hz(&self) -> Option<f64> {
+        if self.control_rate_hz.is_some() {
+            return self.control_rate_hz;
+        }
+        let mut rates: Vec<f64> = self
+            .logs
+            .iter()
+            .map(|l| l.command.rate_hz)
+            .filter(|r| r.is_finite() && *r > 0.0)
+            .collect();
+        rates.sort_by(f64::total_cmp);
+        rates.get(rates.len() / 2).copied()
+    }
 }
 
 /// The key of the Parquet file's key-value metadata that holds the manifest (without its

@@ -32,6 +32,7 @@ fn manifest() -> Manifest {
         gap_periods: 4.0,
         derivative_half_window_periods: 2.5,
         segments: 5,
+        control_rate_hz: Some(100.0),
     }
 }
 

@@ -108,7 +108,10 @@ extern "C" {
 // "weight_bound": 10 (or "inf"), "rule": {"rule": "gradient", "steps": 1} or
 // {"rule": "quasi_newton", "window": 10}, "normalize": true, "scales": [E_m, Ed_m_s] or
 // null (the model's), "beyond_range": "linear" | "clamp" | "extrapolate"}` (the options of
-// `dnnctl evaluate`).
+// `dnnctl evaluate`), and `"control_rate_hz"`: the rate the caller steps the controller at,
+// refused (`DNNCTL_STATUS_SETTINGS`, the message naming both rates) when it differs by
+// more than 5 % from the rate the model was trained at (its `control_rate_hz`; 100 Hz for a
+// model file that states none).
 // On success `*out` is the new handle, to be released with `dnnctl_free`.
 //
 // # Safety

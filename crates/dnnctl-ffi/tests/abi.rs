@@ -363,3 +363,48 @@ fn null_pointers_are_refused_by_every_function() {
     // A zero-length buffer still reports the message's length.
     assert!(unsafe { dnnctl_last_error(ptr::null_mut(), 0) } > 0);
 }
+
+#[test]
+fn a_call_rate_other_than_the_model_s_is_refused_naming_both() {
+    let dir = tempfile::tempdir().unwrap();
+    let old = model_file(dir.path());
+    let mut m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&old).unwrap()).unwrap();
+    m["control_rate_hz"] = 50.0.into();
+    let at_50 = dir.path().join("at_50.json");
+    std::fs::write(&at_50, m.to_string()).unwrap();
+    // Declared at the model's rate (within 5 %), or not declared: a controller.
+    for (model, settings) in [
+        (&at_50, r#"{"control_rate_hz": 50}"#),
+        (&at_50, r#"{"control_rate_hz": 49.9}"#),
+        (&at_50, "{}"),
+        (&old, r#"{"control_rate_hz": 100}"#),
+    ] {
+        unsafe { dnnctl_free(new(model, settings)) };
+    }
+    // Another rate: refused, the message naming both rates and where the model's comes from.
+    let cases: [(&Path, &str, &[&str]); 3] = [
+        (
+            &at_50,
+            r#"{"control_rate_hz": 100}"#,
+            &["trained at 50 Hz (its control_rate_hz)", "at 100 Hz"],
+        ),
+        (
+            &old,
+            r#"{"control_rate_hz": 50}"#,
+            &["100 Hz (the paper's, assumed", "at 50 Hz"],
+        ),
+        (
+            &at_50,
+            r#"{"control_rate_hz": 0}"#,
+            &["control_rate_hz 0 is out of range"],
+        ),
+    ];
+    for (model, settings, needles) in cases {
+        let (status, message) = new_fails(model, Some(settings));
+        assert_eq!(status, DnnctlStatus::Settings, "{settings}: {message}");
+        for n in needles {
+            assert!(message.contains(n), "{settings}: {message:?} lacks {n:?}");
+        }
+    }
+}

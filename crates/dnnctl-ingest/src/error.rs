@@ -41,6 +41,19 @@ pub enum IngestError {
         message: u64,
         what: String,
     },
+    /// Logs at different control rates: a dataset, and the model trained on it, has one.
+    #[error(
+        "{}: its commands run at {log_hz} Hz, the dataset's other logs at {dataset_hz} Hz \
+         (their median): one dataset holds logs of one control rate, since the nets' inputs \
+         e_k-1, e_k-2 are the errors one and two steps back and the model stores one rate; \
+         ingest the logs of each rate into a dataset of their own",
+        path.display()
+    )]
+    MixedRates {
+        path: PathBuf,
+        log_hz: String,
+        dataset_hz: String,
+    },
     /// A role (pose, reference, command) that no topic fills; every topic is listed.
     #[error("{}: {what}{}", path.display(), listing(topics))]
     Topic {

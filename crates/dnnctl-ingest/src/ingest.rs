@@ -179,14 +179,7 @@ pub fn ingest(
     let read = read_all(&sources, opts, progress);
     let (mut logs, all, segments) = rows_of(&sources, read)?;
     warn_same_content(&mut logs);
-    let mut rates: Vec<f64> = logs.iter().map(|l| l.command.rate_hz).collect();
-    rates.sort_by(f64::total_cmp);
-    if let Some(&median) = rates.get(rates.len() / 2) {
-        for l in &mut logs {
-            l.warnings
-                .extend(plausible::rate_warning(l.command.rate_hz, median));
-        }
-    }
+    let control_rate_hz = dataset_rate(&logs)?;
     let m = all.len();
     let n = opts.samples_per_axis;
     if n == 0 || n > m {
@@ -217,12 +210,37 @@ pub fn ingest(
         gap_periods: opts.mapping.options.gap_periods,
         derivative_half_window_periods: opts.mapping.options.derivative_half_window_periods,
         segments,
+        control_rate_hz,
     };
     Ok(Ingested {
         axes,
         log_names: sources.iter().map(|s| s.name.clone()).collect(),
         manifest,
     })
+}
+
+/// The dataset's control rate: the median of its logs' command rates, each of which must
+/// agree with it ([`dnnctl_nn::rate::agrees`]; else [`IngestError::MixedRates`] on the first
+/// log that does not). `None` when no log was read.
+fn dataset_rate(logs: &[LogReport]) -> Result<Option<f64>, IngestError> {
+    let mut rates: Vec<f64> = logs.iter().map(|l| l.command.rate_hz).collect();
+    rates.sort_by(f64::total_cmp);
+    let Some(&median) = rates.get(rates.len() / 2) else {
+        return Ok(None);
+    };
+    for l in logs {
+        if !dnnctl_nn::rate::agrees(median, l.command.rate_hz) {
+            let file = l.files.first().map_or(l.name.as_str(), |f| f.path.as_str());
+            return Err(IngestError::MixedRates {
+                path: PathBuf::from(file),
+                log_hz: dnnctl_io::short(l.command.rate_hz),
+                dataset_hz: dnnctl_io::short(median),
+            });
+        }
+    }
+    // To the millihertz: a measured median period is not exact (100.0000000002 Hz), and
+    // the rate is the model's, which `evaluate` flies.
+    Ok(Some((median * 1e3).round() / 1e3))
 }
 
 /// A file whose bytes (SHA-256) are those of another input's file: one log under two names,

@@ -11,8 +11,6 @@ pub const MAX_TILT_RAD: f64 = 25.0 * std::f64::consts::PI / 180.0;
 pub const MAX_VERTICAL_SPEED_M_S: f64 = 1.0;
 /// Errors beyond this look like a unit or frame mix-up (mm as m, NED as ENU), m.
 pub const MAX_PLAUSIBLE_ERROR_M: f64 = 3.0;
-/// A control rate outside `[1/k, k]` times the dataset's median rate is reported.
-pub const RATE_FACTOR: f64 = 2.0;
 
 fn max_abs(it: impl Iterator<Item = f64>) -> f64 {
     it.fold(0.0, |m, x| m.max(x.abs()))
@@ -74,15 +72,4 @@ pub fn warnings(series: &LogSeries, r: &Resampled) -> Vec<String> {
         }
     }
     out
-}
-
-/// A warning when a log's control rate is far from the dataset's median rate.
-pub fn rate_warning(rate_hz: f64, median_hz: f64) -> Option<String> {
-    let ok = rate_hz >= median_hz / RATE_FACTOR && rate_hz <= median_hz * RATE_FACTOR;
-    (!ok && median_hz > 0.0).then(|| {
-        format!(
-            "the control rate is {rate_hz:.1} Hz, far from the dataset's median of \
-             {median_hz:.1} Hz (the nets' e_k-1, e_k-2 then span other times)"
-        )
-    })
 }

@@ -143,6 +143,18 @@ pub enum LabError {
     },
     #[error("{}: no run of at least 3 control steps to replay", .path.display())]
     NothingToReplay { path: PathBuf },
+    /// Shadow mode on a log whose control rate is not the model's: refused, since the
+    /// comparison with the recorded commands would measure the rate, not the nets.
+    #[error(
+        "shadow mode refuses {}: {}; replayed at the log's rate the nets' commands \
+         cannot be compared with the recorded ones",
+        .log.display(),
+        .mismatch
+    )]
+    RateMismatch {
+        log: PathBuf,
+        mismatch: dnnctl_nn::rate::RateMismatch,
+    },
 }
 
 impl LabError {

@@ -43,6 +43,7 @@
 //!     hover_s: 5.0,
 //!     scored_s: 60.0,
 //!     sim: SimConfig::default(),
+//!     control_rate_given: false,
 //!     pid: PidGains::default(),
 //!     learner: Settings { mode: Mode::Online, ..Settings::default() },
 //!     learner_options: serde_json::json!({}),

@@ -38,6 +38,8 @@ fn load_model(path: &Path) -> Result<LoadedModel> {
 
 /// DNN0 as loaded, ready to make frozen and online controllers.
 pub struct NetControllers {
+    /// The control rate the model was trained at.
+    rate: dnnctl_nn::rate::RateOf,
     frozen: dnnctl_online::NetController,
     online: dnnctl_online::NetController,
     description: serde_json::Value,
@@ -61,6 +63,7 @@ impl NetControllers {
             .map_err(|e| loading(e.into()))
         };
         Ok(NetControllers {
+            rate: model.file.control_rate(),
             frozen: make(Mode::Frozen)?,
             online: make(Mode::Online)?,
             description: model.description,
@@ -95,6 +98,11 @@ impl NetControllers {
             .feedforward
             .map(|ff| (trajectory, ff.preview_s));
         NetController::new(inner, preview)
+    }
+
+    /// The control rate the model was trained at (stated, or the paper's when not).
+    pub fn control_rate(&self) -> dnnctl_nn::rate::RateOf {
+        self.rate
     }
 
     pub fn command_limits(&self) -> [f64; 3] {

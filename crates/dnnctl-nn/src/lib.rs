@@ -13,6 +13,8 @@
 //! - [`model`]: the JSON model file, written atomically, checked on load ([`param_check`]:
 //!   no parameter non-finite or absurdly large; [`plausible`]: the command limit, ranges,
 //!   scaling and fuzzy scales inside what `pretrain` writes, one entry per axis).
+//! - [`rate`]: the control rate a model was trained at (stored in the file, 100 Hz when
+//!   not) and the check that a log or caller steps it at that rate.
 //! - [`scaling`]: OpenNN's scaling layers.
 //! - [`robust`]: the outliers of a command series (robust quantile fences and a plausible
 //!   bound), which `ingest` drops and `pretrain` leaves out of training and limits.
@@ -51,6 +53,7 @@ pub mod model;
 pub mod net;
 pub mod param_check;
 pub mod plausible;
+pub mod rate;
 pub mod robust;
 pub mod scaling;
 pub mod tanh;

@@ -4,6 +4,7 @@
 //! Layout (format version 1):
 //! ```json
 //! { "format": "dnnctl-dnn0", "format_version": 1, "dataset_sha256": "...", "seed": 0,
+//!   "control_rate_hz": 100.0,
 //!   "axes": [ { "axis": "x", "inputs": ["e0","e1","e2","de0","de1","de2"],
 //!               "hidden": [6, 6], "activation": "tanh",
 //!               "input_scaling": { "method": "minimum_maximum", "minimum": [..], "maximum": [..] },
@@ -133,6 +134,11 @@ pub struct ModelFile {
     /// SHA-256 of the dataset the nets were trained on (hex), when known.
     pub dataset_sha256: Option<String>,
     pub seed: u64,
+    /// The control rate the nets were trained at, Hz (the dataset's, [`crate::rate`]);
+    /// absent in files written before models stored it, which are the paper's 100 Hz
+    /// ([`ModelFile::control_rate`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub control_rate_hz: Option<f64>,
     pub axes: Vec<AxisModel>,
 }
 
@@ -286,7 +292,24 @@ impl ModelFile {
             format_version: FORMAT_VERSION,
             dataset_sha256,
             seed,
+            control_rate_hz: None,
             axes,
+        }
+    }
+
+    /// The same model, stating that it was trained at `rate_hz`.
+    pub fn at_rate(self, rate_hz: f64) -> ModelFile {
+        ModelFile {
+            control_rate_hz: Some(rate_hz),
+            ..self
+        }
+    }
+
+    /// The control rate the nets were trained at, and whether the file states it.
+    pub fn control_rate(&self) -> crate::rate::RateOf {
+        match self.control_rate_hz {
+            Some(hz) => crate::rate::RateOf::Stated(hz),
+            None => crate::rate::RateOf::Assumed,
         }
     }
 
@@ -364,6 +387,7 @@ impl ModelFile {
         }
         let names: Vec<&str> = m.axes.iter().map(|a| a.axis.as_str()).collect();
         crate::plausible::check_axis_names(&names, path)?;
+        crate::plausible::check_control_rate(m.control_rate_hz, path)?;
         for a in &m.axes {
             a.to_net(path)?;
         }

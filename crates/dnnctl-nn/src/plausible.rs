@@ -68,6 +68,23 @@ pub fn check_axis_names(names: &[&str], path: &Path) -> Result<(), NnError> {
     Ok(())
 }
 
+/// A stated control rate finite, positive and at most [`crate::rate::MAX_CONTROL_RATE_HZ`].
+pub fn check_control_rate(rate_hz: Option<f64>, path: &Path) -> Result<(), NnError> {
+    let Some(hz) = rate_hz else {
+        return Ok(());
+    };
+    if hz.is_finite() && hz > 0.0 && hz <= crate::rate::MAX_CONTROL_RATE_HZ {
+        return Ok(());
+    }
+    Err(implausible(
+        path,
+        "all",
+        "control_rate_hz".into(),
+        short(hz),
+        &format!("a rate in (0, {}] Hz", crate::rate::MAX_CONTROL_RATE_HZ),
+    ))
+}
+
 /// `[lo, hi]` finite, within [`MAX_RANGE_MAGNITUDE`], and `lo < hi` (or `lo <= hi` when
 /// `strict` is false).
 fn check_range(

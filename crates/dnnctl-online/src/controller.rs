@@ -102,6 +102,10 @@ impl NetController {
         settings: Settings,
     ) -> Result<NetController, SettingsError> {
         settings.validate()?;
+        if let Some(hz) = settings.control_rate_hz {
+            dnnctl_nn::rate::check(path, model.control_rate(), "the caller's steps", hz)
+                .map_err(SettingsError::Rate)?;
+        }
         let (nets, mut setups) = axis_setups(&model, path)?;
         settings.apply(&mut setups);
         let inner = make(&nets, &setups, &settings);
@@ -129,6 +133,11 @@ impl NetController {
     ) -> Result<NetController, SettingsError> {
         let model = ModelFile::from_slice(bytes, name).map_err(SettingsError::Model)?;
         NetController::new(model, name, settings)
+    }
+
+    /// The control rate the model was trained at, at which the caller steps the controller.
+    pub fn control_rate(&self) -> dnnctl_nn::rate::RateOf {
+        self.model.control_rate()
     }
 
     pub fn settings(&self) -> &Settings {

@@ -55,6 +55,12 @@ pub struct Settings {
     /// What the nets (DNN0's and the online one's) are given when an error or error rate
     /// leaves the training data's range (stored in the model).
     pub beyond_range: BeyondRange,
+    /// The rate the caller steps the controller at, Hz (the C library's and the Python
+    /// module's `control_rate_hz`), in (0, 1000]: a controller is not made when it is not the
+    /// rate the model was trained at ([`dnnctl_nn::rate`]). `None`: not declared (the caller
+    /// steps it at the model's rate, [`crate::NetController::control_rate`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub control_rate_hz: Option<f64>,
 }
 
 /// What a net is given when its input leaves the training data's range. The fuzzy
@@ -87,6 +93,7 @@ impl Default for Settings {
             learner: LearnerConfig::default(),
             scales: None,
             beyond_range: BeyondRange::Linear,
+            control_rate_hz: None,
         }
     }
 }
@@ -116,6 +123,10 @@ pub enum SettingsError {
         axis: &'static str,
         message: String,
     },
+    /// `control_rate_hz` not a rate in (0, 1000] Hz.
+    RateRange(f64),
+    /// `control_rate_hz` is not the rate the model was trained at.
+    Rate(dnnctl_nn::rate::RateMismatch),
 }
 
 impl fmt::Display for SettingsError {
@@ -143,6 +154,12 @@ impl fmt::Display for SettingsError {
                 axis,
                 message,
             } => write!(f, "{path}: axis {axis}: {message}"),
+            SettingsError::RateRange(v) => write!(
+                f,
+                "settings: control_rate_hz {v} is out of range: expected a rate in (0, {}] Hz",
+                dnnctl_nn::rate::MAX_CONTROL_RATE_HZ
+            ),
+            SettingsError::Rate(e) => write!(f, "settings: control_rate_hz: {e}"),
         }
     }
 }
@@ -205,7 +222,11 @@ impl Settings {
     /// The JSON keys of the settings, in order.
     pub fn keys() -> Vec<String> {
         match serde_json::to_value(Settings::default()) {
-            Ok(serde_json::Value::Object(map)) => map.keys().cloned().collect(),
+            Ok(serde_json::Value::Object(map)) => map
+                .keys()
+                .cloned()
+                .chain(["control_rate_hz".to_string()])
+                .collect(),
             _ => Vec::new(),
         }
     }
@@ -219,6 +240,11 @@ impl Settings {
                 .find(|&&v| !(v.is_finite() && v > 0.0 && v <= MAX_SCALE))
             {
                 return Err(SettingsError::Scale(bad));
+            }
+        }
+        if let Some(hz) = self.control_rate_hz {
+            if !(hz.is_finite() && hz > 0.0 && hz <= dnnctl_nn::rate::MAX_CONTROL_RATE_HZ) {
+                return Err(SettingsError::RateRange(hz));
             }
         }
         Ok(())
@@ -382,6 +408,7 @@ mod tests {
             },
             scales: Some([0.3, 0.7]),
             beyond_range: BeyondRange::Clamp,
+            control_rate_hz: Some(50.0),
         };
         let text = serde_json::to_string(&s).unwrap();
         assert_eq!(Settings::from_json(&text).unwrap(), s);

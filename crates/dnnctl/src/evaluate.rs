@@ -217,6 +217,7 @@ fn config(args: &Args) -> Result<EvaluateConfig> {
         hover_s: args.trajectory.hover,
         scored_s: args.sim.duration,
         sim,
+        control_rate_given: args.sim.control_rate.is_some(),
         pid,
         route,
         learner: args.learner.settings()?,
@@ -236,6 +237,11 @@ fn config(args: &Args) -> Result<EvaluateConfig> {
 pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
     let bars = Bars::new(global);
     let evaluation = Evaluation::prepare(config(args)?)?;
+    match &evaluation.rate().note {
+        Some(note) if note.starts_with("warning") => crate::messages::say!("{note}"),
+        Some(note) if !global.quiet => crate::messages::say!("{note}"),
+        _ => {}
+    }
     let tuned = evaluation.tune(bars.runner())?;
     match &tuned {
         Some(t) if !global.quiet => {

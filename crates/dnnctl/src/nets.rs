@@ -322,6 +322,7 @@ impl LearnerArgs {
             learner: self.config()?,
             scales: self.scales.scales,
             beyond_range: self.beyond_range.into(),
+            control_rate_hz: None,
         })
     }
 

@@ -388,7 +388,12 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         seen,
     )?;
     let (axes, summaries) = axis_models(&args, &ds, &data, &kept, &trained, &limits);
-    let model = ModelFile::new(Some(ds.sha256.clone()), args.seed, axes);
+    // The dataset's control rate travels with the nets: `evaluate` flies them at it, and
+    // shadow mode and the C library refuse another.
+    let mut model = ModelFile::new(Some(ds.sha256.clone()), args.seed, axes);
+    if let Some(hz) = ds.manifest.control_rate_hz() {
+        model = model.at_rate(hz);
+    }
     model
         .save(&args.output)
         .with_context(|| format!("writing the model {}", args.output.display()))?;

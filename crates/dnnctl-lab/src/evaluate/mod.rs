@@ -13,8 +13,10 @@
 //! the report's notes say which and when, and every other row stands.
 
 mod figure;
+mod rate;
 mod settings;
 
+pub use rate::FlightRate;
 pub use settings::NOT_TUNED;
 
 use std::collections::BTreeMap;
@@ -70,8 +72,12 @@ pub struct EvaluateConfig {
     pub hover_s: f64,
     /// The scored flight time after the hover, s.
     pub scored_s: f64,
-    /// The simulator's settings (its `duration_s` is replaced by `hover_s + scored_s`).
+    /// The simulator's settings (its `duration_s` is replaced by `hover_s + scored_s`, its
+    /// `control_rate_hz` by the model's unless `control_rate_given`).
     pub sim: SimConfig,
+    /// Whether `sim.control_rate_hz` was asked for (`--control-rate`): it then flies, with a
+    /// warning when it is not the model's rate ([`FlightRate`]).
+    pub control_rate_given: bool,
     /// The PID's gains.
     pub pid: PidGains,
     /// The online learner's settings.
@@ -149,6 +155,8 @@ pub struct Evaluation {
     flown: SimConfig,
     trajectories: Vec<(String, Box<dyn Trajectory>)>,
     nets: NetControllers,
+    /// The rate flown and what is said of it.
+    rate: FlightRate,
 }
 
 /// One flight of the evaluation: trajectory index, repetition (0-based), controller.
@@ -177,6 +185,10 @@ impl Evaluation {
             Route::Trajectory(t) => vec![(t.name(), t)],
             Route::PaperTestSet => paper_test_set(config.hover_s)?,
         };
+        let nets = NetControllers::load(&config.model, config.learner)?;
+        let rate = rate::flight_rate(&config.sim, config.control_rate_given, nets.control_rate());
+        config.sim.control_rate_hz = rate.hz;
+        config.sim.validate()?;
         let base = SimConfig {
             duration_s: config.hover_s + config.scored_s,
             ..config.sim
@@ -188,14 +200,20 @@ impl Evaluation {
             }
             None => base,
         };
-        let nets = NetControllers::load(&config.model, config.learner)?;
         Ok(Evaluation {
             config,
             base,
             flown,
             trajectories,
             nets,
+            rate,
         })
+    }
+
+    /// The control rate every controller flies at, and the warning or note on it (also in
+    /// the report's notes).
+    pub fn rate(&self) -> &FlightRate {
+        &self.rate
     }
 
     /// The PID tuned to the limit ([`crate::tune_pid`]) and the feed-forward of `PID
@@ -333,6 +351,7 @@ impl Evaluation {
         spec.trajectories = self.trajectories.iter().map(|(n, _)| n.clone()).collect();
         spec.settings = settings::settings(&self.config, &self.flown, tuned, &self.nets);
         spec.notes = settings::notes(&self.config, &self.flown, tuned);
+        spec.notes.extend(self.rate.note.clone());
         spec
     }
 }

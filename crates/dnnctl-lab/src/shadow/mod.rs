@@ -163,9 +163,23 @@ fn feed(
     (d, steps_csv, online)
 }
 
+/// Refuses a log whose commands run at another rate than the model was trained at
+/// ([`dnnctl_nn::rate::check`]).
+fn check_rate(config: &ShadowConfig, log: &LogSeries, nets: &NetControllers) -> Result<()> {
+    let log_hz = log.roles[2].rate_hz;
+    let what = format!("the log's commands ({})", log.roles[2].source);
+    dnnctl_nn::rate::check(&config.model, nets.control_rate(), &what, log_hz).map_err(|mismatch| {
+        LabError::RateMismatch {
+            log: config.log.clone(),
+            mismatch,
+        }
+    })
+}
+
 /// Shadow mode: the log of `config` fed through `nets`, open loop.
 pub fn replay(config: &ShadowConfig, nets: &NetControllers) -> Result<Replay> {
     let log = read_log(&config.log, &config.mapping)?;
+    check_rate(config, &log, nets)?;
     let resampled =
         dnnctl_ingest::resample::resample(&log, &config.mapping.options).map_err(|what| {
             LabError::Resample {
