@@ -39,7 +39,17 @@ fn edited(edit: impl Fn(&mut serde_json::Value)) -> String {
 
 #[test]
 fn implausible_model_files_are_refused_naming_the_field_and_range() {
-    let cases: [(&str, Box<Edit>, &[&str]); 5] = [
+    let cases: [(&str, Box<Edit>, &[&str]); 7] = [
+        (
+            "control rate 0",
+            Box::new(|v| v["control_rate_hz"] = serde_json::json!(0.0)),
+            &["control_rate_hz is 0", "(0, 1000] Hz"],
+        ),
+        (
+            "control rate 1e9",
+            Box::new(|v| v["control_rate_hz"] = serde_json::json!(1e9)),
+            &["control_rate_hz is 1e9", "(0, 1000] Hz"],
+        ),
         (
             "e_range upside down",
             Box::new(|v| v["axes"][0]["control"]["e_range"] = serde_json::json!([1.0, -1.0])),

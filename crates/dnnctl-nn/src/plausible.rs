@@ -76,13 +76,14 @@ pub fn check_control_rate(rate_hz: Option<f64>, path: &Path) -> Result<(), NnErr
     if hz.is_finite() && hz > 0.0 && hz <= crate::rate::MAX_CONTROL_RATE_HZ {
         return Ok(());
     }
-    Err(implausible(
-        path,
-        "all",
-        "control_rate_hz".into(),
-        short(hz),
-        &format!("a rate in (0, {}] Hz", crate::rate::MAX_CONTROL_RATE_HZ),
-    ))
+    Err(NnError::Shape {
+        path: path.to_path_buf(),
+        message: format!(
+            "control_rate_hz is {}, expected a rate in (0, {}] Hz",
+            short(hz),
+            crate::rate::MAX_CONTROL_RATE_HZ
+        ),
+    })
 }
 
 /// `[lo, hi]` finite, within [`MAX_RANGE_MAGNITUDE`], and `lo < hi` (or `lo <= hi` when

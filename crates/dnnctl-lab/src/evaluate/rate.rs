@@ -45,7 +45,7 @@ pub fn flight_rate(sim: &SimConfig, given: bool, model: RateOf) -> FlightRate {
         };
     }
     let hz = dividing(model.hz(), sim.physics_rate_hz);
-    let note = match model {
+    let mut note = match model {
         RateOf::Assumed => Some(format!(
             "every controller flies at {} Hz, the model's rate: {}",
             short(hz),
@@ -60,6 +60,18 @@ pub fn flight_rate(sim: &SimConfig, given: bool, model: RateOf) -> FlightRate {
         )),
         RateOf::Stated(_) => None,
     };
+    if !agrees(hz, sim.control_rate_hz) {
+        let vehicle = format!(
+            "the model's rate {} Hz flies, not the vehicle's {} Hz (its control_rate_hz, 100 \
+             built in; --control-rate chooses)",
+            short(hz),
+            short(sim.control_rate_hz)
+        );
+        note = Some(match note {
+            Some(n) => format!("{n}; {vehicle}"),
+            None => vehicle,
+        });
+    }
     FlightRate { hz, note }
 }
 
@@ -70,14 +82,13 @@ mod tests {
     #[test]
     fn the_model_s_rate_flies_unless_the_option_gives_one() {
         let sim = SimConfig::default();
+        let r = flight_rate(&sim, false, RateOf::Stated(100.0));
+        assert_eq!(r.note, None);
         let r = flight_rate(&sim, false, RateOf::Stated(50.0));
-        assert_eq!(
-            r,
-            FlightRate {
-                hz: 50.0,
-                note: None
-            }
-        );
+        assert_eq!(r.hz, 50.0);
+        let note = r.note.unwrap();
+        assert!(note.contains("not the vehicle's 100 Hz"), "{note}");
+        assert!(!note.contains("warning"), "{note}");
         let r = flight_rate(&sim, false, RateOf::Stated(49.98));
         assert_eq!(r.hz, 50.0);
         assert!(r
