@@ -102,7 +102,9 @@ fn settings_failure(e: SettingsError) -> Failure {
         SettingsError::Json(_)
         | SettingsError::UnknownKey { .. }
         | SettingsError::Learner(_)
-        | SettingsError::Scale(_) => DnnctlStatus::Settings,
+        | SettingsError::Scale(_)
+        | SettingsError::RateRange(_)
+        | SettingsError::Rate(_) => DnnctlStatus::Settings,
         SettingsError::Model(NnError::Io { .. }) => DnnctlStatus::Io,
         SettingsError::Model(NnError::FormatVersion { .. }) => DnnctlStatus::FormatVersion,
         SettingsError::Model(_)
@@ -279,6 +281,10 @@ unsafe fn write_step(out: *mut DnnctlStep, step: Step) {
 /// "preview_s": 0.15, "leak": 0, "weight_bound": 2} (with "ff" only), "bias": {...},
 /// "bounding": {...}}` (the options of `dnnctl evaluate`; docs/controller.md). With
 /// `"learner": "ff"` the online controller steps by `dnnctl_step_ahead`.
+/// The key `"control_rate_hz"`: the rate the caller steps the controller at,
+/// refused (`DNNCTL_STATUS_SETTINGS`, the message naming both rates) when it differs by
+/// more than 5 % from the rate the model was trained at (its `control_rate_hz`; 100 Hz for a
+/// model file that states none).
 /// On success `*out` is the new handle, to be released with `dnnctl_free`.
 ///
 /// # Safety

@@ -37,6 +37,8 @@ fn load_model(path: &Path) -> Result<LoadedModel> {
 
 /// DNN0 as loaded, ready to make frozen and online controllers.
 pub struct NetControllers {
+    /// The control rate the model was trained at.
+    rate: dnnctl_nn::rate::RateOf,
     frozen: dnnctl_online::NetController,
     online: dnnctl_online::NetController,
     description: serde_json::Value,
@@ -60,6 +62,7 @@ impl NetControllers {
             .map_err(|e| loading(e.into()))
         };
         Ok(NetControllers {
+            rate: model.file.control_rate(),
             frozen: make(Mode::Frozen)?,
             online: make(Mode::Online)?,
             description: model.description,
@@ -90,6 +93,11 @@ impl NetControllers {
         let inner = self.controller(true);
         let preview = inner.settings().preview_s().map(|p| (trajectory, p));
         NetController::new(inner, preview)
+    }
+
+    /// The control rate the model was trained at (stated, or the paper's when not).
+    pub fn control_rate(&self) -> dnnctl_nn::rate::RateOf {
+        self.rate
     }
 
     pub fn command_limits(&self) -> [f64; 3] {

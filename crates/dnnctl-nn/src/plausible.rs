@@ -68,6 +68,24 @@ pub fn check_axis_names(names: &[&str], path: &Path) -> Result<(), NnError> {
     Ok(())
 }
 
+/// A stated control rate finite, positive and at most [`crate::rate::MAX_CONTROL_RATE_HZ`].
+pub fn check_control_rate(rate_hz: Option<f64>, path: &Path) -> Result<(), NnError> {
+    let Some(hz) = rate_hz else {
+        return Ok(());
+    };
+    if hz.is_finite() && hz > 0.0 && hz <= crate::rate::MAX_CONTROL_RATE_HZ {
+        return Ok(());
+    }
+    Err(NnError::Shape {
+        path: path.to_path_buf(),
+        message: format!(
+            "control_rate_hz is {}, expected a rate in (0, {}] Hz",
+            short(hz),
+            crate::rate::MAX_CONTROL_RATE_HZ
+        ),
+    })
+}
+
 /// `[lo, hi]` finite, within [`MAX_RANGE_MAGNITUDE`], and `lo < hi` (or `lo <= hi` when
 /// `strict` is false).
 fn check_range(
