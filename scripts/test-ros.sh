@@ -69,10 +69,14 @@ POSE_TYPE=TransformStamped
 fly() {
   local name=$1 trajectory=$2 mode=$3
   shift 3
-  timeout $((FLIGHT_LIMIT_S + 30)) "$NODE" __name:=dnnctl_node _model:="$MODEL" _mode:="$mode" _trajectory:="$trajectory" \
+  local settings=()
+  [ -z "${NODE_SETTINGS:-}" ] || settings=(_settings:="$NODE_SETTINGS")
+  # A private parameter stays on the parameter server after its node: a flight with its own
+  # settings has its own node name, so the later flights' /dnnctl_node starts from none.
+  timeout $((FLIGHT_LIMIT_S + 30)) "$NODE" __name:="${NODE_NAME:-dnnctl_node}" _model:="$MODEL" _mode:="$mode" _trajectory:="$trajectory" \
     _pose_topic:=/vicon/bebop/bebop _pose_type:="$POSE_TYPE" _start_time:=1000.0 \
     _diagnostics_file:="$OUT/$name.diagnostics.json" _save_on_shutdown:="$OUT/$name.learned.json" \
-    _save_path:="$OUT/$name.service.json" \
+    _save_path:="$OUT/$name.service.json" "${settings[@]}" \
     >"$OUT/$name.node.log" 2>&1 &
   local node=$!
   if ! timeout "$FLIGHT_LIMIT_S" "$SIM" __name:=dnnctl_sim_node _trajectory:="$trajectory" _duration_s:="$DURATION_S" _seed:=1 \
@@ -110,8 +114,22 @@ echo "-- the slow circle online again, the poses as geometry_msgs/PoseStamped"
 POSE_TYPE=PoseStamped fly slow_online_posestamped "$TRAJ_slow" online
 echo "-- and as nav_msgs/Odometry, the simulator's velocity estimate as the twist"
 POSE_TYPE=Odometry fly slow_online_odometry "$TRAJ_slow" online
+echo "-- the slow circle with the learner beyond the paper (settings {\"learner\": \"ff\"}: dnnctl_step_ahead)"
+NODE_NAME=dnnctl_node_ff NODE_SETTINGS='{"learner": "ff"}' fly slow_ff "$TRAJ_slow" online
+echo "-- the learner beyond the paper with a reference topic: refused (no reference ahead)"
+if timeout 60 "$NODE" __name:=dnnctl_node_ff_topic _model:="$MODEL" _settings:='{"learner": "ff"}' \
+  _reference_topic:=/reference _replay:=true >"$OUT/ff_topic.node.log" 2>&1; then
+  echo "FAILED: dnnctl_node ran the ff learner on a reference topic" >&2
+  exit 1
+fi
+grep -q "a reference topic gives only the present" "$OUT/ff_topic.node.log" || {
+  echo "FAILED: dnnctl_node with ff on a reference topic said:" >&2
+  cat "$OUT/ff_topic.node.log" >&2
+  exit 1
+}
 echo "-- evaluate (the same flights in-process)"
 timeout 600 "$BIN" evaluate --model "$MODEL" --reports "$OUT/reports" --name paper --duration "$DURATION_S" --repetitions 1 --quiet --json >"$OUT/paper.evaluate.json"
+timeout 600 "$BIN" evaluate --model "$MODEL" --learner ff --reports "$OUT/reports" --name ff --duration "$DURATION_S" --repetitions 1 --quiet --json >"$OUT/ff.evaluate.json"
 echo "   ${SECONDS} s so far"
 
 echo "-- watchdog: no poses from t = 10 s to 11 s; a NaN pose at 20 s"

@@ -88,6 +88,22 @@ def odometry(out, failures):
         failures.append(f"Odometry: MAE {res['mae_m']} m, evaluate's {want} m ({res['stop']})")
 
 
+def learner_beyond_the_paper(out, failures):
+    """The slow circle with settings {"learner": "ff"}: the node samples its trajectory
+    preview_s ahead and steps by dnnctl_step_ahead; the flight is `evaluate --learner ff`'s,
+    and not the paper learner's (which would mean the reference ahead was not used)."""
+    want = evaluate_mae(load(out / "ff.evaluate.json"), "DNN", "slow circle")
+    res = load(out / "slow_ff.result.json")
+    diff, failed = against_evaluate(res, want, SAME_FLIGHT_TOLERANCE)
+    paper = load(out / "slow_online.result.json")["mae_m"]
+    print(f"slow circle, the learner beyond the paper: MAE {res['mae_m']} m (evaluate --learner ff: "
+          f"{want} m, relative difference {diff:+.1e}; the paper's learner {paper} m)")
+    if failed:
+        failures.append(f"ff learner: MAE {res['mae_m']} m, evaluate's {want} m ({res['stop']})")
+    if res["mae_m"] == paper:
+        failures.append("ff learner: the flight is the paper learner's: no reference ahead used")
+
+
 def guards(out, failures):
     steps = list(csv.DictReader(open(out / "guards.commands.csv")))
     hover = lambda s: all(float(s[k]) == 0.0 for k in ("pitch_rad", "roll_rad", "vz_m_s"))
@@ -212,6 +228,7 @@ def main():
     closed_loop(out, failures)
     pose_stamped(out, failures)
     odometry(out, failures)
+    learner_beyond_the_paper(out, failures)
     guards(out, failures)
     saved_weights(out, failures)
     service_and_mode(out, failures)

@@ -61,6 +61,12 @@ ControlLoop::ControlLoop(const Config& config) : config_(config), mode_(config.m
     if (!config.reference_file.empty())
       check(dnnctl_trajectory_from_file(config.reference_file.c_str(), &trajectory_),
             "reference_file");
+    check(dnnctl_preview_s(online_, &preview_s_), "settings");
+    if (preview_s_ > 0 && !trajectory_)
+      throw std::runtime_error(
+          "the settings' learner reads the reference " + std::to_string(preview_s_) +
+          " s ahead (\"learner\": \"ff\"), and a reference topic gives only the present: "
+          "give ~trajectory or ~reference_file");
   } catch (...) {
     release();
     throw;
@@ -112,10 +118,14 @@ StepResult ControlLoop::step(double now_s, double reference_t_s, const Reference
   auto clock = std::chrono::steady_clock::now();
   StepResult out;
   Reference ref;
+  DnnctlReference ahead{};
   bool have_ref = topic_ref != nullptr;
   if (trajectory_) {
     DnnctlReference r;
     have_ref = dnnctl_trajectory_sample(trajectory_, reference_t_s, &r) == DNNCTL_STATUS_OK;
+    if (preview_s_ > 0)
+      have_ref = have_ref && dnnctl_trajectory_sample(trajectory_, reference_t_s + preview_s_,
+                                                      &ahead) == DNNCTL_STATUS_OK;
     std::copy(r.position_m, r.position_m + 3, ref.position_m.begin());
     std::copy(r.velocity_m_s, r.velocity_m_s + 3, ref.velocity_m_s.begin());
   } else if (topic_ref) {
@@ -138,7 +148,7 @@ StepResult ControlLoop::step(double now_s, double reference_t_s, const Reference
       restart_history();
     }
     const Vec3& v = pose_.has_velocity ? pose_.velocity_m_s : estimated_velocity_m_s_;
-    out = step_controller(v, ref);
+    out = step_controller(v, ref, ahead);
   }
   double us =
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - clock).count();
@@ -147,12 +157,19 @@ StepResult ControlLoop::step(double now_s, double reference_t_s, const Reference
   return out;
 }
 
-StepResult ControlLoop::step_controller(const Vec3& v, const Reference& ref) {
+StepResult ControlLoop::step_controller(const Vec3& v, const Reference& ref,
+                                        const DnnctlReference& ahead) {
   StepResult out;
   DnnctlStatus status;
   if (mode_ == Mode::Pid) {
     status = dnnctl_pid_step(pid_, pose_.position_m.data(), v.data(), pose_.yaw_rad,
                              ref.position_m.data(), ref.velocity_m_s.data(), out.command.data());
+  } else if (mode_ == Mode::Online && preview_s_ > 0) {
+    DnnctlStep s;
+    status = dnnctl_step_ahead(online_, pose_.position_m.data(), v.data(), pose_.yaw_rad,
+                               ref.position_m.data(), ref.velocity_m_s.data(),
+                               ahead.velocity_m_s, ahead.acceleration_m_s2, &s);
+    if (status == DNNCTL_STATUS_OK) std::copy(s.command, s.command + 3, out.command.begin());
   } else {
     DnnctlStep s;
     status = dnnctl_step(mode_ == Mode::Online ? online_ : frozen_, pose_.position_m.data(),

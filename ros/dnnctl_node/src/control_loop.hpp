@@ -97,7 +97,8 @@ class ControlLoop {
   bool has_trajectory() const { return trajectory_ != nullptr; }
 
  private:
-  StepResult step_controller(const Vec3& velocity_m_s, const Reference& ref);
+  StepResult step_controller(const Vec3& velocity_m_s, const Reference& ref,
+                             const DnnctlReference& ahead);
   void restart_history();
   void release();
 
@@ -107,6 +108,10 @@ class ControlLoop {
   DnnctlPid* pid_ = nullptr;
   DnnctlVelocityEstimator* velocity_ = nullptr;
   DnnctlTrajectory* trajectory_ = nullptr;
+  // How far ahead the online learner reads the reference, s (dnnctl_preview_s): 0 for the
+  // paper's learner; the learner beyond the paper (settings "learner": "ff") steps by
+  // dnnctl_step_ahead with the trajectory sampled that far ahead.
+  double preview_s_ = 0;
   Mode mode_;
   bool have_pose_ = false;
   bool stale_ = false;
