@@ -53,19 +53,6 @@ typedef struct DnnctlTrajectory DnnctlTrajectory;
 // The velocity estimator of the simulator's motion capture.
 typedef struct DnnctlVelocityEstimator DnnctlVelocityEstimator;
 
-// One step's result.
-typedef struct DnnctlStep {
-  // `{pitch rad, roll rad, vertical velocity m/s}`, each clamped to its axis's command
-  // limit (the model's `command_limit`).
-  double command[3];
-  // Axes whose command was not finite this step: DNN0's was sent instead (0 to 3).
-  uint32_t nan_fallback;
-  // Axes whose update was undone this step (non-finite or beyond the weight bound).
-  uint32_t rollback;
-  // Axes whose command was at or beyond its limit this step.
-  uint32_t saturated;
-} DnnctlStep;
-
 // The guards' counts since the handle was made or reset, summed over the axes.
 typedef struct DnnctlEvents {
   uint64_t nan_fallback;
@@ -96,6 +83,19 @@ typedef struct DnnctlMocapSample {
   double position_m[3];
   double euler_rad[3];
 } DnnctlMocapSample;
+
+// One step's result.
+typedef struct DnnctlStep {
+  // `{pitch rad, roll rad, vertical velocity m/s}`, each clamped to its axis's command
+  // limit (the model's `command_limit`).
+  double command[3];
+  // Axes whose command was not finite this step: DNN0's was sent instead (0 to 3).
+  uint32_t nan_fallback;
+  // Axes whose update was undone this step (non-finite or beyond the weight bound).
+  uint32_t rollback;
+  // Axes whose command was at or beyond its limit this step.
+  uint32_t saturated;
+} DnnctlStep;
 
 #ifdef __cplusplus
 extern "C" {
@@ -135,83 +135,6 @@ enum DnnctlStatus dnnctl_new_from_buffer(const uint8_t *model_json,
                                          size_t model_len,
                                          const char *settings_json,
                                          struct DnnctlController **out);
-
-// One control step from the measured and reference states, world frame (x, y horizontal,
-// z up), at the model's control rate (100 Hz for the paper's). The errors `reference -
-// measured` are rotated into the measured heading (`yaw_rad`), as the simulator does.
-//
-// `position_m`, `velocity_m_s`, `ref_position_m`, `ref_velocity_m_s`: 3 doubles each.
-// `ref_acceleration_m_s2`: 3 doubles or NULL; checked and otherwise ignored. A NaN or
-// infinite input returns `DNNCTL_STATUS_NON_FINITE_INPUT` and changes nothing. The online
-// feed-forward learner (`"learner": "ff"`) is refused here (`DNNCTL_STATUS_INVALID_INPUT`):
-// it reads the reference ahead, `dnnctl_step_ahead`.
-//
-// # Safety
-// `h` must be a live handle; each non-NULL pointer must point to 3 readable doubles and
-// `out` to a writable `DnnctlStep`.
-enum DnnctlStatus dnnctl_step(struct DnnctlController *h,
-                              const double *position_m,
-                              const double *velocity_m_s,
-                              double yaw_rad,
-                              const double *ref_position_m,
-                              const double *ref_velocity_m_s,
-                              const double *ref_acceleration_m_s2,
-                              struct DnnctlStep *out);
-
-// One control step from the errors directly: `error_m = y* - y` and `error_rate_m_s =
-// ydot* - ydot` in the heading frame (x forward, y left, z up), 3 doubles each;
-// `ref_acceleration_m_s2` 3 doubles or NULL (checked, ignored). Otherwise as `dnnctl_step`
-// (the ff learner: `dnnctl_step_errors_ahead`).
-//
-// # Safety
-// As `dnnctl_step`.
-enum DnnctlStatus dnnctl_step_errors(struct DnnctlController *h,
-                                     const double *error_m,
-                                     const double *error_rate_m_s,
-                                     const double *ref_acceleration_m_s2,
-                                     struct DnnctlStep *out);
-
-// How far ahead of each step the learner reads the reference, s: the settings'
-// `feedforward.preview_s` (0.15 s by default with `"learner": "ff"`), 0 for a learner
-// without feed-forward. Sample the trajectory at `t + *preview_s` for `dnnctl_step_ahead`.
-//
-// # Safety
-// `h` must be a live handle and `preview_s` point to a writable double.
-enum DnnctlStatus dnnctl_preview_s(struct DnnctlController *h, double *preview_s);
-
-// One control step with the reference ahead: as `dnnctl_step`, plus the reference's
-// velocity (m/s) and acceleration (m/s^2) at `t + preview_s` (`dnnctl_preview_s`), world
-// frame like the other inputs (rotated into the measured heading here), 3 doubles each,
-// required. The step of the learner beyond the paper (`"learner": "ff"`, `dnnctl evaluate
-// --learner ff`); every other learner ignores the reference ahead, so a loop may always call
-// this one. A NaN or infinite input returns `DNNCTL_STATUS_NON_FINITE_INPUT` and changes
-// nothing.
-//
-// # Safety
-// As `dnnctl_step`; `ahead_velocity_m_s` and `ahead_acceleration_m_s2` must point to 3
-// readable doubles each.
-enum DnnctlStatus dnnctl_step_ahead(struct DnnctlController *h,
-                                    const double *position_m,
-                                    const double *velocity_m_s,
-                                    double yaw_rad,
-                                    const double *ref_position_m,
-                                    const double *ref_velocity_m_s,
-                                    const double *ahead_velocity_m_s,
-                                    const double *ahead_acceleration_m_s2,
-                                    struct DnnctlStep *out);
-
-// As `dnnctl_step_errors`, with the reference's velocity and acceleration at `t +
-// preview_s` in the heading frame of the errors (x forward, y left, z up), 3 doubles each,
-// required. Otherwise as `dnnctl_step_ahead`.
-//
-// # Safety
-// As `dnnctl_step_ahead`.
-enum DnnctlStatus dnnctl_step_errors_ahead(struct DnnctlController *h,
-                                           const double *error_m,
-                                           const double *error_rate_m_s,
-                                           const double *ahead_velocity_m_s,
-                                           const double *ahead_acceleration_m_s2,
-                                           struct DnnctlStep *out);
 
 // The guards' counts since the handle was made or reset.
 //
@@ -409,6 +332,83 @@ enum DnnctlStatus dnnctl_pid_step(struct DnnctlPid *h,
 // # Safety
 // `h` must be NULL or a handle not yet freed, used by no other thread.
 void dnnctl_pid_free(struct DnnctlPid *h);
+
+// One control step from the measured and reference states, world frame (x, y horizontal,
+// z up), at the model's control rate (100 Hz for the paper's). The errors `reference -
+// measured` are rotated into the measured heading (`yaw_rad`), as the simulator does.
+//
+// `position_m`, `velocity_m_s`, `ref_position_m`, `ref_velocity_m_s`: 3 doubles each.
+// `ref_acceleration_m_s2`: 3 doubles or NULL; checked and otherwise ignored. A NaN or
+// infinite input returns `DNNCTL_STATUS_NON_FINITE_INPUT` and changes nothing. The online
+// feed-forward learner (`"learner": "ff"`) is refused here (`DNNCTL_STATUS_INVALID_INPUT`):
+// it reads the reference ahead, `dnnctl_step_ahead`.
+//
+// # Safety
+// `h` must be a live handle; each non-NULL pointer must point to 3 readable doubles and
+// `out` to a writable `DnnctlStep`.
+enum DnnctlStatus dnnctl_step(struct DnnctlController *h,
+                              const double *position_m,
+                              const double *velocity_m_s,
+                              double yaw_rad,
+                              const double *ref_position_m,
+                              const double *ref_velocity_m_s,
+                              const double *ref_acceleration_m_s2,
+                              struct DnnctlStep *out);
+
+// One control step from the errors directly: `error_m = y* - y` and `error_rate_m_s =
+// ydot* - ydot` in the heading frame (x forward, y left, z up), 3 doubles each;
+// `ref_acceleration_m_s2` 3 doubles or NULL (checked, ignored). Otherwise as `dnnctl_step`
+// (the ff learner: `dnnctl_step_errors_ahead`).
+//
+// # Safety
+// As `dnnctl_step`.
+enum DnnctlStatus dnnctl_step_errors(struct DnnctlController *h,
+                                     const double *error_m,
+                                     const double *error_rate_m_s,
+                                     const double *ref_acceleration_m_s2,
+                                     struct DnnctlStep *out);
+
+// How far ahead of each step the learner reads the reference, s: the settings'
+// `feedforward.preview_s` (0.15 s by default with `"learner": "ff"`), 0 for a learner
+// without feed-forward. Sample the trajectory at `t + *preview_s` for `dnnctl_step_ahead`.
+//
+// # Safety
+// `h` must be a live handle and `preview_s` point to a writable double.
+enum DnnctlStatus dnnctl_preview_s(struct DnnctlController *h, double *preview_s);
+
+// One control step with the reference ahead: as `dnnctl_step`, plus the reference's
+// velocity (m/s) and acceleration (m/s^2) at `t + preview_s` (`dnnctl_preview_s`), world
+// frame like the other inputs (rotated into the measured heading here), 3 doubles each,
+// required. The step of the learner beyond the paper (`"learner": "ff"`, `dnnctl evaluate
+// --learner ff`); every other learner ignores the reference ahead, so a loop may always call
+// this one. A NaN or infinite input returns `DNNCTL_STATUS_NON_FINITE_INPUT` and changes
+// nothing.
+//
+// # Safety
+// As `dnnctl_step`; `ahead_velocity_m_s` and `ahead_acceleration_m_s2` must point to 3
+// readable doubles each.
+enum DnnctlStatus dnnctl_step_ahead(struct DnnctlController *h,
+                                    const double *position_m,
+                                    const double *velocity_m_s,
+                                    double yaw_rad,
+                                    const double *ref_position_m,
+                                    const double *ref_velocity_m_s,
+                                    const double *ahead_velocity_m_s,
+                                    const double *ahead_acceleration_m_s2,
+                                    struct DnnctlStep *out);
+
+// As `dnnctl_step_errors`, with the reference's velocity and acceleration at `t +
+// preview_s` in the heading frame of the errors (x forward, y left, z up), 3 doubles each,
+// required. Otherwise as `dnnctl_step_ahead`.
+//
+// # Safety
+// As `dnnctl_step_ahead`.
+enum DnnctlStatus dnnctl_step_errors_ahead(struct DnnctlController *h,
+                                           const double *error_m,
+                                           const double *error_rate_m_s,
+                                           const double *ahead_velocity_m_s,
+                                           const double *ahead_acceleration_m_s2,
+                                           struct DnnctlStep *out);
 
 #ifdef __cplusplus
 }  // extern "C"
