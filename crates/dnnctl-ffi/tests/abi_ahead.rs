@@ -8,13 +8,12 @@
 //! and bad reference inputs are answered with a status and a message.
 
 mod common;
+mod node_loop;
 
 use std::ffi::CString;
 use std::path::{Path, PathBuf};
 use std::ptr::{null, null_mut};
 
-use dnnctl_ffi::simulator::*;
-use dnnctl_ffi::station::*;
 use dnnctl_ffi::*;
 use dnnctl_lab::NetControllers;
 use dnnctl_online::Settings;
@@ -63,47 +62,18 @@ struct AbiFlight {
 
 /// Flies the circle with `ctl` through the ABI as a node does (see the module docs).
 fn fly_through_the_abi(ctl: *mut DnnctlController) -> AbiFlight {
-    let spec = c(CIRCLE);
     unsafe {
-        let (mut sim, mut vel, mut traj) = (null_mut(), null_mut(), null_mut());
-        assert_eq!(
-            dnnctl_sim_new(null(), spec.as_ptr(), DURATION_S, SEED, &mut sim),
-            DnnctlStatus::Ok
-        );
-        assert_eq!(dnnctl_velocity_new(10, &mut vel), DnnctlStatus::Ok);
-        assert_eq!(
-            dnnctl_trajectory_new(spec.as_ptr(), &mut traj),
-            DnnctlStatus::Ok
-        );
         let mut preview_s = f64::NAN;
         assert_eq!(dnnctl_preview_s(ctl, &mut preview_s), DnnctlStatus::Ok);
-        let (mut used, mut v, mut commands) = (0, [0.0; 3], Vec::new());
-        let mut latest = DnnctlMocapSample::default();
-        let mut state = DnnctlSimState::default();
-        assert_eq!(dnnctl_sim_state(sim, &mut state), DnnctlStatus::Ok);
-        while state.running == 1 {
-            for i in used..state.mocap_samples {
-                assert_eq!(dnnctl_sim_mocap(sim, i, &mut latest), DnnctlStatus::Ok);
-                let p = latest.position_m.as_ptr();
-                let s = dnnctl_velocity_push(vel, latest.t_s, p, v.as_mut_ptr());
-                assert_eq!(s, DnnctlStatus::Ok);
-            }
-            used = state.mocap_samples;
-            let (mut now, mut ahead) = (DnnctlReference::default(), DnnctlReference::default());
-            assert_eq!(
-                dnnctl_trajectory_sample(traj, state.t_s, &mut now),
-                DnnctlStatus::Ok
-            );
-            assert_eq!(
-                dnnctl_trajectory_sample(traj, state.t_s + preview_s, &mut ahead),
-                DnnctlStatus::Ok
-            );
+        let mut flight = node_loop::fly_as_a_node(CIRCLE, DURATION_S, SEED, |tick| {
+            let now = node_loop::sample(tick.trajectory, tick.t_s);
+            let ahead = node_loop::sample(tick.trajectory, tick.t_s + preview_s);
             let mut out = DnnctlStep::default();
             let s = dnnctl_step_ahead(
                 ctl,
-                latest.position_m.as_ptr(),
-                v.as_ptr(),
-                latest.euler_rad[2],
+                tick.latest.position_m.as_ptr(),
+                tick.velocity_m_s.as_ptr(),
+                tick.latest.euler_rad[2],
                 now.position_m.as_ptr(),
                 now.velocity_m_s.as_ptr(),
                 ahead.velocity_m_s.as_ptr(),
@@ -111,21 +81,13 @@ fn fly_through_the_abi(ctl: *mut DnnctlController) -> AbiFlight {
                 &mut out,
             );
             assert_eq!(s, DnnctlStatus::Ok, "{}", message());
-            commands.push(out.command);
-            let s = dnnctl_sim_step(sim, out.command.as_ptr(), 0.0);
-            assert_eq!(s, DnnctlStatus::Ok);
-            assert_eq!(dnnctl_sim_state(sim, &mut state), DnnctlStatus::Ok);
-        }
-        let mut mae_m = f64::NAN;
-        assert_eq!(dnnctl_sim_mae(sim, &mut mae_m), DnnctlStatus::Ok);
+            out.command
+        });
         let mut events = DnnctlEvents::default();
         assert_eq!(dnnctl_events(ctl, &mut events), DnnctlStatus::Ok);
-        dnnctl_sim_free(sim);
-        dnnctl_velocity_free(vel);
-        dnnctl_trajectory_free(traj);
         AbiFlight {
-            commands,
-            mae_m,
+            commands: std::mem::take(&mut flight.commands),
+            mae_m: flight.mae_m,
             events,
         }
     }

@@ -4,6 +4,8 @@
 //! samples and the PID of the ABI, is `simulate` with `Pid` bit for bit; every bad input is
 //! refused with its status and a message.
 
+mod node_loop;
+
 use std::ffi::CString;
 use std::ptr::null_mut;
 
@@ -28,69 +30,32 @@ fn message() -> String {
 /// so far into the velocity estimator, the latest one's pose and the reference into the
 /// PID, its command into the simulator. Returns the MAE and the commands.
 fn fly_through_the_abi(duration_s: f64) -> (f64, Vec<[f64; 3]>) {
-    let spec = CString::new(FAST_CIRCLE).unwrap();
     unsafe {
-        let (mut sim, mut pid, mut vel, mut traj) =
-            (null_mut(), null_mut(), null_mut(), null_mut());
-        assert_eq!(
-            dnnctl_sim_new(std::ptr::null(), spec.as_ptr(), duration_s, 3, &mut sim),
-            DnnctlStatus::Ok
-        );
+        let mut pid = null_mut();
         assert_eq!(dnnctl_pid_new(std::ptr::null(), &mut pid), DnnctlStatus::Ok);
-        assert_eq!(dnnctl_velocity_new(10, &mut vel), DnnctlStatus::Ok);
-        assert_eq!(
-            dnnctl_trajectory_new(spec.as_ptr(), &mut traj),
-            DnnctlStatus::Ok
-        );
-        let (mut used, mut v, mut commands) = (0, [0.0; 3], Vec::new());
-        let mut latest = DnnctlMocapSample::default();
-        let mut state = DnnctlSimState::default();
-        assert_eq!(dnnctl_sim_state(sim, &mut state), DnnctlStatus::Ok);
-        while state.running == 1 {
-            for i in used..state.mocap_samples {
-                assert_eq!(dnnctl_sim_mocap(sim, i, &mut latest), DnnctlStatus::Ok);
-                let s = dnnctl_velocity_push(
-                    vel,
-                    latest.t_s,
-                    latest.position_m.as_ptr(),
-                    v.as_mut_ptr(),
-                );
-                assert_eq!(s, DnnctlStatus::Ok);
-            }
-            used = state.mocap_samples;
-            let mut r = DnnctlReference::default();
-            assert_eq!(
-                dnnctl_trajectory_sample(traj, state.t_s, &mut r),
-                DnnctlStatus::Ok
-            );
+        let mut flight = node_loop::fly_as_a_node(FAST_CIRCLE, duration_s, 3, |tick| {
+            let r = node_loop::sample(tick.trajectory, tick.t_s);
             let mut u = [0.0; 3];
             let s = dnnctl_pid_step(
                 pid,
-                latest.position_m.as_ptr(),
-                v.as_ptr(),
-                latest.euler_rad[2],
+                tick.latest.position_m.as_ptr(),
+                tick.velocity_m_s.as_ptr(),
+                tick.latest.euler_rad[2],
                 r.position_m.as_ptr(),
                 r.velocity_m_s.as_ptr(),
                 u.as_mut_ptr(),
             );
             assert_eq!(s, DnnctlStatus::Ok);
-            commands.push(u);
-            assert_eq!(dnnctl_sim_step(sim, u.as_ptr(), 0.0), DnnctlStatus::Ok);
-            assert_eq!(dnnctl_sim_state(sim, &mut state), DnnctlStatus::Ok);
-        }
-        let mut mae = f64::NAN;
-        assert_eq!(dnnctl_sim_mae(sim, &mut mae), DnnctlStatus::Ok);
+            u
+        });
         // After the end: refused, nothing flown.
         assert_eq!(
-            dnnctl_sim_step(sim, [0.0; 3].as_ptr(), 0.0),
+            dnnctl_sim_step(flight.sim, [0.0; 3].as_ptr(), 0.0),
             DnnctlStatus::InvalidInput
         );
         assert!(message().contains("ended"), "{}", message());
-        dnnctl_sim_free(sim);
         dnnctl_pid_free(pid);
-        dnnctl_velocity_free(vel);
-        dnnctl_trajectory_free(traj);
-        (mae, commands)
+        (flight.mae_m, std::mem::take(&mut flight.commands))
     }
 }
 
