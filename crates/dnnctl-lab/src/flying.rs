@@ -138,6 +138,7 @@ pub fn repetition(base: &SimConfig, rep: u32) -> SimConfig {
 }
 
 /// Which flight a trace is: trajectory, controller, repetition (1-based) and noise seed.
+#[derive(Clone, Copy)]
 pub struct TraceLabel<'a> {
     pub trajectory: &'a str,
     pub controller: &'a str,

@@ -25,7 +25,9 @@
 //! error here is a [`LabError`].
 //!
 //! Jobs (flights, PID gain pairs) run in parallel on at most [`Runner::threads`] threads;
-//! their results are kept in job order, so every output is the same on any machine.
+//! their results are kept in job order, so every output is the same on any machine. A run of
+//! several studies (`dnnctl reproduce`) flies each flight they have in common once
+//! ([`shared_flights`]).
 //!
 //! ```no_run
 //! use dnnctl_lab::{EvaluateConfig, Evaluation, Route, Runner};
@@ -79,6 +81,7 @@ pub mod save_online;
 pub mod scenario;
 pub mod seeds;
 pub mod shadow;
+pub mod shared_flights;
 pub mod tune_cache;
 
 pub use error::{LabError, Result};
@@ -89,4 +92,5 @@ pub use parallel::Runner;
 pub use preview_pid::Tuned;
 pub use progress::{Bar, Progress, Silent, Stage};
 pub use scenario::Scenario;
+pub use shared_flights::SharedFlights;
 pub use tune_cache::TuneCache;

@@ -42,6 +42,8 @@ pub struct NetControllers {
     frozen: dnnctl_online::NetController,
     online: dnnctl_online::NetController,
     description: serde_json::Value,
+    /// The SHA-256 of the weights and the learner's settings: what a flight depends on.
+    identity: String,
 }
 
 impl NetControllers {
@@ -61,11 +63,13 @@ impl NetControllers {
             )
             .map_err(|e| loading(e.into()))
         };
+        let identity = serde_json::json!({ "model": model.file, "settings": settings });
         Ok(NetControllers {
             rate: model.file.control_rate(),
             frozen: make(Mode::Frozen)?,
             online: make(Mode::Online)?,
             description: model.description,
+            identity: dnnctl_dataset::sha256_hex(identity.to_string().as_bytes()),
         })
     }
 
@@ -102,6 +106,12 @@ impl NetControllers {
 
     pub fn command_limits(&self) -> [f64; 3] {
         self.online.setups().map(|s| s.command_limit)
+    }
+
+    /// The SHA-256 of DNN0's weights and the learner's settings: two loads with the same
+    /// identity fly the same (the file's path does not enter).
+    pub fn identity(&self) -> &str {
+        &self.identity
     }
 
     pub fn describe(&self) -> serde_json::Value {

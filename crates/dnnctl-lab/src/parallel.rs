@@ -12,6 +12,8 @@ pub struct Runner<'a> {
     /// Threads for the jobs of a stage; 0: one per core.
     pub threads: usize,
     pub progress: &'a dyn Progress,
+    /// Flights shared with the other studies of the run (none: every flight is flown).
+    pub shared: Option<&'a crate::shared_flights::SharedFlights>,
 }
 
 impl Runner<'static> {
@@ -20,6 +22,7 @@ impl Runner<'static> {
         Runner {
             threads: 0,
             progress: &Silent,
+            shared: None,
         }
     }
 }

@@ -4,9 +4,11 @@
 //! experiments are `dnnctl-lab`'s), draws the progress bars and prints what came back.
 
 use std::process::ExitCode;
+use std::sync::Arc;
 
 use clap::parser::ValueSource;
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
+use dnnctl_lab::SharedFlights;
 
 mod evaluate;
 mod flight_args;
@@ -79,11 +81,22 @@ impl Cli {
 /// Options every subcommand sees.
 pub struct Global {
     pub quiet: bool,
+    /// The flights shared by the steps of one `reproduce` (none: each command flies its own).
+    pub shared: Option<Arc<SharedFlights>>,
 }
 
 /// Runs one parsed command line.
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
-    let global = Global { quiet: cli.quiet };
+    dispatch_sharing(cli, None)
+}
+
+/// Runs one parsed command line, its flights shared through `shared` with the other steps of
+/// a run.
+pub fn dispatch_sharing(cli: Cli, shared: Option<Arc<SharedFlights>>) -> anyhow::Result<()> {
+    let global = Global {
+        quiet: cli.quiet,
+        shared,
+    };
     match cli.command {
         Command::Fly(args) => fly::run(args, &global),
         Command::Ingest(args) => ingest::run(args, &global),

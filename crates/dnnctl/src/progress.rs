@@ -1,6 +1,8 @@
 //! Progress bars (indicatif) that `--quiet` turns off, and the library's stages drawn as them.
 
-use dnnctl_lab::{Bar, Progress, Stage};
+use std::sync::Arc;
+
+use dnnctl_lab::{Bar, Progress, SharedFlights, Stage};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::Global;
@@ -20,30 +22,37 @@ pub fn bar(global: &Global, len: u64, message: &str) -> ProgressBar {
     bar
 }
 
-/// The library's stages as bars on stderr (none with `--quiet`).
+/// The library's stages as bars on stderr (none with `--quiet`), and the run's shared
+/// flights.
 pub struct Bars {
     pub quiet: bool,
+    shared: Option<Arc<SharedFlights>>,
 }
 
 impl Bars {
     pub fn new(global: &Global) -> Bars {
         Bars {
             quiet: global.quiet,
+            shared: global.shared.clone(),
         }
     }
 
-    /// One thread per core, progress drawn here.
+    /// One thread per core, progress drawn here, the run's flights shared.
     pub fn runner(&self) -> dnnctl_lab::Runner<'_> {
         dnnctl_lab::Runner {
             threads: 0,
             progress: self,
+            shared: self.shared.as_deref(),
         }
     }
 }
 
 impl Progress for Bars {
     fn start(&self, stage: Stage, len: u64) -> Box<dyn Bar + '_> {
-        let global = Global { quiet: self.quiet };
+        let global = Global {
+            quiet: self.quiet,
+            shared: None,
+        };
         let (message, units) = match stage {
             Stage::TunePid => ("tune PID (grid)", Some("{pos}/{len} gain pairs")),
             Stage::TuneFeedForward => (

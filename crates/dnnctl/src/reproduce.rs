@@ -8,10 +8,21 @@
 //! with the heavier vehicle in wind); and the robustness study (`dnnctl seeds --scenarios
 //! all`: five DNN0s in every disturbance scenario). The tuned reference rows are cached in
 //! `--tune-cache` (`data/tuned`), so each vehicle's grids are searched once.
+//!
+//! What repeats is done once (issue 22): the seed study's DNN0 of seed `--seed` is the
+//! paper's DNN0 (same dataset, seed and settings), so it is copied, not pretrained again; and
+//! the flights the steps have in common (the PID rows, the tuned rows and DNN0 on the same
+//! vehicle, trajectory, duration and noise seed) are flown once and shared
+//! ([`dnnctl_lab::shared_flights`]). Each step's CPU and wall time are printed after it (and
+//! with `--json`, the list on stdout), so that where the time goes is measured, not guessed.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
 
 use anyhow::{Context, Result};
+use dnnctl_lab::SharedFlights;
+use serde::Serialize;
 
 use crate::{Cli, Global};
 
@@ -45,6 +56,9 @@ pub struct Args {
     /// remove it to search the grids again.
     #[arg(long, value_name = "DIR", default_value = "data/tuned")]
     pub tune_cache: PathBuf,
+    /// Print each step's CPU and wall time, and the flights shared, as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Pretraining seeds of the seed study: the first [`CHOSEN_ON`] are those the defaults were
@@ -163,6 +177,10 @@ fn seed_study_steps(args: &Args) -> Vec<Vec<String>> {
         .collect();
     let mut steps = Vec::new();
     for (s, model) in STUDY_SEEDS.zip(&models) {
+        if s == args.seed {
+            // The paper's DNN0, copied by [`copies`].
+            continue;
+        }
         steps.push(
             [
                 "pretrain",
@@ -224,21 +242,217 @@ fn parse_all(steps: Vec<Vec<String>>, global: &Global) -> Result<Vec<(Vec<String
     Ok(parsed)
 }
 
-pub fn run(args: Args, global: &Global) -> Result<()> {
-    let parsed = parse_all(steps(&args), global)?;
-    let total = parsed.len();
-    for (i, (argv, cli)) in parsed.into_iter().enumerate() {
-        if !global.quiet {
-            crate::messages::say!("[{}/{total}] {}", i + 1, argv.join(" "));
+/// One step of the run: a subcommand, parsed, or a model an earlier step made, copied.
+enum Step {
+    Command(Vec<String>, Box<Cli>),
+    Copy { from: PathBuf, to: PathBuf },
+}
+
+impl Step {
+    fn describe(&self) -> String {
+        match self {
+            Step::Command(argv, _) => argv.join(" "),
+            Step::Copy { from, to } => format!("copy {} {}", from.display(), to.display()),
         }
-        crate::dispatch(cli)
-            .with_context(|| format!("step {} of {total} failed: {}", i + 1, argv.join(" ")))?;
     }
+}
+
+/// The seed study's DNN0 of seed `--seed`: the paper's model, pretrained by the same command
+/// (same dataset, seed and settings; the file does not record its path), so a copy of it.
+fn seed_model_copy(args: &Args) -> Option<Step> {
+    (!args.quick && STUDY_SEEDS.contains(&args.seed)).then(|| Step::Copy {
+        from: args.model.clone(),
+        to: args
+            .seed_models
+            .join(format!("dnn0-seed{}.json", args.seed)),
+    })
+}
+
+/// Every step parsed and checked before the first runs; the copy of the paper's DNN0 right
+/// after the step that pretrains it.
+fn plan(args: &Args, global: &Global) -> Result<Vec<Step>> {
+    let mut plan: Vec<Step> = parse_all(steps(args), global)?
+        .into_iter()
+        .map(|(argv, cli)| Step::Command(argv, Box::new(cli)))
+        .collect();
+    if let Some(copy) = seed_model_copy(args) {
+        let Step::Copy { from, to } = &copy else {
+            unreachable!("a copy")
+        };
+        dnnctl_io::check_output_file(to, &[from.as_path(), args.dataset.as_path()])
+            .with_context(|| format!("before any work: {}", copy.describe()))?;
+        let pretrain = plan
+            .iter()
+            .position(
+                |s| matches!(s, Step::Command(argv, _) if argv.contains(&"pretrain".to_string())),
+            )
+            .context("internal: reproduce has no pretrain step")?;
+        plan.insert(pretrain + 1, copy);
+    }
+    Ok(plan)
+}
+
+/// Runs one step, its flights shared with the others'.
+fn run_step(step: Step, shared: &Arc<SharedFlights>) -> Result<()> {
+    match step {
+        Step::Command(_, cli) => crate::dispatch_sharing(*cli, Some(shared.clone())),
+        Step::Copy { from, to } => {
+            let bytes =
+                std::fs::read(&from).with_context(|| format!("reading {}", from.display()))?;
+            if let Some(dir) = to.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("creating the directory {}", dir.display()))?;
+            }
+            Ok(dnnctl_io::write_file(&to, &bytes)?)
+        }
+    }
+}
+
+/// What a step cost.
+#[derive(Serialize)]
+struct StepTime {
+    step: String,
+    /// CPU time of the process over the step (user and system, every thread), s.
+    cpu_s: f64,
+    wall_s: f64,
+}
+
+/// The process's CPU time so far (user and system, every thread), s; 0 where unknown.
+fn cpu_time_s() -> f64 {
+    #[cfg(unix)]
+    {
+        let mut usage = std::mem::MaybeUninit::<libc::rusage>::zeroed();
+        // SAFETY: getrusage writes the whole struct it is given and reads nothing else.
+        let rc = unsafe { libc::getrusage(libc::RUSAGE_SELF, usage.as_mut_ptr()) };
+        if rc == 0 {
+            // SAFETY: initialised by the successful call above.
+            let u = unsafe { usage.assume_init() };
+            let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+            return s(u.ru_utime) + s(u.ru_stime);
+        }
+    }
+    0.0
+}
+
+/// The run's times and sharing, as `--json` prints them.
+#[derive(Serialize)]
+struct Timings {
+    steps: Vec<StepTime>,
+    cpu_s: f64,
+    wall_s: f64,
+    /// Different flights kept for sharing, and flights handed back instead of flown.
+    shared_flights: usize,
+    reused_flights: u64,
+}
+
+pub fn run(args: Args, global: &Global) -> Result<()> {
+    let plan = plan(&args, global)?;
+    let total = plan.len();
+    let shared = Arc::new(SharedFlights::new());
+    let (started, cpu_started) = (Instant::now(), cpu_time_s());
+    let mut steps = Vec::with_capacity(total);
+    for (i, step) in plan.into_iter().enumerate() {
+        let what = step.describe();
+        if !global.quiet {
+            crate::messages::say!("[{}/{total}] {what}", i + 1);
+        }
+        let (t0, cpu0) = (Instant::now(), cpu_time_s());
+        run_step(step, &shared)
+            .with_context(|| format!("step {} of {total} failed: {what}", i + 1))?;
+        let time = StepTime {
+            step: what,
+            cpu_s: cpu_time_s() - cpu0,
+            wall_s: t0.elapsed().as_secs_f64(),
+        };
+        if !global.quiet {
+            crate::messages::say!("    CPU {:.1} s, wall {:.1} s", time.cpu_s, time.wall_s);
+        }
+        steps.push(time);
+    }
+    let timings = Timings {
+        steps,
+        cpu_s: cpu_time_s() - cpu_started,
+        wall_s: started.elapsed().as_secs_f64(),
+        shared_flights: shared.flown(),
+        reused_flights: shared.reused(),
+    };
     if !global.quiet {
         crate::messages::say!(
-            "done: the paper's report is {}",
+            "done in CPU {:.0} s, wall {:.0} s ({} flights shared, flown once, reused {} times): \
+             the paper's report is {}",
+            timings.cpu_s,
+            timings.wall_s,
+            timings.shared_flights,
+            timings.reused_flights,
             args.reports.join("paper").join("report.md").display()
         );
     }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&timings)?);
+    }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(extra: &[&str]) -> Args {
+        let argv = ["dnnctl", "reproduce"].iter().chain(extra);
+        match Cli::parse_args(argv).unwrap().command {
+            crate::Command::Reproduce(a) => a,
+            _ => unreachable!("reproduce parses as reproduce"),
+        }
+    }
+
+    /// The pretraining commands of the steps, by their `--seed` and `-o`.
+    fn pretrains(args: &Args) -> Vec<(String, String)> {
+        steps(args)
+            .into_iter()
+            .filter(|s| s[0] == "pretrain")
+            .map(|s| {
+                let after = |flag: &str| s[s.iter().position(|a| a == flag).unwrap() + 1].clone();
+                (after("--seed"), after("-o"))
+            })
+            .collect()
+    }
+
+    /// The seed study's DNN0 of the paper's seed is copied from the paper's model, not
+    /// pretrained again: 20 pretrainings for 21 models; another seed pretrains all 21.
+    #[test]
+    fn the_papers_dnn0_is_pretrained_once() {
+        let a = args(&[]);
+        let p = pretrains(&a);
+        assert_eq!(p.len(), 20);
+        assert_eq!(p.iter().filter(|(s, _)| s == "1").count(), 1);
+        assert!(!p.iter().any(|(_, o)| o.ends_with("dnn0-seed1.json")));
+        let Some(Step::Copy { from, to }) = seed_model_copy(&a) else {
+            panic!("no copy of the paper's DNN0")
+        };
+        assert_eq!(from, PathBuf::from("models/dnn0.json"));
+        assert_eq!(to, PathBuf::from("models/seeds/dnn0-seed1.json"));
+        // The seed study still reads all 20 models.
+        let study = steps(&a).into_iter().find(|s| s[0] == "seeds").unwrap();
+        assert!(study.contains(&"models/seeds/dnn0-seed1.json".to_string()));
+        let other = args(&["--seed", "25"]);
+        assert_eq!(pretrains(&other).len(), 21);
+        assert!(seed_model_copy(&other).is_none());
+        assert!(seed_model_copy(&args(&["--quick"])).is_none());
+    }
+
+    /// The process's CPU time moves with work (on a loaded machine, slower than the clock).
+    #[test]
+    fn the_cpu_time_grows_with_work() {
+        let before = cpu_time_s();
+        assert!(before > 0.0);
+        let mut x = 0u64;
+        let t0 = Instant::now();
+        while cpu_time_s() - before < 0.05 && t0.elapsed().as_secs_f64() < 60.0 {
+            for _ in 0..100_000 {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+            }
+        }
+        std::hint::black_box(x);
+        assert!(cpu_time_s() - before >= 0.05);
+    }
 }

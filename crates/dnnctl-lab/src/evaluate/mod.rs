@@ -40,6 +40,7 @@ use crate::parallel::Runner;
 use crate::preview_pid::Tuned;
 use crate::progress::Stage;
 use crate::scenario::Scenario;
+use crate::shared_flights::{fly_for_report, SharedFlight, SharedFlights};
 use crate::tune_cache::TuneCache;
 
 /// What to fly: the paper's test set, one trajectory, or the reference recorded in a log.
@@ -114,6 +115,31 @@ struct FlightResult {
     learned: Option<ModelFile>,
 }
 
+impl FlightResult {
+    /// A flight of a controller that does not learn, shared with the run's other studies.
+    fn shared(f: SharedFlight, label: TraceLabel<'_>) -> FlightResult {
+        let mut trace = f.trace;
+        if f.stop != StopReason::Finished {
+            trace
+                .events
+                .insert(format!("stopped: {}", stop_name(&f.stop)), 1);
+        }
+        let summary = FlightSummary {
+            trajectory: label.trajectory.to_string(),
+            controller: label.controller.to_string(),
+            seed: label.seed,
+            stop: f.stop,
+            mae_m: f.mae_m,
+        };
+        FlightResult {
+            trace,
+            summary,
+            flight: None,
+            learned: None,
+        }
+    }
+}
+
 /// The evaluation's flights, flown, in job order (trajectory, repetition, controller).
 pub struct Flights {
     tuned: Option<Tuned>,
@@ -154,6 +180,8 @@ pub struct Evaluation {
     /// The same with the scenario: what flies.
     flown: SimConfig,
     trajectories: Vec<(String, Box<dyn Trajectory>)>,
+    /// They are the paper's test set: their flights may be shared with other studies.
+    test_set: bool,
     nets: NetControllers,
     /// The rate flown and what is said of it.
     rate: FlightRate,
@@ -170,6 +198,7 @@ impl Evaluation {
         }
         // The route is spent on the trajectories: a given one moves into them.
         let route = std::mem::replace(&mut config.route, Route::PaperTestSet);
+        let test_set = matches!(route, Route::PaperTestSet);
         let trajectories = match route {
             Route::Log {
                 path,
@@ -205,6 +234,7 @@ impl Evaluation {
             base,
             flown,
             trajectories,
+            test_set,
             nets,
             rate,
         })
@@ -251,7 +281,7 @@ impl Evaluation {
             }
         }
         let results = runner.map(Stage::EvaluateFlights, &jobs, |job| {
-            self.fly_one(*job, tuned.as_ref())
+            self.fly_one(*job, tuned.as_ref(), runner.shared)
         })?;
         Ok(Flights { tuned, results })
     }
@@ -260,6 +290,7 @@ impl Evaluation {
         &self,
         (traj_index, rep, column): Job,
         tuned: Option<&Tuned>,
+        shared: Option<&SharedFlights>,
     ) -> Result<FlightResult> {
         let (name, trajectory) = &self.trajectories[traj_index];
         let config = repetition(&self.flown, rep);
@@ -272,6 +303,24 @@ impl Evaluation {
             Column::Dnn0 => Pilot::Frozen(&self.nets),
             Column::Dnn => Pilot::Online(&self.nets),
         };
+        let label = TraceLabel {
+            trajectory: name,
+            controller: column.name(),
+            repetition: rep + 1,
+            seed: config.seed,
+        };
+        // The PID flight of the DNN0 figure: the first repetition on the fast circle (the
+        // second trajectory of the paper's set, never seen in training), or on the only one.
+        let figure_trajectory = 1.min(self.trajectories.len() - 1);
+        let keep = self.config.mcap
+            || (column == Column::Pid && rep == 0 && traj_index == figure_trajectory);
+        let shared = shared.filter(|_| self.test_set && !keep && column != Column::Dnn);
+        if shared.is_some() {
+            let trajectory = (name.as_str(), trajectory.as_ref());
+            let hover_s = self.config.hover_s;
+            let f = fly_for_report(shared, &config, trajectory, hover_s, pilot, label)?;
+            return Ok(FlightResult::shared(f, label));
+        }
         let flown = fly(
             &config,
             trajectory.as_ref(),
@@ -290,20 +339,9 @@ impl Evaluation {
             stop: flight.stop,
             mae_m: mean_position_error_m(&flight, self.config.hover_s),
         };
-        let label = TraceLabel {
-            trajectory: name,
-            controller: column.name(),
-            repetition: rep + 1,
-            seed: config.seed,
-        };
         let mut trace = trace_of(label, &flight);
         trace.compute_us = Some(flight.controller_time_us.clone());
         trace.events = events;
-        // The PID flight of the DNN0 figure: the first repetition on the fast circle (the
-        // second trajectory of the paper's set, never seen in training), or on the only one.
-        let figure_trajectory = 1.min(self.trajectories.len() - 1);
-        let keep = self.config.mcap
-            || (column == Column::Pid && rep == 0 && traj_index == figure_trajectory);
         Ok(FlightResult {
             trace,
             summary,
@@ -529,53 +567,4 @@ pub fn mae_table(report: &Report, trajectories: &[String], columns: &[Column]) -
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn summary(stop: StopReason) -> FlightSummary {
-        FlightSummary {
-            trajectory: "circle".into(),
-            controller: "DNN0".into(),
-            seed: 3,
-            stop,
-            mae_m: None,
-        }
-    }
-
-    #[test]
-    fn a_flight_that_stops_is_a_note_saying_how_and_when() {
-        assert_eq!(unfinished_note(&summary(StopReason::Finished), 5.0), None);
-        let left = StopReason::LeftFlightBox {
-            t_s: 12.5,
-            position_m: [20.5, 0.0, 2.0],
-        };
-        let (note, scored) = unfinished_note(&summary(left), 5.0).unwrap();
-        assert!(scored);
-        assert!(
-            note.starts_with(
-                "DNN0 on circle (seed 3) did not finish: it left the flight box at t = 12.50 s"
-            ) && note.contains("after 7.50 s of scoring"),
-            "{note}"
-        );
-        let crashed = StopReason::Crashed {
-            t_s: 0.91,
-            speed_m_s: 3.0,
-        };
-        let (note, scored) = unfinished_note(&summary(crashed), 5.0).unwrap();
-        assert!(!scored);
-        assert!(
-            note.contains("crashed at t = 0.91 s") && note.contains("it has no row"),
-            "{note}"
-        );
-    }
-
-    #[test]
-    fn a_logs_own_duration_is_scored_after_the_hover() {
-        let p = Path::new("l.mcap");
-        assert_eq!(log_scored_s(p, 30.0, 5.0).unwrap(), 25.0);
-        for (d, h) in [(5.0, 5.0), (3.0, 5.0), (2000.0, 5.0)] {
-            let e = log_scored_s(p, d, h).unwrap_err().to_string();
-            assert!(e.contains("l.mcap") && e.contains("give --duration"), "{e}");
-        }
-    }
-}
+mod tests;

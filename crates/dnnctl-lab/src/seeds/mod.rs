@@ -14,16 +14,17 @@ use std::path::{Path, PathBuf};
 use dnnctl_online::Settings;
 use dnnctl_report::{ReportSpec, Trace};
 use dnnctl_sim::pid::PidGains;
-use dnnctl_sim::sim::{mean_position_error_m, SimConfig, StopReason};
+use dnnctl_sim::sim::{SimConfig, StopReason};
 use dnnctl_sim::trajectory::Trajectory;
 
 use crate::error::{LabError, Result};
 use crate::evaluate::stage_report;
-use crate::flying::{fly, paper_test_set, repetition, trace_of, Pilot, TraceLabel};
+use crate::flying::{paper_test_set, repetition, Pilot, TraceLabel};
 use crate::nets::NetControllers;
 use crate::parallel::Runner;
 use crate::preview_pid::{tune_feedforward, Tuned};
 use crate::progress::Stage;
+use crate::shared_flights::{fly_for_report, SharedFlights};
 use crate::tune_cache::TuneCache;
 pub use study::{SeedRow, Study};
 pub(crate) use study::{
@@ -92,7 +93,9 @@ pub(crate) struct Fleet {
 pub fn run(config: &SeedsConfig, runner: Runner<'_>) -> Result<SeedStudy> {
     let fleet = Fleet::prepare(config, runner)?;
     let jobs = fleet.jobs(config.repetitions);
-    let results = runner.map(Stage::SeedFlights, &jobs, |job| fleet.fly_one(*job, config))?;
+    let results = runner.map(Stage::SeedFlights, &jobs, |job| {
+        fleet.fly_one(*job, config, runner.shared)
+    })?;
     let trajectories: Vec<String> = fleet.trajectories.iter().map(|(n, _)| n.clone()).collect();
     let labels: Vec<String> = fleet.models.iter().map(|m| m.label.clone()).collect();
     let study = study::tabulate(&jobs, &results, &trajectories, &labels);
@@ -229,11 +232,15 @@ impl Fleet {
         jobs
     }
 
-    fn fly_one(&self, (t, rep, model, controller): Job<'_>, config: &SeedsConfig) -> Result<Flown> {
+    fn fly_one(
+        &self,
+        (t, rep, model, controller): Job<'_>,
+        config: &SeedsConfig,
+        shared: Option<&SharedFlights>,
+    ) -> Result<Flown> {
         let (name, trajectory) = &self.trajectories[t];
         let sim = repetition(&self.base, rep);
         let pilot = self.pilot(model, controller);
-        let flight = fly(&sim, trajectory.as_ref(), pilot, false)?.flight;
         // Repetitions of the per-model rows are numbered model by model, so that the report's
         // box plot has one box per controller over every seed and repetition.
         let label = TraceLabel {
@@ -242,12 +249,14 @@ impl Fleet {
             repetition: model.unwrap_or(0) as u32 * config.repetitions + rep + 1,
             seed: sim.seed,
         };
-        let trace = trace_of(label, &flight);
-        Ok((
-            trace,
-            mean_position_error_m(&flight, config.hover_s),
-            flight.stop,
-        ))
+        let trajectory = (name.as_str(), trajectory.as_ref());
+        let flown = fly_for_report(shared, &sim, trajectory, config.hover_s, pilot, label)?;
+        // The study's report has no compute-time rows.
+        let trace = Trace {
+            compute_us: None,
+            ..flown.trace
+        };
+        Ok((trace, flown.mae_m, flown.stop))
     }
 
     /// What flies row `controller` (of `model`, for the per-model rows).
