@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use crate::util::identify::{identify, value, vehicle_file};
+use crate::util::identify::{identify, value, vehicle_file, TRUTH};
 use crate::util::*;
 
 /// Two of the training-set trajectories (the eight in xy as MCAP, the circle in xz as CSV),
@@ -118,17 +118,7 @@ fn identify_recovers_seven_simulated_vehicles() {
 #[test]
 fn the_closed_loop_on_the_identified_vehicle_matches_the_true_one() {
     let dir = tempdir();
-    let truth = vehicle_file(
-        dir.path(),
-        "true",
-        &[
-            ("latency_s", 0.08),
-            ("attitude_natural_frequency_rad_s", 12.0),
-            ("attitude_damping_ratio", 0.9),
-            ("drag_n_s_per_m", 0.3),
-            ("mass_factor", 1.2),
-        ],
-    );
+    let truth = vehicle_file(dir.path(), "true", &TRUTH);
     let logs = fly_logs(dir.path(), &truth);
     let (identified, report) = identify(dir.path(), &logs, &["--validate"]);
     let rows = report["validation"].as_array().unwrap();

@@ -9,18 +9,8 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use crate::util::identify::{identify, value, vehicle_file};
+use crate::util::identify::{identify, value, vehicle_file, FITTED};
 use crate::util::*;
-
-/// The keys the attitude, vertical and horizontal fits write.
-const FITTED: [&str; 6] = [
-    "latency_s",
-    "attitude_natural_frequency_rad_s",
-    "attitude_damping_ratio",
-    "vertical_velocity_gain_1_s",
-    "mass_factor",
-    "drag_n_s_per_m",
-];
 
 /// A 30 s log (2 s of hover first) flown with `args` into `dir/name`.
 fn log(dir: &Path, name: &str, args: &[&str]) -> PathBuf {

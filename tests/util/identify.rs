@@ -66,3 +66,23 @@ pub fn value(report: &Value, key: &str) -> (f64, String) {
         d["status"].as_str().unwrap().to_string(),
     )
 }
+
+/// The keys the attitude, vertical and horizontal fits write.
+pub const FITTED: [&str; 6] = [
+    "latency_s",
+    "attitude_natural_frequency_rad_s",
+    "attitude_damping_ratio",
+    "vertical_velocity_gain_1_s",
+    "mass_factor",
+    "drag_n_s_per_m",
+];
+
+/// A vehicle inside the ranges identify recovers: latency 0.08 s, wn 12 rad/s, zeta 0.9,
+/// drag 0.3 N s/m, mass factor 1.2.
+pub const TRUTH: [(&str, f64); 5] = [
+    ("latency_s", 0.08),
+    ("attitude_natural_frequency_rad_s", 12.0),
+    ("attitude_damping_ratio", 0.9),
+    ("drag_n_s_per_m", 0.3),
+    ("mass_factor", 1.2),
+];

@@ -49,6 +49,7 @@ pub(super) fn markdown(r: &Report, validation: &[Validation], files: &IdentifyFi
             let _ = writeln!(s, "- `{what}`: {why}");
         }
     }
+    open_loop(&mut s, validation);
     if !validation.is_empty() {
         let _ = writeln!(
             s,
@@ -70,6 +71,60 @@ pub(super) fn markdown(r: &Report, validation: &[Validation], files: &IdentifyFi
         }
     }
     s
+}
+
+/// The open-loop prediction of each log, per vehicle and horizon.
+fn open_loop(s: &mut String, validation: &[Validation]) {
+    if validation.iter().all(|v| v.open_loop.is_empty()) {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "\n## Open-loop prediction\n\nThe recorded commands flown through the identified vehicle and through the base, \
+         with no outer controller, from the log's own state (position, attitude, and velocity and rates by central \
+         differences over {:.2} s) at start times a second apart; the predicted position against the logged one. \
+         |error| per axis (x, y in the heading frame of the start, z up), m, median (p90) over the windows; a window \
+         that crashed or left the flight box is counted, not a number.\n\n\
+         | log | vehicle | after | windows | failed | x | y | z |\n|---|---|---|---|---|---|---|---|",
+        2.0 * super::open_loop::DIFF_HALF_S
+    );
+    for v in validation {
+        for o in &v.open_loop {
+            if let Some(why) = &o.not_predicted {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | | 0 | | not predicted: {why} | | |",
+                    v.log, o.vehicle
+                );
+                continue;
+            }
+            for h in &o.horizons {
+                let cell = |axis: usize| match (h.median_m, h.p90_m) {
+                    (Some(m), Some(p)) => format!("{:.4} ({:.4})", m[axis], p[axis]),
+                    _ => "not validated".to_string(),
+                };
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} s | {} | {} | {} | {} | {} |",
+                    v.log,
+                    o.vehicle,
+                    h.horizon_s,
+                    h.predicted + h.failed,
+                    h.failed,
+                    cell(0),
+                    cell(1),
+                    cell(2)
+                );
+            }
+            if let Some(first) = &o.first_failure {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | first failed window | | | {first} | | |",
+                    v.log, o.vehicle
+                );
+            }
+        }
+    }
 }
 
 /// The fitted PID per axis, each with whether it is written into the vehicle file.

@@ -1,11 +1,14 @@
 //! Identify: flight logs read through the same source API as `ingest`
 //! (`dnnctl_ingest::ingest::find_sources` and `read_source`, so every container ingest reads
 //! works here), the vehicle fitted by `dnnctl-ident`, and the vehicle file written with
-//! `<stem>.identify.md`, `.json` and `.svg` beside it, all or none; with validation also each
-//! log's own reference flown with the identified vehicle and PID, the simulated tracking
-//! error beside the recorded one (`<stem>.validate.svg`).
+//! `<stem>.identify.md`, `.json` and `.svg` beside it, all or none. Validation, when asked,
+//! has two parts per log: the open-loop prediction (`open_loop`: the recorded commands through
+//! the identified vehicle and the base, from the log's state at many start times) and the
+//! closed loop (the log's own reference flown with the identified vehicle and PID, the
+//! simulated tracking error beside the recorded one, `<stem>.validate.svg`).
 
 mod markdown;
+pub mod open_loop;
 
 use std::path::{Path, PathBuf};
 
@@ -21,6 +24,7 @@ use serde::Serialize;
 
 use crate::error::{LabError, Result};
 use crate::progress::{Progress, Stage};
+use open_loop::OpenLoop;
 
 /// What to identify from, and where the vehicle file goes.
 pub struct IdentifyConfig {
@@ -105,10 +109,23 @@ pub struct Validation {
     pub stop: String,
     /// Whether the simulated flight finished, so that the gap is measured.
     pub validated: bool,
+    /// The open-loop prediction with the identified vehicle, then with the base.
+    pub open_loop: Vec<OpenLoop>,
 }
 
 impl Validation {
-    /// One line: both errors, or that the gap is not validated and why.
+    /// The summary's lines: the open-loop prediction per vehicle, then the closed loop.
+    pub fn lines(&self) -> Vec<String> {
+        let mut lines: Vec<String> = self
+            .open_loop
+            .iter()
+            .map(|o| format!("open loop {}, {}", self.log, o.line()))
+            .collect();
+        lines.push(self.line());
+        lines
+    }
+
+    /// The closed loop's line: both errors, or that the gap is not validated and why.
     pub fn line(&self) -> String {
         let [a, b, c] = self.recorded_mae_m;
         match self.simulated_mae_m {
@@ -169,7 +186,7 @@ impl Identified {
                 self.reason(&format!("pid.{}", f.axis))
             ));
         }
-        lines.extend(self.validation.iter().map(Validation::line));
+        lines.extend(self.validation.iter().flat_map(Validation::lines));
         lines
     }
 
@@ -205,7 +222,11 @@ pub fn identify(config: &IdentifyConfig, progress: &dyn Progress) -> Result<Iden
             .as_ref()
             .map_or_else(PidGains::default, |p| p.gains);
         for (series, log) in &read {
-            let (v, fig) = validate(series, log, &vehicle, gains)?;
+            let (mut v, fig) = validate(series, log, &vehicle, gains)?;
+            v.open_loop = vec![
+                open_loop::predict_log(log, &vehicle, "identified"),
+                open_loop::predict_log(log, &config.base, "base"),
+            ];
             if validation_figure.is_empty() {
                 validation_figure = fig;
             }
@@ -344,6 +365,7 @@ fn validate(
             simulated_mae_m: finished.then(|| mae(&sim_e)),
             stop: flight.stop.to_string(),
             validated: finished,
+            open_loop: Vec::new(),
         },
         figure,
     ))
