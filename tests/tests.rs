@@ -18,6 +18,7 @@ mod faults_paths;
 mod fly;
 mod identify;
 mod identify_gates;
+mod identify_ned;
 mod identify_open_loop;
 mod ingest;
 mod pretrain;

@@ -111,5 +111,7 @@ fn euler_attitude_and_setpoints_in_degrees_ingest_through_the_documented_mapping
 #[test]
 fn a_ned_log_with_scalar_first_quaternions_and_a_quaternion_setpoint_ingests() {
     let dir = tempdir();
-    ingest_layout(dir.path(), "px4_quaternion");
+    let report = ingest_layout(dir.path(), "px4_quaternion");
+    // The FRD body in NED, read as dnnctl's FLU body in ENU (identify's roll and pitch).
+    same_orientation(dir.path(), "px4_quaternion", &report["orientation_xyzw"]);
 }

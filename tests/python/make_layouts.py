@@ -19,7 +19,7 @@ The flight (ENU): 100 Hz for 30 s, a circle of 0.8 m with the pose off the refer
 cm, yaw 40 + 30 sin(0.2 t) deg, the measured roll and pitch a few degrees, commands a
 PD-like law of the heading-frame error (pitch towards +x positive, roll towards -y positive,
 dnnctl's signs). `expected` also prints the measured orientation (x, y, z, w) of the first
-rows as scipy computes it (layouts in the ENU world).
+rows as scipy computes it (for the NED layout, the ENU/FLU orientation it was written from).
 """
 import argparse
 import ast
@@ -156,7 +156,8 @@ def expected(layout, log):
         yaw = math.pi / 2 - Rotation.from_quat(cells(d, "q"), scalar_first=True).as_euler("ZYX")[:, 0]
         e = Rotation.from_quat(cells(d, "q_d"), scalar_first=True).as_euler("ZYX")
         u = np.stack([-e[:, 1], e[:, 2], -d["vz_sp"].to_numpy(float)], axis=1)
-        q = None
+        # The ENU/FLU orientation the NED/FRD one was written from (the flight's own).
+        q = np.stack([Rotation.from_euler("ZYX", r[5][::-1]).as_quat() for r in flight()])
     per = median_period(t)
     roles = {"pose": (t, pos, yaw, vel, per), "ref": (t, ref, None, vref, per)}
     return roles, t, u, q

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use dnnctl_dataset::RoleSource;
 use dnnctl_frames::clock::rate_and_span;
-use dnnctl_frames::rotation::{body_to_world, yaw_of};
+use dnnctl_frames::rotation::{body_to_world, ned_frd_to_enu_flu, yaw_of};
 use dnnctl_logs::csv_in::Table;
 
 use super::{RolePlan, Rows};
@@ -22,8 +22,8 @@ pub(super) fn pose_series(p: &Rows, map: &CsvMapping) -> PoseSeries {
     let mut pose = PoseSeries {
         t_s: p.t_s.clone(),
         yaw_rad: (nq || map.yaw.is_some()).then(Vec::new),
-        // The attitude (identify's roll and pitch) in dnnctl's ENU frame only.
-        orientation_xyzw: (nq && matches!(frame, WorldFrame::Enu)).then(Vec::new),
+        // The attitude (identify's roll and pitch) in dnnctl's ENU/FLU frames.
+        orientation_xyzw: nq.then(Vec::new),
         velocity_world_m_s: nv.then(Vec::new),
         ..Default::default()
     };
@@ -36,7 +36,7 @@ pub(super) fn pose_series(p: &Rows, map: &CsvMapping) -> PoseSeries {
             None => map.yaw.as_ref().map_or(0.0, |_| v[o]),
         };
         if let (Some(q), Some(o)) = (q, pose.orientation_xyzw.as_mut()) {
-            o.push(q);
+            o.push(orientation_enu_flu(frame, q));
         }
         if let Some(y) = pose.yaw_rad.as_mut() {
             y.push(match frame {
@@ -108,6 +108,15 @@ pub(super) fn role_source(
         rate_hz,
         span_s,
         has_velocity,
+    }
+}
+
+/// A measured orientation `[x, y, z, w]` in dnnctl's ENU world and FLU body: as it is, or
+/// from an NED world's FRD body (PX4's convention) as the ULog reader converts it.
+fn orientation_enu_flu(frame: WorldFrame, [x, y, z, w]: [f64; 4]) -> [f64; 4] {
+    match frame {
+        WorldFrame::Enu => [x, y, z, w],
+        WorldFrame::Ned => ned_frd_to_enu_flu([w, x, y, z]),
     }
 }
 
