@@ -2,7 +2,8 @@
 """Rewrites a simulated flight (a `dnnctl fly` CSV of a known vehicle) as third-party tools
 would log it, for `dnnctl identify` on real-log formats (tests/identify.rs):
 
-  fly_to_px4.py ulog FLY.csv OUT.ulg       a PX4 ULog written with pyulog's ULog.write_ulog
+  fly_to_px4.py ulog FLY.csv OUT.ulg [--thrust HOVER_THROTTLE HOVER_N]
+                                           a PX4 ULog written with pyulog's ULog.write_ulog
   fly_to_px4.py crazyflie FLY.csv OUT.csv  a cflib / crazyflie-suite style CSV
 
 Both from the fly CSV's measured columns (the estimate the controller saw, its commands and
@@ -15,7 +16,10 @@ logs the attitude faster than the position); vehicle_attitude_setpoint (q_d from
 commanded roll, pitch (nose up positive in FRD: minus dnnctl's) and the heading);
 vehicle_local_position_setpoint (vz = minus the vertical-velocity command, the position
 loop's output) and trajectory_setpoint (position and velocity of the reference) at every row;
-vehicle_status OFFBOARD at 2 Hz.
+vehicle_status OFFBOARD at 2 Hz. With --thrust (a thrust-commanded vehicle's flight, whose
+command column is the collective thrust in N) the attitude setpoint's thrust_body[2] is that
+thrust normalised as PX4 logs it, -thrust * HOVER_THROTTLE / HOVER_N (up negative in NED),
+and the position setpoint's vz is 0 (else thrust_body[2] is -0.5).
 
 Crazyflie CSV: timeTick in ms (integers, from 12345 ms), stateX/Y/Z and stateVX/VY/VZ (m,
 m/s, ENU-like: x forward, y left, z up, as the Crazyflie's frame), stateQX/QY/QZ/QW (the
@@ -62,7 +66,7 @@ def ned_frd(rot_enu_flu):
     return Rotation.from_matrix(m)
 
 
-def write_ulog(d, out):
+def write_ulog(d, out, thrust=None):
     from pyulog import ULog
     t = d["t_s"]
     ts = T0_US + np.round(t * 1e6).astype(np.int64)
@@ -87,6 +91,10 @@ def write_ulog(d, out):
     rv = ned([d["ref_vx_m_s"], d["ref_vy_m_s"], d["ref_vz_m_s"]])
     n = len(t)
     z3 = np.zeros(n)
+    if thrust is None:
+        tb, vz_sp = np.full(n, -0.5), -d["cmd_vz_m_s"]
+    else:
+        tb, vz_sp = -d["cmd_vz_m_s"] * thrust[0] / thrust[1], z3
     rows = {
         "vehicle_local_position": [
             (ts[i], ts[i] - 500, True, True, True, True, *pos[i], *vel[i], heading[i])
@@ -95,9 +103,9 @@ def write_ulog(d, out):
                              for i in range(len(ta))],
         "vehicle_attitude_setpoint": [
             (ts[i], d["cmd_roll_rad"][i], -d["cmd_pitch_rad"][i], heading[i], 0.0, *q_d[i],
-             0.0, 0.0, -0.5, False, False) for i in range(n)],
+             0.0, 0.0, tb[i], False, False) for i in range(n)],
         "vehicle_local_position_setpoint": [
-            (ts[i], *rp[i], 0.0, 0.0, -d["cmd_vz_m_s"][i], 0.0, 0.0, 0.0, 0.0, 0.0, -0.5,
+            (ts[i], *rp[i], 0.0, 0.0, vz_sp[i], 0.0, 0.0, 0.0, 0.0, 0.0, -0.5,
              heading[i], 0.0) for i in range(n)],
         "trajectory_setpoint": [
             (ts[i], *rp[i], *rv[i], z3[i], z3[i], z3[i], 0.0, 0.0, 0.0, heading[i], 0.0)
@@ -147,6 +155,8 @@ if __name__ == "__main__":
     kind, src, dst = sys.argv[1:4]
     data = read_fly(src)
     if kind == "ulog":
-        write_ulog(data, dst)
+        rest = sys.argv[4:]
+        thrust = (float(rest[1]), float(rest[2])) if rest[:1] == ["--thrust"] else None
+        write_ulog(data, dst, thrust)
     else:
         write_crazyflie(data, dst)

@@ -40,6 +40,8 @@
 //!
 //! [ulog]                       # PX4 ULog (.ulg); topics as [pose] topic = "vehicle_local_position:1"
 //! z_command = "auto"           # "velocity" (vehicle_local_position_setpoint.vz), "thrust" or "auto"
+//! hover_throttle = 0.42        # the normalised thrust of a hover (else estimated from the log)
+//! hover_thrust_n = 19.6        # with it, the thrust is read in N: throttle / hover * this
 //!
 //! [options]
 //! time = "auto"                # "auto", "header" or "log_time" for MCAP message times
@@ -205,6 +207,14 @@ pub struct UlogMapping {
     /// names as the summary reports them, or aliases such as `position`, `offboard`; see
     /// [`crate::ulog::flight_mode`]); the others are gaps. All modes when absent.
     pub flight_modes: Option<Vec<String>>,
+    /// The normalised collective thrust (`-thrust_body[2]`, 0 to 1) that holds a hover, as
+    /// PX4's `MPC_THR_HOVER`; when absent and the z command is the thrust, estimated from
+    /// the log's near-hover steps ([`crate::ulog::throttle`]).
+    pub hover_throttle: Option<f64>,
+    /// The thrust that holds a hover, N (the vehicle's mass times gravity): with it the
+    /// normalised thrust is read in newtons, `throttle / hover_throttle * hover_thrust_n`, as
+    /// a thrust-commanded vehicle file takes it; without it the z command stays normalised.
+    pub hover_thrust_n: Option<f64>,
 }
 
 impl Mapping {
@@ -233,6 +243,7 @@ impl Mapping {
         if let Some(modes) = &self.ulog.flight_modes {
             crate::ulog::flight_modes(modes).map_err(bad)?;
         }
+        crate::ulog::throttle::check_mapping(&self.ulog).map_err(bad)?;
         let o = &self.options;
         if !(o.gap_periods.is_finite() && o.gap_periods > 1.0) {
             return Err(bad(format!(

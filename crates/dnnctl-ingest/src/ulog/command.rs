@@ -24,7 +24,7 @@ pub(super) fn read_command(
     if !use_q && !euler.iter().all(Option::is_some) {
         return Err(r.field_error(cc.topic, "q_d[4] (or pitch_body and roll_body)"));
     }
-    let (zc, zf, zname) = z_command(r, &cc, mapping, series)?;
+    let (zc, zf, zname) = z_command(r, &cc, mapping)?;
     let zt = r.times(&zc)?;
     let zsign = if zf.name == "thrust" { 1.0 } else { -1.0 };
     let status = r.log.topics.iter().find(|t| t.label() == "vehicle_status");
@@ -139,7 +139,6 @@ fn z_command<'a>(
     r: &Reader<'a>,
     cc: &Columns<'a>,
     mapping: &Mapping,
-    series: &mut LogSeries,
 ) -> Result<(Columns<'a>, &'a parse::Field, String), IngestError> {
     let z_kind = mapping.ulog.z_command;
     let lps = r
@@ -168,11 +167,6 @@ fn z_command<'a>(
         }
         _ => {
             let f = r.need(cc, &["thrust_body[2]", "thrust"])?;
-            series.warnings.push(format!(
-                "the z command is the collective thrust {} (normalized, not a vertical velocity \
-                 in m/s)",
-                f.name
-            ));
             (
                 Columns {
                     topic: cc.topic,

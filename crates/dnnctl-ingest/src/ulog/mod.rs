@@ -36,6 +36,7 @@ pub mod attitude;
 mod clock;
 mod command;
 mod modes;
+pub mod throttle;
 pub use dnnctl_logs::ulog as parse;
 
 pub use modes::{flight_mode, flight_modes, nav_state_name};
@@ -212,7 +213,8 @@ pub fn read_ulog_log(
     let mut gaps: BTreeMap<String, u64> = BTreeMap::new();
     let (pose, pose_role) = read_pose(&r, mapping, &mut series, &mut gaps)?;
     let (reference, ref_role) = read_reference(&r, mapping, &mut series, &mut gaps)?;
-    let (command, cmd_role, modes) = command::read_command(&r, mapping, &mut series, &mut gaps)?;
+    let (mut command, mut cmd_role, modes) =
+        command::read_command(&r, mapping, &mut series, &mut gaps)?;
     for (what, s) in [
         ("pose", &pose.t_s),
         ("reference", &reference.t_s),
@@ -228,6 +230,17 @@ pub fn read_ulog_log(
                 topics: r.listing(),
             });
         }
+    }
+    if cmd_role.fields[2].contains("thrust") {
+        let z = throttle::read_thrust(&mapping.ulog, &pose, &mut command).map_err(|what| {
+            IngestError::Topic {
+                path: r.path.to_path_buf(),
+                what,
+                topics: r.listing(),
+            }
+        })?;
+        cmd_role.fields[2] = z.field(&cmd_role.fields[2]);
+        series.warnings.push(z.warning(&cmd_role.fields[2]));
     }
     series.pose = pose;
     series.reference = reference;
