@@ -4,11 +4,12 @@
 //! of the mapping, in N with the hover throttle estimated from the log (the estimate and its
 //! source in the warning), and normalised without the hover thrust.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use dnnctl_ingest::series::LogSeries;
 
 use crate::python::{python, python_script};
+use crate::util::identify::{identify, value};
 use crate::util::{fly_to, ok, repo_root, tempdir};
 
 /// The x500's hover: 2.0 kg at standard gravity, N; and the throttle the ULog logs it at.
@@ -45,16 +46,24 @@ fn same_z(series: &LogSeries, want: &[f64], rel: f64) {
     }
 }
 
-#[test]
-fn a_ulog_normalised_thrust_is_read_in_newtons_with_its_hover_value() {
-    let dir = tempdir();
-    let d = dir.path();
+fn x500() -> String {
+    let p = repo_root().join("data/vehicles/px4_x500.toml");
+    p.to_string_lossy().into_owned()
+}
+
+/// The x500's 30 s eight as `fly`'s CSV and as a ULog of normalised thrust.
+fn x500_flight(d: &Path) -> (PathBuf, PathBuf) {
     let csv = d.join("eight.csv");
-    let x500 = repo_root().join("data/vehicles/px4_x500.toml");
-    let x500 = x500.to_str().unwrap();
     fly_to(
         &csv,
-        &["--trajectory", "eight", "--hover", "2", "--vehicle", x500],
+        &[
+            "--trajectory",
+            "eight",
+            "--hover",
+            "2",
+            "--vehicle",
+            &x500(),
+        ],
     );
     let log = d.join("eight.ulg");
     ok(python()
@@ -66,6 +75,13 @@ fn a_ulog_normalised_thrust_is_read_in_newtons_with_its_hover_value() {
             "--thrust",
         ])
         .args([HOVER_THROTTLE.to_string(), HOVER_N.to_string()]));
+    (csv, log)
+}
+
+#[test]
+fn a_ulog_normalised_thrust_is_read_in_newtons_with_its_hover_value() {
+    let dir = tempdir();
+    let (csv, log) = x500_flight(dir.path());
     let thrust = flown_thrust(&csv);
     // thrust_body is float32: the round trip within its precision.
     let given = read(
@@ -116,4 +132,31 @@ fn a_ulog_normalised_thrust_is_read_in_newtons_with_its_hover_value() {
         warned.contains("normalised (0 to 1)") && warned.contains("set ulog.hover_thrust_n"),
         "{warned}"
     );
+}
+
+/// `identify --base x500.toml` on the ULog: the thrust read in N with the base's hover
+/// thrust; the latency and the attitude loop found, the mass left at the base's (the scaled
+/// thrust can only give the mass it assumes), with that reason.
+#[test]
+fn identify_reads_a_ulog_thrust_with_the_base_hover_and_leaves_the_mass_at_the_base() {
+    let dir = tempdir();
+    let d = dir.path();
+    let (_, log) = x500_flight(d);
+    let map = d.join("thrust.toml");
+    std::fs::write(&map, "[ulog]\nz_command = \"thrust\"\n").unwrap();
+    let m = map.to_string_lossy().into_owned();
+    let (_, report) = identify(d, &[log], &["--mapping", &m, "--base", &x500()]);
+    let (mass, status) = value(&report, "mass_kg");
+    assert_eq!((mass, status.as_str()), (2.0, "base"), "{report:#}");
+    let text = report["not_identified"].to_string();
+    assert!(
+        text.contains("scaled to N by an assumed hover thrust"),
+        "{text}"
+    );
+    let (l, status) = value(&report, "latency_s");
+    assert_eq!(status, "identified", "{report:#}");
+    assert!((l - 0.02).abs() <= 0.01 + 1e-9, "latency {l}");
+    let (wn, status) = value(&report, "attitude_natural_frequency_rad_s");
+    assert_eq!(status, "identified", "{report:#}");
+    assert!((wn - 8.0).abs() <= 0.8, "wn {wn}");
 }

@@ -254,6 +254,7 @@ pub(crate) fn thrust(
     d: &mut Decisions<'_>,
     segments: &[Segment],
     known: &Known,
+    assumed: Option<&str>,
 ) -> Option<ThrustFit> {
     d.note(
         "vertical_velocity_gain_1_s",
@@ -265,7 +266,11 @@ pub(crate) fn thrust(
                 "identified: vertical acceleration against the delayed thrust command times cos(roll) cos(pitch); {}; thrust command std {:.4} N about a mean of {:.4} N",
                 fit_text(&v.quality), v.command_std_n, v.command_mean_n
             );
-            d.set_gated("mass_kg", vec![v.mass_kg], src, thrust_gates(&v));
+            let gate = match assumed {
+                Some(why) => Err(why.to_string()),
+                None => thrust_gates(&v),
+            };
+            d.set_gated("mass_kg", vec![v.mass_kg], src, gate);
             Some(v)
         }
         Err(e) => {

@@ -55,6 +55,9 @@ pub struct FlightLog {
     pub command: Vec<[f64; 3]>,
     /// The controller's errors and commands (as `ingest` resamples them), for the PID fit.
     pub pid_segments: Vec<ControlSegment>,
+    /// Why the thrust command cannot give the mass, when it cannot: a normalised thrust
+    /// scaled to N by an assumed hover thrust (the thrust balance then returns that mass).
+    pub thrust_assumed: Option<String>,
 }
 
 /// Everything `identify` found.
@@ -114,7 +117,10 @@ pub fn identify(logs: &[FlightLog], base: &Vehicle) -> Result<Report, IdentError
     let known = fits::known(&d, period);
     let (vertical, thrust) = match base.z_command() {
         ZCommand::VerticalVelocity => (fits::vertical(&mut d, &segments, &known), None),
-        ZCommand::Thrust => (None, fits::thrust(&mut d, &segments, &known)),
+        ZCommand::Thrust => {
+            let assumed = logs.iter().find_map(|l| l.thrust_assumed.as_deref());
+            (None, fits::thrust(&mut d, &segments, &known, assumed))
+        }
     };
     // The drag with the mass as decided (a thrust-commanded vehicle's identified one).
     let known = fits::known(&d, period);

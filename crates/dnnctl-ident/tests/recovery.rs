@@ -49,6 +49,7 @@ fn log_of(config: &SimConfig, shape: Shape, plane: Plane, seed: u64) -> FlightLo
                 })
                 .collect(),
         }],
+        thrust_assumed: None,
     }
 }
 

@@ -17,6 +17,7 @@ use dnnctl_ident::{FlightLog, Report};
 use dnnctl_ingest::mapping::Mapping;
 use dnnctl_ingest::series::LogSeries;
 use dnnctl_report::Series;
+use dnnctl_sim::params::ZCommand;
 use dnnctl_sim::pid::{Pid, PidGains};
 use dnnctl_sim::sim::{simulate, SimConfig, StopReason};
 use dnnctl_sim::vehicle::Vehicle;
@@ -267,16 +268,44 @@ fn read_logs(
     let bar = progress.start(Stage::ReadLogs, total);
     let mut done = 0u64;
     let mut read = Vec::new();
+    let mapping = with_base_hover(config);
     for s in &sources {
-        let series = dnnctl_ingest::ingest::read_source(s, &config.mapping, false, &mut |b| {
+        let series = dnnctl_ingest::ingest::read_source(s, &mapping, false, &mut |b| {
             bar.set_position(done + b)
         })?;
         done += dnnctl_ingest::ingest::total_bytes(std::slice::from_ref(s));
-        let log = flight_log(&series, &s.files[0], &config.mapping)?;
+        let log = flight_log(&series, &s.files[0], &mapping)?;
         read.push((series, log));
     }
     bar.finish();
     Ok(read)
+}
+
+/// The mapping, with a thrust-commanded base's hover thrust (its mass times the mass factor
+/// and gravity) as `[ulog] hover_thrust_n` when the mapping gives none, so that a ULog's
+/// normalised thrust is read in N as the vehicle file takes it.
+fn with_base_hover(config: &IdentifyConfig) -> Mapping {
+    let mut m = config.mapping.clone();
+    let b = &config.base;
+    if b.z_command() == ZCommand::Thrust && m.ulog.hover_thrust_n.is_none() {
+        m.ulog.hover_thrust_n =
+            Some(b.get("mass_kg") * b.get("mass_factor") * b.get("gravity_m_s2"));
+    }
+    m
+}
+
+/// Why a log's thrust command cannot give the mass: a ULog's normalised thrust read in N
+/// (its command field `... / HOVER_THROTTLE * HOVER_N N`, `dnnctl_ingest::ulog::throttle`)
+/// is scaled by an assumed hover thrust, and the thrust balance returns that mass.
+fn thrust_assumed(series: &LogSeries) -> Option<String> {
+    let z = &series.roles[2].fields[2];
+    (z.contains("thrust") && z.contains(" / ") && z.ends_with(" N")).then(|| {
+        format!(
+            "the thrust command of {} is a normalised thrust scaled to N by an assumed hover \
+             thrust ({z}): the thrust balance can only return the mass that hover thrust assumes",
+            series.name
+        )
+    })
 }
 
 fn flight_log(series: &LogSeries, path: &Path, mapping: &Mapping) -> Result<FlightLog> {
@@ -299,6 +328,7 @@ fn flight_log(series: &LogSeries, path: &Path, mapping: &Mapping) -> Result<Flig
         command_t_s: series.command.t_s.clone(),
         command: series.command.u.clone(),
         pid_segments: resampled.segments,
+        thrust_assumed: thrust_assumed(series),
     })
 }
 

@@ -400,6 +400,7 @@ mod tests {
             command_t_s: t.clone(),
             command: vec![[0.0; 3]; t.len()],
             pid_segments: Vec::new(),
+            thrust_assumed: None,
         }
     }
 
