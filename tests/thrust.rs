@@ -2,8 +2,8 @@
 //! heavier true mass and some drag flies the training flights (the PID's z loop commanding
 //! thrust in newtons), which ingest, pretrain and evaluate take as they are, and `identify
 //! --base data/vehicles/px4_x500.toml` recovers the vehicle; a base whose thrust cannot lift
-//! it is refused, naming both numbers. At 100 Hz: the control rate does not yet travel
-//! through the dataset and the model (issue 21 item 3).
+//! it is refused, naming both numbers. At 100 Hz; at 50 Hz, with shadow mode and the C ABI:
+//! `tests/thrust_50hz.rs`. The flights and the training: `tests/util/thrust.rs`.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -11,64 +11,12 @@ use std::path::{Path, PathBuf};
 use serde_json::Value;
 
 use crate::util::identify::{value, vehicle_file_from};
+use crate::util::thrust::{fly_logs, ingest_and_pretrain, x500 as base};
 use crate::util::*;
-
-fn base() -> PathBuf {
-    repo_root().join("data/vehicles/px4_x500.toml")
-}
 
 /// The x500 base file with some values replaced.
 fn x500_with(dir: &Path, name: &str, values: &[(&str, f64)]) -> PathBuf {
     vehicle_file_from(&base(), dir, name, values)
-}
-
-/// An eight in xy and a circle in xz at 1 m/s, and a circle in xy at 2 m/s (the fast
-/// circle of the test set is otherwise beyond the nets' training range: DNN0 flew it at 2.5
-/// m without), 60 s each, by the PID on `vehicle`.
-fn fly_logs(dir: &Path, vehicle: &Path) -> Vec<PathBuf> {
-    let mut logs = Vec::new();
-    let flights = [
-        ("eight", "xy", "1", "1"),
-        ("circle", "xz", "1", "2"),
-        ("circle", "xy", "2", "3"),
-    ];
-    for (shape, plane, speed, seed) in flights {
-        let out = dir.join(format!("{shape}_{plane}_{speed}.mcap"));
-        ok(dnnctl()
-            .args(["--quiet", "fly", "--trajectory", shape, "--plane", plane])
-            .args(["--speed", speed])
-            .args([
-                "--duration",
-                "60",
-                "--hover",
-                "2",
-                "--seed",
-                seed,
-                "--vehicle",
-            ])
-            .arg(vehicle)
-            .arg("-o")
-            .arg(&out));
-        logs.push(out);
-    }
-    logs
-}
-
-/// The mean MAE per (controller, trajectory) of an `evaluate --json` run.
-fn maes(out: &std::process::Output) -> Vec<(String, String, f64)> {
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
-    v["groups"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|g| {
-            (
-                g["controller"].as_str().unwrap().to_string(),
-                g["trajectory"].as_str().unwrap().to_string(),
-                g["mae_m"]["mean"].as_f64().unwrap_or(f64::NAN),
-            )
-        })
-        .collect()
 }
 
 #[test]
@@ -77,19 +25,7 @@ fn a_thrust_commanded_vehicle_flies_ingests_pretrains_evaluates_and_is_identifie
     let d = dir.path();
     let truth = x500_with(d, "truth", &[("mass_kg", 2.3), ("drag_n_s_per_m", 0.2)]);
     let logs = fly_logs(d, &truth);
-    let dataset = d.join("dataset.parquet");
-    ok(dnnctl()
-        .args(["--quiet", "ingest", "--samples-per-axis", "6000", "-o"])
-        .arg(&dataset)
-        .args(&logs));
-    let model = d.join("dnn0.json");
-    ok(dnnctl()
-        .args(["--quiet", "pretrain", "--dataset"])
-        .arg(&dataset)
-        .arg("-o")
-        .arg(&model)
-        .arg("--vehicle")
-        .arg(&truth));
+    let (_, model) = ingest_and_pretrain(d, &logs, 6000, &truth);
     // The model's z command limit is the vehicle's maximum thrust, in N.
     let m: Value = serde_json::from_str(&fs::read_to_string(&model).unwrap()).unwrap();
     let text = m.to_string();
@@ -113,7 +49,7 @@ fn a_thrust_commanded_vehicle_flies_ingests_pretrains_evaluates_and_is_identifie
         .arg(d.join("reports"))
         .arg("--vehicle")
         .arg(&truth));
-    let rows = maes(&out);
+    let rows = evaluate_maes(&out);
     for (c, t, mae) in &rows {
         eprintln!("evaluate on the thrust-commanded x500: {c} {t}: MAE {mae:.4} m");
     }

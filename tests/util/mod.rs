@@ -7,6 +7,7 @@ use std::process::{Command, Output};
 
 pub mod identify;
 pub mod shadow;
+pub mod thrust;
 
 /// The built `dnnctl` binary.
 pub fn dnnctl() -> Command {
@@ -314,4 +315,22 @@ pub fn model() -> PathBuf {
         })
         .1
         .clone()
+}
+
+/// The mean MAE of each (controller, trajectory) of an `evaluate --json` run (NaN where a
+/// row has none).
+pub fn evaluate_maes(out: &Output) -> Vec<(String, String, f64)> {
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    v["groups"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| {
+            (
+                g["controller"].as_str().unwrap().to_string(),
+                g["trajectory"].as_str().unwrap().to_string(),
+                g["mae_m"]["mean"].as_f64().unwrap_or(f64::NAN),
+            )
+        })
+        .collect()
 }

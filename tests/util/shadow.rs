@@ -3,7 +3,8 @@
 //! (`tests/controller_out.rs` for the C example, `tests/interop/controller_out.rs` for the
 //! Python module).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::Command;
 use std::sync::OnceLock;
 
 use super::{dnnctl, ok, small_dataset, tempdir};
@@ -14,6 +15,20 @@ pub struct Shadow {
     pub model: PathBuf,
     pub log: PathBuf,
     pub steps: PathBuf,
+}
+
+/// `dnnctl --quiet evaluate --open-loop --name NAME --model MODEL --log LOG --reports
+/// REPORTS`: shadow mode, its report in `REPORTS/NAME` (`steps.csv` among it).
+pub fn shadow_cmd(name: &str, model: &Path, log: &Path, reports: &Path) -> Command {
+    let mut cmd = dnnctl();
+    cmd.args(["--quiet", "evaluate", "--open-loop", "--name", name])
+        .arg("--model")
+        .arg(model)
+        .arg("--log")
+        .arg(log)
+        .arg("--reports")
+        .arg(reports);
+    cmd
 }
 
 /// A small DNN0, a 120 s PID flight and its shadow-mode replay, made once per test binary.
@@ -34,20 +49,12 @@ pub fn shadow() -> &'static Shadow {
             .args(["--quiet", "fly", "--trajectory", "circle", "--speed", "1.5"])
             .args(["--duration", "120", "-o"])
             .arg(&log));
-        ok(dnnctl()
-            .args([
-                "--quiet",
-                "evaluate",
-                "--open-loop",
-                "--name",
-                "shadow",
-                "--model",
-            ])
-            .arg(&model)
-            .arg("--log")
-            .arg(&log)
-            .arg("--reports")
-            .arg(dir.join("reports")));
+        ok(&mut shadow_cmd(
+            "shadow",
+            &model,
+            &log,
+            &dir.join("reports"),
+        ));
         let steps = dir.join("reports/shadow/steps.csv");
         Shadow {
             _dir: tmp,
