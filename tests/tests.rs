@@ -24,3 +24,4 @@ mod readme;
 mod reproduce;
 mod seeds;
 mod thrust;
+mod thrust_50hz;
