@@ -5,6 +5,7 @@
 //! (a 100 Hz base) recovers the vehicle, its rate and latency, and the PID it writes flies
 //! the true vehicle as the true PID does. Shadow mode on a 50 Hz thrust log gives the
 //! thrust-commanding nets' commands, and the C ABI, told it steps at 50 Hz, the same bits.
+//! Ingest's vertical-velocity warning stays off these thrust logs.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -297,4 +298,65 @@ fn shadow_mode_and_the_c_abi_command_the_same_thrust_bit_for_bit_at_50_hz() {
         let msg = String::from_utf8_lossy(&buf[..n.min(1023)]).into_owned();
         assert!(msg.contains("50 Hz") && msg.contains("100 Hz"), "{msg}");
     }
+}
+
+/// `ingest`'s warnings (the manifest's) about the vertical-velocity limit, for `log`.
+fn vertical_velocity_warnings(dir: &Path, log: &Path) -> Vec<String> {
+    let dataset = dir.join(format!(
+        "{}.parquet",
+        log.file_stem().unwrap().to_string_lossy()
+    ));
+    ok(&mut ingest_cmd(
+        log,
+        None,
+        &dataset,
+        &["--samples-per-axis", "500"],
+    ));
+    manifest(&dataset)["logs"][0]["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap().to_string())
+        .filter(|w| w.contains("vertical-velocity command"))
+        .collect()
+}
+
+/// A copy of the CSV `log` with the column `name` times `factor`.
+fn scaled_column(log: &Path, name: &str, factor: f64, out: &Path) {
+    let text = fs::read_to_string(log).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let c = header.split(',').position(|h| h == name).unwrap();
+    let mut scaled = format!("{header}\n");
+    for line in lines {
+        let mut cells: Vec<String> = line.split(',').map(String::from).collect();
+        cells[c] = (cells[c].parse::<f64>().unwrap() * factor).to_string();
+        scaled.push_str(&cells.join(","));
+        scaled.push('\n');
+    }
+    fs::write(out, scaled).unwrap();
+}
+
+/// The vertical-velocity warning follows the z command: absent on the thrust logs (about
+/// 22.6 N at every step), present on a vertical-velocity log in cm/s read as m/s.
+#[test]
+fn ingest_warns_of_the_vertical_velocity_limit_only_on_a_vertical_velocity_command() {
+    let f = fixture();
+    for log in &f.logs {
+        let w = vertical_velocity_warnings(&f.dir, log);
+        assert!(w.is_empty(), "{}: {w:?}", log.display());
+    }
+    let dir = tempdir();
+    let d = dir.path();
+    let log = d.join("bebop.csv");
+    ok(dnnctl()
+        .args(["--quiet", "fly", "--trajectory", "circle", "--plane", "xz"])
+        .args(["--duration", "20", "-o"])
+        .arg(&log));
+    assert!(vertical_velocity_warnings(d, &log).is_empty());
+    let cm = d.join("bebop_cm_s.csv");
+    scaled_column(&log, "cmd_vz_m_s", 100.0, &cm);
+    let w = vertical_velocity_warnings(d, &cm);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("beyond dnnctl's limit of 1 m/s"), "{w:?}");
 }

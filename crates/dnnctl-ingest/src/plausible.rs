@@ -3,10 +3,11 @@
 //! manifest; none is an error, since a log may really be like that.
 
 use crate::resample::Resampled;
-use crate::series::LogSeries;
+use crate::series::{LogSeries, ZCommandKind};
 
 /// dnnctl's command limits (the vehicle of `dnnctl-sim`, `VehicleParams::default()`): 25
-/// degrees of tilt per axis, 1 m/s vertical speed.
+/// degrees of tilt per axis, 1 m/s vertical speed (a vertical-velocity z command only: a
+/// thrust, [`z_is_thrust`], is not held to it).
 pub const MAX_TILT_RAD: f64 = 25.0 * std::f64::consts::PI / 180.0;
 pub const MAX_VERTICAL_SPEED_M_S: f64 = 1.0;
 /// Errors beyond this look like a unit or frame mix-up (mm as m, NED as ENU), m.
@@ -14,6 +15,25 @@ pub const MAX_PLAUSIBLE_ERROR_M: f64 = 3.0;
 
 fn max_abs(it: impl Iterator<Item = f64>) -> f64 {
     it.fold(0.0, |m, x| m.max(x.abs()))
+}
+
+/// Whether the z commands `z` are a thrust (newtons or normalised), to which the
+/// vertical-velocity limit does not apply: as the log declares, else when every one is
+/// positive. A flight's vertical-velocity command takes both signs (its PID answers noise
+/// about the reference's height); a rotor's collective thrust is never below zero, and in
+/// flight never zero.
+pub fn z_is_thrust(kind: ZCommandKind, mut z: impl Iterator<Item = f64>) -> bool {
+    match kind {
+        ZCommandKind::Thrust => true,
+        ZCommandKind::VerticalVelocity => false,
+        ZCommandKind::Undeclared => {
+            let mut any = false;
+            z.all(|u| {
+                any = true;
+                u > 0.0
+            }) && any
+        }
+    }
 }
 
 /// The warnings for one log.
@@ -38,7 +58,7 @@ pub fn warnings(series: &LogSeries, r: &Resampled) -> Vec<String> {
         }
     }
     let mz = max_abs(steps().map(|u| u[2]));
-    if mz > MAX_VERTICAL_SPEED_M_S {
+    if mz > MAX_VERTICAL_SPEED_M_S && !z_is_thrust(series.z_command, steps().map(|u| u[2])) {
         out.push(format!(
             "the vertical-velocity command reaches {mz:.3} m/s, beyond dnnctl's limit of \
              {MAX_VERTICAL_SPEED_M_S} m/s"
@@ -72,4 +92,22 @@ pub fn warnings(series: &LogSeries, r: &Resampled) -> Vec<String> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_z_command_is_a_thrust_as_declared_else_when_positive_at_every_step() {
+        let thrust = [22.1, 22.6, 23.0];
+        let velocity = [0.4, -1.5, 2.0];
+        let k = |kind, z: &[f64]| z_is_thrust(kind, z.iter().copied());
+        assert!(k(ZCommandKind::Undeclared, &thrust));
+        assert!(!k(ZCommandKind::Undeclared, &velocity));
+        assert!(!k(ZCommandKind::Undeclared, &[0.3, 0.0, 0.2]));
+        assert!(!k(ZCommandKind::Undeclared, &[]));
+        assert!(!k(ZCommandKind::VerticalVelocity, &thrust));
+        assert!(k(ZCommandKind::Thrust, &velocity));
+    }
 }

@@ -20,11 +20,25 @@ pub struct PoseSeries {
 }
 
 /// The commands, one per control step: `[x axis (pitch), y axis (roll), z axis (vertical
-/// velocity)]`.
+/// velocity or thrust, [`ZCommandKind`])]`.
 #[derive(Debug, Clone, Default)]
 pub struct CommandSeries {
     pub t_s: Vec<f64>,
     pub u: Vec<[f64; 3]>,
+}
+
+/// What a log's z command is, as its reader or mapping declares it. Only the plausibility
+/// warnings ([`crate::plausible`]) read it: the nets learn the command as it is, either way.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum ZCommandKind {
+    /// The log does not say: a z command positive at every step is taken as a thrust (a
+    /// flight's vertical-velocity command takes both signs; a rotor's thrust never does).
+    #[default]
+    Undeclared,
+    /// A vertical velocity, m/s up.
+    VerticalVelocity,
+    /// A collective thrust (newtons, or normalised).
+    Thrust,
 }
 
 /// One log's three roles.
@@ -53,4 +67,6 @@ pub struct LogSeries {
     /// The flight mode of each command step, when the log records one (ULog's
     /// `vehicle_status.nav_state`); empty otherwise.
     pub step_modes: Vec<String>,
+    /// What the z command is, when the log or its mapping says.
+    pub z_command: ZCommandKind,
 }

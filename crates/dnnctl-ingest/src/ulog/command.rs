@@ -154,6 +154,7 @@ fn z_command<'a>(
                 bytes: r.bytes,
             };
             let f = t.field("vz").expect("checked above");
+            series.z_command = ZCommandKind::VerticalVelocity;
             (c, f, format!("-{}.vz (m/s up)", t.label()))
         }
         (UlogZCommand::Velocity, None) => {
@@ -168,6 +169,7 @@ fn z_command<'a>(
         }
         _ => {
             let f = r.need(cc, &["thrust_body[2]", "thrust"])?;
+            series.z_command = ZCommandKind::Thrust;
             series.warnings.push(format!(
                 "the z command is the collective thrust {} (normalized, not a vertical velocity \
                  in m/s)",

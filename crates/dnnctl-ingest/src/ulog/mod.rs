@@ -26,7 +26,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::mapping::{Mapping, UlogZCommand};
-use crate::series::{CommandSeries, LogSeries, PoseSeries, RoleSource};
+use crate::series::{CommandSeries, LogSeries, PoseSeries, RoleSource, ZCommandKind};
 use crate::{rows, IngestError, TopicListing};
 use dnnctl_frames::clock::rate_and_span;
 use dnnctl_frames::rotation::{euler_of, ned_to_enu};
