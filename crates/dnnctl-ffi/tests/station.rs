@@ -34,19 +34,7 @@ fn fly_through_the_abi(duration_s: f64) -> (f64, Vec<[f64; 3]>) {
         let mut pid = null_mut();
         assert_eq!(dnnctl_pid_new(std::ptr::null(), &mut pid), DnnctlStatus::Ok);
         let mut flight = node_loop::fly_as_a_node(FAST_CIRCLE, duration_s, 3, |tick| {
-            let r = node_loop::sample(tick.trajectory, tick.t_s);
-            let mut u = [0.0; 3];
-            let s = dnnctl_pid_step(
-                pid,
-                tick.latest.position_m.as_ptr(),
-                tick.velocity_m_s.as_ptr(),
-                tick.latest.euler_rad[2],
-                r.position_m.as_ptr(),
-                r.velocity_m_s.as_ptr(),
-                u.as_mut_ptr(),
-            );
-            assert_eq!(s, DnnctlStatus::Ok);
-            u
+            node_loop::pid_command(pid, tick)
         });
         // After the end: refused, nothing flown.
         assert_eq!(
@@ -80,13 +68,7 @@ fn a_flight_stepped_through_the_abi_is_simulate_bit_for_bit() {
     );
     let flight = simulate(&config, &trajectory, &mut pid, &mut |_| {}).unwrap();
     let expected = mean_position_error_m(&flight, 2.0).unwrap();
-    assert_eq!(commands.len(), flight.steps.len());
-    for (k, (u, s)) in commands.iter().zip(&flight.steps).enumerate() {
-        let c = s.command;
-        // The simulator records the clamped command; the PID's are within the limits.
-        let recorded = [c.pitch_rad, c.roll_rad, c.vertical_velocity_m_s];
-        assert_eq!(u.map(f64::to_bits), recorded.map(f64::to_bits), "step {k}");
-    }
+    assert_eq!(node_loop::first_differing_step(&commands, &flight), None);
     assert_eq!(
         mae.to_bits(),
         expected.to_bits(),

@@ -4,12 +4,13 @@
 //! velocity estimator, the trajectory handed to the caller's controller with the latest
 //! sample and the estimate, its command into the simulator.
 
-use std::ffi::CString;
+use std::ffi::{c_char, CString};
 use std::ptr::null_mut;
 
 use dnnctl_ffi::simulator::*;
 use dnnctl_ffi::station::*;
 use dnnctl_ffi::DnnctlStatus;
+use dnnctl_sim::sim::Flight;
 
 /// What one control step's controller is given.
 pub struct Tick<'a> {
@@ -38,6 +39,9 @@ impl Drop for NodeFlight {
     }
 }
 
+// Each test binary uses a part of this module (station_thrust.rs not this function,
+// abi_ahead.rs not the PID's): dead code in the others.
+#[allow(dead_code)]
 /// Flies `trajectory_json` for `duration_s` (seed `seed`, the built-in vehicle) with the
 /// command `controller` gives at each control step.
 ///
@@ -47,12 +51,33 @@ pub unsafe fn fly_as_a_node(
     trajectory_json: &str,
     duration_s: f64,
     seed: u64,
+    controller: impl FnMut(&Tick) -> [f64; 3],
+) -> NodeFlight {
+    fly_vehicle_as_a_node(
+        std::ptr::null(),
+        trajectory_json,
+        duration_s,
+        seed,
+        controller,
+    )
+}
+
+/// As [`fly_as_a_node`], on the vehicle file at `vehicle_path` (NULL: the built-in one),
+/// at its control rate.
+///
+/// # Safety
+/// `vehicle_path` must be NULL or a NUL-terminated string; otherwise as [`fly_as_a_node`].
+pub unsafe fn fly_vehicle_as_a_node(
+    vehicle_path: *const c_char,
+    trajectory_json: &str,
+    duration_s: f64,
+    seed: u64,
     mut controller: impl FnMut(&Tick) -> [f64; 3],
 ) -> NodeFlight {
     let spec = CString::new(trajectory_json).unwrap();
     let (mut sim, mut vel, mut traj) = (null_mut(), null_mut(), null_mut());
     assert_eq!(
-        dnnctl_sim_new(std::ptr::null(), spec.as_ptr(), duration_s, seed, &mut sim),
+        dnnctl_sim_new(vehicle_path, spec.as_ptr(), duration_s, seed, &mut sim),
         DnnctlStatus::Ok
     );
     assert_eq!(dnnctl_velocity_new(10, &mut vel), DnnctlStatus::Ok);
@@ -104,4 +129,45 @@ pub unsafe fn sample(trajectory: *mut DnnctlTrajectory, t_s: f64) -> DnnctlRefer
         DnnctlStatus::Ok
     );
     r
+}
+
+#[allow(dead_code)]
+/// The command of the ABI's PID `pid` for `tick`: the latest sample's position and yaw, the
+/// estimated velocity and the reference at the tick's time.
+///
+/// # Safety
+/// `pid` must be a live handle; `tick` as [`fly_as_a_node`] gives it.
+pub unsafe fn pid_command(pid: *mut DnnctlPid, tick: &Tick) -> [f64; 3] {
+    let r = sample(tick.trajectory, tick.t_s);
+    let mut u = [0.0; 3];
+    let s = dnnctl_pid_step(
+        pid,
+        tick.latest.position_m.as_ptr(),
+        tick.velocity_m_s.as_ptr(),
+        tick.latest.euler_rad[2],
+        r.position_m.as_ptr(),
+        r.velocity_m_s.as_ptr(),
+        u.as_mut_ptr(),
+    );
+    assert_eq!(s, DnnctlStatus::Ok);
+    u
+}
+
+#[allow(dead_code)]
+/// The first control step whose command through the ABI (`commands`) is not, to the bit,
+/// the one `simulate` recorded in `flight` (the clamped command; the PID's are within the
+/// limits); `None` when every one is and there are as many.
+pub fn first_differing_step(commands: &[[f64; 3]], flight: &Flight) -> Option<usize> {
+    let recorded = flight.steps.iter().map(|s| {
+        let c = s.command;
+        [c.pitch_rad, c.roll_rad, c.vertical_velocity_m_s].map(f64::to_bits)
+    });
+    let mut k = 0;
+    for (u, r) in commands.iter().zip(recorded) {
+        if u.map(f64::to_bits) != r {
+            return Some(k);
+        }
+        k += 1;
+    }
+    (commands.len() != flight.steps.len()).then_some(k)
 }
