@@ -26,3 +26,4 @@ mod readme;
 mod reproduce;
 mod seeds;
 mod thrust;
+mod thrust_50hz;
