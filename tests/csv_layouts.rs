@@ -186,11 +186,26 @@ fn incomplete_attitude_and_command_keys_are_refused_before_reading() {
             &format!("{CMD}\ncommand_z = \"cmd[2]\""),
             "csv.command_z goes with command_quaternion",
         ),
-        ("", "csv.command: expected 3 column names"),
+        (
+            "command = [\"cmd[0]\"]",
+            "csv.command: expected 3 column names",
+        ),
     ] {
         let o = ingest_mapped(&good, &mapping(d, P, extra), &out, false);
         refused(&o, &["map.toml", want]);
     }
+    // No command key at all is a tracking log: ingest refuses it, naming the log (on main:
+    // "csv.command: expected 3 column names, found 0").
+    let o = ingest_mapped(&good, &mapping(d, P, ""), &out, false);
+    refused(
+        &o,
+        &[
+            "good.csv",
+            "the log has no commands",
+            "csv.command = [x, y, z]",
+        ],
+    );
+    assert!(!out.exists());
     // Euler columns without their unit or convention.
     let text = std::fs::read_to_string(mapping(d, P, CMD)).unwrap();
     let euler = text.replace(

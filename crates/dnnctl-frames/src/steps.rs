@@ -13,7 +13,8 @@ pub struct ControlSegment {
     pub e_m: Vec<[f64; 3]>,
     /// Its rate, m/s.
     pub edot_m_s: Vec<[f64; 3]>,
-    /// The command per axis: `[pitch, roll, vertical velocity]` (rad, rad, m/s).
+    /// The command per axis: `[pitch, roll, vertical velocity]` (rad, rad, m/s); empty in a
+    /// tracking log's segments (a log without commands: its steps are the reference's).
     pub u: Vec<[f64; 3]>,
 }
 

@@ -137,6 +137,17 @@ pub enum IngestError {
         periods: f64,
         limit_periods: f64,
     },
+    /// A log without commands (a tracking log) given to `ingest`: a dataset pairs each
+    /// step's tracking errors with the command that answered them.
+    #[error(
+        "{}: the log has no commands ({why}); a dataset pairs each control step's tracking \
+         errors with the command that answered them, so ingest needs the command columns \
+         (csv.command = [x, y, z], or csv.command_quaternion with csv.command_z); a tracking \
+         log can be flown as a reference (evaluate --log) or identified for what it gives \
+         (identify)",
+        path.display()
+    )]
+    NoCommands { path: PathBuf, why: String },
     /// A mapping file (TOML) or a mapping option that cannot be used.
     #[error("{}: {what}", path.display())]
     Mapping { path: PathBuf, what: String },

@@ -97,6 +97,12 @@ fn process(
     let (mut series, files) = provenance::beside(&inputs, || {
         read_source(s, &opts.mapping, opts.strict, progress)
     })?;
+    if let Some(why) = series.no_commands.take() {
+        return Err(IngestError::NoCommands {
+            path: s.files[0].clone(),
+            why,
+        });
+    }
     rows::drop_command_outliers(&mut series, &s.files[0], opts.strict)?;
     let resampled = resample::resample(&series, &opts.mapping.options)
         .map_err(|what| IngestError::invalid(s.files[0].clone(), what))?;

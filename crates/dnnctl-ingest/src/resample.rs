@@ -1,5 +1,8 @@
 //! From role series to per-step errors: resample the pose and the reference onto the command
-//! times, take the errors in the heading frame, and cut the log into segments at dropouts.
+//! times, take the errors in the heading frame, and cut the log into segments at dropouts. A
+//! tracking log (no commands, [`LogSeries::no_commands`]) is resampled onto its reference's
+//! times, its segments with the errors and no command (`u` empty): `identify` reports the
+//! logged flight's tracking error from them.
 //!
 //! Definitions (the tests recompute them independently):
 //! - Position and yaw at a command time: linear interpolation between the two samples around
@@ -138,7 +141,14 @@ pub fn resample(log: &LogSeries, opts: &Options) -> Result<Resampled, String> {
     };
     let pp = period(&log.pose.t_s, "pose")?;
     let rp = period(&log.reference.t_s, "reference")?;
-    let cp = period(&log.command.t_s, "command")?;
+    // The control steps: the commands', or in a tracking log (no commands) the reference's,
+    // whose segments then hold the errors and no command (`u` empty).
+    let (steps_t_s, what) = if log.has_commands() {
+        (&log.command.t_s, "command")
+    } else {
+        (&log.reference.t_s, "reference")
+    };
+    let cp = period(steps_t_s, what)?;
     let mk = |s, p| Cursor {
         s,
         j: 0,
@@ -179,7 +189,7 @@ pub fn resample(log: &LogSeries, opts: &Options) -> Result<Resampled, String> {
     let mut breaks = log.breaks_s.clone();
     breaks.sort_by(f64::total_cmp);
     let mut next_break = 0;
-    for (k, &t) in log.command.t_s.iter().enumerate() {
+    for (k, &t) in steps_t_s.iter().enumerate() {
         out.steps += 1;
         if let Some(lt) = last_t {
             if t - lt > opts.gap_periods * cp {
@@ -213,8 +223,67 @@ pub fn resample(log: &LogSeries, opts: &Options) -> Result<Resampled, String> {
             .push(rot([rp[0] - p[0], rp[1] - p[1], rp[2] - p[2]]));
         cur.edot_m_s
             .push(rot([rv[0] - v[0], rv[1] - v[1], rv[2] - v[2]]));
-        cur.u.push(log.command.u[k]);
+        if let Some(u) = log.command.u.get(k) {
+            cur.u.push(*u);
+        }
     }
     close(&mut cur, &mut out);
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mapping::Mapping;
+
+    /// A tracking log: 300 rows 10 ms apart, the pose 5 cm behind the reference in x.
+    fn tracking_log() -> LogSeries {
+        let map = Mapping::from_toml(
+            std::path::Path::new("m.toml"),
+            "[csv]\ntime = \"t\"\nposition = [\"x\", \"y\", \"z\"]\n\
+             reference_position = [\"rx\", \"ry\", \"rz\"]\n",
+        )
+        .expect("a mapping without command columns is a tracking log's");
+        let csv = map.csv.expect("the csv table");
+        assert!(!csv.has_commands());
+        let mut text = String::from("t,x,y,z,rx,ry,rz\n");
+        for k in 0..300 {
+            let x = 0.01 * k as f64;
+            text.push_str(&format!("{},{},0,1,{},0,1\n", k as f64 * 0.01, x - 0.05, x));
+        }
+        let path = std::path::Path::new("track.csv");
+        crate::read_csv_log("track", path, text.as_bytes(), &csv, true).unwrap()
+    }
+
+    #[test]
+    fn a_tracking_log_has_no_commands_and_is_resampled_at_its_references_times() {
+        let log = tracking_log();
+        assert!(!log.has_commands());
+        assert!(log
+            .no_commands
+            .as_deref()
+            .unwrap()
+            .contains("no command columns"));
+        assert!(log.command.t_s.is_empty() && log.command.u.is_empty());
+        assert_eq!(log.roles[2].source, "none (a tracking log)");
+        let r = resample(&log, &Options::default()).unwrap();
+        assert_eq!(r.steps, 300);
+        let seg = &r.segments[0];
+        assert!(seg.u.is_empty() && seg.len() > 290, "{}", seg.len());
+        for e in &seg.e_m {
+            assert!((e[0] - 0.05).abs() < 1e-9 && e[1].abs() < 1e-12, "{e:?}");
+        }
+    }
+
+    #[test]
+    fn a_mapping_with_one_or_two_command_columns_is_neither_commands_nor_none() {
+        let text = "[csv]\ntime = \"t\"\nposition = [\"x\", \"y\", \"z\"]\n\
+                    reference_position = [\"rx\", \"ry\", \"rz\"]\ncommand = [\"a\", \"b\"]\n";
+        let e = Mapping::from_toml(std::path::Path::new("m.toml"), text).unwrap_err();
+        let e = e.to_string();
+        assert!(
+            e.contains("m.toml") && e.contains("found 2") && e.contains("tracking log"),
+            "{e}"
+        );
+    }
 }

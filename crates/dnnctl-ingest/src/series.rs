@@ -53,4 +53,16 @@ pub struct LogSeries {
     /// The flight mode of each command step, when the log records one (ULog's
     /// `vehicle_status.nav_state`); empty otherwise.
     pub step_modes: Vec<String>,
+    /// Why the log has no commands (a tracking log: pose and reference only, as a
+    /// motion-capture export or a crazyflie-suite log records them); `None` when it has
+    /// them. Such a log is flown as a reference (`evaluate --log`) and identified for what
+    /// pose and reference give; `ingest` and shadow mode, which need commands, refuse it.
+    pub no_commands: Option<String>,
+}
+
+impl LogSeries {
+    /// Whether the log has commands (else it is a tracking log, [`LogSeries::no_commands`]).
+    pub fn has_commands(&self) -> bool {
+        self.no_commands.is_none()
+    }
 }

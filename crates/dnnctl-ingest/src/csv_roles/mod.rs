@@ -18,6 +18,10 @@ use crate::IngestError;
 use dnnctl_frames::clock::median_period;
 use dnnctl_logs::csv_in::Table;
 
+/// Why a CSV log whose mapping names no command columns has no commands.
+pub const NO_COMMAND_COLUMNS: &str = "the mapping names no command columns (csv.command, or \
+     csv.command_quaternion with csv.command_z): a tracking log, pose and reference only";
+
 /// The loss reason of a last line without a line end.
 pub const CUT_LAST_LINE: &str = "a last line without a line end (the file is cut)";
 
@@ -258,10 +262,17 @@ pub fn build(
     };
     let p = read(&plan.pose)?;
     let r = read(&plan.reference)?;
-    let mut c = read(&plan.command)?;
-    join_command(
-        tables, plan, map, options, strict, &mut lost, &mut gaps, &mut c,
-    )?;
+    let mut c = Rows {
+        t_s: Vec::new(),
+        vals: Vec::new(),
+        breaks_s: Vec::new(),
+    };
+    if map.has_commands() {
+        c = read(&plan.command)?;
+        join_command(
+            tables, plan, map, options, strict, &mut lost, &mut gaps, &mut c,
+        )?;
+    }
     let breaks_s: Vec<f64> = [&p, &r, &c]
         .iter()
         .flat_map(|rows| rows.breaks_s.iter().copied())
@@ -272,14 +283,19 @@ pub fn build(
         t_s: c.t_s.clone(),
         u: c.vals.iter().map(|v| command_of(map, v)).collect(),
     };
-    for (role, s, file) in [
+    let mut read_roles = vec![
         ("pose", &pose.t_s, plan.pose.file),
         ("reference", &reference.t_s, plan.reference.file),
-        ("command", &command.t_s, plan.command.file),
-    ] {
+    ];
+    if map.has_commands() {
+        read_roles.push(("command", &command.t_s, plan.command.file));
+    }
+    for &(role, s, file) in &read_roles {
         refuse_empty_and_count_jumps(&tables[&file], role, s, options, &mut gaps)?;
     }
-    check_time_unit(&tables[&plan.command.file], map, &command.t_s)?;
+    // The control steps' clock: the commands', or a tracking log's reference.
+    let (_, steps_t_s, steps_file) = read_roles[read_roles.len() - 1];
+    check_time_unit(&tables[&steps_file], map, steps_t_s)?;
     if map.quaternion.is_none() && map.yaw.is_none() && map.euler.is_none() {
         warnings.push(
             "the pose has no orientation columns (csv.quaternion, csv.euler or csv.yaw): yaw is \
@@ -297,7 +313,7 @@ pub fn build(
     let role = |rp: &RolePlan, s: &[f64], has_velocity: bool| {
         role_source(tables, map, rp, s, has_velocity)
     };
-    let roles = [
+    let mut roles = [
         role(&plan.pose, &pose.t_s, map.velocity.is_some()),
         role(
             &plan.reference,
@@ -306,6 +322,10 @@ pub fn build(
         ),
         role(&plan.command, &command.t_s, false),
     ];
+    let no_commands = (!map.has_commands()).then(|| NO_COMMAND_COLUMNS.to_string());
+    if no_commands.is_some() {
+        roles[2].source = "none (a tracking log)".into();
+    }
     Ok(LogSeries {
         name: name.to_string(),
         pose,
@@ -319,6 +339,7 @@ pub fn build(
         step_modes: Vec::new(),
         frames: Vec::new(),
         breaks_s,
+        no_commands,
     })
 }
 

@@ -25,7 +25,8 @@ pub struct CsvMapping {
     pub euler_convention: Option<EulerConvention>,
     pub reference_position: Vec<String>,
     pub reference_velocity: Option<Vec<String>>,
-    /// The x (pitch), y (roll) and z commands; empty with `command_quaternion`.
+    /// The x (pitch), y (roll) and z commands; empty with `command_quaternion`, and in a
+    /// tracking log (no command columns: pose and reference only).
     #[serde(default)]
     pub command: Vec<String>,
     /// The commanded attitude as a quaternion setpoint: the x and y commands are its pitch
@@ -324,6 +325,13 @@ impl CsvMapping {
         out
     }
 
+    /// Whether the mapping names command columns: without them the log is a tracking log
+    /// (pose and reference only), which `identify` and `evaluate --log` read and `ingest`
+    /// refuses.
+    pub fn has_commands(&self) -> bool {
+        !self.command.is_empty() || self.command_quaternion.is_some()
+    }
+
     /// The command role's columns: the three commands, or the quaternion setpoint's four
     /// and the z command.
     pub fn command_columns(&self) -> Vec<&String> {
@@ -389,9 +397,11 @@ impl CsvMapping {
             self.command.len(),
             &self.command_z,
         ) {
-            (None, 3, None) | (Some(_), 0, Some(_)) => Ok(()),
+            // No command at all: a tracking log (pose and reference only).
+            (None, 0 | 3, None) | (Some(_), 0, Some(_)) => Ok(()),
             (None, n, None) => Err(format!(
-                "command: expected 3 column names (x, y, z axis commands), found {n}"
+                "command: expected 3 column names (x, y, z axis commands), found {n} (leave \
+                 command out for a tracking log without commands)"
             )),
             (Some(_), 0, None) => Err("command_quaternion needs command_z (the z command \
                                        column)"
