@@ -1,5 +1,5 @@
-//! The measured pose brought onto the command times: one row per control step, cut into
-//! segments where the commands or the pose have a gap.
+//! The measured pose brought onto the command times (a tracking log's: its reference's): one
+//! row per control step, cut into segments where the commands or the pose have a gap.
 //!
 //! Position and attitude at a command time: linear interpolation between the two pose
 //! samples around it (yaw along the shorter arc). A step outside the pose's span, or whose
@@ -26,7 +26,7 @@ pub struct Segment {
     pub position_m: Vec<[f64; 3]>,
     /// `[roll, pitch, yaw]`, rad (empty when the log has no attitude).
     pub attitude_rad: Vec<[f64; 3]>,
-    /// `[pitch, roll, vertical velocity]` commands.
+    /// `[pitch, roll, vertical velocity]` commands (empty in a tracking log).
     pub command: Vec<[f64; 3]>,
 }
 
@@ -43,7 +43,13 @@ pub fn segments(log: &FlightLog, command_period_s: f64, min_len: usize) -> Vec<S
             out.push(s);
         }
     };
-    for (k, &t) in log.command_t_s.iter().enumerate() {
+    // A tracking log's steps are its reference's times, with no command.
+    let steps_t_s = if log.no_commands {
+        &log.reference_t_s
+    } else {
+        &log.command_t_s
+    };
+    for (k, &t) in steps_t_s.iter().enumerate() {
         if last_t.is_some_and(|l| is_gap(t - l, command_period_s, GAP_PERIODS) || t <= l) {
             finish(&mut cur, &mut out);
         }
@@ -80,7 +86,9 @@ pub fn segments(log: &FlightLog, command_period_s: f64, min_len: usize) -> Vec<S
             at[2] = wrap_rad(a[2] + w * wrap_rad(b[2] - a[2]));
             cur.attitude_rad.push(at);
         }
-        cur.command.push(log.command[k]);
+        if let Some(c) = log.command.get(k) {
+            cur.command.push(*c);
+        }
     }
     finish(&mut cur, &mut out);
     out

@@ -9,6 +9,10 @@ pub enum IdentError {
     NoCommands { log: String, steps: usize },
     /// A log whose command times have no regular period.
     NoRate { log: String },
+    /// Logs with commands and tracking logs (without) given together.
+    MixedCommands { with: String, without: String },
+    /// A tracking log with fewer reference samples than the fits need.
+    ShortReference { log: String, samples: usize },
     /// The base vehicle's maximum thrust is below its weight.
     BaseCannotLift {
         base: String,
@@ -33,6 +37,18 @@ impl fmt::Display for IdentError {
             IdentError::NoRate { log } => write!(
                 f,
                 "{log}: the command times have no regular period (expected commands at a control rate)"
+            ),
+            IdentError::MixedCommands { with, without } => write!(
+                f,
+                "{without} has no commands (a tracking log) but {with} has: expected the logs \
+                 of one identification all with commands or all without (the fits that need \
+                 commands would see only some logs); identify them separately"
+            ),
+            IdentError::ShortReference { log, samples } => write!(
+                f,
+                "{log}: {samples} reference samples (a log without commands is identified at \
+                 its reference's times: expected at least {})",
+                crate::MIN_STEPS
             ),
             IdentError::BaseCannotLift {
                 base,

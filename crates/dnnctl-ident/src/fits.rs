@@ -19,7 +19,7 @@ use dnnctl_frames::steps::ControlSegment;
 use dnnctl_sim::params::ZCommand;
 
 /// The keys the attitude fit determines.
-const ATTITUDE_KEYS: [&str; 3] = [
+pub(crate) const ATTITUDE_KEYS: [&str; 3] = [
     "latency_s",
     "attitude_natural_frequency_rad_s",
     "attitude_damping_ratio",
@@ -31,15 +31,30 @@ const STILL_M_S: f64 = 0.25;
 /// The control period of the logs: the median of each log's median command period, s.
 /// Every log must have [`MIN_STEPS`] commands and a period.
 pub(crate) fn command_period_s(logs: &[FlightLog]) -> Result<f64, IdentError> {
+    median_log_period_s(
+        logs,
+        |l| &l.command_t_s,
+        |l, steps| IdentError::NoCommands {
+            log: l.name.clone(),
+            steps,
+        },
+    )
+}
+
+/// The median over the logs of each log's median period of `times`, s; `too_few` the error
+/// of a log with fewer than [`MIN_STEPS`] times.
+pub(crate) fn median_log_period_s(
+    logs: &[FlightLog],
+    times: impl Fn(&FlightLog) -> &Vec<f64>,
+    too_few: impl Fn(&FlightLog, usize) -> IdentError,
+) -> Result<f64, IdentError> {
     let mut all_periods = Vec::new();
     for log in logs {
-        if log.command_t_s.len() < MIN_STEPS {
-            return Err(IdentError::NoCommands {
-                log: log.name.clone(),
-                steps: log.command_t_s.len(),
-            });
+        let t = times(log);
+        if t.len() < MIN_STEPS {
+            return Err(too_few(log, t.len()));
         }
-        all_periods.push(median_period(&log.command_t_s).ok_or(IdentError::NoRate {
+        all_periods.push(median_period(t).ok_or(IdentError::NoRate {
             log: log.name.clone(),
         })?);
     }
@@ -62,7 +77,12 @@ pub(crate) fn pose_rate_hz(logs: &[FlightLog]) -> f64 {
 
 /// The control rate (rounded to one that divides the physics rate) and, when the pose is
 /// logged at a rate of its own, the motion-capture rate.
-pub(crate) fn decide_rates(d: &mut Decisions<'_>, period_s: f64, pose_rate_hz: f64) {
+pub(crate) fn decide_rates(
+    d: &mut Decisions<'_>,
+    period_s: f64,
+    pose_rate_hz: f64,
+    no_commands: bool,
+) {
     let rate = 1.0 / period_s;
     let ratio = (PHYSICS_RATE_HZ / rate).round().max(1.0);
     let sim_rate = PHYSICS_RATE_HZ / ratio;
@@ -77,7 +97,15 @@ pub(crate) fn decide_rates(d: &mut Decisions<'_>, period_s: f64, pose_rate_hz: f
         "control_rate_hz",
         vec![sim_rate],
         Status::Seen,
-        format!("seen: median command period of the logs, {rate:.3} Hz{rounded}"),
+        if no_commands {
+            format!(
+                "seen: median reference period of the logs, {rate:.3} Hz{rounded} ({}: the rate \
+                 the setpoints were logged at, taken as the control rate)",
+                crate::NO_COMMANDS
+            )
+        } else {
+            format!("seen: median command period of the logs, {rate:.3} Hz{rounded}")
+        },
     );
     if pose_rate_hz > 0.0 && (pose_rate_hz - rate).abs() > 0.05 * rate {
         let _ = d.set(

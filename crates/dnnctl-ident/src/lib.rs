@@ -10,6 +10,11 @@
 //! with the reason: never invented. [`identify`] returns the [`Report`]; [`Report::vehicle`] is the
 //! base vehicle with the identified values and their sources.
 //!
+//! A tracking log (pose and reference, no commands) is identified for what those give: the
+//! control rate (the reference's), the drag (when it has the attitude), the noise and the
+//! logged flight's tracking error; the latency, the loops, the limits and the PID stay at the
+//! base's with the reason [`NO_COMMANDS`] ([`tracking`]).
+//!
 //! The input is plain data ([`FlightLog`]): the CLI reads logs through the same source API
 //! as `dnnctl ingest`, so every container it reads works here.
 
@@ -21,6 +26,7 @@ mod fits;
 pub mod gates;
 pub mod lsq;
 pub mod pid_fit;
+mod tracking;
 pub mod translate;
 
 use dnnctl_sim::params::ZCommand;
@@ -53,9 +59,19 @@ pub struct FlightLog {
     pub command_t_s: Vec<f64>,
     /// `[pitch rad, roll rad, vertical velocity m/s]`.
     pub command: Vec<[f64; 3]>,
-    /// The controller's errors and commands (as `ingest` resamples them), for the PID fit.
+    /// The controller's errors and commands (as `ingest` resamples them), for the PID fit;
+    /// in a tracking log the errors at the reference's times, without commands.
     pub pid_segments: Vec<ControlSegment>,
+    /// A tracking log: pose and reference, no commands (`command_t_s` empty). Its control
+    /// steps are the reference's times ([`FlightLog::reference_t_s`]); what needs commands
+    /// stays at the base vehicle's with the reason [`NO_COMMANDS`].
+    pub no_commands: bool,
+    /// Times of the reference, s (a tracking log's control steps).
+    pub reference_t_s: Vec<f64>,
 }
+
+/// The reason a value needing commands is left at the base's in a tracking log.
+pub const NO_COMMANDS: &str = "log has no commands";
 
 /// Everything `identify` found.
 #[derive(Debug, Clone, Serialize)]
@@ -74,6 +90,12 @@ pub struct Report {
     pub position_noise_std_m: Option<f64>,
     /// Largest |command| seen: pitch rad, roll rad, vertical m/s.
     pub largest_command: [f64; 3],
+    /// The logs are tracking logs (no commands): only what pose and reference give is
+    /// identified.
+    pub no_commands: bool,
+    /// The logged flight's own tracking: mean |reference - pose| per axis x, y, z (heading
+    /// frame) over the control steps, m; `None` without a resampled step.
+    pub logged_tracking_mae_m: Option<[f64; 3]>,
     /// What could not be identified, and why.
     pub not_identified: Vec<(String, String)>,
     /// Every key of the vehicle file as decided.
@@ -98,7 +120,12 @@ pub fn identify(logs: &[FlightLog], base: &Vehicle) -> Result<Report, IdentError
         return Err(IdentError::NoLogs);
     }
     check_lift(base)?;
-    let period = fits::command_period_s(logs)?;
+    let no_commands = tracking::all_without_commands(logs)?;
+    let period = if no_commands {
+        tracking::reference_period_s(logs)?
+    } else {
+        fits::command_period_s(logs)?
+    };
     let pose_rate = fits::pose_rate_hz(logs);
     let min_len = attitude_min_len(period);
     let segments: Vec<align::Segment> = logs
@@ -107,31 +134,42 @@ pub fn identify(logs: &[FlightLog], base: &Vehicle) -> Result<Report, IdentError
         .collect();
     let control_steps = segments.iter().map(|s| s.t_s.len()).sum();
     let mut d = Decisions::new(base);
-    fits::decide_rates(&mut d, period, pose_rate);
+    fits::decide_rates(&mut d, period, pose_rate, no_commands);
     let largest = fits::largest_command(logs);
-    fits::decide_limits(&mut d, largest);
-    let att = fits::attitude(&mut d, logs, &segments, period);
-    let known = fits::known(&d, period);
-    let (vertical, thrust) = match base.z_command() {
-        ZCommand::VerticalVelocity => (fits::vertical(&mut d, &segments, &known), None),
-        ZCommand::Thrust => (None, fits::thrust(&mut d, &segments, &known)),
+    let (att, vertical, thrust) = if no_commands {
+        tracking::note_command_keys(&mut d);
+        (None, None, None)
+    } else {
+        fits::decide_limits(&mut d, largest);
+        let att = fits::attitude(&mut d, logs, &segments, period);
+        let known = fits::known(&d, period);
+        match base.z_command() {
+            ZCommand::VerticalVelocity => (att, fits::vertical(&mut d, &segments, &known), None),
+            ZCommand::Thrust => (att, None, fits::thrust(&mut d, &segments, &known)),
+        }
     };
-    // The drag with the mass as decided (a thrust-commanded vehicle's identified one).
+    // The drag with the mass as decided (a thrust-commanded vehicle's identified one); it
+    // needs the attitude, not the commands (the tilt and velocity explain the acceleration).
     let known = fits::known(&d, period);
-    let drag = if att.is_some() {
+    let drag = if att.is_some() || (no_commands && tracking::has_attitude(logs, &mut d)) {
         fits::drag(&mut d, &segments, &known)
     } else {
         None
     };
     let noise = fits::noise(&mut d, logs);
-    let pid = fits::pid(&mut d, logs, period);
+    let pid = if no_commands {
+        Vec::new()
+    } else {
+        fits::pid(&mut d, logs, period)
+    };
     d.finish();
-    // The noise, the rates and the limits alone are no identification of the vehicle.
+    // The noise, the rates and the limits alone are no identification of the vehicle (a
+    // tracking log is accepted for what it gives: its rate and its tracking error).
     let fitted = d
         .values
         .iter()
         .any(|v| v.status == Status::Identified && v.key != "position_noise_std_m");
-    if !fitted && pid.iter().all(|f| f.rejected.is_some()) {
+    if !no_commands && !fitted && pid.iter().all(|f| f.rejected.is_some()) {
         return Err(IdentError::NothingIdentified {
             reasons: d.not_identified,
         });
@@ -149,6 +187,8 @@ pub fn identify(logs: &[FlightLog], base: &Vehicle) -> Result<Report, IdentError
         pid,
         position_noise_std_m: noise,
         largest_command: largest,
+        no_commands,
+        logged_tracking_mae_m: tracking::logged_mae_m(logs),
         not_identified: d.not_identified,
         values: d.values,
         vehicle: d.vehicle,

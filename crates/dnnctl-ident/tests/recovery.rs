@@ -49,6 +49,99 @@ fn log_of(config: &SimConfig, shape: Shape, plane: Plane, seed: u64) -> FlightLo
                 })
                 .collect(),
         }],
+        no_commands: false,
+        reference_t_s: steps.iter().map(|s| s.t_s).collect(),
+    }
+}
+
+/// The same flight as a tracking log: pose (with the attitude) and reference, no commands.
+fn tracking_of(log: FlightLog) -> FlightLog {
+    let mut segments = log.pid_segments;
+    for s in &mut segments {
+        s.u.clear();
+    }
+    FlightLog {
+        command_t_s: Vec::new(),
+        command: Vec::new(),
+        pid_segments: segments,
+        no_commands: true,
+        ..log
+    }
+}
+
+fn eight_and_circle(c: &SimConfig) -> Vec<FlightLog> {
+    let eight = Shape::Eight {
+        size_m: 1.0,
+        speed_m_s: 1.0,
+    };
+    let circle = Shape::Circle {
+        radius_m: 1.0,
+        speed_m_s: 1.0,
+    };
+    vec![
+        log_of(c, eight, Plane::Xy, 1),
+        log_of(c, circle, Plane::Xz, 2),
+    ]
+}
+
+/// A tracking log of a vehicle away from the base: the latency, the loops, the limits and
+/// the PID stay at the base's with the reason "log has no commands"; the control rate, the
+/// drag (from the tilt and the velocity, no command in its fit) within 10 % and the logged
+/// tracking error are had from pose and reference.
+#[test]
+fn a_tracking_log_gives_the_rate_the_drag_and_its_tracking_and_nothing_from_commands() {
+    let drag = 0.4;
+    let mut c = SimConfig {
+        duration_s: 60.0,
+        ..SimConfig::default()
+    };
+    c.latency_s = 0.08;
+    c.inner.attitude_natural_frequency_rad_s = 12.0;
+    c.disturbances.drag_n_s_per_m = drag;
+    let logs: Vec<FlightLog> = eight_and_circle(&c).into_iter().map(tracking_of).collect();
+    let base = Vehicle::builtin();
+    let r = identify(&logs, &base).unwrap();
+    assert!(r.no_commands);
+    let v = r.vehicle();
+    for k in [
+        "latency_s",
+        "attitude_natural_frequency_rad_s",
+        "attitude_damping_ratio",
+        "vertical_velocity_gain_1_s",
+        "mass_factor",
+        "max_tilt_rad",
+        "max_vertical_speed_m_s",
+    ] {
+        assert_eq!(v.get(k), base.get(k), "{k}");
+        let d = r.values.iter().find(|d| d.key == k).unwrap();
+        assert_eq!(d.status, dnnctl_ident::Status::Base, "{k}");
+        assert!(
+            d.source.contains("log has no commands"),
+            "{k}: {}",
+            d.source
+        );
+    }
+    for axis in ["pid.x", "pid.y", "pid.z"] {
+        let why = &r.not_identified.iter().find(|(k, _)| k == axis).unwrap().1;
+        assert!(why.contains("log has no commands"), "{axis}: {why}");
+    }
+    assert!(r.pid.is_empty() && v.pid.is_none());
+    assert_eq!(v.get("control_rate_hz"), 100.0);
+    let d = v.get("drag_n_s_per_m");
+    assert!(
+        (d - drag).abs() <= 0.1 * drag,
+        "{:?}",
+        v.values["drag_n_s_per_m"]
+    );
+    // The logged tracking error: the simulator's own mean |error| per axis.
+    let mae = r.logged_tracking_mae_m.expect("the logged tracking error");
+    let errors: Vec<[f64; 3]> = logs
+        .iter()
+        .flat_map(|l| l.pid_segments.iter().flat_map(|s| s.e_m.iter().copied()))
+        .collect();
+    for i in 0..3 {
+        let want = errors.iter().map(|e| e[i].abs()).sum::<f64>() / errors.len() as f64;
+        assert!((mae[i] - want).abs() < 1e-12 && want > 0.0, "{mae:?}");
     }
 }
 
@@ -66,26 +159,7 @@ fn recovers_a_simulated_vehicle() {
     c.inner.attitude_damping_ratio = zeta;
     c.disturbances.drag_n_s_per_m = drag;
     c.disturbances.mass_factor = mf;
-    let logs = vec![
-        log_of(
-            &c,
-            Shape::Eight {
-                size_m: 1.0,
-                speed_m_s: 1.0,
-            },
-            Plane::Xy,
-            1,
-        ),
-        log_of(
-            &c,
-            Shape::Circle {
-                radius_m: 1.0,
-                speed_m_s: 1.0,
-            },
-            Plane::Xz,
-            2,
-        ),
-    ];
+    let logs = eight_and_circle(&c);
     let r = identify(&logs, &Vehicle::builtin()).unwrap();
     let v = r.vehicle();
     assert!(

@@ -26,6 +26,22 @@ pub(super) fn markdown(r: &Report, validation: &[Validation], files: &IdentifyFi
         r.control_rate_hz,
         r.pose_rate_hz
     );
+    if r.no_commands {
+        let _ = writeln!(
+            s,
+            "The logs have no commands (tracking logs: pose and reference only): the control \
+             steps are the reference's; what is fitted from the commands (the latency, the \
+             loops, the limits, the PID) stays at the base vehicle's ({}).\n",
+            dnnctl_ident::NO_COMMANDS
+        );
+    }
+    if let Some([x, y, z]) = r.logged_tracking_mae_m {
+        let _ = writeln!(
+            s,
+            "The logged flight's tracking: mean |reference - pose| per axis (heading frame) \
+             x {x:.4} m, y {y:.4} m, z {z:.4} m.\n"
+        );
+    }
     let _ = writeln!(
         s,
         "## Values\n\n| key | value | how | source |\n|---|---|---|---|"

@@ -161,13 +161,21 @@ impl Identified {
             };
             parts.push(format!("{label} {v:.3}{unit}{mark}"));
         }
+        if let Some([x, y, z]) = self
+            .report
+            .logged_tracking_mae_m
+            .filter(|_| self.report.no_commands)
+        {
+            parts.push(format!("logged tracking MAE x/y/z {x:.3}/{y:.3}/{z:.3} m"));
+        }
         let mut lines = vec![format!("{}: {}", output.display(), parts.join(", "))];
-        for f in self.report.pid.iter().filter(|f| f.rejected.is_some()) {
-            lines.push(format!(
-                "pid.{}: the base's gains ({})",
-                f.axis,
-                self.reason(&format!("pid.{}", f.axis))
-            ));
+        for axis in ["x", "y", "z"] {
+            let key = format!("pid.{axis}");
+            let fitted = self.report.pid.iter().find(|f| f.axis == axis);
+            let noted = self.report.not_identified.iter().any(|(k, _)| *k == key);
+            if fitted.map_or(noted, |f| f.rejected.is_some()) {
+                lines.push(format!("{key}: the base's gains ({})", self.reason(&key)));
+            }
         }
         lines.extend(self.validation.iter().map(Validation::line));
         lines
@@ -278,6 +286,8 @@ fn flight_log(series: &LogSeries, path: &Path, mapping: &Mapping) -> Result<Flig
         command_t_s: series.command.t_s.clone(),
         command: series.command.u.clone(),
         pid_segments: resampled.segments,
+        no_commands: !series.has_commands(),
+        reference_t_s: series.reference.t_s.clone(),
     })
 }
 
