@@ -143,6 +143,15 @@ pub enum LabError {
     },
     #[error("{}: no run of at least 3 control steps to replay", .path.display())]
     NothingToReplay { path: PathBuf },
+    /// Shadow mode on a log without commands (a tracking log): it compares the recorded
+    /// commands with the nets'.
+    #[error(
+        "{}: the log has no commands ({why}); shadow mode (--open-loop) compares the \
+         recorded commands with DNN0's and the online DNN's, so it needs them; to fly the \
+         log's reference with every controller, give --log FILE without --open-loop",
+        .path.display()
+    )]
+    NoCommands { path: PathBuf, why: String },
     /// Shadow mode on a log whose control rate is not the model's: refused, since the
     /// comparison with the recorded commands would measure the rate, not the nets.
     #[error(

@@ -179,6 +179,12 @@ fn check_rate(config: &ShadowConfig, log: &LogSeries, nets: &NetControllers) -> 
 /// Shadow mode: the log of `config` fed through `nets`, open loop.
 pub fn replay(config: &ShadowConfig, nets: &NetControllers) -> Result<Replay> {
     let log = read_log(&config.log, &config.mapping)?;
+    if let Some(why) = &log.no_commands {
+        return Err(LabError::NoCommands {
+            path: config.log.clone(),
+            why: why.clone(),
+        });
+    }
     check_rate(config, &log, nets)?;
     let resampled =
         dnnctl_ingest::resample::resample(&log, &config.mapping.options).map_err(|what| {
