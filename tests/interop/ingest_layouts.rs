@@ -18,7 +18,7 @@ use crate::util::{ingest_cmd, ok, repo_root, stderr, tempdir, write_file};
 const N: usize = 1000;
 
 /// The ```toml block after `<!-- layout: NAME -->` in docs/formats.md.
-fn documented_mapping(name: &str) -> String {
+pub(crate) fn documented_mapping(name: &str) -> String {
     let docs = std::fs::read_to_string(repo_root().join("docs/formats.md")).unwrap();
     let marker = format!("<!-- layout: {name} -->");
     let after = &docs[docs

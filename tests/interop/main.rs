@@ -45,3 +45,4 @@ mod ingest_layouts;
 mod ingest_ulog;
 mod logs;
 mod old_readers;
+mod tracking;
