@@ -25,6 +25,11 @@ pub(super) fn read_command(
         return Err(r.field_error(cc.topic, "q_d[4] (or pitch_body and roll_body)"));
     }
     let (zc, zf, zname) = z_command(r, &cc, mapping)?;
+    series.z_command = if zf.name == "vz" {
+        ZCommandKind::VerticalVelocity
+    } else {
+        ZCommandKind::Thrust
+    };
     let zt = r.times(&zc)?;
     let zsign = if zf.name == "thrust" { 1.0 } else { -1.0 };
     let status = r.log.topics.iter().find(|t| t.label() == "vehicle_status");
@@ -153,7 +158,6 @@ fn z_command<'a>(
                 bytes: r.bytes,
             };
             let f = t.field("vz").expect("checked above");
-            series.z_command = ZCommandKind::VerticalVelocity;
             (c, f, format!("-{}.vz (m/s up)", t.label()))
         }
         (UlogZCommand::Velocity, None) => {
@@ -168,7 +172,6 @@ fn z_command<'a>(
         }
         _ => {
             let f = r.need(cc, &["thrust_body[2]", "thrust"])?;
-            series.z_command = ZCommandKind::Thrust;
             (
                 Columns {
                     topic: cc.topic,

@@ -140,6 +140,12 @@ pub fn predict_log(log: &FlightLog, vehicle: &Vehicle, label: &str) -> OpenLoop 
 /// pose (to the last horizon after) are logged without a gap; an error saying why there is
 /// none.
 fn window_starts(log: &FlightLog, latency_s: f64) -> Result<Vec<f64>, String> {
+    if log.no_commands {
+        return Err(format!(
+            "{} (a tracking log: the prediction flies the recorded commands)",
+            dnnctl_ident::NO_COMMANDS
+        ));
+    }
     if log.attitude_rad.is_none() {
         return Err("the log has no measured attitude (the prediction starts from it)".into());
     }
@@ -401,7 +407,22 @@ mod tests {
             command: vec![[0.0; 3]; t.len()],
             pid_segments: Vec::new(),
             thrust_assumed: None,
+            no_commands: false,
+            reference_t_s: t.clone(),
         }
+    }
+
+    #[test]
+    fn a_tracking_log_is_not_predicted_and_says_why() {
+        let log = FlightLog {
+            command_t_s: Vec::new(),
+            command: Vec::new(),
+            no_commands: true,
+            ..hover_log()
+        };
+        let r = predict_log(&log, &Vehicle::builtin(), "identified");
+        let why = r.not_predicted.expect("a tracking log cannot be predicted");
+        assert!(why.contains(dnnctl_ident::NO_COMMANDS), "{why}");
     }
 
     #[test]
