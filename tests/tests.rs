@@ -19,6 +19,7 @@ mod fly;
 mod identify;
 mod identify_gates;
 mod ingest;
+mod layout;
 mod pretrain;
 mod readme;
 mod reproduce;

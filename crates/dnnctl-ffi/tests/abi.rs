@@ -3,7 +3,7 @@
 //! weights written and read back, and every kind of bad input answered with its status and a
 //! message, never a crash.
 
-mod common;
+use crate::common;
 
 use std::ffi::{c_char, CString};
 use std::path::Path;

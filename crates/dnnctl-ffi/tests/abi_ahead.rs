@@ -7,8 +7,8 @@
 //! saved with the net's and a controller made from the file starts from them; bad settings
 //! and bad reference inputs are answered with a status and a message.
 
-mod common;
-mod node_loop;
+use crate::common;
+use crate::node_loop;
 
 use std::ffi::CString;
 use std::path::{Path, PathBuf};

@@ -4,7 +4,7 @@
 //! controller counts its commands at the limit, and the settings JSON refuses an unknown key
 //! inside `"rule"` and a key given twice; a NULL `out` is a NULL pointer whatever the model.
 
-mod common;
+use crate::common;
 
 use std::ffi::{c_char, CString};
 use std::ptr;

@@ -22,7 +22,7 @@ fn the_committed_header_is_the_generated_one() {
     assert!(
         committed == generated,
         "{} is stale: regenerate it with `DNNCTL_WRITE_HEADER=1 cargo test --release \
-         --workspace -p dnnctl-ffi --test header` and commit it",
+         --workspace --features \"$INTEROP\" --test integration -- header` and commit it",
         header.display()
     );
 }

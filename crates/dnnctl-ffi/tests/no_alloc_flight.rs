@@ -1,16 +1,12 @@
 //! A closed-loop control step allocates nothing: the simulator (`dnnctl_sim::sim::Stepper`,
 //! the loop `simulate` runs, with wind, gusts and latency on) and the online controller of
 //! three axes (`dnnctl_online::NetController`, the default learner), stepped for many
-//! control steps after a warm-up, under a counting global allocator of this test binary
-//! alone. Only this thread's allocations are counted (the test harness's threads allocate
-//! at any time).
+//! control steps after a warm-up, under the counting global allocator of this crate's
+//! test binary (`tests/tests.rs`). Only this thread's allocations are counted (the test
+//! harness's threads, and the other tests of the binary, allocate at any time).
 
-// The model fixture; its errors sequence is for the other tests.
-#[allow(dead_code)]
-mod common;
-// The counting allocator of dnnctl-online's allocation test.
-#[path = "../../dnnctl-online/tests/counting/mod.rs"]
-mod counting;
+use crate::common;
+use crate::counting;
 
 use std::path::Path;
 

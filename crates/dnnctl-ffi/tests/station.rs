@@ -4,7 +4,7 @@
 //! samples and the PID of the ABI, is `simulate` with `Pid` bit for bit; every bad input is
 //! refused with its status and a message.
 
-mod node_loop;
+use crate::node_loop;
 
 use std::ffi::CString;
 use std::ptr::null_mut;

@@ -1,8 +1,7 @@
 //! A seeded mutation loop: MCAP and CSV bytes with flipped, cut, duplicated and overwritten
 //! spans go through the readers, which must return (an error or data) and never panic.
 
-#[path = "../../dnnctl-logs/tests/common/mod.rs"]
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

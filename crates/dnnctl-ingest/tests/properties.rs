@@ -7,10 +7,8 @@
 //! Seeded and bounded (256 cases each, no regression files), so the runs are the same every
 //! time and take seconds.
 
-#[path = "../../dnnctl-logs/tests/common/mod.rs"]
-mod common;
-#[path = "../../dnnctl-logs/tests/scan/mod.rs"]
-mod scan;
+use crate::common;
+use crate::scan;
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;

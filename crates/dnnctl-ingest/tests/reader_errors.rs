@@ -1,7 +1,6 @@
 //! Errors (and dropouts) of the MCAP reader that name the topic, the message and the field.
 
-#[path = "../../dnnctl-logs/tests/common/mod.rs"]
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

@@ -4,12 +4,7 @@
 //! byte) is a counted dropout, not the end of the flight; `strict` refuses the glitch,
 //! naming the topic and the message.
 
-#[path = "../../dnnctl-logs/tests/common/mod.rs"]
-mod common;
-// The shared MCAP flight of the readers' tests (its counting visitor is not used here).
-#[allow(dead_code)]
-#[path = "../../dnnctl-logs/tests/scan/mod.rs"]
-mod scan;
+use crate::scan;
 
 use std::io::Cursor;
 use std::path::{Path, PathBuf};

@@ -2,8 +2,7 @@
 //! file from a small log of the crate's writer, and checks that the scan counts what was lost
 //! (default) or fails (`strict`), naming the byte offset and the record kind.
 
-mod common;
-mod scan;
+use crate::scan;
 
 use std::io::Cursor;
 use std::path::Path;

@@ -4,8 +4,7 @@
 //! order (every chunk precedes the index). Each is a finding that `strict` turns into an
 //! error naming the byte offset and what was lost.
 
-mod common;
-mod scan;
+use crate::scan;
 
 use std::collections::BTreeMap;
 use std::io::Cursor;

@@ -1,8 +1,8 @@
 //! The MCAP and CSV writers, checked by third-party readers: Foxglove's Python `mcap` +
 //! `mcap-ros2-support` must decode every message to the numbers that were written.
 
-mod common;
-mod interop;
+use crate::common;
+use crate::interop;
 
 use std::collections::BTreeMap;
 

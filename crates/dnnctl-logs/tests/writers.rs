@@ -3,9 +3,7 @@
 //! refused with nothing left at the destination. (Its output decoded by Foxglove's Python
 //! readers: `writer_interop.rs`, feature `interop`.)
 
-// Only the synthetic flight: the writer is driven message by message here.
-#[allow(dead_code)]
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 

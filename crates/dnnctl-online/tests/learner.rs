@@ -2,7 +2,7 @@
 //! and the bound keep it from drifting away, the guards catch garbage, and the quasi-Newton
 //! variant lowers the window loss.
 
-mod common;
+use crate::common;
 
 use common::{pid_like_net, setup};
 use dnnctl_online::learner::{AxisLearner, FrozenAxis, LearnerConfig, UpdateRule};

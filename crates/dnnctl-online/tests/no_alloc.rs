@@ -1,8 +1,8 @@
 //! The control step allocates nothing: the counting global allocator of `counting/`, in
 //! this test binary, counting only on the thread that asks.
 
-mod common;
-mod counting;
+use crate::common;
+use crate::counting;
 
 use common::{pid_like_net, setup};
 use dnnctl_online::learner::{LearnerConfig, UpdateRule};

@@ -2,7 +2,7 @@
 //! keeps the weights within their bound over a long hostile run, and the bias cancels a
 //! constant disturbance and keeps it cancelled where the paper's leak gives it back.
 
-mod common;
+use crate::common;
 
 use common::{pid_like_net, setup};
 use dnnctl_online::learner::{AxisLearner, LearnerConfig};

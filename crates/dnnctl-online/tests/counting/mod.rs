@@ -1,7 +1,8 @@
 //! A counting global allocator for the allocation tests (`no_alloc.rs` here, and
-//! `dnnctl-ffi`'s `no_alloc_flight.rs`, which includes this file by path): it counts only
-//! the allocations of a thread inside [`counted`] (the test harness's own threads allocate
-//! at any time, which made a process-wide count flaky).
+//! `dnnctl-ffi`'s `no_alloc_flight.rs`, whose `tests/tests.rs` includes this file by path):
+//! it counts only the allocations of a thread inside [`counted`] (the test harness's own
+//! threads, and the other tests of the binary, allocate at any time, which made a
+//! process-wide count flaky).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
