@@ -4,7 +4,7 @@
 //! `Pid` on the same file bit for bit, every z command a thrust in N; the PID of the same
 //! vehicle at 100 Hz in the same loop is not (the check can fail).
 
-mod node_loop;
+use crate::node_loop;
 
 use std::ffi::CString;
 use std::path::{Path, PathBuf};

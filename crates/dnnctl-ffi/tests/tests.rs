@@ -20,3 +20,4 @@ mod abi_faults;
 mod header;
 mod no_alloc_flight;
 mod station;
+mod station_thrust;
