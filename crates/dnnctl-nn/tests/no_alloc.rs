@@ -20,9 +20,10 @@ fn batch(rows: usize) -> Batch {
 }
 
 /// 20 evaluations of the loss and its gradient (and of the loss alone) after a first one:
-/// no allocation on one thread. On a rayon pool, the calling thread hands the job to the
-/// pool through a queue that allocates a block now and then (crossbeam's injector: one block
-/// per 63 jobs), so there at most one per 20 calls is allowed, and none in the kernel.
+/// no allocation on one thread, where the kernel and the shard reduction run on the calling
+/// thread. On a rayon pool the shards run on the pool's threads (not counted here) and the
+/// calling thread hands the job over through a queue that allocates a block now and then
+/// (crossbeam's injector: one block per 63 jobs), so there at most one is allowed.
 #[test]
 fn the_batch_gradient_allocates_nothing_per_evaluation() {
     assert!(counting::counter_works());
