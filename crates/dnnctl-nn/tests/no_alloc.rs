@@ -3,8 +3,7 @@
 //! shards on a pool, measured with the counting global allocator of `dnnctl-online`'s
 //! allocation tests (included by path: it counts only the thread that asks).
 
-#[path = "../../dnnctl-online/tests/counting/mod.rs"]
-mod counting;
+use crate::counting;
 
 use dnnctl_nn::batch::{sse, sse_grad, Batch, Scratch};
 use dnnctl_nn::net::{Layout, INPUTS};
