@@ -18,7 +18,7 @@ use crate::util::{ingest_cmd, ok, repo_root, stderr, tempdir, write_file};
 const N: usize = 1000;
 
 /// The ```toml block after `<!-- layout: NAME -->` in docs/formats.md.
-fn documented_mapping(name: &str) -> String {
+pub(crate) fn documented_mapping(name: &str) -> String {
     let docs = std::fs::read_to_string(repo_root().join("docs/formats.md")).unwrap();
     let marker = format!("<!-- layout: {name} -->");
     let after = &docs[docs
@@ -111,5 +111,7 @@ fn euler_attitude_and_setpoints_in_degrees_ingest_through_the_documented_mapping
 #[test]
 fn a_ned_log_with_scalar_first_quaternions_and_a_quaternion_setpoint_ingests() {
     let dir = tempdir();
-    ingest_layout(dir.path(), "px4_quaternion");
+    let report = ingest_layout(dir.path(), "px4_quaternion");
+    // The FRD body in NED, read as dnnctl's FLU body in ENU (identify's roll and pitch).
+    same_orientation(dir.path(), "px4_quaternion", &report["orientation_xyzw"]);
 }

@@ -1,11 +1,14 @@
 //! Identify: flight logs read through the same source API as `ingest`
 //! (`dnnctl_ingest::ingest::find_sources` and `read_source`, so every container ingest reads
 //! works here), the vehicle fitted by `dnnctl-ident`, and the vehicle file written with
-//! `<stem>.identify.md`, `.json` and `.svg` beside it, all or none; with validation also each
-//! log's own reference flown with the identified vehicle and PID, the simulated tracking
-//! error beside the recorded one (`<stem>.validate.svg`).
+//! `<stem>.identify.md`, `.json` and `.svg` beside it, all or none. Validation, when asked,
+//! has two parts per log: the open-loop prediction (`open_loop`: the recorded commands through
+//! the identified vehicle and the base, from the log's state at many start times) and the
+//! closed loop (the log's own reference flown with the identified vehicle and PID, the
+//! simulated tracking error beside the recorded one, `<stem>.validate.svg`).
 
 mod markdown;
+pub mod open_loop;
 
 use std::path::{Path, PathBuf};
 
@@ -14,6 +17,7 @@ use dnnctl_ident::{FlightLog, Report};
 use dnnctl_ingest::mapping::Mapping;
 use dnnctl_ingest::series::LogSeries;
 use dnnctl_report::Series;
+use dnnctl_sim::params::ZCommand;
 use dnnctl_sim::pid::{Pid, PidGains};
 use dnnctl_sim::sim::{simulate, SimConfig, StopReason};
 use dnnctl_sim::vehicle::Vehicle;
@@ -21,6 +25,7 @@ use serde::Serialize;
 
 use crate::error::{LabError, Result};
 use crate::progress::{Progress, Stage};
+use open_loop::OpenLoop;
 
 /// What to identify from, and where the vehicle file goes.
 pub struct IdentifyConfig {
@@ -105,10 +110,23 @@ pub struct Validation {
     pub stop: String,
     /// Whether the simulated flight finished, so that the gap is measured.
     pub validated: bool,
+    /// The open-loop prediction with the identified vehicle, then with the base.
+    pub open_loop: Vec<OpenLoop>,
 }
 
 impl Validation {
-    /// One line: both errors, or that the gap is not validated and why.
+    /// The summary's lines: the open-loop prediction per vehicle, then the closed loop.
+    pub fn lines(&self) -> Vec<String> {
+        let mut lines: Vec<String> = self
+            .open_loop
+            .iter()
+            .map(|o| format!("open loop {}, {}", self.log, o.line()))
+            .collect();
+        lines.push(self.line());
+        lines
+    }
+
+    /// The closed loop's line: both errors, or that the gap is not validated and why.
     pub fn line(&self) -> String {
         let [a, b, c] = self.recorded_mae_m;
         match self.simulated_mae_m {
@@ -161,15 +179,23 @@ impl Identified {
             };
             parts.push(format!("{label} {v:.3}{unit}{mark}"));
         }
-        let mut lines = vec![format!("{}: {}", output.display(), parts.join(", "))];
-        for f in self.report.pid.iter().filter(|f| f.rejected.is_some()) {
-            lines.push(format!(
-                "pid.{}: the base's gains ({})",
-                f.axis,
-                self.reason(&format!("pid.{}", f.axis))
-            ));
+        if let Some([x, y, z]) = self
+            .report
+            .logged_tracking_mae_m
+            .filter(|_| self.report.no_commands)
+        {
+            parts.push(format!("logged tracking MAE x/y/z {x:.3}/{y:.3}/{z:.3} m"));
         }
-        lines.extend(self.validation.iter().map(Validation::line));
+        let mut lines = vec![format!("{}: {}", output.display(), parts.join(", "))];
+        for axis in ["x", "y", "z"] {
+            let key = format!("pid.{axis}");
+            let fitted = self.report.pid.iter().find(|f| f.axis == axis);
+            let noted = self.report.not_identified.iter().any(|(k, _)| *k == key);
+            if fitted.map_or(noted, |f| f.rejected.is_some()) {
+                lines.push(format!("{key}: the base's gains ({})", self.reason(&key)));
+            }
+        }
+        lines.extend(self.validation.iter().flat_map(Validation::lines));
         lines
     }
 
@@ -205,7 +231,11 @@ pub fn identify(config: &IdentifyConfig, progress: &dyn Progress) -> Result<Iden
             .as_ref()
             .map_or_else(PidGains::default, |p| p.gains);
         for (series, log) in &read {
-            let (v, fig) = validate(series, log, &vehicle, gains)?;
+            let (mut v, fig) = validate(series, log, &vehicle, gains)?;
+            v.open_loop = vec![
+                open_loop::predict_log(log, &vehicle, "identified"),
+                open_loop::predict_log(log, &config.base, "base"),
+            ];
             if validation_figure.is_empty() {
                 validation_figure = fig;
             }
@@ -246,16 +276,44 @@ fn read_logs(
     let bar = progress.start(Stage::ReadLogs, total);
     let mut done = 0u64;
     let mut read = Vec::new();
+    let mapping = with_base_hover(config);
     for s in &sources {
-        let series = dnnctl_ingest::ingest::read_source(s, &config.mapping, false, &mut |b| {
+        let series = dnnctl_ingest::ingest::read_source(s, &mapping, false, &mut |b| {
             bar.set_position(done + b)
         })?;
         done += dnnctl_ingest::ingest::total_bytes(std::slice::from_ref(s));
-        let log = flight_log(&series, &s.files[0], &config.mapping)?;
+        let log = flight_log(&series, &s.files[0], &mapping)?;
         read.push((series, log));
     }
     bar.finish();
     Ok(read)
+}
+
+/// The mapping, with a thrust-commanded base's hover thrust (its mass times the mass factor
+/// and gravity) as `[ulog] hover_thrust_n` when the mapping gives none, so that a ULog's
+/// normalised thrust is read in N as the vehicle file takes it.
+fn with_base_hover(config: &IdentifyConfig) -> Mapping {
+    let mut m = config.mapping.clone();
+    let b = &config.base;
+    if b.z_command() == ZCommand::Thrust && m.ulog.hover_thrust_n.is_none() {
+        m.ulog.hover_thrust_n =
+            Some(b.get("mass_kg") * b.get("mass_factor") * b.get("gravity_m_s2"));
+    }
+    m
+}
+
+/// Why a log's thrust command cannot give the mass: a ULog's normalised thrust read in N
+/// (its command field `... / HOVER_THROTTLE * HOVER_N N`, `dnnctl_ingest::ulog::throttle`)
+/// is scaled by an assumed hover thrust, and the thrust balance returns that mass.
+fn thrust_assumed(series: &LogSeries) -> Option<String> {
+    let z = &series.roles[2].fields[2];
+    (z.contains("thrust") && z.contains(" / ") && z.ends_with(" N")).then(|| {
+        format!(
+            "the thrust command of {} is a normalised thrust scaled to N by an assumed hover \
+             thrust ({z}): the thrust balance can only return the mass that hover thrust assumes",
+            series.name
+        )
+    })
 }
 
 fn flight_log(series: &LogSeries, path: &Path, mapping: &Mapping) -> Result<FlightLog> {
@@ -278,6 +336,9 @@ fn flight_log(series: &LogSeries, path: &Path, mapping: &Mapping) -> Result<Flig
         command_t_s: series.command.t_s.clone(),
         command: series.command.u.clone(),
         pid_segments: resampled.segments,
+        thrust_assumed: thrust_assumed(series),
+        no_commands: !series.has_commands(),
+        reference_t_s: series.reference.t_s.clone(),
     })
 }
 
@@ -344,6 +405,7 @@ fn validate(
             simulated_mae_m: finished.then(|| mae(&sim_e)),
             stop: flight.stop.to_string(),
             validated: finished,
+            open_loop: Vec::new(),
         },
         figure,
     ))
