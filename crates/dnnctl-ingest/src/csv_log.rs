@@ -9,7 +9,10 @@
 //! Cells: numbers (`nan` and `inf` too), `True`/`False` (1/0, as `ulog2csv` writes bools),
 //! vectors (`"[0.33, -0.07, 2.17]"`, their elements mapped as `p[0]`, `R[0][2]`), or empty
 //! (missing). The attitude may be a quaternion (scalar first or last), Euler columns or a
-//! yaw; the x, y commands an attitude quaternion setpoint (see [`crate::csv_roles::attitude`]). Errors (the file cannot be read as a table): a row with too few or too many fields, a cell
+//! yaw; the x, y commands an attitude quaternion setpoint (see [`crate::csv_roles::attitude`]);
+//! the z command what `[csv] z_command` declares (a vertical velocity, a thrust in N, or a
+//! normalised throttle read in N with its hover values as a ULog's, [`crate::ulog::throttle`]).
+//! Errors (the file cannot be read as a table): a row with too few or too many fields, a cell
 //! that is not a number, text that is not UTF-8, no header or no rows. Dropouts (the row is
 //! left out, counted per reason, an error under `strict`): a last line without a line end (a
 //! cut file: its last number may be cut short), an empty or NaN cell, a time that repeats or

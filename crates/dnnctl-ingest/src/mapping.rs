@@ -31,6 +31,9 @@
 //! reference_velocity = ["vxr", "vyr", "vzr"]   # optional
 //! command = ["pitch", "roll", "thrust_vz"]     # vector elements too: "cmd[0]", "R[0][2]"
 //! # or command_quaternion = ["q_d[0]", ...] (command_quaternion_scalar) and command_z = "vz"
+//! z_command = "throttle"       # or "vertical_velocity" (m/s up), "thrust" (N)
+//! hover_throttle = 0.42        # throttle only: as [ulog]'s (else estimated from the log)
+//! hover_thrust_n = 19.6        # throttle only: with it read in N, throttle / hover * this
 //! frame = "enu"                # or "ned"; velocity_frame = "world" or "body"
 //! where = "zr > 0.2"           # row filter: COLUMN OP NUMBER [and ...]
 //! # columns may be FILE:column for a folder of one flight's CSVs (ulog2csv)
@@ -132,8 +135,8 @@ pub struct CommandMapping {
 
 mod csv;
 pub use csv::{
-    parse_filter, Condition, CsvMapping, EulerConvention, FieldTransform, ScalarAt, Unit,
-    WorldFrame,
+    parse_filter, Condition, CsvMapping, CsvZCommand, EulerConvention, FieldTransform, ScalarAt,
+    Unit, WorldFrame,
 };
 
 /// How message times are taken.
@@ -243,7 +246,7 @@ impl Mapping {
         if let Some(modes) = &self.ulog.flight_modes {
             crate::ulog::flight_modes(modes).map_err(bad)?;
         }
-        crate::ulog::throttle::check_mapping(&self.ulog).map_err(bad)?;
+        crate::ulog::throttle::check_mapping(self.ulog.hover_keys()).map_err(bad)?;
         let o = &self.options;
         if !(o.gap_periods.is_finite() && o.gap_periods > 1.0) {
             return Err(bad(format!(
@@ -311,6 +314,7 @@ impl Mapping {
             }
             c.check_attitude_and_command()
                 .map_err(|e| bad(format!("csv.{e}")))?;
+            c.check_z_command().map_err(bad)?;
             let no_attitude = c.quaternion.is_none() && c.yaw.is_none() && c.euler.is_none();
             if c.velocity_frame == Frame::Body && no_attitude {
                 return Err(bad(
@@ -360,6 +364,12 @@ impl Mapping {
                             match want {
                                 "angle" => "an angle",
                                 "length" => "a length (position)",
+                                "force" =>
+                                    "a thrust in N (z_command = \"thrust\"; a scale \
+                                            converts another unit)",
+                                "throttle" =>
+                                    "a normalised throttle (z_command = \
+                                               \"throttle\"; a scale converts a percentage)",
                                 _ => "a speed (velocity)",
                             }
                         )));

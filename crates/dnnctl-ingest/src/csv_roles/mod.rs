@@ -9,11 +9,12 @@ use crate::mapping::{parse_filter, Condition, CsvMapping, Options};
 pub mod attitude;
 mod kept_rows;
 mod series;
+mod z_command;
 use kept_rows::{rows, used_in, Rows};
 use series::{pose_series, reference_series, role_source, v3};
 
 use crate::rows::{self, Tally};
-use crate::series::{CommandSeries, LogSeries, ZCommandKind};
+use crate::series::{CommandSeries, LogSeries};
 use crate::IngestError;
 use dnnctl_frames::clock::median_period;
 use dnnctl_logs::csv_in::Table;
@@ -279,7 +280,7 @@ pub fn build(
         .collect();
     let pose = pose_series(&p, map);
     let reference = reference_series(&r, map);
-    let command = CommandSeries {
+    let mut command = CommandSeries {
         t_s: c.t_s.clone(),
         u: c.vals.iter().map(|v| command_of(map, v)).collect(),
     };
@@ -322,6 +323,24 @@ pub fn build(
         ),
         role(&plan.command, &command.t_s, false),
     ];
+    let z_command = if map.has_commands() {
+        let mut z_field = roles[2].fields.last().cloned().unwrap_or_default();
+        let cmd_path = &tables[&plan.command.file].path;
+        let kind = z_command::read_z(
+            map,
+            cmd_path,
+            &pose,
+            &mut command,
+            &mut z_field,
+            &mut warnings,
+        )?;
+        if let Some(f) = roles[2].fields.last_mut() {
+            *f = z_field;
+        }
+        kind
+    } else {
+        ZCommandKind::Undeclared
+    };
     let no_commands = (!map.has_commands()).then(|| NO_COMMAND_COLUMNS.to_string());
     if no_commands.is_some() {
         roles[2].source = "none (a tracking log)".into();
@@ -339,7 +358,7 @@ pub fn build(
         step_modes: Vec::new(),
         frames: Vec::new(),
         breaks_s,
-        z_command: ZCommandKind::Undeclared,
+        z_command,
         no_commands,
     })
 }

@@ -37,6 +37,15 @@ pub struct CsvMapping {
     pub command_quaternion_scalar: ScalarAt,
     /// The z command column with `command_quaternion`.
     pub command_z: Option<String>,
+    /// What the z command is ([`CsvZCommand`]); undeclared, it is read as it is and taken as
+    /// a thrust by the plausibility warning only when positive at every step.
+    pub z_command: Option<CsvZCommand>,
+    /// With `z_command = "throttle"`: the normalised throttle of a hover (else estimated
+    /// from the near-hover steps, as a ULog's; [`crate::ulog::throttle`]).
+    pub hover_throttle: Option<f64>,
+    /// With `z_command = "throttle"`: the thrust of a hover, N; with it the throttle is read
+    /// in N, `throttle / hover_throttle * hover_thrust_n`, else it stays normalised.
+    pub hover_thrust_n: Option<f64>,
     pub delimiter: Option<char>,
     /// The world frame of positions, velocities and yaw: ENU (dnnctl's) or NED (converted).
     #[serde(default)]
@@ -51,6 +60,37 @@ pub struct CsvMapping {
     /// Per column: unit, scale, offset, sign (see [`FieldTransform`]).
     #[serde(default)]
     pub fields: BTreeMap<String, FieldTransform>,
+}
+
+/// What a CSV's z command column holds.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum CsvZCommand {
+    /// A vertical velocity, m/s up (dnnctl's own).
+    VerticalVelocity,
+    /// A collective thrust in N, as a thrust-commanded vehicle file takes it.
+    Thrust,
+    /// A normalised collective thrust, 0 to 1 (read in N with `hover_thrust_n`).
+    Throttle,
+}
+
+impl CsvZCommand {
+    pub fn name(self) -> &'static str {
+        match self {
+            CsvZCommand::VerticalVelocity => "vertical_velocity",
+            CsvZCommand::Thrust => "thrust",
+            CsvZCommand::Throttle => "throttle",
+        }
+    }
+
+    /// The quantity its column holds, as [`CsvMapping::quantity_of`] names it.
+    fn quantity(self) -> &'static str {
+        match self {
+            CsvZCommand::VerticalVelocity => "speed",
+            CsvZCommand::Thrust => "force",
+            CsvZCommand::Throttle => "throttle",
+        }
+    }
 }
 
 /// Where a quaternion's scalar part is among its four columns.
@@ -267,6 +307,9 @@ impl CsvMapping {
             command_quaternion: None,
             command_quaternion_scalar: ScalarAt::Last,
             command_z: None,
+            z_command: None,
+            hover_throttle: None,
+            hover_thrust_n: None,
             delimiter: None,
             frame: WorldFrame::Enu,
             velocity_frame: Frame::World,
@@ -275,8 +318,9 @@ impl CsvMapping {
         }
     }
 
-    /// The quantity a mapped column holds ("length", "speed", "angle"), None for unitless
-    /// (quaternion) or unmapped columns.
+    /// The quantity a mapped column holds ("length", "speed", "angle"; the z command's
+    /// "force" or "throttle" as `z_command` says), None for unitless (quaternion) or
+    /// unmapped columns.
     pub fn quantity_of(&self, col: &str) -> Option<&'static str> {
         let is = |v: &[String]| v.iter().any(|c| c == col);
         let opt = |v: &Option<Vec<String>>| v.as_deref().is_some_and(is);
@@ -290,7 +334,7 @@ impl CsvMapping {
         } else if self.command.get(2).map(String::as_str) == Some(col)
             || self.command_z.as_deref() == Some(col)
         {
-            Some("speed")
+            Some(self.z_command.map_or("speed", CsvZCommand::quantity))
         } else if opt(&self.euler) {
             Some("angle")
         } else {
@@ -412,6 +456,35 @@ impl CsvMapping {
             (None, _, Some(_)) => Err("command_z goes with command_quaternion (else the z \
                                        command is command's third column)"
                 .into()),
+        }
+    }
+
+    /// The z command column (`command`'s third, or `command_z`).
+    pub fn z_column(&self) -> Option<&String> {
+        self.command_columns().last().copied()
+    }
+
+    /// Checks the z command keys: the hover keys in range, and only with
+    /// `z_command = "throttle"`. The errors name the key (with its table).
+    pub fn check_z_command(&self) -> Result<(), String> {
+        crate::ulog::throttle::check_mapping(self.hover_keys())?;
+        if self.z_command == Some(CsvZCommand::Throttle) {
+            return Ok(());
+        }
+        let given = [
+            ("hover_throttle", self.hover_throttle.is_some()),
+            ("hover_thrust_n", self.hover_thrust_n.is_some()),
+        ];
+        match given.iter().find(|g| g.1) {
+            Some((key, _)) => Err(format!(
+                "csv.{key} goes with csv.z_command = \"throttle\" (a normalised z command), but \
+                 the z command is {}",
+                match self.z_command {
+                    Some(z) => format!("declared z_command = \"{}\"", z.name()),
+                    None => "undeclared (a vertical velocity)".into(),
+                }
+            )),
+            None => Ok(()),
         }
     }
 

@@ -232,13 +232,13 @@ pub fn read_ulog_log(
         }
     }
     if cmd_role.fields[2].contains("thrust") {
-        let z = throttle::read_thrust(&mapping.ulog, &pose, &mut command).map_err(|what| {
-            IngestError::Topic {
+        let z = throttle::read_thrust(mapping.ulog.hover_keys(), &pose, &mut command).map_err(
+            |what| IngestError::Topic {
                 path: r.path.to_path_buf(),
                 what,
                 topics: r.listing(),
-            }
-        })?;
+            },
+        )?;
         cmd_role.fields[2] = z.field(&cmd_role.fields[2]);
         series.warnings.push(z.warning(&cmd_role.fields[2]));
     }

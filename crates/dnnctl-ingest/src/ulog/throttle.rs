@@ -6,9 +6,11 @@
 //! near-hover steps) the thrust is read in N, `throttle / hover_throttle * hover_thrust_n`
 //! (PX4's own thrust model between 0 and full throttle is close to linear once
 //! `THR_MDL_FAC` is set); without `hover_thrust_n` it stays normalised, with the hover
-//! estimate reported so that the user can tell the scale.
+//! estimate reported so that the user can tell the scale. A CSV's `[csv] z_command =
+//! "throttle"` is read here too, with the `[csv]` table's keys of the same names
+//! ([`HoverKeys`]).
 
-use crate::mapping::UlogMapping;
+use crate::mapping::{CsvMapping, UlogMapping};
 use crate::series::{CommandSeries, PoseSeries};
 
 /// Near-hover steps: vertical speed below this, m/s, ...
@@ -17,6 +19,35 @@ const HOVER_VZ_M_S: f64 = 0.1;
 const HOVER_TILT_RAD: f64 = 0.1;
 /// Fewest near-hover steps an estimate is taken from.
 const MIN_HOVER_STEPS: usize = 50;
+
+/// The hover keys of one mapping table (`[ulog]` or `[csv]`), and the table's name, which
+/// the errors and warnings name the keys by.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HoverKeys {
+    pub table: &'static str,
+    pub hover_throttle: Option<f64>,
+    pub hover_thrust_n: Option<f64>,
+}
+
+impl UlogMapping {
+    pub fn hover_keys(&self) -> HoverKeys {
+        HoverKeys {
+            table: "ulog",
+            hover_throttle: self.hover_throttle,
+            hover_thrust_n: self.hover_thrust_n,
+        }
+    }
+}
+
+impl CsvMapping {
+    pub fn hover_keys(&self) -> HoverKeys {
+        HoverKeys {
+            table: "csv",
+            hover_throttle: self.hover_throttle,
+            hover_thrust_n: self.hover_thrust_n,
+        }
+    }
+}
 
 /// Where the hover throttle came from.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,6 +66,8 @@ pub struct ThrustRead {
     pub hover_thrust_n: Option<f64>,
     /// Why no hover throttle could be estimated, when none could.
     pub no_estimate: Option<String>,
+    /// The mapping table the keys are in (`ulog` or `csv`).
+    pub table: &'static str,
 }
 
 impl ThrustRead {
@@ -48,12 +81,13 @@ impl ThrustRead {
 
     /// The warning that says what the z command is, with the hover value and its source.
     pub fn warning(&self, field: &str) -> String {
+        let t = self.table;
         let hover = match &self.hover_throttle {
-            Some((h, HoverSource::Mapping)) => format!("hover throttle {h} (ulog.hover_throttle)"),
+            Some((h, HoverSource::Mapping)) => format!("hover throttle {h} ({t}.hover_throttle)"),
             Some((h, HoverSource::Estimated(n))) => format!(
                 "hover throttle {h:.4} estimated as the median over {n} near-hover steps (|vz| < \
                  {HOVER_VZ_M_S} m/s, commanded tilt < {HOVER_TILT_RAD} rad; set \
-                 ulog.hover_throttle, PX4's MPC_THR_HOVER, to give it)"
+                 {t}.hover_throttle, PX4's MPC_THR_HOVER, to give it)"
             ),
             None => format!(
                 "no hover throttle: {}",
@@ -63,11 +97,11 @@ impl ThrustRead {
         match self.hover_thrust_n {
             Some(n) => format!(
                 "the z command is the collective thrust in N, {field}: the normalised thrust \
-                 scaled by the hover thrust {n} N (ulog.hover_thrust_n) over the {hover}"
+                 scaled by the hover thrust {n} N ({t}.hover_thrust_n) over the {hover}"
             ),
             None => format!(
                 "the z command is the collective thrust {field}, normalised (0 to 1), not N nor \
-                 a vertical velocity in m/s; {hover}; set ulog.hover_thrust_n (the vehicle's \
+                 a vertical velocity in m/s; {hover}; set {t}.hover_thrust_n (the vehicle's \
                  mass times gravity) to read it in N"
             ),
         }
@@ -75,18 +109,19 @@ impl ThrustRead {
 }
 
 /// An error naming the key when the mapping's hover values are out of range.
-pub fn check_mapping(m: &UlogMapping) -> Result<(), String> {
+pub fn check_mapping(m: HoverKeys) -> Result<(), String> {
+    let t = m.table;
     if let Some(h) = m.hover_throttle {
         if !(h.is_finite() && h > 0.0 && h <= 1.0) {
             return Err(format!(
-                "ulog.hover_throttle = {h}: expected the normalised thrust of a hover, in (0, 1]"
+                "{t}.hover_throttle = {h}: expected the normalised thrust of a hover, in (0, 1]"
             ));
         }
     }
     if let Some(n) = m.hover_thrust_n {
         if !(n.is_finite() && n > 0.0 && n <= 1e4) {
             return Err(format!(
-                "ulog.hover_thrust_n = {n}: expected the thrust of a hover in N, in (0, 10000]"
+                "{t}.hover_thrust_n = {n}: expected the thrust of a hover in N, in (0, 10000]"
             ));
         }
     }
@@ -97,7 +132,7 @@ pub fn check_mapping(m: &UlogMapping) -> Result<(), String> {
 /// N when `hover_thrust_n` is given (an error when no hover throttle is given or can be
 /// estimated), else left normalised.
 pub fn read_thrust(
-    m: &UlogMapping,
+    m: HoverKeys,
     pose: &PoseSeries,
     command: &mut CommandSeries,
 ) -> Result<ThrustRead, String> {
@@ -110,9 +145,10 @@ pub fn read_thrust(
     };
     if let Some(n) = m.hover_thrust_n {
         let Some((h, _)) = hover else {
+            let t = m.table;
             return Err(format!(
-                "the thrust is to be read in N (ulog.hover_thrust_n) but no hover throttle is \
-                 given (ulog.hover_throttle) and none can be estimated: {}",
+                "the thrust is to be read in N ({t}.hover_thrust_n) but no hover throttle is \
+                 given ({t}.hover_throttle) and none can be estimated: {}",
                 no_estimate.unwrap_or_default()
             ));
         };
@@ -124,6 +160,7 @@ pub fn read_thrust(
         hover_throttle: hover,
         hover_thrust_n: m.hover_thrust_n,
         no_estimate,
+        table: m.table,
     })
 }
 
@@ -199,7 +236,7 @@ mod tests {
             hover_thrust_n: Some(20.0),
             ..Default::default()
         };
-        let r = read_thrust(&m, &pose, &mut command).unwrap();
+        let r = read_thrust(m.hover_keys(), &pose, &mut command).unwrap();
         assert_eq!(r.hover_throttle, Some((0.4, HoverSource::Estimated(100))));
         assert!((command.u[0][2] - 20.0).abs() < 1e-12);
         assert!((command.u[150][2] - 30.0).abs() < 1e-12);
@@ -218,9 +255,9 @@ mod tests {
             hover_thrust_n: Some(20.0),
             ..Default::default()
         };
-        let e = read_thrust(&m, &pose, &mut command).unwrap_err();
+        let e = read_thrust(m.hover_keys(), &pose, &mut command).unwrap_err();
         assert!(e.contains("no hover throttle is given"), "{e}");
-        let r = read_thrust(&UlogMapping::default(), &pose, &mut command).unwrap();
+        let r = read_thrust(UlogMapping::default().hover_keys(), &pose, &mut command).unwrap();
         assert_eq!(command.u[0][2], 0.4);
         assert!(r.warning("z").contains("normalised (0 to 1)"));
         for bad in [
@@ -233,7 +270,7 @@ mod tests {
                 ..Default::default()
             },
         ] {
-            assert!(check_mapping(&bad).is_err());
+            assert!(check_mapping(bad.hover_keys()).is_err());
         }
     }
 }
