@@ -13,9 +13,9 @@ use std::sync::OnceLock;
 
 use serde_json::Value;
 
-use crate::util::identify::{value, vehicle_file_from};
+use crate::util::identify::vehicle_file_from;
 use crate::util::shadow::shadow_cmd;
-use crate::util::thrust::{fly_logs, ingest_and_pretrain, x500 as base};
+use crate::util::thrust::{assert_identified, fly_logs, ingest_and_pretrain, x500 as base};
 use crate::util::*;
 
 /// The true vehicle's values that differ from the x500 base file.
@@ -154,26 +154,13 @@ fn a_50_hz_thrust_vehicle_ingests_pretrains_evaluates_and_is_identified() {
         .arg("--base")
         .arg(base()));
     let report: Value = serde_json::from_slice(&out.stdout).unwrap();
-    let got = |k: &str| {
-        let (v, status) = value(&report, k);
-        eprintln!("identify at 50 Hz: {k} {v} ({status})");
-        assert_eq!(status, "identified", "{k}: {report:#}");
-        v
-    };
-    let latency = got("latency_s");
-    assert!(
-        (latency - LATENCY_S).abs() <= 1.0 / RATE_HZ,
-        "latency {latency}"
-    );
-    for (k, want) in [
+    let truth = [
         ("mass_kg", MASS_KG),
         ("attitude_natural_frequency_rad_s", 8.0),
         ("attitude_damping_ratio", 0.8),
         ("drag_n_s_per_m", DRAG_N_S_PER_M),
-    ] {
-        let v = got(k);
-        assert!((v - want).abs() <= 0.1 * want, "{k} {v}, true {want}");
-    }
+    ];
+    assert_identified(&report, "at 50 Hz", (LATENCY_S, 1.0 / RATE_HZ), &truth);
     let written = fs::read_to_string(&identified).unwrap();
     assert!(
         written.contains("control_rate_hz = { value = 50.0"),

@@ -33,6 +33,7 @@ mod python {
 }
 
 mod controller_out;
+mod csv_thrust;
 mod faults_bags;
 mod faults_data;
 mod faults_outputs;

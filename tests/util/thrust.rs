@@ -3,6 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
+use serde_json::Value;
+
+use super::identify::value;
 use super::{dnnctl, ok, repo_root};
 
 /// The PX4 x500 base vehicle file.
@@ -14,6 +17,11 @@ pub fn x500() -> PathBuf {
 /// circle of the test set is otherwise beyond the nets' training range: DNN0 flew it at 2.5
 /// m without), 60 s each, by the PID on `vehicle`, as `dir/{shape}_{plane}_{speed}.mcap`.
 pub fn fly_logs(dir: &Path, vehicle: &Path) -> Vec<PathBuf> {
+    fly_logs_as(dir, vehicle, "mcap")
+}
+
+/// [`fly_logs`] written as `ext` (`mcap` or `csv`).
+pub fn fly_logs_as(dir: &Path, vehicle: &Path, ext: &str) -> Vec<PathBuf> {
     let mut logs = Vec::new();
     let flights = [
         ("eight", "xy", "1", "1"),
@@ -21,7 +29,7 @@ pub fn fly_logs(dir: &Path, vehicle: &Path) -> Vec<PathBuf> {
         ("circle", "xy", "2", "3"),
     ];
     for (shape, plane, speed, seed) in flights {
-        let out = dir.join(format!("{shape}_{plane}_{speed}.mcap"));
+        let out = dir.join(format!("{shape}_{plane}_{speed}.{ext}"));
         ok(dnnctl()
             .args(["--quiet", "fly", "--trajectory", shape, "--plane", plane])
             .args(["--speed", speed, "--duration", "60", "--hover", "2"])
@@ -59,4 +67,22 @@ pub fn ingest_and_pretrain(
         .arg("--vehicle")
         .arg(vehicle));
     (dataset, model)
+}
+
+/// Asserts that the `identify --json` report marks the latency and each of `want`'s values
+/// identified, the latency within `latency.1` s of `latency.0` and the others within 10 %;
+/// `what` names the run in the test's log.
+pub fn assert_identified(report: &Value, what: &str, latency: (f64, f64), want: &[(&str, f64)]) {
+    let got = |k: &str| {
+        let (v, status) = value(report, k);
+        eprintln!("identify {what}: {k} {v} ({status})");
+        assert_eq!(status, "identified", "{k}: {report:#}");
+        v
+    };
+    let l = got("latency_s");
+    assert!((l - latency.0).abs() <= latency.1, "latency {l}");
+    for &(k, want) in want {
+        let v = got(k);
+        assert!((v - want).abs() <= 0.1 * want, "{k} {v}, true {want}");
+    }
 }
