@@ -13,7 +13,7 @@ use dnnctl_ingest::series::{LogSeries, ZCommandKind};
 
 use crate::ingest_layouts::documented_mapping;
 use crate::python::{python, python_script};
-use crate::util::identify::{identify, vehicle_file_from};
+use crate::util::identify::{identify, value, vehicle_file_from};
 use crate::util::thrust::{assert_identified, fly_logs_as, x500};
 use crate::util::{ingest_cmd, ok, refused, tempdir, write_file};
 
@@ -136,13 +136,21 @@ fn a_csv_throttle_reads_in_newtons_and_identify_recovers_the_thrust_vehicle() {
     let extra = ["--mapping", map, "--base", base.to_str().unwrap()];
     let (_, report) = identify(d, &logs, &extra);
     let truth = [
-        ("mass_kg", MASS_KG),
         ("attitude_natural_frequency_rad_s", 8.0),
         ("attitude_damping_ratio", 0.8),
         ("drag_n_s_per_m", DRAG_N_S_PER_M),
     ];
     // Latency within one control step (100 Hz).
     assert_identified(&report, "on the throttle CSVs", (LATENCY_S, 0.01), &truth);
+    // The throttle read in N through the mapping's hover thrust can only give back the mass
+    // that hover assumes (MASS_KG here): the mass stays the base's, with the reason.
+    let (mass, status) = value(&report, "mass_kg");
+    assert_eq!((mass, status.as_str()), (2.0, "base"), "{report:#}");
+    let text = report["not_identified"].to_string();
+    assert!(
+        text.contains("scaled to N by an assumed hover thrust"),
+        "{text}"
+    );
 }
 
 #[test]

@@ -79,6 +79,13 @@ impl ThrustRead {
         }
     }
 
+    /// Whether a command field, as [`ThrustRead::field`] names it, is a normalised thrust
+    /// read in N through an assumed hover thrust (`... / HOVER * HOVER_N N`), from a ULog or a
+    /// CSV: the thrust balance of such a log can only return the mass that hover assumes.
+    pub fn scaled_by_assumed_hover(field: &str) -> bool {
+        field.contains(" / ") && field.contains(" * ") && field.ends_with(" N")
+    }
+
     /// The warning that says what the z command is, with the hover value and its source.
     pub fn warning(&self, field: &str) -> String {
         let t = self.table;

@@ -302,12 +302,12 @@ fn with_base_hover(config: &IdentifyConfig) -> Mapping {
     m
 }
 
-/// Why a log's thrust command cannot give the mass: a ULog's normalised thrust read in N
-/// (its command field `... / HOVER_THROTTLE * HOVER_N N`, `dnnctl_ingest::ulog::throttle`)
+/// Why a log's thrust command cannot give the mass: a ULog's or CSV's normalised thrust read
+/// in N (its command field `... / HOVER_THROTTLE * HOVER_N N`, `dnnctl_ingest::ulog::throttle`)
 /// is scaled by an assumed hover thrust, and the thrust balance returns that mass.
 fn thrust_assumed(series: &LogSeries) -> Option<String> {
-    let z = &series.roles[2].fields[2];
-    (z.contains("thrust") && z.contains(" / ") && z.ends_with(" N")).then(|| {
+    let z = series.roles[2].fields.get(2)?;
+    dnnctl_ingest::ulog::throttle::ThrustRead::scaled_by_assumed_hover(z).then(|| {
         format!(
             "the thrust command of {} is a normalised thrust scaled to N by an assumed hover \
              thrust ({z}): the thrust balance can only return the mass that hover thrust assumes",
