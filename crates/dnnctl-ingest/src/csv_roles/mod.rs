@@ -14,7 +14,7 @@ use kept_rows::{rows, used_in, Rows};
 use series::{pose_series, reference_series, role_source, v3};
 
 use crate::rows::{self, Tally};
-use crate::series::{CommandSeries, LogSeries};
+use crate::series::{CommandSeries, LogSeries, ZCommandKind};
 use crate::IngestError;
 use dnnctl_frames::clock::median_period;
 use dnnctl_logs::csv_in::Table;
