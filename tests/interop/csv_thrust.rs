@@ -144,13 +144,7 @@ fn a_csv_throttle_reads_in_newtons_and_identify_recovers_the_thrust_vehicle() {
     assert_identified(&report, "on the throttle CSVs", (LATENCY_S, 0.01), &truth);
     // The throttle read in N through the mapping's hover thrust can only give back the mass
     // that hover assumes (MASS_KG here): the mass stays the base's, with the reason.
-    let (mass, status) = value(&report, "mass_kg");
-    assert_eq!((mass, status.as_str()), (2.0, "base"), "{report:#}");
-    let text = report["not_identified"].to_string();
-    assert!(
-        text.contains("scaled to N by an assumed hover thrust"),
-        "{text}"
-    );
+    assert_mass_left_at_base(&report, 2.0);
 }
 
 #[test]
@@ -204,4 +198,16 @@ fn bad_z_command_keys_and_a_percentage_throttle_are_refused_before_any_output() 
         );
         assert!(!ds.exists(), "case {k}: {text}");
     }
+}
+
+/// A normalised thrust read in N through an assumed hover thrust gives back only the mass
+/// that hover assumes: `identify` leaves the mass at the base's (`base_kg`), with the reason.
+pub(crate) fn assert_mass_left_at_base(report: &serde_json::Value, base_kg: f64) {
+    let (mass, status) = value(report, "mass_kg");
+    assert_eq!((mass, status.as_str()), (base_kg, "base"), "{report:#}");
+    let text = report["not_identified"].to_string();
+    assert!(
+        text.contains("scaled to N by an assumed hover thrust"),
+        "{text}"
+    );
 }

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use dnnctl_ingest::series::LogSeries;
 
+use crate::csv_thrust::assert_mass_left_at_base;
 use crate::python::{python, python_script};
 use crate::util::identify::{identify, value};
 use crate::util::{fly_to, ok, repo_root, tempdir};
@@ -146,13 +147,7 @@ fn identify_reads_a_ulog_thrust_with_the_base_hover_and_leaves_the_mass_at_the_b
     std::fs::write(&map, "[ulog]\nz_command = \"thrust\"\n").unwrap();
     let m = map.to_string_lossy().into_owned();
     let (_, report) = identify(d, &[log], &["--mapping", &m, "--base", &x500()]);
-    let (mass, status) = value(&report, "mass_kg");
-    assert_eq!((mass, status.as_str()), (2.0, "base"), "{report:#}");
-    let text = report["not_identified"].to_string();
-    assert!(
-        text.contains("scaled to N by an assumed hover thrust"),
-        "{text}"
-    );
+    assert_mass_left_at_base(&report, 2.0);
     let (l, status) = value(&report, "latency_s");
     assert_eq!(status, "identified", "{report:#}");
     assert!((l - 0.02).abs() <= 0.01 + 1e-9, "latency {l}");
