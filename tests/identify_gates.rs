@@ -1,5 +1,5 @@
-//! Tests of `dnnctl identify`'s gates (`dnnctl_ident::gates`): weak data leaves each affected
-//! value at the base vehicle's, with the gate's reason in the report, the vehicle file and
+//! Tests of `dnnctl identify`'s gates (`dnnctl_ident::gates`): weak data (a hover, a bench
+//! log, 1 % of the excitation) leaves each affected value at the base vehicle's, with the gate's reason in the report, the vehicle file and
 //! the summary line; a value at a bound of its scan is never written as identified; a
 //! rejected PID axis keeps the base's gains for that axis only; a validation flight that
 //! does not finish is "not validated", not a number.
@@ -264,4 +264,81 @@ fn a_validation_flight_that_does_not_finish_is_not_validated() {
     );
     let md = fs::read_to_string(dir.path().join("v.identify.md")).unwrap();
     assert!(md.contains("| not validated |"), "{md}");
+}
+
+/// A bench log: the commands of a flown eight while the vehicle is held still (the hover's
+/// pose with about 1 mm of position noise, no motion). Nothing about the vehicle can be had
+/// from it: `identify` exits non-zero, gives each value's reason (the attitude does not
+/// move; the vertical command too small) and writes no vehicle file. On main the reason
+/// was "the pitch command does not vary", while it varies by 0.095 rad.
+#[test]
+fn a_bench_log_identifies_no_vehicle_value_and_says_the_attitude_does_not_move() {
+    let dir = tempdir();
+    let flown = dir.path().join("flown.csv");
+    fly_to(&flown, &["--trajectory", "eight", "--hover", "2"]);
+    let bench = dir.path().join("bench.csv");
+    fs::write(&bench, held_still(&fs::read_to_string(&flown).unwrap())).unwrap();
+    let vehicle = dir.path().join("bench.toml");
+    let out = fails(dnnctl().arg("identify").arg(&bench).arg("-o").arg(&vehicle));
+    let e = stderr(&out);
+    assert!(
+        e.contains("nothing could be identified from the logs"),
+        "{e}"
+    );
+    let reason = |key: &str| {
+        e.lines()
+            .find(|l| l.trim_start().starts_with(&format!("{key}: ")))
+            .unwrap_or_else(|| panic!("{key}: {e}"))
+            .to_string()
+    };
+    for key in [
+        "latency_s",
+        "attitude_natural_frequency_rad_s",
+        "attitude_damping_ratio",
+        "drag_n_s_per_m",
+    ] {
+        assert!(
+            reason(key).contains("attitude does not vary in the logs"),
+            "{e}"
+        );
+    }
+    for key in ["mass_factor", "vertical_velocity_gain_1_s"] {
+        assert!(reason(key).contains("too little excitation"), "{e}");
+    }
+    assert!(!vehicle.exists());
+}
+
+/// `fly`'s CSV with the vehicle held at the origin, 2 m up, level: position (measured and
+/// true) the hover's plus a seeded noise of about 1 mm, every velocity and rate zero; the
+/// reference and the commands as flown.
+fn held_still(csv: &str) -> String {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut noise_m = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state % 2001) as f64 * 1e-6 - 1e-3
+    };
+    let mut out = header.join(",") + "\n";
+    for line in lines {
+        let cells: Vec<String> = line
+            .split(',')
+            .zip(&header)
+            .map(|(cell, name)| {
+                let measured = name.strip_prefix("true_").unwrap_or(name);
+                match measured {
+                    "x_m" | "y_m" => noise_m().to_string(),
+                    "z_m" => (2.0 + noise_m()).to_string(),
+                    "qw" => "1.0".to_string(),
+                    "qx" | "qy" | "qz" | "vx_m_s" | "vy_m_s" | "vz_m_s" | "p_rad_s" | "q_rad_s"
+                    | "r_rad_s" => "0.0".to_string(),
+                    _ => cell.to_string(),
+                }
+            })
+            .collect();
+        out += &(cells.join(",") + "\n");
+    }
+    out
 }

@@ -189,7 +189,16 @@ pub(crate) fn attitude(
             Some(a)
         }
         Err(AttitudeProblem::Degenerate { axis, why }) => {
-            let r = degenerate_text(&format!("the {axis} command"), &why);
+            // The fit's columns are the angle's rate and the error to the command: a log
+            // whose commands vary but whose attitude does not (a vehicle on a bench) names
+            // the attitude, not the command.
+            let what = match why {
+                lsq::Degenerate::IllConditioned {
+                    column: Some(0), ..
+                } => format!("the {axis} attitude"),
+                _ => format!("the {axis} command"),
+            };
+            let r = degenerate_text(&what, &why);
             d.note_all(&ATTITUDE_KEYS, &r);
             d.note("drag_n_s_per_m", r);
             None
