@@ -89,11 +89,12 @@ fn a_log_with_no_command_says_so_and_lists_its_topics() {
                 d.execute(\"DELETE FROM topics WHERE name = '/drone/cmd'\"); d.commit()";
     ok(python().args(["-c", code]).arg(&db));
     let ds = dir.path().join("d.parquet");
+    // A tracking log (tests/interop/tracking_bags.rs): ingest refuses it, naming the topics.
     let out = fails(&mut ingest_cmd(&bag, None, &ds, &[]));
     let err = stderr(&out);
-    assert!(err.contains("the log has no command"), "{err}");
+    assert!(err.contains("the log has no commands"), "{err}");
     assert!(
-        err.contains("/drone/odom  nav_msgs/msg/Odometry (cdr), 7081 messages"),
+        err.contains("/drone/odom (nav_msgs/msg/Odometry, 7081 messages)"),
         "{err}"
     );
     assert!(!ds.exists());

@@ -141,8 +141,10 @@ pub enum IngestError {
     /// step's tracking errors with the command that answered them.
     #[error(
         "{}: the log has no commands ({why}); a dataset pairs each control step's tracking \
-         errors with the command that answered them, so ingest needs the command columns \
-         (csv.command = [x, y, z], or csv.command_quaternion with csv.command_z); a tracking \
+         errors with the command that answered them, so ingest needs them (in a CSV the \
+         command columns: csv.command = [x, y, z], or csv.command_quaternion with \
+         csv.command_z; in a bag, an MCAP or a ULog the command topic: --command-topic, or \
+         [command] topic in a mapping file); a tracking \
          log can be flown as a reference (evaluate --log) or identified for what it gives \
          (identify)",
         path.display()

@@ -31,7 +31,10 @@
 //! the command (`/cmd_vel`; fields x, y, z = pitch, roll, vertical velocity). Without those
 //! names: a role with exactly one candidate type among the topics is taken (the reference
 //! also by a name containing ref/setpoint/target/goal/desired/trajectory) and the summary
-//! says so; otherwise the error lists every topic with its schema and message count. Times:
+//! says so; otherwise the error lists every topic with its schema and message count. A log
+//! with no command topic at all (or `[command] none = true`) is a tracking log, pose and
+//! reference only ([`series::LogSeries::no_commands`]), as a CSV without command columns is:
+//! `identify` and `evaluate --log` read it, `ingest` refuses it. Times:
 //! header stamps when every selected topic has them, else log times (one clock for all).
 //!
 //! Plausibility warnings (units, frames, rates) are in [`plausible`].

@@ -18,6 +18,7 @@
 //! topic = "/cmd"
 //! fields = ["linear.x", "linear.y", "linear.z"]  # pitch (x axis), roll (y axis), vertical velocity (z axis)
 //! control_sign = [1, -1, 1]    # optional: declared, instead of the regression's (any format)
+//! # none = true                # or: the log has no command (a tracking log; docs/formats.md)
 //!
 //! [csv]                        # column mapping for CSV exports
 //! time = "timestamp"
@@ -131,6 +132,37 @@ pub struct CommandMapping {
     /// regressed sign flips on vehicles flown with feed-forward; ingest warns where the
     /// regression disagrees.
     pub control_sign: Option<[i8; 3]>,
+    /// The log has no command (a tracking log: pose and reference only), even if a topic
+    /// of a command type is there (a velocity published as a `Twist`, a PX4 attitude
+    /// setpoint that did not fly the vehicle). Without it a bag, MCAP or ULog is a tracking
+    /// log only when it has no command topic at all ([`crate::extract`], [`crate::ulog`]).
+    #[serde(default)]
+    pub none: bool,
+}
+
+/// Why a log is a tracking log when its mapping says `[command] none = true`.
+pub const NONE_BY_MAPPING: &str =
+    "the mapping says so, [command] none = true: a tracking log, pose and reference only";
+
+impl CommandMapping {
+    /// The keys given besides `none` (a command to read), by name.
+    fn given(&self) -> Vec<&'static str> {
+        [
+            ("topic", self.topic.is_some()),
+            ("fields", self.fields.is_some()),
+            ("stamp", self.stamp.is_some()),
+            ("control_sign", self.control_sign.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(k, given)| given.then_some(k))
+        .collect()
+    }
+
+    /// Whether the mapping says where a command is (a topic, its fields, stamp or signs):
+    /// then a log without it is an error, never a tracking log.
+    pub fn expects_command(&self) -> bool {
+        !self.given().is_empty()
+    }
 }
 
 mod csv;
@@ -221,6 +253,30 @@ pub struct UlogMapping {
 }
 
 impl Mapping {
+    /// `[command] none = true` is refused beside any key that reads a command.
+    fn check_no_command(&self) -> Result<(), String> {
+        if !self.command.none {
+            return Ok(());
+        }
+        let mut given: Vec<String> = self
+            .command
+            .given()
+            .iter()
+            .map(|k| format!("command.{k}"))
+            .collect();
+        if self.csv.as_ref().is_some_and(CsvMapping::has_commands) {
+            given.push("csv.command".into());
+        }
+        if given.is_empty() {
+            return Ok(());
+        }
+        Err(format!(
+            "command.none = true says the log has no command, but {} say(s) where one is: \
+             expected one or the other",
+            given.join(", ")
+        ))
+    }
+
     /// Reads a TOML mapping file. Unknown keys, wrong types and bad values are errors naming
     /// the line and column.
     pub fn from_file(path: &Path) -> Result<Mapping, IngestError> {
@@ -284,6 +340,7 @@ impl Mapping {
                 )));
             }
         }
+        self.check_no_command().map_err(bad)?;
         if let Some(f) = &self.command.fields {
             if f.len() != 3 {
                 return Err(bad(format!(

@@ -343,7 +343,7 @@ pub fn build(
     };
     let no_commands = (!map.has_commands()).then(|| NO_COMMAND_COLUMNS.to_string());
     if no_commands.is_some() {
-        roles[2].source = "none (a tracking log)".into();
+        roles[2].source = crate::extract::NO_COMMAND_SOURCE.into();
     }
     Ok(LogSeries {
         name: name.to_string(),

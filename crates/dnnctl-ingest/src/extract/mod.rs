@@ -34,6 +34,7 @@ mod types;
 use collect::{Collector, TopicData};
 use role_choice::{frame_of, listing, role_child, role_rows, Role};
 
+pub use role_choice::NO_COMMAND_SOURCE;
 pub use types::SUPPORTED_TYPES;
 use types::*;
 
@@ -146,6 +147,8 @@ fn read_files(
         }
         let (first, _) = read_pass(log, &plain, &mut |_| {})?;
         let mut named = mapping.clone();
+        // Command fields but no command topic: the second pass refuses it, with the topics.
+        let unnamed = [unnamed[0], unnamed[1], unnamed[2] && first.has_commands()];
         let [pose, reference, command] = &first.roles;
         if unnamed[0] {
             named.pose.topic = Some(pose.source.clone());
@@ -188,7 +191,11 @@ fn read_pass(
     let (warnings, lost, reports) = scan_all(files, &paths, strict, &mut c)?;
     let path = paths.first().cloned().unwrap_or_default();
     let mut topics = c.topics;
-    let (role_sources, picks) = role_choice::choose(&path, &topics, mapping)?;
+    let role_choice::Choice {
+        sources: role_sources,
+        picks,
+        no_commands,
+    } = role_choice::choose(&path, &topics, mapping)?;
     let warnings = [warnings, sort_by_log_time(&mut topics, &picks)].concat();
     refuse_one_topic_for_two_roles(&path, &topics, &picks, mapping)?;
     let frames = child_frames(&path, &topics, &picks, mapping)?;
@@ -201,6 +208,7 @@ fn read_pass(
         lost,
         roles: role_sources,
         frames,
+        no_commands,
         ..Default::default()
     };
     let pass = Pass {
@@ -210,9 +218,11 @@ fn read_pass(
         strict,
         use_header,
     };
+    // A tracking log's picks are the pose's and the reference's only.
     for (k, role) in [Role::Pose, Role::Reference, Role::Command]
         .into_iter()
         .enumerate()
+        .take(picks.len())
     {
         roles::read_role(&pass, &topics[picks[k]], role, k, &mut series)?;
     }
@@ -222,7 +232,7 @@ fn read_pass(
 /// The roles' topics put in log-time order ([`TopicData::sort_by_log_time`]); a warning for
 /// each that was not in order in the file. Nothing is lost: the messages are read as a
 /// reader that sorts by log time gives them.
-fn sort_by_log_time(topics: &mut [TopicData], picks: &[usize; 3]) -> Vec<String> {
+fn sort_by_log_time(topics: &mut [TopicData], picks: &[usize]) -> Vec<String> {
     let mut warnings = Vec::new();
     let mut done = Vec::new();
     for &k in picks {
@@ -296,7 +306,7 @@ fn scan_all(
 fn refuse_one_topic_for_two_roles(
     path: &Path,
     topics: &[TopicData],
-    picks: &[usize; 3],
+    picks: &[usize],
     mapping: &Mapping,
 ) -> Result<(), IngestError> {
     if picks[0] == picks[1] {
@@ -328,7 +338,7 @@ fn refuse_one_topic_for_two_roles(
 fn child_frames(
     path: &Path,
     topics: &[TopicData],
-    picks: &[usize; 3],
+    picks: &[usize],
     mapping: &Mapping,
 ) -> Result<Vec<String>, IngestError> {
     let roles = [Role::Pose, Role::Reference, Role::Command];
@@ -390,7 +400,7 @@ fn child_frames(
 fn header_clock(
     path: &Path,
     topics: &[TopicData],
-    picks: &[usize; 3],
+    picks: &[usize],
     mapping: &Mapping,
 ) -> Result<bool, IngestError> {
     let all_stamped = picks.iter().all(|&i| {

@@ -16,18 +16,94 @@ use crate::IngestError;
 use crate::TopicListing;
 use dnnctl_logs::LogError;
 
-/// The topic index and [`RoleSource`] of each role, in the order pose, reference, command:
-/// named by a flag or the mapping, else by dnnctl fly's or the paper's names, else the only
-/// candidate of its type; then checked (decodable, capable, with messages).
+/// The roles chosen: each role's [`RoleSource`], the topic index of each role read (pose and
+/// reference, then the command unless the log is a tracking log), and why the log has no
+/// command when it has none.
+pub(super) struct Choice {
+    pub sources: [RoleSource; 3],
+    pub picks: Vec<usize>,
+    pub no_commands: Option<String>,
+}
+
+/// The source of the command role in a tracking log (the same as a CSV tracking log's).
+pub const NO_COMMAND_SOURCE: &str = "none (a tracking log)";
+
+/// Each role's topic: named by a flag or the mapping, else by dnnctl fly's or the paper's
+/// names, else the only candidate of its type; then checked (decodable, capable, with
+/// messages). A log without a command ([`no_commands`]) is a tracking log: pose and
+/// reference only.
 pub(super) fn choose(
     path: &Path,
     topics: &[TopicData],
     mapping: &Mapping,
-) -> Result<([RoleSource; 3], [usize; 3]), IngestError> {
+) -> Result<Choice, IngestError> {
     let mut chosen = named(path, topics, mapping)?;
     by_default_names(topics, &mut chosen);
-    by_type(topics, &mut chosen);
-    checked(path, topics, chosen)
+    let no_commands = no_commands(path, topics, mapping, &chosen)?;
+    let wanted = if no_commands.is_some() {
+        chosen[2] = None;
+        2
+    } else {
+        3
+    };
+    by_type(topics, &mut chosen, wanted);
+    let (mut sources, picks) = checked(path, topics, chosen, wanted)?;
+    if let Some(why) = &no_commands {
+        sources[2] = RoleSource {
+            source: NO_COMMAND_SOURCE.into(),
+            chosen_by: why.clone(),
+            ..Default::default()
+        };
+    }
+    Ok(Choice {
+        sources,
+        picks,
+        no_commands,
+    })
+}
+
+/// Why the log has no command, or `None` when it has one: the mapping says so (`[command]
+/// none = true`), or no command topic is named, none has dnnctl fly's or the paper's name and
+/// no topic of a command type has messages. A mapping that says where the command is
+/// (its fields, stamp or signs) makes that last case an error, not a tracking log.
+fn no_commands(
+    path: &Path,
+    topics: &[TopicData],
+    mapping: &Mapping,
+    chosen: &Chosen,
+) -> Result<Option<String>, IngestError> {
+    if mapping.command.none {
+        return Ok(Some(crate::mapping::NONE_BY_MAPPING.into()));
+    }
+    let absent = chosen[2].is_none()
+        && !topics
+            .iter()
+            .any(|t| t.count > 0 && capable(t, Role::Command));
+    if !absent {
+        return Ok(None);
+    }
+    if mapping.command.expects_command() {
+        return Err(IngestError::Topic {
+            path: path.to_path_buf(),
+            what: "the log has no command: no topic has a command type (geometry_msgs/Twist, \
+                   TwistStamped or Vector3Stamped) with messages, but the mapping's [command] \
+                   says where one is; name its topic with --command-topic and \
+                   --command-fields, or in a mapping file"
+                .into(),
+            topics: listing(topics),
+        });
+    }
+    let has: Vec<String> = topics
+        .iter()
+        .map(|t| format!("{} ({}, {} messages)", t.topic, t.schema, t.count))
+        .collect();
+    Ok(Some(format!(
+        "no command topic: no {} and no topic of a command type (geometry_msgs/Twist, \
+         TwistStamped or Vector3Stamped) with messages among the log's {}: a tracking log, pose \
+         and reference only",
+        DEFAULTS[2].join(" or "),
+        has.join(", ")
+    )))
 }
 
 const ROLES: [Role; 3] = [Role::Pose, Role::Reference, Role::Command];
@@ -116,13 +192,14 @@ fn by_default_names(topics: &[TopicData], chosen: &mut Chosen) {
 
 /// Auto: a role left with exactly one candidate among the unclaimed topics. The reference may
 /// also be told apart by its name.
-fn by_type(topics: &[TopicData], chosen: &mut Chosen) {
+/// Only the first `wanted` roles are chosen (2 in a tracking log: no command).
+fn by_type(topics: &[TopicData], chosen: &mut Chosen, wanted: usize) {
     let roles = ROLES;
     let hints = ["ref", "setpoint", "target", "goal", "desired", "trajectory"];
     let ignore = ["/ground_truth"];
     for _ in 0..3 {
         for k in [2usize, 1, 0] {
-            if chosen[k].is_some() {
+            if k >= wanted || chosen[k].is_some() {
                 continue;
             }
             let taken: Vec<usize> = chosen.iter().flatten().map(|(i, _)| *i).collect();
@@ -169,39 +246,31 @@ fn by_type(topics: &[TopicData], chosen: &mut Chosen) {
     }
 }
 
-/// Every role's choice checked: there is one, its topic decodes, has the role's fields and
-/// messages.
+/// The first `wanted` roles' choices checked: there is one, its topic decodes, has the
+/// role's fields and messages. Returns the role sources and the topic index of each.
 fn checked(
     path: &Path,
     topics: &[TopicData],
     chosen: Chosen,
-) -> Result<([RoleSource; 3], [usize; 3]), IngestError> {
+    wanted: usize,
+) -> Result<([RoleSource; 3], Vec<usize>), IngestError> {
     let (defaults, roles) = (DEFAULTS, ROLES);
     let mut role_sources: [RoleSource; 3] = Default::default();
-    let mut picks = [0usize; 3];
-    let no_command = chosen[2].is_none()
-        && !topics
-            .iter()
-            .any(|t| t.count > 0 && capable(t, Role::Command));
-    if no_command {
-        return Err(IngestError::Topic {
-            path: path.to_path_buf(),
-            what: "the log has no command: no topic has a command type (geometry_msgs/Twist, \
-                   TwistStamped or Vector3Stamped) with messages; name one with --command-topic \
-                   and --command-fields, or in a mapping file"
-                .into(),
-            topics: listing(topics),
-        });
-    }
-    for k in 0..3 {
+    let mut picks = vec![0usize; wanted];
+    for k in 0..wanted {
         let (i, why) = chosen[k].clone().ok_or_else(|| IngestError::Topic {
             path: path.to_path_buf(),
             what: format!(
                 "cannot tell which topic is the {}: none has dnnctl fly's name ({}) and the types \
-                 leave more than one choice or none; name it with --{}-topic or in a mapping file",
+                 leave more than one choice or none; name it with --{}-topic or in a mapping file{}",
                 roles[k].name(),
                 defaults[k].join(" or "),
-                roles[k].name()
+                roles[k].name(),
+                if roles[k] == Role::Command {
+                    " (or, for a log without commands, [command] none = true)"
+                } else {
+                    ""
+                }
             ),
             topics: listing(topics),
         })?;
