@@ -3,6 +3,35 @@
 
 use super::*;
 
+/// PX4's command topic: the attitude setpoint.
+const COMMAND_TOPIC: &str = "vehicle_attitude_setpoint";
+
+/// Why the ULog has no command (a tracking log: pose and reference only), or `None` when it
+/// has one: the mapping says so (`[command] none = true`), or it names no command topic and
+/// `vehicle_attitude_setpoint` is not in the log.
+pub(super) fn no_commands(r: &Reader, mapping: &Mapping) -> Option<String> {
+    if mapping.command.none {
+        return Some(crate::mapping::NONE_BY_MAPPING.into());
+    }
+    let present = r.log.topics.iter().any(|t| t.name == COMMAND_TOPIC);
+    (!present && !mapping.command.expects_command()).then(|| {
+        format!(
+            "no command topic: no {COMMAND_TOPIC} in this ULog: a tracking log, pose and \
+             reference only"
+        )
+    })
+}
+
+/// The command role of a tracking log: no command, the source saying why.
+pub(super) fn none(why: &str) -> (CommandSeries, RoleSource, Vec<String>) {
+    let role = RoleSource {
+        source: crate::extract::NO_COMMAND_SOURCE.into(),
+        chosen_by: why.into(),
+        ..Default::default()
+    };
+    (CommandSeries::default(), role, Vec::new())
+}
+
 /// The commands: pitch and roll of the attitude setpoint, the z command of the latest fresh
 /// sample of its topic, and the flight mode of each step; steps without a finite command or
 /// in a mode not kept left out.
@@ -14,7 +43,7 @@ pub(super) fn read_command(
 ) -> Result<(CommandSeries, RoleSource, Vec<String>), IngestError> {
     let (cc, cwhy) = r.topic(
         mapping.command.topic.as_deref(),
-        &["vehicle_attitude_setpoint"],
+        &[COMMAND_TOPIC],
         "command",
     )?;
     let ct = r.times(&cc)?;

@@ -213,14 +213,17 @@ pub fn read_ulog_log(
     let mut gaps: BTreeMap<String, u64> = BTreeMap::new();
     let (pose, pose_role) = read_pose(&r, mapping, &mut series, &mut gaps)?;
     let (reference, ref_role) = read_reference(&r, mapping, &mut series, &mut gaps)?;
-    let (mut command, mut cmd_role, modes) =
-        command::read_command(&r, mapping, &mut series, &mut gaps)?;
+    series.no_commands = command::no_commands(&r, mapping);
+    let (mut command, mut cmd_role, modes) = match &series.no_commands {
+        Some(why) => command::none(why),
+        None => command::read_command(&r, mapping, &mut series, &mut gaps)?,
+    };
     for (what, s) in [
         ("pose", &pose.t_s),
         ("reference", &reference.t_s),
         ("command", &command.t_s),
     ] {
-        if s.is_empty() {
+        if s.is_empty() && (what != "command" || series.has_commands()) {
             return Err(IngestError::Topic {
                 path: r.path.to_path_buf(),
                 what: format!(
@@ -231,7 +234,7 @@ pub fn read_ulog_log(
             });
         }
     }
-    if cmd_role.fields[2].contains("thrust") {
+    if cmd_role.fields.get(2).is_some_and(|f| f.contains("thrust")) {
         let z = throttle::read_thrust(mapping.ulog.hover_keys(), &pose, &mut command).map_err(
             |what| IngestError::Topic {
                 path: r.path.to_path_buf(),
