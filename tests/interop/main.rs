@@ -47,4 +47,5 @@ mod ingest_ulog;
 mod logs;
 mod old_readers;
 mod tracking;
+mod tracking_bags;
 mod ulog_thrust;

@@ -90,7 +90,7 @@ fn sub(name: &str) -> PathBuf {
 }
 
 /// The columns of a `dnnctl fly` CSV by name.
-fn fly_columns(path: &Path) -> std::collections::BTreeMap<String, Vec<f64>> {
+pub fn fly_columns(path: &Path) -> std::collections::BTreeMap<String, Vec<f64>> {
     let text = fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -108,10 +108,10 @@ fn fly_columns(path: &Path) -> std::collections::BTreeMap<String, Vec<f64>> {
 /// The flights' mean |reference - pose| per axis in the heading frame (yaw of the
 /// quaternion), from the fly CSVs: the logged tracking error, computed apart from dnnctl.
 #[allow(clippy::needless_range_loop)]
-fn truth_tracking_mae_m() -> [f64; 3] {
+pub fn tracking_mae_m(fly: &[PathBuf]) -> [f64; 3] {
     let mut sum = [0.0; 3];
     let mut n = 0.0;
-    for f in &logs().fly {
+    for f in fly {
         let c = fly_columns(f);
         for k in 0..c["t_s"].len() {
             let q = |s: &str| c[s][k];
@@ -133,12 +133,15 @@ fn truth_tracking_mae_m() -> [f64; 3] {
     sum.map(|s| s / n)
 }
 
-#[test]
-fn identify_takes_from_a_tracking_log_what_pose_and_reference_give() {
-    let l = logs();
-    let d = sub("identify");
-    let m = l.mapping.to_str().unwrap();
-    let (toml, report) = identify(&d, &l.tracking, &["--mapping", m]);
+/// An identify report of tracking logs flown with drag `drag_n_s_per_m` (the fly CSVs
+/// `fly`): every value fitted from the commands at the base's with the reason "log has no
+/// commands", no PID; the control rate seen, the drag within 10 % and the logged tracking
+/// MAE within 1 % of [`tracking_mae_m`].
+pub fn assert_gives_what_a_tracking_log_gives(
+    report: &Value,
+    fly: &[PathBuf],
+    drag_n_s_per_m: f64,
+) {
     assert_eq!(report["no_commands"], true, "{report:#}");
     // Fitted from the commands: the base's, with the reason, never the truth's.
     for k in [
@@ -150,7 +153,7 @@ fn identify_takes_from_a_tracking_log_what_pose_and_reference_give() {
         "max_tilt_rad",
         "max_vertical_speed_m_s",
     ] {
-        let (_, status) = value(&report, k);
+        let (_, status) = value(report, k);
         assert_eq!(status, "base", "{k}");
         let why = report["not_identified"]
             .as_array()
@@ -163,25 +166,34 @@ fn identify_takes_from_a_tracking_log_what_pose_and_reference_give() {
             "{why}"
         );
     }
-    assert_eq!(value(&report, "latency_s").0, 0.05);
-    assert_eq!(value(&report, "attitude_natural_frequency_rad_s").0, 10.0);
+    assert_eq!(value(report, "latency_s").0, 0.05);
+    assert_eq!(value(report, "attitude_natural_frequency_rad_s").0, 10.0);
     assert!(report["pid"].as_array().unwrap().is_empty());
     // Had from pose and reference: the rate, the drag (tilt and velocity), the tracking.
-    assert_eq!(value(&report, "control_rate_hz"), (100.0, "seen".into()));
-    let (drag, status) = value(&report, "drag_n_s_per_m");
+    assert_eq!(value(report, "control_rate_hz"), (100.0, "seen".into()));
+    let (drag, status) = value(report, "drag_n_s_per_m");
     assert_eq!(status, "identified", "{report:#}");
     assert!(
-        (drag - DRAG_N_S_PER_M).abs() <= 0.1 * DRAG_N_S_PER_M,
+        (drag - drag_n_s_per_m).abs() <= 0.1 * drag_n_s_per_m,
         "drag {drag}"
     );
     let got = &report["logged_tracking_mae_m"];
-    for (i, want) in truth_tracking_mae_m().iter().enumerate() {
+    for (i, want) in tracking_mae_m(fly).iter().enumerate() {
         let g = got[i].as_f64().unwrap();
         assert!(
             (g - want).abs() <= 0.01 * want + 1e-5,
             "axis {i}: {g} vs {want}"
         );
     }
+}
+
+#[test]
+fn identify_takes_from_a_tracking_log_what_pose_and_reference_give() {
+    let l = logs();
+    let d = sub("identify");
+    let m = l.mapping.to_str().unwrap();
+    let (toml, report) = identify(&d, &l.tracking, &["--mapping", m]);
+    assert_gives_what_a_tracking_log_gives(&report, &l.fly, DRAG_N_S_PER_M);
     // The vehicle file marks them, and has no PID of the logs.
     let text = fs::read_to_string(&toml).unwrap();
     let latency = text
@@ -210,21 +222,24 @@ fn identify_takes_from_a_tracking_log_what_pose_and_reference_give() {
     );
 }
 
-#[test]
-fn evaluate_log_flies_a_tracking_logs_reference_for_its_own_duration() {
-    let l = logs();
-    let d = sub("evaluate");
-    let out = ok(dnnctl()
-        .args(["--quiet", "evaluate", "--json", "--repetitions", "1"])
-        .args(["--hover", &HOVER_S.to_string(), "--model"])
+/// `dnnctl evaluate --model M --log LOG [--mapping MAP] --reports DIR` (the test model).
+pub fn evaluate_log(log: &Path, mapping: Option<&Path>, reports: &Path) -> std::process::Command {
+    let mut c = dnnctl();
+    c.args(["evaluate", "--model"])
         .arg(model())
         .arg("--log")
-        .arg(&l.tracking[0])
-        .arg("--mapping")
-        .arg(&l.mapping)
-        .arg("--reports")
-        .arg(&d));
-    let r: Value = serde_json::from_slice(&out.stdout).unwrap();
+        .arg(log);
+    if let Some(m) = mapping {
+        c.arg("--mapping").arg(m);
+    }
+    c.arg("--reports").arg(reports);
+    c
+}
+
+/// An `evaluate --log --json` report `r` of a tracking log replayed after a hover of
+/// `hover_s`: every controller's row, each on the log's reference (`trajectory...`), scored
+/// for the log's own duration (that of its fly CSV `fly`) less the hover.
+pub fn assert_flies_every_row(r: &Value, trajectory: &str, fly: &Path, hover_s: f64) {
     let groups = r["groups"].as_array().unwrap();
     let mut controllers: Vec<&str> = groups
         .iter()
@@ -235,18 +250,26 @@ fn evaluate_log_flies_a_tracking_logs_reference_for_its_own_duration() {
     every.sort();
     assert_eq!(controllers, every, "{r:#}");
     for g in groups {
-        assert!(g["trajectory"]
-            .as_str()
-            .unwrap()
-            .starts_with("replay of cf_eight"));
+        assert!(g["trajectory"].as_str().unwrap().starts_with(trajectory));
         assert!(g["mae_m"]["mean"].as_f64().unwrap() < 1.0, "{g}");
     }
     // The log's reference (the rows in flight: 60 s and the hover, 10 ms apart) less the
     // hover flown first.
-    let t = &fly_columns(&l.fly[0])["t_s"];
-    let want = t[t.len() - 1] - t[0] - HOVER_S;
+    let t = &fly_columns(fly)["t_s"];
+    let want = t[t.len() - 1] - t[0] - hover_s;
     let scored = number(&r["spec"]["settings"]["scored_duration_s"]);
     assert!((scored - want).abs() < 0.011, "{scored} vs {want}");
+}
+
+#[test]
+fn evaluate_log_flies_a_tracking_logs_reference_for_its_own_duration() {
+    let l = logs();
+    let d = sub("evaluate");
+    let out = ok(evaluate_log(&l.tracking[0], Some(&l.mapping), &d)
+        .args(["--quiet", "--json", "--repetitions", "1"])
+        .args(["--hover", &HOVER_S.to_string()]));
+    let r: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_flies_every_row(&r, "replay of cf_eight", &l.fly[0], HOVER_S);
 }
 
 #[test]
@@ -263,17 +286,7 @@ fn ingest_and_shadow_mode_refuse_a_tracking_log_naming_it() {
     );
     assert!(!ds.exists());
     let reports = d.join("reports");
-    let out = fails(
-        dnnctl()
-            .args(["evaluate", "--open-loop", "--model"])
-            .arg(model())
-            .arg("--log")
-            .arg(log)
-            .arg("--mapping")
-            .arg(&l.mapping)
-            .arg("--reports")
-            .arg(&reports),
-    );
+    let out = fails(evaluate_log(log, Some(&l.mapping), &reports).arg("--open-loop"));
     refused(
         &out,
         &[&name, "the log has no commands", "without --open-loop"],

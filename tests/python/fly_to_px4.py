@@ -2,8 +2,10 @@
 """Rewrites a simulated flight (a `dnnctl fly` CSV of a known vehicle) as third-party tools
 would log it, for `dnnctl identify` on real-log formats (tests/identify.rs):
 
-  fly_to_px4.py ulog FLY.csv OUT.ulg [--thrust HOVER_THROTTLE HOVER_N]
+  fly_to_px4.py ulog FLY.csv OUT.ulg [--thrust HOVER_THROTTLE HOVER_N | --tracking]
                                            a PX4 ULog written with pyulog's ULog.write_ulog
+                                           (--tracking: without the setpoint topics and
+                                           vehicle_status, a tracking log)
   fly_to_px4.py crazyflie FLY.csv OUT.csv  a cflib / crazyflie-suite style CSV
 
 Both from the fly CSV's measured columns (the estimate the controller saw, its commands and
@@ -66,7 +68,11 @@ def ned_frd(rot_enu_flu):
     return Rotation.from_matrix(m)
 
 
-def write_ulog(d, out, thrust=None):
+# A tracking log's ULog: the pose, its attitude and the reference only (no command topics).
+TRACKING_TOPICS = ("vehicle_local_position", "vehicle_attitude", "trajectory_setpoint")
+
+
+def write_ulog(d, out, thrust=None, tracking=False):
     from pyulog import ULog
     t = d["t_s"]
     ts = T0_US + np.round(t * 1e6).astype(np.int64)
@@ -112,6 +118,8 @@ def write_ulog(d, out, thrust=None):
             for i in range(n)],
         "vehicle_status": [(ts[i] + 10, T0_US, 14, 2) for i in range(0, n, 50)],
     }
+    if tracking:
+        rows = {k: v for k, v in rows.items() if k in TRACKING_TOPICS}
     u = ULog(None)
     u._file_version = 1
     u._start_timestamp = T0_US - 1000
@@ -157,6 +165,6 @@ if __name__ == "__main__":
     if kind == "ulog":
         rest = sys.argv[4:]
         thrust = (float(rest[1]), float(rest[2])) if rest[:1] == ["--thrust"] else None
-        write_ulog(data, dst, thrust)
+        write_ulog(data, dst, thrust, "--tracking" in rest)
     else:
         write_crazyflie(data, dst)
