@@ -15,3 +15,4 @@ mod mutation;
 mod properties;
 mod reader_errors;
 mod recoverable;
+mod tracking;
