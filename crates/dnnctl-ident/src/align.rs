@@ -28,6 +28,8 @@ pub struct Segment {
     pub attitude_rad: Vec<[f64; 3]>,
     /// `[pitch, roll, vertical velocity]` commands (empty in a tracking log).
     pub command: Vec<[f64; 3]>,
+    /// The reference position at each step, m (empty when the log has none).
+    pub reference_m: Vec<[f64; 3]>,
 }
 
 /// The log's control steps with the pose at each, in segments (each at least `min_len`).
@@ -37,6 +39,9 @@ pub fn segments(log: &FlightLog, command_period_s: f64, min_len: usize) -> Vec<S
     let mut cur = Segment::default();
     let mut j = 0usize;
     let mut last_t: Option<f64> = None;
+    let mut r = 0usize;
+    let has_reference = !log.reference_position_m.is_empty()
+        && log.reference_position_m.len() == log.reference_t_s.len();
     let finish = |cur: &mut Segment, out: &mut Vec<Segment>| {
         let s = std::mem::take(cur);
         if s.t_s.len() >= min_len {
@@ -80,6 +85,9 @@ pub fn segments(log: &FlightLog, command_period_s: f64, min_len: usize) -> Vec<S
         cur.t_s.push(t);
         cur.position_m
             .push(lerp(log.position_m[j], log.position_m[j + 1]));
+        if has_reference {
+            cur.reference_m.push(reference_at(log, t, &mut r));
+        }
         if let Some(att) = &log.attitude_rad {
             let (a, b) = (att[j], att[j + 1]);
             let mut at = lerp(a, b);
@@ -92,6 +100,23 @@ pub fn segments(log: &FlightLog, command_period_s: f64, min_len: usize) -> Vec<S
     }
     finish(&mut cur, &mut out);
     out
+}
+
+/// The reference position at `t_s`: linear between its two samples around it, held beyond
+/// its ends. `j` is the search's place, advanced with the (increasing) step times.
+fn reference_at(log: &FlightLog, t_s: f64, j: &mut usize) -> [f64; 3] {
+    let (t, p) = (&log.reference_t_s, &log.reference_position_m);
+    if t_s < t[*j] {
+        *j = 0;
+    }
+    while *j + 1 < t.len() && t[*j + 1] <= t_s {
+        *j += 1;
+    }
+    if *j + 1 >= t.len() || t_s <= t[*j] || t[*j + 1] <= t[*j] {
+        return p[*j];
+    }
+    let w = (t_s - t[*j]) / (t[*j + 1] - t[*j]);
+    std::array::from_fn(|i| p[*j][i] + w * (p[*j + 1][i] - p[*j][i]))
 }
 
 /// Whether two pose samples `dt_s` apart are no gap (a NaN difference is one).

@@ -620,6 +620,7 @@ mod tests {
             position_m: vec![[0.0; 3]; n],
             attitude_rad: vec![[0.0; 3]; n],
             command,
+            reference_m: Vec::new(),
         };
         let sim = simulate(&s, truth, period);
         s.attitude_rad = sim.iter().map(|a| [a[0], a[1], 0.0]).collect();

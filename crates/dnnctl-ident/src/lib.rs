@@ -71,6 +71,9 @@ pub struct FlightLog {
     pub no_commands: bool,
     /// Times of the reference, s (a tracking log's control steps).
     pub reference_t_s: Vec<f64>,
+    /// The reference position at [`FlightLog::reference_t_s`], m (empty when not known: the
+    /// vertical fit then has no instruments, [`translate::vertical`]).
+    pub reference_position_m: Vec<[f64; 3]>,
 }
 
 /// The reason a value needing commands is left at the base's in a tracking log.

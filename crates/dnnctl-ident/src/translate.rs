@@ -13,6 +13,11 @@
 //! acceleration is differentiated from noisy positions. The commands and the velocity inside
 //! the thrust are delayed by the rotors' lag as well (taken as a delay: the loop is slow
 //! against it).
+//!
+//! The vertical-velocity loop is fitted by instrumental variables when the logs have a
+//! reference ([`vertical`]): its regressors (the integrated velocity, and the command, which
+//! the closed loop computes from the same noisy positions) share the target's position noise,
+//! and least squares was biased by it (1 mm of noise: the gain 4.49 1/s for the true 4.0).
 
 use serde::Serialize;
 
@@ -98,7 +103,11 @@ fn trap(period_s: f64, k: usize, h: usize, g: impl Fn(usize) -> f64) -> f64 {
     period_s * (0.5 * g(k) + inner + 0.5 * g(k + h))
 }
 
-/// The vertical loop and the mass factor.
+/// The vertical loop and the mass factor: by instrumental variables, the instruments the
+/// reference's (`h T`, the integrated reference height delayed as the command is, its change
+/// over the window delayed as the velocity is; noise-free, and driving the closed loop),
+/// when every segment has one and they are not degenerate (a constant reference height);
+/// else by least squares.
 pub fn vertical(segments: &[Segment], known: &Known) -> Result<VerticalFit, Degenerate> {
     let t = known.period_s;
     let lag = known.rotor_time_constant_s / t;
@@ -108,10 +117,13 @@ pub fn vertical(segments: &[Segment], known: &Known) -> Result<VerticalFit, Dege
     let mut rows = Vec::new();
     let mut y = Vec::new();
     let mut cmds = Vec::new();
+    let mut instruments = Vec::new();
+    let instrumented = segments.iter().all(|s| s.reference_m.len() == s.t_s.len());
     for s in segments {
         let v = velocities(s, t);
         let w: Vec<f64> = v.iter().map(|v| v[2]).collect();
         let u: Vec<f64> = s.command.iter().map(|c| c[2]).collect();
+        let r: Vec<f64> = s.reference_m.iter().map(|p| p[2]).collect();
         let n = s.t_s.len();
         let mut k = first;
         while k + h + 1 < n {
@@ -120,12 +132,25 @@ pub fn vertical(segments: &[Segment], known: &Known) -> Result<VerticalFit, Dege
                 trap(t, k, h, |j| delayed(&u, j, cmd_delay)),
                 trap(t, k, h, |j| delayed(&w, j, lag)),
             ]);
+            if instrumented {
+                instruments.push(vec![
+                    h as f64 * t,
+                    trap(t, k, h, |j| delayed(&r, j, cmd_delay)),
+                    delayed(&r, k + h, lag) - delayed(&r, k, lag),
+                ]);
+            }
             y.push(w[k + h] - w[k]);
             cmds.push(u[k]);
             k += h / 2;
         }
     }
-    let s = lsq::solve(&rows, &y)?;
+    let iv = instrumented
+        .then(|| lsq::solve_instrumented(&rows, &instruments, &y).ok())
+        .flatten();
+    let s = match iv {
+        Some(s) => s,
+        None => lsq::solve(&rows, &y)?,
+    };
     let (alpha, b1, b2) = (s.x[0], s.x[1], s.x[2]);
     let g = known.gravity_m_s2;
     let f = g / (alpha + g);

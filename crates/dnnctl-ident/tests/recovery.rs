@@ -52,6 +52,7 @@ fn log_of(config: &SimConfig, shape: Shape, plane: Plane, seed: u64) -> FlightLo
         thrust_assumed: None,
         no_commands: false,
         reference_t_s: steps.iter().map(|s| s.t_s).collect(),
+        reference_position_m: steps.iter().map(|s| s.reference.position_m).collect(),
     }
 }
 

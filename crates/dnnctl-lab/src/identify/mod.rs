@@ -339,6 +339,7 @@ fn flight_log(series: &LogSeries, path: &Path, mapping: &Mapping) -> Result<Flig
         thrust_assumed: thrust_assumed(series),
         no_commands: !series.has_commands(),
         reference_t_s: series.reference.t_s.clone(),
+        reference_position_m: series.reference.position_m.clone(),
     })
 }
 

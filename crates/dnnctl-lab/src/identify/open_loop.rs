@@ -409,6 +409,7 @@ mod tests {
             thrust_assumed: None,
             no_commands: false,
             reference_t_s: t.clone(),
+            reference_position_m: vec![[1.0, 2.0, 0.5]; t.len()],
         }
     }
 
