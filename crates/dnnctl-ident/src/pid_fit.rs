@@ -1,6 +1,9 @@
 //! The PID that flew the log: `s u = kp e + ki sum(e) dt + kd edot` per axis (`s` the axis's
 //! control sign), by least squares over the steps whose command is not at its largest
-//! magnitude (a saturated command says nothing about the gains).
+//! magnitude (a saturated command says nothing about the gains). The integral is rebuilt as
+//! the controller keeps it: clamped, and held while the command is saturated and the error
+//! pushes it further (conditional integration; without it a vertical axis whose command
+//! saturates in climbs gave ki 0.35, kp 0.89, kd 0.27 for the true 0.1, 1.0, 0.2).
 
 use serde::Serialize;
 
@@ -30,6 +33,14 @@ const KI_PER_DECADE: usize = 40;
 /// The integral gains scanned: the least and the largest.
 pub const KI_SCAN: [f64; 2] = [1e-4, 10.0];
 
+/// Whether a saturated command's integration is held: the error (times the control sign)
+/// drives the output, `output` (the command less its offset), further the way it is
+/// saturated. The controller's conditional integration (`dnnctl_sim::pid::Pid`, PX4's and
+/// most autopilots' anti-windup): the integral does not grow while the output is at its limit.
+fn pushes_further(signed_error: f64, output: f64) -> bool {
+    signed_error != 0.0 && signed_error.signum() == output.signum()
+}
+
 /// Fits one axis. `integral_limit` is the largest magnitude of `ki sum(e) dt` the controller
 /// allows (the base PID's): a heavy vehicle's hover keeps the integral at that clamp, so
 /// `ki` is scanned (1e-4 to 10, log-spaced), the clamped integral term computed at each, and
@@ -58,8 +69,13 @@ pub fn fit_axis(
         for s in segments {
             let mut integral = 0.0f64;
             for k in 0..s.t_s.len() {
-                integral = (integral + s.e_m[k][axis] * period_s).clamp(-bound, bound);
-                if s.u[k][axis].abs() >= 0.999 * largest {
+                let e = s.e_m[k][axis];
+                let saturated = s.u[k][axis].abs() >= 0.999 * largest;
+                let candidate = (integral + e * period_s).clamp(-bound, bound);
+                if !(saturated && pushes_further(CONTROL_SIGN[axis] * e, s.u[k][axis] - offset)) {
+                    integral = candidate;
+                }
+                if saturated {
                     continue;
                 }
                 rows.push(vec![s.e_m[k][axis], s.edot_m_s[k][axis]]);
@@ -99,4 +115,39 @@ pub fn fit_axis(
         quality,
         rejected: None,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A vertical PID (kp 1, ki 0.1, kd 0.2, integral term within 0.3) whose command
+    /// saturates at 0.8 m/s with conditional integration, as `dnnctl_sim::pid::Pid` flies:
+    /// the fit gives its gains back (an always-integrating fit did not).
+    #[test]
+    fn a_saturating_axis_with_conditional_integration_gives_its_gains() {
+        let (kp, ki, kd, limit, u_max, dt) = (1.0, 0.1, 0.2, 0.3, 0.8, 0.01);
+        let mut s = ControlSegment::default();
+        let mut integral = 0.0f64;
+        for k in 0..6000 {
+            let t = k as f64 * dt;
+            let e = 0.25 + 0.5 * (0.3 * t).sin() + 0.3 * (1.1 * t).sin();
+            let edot = 0.15 * (0.3 * t).cos() + 0.33 * (1.1 * t).cos();
+            let candidate = (integral + e * dt).clamp(-limit / ki, limit / ki);
+            let wanted = kp * e + ki * candidate + kd * edot;
+            if !(wanted.abs() > u_max && wanted.signum() == e.signum()) {
+                integral = candidate;
+            }
+            let u = (kp * e + ki * integral + kd * edot).clamp(-u_max, u_max);
+            s.t_s.push(t);
+            s.e_m.push([0.0, 0.0, e]);
+            s.edot_m_s.push([0.0, 0.0, edot]);
+            s.u.push([0.0, 0.0, u]);
+        }
+        assert!(s.u.iter().filter(|u| u[2] >= u_max).count() > 300);
+        let f = fit_axis(&[s], 2, dt, limit, 0.0).unwrap();
+        assert!((f.ki - ki).abs() <= 0.05 * ki, "{f:?}");
+        assert!((f.kp - kp).abs() <= 0.01 * kp, "{f:?}");
+        assert!((f.kd - kd).abs() <= 0.01 * kd, "{f:?}");
+    }
 }
