@@ -32,7 +32,8 @@ pub(crate) fn documented_mapping(name: &str) -> String {
     after[start..end].to_string()
 }
 
-fn layout_script(args: &[&str]) -> Vec<u8> {
+/// `tests/python/make_layouts.py ARGS`: its output.
+pub(crate) fn layout_script(args: &[&str]) -> Vec<u8> {
     ok(python().arg(python_script("make_layouts.py")).args(args)).stdout
 }
 

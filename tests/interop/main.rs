@@ -39,6 +39,7 @@ mod faults_data;
 mod faults_outputs;
 mod fly;
 mod identify;
+mod identify_layouts;
 mod ingest;
 mod ingest_bags;
 mod ingest_exports;

@@ -3,8 +3,12 @@
 dataset `dnnctl ingest` should make of them (pandas, numpy and scipy's Rotation; no dnnctl
 code), for tests/interop/ingest_layouts.rs:
 
-  make_layouts.py write LAYOUT OUT.csv
+  make_layouts.py write LAYOUT OUT.csv [--from FLY.csv]
   make_layouts.py expected LAYOUT LOG.csv DATASET.parquet --n N
+
+With --from, the flight written is a `dnnctl fly` CSV of a known vehicle (its measured pose,
+reference and commands; roll, pitch and yaw from its quaternion) instead of the synthetic one,
+for `dnnctl identify` on each layout (tests/interop/identify_layouts.rs).
 
 LAYOUT:
   pandas_vectors  pandas to_csv of vector cells: `p` and `cmd` Python lists (quoted
@@ -61,13 +65,24 @@ def flight():
     return rows
 
 
+def flown(path):
+    """The rows of `flight` from a `dnnctl fly` CSV (read by pandas, no dnnctl code)."""
+    d = pd.read_csv(path)
+    col = lambda *names: d[list(names)].to_numpy(float)  # noqa: E731
+    p, v = col("x_m", "y_m", "z_m"), col("vx_m_s", "vy_m_s", "vz_m_s")
+    ref, vref = col("ref_x_m", "ref_y_m", "ref_z_m"), col("ref_vx_m_s", "ref_vy_m_s", "ref_vz_m_s")
+    ypr = Rotation.from_quat(col("qx", "qy", "qz", "qw")).as_euler("ZYX")
+    u = col("cmd_pitch_rad", "cmd_roll_rad", "cmd_vz_m_s")
+    t = d["t_s"].to_numpy(float)
+    return [(t[k], p[k], v[k], ref[k], vref[k], tuple(ypr[k][::-1]), tuple(u[k])) for k in range(len(t))]
+
+
 def floats(v):
     """A Python list of floats: pandas writes it as `[0.33, -0.07, 2.17]`."""
     return [float(x) for x in v]
 
 
-def write(layout, out):
-    rows = flight()
+def write(layout, out, rows):
     if layout == "pandas_vectors":
         d = pd.DataFrame({
             "time": [r[0] for r in rows],
@@ -170,9 +185,10 @@ def main():
     ap.add_argument("log")
     ap.add_argument("dataset", nargs="?")
     ap.add_argument("--n", type=int, default=1000)
+    ap.add_argument("--from", dest="fly", help="a `dnnctl fly` CSV to write instead of the synthetic flight")
     a = ap.parse_args()
     if a.what == "write":
-        write(a.layout, a.log)
+        write(a.layout, a.log, flight() if a.fly is None else flown(a.fly))
         return
     roles, tc, u, q = expected(a.layout, a.log)
     report = compare(roles, tc, u, a.n, 4.0, 2.5, a.dataset, [])
