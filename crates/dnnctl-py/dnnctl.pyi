@@ -2,8 +2,10 @@
 online from a fuzzy rule base, the same controller ``dnnctl evaluate`` flies, bit for bit.
 
 Frames and units: world frame with z up for states; errors ``e = y* - y`` in the heading frame
-(x forward, y left, z up), m and m/s; commands ``(pitch rad, roll rad, vertical velocity m/s)``,
-each clamped to its axis's limit. One step per control period of the model (100 Hz).
+(x forward, y left, z up), m and m/s; commands ``(pitch rad, roll rad, z)``, z the vehicle's
+z command the model was trained on (a vertical velocity in m/s, or a thrust in N on a
+thrust-commanded vehicle), each clamped to its axis's limit. One step per control period of
+the model (its ``control_rate_hz``; 100 Hz for a file that states none).
 """
 
 import os
@@ -28,7 +30,9 @@ class OnlineController:
     ``learner`` ("paper" or "ff", ``--learner``) and with "ff" ``feedforward``
     ({"acceleration_rate", "velocity_rate", "preview_s", "leak", "weight_bound"}, the
     ``--ff-*`` options; a field not given keeps its default). The online "ff" learner steps
-    by ``step_ahead``/``step_errors_ahead`` only. An unknown or
+    by ``step_ahead``/``step_errors_ahead`` only. Declaring the vehicle: ``control_rate_hz``
+    (the rate ``step`` is called at) and ``z_command`` ("vertical_velocity" or "thrust"), each
+    refused with ValueError when the model's differs. An unknown or
     out-of-range setting raises ValueError; a missing model file OSError; a malformed one or
     one of another format version ValueError.
     """

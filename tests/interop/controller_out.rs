@@ -6,6 +6,7 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use dnnctl_lab::NetControllers;
 use dnnctl_online::Settings;
@@ -18,12 +19,18 @@ use crate::python::python;
 use crate::util::shadow::shadow;
 use crate::util::{ok, repo_root};
 
-#[test]
-fn the_python_module_commands_what_shadow_mode_and_evaluate_ff_did_bit_for_bit() {
-    let f = shadow();
+/// The Python module built by maturin and installed in a scratch folder, once per test
+/// binary (also `tests/interop/python_thrust.rs`): the folder to put on `PYTHONPATH`.
+pub(crate) fn module_site() -> &'static Path {
+    static SITE: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
+    &SITE.get_or_init(build_module).1
+}
+
+fn build_module() -> (tempfile::TempDir, PathBuf) {
+    let tmp = crate::util::tempdir();
     let root = repo_root();
-    let wheels = f.dir.join("wheels");
-    let site = f.dir.join("site");
+    let wheels = tmp.path().join("wheels");
+    let site = tmp.path().join("site");
     // Its own target directory: this test runs inside `cargo test`, which holds the
     // workspace's.
     ok(python()
@@ -52,8 +59,16 @@ fn the_python_module_commands_what_shadow_mode_and_evaluate_ff_did_bit_for_bit()
         ])
         .arg(&site)
         .arg(&wheel));
+    (tmp, site)
+}
+
+#[test]
+fn the_python_module_commands_what_shadow_mode_and_evaluate_ff_did_bit_for_bit() {
+    let f = shadow();
+    let root = repo_root();
+    let site = module_site();
     let out = ok(python()
-        .env("PYTHONPATH", &site)
+        .env("PYTHONPATH", site)
         .arg(root.join("tests/python/controller_check.py"))
         .arg(&f.model)
         .arg(&f.steps)
@@ -64,11 +79,12 @@ fn the_python_module_commands_what_shadow_mode_and_evaluate_ff_did_bit_for_bit()
     // The learner beyond the paper, on closed-loop flights of `evaluate --learner ff`.
     let flights = [false, true].map(|online| {
         let path = f.dir.join(format!("ff_online_{online}.csv"));
-        ff_flight_csv(&f.model, online, &path);
+        let settings = Settings::from_json(r#"{"learner": "ff"}"#).unwrap();
+        flight_csv(&f.model, settings, online, &SimConfig::default(), &path);
         path
     });
     let out = ok(python()
-        .env("PYTHONPATH", &site)
+        .env("PYTHONPATH", site)
         .arg(root.join("tests/python/controller_ff_check.py"))
         .arg(&f.model)
         .args(&flights)
@@ -107,9 +123,16 @@ impl Controller for Recorder<'_> {
     }
 }
 
-/// Writes a 12 s flight (after a 2 s hover) of the ff learner to `out`, one row a step.
-fn ff_flight_csv(model: &Path, online: bool, out: &Path) {
-    let settings = Settings::from_json(r#"{"learner": "ff"}"#).unwrap();
+/// Writes a 12 s flight (after a 2 s hover) on the slow circle of `evaluate`'s controller
+/// with `settings` (frozen or online) in `base`'s simulator to `out`, one row a step (also
+/// `tests/interop/python_thrust.rs`).
+pub(crate) fn flight_csv(
+    model: &Path,
+    settings: Settings,
+    online: bool,
+    base: &SimConfig,
+    out: &Path,
+) {
     let nets = NetControllers::load(model, settings).unwrap();
     let shape = Shape::Circle {
         radius_m: 1.0,
@@ -119,7 +142,7 @@ fn ff_flight_csv(model: &Path, online: bool, out: &Path) {
     let config = SimConfig {
         duration_s: 14.0,
         seed: 1,
-        ..SimConfig::default()
+        ..*base
     };
     let inner = if online {
         nets.online(&trajectory)

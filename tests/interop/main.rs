@@ -46,5 +46,6 @@ mod ingest_layouts;
 mod ingest_ulog;
 mod logs;
 mod old_readers;
+mod python_thrust;
 mod tracking;
 mod ulog_thrust;

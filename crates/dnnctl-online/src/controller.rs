@@ -133,6 +133,10 @@ impl NetController {
             dnnctl_nn::rate::check(path, model.control_rate(), "the caller's steps", hz)
                 .map_err(SettingsError::Rate)?;
         }
+        if let Some(z) = settings.z_command {
+            crate::zcommand::check(&path.display().to_string(), &model, z)
+                .map_err(SettingsError::ZCommand)?;
+        }
         let (nets, mut setups) = axis_setups(&model, path)?;
         settings.apply(&mut setups);
         let inner = make(&model, &nets, &setups, &settings);

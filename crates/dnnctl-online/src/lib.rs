@@ -16,7 +16,9 @@
 //! - [`settings`]: everything that makes a controller of a model file, one serde type for the
 //!   CLI's flags, the C ABI's JSON and the Python module's keywords;
 //! - [`controller`]: the controller a control loop calls every step ([`NetController`]), the
-//!   one that `evaluate`, the C library and the Python module fly.
+//!   one that `evaluate`, the C library and the Python module fly;
+//! - [`zcommand`]: what the z net commands (a vertical velocity or a thrust), checked
+//!   against the caller's vehicle when it says.
 //!
 //! It depends on the net crate only; it knows nothing of the simulator.
 
@@ -28,6 +30,7 @@ pub mod fuzzy;
 pub mod learner;
 pub mod rules;
 pub mod settings;
+pub mod zcommand;
 
 pub use bias::BiasAxes;
 pub use config::{BiasConfig, Bounding, FeedForwardConfig, LearnerConfig};

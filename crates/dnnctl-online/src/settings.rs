@@ -35,6 +35,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{LearnerConfig, LearnerConfigError};
 use crate::learner::AxisSetup;
+use crate::zcommand::ZCommand;
 
 /// The axes of a model file, in the controller's order (x -> pitch, y -> roll, z -> vertical
 /// velocity).
@@ -99,6 +100,11 @@ pub struct Settings {
     /// steps it at the model's rate, [`crate::NetController::control_rate`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub control_rate_hz: Option<f64>,
+    /// The z command of the caller's vehicle (`"vertical_velocity"` or `"thrust"`): a
+    /// controller is not made when the model's z net commands the other
+    /// ([`crate::zcommand`]). `None`: not declared.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub z_command: Option<ZCommand>,
 }
 
 /// What a net is given when its input leaves the training data's range. The fuzzy
@@ -132,6 +138,7 @@ impl Default for Settings {
             scales: None,
             beyond_range: BeyondRange::Linear,
             control_rate_hz: None,
+            z_command: None,
         }
     }
 }
@@ -165,6 +172,8 @@ pub enum SettingsError {
     RateRange(f64),
     /// `control_rate_hz` is not the rate the model was trained at.
     Rate(dnnctl_nn::rate::RateMismatch),
+    /// `z_command` is not what the model's z net commands.
+    ZCommand(crate::zcommand::ZCommandMismatch),
 }
 
 impl fmt::Display for SettingsError {
@@ -205,6 +214,7 @@ impl fmt::Display for SettingsError {
                 dnnctl_nn::rate::MAX_CONTROL_RATE_HZ
             ),
             SettingsError::Rate(e) => write!(f, "settings: control_rate_hz: {e}"),
+            SettingsError::ZCommand(e) => write!(f, "{e}"),
         }
     }
 }
@@ -244,6 +254,13 @@ impl Settings {
                 .map_err(|e| SettingsError::Json(format!("learner: {e} (\"paper\" or \"ff\")")))?,
         };
         check_feedforward(learner, map.get("feedforward"))?;
+        if let Some(v) = map.get("z_command") {
+            serde_json::from_value::<Option<ZCommand>>(v.clone()).map_err(|e| {
+                SettingsError::Json(format!(
+                    "z_command: {e} (\"vertical_velocity\" or \"thrust\", the vehicle's)"
+                ))
+            })?;
+        }
         // JSON has no infinity: serde_json writes it as null, and "inf" is accepted too.
         let unbounded = match map.get("weight_bound") {
             Some(serde_json::Value::Null) => true,
@@ -277,6 +294,7 @@ impl Settings {
             keys.extend(map.keys().cloned());
         }
         keys.push("control_rate_hz".to_string());
+        keys.push("z_command".to_string());
         keys
     }
 
@@ -529,6 +547,7 @@ mod tests {
             scales: Some([0.3, 0.7]),
             beyond_range: BeyondRange::Clamp,
             control_rate_hz: Some(50.0),
+            z_command: Some(ZCommand::Thrust),
         };
         let text = serde_json::to_string(&s).unwrap();
         assert_eq!(Settings::from_json(&text).unwrap(), s);

@@ -348,6 +348,7 @@ impl LearnerArgs {
             scales: self.scales.scales,
             beyond_range: self.beyond_range.into(),
             control_rate_hz: None,
+            z_command: None,
         })
     }
 
