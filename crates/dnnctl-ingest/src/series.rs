@@ -41,6 +41,17 @@ pub enum ZCommandKind {
     Thrust,
 }
 
+/// The hover a normalised thrust was read in newtons by, `u / hover_throttle *
+/// hover_thrust_n` ([`crate::ulog::throttle`]): the thrust is then what that hover assumes,
+/// so a thrust balance on it can only return the mass of `hover_thrust_n`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AssumedHover {
+    /// The normalised thrust of a hover (given or estimated).
+    pub hover_throttle: f64,
+    /// The thrust that hover was taken to be, N.
+    pub hover_thrust_n: f64,
+}
+
 /// One log's three roles.
 #[derive(Debug, Clone, Default)]
 pub struct LogSeries {
@@ -69,6 +80,10 @@ pub struct LogSeries {
     pub step_modes: Vec<String>,
     /// What the z command is, when the log or its mapping says.
     pub z_command: ZCommandKind,
+    /// Set by the reader that scaled a normalised thrust to N (a ULog's `thrust_body`, a
+    /// CSV's `z_command = "throttle"`): the hover it was scaled by. `None` when the z
+    /// command is in the units it was logged in.
+    pub assumed_hover: Option<AssumedHover>,
     /// Why the log has no commands (a tracking log: pose and reference only, as a
     /// motion-capture export or a crazyflie-suite log records them); `None` when it has
     /// them. Such a log is flown as a reference (`evaluate --log`) and identified for what

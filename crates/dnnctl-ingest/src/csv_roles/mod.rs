@@ -323,10 +323,10 @@ pub fn build(
         ),
         role(&plan.command, &command.t_s, false),
     ];
-    let z_command = if map.has_commands() {
+    let (z_command, assumed_hover) = if map.has_commands() {
         let mut z_field = roles[2].fields.last().cloned().unwrap_or_default();
         let cmd_path = &tables[&plan.command.file].path;
-        let kind = z_command::read_z(
+        let read = z_command::read_z(
             map,
             cmd_path,
             &pose,
@@ -337,9 +337,9 @@ pub fn build(
         if let Some(f) = roles[2].fields.last_mut() {
             *f = z_field;
         }
-        kind
+        read
     } else {
-        ZCommandKind::Undeclared
+        (ZCommandKind::Undeclared, None)
     };
     let no_commands = (!map.has_commands()).then(|| NO_COMMAND_COLUMNS.to_string());
     if no_commands.is_some() {
@@ -359,6 +359,7 @@ pub fn build(
         frames: Vec::new(),
         breaks_s,
         z_command,
+        assumed_hover,
         no_commands,
     })
 }

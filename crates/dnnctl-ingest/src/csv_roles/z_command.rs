@@ -8,12 +8,13 @@
 use std::path::Path;
 
 use crate::mapping::{CsvMapping, CsvZCommand};
-use crate::series::{CommandSeries, PoseSeries, ZCommandKind};
+use crate::series::{AssumedHover, CommandSeries, PoseSeries, ZCommandKind};
 use crate::ulog::throttle;
 use crate::IngestError;
 
-/// The z command read as declared: its kind, with `field` (the manifest's name of the z
-/// column) renamed to say the unit and the scale, and the throttle's warning added.
+/// The z command read as declared: its kind and the hover a throttle was scaled to N by
+/// (`LogSeries::assumed_hover`), with `field` (the manifest's name of the z column) renamed
+/// to say the unit and the scale, and the throttle's warning added.
 pub(super) fn read_z(
     map: &CsvMapping,
     path: &Path,
@@ -21,27 +22,27 @@ pub(super) fn read_z(
     command: &mut CommandSeries,
     field: &mut String,
     warnings: &mut Vec<String>,
-) -> Result<ZCommandKind, IngestError> {
+) -> Result<(ZCommandKind, Option<AssumedHover>), IngestError> {
     let Some(declared) = map.z_command else {
-        return Ok(ZCommandKind::Undeclared);
+        return Ok((ZCommandKind::Undeclared, None));
     };
     let err = |what: String| IngestError::csv(path, 0, Some(field.clone()), what);
     match declared {
         CsvZCommand::VerticalVelocity => {
             *field = format!("{field} (m/s up)");
-            Ok(ZCommandKind::VerticalVelocity)
+            Ok((ZCommandKind::VerticalVelocity, None))
         }
         CsvZCommand::Thrust => {
             check_range(command, declared, f64::INFINITY).map_err(err)?;
             *field = format!("{field} (N)");
-            Ok(ZCommandKind::Thrust)
+            Ok((ZCommandKind::Thrust, None))
         }
         CsvZCommand::Throttle => {
             check_range(command, declared, 1.0).map_err(err)?;
             let read = throttle::read_thrust(map.hover_keys(), pose, command).map_err(err)?;
             *field = read.field(field);
             warnings.push(read.warning(field));
-            Ok(ZCommandKind::Thrust)
+            Ok((ZCommandKind::Thrust, read.assumed_hover()))
         }
     }
 }
@@ -95,12 +96,14 @@ mod tests {
         }
     }
 
-    fn read(m: &CsvMapping, c: &mut CommandSeries) -> Result<(ZCommandKind, String), String> {
+    type Read = (ZCommandKind, Option<AssumedHover>, String);
+
+    fn read(m: &CsvMapping, c: &mut CommandSeries) -> Result<Read, String> {
         let mut field = "thr".to_string();
         let mut warnings = Vec::new();
         let pose = PoseSeries::default();
         read_z(m, Path::new("f.csv"), &pose, c, &mut field, &mut warnings)
-            .map(|k| (k, field))
+            .map(|(k, h)| (k, h, field))
             .map_err(|e| e.to_string())
     }
 
@@ -108,19 +111,43 @@ mod tests {
     fn a_declared_throttle_is_read_in_newtons_and_named_with_its_scale() {
         let mut c = command(&[0.4, 0.5]);
         let m = map(CsvZCommand::Throttle, (Some(0.4), Some(20.0)));
-        let (kind, field) = read(&m, &mut c).unwrap();
+        let (kind, hover, field) = read(&m, &mut c).unwrap();
         assert_eq!(kind, ZCommandKind::Thrust);
         assert_eq!(field, "thr / 0.4 * 20 N");
         assert!((c.u[1][2] - 25.0).abs() < 1e-12);
+        let scaled_by = AssumedHover {
+            hover_throttle: 0.4,
+            hover_thrust_n: 20.0,
+        };
+        assert_eq!(hover, Some(scaled_by));
         let mut c = command(&[-1.0, 2.0]);
-        let (kind, field) =
+        let (kind, hover, field) =
             read(&map(CsvZCommand::VerticalVelocity, (None, None)), &mut c).unwrap();
         assert_eq!(
-            (kind, field.as_str()),
-            (ZCommandKind::VerticalVelocity, "thr (m/s up)")
+            (kind, hover, field.as_str()),
+            (ZCommandKind::VerticalVelocity, None, "thr (m/s up)")
         );
-        let (kind, _) = read(&CsvMapping::fly(), &mut c).unwrap();
-        assert_eq!(kind, ZCommandKind::Undeclared);
+        let (kind, hover, _) = read(&CsvMapping::fly(), &mut c).unwrap();
+        assert_eq!((kind, hover), (ZCommandKind::Undeclared, None));
+    }
+
+    /// A thrust in N and a throttle left normalised (no `hover_thrust_n`) assume no hover.
+    #[test]
+    fn only_a_throttle_scaled_to_newtons_assumes_a_hover() {
+        let mut c = command(&[19.6, 20.1]);
+        let (kind, hover, field) = read(&map(CsvZCommand::Thrust, (None, None)), &mut c).unwrap();
+        assert_eq!(
+            (kind, hover, field.as_str()),
+            (ZCommandKind::Thrust, None, "thr (N)")
+        );
+        let mut c = command(&[0.4, 0.5]);
+        let (kind, hover, field) =
+            read(&map(CsvZCommand::Throttle, (Some(0.4), None)), &mut c).unwrap();
+        assert_eq!(
+            (kind, hover, field.as_str()),
+            (ZCommandKind::Thrust, None, "thr (normalised)")
+        );
+        assert_eq!(c.u[1][2], 0.5);
     }
 
     #[test]

@@ -241,6 +241,7 @@ pub fn read_ulog_log(
         )?;
         cmd_role.fields[2] = z.field(&cmd_role.fields[2]);
         series.warnings.push(z.warning(&cmd_role.fields[2]));
+        series.assumed_hover = z.assumed_hover();
     }
     series.pose = pose;
     series.reference = reference;

@@ -11,7 +11,7 @@
 //! ([`HoverKeys`]).
 
 use crate::mapping::{CsvMapping, UlogMapping};
-use crate::series::{CommandSeries, PoseSeries};
+use crate::series::{AssumedHover, CommandSeries, PoseSeries};
 
 /// Near-hover steps: vertical speed below this, m/s, ...
 const HOVER_VZ_M_S: f64 = 0.1;
@@ -79,11 +79,14 @@ impl ThrustRead {
         }
     }
 
-    /// Whether a command field, as [`ThrustRead::field`] names it, is a normalised thrust
-    /// read in N through an assumed hover thrust (`... / HOVER * HOVER_N N`), from a ULog or a
-    /// CSV: the thrust balance of such a log can only return the mass that hover assumes.
-    pub fn scaled_by_assumed_hover(field: &str) -> bool {
-        field.contains(" / ") && field.contains(" * ") && field.ends_with(" N")
+    /// The hover the thrust was scaled to N by, when it was (a hover throttle and
+    /// `hover_thrust_n` both known): what [`crate::series::LogSeries::assumed_hover`] records.
+    pub fn assumed_hover(&self) -> Option<AssumedHover> {
+        let (hover_throttle, _) = self.hover_throttle.as_ref()?;
+        Some(AssumedHover {
+            hover_throttle: *hover_throttle,
+            hover_thrust_n: self.hover_thrust_n?,
+        })
     }
 
     /// The warning that says what the z command is, with the hover value and its source.
@@ -245,6 +248,11 @@ mod tests {
         };
         let r = read_thrust(m.hover_keys(), &pose, &mut command).unwrap();
         assert_eq!(r.hover_throttle, Some((0.4, HoverSource::Estimated(100))));
+        let scaled_by = AssumedHover {
+            hover_throttle: 0.4,
+            hover_thrust_n: 20.0,
+        };
+        assert_eq!(r.assumed_hover(), Some(scaled_by));
         assert!((command.u[0][2] - 20.0).abs() < 1e-12);
         assert!((command.u[150][2] - 30.0).abs() < 1e-12);
         let w = r.warning(&r.field("-thrust_body[2]"));
@@ -252,6 +260,10 @@ mod tests {
             w.contains("in N") && w.contains("estimated as the median over 100"),
             "{w}"
         );
+        // Left normalised (no hover_thrust_n): a hover estimated, none assumed.
+        let (pose, mut command) = log();
+        let r = read_thrust(UlogMapping::default().hover_keys(), &pose, &mut command).unwrap();
+        assert!(r.hover_throttle.is_some() && r.assumed_hover().is_none());
     }
 
     #[test]
@@ -266,6 +278,7 @@ mod tests {
         assert!(e.contains("no hover throttle is given"), "{e}");
         let r = read_thrust(UlogMapping::default().hover_keys(), &pose, &mut command).unwrap();
         assert_eq!(command.u[0][2], 0.4);
+        assert!(r.hover_throttle.is_none() && r.assumed_hover().is_none());
         assert!(r.warning("z").contains("normalised (0 to 1)"));
         for bad in [
             UlogMapping {

@@ -303,17 +303,16 @@ fn with_base_hover(config: &IdentifyConfig) -> Mapping {
 }
 
 /// Why a log's thrust command cannot give the mass: a ULog's or CSV's normalised thrust read
-/// in N (its command field `... / HOVER_THROTTLE * HOVER_N N`, `dnnctl_ingest::ulog::throttle`)
-/// is scaled by an assumed hover thrust, and the thrust balance returns that mass.
+/// in N is scaled by an assumed hover thrust (the reader says so,
+/// `LogSeries::assumed_hover`), and the thrust balance returns that mass.
 fn thrust_assumed(series: &LogSeries) -> Option<String> {
-    let z = series.roles[2].fields.get(2)?;
-    dnnctl_ingest::ulog::throttle::ThrustRead::scaled_by_assumed_hover(z).then(|| {
-        format!(
-            "the thrust command of {} is a normalised thrust scaled to N by an assumed hover \
-             thrust ({z}): the thrust balance can only return the mass that hover thrust assumes",
-            series.name
-        )
-    })
+    let h = series.assumed_hover?;
+    Some(format!(
+        "the thrust command of {} is a normalised thrust scaled to N by an assumed hover \
+         thrust ({} N at the normalised thrust {:.4}): the thrust balance can only return the \
+         mass that hover thrust assumes",
+        series.name, h.hover_thrust_n, h.hover_throttle
+    ))
 }
 
 fn flight_log(series: &LogSeries, path: &Path, mapping: &Mapping) -> Result<FlightLog> {
