@@ -21,6 +21,7 @@ mod identify_gates;
 mod identify_ned;
 mod identify_open_loop;
 mod ingest;
+mod ingest_tilt;
 mod layout;
 mod pretrain;
 mod readme;

@@ -308,8 +308,8 @@ fn vertical_velocity_warnings(dir: &Path, log: &Path) -> Vec<String> {
         .collect()
 }
 
-/// A copy of the CSV `log` with the column `name` times `factor`.
-fn scaled_column(log: &Path, name: &str, factor: f64, out: &Path) {
+/// A copy of the CSV `log` with the column `name` times `factor` (also `tests/ingest_tilt.rs`).
+pub(crate) fn scaled_column(log: &Path, name: &str, factor: f64, out: &Path) {
     let text = fs::read_to_string(log).unwrap();
     let mut lines = text.lines();
     let header = lines.next().unwrap();

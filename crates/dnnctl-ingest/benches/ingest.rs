@@ -128,6 +128,7 @@ fn bench_ingest(c: &mut Criterion) {
             strict: false,
             command_line: vec![],
             dnnctl_version: "bench".into(),
+            tilt_limit: Default::default(),
         };
         g.bench_function(name.as_str(), |b| {
             b.iter(|| ingest(&opts, &|_, _| {}).unwrap())

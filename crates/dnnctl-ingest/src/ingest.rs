@@ -59,6 +59,8 @@ pub struct IngestOptions {
     pub command_line: Vec<String>,
     /// Recorded in the manifest.
     pub dnnctl_version: String,
+    /// What the plausibility warnings hold the pitch and roll commands to.
+    pub tilt_limit: plausible::TiltLimit,
 }
 
 /// The dataset in memory, ready for [`dnnctl_dataset::write_dataset`].
@@ -170,7 +172,7 @@ pub fn ingest(
     let sources = csv_sets(find_sources(&opts.inputs)?, &opts.mapping);
     unused_fields(&sources, &opts.mapping)?;
     let read = read_all(&sources, opts, progress);
-    let (mut logs, all, segments) = rows_of(&sources, read)?;
+    let (mut logs, all, segments) = rows_of(&sources, read, &opts.tilt_limit)?;
     warn_same_content(&mut logs);
     let control_rate_hz = dataset_rate(&logs)?;
     let m = all.len();
@@ -298,6 +300,7 @@ fn read_all(
 fn rows_of(
     sources: &[Source],
     read: Vec<Option<Result<Done, IngestError>>>,
+    tilt: &plausible::TiltLimit,
 ) -> Result<(Vec<LogReport>, Vec<Row>, u64), IngestError> {
     let mut logs = Vec::new();
     let mut all: Vec<Row> = Vec::new();
@@ -323,17 +326,17 @@ fn rows_of(
             }
             next_segment += 1;
         }
-        logs.push(log_report(s, &series, &r, files, available));
+        logs.push(log_report(s, (&series, &r), files, available, tilt));
     }
     Ok((logs, all, next_segment as u64))
 }
 
 fn log_report(
     s: &Source,
-    series: &LogSeries,
-    r: &resample::Resampled,
+    (series, r): (&LogSeries, &resample::Resampled),
     files: Vec<SourceFile>,
     available: u64,
+    tilt: &plausible::TiltLimit,
 ) -> LogReport {
     let [pose, reference, command] = series.roles.clone();
     LogReport {
@@ -352,7 +355,7 @@ fn log_report(
             .warnings
             .iter()
             .cloned()
-            .chain(plausible::warnings(series, r))
+            .chain(plausible::warnings(series, r, tilt))
             .collect(),
         lost_messages: series.lost.clone(),
         gaps: series.gaps.clone(),

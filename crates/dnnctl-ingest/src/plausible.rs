@@ -1,6 +1,8 @@
 //! Plausibility checks of one log after resampling: numbers that read fine but are probably
 //! wrong (a unit or a frame mapped wrongly). Each gives a warning in the summary and the
-//! manifest; none is an error, since a log may really be like that.
+//! manifest; none is an error, since a log may really be like that. The pitch and roll
+//! commands are held to a tilt limit ([`TiltLimit`]): the vehicle's when the caller gives one
+//! (`ingest --vehicle FILE`), else the built-in vehicle's 25 degrees; the warning says which.
 
 use crate::resample::Resampled;
 use crate::series::{LogSeries, ZCommandKind};
@@ -10,6 +12,27 @@ use crate::series::{LogSeries, ZCommandKind};
 /// thrust, [`z_is_thrust`], is not held to it).
 pub const MAX_TILT_RAD: f64 = 25.0 * std::f64::consts::PI / 180.0;
 pub const MAX_VERTICAL_SPEED_M_S: f64 = 1.0;
+/// The tilt limit the pitch and roll commands are held to, and where it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TiltLimit {
+    pub rad: f64,
+    /// Where the limit came from, as the warning says it ("the vehicle file x.toml's
+    /// max_tilt_rad").
+    pub source: String,
+}
+
+impl Default for TiltLimit {
+    /// The built-in vehicle's, [`MAX_TILT_RAD`].
+    fn default() -> Self {
+        TiltLimit {
+            rad: MAX_TILT_RAD,
+            source: "the built-in vehicle's; ingest --vehicle FILE holds them to your \
+                     vehicle's max_tilt_rad"
+                .into(),
+        }
+    }
+}
+
 /// Errors beyond this look like a unit or frame mix-up (mm as m, NED as ENU), m.
 pub const MAX_PLAUSIBLE_ERROR_M: f64 = 3.0;
 
@@ -36,8 +59,8 @@ pub fn z_is_thrust(kind: ZCommandKind, mut z: impl Iterator<Item = f64>) -> bool
     }
 }
 
-/// The warnings for one log.
-pub fn warnings(series: &LogSeries, r: &Resampled) -> Vec<String> {
+/// The warnings for one log, its pitch and roll commands held to `tilt`.
+pub fn warnings(series: &LogSeries, r: &Resampled, tilt: &TiltLimit) -> Vec<String> {
     let mut out = Vec::new();
     let steps = || r.segments.iter().flat_map(|s| s.u.iter());
     let names = ["pitch (x axis)", "roll (y axis)"];
@@ -49,11 +72,15 @@ pub fn warnings(series: &LogSeries, r: &Resampled) -> Vec<String> {
                  radians? (give the column unit = \"deg\" in the mapping)",
                 m.to_degrees()
             ));
-        } else if m > MAX_TILT_RAD {
+        } else if m > tilt.rad {
             out.push(format!(
-                "the {name} command reaches {m:.3} rad, beyond dnnctl's limit of {MAX_TILT_RAD:.3} \
-                 rad (25 degrees); if the column is in degrees, give the column unit = \"deg\" \
-                 in the mapping"
+                "the {name} command reaches {m:.3} rad ({:.1} degrees), beyond the tilt limit of \
+                 {:.3} rad ({:.1} degrees, {}); if the column is in degrees, give the column \
+                 unit = \"deg\" in the mapping",
+                m.to_degrees(),
+                tilt.rad,
+                tilt.rad.to_degrees(),
+                tilt.source
             ));
         }
     }

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use dnnctl_dataset::{manifest_path, Manifest, AXES};
+use dnnctl_ingest::plausible::TiltLimit;
 use dnnctl_ingest::IngestOptions;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -39,6 +40,10 @@ pub struct Args {
     /// read and counting what was left out.
     #[arg(long)]
     pub strict: bool,
+    /// The vehicle (TOML vehicle file) whose tilt limit, max_tilt_rad, the warnings hold the
+    /// pitch and roll commands to [default: the built-in vehicle's 25 degrees].
+    #[arg(long, value_name = "FILE")]
+    pub vehicle: Option<PathBuf>,
     /// Print the summary as JSON on stdout.
     #[arg(long)]
     pub json: bool,
@@ -52,6 +57,7 @@ pub fn check_outputs(args: &Args) -> Result<()> {
         .iter()
         .map(PathBuf::as_path)
         .chain(args.source.mapping.as_deref())
+        .chain(args.vehicle.as_deref())
         .collect();
     crate::paths::check_reads(&inputs)?;
     crate::source_args::check_flight_modes(args.source.flight_modes.as_ref(), &args.inputs)?;
@@ -62,8 +68,22 @@ pub fn check_outputs(args: &Args) -> Result<()> {
     )?)
 }
 
+/// The tilt limit of `--vehicle`, read and checked, else the built-in vehicle's.
+fn tilt_limit(vehicle: Option<&Path>) -> Result<TiltLimit> {
+    let Some(p) = vehicle else {
+        return Ok(TiltLimit::default());
+    };
+    let v = dnnctl_sim::vehicle::Vehicle::read(p)?;
+    Ok(TiltLimit {
+        rad: v.get("max_tilt_rad"),
+        source: format!("the vehicle file {}'s max_tilt_rad", p.display()),
+    })
+}
+
 pub fn run(args: Args, global: &Global) -> Result<()> {
+    // The paths first, then the vehicle file: both before any log is read.
     check_outputs(&args)?;
+    let tilt_limit = tilt_limit(args.vehicle.as_deref())?;
     let opts = IngestOptions {
         inputs: args.inputs.clone(),
         mapping: args.source.mapping()?,
@@ -71,6 +91,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         strict: args.strict,
         command_line: std::env::args().collect(),
         dnnctl_version: env!("CARGO_PKG_VERSION").to_string(),
+        tilt_limit,
     };
     // Printed even with --quiet: nothing in the inputs goes unread without a word.
     for d in dnnctl_ingest::ingest::skipped_folders(&args.inputs) {
