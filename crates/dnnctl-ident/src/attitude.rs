@@ -23,7 +23,9 @@
 //! and pitch against the loops' response to the delayed commands alone, simulated on SO(3):
 //! [`simulate`]); then the latency and both axes' `wn`, `zeta` are refined together by
 //! least output error ([`refine`], Gauss-Newton), which gives the reported values. The
-//! least-squares values and their R^2 are reported beside them.
+//! least-squares values and their R^2 are reported beside them. The simulated loop limits
+//! the body rate its attitude term asks for to the base's `max_rate_rad_s`, as the vehicle's
+//! loop does ([`Known`]): a fast loop (the Crazyflie's 20 rad/s) hits it at a command step.
 
 use serde::Serialize;
 
@@ -70,6 +72,8 @@ pub struct AttitudeFit {
     pub refine_iterations: u64,
     /// The rotor lag assumed, s.
     pub rotor_time_constant_s: f64,
+    /// The body-rate limit assumed, rad/s.
+    pub max_rate_rad_s: f64,
     /// Output error (sum of squares, both axes) per scanned latency `[latency_s, ssr_rad2]`.
     pub scan: Vec<[f64; 2]>,
     pub axes: Vec<AxisFit>,
@@ -245,17 +249,17 @@ fn solve_axis(
 fn loops_at(
     segments: &[Segment],
     latency_s: f64,
-    tau_s: f64,
+    known: Known,
     period_s: f64,
 ) -> Result<Option<Loops>, AttitudeProblem> {
     let mut m = Loops {
         latency_s,
-        tau_s,
+        known,
         wn: [0.0; 2],
         zeta: [0.0; 2],
     };
     for axis in AXES {
-        let (s, _) = solve_axis(segments, axis, latency_s, tau_s, period_s)?;
+        let (s, _) = solve_axis(segments, axis, latency_s, known.tau_s, period_s)?;
         let (a, b) = (-s.x[0], -s.x[1]);
         if !(a > 0.0 && b > 0.0) {
             return Ok(None);
@@ -288,10 +292,10 @@ fn output_error(segments: &[Segment], m: &Loops, period_s: f64) -> f64 {
 fn ssr(
     segments: &[Segment],
     latency_s: f64,
-    tau_s: f64,
+    known: Known,
     period_s: f64,
 ) -> Result<f64, AttitudeProblem> {
-    Ok(match loops_at(segments, latency_s, tau_s, period_s)? {
+    Ok(match loops_at(segments, latency_s, known, period_s)? {
         Some(m) => output_error(segments, &m, period_s),
         None => f64::INFINITY,
     })
@@ -322,7 +326,7 @@ fn with_params(m: &Loops, p: [f64; 5]) -> Option<Loops> {
     let ok = (0.0..=MAX_LATENCY_S).contains(&p[0]) && p[1..].iter().all(|v| *v > 0.0);
     ok.then(|| Loops {
         latency_s: p[0],
-        tau_s: m.tau_s,
+        known: m.known,
         wn: [p[1], p[3]],
         zeta: [p[2], p[4]],
     })
@@ -404,12 +408,20 @@ fn refine(segments: &[Segment], start: &Loops, period_s: f64) -> (Loops, f64, u6
     (m, e, iterations)
 }
 
-/// A fitted loop of both tilt axes: latency, rotor lag and the second-order loops, `[roll
-/// (body x), pitch (body y)]`.
+/// What the fit takes from the base vehicle, not from the logs: the rotors' first-order lag
+/// and the largest body rate the attitude loop asks for (`max_rate_rad_s`; infinite: none).
+#[derive(Debug, Clone, Copy)]
+pub struct Known {
+    pub tau_s: f64,
+    pub max_rate_rad_s: f64,
+}
+
+/// A fitted loop of both tilt axes: latency, the known rotor lag and rate limit, and the
+/// second-order loops, `[roll (body x), pitch (body y)]`.
 #[derive(Debug, Clone)]
 struct Loops {
     latency_s: f64,
-    tau_s: f64,
+    known: Known,
     wn: [f64; 2],
     zeta: [f64; 2],
 }
@@ -429,8 +441,8 @@ struct Loops {
 fn simulate(s: &Segment, m: &Loops, period_s: f64) -> Vec<[f64; 2]> {
     let n = s.t_s.len();
     let dt = period_s / SUBSTEPS as f64;
-    let k = if m.tau_s > 0.0 {
-        1.0 - (-dt / m.tau_s).exp()
+    let k = if m.known.tau_s > 0.0 {
+        1.0 - (-dt / m.known.tau_s).exp()
     } else {
         1.0
     };
@@ -473,7 +485,7 @@ fn simulate(s: &Segment, m: &Loops, period_s: f64) -> Vec<[f64; 2]> {
                 rd = rotation_from_euler(roll, pitch, s.attitude_rad[i][2]);
                 rd_for = Some(key);
             }
-            let e_r = attitude_error(&rd, &r);
+            let e_r = rate_limited(attitude_error(&rd, &r), m, wn[2], zeta[2]);
             for x in 0..3 {
                 let want = -wn[x] * wn[x] * e_r[x] - 2.0 * zeta[x] * wn[x] * w[x];
                 acc[x] += k * (want - acc[x]);
@@ -483,6 +495,22 @@ fn simulate(s: &Segment, m: &Loops, period_s: f64) -> Vec<[f64; 2]> {
         }
     }
     out
+}
+
+/// The attitude error scaled, as the vehicle's loop does (`dnnctl_sim::inner`), so that the
+/// body rate its attitude term asks for, about `wn / (2 zeta) |e_R|`, stays within the known
+/// maximum rate. Without it a step in the command (the end of a hover: 0.39 rad at once on
+/// the Crazyflie file, whose wn 20 rad/s asks for 5 rad/s against its 3.5) is answered
+/// faster by the model than by the vehicle, and the fit takes wn 20 % low to match it.
+fn rate_limited(e_r: Vec3, m: &Loops, wn: f64, zeta: f64) -> Vec3 {
+    let norm = (e_r[0] * e_r[0] + e_r[1] * e_r[1] + e_r[2] * e_r[2]).sqrt();
+    let asked = wn / (2.0 * zeta) * norm;
+    if asked > m.known.max_rate_rad_s {
+        let f = m.known.max_rate_rad_s / asked;
+        [e_r[0] * f, e_r[1] * f, e_r[2] * f]
+    } else {
+        e_r
+    }
 }
 
 /// The latencies the scan covers, s: whole control steps from 0 to [`MAX_LATENCY_S`] (the
@@ -498,13 +526,14 @@ fn scan_steps(period_s: f64) -> usize {
 /// One axis's least-squares fit: the solution, the commands, `wn` and `zeta`.
 type AxisLs = (lsq::Solution, Vec<f64>, f64, f64);
 
-/// Fits the latency and the attitude loop on segments with attitude, the rotor lag `tau_s`
-/// given.
+/// Fits the latency and the attitude loop on segments with attitude, the rotor lag and the
+/// rate limit given (the base vehicle's).
 pub fn fit(
     segments: &[Segment],
     period_s: f64,
-    tau_s: f64,
+    known: Known,
 ) -> Result<AttitudeFit, AttitudeProblem> {
+    let tau_s = known.tau_s;
     let max_steps = scan_steps(period_s);
     let segments: Vec<Segment> = segments
         .iter()
@@ -515,7 +544,7 @@ pub fn fit(
     let mut best = (f64::INFINITY, 0.0);
     for d in 0..=max_steps {
         let l = d as f64 * period_s;
-        let r = ssr(&segments, l, tau_s, period_s)?;
+        let r = ssr(&segments, l, known, period_s)?;
         scan.push([l, r]);
         if r < best.0 {
             best = (r, l);
@@ -527,7 +556,7 @@ pub fn fit(
         if tenth == 0 || !(0.0..=MAX_LATENCY_S).contains(&l) {
             continue;
         }
-        let r = ssr(&segments, l, tau_s, period_s)?;
+        let r = ssr(&segments, l, known, period_s)?;
         scan.push([l, r]);
         if r < best.0 {
             best = (r, l);
@@ -557,7 +586,7 @@ pub fn fit(
     // [roll, pitch] from AXES' [pitch, roll].
     let start = Loops {
         latency_s: scan_latency,
-        tau_s,
+        known,
         wn: [start_fits[1].2, start_fits[0].2],
         zeta: [start_fits[1].3, start_fits[0].3],
     };
@@ -588,6 +617,7 @@ pub fn fit(
         output_error_rad2,
         refine_iterations: iterations,
         rotor_time_constant_s: tau_s,
+        max_rate_rad_s: known.max_rate_rad_s,
         scan,
         axes,
         trace,
@@ -596,84 +626,5 @@ pub fn fit(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A 30 s segment at 100 Hz whose attitude is `truth`'s response (on SO(3)) to two
-    /// multi-sine tilt commands of up to 0.4 rad, yaw 0.
-    fn segment(truth: &Loops) -> Segment {
-        let period = 0.01;
-        let n = 3000;
-        let t_s: Vec<f64> = (0..n).map(|k| k as f64 * period).collect();
-        let command = t_s
-            .iter()
-            .map(|t| {
-                [
-                    0.3 * (1.1 * t).sin() + 0.1 * (3.7 * t).sin(),
-                    0.25 * (0.8 * t + 1.0).sin() + 0.1 * (2.9 * t).sin(),
-                    0.0,
-                ]
-            })
-            .collect();
-        let mut s = Segment {
-            t_s,
-            position_m: vec![[0.0; 3]; n],
-            attitude_rad: vec![[0.0; 3]; n],
-            command,
-        };
-        let sim = simulate(&s, truth, period);
-        s.attitude_rad = sim.iter().map(|a| [a[0], a[1], 0.0]).collect();
-        s
-    }
-
-    fn truth() -> Loops {
-        Loops {
-            latency_s: 0.03,
-            tau_s: 0.02,
-            wn: [4.0, 4.5],
-            zeta: [0.5, 0.6],
-        }
-    }
-
-    #[test]
-    fn the_attitude_error_is_the_angle_difference_for_small_angles() {
-        let r = rotation_from_euler(0.01, -0.02, 0.3);
-        let rd = rotation_from_euler(0.0, 0.0, 0.3);
-        let e = attitude_error(&rd, &r);
-        assert!((e[0] - 0.01).abs() < 1e-3 && (e[1] + 0.02).abs() < 1e-3 && e[2].abs() < 1e-3);
-    }
-
-    #[test]
-    fn the_refinement_recovers_a_loop_from_two_steps_off() {
-        let t = truth();
-        let s = segment(&t);
-        let start = Loops {
-            latency_s: 0.05,
-            wn: [4.2, 4.3],
-            zeta: [0.55, 0.55],
-            ..t.clone()
-        };
-        let (m, e, iterations) = refine(std::slice::from_ref(&s), &start, 0.01);
-        assert!(e < 1e-6 && iterations > 1, "error {e} after {iterations}");
-        assert!((m.latency_s - t.latency_s).abs() < 1e-3, "{m:?}");
-        for i in 0..2 {
-            assert!((m.wn[i] / t.wn[i] - 1.0).abs() < 1e-2, "{m:?}");
-            assert!((m.zeta[i] / t.zeta[i] - 1.0).abs() < 1e-2, "{m:?}");
-        }
-    }
-
-    #[test]
-    fn fit_finds_the_latency_and_loops_of_a_tilting_vehicle() {
-        let t = truth();
-        let f = fit(&[segment(&t)], 0.01, t.tau_s).unwrap();
-        assert!((f.latency_s - t.latency_s).abs() < 2e-3, "{}", f.latency_s);
-        // AXES order: pitch (body y), roll (body x).
-        for (a, i) in f.axes.iter().zip([1, 0]) {
-            assert!(
-                (a.natural_frequency_rad_s / t.wn[i] - 1.0).abs() < 0.02,
-                "{a:?}"
-            );
-            assert!((a.damping_ratio / t.zeta[i] - 1.0).abs() < 0.02, "{a:?}");
-        }
-    }
-}
+#[path = "attitude_tests.rs"]
+mod tests;

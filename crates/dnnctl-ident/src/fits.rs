@@ -183,7 +183,11 @@ pub(crate) fn attitude(
         );
         return None;
     }
-    match attitude::fit(segments, period_s, d.base.get("motor_time_constant_s")) {
+    let known = attitude::Known {
+        tau_s: d.base.get("motor_time_constant_s"),
+        max_rate_rad_s: d.base.get("max_rate_rad_s"),
+    };
+    match attitude::fit(segments, period_s, known) {
         Ok(a) => {
             decide_attitude(d, &a, period_s);
             Some(a)
@@ -215,7 +219,7 @@ fn decide_attitude(d: &mut Decisions<'_>, a: &AttitudeFit, period_s: f64) {
     let [latency_ok, wn_ok, zeta_ok] = attitude_gates(a, wn, zeta, period_s);
     let tries: [(&'static str, f64, String, Result<(), String>); 3] = [
         ("latency_s", a.latency_s, format!("identified: the delay that best explains the attitude response (scanned 0 to {} s in control steps and tenths: {:.4} s; then refined with both axes' loops by least output error on SO(3), {} Gauss-Newton iterations, output error {:.4} rad^2); {axes}", attitude::MAX_LATENCY_S, a.scan_latency_s, a.refine_iterations, a.output_error_rad2), latency_ok),
-        ("attitude_natural_frequency_rad_s", wn, format!("identified: pitch {:.3}, roll {:.3} rad/s (second-order loop on SO(3) behind the base's rotor lag {} s, refined by output error; least squares alone pitch {:.3}, roll {:.3}); {axes}", a.axes[0].natural_frequency_rad_s, a.axes[1].natural_frequency_rad_s, a.rotor_time_constant_s, a.axes[0].least_squares[0], a.axes[1].least_squares[0]), wn_ok),
+        ("attitude_natural_frequency_rad_s", wn, format!("identified: pitch {:.3}, roll {:.3} rad/s (second-order loop on SO(3) behind the base's rotor lag {} s and body-rate limit {:.3} rad/s, refined by output error; least squares alone pitch {:.3}, roll {:.3}); {axes}", a.axes[0].natural_frequency_rad_s, a.axes[1].natural_frequency_rad_s, a.rotor_time_constant_s, a.max_rate_rad_s, a.axes[0].least_squares[0], a.axes[1].least_squares[0]), wn_ok),
         ("attitude_damping_ratio", zeta, format!("identified: pitch {:.3}, roll {:.3} (refined by output error; least squares alone pitch {:.3}, roll {:.3}); {axes}", a.axes[0].damping_ratio, a.axes[1].damping_ratio, a.axes[0].least_squares[1], a.axes[1].least_squares[1]), zeta_ok),
     ];
     for (key, v, src, gate) in tries {
