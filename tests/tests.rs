@@ -17,6 +17,7 @@ mod faults_params;
 mod faults_paths;
 mod fly;
 mod identify;
+mod identify_crazyflie;
 mod identify_gates;
 mod identify_ned;
 mod identify_open_loop;
