@@ -47,6 +47,7 @@ mod ingest_layouts;
 mod ingest_ulog;
 mod logs;
 mod old_readers;
+mod python_thrust;
 mod tracking;
 mod tracking_bags;
 mod ulog_thrust;
