@@ -13,6 +13,15 @@
 //! `rate * alpha * limit / (2 E)` per step, which the bound keeps from winding up; it
 //! learns nothing while the command is at its limit and the correction pushes it further
 //! (anti-windup, as the feed-forward).
+//!
+//! The tilt axes (x, y) may have a rate of their own and a gate on the error's rate
+//! ([`BiasConfig::tilt_rate`], [`BiasConfig::tilt_still_m_s`]). Why: in a steady wind the
+//! vehicle needs a persistent tilt (13.8 degrees at 6 m/s with the default drag), which a
+//! net mimicking a PD holds only by standing off downwind (1.6-2.9 m at 6 m/s); on the
+//! nominal vehicle a tilt bias instead integrates the transients at a square's corners and
+//! overshoots the next leg. A wind's offset is an error that does not change; a corner's is
+//! one that does, so the tilt bias learns from each step's correction weighted by
+//! `1 / (1 + (edot / still)^2)` (`docs/experiments.md`, issue 22 wind).
 
 use serde::{Deserialize, Serialize};
 
@@ -35,6 +44,15 @@ pub struct BiasConfig {
     /// Which axes have the bias.
     #[serde(default)]
     pub axes: BiasAxes,
+    /// The rate on the tilt axes (x, y), 0 to [`MAX_BIAS_RATE`]; `None`: [`BiasConfig::rate`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tilt_rate: Option<f64>,
+    /// On the tilt axes, each step's correction is weighted by `1 / (1 + (edot / s)^2)`
+    /// before the bias integrates it, `edot` the error's rate (m/s) and `s` this, in (0,
+    /// [`MAX_STILL_M_S`]]: an error that stays (a wind's offset) is learnt at the full
+    /// rate, one that moves (a corner's transient) hardly. `None`: no weighting.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tilt_still_m_s: Option<f64>,
 }
 
 /// The axes with an adaptive bias.
@@ -45,8 +63,8 @@ pub enum BiasAxes {
     #[default]
     All,
     /// z only (vertical velocity): where a heavier vehicle or a payload needs a persistent
-    /// offset; on the tilt axes a bias also integrates the along-track lag of a square's
-    /// legs and overshoots at its corners (`docs/experiments.md`).
+    /// offset; on the tilt axes a bias at z's rate also integrates a square's corners and
+    /// overshoots the next leg (`docs/experiments.md`). The default before the tilt rate.
     Vertical,
 }
 
@@ -61,21 +79,72 @@ fn one() -> f64 {
     1.0
 }
 
+/// Largest [`BiasConfig::tilt_still_m_s`], m/s: beyond it the weight is 1 for any error
+/// rate a flight has.
+pub const MAX_STILL_M_S: f64 = 100.0;
+
+/// The tilt axes: x (pitch) and y (roll).
+fn is_tilt(index: usize) -> bool {
+    index < 2
+}
+
+impl BiasConfig {
+    /// The settings of axis `index` (0 x, 1 y, 2 z), `None` when it has no bias: on the
+    /// tilt axes `rate` is the tilt rate; on z the tilt settings are dropped, so the
+    /// returned config's `rate` and `tilt_still_m_s` are the axis's own.
+    pub fn for_axis(self, index: usize) -> Option<BiasConfig> {
+        if !self.axes.has(index) {
+            return None;
+        }
+        Some(if is_tilt(index) {
+            BiasConfig {
+                rate: self.tilt_rate.unwrap_or(self.rate),
+                tilt_rate: None,
+                ..self
+            }
+        } else {
+            BiasConfig {
+                tilt_rate: None,
+                tilt_still_m_s: None,
+                ..self
+            }
+        })
+    }
+
+    /// The weight of a step's correction at error rate `edot_m_s` (see
+    /// [`BiasConfig::tilt_still_m_s`]); 1 without the gate.
+    pub fn weight(&self, edot_m_s: f64) -> f64 {
+        match self.tilt_still_m_s {
+            Some(s) => 1.0 / (1.0 + (edot_m_s / s).powi(2)),
+            None => 1.0,
+        }
+    }
+}
+
 /// Longest running mean of the bias, in control steps (10,000: 100 s at 100 Hz).
 pub const MAX_SMOOTHING_STEPS: f64 = 10_000.0;
 
-/// The learner beyond the paper's bias (`--learner ff`): rate 0.05, bound 0.8 of the
-/// limit, no smoothing, z only; chosen on DNN0 seeds 0-4 (`docs/experiments.md`, issue 22).
+/// The learner beyond the paper's bias (`--learner ff`): rate 0.05 on z, 0.005 on the tilt
+/// axes, bound 0.8 of the limit, no smoothing, no gate; z chosen on DNN0 seeds 0-4, the tilt
+/// rate on seeds 0-9 in steady wind (`docs/experiments.md`, issue 22).
 impl Default for BiasConfig {
     fn default() -> Self {
         BiasConfig {
             rate: 0.05,
             bound: 0.8,
             smoothing_steps: 1.0,
-            axes: BiasAxes::Vertical,
+            axes: BiasAxes::All,
+            tilt_rate: Some(DEFAULT_TILT_RATE),
+            tilt_still_m_s: None,
         }
     }
 }
+
+/// The default rate of the bias on the tilt axes: a tenth of z's. Why: at z's rate the tilt
+/// bias also integrates a square's corners (nominal square 0.282 m against 0.220 without);
+/// at 0.005 it costs 0.009 m there and still cancels a 3-6 m/s wind within the first minute
+/// (`docs/experiments.md`, issue 22 wind).
+pub const DEFAULT_TILT_RATE: f64 = 0.005;
 
 /// Largest bias rate: 1 adds the whole correction every step (an integrator 100 times as
 /// fast as the net's learning at the default rate); more only winds up faster.
@@ -118,9 +187,12 @@ impl AdaptiveBias {
         self.value
     }
 
-    /// One step: the running mean `m <- m + (du - m) / smoothing_steps`, `b <- b + rate * m`,
-    /// then clipped to `bound * limit`. A non-finite correction leaves the bias as it is.
-    pub fn update(&mut self, du: f64, command_limit: f64) {
+    /// One step at error rate `edot_m_s`: the correction weighted
+    /// ([`BiasConfig::weight`]), the running mean `m <- m + (w du - m) / smoothing_steps`,
+    /// `b <- b + rate * m`, then clipped to `bound * limit`. A non-finite correction or rate
+    /// leaves the bias as it is.
+    pub fn update(&mut self, du: f64, edot_m_s: f64, command_limit: f64) {
+        let du = du * self.config.weight(edot_m_s);
         let mean = self.mean + (du - self.mean) / self.config.smoothing_steps;
         let b = self.value + self.config.rate * mean;
         if b.is_finite() {
@@ -148,16 +220,16 @@ mod tests {
             bound: 0.25,
             ..BiasConfig::default()
         });
-        b.update(0.1, 2.0);
+        b.update(0.1, 0.0, 2.0);
         assert_eq!(b.command(), 0.05);
         for _ in 0..1000 {
-            b.update(1.0, 2.0);
+            b.update(1.0, 0.0, 2.0);
         }
         assert_eq!(b.command(), 0.5, "0.25 of a limit of 2");
-        b.update(f64::NAN, 2.0);
+        b.update(f64::NAN, 0.0, 2.0);
         assert_eq!(b.command(), 0.5);
         for _ in 0..1000 {
-            b.update(-1.0, 2.0);
+            b.update(-1.0, 0.0, 2.0);
         }
         assert_eq!(b.command(), -0.5);
         b.reset();
@@ -177,7 +249,7 @@ mod tests {
             });
             let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
             for k in 0..20_000 {
-                b.update(if (k / 200) % 2 == 0 { 0.01 } else { -0.01 }, 1.0);
+                b.update(if (k / 200) % 2 == 0 { 0.01 } else { -0.01 }, 0.0, 1.0);
                 if k >= 10_000 {
                     (lo, hi) = (lo.min(b.command()), hi.max(b.command()));
                 }
@@ -194,12 +266,50 @@ mod tests {
             ..BiasConfig::default()
         });
         for _ in 0..20_000 {
-            constant.update(0.01, 1.0);
+            constant.update(0.01, 0.0, 1.0);
         }
         assert_eq!(
             constant.command(),
             1.0,
             "a constant correction reaches the bound"
         );
+    }
+
+    /// The tilt gate: a still error's correction is learnt whole, a moving one's less; z
+    /// keeps its rate and has no gate, the tilt axes take the tilt rate.
+    #[test]
+    fn the_tilt_gate_weights_by_the_error_rate_and_only_on_x_and_y() {
+        let c = BiasConfig {
+            rate: 0.05,
+            axes: BiasAxes::All,
+            tilt_rate: Some(0.02),
+            tilt_still_m_s: Some(0.1),
+            ..BiasConfig::default()
+        };
+        let (x, z) = (c.for_axis(0).unwrap(), c.for_axis(2).unwrap());
+        assert_eq!((x.rate, x.tilt_still_m_s), (0.02, Some(0.1)));
+        assert_eq!((z.rate, z.tilt_still_m_s), (0.05, None));
+        assert_eq!(x.weight(0.0), 1.0);
+        assert!((x.weight(0.1) - 0.5).abs() < 1e-15);
+        assert!(x.weight(1.0) < 0.01);
+        assert_eq!(z.weight(1.0), 1.0);
+        let vertical = BiasConfig {
+            axes: BiasAxes::Vertical,
+            ..c
+        };
+        assert!(vertical.for_axis(0).is_none() && vertical.for_axis(2).is_some());
+        let (mut still, mut moving) = (AdaptiveBias::new(x), AdaptiveBias::new(x));
+        for _ in 0..100 {
+            still.update(0.01, 0.0, 1.0);
+            moving.update(0.01, 0.5, 1.0);
+        }
+        assert!((still.command() - 100.0 * 0.02 * 0.01).abs() < 1e-12);
+        assert!(
+            moving.command() < 0.04 * still.command(),
+            "{}",
+            moving.command()
+        );
+        moving.update(0.01, f64::NAN, 1.0);
+        assert!(moving.command().is_finite());
     }
 }

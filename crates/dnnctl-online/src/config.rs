@@ -7,7 +7,7 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
-pub use crate::bias::{BiasConfig, MAX_BIAS_RATE, MAX_SMOOTHING_STEPS};
+pub use crate::bias::{BiasConfig, MAX_BIAS_RATE, MAX_SMOOTHING_STEPS, MAX_STILL_M_S};
 pub use crate::feedforward::{FeedForwardConfig, MAX_FEEDFORWARD_RATE, MAX_PREVIEW_S};
 
 /// How the net is updated at each step; each variant is a rule of [`crate::rules`].
@@ -130,6 +130,8 @@ pub enum LearnerConfigError {
     BiasRate(f64),
     BiasBound(f64),
     BiasSmoothing(f64),
+    BiasTiltRate(f64),
+    BiasTiltStill(f64),
 }
 
 impl LearnerConfigError {
@@ -152,6 +154,8 @@ impl LearnerConfigError {
             LearnerConfigError::BiasRate(_) => "bias_rate",
             LearnerConfigError::BiasBound(_) => "bias_bound",
             LearnerConfigError::BiasSmoothing(_) => "bias_smoothing_steps",
+            LearnerConfigError::BiasTiltRate(_) => "bias_tilt_rate",
+            LearnerConfigError::BiasTiltStill(_) => "bias_tilt_still_m_s",
         }
     }
 
@@ -178,11 +182,14 @@ impl LearnerConfigError {
             LearnerConfigError::ProjectionBound(_) => {
                 "finite with the projection bounding (the box it projects onto)"
             }
-            LearnerConfigError::BiasRate(_) => "0 to 1 (a fraction of the correction per step)",
+            LearnerConfigError::BiasRate(_) | LearnerConfigError::BiasTiltRate(_) => {
+                "0 to 1 (a fraction of the correction per step)"
+            }
             LearnerConfigError::BiasBound(_) => {
                 "greater than 0 and at most 1 (a fraction of the command limit)"
             }
             LearnerConfigError::BiasSmoothing(_) => "1 to 10000 control steps",
+            LearnerConfigError::BiasTiltStill(_) => "greater than 0 and at most 100 m/s",
         }
     }
 
@@ -202,7 +209,9 @@ impl LearnerConfigError {
             | LearnerConfigError::ProjectionBound(v)
             | LearnerConfigError::BiasRate(v)
             | LearnerConfigError::BiasBound(v)
-            | LearnerConfigError::BiasSmoothing(v) => v.to_string(),
+            | LearnerConfigError::BiasSmoothing(v)
+            | LearnerConfigError::BiasTiltRate(v)
+            | LearnerConfigError::BiasTiltStill(v) => v.to_string(),
             LearnerConfigError::GradientSteps(n) => n.to_string(),
             LearnerConfigError::Window(n) => n.to_string(),
         }
@@ -300,6 +309,15 @@ impl LearnerConfig {
             }
             if !(1.0..=MAX_SMOOTHING_STEPS).contains(&b.smoothing_steps) {
                 return Err(LearnerConfigError::BiasSmoothing(b.smoothing_steps));
+            }
+            if let Some(r) = b.tilt_rate.filter(|r| !(0.0..=MAX_BIAS_RATE).contains(r)) {
+                return Err(LearnerConfigError::BiasTiltRate(r));
+            }
+            if let Some(s) = b
+                .tilt_still_m_s
+                .filter(|s| !(*s > 0.0 && *s <= MAX_STILL_M_S))
+            {
+                return Err(LearnerConfigError::BiasTiltStill(s));
             }
         }
         Ok(())

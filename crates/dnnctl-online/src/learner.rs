@@ -356,7 +356,7 @@ impl AxisLearner {
                 ff.update(&features, du / limit);
             }
             if let Some(b) = &mut self.bias {
-                b.update(du, limit);
+                b.update(du, x_true[3], limit);
             }
         }
         let saturated = u.abs() >= limit;

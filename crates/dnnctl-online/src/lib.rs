@@ -58,9 +58,9 @@ impl Controllers {
         config: LearnerConfig,
     ) -> Controllers {
         let [a, b, c] = nets;
-        // The adaptive bias only on the axes it is configured for.
+        // The adaptive bias only on the axes it is configured for, with each axis's rate.
         let on = |axis: usize| LearnerConfig {
-            bias: config.bias.filter(|b| b.axes.has(axis)),
+            bias: config.bias.and_then(|b| b.for_axis(axis)),
             ..config
         };
         Controllers::Online(Box::new([

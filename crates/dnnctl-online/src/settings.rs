@@ -523,6 +523,8 @@ mod tests {
                     bound: 0.8,
                     smoothing_steps: 300.0,
                     axes: crate::BiasAxes::Vertical,
+                    tilt_rate: Some(0.02),
+                    tilt_still_m_s: Some(0.1),
                 }),
                 ..LearnerConfig::default()
             },

@@ -189,6 +189,15 @@ pub struct LearnerArgs {
     /// The axes with the adaptive bias: all, or vertical (z only) [default: the learner's]
     #[arg(long, value_enum)]
     pub bias_axes: Option<BiasAxesArg>,
+    /// The adaptive bias's rate on the tilt axes (x, y), 0 to 1 [default: the learner's;
+    /// none: --bias-rate]
+    #[arg(long)]
+    pub bias_tilt_rate: Option<f64>,
+    /// On the tilt axes the bias learns from each step's correction weighted by
+    /// `1 / (1 + (edot / S)^2)`, `edot` the error's rate: S in m/s, in (0, 100] [default: the
+    /// learner's; none: no weighting]
+    #[arg(long)]
+    pub bias_tilt_still_m_s: Option<f64>,
     /// Fuzzy correction size, as a fraction of the axis's command limit (0 to 1).
     #[arg(long, default_value_t = LearnerConfig::default().alpha)]
     pub alpha: f64,
@@ -323,6 +332,8 @@ impl LearnerArgs {
             BiasAxes::All => "all",
             BiasAxes::Vertical => "vertical",
         }));
+        options["bias_tilt_rate"] = serde_json::json!(bias.and_then(|b| b.tilt_rate));
+        options["bias_tilt_still_m_s"] = serde_json::json!(bias.and_then(|b| b.tilt_still_m_s));
         let (bounding, dead_zone) = match config.bounding {
             Bounding::Sigma => ("sigma", None),
             Bounding::DeadZone { radius } => ("dead-zone", Some(radius)),
@@ -432,12 +443,16 @@ impl LearnerArgs {
             bound: self.bias_bound.unwrap_or(d.bound),
             smoothing_steps: self.bias_smoothing_steps.unwrap_or(d.smoothing_steps),
             axes: self.bias_axes.map_or(d.axes, BiasAxes::from),
+            tilt_rate: self.bias_tilt_rate.or(d.tilt_rate),
+            tilt_still_m_s: self.bias_tilt_still_m_s.or(d.tilt_still_m_s),
         };
         // Any --bias-* given is checked, a NaN rate too.
         let given = self.bias_rate.is_some()
             || self.bias_bound.is_some()
             || self.bias_smoothing_steps.is_some()
-            || self.bias_axes.is_some();
+            || self.bias_axes.is_some()
+            || self.bias_tilt_rate.is_some()
+            || self.bias_tilt_still_m_s.is_some();
         (default.is_some() || given).then_some(bias)
     }
 
