@@ -191,8 +191,10 @@ fn the_ff_learner_through_the_abi_flies_evaluates_flight_bit_for_bit() {
         let w = t["feedforward_weights"][0].as_f64().unwrap();
         assert!(w.abs() > 1e-3, "axis {axis}: {t}");
     }
-    assert!(terms[2]["bias"].is_f64(), "the bias on z: {}", terms[2]);
-    assert!(terms[0].get("bias").is_none(), "no bias on x: {}", terms[0]);
+    // The default bias is on every axis (on x and y at a 25th of z's rate, issue 22 wind).
+    for t in &terms {
+        assert!(t["bias"].is_f64(), "a bias on every axis: {t}");
+    }
     // Saved, loaded (as `evaluate --model` loads it), saved again: the same terms, so the
     // learner starts from them.
     let again = controller(&saved, FF);

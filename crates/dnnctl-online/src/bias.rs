@@ -64,7 +64,7 @@ pub enum BiasAxes {
     All,
     /// z only (vertical velocity): where a heavier vehicle or a payload needs a persistent
     /// offset; on the tilt axes a bias at z's rate also integrates a square's corners and
-    /// overshoots the next leg (`docs/experiments.md`). The default.
+    /// overshoots the next leg (`docs/experiments.md`). The default before the tilt rate.
     Vertical,
 }
 
@@ -124,29 +124,29 @@ impl BiasConfig {
 /// Longest running mean of the bias, in control steps (10,000: 100 s at 100 Hz).
 pub const MAX_SMOOTHING_STEPS: f64 = 10_000.0;
 
-/// The learner beyond the paper's bias (`--learner ff`): rate 0.05, bound 0.8 of the
-/// limit, no smoothing, z only; chosen on DNN0 seeds 0-4 (`docs/experiments.md`, issue 22).
-/// The tilt axes at [`WIND_TILT_RATE`] hold a steady wind but cost the nominal square, so
-/// they are not the default.
+/// The learner beyond the paper's bias (`--learner ff`): rate 0.05 on z and
+/// [`DEFAULT_TILT_RATE`] on the tilt axes, bound 0.8 of the limit, no smoothing, no gate; z
+/// chosen on DNN0 seeds 0-4, the tilt rate on seeds 0-9 in steady wind
+/// (`docs/experiments.md`, issue 22).
 impl Default for BiasConfig {
     fn default() -> Self {
         BiasConfig {
             rate: 0.05,
             bound: 0.8,
             smoothing_steps: 1.0,
-            axes: BiasAxes::Vertical,
-            tilt_rate: None,
+            axes: BiasAxes::All,
+            tilt_rate: Some(DEFAULT_TILT_RATE),
             tilt_still_m_s: None,
         }
     }
 }
 
-/// The tilt rate measured best for a steady wind (`--bias-axes all --bias-tilt-rate
-/// 0.005`): a tenth of z's. At z's rate the tilt bias also integrates a square's corners
-/// (nominal square 0.282 m against 0.220 without); at 0.005 it costs 0.009 m there, and 3
-/// of 10 DNN0s then no longer beat their DNN0 or the PID on the nominal square, while it
-/// cancels a 3-6 m/s wind (`docs/experiments.md`, issue 22 wind).
-pub const WIND_TILT_RATE: f64 = 0.005;
+/// The default rate of the bias on the tilt axes, a 25th of z's. Why: a steady wind needs a
+/// persistent tilt, but at z's rate the tilt bias also integrates a square's corners
+/// (nominal square 0.282 m against 0.220 without); at 0.005 it cost 0.009 m there and 3 of
+/// 10 DNN0s their win on it; at 0.002 the nominal is within the spread across seeds and the
+/// wind is still cancelled (`docs/experiments.md`, issue 22 wind).
+pub const DEFAULT_TILT_RATE: f64 = 0.002;
 
 /// Largest bias rate: 1 adds the whole correction every step (an integrator 100 times as
 /// fast as the net's learning at the default rate); more only winds up faster.

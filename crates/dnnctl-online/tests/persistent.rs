@@ -145,40 +145,14 @@ fn the_dead_zone_and_the_e_modification_keep_a_correction_the_leak_gives_back() 
     );
 }
 
+/// The ff learner's default bias is on every axis, the tilt axes at a 25th of z's rate: a
+/// steady wind needs a persistent tilt as a heavier vehicle needs a persistent thrust.
 #[test]
-fn the_default_bias_is_on_the_vertical_axis_only() {
-    use dnnctl_online::Controllers;
-    let nets = [pid_like_net(14), pid_like_net(15), pid_like_net(16)];
-    let setups = [setup(1.0), setup(-1.0), setup(1.0)];
-    let mut c = Controllers::online(nets, &setups, LearnerConfig::beyond_paper());
-    for _ in 0..1_000 {
-        c.step(&[[0.3, 0.3, 0.3, 0.0, 0.0, 0.0]; 3]);
-    }
-    let Controllers::Online(axes) = &c else {
-        panic!("an online controller")
-    };
-    let biases = [0, 1, 2].map(|i| axes[i].bias());
-    assert_eq!(&biases[..2], &[None, None], "{biases:?}");
-    assert!(biases[2].is_some_and(|b| b > 0.0), "{biases:?}");
-}
-
-/// The wind setting (`--bias-axes all --bias-tilt-rate 0.005`): a bias on every axis, the
-/// tilt axes at their own rate, as a steady wind needs a persistent tilt.
-#[test]
-fn the_tilt_rate_puts_a_slower_bias_on_x_and_y() {
-    use dnnctl_online::bias::{BiasAxes, WIND_TILT_RATE};
+fn the_default_bias_is_on_every_axis_the_tilt_ones_slower() {
     use dnnctl_online::Controllers;
     let nets = [pid_like_net(14), pid_like_net(14), pid_like_net(14)];
     let setups = [setup(1.0), setup(-1.0), setup(1.0)];
-    let cfg = LearnerConfig {
-        bias: Some(BiasConfig {
-            axes: BiasAxes::All,
-            tilt_rate: Some(WIND_TILT_RATE),
-            ..BiasConfig::default()
-        }),
-        ..LearnerConfig::beyond_paper()
-    };
-    let mut c = Controllers::online(nets, &setups, cfg);
+    let mut c = Controllers::online(nets, &setups, LearnerConfig::beyond_paper());
     for _ in 0..200 {
         c.step(&[[0.05, 0.05, 0.05, 0.0, 0.0, 0.0]; 3]);
     }
@@ -187,5 +161,5 @@ fn the_tilt_rate_puts_a_slower_bias_on_x_and_y() {
     };
     let [x, y, z] = [0, 1, 2].map(|i| axes[i].bias().unwrap_or(f64::NAN));
     assert!(z > 0.0 && x > 0.0 && y < 0.0, "{x} {y} {z}");
-    assert!((x / z - 0.1).abs() < 1e-9, "x {x} against z {z}");
+    assert!((x / z - 0.04).abs() < 1e-9, "x {x} against z {z}");
 }
