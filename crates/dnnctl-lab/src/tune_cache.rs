@@ -10,6 +10,12 @@
 //! SHA-256 and holds the key itself, checked on reading; it is written atomically. A file that
 //! does not parse or holds another key is searched again and replaced; stale files of old keys
 //! stay until the directory is removed (it only ever holds these files).
+//!
+//! Runs may share a cache at once (the test binaries' evaluations do): a miss takes an
+//! exclusive lock on the directory and reads again before searching, so two runs that miss the
+//! same key search it once, the second reading what the first wrote (and a reader never sees
+//! half a file: it is renamed into place). Searches of different keys wait for each other too;
+//! each uses every core already.
 
 use std::path::{Path, PathBuf};
 
@@ -101,23 +107,53 @@ pub fn tune_cached(
         return crate::preview_pid::tune(base, start, hover_s, runner);
     };
     let key = key(cache, base, start, hover_s)?;
+    cached_or_searched(cache, key, || {
+        crate::preview_pid::tune(base, start, hover_s, runner)
+    })
+}
+
+/// The gains cached under `key`, else those of `search`, written there. A miss searches under
+/// the cache directory's lock and reads once more after taking it, so that concurrent misses of one key
+/// search once.
+fn cached_or_searched(
+    cache: &TuneCache,
+    key: serde_json::Value,
+    search: impl FnOnce() -> Result<Tuned>,
+) -> Result<Tuned> {
     let path = cache.path(&key);
     if let Some(tuned) = read(&path, &key) {
         return Ok(tuned);
     }
-    let tuned = crate::preview_pid::tune(base, start, hover_s, runner)?;
+    std::fs::create_dir_all(&cache.dir).map_err(|e| LabError::TuneCache {
+        path: cache.dir.clone(),
+        what: format!("cannot create the directory: {e}"),
+    })?;
+    let _lock = lock(&cache.dir)?;
+    if let Some(tuned) = read(&path, &key) {
+        return Ok(tuned);
+    }
+    let tuned = search()?;
     let entry = Entry {
         format: FORMAT.into(),
         key,
         tuned,
     };
-    std::fs::create_dir_all(&cache.dir).map_err(|e| LabError::TuneCache {
-        path: cache.dir.clone(),
-        what: format!("cannot create the directory: {e}"),
-    })?;
     let json = serde_json::to_string_pretty(&entry)? + "\n";
     dnnctl_io::write_file(&path, json.as_bytes())?;
     Ok(tuned)
+}
+
+/// The directory `dir` opened and locked exclusively, waiting for another holder; unlocked
+/// when dropped. Where the file system cannot lock, opened unlocked (two misses then search
+/// twice, each writing a whole file).
+fn lock(dir: &Path) -> Result<std::fs::File> {
+    let file = std::fs::File::open(dir).map_err(|e| LabError::TuneCache {
+        path: dir.to_path_buf(),
+        what: format!("cannot open the directory to lock it: {e}"),
+    })?;
+    // Best effort: an unlocked file only costs a second search, never a damaged entry.
+    let _ = file.lock();
+    Ok(file)
 }
 
 #[cfg(test)]
@@ -220,5 +256,37 @@ mod tests {
         let k2 = key(&c, &heavier, &start, 5.0).unwrap();
         assert_ne!(c.path(&k2), c.path(&k));
         assert!(read(&c.path(&k2), &k2).is_none());
+    }
+
+    /// Runs that miss the same key at once search it once: the others wait for the lock and
+    /// read what the first wrote, the same gains; the file is whole and holds the key.
+    #[test]
+    fn concurrent_misses_of_one_key_search_once() {
+        let dir = tempfile::tempdir().unwrap();
+        let c = cache(dir.path());
+        let k = key(&c, &SimConfig::default(), &PidGains::default(), 5.0).unwrap();
+        let searches = std::sync::atomic::AtomicUsize::new(0);
+        let found = Tuned {
+            pid: PidGains::default(),
+            feedforward: crate::preview_pid::grid()[1],
+        };
+        let results: Vec<Tuned> = std::thread::scope(|s| {
+            let runs: Vec<_> = (0..4)
+                .map(|_| {
+                    s.spawn(|| {
+                        cached_or_searched(&c, k.clone(), || {
+                            searches.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                            std::thread::sleep(std::time::Duration::from_millis(300));
+                            Ok(found)
+                        })
+                        .unwrap()
+                    })
+                })
+                .collect();
+            runs.into_iter().map(|r| r.join().unwrap()).collect()
+        });
+        assert_eq!(searches.into_inner(), 1);
+        assert!(results.iter().all(|t| *t == found));
+        assert_eq!(read(&c.path(&k), &k), Some(found));
     }
 }
