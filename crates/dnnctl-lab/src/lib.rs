@@ -92,5 +92,5 @@ pub use parallel::Runner;
 pub use preview_pid::Tuned;
 pub use progress::{Bar, Progress, Silent, Stage};
 pub use scenario::Scenario;
-pub use shared_flights::SharedFlights;
+pub use shared_flights::{ScopedShares, SharedFlights};
 pub use tune_cache::TuneCache;

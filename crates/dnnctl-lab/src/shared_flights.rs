@@ -13,6 +13,11 @@
 //! weights and learner settings. The learning controller is never shared (its flights are
 //! not repeated within a run). Only the compute-time rows of a report differ from a run
 //! without sharing: a shared flight's controller times are those of its first flight.
+//!
+//! A run's steps share in scopes ([`ScopedShares`]): the steps of one scope (in `reproduce`,
+//! those on the same simulator settings) share one [`SharedFlights`], and it is dropped after
+//! the scope's last step, so a run holds the flights of the scopes still to come, not every
+//! flight until its end (a 65 s flight's trace is about 0.4 MB, a 305 s one about 2 MB).
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -92,6 +97,60 @@ impl SharedFlights {
         let flown = Arc::new(fly_it()?);
         self.lock().insert(key, flown.clone());
         Ok(flown)
+    }
+}
+
+/// The shares of a run's steps, one [`SharedFlights`] per scope: the steps of a scope share
+/// their flights, and a scope's flights are dropped after its last step.
+pub struct ScopedShares {
+    /// Each step's scope; none for a step that flies nothing shared.
+    scopes: Vec<Option<String>>,
+    open: HashMap<String, Arc<SharedFlights>>,
+    /// The counts of the scopes already dropped.
+    flown: usize,
+    reused: u64,
+}
+
+impl ScopedShares {
+    /// The shares of steps with these scopes, in the order they run.
+    pub fn new(scopes: Vec<Option<String>>) -> ScopedShares {
+        ScopedShares {
+            scopes,
+            open: HashMap::new(),
+            flown: 0,
+            reused: 0,
+        }
+    }
+
+    /// The share of step `step` (opened at its scope's first step); none for a step without
+    /// a scope.
+    pub fn for_step(&mut self, step: usize) -> Option<Arc<SharedFlights>> {
+        let scope = self.scopes.get(step)?.as_ref()?;
+        Some(self.open.entry(scope.clone()).or_default().clone())
+    }
+
+    /// After step `step`: drops the share of its scope when no later step has that scope.
+    pub fn after_step(&mut self, step: usize) {
+        let Some(Some(scope)) = self.scopes.get(step) else {
+            return;
+        };
+        if self.scopes[step + 1..].contains(&Some(scope.clone())) {
+            return;
+        }
+        if let Some(done) = self.open.remove(scope) {
+            self.flown += done.flown();
+            self.reused += done.reused();
+        }
+    }
+
+    /// How many different flights were flown through the shares.
+    pub fn flown(&self) -> usize {
+        self.flown + self.open.values().map(|s| s.flown()).sum::<usize>()
+    }
+
+    /// How many flights were handed back instead of flown.
+    pub fn reused(&self) -> u64 {
+        self.reused + self.open.values().map(|s| s.reused()).sum::<u64>()
     }
 }
 
@@ -198,5 +257,46 @@ mod tests {
         let o = fly_for_report(Some(&shared), &other, t, hover_s, pilot, label(2)).unwrap();
         assert_eq!((shared.flown(), shared.reused()), (2, 2));
         assert_ne!(o.trace.actual_m, fresh.trace.actual_m);
+    }
+
+    /// Steps of one scope get one share, kept until the scope's last step and then dropped
+    /// (its flights freed), its counts kept; a step without a scope gets none.
+    #[test]
+    fn a_scopes_flights_are_dropped_after_its_last_step() {
+        let scope = |s: &str| Some(s.to_string());
+        let mut shares = ScopedShares::new(vec![scope("a"), None, scope("b"), scope("a")]);
+        let a = shares.for_step(0).unwrap();
+        a.get_or_fly("k".into(), || Ok(flight())).unwrap();
+        let a_weak = Arc::downgrade(&a);
+        drop(a);
+        shares.after_step(0);
+        assert!(shares.for_step(1).is_none());
+        shares.after_step(1);
+        let b = Arc::downgrade(&shares.for_step(2).unwrap());
+        shares.after_step(2);
+        assert!(b.upgrade().is_none(), "b's last step was step 2");
+        let again = shares.for_step(3).unwrap();
+        assert!(Arc::ptr_eq(&again, &a_weak.upgrade().unwrap()));
+        again.get_or_fly("k".into(), || panic!("kept")).unwrap();
+        drop(again);
+        shares.after_step(3);
+        assert!(a_weak.upgrade().is_none(), "a's last step was step 3");
+        assert_eq!((shares.flown(), shares.reused()), (1, 1));
+    }
+
+    fn flight() -> SharedFlight {
+        SharedFlight {
+            trace: Trace::new(
+                "slow circle",
+                "PID",
+                1,
+                1,
+                vec![0.0],
+                vec![[0.0; 3]],
+                vec![[0.0; 3]],
+            ),
+            mae_m: None,
+            stop: StopReason::Finished,
+        }
     }
 }

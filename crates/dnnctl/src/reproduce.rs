@@ -13,7 +13,8 @@
 //! paper's DNN0 (same dataset, seed and settings), so it is copied, not pretrained again; and
 //! the flights the steps have in common (the PID rows, the tuned rows and DNN0 on the same
 //! vehicle, trajectory, duration and noise seed) are flown once and shared
-//! ([`dnnctl_lab::shared_flights`]). Each step's CPU and wall time are printed after it (and
+//! ([`dnnctl_lab::shared_flights`]) within their scope (the steps on the same simulator
+//! settings, [`share_scope`]), and freed after the scope's last step. Each step's CPU and wall time are printed after it (and
 //! with `--json`, the list on stdout), so that where the time goes is measured, not guessed.
 
 use std::path::{Path, PathBuf};
@@ -21,7 +22,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use dnnctl_lab::SharedFlights;
+use dnnctl_lab::{ScopedShares, SharedFlights};
 use serde::Serialize;
 
 use crate::{Cli, Global};
@@ -292,10 +293,51 @@ fn plan(args: &Args, global: &Global) -> Result<Vec<Step>> {
     Ok(plan)
 }
 
-/// Runs one step, its flights shared with the others'.
-fn run_step(step: Step, shared: &Arc<SharedFlights>) -> Result<()> {
+/// The options of `evaluate` and `seeds` that do not change the simulator's settings (the
+/// paper's test set, the noise seeds of the repetitions, the vehicle and its disturbances),
+/// each with its value: what a step names, writes and which controllers it learns with.
+const NOT_SIMULATOR: [&str; 6] = [
+    "--name",
+    "--reports",
+    "--model",
+    "--learner",
+    "--tune-cache",
+    "--repetitions",
+];
+
+/// The scope in which a step shares its flights: its other options, in order (steps that fly
+/// the same simulator settings, e.g. `paper`, `beyond` and the seed studies, have the same
+/// scope); none for a step that flies no shared flights.
+fn share_scope(argv: &[String]) -> Option<String> {
+    let at = argv.iter().position(|a| a == "evaluate" || a == "seeds")?;
+    let mut scope = Vec::new();
+    let mut rest = argv[at + 1..].iter().peekable();
+    while let Some(a) = rest.next() {
+        if NOT_SIMULATOR.contains(&a.as_str()) {
+            rest.next();
+        } else if a == "--models" {
+            while rest.next_if(|m| !m.starts_with("--")).is_some() {}
+        } else {
+            scope.push(a.as_str());
+        }
+    }
+    Some(scope.join(" "))
+}
+
+impl Step {
+    /// Its [`share_scope`]; none for a copy.
+    fn share_scope(&self) -> Option<String> {
+        match self {
+            Step::Command(argv, _) => share_scope(argv),
+            Step::Copy { .. } => None,
+        }
+    }
+}
+
+/// Runs one step, its flights shared through `shared` with the other steps of its scope.
+fn run_step(step: Step, shared: Option<Arc<SharedFlights>>) -> Result<()> {
     match step {
-        Step::Command(_, cli) => crate::dispatch_sharing(*cli, Some(shared.clone())),
+        Step::Command(_, cli) => crate::dispatch_sharing(*cli, shared),
         Step::Copy { from, to } => {
             let bytes =
                 std::fs::read(&from).with_context(|| format!("reading {}", from.display()))?;
@@ -348,7 +390,7 @@ struct Timings {
 pub fn run(args: Args, global: &Global) -> Result<()> {
     let plan = plan(&args, global)?;
     let total = plan.len();
-    let shared = Arc::new(SharedFlights::new());
+    let mut shares = ScopedShares::new(plan.iter().map(Step::share_scope).collect());
     let (started, cpu_started) = (Instant::now(), cpu_time_s());
     let mut steps = Vec::with_capacity(total);
     for (i, step) in plan.into_iter().enumerate() {
@@ -357,8 +399,9 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
             crate::messages::say!("[{}/{total}] {what}", i + 1);
         }
         let (t0, cpu0) = (Instant::now(), cpu_time_s());
-        run_step(step, &shared)
+        run_step(step, shares.for_step(i))
             .with_context(|| format!("step {} of {total} failed: {what}", i + 1))?;
+        shares.after_step(i);
         let time = StepTime {
             step: what,
             cpu_s: cpu_time_s() - cpu0,
@@ -373,8 +416,8 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         steps,
         cpu_s: cpu_time_s() - cpu_started,
         wall_s: started.elapsed().as_secs_f64(),
-        shared_flights: shared.flown(),
-        reused_flights: shared.reused(),
+        shared_flights: shares.flown(),
+        reused_flights: shares.reused(),
     };
     if !global.quiet {
         crate::messages::say!(
@@ -438,6 +481,37 @@ mod tests {
         assert_eq!(pretrains(&other).len(), 21);
         assert!(seed_model_copy(&other).is_none());
         assert!(seed_model_copy(&args(&["--quick"])).is_none());
+    }
+
+    /// The evaluations and seed studies on the same simulator settings share a scope (the
+    /// paper's test set on the nominal vehicle, the heavier vehicle in wind, the 300 s
+    /// flights), whatever they name, write or learn with; the robustness study's scenarios
+    /// have their own; the other steps fly nothing shared.
+    #[test]
+    fn steps_on_the_same_simulator_settings_share_a_scope() {
+        let steps = steps(&args(&[]));
+        let scope_of = |name: &str| {
+            let step = steps.iter().find(|s| s.contains(&name.to_string()));
+            share_scope(step.unwrap())
+        };
+        let nominal = scope_of("paper");
+        assert_eq!(nominal.as_deref(), Some(""));
+        for same in ["beyond", "seeds", "seeds-heldout"] {
+            assert_eq!(scope_of(same), nominal, "{same}");
+        }
+        let mismatch = scope_of("paper-mismatch");
+        assert_eq!(scope_of("seeds-mismatch"), mismatch);
+        assert_eq!(scope_of("beyond-300s"), scope_of("paper-300s"));
+        let scopes = [
+            nominal,
+            mismatch,
+            scope_of("paper-300s"),
+            scope_of("robustness"),
+        ];
+        let distinct: std::collections::BTreeSet<_> = scopes.iter().collect();
+        assert_eq!(distinct.len(), 4, "{scopes:?}");
+        let unscoped = steps.iter().filter(|s| share_scope(s).is_none()).count();
+        assert_eq!(unscoped, 1 + 1 + 1 + 19, "fly, ingest, the pretrainings");
     }
 
     /// The process's CPU time moves with work (on a loaded machine, slower than the clock).
