@@ -81,7 +81,9 @@ fn a_50_hz_log_gives_a_50_hz_controller() {
             .arg(&model)
             .arg("--reports")
             .arg(&reports)
-            .args(extra))
+            .args(extra)
+            .arg("--tune-cache")
+            .arg(tune_cache()))
     };
     let out = evaluate("at-model-rate", &[]);
     let report: Value = serde_json::from_slice(&out.stdout).unwrap();

@@ -133,6 +133,8 @@ fn evaluate_saves_the_online_weights_of_each_flight_as_loadable_models() {
         ])
         .args(["--duration", "5", "--repetitions", "1", "--json", "--model"])
         .arg(&file)
+        .arg("--tune-cache")
+        .arg(crate::util::tune_cache())
         .arg("--reports")
         .arg(f.dir.join("reports"))
         .arg("--save-online")

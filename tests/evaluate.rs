@@ -12,7 +12,22 @@ fn evaluate(reports: &std::path::Path, name: &str, extra: &[&str]) -> Value {
     evaluate_n(reports, name, 2, extra)
 }
 
+/// `evaluate --json` of the test model for 30 s into `reports/name`, the tuned rows read
+/// from the test binary's cache ([`tune_cache`]: searched once per binary).
 fn evaluate_n(reports: &std::path::Path, name: &str, repetitions: u32, extra: &[&str]) -> Value {
+    let cache = tune_cache().to_str().expect("a UTF-8 temporary directory");
+    let extra = [extra, &["--tune-cache", cache]].concat();
+    evaluate_searching(reports, name, repetitions, &extra)
+}
+
+/// [`evaluate_n`] that searches the tuned rows itself or in its own `--tune-cache` (the
+/// tests of the search and of the cache).
+fn evaluate_searching(
+    reports: &std::path::Path,
+    name: &str,
+    repetitions: u32,
+    extra: &[&str],
+) -> Value {
     let out = ok(dnnctl()
         .args([
             "--quiet",
@@ -123,8 +138,8 @@ fn a_heavier_vehicle_in_wind_does_not_diverge() {
 #[test]
 fn the_tuned_feed_forward_row_is_tuned_on_the_training_flights_only() {
     let dir = tempdir();
-    let hover = evaluate_n(dir.path(), "hover", 1, &["--trajectory", "hover"]);
-    let circle = evaluate_n(
+    let hover = evaluate_searching(dir.path(), "hover", 1, &["--trajectory", "hover"]);
+    let circle = evaluate_searching(
         dir.path(),
         "circle",
         2,
@@ -164,11 +179,11 @@ fn a_scenario_flies_with_the_cached_gains_and_a_changed_vehicle_is_tuned_again()
     let c = cache.display().to_string();
     let files = || fs::read_dir(&cache).unwrap().count();
     let circle = ["--trajectory", "circle", "--tune-cache", &c];
-    let nominal = evaluate_n(d, "nominal", 1, &circle);
+    let nominal = evaluate_searching(d, "nominal", 1, &circle);
     assert_eq!(files(), 1);
     let mut windy_args = circle.to_vec();
     windy_args.extend(["--scenario", "wind-3"]);
-    let windy = evaluate_n(d, "windy", 1, &windy_args);
+    let windy = evaluate_searching(d, "windy", 1, &windy_args);
     assert_eq!(files(), 1, "the scenario read the nominal vehicle's gains");
     let settings = |r: &Value, k: &str| r["spec"]["settings"][k].clone();
     for key in ["pid_tuned_ff", "pid_tuned_gains"] {
@@ -194,7 +209,7 @@ fn a_scenario_flies_with_the_cached_gains_and_a_changed_vehicle_is_tuned_again()
     );
     let mut heavier = circle.to_vec();
     heavier.extend(["--mass-factor", "1.1"]);
-    evaluate_n(d, "heavier", 1, &heavier);
+    evaluate_searching(d, "heavier", 1, &heavier);
     assert_eq!(files(), 2, "a changed vehicle is tuned again");
 }
 

@@ -9,7 +9,8 @@ use serde_json::Value;
 
 use crate::util::*;
 
-/// `evaluate --quiet --repetitions 1` with the test model into `reports/name`.
+/// `evaluate --quiet --repetitions 1` with the test model into `reports/name`, the tuned
+/// rows from the test binary's cache.
 fn evaluate_cmd(reports: &Path, name: &str, extra: &[&str]) -> std::process::Command {
     let mut cmd = dnnctl();
     cmd.args(["--quiet", "evaluate", "--repetitions", "1"])
@@ -18,6 +19,7 @@ fn evaluate_cmd(reports: &Path, name: &str, extra: &[&str]) -> std::process::Com
         .arg("--reports")
         .arg(reports)
         .args(extra);
+    cached(&mut cmd);
     cmd
 }
 

@@ -364,7 +364,7 @@ fn evaluate_within(reports: &Path, name: &str, args: &[&str]) -> (std::process::
         .arg("--reports")
         .arg(reports)
         .args(args);
-    let (out, _) = run_within(&mut cmd, EVALUATE_WITHIN);
+    let (out, _) = run_within(cached(&mut cmd), EVALUATE_WITHIN);
     assert!(
         out.status.success(),
         "{args:?}: {}\n{}",

@@ -153,6 +153,7 @@ fn the_closed_loop_on_the_identified_vehicle_matches_the_true_one() {
         .arg(dir.path().join("reports"))
         .arg("--vehicle")
         .arg(vehicle);
+        crate::util::cached(&mut cmd);
         if pid_from {
             cmd.arg("--pid-from").arg(vehicle);
         }

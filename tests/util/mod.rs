@@ -317,6 +317,23 @@ pub fn model() -> PathBuf {
         .clone()
 }
 
+/// The test binary's `--tune-cache` directory, one per run of the binary, shared by its
+/// threads: the tuned reference rows' grids (about 600 training flights, most of a short
+/// evaluation's time) are searched once per key in the binary, not in every closed-loop
+/// evaluation. The cache locks its directory around a search, so evaluations in parallel
+/// threads that miss the same key search it once. Like [`model`]'s, the directory is not
+/// removed at the end (statics are not dropped); it holds a few small JSON files.
+pub fn tune_cache() -> &'static Path {
+    static CACHE: std::sync::OnceLock<tempfile::TempDir> = std::sync::OnceLock::new();
+    CACHE.get_or_init(tempdir).path()
+}
+
+/// `cmd` with `--tune-cache` [`tune_cache`]: for the closed-loop evaluations and seed studies
+/// that do not test the search or the cache themselves.
+pub fn cached(cmd: &mut Command) -> &mut Command {
+    cmd.arg("--tune-cache").arg(tune_cache())
+}
+
 /// The mean MAE of each (controller, trajectory) of an `evaluate --json` run (NaN where a
 /// row has none).
 pub fn evaluate_maes(out: &Output) -> Vec<(String, String, f64)> {
