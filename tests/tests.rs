@@ -30,3 +30,4 @@ mod reproduce;
 mod seeds;
 mod thrust;
 mod thrust_50hz;
+mod z_command;

@@ -89,11 +89,11 @@ def raises(needles, f):
 refusals = [
     raises(["50 Hz", "100 Hz"], lambda: dnnctl.OnlineController(model, control_rate_hz=100, z_command="thrust")),
     raises(
-        ['z_command "thrust"', "commands a vertical velocity in m/s", "both signs"],
+        ['z_command "thrust"', "commands a vertical velocity in m/s", "its z_command"],
         lambda: dnnctl.OnlineController(vv_model, z_command="thrust"),
     ),
     raises(
-        ['z_command "vertical_velocity"', "commands a collective thrust in N", "all above 0"],
+        ['z_command "vertical_velocity"', "commands a collective thrust in N", "its z_command"],
         lambda: dnnctl.OnlineController(model, control_rate_hz=50, z_command="vertical_velocity"),
     ),
     raises(["z_command"], lambda: dnnctl.OnlineController(model, z_command="newtons")),

@@ -11,6 +11,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use dnnctl_nn::zcommand::ZCommand;
 use polars::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -79,6 +80,11 @@ pub struct LogReport {
     /// absent when nothing was to choose.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub frames: Vec<String>,
+    /// What the log's z command is: as the log or its mapping declares, else inferred
+    /// (`dnnctl_ingest::plausible::z_command_of`). Absent in manifests written before it was
+    /// recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z_command: Option<ZCommand>,
 }
 
 /// The command steps logged in one flight mode and those kept in segments.
@@ -159,6 +165,11 @@ pub struct Manifest {
     /// manifests written before it was recorded (the logs' `command.rate_hz` still say).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub control_rate_hz: Option<f64>,
+    /// What the z command of the dataset's logs is (ingest refuses logs of different kinds).
+    /// `pretrain` stores it in the model. Absent (unknown) in manifests written before it
+    /// was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z_command: Option<ZCommand>,
 }
 
 impl Manifest {

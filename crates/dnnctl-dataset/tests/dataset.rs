@@ -33,6 +33,7 @@ fn manifest() -> Manifest {
         derivative_half_window_periods: 2.5,
         segments: 5,
         control_rate_hz: Some(100.0),
+        z_command: None,
     }
 }
 

@@ -54,6 +54,24 @@ pub enum IngestError {
         log_hz: String,
         dataset_hz: String,
     },
+    /// Logs whose z commands are of different kinds: a dataset, and the model trained on it,
+    /// commands one.
+    #[error(
+        "{}: its z command is {log_kind} ({}), the first log's ({}) is {first_kind} ({}): one dataset \
+         holds logs of one z command kind, since the z net learns one (a vertical velocity in \
+         m/s or a thrust in N) and the model stores it; ingest the logs of each kind into a \
+         dataset of their own (a CSV mapping declares the kind with csv.z_command)",
+        path.display(),
+        log_kind.unit(),
+        first.display(),
+        first_kind.unit(),
+    )]
+    MixedZCommands {
+        path: PathBuf,
+        log_kind: dnnctl_nn::zcommand::ZCommand,
+        first: PathBuf,
+        first_kind: dnnctl_nn::zcommand::ZCommand,
+    },
     /// A role (pose, reference, command) that no topic fills; every topic is listed.
     #[error("{}: {what}{}", path.display(), listing(topics))]
     Topic {

@@ -13,6 +13,7 @@ pub use crate::sources::{
 use crate::{plausible, provenance, resample, rows, IngestError};
 use dnnctl_dataset::{AxisReport, AxisSamples, LogReport, Manifest, Range, SourceFile};
 use dnnctl_dataset::{AXES, AXIS_COMMANDS, COLUMNS};
+use dnnctl_nn::zcommand::ZCommand;
 
 /// Per log: the samples it gave, from how many control steps and segments, and the steps it
 /// dropped by reason (the first 5 logs, then how many more), for the not-enough-samples error.
@@ -175,6 +176,7 @@ pub fn ingest(
     let (mut logs, all, segments) = rows_of(&sources, read, &opts.tilt_limit)?;
     warn_same_content(&mut logs);
     let control_rate_hz = dataset_rate(&logs)?;
+    let z_command = dataset_z_command(&logs)?;
     let m = all.len();
     let n = opts.samples_per_axis;
     if n == 0 || n > m {
@@ -206,6 +208,7 @@ pub fn ingest(
         derivative_half_window_periods: opts.mapping.options.derivative_half_window_periods,
         segments,
         control_rate_hz,
+        z_command,
     };
     Ok(Ingested {
         axes,
@@ -236,6 +239,26 @@ fn dataset_rate(logs: &[LogReport]) -> Result<Option<f64>, IngestError> {
     // To the millihertz: a measured median period is not exact (100.0000000002 Hz), and
     // the rate is the model's, which `evaluate` flies.
     Ok(Some((median * 1e3).round() / 1e3))
+}
+
+/// The z command kind of the dataset's logs, which must all have the first one's (else
+/// [`IngestError::MixedZCommands`] on the first that does not). `None` when no log says.
+fn dataset_z_command(logs: &[LogReport]) -> Result<Option<ZCommand>, IngestError> {
+    let file =
+        |l: &LogReport| PathBuf::from(l.files.first().map_or(l.name.as_str(), |f| f.path.as_str()));
+    let mut known = logs.iter().filter_map(|l| l.z_command.map(|k| (l, k)));
+    let Some((first, kind)) = known.next() else {
+        return Ok(None);
+    };
+    match known.find(|(_, k)| *k != kind) {
+        Some((l, k)) => Err(IngestError::MixedZCommands {
+            path: file(l),
+            log_kind: k,
+            first: file(first),
+            first_kind: kind,
+        }),
+        None => Ok(Some(kind)),
+    }
 }
 
 /// A file whose bytes (SHA-256) are those of another input's file: one log under two names,
@@ -361,6 +384,7 @@ fn log_report(
         gaps: series.gaps.clone(),
         flight_modes: flight_modes(series, r),
         frames: series.frames.clone(),
+        z_command: Some(plausible::z_command_of(series)),
     }
 }
 

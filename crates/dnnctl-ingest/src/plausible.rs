@@ -6,6 +6,7 @@
 
 use crate::resample::Resampled;
 use crate::series::{LogSeries, ZCommandKind};
+use dnnctl_nn::zcommand::ZCommand;
 
 /// dnnctl's command limits (the vehicle of `dnnctl-sim`, `VehicleParams::default()`): 25
 /// degrees of tilt per axis, 1 m/s vertical speed (a vertical-velocity z command only: a
@@ -38,6 +39,15 @@ pub const MAX_PLAUSIBLE_ERROR_M: f64 = 3.0;
 
 fn max_abs(it: impl Iterator<Item = f64>) -> f64 {
     it.fold(0.0, |m, x| m.max(x.abs()))
+}
+
+/// What the log's z command is: as it declares, else by [`z_is_thrust`] on its commands.
+pub fn z_command_of(series: &LogSeries) -> ZCommand {
+    if z_is_thrust(series.z_command, series.command.u.iter().map(|u| u[2])) {
+        ZCommand::Thrust
+    } else {
+        ZCommand::VerticalVelocity
+    }
 }
 
 /// Whether the z commands `z` are a thrust (newtons or normalised), to which the

@@ -164,6 +164,27 @@ pub enum LabError {
         log: PathBuf,
         mismatch: dnnctl_nn::rate::RateMismatch,
     },
+    /// A model whose z net commands another kind than the vehicle flown or the log replayed
+    /// ([`crate::zcommand`]): refused before any flight.
+    #[error(
+        "{}: the model's z net commands {} ({}), but {against} takes {} ({}): a {} command \
+         read as {} is garbage; pretrain a model on logs of this kind (ingest records the \
+         logs' kind, pretrain stores it)",
+        .model.display(),
+        .model_kind.kind(),
+        .model_kind.why(),
+        .kind,
+        .kind.unit(),
+        .model_kind.kind(),
+        .kind
+    )]
+    ZCommandMismatch {
+        model: PathBuf,
+        model_kind: dnnctl_nn::zcommand::ZCommandOf,
+        /// What the other side is: "the vehicle file x.toml", "the log y.mcap".
+        against: String,
+        kind: dnnctl_nn::zcommand::ZCommand,
+    },
 }
 
 impl LabError {

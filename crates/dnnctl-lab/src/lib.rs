@@ -12,6 +12,8 @@
 //!   change.
 //! - [`shadow`]: shadow mode, a real log's recorded errors fed through DNN0 and the online
 //!   learner, open loop; and a log's reference as a trajectory to fly again.
+//! - [`zcommand`]: the refusal of a model whose z net commands another kind (vertical
+//!   velocity, thrust) than the vehicle flown or the log replayed.
 //! - [`identify`]: the vehicle fitted from flight logs (by `dnnctl-ident`), validated in the
 //!   simulator, with its report.
 //! - Beside them: DNN0 loaded for flying ([`NetControllers`]), the command limits a model
@@ -45,6 +47,7 @@
 //!     hover_s: 5.0,
 //!     scored_s: 60.0,
 //!     sim: SimConfig::default(),
+//!     vehicle: "the built-in vehicle".into(),
 //!     control_rate_given: false,
 //!     pid: PidGains::default(),
 //!     learner: Settings { mode: Mode::Online, ..Settings::default() },
@@ -83,6 +86,7 @@ pub mod seeds;
 pub mod shadow;
 pub mod shared_flights;
 pub mod tune_cache;
+pub mod zcommand;
 
 pub use error::{LabError, Result};
 pub use evaluate::{EvaluateConfig, Evaluation, Route};

@@ -39,6 +39,8 @@ fn load_model(path: &Path) -> Result<LoadedModel> {
 pub struct NetControllers {
     /// The control rate the model was trained at.
     rate: dnnctl_nn::rate::RateOf,
+    /// What the z net commands (stated or inferred; `None` without an axis z).
+    z_command: Option<dnnctl_nn::zcommand::ZCommandOf>,
     frozen: dnnctl_online::NetController,
     online: dnnctl_online::NetController,
     description: serde_json::Value,
@@ -66,6 +68,7 @@ impl NetControllers {
         let identity = serde_json::json!({ "model": model.file, "settings": settings });
         Ok(NetControllers {
             rate: model.file.control_rate(),
+            z_command: dnnctl_nn::zcommand::of_model(&model.file),
             frozen: make(Mode::Frozen)?,
             online: make(Mode::Online)?,
             description: model.description,
@@ -102,6 +105,11 @@ impl NetControllers {
     /// The control rate the model was trained at (stated, or the paper's when not).
     pub fn control_rate(&self) -> dnnctl_nn::rate::RateOf {
         self.rate
+    }
+
+    /// What the z net commands, and how that is known ([`dnnctl_nn::zcommand::of_model`]).
+    pub fn z_command(&self) -> Option<dnnctl_nn::zcommand::ZCommandOf> {
+        self.z_command
     }
 
     pub fn command_limits(&self) -> [f64; 3] {

@@ -15,6 +15,8 @@
 //!   scaling and fuzzy scales inside what `pretrain` writes, one entry per axis).
 //! - [`rate`]: the control rate a model was trained at (stored in the file, 100 Hz when
 //!   not) and the check that a log or caller steps it at that rate.
+//! - [`zcommand`]: what the z net commands (a vertical velocity or a thrust; stored in the
+//!   file, inferred from the training z range when not).
 //! - [`scaling`]: OpenNN's scaling layers.
 //! - [`robust`]: the outliers of a command series (robust quantile fences and a plausible
 //!   bound), which `ingest` drops and `pretrain` leaves out of training and limits.
@@ -58,6 +60,7 @@ pub mod robust;
 pub mod scaling;
 pub mod tanh;
 pub mod train;
+pub mod zcommand;
 
 pub use error::NnError;
 pub use model::{AxisModel, ControlMeta, ModelFile};

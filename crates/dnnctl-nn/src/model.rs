@@ -4,7 +4,7 @@
 //! Layout (format version 1):
 //! ```json
 //! { "format": "dnnctl-dnn0", "format_version": 1, "dataset_sha256": "...", "seed": 0,
-//!   "control_rate_hz": 100.0,
+//!   "control_rate_hz": 100.0, "z_command": "vertical_velocity",
 //!   "axes": [ { "axis": "x", "inputs": ["e0","e1","e2","de0","de1","de2"],
 //!               "hidden": [6, 6], "activation": "tanh",
 //!               "input_scaling": { "method": "minimum_maximum", "minimum": [..], "maximum": [..] },
@@ -187,6 +187,10 @@ pub struct ModelFile {
     /// ([`ModelFile::control_rate`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub control_rate_hz: Option<f64>,
+    /// What the z net commands (the dataset's, [`crate::zcommand`]); absent in files
+    /// written before models stored it, whose kind is inferred ([`crate::zcommand::of_model`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z_command: Option<crate::zcommand::ZCommand>,
     pub axes: Vec<AxisModel>,
 }
 
@@ -342,7 +346,16 @@ impl ModelFile {
             dataset_sha256,
             seed,
             control_rate_hz: None,
+            z_command: None,
             axes,
+        }
+    }
+
+    /// The same model, stating that its z net commands `kind`.
+    pub fn with_z_command(self, kind: crate::zcommand::ZCommand) -> ModelFile {
+        ModelFile {
+            z_command: Some(kind),
+            ..self
         }
     }
 

@@ -7,49 +7,9 @@ use serde::{Deserialize, Serialize};
 /// Standard gravity, m/s^2 (CGPM 1901, the conventional value used by ISO 80000-3).
 pub const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
 
-/// What the vehicle takes on its z command channel (the vehicle file's `z_command`).
-///
-/// Why two: the Bebop of the paper holds its own vertical-velocity loop and takes `w*` in
-/// m/s; a PX4 or Crazyflie flown in attitude mode, and most research quadrotors, take the
-/// collective thrust in newtons, and the vertical loop is the outer controller's.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ZCommand {
-    /// Vertical velocity, m/s, tracked by the vehicle's own loop (the Bebop's; the default).
-    #[default]
-    VerticalVelocity,
-    /// Collective thrust, N, in `[0, max_thrust_n]`; hover is `mass_kg * gravity_m_s2`.
-    Thrust,
-}
-
-impl ZCommand {
-    /// The vehicle file's spelling.
-    pub fn name(self) -> &'static str {
-        match self {
-            ZCommand::VerticalVelocity => "vertical_velocity",
-            ZCommand::Thrust => "thrust",
-        }
-    }
-
-    /// The spelling read back (`None` for anything else).
-    pub fn from_name(name: &str) -> Option<ZCommand> {
-        [ZCommand::VerticalVelocity, ZCommand::Thrust]
-            .into_iter()
-            .find(|z| z.name() == name)
-    }
-
-    /// The unit of the z command, for messages and docs.
-    pub fn unit(self) -> &'static str {
-        match self {
-            ZCommand::VerticalVelocity => "m/s",
-            ZCommand::Thrust => "N",
-        }
-    }
-
-    fn is_vertical_velocity(&self) -> bool {
-        *self == ZCommand::VerticalVelocity
-    }
-}
+/// What the vehicle takes on its z command channel (the vehicle file's `z_command`): the
+/// model's enum ([`dnnctl_nn::zcommand`]), so that a vehicle's and a model's kind compare.
+pub use dnnctl_nn::zcommand::ZCommand;
 
 /// Physical parameters of the vehicle and the limits of its inner loop.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

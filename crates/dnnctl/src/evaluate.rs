@@ -217,6 +217,10 @@ fn config(args: &Args) -> Result<EvaluateConfig> {
         hover_s: args.trajectory.hover,
         scored_s: args.sim.duration,
         sim,
+        vehicle: match &args.sim.vehicle {
+            Some(path) => format!("the vehicle file {}", path.display()),
+            None => "the built-in vehicle (data/vehicles/bebop2.toml)".into(),
+        },
         control_rate_given: args.sim.control_rate.is_some(),
         pid,
         route,

@@ -394,6 +394,11 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
     if let Some(hz) = ds.manifest.control_rate_hz() {
         model = model.at_rate(hz);
     }
+    // So does its z command kind: `evaluate`, shadow mode and the C library refuse a
+    // vehicle or log of the other kind.
+    if let Some(kind) = ds.manifest.z_command {
+        model = model.with_z_command(kind);
+    }
     model
         .save(&args.output)
         .with_context(|| format!("writing the model {}", args.output.display()))?;

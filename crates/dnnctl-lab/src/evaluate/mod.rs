@@ -76,6 +76,8 @@ pub struct EvaluateConfig {
     /// The simulator's settings (its `duration_s` is replaced by `hover_s + scored_s`, its
     /// `control_rate_hz` by the model's unless `control_rate_given`).
     pub sim: SimConfig,
+    /// The vehicle `sim` flies, for messages ("the vehicle file x.toml").
+    pub vehicle: String,
     /// Whether `sim.control_rate_hz` was asked for (`--control-rate`): it then flies, with a
     /// warning when it is not the model's rate ([`FlightRate`]).
     pub control_rate_given: bool,
@@ -215,6 +217,12 @@ impl Evaluation {
             Route::PaperTestSet => paper_test_set(config.hover_s)?,
         };
         let nets = NetControllers::load(&config.model, config.learner)?;
+        crate::zcommand::check(
+            &config.model,
+            &nets,
+            &config.vehicle,
+            config.sim.vehicle.z_command,
+        )?;
         let rate = rate::flight_rate(&config.sim, config.control_rate_given, nets.control_rate());
         config.sim.control_rate_hz = rate.hz;
         config.sim.validate()?;

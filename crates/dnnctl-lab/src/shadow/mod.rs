@@ -186,6 +186,9 @@ pub fn replay(config: &ShadowConfig, nets: &NetControllers) -> Result<Replay> {
         });
     }
     check_rate(config, &log, nets)?;
+    let what = format!("the log {}", config.log.display());
+    let kind = dnnctl_ingest::plausible::z_command_of(&log);
+    crate::zcommand::check(&config.model, nets, &what, kind)?;
     let resampled =
         dnnctl_ingest::resample::resample(&log, &config.mapping.options).map_err(|what| {
             LabError::Resample {
