@@ -11,7 +11,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use dnnctl_nn::zcommand::ZCommand;
+use dnnctl_frames::zcommand::ZCommand;
 use polars::prelude::*;
 use serde::{Deserialize, Serialize};
 

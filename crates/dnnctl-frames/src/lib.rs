@@ -9,10 +9,12 @@
 //!   and `identify` cut their segments at.
 //! - [`steps`]: a run of control steps without a gap (error, error rate and command in the
 //!   heading frame), what `ingest` resamples a log into and `identify` fits the PID on.
+//! - [`zcommand`]: what a z command is (a vertical velocity or a collective thrust), the
+//!   one enum the vehicle files, the log series, the manifests and the model files share.
 //!
 //! Why a crate of its own: every other crate needs these and none should depend on another
 //! crate's internals to get them (the simulator knows nothing of logs, the log readers nothing
-//! of the simulator). It depends on nothing.
+//! of the simulator). It depends on nothing but serde (for the z command kind's spelling).
 //!
 //! ```
 //! use dnnctl_frames::{clock, rotation};
@@ -24,3 +26,4 @@
 pub mod clock;
 pub mod rotation;
 pub mod steps;
+pub mod zcommand;

@@ -8,8 +8,8 @@ use serde::{Deserialize, Serialize};
 pub const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
 
 /// What the vehicle takes on its z command channel (the vehicle file's `z_command`): the
-/// model's enum ([`dnnctl_nn::zcommand`]), so that a vehicle's and a model's kind compare.
-pub use dnnctl_nn::zcommand::ZCommand;
+/// one enum of vehicles, logs and models ([`dnnctl_frames::zcommand`]), so their kinds compare.
+pub use dnnctl_frames::zcommand::ZCommand;
 
 /// Physical parameters of the vehicle and the limits of its inner loop.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
