@@ -118,8 +118,9 @@ extern "C" {
 // more than 5 % from the rate the model was trained at (its `control_rate_hz`; 100 Hz for a
 // model file that states none).
 // The key `"z_command"` (`"vertical_velocity"` or `"thrust"`): the vehicle's z command,
-// refused (`DNNCTL_STATUS_SETTINGS`) when the model's z net commands the other (read off
-// its training z commands: a thrust is never below 0).
+// refused (`DNNCTL_STATUS_SETTINGS`) when the model's z net commands the other (its
+// `z_command`; in a file that states none, read off its training z commands: a thrust is
+// never below 0, and the message says the kind was inferred).
 // On success `*out` is the new handle, to be released with `dnnctl_free`.
 //
 // # Safety
