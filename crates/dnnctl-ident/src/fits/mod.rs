@@ -4,19 +4,19 @@
 //! values: the vertical loop the latency, the drag the mass factor.
 
 use dnnctl_frames::clock::median_period;
-use dnnctl_sim::pid::PidGains;
-use dnnctl_sim::vehicle::VehiclePid;
 
 use crate::align::Segment;
 use crate::attitude::{self, AttitudeFit, AttitudeProblem};
 use crate::decisions::{Decisions, Status};
 use crate::gates;
 use crate::lsq;
-use crate::pid_fit::{self, PidAxisFit};
 use crate::translate::{self, DragFit, Known, ThrustFit, VerticalFit};
 use crate::{FlightLog, IdentError, MIN_STEPS, PHYSICS_RATE_HZ};
-use dnnctl_frames::steps::ControlSegment;
 use dnnctl_sim::params::ZCommand;
+
+mod pid_step;
+
+pub(crate) use pid_step::pid;
 
 /// The keys the attitude fit determines.
 pub(crate) const ATTITUDE_KEYS: [&str; 3] = [
@@ -477,103 +477,6 @@ fn position_noise(logs: &[FlightLog]) -> Option<f64> {
     let (_, m, _) = d2.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
     // Median absolute value of N(0, 6 s^2) is 0.6745 sqrt(6) s.
     Some(*m / (0.674_489_75 * 6f64.sqrt()))
-}
-
-/// The PID that flew the logs, per axis: every axis fitted, each written into the vehicle's
-/// PID only when it passes its gates ([`pid_gates`]); a rejected axis keeps the base's gains
-/// (its reason noted as `pid.<axis>`).
-pub(crate) fn pid(d: &mut Decisions<'_>, logs: &[FlightLog], period_s: f64) -> Vec<PidAxisFit> {
-    let pid_segments: Vec<ControlSegment> = logs
-        .iter()
-        .flat_map(|l| l.pid_segments.iter().cloned())
-        .collect();
-    let mut pid = Vec::new();
-    let base_gains = base_gains(d);
-    let z_offset = match d.base.z_command() {
-        ZCommand::VerticalVelocity => 0.0,
-        ZCommand::Thrust => d.vehicle.get("mass_kg") * d.vehicle.get("gravity_m_s2"),
-    };
-    for axis in 0..3 {
-        let limit = base_gains.axes[axis].integral_limit;
-        let offset = if axis == 2 { z_offset } else { 0.0 };
-        match pid_fit::fit_axis(&pid_segments, axis, period_s, limit, offset) {
-            Ok(mut f) => {
-                if let Err(why) = pid_gates(&f) {
-                    d.note(format!("pid.{}", f.axis), why.clone());
-                    f.rejected = Some(why);
-                }
-                pid.push(f);
-            }
-            Err(e) => d.note(
-                format!("pid.{}", ["x", "y", "z"][axis]),
-                degenerate_text("the error", &e),
-            ),
-        }
-    }
-    if pid.iter().any(|f| f.rejected.is_none()) {
-        decide_pid(d, &pid);
-    }
-    pid
-}
-
-/// The gates of one PID axis: non-negative gains, the fit explains the command, and the
-/// integral gain inside its scan (more than a tenth of a decade from either end: a PID with
-/// no integral term gives the scan's least).
-fn pid_gates(f: &PidAxisFit) -> Result<(), String> {
-    if f.kp < 0.0 || f.ki < 0.0 || f.kd < 0.0 {
-        return Err(format!("the fit gives a negative gain (kp {:.4}, ki {:.4}, kd {:.4}): the log's controller is not a PID on these errors", f.kp, f.ki, f.kd));
-    }
-    let [lo, hi] = pid_fit::KI_SCAN;
-    gates::first([
-        gates::fits("PID", f.quality.r2, gates::PID_MIN_R2),
-        gates::inside_scan("ki (log10)", f.ki.log10(), [lo.log10(), hi.log10()], 0.1),
-    ])
-}
-
-/// The base vehicle's PID gains (the default PID's when it has none).
-/// The base's `[pid]`, else the default gains for its vehicle (z in N on a thrust-commanded
-/// one, [`PidGains::for_vehicle`]).
-fn base_gains(d: &Decisions<'_>) -> PidGains {
-    let mut c = dnnctl_sim::sim::SimConfig::default();
-    d.base.apply(&mut c);
-    d.base
-        .pid
-        .as_ref()
-        .map_or_else(|| PidGains::for_vehicle(&c.vehicle), |p| p.gains)
-}
-
-/// The vehicle's PID: the accepted axes' fitted gains, the base's gains on the rejected axes,
-/// the base's integral limits.
-fn decide_pid(d: &mut Decisions<'_>, pid: &[PidAxisFit]) {
-    let mut gains = base_gains(d);
-    let mut parts = Vec::new();
-    for f in pid {
-        let i = ["x", "y", "z"]
-            .iter()
-            .position(|a| *a == f.axis)
-            .expect("an axis");
-        match &f.rejected {
-            None => {
-                let g = &mut gains.axes[i];
-                (g.kp, g.ki, g.kd) = (f.kp, f.ki, f.kd);
-                parts.push(format!("{} identified (R^2 {:.4})", f.axis, f.quality.r2));
-            }
-            Some(why) => parts.push(format!("{} the base's ({why})", f.axis)),
-        }
-    }
-    for axis in ["x", "y", "z"] {
-        if !pid.iter().any(|f| f.axis == axis) {
-            parts.push(format!("{axis} the base's (not fitted)"));
-        }
-    }
-    let samples = pid.first().map_or(0, |f| f.quality.samples);
-    d.vehicle.pid = Some(VehiclePid {
-        gains,
-        source: format!(
-            "u = kp e + ki sum(e) dt + kd edot per axis, {samples} samples: {}; integral limits the base's",
-            parts.join("; ")
-        ),
-    });
 }
 
 fn fit_text(q: &lsq::Quality) -> String {
