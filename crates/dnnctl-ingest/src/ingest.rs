@@ -228,9 +228,8 @@ fn dataset_rate(logs: &[LogReport]) -> Result<Option<f64>, IngestError> {
     };
     for l in logs {
         if !dnnctl_nn::rate::agrees(median, l.command.rate_hz) {
-            let file = l.files.first().map_or(l.name.as_str(), |f| f.path.as_str());
             return Err(IngestError::MixedRates {
-                path: PathBuf::from(file),
+                path: log_file(l),
                 log_hz: dnnctl_io::short(l.command.rate_hz),
                 dataset_hz: dnnctl_io::short(median),
             });
@@ -244,21 +243,24 @@ fn dataset_rate(logs: &[LogReport]) -> Result<Option<f64>, IngestError> {
 /// The z command kind of the dataset's logs, which must all have the first one's (else
 /// [`IngestError::MixedZCommands`] on the first that does not). `None` when no log says.
 fn dataset_z_command(logs: &[LogReport]) -> Result<Option<ZCommand>, IngestError> {
-    let file =
-        |l: &LogReport| PathBuf::from(l.files.first().map_or(l.name.as_str(), |f| f.path.as_str()));
     let mut known = logs.iter().filter_map(|l| l.z_command.map(|k| (l, k)));
     let Some((first, kind)) = known.next() else {
         return Ok(None);
     };
     match known.find(|(_, k)| *k != kind) {
         Some((l, k)) => Err(IngestError::MixedZCommands {
-            path: file(l),
+            path: log_file(l),
             log_kind: k,
-            first: file(first),
+            first: log_file(first),
             first_kind: kind,
         }),
         None => Ok(Some(kind)),
     }
+}
+
+/// The file a log's errors name: its first file, else its name.
+fn log_file(l: &LogReport) -> PathBuf {
+    PathBuf::from(l.files.first().map_or(l.name.as_str(), |f| f.path.as_str()))
 }
 
 /// A file whose bytes (SHA-256) are those of another input's file: one log under two names,

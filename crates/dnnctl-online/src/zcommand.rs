@@ -11,7 +11,8 @@
 //! zero, while a flight's vertical-velocity command takes both signs
 //! ([`dnnctl_nn::zcommand::of_model`]; the message then says the kind was inferred).
 //!
-//! [`ZCommand`] (`dnnctl_nn`'s) has the spellings of the vehicle files' `z_command`.
+//! [`ZCommand`] (`dnnctl_frames`' one enum, re-exported by `dnnctl_nn`) has the spellings of
+//! the vehicle files' `z_command`.
 
 use std::fmt;
 

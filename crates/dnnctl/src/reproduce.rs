@@ -14,8 +14,9 @@
 //! the flights the steps have in common (the PID rows, the tuned rows and DNN0 on the same
 //! vehicle, trajectory, duration and noise seed) are flown once and shared
 //! ([`dnnctl_lab::shared_flights`]) within their scope (the steps on the same simulator
-//! settings, [`share_scope`]), and freed after the scope's last step. Each step's CPU and wall time are printed after it (and
-//! with `--json`, the list on stdout), so that where the time goes is measured, not guessed.
+//! settings, [`share_scope`]), and freed after the scope's last step. Each step's CPU and
+//! wall time are printed after it (and with `--json`, the list on stdout), so that where the
+//! time goes is measured, not guessed.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
