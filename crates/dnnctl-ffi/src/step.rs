@@ -97,18 +97,41 @@ fn needs_no_reference_ahead(ctl: &NetController, call: &str) -> Result<(), Failu
     Ok(())
 }
 
+/// The frame a caller gives the reference ahead in, for the messages that name its inputs.
+#[derive(Clone, Copy)]
+enum AheadFrame {
+    World,
+    Heading,
+}
+
+impl AheadFrame {
+    /// The names of the velocity and acceleration inputs. Fixed strings, not formatted:
+    /// a `format!` here cost two allocations on every step (the ff C step was 1.16-1.18x
+    /// the Rust one in criterion, 2026-12-21).
+    fn input_names(self) -> [&'static str; 2] {
+        match self {
+            AheadFrame::World => [
+                "ahead_velocity_m_s (world frame)",
+                "ahead_acceleration_m_s2 (world frame)",
+            ],
+            AheadFrame::Heading => [
+                "ahead_velocity_m_s (heading frame)",
+                "ahead_acceleration_m_s2 (heading frame)",
+            ],
+        }
+    }
+}
+
 /// The reference ahead from two pointers to 3 doubles each, required.
 unsafe fn ahead(
     velocity_m_s: *const f64,
     acceleration_m_s2: *const f64,
-    frame: &str,
+    frame: AheadFrame,
 ) -> Result<ReferenceAhead, Failure> {
+    let [velocity_name, acceleration_name] = frame.input_names();
     Ok(ReferenceAhead {
-        velocity_m_s: vec3(velocity_m_s, &format!("ahead_velocity_m_s ({frame})"))?,
-        acceleration_m_s2: vec3(
-            acceleration_m_s2,
-            &format!("ahead_acceleration_m_s2 ({frame})"),
-        )?,
+        velocity_m_s: vec3(velocity_m_s, velocity_name)?,
+        acceleration_m_s2: vec3(acceleration_m_s2, acceleration_name)?,
     })
 }
 
@@ -161,7 +184,11 @@ pub unsafe extern "C" fn dnnctl_step_ahead(
             [position_m, velocity_m_s, ref_position_m, ref_velocity_m_s],
             yaw_rad,
         )?;
-        let ahead = ahead(ahead_velocity_m_s, ahead_acceleration_m_s2, "world frame")?;
+        let ahead = ahead(
+            ahead_velocity_m_s,
+            ahead_acceleration_m_s2,
+            AheadFrame::World,
+        )?;
         step_into(h, out, |ctl| {
             ctl.step_ahead(&measured, &reference, &ahead)
                 .or_else(non_finite)
@@ -187,7 +214,11 @@ pub unsafe extern "C" fn dnnctl_step_errors_ahead(
     guard(|| {
         let e = vec3(error_m, "error_m")?;
         let edot = vec3(error_rate_m_s, "error_rate_m_s")?;
-        let ahead = ahead(ahead_velocity_m_s, ahead_acceleration_m_s2, "heading frame")?;
+        let ahead = ahead(
+            ahead_velocity_m_s,
+            ahead_acceleration_m_s2,
+            AheadFrame::Heading,
+        )?;
         step_into(h, out, |ctl| {
             ctl.checked_step_errors_ahead(&e, &edot, &ahead)
                 .or_else(non_finite)
