@@ -6,7 +6,7 @@
 //! (`dnnctl seeds`: DNN0 pretrained with seeds 0-19, both learners, on the test set: seeds
 //! 0-9, on which the defaults were chosen, and 10-19, held out, reported apart; five of them
 //! with the heavier vehicle in wind); and the robustness study (`dnnctl seeds --scenarios
-//! all`: five DNN0s in every disturbance scenario). The tuned reference rows are cached in
+//! all`: the twenty DNN0s in every disturbance scenario, 0-9 and 10-19 apart). The tuned reference rows are cached in
 //! `--tune-cache` (`data/tuned`), so each vehicle's grids are searched once.
 //!
 //! What repeats is done once (issue 22): the seed study's DNN0 of seed `--seed` is the
@@ -67,7 +67,8 @@ pub struct Args {
 /// chosen on, the rest are held out and reported apart.
 const STUDY_SEEDS: std::ops::Range<u64> = 0..20;
 const CHOSEN_ON: usize = 10;
-/// How many of them the mismatch and robustness studies fly.
+/// How many of them the mismatch study flies (the robustness study, whose scenarios include
+/// the mismatch, flies all of them: those chosen on and those held out, apart).
 const MISMATCH_SEEDS: usize = 5;
 
 /// `evaluate --model <model> --name <name> --reports <reports>` and `extra`.
@@ -171,8 +172,9 @@ fn robustness_steps(args: &Args) -> Vec<Vec<String>> {
     ]
 }
 
-/// DNN0 pretrained with each study seed, then the seed study on them and on the first few
-/// with the heavier vehicle in wind.
+/// DNN0 pretrained with each study seed, then the seed study on them (those the defaults
+/// were chosen on and those held out, apart), on the first few with the heavier vehicle in
+/// wind, and the robustness study on all of them (again apart).
 fn seed_study_steps(args: &Args) -> Vec<Vec<String>> {
     let models: Vec<String> = STUDY_SEEDS
         .map(|s| arg(&args.seed_models.join(format!("dnn0-seed{s}.json"))))
@@ -213,10 +215,12 @@ fn seed_study_steps(args: &Args) -> Vec<Vec<String>> {
         &models[..MISMATCH_SEEDS],
         &["--mass-factor", "1.3", "--wind", "1,0,0"],
     ));
+    let scenarios = ["--scenarios", "all", "--repetitions", "1"];
+    steps.push(study("robustness", &models[..CHOSEN_ON], &scenarios));
     steps.push(study(
-        "robustness",
-        &models[..MISMATCH_SEEDS],
-        &["--scenarios", "all", "--repetitions", "1"],
+        "robustness-heldout",
+        &models[CHOSEN_ON..],
+        &scenarios,
     ));
     steps
 }
@@ -509,6 +513,7 @@ mod tests {
             scope_of("paper-300s"),
             scope_of("robustness"),
         ];
+        assert_eq!(scope_of("robustness-heldout"), scope_of("robustness"));
         let distinct: std::collections::BTreeSet<_> = scopes.iter().collect();
         assert_eq!(distinct.len(), 4, "{scopes:?}");
         let unscoped = steps.iter().filter(|s| share_scope(s).is_none()).count();
