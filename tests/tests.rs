@@ -24,6 +24,7 @@ mod identify_open_loop;
 mod ingest;
 mod ingest_tilt;
 mod layout;
+mod long_flight;
 mod pretrain;
 mod readme;
 mod reproduce;

@@ -18,7 +18,8 @@
 //!   simulator, with its report.
 //! - Beside them: DNN0 loaded for flying ([`NetControllers`]), the command limits a model
 //!   stores ([`limits`]), a reference trajectory from CSV ([`reference`]), the online weights
-//!   saved ([`save_online`]), a simulated flight as a log ([`flight_log`]).
+//!   saved ([`save_online`]), a simulated flight as a log ([`flight_log`]), a long flight of
+//!   the online DNN watched step by step, its learnt terms against their bounds ([`watch`]).
 //!
 //! It is a library, not part of the `dnnctl` binary, so that the experiments can be tested
 //! on their own and run by other front ends (the C ABI and the Python module fly the same
@@ -86,6 +87,7 @@ pub mod seeds;
 pub mod shadow;
 pub mod shared_flights;
 pub mod tune_cache;
+pub mod watch;
 pub mod zcommand;
 
 pub use error::{LabError, Result};

@@ -156,6 +156,27 @@ impl<'t> NetController<'t> {
     pub fn learned_model(&self) -> ModelFile {
         self.inner.learned_model()
     }
+
+    /// Largest distance of any weight from DNN0's, over the axes (0 when frozen).
+    pub fn drift(&self) -> f64 {
+        self.inner.drift()
+    }
+
+    /// Each axis's terms learnt beside the net now, the adaptive bias and the feed-forward
+    /// weights (`None`: the axis has neither).
+    pub fn learned_terms(&mut self) -> [Option<dnnctl_nn::model::LearnedTerms>; 3] {
+        self.inner.axes().learned_terms()
+    }
+
+    /// The guards' counts, as the learner keeps them.
+    pub fn guard_counts(&self) -> dnnctl_online::learner::Events {
+        self.inner.events()
+    }
+
+    /// The learner's settings (bounds included).
+    pub fn settings(&self) -> &Settings {
+        self.inner.settings()
+    }
 }
 
 impl Controller for NetController<'_> {
