@@ -8,7 +8,10 @@
 //! trajectories); the largest weight drift was 0.07 (this flight 0.02) against the bound of
 //! 10, 0.99 with 100 times the learning rate; the tilt bias peaked at 0.85 of its bound
 //! (this flight 0.79); the last minute here is 0.27 of the second (the tilt bias still
-//! building up), never above 1.37 of it elsewhere.
+//! building up), never above 1.37 of it elsewhere. Run with other settings (once, by hand)
+//! it fails with 100 times the learning rate (drift 1.49) and with a tilt bias rate of 0.1
+//! (the x bias pinned at its bound), and passes with no leak (drift 0.07) and with no tilt
+//! bias (bounded, though 3.7 m off the circle): it guards boundedness, not the error.
 
 use dnnctl_lab::watch::fly_watched;
 use dnnctl_lab::{NetControllers, Scenario};
