@@ -56,6 +56,8 @@ mod csv_out;
 pub mod db3;
 mod error;
 pub mod flight;
+mod mcap_chunk;
+mod mcap_file;
 pub mod mcap_in;
 mod mcap_out;
 mod mcap_thread;

@@ -3,7 +3,6 @@
 //! default.
 
 use std::collections::BTreeMap;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use dnnctl_io::AtomicFile;
@@ -11,6 +10,7 @@ use mcap::records::{MessageHeader, Metadata};
 
 use crate::cdr::CdrWriter;
 use crate::flight::{CommandSample, ControlStep, OdomSample, PoseSample};
+use crate::mcap_file::McapFile;
 use crate::mcap_thread::WriterThread;
 use crate::{msgdefs, LogError};
 use dnnctl_frames::rotation::world_to_body;
@@ -38,12 +38,13 @@ struct Channel {
 /// The zstd level of the chunks. Chosen by measurement (docs/benchmarks.md, "The flight
 /// log's compression"): on a 600 s flight's 157 MB of messages level 1 is 2.4 times as fast
 /// as the `mcap` crate's default (3) and the file no larger (23.2 MB of chunks against 23.1).
-pub const ZSTD_LEVEL: u32 = 1;
+pub const ZSTD_LEVEL: i32 = 1;
 
 /// Writes one flight as a ROS 2 MCAP (profile `ros2`, `ros2msg` schemas, CDR, zstd chunks).
 ///
-/// Messages are encoded on the caller's thread and written and compressed on the writer's
-/// own (`mcap_thread`); the file's bytes do not depend on the timing of the two.
+/// Messages are encoded on the caller's thread into whole chunks (`mcap_chunk`), compressed
+/// and written on the writer's own (`mcap_thread`, `mcap_file`); the file's bytes do not
+/// depend on the timing of the two.
 /// Messages must come in non-decreasing time order (an earlier time than one already written
 /// is an [`LogError::InvalidInput`]); times must be finite and non-negative.
 /// Nothing appears at `path` until [`Ros2McapWriter::finish`] succeeds.
@@ -63,48 +64,26 @@ impl Ros2McapWriter {
     /// into an MCAP metadata record named `dnnctl`.
     pub fn create(path: &Path, metadata: &BTreeMap<String, String>) -> Result<Self, LogError> {
         let tmp = AtomicFile::create(path)?;
-        let mk = |e: mcap::McapError| LogError::Mcap {
-            path: path.to_path_buf(),
-            offset: 0,
-            what: format!("writing: {e}"),
-        };
-        let mut writer = mcap::WriteOptions::new()
-            .profile("ros2")
-            .library(concat!("dnnctl-logs ", env!("CARGO_PKG_VERSION")))
-            .compression(Some(mcap::Compression::Zstd))
-            .compression_level(ZSTD_LEVEL)
-            // One thread compresses (this writer's own): zstd's workers would split nothing
-            // of a 1 MiB chunk, and lock a mutex on every message.
-            .compression_threads(0)
-            .create(BufWriter::with_capacity(1 << 20, tmp))
-            .map_err(mk)?;
-        let pose_schema = writer
-            .add_schema(
-                "geometry_msgs/msg/PoseStamped",
-                "ros2msg",
-                msgdefs::pose_stamped().as_bytes(),
-            )
-            .map_err(mk)?;
-        let odom_schema = writer
-            .add_schema(
-                "nav_msgs/msg/Odometry",
-                "ros2msg",
-                msgdefs::odometry().as_bytes(),
-            )
-            .map_err(mk)?;
-        let twist_schema = writer
-            .add_schema(
-                "geometry_msgs/msg/Twist",
-                "ros2msg",
-                msgdefs::twist().as_bytes(),
-            )
-            .map_err(mk)?;
-        let none = BTreeMap::new();
+        let library = concat!("dnnctl-logs ", env!("CARGO_PKG_VERSION"));
+        let mut file = McapFile::create(path, tmp, "ros2", library, ZSTD_LEVEL)?;
+        let pose_schema = file.add_schema(
+            "geometry_msgs/msg/PoseStamped",
+            "ros2msg",
+            msgdefs::pose_stamped().as_bytes(),
+        )?;
+        let odom_schema = file.add_schema(
+            "nav_msgs/msg/Odometry",
+            "ros2msg",
+            msgdefs::odometry().as_bytes(),
+        )?;
+        let twist_schema = file.add_schema(
+            "geometry_msgs/msg/Twist",
+            "ros2msg",
+            msgdefs::twist().as_bytes(),
+        )?;
         let mut ch = |schema, topic| -> Result<Channel, LogError> {
             Ok(Channel {
-                id: writer
-                    .add_channel(schema, topic, "cdr", &none)
-                    .map_err(mk)?,
+                id: file.add_channel(schema, topic, "cdr")?,
                 seq: 0,
             })
         };
@@ -113,15 +92,13 @@ impl Ros2McapWriter {
         let reference = ch(odom_schema, topics::REFERENCE)?;
         let truth = ch(odom_schema, topics::GROUND_TRUTH)?;
         let cmd = ch(twist_schema, topics::CMD_VEL)?;
-        writer
-            .write_metadata(&Metadata {
-                name: METADATA_NAME.into(),
-                metadata: metadata.clone(),
-            })
-            .map_err(mk)?;
+        file.write_metadata(&Metadata {
+            name: METADATA_NAME.into(),
+            metadata: metadata.clone(),
+        })?;
         Ok(Ros2McapWriter {
             path: path.to_path_buf(),
-            thread: WriterThread::spawn(path, writer)?,
+            thread: WriterThread::spawn(path, file)?,
             pose,
             odom,
             reference,
@@ -172,14 +149,14 @@ impl Ros2McapWriter {
         header
     }
 
-    /// Appends one message, its payload encoded by `encode`, to the batch for the writer's
+    /// Appends one message, its payload encoded by `encode`, to the chunk for the writer's
     /// thread.
     fn put(&mut self, which: Which, ns: u64, encode: impl FnOnce(&mut CdrWriter)) {
         let header = self.header(which, ns);
-        let batch = &mut self.thread.batch;
-        let mut w = CdrWriter::append_to(batch.take_bytes());
+        let chunk = &mut self.thread.chunk;
+        let mut w = CdrWriter::append_to(chunk.begin_message(&header));
         encode(&mut w);
-        batch.push(header, w.into_bytes());
+        chunk.end_message(w.into_bytes());
     }
 
     /// `/pose`: `geometry_msgs/msg/PoseStamped`, frame `world`, stamp = log time = `t_s`.
@@ -366,5 +343,55 @@ mod tests {
             .chunk_indexes
             .iter()
             .all(|c| c.compression == "zstd"));
+        assert_eq!(indexed_messages(&bytes, &summary), want.len());
+        let stats = summary.stats.as_ref().unwrap();
+        assert_eq!(stats.message_count, want.len() as u64);
+        assert_eq!(stats.channel_message_counts.len(), 5);
+        assert_eq!(stats.message_end_time, want.last().unwrap().2);
+        // dnnctl's own reader, strict: every chunk's CRC, the data section's and the
+        // summary's, the message indexes against their chunks, the statistics.
+        let report = crate::container::scan_file(&a, true, &mut Count(0)).unwrap();
+        assert!(report.findings.is_empty(), "{:?}", report.findings);
+        assert_eq!(report.messages, want.len() as u64);
+    }
+
+    /// Checks that each chunk is one zstd frame that says its content size (compressed
+    /// whole, in one call: the `mcap` crate's writer streams each message into the frame,
+    /// which then does not say it) and that each message index entry leads to a message of
+    /// its channel and time; returns the entries' count.
+    fn indexed_messages(bytes: &[u8], summary: &mcap::Summary) -> usize {
+        let mut indexed = 0;
+        for chunk in &summary.chunk_indexes {
+            let at = chunk.compressed_data_offset().unwrap() as usize;
+            let frame = &bytes[at..at + chunk.compressed_size as usize];
+            let content = zstd::zstd_safe::get_frame_content_size(frame).unwrap();
+            assert_eq!(content, Some(chunk.uncompressed_size));
+            let frame_bytes = zstd::zstd_safe::find_frame_compressed_size(frame).unwrap();
+            assert_eq!(frame_bytes, frame.len());
+            if chunk.message_index_offsets.is_empty() {
+                continue; // the first chunk: the schemas and channels
+            }
+            for (channel, entries) in summary.read_message_indexes(bytes, chunk).unwrap() {
+                for e in entries {
+                    let m = summary.seek_message(bytes, chunk, &e).unwrap();
+                    assert_eq!((m.channel.id, m.log_time), (channel.id, e.log_time));
+                    indexed += 1;
+                }
+            }
+        }
+        indexed
+    }
+
+    struct Count(u64);
+
+    impl crate::container::Visitor for Count {
+        fn channel(&mut self, _: &crate::container::ChannelRec) -> Result<(), LogError> {
+            Ok(())
+        }
+
+        fn message(&mut self, _: &crate::container::Message<'_>) -> Result<(), LogError> {
+            self.0 += 1;
+            Ok(())
+        }
     }
 }
