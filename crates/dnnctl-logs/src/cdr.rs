@@ -43,14 +43,12 @@ impl CdrWriter {
         self.buf.extend_from_slice(&v.to_le_bytes());
     }
 
-    pub fn f64(&mut self, v: f64) {
-        self.align(8);
-        self.buf.extend_from_slice(&v.to_le_bytes());
-    }
-
+    /// The values back to back: aligned once, as each after the first is aligned already.
     pub fn f64s(&mut self, v: &[f64]) {
+        self.align(8);
+        self.buf.reserve(8 * v.len());
         for x in v {
-            self.f64(*x);
+            self.buf.extend_from_slice(&x.to_le_bytes());
         }
     }
 

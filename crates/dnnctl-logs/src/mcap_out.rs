@@ -10,8 +10,9 @@ use mcap::records::{MessageHeader, Metadata};
 
 use crate::cdr::CdrWriter;
 use crate::flight::{CommandSample, ControlStep, OdomSample, PoseSample};
+use crate::mcap_chunk::Chunk;
 use crate::mcap_file::McapFile;
-use crate::mcap_thread::WriterThread;
+use crate::mcap_thread::{Sample, WriterThread};
 use crate::{msgdefs, LogError};
 use dnnctl_frames::rotation::world_to_body;
 
@@ -149,48 +150,58 @@ impl Ros2McapWriter {
         header
     }
 
-    /// Appends one message, its payload encoded by `encode`, to the chunk for the writer's
-    /// thread.
-    fn put(&mut self, which: Which, ns: u64, encode: impl FnOnce(&mut CdrWriter)) {
-        let header = self.header(which, ns);
-        let chunk = &mut self.thread.chunk;
-        let mut w = CdrWriter::append_to(chunk.begin_message(&header));
-        encode(&mut w);
-        chunk.end_message(w.into_bytes());
-    }
-
     /// `/pose`: `geometry_msgs/msg/PoseStamped`, frame `world`, stamp = log time = `t_s`.
     pub fn pose(&mut self, p: &PoseSample) -> Result<(), LogError> {
-        let ns = self.stamp(p.t_s, "/pose")?;
-        self.put(Which::Pose, ns, |w| {
-            w.time_ns(ns);
-            w.string(WORLD_FRAME);
-            w.f64s(&p.position_m);
-            w.f64s(&p.orientation_xyzw);
-        });
-        self.thread.flush_if_full()
+        let ns = self.stamp(p.t_s, topics::POSE)?;
+        let header = self.header(Which::Pose, ns);
+        self.thread.push(Sample::Pose(header, *p))
     }
 
     /// `/odom` (estimate), `/reference`, `/ground_truth` (`nav_msgs/msg/Odometry`) and
     /// `/cmd_vel` (`geometry_msgs/msg/Twist`), in that order.
     pub fn control_step(&mut self, s: &ControlStep) -> Result<(), LogError> {
-        for (which, o, name) in [
-            (Which::Odom, &s.estimate, topics::ODOM),
-            (Which::Reference, &s.reference, topics::REFERENCE),
-            (Which::Truth, &s.truth, topics::GROUND_TRUTH),
-        ] {
-            let ns = self.stamp(o.t_s, name)?;
-            self.put(which, ns, |w| encode_odometry(w, ns, o));
+        let mut headers = [MessageHeader {
+            channel_id: 0,
+            sequence: 0,
+            log_time: 0,
+            publish_time: 0,
+        }; 4];
+        for (header, (which, t_s, name)) in headers.iter_mut().zip([
+            (Which::Odom, s.estimate.t_s, topics::ODOM),
+            (Which::Reference, s.reference.t_s, topics::REFERENCE),
+            (Which::Truth, s.truth.t_s, topics::GROUND_TRUTH),
+            (Which::Cmd, s.command.t_s, topics::CMD_VEL),
+        ]) {
+            let ns = self.stamp(t_s, name)?;
+            *header = self.header(which, ns);
         }
-        let ns = self.stamp(s.command.t_s, topics::CMD_VEL)?;
-        self.put(Which::Cmd, ns, |w| encode_twist(w, &s.command));
-        self.thread.flush_if_full()
+        self.thread.push(Sample::Step(headers, *s))
     }
 
     /// Writes the summary, flushes, and renames the file into place.
     pub fn finish(self) -> Result<(), LogError> {
         Ok(self.thread.finish()?.commit()?)
     }
+}
+
+/// Encodes `sample`'s messages into `chunk` (on the writer's thread).
+pub(crate) fn encode_sample(chunk: &mut Chunk, sample: &Sample) {
+    match sample {
+        Sample::Pose(h, p) => put(chunk, h, |w| encode_pose(w, h.log_time, p)),
+        Sample::Step(h, s) => {
+            for (h, o) in h.iter().zip([&s.estimate, &s.reference, &s.truth]) {
+                put(chunk, h, |w| encode_odometry(w, h.log_time, o));
+            }
+            put(chunk, &h[3], |w| encode_twist(w, &s.command));
+        }
+    }
+}
+
+/// Appends one message, its payload encoded by `encode`, to `chunk`.
+fn put(chunk: &mut Chunk, header: &MessageHeader, encode: impl FnOnce(&mut CdrWriter)) {
+    let mut w = CdrWriter::append_to(chunk.begin_message(header));
+    encode(&mut w);
+    chunk.end_message(w.into_bytes());
 }
 
 #[derive(Clone, Copy)]
@@ -200,6 +211,13 @@ enum Which {
     Reference,
     Truth,
     Cmd,
+}
+
+fn encode_pose(w: &mut CdrWriter, ns: u64, p: &PoseSample) {
+    w.time_ns(ns);
+    w.string(WORLD_FRAME);
+    w.f64s(&p.position_m);
+    w.f64s(&p.orientation_xyzw);
 }
 
 fn encode_odometry(w: &mut CdrWriter, ns: u64, o: &OdomSample) {
@@ -281,12 +299,7 @@ mod tests {
         let mut poses = poses.iter().peekable();
         for step in steps {
             while let Some(p) = poses.next_if(|p| p.t_s <= step.command.t_s) {
-                push(topics::POSE, p.t_s, &|w| {
-                    w.time_ns(ns(p.t_s));
-                    w.string(WORLD_FRAME);
-                    w.f64s(&p.position_m);
-                    w.f64s(&p.orientation_xyzw);
-                });
+                push(topics::POSE, p.t_s, &|w| encode_pose(w, ns(p.t_s), p));
             }
             for (topic, o) in [
                 (topics::ODOM, &step.estimate),

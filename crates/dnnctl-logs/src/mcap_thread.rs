@@ -1,11 +1,11 @@
-//! The MCAP writer's own thread: the caller encodes messages into chunks (their records back
-//! to back in one buffer, [`Chunk`]), this thread compresses each chunk whole and writes it
-//! ([`McapFile`]). Compression was a third of `fly`'s cycles; on its own thread it runs
-//! beside the encoding (and, in `fly`, beside the simulation), while the file's bytes stay
-//! the same: the chunks are cut by their size alone and written in order, on one thread,
-//! whatever the timing.
+//! The MCAP writer's own thread: the caller hands over each message's header(s) and sample
+//! ([`Sample`], in batches); this thread encodes them (CDR, into whole chunks,
+//! [`Chunk`]), compresses each chunk in one call and writes it ([`McapFile`]). Encoding and
+//! compression were half of `fly`'s cycles; on their own thread they run beside the
+//! simulation, while the file's bytes stay the same: the chunks are cut by their size alone
+//! and written in order, on one thread, whatever the timing.
 //!
-//! Chunks go round: at most [`CHUNKS`] exist, sent through a bounded channel and handed
+//! Batches go round: at most [`BATCHES`] exist, sent through a bounded channel and handed
 //! back empty, so after the first few nothing is allocated per message.
 
 use std::path::{Path, PathBuf};
@@ -13,27 +13,45 @@ use std::sync::mpsc::{channel, sync_channel, Receiver, Sender, SyncSender};
 use std::thread::JoinHandle;
 
 use dnnctl_io::AtomicFile;
+use mcap::records::MessageHeader;
 
+use crate::flight::{ControlStep, PoseSample};
 use crate::mcap_chunk::Chunk;
 use crate::mcap_file::McapFile;
+use crate::mcap_out::encode_sample;
 use crate::LogError;
 
-/// Chunks in existence: one filling, one queued, one being written.
-const CHUNKS: usize = 3;
+/// A batch is sent once it holds this many samples (about 1 MB of control steps).
+const BATCH_SAMPLES: usize = 2048;
+/// Batches in existence: one filling, one queued, one being written.
+const BATCHES: usize = 3;
+
+/// One sample to encode, with the header of each message it becomes.
+// The two sizes differ (88 and 472 bytes): the batches are kept and reused, so the larger
+// size costs memory once (2048 samples, 1 MB a batch), not time.
+#[allow(clippy::large_enum_variant)]
+pub(crate) enum Sample {
+    /// `/pose`.
+    Pose(MessageHeader, PoseSample),
+    /// `/odom`, `/reference`, `/ground_truth`, `/cmd_vel`, in that order.
+    Step([MessageHeader; 4], ControlStep),
+}
+
+type Batch = Vec<Sample>;
 
 enum ToWriter {
-    Chunk(Chunk),
+    Batch(Batch),
     /// Every message was sent: write the summary and hand the file back.
     Finish,
 }
 
-/// The caller's end: the chunk being filled and the channels to the thread.
+/// The caller's end: the batch being filled and the channels to the thread.
 pub(crate) struct WriterThread {
     path: PathBuf,
-    pub(crate) chunk: Chunk,
+    batch: Batch,
     to_writer: Option<SyncSender<ToWriter>>,
-    recycled: Receiver<Chunk>,
-    /// Chunks made so far (at most [`CHUNKS`]).
+    recycled: Receiver<Batch>,
+    /// Batches made so far (at most [`BATCHES`]).
     made: usize,
     handle: Option<JoinHandle<Result<Option<AtomicFile>, LogError>>>,
 }
@@ -41,15 +59,15 @@ pub(crate) struct WriterThread {
 impl WriterThread {
     /// Moves `writer` (schemas, channels and metadata already written) onto its own thread.
     pub(crate) fn spawn(path: &Path, writer: McapFile) -> Result<Self, LogError> {
-        let (to_writer, chunks) = sync_channel(1);
+        let (to_writer, batches) = sync_channel(1);
         let (give_back, recycled) = channel();
         let handle = std::thread::Builder::new()
             .name("mcap writer".into())
-            .spawn(move || write_chunks(writer, &chunks, &give_back))
+            .spawn(move || write_batches(writer, &batches, &give_back))
             .map_err(|e| LogError::io(path, "starting the MCAP writer thread", e))?;
         Ok(WriterThread {
             path: path.to_path_buf(),
-            chunk: Chunk::default(),
+            batch: Batch::with_capacity(BATCH_SAMPLES),
             to_writer: Some(to_writer),
             recycled,
             made: 1,
@@ -57,29 +75,30 @@ impl WriterThread {
         })
     }
 
-    /// Sends the chunk to the thread if it is full.
-    pub(crate) fn flush_if_full(&mut self) -> Result<(), LogError> {
-        if self.chunk.is_full() {
-            self.send_chunk()?;
+    /// Adds `sample` to the batch, and sends the batch to the thread once it is full.
+    pub(crate) fn push(&mut self, sample: Sample) -> Result<(), LogError> {
+        self.batch.push(sample);
+        if self.batch.len() >= BATCH_SAMPLES {
+            self.send_batch()?;
         }
         Ok(())
     }
 
-    fn send_chunk(&mut self) -> Result<(), LogError> {
+    fn send_batch(&mut self) -> Result<(), LogError> {
         let next = match self.recycled.try_recv() {
             Ok(empty) => empty,
-            Err(_) if self.made < CHUNKS => {
+            Err(_) if self.made < BATCHES => {
                 self.made += 1;
-                Chunk::default()
+                Batch::with_capacity(BATCH_SAMPLES)
             }
-            // Every chunk is out: wait for one to come back.
+            // Every batch is out: wait for one to come back.
             Err(_) => match self.recycled.recv() {
                 Ok(empty) => empty,
                 Err(_) => return Err(self.thread_error()),
             },
         };
-        let full = std::mem::replace(&mut self.chunk, next);
-        self.send(ToWriter::Chunk(full))
+        let full = std::mem::replace(&mut self.batch, next);
+        self.send(ToWriter::Batch(full))
     }
 
     fn send(&mut self, what: ToWriter) -> Result<(), LogError> {
@@ -109,8 +128,8 @@ impl WriterThread {
     /// Sends what is left, has the thread write the summary, and returns the file (not yet
     /// renamed into place).
     pub(crate) fn finish(mut self) -> Result<AtomicFile, LogError> {
-        let last = std::mem::take(&mut self.chunk);
-        self.send(ToWriter::Chunk(last))?;
+        let last = std::mem::take(&mut self.batch);
+        self.send(ToWriter::Batch(last))?;
         self.send(ToWriter::Finish)?;
         self.to_writer = None;
         match self.handle.take().map(JoinHandle::join) {
@@ -135,21 +154,32 @@ impl Drop for WriterThread {
     }
 }
 
-/// The thread: writes each chunk it receives, hands it back empty; on `Finish`, the
-/// summary, and the file. Ends with `None` when the caller went away without finishing.
-fn write_chunks(
+/// The thread: encodes each batch it receives into chunks, writes each chunk once it is
+/// full, hands the batch back empty; on `Finish`, the last chunk, the summary, and the file.
+/// Ends with `None` when the caller went away without finishing.
+fn write_batches(
     mut file: McapFile,
-    chunks: &Receiver<ToWriter>,
-    give_back: &Sender<Chunk>,
+    batches: &Receiver<ToWriter>,
+    give_back: &Sender<Batch>,
 ) -> Result<Option<AtomicFile>, LogError> {
-    while let Ok(what) = chunks.recv() {
+    let mut chunk = Chunk::default();
+    while let Ok(what) = batches.recv() {
         match what {
-            ToWriter::Chunk(mut chunk) => {
-                file.write_chunk(&chunk)?;
-                chunk.clear();
-                let _ = give_back.send(chunk);
+            ToWriter::Batch(mut batch) => {
+                for sample in &batch {
+                    encode_sample(&mut chunk, sample);
+                    if chunk.is_full() {
+                        file.write_chunk(&chunk)?;
+                        chunk.clear();
+                    }
+                }
+                batch.clear();
+                let _ = give_back.send(batch);
             }
-            ToWriter::Finish => return file.finish().map(Some),
+            ToWriter::Finish => {
+                file.write_chunk(&chunk)?;
+                return file.finish().map(Some);
+            }
         }
     }
     Ok(None)
