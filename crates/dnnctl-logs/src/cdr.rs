@@ -46,10 +46,17 @@ impl CdrWriter {
     /// The values back to back: aligned once, as each after the first is aligned already.
     pub fn f64s(&mut self, v: &[f64]) {
         self.align(8);
-        self.buf.reserve(8 * v.len());
-        for x in v {
-            self.buf.extend_from_slice(&x.to_le_bytes());
+        let start = self.buf.len();
+        self.buf.resize(start + 8 * v.len(), 0);
+        for (bytes, x) in self.buf[start..].chunks_exact_mut(8).zip(v) {
+            bytes.copy_from_slice(&x.to_le_bytes());
         }
+    }
+
+    /// `n` zeros as f64 (`0.0` is eight zero bytes), as [`CdrWriter::f64s`] would write them.
+    pub fn zero_f64s(&mut self, n: usize) {
+        self.align(8);
+        self.buf.resize(self.buf.len() + 8 * n, 0);
     }
 
     /// A CDR string: u32 length including the terminating NUL, the bytes, the NUL.
@@ -67,5 +74,32 @@ impl CdrWriter {
 
     pub fn into_bytes(self) -> Vec<u8> {
         self.buf
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fast paths write what one aligned value after another would.
+    #[test]
+    fn arrays_and_zeros_are_the_values_one_by_one() {
+        let values = [1.5, -0.0, f64::MAX, 3e-300];
+        let (mut a, mut b, mut c) = (CdrWriter::new(), CdrWriter::new(), CdrWriter::new());
+        for w in [&mut a, &mut b, &mut c] {
+            w.u32(7); // misaligned for a f64 by 4 bytes
+        }
+        a.f64s(&values);
+        a.zero_f64s(3);
+        b.align(8);
+        for x in values.iter().chain(&[0.0; 3]) {
+            b.buf.extend_from_slice(&x.to_le_bytes());
+        }
+        c.f64s(&values);
+        c.f64s(&[0.0; 3]);
+        let want = b.into_bytes();
+        assert_eq!(want.len(), 4 + 4 + 4 + 8 * 7);
+        assert_eq!(a.into_bytes(), want);
+        assert_eq!(c.into_bytes(), want);
     }
 }

@@ -65,6 +65,7 @@ pub mod msgdefs;
 pub mod rosbag2;
 pub mod rosmsg;
 pub mod ulog;
+mod writeback;
 
 pub use csv_out::{write_flight_csv, FLIGHT_CSV_COLUMNS};
 pub use error::LogError;

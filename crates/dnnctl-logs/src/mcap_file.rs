@@ -22,12 +22,15 @@ use mcap::records::{
 };
 
 use crate::mcap_chunk::{Chunk, RECORD_HEAD_BYTES};
+use crate::writeback::Writeback;
 use crate::LogError;
 
 /// The file being written: where it is, what the summary will need.
 pub(crate) struct McapFile {
     path: PathBuf,
     out: BufWriter<AtomicFile>,
+    /// The file's data sent to disk while the rest is written.
+    writeback: Writeback,
     /// Bytes written so far: the next record's offset.
     position: u64,
     /// CRC-32 of the section being written (the data section, then the summary).
@@ -53,15 +56,17 @@ impl McapFile {
     /// its chunks compressed at zstd `level`.
     pub(crate) fn create(
         path: &Path,
-        out: AtomicFile,
+        mut out: AtomicFile,
         profile: &str,
         library: &str,
         level: i32,
     ) -> Result<Self, LogError> {
         let zstd = zstd::bulk::Compressor::new(level)
             .map_err(|e| LogError::io(path, "setting up the zstd compressor", e))?;
+        let writeback = Writeback::start(out.as_file_mut());
         let mut file = McapFile {
             path: path.to_path_buf(),
+            writeback,
             // The compressed chunks (about 200 kB each) go past this buffer, straight to
             // the file; the small records gather in it.
             out: BufWriter::with_capacity(64 << 10, out),
@@ -187,6 +192,7 @@ impl McapFile {
         let compressed = std::mem::take(&mut self.compressed);
         self.put(&compressed)?;
         self.compressed = compressed;
+        self.writeback.wrote(self.position);
         let chunk_length = self.position - chunk_start_offset;
         let message_index_start = self.position;
         let message_index_offsets = self.write_message_indexes(chunk)?;
@@ -273,6 +279,7 @@ impl McapFile {
         let summary_crc = std::mem::take(&mut self.crc).finalize();
         self.put(&summary_crc.to_le_bytes())?;
         self.put(mcap::MAGIC)?;
+        drop(self.writeback);
         let path = self.path;
         self.out
             .into_inner()

@@ -226,10 +226,10 @@ fn encode_odometry(w: &mut CdrWriter, ns: u64, o: &OdomSample) {
     w.string(BODY_FRAME);
     w.f64s(&o.position_m);
     w.f64s(&o.orientation_xyzw);
-    w.f64s(&[0.0; 36]);
+    w.zero_f64s(36);
     w.f64s(&world_to_body(&o.orientation_xyzw, &o.velocity_world_m_s));
     w.f64s(&o.angular_velocity_body_rad_s);
-    w.f64s(&[0.0; 36]);
+    w.zero_f64s(36);
 }
 
 fn encode_twist(w: &mut CdrWriter, c: &CommandSample) {
