@@ -56,6 +56,8 @@ mod csv_out;
 pub mod db3;
 mod error;
 pub mod flight;
+mod mcap_chunk;
+mod mcap_file;
 pub mod mcap_in;
 mod mcap_out;
 mod mcap_thread;
@@ -63,6 +65,7 @@ pub mod msgdefs;
 pub mod rosbag2;
 pub mod rosmsg;
 pub mod ulog;
+mod writeback;
 
 pub use csv_out::{write_flight_csv, FLIGHT_CSV_COLUMNS};
 pub use error::LogError;

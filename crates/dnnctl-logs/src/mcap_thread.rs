@@ -1,14 +1,13 @@
-//! The MCAP writer's own thread: the caller encodes messages into batches (headers and CDR
-//! payloads back to back in one buffer), this thread writes them into the `mcap` writer,
-//! which compresses its chunks (zstd) as they fill. Compression was a third of `fly`'s
-//! cycles; on its own thread it runs beside the encoding (and, in `fly`, beside the
-//! simulation), while the file's bytes stay the same: the `mcap` writer sees the same
-//! messages in the same order, on one thread, whatever the timing.
+//! The MCAP writer's own thread: the caller hands over each message's header(s) and sample
+//! ([`Sample`], in batches); this thread encodes them (CDR, into whole chunks,
+//! [`Chunk`]), compresses each chunk in one call and writes it ([`McapFile`]). Encoding and
+//! compression were half of `fly`'s cycles; on their own thread they run beside the
+//! simulation, while the file's bytes stay the same: the chunks are cut by their size alone
+//! and written in order, on one thread, whatever the timing.
 //!
 //! Batches go round: at most [`BATCHES`] exist, sent through a bounded channel and handed
 //! back empty, so after the first few nothing is allocated per message.
 
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{channel, sync_channel, Receiver, Sender, SyncSender};
 use std::thread::JoinHandle;
@@ -16,46 +15,29 @@ use std::thread::JoinHandle;
 use dnnctl_io::AtomicFile;
 use mcap::records::MessageHeader;
 
+use crate::flight::{ControlStep, PoseSample};
+use crate::mcap_chunk::Chunk;
+use crate::mcap_file::McapFile;
+use crate::mcap_out::encode_sample;
 use crate::LogError;
 
-/// The writer the thread owns.
-pub(crate) type McapFileWriter = mcap::Writer<BufWriter<AtomicFile>>;
-
-/// A batch is sent once its payloads pass this many bytes (about one MCAP chunk).
-const BATCH_BYTES: usize = 1 << 20;
+/// A batch is sent once it holds this many samples (about 1 MB of control steps).
+const BATCH_SAMPLES: usize = 2048;
 /// Batches in existence: one filling, one queued, one being written.
 const BATCHES: usize = 3;
 
-/// Messages encoded, waiting to be written: each header with the end of its payload in
-/// `bytes`.
-#[derive(Default)]
-pub(crate) struct Batch {
-    messages: Vec<(MessageHeader, usize)>,
-    bytes: Vec<u8>,
+/// One sample to encode, with the header of each message it becomes.
+// The two sizes differ (88 and 472 bytes): the batches are kept and reused, so the larger
+// size costs memory once (2048 samples, 1 MB a batch), not time.
+#[allow(clippy::large_enum_variant)]
+pub(crate) enum Sample {
+    /// `/pose`.
+    Pose(MessageHeader, PoseSample),
+    /// `/odom`, `/reference`, `/ground_truth`, `/cmd_vel`, in that order.
+    Step([MessageHeader; 4], ControlStep),
 }
 
-impl Batch {
-    /// The payload buffer, for an encoder to append one message to (see [`Batch::push`]).
-    pub(crate) fn take_bytes(&mut self) -> Vec<u8> {
-        std::mem::take(&mut self.bytes)
-    }
-
-    /// Records the message whose payload ends `bytes` (the buffer from
-    /// [`Batch::take_bytes`], with the payload appended).
-    pub(crate) fn push(&mut self, header: MessageHeader, bytes: Vec<u8>) {
-        self.bytes = bytes;
-        self.messages.push((header, self.bytes.len()));
-    }
-
-    fn is_full(&self) -> bool {
-        self.bytes.len() >= BATCH_BYTES
-    }
-
-    fn clear(&mut self) {
-        self.messages.clear();
-        self.bytes.clear();
-    }
-}
+type Batch = Vec<Sample>;
 
 enum ToWriter {
     Batch(Batch),
@@ -66,7 +48,7 @@ enum ToWriter {
 /// The caller's end: the batch being filled and the channels to the thread.
 pub(crate) struct WriterThread {
     path: PathBuf,
-    pub(crate) batch: Batch,
+    batch: Batch,
     to_writer: Option<SyncSender<ToWriter>>,
     recycled: Receiver<Batch>,
     /// Batches made so far (at most [`BATCHES`]).
@@ -76,17 +58,16 @@ pub(crate) struct WriterThread {
 
 impl WriterThread {
     /// Moves `writer` (schemas, channels and metadata already written) onto its own thread.
-    pub(crate) fn spawn(path: &Path, writer: McapFileWriter) -> Result<Self, LogError> {
+    pub(crate) fn spawn(path: &Path, writer: McapFile) -> Result<Self, LogError> {
         let (to_writer, batches) = sync_channel(1);
         let (give_back, recycled) = channel();
-        let thread_path = path.to_path_buf();
         let handle = std::thread::Builder::new()
             .name("mcap writer".into())
-            .spawn(move || write_batches(&thread_path, writer, &batches, &give_back))
+            .spawn(move || write_batches(writer, &batches, &give_back))
             .map_err(|e| LogError::io(path, "starting the MCAP writer thread", e))?;
         Ok(WriterThread {
             path: path.to_path_buf(),
-            batch: Batch::default(),
+            batch: Batch::with_capacity(BATCH_SAMPLES),
             to_writer: Some(to_writer),
             recycled,
             made: 1,
@@ -94,9 +75,10 @@ impl WriterThread {
         })
     }
 
-    /// Sends the batch to the thread if it is full.
-    pub(crate) fn flush_if_full(&mut self) -> Result<(), LogError> {
-        if self.batch.is_full() {
+    /// Adds `sample` to the batch, and sends the batch to the thread once it is full.
+    pub(crate) fn push(&mut self, sample: Sample) -> Result<(), LogError> {
+        self.batch.push(sample);
+        if self.batch.len() >= BATCH_SAMPLES {
             self.send_batch()?;
         }
         Ok(())
@@ -107,7 +89,7 @@ impl WriterThread {
             Ok(empty) => empty,
             Err(_) if self.made < BATCHES => {
                 self.made += 1;
-                Batch::default()
+                Batch::with_capacity(BATCH_SAMPLES)
             }
             // Every batch is out: wait for one to come back.
             Err(_) => match self.recycled.recv() {
@@ -172,50 +154,33 @@ impl Drop for WriterThread {
     }
 }
 
-/// The thread: writes each batch it receives, hands it back empty; on `Finish`, the
-/// summary, and the file. Ends with `None` when the caller went away without finishing.
+/// The thread: encodes each batch it receives into chunks, writes each chunk once it is
+/// full, hands the batch back empty; on `Finish`, the last chunk, the summary, and the file.
+/// Ends with `None` when the caller went away without finishing.
 fn write_batches(
-    path: &Path,
-    mut writer: McapFileWriter,
+    mut file: McapFile,
     batches: &Receiver<ToWriter>,
     give_back: &Sender<Batch>,
 ) -> Result<Option<AtomicFile>, LogError> {
+    let mut chunk = Chunk::default();
     while let Ok(what) = batches.recv() {
         match what {
             ToWriter::Batch(mut batch) => {
-                write_batch(path, &mut writer, &batch)?;
+                for sample in &batch {
+                    encode_sample(&mut chunk, sample);
+                    if chunk.is_full() {
+                        file.write_chunk(&chunk)?;
+                        chunk.clear();
+                    }
+                }
                 batch.clear();
                 let _ = give_back.send(batch);
             }
-            ToWriter::Finish => return finish_file(path, writer).map(Some),
+            ToWriter::Finish => {
+                file.write_chunk(&chunk)?;
+                return file.finish().map(Some);
+            }
         }
     }
     Ok(None)
-}
-
-fn write_batch(path: &Path, writer: &mut McapFileWriter, batch: &Batch) -> Result<(), LogError> {
-    let mut start = 0;
-    for &(header, end) in &batch.messages {
-        writer
-            .write_to_known_channel(&header, &batch.bytes[start..end])
-            .map_err(|e| LogError::Mcap {
-                path: path.to_path_buf(),
-                offset: 0,
-                what: format!("writing a message: {e}"),
-            })?;
-        start = end;
-    }
-    Ok(())
-}
-
-fn finish_file(path: &Path, mut writer: McapFileWriter) -> Result<AtomicFile, LogError> {
-    writer.finish().map_err(|e| LogError::Mcap {
-        path: path.to_path_buf(),
-        offset: 0,
-        what: format!("finishing the file: {e}"),
-    })?;
-    writer
-        .into_inner()
-        .into_inner()
-        .map_err(|e| LogError::io(path, "flushing", e.into_error()))
 }
