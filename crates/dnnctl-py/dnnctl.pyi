@@ -28,7 +28,8 @@ class OnlineController:
     "quasi_newton", "window": 10}), ``normalize``, ``scales`` ([E m, Ed m/s] or None for the
     model's), ``beyond_range`` ("linear", "clamp" or "extrapolate"), ``bounding``, ``bias``,
     ``learner`` ("paper" or "ff", ``--learner``) and with "ff" ``feedforward``
-    ({"acceleration_rate", "velocity_rate", "preview_s", "leak", "weight_bound"}, the
+    ({"acceleration_rate", "velocity_rate", "preview_s", "leak", "weight_bound",
+    "velocity_small_m", "drag_bound", "velocity_still_m_s"}, the
     ``--ff-*`` options; a field not given keeps its default). The online "ff" learner steps
     by ``step_ahead``/``step_errors_ahead`` only. Declaring the vehicle: ``control_rate_hz``
     (the rate ``step`` is called at) and ``z_command`` ("vertical_velocity" or "thrust"), each

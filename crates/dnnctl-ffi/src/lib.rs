@@ -284,8 +284,9 @@ unsafe fn write_step(out: *mut DnnctlStep, step: Step) {
 /// "weight_bound": 10 (or "inf"), "rule": {"rule": "gradient", "steps": 1} or
 /// {"rule": "quasi_newton", "window": 10}, "normalize": true, "scales": [E_m, Ed_m_s] or
 /// null (the model's), "beyond_range": "linear" | "clamp" | "extrapolate", "learner":
-/// "paper" | "ff", "feedforward": {"acceleration_rate": 0.2, "velocity_rate": 0,
-/// "preview_s": 0.15, "leak": 0, "weight_bound": 2} (with "ff" only), "bias": {...},
+/// "paper" | "ff", "feedforward": {"acceleration_rate": 0.2, "velocity_rate": 0.002,
+/// "preview_s": 0.15, "leak": 0, "weight_bound": 2, "velocity_small_m": 0.04,
+/// "drag_bound": null, "velocity_still_m_s": null} (with "ff" only), "bias": {...},
 /// "bounding": {...}}` (the options of `dnnctl evaluate`; docs/controller.md). With
 /// `"learner": "ff"` the online controller steps by `dnnctl_step_ahead`.
 /// The key `"control_rate_hz"`: the rate the caller steps the controller at,

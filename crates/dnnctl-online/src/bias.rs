@@ -124,14 +124,13 @@ impl BiasConfig {
 /// Longest running mean of the bias, in control steps (10,000: 100 s at 100 Hz).
 pub const MAX_SMOOTHING_STEPS: f64 = 10_000.0;
 
-/// The learner beyond the paper's bias (`--learner ff`): rate 0.05 on z and
-/// [`DEFAULT_TILT_RATE`] on the tilt axes, bound 0.8 of the limit, no smoothing, no gate; z
-/// chosen on DNN0 seeds 0-4, the tilt rate on seeds 0-9 in steady wind
-/// (`docs/experiments.md`, issue 22).
+/// The learner beyond the paper's bias (`--learner ff`): [`DEFAULT_Z_RATE`] on z and
+/// [`DEFAULT_TILT_RATE`] on the tilt axes, bound 0.8 of the limit, no smoothing, no gate;
+/// both chosen on DNN0 seeds 0-9 (`docs/experiments.md`, issue 22).
 impl Default for BiasConfig {
     fn default() -> Self {
         BiasConfig {
-            rate: 0.05,
+            rate: DEFAULT_Z_RATE,
             bound: 0.8,
             smoothing_steps: 1.0,
             axes: BiasAxes::All,
@@ -141,7 +140,13 @@ impl Default for BiasConfig {
     }
 }
 
-/// The default rate of the bias on the tilt axes, a 25th of z's. Why: a steady wind needs a
+/// The default rate of the bias on z. Why: a payload picked up needs its thrust back within
+/// seconds; at 0.05 the slow circle's loaded minute was 0.055 m against 0.035 nominal
+/// (back within 1.25x after 4.5 s), at 0.5 0.038 (1 s), the nominal the same to the
+/// millimetre: z has no corners to overshoot (`docs/experiments.md`, issue 22, the drag).
+pub const DEFAULT_Z_RATE: f64 = 0.5;
+
+/// The default rate of the bias on the tilt axes, a 250th of z's. Why: a steady wind needs a
 /// persistent tilt, but at z's rate the tilt bias also integrates a square's corners
 /// (nominal square 0.282 m against 0.220 without); at 0.005 it cost 0.009 m there and 3 of
 /// 10 DNN0s their win on it; at 0.002 the nominal is within the spread across seeds and the

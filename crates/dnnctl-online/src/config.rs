@@ -124,6 +124,9 @@ pub enum LearnerConfigError {
     FfPreview(f64),
     FfLeak(f64),
     FfWeightBound(f64),
+    FfDragBound(f64),
+    FfVelocityStill(f64),
+    FfVelocitySmall(f64),
     DeadZone(f64),
     /// Projection with an infinite `weight_bound`: nothing to project onto.
     ProjectionBound(f64),
@@ -149,6 +152,9 @@ impl LearnerConfigError {
             LearnerConfigError::FfPreview(_) => "ff_preview",
             LearnerConfigError::FfLeak(_) => "ff_leak",
             LearnerConfigError::FfWeightBound(_) => "ff_weight_bound",
+            LearnerConfigError::FfDragBound(_) => "ff_drag_bound",
+            LearnerConfigError::FfVelocityStill(_) => "ff_velocity_still_m_s",
+            LearnerConfigError::FfVelocitySmall(_) => "ff_velocity_small_m",
             LearnerConfigError::DeadZone(_) => "dead_zone",
             LearnerConfigError::ProjectionBound(_) => "weight_bound",
             LearnerConfigError::BiasRate(_) => "bias_rate",
@@ -176,6 +182,9 @@ impl LearnerConfigError {
             LearnerConfigError::FfPreview(_) => "0 to 2 s",
             LearnerConfigError::FfLeak(_) => "0 to 1 (0: no leak)",
             LearnerConfigError::FfWeightBound(_) => "greater than 0 and finite",
+            LearnerConfigError::FfDragBound(_) => {
+                "greater than 0 and finite, in command units per m/s (rad s/m on x and y)"
+            }
             LearnerConfigError::DeadZone(_) => {
                 "0 or more and finite, a distance of a weight from DNN0's"
             }
@@ -189,7 +198,10 @@ impl LearnerConfigError {
                 "greater than 0 and at most 1 (a fraction of the command limit)"
             }
             LearnerConfigError::BiasSmoothing(_) => "1 to 10000 control steps",
-            LearnerConfigError::BiasTiltStill(_) => "greater than 0 and at most 100 m/s",
+            LearnerConfigError::BiasTiltStill(_) | LearnerConfigError::FfVelocityStill(_) => {
+                "greater than 0 and at most 100 m/s"
+            }
+            LearnerConfigError::FfVelocitySmall(_) => "greater than 0 and at most 100 m",
         }
     }
 
@@ -205,6 +217,9 @@ impl LearnerConfigError {
             | LearnerConfigError::FfPreview(v)
             | LearnerConfigError::FfLeak(v)
             | LearnerConfigError::FfWeightBound(v)
+            | LearnerConfigError::FfDragBound(v)
+            | LearnerConfigError::FfVelocityStill(v)
+            | LearnerConfigError::FfVelocitySmall(v)
             | LearnerConfigError::DeadZone(v)
             | LearnerConfigError::ProjectionBound(v)
             | LearnerConfigError::BiasRate(v)
@@ -276,6 +291,16 @@ impl LearnerConfig {
             }
             if !(ff.weight_bound.is_finite() && ff.weight_bound > 0.0) {
                 return Err(LearnerConfigError::FfWeightBound(ff.weight_bound));
+            }
+            if let Some(d) = ff.drag_bound.filter(|d| !(d.is_finite() && *d > 0.0)) {
+                return Err(LearnerConfigError::FfDragBound(d));
+            }
+            let still_ok = |s: &f64| *s > 0.0 && *s <= crate::bias::MAX_STILL_M_S;
+            if let Some(s) = ff.velocity_still_m_s.filter(|s| !still_ok(s)) {
+                return Err(LearnerConfigError::FfVelocityStill(s));
+            }
+            if let Some(s) = ff.velocity_small_m.filter(|s| !still_ok(s)) {
+                return Err(LearnerConfigError::FfVelocitySmall(s));
             }
         }
         match self.rule {
@@ -476,6 +501,34 @@ mod tests {
                     ..f()
                 }),
                 "ff_weight_bound",
+            ),
+            (
+                ff(FeedForwardConfig {
+                    drag_bound: Some(0.0),
+                    ..f()
+                }),
+                "ff_drag_bound",
+            ),
+            (
+                ff(FeedForwardConfig {
+                    drag_bound: Some(f64::NAN),
+                    ..f()
+                }),
+                "ff_drag_bound",
+            ),
+            (
+                ff(FeedForwardConfig {
+                    velocity_still_m_s: Some(0.0),
+                    ..f()
+                }),
+                "ff_velocity_still_m_s",
+            ),
+            (
+                ff(FeedForwardConfig {
+                    velocity_small_m: Some(f64::INFINITY),
+                    ..f()
+                }),
+                "ff_velocity_small_m",
             ),
         ];
         assert_eq!(ff(f()).validate(), Ok(()));

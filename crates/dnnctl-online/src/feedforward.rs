@@ -14,6 +14,18 @@
 //! `w` grows until that part is paid in advance: `w` converges to the plant's inverse
 //! dynamics along the features, the feedback (the net) is left the rest.
 //!
+//! The velocity feature pays a drag in advance (a tilt along the motion, `c v / (m g)`: 0.041
+//! rad per m/s at the scenarios' 0.2 N s/m and 0.5 kg), which an adaptive bias cannot: along
+//! a circle the drag turns with the velocity. On a circle the velocity is also the
+//! acceleration's derivative over `-omega^2`, so a weight of the other sign is a longer
+//! preview, which the fast circle wants. By default its weight learns at a hundredth of the
+//! acceleration's rate and only from small errors ([`FeedForwardConfig::velocity_small_m`]):
+//! a square's corners leave large ones, and learnt from them the weight tilts the vehicle
+//! forward along every leg. Two options were measured and are off: holding the weight to
+//! the drag's side ([`FeedForwardConfig::drag_bound`], projected onto `[0, drag_bound]` times
+//! the axis's control sign) and weighting by the error's rate
+//! ([`FeedForwardConfig::velocity_still_m_s`]) (`docs/experiments.md`, issue 22, the drag).
+//!
 //! Why linear: it is linear in its parameters, so the update is a stochastic gradient step on
 //! a convex loss; with a rate below `2 / |f|^2` it cannot diverge on its own, the bound caps
 //! it whatever the teacher does, and it costs two multiply-adds per axis.
@@ -46,19 +58,54 @@ pub struct FeedForwardConfig {
     /// Largest magnitude of a feed-forward weight, in command units per feature unit (rad per
     /// g for the tilt axes).
     pub weight_bound: f64,
+    /// With a value, the velocity weight is projected onto `[0, drag_bound]` times the axis's
+    /// control sign: a drag paid in advance, in command units per m/s (rad s/m on the tilt
+    /// axes), never the opposite sign (see the module docs). `None`: within `weight_bound`
+    /// either way, as the acceleration weight.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub drag_bound: Option<f64>,
+    /// The velocity weight learns from each step's correction weighted by `1 / (1 + (edot /
+    /// s)^2)`, `edot` the error's rate (m/s) and `s` this, in (0, 100]: a drag's lag stays,
+    /// a square's corner is a jump of the error's rate. `None`: no weighting.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub velocity_still_m_s: Option<f64>,
+    /// The velocity weight learns from each step's correction weighted by `1 / (1 + (e /
+    /// s)^2)`, `e` the error (m) and `s` this, in (0, 100]: a drag's lag is small and
+    /// steady, a square's corner leaves a large one. `None`: no weighting.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub velocity_small_m: Option<f64>,
 }
 
 impl Default for FeedForwardConfig {
     fn default() -> Self {
         FeedForwardConfig {
             acceleration_rate: 0.2,
-            velocity_rate: 0.0,
+            velocity_rate: DEFAULT_VELOCITY_RATE,
             preview_s: 0.15,
             leak: 0.0,
             weight_bound: 2.0,
+            drag_bound: None,
+            velocity_still_m_s: None,
+            velocity_small_m: Some(DEFAULT_VELOCITY_SMALL_M),
         }
     }
 }
+
+/// The default LMS rate of the velocity feature, a hundredth of the acceleration's. Why: the
+/// feature is 10-20 times as large (1-2 m/s against `a / g` = 0.1-0.4 on the test set) and
+/// its weight a twentieth (0.04 rad per m/s pays the scenarios' drag, 1 rad per g the
+/// acceleration), so at the same rate it moved 100-400 times as fast, laps the fast circle at
+/// 0.003 and more; at 0.002 with the gate below it paid the drag on the slow circle (0.112 m
+/// to 0.026 in the second minute) and the lag of the fast one (0.173 to 0.040)
+/// (`docs/experiments.md`, issue 22, the drag).
+pub const DEFAULT_VELOCITY_RATE: f64 = 0.002;
+
+/// The default [`FeedForwardConfig::velocity_small_m`], m. Why: without it the velocity
+/// weight learnt a square's corners too (the lag after each turn), a forward tilt along every
+/// leg that the nominal vehicle does not need (square 0.278-0.302 m against 0.222); learning
+/// from the small errors alone it cost the square 0.001 m (0.005 over 300 s; 0.003 and 0.008
+/// at 0.05 m, which learns the drag a little faster).
+pub const DEFAULT_VELOCITY_SMALL_M: f64 = 0.04;
 
 /// Largest LMS rate: features are O(1), so a rate of 10 already moves the term by more than
 /// the correction in one step.
@@ -70,27 +117,48 @@ pub const MAX_PREVIEW_S: f64 = 2.0;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FeedForward {
     config: FeedForwardConfig,
+    /// The sign of the axis's command that accelerates it along +feature (its control sign):
+    /// the side of the drag for [`FeedForwardConfig::drag_bound`].
+    sign: f64,
     weights: [f64; FEATURES],
     /// Where the weights start and a reset takes them: zero, or saved weights.
     initial: [f64; FEATURES],
 }
 
 impl FeedForward {
-    /// Weights at zero: the term is 0 until the teacher has spoken.
+    /// Weights at zero: the term is 0 until the teacher has spoken. The axis's control sign
+    /// is +1 (see [`FeedForward::for_axis`]).
     pub fn new(config: FeedForwardConfig) -> FeedForward {
+        FeedForward::for_axis(config, 1.0)
+    }
+
+    /// Weights at zero on an axis whose command accelerates it along `control_sign` (the
+    /// dataset's control sign; only its sign is used).
+    pub fn for_axis(config: FeedForwardConfig, control_sign: f64) -> FeedForward {
         FeedForward {
             config,
+            sign: if control_sign < 0.0 { -1.0 } else { 1.0 },
             weights: [0.0; FEATURES],
             initial: [0.0; FEATURES],
         }
     }
 
     /// Starts (and resets) from `weights`, e.g. saved at the end of an earlier flight, each
-    /// clipped to the bound.
+    /// clipped to its range.
     pub fn start_at(&mut self, weights: [f64; FEATURES]) {
-        let b = self.config.weight_bound;
-        self.initial = weights.map(|w| w.clamp(-b, b));
+        self.initial = [0, 1].map(|i| self.within_range(i, weights[i]));
         self.weights = self.initial;
+    }
+
+    /// Weight `i` projected onto its range: within `weight_bound`, and the velocity weight
+    /// on the drag's side within `drag_bound` when set.
+    fn within_range(&self, i: usize, w: f64) -> f64 {
+        let b = self.config.weight_bound;
+        let w = w.clamp(-b, b);
+        match self.config.drag_bound {
+            Some(d) if i == 1 => self.sign * (self.sign * w).clamp(0.0, d.min(b)),
+            _ => w,
+        }
     }
 
     /// The features of a step: `[a / g, v / (1 m/s)]`.
@@ -107,12 +175,28 @@ impl FeedForward {
     /// axis's command limit), then the leak and the bound. Non-finite features or correction
     /// leave the weights as they are.
     pub fn update(&mut self, features: &[f64; FEATURES], du_fraction: f64) {
+        self.update_at(features, du_fraction, 0.0, 0.0);
+    }
+
+    /// [`FeedForward::update`] at error `e_m` and error rate `edot_m_s`, which weight the
+    /// velocity weight's step when [`FeedForwardConfig::velocity_small_m`] and
+    /// [`FeedForwardConfig::velocity_still_m_s`] are set.
+    pub fn update_at(
+        &mut self,
+        features: &[f64; FEATURES],
+        du_fraction: f64,
+        e_m: f64,
+        edot_m_s: f64,
+    ) {
         let c = &self.config;
-        let rates = [c.acceleration_rate, c.velocity_rate];
+        let gate =
+            |scale: Option<f64>, x: f64| scale.map_or(1.0, |s| 1.0 / (1.0 + (x / s).powi(2)));
+        let weight = gate(c.velocity_still_m_s, edot_m_s) * gate(c.velocity_small_m, e_m);
+        let rates = [c.acceleration_rate, c.velocity_rate * weight];
         for i in 0..FEATURES {
             let w = self.weights[i] + rates[i] * du_fraction * features[i];
             if w.is_finite() {
-                self.weights[i] = (w - c.leak * w).clamp(-c.weight_bound, c.weight_bound);
+                self.weights[i] = self.within_range(i, w - c.leak * w);
             }
         }
     }
@@ -148,7 +232,7 @@ mod tests {
             ff.update(&f, residual);
         }
         assert!((ff.weights()[0] - k).abs() < 1e-3, "{:?}", ff.weights());
-        assert_eq!(ff.weights()[1], 0.0, "a zero rate learns nothing");
+        assert_eq!(ff.weights()[1], 0.0, "no velocity, nothing learnt on it");
         let mut stubborn = FeedForward::new(FeedForwardConfig::default());
         for _ in 0..100_000 {
             stubborn.update(&[1.0, 1.0], 1.0);
@@ -159,5 +243,82 @@ mod tests {
         );
         stubborn.update(&[f64::NAN, 0.0], 1.0);
         assert!(stubborn.weights()[0].is_finite());
+    }
+
+    /// With a drag bound the velocity weight learns a drag (the axis's sign) up to the bound
+    /// and never the other sign; on an axis of sign -1 the same, mirrored.
+    #[test]
+    fn the_drag_bound_keeps_the_velocity_weight_on_the_drag_side() {
+        let config = FeedForwardConfig {
+            velocity_rate: 0.5,
+            drag_bound: Some(0.05),
+            ..FeedForwardConfig::default()
+        };
+        for sign in [1.0, -1.0] {
+            let mut ff = FeedForward::for_axis(config, sign);
+            // A plant with drag 0.03 per m/s: the residual says `0.03 v` in the axis's sign.
+            for step in 0..20_000 {
+                let v = (step as f64 * 0.02).sin();
+                let f = FeedForward::features(0.0, v);
+                ff.update(&f, sign * 0.03 * v - ff.command(&f));
+            }
+            assert!(
+                (ff.weights()[1] - sign * 0.03).abs() < 1e-3,
+                "{:?}",
+                ff.weights()
+            );
+            for _ in 0..10_000 {
+                ff.update(&[0.0, 1.0], sign);
+            }
+            assert_eq!(ff.weights()[1], sign * 0.05, "held at the drag bound");
+            for _ in 0..10_000 {
+                ff.update(&[0.0, 1.0], -sign);
+            }
+            assert_eq!(ff.weights()[1], 0.0, "never the other side");
+            ff.start_at([0.1, -sign * 0.2]);
+            assert_eq!(ff.weights(), [0.1, 0.0], "a saved weight is projected too");
+        }
+        let mut free = FeedForward::for_axis(
+            FeedForwardConfig {
+                drag_bound: None,
+                ..config
+            },
+            1.0,
+        );
+        for _ in 0..10_000 {
+            free.update(&[0.0, 1.0], -1.0);
+        }
+        assert_eq!(
+            free.weights()[1],
+            -2.0,
+            "without it: the weight bound either way"
+        );
+    }
+
+    /// The still gate weights the velocity weight's step by the error's rate; the
+    /// acceleration weight learns at its rate whatever the error's rate.
+    #[test]
+    fn the_still_gate_slows_the_velocity_weight_on_a_moving_error() {
+        let config = FeedForwardConfig {
+            velocity_rate: 0.5,
+            velocity_still_m_s: Some(0.1),
+            ..FeedForwardConfig::default()
+        };
+        let (mut still, mut moving) = (FeedForward::new(config), FeedForward::new(config));
+        still.update_at(&[1.0, 1.0], 0.01, 0.0, 0.0);
+        moving.update_at(&[1.0, 1.0], 0.01, 0.0, 1.0);
+        assert_eq!(still.weights(), [0.2 * 0.01, 0.5 * 0.01]);
+        assert_eq!(moving.weights()[0], still.weights()[0]);
+        assert!((moving.weights()[1] - 0.5 * 0.01 / 101.0).abs() < 1e-15);
+        moving.update_at(&[1.0, 1.0], 0.01, 0.0, f64::NAN);
+        assert!(moving.weights()[1].is_finite());
+        let small = FeedForwardConfig {
+            velocity_still_m_s: None,
+            velocity_small_m: Some(0.1),
+            ..config
+        };
+        let mut large = FeedForward::new(small);
+        large.update_at(&[1.0, 1.0], 0.01, -1.0, 0.0);
+        assert!((large.weights()[1] - 0.5 * 0.01 / 101.0).abs() < 1e-15);
     }
 }

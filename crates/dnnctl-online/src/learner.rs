@@ -235,7 +235,9 @@ impl AxisLearner {
             setup,
             alpha: config.alpha,
             rule: AnyRule::new(&config, params.len()),
-            feedforward: config.feedforward.map(FeedForward::new),
+            feedforward: config
+                .feedforward
+                .map(|c| FeedForward::for_axis(c, setup.control_sign)),
             bias: config.bias.map(AdaptiveBias::new),
             bounding: config.bounding,
             params0: params.clone(),
@@ -353,7 +355,7 @@ impl AxisLearner {
         // further, so neither the feed-forward nor the bias learns from it.
         if u.abs() < limit || du * u < 0.0 {
             if let Some(ff) = &mut self.feedforward {
-                ff.update(&features, du / limit);
+                ff.update_at(&features, du / limit, x_true[0], x_true[3]);
             }
             if let Some(b) = &mut self.bias {
                 b.update(du, x_true[3], limit);

@@ -8,7 +8,7 @@
 //! ```json
 //! { "mode": "online", "alpha": 0.1, "learning_rate": 0.0003, "leak": 0.0003,
 //!   "weight_bound": 10.0, "rule": { "rule": "gradient", "steps": 1 }, "normalize": false,
-//!   "bounding": { "kind": "sigma" }, "bias": { "rate": 0.05, "bound": 0.8 },
+//!   "bounding": { "kind": "sigma" }, "bias": { "rate": 0.5, "bound": 0.8 },
 //!   "scales": null, "beyond_range": "linear" }
 //! ```
 //! `weight_bound` may be `"inf"` or `null` (no bound; JSON has no infinity).
@@ -18,8 +18,10 @@
 //! (the feed-forward and the adaptive bias on), and the fields of `feedforward` and `bias`
 //! not given keep that learner's defaults, as `--ff-*` and `--bias-*` do;
 //! `"feedforward": {"acceleration_rate", "velocity_rate", "preview_s", "leak",
-//! "weight_bound"}` is `--ff-acceleration-rate`, `--ff-velocity-rate`, `--ff-preview`,
-//! `--ff-leak` and `--ff-weight-bound`, and is refused with the paper's learner, as the CLI
+//! "weight_bound", "drag_bound", "velocity_still_m_s", "velocity_small_m"}` is
+//! `--ff-acceleration-rate`, `--ff-velocity-rate`, `--ff-preview`, `--ff-leak`,
+//! `--ff-weight-bound`, `--ff-drag-bound`, `--ff-velocity-still-m-s` and
+//! `--ff-velocity-small-m` (`null`: none), and is refused with the paper's learner, as the CLI
 //! refuses those options.
 //!
 //! [`axis_setups`] reads a model file's per-axis control facts (sign, command limit, fuzzy

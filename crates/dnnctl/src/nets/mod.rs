@@ -144,7 +144,7 @@ pub struct LearnerArgs {
     #[serde(serialize_with = "serialize_ff_acceleration_rate")]
     pub ff_acceleration_rate: Option<f64>,
     /// With --learner ff: LMS rate of the reference-velocity feature's weight, 0 to 10
-    /// [default: 0].
+    /// [default: 0.002].
     #[arg(long)]
     #[serde(serialize_with = "serialize_ff_velocity_rate")]
     pub ff_velocity_rate: Option<f64>,
@@ -163,6 +163,22 @@ pub struct LearnerArgs {
     #[arg(long)]
     #[serde(serialize_with = "serialize_ff_weight_bound")]
     pub ff_weight_bound: Option<f64>,
+    /// With --learner ff: the velocity weight held to the drag's side, from 0 to this tilt
+    /// per m/s (rad s/m), > 0 [default: none, either side within --ff-weight-bound]
+    #[arg(long)]
+    #[serde(serialize_with = "serialize_ff_drag_bound")]
+    pub ff_drag_bound: Option<f64>,
+    /// With --learner ff: the velocity weight learns from each step's correction weighted by
+    /// `1 / (1 + (edot / S)^2)`, `edot` the error's rate: S in m/s, in (0, 100] [default:
+    /// none, no weighting]
+    #[arg(long)]
+    #[serde(serialize_with = "serialize_ff_velocity_still")]
+    pub ff_velocity_still_m_s: Option<f64>,
+    /// With --learner ff: the velocity weight learns from each step's correction weighted by
+    /// `1 / (1 + (e / S)^2)`, `e` the error: S in m, in (0, 100] [default: 0.04]
+    #[arg(long)]
+    #[serde(serialize_with = "serialize_ff_velocity_small")]
+    pub ff_velocity_small_m: Option<f64>,
     /// How the leak and the bound act on the net's weights: sigma (the leak on every weight's
     /// distance from DNN0), dead-zone (the leak on the distance beyond --dead-zone only),
     /// e-modification (the leak scaled by the error over its fuzzy scale, at most 1) or
@@ -277,6 +293,19 @@ serialize_ff!(serialize_ff_preview, preview_s);
 serialize_ff!(serialize_ff_leak, leak);
 serialize_ff!(serialize_ff_weight_bound, weight_bound);
 
+/// The `serialize_with` of an optional `--ff-*` option: the value in use, given or the
+/// default (null: none).
+macro_rules! serialize_ff_option {
+    ($name:ident, $field:ident) => {
+        fn $name<S: Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+            v.or(FeedForwardConfig::default().$field).serialize(s)
+        }
+    };
+}
+serialize_ff_option!(serialize_ff_drag_bound, drag_bound);
+serialize_ff_option!(serialize_ff_velocity_still, velocity_still_m_s);
+serialize_ff_option!(serialize_ff_velocity_small, velocity_small_m);
+
 impl LearnerArgs {
     /// The learner in use: `--learner`, or the paper's.
     pub fn learner(&self) -> Learner {
@@ -291,6 +320,9 @@ impl LearnerArgs {
             ("--ff-preview", self.ff_preview),
             ("--ff-leak", self.ff_leak),
             ("--ff-weight-bound", self.ff_weight_bound),
+            ("--ff-drag-bound", self.ff_drag_bound),
+            ("--ff-velocity-still-m-s", self.ff_velocity_still_m_s),
+            ("--ff-velocity-small-m", self.ff_velocity_small_m),
         ]
         .into_iter()
         .filter_map(|(flag, v)| v.map(|v| format!("{flag} {v}")))
@@ -373,6 +405,9 @@ impl LearnerArgs {
             preview_s: self.ff_preview.unwrap_or(d.preview_s),
             leak: self.ff_leak.unwrap_or(d.leak),
             weight_bound: self.ff_weight_bound.unwrap_or(d.weight_bound),
+            drag_bound: self.ff_drag_bound.or(d.drag_bound),
+            velocity_still_m_s: self.ff_velocity_still_m_s.or(d.velocity_still_m_s),
+            velocity_small_m: self.ff_velocity_small_m.or(d.velocity_small_m),
         };
         let defaults = match self.learner() {
             Learner::Paper => LearnerConfig::default(),
@@ -477,121 +512,4 @@ impl LearnerArgs {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use clap::Parser;
-    use serde_json::{json, Value};
-
-    #[derive(Parser)]
-    struct Cli {
-        #[command(flatten)]
-        learner: LearnerArgs,
-    }
-
-    fn cli(flags: &str) -> Settings {
-        let args = std::iter::once("dnnctl").chain(flags.split_whitespace());
-        Cli::parse_from(args).learner.settings().unwrap()
-    }
-
-    /// The C ABI's and the Python module's settings JSON (`Settings::from_json`) take every
-    /// `--learner ff` option under its name with the CLI's defaults: one option at a time
-    /// (the others at their defaults) and all together.
-    #[test]
-    fn the_settings_json_is_the_ff_learners_flags() {
-        let pairs = [
-            ("", "{}"),
-            ("--learner ff", r#"{"learner": "ff"}"#),
-            (
-                "--learner ff --ff-acceleration-rate 0.3",
-                r#"{"learner": "ff", "feedforward": {"acceleration_rate": 0.3}}"#,
-            ),
-            (
-                "--learner ff --ff-velocity-rate 0.1",
-                r#"{"learner": "ff", "feedforward": {"velocity_rate": 0.1}}"#,
-            ),
-            (
-                "--learner ff --ff-preview 0.25",
-                r#"{"learner": "ff", "feedforward": {"preview_s": 0.25}}"#,
-            ),
-            (
-                "--learner ff --ff-leak 0.001",
-                r#"{"learner": "ff", "feedforward": {"leak": 0.001}}"#,
-            ),
-            (
-                "--learner ff --ff-weight-bound 1.5",
-                r#"{"learner": "ff", "feedforward": {"weight_bound": 1.5}}"#,
-            ),
-            (
-                "--learner ff --bias-rate 0.1",
-                r#"{"learner": "ff", "bias": {"rate": 0.1}}"#,
-            ),
-            (
-                "--learner ff --bias-bound 0.5 --bias-axes all",
-                r#"{"learner": "ff", "bias": {"bound": 0.5, "axes": "all"}}"#,
-            ),
-            (
-                "--learner ff --bias-smoothing-steps 10",
-                r#"{"learner": "ff", "bias": {"smoothing_steps": 10}}"#,
-            ),
-            (
-                "--learner ff --bounding dead-zone --dead-zone 0.5",
-                r#"{"learner": "ff", "bounding": {"kind": "dead_zone", "radius": 0.5}}"#,
-            ),
-            (
-                "--learner ff --bounding e-modification --alpha 0.2 --leak 0.001",
-                r#"{"learner": "ff", "bounding": {"kind": "e_modification"}, "alpha": 0.2,
-                    "leak": 0.001}"#,
-            ),
-            (
-                "--learner ff --update quasi-newton --window 5 --scales 0.3,0.7 \
-                 --beyond-range clamp --normalize false --weight-bound inf",
-                r#"{"learner": "ff", "rule": {"rule": "quasi_newton", "window": 5},
-                    "scales": [0.3, 0.7], "beyond_range": "clamp", "normalize": false,
-                    "weight_bound": "inf"}"#,
-            ),
-        ];
-        for (flags, json) in pairs {
-            assert_eq!(cli(flags), Settings::from_json(json).unwrap(), "{flags}");
-        }
-    }
-
-    fn options_in_use(args: &[&str]) -> Value {
-        let argv = std::iter::once("evaluate").chain(args.iter().copied());
-        Cli::try_parse_from(argv)
-            .unwrap()
-            .learner
-            .options_in_use()
-            .unwrap()
-    }
-
-    #[test]
-    fn the_report_shows_the_bias_and_bounding_in_use_given_or_not() {
-        let paper = options_in_use(&[]);
-        assert_eq!(paper["bounding"], "sigma");
-        assert!(paper["bias_rate"].is_null() && paper["dead_zone"].is_null());
-
-        let bias = LearnerConfig::beyond_paper().bias.unwrap();
-        let ff = options_in_use(&["--learner", "ff"]);
-        assert_eq!(ff["bias_rate"], json!(bias.rate));
-        assert_eq!(ff["bias_bound"], json!(bias.bound));
-        assert_eq!(ff["bias_smoothing_steps"], json!(bias.smoothing_steps));
-        assert!(ff["bias_axes"].is_string() && ff["bounding"].is_string());
-
-        let given = options_in_use(&[
-            "--learner",
-            "ff",
-            "--bounding",
-            "dead-zone",
-            "--dead-zone",
-            "0.5",
-            "--bias-axes",
-            "all",
-            "--bias-rate",
-            "0.25",
-        ]);
-        assert_eq!(given["bounding"], "dead-zone");
-        assert_eq!(given["dead_zone"], json!(0.5));
-        assert_eq!(given["bias_axes"], "all");
-        assert_eq!(given["bias_rate"], json!(0.25));
-    }
-}
+mod tests;
