@@ -114,11 +114,23 @@ impl BiasConfig {
     /// The weight of a step's correction at error rate `edot_m_s` (see
     /// [`BiasConfig::tilt_still_m_s`]); 1 without the gate.
     pub fn weight(&self, edot_m_s: f64) -> f64 {
-        match self.tilt_still_m_s {
-            Some(s) => 1.0 / (1.0 + (edot_m_s / s).powi(2)),
-            None => 1.0,
-        }
+        gate_weight(self.tilt_still_m_s, edot_m_s)
     }
+}
+
+/// The weight `1 / (1 + (x / s)^2)` a gate of scale `s` gives a step at `x` (an error or its
+/// rate); 1 without a gate. The bias's tilt gate and the feed-forward's velocity gates.
+pub(crate) fn gate_weight(scale: Option<f64>, x: f64) -> f64 {
+    match scale {
+        Some(s) => 1.0 / (1.0 + (x / s).powi(2)),
+        None => 1.0,
+    }
+}
+
+/// Whether `s` is a gate scale [`gate_weight`] takes: greater than 0 and at most
+/// [`MAX_STILL_M_S`] (in m/s or m, as the gate's input).
+pub(crate) fn gate_scale_in_range(s: f64) -> bool {
+    s > 0.0 && s <= MAX_STILL_M_S
 }
 
 /// Longest running mean of the bias, in control steps (10,000: 100 s at 100 Hz).

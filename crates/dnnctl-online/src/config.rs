@@ -7,6 +7,7 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
+use crate::bias::gate_scale_in_range;
 pub use crate::bias::{BiasConfig, MAX_BIAS_RATE, MAX_SMOOTHING_STEPS, MAX_STILL_M_S};
 pub use crate::feedforward::{FeedForwardConfig, MAX_FEEDFORWARD_RATE, MAX_PREVIEW_S};
 
@@ -295,11 +296,10 @@ impl LearnerConfig {
             if let Some(d) = ff.drag_bound.filter(|d| !(d.is_finite() && *d > 0.0)) {
                 return Err(LearnerConfigError::FfDragBound(d));
             }
-            let still_ok = |s: &f64| *s > 0.0 && *s <= crate::bias::MAX_STILL_M_S;
-            if let Some(s) = ff.velocity_still_m_s.filter(|s| !still_ok(s)) {
+            if let Some(s) = ff.velocity_still_m_s.filter(|s| !gate_scale_in_range(*s)) {
                 return Err(LearnerConfigError::FfVelocityStill(s));
             }
-            if let Some(s) = ff.velocity_small_m.filter(|s| !still_ok(s)) {
+            if let Some(s) = ff.velocity_small_m.filter(|s| !gate_scale_in_range(*s)) {
                 return Err(LearnerConfigError::FfVelocitySmall(s));
             }
         }
@@ -338,10 +338,7 @@ impl LearnerConfig {
             if let Some(r) = b.tilt_rate.filter(|r| !(0.0..=MAX_BIAS_RATE).contains(r)) {
                 return Err(LearnerConfigError::BiasTiltRate(r));
             }
-            if let Some(s) = b
-                .tilt_still_m_s
-                .filter(|s| !(*s > 0.0 && *s <= MAX_STILL_M_S))
-            {
+            if let Some(s) = b.tilt_still_m_s.filter(|s| !gate_scale_in_range(*s)) {
                 return Err(LearnerConfigError::BiasTiltStill(s));
             }
         }

@@ -32,6 +32,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::bias::gate_weight;
+
 /// Number of feed-forward features per axis: reference acceleration, reference velocity.
 pub const FEATURES: usize = 2;
 
@@ -189,9 +191,8 @@ impl FeedForward {
         edot_m_s: f64,
     ) {
         let c = &self.config;
-        let gate =
-            |scale: Option<f64>, x: f64| scale.map_or(1.0, |s| 1.0 / (1.0 + (x / s).powi(2)));
-        let weight = gate(c.velocity_still_m_s, edot_m_s) * gate(c.velocity_small_m, e_m);
+        let weight =
+            gate_weight(c.velocity_still_m_s, edot_m_s) * gate_weight(c.velocity_small_m, e_m);
         let rates = [c.acceleration_rate, c.velocity_rate * weight];
         for i in 0..FEATURES {
             let w = self.weights[i] + rates[i] * du_fraction * features[i];
