@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use dnnctl_lab::NetControllers;
+use dnnctl_online::controller::ReferenceAhead;
 use dnnctl_online::Settings;
 use dnnctl_sim::controller::{Controller, Observation};
 use dnnctl_sim::paper::CENTRE_M;
@@ -99,14 +100,17 @@ fn the_python_module_commands_what_shadow_mode_and_evaluate_ff_did_bit_for_bit()
 struct Recorder<'t> {
     inner: dnnctl_lab::nets::NetController<'t>,
     trajectory: &'t BuiltIn,
-    preview_s: f64,
+    settings: Settings,
     rows: Vec<String>,
 }
 
 impl Controller for Recorder<'_> {
     fn command(&mut self, obs: &Observation) -> [f64; 3] {
         let u = self.inner.command(obs);
-        let ahead = self.trajectory.sample(obs.t_s + self.preview_s);
+        let ahead = ReferenceAhead::read(&self.settings, obs.t_s, |t_s| {
+            let sample = self.trajectory.sample(t_s);
+            (sample.velocity_m_s, sample.acceleration_m_s2)
+        });
         let e = &obs.estimate;
         let r = &obs.reference;
         let mut row: Vec<f64> = [e.position_m, e.velocity_m_s].concat();
@@ -133,7 +137,7 @@ pub(crate) fn flight_csv(
     base: &SimConfig,
     out: &Path,
 ) {
-    let nets = NetControllers::load(model, settings).unwrap();
+    let nets = NetControllers::load(model, settings.clone()).unwrap();
     let shape = Shape::Circle {
         radius_m: 1.0,
         speed_m_s: 1.0,
@@ -152,7 +156,7 @@ pub(crate) fn flight_csv(
     let mut rec = Recorder {
         inner,
         trajectory: &trajectory,
-        preview_s: 0.15,
+        settings,
         rows: vec!["p,v,yaw,rp,rv,av,aa,u".into()],
     };
     simulate(&config, &trajectory, &mut rec, &mut |_| {}).unwrap();

@@ -40,6 +40,7 @@ for mode, path in (("frozen", frozen_csv), ("online", online_csv)):
     assert len(table) > 1000, f"{path}: {len(table)} steps"
     ctl = dnnctl.OnlineController(model, learner="ff", mode=mode)
     assert ctl.preview_s == 0.15, ctl.preview_s
+    assert ctl.acceleration_window_s == 0.6, ctl.acceleration_window_s
     t0 = time.perf_counter()
     bad = fly(ctl, table)
     per_step_us[mode] = (time.perf_counter() - t0) / len(table) * 1e6
@@ -78,5 +79,7 @@ raises("feedforward.preview_s 5 is out of range", lambda: dnnctl.OnlineControlle
 raises('give "learner": "ff"', lambda: dnnctl.OnlineController(model, feedforward={"leak": 0.1}))
 raises("unknown field `gain`", lambda: dnnctl.OnlineController(model, learner="ff", feedforward={"gain": 1}))
 assert dnnctl.OnlineController(model).preview_s == 0.0
+assert dnnctl.OnlineController(model).acceleration_window_s == 0.0
+raises("feedforward.acceleration_window_s 0 is out of range", lambda: dnnctl.OnlineController(model, learner="ff", feedforward={"acceleration_window_s": 0}))
 # The time of one step_ahead with the CSV row's conversion to lists (not asserted).
 print(json.dumps({"ff_steps": steps, "checked": ["frozen", "online"], "step_ahead_us": per_step_us}))

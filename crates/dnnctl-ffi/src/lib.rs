@@ -22,7 +22,8 @@ pub mod station;
 pub mod step;
 
 pub use step::{
-    dnnctl_preview_s, dnnctl_step, dnnctl_step_ahead, dnnctl_step_errors, dnnctl_step_errors_ahead,
+    dnnctl_acceleration_window_s, dnnctl_preview_s, dnnctl_step, dnnctl_step_ahead,
+    dnnctl_step_errors, dnnctl_step_errors_ahead,
 };
 
 use std::cell::RefCell;
@@ -286,7 +287,8 @@ unsafe fn write_step(out: *mut DnnctlStep, step: Step) {
 /// null (the model's), "beyond_range": "linear" | "clamp" | "extrapolate", "learner":
 /// "paper" | "ff", "feedforward": {"acceleration_rate": 0.2, "velocity_rate": 0.002,
 /// "preview_s": 0.15, "leak": 0, "weight_bound": 2, "velocity_small_m": 0.04,
-/// "drag_bound": null, "velocity_still_m_s": null} (with "ff" only), "bias": {...},
+/// "acceleration_window_s": 0.6, "drag_bound": null, "velocity_still_m_s": null} (with "ff"
+/// only), "bias": {...},
 /// "bounding": {...}}` (the options of `dnnctl evaluate`; docs/controller.md). With
 /// `"learner": "ff"` the online controller steps by `dnnctl_step_ahead`.
 /// The key `"control_rate_hz"`: the rate the caller steps the controller at,

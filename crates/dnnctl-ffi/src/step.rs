@@ -156,8 +156,33 @@ pub unsafe extern "C" fn dnnctl_preview_s(
     })
 }
 
+/// The window the acceleration ahead is the mean over, s: the settings'
+/// `feedforward.acceleration_window_s` (0.6 s by default with `"learner": "ff"`), 0 when the
+/// acceleration is sampled at `t + preview_s` or the learner has no feed-forward. With a
+/// window `w`, pass `dnnctl_step_ahead` the acceleration `(v(t + preview_s + w/2) - v(t +
+/// preview_s - w/2)) / w` from the trajectory's velocities: a square's corner, a jump of the
+/// velocity, is then a pulse the feed-forward learns to pay in advance.
+///
+/// # Safety
+/// `h` must be a live handle and `window_s` point to a writable double.
+#[no_mangle]
+pub unsafe extern "C" fn dnnctl_acceleration_window_s(
+    h: *mut DnnctlController,
+    window_s: *mut f64,
+) -> DnnctlStatus {
+    guard(|| {
+        if window_s.is_null() {
+            return fail(DnnctlStatus::NullPointer, "window_s is NULL");
+        }
+        let w = with(h, |ctl| Ok(ctl.settings().acceleration_window_s()))?;
+        *window_s = w.unwrap_or(0.0);
+        Ok(())
+    })
+}
+
 /// One control step with the reference ahead: as `dnnctl_step`, plus the reference's
-/// velocity (m/s) and acceleration (m/s^2) at `t + preview_s` (`dnnctl_preview_s`), world
+/// velocity (m/s) and acceleration (m/s^2) at `t + preview_s` (`dnnctl_preview_s`; the
+/// acceleration the mean over `dnnctl_acceleration_window_s` when that is not 0), world
 /// frame like the other inputs (rotated into the measured heading here), 3 doubles each,
 /// required. The step of the learner beyond the paper (`"learner": "ff"`, `dnnctl evaluate
 /// --learner ff`); every other learner ignores the reference ahead, so a loop may always call

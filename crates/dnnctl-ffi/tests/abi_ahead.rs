@@ -63,11 +63,25 @@ struct AbiFlight {
 /// Flies the circle with `ctl` through the ABI as a node does (see the module docs).
 fn fly_through_the_abi(ctl: *mut DnnctlController) -> AbiFlight {
     unsafe {
-        let mut preview_s = f64::NAN;
+        let (mut preview_s, mut window_s) = (f64::NAN, f64::NAN);
         assert_eq!(dnnctl_preview_s(ctl, &mut preview_s), DnnctlStatus::Ok);
+        assert_eq!(
+            dnnctl_acceleration_window_s(ctl, &mut window_s),
+            DnnctlStatus::Ok
+        );
         let mut flight = node_loop::fly_as_a_node(CIRCLE, DURATION_S, SEED, |tick| {
             let now = node_loop::sample(tick.trajectory, tick.t_s);
-            let ahead = node_loop::sample(tick.trajectory, tick.t_s + preview_s);
+            let mut ahead = node_loop::sample(tick.trajectory, tick.t_s + preview_s);
+            if window_s > 0.0 {
+                // The mean acceleration over the window, from the velocities at its ends.
+                let t_s = tick.t_s + preview_s;
+                let early = node_loop::sample(tick.trajectory, t_s - window_s / 2.0);
+                let late = node_loop::sample(tick.trajectory, t_s + window_s / 2.0);
+                for i in 0..3 {
+                    ahead.acceleration_m_s2[i] =
+                        (late.velocity_m_s[i] - early.velocity_m_s[i]) / window_s;
+                }
+            }
             let mut out = DnnctlStep::default();
             let s = dnnctl_step_ahead(
                 ctl,
@@ -220,6 +234,12 @@ fn every_learner_takes_the_step_ahead() {
         unsafe {
             assert_eq!(dnnctl_preview_s(a, &mut preview_s), DnnctlStatus::Ok);
             assert_eq!(preview_s, 0.0);
+            let mut window_s = f64::NAN;
+            assert_eq!(
+                dnnctl_acceleration_window_s(a, &mut window_s),
+                DnnctlStatus::Ok
+            );
+            assert_eq!(window_s, 0.0);
             for (k, (e, de)) in common::errors_120s().iter().take(500).enumerate() {
                 let (p, v, zero) = ([0.0; 3], [0.0; 3], [0.0; 3]);
                 let r = [e[0], e[1], e[2]];
@@ -360,6 +380,14 @@ fn bad_reference_inputs_are_refused_and_change_nothing() {
         let mut preview_s = 0.0;
         assert_eq!(
             dnnctl_preview_s(null_mut(), &mut preview_s),
+            DnnctlStatus::NullPointer
+        );
+        assert_eq!(
+            dnnctl_acceleration_window_s(ctl, null_mut()),
+            DnnctlStatus::NullPointer
+        );
+        assert_eq!(
+            dnnctl_acceleration_window_s(null_mut(), &mut preview_s),
             DnnctlStatus::NullPointer
         );
         // Nothing changed: the next good step is a fresh controller's first.

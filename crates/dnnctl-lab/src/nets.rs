@@ -98,7 +98,7 @@ impl NetControllers {
     /// ahead of each step (a planned trajectory is known in advance).
     pub fn online<'t>(&self, trajectory: &'t dyn Trajectory) -> NetController<'t> {
         let inner = self.controller(true);
-        let preview = inner.settings().preview_s().map(|p| (trajectory, p));
+        let preview = inner.settings().preview_s().map(|_| trajectory);
         NetController::new(inner, preview)
     }
 
@@ -128,16 +128,16 @@ impl NetControllers {
 }
 
 /// A net controller for the simulator: the observation's errors in, commands out; with the
-/// feed-forward learner also the trajectory it flies and how far ahead to read it, s.
+/// feed-forward learner also the trajectory it flies, read ahead as its settings say.
 pub struct NetController<'t> {
     inner: dnnctl_online::NetController,
-    preview: Option<(&'t dyn Trajectory, f64)>,
+    preview: Option<&'t dyn Trajectory>,
 }
 
 impl<'t> NetController<'t> {
     fn new(
         inner: dnnctl_online::NetController,
-        preview: Option<(&'t dyn Trajectory, f64)>,
+        preview: Option<&'t dyn Trajectory>,
     ) -> NetController<'t> {
         NetController { inner, preview }
     }
@@ -181,17 +181,16 @@ impl<'t> NetController<'t> {
 
 impl Controller for NetController<'_> {
     fn command(&mut self, obs: &Observation) -> [f64; 3] {
-        let Some((trajectory, preview_s)) = self.preview else {
+        let Some(trajectory) = self.preview else {
             return self
                 .inner
                 .step_errors(&obs.error_m, &obs.error_rate_m_s)
                 .commands;
         };
-        let sample = trajectory.sample(obs.t_s + preview_s);
-        let ahead = ReferenceAhead {
-            velocity_m_s: sample.velocity_m_s,
-            acceleration_m_s2: sample.acceleration_m_s2,
-        };
+        let ahead = ReferenceAhead::read(self.inner.settings(), obs.t_s, |t_s| {
+            let sample = trajectory.sample(t_s);
+            (sample.velocity_m_s, sample.acceleration_m_s2)
+        });
         let heading = ahead.in_heading(obs.estimate.euler_rad[2]);
         self.inner
             .step_errors_ahead(&obs.error_m, &obs.error_rate_m_s, &heading)

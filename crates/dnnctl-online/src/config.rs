@@ -128,6 +128,7 @@ pub enum LearnerConfigError {
     FfDragBound(f64),
     FfVelocityStill(f64),
     FfVelocitySmall(f64),
+    FfAccelerationWindow(f64),
     DeadZone(f64),
     /// Projection with an infinite `weight_bound`: nothing to project onto.
     ProjectionBound(f64),
@@ -156,6 +157,7 @@ impl LearnerConfigError {
             LearnerConfigError::FfDragBound(_) => "ff_drag_bound",
             LearnerConfigError::FfVelocityStill(_) => "ff_velocity_still_m_s",
             LearnerConfigError::FfVelocitySmall(_) => "ff_velocity_small_m",
+            LearnerConfigError::FfAccelerationWindow(_) => "ff_acceleration_window_s",
             LearnerConfigError::DeadZone(_) => "dead_zone",
             LearnerConfigError::ProjectionBound(_) => "weight_bound",
             LearnerConfigError::BiasRate(_) => "bias_rate",
@@ -203,6 +205,7 @@ impl LearnerConfigError {
                 "greater than 0 and at most 100 m/s"
             }
             LearnerConfigError::FfVelocitySmall(_) => "greater than 0 and at most 100 m",
+            LearnerConfigError::FfAccelerationWindow(_) => "greater than 0 and at most 2 s",
         }
     }
 
@@ -221,6 +224,7 @@ impl LearnerConfigError {
             | LearnerConfigError::FfDragBound(v)
             | LearnerConfigError::FfVelocityStill(v)
             | LearnerConfigError::FfVelocitySmall(v)
+            | LearnerConfigError::FfAccelerationWindow(v)
             | LearnerConfigError::DeadZone(v)
             | LearnerConfigError::ProjectionBound(v)
             | LearnerConfigError::BiasRate(v)
@@ -301,6 +305,12 @@ impl LearnerConfig {
             }
             if let Some(s) = ff.velocity_small_m.filter(|s| !gate_scale_in_range(*s)) {
                 return Err(LearnerConfigError::FfVelocitySmall(s));
+            }
+            if let Some(w) = ff
+                .acceleration_window_s
+                .filter(|w| !(*w > 0.0 && *w <= MAX_PREVIEW_S))
+            {
+                return Err(LearnerConfigError::FfAccelerationWindow(w));
             }
         }
         match self.rule {
@@ -526,6 +536,20 @@ mod tests {
                     ..f()
                 }),
                 "ff_velocity_small_m",
+            ),
+            (
+                ff(FeedForwardConfig {
+                    acceleration_window_s: Some(0.0),
+                    ..f()
+                }),
+                "ff_acceleration_window_s",
+            ),
+            (
+                ff(FeedForwardConfig {
+                    acceleration_window_s: Some(2.5),
+                    ..f()
+                }),
+                "ff_acceleration_window_s",
             ),
         ];
         assert_eq!(ff(f()).validate(), Ok(()));

@@ -45,7 +45,8 @@ pub struct Reference {
 /// its velocity and acceleration [`Settings::preview_s`] after the step's time, world frame
 /// (z up) in [`NetController::step_ahead`], heading frame in
 /// [`NetController::step_errors_ahead`]. A planned trajectory is known ahead: sample it at
-/// `t + preview_s` as at `t`.
+/// `t + preview_s` as at `t`; with [`Settings::acceleration_window_s`] the acceleration is
+/// the mean over that window ([`ReferenceAhead::read`] does both).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ReferenceAhead {
     pub velocity_m_s: [f64; 3],
@@ -53,6 +54,31 @@ pub struct ReferenceAhead {
 }
 
 impl ReferenceAhead {
+    /// The reference ahead of time `t_s` as `settings` read it from a planned trajectory
+    /// whose velocity (m/s) and acceleration (m/s^2) at a time are `at(time_s)`: both at
+    /// `t_s + preview_s`, the acceleration instead the mean over the window when one is set
+    /// ([`crate::feedforward::mean_acceleration`]).
+    pub fn read(
+        settings: &Settings,
+        t_s: f64,
+        at: impl Fn(f64) -> ([f64; 3], [f64; 3]),
+    ) -> ReferenceAhead {
+        let ahead_s = t_s + settings.preview_s().unwrap_or(0.0);
+        let (velocity_m_s, sampled_m_s2) = at(ahead_s);
+        let acceleration_m_s2 = match settings.acceleration_window_s() {
+            Some(w) => crate::feedforward::mean_acceleration(
+                at(ahead_s - w / 2.0).0,
+                at(ahead_s + w / 2.0).0,
+                w,
+            ),
+            None => sampled_m_s2,
+        };
+        ReferenceAhead {
+            velocity_m_s,
+            acceleration_m_s2,
+        }
+    }
+
     /// Rotated into the heading `yaw_rad` (the measured one, as the errors are).
     pub fn in_heading(&self, yaw_rad: f64) -> ReferenceAhead {
         ReferenceAhead {

@@ -6,7 +6,10 @@
 //! axis adds a linear term `w . f` to the net's command, with features `f` from the reference
 //! ahead of now, `f = [a*(t + preview) / g, v*(t + preview) / (1 m/s)]` (the reference's
 //! acceleration and velocity along the axis, in the heading frame, supplied by the caller in
-//! [`crate::learner::StepInput`]). The weights `w` start at zero, so at the start the command
+//! [`crate::learner::StepInput`]). By default the acceleration is the reference's mean over a
+//! window centred there ([`FeedForwardConfig::acceleration_window_s`]): a square's corner, a
+//! jump of the velocity that a sample of the acceleration never sees, becomes a pulse the
+//! weight can pay in advance. The weights `w` start at zero, so at the start the command
 //! is DNN0's exactly; every step they move by least mean squares towards the same correction
 //! `du` the net is updated with: `w <- w + rate * (du / limit) * f`, then
 //! `w <- w - leak * w`, each weight kept within `weight_bound`. Where the feedback has to
@@ -76,6 +79,21 @@ pub struct FeedForwardConfig {
     /// steady, a square's corner leaves a large one. `None`: no weighting.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub velocity_small_m: Option<f64>,
+    /// With a value `w`, in (0, 2] s, the acceleration feature is the reference's mean
+    /// acceleration over `w` centred `preview_s` ahead: `(v(t + preview_s + w/2) - v(t +
+    /// preview_s - w/2)) / w` ([`mean_acceleration`]). A smooth reference's acceleration is
+    /// nearly unchanged by it; a velocity jump (a square's corner) is a pulse of width `w`.
+    /// `None`: the acceleration sampled at `t + preview_s`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub acceleration_window_s: Option<f64>,
+}
+
+/// The reference's mean acceleration over `window_s` from its velocities at the window's
+/// ends, m/s^2 per axis: what the caller passes as the acceleration ahead when
+/// [`FeedForwardConfig::acceleration_window_s`] is set (`early` sampled at `t + preview_s -
+/// window_s / 2`, `late` at `t + preview_s + window_s / 2`).
+pub fn mean_acceleration(early_m_s: [f64; 3], late_m_s: [f64; 3], window_s: f64) -> [f64; 3] {
+    [0, 1, 2].map(|i| (late_m_s[i] - early_m_s[i]) / window_s)
 }
 
 impl Default for FeedForwardConfig {
@@ -89,9 +107,18 @@ impl Default for FeedForwardConfig {
             drag_bound: None,
             velocity_still_m_s: None,
             velocity_small_m: Some(DEFAULT_VELOCITY_SMALL_M),
+            acceleration_window_s: Some(DEFAULT_ACCELERATION_WINDOW_S),
         }
     }
 }
+
+/// The default [`FeedForwardConfig::acceleration_window_s`], s. Why: with the acceleration
+/// sampled, the square had nothing to learn (its acceleration is zero but at the corners) and
+/// flew 0.226 m in its second minute (DNN0 seeds 0-4); over windows of 0.2 / 0.4 / 0.5 / 0.6
+/// / 0.7 / 0.8 s it flew 0.205 / 0.120 / 0.066 / 0.072 / 0.090 / 0.104 m (first minute 0.231
+/// / 0.175 / 0.142 / 0.119 / 0.110 / 0.111), the circles unchanged (0.016 / 0.040 m); 0.6 is
+/// the best whole flight (`docs/experiments.md`, issue 22, the square's corners).
+pub const DEFAULT_ACCELERATION_WINDOW_S: f64 = 0.6;
 
 /// The default LMS rate of the velocity feature, a hundredth of the acceleration's. Why: the
 /// feature is 10-20 times as large (1-2 m/s against `a / g` = 0.1-0.4 on the test set) and

@@ -18,10 +18,11 @@
 //! (the feed-forward and the adaptive bias on), and the fields of `feedforward` and `bias`
 //! not given keep that learner's defaults, as `--ff-*` and `--bias-*` do;
 //! `"feedforward": {"acceleration_rate", "velocity_rate", "preview_s", "leak",
-//! "weight_bound", "drag_bound", "velocity_still_m_s", "velocity_small_m"}` is
-//! `--ff-acceleration-rate`, `--ff-velocity-rate`, `--ff-preview`, `--ff-leak`,
-//! `--ff-weight-bound`, `--ff-drag-bound`, `--ff-velocity-still-m-s` and
-//! `--ff-velocity-small-m` (`null`: none), and is refused with the paper's learner, as the CLI
+//! "weight_bound", "drag_bound", "velocity_still_m_s", "velocity_small_m",
+//! "acceleration_window_s"}` is `--ff-acceleration-rate`, `--ff-velocity-rate`,
+//! `--ff-preview`, `--ff-leak`, `--ff-weight-bound`, `--ff-drag-bound`,
+//! `--ff-velocity-still-m-s`, `--ff-velocity-small-m` and `--ff-acceleration-window-s`
+//! (`null`: none), and is refused with the paper's learner, as the CLI
 //! refuses those options.
 //!
 //! [`axis_setups`] reads a model file's per-axis control facts (sign, command limit, fuzzy
@@ -287,6 +288,15 @@ impl Settings {
     /// reads no reference.
     pub fn preview_s(&self) -> Option<f64> {
         self.learner.feedforward.map(|ff| ff.preview_s)
+    }
+
+    /// The window the acceleration ahead is the mean over, s (see
+    /// [`crate::FeedForwardConfig::acceleration_window_s`]): `None` without the feed-forward
+    /// or when the acceleration is sampled.
+    pub fn acceleration_window_s(&self) -> Option<f64> {
+        self.learner
+            .feedforward
+            .and_then(|ff| ff.acceleration_window_s)
     }
 
     /// The JSON keys of the settings, in order.

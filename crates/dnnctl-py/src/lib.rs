@@ -170,7 +170,8 @@ impl OnlineController {
     }
 
     /// One step with the reference ahead: as `step`, plus the reference's velocity and
-    /// acceleration at t + `preview_s`, world frame (the ff learner's step; every learner
+    /// acceleration at t + `preview_s` (the mean over `acceleration_window_s` when that is
+    /// not 0), world frame (the ff learner's step; every learner
     /// takes it).
     #[allow(clippy::too_many_arguments)]
     fn step_ahead(
@@ -318,6 +319,14 @@ impl OnlineController {
     #[getter]
     fn preview_s(&self) -> f64 {
         self.inner.settings().preview_s().unwrap_or(0.0)
+    }
+
+    /// The window the acceleration ahead is the mean over, s (0: sampled at t +
+    /// `preview_s`): with `w`, pass `step_ahead` `(v(t + preview_s + w/2) - v(t + preview_s
+    /// - w/2)) / w` from the trajectory's velocities.
+    #[getter]
+    fn acceleration_window_s(&self) -> f64 {
+        self.inner.settings().acceleration_window_s().unwrap_or(0.0)
     }
 
     /// Largest distance of a weight from DNN0's.

@@ -62,6 +62,7 @@ ControlLoop::ControlLoop(const Config& config) : config_(config), mode_(config.m
       check(dnnctl_trajectory_from_file(config.reference_file.c_str(), &trajectory_),
             "reference_file");
     check(dnnctl_preview_s(online_, &preview_s_), "settings");
+    check(dnnctl_acceleration_window_s(online_, &window_s_), "settings");
     if (preview_s_ > 0 && !trajectory_)
       throw std::runtime_error(
           "the settings' learner reads the reference " + std::to_string(preview_s_) +
@@ -123,9 +124,21 @@ StepResult ControlLoop::step(double now_s, double reference_t_s, const Reference
   if (trajectory_) {
     DnnctlReference r;
     have_ref = dnnctl_trajectory_sample(trajectory_, reference_t_s, &r) == DNNCTL_STATUS_OK;
+    const double ahead_t_s = reference_t_s + preview_s_;
     if (preview_s_ > 0)
-      have_ref = have_ref && dnnctl_trajectory_sample(trajectory_, reference_t_s + preview_s_,
-                                                      &ahead) == DNNCTL_STATUS_OK;
+      have_ref = have_ref &&
+                 dnnctl_trajectory_sample(trajectory_, ahead_t_s, &ahead) == DNNCTL_STATUS_OK;
+    if (preview_s_ > 0 && window_s_ > 0) {
+      // The mean acceleration over the window, from the velocities at its ends.
+      DnnctlReference early, late;
+      have_ref = have_ref &&
+                 dnnctl_trajectory_sample(trajectory_, ahead_t_s - window_s_ / 2, &early) ==
+                     DNNCTL_STATUS_OK &&
+                 dnnctl_trajectory_sample(trajectory_, ahead_t_s + window_s_ / 2, &late) ==
+                     DNNCTL_STATUS_OK;
+      for (int i = 0; i < 3; i++)
+        ahead.acceleration_m_s2[i] = (late.velocity_m_s[i] - early.velocity_m_s[i]) / window_s_;
+    }
     std::copy(r.position_m, r.position_m + 3, ref.position_m.begin());
     std::copy(r.velocity_m_s, r.velocity_m_s + 3, ref.velocity_m_s.begin());
   } else if (topic_ref) {

@@ -112,6 +112,8 @@ class ControlLoop {
   // paper's learner; the learner beyond the paper (settings "learner": "ff") steps by
   // dnnctl_step_ahead with the trajectory sampled that far ahead.
   double preview_s_ = 0;
+  // The window the acceleration ahead is the mean over, s (0: sampled at the preview).
+  double window_s_ = 0;
   Mode mode_;
   bool have_pose_ = false;
   bool stale_ = false;

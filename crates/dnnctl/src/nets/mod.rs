@@ -179,6 +179,12 @@ pub struct LearnerArgs {
     #[arg(long)]
     #[serde(serialize_with = "serialize_ff_velocity_small")]
     pub ff_velocity_small_m: Option<f64>,
+    /// With --learner ff: the acceleration feature is the reference's mean acceleration over
+    /// this window centred --ff-preview ahead, s, in (0, 2] (a square's corner is then a pulse
+    /// the feed-forward learns) [default: 0.6]
+    #[arg(long)]
+    #[serde(serialize_with = "serialize_ff_acceleration_window")]
+    pub ff_acceleration_window_s: Option<f64>,
     /// How the leak and the bound act on the net's weights: sigma (the leak on every weight's
     /// distance from DNN0), dead-zone (the leak on the distance beyond --dead-zone only),
     /// e-modification (the leak scaled by the error over its fuzzy scale, at most 1) or
@@ -305,6 +311,7 @@ macro_rules! serialize_ff_option {
 serialize_ff_option!(serialize_ff_drag_bound, drag_bound);
 serialize_ff_option!(serialize_ff_velocity_still, velocity_still_m_s);
 serialize_ff_option!(serialize_ff_velocity_small, velocity_small_m);
+serialize_ff_option!(serialize_ff_acceleration_window, acceleration_window_s);
 
 impl LearnerArgs {
     /// The learner in use: `--learner`, or the paper's.
@@ -323,6 +330,7 @@ impl LearnerArgs {
             ("--ff-drag-bound", self.ff_drag_bound),
             ("--ff-velocity-still-m-s", self.ff_velocity_still_m_s),
             ("--ff-velocity-small-m", self.ff_velocity_small_m),
+            ("--ff-acceleration-window-s", self.ff_acceleration_window_s),
         ]
         .into_iter()
         .filter_map(|(flag, v)| v.map(|v| format!("{flag} {v}")))
@@ -408,6 +416,7 @@ impl LearnerArgs {
             drag_bound: self.ff_drag_bound.or(d.drag_bound),
             velocity_still_m_s: self.ff_velocity_still_m_s.or(d.velocity_still_m_s),
             velocity_small_m: self.ff_velocity_small_m.or(d.velocity_small_m),
+            acceleration_window_s: self.ff_acceleration_window_s.or(d.acceleration_window_s),
         };
         let defaults = match self.learner() {
             Learner::Paper => LearnerConfig::default(),
