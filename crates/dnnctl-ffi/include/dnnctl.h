@@ -111,7 +111,8 @@ extern "C" {
 // null (the model's), "beyond_range": "linear" | "clamp" | "extrapolate", "learner":
 // "paper" | "ff", "feedforward": {"acceleration_rate": 0.2, "velocity_rate": 0.002,
 // "preview_s": 0.15, "leak": 0, "weight_bound": 2, "velocity_small_m": 0.04,
-// "drag_bound": null, "velocity_still_m_s": null} (with "ff" only), "bias": {...},
+// "acceleration_window_s": 0.6, "drag_bound": null, "velocity_still_m_s": null} (with "ff"
+// only), "bias": {...},
 // "bounding": {...}}` (the options of `dnnctl evaluate`; docs/controller.md). With
 // `"learner": "ff"` the online controller steps by `dnnctl_step_ahead`.
 // The key `"control_rate_hz"`: the rate the caller steps the controller at,
@@ -381,8 +382,20 @@ enum DnnctlStatus dnnctl_step_errors(struct DnnctlController *h,
 // `h` must be a live handle and `preview_s` point to a writable double.
 enum DnnctlStatus dnnctl_preview_s(struct DnnctlController *h, double *preview_s);
 
+// The window the acceleration ahead is the mean over, s: the settings'
+// `feedforward.acceleration_window_s` (0.6 s by default with `"learner": "ff"`), 0 when the
+// acceleration is sampled at `t + preview_s` or the learner has no feed-forward. With a
+// window `w`, pass `dnnctl_step_ahead` the acceleration `(v(t + preview_s + w/2) - v(t +
+// preview_s - w/2)) / w` from the trajectory's velocities: a square's corner, a jump of the
+// velocity, is then a pulse the feed-forward learns to pay in advance.
+//
+// # Safety
+// `h` must be a live handle and `window_s` point to a writable double.
+enum DnnctlStatus dnnctl_acceleration_window_s(struct DnnctlController *h, double *window_s);
+
 // One control step with the reference ahead: as `dnnctl_step`, plus the reference's
-// velocity (m/s) and acceleration (m/s^2) at `t + preview_s` (`dnnctl_preview_s`), world
+// velocity (m/s) and acceleration (m/s^2) at `t + preview_s` (`dnnctl_preview_s`; the
+// acceleration the mean over `dnnctl_acceleration_window_s` when that is not 0), world
 // frame like the other inputs (rotated into the measured heading here), 3 doubles each,
 // required. The step of the learner beyond the paper (`"learner": "ff"`, `dnnctl evaluate
 // --learner ff`); every other learner ignores the reference ahead, so a loop may always call
