@@ -137,7 +137,7 @@ pub(crate) fn flight_csv(
     base: &SimConfig,
     out: &Path,
 ) {
-    let nets = NetControllers::load(model, settings.clone()).unwrap();
+    let nets = NetControllers::load(model, settings).unwrap();
     let shape = Shape::Circle {
         radius_m: 1.0,
         speed_m_s: 1.0,
