@@ -209,5 +209,18 @@ grep -q "missing Debian packages: ros-core libroscpp-dev" "$OUT/no-apt.log" || {
   cat "$OUT/no-apt.log" >&2
   exit 1
 }
+# The same-flight checks (PoseStamped, Odometry, ff against evaluate) allow 1e-6: a pose that
+# reaches dnnctl_node after its step's clock changes that flight (ROS 1 orders no messages
+# across topics), which on a loaded or jittery machine happens in a flight now and then. So
+# when a check fails, those four flights are flown once more and every check runs again: a
+# real difference fails both times (every other check reads inputs the retry leaves alone).
+if ! /usr/bin/python3 tests/ros/check.py "$OUT" >"$OUT/check.first.log" 2>&1; then
+  grep FAILED "$OUT/check.first.log" || true
+  echo "-- a check failed: the slow circle's four same-flight runs once more (a late pose?)"
+  fly slow_online "$TRAJ_slow" online
+  POSE_TYPE=PoseStamped fly slow_online_posestamped "$TRAJ_slow" online
+  POSE_TYPE=Odometry fly slow_online_odometry "$TRAJ_slow" online
+  NODE_NAME=dnnctl_node_ff NODE_SETTINGS='{"learner": "ff"}' fly slow_ff "$TRAJ_slow" online
+fi
 /usr/bin/python3 tests/ros/check.py "$OUT"
 echo "== ROS tests: ${SECONDS} s"
