@@ -16,6 +16,7 @@ use std::ptr::{null, null_mut};
 
 use dnnctl_ffi::*;
 use dnnctl_lab::NetControllers;
+use dnnctl_online::feedforward::mean_acceleration;
 use dnnctl_online::Settings;
 use dnnctl_sim::controller::{Controller, Observation};
 use dnnctl_sim::paper::CENTRE_M;
@@ -77,10 +78,8 @@ fn fly_through_the_abi(ctl: *mut DnnctlController) -> AbiFlight {
                 let t_s = tick.t_s + preview_s;
                 let early = node_loop::sample(tick.trajectory, t_s - window_s / 2.0);
                 let late = node_loop::sample(tick.trajectory, t_s + window_s / 2.0);
-                for i in 0..3 {
-                    ahead.acceleration_m_s2[i] =
-                        (late.velocity_m_s[i] - early.velocity_m_s[i]) / window_s;
-                }
+                ahead.acceleration_m_s2 =
+                    mean_acceleration(early.velocity_m_s, late.velocity_m_s, window_s);
             }
             let mut out = DnnctlStep::default();
             let s = dnnctl_step_ahead(
