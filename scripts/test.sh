@@ -14,7 +14,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import mcap_ros2, mcap_ros1, rosbags, pyulog, polars, pandas, pyarrow, scipy, maturin' 2>/dev/null; then
+if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import mcap_ros2, mcap_ros1, rosbags, pyulog, polars, pandas, pyarrow, scipy, maturin, blake3' 2>/dev/null; then
   echo "== setting up .venv (tests/python/requirements.txt)"
   python3 -m venv .venv
   .venv/bin/pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt

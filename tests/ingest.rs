@@ -212,9 +212,11 @@ fn mapping_errors_name_the_key() {
     }
 }
 
-/// The manifest's SHA-256 of each input, hashed on its own thread while the log is decoded,
-/// is coreutils' `sha256sum` of the file: for a log of several read buffers (MCAP) and for a
-/// small CSV, ingested together.
+/// With `--provenance-hash sha256` the manifest's SHA-256 of each input, hashed on its own
+/// thread while the log is decoded, is coreutils' `sha256sum` of the file: for a log of
+/// several read buffers (MCAP) and for a small CSV, ingested together. By default the record
+/// is BLAKE3 (`tests/interop/ingest.rs` checks it against the reference implementation's
+/// Python binding); a hash it does not know is refused before anything is written.
 #[test]
 fn the_manifests_hashes_are_sha256sums() {
     let dir = tempdir();
@@ -222,12 +224,35 @@ fn the_manifests_hashes_are_sha256sums() {
     let csv = dir.path().join("fly.csv");
     crate::util::fly_to(&csv, &[]);
     let ds = dir.path().join("d.parquet");
-    ok(dnnctl()
-        .args(["--quiet", "ingest"])
-        .args([&mcap, &csv])
-        .arg("-o")
-        .arg(&ds)
-        .args(["--samples-per-axis", "500"]));
+    let ingest = |ds: &Path, hash: &[&str]| {
+        let mut c = dnnctl();
+        c.args(["--quiet", "ingest"])
+            .args([&mcap, &csv])
+            .arg("-o")
+            .arg(ds)
+            .args(["--samples-per-axis", "500"])
+            .args(hash);
+        c
+    };
+    let out = fails(&mut ingest(&ds, &["--provenance-hash", "md5"]));
+    let err = stderr(&out);
+    assert!(
+        err.contains("md5") && err.contains("blake3") && err.contains("sha256"),
+        "{err}"
+    );
+    assert!(!ds.exists());
+    let default = dir.path().join("default.parquet");
+    ok(&mut ingest(&default, &[]));
+    for f in manifest(&default)["logs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|l| l["files"].as_array().unwrap())
+    {
+        assert_eq!(f["blake3"].as_str().map(str::len), Some(64), "{f}");
+        assert!(f.get("sha256").is_none(), "{f}");
+    }
+    ok(&mut ingest(&ds, &["--provenance-hash", "sha256"]));
     let m = manifest(&ds);
     let files: Vec<&serde_json::Value> = m["logs"]
         .as_array()

@@ -19,6 +19,14 @@ fn sha256_of(p: &Path) -> String {
     String::from_utf8_lossy(&out.stdout).trim().to_string()
 }
 
+/// BLAKE3 by the reference implementation's Python binding (`blake3` on PyPI).
+fn blake3_of(p: &Path) -> String {
+    let code =
+        "import blake3, sys; print(blake3.blake3(open(sys.argv[1], 'rb').read()).hexdigest())";
+    let out = ok(python().args(["-c", code]).arg(p));
+    String::from_utf8_lossy(&out.stdout).trim().to_string()
+}
+
 const N: usize = 2000;
 
 #[test]
@@ -47,7 +55,7 @@ fn ros2_log_from_mcap_ros2_support_matches_an_independent_computation() {
         N,
     );
     let m = manifest(&ds);
-    assert_eq!(m["logs"][0]["files"][0]["sha256"], sha256_of(&log));
+    assert_eq!(m["logs"][0]["files"][0]["blake3"], blake3_of(&log));
     assert_eq!(m["dataset_sha256"], sha256_of(&ds));
     assert_eq!(m["logs"][0]["time_source"], "header");
     assert_eq!(m["logs"][0]["segments"], 2, "the dropout splits the log");

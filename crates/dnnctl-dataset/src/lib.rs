@@ -14,7 +14,9 @@ mod error;
 mod hash;
 mod manifest;
 pub use error::DatasetError;
-pub use hash::{sha256_file, sha256_file_until, sha256_hex};
+pub use hash::{
+    blake3_hex, file_digest_until, sha256_file, sha256_file_until, sha256_hex, ProvenanceHash,
+};
 pub use manifest::{
     manifest_path, AxisReport, LogReport, Manifest, ManifestCopy, ModeSteps, Range, RoleSource,
     SourceFile, MANIFEST_KEY,

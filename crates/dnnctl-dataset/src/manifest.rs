@@ -15,7 +15,7 @@ use dnnctl_frames::zcommand::ZCommand;
 use polars::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::{pl_err, DatasetError};
+use crate::{pl_err, DatasetError, ProvenanceHash};
 
 /// Where one role came from, for the manifest and the summary.
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
@@ -37,12 +37,42 @@ pub struct RoleSource {
     pub has_velocity: bool,
 }
 
-/// One file read, with its checksum.
+/// One file read, with its checksum: BLAKE3 or SHA-256, whichever ingest was asked for
+/// (manifests written before BLAKE3 was the default have `sha256`).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct SourceFile {
     pub path: String,
-    pub sha256: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blake3: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sha256: Option<String>,
     pub bytes: u64,
+}
+
+impl SourceFile {
+    /// The record of a file whose `hash` is `digest` (hex).
+    pub fn new(path: String, hash: ProvenanceHash, digest: String, bytes: u64) -> SourceFile {
+        let (blake3, sha256) = match hash {
+            ProvenanceHash::Blake3 => (Some(digest), None),
+            ProvenanceHash::Sha256 => (None, Some(digest)),
+        };
+        SourceFile {
+            path,
+            blake3,
+            sha256,
+            bytes,
+        }
+    }
+
+    /// The recorded digest and its hash's name (`"blake3"`, `"sha256"`); an empty digest when
+    /// the record has none.
+    pub fn digest(&self) -> (&'static str, &str) {
+        match (&self.blake3, &self.sha256) {
+            (Some(d), _) => ("blake3", d),
+            (None, Some(d)) => ("sha256", d),
+            (None, None) => ("blake3", ""),
+        }
+    }
 }
 
 /// What was taken from one log and what was left out.
@@ -299,4 +329,30 @@ pub(crate) fn embedded(
             row: None,
             what: format!("invalid manifest in the key-value metadata {MANIFEST_KEY:?}: {e}"),
         })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_file_record_of_either_hash_round_trips_and_an_older_sha256_one_reads() {
+        for hash in [ProvenanceHash::Blake3, ProvenanceHash::Sha256] {
+            let f = SourceFile::new("a.mcap".into(), hash, "ab".repeat(32), 7);
+            let json = serde_json::to_value(&f).unwrap();
+            assert_eq!(json[hash.name()], "ab".repeat(32), "{json}");
+            assert_eq!(
+                json.as_object().unwrap().len(),
+                3,
+                "one digest only: {json}"
+            );
+            assert_eq!(serde_json::from_value::<SourceFile>(json).unwrap(), f);
+            assert_eq!(f.digest(), (hash.name(), "ab".repeat(32).as_str()));
+        }
+        // As every manifest before BLAKE3 became the default wrote it.
+        let old: SourceFile =
+            serde_json::from_str(r#"{"path": "a.mcap", "sha256": "cd", "bytes": 7}"#).unwrap();
+        assert_eq!(old.digest(), ("sha256", "cd"));
+        assert_eq!(old.blake3, None);
+    }
 }

@@ -129,6 +129,7 @@ fn bench_ingest(c: &mut Criterion) {
             command_line: vec![],
             dnnctl_version: "bench".into(),
             tilt_limit: Default::default(),
+            provenance_hash: Default::default(),
         };
         g.bench_function(name.as_str(), |b| {
             b.iter(|| ingest(&opts, &|_, _| {}).unwrap())

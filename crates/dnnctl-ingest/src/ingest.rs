@@ -11,7 +11,9 @@ pub use crate::sources::{
     csv_sets, find_sources, read_source, skipped_folders, total_bytes, Source, SourceKind,
 };
 use crate::{plausible, provenance, resample, rows, IngestError};
-use dnnctl_dataset::{AxisReport, AxisSamples, LogReport, Manifest, Range, SourceFile};
+use dnnctl_dataset::{
+    AxisReport, AxisSamples, LogReport, Manifest, ProvenanceHash, Range, SourceFile,
+};
 use dnnctl_dataset::{AXES, AXIS_COMMANDS, COLUMNS};
 use dnnctl_nn::zcommand::ZCommand;
 
@@ -62,6 +64,8 @@ pub struct IngestOptions {
     pub dnnctl_version: String,
     /// What the plausibility warnings hold the pitch and roll commands to.
     pub tilt_limit: plausible::TiltLimit,
+    /// The hash the manifest records of each input file.
+    pub provenance_hash: ProvenanceHash,
 }
 
 /// The dataset in memory, ready for [`dnnctl_dataset::write_dataset`].
@@ -97,7 +101,7 @@ fn process(
     // Every file hashed on its own thread while the log is decoded (no log is ever held
     // whole in memory).
     let inputs: Vec<PathBuf> = s.files.iter().chain(&s.extra).cloned().collect();
-    let (mut series, files) = provenance::beside(&inputs, || {
+    let (mut series, files) = provenance::beside(&inputs, opts.provenance_hash, || {
         read_source(s, &opts.mapping, opts.strict, progress)
     })?;
     if let Some(why) = series.no_commands.take() {
@@ -263,22 +267,23 @@ fn log_file(l: &LogReport) -> PathBuf {
     PathBuf::from(l.files.first().map_or(l.name.as_str(), |f| f.path.as_str()))
 }
 
-/// A file whose bytes (SHA-256) are those of another input's file: one log under two names,
-/// whose samples would be in the dataset twice. A warning on the later log (the same file
-/// under two spellings is refused before anything is read, [`find_sources`]).
+/// A file whose bytes (its digest) are those of another input's file: one log under two
+/// names, whose samples would be in the dataset twice. A warning on the later log (the same
+/// file under two spellings is refused before anything is read, [`find_sources`]).
 fn warn_same_content(logs: &mut [LogReport]) {
     let mut seen: std::collections::BTreeMap<String, String> = Default::default();
     for l in logs.iter_mut() {
         for f in &l.files {
-            match seen.get(&f.sha256) {
+            let (hash, digest) = f.digest();
+            match seen.get(digest) {
                 Some(first) if *first != f.path => l.warnings.push(format!(
-                    "{} has the same bytes as {first} (SHA-256 {}): one log under two names? \
+                    "{} has the same bytes as {first} ({hash} {}): one log under two names? \
                      Its samples are in the dataset twice",
                     f.path,
-                    &f.sha256[..f.sha256.len().min(16)]
+                    &digest[..digest.len().min(16)]
                 )),
                 _ => {
-                    seen.insert(f.sha256.clone(), f.path.clone());
+                    seen.insert(digest.to_string(), f.path.clone());
                 }
             }
         }

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use dnnctl_dataset::{manifest_path, Manifest, AXES};
+use dnnctl_dataset::{manifest_path, Manifest, ProvenanceHash, AXES};
 use dnnctl_ingest::plausible::TiltLimit;
 use dnnctl_ingest::IngestOptions;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -44,9 +44,21 @@ pub struct Args {
     /// pitch and roll commands to [default: the built-in vehicle's 25 degrees].
     #[arg(long, value_name = "FILE")]
     pub vehicle: Option<PathBuf>,
+    /// The hash the manifest records of each input file: blake3 (`b3sum FILE` checks it) or
+    /// sha256 (`sha256sum FILE`). BLAKE3 takes about half SHA-256's CPU time on a big bag.
+    #[arg(long, value_name = "HASH", default_value = "blake3", value_parser = provenance_hash())]
+    pub provenance_hash: ProvenanceHash,
     /// Print the summary as JSON on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+fn provenance_hash() -> impl clap::builder::TypedValueParser<Value = ProvenanceHash> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(["blake3", "sha256"]).map(|s| match s.as_str() {
+        "sha256" => ProvenanceHash::Sha256,
+        _ => ProvenanceHash::Blake3,
+    })
 }
 
 /// Checks, before reading anything, that the dataset and its manifest can be written
@@ -92,6 +104,7 @@ pub fn run(args: Args, global: &Global) -> Result<()> {
         command_line: std::env::args().collect(),
         dnnctl_version: env!("CARGO_PKG_VERSION").to_string(),
         tilt_limit,
+        provenance_hash: args.provenance_hash,
     };
     // Printed even with --quiet: nothing in the inputs goes unread without a word.
     for d in dnnctl_ingest::ingest::skipped_folders(&args.inputs) {
