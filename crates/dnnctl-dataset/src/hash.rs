@@ -5,8 +5,9 @@
 //! `sha2` crate already picks the CPU's SHA extensions at run time (`cpufeatures`; SHA-NI on
 //! x86-64): 1,415 MB/s of CPU here on bytes in memory, OpenSSL's 1,426 MB/s, so SHA-256 alone
 //! is about 0.7 s of CPU per GB and does not keep up with a fast disk. BLAKE3 (the `blake3`
-//! crate, its AVX2/AVX-512 code picked at run time) hashed the same reads at about 2,500 MB/s
-//! of one core, hence the default. What cost besides the hash was the read buffer: a 1 MiB
+//! crate, its AVX2/AVX-512 code picked at run time) is faster on every host measured: 2,514
+//! against 1,140-1,164 MB/s of one core on one, 1,430 against 1,130 on a Zen 3 without
+//! AVX-512 (where ingest's CPU per GB fell 12-29 %), hence the default. What cost besides the hash was the read buffer: a 1 MiB
 //! buffer does not stay in the core's cache, so the kernel's copy into it and the hash's pass
 //! over it both went to memory (742 MB/s of CPU for the whole read-and-hash with SHA-256). A
 //! [`BUFFER_BYTES`] buffer stays in cache: 1,189 MB/s, as fast as hashing a memory map of the
