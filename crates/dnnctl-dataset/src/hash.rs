@@ -1,36 +1,34 @@
 //! The manifest's provenance hash of every input file, hex: BLAKE3 by default, SHA-256 on
 //! request ([`ProvenanceHash`]).
 //!
-//! Why it is shaped this way: on a 2 GB bag this hash was most of ingest's CPU time. The
-//! `sha2` crate already picks the CPU's SHA extensions at run time (`cpufeatures`; SHA-NI on
-//! x86-64): 1,415 MB/s of CPU here on bytes in memory, OpenSSL's 1,426 MB/s, so SHA-256 alone
-//! is about 0.7 s of CPU per GB and does not keep up with a fast disk. BLAKE3 (the `blake3`
-//! crate, its AVX2/AVX-512 code picked at run time) is faster on every host measured: 2,514
-//! against 1,140-1,164 MB/s of one core on one, 1,430 against 1,130 on a Zen 3 without
-//! AVX-512 (where ingest's CPU per GB fell 12-29 %), hence the default. What cost besides the hash was the read buffer: a 1 MiB
-//! buffer does not stay in the core's cache, so the kernel's copy into it and the hash's pass
-//! over it both went to memory (742 MB/s of CPU for the whole read-and-hash with SHA-256). A
-//! [`BUFFER_BYTES`] buffer stays in cache: 1,189 MB/s, as fast as hashing a memory map of the
-//! file in place (1,206 MB/s) without a map's SIGBUS when another process truncates the file
-//! (measurements in docs/benchmarks.md). [`file_digest_until`] takes a stop flag, for a hash
-//! run on its own thread beside the decoder (`dnnctl-ingest`), so a decode that fails does not
-//! wait for the hash of its file.
+//! Why it is shaped this way: on a 2 GB bag this hash was most of ingest's CPU time. The `sha2`
+//! crate already picks the CPU's SHA extensions at run time (`cpufeatures`; SHA-NI on x86-64):
+//! 1,415 MB/s of CPU here on bytes in memory, OpenSSL's 1,426 MB/s, so SHA-256 alone is about 0.7 s
+//! of CPU per GB and does not keep up with a fast disk. BLAKE3 (the `blake3` crate, its
+//! AVX2/AVX-512 code picked at run time) is faster on every host measured: 2,514 against
+//! 1,140-1,164 MB/s of one core on one, 1,430 against 1,130 on a Zen 3 without AVX-512 (where
+//! ingest's CPU per GB fell 12-29 %), hence the default. What cost besides the hash was the read
+//! buffer: a 1 MiB buffer does not stay in the core's cache, so the kernel's copy into it and the
+//! hash's pass over it both went to memory (742 MB/s of CPU for the whole read-and-hash with
+//! SHA-256). A [`BUFFER_BYTES`] buffer stays in cache: 1,189 MB/s, as fast as hashing a memory map
+//! of the file in place (1,206 MB/s) without a map's SIGBUS when another process truncates the file
+//! (measurements in docs/benchmarks.md). [`file_digest_until`] takes a stop flag, for a hash run on
+//! its own thread beside the decoder (`dnnctl-ingest`), so a decode that fails does not wait for
+//! the hash of its file.
 
 use std::io::Read;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::DatasetError;
 
 /// The hash the manifest records of each input file (`files[].blake3` or `files[].sha256`):
 /// `b3sum FILE` or `sha256sum FILE` checks it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ProvenanceHash {
-    /// BLAKE3 (256-bit), about twice SHA-256's speed per core here.
+    /// BLAKE3 (256-bit), faster than SHA-256 per core on every host measured (module doc).
     #[default]
     Blake3,
     /// SHA-256, for tools that know no other.
@@ -38,12 +36,19 @@ pub enum ProvenanceHash {
 }
 
 impl ProvenanceHash {
+    pub const ALL: [ProvenanceHash; 2] = [ProvenanceHash::Blake3, ProvenanceHash::Sha256];
+
     /// The manifest's field name, as the command line spells it too.
     pub fn name(self) -> &'static str {
         match self {
             ProvenanceHash::Blake3 => "blake3",
             ProvenanceHash::Sha256 => "sha256",
         }
+    }
+
+    /// The hash whose [`ProvenanceHash::name`] is `name`.
+    pub fn from_name(name: &str) -> Option<ProvenanceHash> {
+        ProvenanceHash::ALL.into_iter().find(|h| h.name() == name)
     }
 }
 

@@ -64,13 +64,12 @@ impl SourceFile {
         }
     }
 
-    /// The recorded digest and its hash's name (`"blake3"`, `"sha256"`); an empty digest when
-    /// the record has none.
-    pub fn digest(&self) -> (&'static str, &str) {
+    /// The recorded digest (hex) and its hash; `None` when the record has neither.
+    pub fn digest(&self) -> Option<(ProvenanceHash, &str)> {
         match (&self.blake3, &self.sha256) {
-            (Some(d), _) => ("blake3", d),
-            (None, Some(d)) => ("sha256", d),
-            (None, None) => ("blake3", ""),
+            (Some(d), _) => Some((ProvenanceHash::Blake3, d)),
+            (None, Some(d)) => Some((ProvenanceHash::Sha256, d)),
+            (None, None) => None,
         }
     }
 }
@@ -347,12 +346,12 @@ mod tests {
                 "one digest only: {json}"
             );
             assert_eq!(serde_json::from_value::<SourceFile>(json).unwrap(), f);
-            assert_eq!(f.digest(), (hash.name(), "ab".repeat(32).as_str()));
+            assert_eq!(f.digest(), Some((hash, "ab".repeat(32).as_str())));
         }
         // As every manifest before BLAKE3 became the default wrote it.
         let old: SourceFile =
             serde_json::from_str(r#"{"path": "a.mcap", "sha256": "cd", "bytes": 7}"#).unwrap();
-        assert_eq!(old.digest(), ("sha256", "cd"));
+        assert_eq!(old.digest(), Some((ProvenanceHash::Sha256, "cd")));
         assert_eq!(old.blake3, None);
     }
 }

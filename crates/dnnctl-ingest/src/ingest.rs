@@ -274,12 +274,15 @@ fn warn_same_content(logs: &mut [LogReport]) {
     let mut seen: std::collections::BTreeMap<String, String> = Default::default();
     for l in logs.iter_mut() {
         for f in &l.files {
-            let (hash, digest) = f.digest();
+            let Some((hash, digest)) = f.digest() else {
+                continue;
+            };
             match seen.get(digest) {
                 Some(first) if *first != f.path => l.warnings.push(format!(
-                    "{} has the same bytes as {first} ({hash} {}): one log under two names? \
+                    "{} has the same bytes as {first} ({} {}): one log under two names? \
                      Its samples are in the dataset twice",
                     f.path,
+                    hash.name(),
                     &digest[..digest.len().min(16)]
                 )),
                 _ => {

@@ -100,7 +100,7 @@ mod tests {
         let (_, recs) = beside(&files, ProvenanceHash::Blake3, || Ok(())).unwrap();
         for (r, f) in recs.iter().zip(&files) {
             let want = dnnctl_dataset::blake3_hex(&std::fs::read(f).unwrap());
-            assert_eq!(r.digest(), ("blake3", want.as_str()));
+            assert_eq!(r.digest(), Some((ProvenanceHash::Blake3, want.as_str())));
             assert!(r.sha256.is_none());
         }
     }

@@ -45,7 +45,8 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub vehicle: Option<PathBuf>,
     /// The hash the manifest records of each input file: blake3 (`b3sum FILE` checks it) or
-    /// sha256 (`sha256sum FILE`). BLAKE3 takes about half SHA-256's CPU time on a big bag.
+    /// sha256 (`sha256sum FILE`). BLAKE3 costs less CPU on a big bag (12-29 % less ingest
+    /// CPU on the 2 GB logs measured).
     #[arg(long, value_name = "HASH", default_value = "blake3", value_parser = provenance_hash())]
     pub provenance_hash: ProvenanceHash,
     /// Print the summary as JSON on stdout.
@@ -55,10 +56,9 @@ pub struct Args {
 
 fn provenance_hash() -> impl clap::builder::TypedValueParser<Value = ProvenanceHash> {
     use clap::builder::TypedValueParser;
-    clap::builder::PossibleValuesParser::new(["blake3", "sha256"]).map(|s| match s.as_str() {
-        "sha256" => ProvenanceHash::Sha256,
-        _ => ProvenanceHash::Blake3,
-    })
+    // The parser admits only the names, so `from_name` always finds one.
+    clap::builder::PossibleValuesParser::new(ProvenanceHash::ALL.map(ProvenanceHash::name))
+        .map(|s| ProvenanceHash::from_name(&s).unwrap_or_default())
 }
 
 /// Checks, before reading anything, that the dataset and its manifest can be written
