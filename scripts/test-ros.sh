@@ -110,12 +110,17 @@ for t in slow fast square; do
   done
 done
 echo "   ${SECONDS} s so far (the build and nine flights)"
-echo "-- the slow circle online again, the poses as geometry_msgs/PoseStamped"
-POSE_TYPE=PoseStamped fly slow_online_posestamped "$TRAJ_slow" online
-echo "-- and as nav_msgs/Odometry, the simulator's velocity estimate as the twist"
-POSE_TYPE=Odometry fly slow_online_odometry "$TRAJ_slow" online
-echo "-- the slow circle with the learner beyond the paper (settings {\"learner\": \"ff\"}: dnnctl_step_ahead)"
-NODE_NAME=dnnctl_node_ff NODE_SETTINGS='{"learner": "ff"}' fly slow_ff "$TRAJ_slow" online
+# The slow circle's flights that tests/ros/check.py compares with slow_online's and with
+# evaluate's to 1e-6 (flown again below when a check fails).
+fly_slow_variants() {
+  echo "-- the slow circle online again, the poses as geometry_msgs/PoseStamped"
+  POSE_TYPE=PoseStamped fly slow_online_posestamped "$TRAJ_slow" online
+  echo "-- and as nav_msgs/Odometry, the simulator's velocity estimate as the twist"
+  POSE_TYPE=Odometry fly slow_online_odometry "$TRAJ_slow" online
+  echo "-- the slow circle with the learner beyond the paper (settings {\"learner\": \"ff\"}: dnnctl_step_ahead)"
+  NODE_NAME=dnnctl_node_ff NODE_SETTINGS='{"learner": "ff"}' fly slow_ff "$TRAJ_slow" online
+}
+fly_slow_variants
 echo "-- the learner beyond the paper with a reference topic: refused (no reference ahead)"
 if timeout 60 "$NODE" __name:=dnnctl_node_ff_topic _model:="$MODEL" _settings:='{"learner": "ff"}' \
   _reference_topic:=/reference _replay:=true >"$OUT/ff_topic.node.log" 2>&1; then
@@ -218,9 +223,7 @@ if ! /usr/bin/python3 tests/ros/check.py "$OUT" >"$OUT/check.first.log" 2>&1; th
   grep FAILED "$OUT/check.first.log" || true
   echo "-- a check failed: the slow circle's four same-flight runs once more (a late pose?)"
   fly slow_online "$TRAJ_slow" online
-  POSE_TYPE=PoseStamped fly slow_online_posestamped "$TRAJ_slow" online
-  POSE_TYPE=Odometry fly slow_online_odometry "$TRAJ_slow" online
-  NODE_NAME=dnnctl_node_ff NODE_SETTINGS='{"learner": "ff"}' fly slow_ff "$TRAJ_slow" online
+  fly_slow_variants
 fi
 /usr/bin/python3 tests/ros/check.py "$OUT"
 echo "== ROS tests: ${SECONDS} s"
