@@ -35,7 +35,7 @@ pub enum Column {
     PidTuned,
     /// The PID with the reference's acceleration as feed-forward; a reference row.
     PidFf,
-    /// The PID tuned plus feed-forward of the reference sampled ahead, its gains and preview
+    /// The PID tuned plus feed-forward of the reference ahead, its gains, preview and window
     /// tuned on the training flights ([`crate::preview_pid`]); a reference row.
     PidTunedFf,
 }

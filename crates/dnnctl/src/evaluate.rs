@@ -253,13 +253,18 @@ pub fn evaluate(args: &Args, global: &Global) -> Result<Report> {
             let ff = t.feedforward;
             crate::messages::say!(
                 "PID tuned to the limit on the training flights: xy kp {} ki {} kd {}; PID \
-                 tuned+FF: acceleration gain {}, velocity gain {} rad s/m, preview {} s",
+                 tuned+FF: acceleration gain {}, velocity gain {} rad s/m, preview {} s, \
+                 acceleration {}",
                 g.kp,
                 g.ki,
                 g.kd,
                 ff.acceleration_gain,
                 ff.velocity_gain,
-                ff.preview_s
+                ff.preview_s,
+                match ff.acceleration_window_s {
+                    Some(w) => format!("the mean over {w} s"),
+                    None => "sampled".to_string(),
+                }
             );
         }
         Some(_) => {}

@@ -87,14 +87,19 @@ pub const NOT_TUNED: &str = "PID tuned and PID tuned+FF: not flown. No PID gains
 fn reference_rows(tuned: &Tuned) -> String {
     let g = tuned.pid.axes[0];
     let ff = tuned.feedforward;
+    let acceleration = match ff.acceleration_window_s {
+        Some(w) => format!("a the mean acceleration over {w} s centred there"),
+        None => "a sampled there".to_string(),
+    };
     format!(
         "PID tuned, PID+FF and PID tuned+FF are reference rows, not the paper's controllers: \
          the same PID with its x/y gains tuned by a grid search on the training flights (kp {} \
          ki {:.4} kd {}); the PID with the current step's reference acceleration as \
-         feed-forward; and the tuned PID with feed-forward of the reference sampled {} s ahead \
-         (tilt {} atan(a/g) + {} rad s/m times v, and the vertical velocity), its gains and \
-         preview chosen on the training flights only. The last has the information of the \
-         learner beyond the paper (--learner ff): the reference ahead.",
+         feed-forward; and the tuned PID with feed-forward of the reference {} s ahead (tilt \
+         {} atan(a/g) + {} rad s/m times v, {acceleration}, and the vertical velocity), its \
+         gains, preview and acceleration (sampled or windowed) chosen on the training flights \
+         only. The last has the information of the learner beyond the paper (--learner ff): \
+         the reference ahead, and the window over its acceleration.",
         g.kp, g.ki, g.kd, ff.preview_s, ff.acceleration_gain, ff.velocity_gain
     )
 }
