@@ -1,9 +1,12 @@
 //! Issue 22's two bounded-flight measurements, one JSON line per flight on stdout
 //! (`docs/experiments.md`, "Issue 22: 300 s flights and held-out shapes in every scenario"):
 //!
-//! - `long_flights long [--duration S] [--scenarios A,B] MODEL...`: every scenario (or
-//!   those named), the paper's test set, 300 s (or S) after the hover, both learners on each DNN0 watched step by step ([`dnnctl_lab::watch`]), and the
-//!   PID: MAE per minute, guards, peaks of the learnt terms against their bounds.
+//! - `long_flights long [--duration S] [--scenarios A,B] [--ff-learning-rate R] MODEL...`:
+//!   every scenario (or those named), the paper's test set, 300 s (or S) after the hover,
+//!   both learners on each DNN0 watched step by step ([`dnnctl_lab::watch`]), and the PID:
+//!   MAE per minute, guards, peaks of the learnt terms against their bounds;
+//!   `--ff-learning-rate` sets the net's rate of the learner beyond the paper (the paper
+//!   rule beside its feed-forward) in place of its default.
 //! - `long_flights shapes REFERENCE.csv TUNE_CACHE_DIR MODEL...`: every scenario for its
 //!   own time, the figure-eight (`evaluate --trajectory eight`'s defaults) and the reference
 //!   file, every controller of `evaluate` with both learners.
@@ -16,7 +19,7 @@ use std::path::{Path, PathBuf};
 use dnnctl_lab::flying::{fly, Pilot};
 use dnnctl_lab::watch::{fly_watched, minute_mae_m};
 use dnnctl_lab::{NetControllers, Runner, Scenario, TuneCache};
-use dnnctl_online::settings::Learner;
+use dnnctl_online::settings::{Learner, Settings};
 use dnnctl_sim::pid::PidGains;
 use dnnctl_sim::sim::SimConfig;
 use dnnctl_sim::trajectory::{BuiltIn, Plane, Shape, Trajectory};
@@ -29,6 +32,7 @@ const LONG_S: f64 = 300.0;
 struct Long {
     scored_s: f64,
     scenarios: Vec<Scenario>,
+    ff_learning_rate: Option<f64>,
 }
 
 /// `long`'s options, then its model files.
@@ -36,12 +40,17 @@ fn long_options(args: &[String]) -> (Long, Vec<PathBuf>) {
     let mut long = Long {
         scored_s: LONG_S,
         scenarios: Scenario::ALL.to_vec(),
+        ff_learning_rate: None,
     };
     let mut rest = args;
     loop {
         match rest {
             [flag, value, tail @ ..] if flag == "--duration" => {
                 long.scored_s = value.parse().expect("--duration S, seconds");
+                rest = tail;
+            }
+            [flag, value, tail @ ..] if flag == "--ff-learning-rate" => {
+                long.ff_learning_rate = Some(value.parse().expect("--ff-learning-rate R"));
                 rest = tail;
             }
             [flag, value, tail @ ..] if flag == "--scenarios" => {
@@ -66,7 +75,11 @@ fn base(scored_s: f64) -> SimConfig {
 }
 
 fn load(model: &Path, learner: Learner) -> NetControllers {
-    NetControllers::load(model, learner.defaults()).expect("a DNN0 model file")
+    load_with(model, learner.defaults())
+}
+
+fn load_with(model: &Path, settings: Settings) -> NetControllers {
+    NetControllers::load(model, settings).expect("a DNN0 model file")
 }
 
 fn label(learner: Learner) -> &'static str {
@@ -91,7 +104,11 @@ fn long(options: &Long, models: &[PathBuf]) {
         }
         for model in models {
             for learner in [Learner::Paper, Learner::Ff] {
-                let nets = load(model, learner);
+                let mut settings = learner.defaults();
+                if let (Learner::Ff, Some(rate)) = (learner, options.ff_learning_rate) {
+                    settings.learner.learning_rate = rate;
+                }
+                let nets = load_with(model, settings);
                 for (name, trajectory) in &test_set {
                     let w = fly_watched(&config, HOVER_S, trajectory.as_ref(), &nets)
                         .expect("a watched flight");
