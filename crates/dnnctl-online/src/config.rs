@@ -84,6 +84,18 @@ pub struct LearnerConfig {
     pub feedforward: Option<FeedForwardConfig>,
 }
 
+/// The net's rate in the learner beyond the paper, a tenth of the paper's 3e-4. Why: at the
+/// paper's rate the paper's rule, learning beside the feed-forward from the same correction,
+/// took over the square's corners with some DNN0s and the feed-forward weight of that axis
+/// stayed at a fifth of its value elsewhere: over 300 s the square rose to 0.24-0.32 m with 5
+/// of 10 DNN0s pretrained with seeds 20-29 (the PID 0.25) and to 0.11-0.25 m with 4 of seeds
+/// 10-19; at 3e-5 every one of those 20 ended at 0.087-0.089 m (and each of seeds 0-9 and
+/// 30-39, the last flown only after the choice), the circles the same, gusts 0.05 m worse,
+/// and the fast circle in 3 m/s wind slower to learn (seeds 20-29: second minute 0.32 m
+/// against 0.23, the PID's 0.94) and better after (fifth 0.042 against 0.175)
+/// (`docs/experiments.md`, issue 22, the net's rate beside the feed-forward).
+pub const BEYOND_PAPER_LEARNING_RATE: f64 = 3e-5;
+
 impl Default for LearnerConfig {
     fn default() -> Self {
         LearnerConfig {
@@ -254,9 +266,11 @@ impl std::error::Error for LearnerConfigError {}
 
 impl LearnerConfig {
     /// The defaults of the learner beyond the paper (`--learner ff`): the paper's learner's
-    /// with the feed-forward and the adaptive bias (measured in `docs/experiments.md`).
+    /// with the feed-forward and the adaptive bias, and the net's rate a tenth of the paper's
+    /// ([`BEYOND_PAPER_LEARNING_RATE`]) (measured in `docs/experiments.md`).
     pub fn beyond_paper() -> LearnerConfig {
         LearnerConfig {
+            learning_rate: BEYOND_PAPER_LEARNING_RATE,
             feedforward: Some(FeedForwardConfig::default()),
             bias: Some(BiasConfig::default()),
             ..LearnerConfig::default()

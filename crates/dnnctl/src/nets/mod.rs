@@ -223,9 +223,10 @@ pub struct LearnerArgs {
     /// Fuzzy correction size, as a fraction of the axis's command limit (0 to 1).
     #[arg(long, default_value_t = LearnerConfig::default().alpha)]
     pub alpha: f64,
-    /// Learning rate of the online update (scaled output units), 0 to 1.
-    #[arg(long, default_value_t = LearnerConfig::default().learning_rate)]
-    pub learning_rate: f64,
+    /// Learning rate of the online update (scaled output units), 0 to 1 [default: 3e-4; with
+    /// --learner ff 3e-5]
+    #[arg(long)]
+    pub learning_rate: Option<f64>,
     /// Leak towards DNN0's weights per step, 0 to 1 (0: none).
     #[arg(long, default_value_t = LearnerConfig::default().leak)]
     pub leak: f64,
@@ -364,6 +365,7 @@ impl LearnerArgs {
     pub fn options_in_use(&self) -> Result<serde_json::Value> {
         let config = self.config()?;
         let mut options = serde_json::to_value(self)?;
+        options["learning_rate"] = serde_json::json!(config.learning_rate);
         let bias = config.bias;
         options["bias_rate"] = serde_json::json!(bias.map(|b| b.rate));
         options["bias_bound"] = serde_json::json!(bias.map(|b| b.bound));
@@ -424,7 +426,7 @@ impl LearnerArgs {
         };
         let config = LearnerConfig {
             alpha: self.alpha,
-            learning_rate: self.learning_rate,
+            learning_rate: self.learning_rate.unwrap_or(defaults.learning_rate),
             leak: self.leak,
             weight_bound: self.weight_bound,
             normalize: self.normalize,
