@@ -13,7 +13,8 @@
 //! the generic [`Pid::command_with_feedforward`].
 
 use dnnctl_frames::rotation::world_to_heading;
-use dnnctl_online::feedforward::{mean_acceleration, DEFAULT_ACCELERATION_WINDOW_S};
+use dnnctl_online::controller::ReferenceAhead;
+use dnnctl_online::feedforward::DEFAULT_ACCELERATION_WINDOW_S;
 use dnnctl_sim::controller::{Controller, Observation};
 use dnnctl_sim::pid::{feedforward_cmd, Pid, PidGains};
 use dnnctl_sim::sim::{mean_position_error_m, simulate, SimConfig, StopReason};
@@ -108,19 +109,13 @@ impl<'t> PreviewPid<'t> {
 impl Controller for PreviewPid<'_> {
     fn command(&mut self, obs: &Observation) -> [f64; 3] {
         let ff = &self.feedforward;
-        let ahead_s = obs.t_s + ff.preview_s;
-        let ahead = self.trajectory.sample(ahead_s);
-        let acceleration_m_s2 = match ff.acceleration_window_s {
-            Some(w) => mean_acceleration(
-                self.trajectory.sample(ahead_s - w / 2.0).velocity_m_s,
-                self.trajectory.sample(ahead_s + w / 2.0).velocity_m_s,
-                w,
-            ),
-            None => ahead.acceleration_m_s2,
-        };
+        let ahead = ReferenceAhead::at(obs.t_s + ff.preview_s, ff.acceleration_window_s, |t_s| {
+            let sample = self.trajectory.sample(t_s);
+            (sample.velocity_m_s, sample.acceleration_m_s2)
+        });
         let yaw_rad = obs.estimate.euler_rad[2];
         let cmd = feedforward_cmd(
-            world_to_heading(acceleration_m_s2, yaw_rad),
+            world_to_heading(ahead.acceleration_m_s2, yaw_rad),
             world_to_heading(ahead.velocity_m_s, yaw_rad),
             self.gravity_m_s2,
             ff.acceleration_gain,

@@ -63,9 +63,23 @@ impl ReferenceAhead {
         t_s: f64,
         at: impl Fn(f64) -> ([f64; 3], [f64; 3]),
     ) -> ReferenceAhead {
-        let ahead_s = t_s + settings.preview_s().unwrap_or(0.0);
+        ReferenceAhead::at(
+            t_s + settings.preview_s().unwrap_or(0.0),
+            settings.acceleration_window_s(),
+            at,
+        )
+    }
+
+    /// The reference at `ahead_s` read from `at` as [`ReferenceAhead::read`] does, with the
+    /// preview already added and the window given (`None`: the acceleration sampled); for a
+    /// caller with its own preview and window (`dnnctl-lab`'s `PID tuned+FF` row).
+    pub fn at(
+        ahead_s: f64,
+        acceleration_window_s: Option<f64>,
+        at: impl Fn(f64) -> ([f64; 3], [f64; 3]),
+    ) -> ReferenceAhead {
         let (velocity_m_s, sampled_m_s2) = at(ahead_s);
-        let acceleration_m_s2 = match settings.acceleration_window_s() {
+        let acceleration_m_s2 = match acceleration_window_s {
             Some(w) => crate::feedforward::mean_acceleration(
                 at(ahead_s - w / 2.0).0,
                 at(ahead_s + w / 2.0).0,

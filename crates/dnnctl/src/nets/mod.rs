@@ -223,9 +223,9 @@ pub struct LearnerArgs {
     /// Fuzzy correction size, as a fraction of the axis's command limit (0 to 1).
     #[arg(long, default_value_t = LearnerConfig::default().alpha)]
     pub alpha: f64,
-    /// Learning rate of the online update (scaled output units), 0 to 1 [default: 3e-4; with
-    /// --learner ff 3e-5]
-    #[arg(long)]
+    /// Learning rate of the online update (scaled output units), 0 to 1 [default: the
+    /// learner's, see `learning_rate_help`]
+    #[arg(long, help = learning_rate_help())]
     pub learning_rate: Option<f64>,
     /// Leak towards DNN0's weights per step, 0 to 1 (0: none).
     #[arg(long, default_value_t = LearnerConfig::default().leak)]
@@ -313,6 +313,16 @@ serialize_ff_option!(serialize_ff_drag_bound, drag_bound);
 serialize_ff_option!(serialize_ff_velocity_still, velocity_still_m_s);
 serialize_ff_option!(serialize_ff_velocity_small, velocity_small_m);
 serialize_ff_option!(serialize_ff_acceleration_window, acceleration_window_s);
+
+/// `--learning-rate`'s help, its two defaults read from the learners' own configurations.
+fn learning_rate_help() -> String {
+    format!(
+        "Learning rate of the online update (scaled output units), 0 to 1 [default: {:e}; with \
+         --learner ff {:e}]",
+        LearnerConfig::default().learning_rate,
+        LearnerConfig::beyond_paper().learning_rate
+    )
+}
 
 impl LearnerArgs {
     /// The learner in use: `--learner`, or the paper's.
