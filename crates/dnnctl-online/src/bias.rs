@@ -137,13 +137,13 @@ pub(crate) fn gate_scale_in_range(s: f64) -> bool {
 pub const MAX_SMOOTHING_STEPS: f64 = 10_000.0;
 
 /// The learner beyond the paper's bias (`--learner ff`): [`DEFAULT_Z_RATE`] on z and
-/// [`DEFAULT_TILT_RATE`] on the tilt axes, bound 0.8 of the limit, no smoothing, no gate;
-/// both chosen on DNN0 seeds 0-9 (`docs/experiments.md`, issue 22).
+/// [`DEFAULT_TILT_RATE`] on the tilt axes, bound [`DEFAULT_BOUND`] of the limit, no smoothing,
+/// no gate; chosen on DNN0 seeds 0-9 (`docs/experiments.md`, issue 22).
 impl Default for BiasConfig {
     fn default() -> Self {
         BiasConfig {
             rate: DEFAULT_Z_RATE,
-            bound: 0.8,
+            bound: DEFAULT_BOUND,
             smoothing_steps: 1.0,
             axes: BiasAxes::All,
             tilt_rate: Some(DEFAULT_TILT_RATE),
@@ -158,12 +158,24 @@ impl Default for BiasConfig {
 /// millimetre: z has no corners to overshoot (`docs/experiments.md`, issue 22, the drag).
 pub const DEFAULT_Z_RATE: f64 = 0.5;
 
-/// The default rate of the bias on the tilt axes, a 250th of z's. Why: a steady wind needs a
-/// persistent tilt, but at z's rate the tilt bias also integrates a square's corners
-/// (nominal square 0.282 m against 0.220 without); at 0.005 it cost 0.009 m there and 3 of
-/// 10 DNN0s their win on it; at 0.002 the nominal is within the spread across seeds and the
-/// wind is still cancelled (`docs/experiments.md`, issue 22 wind).
-pub const DEFAULT_TILT_RATE: f64 = 0.002;
+/// The default rate of the bias on the tilt axes, a 25th of z's. Why: a steady wind needs a
+/// persistent tilt, but a tilt bias also integrates a square's corners. While the
+/// feed-forward sampled the acceleration, the corners' errors were large, and at z's rate the
+/// bias overshot the next leg (nominal square 0.282 m against 0.220 without), so the rate was
+/// 0.002, and the fast circle in 6 m/s of wind stayed at 2.3 m. Since the feed-forward reads
+/// the acceleration over a window the corners leave little: at 0.02 the nominal square is
+/// 0.080 m against 0.079, gusts are halved (0.17 against 0.31 m) and the fast circle at 6 m/s
+/// is 0.88 m; at 0.05 the nominal fast circle of one DNN0 in 40 diverged (1.27 m), at 0.1
+/// its mean over ten rose to 0.28 m (`docs/experiments.md`, issue 22, the tilt bias beside
+/// the window).
+pub const DEFAULT_TILT_RATE: f64 = 0.02;
+
+/// The default bound of the bias, as a fraction of the axis's command limit: all of it. Why:
+/// in 6 m/s of wind the fast circle needs a mean tilt of 0.24 rad while its own swing takes the
+/// pitch to the 0.44 rad limit for part of each lap; the clipped swing lowers the mean, so the
+/// bias must exceed the tilt the wind needs. At 0.8 (0.35 rad) one DNN0 in 20 was carried
+/// downwind (6.5 m in the second minute; 0.66 m at 1.0); no other flight reaches 0.8.
+pub const DEFAULT_BOUND: f64 = 1.0;
 
 /// Largest bias rate: 1 adds the whole correction every step (an integrator 100 times as
 /// fast as the net's learning at the default rate); more only winds up faster.
