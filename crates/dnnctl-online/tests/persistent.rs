@@ -145,10 +145,11 @@ fn the_dead_zone_and_the_e_modification_keep_a_correction_the_leak_gives_back() 
     );
 }
 
-/// The ff learner's default bias is on every axis, the tilt axes at a 250th of z's rate: a
+/// The ff learner's default bias is on every axis, the tilt axes at a 25th of z's rate: a
 /// steady wind needs a persistent tilt as a heavier vehicle needs a persistent thrust.
 #[test]
 fn the_default_bias_is_on_every_axis_the_tilt_ones_slower() {
+    use dnnctl_online::bias::{DEFAULT_TILT_RATE, DEFAULT_Z_RATE};
     use dnnctl_online::Controllers;
     let nets = [pid_like_net(14), pid_like_net(14), pid_like_net(14)];
     let setups = [setup(1.0), setup(-1.0), setup(1.0)];
@@ -161,5 +162,7 @@ fn the_default_bias_is_on_every_axis_the_tilt_ones_slower() {
     };
     let [x, y, z] = [0, 1, 2].map(|i| axes[i].bias().unwrap_or(f64::NAN));
     assert!(z > 0.0 && x > 0.0 && y < 0.0, "{x} {y} {z}");
-    assert!((x / z - 0.004).abs() < 1e-9, "x {x} against z {z}");
+    let ratio = DEFAULT_TILT_RATE / DEFAULT_Z_RATE;
+    assert_eq!(ratio, 0.04, "the documented ratio");
+    assert!((x / z - ratio).abs() < 1e-9, "x {x} against z {z}");
 }
