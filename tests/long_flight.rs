@@ -11,7 +11,11 @@
 //! building up), never above 1.37 of it elsewhere. Run with other settings (once, by hand)
 //! it fails with 100 times the learning rate (drift 1.49) and with a tilt bias rate of 0.1
 //! (the x bias pinned at its bound), and passes with no leak (drift 0.07) and with no tilt
-//! bias (bounded, though 3.7 m off the circle): it guards boundedness, not the error.
+//! bias (bounded, though 3.7 m off the circle): it guards boundedness, not the error. (Those
+//! numbers are of the tilt bias at 0.002 with the bound 0.8; at the default since 2026-12-22,
+//! 0.02 with the bound 1, 20 DNN0s' 540 flights of 300 s fired no guard, drifted at most 0.004
+//! and held the tilt bias at most at 0.77 of its bound, `docs/experiments.md`, issue 22, the
+//! tilt bias beside the window.)
 
 use dnnctl_lab::watch::fly_watched;
 use dnnctl_lab::{NetControllers, Scenario};
